@@ -1,0 +1,171 @@
+//! Closed-form inverse kinematics and the analytic forward Jacobian Φx.
+//!
+//! For a pose `x = (xm, zm, θ, ψ)` the platform origin is O = (xm, 0, zm), its rotation
+//! R = Ry(θ)·Rz(ψ), and each actuator's length is `q_i = |O + R·P_i − A_i|` (the paper's eq. 1).
+//! Row i of Φx = ∂q/∂x is `u_iᵀ·∂(O + R·P_i)/∂x`, with u_i the unit limb axis.
+
+use crate::robot::Geometry;
+use nalgebra::{Matrix3, Matrix3x4, Matrix4, RealField, Vector3, Vector4};
+
+/// A platform pose (xm, zm, θ, ψ) in m and rad.
+pub type Pose<T = f64> = Vector4<T>;
+
+/// The platform rotation R = Ry(θ)·Rz(ψ).
+pub fn rotation<T: RealField + Copy>(theta: T, psi: T) -> Matrix3<T> {
+    rotation_and_derivatives(theta, psi)[0]
+}
+
+/// R and its partial derivatives ∂R/∂θ, ∂R/∂ψ.
+fn rotation_and_derivatives<T: RealField + Copy>(theta: T, psi: T) -> [Matrix3<T>; 3] {
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = psi.sin_cos();
+    let z = T::zero();
+    let o = T::one();
+    let ry = Matrix3::new(ct, z, st, z, o, z, -st, z, ct);
+    let dry = Matrix3::new(-st, z, ct, z, z, z, -ct, z, -st);
+    let rz = Matrix3::new(cp, -sp, z, sp, cp, z, z, z, o);
+    let drz = Matrix3::new(-sp, -cp, z, cp, -sp, z, z, z, z);
+    [ry * rz, dry * rz, ry * drz]
+}
+
+/// Everything the inverse kinematics of one pose yields: the per-evaluation workspace that the
+/// singularity indices and the statics read from.
+#[derive(Debug, Clone, Copy)]
+pub struct PoseKinematics<T = f64> {
+    /// The pose (xm, zm, θ, ψ).
+    pub pose: Pose<T>,
+    /// Platform rotation R.
+    pub rotation: Matrix3<T>,
+    /// ∂R/∂θ.
+    pub rotation_dtheta: Matrix3<T>,
+    /// ∂R/∂ψ.
+    pub rotation_dpsi: Matrix3<T>,
+    /// Base anchors A_i (fixed frame).
+    pub base_anchors: [Vector3<T>; 4],
+    /// Platform anchors P_i (platform frame).
+    pub platform_anchors: [Vector3<T>; 4],
+    /// Platform anchors in the fixed frame, O + R·P_i.
+    pub platform_points: [Vector3<T>; 4],
+    /// Actuator lengths q13, q23, q33, q42 (m).
+    pub lengths: Vector4<T>,
+    /// Unit limb axes u_i, from A_i towards the platform.
+    pub axes: [Vector3<T>; 4],
+    /// Forward Jacobian Φx = ∂q/∂x (rows: limbs; columns: xm, zm, θ, ψ).
+    pub jacobian: Matrix4<T>,
+}
+
+impl<T: RealField + Copy> PoseKinematics<T> {
+    /// Solve the inverse kinematics of `pose` for `geometry`.
+    ///
+    /// A limb of zero length (platform anchor on its base anchor) has no axis; callers at the
+    /// f64 boundary reject such poses with [`crate::kinematics::check_pose`].
+    pub fn new(geometry: &Geometry<T>, pose: &Pose<T>) -> Self {
+        let [rotation, rotation_dtheta, rotation_dpsi] = rotation_and_derivatives(pose[2], pose[3]);
+        let base_anchors = geometry.base_anchors();
+        let platform_anchors = geometry.platform_anchors();
+        let origin = Vector3::new(pose[0], T::zero(), pose[1]);
+        let mut platform_points = [Vector3::zeros(); 4];
+        let mut axes = [Vector3::zeros(); 4];
+        let mut lengths = Vector4::zeros();
+        let mut jacobian = Matrix4::zeros();
+        for i in 0..4 {
+            let p = origin + rotation * platform_anchors[i];
+            let d = p - base_anchors[i];
+            let q = d.norm();
+            let u = d / q;
+            platform_points[i] = p;
+            axes[i] = u;
+            lengths[i] = q;
+            let dp_dtheta = rotation_dtheta * platform_anchors[i];
+            let dp_dpsi = rotation_dpsi * platform_anchors[i];
+            jacobian[(i, 0)] = u.x;
+            jacobian[(i, 1)] = u.z;
+            jacobian[(i, 2)] = u.dot(&dp_dtheta);
+            jacobian[(i, 3)] = u.dot(&dp_dpsi);
+        }
+        PoseKinematics {
+            pose: *pose,
+            rotation,
+            rotation_dtheta,
+            rotation_dpsi,
+            base_anchors,
+            platform_anchors,
+            platform_points,
+            lengths,
+            axes,
+            jacobian,
+        }
+    }
+
+    /// The platform normal n = R·e_z = (sin θ, 0, cos θ).
+    pub fn normal(&self) -> Vector3<T> {
+        self.rotation.column(2).into_owned()
+    }
+
+    /// ∂W/∂x (3×4) of the fixed-frame position W = O + R·p of a platform-frame point p.
+    pub fn point_jacobian(&self, p: &Vector3<T>) -> Matrix3x4<T> {
+        let z = T::zero();
+        let o = T::one();
+        let dt = self.rotation_dtheta * p;
+        let dp = self.rotation_dpsi * p;
+        Matrix3x4::new(o, z, dt.x, dp.x, z, z, dt.y, dp.y, z, o, dt.z, dp.z)
+    }
+
+    /// ∂ω/∂ẋ (3×4): the platform's angular velocity is ω = θ̇·e_y + ψ̇·n.
+    pub fn angular_jacobian(&self) -> Matrix3x4<T> {
+        let n = self.normal();
+        let z = T::zero();
+        Matrix3x4::new(z, z, z, n.x, z, z, T::one(), n.y, z, z, z, n.z)
+    }
+
+    /// Actuator velocities q̇ = Φx·ẋ.
+    pub fn actuator_velocities(&self, pose_rate: &Pose<T>) -> Vector4<T> {
+        self.jacobian * pose_rate
+    }
+
+    /// Angle between each limb's axis and the platform normal (rad), the paper's α_j in (22).
+    pub fn joint_angles(&self) -> [T; 4] {
+        let n = self.normal();
+        self.axes.map(|u| {
+            let c = u.dot(&n);
+            // acos is ill-conditioned near 0; atan2 of sine and cosine is not.
+            u.cross(&n).norm().atan2(c)
+        })
+    }
+
+    /// Universal-joint angles at the base: (q_i1, q_i2) of limbs 1-3 and q41 of limb 4 (rad),
+    /// from u = (cos q1·sin q2, −cos q2, sin q1·sin q2) and u4 = (−sin q41, 0, cos q41).
+    pub fn base_joint_angles(&self) -> ([[T; 2]; 3], T) {
+        let ups = [0, 1, 2].map(|i| {
+            let u = self.axes[i];
+            let s = (u.x * u.x + u.z * u.z).sqrt();
+            [u.z.atan2(u.x), s.atan2(-u.y)]
+        });
+        let u4 = self.axes[3];
+        (ups, (-u4.x).atan2(u4.z))
+    }
+}
+
+/// Actuator lengths of a pose, q(x).
+pub fn lengths<T: RealField + Copy>(geometry: &Geometry<T>, pose: &Pose<T>) -> Vector4<T> {
+    PoseKinematics::new(geometry, pose).lengths
+}
+
+/// The time derivative Φ̇x along the pose rate ẋ, exact (forward-mode dual numbers).
+pub fn jacobian_rate(geometry: &Geometry, pose: &Pose, pose_rate: &Pose) -> Matrix4<f64> {
+    use num_dual::Dual64;
+    let g: Geometry<Dual64> = geometry.cast();
+    let x = Pose::<Dual64>::from_fn(|i, _| Dual64::new(pose[i], pose_rate[i]));
+    PoseKinematics::new(&g, &x).jacobian.map(|d| d.eps)
+}
+
+/// Actuator accelerations q̈ = Φx·ẍ + Φ̇x·ẋ.
+pub fn actuator_accelerations(
+    geometry: &Geometry,
+    pose: &Pose,
+    pose_rate: &Pose,
+    pose_accel: &Pose,
+) -> Vector4<f64> {
+    let k = PoseKinematics::new(geometry, pose);
+    k.jacobian * pose_accel + jacobian_rate(geometry, pose, pose_rate) * pose_rate
+}

@@ -1,0 +1,113 @@
+//! Type-II (forward) singularity indices: det Φx and the Output Twist Screw (OTS) angle.
+//!
+//! Column k of Φx⁻¹ is the platform motion produced when only actuator k moves; its angular part
+//! is ω_k = θ̇_k·e_y + ψ̇_k·n. The OTS index is the smallest of the six pairwise angles between the
+//! ω_k, each folded into [0°, 90°]. The columns of the adjugate (det Φx·Φx⁻¹) give the same
+//! directions and stay defined at the singularity itself.
+
+use nalgebra::{Matrix3, Matrix4, RealField};
+
+/// The lab controller's near-singular threshold on |det Φx|.
+pub const NEAR_SINGULAR_DET: f64 = 0.015;
+/// The lab controller's near-singular threshold on the OTS angle (deg).
+pub const NEAR_SINGULAR_OTS_DEG: f64 = 2.0;
+
+/// The OTS-angle index of one pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OtsIndex {
+    /// Smallest pairwise angle (deg), in [0, 90].
+    pub min_deg: f64,
+    /// The limb pair (1-based, i < j) where the smallest angle occurs.
+    pub pair: [usize; 2],
+}
+
+/// The adjugate of a 4×4 matrix (transposed cofactor matrix), defined also when it is singular.
+pub fn adjugate<T: RealField + Copy>(m: &Matrix4<T>) -> Matrix4<T> {
+    let mut adj = Matrix4::zeros();
+    for r in 0..4 {
+        for c in 0..4 {
+            let minor = Matrix3::from_fn(|i, j| {
+                let ii = if i < r { i } else { i + 1 };
+                let jj = if j < c { j } else { j + 1 };
+                m[(ii, jj)]
+            });
+            let cof = minor.determinant();
+            adj[(c, r)] = if (r + c) % 2 == 0 { cof } else { -cof };
+        }
+    }
+    adj
+}
+
+/// The OTS angle index from Φx.
+///
+/// ω_k's components on the orthonormal pair (e_y, n) are the θ and ψ rows of the adjugate's
+/// column k. A column with no angular part (that actuator alone only translates the platform)
+/// has no direction to compare: its pairs count as 90°.
+pub fn ots_index(jacobian: &Matrix4<f64>) -> OtsIndex {
+    let adj = adjugate(jacobian);
+    let scale = adj.amax();
+    let omega: [(f64, f64); 4] = std::array::from_fn(|k| (adj[(2, k)], adj[(3, k)]));
+    let mut best = OtsIndex {
+        min_deg: 90.0,
+        pair: [1, 2],
+    };
+    if scale == 0.0 || !scale.is_finite() {
+        // Rank ≤ 2: every motion direction is lost together; call it fully singular.
+        best.min_deg = 0.0;
+        return best;
+    }
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let (a, b) = (omega[i], omega[j]);
+            let na = a.0.hypot(a.1);
+            let nb = b.0.hypot(b.1);
+            if na <= 1e-14 * scale || nb <= 1e-14 * scale {
+                continue;
+            }
+            let cross = (a.0 * b.1 - a.1 * b.0).abs();
+            let dot = (a.0 * b.0 + a.1 * b.1).abs();
+            let angle = cross.atan2(dot).to_degrees();
+            if angle < best.min_deg {
+                best = OtsIndex {
+                    min_deg: angle,
+                    pair: [i + 1, j + 1],
+                };
+            }
+        }
+    }
+    best
+}
+
+/// The paper's singularity constraint (20) at one via point: `2·det_ref·det_i − det_i²`, which
+/// must stay positive (no sign change, no zero); det_ref is the via-point det of largest
+/// magnitude, sign kept.
+pub fn det_margin<T: RealField + Copy>(det_ref: T, det: T) -> T {
+    (det_ref + det_ref) * det - det * det
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn adjugate_is_det_times_inverse() {
+        let m = Matrix4::new(
+            2.0, 0.3, -1.0, 0.5, 0.1, 1.5, 0.2, -0.4, 0.7, -0.2, 3.0, 0.1, 0.0, 0.6, 0.3, 1.2,
+        );
+        let adj = adjugate(&m);
+        let expect = m.try_inverse().unwrap() * m.determinant();
+        assert!((adj - expect).amax() < 1e-12);
+        // Singular matrix: m·adj(m) = det·I = 0.
+        let mut s = m;
+        s.set_row(3, &(m.row(0) * 2.0 - m.row(1)));
+        assert!((s * adjugate(&s)).amax() < 1e-12);
+    }
+
+    #[test]
+    fn margin_follows_eq_20() {
+        assert!(det_margin(2.0, 1.0) > 0.0);
+        assert!(det_margin(2.0, -0.1) < 0.0);
+        assert_eq!(det_margin(2.0, 0.0), 0.0);
+        assert!(det_margin(-2.0, -1.0) > 0.0);
+    }
+}

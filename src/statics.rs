@@ -1,0 +1,298 @@
+//! Quasi-static actuator forces by virtual power (the paper's section 3).
+//!
+//! With V(x) the potential energy of the nine moving bodies (plus the optional boot), Q_ext the
+//! generalized external force on the platform and f the actuator forces,
+//! `Φxᵀ·f = ∇ₓV − Q_ext`; then friction is added along each actuator's velocity (eq. 9):
+//! `f_i += sign(q̇_i)·(μc_i + μv_i·|q̇_i|)`, with sign(0) = 0. This is the paper's
+//! coordinate-partitioning form (eq. 15) written in the platform coordinates.
+//!
+//! The generalized forces are kept as separate terms ([`GeneralizedForces`]) so an inertial term
+//! (full inverse dynamics) can be added beside gravity without touching the rest.
+
+use crate::kinematics::PoseKinematics;
+use crate::robot::{Body, Robot};
+use nalgebra::{Matrix3, Matrix3x4, RealField, Vector3, Vector4};
+
+fn cast<T: RealField + Copy>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+fn vec3<T: RealField + Copy>(v: [f64; 3]) -> Vector3<T> {
+    Vector3::new(cast(v[0]), cast(v[1]), cast(v[2]))
+}
+
+/// An external wrench on the platform, given in the platform frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExternalLoad {
+    /// Force (N), platform frame.
+    pub force_n: Vector3<f64>,
+    /// Torque (N·m), platform frame.
+    pub torque_n_m: Vector3<f64>,
+    /// Point of application of the force, platform frame (m).
+    pub point_m: Vector3<f64>,
+}
+
+impl ExternalLoad {
+    /// No load.
+    pub fn none() -> Self {
+        ExternalLoad {
+            force_n: Vector3::zeros(),
+            torque_n_m: Vector3::zeros(),
+            point_m: Vector3::zeros(),
+        }
+    }
+
+    /// The paper's patient load: F = (45, 0, −45) N in the platform frame at its origin.
+    pub fn paper() -> Self {
+        ExternalLoad {
+            force_n: Vector3::new(45.0, 0.0, -45.0),
+            ..ExternalLoad::none()
+        }
+    }
+}
+
+/// What the quasi-static model includes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticsOptions {
+    /// Add the patient boot's weight to the platform.
+    pub payload: bool,
+    /// Add actuator friction along q̇.
+    pub friction: bool,
+}
+
+impl Default for StaticsOptions {
+    fn default() -> Self {
+        StaticsOptions {
+            payload: false,
+            friction: true,
+        }
+    }
+}
+
+/// The generalized forces in the platform coordinates (xm, zm, θ, ψ): N, N, N·m, N·m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeneralizedForces<T> {
+    /// ∇ₓV, the gradient of the potential energy.
+    pub gravity: Vector4<T>,
+    /// Q_ext = (∂D/∂x)ᵀ·F + (∂ω/∂ẋ)ᵀ·T, world-frame F and T.
+    pub external: Vector4<T>,
+}
+
+impl<T: RealField + Copy> GeneralizedForces<T> {
+    /// The right-hand side of Φxᵀ·f = ∇ₓV − Q_ext.
+    pub fn actuation_demand(&self) -> Vector4<T> {
+        self.gravity - self.external
+    }
+}
+
+/// Frame axes (x, y) of a limb body as functions of the unit limb axis u (z = u), and their
+/// derivatives with respect to u, so that ∂(body point)/∂x follows from ∂u/∂x.
+struct LimbFrame<T> {
+    ex: Vector3<T>,
+    ey: Vector3<T>,
+    dex_du: Matrix3<T>,
+    dey_du: Matrix3<T>,
+}
+
+/// UPS limb: x = (cos q1 cos q2, sin q2, sin q1 cos q2), y = (−sin q1, 0, cos q1) with
+/// u = (cos q1 sin q2, −cos q2, sin q1 sin q2), so s = sin q2 = √(ux² + uz²).
+fn ups_frame<T: RealField + Copy>(u: &Vector3<T>) -> LimbFrame<T> {
+    let (ux, uy, uz) = (u.x, u.y, u.z);
+    let s = (ux * ux + uz * uz).sqrt();
+    let s3 = s * s * s;
+    let z = T::zero();
+    LimbFrame {
+        ex: Vector3::new(-uy * ux / s, s, -uy * uz / s),
+        ey: Vector3::new(-uz / s, z, ux / s),
+        dex_du: Matrix3::new(
+            -uy * uz * uz / s3,
+            -ux / s,
+            uy * ux * uz / s3,
+            ux / s,
+            z,
+            uz / s,
+            uy * uz * ux / s3,
+            -uz / s,
+            -uy * ux * ux / s3,
+        ),
+        dey_du: Matrix3::new(
+            uz * ux / s3,
+            z,
+            -ux * ux / s3,
+            z,
+            z,
+            z,
+            uz * uz / s3,
+            z,
+            -ux * uz / s3,
+        ),
+    }
+}
+
+/// RPU limb: u = (−sin q41, 0, cos q41), x = (cos q41, 0, sin q41) = (uz, 0, −ux), y = e_y.
+fn rpu_frame<T: RealField + Copy>(u: &Vector3<T>) -> LimbFrame<T> {
+    let z = T::zero();
+    let o = T::one();
+    LimbFrame {
+        ex: Vector3::new(u.z, z, -u.x),
+        ey: Vector3::new(z, o, z),
+        dex_du: Matrix3::new(z, z, o, z, z, z, -o, z, z),
+        dey_du: Matrix3::zeros(),
+    }
+}
+
+/// The bodies of limb i: (mass, com in the body frame, origin at the platform point?).
+fn limb_bodies<T: RealField + Copy>(robot: &Robot, limb: usize) -> [(T, Vector3<T>, bool); 2] {
+    let m = &robot.mass;
+    if limb < 3 {
+        let c = m.ups_cylinders[limb];
+        [
+            (cast(c.mass_kg), vec3(c.com_m), false),
+            (cast(m.ups_rod.mass_kg), vec3(m.ups_rod.com_m), true),
+        ]
+    } else {
+        [
+            (
+                cast(m.rpu_cylinder.mass_kg),
+                vec3(m.rpu_cylinder.com_m),
+                false,
+            ),
+            (
+                cast(m.rpu_rod_mass_kg),
+                vec3([0.0, 0.0, -m.rpu_rod_offset_m]),
+                true,
+            ),
+        ]
+    }
+}
+
+fn frame_of<T: RealField + Copy>(limb: usize, u: &Vector3<T>) -> LimbFrame<T> {
+    if limb < 3 {
+        ups_frame(u)
+    } else {
+        rpu_frame(u)
+    }
+}
+
+fn platform_bodies(robot: &Robot, opts: &StaticsOptions) -> Vec<Body> {
+    let mut b = vec![robot.mass.platform];
+    if opts.payload {
+        b.push(robot.mass.boot);
+    }
+    b
+}
+
+/// Potential energy V = −Σ m·g·c of all bodies (J), for checks.
+pub fn potential_energy<T: RealField + Copy>(
+    robot: &Robot,
+    kin: &PoseKinematics<T>,
+    opts: &StaticsOptions,
+) -> T {
+    let g: Vector3<T> = vec3(robot.gravity_m_s2);
+    let mut v = T::zero();
+    for limb in 0..4 {
+        let u = kin.axes[limb];
+        let f = frame_of(limb, &u);
+        for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
+            let origin = if at_platform {
+                kin.platform_points[limb]
+            } else {
+                kin.base_anchors[limb]
+            };
+            let pos = origin + f.ex * c.x + f.ey * c.y + u * c.z;
+            v -= mass * g.dot(&pos);
+        }
+    }
+    let origin = Vector3::new(kin.pose[0], T::zero(), kin.pose[1]);
+    for b in platform_bodies(robot, opts) {
+        let pos = origin + kin.rotation * vec3::<T>(b.com_m);
+        v -= cast::<T>(b.mass_kg) * g.dot(&pos);
+    }
+    v
+}
+
+/// ∇ₓV, analytic.
+pub fn potential_gradient<T: RealField + Copy>(
+    robot: &Robot,
+    kin: &PoseKinematics<T>,
+    opts: &StaticsOptions,
+) -> Vector4<T> {
+    let g: Vector3<T> = vec3(robot.gravity_m_s2);
+    let mut grad = Vector4::zeros();
+    for limb in 0..4 {
+        let u = kin.axes[limb];
+        let q = kin.lengths[limb];
+        let dp_dx = kin.point_jacobian(&kin.platform_anchors[limb]);
+        // u = (p − A)/q, so ∂u/∂x = (I − u·uᵀ)·∂p/∂x / q.
+        let du_dx: Matrix3x4<T> = (Matrix3::identity() - u * u.transpose()) * dp_dx / q;
+        let f = frame_of(limb, &u);
+        for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
+            let dc_du = f.dex_du * c.x + f.dey_du * c.y + Matrix3::identity() * c.z;
+            let mut dc_dx = dc_du * du_dx;
+            if at_platform {
+                dc_dx += dp_dx;
+            }
+            grad -= (dc_dx.transpose() * g) * mass;
+        }
+    }
+    for b in platform_bodies(robot, opts) {
+        let dc_dx = kin.point_jacobian(&vec3(b.com_m));
+        grad -= (dc_dx.transpose() * g) * cast::<T>(b.mass_kg);
+    }
+    grad
+}
+
+/// Q_ext of a platform-frame wrench.
+pub fn external_generalized<T: RealField + Copy>(
+    kin: &PoseKinematics<T>,
+    load: &ExternalLoad,
+) -> Vector4<T> {
+    let f_world = kin.rotation * vec3::<T>(load.force_n.into());
+    let t_world = kin.rotation * vec3::<T>(load.torque_n_m.into());
+    let dd_dx = kin.point_jacobian(&vec3(load.point_m.into()));
+    dd_dx.transpose() * f_world + kin.angular_jacobian().transpose() * t_world
+}
+
+/// All generalized-force terms at a pose.
+pub fn generalized_forces<T: RealField + Copy>(
+    robot: &Robot,
+    kin: &PoseKinematics<T>,
+    load: &ExternalLoad,
+    opts: &StaticsOptions,
+) -> GeneralizedForces<T> {
+    GeneralizedForces {
+        gravity: potential_gradient(robot, kin, opts),
+        external: external_generalized(kin, load),
+    }
+}
+
+/// Actuator forces (N) at a pose moving with ẋ = `pose_rate`; `None` where Φx is singular.
+pub fn actuator_forces<T: RealField + Copy>(
+    robot: &Robot,
+    kin: &PoseKinematics<T>,
+    pose_rate: &Vector4<T>,
+    load: &ExternalLoad,
+    opts: &StaticsOptions,
+) -> Option<Vector4<T>> {
+    let demand = generalized_forces(robot, kin, load, opts).actuation_demand();
+    let mut f = kin.jacobian.transpose().lu().solve(&demand)?;
+    if opts.friction {
+        let qdot = kin.jacobian * pose_rate;
+        for i in 0..4 {
+            let v = qdot[i];
+            let mag = cast::<T>(robot.friction.coulomb_n[i])
+                + cast::<T>(robot.friction.viscous_n_s_per_m[i]) * v.abs();
+            if v > T::zero() {
+                f[i] += mag;
+            } else if v < T::zero() {
+                f[i] -= mag;
+            }
+        }
+    }
+    Some(f)
+}
+
+/// Actuator powers P_i = f_i·q̇_i (W).
+pub fn actuator_powers<T: RealField + Copy>(forces: &Vector4<T>, qdot: &Vector4<T>) -> Vector4<T> {
+    forces.component_mul(qdot)
+}
