@@ -14,3 +14,6 @@ pub mod singularity;
 pub mod statics;
 
 pub use error::{Error, Result};
+pub mod cli;
+pub mod evaluation;
+pub mod trajectory;

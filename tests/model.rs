@@ -65,10 +65,10 @@ fn design_strategy() -> impl Strategy<Value = Design7> {
         0.20..0.50f64,
         0.15..0.30f64,
         -0.15..0.15f64,
-        0.1..3.14f64,
-        0.1..3.14f64,
-        0.1..3.14f64,
-        0.1..3.14f64,
+        0.1..std::f64::consts::PI,
+        0.1..std::f64::consts::PI,
+        0.1..std::f64::consts::PI,
+        0.1..std::f64::consts::PI,
     )
         .prop_map(|(a, b, c, d, e, f, g)| Design7::from_array([a, b, c, d, e, f, g]))
 }
@@ -247,6 +247,12 @@ fn fk_far_guess_lands_in_another_assembly_mode() {
         }
     }
     assert!(found_other, "no far guess reached another assembly mode");
+    // The working mode, reached from a level start, is the reference pose itself.
+    let (w, _) = fk::solve_working_mode(&g, &q, &opts).unwrap();
+    assert!((w.pose - x).amax() < 1e-9);
+    let far = fk::solve(&g, &q, &Pose::new(0.0, 0.70, -0.6, 0.0), &opts).unwrap();
+    assert!((far.pose - x).amax() > 0.05 && far.det < 0.0);
+    assert!(!fk::same_assembly_mode(&g, &x, &far.pose, 200));
 }
 
 #[test]

@@ -114,6 +114,57 @@ pub fn solve(
     )))
 }
 
+/// True when det Φx keeps its sign (and never vanishes) along the straight segment from pose `a`
+/// to pose `b`, sampled at `samples` points: then `b` lies in the same assembly mode as `a` as
+/// far as the segment can tell. A sign change means a Type-II singularity separates them.
+pub fn same_assembly_mode(geometry: &Geometry, a: &Pose, b: &Pose, samples: usize) -> bool {
+    let det_at = |s: f64| {
+        PoseKinematics::new(geometry, &(a + (b - a) * s))
+            .jacobian
+            .determinant()
+    };
+    let d0 = det_at(0.0);
+    let n = samples.max(2);
+    (0..=n).all(|k| {
+        let d = det_at(k as f64 / n as f64);
+        d.is_finite() && d != 0.0 && d.signum() == d0.signum()
+    })
+}
+
+/// Starting poses for the robot's working assembly mode: a level platform above limb 4's base
+/// joint, then slightly tilted variants.
+pub fn level_guesses(geometry: &Geometry, lengths: &Vector4<f64>) -> Vec<Pose> {
+    let mut out = vec![Pose::new(geometry.strut_offset, lengths[3], 0.0, 0.0)];
+    for (dt, dp) in [
+        (0.2, 0.0),
+        (-0.2, 0.0),
+        (0.0, 0.2),
+        (0.0, -0.2),
+        (0.2, 0.2),
+        (-0.2, -0.2),
+    ] {
+        out.push(Pose::new(geometry.strut_offset, lengths[3] * 0.98, dt, dp));
+    }
+    out
+}
+
+/// The solution in the working assembly mode: Newton from [`level_guesses`], first that
+/// converges. Returns the solution and the guess that reached it.
+pub fn solve_working_mode(
+    geometry: &Geometry,
+    lengths: &Vector4<f64>,
+    opts: &FkOptions,
+) -> Result<(FkSolution, Pose)> {
+    let mut last_err = None;
+    for guess in level_guesses(geometry, lengths) {
+        match solve(geometry, lengths, &guess, opts) {
+            Ok(s) => return Ok((s, guess)),
+            Err(e) => last_err = Some(e),
+        }
+    }
+    Err(last_err.expect("at least one guess is tried"))
+}
+
 /// One step of a continuation run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackedStep {

@@ -23,7 +23,7 @@ pub fn check_pose(geometry: &Geometry, pose: &Pose) -> Result<PoseKinematics> {
     }
     let k = PoseKinematics::new(geometry, pose);
     for i in 0..4 {
-        if !(k.lengths[i] >= MIN_LIMB_LENGTH_M) {
+        if k.lengths[i].is_nan() || k.lengths[i] < MIN_LIMB_LENGTH_M {
             return Err(Error::input(format!(
                 "pose ({}, {}, {}, {}) puts limb {}'s platform anchor on its base anchor",
                 pose[0],

@@ -664,11 +664,10 @@ mod tests {
             .to_string()
             .contains("R"));
         assert!(g.apply_assignments("R=1deg").is_err());
-        let v = Geometry::from_values(
-            "0.4,0.4,0.4,0.15,1.5707963,0.785398,0.3,0.3,0.3,0.87266,1.5707963",
-        )
-        .unwrap();
-        assert!((v.beta3 - 0.785398).abs() < 1e-15);
+        let v =
+            Geometry::from_values("0.4,0.4,0.4,0.15,1.5707963,0.7,0.3,0.3,0.3,0.87266,1.5707963")
+                .unwrap();
+        assert!((v.beta3 - 0.7).abs() < 1e-15);
         assert!(Geometry::from_values("1,2,3").is_err());
         let e = Geometry::from_values("0.4,0.4,-0.4,0.15,1,1,0.3,0.3,0.3,1,1").unwrap_err();
         assert!(e.to_string().contains("R3"), "{e}");

@@ -1,0 +1,3 @@
+//! Exercises: the lab's file format (more to come).
+
+pub mod lab;
