@@ -14,6 +14,7 @@ pub mod singularity;
 pub mod statics;
 
 pub use error::{Error, Result};
+pub mod check;
 pub mod cli;
 pub mod evaluation;
 pub mod trajectory;

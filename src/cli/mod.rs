@@ -4,6 +4,7 @@
 //! failure the user must act on.
 
 mod model_cmds;
+mod traj_cmds;
 
 use crate::error::{Error, Result};
 use crate::robot::{Geometry, Robot};
@@ -122,6 +123,15 @@ pub enum Command {
     Fk(model_cmds::FkArgs),
     /// Inverse kinematics of a lab `ref_cart` file, written as `ref_qinde` rows.
     Ik(model_cmds::IkArgs),
+    /// Exercises: the built-in library and trajectory files.
+    #[command(subcommand)]
+    Traj(traj_cmds::TrajCommand),
+    /// Can this layout run this exercise? Singularity crossings, strokes, joint angles, forces.
+    /// Exit 0 feasible, 1 infeasible, 2 bad input.
+    Check(traj_cmds::CheckArgs),
+    /// Follow the exercise's actuator lengths with forward kinematics, as the controller would,
+    /// and report where the platform leaves the reference (another assembly mode).
+    Track(traj_cmds::TrackArgs),
 }
 
 /// `pkm robot ...`
@@ -186,6 +196,9 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Pose(a) => model_cmds::pose(&cli.model, a),
         Command::Fk(a) => model_cmds::fk(&cli.model, a),
         Command::Ik(a) => model_cmds::ik(&cli.model, a),
+        Command::Traj(c) => traj_cmds::traj(&cli.model, c),
+        Command::Check(a) => traj_cmds::check_cmd(&cli.model, a),
+        Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
     }
 }
 

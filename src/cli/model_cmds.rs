@@ -5,10 +5,9 @@ use crate::error::{Error, Result};
 use crate::evaluation::PoseEvaluation;
 use crate::kinematics::{check_pose, fk as fk_solver, FkOptions, Pose, PoseKinematics};
 use crate::robot::{parse_list, Geometry, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS};
-use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::lab;
 use clap::Args;
-use nalgebra::{Vector3, Vector4};
+use nalgebra::Vector4;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -21,21 +20,8 @@ pub struct PoseArgs {
     /// Pose rate ẋm,żm,θ̇,ψ̇ (m/s, rad/s): gives actuator velocities, friction and power.
     #[arg(long, allow_hyphen_values = true, value_name = "4 NUMBERS")]
     pub velocity: Option<String>,
-    /// External force on the platform Fx,Fy,Fz (N, platform frame), e.g. the paper's 45,0,-45.
-    #[arg(long, allow_hyphen_values = true, value_name = "FX,FY,FZ")]
-    pub force: Option<String>,
-    /// External torque on the platform (N·m, platform frame).
-    #[arg(long, allow_hyphen_values = true, value_name = "TX,TY,TZ")]
-    pub torque: Option<String>,
-    /// Point of application of the force (m, platform frame); default the platform origin.
-    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
-    pub force_point: Option<String>,
-    /// Add the patient boot to the platform.
-    #[arg(long)]
-    pub payload: bool,
-    /// Leave out actuator friction.
-    #[arg(long)]
-    pub no_friction: bool,
+    #[command(flatten)]
+    pub load: super::traj_cmds::LoadArgs,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -174,13 +160,6 @@ pub(super) fn geometry_list(json_out: bool) -> Result<i32> {
     Ok(0)
 }
 
-fn vec3(spec: &Option<String>, what: &str) -> Result<Vector3<f64>> {
-    Ok(match spec {
-        Some(s) => Vector3::from(parse_list::<3>(s, what)?),
-        None => Vector3::zeros(),
-    })
-}
-
 pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
     let robot = model.robot()?;
     let (g, label) = model.geometry()?;
@@ -189,15 +168,8 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
         Some(s) => Pose::from(parse_list::<4>(s, "--velocity")?),
         None => Pose::zeros(),
     };
-    let load = ExternalLoad {
-        force_n: vec3(&a.force, "--force")?,
-        torque_n_m: vec3(&a.torque, "--torque")?,
-        point_m: vec3(&a.force_point, "--force-point")?,
-    };
-    let opts = StaticsOptions {
-        payload: a.payload,
-        friction: !a.no_friction,
-    };
+    let load = a.load.load()?;
+    let opts = a.load.statics();
     let e = PoseEvaluation::new(&robot, &g, &x, &v, &load, &opts)?;
     let stroke = e.stroke_excess(&robot);
     let angle = e.angle_excess(&robot);

@@ -1,3 +1,195 @@
-//! Exercises: the lab's file format (more to come).
+//! Platform trajectories: the exercises the robot must follow.
+//!
+//! A pose is `x = (xm, zm, θ, ψ)` in (m, m, rad, rad). A [`Trajectory`] gives the pose, velocity and
+//! acceleration at any time `t ∈ [0, T]` (s). Two sources:
+//! - [`Path`]: analytic, a start pose plus line / ellipse / hold segments described in TOML, with
+//!   closed-form derivatives;
+//! - [`Recorded`]: samples at a fixed step (e.g. the lab's 100 Hz `ref_cart_*.txt` files),
+//!   interpolated linearly, derivatives by finite differences of the samples.
+//!
+//! The study's exercises (Tr1..Tr8, Tr8-paper, Tr1-experiment) are built in ([`builtin`]).
 
 pub mod lab;
+pub mod library;
+pub mod path;
+pub mod recorded;
+pub mod sampling;
+pub mod summary;
+
+pub use library::{builtin, builtin_description, builtin_names, builtin_toml};
+pub use path::{Path, PathSpec, SegmentKind, SegmentSpec, StartSpec, ELLIPSE_START_TOL_M};
+pub use recorded::Recorded;
+pub use sampling::{
+    dense, dense_window, sample_at, via_points, Samples, DENSE_STEP_S, MAX_SAMPLES,
+};
+pub use summary::{summarize, PoseReport, Range, Summary};
+
+use crate::error::{Error, Result};
+
+/// A platform pose `(xm, zm, θ, ψ)` in (m, m, rad, rad); also used for its time derivatives
+/// (m/s, rad/s) and (m/s², rad/s²).
+pub type Pose = nalgebra::Vector4<f64>;
+
+/// Pose and its first two time derivatives at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionState {
+    /// `(xm, zm, θ, ψ)` in (m, m, rad, rad).
+    pub pose: Pose,
+    /// Time derivative of the pose, (m/s, m/s, rad/s, rad/s).
+    pub velocity: Pose,
+    /// Second time derivative of the pose, (m/s², m/s², rad/s², rad/s²).
+    pub acceleration: Pose,
+}
+
+/// Any exercise: analytic or recorded.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Trajectory {
+    /// An analytic path (built-in or from a TOML file).
+    Analytic(Path),
+    /// A recorded exercise (samples at a fixed step).
+    Recorded(Recorded),
+}
+
+impl Trajectory {
+    /// The exercise's name (e.g. `tr1`, or a file stem).
+    pub fn name(&self) -> &str {
+        match self {
+            Trajectory::Analytic(p) => p.name(),
+            Trajectory::Recorded(r) => r.name(),
+        }
+    }
+
+    /// A one-line description (may be empty for a user file without one).
+    pub fn description(&self) -> &str {
+        match self {
+            Trajectory::Analytic(p) => p.description(),
+            Trajectory::Recorded(r) => r.description(),
+        }
+    }
+
+    /// Total duration `T` (s); the exercise is defined on `[0, T]`.
+    pub fn duration(&self) -> f64 {
+        match self {
+            Trajectory::Analytic(p) => p.duration(),
+            Trajectory::Recorded(r) => r.duration(),
+        }
+    }
+
+    /// Pose, velocity and acceleration at time `t` (s), `0 ≤ t ≤ T`; other `t` give an
+    /// [`Error::Input`] naming `t` and the range.
+    pub fn state(&self, t: f64) -> Result<MotionState> {
+        match self {
+            Trajectory::Analytic(p) => p.state(t),
+            Trajectory::Recorded(r) => r.state(t),
+        }
+    }
+
+    /// Times (s) where the analytic path switches segment (empty for a recorded exercise); the
+    /// velocity may jump there.
+    pub fn junction_times(&self) -> Vec<f64> {
+        match self {
+            Trajectory::Analytic(p) => p.junction_times(),
+            Trajectory::Recorded(_) => Vec::new(),
+        }
+    }
+
+    /// Load a file: `*.toml` as an analytic [`Path`], anything else as a lab pose file
+    /// (`x z θ ψ` rows at 100 Hz, see [`Recorded::from_cart_file`]).
+    pub fn from_file(file: &std::path::Path) -> Result<Trajectory> {
+        let is_toml = file
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        if is_toml {
+            Ok(Trajectory::Analytic(Path::from_toml_file(file)?))
+        } else {
+            Ok(Trajectory::Recorded(Recorded::from_cart_file(file)?))
+        }
+    }
+
+    /// A built-in name (case-insensitive, see [`builtin_names`]) or else a file path
+    /// (see [`Trajectory::from_file`]).
+    pub fn resolve(name_or_file: &str) -> Result<Trajectory> {
+        let key = name_or_file.trim().to_ascii_lowercase();
+        if builtin_names().contains(&key.as_str()) {
+            return builtin(&key);
+        }
+        let file = std::path::Path::new(name_or_file);
+        if file.exists() {
+            return Trajectory::from_file(file);
+        }
+        Err(Error::input(format!(
+            "'{name_or_file}' is neither a built-in trajectory ({}) nor an existing file",
+            builtin_names().join(", ")
+        )))
+    }
+}
+
+/// Check `t` against `[0, duration]`, allowing a rounding slack of 1e-12·max(1, T) s (the returned
+/// time is clamped into the range).
+pub(crate) fn check_time(name: &str, t: f64, duration: f64) -> Result<f64> {
+    let slack = 1e-12 * duration.max(1.0);
+    if t.is_finite() && t >= -slack && t <= duration + slack {
+        Ok(t.clamp(0.0, duration))
+    } else {
+        Err(Error::input(format!(
+            "{name}: time t = {t} s is outside the trajectory's range [0, {duration}] s"
+        )))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resolve_builtin_and_unknown() {
+        let t = Trajectory::resolve("TR7").unwrap();
+        assert_eq!(t.name(), "tr7");
+        assert!((t.duration() - 20.0).abs() < 1e-12);
+        let e = Trajectory::resolve("/nonexistent/tr99").unwrap_err();
+        assert!(e.to_string().contains("tr1-experiment"), "{e}");
+    }
+
+    #[test]
+    fn time_outside_range_is_an_error() {
+        let t = builtin("tr1").unwrap();
+        for bad in [-0.1, 10.5, f64::NAN, f64::INFINITY] {
+            let e = t.state(bad).unwrap_err();
+            let msg = e.to_string();
+            assert!(
+                msg.contains("tr1") && msg.contains("t = ") && msg.contains("[0, 10]"),
+                "{msg}"
+            );
+        }
+        assert!(t.state(10.0 + 1e-13).is_ok());
+    }
+
+    #[test]
+    fn from_file_reads_toml_and_lab_files() {
+        let dir = std::env::temp_dir().join(format!("trajdev-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let toml_file = dir.join("my_line.toml");
+        std::fs::write(
+            &toml_file,
+            "[start]\nx_m = 0.0\nz_m = 0.7\n[[segment]]\nkind = \"line\"\nto_x_m = 0.1\nspeed_m_s = 0.02\n",
+        )
+        .unwrap();
+        let t = Trajectory::from_file(&toml_file).unwrap();
+        assert_eq!(t.name(), "my_line");
+        assert!((t.duration() - 5.0).abs() < 1e-12);
+        let lab_file = dir.join("ref_cart_x.txt");
+        std::fs::write(&lab_file, "0 0.7 0 0\n0.001 0.7 0 0\n0.002 0.7 0 0\n").unwrap();
+        let r = Trajectory::from_file(&lab_file).unwrap();
+        assert_eq!(r.name(), "ref_cart_x");
+        assert!((r.duration() - 0.02).abs() < 1e-15);
+        let v = r.state(0.01).unwrap().velocity;
+        assert!((v[0] - 0.1).abs() < 1e-9);
+        let e = Trajectory::from_file(&dir.join("missing.toml")).unwrap_err();
+        assert!(
+            matches!(e, Error::Io(_)) && e.to_string().contains("missing.toml"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

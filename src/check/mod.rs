@@ -1,0 +1,566 @@
+//! Can this robot, in this layout, run this exercise? The dense feasibility check along a
+//! trajectory, and forward-kinematics tracking (the paper's Figure 8).
+//!
+//! The check evaluates every sample (default every 10 ms, the controller's tick) and reports the
+//! paper's difficulties: (1) Type-II singularity — a sign change of det Φx, bracketed between
+//! samples and refined to the time of the zero; (2) actuator out of stroke; and (3) a joint angle
+//! over its limit. It also reports the lab's near-singular warnings (|det Φx| < 0.015 or OTS <
+//! 2°), which do not by themselves make an exercise infeasible.
+
+pub mod track;
+
+use crate::error::{Error, Result};
+use crate::evaluation::PoseEvaluation;
+use crate::kinematics::{check_pose, Pose};
+use crate::robot::{Geometry, Robot};
+use crate::statics::{ExternalLoad, StaticsOptions};
+use crate::trajectory::{Samples, Trajectory};
+use serde::Serialize;
+
+pub use track::{track, TrackOptions, TrackReport};
+
+/// Load and model options of a check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckOptions {
+    /// External wrench on the platform.
+    pub load: ExternalLoad,
+    /// Payload and friction switches.
+    pub statics: StaticsOptions,
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        CheckOptions {
+            load: ExternalLoad::none(),
+            statics: StaticsOptions::default(),
+        }
+    }
+}
+
+/// The paper's difficulties, as named in JSON.
+pub const SINGULARITY: &str = "singularity";
+/// Actuator out of stroke.
+pub const STROKE: &str = "stroke";
+/// Joint angle over its limit.
+pub const JOINT_ANGLE: &str = "joint_angle";
+
+/// A Type-II crossing: det Φx changes sign.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Crossing {
+    /// Time of the zero (s), refined between the bracketing samples.
+    pub t: f64,
+    /// Pose at that time (m, rad).
+    pub pose: [f64; 4],
+    /// Limb pair the OTS index points at there.
+    pub ots_pair: [usize; 2],
+}
+
+/// Samples of one limb outside its stroke on one side.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct StrokeViolation {
+    /// Limb 1-4.
+    pub limb: usize,
+    /// `below_min` or `above_max`.
+    pub side: &'static str,
+    /// First and last sample time outside (s).
+    pub first_t: f64,
+    /// Last sample time outside (s).
+    pub last_t: f64,
+    /// Largest excess beyond the limit (mm, positive).
+    pub worst_excess_mm: f64,
+    /// Time of the largest excess (s).
+    pub worst_t: f64,
+    /// The limit crossed (m).
+    pub limit_m: f64,
+    /// Number of samples outside.
+    pub samples: usize,
+}
+
+/// Samples of one limb over its joint-angle limit.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct AngleViolation {
+    /// Limb 1-4.
+    pub limb: usize,
+    /// First sample time over the limit (s).
+    pub first_t: f64,
+    /// Last sample time over the limit (s).
+    pub last_t: f64,
+    /// Largest angle reached (deg).
+    pub worst_angle_deg: f64,
+    /// Time of the largest angle (s).
+    pub worst_t: f64,
+    /// The limit (deg).
+    pub limit_deg: f64,
+    /// Number of samples over the limit.
+    pub samples: usize,
+}
+
+/// Near-singular samples closer than this (s) belong to one stretch.
+pub const NEAR_SINGULAR_MERGE_GAP_S: f64 = 0.5;
+
+/// A stretch of near-singular samples (lab thresholds), gaps under
+/// [`NEAR_SINGULAR_MERGE_GAP_S`] included.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct NearSingularStretch {
+    /// First sample time (s).
+    pub t_start: f64,
+    /// Last sample time (s).
+    pub t_end: f64,
+    /// Smallest OTS angle in the stretch (deg).
+    pub min_ots_deg: f64,
+    /// The limb pair at the smallest OTS angle.
+    pub ots_pair: [usize; 2],
+    /// Smallest |det Φx| in the stretch.
+    pub min_abs_det: f64,
+}
+
+/// The verdict and everything behind it.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct CheckReport {
+    /// Trajectory name.
+    pub trajectory: String,
+    /// The layout's 11 numbers (m, rad).
+    pub geometry: [f64; 11],
+    /// Exercise duration (s).
+    pub duration_s: f64,
+    /// Number of samples checked.
+    pub samples: usize,
+    /// True when none of the difficulties occurs.
+    pub feasible: bool,
+    /// The difficulties found: `singularity`, `stroke`, `joint_angle`.
+    pub difficulties: Vec<&'static str>,
+    /// Sign changes of det Φx.
+    pub crossings: Vec<Crossing>,
+    /// Smallest |det Φx| over the samples (0 at a sampled singular pose).
+    pub min_abs_det: f64,
+    /// Time of the smallest |det Φx| (s).
+    pub t_min_abs_det: f64,
+    /// Smallest and largest det Φx.
+    pub det_range: [f64; 2],
+    /// Smallest OTS angle over the samples (deg).
+    pub min_ots_deg: f64,
+    /// Time of the smallest OTS angle (s).
+    pub t_min_ots: f64,
+    /// Limb pair at the smallest OTS angle.
+    pub ots_pair: [usize; 2],
+    /// The lab's near-singular stretches (|det Φx| < 0.015 or OTS < 2°).
+    pub near_singular: Vec<NearSingularStretch>,
+    /// Stroke violations, per limb and side.
+    pub stroke_violations: Vec<StrokeViolation>,
+    /// Joint-angle violations, per limb.
+    pub angle_violations: Vec<AngleViolation>,
+    /// Largest |actuator force| per limb (N).
+    #[serde(rename = "max_abs_force_N")]
+    pub max_abs_force_n: [f64; 4],
+    /// Time of the largest |force| per limb (s).
+    pub t_max_abs_force: [f64; 4],
+    /// Largest |actuator power| per limb (W).
+    #[serde(rename = "max_abs_power_W")]
+    pub max_abs_power_w: [f64; 4],
+    /// Samples at exactly singular poses, where forces are undefined.
+    pub samples_without_forces: usize,
+}
+
+/// Evaluate every sample.
+pub fn evaluate_samples(
+    robot: &Robot,
+    geometry: &Geometry,
+    samples: &Samples,
+    opts: &CheckOptions,
+) -> Result<Vec<PoseEvaluation>> {
+    samples
+        .times
+        .iter()
+        .zip(&samples.states)
+        .map(|(t, s)| {
+            PoseEvaluation::new(
+                robot,
+                geometry,
+                &s.pose,
+                &s.velocity,
+                &opts.load,
+                &opts.statics,
+            )
+            .map_err(|e| Error::input(format!("t = {t} s: {e}")))
+        })
+        .collect()
+}
+
+fn det_at(geometry: &Geometry, traj: &Trajectory, t: f64) -> Result<(f64, Pose)> {
+    let pose = traj.state(t)?.pose;
+    Ok((check_pose(geometry, &pose)?.jacobian.determinant(), pose))
+}
+
+/// Refine the zero of det Φx(t) bracketed by `[a, b]` (Illinois regula falsi, to 1e-9 s).
+fn refine_crossing(
+    geometry: &Geometry,
+    traj: &Trajectory,
+    (mut a, mut fa): (f64, f64),
+    (mut b, mut fb): (f64, f64),
+) -> Result<f64> {
+    let mut side = 0;
+    for _ in 0..200 {
+        if (b - a).abs() < 1e-9 {
+            break;
+        }
+        let c = if fa != fb {
+            b - fb * (b - a) / (fb - fa)
+        } else {
+            0.5 * (a + b)
+        };
+        let c = if c > a.min(b) && c < a.max(b) {
+            c
+        } else {
+            0.5 * (a + b)
+        };
+        let (fc, _) = det_at(geometry, traj, c)?;
+        if fc == 0.0 {
+            return Ok(c);
+        }
+        if fc.signum() == fb.signum() {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    Ok(0.5 * (a + b))
+}
+
+/// Check `samples` of `traj` (which must be the samples' source, used to refine crossings).
+pub fn check(
+    robot: &Robot,
+    geometry: &Geometry,
+    traj: &Trajectory,
+    samples: &Samples,
+    opts: &CheckOptions,
+) -> Result<(CheckReport, Vec<PoseEvaluation>)> {
+    if samples.is_empty() {
+        return Err(Error::input(format!(
+            "{}: no samples to check",
+            traj.name()
+        )));
+    }
+    let evals = evaluate_samples(robot, geometry, samples, opts)?;
+    let report = summarize(robot, geometry, traj, samples, &evals)?;
+    Ok((report, evals))
+}
+
+/// Build the report from evaluated samples.
+pub fn summarize(
+    robot: &Robot,
+    geometry: &Geometry,
+    traj: &Trajectory,
+    samples: &Samples,
+    evals: &[PoseEvaluation],
+) -> Result<CheckReport> {
+    let times = &samples.times;
+    // Crossings: sign changes between consecutive nonzero dets; exact zeros in between are the
+    // crossing itself.
+    let mut crossings = Vec::new();
+    let mut last_nonzero: Option<usize> = None;
+    for (k, e) in evals.iter().enumerate() {
+        if e.det == 0.0 {
+            continue;
+        }
+        if let Some(j) = last_nonzero {
+            let dj = evals[j].det;
+            if dj.signum() != e.det.signum() {
+                let t = if k == j + 1 {
+                    refine_crossing(geometry, traj, (times[j], dj), (times[k], e.det))?
+                } else {
+                    0.5 * (times[j + 1] + times[k - 1])
+                };
+                let (_, pose) = det_at(geometry, traj, t)?;
+                let ots = crate::singularity::ots_index(&check_pose(geometry, &pose)?.jacobian);
+                crossings.push(Crossing {
+                    t,
+                    pose: pose.into(),
+                    ots_pair: ots.pair,
+                });
+            }
+        }
+        last_nonzero = Some(k);
+    }
+    let exact_zero = evals.iter().any(|e| e.det == 0.0);
+
+    let argmin = |f: &dyn Fn(&PoseEvaluation) -> f64| -> usize {
+        (0..evals.len())
+            .min_by(|&a, &b| f(&evals[a]).total_cmp(&f(&evals[b])))
+            .expect("samples are not empty")
+    };
+    let k_det = argmin(&|e| e.det.abs());
+    let k_ots = argmin(&|e| e.ots.min_deg);
+    let det_min = evals.iter().map(|e| e.det).fold(f64::INFINITY, f64::min);
+    let det_max = evals
+        .iter()
+        .map(|e| e.det)
+        .fold(f64::NEG_INFINITY, f64::max);
+
+    // Near-singular stretches; gaps shorter than NEAR_SINGULAR_MERGE_GAP_S join neighbours so a
+    // pose hovering at the threshold reads as one stretch.
+    let mut near_singular: Vec<NearSingularStretch> = Vec::new();
+    for (k, e) in evals.iter().enumerate() {
+        if !e.near_singular() {
+            continue;
+        }
+        let joins = near_singular
+            .last()
+            .is_some_and(|s| times[k] - s.t_end <= NEAR_SINGULAR_MERGE_GAP_S);
+        if !joins {
+            near_singular.push(NearSingularStretch {
+                t_start: times[k],
+                t_end: times[k],
+                min_ots_deg: e.ots.min_deg,
+                ots_pair: e.ots.pair,
+                min_abs_det: e.det.abs(),
+            });
+        }
+        let s = near_singular.last_mut().expect("present");
+        s.t_end = times[k];
+        if e.ots.min_deg < s.min_ots_deg {
+            s.min_ots_deg = e.ots.min_deg;
+            s.ots_pair = e.ots.pair;
+        }
+        s.min_abs_det = s.min_abs_det.min(e.det.abs());
+    }
+
+    // Stroke and joint-angle violations.
+    let mut stroke_violations = Vec::new();
+    let mut angle_violations = Vec::new();
+    for limb in 0..4 {
+        for (side, below) in [("below_min", true), ("above_max", false)] {
+            let limit = if below {
+                robot.strokes.min_length_m[limb]
+            } else {
+                robot.strokes.max_length(limb)
+            };
+            let out: Vec<(usize, f64)> = evals
+                .iter()
+                .enumerate()
+                .map(|(k, e)| {
+                    let q = e.lengths[limb];
+                    (k, if below { limit - q } else { q - limit })
+                })
+                .filter(|(_, excess)| *excess > 0.0)
+                .collect();
+            if let (Some(first), Some(last)) = (out.first(), out.last()) {
+                let worst = out
+                    .iter()
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .expect("not empty");
+                stroke_violations.push(StrokeViolation {
+                    limb: limb + 1,
+                    side,
+                    first_t: times[first.0],
+                    last_t: times[last.0],
+                    worst_excess_mm: worst.1 * 1000.0,
+                    worst_t: times[worst.0],
+                    limit_m: limit,
+                    samples: out.len(),
+                });
+            }
+        }
+        let limit = robot.joint_limits.max_angle_deg[limb];
+        let over: Vec<usize> = (0..evals.len())
+            .filter(|&k| evals[k].joint_angles_deg[limb] > limit)
+            .collect();
+        if let (Some(&first), Some(&last)) = (over.first(), over.last()) {
+            let worst = *over
+                .iter()
+                .max_by(|&&a, &&b| {
+                    evals[a].joint_angles_deg[limb].total_cmp(&evals[b].joint_angles_deg[limb])
+                })
+                .expect("not empty");
+            angle_violations.push(AngleViolation {
+                limb: limb + 1,
+                first_t: times[first],
+                last_t: times[last],
+                worst_angle_deg: evals[worst].joint_angles_deg[limb],
+                worst_t: times[worst],
+                limit_deg: limit,
+                samples: over.len(),
+            });
+        }
+    }
+
+    // Forces and power.
+    let mut max_abs_force_n = [0.0; 4];
+    let mut t_max_abs_force = [times[0]; 4];
+    let mut max_abs_power_w = [0.0; 4];
+    let mut samples_without_forces = 0;
+    for (k, e) in evals.iter().enumerate() {
+        match (e.forces, e.powers) {
+            (Some(f), Some(p)) => {
+                for i in 0..4 {
+                    if f[i].abs() > max_abs_force_n[i] {
+                        max_abs_force_n[i] = f[i].abs();
+                        t_max_abs_force[i] = times[k];
+                    }
+                    max_abs_power_w[i] = f64::max(max_abs_power_w[i], p[i].abs());
+                }
+            }
+            _ => samples_without_forces += 1,
+        }
+    }
+
+    let mut difficulties = Vec::new();
+    if !crossings.is_empty() || exact_zero {
+        difficulties.push(SINGULARITY);
+    }
+    if !stroke_violations.is_empty() {
+        difficulties.push(STROKE);
+    }
+    if !angle_violations.is_empty() {
+        difficulties.push(JOINT_ANGLE);
+    }
+    Ok(CheckReport {
+        trajectory: traj.name().to_string(),
+        geometry: geometry.to_array(),
+        duration_s: traj.duration(),
+        samples: evals.len(),
+        feasible: difficulties.is_empty(),
+        difficulties,
+        crossings,
+        min_abs_det: evals[k_det].det.abs(),
+        t_min_abs_det: times[k_det],
+        det_range: [det_min, det_max],
+        min_ots_deg: evals[k_ots].ots.min_deg,
+        t_min_ots: times[k_ots],
+        ots_pair: evals[k_ots].ots.pair,
+        near_singular,
+        stroke_violations,
+        angle_violations,
+        max_abs_force_n,
+        t_max_abs_force,
+        max_abs_power_w,
+        samples_without_forces,
+    })
+}
+
+impl CheckReport {
+    /// A human-readable report.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let verdict = if self.feasible {
+            "FEASIBLE".to_string()
+        } else {
+            format!("INFEASIBLE: {}", self.difficulties.join(", "))
+        };
+        let _ = writeln!(
+            s,
+            "{}: {} samples over {:.2} s\nverdict: {verdict}",
+            self.trajectory, self.samples, self.duration_s
+        );
+        if self.crossings.is_empty() {
+            let _ = writeln!(s, "Type-II crossings: none");
+        } else {
+            let _ = writeln!(s, "Type-II crossings: {}", self.crossings.len());
+            for c in &self.crossings {
+                let _ = writeln!(
+                    s,
+                    "  t = {:.4} s at xm = {:.4} m, zm = {:.4} m, θ = {:.2}°, ψ = {:.2}° (limbs {} and {})",
+                    c.t,
+                    c.pose[0],
+                    c.pose[1],
+                    c.pose[2].to_degrees(),
+                    c.pose[3].to_degrees(),
+                    c.ots_pair[0],
+                    c.ots_pair[1]
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "min |det Φx| = {:.6} at t = {:.2} s (det from {:.6} to {:.6})",
+            self.min_abs_det, self.t_min_abs_det, self.det_range[0], self.det_range[1]
+        );
+        let _ = writeln!(
+            s,
+            "min OTS angle = {:.3}° at t = {:.2} s (limbs {} and {})",
+            self.min_ots_deg, self.t_min_ots, self.ots_pair[0], self.ots_pair[1]
+        );
+        if self.near_singular.is_empty() {
+            let _ = writeln!(s, "near-singular (|det| < 0.015 or OTS < 2°): never");
+        } else {
+            let _ = writeln!(s, "near-singular (|det| < 0.015 or OTS < 2°):");
+            for n in self.near_singular.iter().take(10) {
+                let _ = writeln!(
+                    s,
+                    "  {:.2} to {:.2} s: min OTS {:.3}° (limbs {} and {}), min |det| {:.6}",
+                    n.t_start, n.t_end, n.min_ots_deg, n.ots_pair[0], n.ots_pair[1], n.min_abs_det
+                );
+            }
+            if self.near_singular.len() > 10 {
+                let _ = writeln!(
+                    s,
+                    "  ... and {} more stretches",
+                    self.near_singular.len() - 10
+                );
+            }
+        }
+        if self.stroke_violations.is_empty() {
+            let _ = writeln!(s, "strokes: all limbs within");
+        }
+        for v in &self.stroke_violations {
+            let _ = writeln!(
+                s,
+                "stroke: limb {} {} ({:.4} m) from {:.2} to {:.2} s, worst {:.1} mm at t = {:.2} s",
+                v.limb,
+                v.side.replace('_', " "),
+                v.limit_m,
+                v.first_t,
+                v.last_t,
+                v.worst_excess_mm,
+                v.worst_t
+            );
+        }
+        if self.angle_violations.is_empty() {
+            let _ = writeln!(s, "joint angles: all within their limits");
+        }
+        for v in &self.angle_violations {
+            let _ = writeln!(
+                s,
+                "joint angle: limb {} over {:.0}° from {:.2} to {:.2} s, worst {:.2}° at t = {:.2} s",
+                v.limb, v.limit_deg, v.first_t, v.last_t, v.worst_angle_deg, v.worst_t
+            );
+        }
+        let f = self.max_abs_force_n;
+        let _ = writeln!(
+            s,
+            "max |force| (N):  {:.1}, {:.1}, {:.1}, {:.1} at t = {:.2}, {:.2}, {:.2}, {:.2} s",
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+            self.t_max_abs_force[0],
+            self.t_max_abs_force[1],
+            self.t_max_abs_force[2],
+            self.t_max_abs_force[3]
+        );
+        let p = self.max_abs_power_w;
+        let _ = writeln!(
+            s,
+            "max |power| (W):  {:.2}, {:.2}, {:.2}, {:.2}",
+            p[0], p[1], p[2], p[3]
+        );
+        if self.samples_without_forces > 0 {
+            let _ = writeln!(
+                s,
+                "forces undefined at {} exactly singular sample(s)",
+                self.samples_without_forces
+            );
+        }
+        s
+    }
+}

@@ -1,0 +1,214 @@
+//! A trajectory's summary for `pkm traj show`: duration and the range of each pose coordinate.
+
+use super::{sampling, Pose, Trajectory};
+use crate::error::Result;
+use serde::Serialize;
+use std::fmt;
+
+/// The smallest and largest value of one coordinate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Range {
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Range {
+    fn of(values: impl Iterator<Item = f64>) -> Range {
+        values.fold(
+            Range {
+                min: f64::INFINITY,
+                max: f64::NEG_INFINITY,
+            },
+            |r, v| Range {
+                min: r.min.min(v),
+                max: r.max.max(v),
+            },
+        )
+    }
+}
+
+/// A pose in display units: metres and degrees.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PoseReport {
+    /// xm (m).
+    pub x_m: f64,
+    /// zm (m).
+    pub z_m: f64,
+    /// θ (deg).
+    pub theta_deg: f64,
+    /// ψ (deg).
+    pub psi_deg: f64,
+}
+
+impl From<Pose> for PoseReport {
+    fn from(p: Pose) -> PoseReport {
+        PoseReport {
+            x_m: p[0],
+            z_m: p[1],
+            theta_deg: p[2].to_degrees(),
+            psi_deg: p[3].to_degrees(),
+        }
+    }
+}
+
+/// What `pkm traj show` prints (and writes as JSON).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Exercise name.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// `"analytic"` or `"recorded"`.
+    pub kind: String,
+    /// Number of segments (analytic) or samples (recorded).
+    pub parts: usize,
+    /// Duration `T` (s).
+    pub duration_s: f64,
+    /// Step of the grid the ranges were taken on (s).
+    pub step_s: f64,
+    /// Number of grid samples.
+    pub samples: usize,
+    /// Pose at t = 0.
+    pub start: PoseReport,
+    /// Pose at t = T.
+    pub end: PoseReport,
+    /// Range of xm over the grid (m).
+    pub x_m: Range,
+    /// Range of zm over the grid (m).
+    pub z_m: Range,
+    /// Range of θ over the grid (deg).
+    pub theta_deg: Range,
+    /// Range of ψ over the grid (deg).
+    pub psi_deg: Range,
+    /// Largest speed of the platform origin, `|(ẋm, żm)|`, over the grid (m/s).
+    pub max_speed_m_s: f64,
+}
+
+/// Summarize a trajectory over a dense grid of step `dt` (s), e.g.
+/// [`sampling::DENSE_STEP_S`].
+pub fn summarize(traj: &Trajectory, dt: f64) -> Result<Summary> {
+    let samples = sampling::dense(traj, dt)?;
+    let poses = samples.poses();
+    let coord = |i: usize| poses.iter().map(move |p| p[i]);
+    let (kind, parts) = match traj {
+        Trajectory::Analytic(p) => ("analytic", p.segment_count()),
+        Trajectory::Recorded(r) => ("recorded", r.len()),
+    };
+    let deg = |r: Range| Range {
+        min: r.min.to_degrees(),
+        max: r.max.to_degrees(),
+    };
+    let max_speed = samples
+        .states
+        .iter()
+        .map(|s| s.velocity[0].hypot(s.velocity[1]))
+        .fold(0.0, f64::max);
+    Ok(Summary {
+        name: traj.name().to_string(),
+        description: traj.description().to_string(),
+        kind: kind.to_string(),
+        parts,
+        duration_s: traj.duration(),
+        step_s: dt,
+        samples: samples.len(),
+        start: poses[0].into(),
+        end: poses[poses.len() - 1].into(),
+        x_m: Range::of(coord(0)),
+        z_m: Range::of(coord(1)),
+        theta_deg: deg(Range::of(coord(2))),
+        psi_deg: deg(Range::of(coord(3))),
+        max_speed_m_s: max_speed,
+    })
+}
+
+impl Summary {
+    /// The summary as pretty-printed JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+}
+
+impl fmt::Display for Summary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts = if self.kind == "analytic" {
+            "segment(s)"
+        } else {
+            "sample(s)"
+        };
+        writeln!(f, "{}: {}", self.name, self.description)?;
+        writeln!(
+            f,
+            "  {} trajectory, {} {parts}, duration {:.3} s ({} grid samples at {} s)",
+            self.kind, self.parts, self.duration_s, self.samples, self.step_s
+        )?;
+        let pose = |p: &PoseReport| {
+            format!(
+                "x = {:.4} m, z = {:.4} m, θ = {:.3}°, ψ = {:.3}°",
+                p.x_m, p.z_m, p.theta_deg, p.psi_deg
+            )
+        };
+        writeln!(f, "  start: {}", pose(&self.start))?;
+        writeln!(f, "  end:   {}", pose(&self.end))?;
+        writeln!(f, "  x: [{:.4}, {:.4}] m", self.x_m.min, self.x_m.max)?;
+        writeln!(f, "  z: [{:.4}, {:.4}] m", self.z_m.min, self.z_m.max)?;
+        writeln!(
+            f,
+            "  θ: [{:.3}, {:.3}]°",
+            self.theta_deg.min, self.theta_deg.max
+        )?;
+        writeln!(
+            f,
+            "  ψ: [{:.3}, {:.3}]°",
+            self.psi_deg.min, self.psi_deg.max
+        )?;
+        write!(f, "  max origin speed: {:.4} m/s", self.max_speed_m_s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::{builtin, sampling::DENSE_STEP_S};
+
+    #[test]
+    fn tr5_and_tr7() {
+        let s = summarize(&builtin("tr5").unwrap(), DENSE_STEP_S).unwrap();
+        assert_eq!(s.kind, "analytic");
+        assert_eq!(s.parts, 1);
+        assert!((s.duration_s - 0.02f64.sqrt() / 0.02).abs() < 1e-12);
+        assert!((s.x_m.min - 0.05).abs() < 1e-12 && (s.x_m.max - 0.15).abs() < 1e-12);
+        assert!((s.z_m.min - 0.70).abs() < 1e-12 && (s.z_m.max - 0.80).abs() < 1e-12);
+        assert!((s.theta_deg.min - 20.0).abs() < 1e-12 && (s.theta_deg.max - 20.0).abs() < 1e-12);
+        assert!((s.psi_deg.min + 10.0).abs() < 1e-12);
+        assert!((s.max_speed_m_s - 0.02).abs() < 1e-12);
+        assert_eq!(s.samples, 709);
+
+        let s = summarize(&builtin("tr7").unwrap(), DENSE_STEP_S).unwrap();
+        assert!((s.z_m.max - 0.80).abs() < 1e-12);
+        assert!((s.z_m.min - 0.6374901573277509).abs() < 1e-12);
+        assert!((s.x_m.min + 0.15).abs() < 1e-12 && (s.x_m.max - 0.15).abs() < 1e-12);
+        let text = s.to_string();
+        assert!(
+            text.starts_with("tr7: ellipse") && text.contains("duration 20.000 s"),
+            "{text}"
+        );
+        let json: serde_json::Value = serde_json::from_str(&s.to_json()).unwrap();
+        assert_eq!(json["name"], "tr7");
+        assert_eq!(json["duration_s"], 20.0);
+        assert_eq!(json["samples"], 2001);
+        assert_eq!(
+            json["z_m"]["max"].as_f64().map(|v| (v - 0.8).abs() < 1e-12),
+            Some(true)
+        );
+    }
+
+    #[test]
+    fn tr8_angles_in_degrees() {
+        let s = summarize(&builtin("tr8").unwrap(), DENSE_STEP_S).unwrap();
+        assert!((s.theta_deg.max - 0.25f64.to_degrees()).abs() < 1e-9);
+        assert!((s.theta_deg.min + 0.25f64.to_degrees()).abs() < 1e-9);
+        assert!((s.start.theta_deg - 14.3239).abs() < 1e-4);
+    }
+}
