@@ -12,6 +12,11 @@ pub const LAB_TICK_S: f64 = 0.01;
 
 /// Parse rows of exactly four finite numbers; `source` names the file in error messages.
 pub fn parse_rows(text: &str, source: &str) -> Result<Vec<[f64; 4]>> {
+    parse_table::<4>(text, source)
+}
+
+/// Parse rows of exactly `N` finite numbers; `source` names the file in error messages.
+pub fn parse_table<const N: usize>(text: &str, source: &str) -> Result<Vec<[f64; N]>> {
     let mut rows = Vec::new();
     for (index, line) in text.lines().enumerate() {
         let line_no = index + 1;
@@ -20,13 +25,13 @@ pub fn parse_rows(text: &str, source: &str) -> Result<Vec<[f64; 4]>> {
             continue;
         }
         let fields: Vec<&str> = trimmed.split_whitespace().collect();
-        if fields.len() != 4 {
+        if fields.len() != N {
             return Err(Error::input(format!(
-                "{source}:{line_no}: expected 4 space-separated numbers, found {} field(s)",
+                "{source}:{line_no}: expected {N} space-separated numbers, found {} field(s)",
                 fields.len()
             )));
         }
-        let mut row = [0.0; 4];
+        let mut row = [0.0; N];
         for (col, field) in fields.iter().enumerate() {
             let value: f64 = field.parse().map_err(|_| {
                 Error::input(format!(
@@ -55,6 +60,14 @@ pub fn read_rows(path: &Path) -> Result<Vec<[f64; 4]>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::Io(format!("{}: cannot read: {e}", path.display())))?;
     parse_rows(&text, &path.display().to_string())
+}
+
+/// Number of fields on the first non-empty line (0 for an empty text).
+pub fn column_count(text: &str) -> usize {
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .map_or(0, |l| l.split_whitespace().count())
 }
 
 /// Format one row as the lab does: four numbers, 6 decimals, single spaces.

@@ -1,4 +1,5 @@
-//! Recorded exercises: poses sampled at a fixed step (the lab's files are at 100 Hz).
+//! Recorded exercises: poses sampled in time (the lab's files are at a fixed 100 Hz; a timed pose
+//! file gives its own increasing times).
 //!
 //! Between samples the pose is interpolated linearly. Velocities at the samples come from the poses
 //! by central differences (one-sided at the two ends), accelerations likewise from those
@@ -7,29 +8,24 @@
 use super::{check_time, lab, MotionState, Pose};
 use crate::error::{Error, Result};
 
-/// A recorded exercise: `n ≥ 2` poses at times `k·dt`, `k = 0..n−1`.
+/// A recorded exercise: `n ≥ 2` poses at strictly increasing times starting at 0.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recorded {
     name: String,
     description: String,
-    dt: f64,
+    times: Vec<f64>,
     poses: Vec<Pose>,
     velocities: Vec<Pose>,
     accelerations: Vec<Pose>,
 }
 
 /// Derivative at each sample: central differences inside, one-sided at the ends (`n ≥ 2`).
-fn differentiate(values: &[Pose], dt: f64) -> Vec<Pose> {
+fn differentiate(values: &[Pose], times: &[f64]) -> Vec<Pose> {
     let n = values.len();
     (0..n)
         .map(|k| {
-            if k == 0 {
-                (values[1] - values[0]) / dt
-            } else if k == n - 1 {
-                (values[n - 1] - values[n - 2]) / dt
-            } else {
-                (values[k + 1] - values[k - 1]) / (2.0 * dt)
-            }
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            (values[b] - values[a]) / (times[b] - times[a])
         })
         .collect()
 }
@@ -44,35 +40,61 @@ impl Recorded {
                 "{name}: the sample step dt must be a positive finite number of seconds, got {dt}"
             )));
         }
+        let times = (0..poses.len()).map(|k| k as f64 * dt).collect();
+        Recorded::from_timed_poses(name, times, poses)
+    }
+
+    /// Build from poses at the given strictly increasing times (s); the first time becomes 0.
+    pub fn from_timed_poses(
+        name: impl Into<String>,
+        times: Vec<f64>,
+        poses: Vec<Pose>,
+    ) -> Result<Recorded> {
+        let name = name.into();
         if poses.len() < 2 {
             return Err(Error::input(format!(
                 "{name}: a recorded exercise needs at least 2 poses, got {}",
                 poses.len()
             )));
         }
+        if times.len() != poses.len() {
+            return Err(Error::input(format!(
+                "{name}: {} times for {} poses",
+                times.len(),
+                poses.len()
+            )));
+        }
+        if let Some(k) = times.iter().position(|t| !t.is_finite()) {
+            return Err(Error::input(format!(
+                "{name}: time of sample {} is not finite",
+                k + 1
+            )));
+        }
+        if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::input(format!(
+                "{name}: time does not increase at sample {} ({} s after {} s)",
+                k + 2,
+                times[k + 1],
+                times[k]
+            )));
+        }
+        let t0 = times[0];
+        let times: Vec<f64> = times.iter().map(|t| t - t0).collect();
         if let Some(k) = poses.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
             return Err(Error::input(format!(
                 "{name}: pose {} (t = {} s) is not finite",
                 k + 1,
-                k as f64 * dt
+                times[k]
             )));
         }
-        let duration = (poses.len() - 1) as f64 * dt;
-        if !duration.is_finite() {
-            return Err(Error::input(format!("{name}: the duration is not finite")));
-        }
-        let velocities = differentiate(&poses, dt);
-        let accelerations = differentiate(&velocities, dt);
-        let description = format!(
-            "recorded: {} poses every {} s ({} s)",
-            poses.len(),
-            dt,
-            duration
-        );
+        let duration = *times.last().expect("at least 2");
+        let velocities = differentiate(&poses, &times);
+        let accelerations = differentiate(&velocities, &times);
+        let description = format!("recorded: {} poses over {} s", poses.len(), duration);
         Ok(Recorded {
             name,
             description,
-            dt,
+            times,
             poses,
             velocities,
             accelerations,
@@ -81,15 +103,32 @@ impl Recorded {
 
     /// Read a lab pose file (`ref_cart_*.txt`: rows `x z θ ψ` in m and rad, one per
     /// [`lab::LAB_TICK_S`]); the name is the file stem.
+    ///
+    /// A file whose rows have five numbers is a timed pose file: `t x z θ ψ` (s, m, m, rad, rad)
+    /// with strictly increasing t.
     pub fn from_cart_file(file: &std::path::Path) -> Result<Recorded> {
-        let rows = lab::read_rows(file)?;
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| Error::Io(format!("{}: cannot read: {e}", file.display())))?;
+        let source = file.display().to_string();
         let name = file
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("recorded")
             .to_string();
-        let poses = rows.iter().map(|r| Pose::from_row_slice(r)).collect();
-        Recorded::from_poses(name, lab::LAB_TICK_S, poses)
+        let built = if lab::column_count(&text) == 5 {
+            let rows = lab::parse_table::<5>(&text, &source)?;
+            let times = rows.iter().map(|r| r[0]).collect();
+            let poses = rows
+                .iter()
+                .map(|r| Pose::new(r[1], r[2], r[3], r[4]))
+                .collect();
+            Recorded::from_timed_poses(name, times, poses)
+        } else {
+            let rows = lab::parse_rows(&text, &source)?;
+            let poses = rows.iter().map(|r| Pose::from_row_slice(r)).collect();
+            Recorded::from_poses(name, lab::LAB_TICK_S, poses)
+        };
+        built
             .map_err(|e| Error::input(format!("{}: {e}", file.display())))
             .map(|r| {
                 let description = format!("{} from {}", r.description, file.display());
@@ -157,9 +196,14 @@ impl Recorded {
         &self.description
     }
 
-    /// Sample step (s).
+    /// Mean sample step (s).
     pub fn dt(&self) -> f64 {
-        self.dt
+        self.duration() / (self.times.len() - 1) as f64
+    }
+
+    /// Sample times (s), from 0.
+    pub fn times(&self) -> &[f64] {
+        &self.times
     }
 
     /// Number of samples.
@@ -177,9 +221,9 @@ impl Recorded {
         &self.poses
     }
 
-    /// Duration `(n − 1)·dt` (s).
+    /// Duration (s): the last sample's time.
     pub fn duration(&self) -> f64 {
-        (self.poses.len() - 1) as f64 * self.dt
+        *self.times.last().expect("at least 2 samples")
     }
 
     /// State at `t` (s): linear interpolation of the poses and of the sample velocities and
@@ -187,9 +231,12 @@ impl Recorded {
     pub fn state(&self, t: f64) -> Result<MotionState> {
         let t = check_time(&self.name, t, self.duration())?;
         let last = self.poses.len() - 2;
-        let x = t / self.dt;
-        let k = (x.floor().max(0.0) as usize).min(last);
-        let f = (x - k as f64).clamp(0.0, 1.0);
+        let k = self
+            .times
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1)
+            .min(last);
+        let f = ((t - self.times[k]) / (self.times[k + 1] - self.times[k])).clamp(0.0, 1.0);
         let lerp = |v: &[Pose]| v[k] * (1.0 - f) + v[k + 1] * f;
         Ok(MotionState {
             pose: lerp(&self.poses),
@@ -202,6 +249,25 @@ impl Recorded {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn timed_pose_files() {
+        let dir = std::env::temp_dir().join(format!("pkm-timed-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("timed.txt");
+        std::fs::write(&f, "1.0 0.0 0.7 0 0\n1.5 0.01 0.7 0 0\n2.5 0.03 0.7 0 0\n").unwrap();
+        let r = Recorded::from_cart_file(&f).unwrap();
+        assert_eq!(r.times(), &[0.0, 0.5, 1.5]);
+        assert!((r.state(1.0).unwrap().pose[0] - 0.02).abs() < 1e-15);
+        assert!((r.state(0.5).unwrap().velocity[0] - 0.02).abs() < 1e-12);
+        std::fs::write(&f, "1.0 0.0 0.7 0 0\n1.0 0.01 0.7 0 0\n").unwrap();
+        let e = Recorded::from_cart_file(&f).unwrap_err().to_string();
+        assert!(e.contains("does not increase at sample 2"), "{e}");
+        std::fs::write(&f, "1.0 0.0 0.7 0 0\n2.0 0.01 0.7 0\n").unwrap();
+        let e = Recorded::from_cart_file(&f).unwrap_err().to_string();
+        assert!(e.contains("timed.txt:2: expected 5"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn quadratic_samples() {
