@@ -16,5 +16,6 @@ pub mod statics;
 pub use error::{Error, Result};
 pub mod check;
 pub mod cli;
+pub mod design;
 pub mod evaluation;
 pub mod trajectory;

@@ -3,7 +3,9 @@
 //! Exit codes: 0 success, 1 an honest negative answer (infeasible), 2 bad input or a numerical
 //! failure the user must act on.
 
+mod design_cmds;
 mod model_cmds;
+mod progress;
 mod traj_cmds;
 
 use crate::error::{Error, Result};
@@ -132,6 +134,9 @@ pub enum Command {
     /// Follow the exercise's actuator lengths with forward kinematics, as the controller would,
     /// and report where the platform leaves the reference (another assembly mode).
     Track(traj_cmds::TrackArgs),
+    /// Find the anchor layout for an exercise: least Σ F² subject to the paper's constraints,
+    /// with multistart and dense verification. Exit 0 feasible, 1 none found, 2 bad input.
+    Optimize(design_cmds::OptimizeArgs),
 }
 
 /// `pkm robot ...`
@@ -199,6 +204,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Traj(c) => traj_cmds::traj(&cli.model, c),
         Command::Check(a) => traj_cmds::check_cmd(&cli.model, a),
         Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
+        Command::Optimize(a) => design_cmds::optimize_cmd(&cli.model, a),
     }
 }
 

@@ -1,0 +1,331 @@
+//! The whole optimizer: feasibility phase, seeded multistart in parallel, and dense verification
+//! that adds the worst violating samples to the constraint set and solves again.
+
+use super::problem::{ConstraintKind, DesignProblem, CONSTRAINTS_PER_POINT};
+use super::solver::{restore_feasibility, LocalResult, LocalSolver, FEASIBILITY_TOLERANCE};
+use super::space::DesignSpace;
+use crate::check::{check, CheckOptions, CheckReport};
+use crate::error::{Error, Result};
+use crate::robot::{Geometry, Robot};
+use crate::statics::{ExternalLoad, StaticsOptions};
+use crate::trajectory::{dense, via_points, Samples, Trajectory, DENSE_STEP_S};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Settings of one optimization.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizeOptions {
+    /// Number of via points p (the paper's 11).
+    pub via: usize,
+    /// Number of starts: the start layout plus quasi-random (Sobol) points over the bounds.
+    pub starts: usize,
+    /// Seed of the Sobol scramble.
+    pub seed: u32,
+    /// The paper's set-up: one start (the start layout), no feasibility phase, via-point
+    /// constraints only (the dense verdict is still reported).
+    pub paper: bool,
+    /// Evaluations allowed per local solve.
+    pub max_evals: usize,
+    /// Dense verification step (s).
+    pub dense_dt: f64,
+    /// Rounds of dense verification (each adds violating samples and solves again).
+    pub max_dense_rounds: usize,
+    /// Required value of the normalized singularity constraint `2r − r²` (0 is the paper's > 0).
+    pub det_margin: f64,
+    /// External load (default the paper's F = (45, 0, −45) N).
+    pub load: ExternalLoad,
+    /// Payload and friction.
+    pub statics: StaticsOptions,
+    /// The start layout (the paper's: CF0).
+    pub start: Geometry,
+}
+
+impl Default for OptimizeOptions {
+    fn default() -> Self {
+        OptimizeOptions {
+            via: 11,
+            starts: 64,
+            seed: 1,
+            paper: false,
+            max_evals: 400,
+            dense_dt: DENSE_STEP_S,
+            max_dense_rounds: 8,
+            det_margin: 1e-6,
+            load: ExternalLoad::paper(),
+            statics: StaticsOptions::default(),
+            start: Geometry::preset("cf0").expect("preset"),
+        }
+    }
+}
+
+/// A violated constraint of the best attempt.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Violation {
+    /// Time of the constraint point (s).
+    pub t: f64,
+    /// What is violated.
+    pub constraint: String,
+    /// The constraint's value (negative: violated), in its normalized units.
+    pub value: f64,
+}
+
+/// The outcome of [`optimize`].
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct OptimizeOutcome {
+    /// Feasible at the via points (the paper's criterion).
+    pub feasible: bool,
+    /// Feasible on the dense grid too (`pkm check`'s verdict).
+    pub dense_feasible: bool,
+    /// Objective Σ F² over the via points (N²).
+    #[serde(rename = "objective_N2")]
+    pub objective_n2: f64,
+    /// The free design vector (m, rad), in the order of `variables`.
+    pub x: Vec<f64>,
+    /// Names of the free variables.
+    pub variables: Vec<String>,
+    /// The layout's 11 numbers (m, rad).
+    pub geometry: [f64; 11],
+    /// Starts tried.
+    pub starts: usize,
+    /// Index of the start that gave the answer (0 = the start layout).
+    pub start_index: usize,
+    /// Problem evaluations, all starts and rounds.
+    pub evaluations: usize,
+    /// Wall-clock time (s).
+    pub seconds: f64,
+    /// Dense verification rounds run.
+    pub dense_rounds: usize,
+    /// Dense samples added to the constraint set (s).
+    pub added_times: Vec<f64>,
+    /// Violated constraints of the returned design (empty when feasible at the via points and
+    /// the added points).
+    pub violations: Vec<Violation>,
+    /// The dense check of the returned design.
+    pub check: CheckReport,
+    /// The solver used.
+    pub solver: String,
+}
+
+fn start_points(space: &DesignSpace, opts: &OptimizeOptions) -> Result<Vec<Vec<f64>>> {
+    let mut first = space.project(&opts.start)?;
+    space.clamp(&mut first);
+    let mut out = vec![first];
+    if opts.paper {
+        return Ok(out);
+    }
+    let d = space.dim() as u32;
+    for i in 0..opts.starts.saturating_sub(1) {
+        let u: Vec<f64> = (0..d)
+            .map(|j| f64::from(sobol_burley::sample(i as u32, j, opts.seed)))
+            .collect();
+        out.push(space.from_unit(&u));
+    }
+    Ok(out)
+}
+
+fn solve_from(
+    problem: &DesignProblem,
+    solver: &dyn LocalSolver,
+    x0: &[f64],
+    opts: &OptimizeOptions,
+) -> LocalResult {
+    let mut evaluations = 0;
+    let mut start = x0.to_vec();
+    if !opts.paper && problem.values(x0).max_violation() > FEASIBILITY_TOLERANCE {
+        let (x, n) = restore_feasibility(problem, x0, opts.max_evals);
+        start = x;
+        evaluations += n;
+    }
+    let mut r = solver.minimize(problem, &start, opts.max_evals);
+    r.evaluations += evaluations;
+    r
+}
+
+fn best_of(results: &[LocalResult]) -> usize {
+    let mut best = 0;
+    for (i, r) in results.iter().enumerate().skip(1) {
+        let b = &results[best];
+        let wins = match (r.feasible, b.feasible) {
+            (true, false) => true,
+            (false, true) => false,
+            (true, true) => r.values.objective_n2 < b.values.objective_n2,
+            (false, false) => r.values.max_violation() < b.values.max_violation(),
+        };
+        if wins {
+            best = i;
+        }
+    }
+    best
+}
+
+/// The dense samples that violate the constraints worst: one per violated constraint kind and
+/// limb, on the given design.
+fn worst_dense_samples(problem: &DesignProblem, x: &[f64], dense_samples: &Samples) -> Vec<usize> {
+    // The singularity constraint needs the via points' det_ref: evaluate the dense samples
+    // appended to the current points and read their block.
+    let mut probe = problem.clone();
+    probe.points.extend(dense_samples.states.iter().copied());
+    probe.times.extend(dense_samples.times.iter().copied());
+    let v = probe.values(x);
+    let offset = problem.points.len();
+    let mut picks = Vec::new();
+    for j in 0..CONSTRAINTS_PER_POINT {
+        let mut worst: Option<(usize, f64)> = None;
+        for k in 0..dense_samples.len() {
+            let g = v.constraints[(offset + k) * CONSTRAINTS_PER_POINT + j];
+            if g < 0.0 && worst.is_none_or(|(_, w)| g < w) {
+                worst = Some((k, g));
+            }
+        }
+        if let Some((k, _)) = worst {
+            if !picks.contains(&k) {
+                picks.push(k);
+            }
+        }
+    }
+    picks
+}
+
+fn violations_of(problem: &DesignProblem, x: &[f64]) -> Vec<Violation> {
+    let v = problem.values(x);
+    v.constraints
+        .iter()
+        .enumerate()
+        .filter(|(_, g)| **g < -FEASIBILITY_TOLERANCE)
+        .map(|(i, g)| Violation {
+            t: problem.times[i / CONSTRAINTS_PER_POINT],
+            constraint: ConstraintKind::of(i % CONSTRAINTS_PER_POINT).describe(),
+            value: *g,
+        })
+        .collect()
+}
+
+/// Find the layout for `traj`: the design of least Σ F² that satisfies the constraints at the via
+/// points and, unless `--paper`, on the dense grid. `on_start_done` is called after each local
+/// solve (for a progress bar).
+pub fn optimize(
+    robot: &Robot,
+    traj: &Trajectory,
+    space: &DesignSpace,
+    solver: &dyn LocalSolver,
+    opts: &OptimizeOptions,
+    on_start_done: &(dyn Fn() + Sync),
+) -> Result<OptimizeOutcome> {
+    let clock = Instant::now();
+    if opts.via < 2 {
+        return Err(Error::input(format!(
+            "--via must be at least 2, got {}",
+            opts.via
+        )));
+    }
+    if opts.starts < 1 {
+        return Err(Error::input("--starts must be at least 1"));
+    }
+    let via = via_points(traj, opts.via)?;
+    let mut problem = DesignProblem {
+        robot: robot.clone(),
+        space: space.clone(),
+        points: via.states.clone(),
+        times: via.times.clone(),
+        via_points: via.len(),
+        load: opts.load,
+        statics: opts.statics,
+        det_margin: opts.det_margin,
+    };
+    let dense_samples = dense(traj, opts.dense_dt)?;
+    let check_opts = CheckOptions {
+        load: opts.load,
+        statics: opts.statics,
+    };
+    let starts = start_points(space, opts)?;
+    let mut results: Vec<LocalResult> = starts
+        .par_iter()
+        .map(|x0| {
+            let r = solve_from(&problem, solver, x0, opts);
+            on_start_done();
+            r
+        })
+        .collect();
+    let mut evaluations: usize = results.iter().map(|r| r.evaluations).sum();
+    let mut best = best_of(&results);
+    let start_index = best;
+    let mut x = results[best].x.clone();
+    let mut rounds = 0;
+    let mut added_times = Vec::new();
+    let mut report = check(
+        robot,
+        &space.geometry(&x),
+        traj,
+        &dense_samples,
+        &check_opts,
+    )?
+    .0;
+    while !opts.paper
+        && results[best].feasible
+        && !report.feasible
+        && rounds < opts.max_dense_rounds
+    {
+        rounds += 1;
+        let picks = worst_dense_samples(&problem, &x, &dense_samples);
+        if picks.is_empty() {
+            break;
+        }
+        let times: Vec<f64> = picks.iter().map(|&k| dense_samples.times[k]).collect();
+        let states: Vec<_> = picks.iter().map(|&k| dense_samples.states[k]).collect();
+        added_times.extend(&times);
+        problem.add_points(&times, &states);
+        // Solve again from the best few finishing points of the previous round.
+        let mut order: Vec<usize> = (0..results.len()).collect();
+        order.sort_by(|&a, &b| {
+            let (ra, rb) = (&results[a], &results[b]);
+            rb.feasible
+                .cmp(&ra.feasible)
+                .then(ra.values.objective_n2.total_cmp(&rb.values.objective_n2))
+        });
+        let seeds: Vec<Vec<f64>> = order
+            .iter()
+            .take(8)
+            .map(|&i| results[i].x.clone())
+            .collect();
+        results = seeds
+            .par_iter()
+            .map(|x0| solve_from(&problem, solver, x0, opts))
+            .collect();
+        evaluations += results.iter().map(|r| r.evaluations).sum::<usize>();
+        best = best_of(&results);
+        x = results[best].x.clone();
+        report = check(
+            robot,
+            &space.geometry(&x),
+            traj,
+            &dense_samples,
+            &check_opts,
+        )?
+        .0;
+    }
+    let final_values = problem.values(&x);
+    // The via-point verdict is the paper's: the first `via` points only.
+    let mut via_only = problem.clone();
+    via_only.points.truncate(problem.via_points);
+    via_only.times.truncate(problem.via_points);
+    let via_feasible =
+        via_only.values(&x).max_violation() <= FEASIBILITY_TOLERANCE && final_values.forces_defined;
+    Ok(OptimizeOutcome {
+        feasible: via_feasible,
+        dense_feasible: report.feasible,
+        objective_n2: final_values.objective_n2,
+        variables: space.names().iter().map(|s| s.to_string()).collect(),
+        geometry: space.geometry(&x).to_array(),
+        x: x.clone(),
+        starts: starts.len(),
+        start_index,
+        evaluations,
+        seconds: clock.elapsed().as_secs_f64(),
+        dense_rounds: rounds,
+        added_times,
+        violations: violations_of(&problem, &x),
+        check: report,
+        solver: solver.name().to_string(),
+    })
+}
