@@ -257,3 +257,133 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
     };
     Ok(if ok { 0 } else { 1 })
 }
+
+/// Arguments of `pkm study`.
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    /// Write table2.md, table3.md and results.json here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// A study file (TOML): exercises, via, starts, seed, load_N, [rounding], [bounds].
+    #[arg(long, value_name = "FILE")]
+    pub file: Option<std::path::PathBuf>,
+    /// Shared mobile platform of stage 2: `median` (the paper's rule) or `optimize` (also search
+    /// the platform that gives every exercise a feasible 4-variable layout at least total cost).
+    #[arg(long, default_value = "median", value_parser = clap::builder::PossibleValuesParser::new(["median", "optimize"]))]
+    pub mobile: String,
+    /// Starts per optimization (overrides the file).
+    #[arg(long)]
+    pub starts: Option<usize>,
+    /// Sobol seed (overrides the file).
+    #[arg(long)]
+    pub seed: Option<u32>,
+    /// Via points p (overrides the file).
+    #[arg(long)]
+    pub via: Option<usize>,
+    /// Local solver.
+    #[arg(long, default_value = "slsqp", value_parser = clap::builder::PossibleValuesParser::new(SOLVER_NAMES))]
+    pub solver: String,
+    /// Print results.json instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `results.json`: `{"exercises": {"tr1": {"7v": .., "4v": ..}}, "median_mobile": ..}`.
+pub fn study_json(results: &design::StudyResults) -> serde_json::Value {
+    let seven = DesignSpace::seven();
+    let space4 = |m: &design::study::MobileChoice| DesignSpace::four(m.platform());
+    let mut ex = serde_json::Map::new();
+    for (name, e) in &results.exercises {
+        let mut v = json!({
+            "7v": outcome_json(&seven, &e.seven),
+            "4v": outcome_json(&space4(&results.median_mobile), &e.four),
+        });
+        if let (Some(o), Some(m)) = (&e.four_optimized, &results.optimized_mobile) {
+            v["4v_optimized_mobile"] = outcome_json(&space4(m), o);
+        }
+        ex.insert(name.clone(), v);
+    }
+    json!({
+        "exercises": ex,
+        "median_mobile": results.median_mobile,
+        "optimized_mobile": results.optimized_mobile,
+        "seconds": results.seconds,
+    })
+}
+
+pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
+    let robot = model.robot()?;
+    let text = match &a.file {
+        Some(f) => Some(
+            std::fs::read_to_string(f)
+                .map_err(|e| Error::Io(format!("{}: cannot read: {e}", f.display())))?,
+        ),
+        None => None,
+    };
+    let source = a.file.as_ref().map(|f| f.display().to_string());
+    let rule = if a.mobile == "optimize" {
+        design::MobileRule::Optimize
+    } else {
+        design::MobileRule::Median
+    };
+    let mut setup = design::StudySetup::new(text.as_deref().zip(source.as_deref()), rule)?;
+    if let Some(s) = a.starts {
+        if s < 1 {
+            return Err(Error::input("--starts must be at least 1"));
+        }
+        setup.options.starts = s;
+    }
+    if let Some(s) = a.seed {
+        setup.options.seed = s;
+    }
+    if let Some(v) = a.via {
+        if v < 2 {
+            return Err(Error::input(format!("--via must be at least 2, got {v}")));
+        }
+        setup.options.via = v;
+    }
+    let solver = solver_by_name(&a.solver).expect("clap checked the name");
+    let per_exercise = setup.options.starts as u64 * 2;
+    let bar = super::progress::Progress::new(
+        per_exercise * setup.exercises.len() as u64,
+        "study",
+        a.json,
+    );
+    let results = design::run_study(&robot, &setup, solver.as_ref(), &|| bar.inc())?;
+    bar.finish();
+    let t2 = results.table2();
+    let t3 = results.table3();
+    let js = study_json(&results);
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::Io(format!("{}: cannot create: {e}", dir.display())))?;
+        let write = |name: &str, body: &str| {
+            let p = dir.join(name);
+            std::fs::write(&p, body)
+                .map_err(|e| Error::Io(format!("{}: cannot write: {e}", p.display())))
+        };
+        write("table2.md", &t2)?;
+        write("table3.md", &t3)?;
+        write(
+            "results.json",
+            &serde_json::to_string_pretty(&js).expect("serializes"),
+        )?;
+    }
+    if a.json {
+        print_json(&js);
+    } else {
+        println!("{t2}\n{t3}");
+        println!(
+            "study: {} exercises in {:.1} s",
+            results.exercises.len(),
+            results.seconds
+        );
+        if let Some(dir) = &a.out {
+            println!("wrote {}/table2.md, table3.md, results.json", dir.display());
+        }
+    }
+    let every_exercise_has_a_layout = results.exercises.iter().all(|(_, e)| {
+        (e.seven.feasible && e.seven.dense_feasible) || (e.four.feasible && e.four.dense_feasible)
+    });
+    Ok(if every_exercise_has_a_layout { 0 } else { 1 })
+}

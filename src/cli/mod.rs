@@ -137,6 +137,9 @@ pub enum Command {
     /// Find the anchor layout for an exercise: least Σ F² subject to the paper's constraints,
     /// with multistart and dense verification. Exit 0 feasible, 1 none found, 2 bad input.
     Optimize(design_cmds::OptimizeArgs),
+    /// The paper's two-stage study over Tr1-Tr8: 7 variables, median mobile platform, then 4
+    /// variables; writes table2.md, table3.md and results.json with --out.
+    Study(design_cmds::StudyArgs),
 }
 
 /// `pkm robot ...`
@@ -205,6 +208,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Check(a) => traj_cmds::check_cmd(&cli.model, a),
         Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
         Command::Optimize(a) => design_cmds::optimize_cmd(&cli.model, a),
+        Command::Study(a) => design_cmds::study_cmd(&cli.model, a),
     }
 }
 

@@ -82,9 +82,13 @@ pub struct ProblemValues {
 }
 
 impl ProblemValues {
-    /// Largest violation, `max(0, −g)` over all constraints.
+    /// Largest violation, `max(0, −g)` over all constraints; infinite when any value is NaN (a
+    /// point the model cannot evaluate is never feasible).
     pub fn max_violation(&self) -> f64 {
-        self.constraints.iter().fold(0.0, |m, g| m.max(-g))
+        self.constraints.iter().fold(
+            0.0,
+            |m: f64, g| if g.is_nan() { f64::INFINITY } else { m.max(-g) },
+        )
     }
 }
 
@@ -198,6 +202,8 @@ impl DesignProblem {
             }
             g
         };
+        let finite_point = x.iter().all(|v| v.value().is_finite());
+        forces_defined &= finite_point && objective.value().is_finite();
         let (objective_n2, objective_grad) = if forces_defined {
             (objective.value(), grad(&objective))
         } else {

@@ -1,0 +1,611 @@
+//! The paper's two-stage study (its Figure 6): stage 1 solves the 7-variable problem for every
+//! exercise; the mobile platform (Rm, β_MD, β_MI) is then fixed to the median over the exercises,
+//! rounded as the paper does; stage 2 solves the 4-variable problem for each exercise. Optionally
+//! the shared mobile platform is itself optimized, so every exercise gets a feasible 4-variable
+//! layout with the lowest summed objective.
+
+use super::optimize::{optimize, OptimizeOptions, OptimizeOutcome};
+use super::solver::LocalSolver;
+use super::space::DesignSpace;
+use crate::error::{Error, Result};
+use crate::robot::{MobilePlatform, Robot, DESIGN7_BOUNDS, DESIGN7_NAMES};
+use crate::statics::ExternalLoad;
+use crate::trajectory::Trajectory;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// How the shared mobile platform of stage 2 is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum MobileRule {
+    /// The paper's: median of the stage-1 values, rounded.
+    Median,
+    /// The median, and also a search over the rounded lattice for the platform that gives every
+    /// exercise a feasible 4-variable layout with the lowest summed objective.
+    Optimize,
+}
+
+/// A study file (TOML). Every key is optional.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// Exercises: built-in names or trajectory files (default tr1..tr8).
+    pub exercises: Option<Vec<String>>,
+    /// Via points p (default 11).
+    pub via: Option<usize>,
+    /// Starts per optimization (default 64).
+    pub starts: Option<usize>,
+    /// Sobol seed (default 1).
+    pub seed: Option<u32>,
+    /// External force on the platform (N, platform frame; default 45, 0, −45).
+    #[serde(rename = "load_N")]
+    pub load_n: Option<[f64; 3]>,
+    /// Rounding of the median mobile platform.
+    pub rounding: Option<RoundingFile>,
+    /// Bounds of the 7 variables: `R = [lo, hi]` etc. (m, rad); missing ones keep the paper's.
+    pub bounds: Option<HashMap<String, [f64; 2]>>,
+}
+
+/// Rounding steps of the median mobile platform.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoundingFile {
+    /// Step of Rm (mm); the paper's 10.
+    #[serde(rename = "Rm_mm")]
+    pub rm_mm: f64,
+    /// Step of the angles (deg); the paper's 10.
+    pub angle_deg: f64,
+}
+
+impl Default for RoundingFile {
+    fn default() -> Self {
+        RoundingFile {
+            rm_mm: 10.0,
+            angle_deg: 10.0,
+        }
+    }
+}
+
+/// The study's settings.
+#[derive(Debug, Clone)]
+pub struct StudySetup {
+    /// The exercises.
+    pub exercises: Vec<Trajectory>,
+    /// Optimizer settings shared by all solves.
+    pub options: OptimizeOptions,
+    /// Bounds of the 7 variables.
+    pub bounds7: Vec<(f64, f64)>,
+    /// Rounding of the median.
+    pub rounding: RoundingFile,
+    /// The mobile-platform rule.
+    pub mobile: MobileRule,
+}
+
+impl StudySetup {
+    /// Defaults (Tr1..Tr8, p = 11, 64 starts, the paper's load and bounds), then a study file.
+    pub fn new(file: Option<(&str, &str)>, mobile: MobileRule) -> Result<Self> {
+        let parsed: StudyFile = match file {
+            Some((text, source)) => toml::from_str(text).map_err(|e| {
+                Error::input(format!(
+                    "{source}: {}",
+                    crate::robot::description::one_line(&e)
+                ))
+            })?,
+            None => StudyFile::default(),
+        };
+        let source = file.map_or("study", |f| f.1);
+        let names = parsed
+            .exercises
+            .unwrap_or_else(|| (1..=8).map(|i| format!("tr{i}")).collect());
+        if names.is_empty() {
+            return Err(Error::input(format!(
+                "{source}: exercises: the list is empty"
+            )));
+        }
+        let exercises = names
+            .iter()
+            .map(|n| {
+                Trajectory::resolve(n)
+                    .map_err(|e| Error::input(format!("{source}: exercises: {e}")))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut options = OptimizeOptions::default();
+        if let Some(v) = parsed.via {
+            if v < 2 {
+                return Err(Error::input(format!(
+                    "{source}: via: must be at least 2, got {v}"
+                )));
+            }
+            options.via = v;
+        }
+        if let Some(s) = parsed.starts {
+            if s < 1 {
+                return Err(Error::input(format!(
+                    "{source}: starts: must be at least 1"
+                )));
+            }
+            options.starts = s;
+        }
+        if let Some(s) = parsed.seed {
+            options.seed = s;
+        }
+        if let Some(f) = parsed.load_n {
+            if f.iter().any(|v| !v.is_finite()) {
+                return Err(Error::input(format!("{source}: load_N: not finite")));
+            }
+            options.load = ExternalLoad {
+                force_n: f.into(),
+                ..ExternalLoad::none()
+            };
+        }
+        let rounding = parsed.rounding.unwrap_or_default();
+        if !(rounding.rm_mm > 0.0 && rounding.angle_deg > 0.0) {
+            return Err(Error::input(format!(
+                "{source}: rounding: steps must be positive"
+            )));
+        }
+        let mut bounds7 = DESIGN7_BOUNDS.to_vec();
+        if let Some(b) = parsed.bounds {
+            for (name, [lo, hi]) in b {
+                let i = DESIGN7_NAMES
+                    .iter()
+                    .position(|n| *n == name)
+                    .ok_or_else(|| {
+                        Error::input(format!(
+                            "{source}: bounds: unknown variable '{name}' (known: {})",
+                            DESIGN7_NAMES.join(", ")
+                        ))
+                    })?;
+                bounds7[i] = (lo, hi);
+            }
+            DesignSpace::seven()
+                .with_bounds(bounds7.clone())
+                .map_err(|e| Error::input(format!("{source}: {e}")))?;
+        }
+        Ok(StudySetup {
+            exercises,
+            options,
+            bounds7,
+            rounding,
+            mobile,
+        })
+    }
+
+    /// The 4-variable space for a mobile platform, with this study's base bounds.
+    fn space4(&self, m: MobilePlatform) -> DesignSpace {
+        let b = [0, 2, 3, 4].iter().map(|&i| self.bounds7[i]).collect();
+        DesignSpace::four(m)
+            .with_bounds(b)
+            .expect("checked with the 7-variable bounds")
+    }
+}
+
+/// One exercise's results.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExerciseResult {
+    /// Stage 1.
+    #[serde(rename = "7v")]
+    pub seven: OptimizeOutcome,
+    /// Stage 2 with the median mobile platform.
+    #[serde(rename = "4v")]
+    pub four: OptimizeOutcome,
+    /// Stage 2 with the optimized mobile platform (with `MobileRule::Optimize`).
+    #[serde(
+        rename = "4v_optimized_mobile",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub four_optimized: Option<OptimizeOutcome>,
+}
+
+/// A shared mobile platform and how it was found.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MobileChoice {
+    /// Rm (m).
+    #[serde(rename = "Rm_m")]
+    pub rm_m: f64,
+    /// β_MD (deg).
+    #[serde(rename = "beta_MD_deg")]
+    pub beta_md_deg: f64,
+    /// β_MI (deg).
+    #[serde(rename = "beta_MI_deg")]
+    pub beta_mi_deg: f64,
+    /// Before rounding (median rule), m and deg.
+    pub unrounded: [f64; 3],
+}
+
+impl MobileChoice {
+    /// As the model's type (m, rad).
+    pub fn platform(&self) -> MobilePlatform {
+        MobilePlatform {
+            platform_radius: self.rm_m,
+            beta_md: self.beta_md_deg.to_radians(),
+            beta_mi: self.beta_mi_deg.to_radians(),
+        }
+    }
+}
+
+/// The whole study.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyResults {
+    /// Per exercise, in order.
+    pub exercises: Vec<(String, ExerciseResult)>,
+    /// The median rule's mobile platform.
+    pub median_mobile: MobileChoice,
+    /// The optimized mobile platform, with `MobileRule::Optimize`.
+    pub optimized_mobile: Option<MobileChoice>,
+    /// Wall-clock time (s).
+    pub seconds: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn round_to(v: f64, step: f64) -> f64 {
+    (v / step).round() * step
+}
+
+/// The score of a shared mobile platform, compared in order: infeasible exercises, their summed
+/// worst violation (so the search can walk towards feasibility), summed objective (N²).
+type MobileScore = (usize, f64, f64);
+
+/// Run the study; `on_solve` is called after every local solve (for a progress bar).
+pub fn run_study(
+    robot: &Robot,
+    setup: &StudySetup,
+    solver: &dyn LocalSolver,
+    on_solve: &(dyn Fn() + Sync),
+) -> Result<StudyResults> {
+    let clock = std::time::Instant::now();
+    let seven = DesignSpace::seven().with_bounds(setup.bounds7.clone())?;
+    let stage1: Vec<OptimizeOutcome> = setup
+        .exercises
+        .iter()
+        .map(|t| optimize(robot, t, &seven, solver, &setup.options, on_solve))
+        .collect::<Result<_>>()?;
+    // The median over the exercises whose 7-variable layout is feasible (all of them, if none).
+    let usable: Vec<&OptimizeOutcome> = {
+        let ok: Vec<&OptimizeOutcome> = stage1
+            .iter()
+            .filter(|o| o.feasible && o.dense_feasible)
+            .collect();
+        if ok.is_empty() {
+            stage1.iter().collect()
+        } else {
+            ok
+        }
+    };
+    let raw = [
+        median(usable.iter().map(|o| o.x[1]).collect()),
+        median(usable.iter().map(|o| o.x[5].to_degrees()).collect()),
+        median(usable.iter().map(|o| o.x[6].to_degrees()).collect()),
+    ];
+    let clamp_to = |v: f64, i: usize, deg: bool| {
+        let (lo, hi) = setup.bounds7[i];
+        let (lo, hi) = if deg {
+            (lo.to_degrees(), hi.to_degrees())
+        } else {
+            (lo, hi)
+        };
+        v.clamp(lo, hi)
+    };
+    let r = setup.rounding;
+    let median_mobile = MobileChoice {
+        rm_m: clamp_to(round_to(raw[0] * 1e3, r.rm_mm) / 1e3, 1, false),
+        beta_md_deg: clamp_to(round_to(raw[1], r.angle_deg), 5, true),
+        beta_mi_deg: clamp_to(round_to(raw[2], r.angle_deg), 6, true),
+        unrounded: raw,
+    };
+    let stage2 = |m: &MobileChoice, opts: &OptimizeOptions| -> Result<Vec<OptimizeOutcome>> {
+        let space = setup.space4(m.platform());
+        setup
+            .exercises
+            .iter()
+            .map(|t| optimize(robot, t, &space, solver, opts, on_solve))
+            .collect()
+    };
+    let four = stage2(&median_mobile, &setup.options)?;
+    let (optimized_mobile, four_optimized) = match setup.mobile {
+        MobileRule::Median => (None, None),
+        MobileRule::Optimize => {
+            let best = search_mobile(setup, &stage1, &median_mobile, &stage2)?;
+            let outcomes = stage2(&best, &setup.options)?;
+            (Some(best), Some(outcomes))
+        }
+    };
+    let exercises = setup
+        .exercises
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            (
+                t.name().to_string(),
+                ExerciseResult {
+                    seven: stage1[i].clone(),
+                    four: four[i].clone(),
+                    four_optimized: four_optimized.as_ref().map(|f| f[i].clone()),
+                },
+            )
+        })
+        .collect();
+    Ok(StudyResults {
+        exercises,
+        median_mobile,
+        optimized_mobile,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// Pattern search over the rounded lattice of (Rm, β_MD, β_MI), from the median and from every
+/// exercise's own stage-1 platform, minimizing (infeasible exercises, Σ objective) with cheaper
+/// inner solves (a quarter of the starts).
+fn search_mobile(
+    setup: &StudySetup,
+    stage1: &[OptimizeOutcome],
+    median_mobile: &MobileChoice,
+    stage2: &dyn Fn(&MobileChoice, &OptimizeOptions) -> Result<Vec<OptimizeOutcome>>,
+) -> Result<MobileChoice> {
+    let r = setup.rounding;
+    let mut inner = setup.options.clone();
+    inner.starts = (setup.options.starts / 4).max(4);
+    let lattice = |rm_mm: f64, md: f64, mi: f64| -> MobileChoice {
+        let b = &setup.bounds7;
+        MobileChoice {
+            rm_m: round_to(rm_mm, r.rm_mm).clamp(b[1].0 * 1e3, b[1].1 * 1e3) / 1e3,
+            beta_md_deg: round_to(md, r.angle_deg).clamp(b[5].0.to_degrees(), b[5].1.to_degrees()),
+            beta_mi_deg: round_to(mi, r.angle_deg).clamp(b[6].0.to_degrees(), b[6].1.to_degrees()),
+            unrounded: [rm_mm / 1e3, md, mi],
+        }
+    };
+    let key = |m: &MobileChoice| {
+        (
+            (m.rm_m * 1e6).round() as i64,
+            (m.beta_md_deg * 1e6).round() as i64,
+            (m.beta_mi_deg * 1e6).round() as i64,
+        )
+    };
+    let mut scores: HashMap<(i64, i64, i64), MobileScore> = HashMap::new();
+    let mut score = |m: &MobileChoice| -> Result<MobileScore> {
+        if let Some(s) = scores.get(&key(m)) {
+            return Ok(*s);
+        }
+        let outcomes = stage2(m, &inner)?;
+        let ok = |o: &&OptimizeOutcome| o.feasible && o.dense_feasible;
+        let infeasible = outcomes.iter().filter(|o| !ok(o)).count();
+        let violation: f64 = outcomes
+            .iter()
+            .filter(|o| !ok(o))
+            .map(|o| o.violations.iter().map(|v| -v.value).fold(1e-9, f64::max))
+            .sum();
+        let total: f64 = outcomes.iter().filter(ok).map(|o| o.objective_n2).sum();
+        let s = (infeasible, violation, total);
+        scores.insert(key(m), s);
+        Ok(s)
+    };
+    let better = |a: MobileScore, b: MobileScore| {
+        a.0 < b.0 || (a.0 == b.0 && (a.1 < b.1 || (a.1 == b.1 && a.2 < b.2)))
+    };
+    let mut candidates = vec![*median_mobile];
+    // The median with the smallest platform: short lateral limbs are the usual obstacle.
+    candidates.push(lattice(
+        setup.bounds7[1].0 * 1e3,
+        median_mobile.beta_md_deg,
+        median_mobile.beta_mi_deg,
+    ));
+    for o in stage1.iter().filter(|o| o.feasible && o.dense_feasible) {
+        candidates.push(lattice(
+            o.x[1] * 1e3,
+            o.x[5].to_degrees(),
+            o.x[6].to_degrees(),
+        ));
+    }
+    let mut best = candidates[0];
+    let mut best_score = score(&best)?;
+    for c in &candidates[1..] {
+        let s = score(c)?;
+        if better(s, best_score) {
+            best = *c;
+            best_score = s;
+        }
+    }
+    // Coordinate moves of one lattice step until none improves.
+    for _ in 0..40 {
+        let mut improved = false;
+        let base = best;
+        let rm = base.rm_m * 1e3;
+        let (md, mi) = (base.beta_md_deg, base.beta_mi_deg);
+        let moves = [
+            (r.rm_mm, 0.0, 0.0),
+            (-r.rm_mm, 0.0, 0.0),
+            (0.0, r.angle_deg, 0.0),
+            (0.0, -r.angle_deg, 0.0),
+            (0.0, 0.0, r.angle_deg),
+            (0.0, 0.0, -r.angle_deg),
+        ];
+        for (a, b, c) in moves {
+            let m = lattice(rm + a, md + b, mi + c);
+            let s = score(&m)?;
+            if better(s, best_score) {
+                best = m;
+                best_score = s;
+                improved = true;
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    Ok(best)
+}
+
+fn cell_objective(o: &OptimizeOutcome) -> String {
+    if o.feasible && o.dense_feasible {
+        format!("{:.3e}", o.objective_n2)
+    } else {
+        "infeasible".to_string()
+    }
+}
+
+impl StudyResults {
+    /// Table 2: objective (N²) per exercise, 7 and 4 variables.
+    pub fn table2(&self) -> String {
+        let names: Vec<&str> = self.exercises.iter().map(|(n, _)| n.as_str()).collect();
+        let mut s = String::from("# Table 2: objective Σ F² (N²) over the via points\n\n");
+        s.push_str(&format!(
+            "| | {} |\n|---|{}\n",
+            names.join(" | "),
+            "---|".repeat(names.len())
+        ));
+        let row = |label: &str, f: &dyn Fn(&ExerciseResult) -> Option<&OptimizeOutcome>| {
+            let cells: Vec<String> = self
+                .exercises
+                .iter()
+                .map(|(_, e)| f(e).map_or("-".to_string(), cell_objective))
+                .collect();
+            format!("| {label} | {} |\n", cells.join(" | "))
+        };
+        s.push_str(&row("F 7v", &|e| Some(&e.seven)));
+        let m = &self.median_mobile;
+        s.push_str(&row(
+            &format!(
+                "F 4v (median Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°)",
+                m.rm_m * 1e3,
+                m.beta_md_deg,
+                m.beta_mi_deg
+            ),
+            &|e| Some(&e.four),
+        ));
+        if let Some(o) = &self.optimized_mobile {
+            s.push_str(&row(
+                &format!(
+                    "F 4v (optimized Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°)",
+                    o.rm_m * 1e3,
+                    o.beta_md_deg,
+                    o.beta_mi_deg
+                ),
+                &|e| e.four_optimized.as_ref(),
+            ));
+        }
+        s.push_str(&self.notes());
+        s
+    }
+
+    fn notes(&self) -> String {
+        let mut s = String::new();
+        for (name, e) in &self.exercises {
+            let seven_ok = e.seven.feasible && e.seven.dense_feasible;
+            if !seven_ok {
+                s.push_str(&format!(
+                    "\n- {name}: no feasible 7-variable layout was found.\n"
+                ));
+            }
+            for (label, o) in [
+                ("median", Some(&e.four)),
+                ("optimized", e.four_optimized.as_ref()),
+            ] {
+                if let Some(o) = o {
+                    if !(o.feasible && o.dense_feasible) {
+                        let fallback = if seven_ok {
+                            "; its 7-variable layout is the fallback"
+                        } else {
+                            ""
+                        };
+                        let why = o
+                            .violations
+                            .first()
+                            .map(|v| {
+                                format!(" (best attempt: {} at t = {:.2} s)", v.constraint, v.t)
+                            })
+                            .unwrap_or_default();
+                        s.push_str(&format!(
+                            "\n- {name}: no feasible 4-variable layout with the {label} mobile platform{why}{fallback}.\n"
+                        ));
+                    }
+                }
+            }
+        }
+        s
+    }
+
+    /// Table 3: the 4-variable layouts (mm, deg); an exercise without one shows its 7-variable
+    /// fallback, marked.
+    pub fn table3(&self) -> String {
+        let mut s = String::new();
+        let mut one = |title: &str, pick: &dyn Fn(&ExerciseResult) -> Option<&OptimizeOutcome>| {
+            let cols: Vec<(String, Option<(&OptimizeOutcome, bool)>)> = self
+                .exercises
+                .iter()
+                .map(|(n, e)| {
+                    let chosen = pick(e).and_then(|o| {
+                        if o.feasible && o.dense_feasible {
+                            Some((o, false))
+                        } else if e.seven.feasible && e.seven.dense_feasible {
+                            Some((&e.seven, true))
+                        } else {
+                            None
+                        }
+                    });
+                    (n.clone(), chosen)
+                })
+                .collect();
+            s.push_str(&format!("# {title}\n\n"));
+            let header: Vec<String> = cols
+                .iter()
+                .map(|(n, c)| {
+                    if matches!(c, Some((_, true))) {
+                        format!("{n} (7v fallback)")
+                    } else {
+                        n.clone()
+                    }
+                })
+                .collect();
+            s.push_str(&format!(
+                "| | {} |\n|---|{}\n",
+                header.join(" | "),
+                "---|".repeat(cols.len())
+            ));
+            let rows: [(&str, usize, f64); 7] = [
+                ("ds (mm)", 2, 1e3),
+                ("R (mm)", 0, 1e3),
+                ("Rm (mm)", 1, 1e3),
+                ("βFD (°)", 3, 180.0 / std::f64::consts::PI),
+                ("βFI (°)", 4, 180.0 / std::f64::consts::PI),
+                ("βMD (°)", 5, 180.0 / std::f64::consts::PI),
+                ("βMI (°)", 6, 180.0 / std::f64::consts::PI),
+            ];
+            for (label, i, scale) in rows {
+                let cells: Vec<String> = cols
+                    .iter()
+                    .map(|(_, c)| match c {
+                        Some((o, _)) => {
+                            let d = crate::robot::Geometry::from_array(o.geometry)
+                                .to_design7()
+                                .expect("designs are in the 7-variable family");
+                            format!("{:.0}", d.to_array()[i] * scale)
+                        }
+                        None => "none".to_string(),
+                    })
+                    .collect();
+                s.push_str(&format!("| {label} | {} |\n", cells.join(" | ")));
+            }
+            s.push('\n');
+        };
+        one(
+            "Table 3: 4-variable layouts, median mobile platform",
+            &|e| Some(&e.four),
+        );
+        if self.optimized_mobile.is_some() {
+            one(
+                "Table 3b: 4-variable layouts, optimized mobile platform",
+                &|e| e.four_optimized.as_ref(),
+            );
+        }
+        s.push_str(&self.notes());
+        s
+    }
+}
