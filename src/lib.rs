@@ -9,6 +9,7 @@
 
 pub mod error;
 pub mod kinematics;
+pub mod report;
 pub mod robot;
 pub mod singularity;
 pub mod statics;

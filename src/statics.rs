@@ -11,7 +11,7 @@
 
 use crate::kinematics::PoseKinematics;
 use crate::robot::{Body, Robot};
-use nalgebra::{Matrix3, Matrix3x4, RealField, Vector3, Vector4};
+use nalgebra::{Matrix3, RealField, Vector3, Vector4};
 
 fn cast<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
@@ -174,12 +174,9 @@ fn frame_of<T: RealField + Copy>(limb: usize, u: &Vector3<T>) -> LimbFrame<T> {
     }
 }
 
-fn platform_bodies(robot: &Robot, opts: &StaticsOptions) -> Vec<Body> {
-    let mut b = vec![robot.mass.platform];
-    if opts.payload {
-        b.push(robot.mass.boot);
-    }
-    b
+/// The bodies rigid with the platform: the platform, and the boot when carried.
+fn platform_bodies(robot: &Robot, opts: &StaticsOptions) -> impl Iterator<Item = Body> {
+    std::iter::once(robot.mass.platform).chain(opts.payload.then_some(robot.mass.boot))
 }
 
 /// Potential energy V = −Σ m·g·c of all bodies (J), for checks.
@@ -212,6 +209,10 @@ pub fn potential_energy<T: RealField + Copy>(
 }
 
 /// ∇ₓV, analytic.
+///
+/// For a limb body with centre c = origin + F(u)·c_local, `gᵀ·∂c/∂x` splits into the origin's
+/// term and `wᵀ·∂u/∂x` with `w = (∂(F·c_local)/∂u)ᵀ·g`; since ∂u/∂x = (I − u·uᵀ)·∂p/∂x / q, the
+/// whole limb reduces to one fixed-frame vector applied at its platform anchor p.
 pub fn potential_gradient<T: RealField + Copy>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
@@ -222,22 +223,21 @@ pub fn potential_gradient<T: RealField + Copy>(
     for limb in 0..4 {
         let u = kin.axes[limb];
         let q = kin.lengths[limb];
-        let dp_dx = kin.point_jacobian(&kin.platform_anchors[limb]);
-        // u = (p − A)/q, so ∂u/∂x = (I − u·uᵀ)·∂p/∂x / q.
-        let du_dx: Matrix3x4<T> = (Matrix3::identity() - u * u.transpose()) * dp_dx / q;
         let f = frame_of(limb, &u);
+        // Σ over the limb's bodies of m·(∂c/∂u)ᵀ·g, and m·g for bodies riding on the anchor.
+        let mut w = Vector3::zeros();
+        let mut at_anchor = Vector3::zeros();
         for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
-            let dc_du = f.dex_du * c.x + f.dey_du * c.y + Matrix3::identity() * c.z;
-            let mut dc_dx = dc_du * du_dx;
+            w += (f.dex_du.tr_mul(&g) * c.x + f.dey_du.tr_mul(&g) * c.y + g * c.z) * mass;
             if at_platform {
-                dc_dx += dp_dx;
+                at_anchor += g * mass;
             }
-            grad -= (dc_dx.transpose() * g) * mass;
         }
+        let tangential = (w - u * u.dot(&w)) / q;
+        grad -= kin.anchor_force(limb, &(tangential + at_anchor));
     }
     for b in platform_bodies(robot, opts) {
-        let dc_dx = kin.point_jacobian(&vec3(b.com_m));
-        grad -= (dc_dx.transpose() * g) * cast::<T>(b.mass_kg);
+        grad -= kin.point_force(&vec3(b.com_m), &(g * cast::<T>(b.mass_kg)));
     }
     grad
 }
@@ -249,8 +249,9 @@ pub fn external_generalized<T: RealField + Copy>(
 ) -> Vector4<T> {
     let f_world = kin.rotation * vec3::<T>(load.force_n.into());
     let t_world = kin.rotation * vec3::<T>(load.torque_n_m.into());
-    let dd_dx = kin.point_jacobian(&vec3(load.point_m.into()));
-    dd_dx.transpose() * f_world + kin.angular_jacobian().transpose() * t_world
+    let n = kin.normal();
+    kin.point_force(&vec3(load.point_m.into()), &f_world)
+        + Vector4::new(T::zero(), T::zero(), t_world.y, n.dot(&t_world))
 }
 
 /// All generalized-force terms at a pose.

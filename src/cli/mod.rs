@@ -140,6 +140,9 @@ pub enum Command {
     /// The paper's two-stage study over Tr1-Tr8: 7 variables, median mobile platform, then 4
     /// variables; writes table2.md, table3.md and results.json with --out.
     Study(design_cmds::StudyArgs),
+    /// Write the lab controller's reference files (`ref_cart_*.txt`, `ref_qinde_*.txt`) for an
+    /// exercise on a layout; refuses (exit 1) an exercise the layout cannot run.
+    Export(traj_cmds::ExportArgs),
 }
 
 /// `pkm robot ...`
@@ -209,6 +212,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
         Command::Optimize(a) => design_cmds::optimize_cmd(&cli.model, a),
         Command::Study(a) => design_cmds::study_cmd(&cli.model, a),
+        Command::Export(a) => traj_cmds::export_cmd(&cli.model, a),
     }
 }
 

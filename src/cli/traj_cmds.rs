@@ -382,3 +382,90 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
     }
     Ok(if report.follows_reference { 0 } else { 1 })
 }
+
+/// Arguments of `pkm export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub traj: TrajArgs,
+    /// Rows per second (the lab's controller: 100).
+    #[arg(long, default_value_t = 100.0)]
+    pub rate: f64,
+    /// Directory for `ref_cart_<name>.txt` and `ref_qinde_<name>.txt`.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// File name part (default: the exercise's name and the geometry's).
+    #[arg(long)]
+    pub name: Option<String>,
+    #[command(flatten)]
+    pub load: LoadArgs,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
+    use crate::report::export::{controller_rows, file_stem};
+    let robot = model.robot()?;
+    let (g, label) = model.geometry()?;
+    let t = a.traj.load(&g)?;
+    let rows = controller_rows(&g, &t, a.rate)?;
+    let name = file_stem(
+        &a.name
+            .clone()
+            .unwrap_or_else(|| format!("{}_{}", t.name(), label)),
+    );
+    // Check exactly what the controller would replay.
+    let replay = Trajectory::Recorded(rows.as_recorded(&name)?);
+    let samples = crate::trajectory::sample_at(
+        &replay,
+        &(0..rows.cart.len())
+            .map(|k| k as f64 * rows.period_s)
+            .collect::<Vec<_>>(),
+    )?;
+    let opts = CheckOptions {
+        load: a.load.load()?,
+        statics: a.load.statics(),
+    };
+    let (report, _) = check::check(&robot, &g, &replay, &samples, &opts)?;
+    if !report.feasible {
+        let msg = format!(
+            "refusing to export {}: geometry {label} cannot run it ({}); see `pkm check`",
+            t.name(),
+            report.difficulties.join(", ")
+        );
+        if a.json {
+            print_json(&json!({"exported": false, "reason": msg, "check": report}));
+        } else {
+            eprintln!("pkm: {msg}");
+        }
+        return Ok(1);
+    }
+    let [cart, qinde] = rows.write(&a.out, &name)?;
+    if !report.near_singular.is_empty() {
+        eprintln!(
+            "pkm: warning: {} near-singular stretch(es) (OTS < 2° or |det| < 0.015), min OTS {:.2}°",
+            report.near_singular.len(),
+            report.min_ots_deg
+        );
+    }
+    if a.json {
+        print_json(&json!({
+            "exported": true,
+            "rows": rows.cart.len(),
+            "period_s": rows.period_s,
+            "cart": cart.display().to_string(),
+            "qinde": qinde.display().to_string(),
+            "check": report,
+        }));
+    } else {
+        println!(
+            "wrote {} and {} ({} rows every {} s)",
+            cart.display(),
+            qinde.display(),
+            rows.cart.len(),
+            rows.period_s
+        );
+    }
+    Ok(0)
+}

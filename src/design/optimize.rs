@@ -27,6 +27,12 @@ pub struct OptimizeOptions {
     pub paper: bool,
     /// Evaluations allowed per local solve.
     pub max_evals: usize,
+    /// Evaluations of the screening solve every start gets; only the best
+    /// [`OptimizeOptions::polish`] screened points are then solved to convergence. 0 solves every
+    /// start to convergence.
+    pub screen_evals: usize,
+    /// How many screened starts are solved to convergence.
+    pub polish: usize,
     /// Dense verification step (s).
     pub dense_dt: f64,
     /// Rounds of dense verification (each adds violating samples and solves again).
@@ -49,6 +55,8 @@ impl Default for OptimizeOptions {
             seed: 1,
             paper: false,
             max_evals: 400,
+            screen_evals: 40,
+            polish: 12,
             dense_dt: DENSE_STEP_S,
             max_dense_rounds: 8,
             det_margin: 1e-6,
@@ -129,6 +137,7 @@ fn solve_from(
     solver: &dyn LocalSolver,
     x0: &[f64],
     opts: &OptimizeOptions,
+    max_evals: usize,
 ) -> LocalResult {
     let mut evaluations = 0;
     let mut start = x0.to_vec();
@@ -137,9 +146,67 @@ fn solve_from(
         start = x;
         evaluations += n;
     }
-    let mut r = solver.minimize(problem, &start, opts.max_evals);
+    let mut r = solver.minimize(problem, &start, max_evals);
     r.evaluations += evaluations;
     r
+}
+
+/// Indices of `results`, best first (feasible before infeasible, then objective or violation;
+/// ties keep the start order, so the ranking is reproducible).
+fn ranking(results: &[LocalResult]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..results.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ra, rb) = (&results[a], &results[b]);
+        rb.feasible.cmp(&ra.feasible).then(if ra.feasible {
+            ra.values.objective_n2.total_cmp(&rb.values.objective_n2)
+        } else {
+            ra.values
+                .max_violation()
+                .total_cmp(&rb.values.max_violation())
+        })
+    });
+    order
+}
+
+/// Local solves from `starts`: every start screened with a short budget, the best few then
+/// continued to convergence (or, with `screen_evals = 0`, all solved to convergence).
+fn multistart(
+    problem: &DesignProblem,
+    solver: &dyn LocalSolver,
+    starts: &[Vec<f64>],
+    opts: &OptimizeOptions,
+    on_start_done: &(dyn Fn() + Sync),
+) -> (Vec<LocalResult>, usize) {
+    let screening = opts.screen_evals > 0 && starts.len() > opts.polish;
+    let budget = if screening {
+        opts.screen_evals
+    } else {
+        opts.max_evals
+    };
+    let screened: Vec<LocalResult> = starts
+        .par_iter()
+        .map(|x0| {
+            let r = solve_from(problem, solver, x0, opts, budget);
+            on_start_done();
+            r
+        })
+        .collect();
+    let mut evaluations: usize = screened.iter().map(|r| r.evaluations).sum();
+    if !screening {
+        return (screened, evaluations);
+    }
+    let chosen: Vec<usize> = ranking(&screened).into_iter().take(opts.polish).collect();
+    let polished: Vec<LocalResult> = chosen
+        .par_iter()
+        .map(|&i| solver.minimize(problem, &screened[i].x, opts.max_evals))
+        .collect();
+    evaluations += polished.iter().map(|r| r.evaluations).sum::<usize>();
+    // Each polished result replaces its screened start, keeping the start indices.
+    let mut results = screened;
+    for (k, &i) in chosen.iter().enumerate() {
+        results[i] = polished[k].clone();
+    }
+    (results, evaluations)
 }
 
 fn best_of(results: &[LocalResult]) -> usize {
@@ -239,15 +306,7 @@ pub fn optimize(
         statics: opts.statics,
     };
     let starts = start_points(space, opts)?;
-    let mut results: Vec<LocalResult> = starts
-        .par_iter()
-        .map(|x0| {
-            let r = solve_from(&problem, solver, x0, opts);
-            on_start_done();
-            r
-        })
-        .collect();
-    let mut evaluations: usize = results.iter().map(|r| r.evaluations).sum();
+    let (mut results, mut evaluations) = multistart(&problem, solver, &starts, opts, on_start_done);
     let mut best = best_of(&results);
     let start_index = best;
     let mut x = results[best].x.clone();
@@ -276,21 +335,14 @@ pub fn optimize(
         added_times.extend(&times);
         problem.add_points(&times, &states);
         // Solve again from the best few finishing points of the previous round.
-        let mut order: Vec<usize> = (0..results.len()).collect();
-        order.sort_by(|&a, &b| {
-            let (ra, rb) = (&results[a], &results[b]);
-            rb.feasible
-                .cmp(&ra.feasible)
-                .then(ra.values.objective_n2.total_cmp(&rb.values.objective_n2))
-        });
-        let seeds: Vec<Vec<f64>> = order
+        let seeds: Vec<Vec<f64>> = ranking(&results)
             .iter()
-            .take(8)
+            .take(opts.polish.max(1))
             .map(|&i| results[i].x.clone())
             .collect();
         results = seeds
             .par_iter()
-            .map(|x0| solve_from(&problem, solver, x0, opts))
+            .map(|x0| solve_from(&problem, solver, x0, opts, opts.max_evals))
             .collect();
         evaluations += results.iter().map(|r| r.evaluations).sum::<usize>();
         best = best_of(&results);

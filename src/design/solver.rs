@@ -150,8 +150,8 @@ impl LocalSolver for Slsqp {
             })
             .collect();
         let tols = slsqp::StopTols {
-            ftol_rel: 1e-10,
-            xtol_abs: vec![1e-10; n],
+            ftol_rel: 1e-6,
+            xtol_abs: vec![1e-6; n],
             ..Default::default()
         };
         let _ = slsqp::minimize(

@@ -15,17 +15,15 @@ pub fn rotation<T: RealField + Copy>(theta: T, psi: T) -> Matrix3<T> {
     rotation_and_derivatives(theta, psi)[0]
 }
 
-/// R and its partial derivatives ∂R/∂θ, ∂R/∂ψ.
+/// R and its partial derivatives ∂R/∂θ, ∂R/∂ψ, in closed form (R = Ry(θ)·Rz(ψ)).
 fn rotation_and_derivatives<T: RealField + Copy>(theta: T, psi: T) -> [Matrix3<T>; 3] {
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = psi.sin_cos();
     let z = T::zero();
-    let o = T::one();
-    let ry = Matrix3::new(ct, z, st, z, o, z, -st, z, ct);
-    let dry = Matrix3::new(-st, z, ct, z, z, z, -ct, z, -st);
-    let rz = Matrix3::new(cp, -sp, z, sp, cp, z, z, z, o);
-    let drz = Matrix3::new(-sp, -cp, z, cp, -sp, z, z, z, z);
-    [ry * rz, dry * rz, ry * drz]
+    let r = Matrix3::new(ct * cp, -ct * sp, st, sp, cp, z, -st * cp, st * sp, ct);
+    let dr_dtheta = Matrix3::new(-st * cp, st * sp, ct, z, z, z, -ct * cp, ct * sp, -st);
+    let dr_dpsi = Matrix3::new(-ct * sp, -ct * cp, z, cp, -sp, z, st * sp, st * cp, z);
+    [r, dr_dtheta, dr_dpsi]
 }
 
 /// Everything the inverse kinematics of one pose yields: the per-evaluation workspace that the
@@ -50,6 +48,10 @@ pub struct PoseKinematics<T = f64> {
     pub lengths: Vector4<T>,
     /// Unit limb axes u_i, from A_i towards the platform.
     pub axes: [Vector3<T>; 4],
+    /// ∂(O + R·P_i)/∂θ of each platform anchor (fixed frame).
+    pub anchor_dtheta: [Vector3<T>; 4],
+    /// ∂(O + R·P_i)/∂ψ of each platform anchor (fixed frame).
+    pub anchor_dpsi: [Vector3<T>; 4],
     /// Forward Jacobian Φx = ∂q/∂x (rows: limbs; columns: xm, zm, θ, ψ).
     pub jacobian: Matrix4<T>,
 }
@@ -68,6 +70,8 @@ impl<T: RealField + Copy> PoseKinematics<T> {
         let mut axes = [Vector3::zeros(); 4];
         let mut lengths = Vector4::zeros();
         let mut jacobian = Matrix4::zeros();
+        let mut anchor_dtheta = [Vector3::zeros(); 4];
+        let mut anchor_dpsi = [Vector3::zeros(); 4];
         for i in 0..4 {
             let p = origin + rotation * platform_anchors[i];
             let d = p - base_anchors[i];
@@ -82,6 +86,8 @@ impl<T: RealField + Copy> PoseKinematics<T> {
             jacobian[(i, 1)] = u.z;
             jacobian[(i, 2)] = u.dot(&dp_dtheta);
             jacobian[(i, 3)] = u.dot(&dp_dpsi);
+            anchor_dtheta[i] = dp_dtheta;
+            anchor_dpsi[i] = dp_dpsi;
         }
         PoseKinematics {
             pose: *pose,
@@ -93,6 +99,8 @@ impl<T: RealField + Copy> PoseKinematics<T> {
             platform_points,
             lengths,
             axes,
+            anchor_dtheta,
+            anchor_dpsi,
             jacobian,
         }
     }
@@ -109,6 +117,27 @@ impl<T: RealField + Copy> PoseKinematics<T> {
         let dt = self.rotation_dtheta * p;
         let dp = self.rotation_dpsi * p;
         Matrix3x4::new(o, z, dt.x, dp.x, z, z, dt.y, dp.y, z, o, dt.z, dp.z)
+    }
+
+    /// `vᵀ·∂W/∂x` for W = O + R·p (a platform-frame point p): the generalized force of a
+    /// fixed-frame force v applied at p. Cheaper than forming [`Self::point_jacobian`].
+    pub fn point_force(&self, p: &Vector3<T>, v: &Vector3<T>) -> Vector4<T> {
+        Vector4::new(
+            v.x,
+            v.z,
+            v.dot(&(self.rotation_dtheta * p)),
+            v.dot(&(self.rotation_dpsi * p)),
+        )
+    }
+
+    /// `vᵀ·∂(O + R·P_i)/∂x` for platform anchor i.
+    pub fn anchor_force(&self, i: usize, v: &Vector3<T>) -> Vector4<T> {
+        Vector4::new(
+            v.x,
+            v.z,
+            v.dot(&self.anchor_dtheta[i]),
+            v.dot(&self.anchor_dpsi[i]),
+        )
     }
 
     /// ∂ω/∂ẋ (3×4): the platform's angular velocity is ω = θ̇·e_y + ψ̇·n.

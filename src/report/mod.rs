@@ -1,0 +1,3 @@
+//! What people look at and what the controller runs: plots, the HTML report, lab-format export.
+
+pub mod export;
