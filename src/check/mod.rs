@@ -447,6 +447,15 @@ pub fn summarize(
     })
 }
 
+/// A number for a person: fixed-point, or scientific when huge (forces explode at a singularity).
+fn readable(v: f64) -> String {
+    if v.abs() >= 1e5 {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
 impl CheckReport {
     /// A human-readable report.
     pub fn to_text(&self) -> String {
@@ -535,10 +544,10 @@ impl CheckReport {
                 v.limb, v.limit_deg, v.first_t, v.last_t, v.worst_angle_deg, v.worst_t
             );
         }
-        let f = self.max_abs_force_n;
+        let f = self.max_abs_force_n.map(readable);
         let _ = writeln!(
             s,
-            "max |force| (N):  {:.1}, {:.1}, {:.1}, {:.1} at t = {:.2}, {:.2}, {:.2}, {:.2} s",
+            "max |force| (N):  {}, {}, {}, {} at t = {:.2}, {:.2}, {:.2}, {:.2} s",
             f[0],
             f[1],
             f[2],

@@ -368,6 +368,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             "results.json",
             &serde_json::to_string_pretty(&js).expect("serializes"),
         )?;
+        study_report(&robot, &setup, &results, &t2, &t3, dir)?;
     }
     if a.json {
         print_json(&js);
@@ -379,11 +380,83 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             results.seconds
         );
         if let Some(dir) = &a.out {
-            println!("wrote {}/table2.md, table3.md, results.json", dir.display());
+            println!(
+                "wrote {0}/table2.md, {0}/table3.md, {0}/results.json, {0}/report.html",
+                dir.display()
+            );
         }
     }
     let every_exercise_has_a_layout = results.exercises.iter().all(|(_, e)| {
         (e.seven.feasible && e.seven.dense_feasible) || (e.four.feasible && e.four.dense_feasible)
     });
     Ok(if every_exercise_has_a_layout { 0 } else { 1 })
+}
+
+/// The study's HTML report: both tables, then per exercise the original layout (CF0) against the
+/// chosen one (the 4-variable layout, or the 7-variable fallback).
+fn study_report(
+    robot: &crate::robot::Robot,
+    setup: &design::StudySetup,
+    results: &design::StudyResults,
+    t2: &str,
+    t3: &str,
+    dir: &std::path::Path,
+) -> Result<()> {
+    use super::report_cmds::{exercise_section, holes_figure};
+    use crate::report::html;
+    let opts = crate::check::CheckOptions {
+        load: setup.options.load,
+        statics: setup.options.statics,
+    };
+    let mut sections = Vec::new();
+    for ((name, e), traj) in results.exercises.iter().zip(&setup.exercises) {
+        let ok = |o: &OptimizeOutcome| o.feasible && o.dense_feasible;
+        let chosen = if ok(&e.four) {
+            Some(("4v layout".to_string(), &e.four))
+        } else if ok(&e.seven) {
+            Some(("7v fallback".to_string(), &e.seven))
+        } else {
+            None
+        };
+        let mut layouts = vec![("cf0 (original)".to_string(), Geometry::preset("cf0")?)];
+        if let Some((label, o)) = chosen {
+            layouts.push((label, Geometry::from_array(o.geometry)));
+        }
+        let mut section = exercise_section(robot, traj, &layouts, &opts)?;
+        if layouts.len() == 1 {
+            section
+                .verdict
+                .insert(0, format!("{name}: no feasible layout was found"));
+        }
+        sections.push(section);
+    }
+    let m = &results.median_mobile;
+    let report = html::Report {
+        title: "pkm study: reconfiguration of the 3UPS-RPU for the test exercises".into(),
+        intro: vec![
+            format!(
+                "Robot {}; {} exercises; {} via points, {} starts, seed {}; load F = ({}, {}, {}) N in the platform frame.",
+                robot.name,
+                results.exercises.len(),
+                setup.options.via,
+                setup.options.starts,
+                setup.options.seed,
+                setup.options.load.force_n.x,
+                setup.options.load.force_n.y,
+                setup.options.load.force_n.z
+            ),
+            format!(
+                "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°. Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",
+                m.rm_m * 1e3,
+                m.beta_md_deg,
+                m.beta_mi_deg,
+                results.seconds
+            ),
+        ],
+        tables_markdown: vec![t2.to_string(), t3.to_string()],
+        figures: vec![holes_figure()?],
+        sections,
+    };
+    html::write(dir, &report)?;
+    Ok(())
 }

@@ -6,6 +6,7 @@
 mod design_cmds;
 mod model_cmds;
 mod progress;
+mod report_cmds;
 mod traj_cmds;
 
 use crate::error::{Error, Result};
@@ -143,6 +144,11 @@ pub enum Command {
     /// Write the lab controller's reference files (`ref_cart_*.txt`, `ref_qinde_*.txt`) for an
     /// exercise on a layout; refuses (exit 1) an exercise the layout cannot run.
     Export(traj_cmds::ExportArgs),
+    /// Draw one figure (SVG or PNG): det, ots, forces, power, lengths, angles, track, layout,
+    /// map, holes.
+    Plot(report_cmds::PlotArgs),
+    /// Write a self-contained HTML report (with its SVG figures) for exercises on a layout.
+    Report(report_cmds::ReportArgs),
 }
 
 /// `pkm robot ...`
@@ -213,6 +219,8 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Optimize(a) => design_cmds::optimize_cmd(&cli.model, a),
         Command::Study(a) => design_cmds::study_cmd(&cli.model, a),
         Command::Export(a) => traj_cmds::export_cmd(&cli.model, a),
+        Command::Plot(a) => report_cmds::plot_cmd(&cli.model, a),
+        Command::Report(a) => report_cmds::report_cmd(&cli.model, a),
     }
 }
 

@@ -1,3 +1,6 @@
 //! What people look at and what the controller runs: plots, the HTML report, lab-format export.
 
 pub mod export;
+pub mod figures;
+pub mod html;
+pub mod plot;
