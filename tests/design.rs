@@ -260,6 +260,12 @@ fn study_finds_dense_feasible_layouts_and_check_agrees() {
     );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("Table 2") && text.contains("Table 3"));
+    // Not on a terminal: no progress bar.
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let t2 = std::fs::read_to_string(dir.join("table2.md")).unwrap();

@@ -161,18 +161,23 @@ pub struct CheckReport {
     pub samples_without_forces: usize,
 }
 
-/// Evaluate every sample.
+/// Evaluate every sample; `on_progress(done)` is called every 1024 samples.
 pub fn evaluate_samples(
     robot: &Robot,
     geometry: &Geometry,
     samples: &Samples,
     opts: &CheckOptions,
+    on_progress: &dyn Fn(usize),
 ) -> Result<Vec<PoseEvaluation>> {
     samples
         .times
         .iter()
         .zip(&samples.states)
-        .map(|(t, s)| {
+        .enumerate()
+        .map(|(k, (t, s))| {
+            if k % 1024 == 1023 {
+                on_progress(k + 1);
+            }
             PoseEvaluation::new(
                 robot,
                 geometry,
@@ -244,13 +249,25 @@ pub fn check(
     samples: &Samples,
     opts: &CheckOptions,
 ) -> Result<(CheckReport, Vec<PoseEvaluation>)> {
+    check_with_progress(robot, geometry, traj, samples, opts, &|_| {})
+}
+
+/// [`check`], reporting the number of samples evaluated so far.
+pub fn check_with_progress(
+    robot: &Robot,
+    geometry: &Geometry,
+    traj: &Trajectory,
+    samples: &Samples,
+    opts: &CheckOptions,
+    on_progress: &dyn Fn(usize),
+) -> Result<(CheckReport, Vec<PoseEvaluation>)> {
     if samples.is_empty() {
         return Err(Error::input(format!(
             "{}: no samples to check",
             traj.name()
         )));
     }
-    let evals = evaluate_samples(robot, geometry, samples, opts)?;
+    let evals = evaluate_samples(robot, geometry, samples, opts, on_progress)?;
     let report = summarize(robot, geometry, traj, samples, &evals)?;
     Ok((report, evals))
 }

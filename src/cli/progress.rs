@@ -1,18 +1,24 @@
 //! Progress bars on a terminal (indicatif), quiet with `--json` or when stderr is not a terminal.
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::time::{Duration, Instant};
 
-/// A progress bar that draws only on an interactive stderr.
+/// A progress bar that draws only on an interactive stderr, optionally only once the work has
+/// run for a while (so quick runs stay silent).
 pub struct Progress {
     bar: Option<ProgressBar>,
+    shown_after: Option<(Instant, Duration)>,
 }
 
 impl Progress {
     /// A bar of `total` steps labelled `what`; hidden when `quiet` or stderr is not a terminal.
     pub fn new(total: u64, what: &str, quiet: bool) -> Self {
         if quiet || !std::io::stderr().is_terminal() {
-            return Progress { bar: None };
+            return Progress {
+                bar: None,
+                shown_after: None,
+            };
         }
         let bar = ProgressBar::new(total);
         bar.set_style(
@@ -21,13 +27,44 @@ impl Progress {
                 .progress_chars("=> "),
         );
         bar.set_message(what.to_string());
-        Progress { bar: Some(bar) }
+        Progress {
+            bar: Some(bar),
+            shown_after: None,
+        }
+    }
+
+    /// Like [`Progress::new`], but the bar appears only when the work is still running after
+    /// `delay`.
+    pub fn delayed(total: u64, what: &str, quiet: bool, delay: Duration) -> Self {
+        let mut p = Progress::new(total, what, quiet);
+        if let Some(b) = &p.bar {
+            b.set_draw_target(ProgressDrawTarget::hidden());
+            p.shown_after = Some((Instant::now(), delay));
+        }
+        p
+    }
+
+    fn reveal(&self) {
+        if let (Some(b), Some((start, delay))) = (&self.bar, self.shown_after) {
+            if b.is_hidden() && start.elapsed() >= delay {
+                b.set_draw_target(ProgressDrawTarget::stderr());
+            }
+        }
     }
 
     /// One more step done.
     pub fn inc(&self) {
         if let Some(b) = &self.bar {
             b.inc(1);
+            self.reveal();
+        }
+    }
+
+    /// Set the position.
+    pub fn set(&self, done: u64) {
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+            self.reveal();
         }
     }
 

@@ -281,7 +281,15 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
         load: a.load.load()?,
         statics: a.load.statics(),
     };
-    let (report, _) = check::check(&robot, &g, &t, &samples, &opts)?;
+    let bar = super::progress::Progress::delayed(
+        samples.len() as u64,
+        "check",
+        a.json,
+        std::time::Duration::from_secs(1),
+    );
+    let (report, _) =
+        check::check_with_progress(&robot, &g, &t, &samples, &opts, &|k| bar.set(k as u64))?;
+    bar.finish();
     if a.json {
         let mut v = serde_json::to_value(&report).expect("report serializes");
         v["geometry_label"] = json!(label);
