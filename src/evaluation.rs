@@ -2,11 +2,15 @@
 //! pose`, the trajectory check and the optimizer's verification read.
 
 use crate::error::Result;
-use crate::kinematics::{check_pose, Pose};
+use crate::kinematics::{check_pose_with, Pose};
 use crate::robot::{Geometry, Robot};
 use crate::singularity::{ots_index, OtsIndex, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
-use crate::statics::{actuator_forces, actuator_powers, ExternalLoad, StaticsOptions};
-use nalgebra::{Matrix4, Vector4};
+use crate::statics::{actuator_powers, forces_and_det, ExternalLoad, StaticsOptions};
+use nalgebra::{Matrix4, Vector3, Vector4};
+
+/// Below this ratio of |det Φx| to Hadamard's bound (the product of the row norms) a pose counts
+/// as numerically singular and its forces as undefined.
+pub const SINGULAR_RATIO: f64 = 1e-12;
 
 /// The evaluation of one pose (f64).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,11 +27,11 @@ pub struct PoseEvaluation {
     pub ots: OtsIndex,
     /// Angle of each limb to the platform normal (deg).
     pub joint_angles_deg: [f64; 4],
-    /// Base universal-joint angles (q_i1, q_i2) of limbs 1-3 and q41 of limb 4 (deg).
-    pub base_joint_angles_deg: ([[f64; 2]; 3], f64),
+    /// Unit limb axes u_i (fixed frame).
+    pub axes: [Vector3<f64>; 4],
     /// Actuator velocities q̇ (m/s).
     pub actuator_velocities: Vector4<f64>,
-    /// Quasi-static actuator forces (N); `None` at an exactly singular pose.
+    /// Quasi-static actuator forces (N); `None` at a numerically singular pose.
     pub forces: Option<Vector4<f64>>,
     /// Actuator powers f·q̇ (W); `None` with the forces.
     pub powers: Option<Vector4<f64>>,
@@ -43,16 +47,27 @@ impl PoseEvaluation {
         load: &ExternalLoad,
         opts: &StaticsOptions,
     ) -> Result<Self> {
-        let k = check_pose(geometry, pose)?;
-        let det = k.jacobian.determinant();
+        let anchors = (geometry.base_anchors(), geometry.platform_anchors());
+        Self::with_anchors(robot, &anchors, pose, pose_rate, load, opts)
+    }
+
+    /// [`PoseEvaluation::new`] with the layout's anchors (base, platform) already computed, for
+    /// loops over many poses of one layout.
+    pub fn with_anchors(
+        robot: &Robot,
+        anchors: &([Vector3<f64>; 4], [Vector3<f64>; 4]),
+        pose: &Pose,
+        pose_rate: &Pose,
+        load: &ExternalLoad,
+        opts: &StaticsOptions,
+    ) -> Result<Self> {
+        let k = check_pose_with(anchors, pose)?;
         let qdot = k.jacobian * pose_rate;
-        let forces = if det == 0.0 {
-            None
-        } else {
-            actuator_forces(robot, &k, pose_rate, load, opts)
-                .filter(|f| f.iter().all(|v| v.is_finite()))
-        };
-        let (ups, q41) = k.base_joint_angles();
+        let (det, forces) = forces_and_det(robot, &k, pose_rate, load, opts);
+        // Numerically singular (|det| tiny against Hadamard's bound): forces are undefined there.
+        let bound: f64 = (0..4).map(|i| k.jacobian.row(i).norm()).product();
+        let singular = det.abs() <= SINGULAR_RATIO * bound;
+        let forces = forces.filter(|f| !singular && f.iter().all(|v| v.is_finite()));
         Ok(PoseEvaluation {
             pose: *pose,
             lengths: k.lengths,
@@ -60,11 +75,23 @@ impl PoseEvaluation {
             det,
             ots: ots_index(&k.jacobian),
             joint_angles_deg: k.joint_angles().map(f64::to_degrees),
-            base_joint_angles_deg: (ups.map(|a| a.map(f64::to_degrees)), q41.to_degrees()),
+            axes: k.axes,
             actuator_velocities: qdot,
             powers: forces.map(|f| actuator_powers(&f, &qdot)),
             forces,
         })
+    }
+
+    /// Base universal-joint angles (q_i1, q_i2) of limbs 1-3 and q41 of limb 4 (deg), from the
+    /// limb axes u = (cos q1·sin q2, −cos q2, sin q1·sin q2) and u4 = (−sin q41, 0, cos q41).
+    pub fn base_joint_angles_deg(&self) -> ([[f64; 2]; 3], f64) {
+        let ups = [0, 1, 2].map(|i| {
+            let u = self.axes[i];
+            let s = u.x.hypot(u.z);
+            [u.z.atan2(u.x).to_degrees(), s.atan2(-u.y).to_degrees()]
+        });
+        let u4 = self.axes[3];
+        (ups, (-u4.x).atan2(u4.z).to_degrees())
     }
 
     /// The lab controller's near-singular test: |det Φx| < 0.015 or OTS angle < 2°.

@@ -56,24 +56,32 @@ pub fn ots_index(jacobian: &Matrix4<f64>) -> OtsIndex {
         best.min_deg = 0.0;
         return best;
     }
+    // Rank the pairs by tan(angle) = |cross|/|dot| without trigonometry (cross-multiplied),
+    // then take one atan2 for the smallest.
+    let tiny = (1e-14 * scale) * (1e-14 * scale);
+    let mut winner: Option<(usize, usize, f64, f64)> = None;
     for i in 0..4 {
         for j in i + 1..4 {
             let (a, b) = (omega[i], omega[j]);
-            let na = a.0.hypot(a.1);
-            let nb = b.0.hypot(b.1);
-            if na <= 1e-14 * scale || nb <= 1e-14 * scale {
+            if a.0 * a.0 + a.1 * a.1 <= tiny || b.0 * b.0 + b.1 * b.1 <= tiny {
                 continue;
             }
             let cross = (a.0 * b.1 - a.1 * b.0).abs();
             let dot = (a.0 * b.0 + a.1 * b.1).abs();
-            let angle = cross.atan2(dot).to_degrees();
-            if angle < best.min_deg {
-                best = OtsIndex {
-                    min_deg: angle,
-                    pair: [i + 1, j + 1],
-                };
+            let smaller = match winner {
+                None => true,
+                Some((_, _, c, d)) => cross * d < c * dot,
+            };
+            if smaller {
+                winner = Some((i, j, cross, dot));
             }
         }
+    }
+    if let Some((i, j, cross, dot)) = winner {
+        best = OtsIndex {
+            min_deg: cross.atan2(dot).to_degrees(),
+            pair: [i + 1, j + 1],
+        };
     }
     best
 }

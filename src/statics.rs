@@ -99,32 +99,35 @@ struct LimbFrame<T> {
 fn ups_frame<T: RealField + Copy>(u: &Vector3<T>) -> LimbFrame<T> {
     let (ux, uy, uz) = (u.x, u.y, u.z);
     let s = (ux * ux + uz * uz).sqrt();
-    let s3 = s * s * s;
+    // Divisions are dear with dual numbers: take the two reciprocals once.
+    let is = T::one() / s;
+    let is3 = is * is * is;
     let z = T::zero();
+    let (xs, zs) = (ux * is, uz * is);
     LimbFrame {
-        ex: Vector3::new(-uy * ux / s, s, -uy * uz / s),
-        ey: Vector3::new(-uz / s, z, ux / s),
+        ex: Vector3::new(-uy * xs, s, -uy * zs),
+        ey: Vector3::new(-zs, z, xs),
         dex_du: Matrix3::new(
-            -uy * uz * uz / s3,
-            -ux / s,
-            uy * ux * uz / s3,
-            ux / s,
+            -uy * uz * uz * is3,
+            -xs,
+            uy * ux * uz * is3,
+            xs,
             z,
-            uz / s,
-            uy * uz * ux / s3,
-            -uz / s,
-            -uy * ux * ux / s3,
+            zs,
+            uy * uz * ux * is3,
+            -zs,
+            -uy * ux * ux * is3,
         ),
         dey_du: Matrix3::new(
-            uz * ux / s3,
+            uz * ux * is3,
             z,
-            -ux * ux / s3,
+            -ux * ux * is3,
             z,
             z,
             z,
-            uz * uz / s3,
+            uz * uz * is3,
             z,
-            -ux * uz / s3,
+            -ux * uz * is3,
         ),
     }
 }
@@ -261,9 +264,14 @@ pub fn generalized_forces<T: RealField + Copy>(
     load: &ExternalLoad,
     opts: &StaticsOptions,
 ) -> GeneralizedForces<T> {
+    let external = if load.force_n == Vector3::zeros() && load.torque_n_m == Vector3::zeros() {
+        Vector4::zeros()
+    } else {
+        external_generalized(kin, load)
+    };
     GeneralizedForces {
         gravity: potential_gradient(robot, kin, opts),
-        external: external_generalized(kin, load),
+        external,
     }
 }
 
@@ -275,8 +283,23 @@ pub fn actuator_forces<T: RealField + Copy>(
     load: &ExternalLoad,
     opts: &StaticsOptions,
 ) -> Option<Vector4<T>> {
+    forces_and_det(robot, kin, pose_rate, load, opts).1
+}
+
+/// det Φx and the actuator forces from one LU factorization of Φxᵀ (det Φxᵀ = det Φx).
+pub fn forces_and_det<T: RealField + Copy>(
+    robot: &Robot,
+    kin: &PoseKinematics<T>,
+    pose_rate: &Vector4<T>,
+    load: &ExternalLoad,
+    opts: &StaticsOptions,
+) -> (T, Option<Vector4<T>>) {
     let demand = generalized_forces(robot, kin, load, opts).actuation_demand();
-    let mut f = kin.jacobian.transpose().lu().solve(&demand)?;
+    let lu = kin.jacobian.transpose().lu();
+    let det = lu.determinant();
+    let Some(mut f) = lu.solve(&demand) else {
+        return (det, None);
+    };
     if opts.friction {
         let qdot = kin.jacobian * pose_rate;
         for i in 0..4 {
@@ -290,7 +313,7 @@ pub fn actuator_forces<T: RealField + Copy>(
             }
         }
     }
-    Some(f)
+    (det, Some(f))
 }
 
 /// Actuator powers P_i = f_i·q̇_i (W).

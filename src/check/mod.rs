@@ -169,6 +169,7 @@ pub fn evaluate_samples(
     opts: &CheckOptions,
     on_progress: &dyn Fn(usize),
 ) -> Result<Vec<PoseEvaluation>> {
+    let anchors = (geometry.base_anchors(), geometry.platform_anchors());
     samples
         .times
         .iter()
@@ -178,9 +179,9 @@ pub fn evaluate_samples(
             if k % 1024 == 1023 {
                 on_progress(k + 1);
             }
-            PoseEvaluation::new(
+            PoseEvaluation::with_anchors(
                 robot,
-                geometry,
+                &anchors,
                 &s.pose,
                 &s.velocity,
                 &opts.load,

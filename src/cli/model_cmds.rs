@@ -174,7 +174,7 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
     let stroke = e.stroke_excess(&robot);
     let angle = e.angle_excess(&robot);
     if a.json {
-        let (ups, q41) = e.base_joint_angles_deg;
+        let (ups, q41) = e.base_joint_angles_deg();
         print_json(&json!({
             "geometry_label": label,
             "geometry": geometry_json(&g),

@@ -15,9 +15,9 @@
 use super::space::DesignSpace;
 use crate::kinematics::PoseKinematics;
 use crate::robot::Robot;
-use crate::statics::{actuator_forces, ExternalLoad, StaticsOptions};
+use crate::statics::{forces_and_det, ExternalLoad, StaticsOptions};
 use crate::trajectory::MotionState;
-use nalgebra::{RealField, Vector4};
+use nalgebra::{RealField, Vector3, Vector4};
 use num_dual::DualSVec64;
 
 /// Constraints per constraint point: singularity, 4 stroke minima, 4 stroke maxima, 4 angles.
@@ -154,18 +154,17 @@ impl<const N: usize> Differentiable for DualSVec64<N> {
 impl DesignProblem {
     fn point_terms<T: RealField + Copy>(
         &self,
-        geometry: &crate::robot::Geometry<T>,
+        anchors: &([Vector3<T>; 4], [Vector3<T>; 4]),
         state: &MotionState,
         with_forces: bool,
     ) -> PointTerms<T> {
         let pose = state.pose.map(cast::<T>);
         let rate = state.velocity.map(cast::<T>);
-        let k = PoseKinematics::new(geometry, &pose);
-        let det = k.jacobian.determinant();
-        let forces = if with_forces {
-            actuator_forces(&self.robot, &k, &rate, &self.load, &self.statics)
+        let k = PoseKinematics::from_anchors(&anchors.0, &anchors.1, &pose);
+        let (det, forces) = if with_forces {
+            forces_and_det(&self.robot, &k, &rate, &self.load, &self.statics)
         } else {
-            None
+            (k.jacobian.determinant(), None)
         };
         let n = k.normal();
         PointTerms {
@@ -179,11 +178,12 @@ impl DesignProblem {
     fn evaluate_with<T: Differentiable>(&self, x: &[T], gradients: bool) -> ProblemValues {
         let n = self.space.dim();
         let geometry = self.space.geometry(x);
+        let anchors = (geometry.base_anchors(), geometry.platform_anchors());
         let terms: Vec<PointTerms<T>> = self
             .points
             .iter()
             .enumerate()
-            .map(|(k, s)| self.point_terms(&geometry, s, k < self.via_points))
+            .map(|(k, s)| self.point_terms(&anchors, s, k < self.via_points))
             .collect();
         let mut forces_defined = true;
         let mut objective = T::zero();

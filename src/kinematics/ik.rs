@@ -62,9 +62,18 @@ impl<T: RealField + Copy> PoseKinematics<T> {
     /// A limb of zero length (platform anchor on its base anchor) has no axis; callers at the
     /// f64 boundary reject such poses with [`crate::kinematics::check_pose`].
     pub fn new(geometry: &Geometry<T>, pose: &Pose<T>) -> Self {
+        Self::from_anchors(&geometry.base_anchors(), &geometry.platform_anchors(), pose)
+    }
+
+    /// [`PoseKinematics::new`] from anchors already computed (they depend on the layout only, so
+    /// a loop over many poses of one layout computes them once).
+    pub fn from_anchors(
+        base_anchors: &[Vector3<T>; 4],
+        platform_anchors: &[Vector3<T>; 4],
+        pose: &Pose<T>,
+    ) -> Self {
         let [rotation, rotation_dtheta, rotation_dpsi] = rotation_and_derivatives(pose[2], pose[3]);
-        let base_anchors = geometry.base_anchors();
-        let platform_anchors = geometry.platform_anchors();
+        let (base_anchors, platform_anchors) = (*base_anchors, *platform_anchors);
         let origin = Vector3::new(pose[0], T::zero(), pose[1]);
         let mut platform_points = [Vector3::zeros(); 4];
         let mut axes = [Vector3::zeros(); 4];

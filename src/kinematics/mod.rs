@@ -12,8 +12,20 @@ use crate::robot::Geometry;
 /// Smallest limb length accepted at a pose (m): below it the limb axis is undefined.
 pub const MIN_LIMB_LENGTH_M: f64 = 1e-6;
 
-/// Reject poses that are not finite or that collapse a limb; names the coordinate at fault.
+/// Reject poses that are not finite, that put the platform origin on or below the base plane,
+/// or that collapse a limb; names the coordinate at fault.
 pub fn check_pose(geometry: &Geometry, pose: &Pose) -> Result<PoseKinematics> {
+    check_pose_with(
+        &(geometry.base_anchors(), geometry.platform_anchors()),
+        pose,
+    )
+}
+
+/// [`check_pose`] with the layout's anchors already computed (base, platform).
+pub fn check_pose_with(
+    anchors: &([nalgebra::Vector3<f64>; 4], [nalgebra::Vector3<f64>; 4]),
+    pose: &Pose,
+) -> Result<PoseKinematics> {
     for (v, name) in pose.iter().zip(["xm", "zm", "theta", "psi"]) {
         if !v.is_finite() {
             return Err(Error::input(format!(
@@ -21,7 +33,13 @@ pub fn check_pose(geometry: &Geometry, pose: &Pose) -> Result<PoseKinematics> {
             )));
         }
     }
-    let k = PoseKinematics::new(geometry, pose);
+    if pose[1] <= 0.0 {
+        return Err(Error::input(format!(
+            "pose zm = {} m: the platform origin must lie above the base plane (zm > 0)",
+            pose[1]
+        )));
+    }
+    let k = PoseKinematics::from_anchors(&anchors.0, &anchors.1, pose);
     for i in 0..4 {
         if k.lengths[i].is_nan() || k.lengths[i] < MIN_LIMB_LENGTH_M {
             return Err(Error::input(format!(
