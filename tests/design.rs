@@ -127,7 +127,7 @@ fn gradients_match_finite_differences() {
             );
             for c in 0..v.constraints.len() {
                 let fd = (vp.constraints[c] - vm.constraints[c]) / (2.0 * h);
-                let exact = v.constraint_grads[c][j];
+                let exact = v.constraint_gradient(c)[j];
                 assert!(
                     (fd - exact).abs() <= 1e-6 * exact.abs().max(1.0),
                     "{name} ∂g{c}/∂x{j}: {exact} vs FD {fd}"

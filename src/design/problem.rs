@@ -73,8 +73,9 @@ pub struct ProblemValues {
     pub objective_grad: Vec<f64>,
     /// Constraint values, `g ≥ 0` feasible, `CONSTRAINTS_PER_POINT` per point.
     pub constraints: Vec<f64>,
-    /// Constraint gradients, one row per constraint (empty without gradients).
-    pub constraint_grads: Vec<Vec<f64>>,
+    /// Constraint gradients, row-major: constraint i's gradient is
+    /// `constraint_grads[i·n..(i+1)·n]` for n variables (empty without gradients).
+    pub constraint_grads: Vec<f64>,
     /// det Φx at each constraint point.
     pub dets: Vec<f64>,
     /// False where a via point's forces are undefined (exactly singular).
@@ -82,6 +83,12 @@ pub struct ProblemValues {
 }
 
 impl ProblemValues {
+    /// Gradient of constraint `i` (empty without gradients).
+    pub fn constraint_gradient(&self, i: usize) -> &[f64] {
+        let n = self.objective_grad.len();
+        self.constraint_grads.get(i * n..(i + 1) * n).unwrap_or(&[])
+    }
+
     /// Largest violation, `max(0, −g)` over all constraints; infinite when any value is NaN (a
     /// point the model cannot evaluate is never feasible).
     pub fn max_violation(&self) -> f64 {
@@ -222,11 +229,17 @@ impl DesignProblem {
         let strokes = &self.robot.strokes;
         let limits = &self.robot.joint_limits.max_angle_deg;
         let mut constraints = Vec::with_capacity(terms.len() * CONSTRAINTS_PER_POINT);
-        let mut constraint_grads = Vec::new();
+        let mut constraint_grads = Vec::with_capacity(if gradients {
+            terms.len() * CONSTRAINTS_PER_POINT * n
+        } else {
+            0
+        });
+        let mut row = vec![0.0; n];
         let mut push = |g: T, constraints: &mut Vec<f64>| {
             constraints.push(g.value());
             if gradients {
-                constraint_grads.push(grad(&g));
+                g.gradient(&mut row);
+                constraint_grads.extend_from_slice(&row);
             }
         };
         for t in &terms {

@@ -141,7 +141,7 @@ impl LocalSolver for Slsqp {
                     let mut t = tracker.borrow_mut();
                     let v = t.at(x, grad.is_some());
                     if let Some(g) = grad {
-                        for (gi, vi) in g.iter_mut().zip(&v.constraint_grads[i]) {
+                        for (gi, vi) in g.iter_mut().zip(v.constraint_gradient(i)) {
                             *gi = -vi;
                         }
                     }
@@ -243,7 +243,7 @@ pub fn restore_feasibility(
             if short > 0.0 {
                 total += short * short;
                 if grad.is_some() {
-                    for (o, d) in g_out.iter_mut().zip(&v.constraint_grads[i]) {
+                    for (o, d) in g_out.iter_mut().zip(v.constraint_gradient(i)) {
                         *o -= 2.0 * short * d;
                     }
                 }
