@@ -389,3 +389,56 @@ fn bad_input_is_a_clear_error_with_exit_2() {
     pkm_fails(&["fk", "--lengths", "0.7,0,0.7,0.7"], 2, "q2");
     pkm_fails(&["pose"], 2, "--pose");
 }
+
+#[test]
+fn fk_continuation_along_the_lab_joint_file_recovers_the_poses() {
+    let (Some(cart), Some(qinde)) = (
+        lab_file("ref_cart_TRR8_CF1_V1.txt"),
+        lab_file("ref_qinde_TRR8_CF1_V1.txt"),
+    ) else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("pkm-fkc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("poses.txt");
+    let o = pkm(&[
+        "fk",
+        "--geometry",
+        "cf1",
+        "--qinde",
+        qinde.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let ours = pkm::trajectory::lab::read_rows(&out).unwrap();
+    let lab = pkm::trajectory::lab::read_rows(&cart).unwrap();
+    assert_eq!(ours.len(), lab.len());
+    // The joint file has 6 decimals, so the poses agree to a few 1e-6 (m, rad).
+    let worst = ours
+        .iter()
+        .zip(&lab)
+        .flat_map(|(a, b)| (0..4).map(move |i| (a[i] - b[i]).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst < 2e-5, "worst {worst}");
+    let v = pkm_json(
+        &[
+            "fk",
+            "--geometry",
+            "cf1",
+            "--qinde",
+            qinde.to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["rows"], 8793);
+    assert!(v["det_sign_changes_t"].as_array().unwrap().is_empty());
+    pkm_fails(&["fk", "--geometry", "cf1"], 2, "--lengths");
+    std::fs::remove_dir_all(&dir).ok();
+}

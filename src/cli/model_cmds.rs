@@ -31,8 +31,22 @@ pub struct PoseArgs {
 #[derive(Debug, Args)]
 pub struct FkArgs {
     /// Actuator lengths q13,q23,q33,q42 (m).
-    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,Q4")]
-    pub lengths: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "Q1,Q2,Q3,Q4",
+        required_unless_present = "qinde",
+        conflicts_with = "qinde"
+    )]
+    pub lengths: Option<String>,
+    /// Continuation along a lab joint file (rows q13 q23 q33 q42): each row solved from the
+    /// previous pose, the first from --guess or a level start; writes `ref_cart` rows (stdout or
+    /// --out) and reports where det Φx changes sign (a crossing or an assembly-mode change).
+    #[arg(long, value_name = "FILE")]
+    pub qinde: Option<PathBuf>,
+    /// With --qinde: write the poses here.
+    #[arg(long, value_name = "FILE", requires = "qinde")]
+    pub out: Option<PathBuf>,
     /// Starting pose for Newton-Raphson (m, rad); default: above limb 4's base, level.
     #[arg(long, allow_hyphen_values = true, value_name = "X,Z,THETA,PSI")]
     pub guess: Option<String>,
@@ -236,9 +250,76 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
     Ok(0)
 }
 
+/// `pkm fk --qinde FILE`: forward kinematics with continuation along a joint file.
+fn fk_continuation(g: &Geometry, a: &FkArgs, file: &std::path::Path) -> Result<i32> {
+    let rows = lab::read_rows(file)?;
+    let source = file.display().to_string();
+    let lengths: Vec<Vector4<f64>> = rows.iter().map(|r| Vector4::from(*r)).collect();
+    let opts = FkOptions::default();
+    let first = match &a.guess {
+        Some(s) => Pose::from(parse_list::<4>(s, "--guess")?),
+        None => {
+            fk_solver::solve_working_mode(g, &lengths[0], &opts)
+                .map_err(|e| Error::input(format!("{source}:1: {e}")))?
+                .0
+                .pose
+        }
+    };
+    let steps = fk_solver::track(g, &lengths, &first, &opts)
+        .map_err(|e| Error::input(format!("{source}: {e}")))?;
+    let poses: Vec<[f64; 4]> = steps.iter().map(|s| s.solution.pose.into()).collect();
+    let changes: Vec<f64> = steps
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.mode_change)
+        .map(|(k, _)| k as f64 * lab::LAB_TICK_S)
+        .collect();
+    match &a.out {
+        Some(path) => {
+            let mut text = Vec::new();
+            lab::write_rows(&mut text, &poses).expect("memory");
+            std::fs::write(path, text)
+                .map_err(|e| Error::Io(format!("{}: cannot write: {e}", path.display())))?;
+        }
+        None if !a.json => {
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::new(stdout.lock());
+            match lab::write_rows(&mut w, &poses).and_then(|_| std::io::Write::flush(&mut w)) {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    return Err(Error::Io(format!("stdout: {e}")))
+                }
+                _ => {}
+            }
+        }
+        None => {}
+    }
+    if a.json {
+        print_json(&json!({
+            "rows": poses.len(),
+            "det_sign_changes_t": changes,
+            "max_residual": steps.iter().map(|s| s.solution.residual_m).fold(0.0, f64::max),
+            "poses": if a.out.is_none() { json!(poses) } else { serde_json::Value::Null },
+        }));
+    } else if !changes.is_empty() {
+        let ts: Vec<String> = changes.iter().take(8).map(|t| format!("{t:.2}")).collect();
+        eprintln!(
+            "pkm: det Φx changes sign at t = {} s (10 ms rows): a singularity crossing or another assembly mode",
+            ts.join(", ")
+        );
+    }
+    Ok(0)
+}
+
 pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
     let (g, _) = model.geometry()?;
-    let q = Vector4::from(parse_list::<4>(&a.lengths, "--lengths")?);
+    if let Some(file) = &a.qinde {
+        return fk_continuation(&g, a, file);
+    }
+    let spec = a
+        .lengths
+        .as_deref()
+        .expect("clap requires --lengths without --qinde");
+    let q = Vector4::from(parse_list::<4>(spec, "--lengths")?);
     let opts = FkOptions::default();
     let working = fk_solver::solve_working_mode(&g, &q, &opts);
     let (sol, guess) = match &a.guess {

@@ -55,8 +55,8 @@ impl Default for OptimizeOptions {
             seed: 1,
             paper: false,
             max_evals: 400,
-            screen_evals: 40,
-            polish: 12,
+            screen_evals: 30,
+            polish: 8,
             dense_dt: DENSE_STEP_S,
             max_dense_rounds: 8,
             det_margin: 1e-6,
@@ -142,7 +142,7 @@ fn solve_from(
     let mut evaluations = 0;
     let mut start = x0.to_vec();
     if !opts.paper && problem.values(x0).max_violation() > FEASIBILITY_TOLERANCE {
-        let (x, n) = restore_feasibility(problem, x0, opts.max_evals);
+        let (x, n) = restore_feasibility(problem, x0, opts.max_evals.min(4 * max_evals));
         start = x;
         evaluations += n;
     }
@@ -195,7 +195,19 @@ fn multistart(
     if !screening {
         return (screened, evaluations);
     }
-    let chosen: Vec<usize> = ranking(&screened).into_iter().take(opts.polish).collect();
+    // Polish the best feasible screened points; when none is feasible, only a few of the least
+    // violating ones (for an honest best attempt), since SLSQP spends its whole budget there.
+    let any_feasible = screened.iter().any(|r| r.feasible);
+    let count = if any_feasible {
+        opts.polish
+    } else {
+        opts.polish.min(3)
+    };
+    let chosen: Vec<usize> = ranking(&screened)
+        .into_iter()
+        .take(count)
+        .filter(|&i| screened[i].feasible || !any_feasible)
+        .collect();
     let polished: Vec<LocalResult> = chosen
         .par_iter()
         .map(|&i| solver.minimize(problem, &screened[i].x, opts.max_evals))
