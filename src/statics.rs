@@ -11,7 +11,7 @@
 
 use crate::kinematics::PoseKinematics;
 use crate::robot::{Body, Robot};
-use nalgebra::{Matrix3, RealField, Vector3, Vector4};
+use nalgebra::{RealField, Vector3, Vector4};
 
 fn cast<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
@@ -85,18 +85,20 @@ impl<T: RealField + Copy> GeneralizedForces<T> {
     }
 }
 
-/// Frame axes (x, y) of a limb body as functions of the unit limb axis u (z = u), and their
-/// derivatives with respect to u, so that ∂(body point)/∂x follows from ∂u/∂x.
+/// Frame axes (x, y) of a limb body as functions of the unit limb axis u (z = u), and the
+/// gravity projections `(∂ex/∂u)ᵀ·g`, `(∂ey/∂u)ᵀ·g`, from which ∂(body point)/∂x follows.
 struct LimbFrame<T> {
     ex: Vector3<T>,
     ey: Vector3<T>,
-    dex_du: Matrix3<T>,
-    dey_du: Matrix3<T>,
+    dex_g: Vector3<T>,
+    dey_g: Vector3<T>,
 }
 
 /// UPS limb: x = (cos q1 cos q2, sin q2, sin q1 cos q2), y = (−sin q1, 0, cos q1) with
-/// u = (cos q1 sin q2, −cos q2, sin q1 sin q2), so s = sin q2 = √(ux² + uz²).
-fn ups_frame<T: RealField + Copy>(u: &Vector3<T>) -> LimbFrame<T> {
+/// u = (cos q1 sin q2, −cos q2, sin q1 sin q2), so s = sin q2 = √(ux² + uz²). The gradients of
+/// the frame components in u (as written, extended off the sphere) are summed against the
+/// non-zero components of g only: gravity is usually vertical.
+fn ups_frame<T: RealField + Copy>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     let (ux, uy, uz) = (u.x, u.y, u.z);
     let s = (ux * ux + uz * uz).sqrt();
     // Divisions are dear with dual numbers: take the two reciprocals once.
@@ -104,43 +106,39 @@ fn ups_frame<T: RealField + Copy>(u: &Vector3<T>) -> LimbFrame<T> {
     let is3 = is * is * is;
     let z = T::zero();
     let (xs, zs) = (ux * is, uz * is);
+    let mut dex_g = Vector3::zeros();
+    let mut dey_g = Vector3::zeros();
+    if g[0] != 0.0 {
+        let gx = cast::<T>(g[0]);
+        dex_g += Vector3::new(-uy * uz * uz * is3, -xs, uy * ux * uz * is3) * gx;
+        dey_g += Vector3::new(uz * ux * is3, z, -ux * ux * is3) * gx;
+    }
+    if g[1] != 0.0 {
+        dex_g += Vector3::new(xs, z, zs) * cast::<T>(g[1]);
+    }
+    if g[2] != 0.0 {
+        let gz = cast::<T>(g[2]);
+        dex_g += Vector3::new(uy * uz * ux * is3, -zs, -uy * ux * ux * is3) * gz;
+        dey_g += Vector3::new(uz * uz * is3, z, -ux * uz * is3) * gz;
+    }
     LimbFrame {
         ex: Vector3::new(-uy * xs, s, -uy * zs),
         ey: Vector3::new(-zs, z, xs),
-        dex_du: Matrix3::new(
-            -uy * uz * uz * is3,
-            -xs,
-            uy * ux * uz * is3,
-            xs,
-            z,
-            zs,
-            uy * uz * ux * is3,
-            -zs,
-            -uy * ux * ux * is3,
-        ),
-        dey_du: Matrix3::new(
-            uz * ux * is3,
-            z,
-            -ux * ux * is3,
-            z,
-            z,
-            z,
-            uz * uz * is3,
-            z,
-            -ux * uz * is3,
-        ),
+        dex_g,
+        dey_g,
     }
 }
 
 /// RPU limb: u = (−sin q41, 0, cos q41), x = (cos q41, 0, sin q41) = (uz, 0, −ux), y = e_y.
-fn rpu_frame<T: RealField + Copy>(u: &Vector3<T>) -> LimbFrame<T> {
+fn rpu_frame<T: RealField + Copy>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     let z = T::zero();
     let o = T::one();
     LimbFrame {
         ex: Vector3::new(u.z, z, -u.x),
         ey: Vector3::new(z, o, z),
-        dex_du: Matrix3::new(z, z, o, z, z, z, -o, z, z),
-        dey_du: Matrix3::zeros(),
+        // ∂ex/∂u = [[0,0,1],[0,0,0],[−1,0,0]], so (∂ex/∂u)ᵀ·g = (−g_z, 0, g_x).
+        dex_g: Vector3::new(cast(-g[2]), z, cast(g[0])),
+        dey_g: Vector3::zeros(),
     }
 }
 
@@ -169,11 +167,11 @@ fn limb_bodies<T: RealField + Copy>(robot: &Robot, limb: usize) -> [(T, Vector3<
     }
 }
 
-fn frame_of<T: RealField + Copy>(limb: usize, u: &Vector3<T>) -> LimbFrame<T> {
+fn frame_of<T: RealField + Copy>(limb: usize, u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     if limb < 3 {
-        ups_frame(u)
+        ups_frame(u, g)
     } else {
-        rpu_frame(u)
+        rpu_frame(u, g)
     }
 }
 
@@ -192,7 +190,7 @@ pub fn potential_energy<T: RealField + Copy>(
     let mut v = T::zero();
     for limb in 0..4 {
         let u = kin.axes[limb];
-        let f = frame_of(limb, &u);
+        let f = frame_of(limb, &u, &robot.gravity_m_s2);
         for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
             let origin = if at_platform {
                 kin.platform_points[limb]
@@ -226,12 +224,12 @@ pub fn potential_gradient<T: RealField + Copy>(
     for limb in 0..4 {
         let u = kin.axes[limb];
         let q = kin.lengths[limb];
-        let f = frame_of(limb, &u);
+        let f = frame_of(limb, &u, &robot.gravity_m_s2);
         // Σ over the limb's bodies of m·(∂c/∂u)ᵀ·g, and m·g for bodies riding on the anchor.
         let mut w = Vector3::zeros();
         let mut at_anchor = Vector3::zeros();
         for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
-            w += (f.dex_du.tr_mul(&g) * c.x + f.dey_du.tr_mul(&g) * c.y + g * c.z) * mass;
+            w += (f.dex_g * c.x + f.dey_g * c.y + g * c.z) * mass;
             if at_platform {
                 at_anchor += g * mass;
             }

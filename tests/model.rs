@@ -141,8 +141,11 @@ proptest! {
                               f in proptest::array::uniform3(-60.0..60.0f64),
                               t in proptest::array::uniform3(-5.0..5.0f64),
                               d in proptest::array::uniform3(-0.1..0.1f64),
-                              payload in any::<bool>()) {
-        let robot = Robot::upv_3ups_rpu();
+                              payload in any::<bool>(),
+                              tilt in proptest::array::uniform2(-3.0..3.0f64)) {
+        // Gravity tilted off the vertical exercises every branch of the limb-frame gradients.
+        let mut robot = Robot::upv_3ups_rpu();
+        robot.gravity_m_s2 = [tilt[0], tilt[1], -9.81];
         let v = Pose::from(v);
         let opts = StaticsOptions { payload, friction: false };
         let load = ExternalLoad { force_n: f.into(), torque_n_m: t.into(), point_m: d.into() };
