@@ -221,23 +221,6 @@ fn multistart(
     (results, evaluations)
 }
 
-fn best_of(results: &[LocalResult]) -> usize {
-    let mut best = 0;
-    for (i, r) in results.iter().enumerate().skip(1) {
-        let b = &results[best];
-        let wins = match (r.feasible, b.feasible) {
-            (true, false) => true,
-            (false, true) => false,
-            (true, true) => r.values.objective_n2 < b.values.objective_n2,
-            (false, false) => r.values.max_violation() < b.values.max_violation(),
-        };
-        if wins {
-            best = i;
-        }
-    }
-    best
-}
-
 /// The dense samples that violate the constraints worst: one per violated constraint kind and
 /// limb, on the given design.
 fn worst_dense_samples(problem: &DesignProblem, x: &[f64], dense_samples: &Samples) -> Vec<usize> {
@@ -319,19 +302,15 @@ pub fn optimize(
     };
     let starts = start_points(space, opts)?;
     let (mut results, mut evaluations) = multistart(&problem, solver, &starts, opts, on_start_done);
-    let mut best = best_of(&results);
+    let mut best = ranking(&results)[0];
     let start_index = best;
     let mut x = results[best].x.clone();
     let mut rounds = 0;
     let mut added_times = Vec::new();
-    let mut report = check(
-        robot,
-        &space.geometry(&x),
-        traj,
-        &dense_samples,
-        &check_opts,
-    )?
-    .0;
+    let dense_check = |x: &[f64]| {
+        check(robot, &space.geometry(x), traj, &dense_samples, &check_opts).map(|r| r.0)
+    };
+    let mut report = dense_check(&x)?;
     while !opts.paper
         && results[best].feasible
         && !report.feasible
@@ -357,16 +336,9 @@ pub fn optimize(
             .map(|x0| solve_from(&problem, solver, x0, opts, opts.max_evals))
             .collect();
         evaluations += results.iter().map(|r| r.evaluations).sum::<usize>();
-        best = best_of(&results);
+        best = ranking(&results)[0];
         x = results[best].x.clone();
-        report = check(
-            robot,
-            &space.geometry(&x),
-            traj,
-            &dense_samples,
-            &check_opts,
-        )?
-        .0;
+        report = dense_check(&x)?;
     }
     let final_values = problem.values(&x);
     // The via-point verdict is the paper's: the first `via` points only.

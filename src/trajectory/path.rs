@@ -302,6 +302,27 @@ fn positive(value: f64, ctx: &str, field: &str) -> Result<f64> {
     }
 }
 
+/// A moving segment's duration: from its speed over `distance`, or given directly (exactly one).
+fn travel_duration(
+    ctx: &str,
+    what: &str,
+    (speed_key, speed): (&'static str, Option<f64>),
+    duration_s: Option<f64>,
+    distance: f64,
+    derived: &str,
+) -> Result<f64> {
+    match at_most_one(ctx, &[(speed_key, speed), ("duration_s", duration_s)])? {
+        None => Err(Error::input(format!(
+            "{ctx}: {what} needs {speed_key} or duration_s"
+        ))),
+        Some(("duration_s", v)) => positive(v, ctx, "duration_s"),
+        Some((_, v)) => {
+            let speed = positive(v, ctx, speed_key)?;
+            positive(distance / speed, ctx, &format!("duration ({derived})"))
+        }
+    }
+}
+
 /// At most one of the given optional fields; returns it (name, value).
 fn at_most_one(
     ctx: &str,
@@ -405,24 +426,14 @@ fn build_segment(ctx: &str, spec: &SegmentSpec, start: &Pose, t0: f64) -> Result
                      point (use a hold segment to stay still)"
                 )));
             }
-            let duration = match at_most_one(
+            let duration = travel_duration(
                 ctx,
-                &[
-                    ("speed_m_s", spec.speed_m_s),
-                    ("duration_s", spec.duration_s),
-                ],
-            )? {
-                None => {
-                    return Err(Error::input(format!(
-                        "{ctx}: a line segment needs speed_m_s or duration_s"
-                    )))
-                }
-                Some(("speed_m_s", v)) => {
-                    let speed = positive(v, ctx, "speed_m_s")?;
-                    positive(length / speed, ctx, "duration (length / speed_m_s)")?
-                }
-                Some((_, v)) => positive(v, ctx, "duration_s")?,
-            };
+                "a line segment",
+                ("speed_m_s", spec.speed_m_s),
+                spec.duration_s,
+                length,
+                "length / speed_m_s",
+            )?;
             (Shape::Line { x0, z0, x1, z1 }, duration)
         }
         SegmentKind::Ellipse => {
@@ -466,24 +477,14 @@ fn build_segment(ctx: &str, spec: &SegmentSpec, start: &Pose, t0: f64) -> Result
                     "{ctx}: zero length: to_x_m = {x1} m is the segment's start x"
                 )));
             }
-            let duration = match at_most_one(
+            let duration = travel_duration(
                 ctx,
-                &[
-                    ("speed_x_m_s", spec.speed_x_m_s),
-                    ("duration_s", spec.duration_s),
-                ],
-            )? {
-                None => {
-                    return Err(Error::input(format!(
-                        "{ctx}: an ellipse segment needs speed_x_m_s or duration_s"
-                    )))
-                }
-                Some(("speed_x_m_s", v)) => {
-                    let speed = positive(v, ctx, "speed_x_m_s")?;
-                    positive(dx / speed, ctx, "duration (|to_x_m − x| / speed_x_m_s)")?
-                }
-                Some((_, v)) => positive(v, ctx, "duration_s")?,
-            };
+                "an ellipse segment",
+                ("speed_x_m_s", spec.speed_x_m_s),
+                spec.duration_s,
+                dx,
+                "|to_x_m − x| / speed_x_m_s",
+            )?;
             (
                 Shape::Ellipse {
                     x0,
