@@ -496,12 +496,9 @@ impl CheckReport {
             for c in &self.crossings {
                 let _ = writeln!(
                     s,
-                    "  t = {:.4} s at xm = {:.4} m, zm = {:.4} m, θ = {:.2}°, ψ = {:.2}° (limbs {} and {})",
+                    "  t = {:.4} s at {} (limbs {} and {})",
                     c.t,
-                    c.pose[0],
-                    c.pose[1],
-                    c.pose[2].to_degrees(),
-                    c.pose[3].to_degrees(),
+                    crate::kinematics::describe_pose(&c.pose, 4),
                     c.ots_pair[0],
                     c.ots_pair[1]
                 );

@@ -3,7 +3,9 @@
 use super::{print_json, ModelArgs};
 use crate::error::{Error, Result};
 use crate::evaluation::PoseEvaluation;
-use crate::kinematics::{check_pose, fk as fk_solver, FkOptions, Pose, PoseKinematics};
+use crate::kinematics::{
+    check_pose, describe_pose, fk as fk_solver, FkOptions, Pose, PoseKinematics,
+};
 use crate::robot::{parse_list, Geometry, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS};
 use crate::trajectory::lab;
 use clap::Args;
@@ -211,13 +213,7 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
         return Ok(0);
     }
     println!("geometry {label}, robot {}", robot.name);
-    println!(
-        "pose          xm = {:.6} m, zm = {:.6} m, θ = {:.4}°, ψ = {:.4}°",
-        x[0],
-        x[1],
-        x[2].to_degrees(),
-        x[3].to_degrees()
-    );
+    println!("pose          {}", describe_pose(&x.into(), 6));
     println!("limb                      1           2           3           4");
     let row = |name: &str, vals: [f64; 4], prec: usize| {
         let cells: Vec<String> = vals.iter().map(|v| format!("{v:>11.prec$}")).collect();
@@ -350,13 +346,7 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
             "working_mode_pose": working.as_ref().ok().map(|(w, _)| w.pose.as_slice().to_vec()),
         }));
     } else {
-        println!(
-            "pose  xm = {:.6} m, zm = {:.6} m, θ = {:.4}°, ψ = {:.4}°",
-            sol.pose[0],
-            sol.pose[1],
-            sol.pose[2].to_degrees(),
-            sol.pose[3].to_degrees()
-        );
+        println!("pose  {}", describe_pose(&sol.pose.into(), 6));
         println!(
             "Newton iterations {}, residual {:.2e} m, det Φx {:.6}, OTS {:.3}°",
             sol.iterations, sol.residual_m, sol.det, ots.min_deg
@@ -364,12 +354,8 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
         if in_working_mode == Some(false) {
             let w = working.as_ref().expect("checked").0.pose;
             println!(
-                "note: another assembly mode than the working one, which a level start reaches at \
-                 ({:.6}, {:.6}, {:.4}°, {:.4}°)",
-                w[0],
-                w[1],
-                w[2].to_degrees(),
-                w[3].to_degrees()
+                "note: another assembly mode than the working one, which a level start reaches at {}",
+                describe_pose(&w.into(), 6)
             );
         }
         if !same_mode {

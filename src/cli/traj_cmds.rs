@@ -349,19 +349,16 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
             samples.len()
         );
         match &report.departure {
-            None => println!("the tracked pose follows the reference (max deviation {:.2e})", report.max_deviation),
+            None => println!(
+                "the tracked pose follows the reference (max deviation {:.2e})",
+                report.max_deviation
+            ),
             Some(d) => println!(
-                "the tracked pose leaves the reference at t = {:.2} s: reference ({:.4}, {:.4}, {:.2}°, {:.2}°), \
-                 tracked ({:.4}, {:.4}, {:.2}°, {:.2}°) — another assembly mode",
+                "the tracked pose leaves the reference at t = {:.2} s: reference {}, tracked {} — \
+                 another assembly mode",
                 d.t,
-                d.reference_pose[0],
-                d.reference_pose[1],
-                d.reference_pose[2].to_degrees(),
-                d.reference_pose[3].to_degrees(),
-                d.tracked_pose[0],
-                d.tracked_pose[1],
-                d.tracked_pose[2].to_degrees(),
-                d.tracked_pose[3].to_degrees()
+                crate::kinematics::describe_pose(&d.reference_pose, 4),
+                crate::kinematics::describe_pose(&d.tracked_pose, 4)
             ),
         }
         if !report.det_sign_changes.is_empty() {

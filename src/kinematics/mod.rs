@@ -9,6 +9,17 @@ pub use ik::{actuator_accelerations, jacobian_rate, lengths, rotation, Pose, Pos
 use crate::error::{Error, Result};
 use crate::robot::Geometry;
 
+/// A pose for a person: `xm = … m, zm = … m, θ = …°, ψ = …°` (lengths to `digits` decimals).
+pub fn describe_pose(p: &[f64; 4], digits: usize) -> String {
+    format!(
+        "xm = {:.digits$} m, zm = {:.digits$} m, θ = {:.2}°, ψ = {:.2}°",
+        p[0],
+        p[1],
+        p[2].to_degrees(),
+        p[3].to_degrees()
+    )
+}
+
 /// Smallest limb length accepted at a pose (m): below it the limb axis is undefined.
 pub const MIN_LIMB_LENGTH_M: f64 = 1e-6;
 
