@@ -112,6 +112,46 @@ fn every_plot_kind_renders_an_svg_with_title_and_axes() {
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     assert_eq!(u32::from_be_bytes(bytes[16..20].try_into().unwrap()), 640);
     assert_eq!(u32::from_be_bytes(bytes[20..24].try_into().unwrap()), 400);
+    // Side views at chosen times.
+    let lay = dir.join("at.svg");
+    let o = pkm(&[
+        "plot",
+        "layout",
+        "tr1",
+        "--at",
+        "0,5",
+        "--out",
+        lay.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let svg = std::fs::read_to_string(&lay).unwrap();
+    assert!(svg.contains("t = 5.0 s") && !svg.contains("t = 10.0 s"));
+    pkm_fails(
+        &[
+            "plot",
+            "layout",
+            "tr1",
+            "--at",
+            "0,x",
+            "--out",
+            lay.to_str().unwrap(),
+        ],
+        2,
+        "--at",
+    );
+    pkm_fails(
+        &[
+            "plot",
+            "layout",
+            "tr1",
+            "--at",
+            "99",
+            "--out",
+            lay.to_str().unwrap(),
+        ],
+        2,
+        "outside",
+    );
     pkm_fails(
         &[
             "plot",

@@ -59,6 +59,9 @@ pub struct PlotArgs {
     /// For `map`: grid points per axis.
     #[arg(long, default_value_t = 80)]
     pub grid: usize,
+    /// For `layout`: times (s) of the poses in the side view; default start, middle and end.
+    #[arg(long, value_name = "T1,T2,...")]
+    pub at: Option<String>,
     /// Image width (px).
     #[arg(long, default_value_t = 900)]
     pub width: u32,
@@ -104,9 +107,26 @@ fn thin(samples: &Samples, target: usize) -> Samples {
 
 fn start_mid_end(traj: &Trajectory) -> Result<Vec<(String, Pose)>> {
     let t = traj.duration();
-    [0.0, 0.5 * t, t]
+    poses_at(traj, &[0.0, 0.5 * t, t])
+}
+
+fn poses_at(traj: &Trajectory, times: &[f64]) -> Result<Vec<(String, Pose)>> {
+    times
         .iter()
         .map(|&s| Ok((format!("t = {s:.1} s"), traj.state(s)?.pose)))
+        .collect()
+}
+
+/// Parse `--at T1,T2,...` (s).
+fn parse_times(spec: &str) -> Result<Vec<f64>> {
+    spec.split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| Error::input(format!("--at: '{p}' is not a time in seconds")))
+        })
         .collect()
 }
 
@@ -120,6 +140,7 @@ fn render_kind(
     layouts: &[(String, Geometry)],
     opts: &CheckOptions,
     map: (&str, Option<(f64, f64)>, usize),
+    at: Option<&[f64]>,
     format: Format,
     size: (u32, u32),
 ) -> Result<Vec<u8>> {
@@ -144,7 +165,10 @@ fn render_kind(
         "layout" => {
             let mut drawings = vec![figures::layout_top_view(layouts)];
             if let Some(t) = traj {
-                let poses = start_mid_end(t)?;
+                let poses = match at {
+                    Some(times) => poses_at(t, times)?,
+                    None => start_mid_end(t)?,
+                };
                 for (label, g) in layouts {
                     drawings.push(figures::side_view(label, g, &poses));
                 }
@@ -290,6 +314,7 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
         load: a.load.load()?,
         statics: a.load.statics(),
     };
+    let at = a.at.as_deref().map(parse_times).transpose()?;
     let bytes = render_kind(
         &a.kind,
         &robot,
@@ -298,6 +323,7 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
         &ls,
         &opts,
         (&a.index, orientation, a.grid),
+        at.as_deref(),
         format,
         (a.width, a.height),
     )?;
