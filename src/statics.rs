@@ -9,6 +9,7 @@
 //! The generalized forces are kept as separate terms ([`GeneralizedForces`]) so an inertial term
 //! (full inverse dynamics) can be added beside gravity without touching the rest.
 
+use crate::kinematics::ik::mat3_vec;
 use crate::kinematics::PoseKinematics;
 use crate::robot::{Body, Robot};
 use nalgebra::{RealField, Vector3, Vector4};
@@ -203,7 +204,7 @@ pub fn potential_energy<T: RealField + Copy>(
     }
     let origin = Vector3::new(kin.pose[0], T::zero(), kin.pose[1]);
     for b in platform_bodies(robot, opts) {
-        let pos = origin + kin.rotation * vec3::<T>(b.com_m);
+        let pos = origin + mat3_vec(&kin.rotation, &vec3::<T>(b.com_m));
         v -= cast::<T>(b.mass_kg) * g.dot(&pos);
     }
     v
@@ -248,8 +249,8 @@ pub fn external_generalized<T: RealField + Copy>(
     kin: &PoseKinematics<T>,
     load: &ExternalLoad,
 ) -> Vector4<T> {
-    let f_world = kin.rotation * vec3::<T>(load.force_n.into());
-    let t_world = kin.rotation * vec3::<T>(load.torque_n_m.into());
+    let f_world = mat3_vec(&kin.rotation, &vec3::<T>(load.force_n.into()));
+    let t_world = mat3_vec(&kin.rotation, &vec3::<T>(load.torque_n_m.into()));
     let n = kin.normal();
     kin.point_force(&vec3(load.point_m.into()), &f_world)
         + Vector4::new(T::zero(), T::zero(), t_world.y, n.dot(&t_world))
@@ -299,7 +300,7 @@ pub fn forces_and_det<T: RealField + Copy>(
         return (det, None);
     };
     if opts.friction {
-        let qdot = kin.jacobian * pose_rate;
+        let qdot = kin.actuator_velocities(pose_rate);
         for i in 0..4 {
             let v = qdot[i];
             let mag = cast::<T>(robot.friction.coulomb_n[i])

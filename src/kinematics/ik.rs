@@ -10,6 +10,25 @@ use nalgebra::{Matrix3, Matrix3x4, Matrix4, RealField, Vector3, Vector4};
 /// A platform pose (xm, zm, θ, ψ) in m and rad.
 pub type Pose<T = f64> = Vector4<T>;
 
+/// `m·v` written out: nalgebra's generic product runs through its gemv kernel, which for dual
+/// numbers spends whole dual operations on the α = 1, β = 0 scalings.
+#[inline]
+pub fn mat3_vec<T: RealField + Copy>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        m[(0, 0)] * v.x + m[(0, 1)] * v.y + m[(0, 2)] * v.z,
+        m[(1, 0)] * v.x + m[(1, 1)] * v.y + m[(1, 2)] * v.z,
+        m[(2, 0)] * v.x + m[(2, 1)] * v.y + m[(2, 2)] * v.z,
+    )
+}
+
+/// `m·v` for 4×4, written out (see [`mat3_vec`]).
+#[inline]
+pub fn mat4_vec<T: RealField + Copy>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
+    Vector4::from_fn(|r, _| {
+        m[(r, 0)] * v[0] + m[(r, 1)] * v[1] + m[(r, 2)] * v[2] + m[(r, 3)] * v[3]
+    })
+}
+
 /// The platform rotation R = Ry(θ)·Rz(ψ).
 pub fn rotation<T: RealField + Copy>(theta: T, psi: T) -> Matrix3<T> {
     rotation_and_derivatives(theta, psi)[0]
@@ -82,15 +101,15 @@ impl<T: RealField + Copy> PoseKinematics<T> {
         let mut anchor_dtheta = [Vector3::zeros(); 4];
         let mut anchor_dpsi = [Vector3::zeros(); 4];
         for i in 0..4 {
-            let p = origin + rotation * platform_anchors[i];
+            let p = origin + mat3_vec(&rotation, &platform_anchors[i]);
             let d = p - base_anchors[i];
             let q = d.norm();
             let u = d / q;
             platform_points[i] = p;
             axes[i] = u;
             lengths[i] = q;
-            let dp_dtheta = rotation_dtheta * platform_anchors[i];
-            let dp_dpsi = rotation_dpsi * platform_anchors[i];
+            let dp_dtheta = mat3_vec(&rotation_dtheta, &platform_anchors[i]);
+            let dp_dpsi = mat3_vec(&rotation_dpsi, &platform_anchors[i]);
             jacobian[(i, 0)] = u.x;
             jacobian[(i, 1)] = u.z;
             jacobian[(i, 2)] = u.dot(&dp_dtheta);
@@ -123,8 +142,8 @@ impl<T: RealField + Copy> PoseKinematics<T> {
     pub fn point_jacobian(&self, p: &Vector3<T>) -> Matrix3x4<T> {
         let z = T::zero();
         let o = T::one();
-        let dt = self.rotation_dtheta * p;
-        let dp = self.rotation_dpsi * p;
+        let dt = mat3_vec(&self.rotation_dtheta, p);
+        let dp = mat3_vec(&self.rotation_dpsi, p);
         Matrix3x4::new(o, z, dt.x, dp.x, z, z, dt.y, dp.y, z, o, dt.z, dp.z)
     }
 
@@ -134,8 +153,8 @@ impl<T: RealField + Copy> PoseKinematics<T> {
         Vector4::new(
             v.x,
             v.z,
-            v.dot(&(self.rotation_dtheta * p)),
-            v.dot(&(self.rotation_dpsi * p)),
+            v.dot(&mat3_vec(&self.rotation_dtheta, p)),
+            v.dot(&mat3_vec(&self.rotation_dpsi, p)),
         )
     }
 
@@ -158,7 +177,7 @@ impl<T: RealField + Copy> PoseKinematics<T> {
 
     /// Actuator velocities q̇ = Φx·ẋ.
     pub fn actuator_velocities(&self, pose_rate: &Pose<T>) -> Vector4<T> {
-        self.jacobian * pose_rate
+        mat4_vec(&self.jacobian, pose_rate)
     }
 
     /// Angle between each limb's axis and the platform normal (rad), the paper's α_j in (22).
