@@ -65,8 +65,11 @@ impl PoseEvaluation {
         let qdot = k.jacobian * pose_rate;
         let (det, forces) = forces_and_det(robot, &k, pose_rate, load, opts);
         // Numerically singular (|det| tiny against Hadamard's bound): forces are undefined there.
-        let bound: f64 = (0..4).map(|i| k.jacobian.row(i).norm()).product();
-        let singular = det.abs() <= SINGULAR_RATIO * bound;
+        // The rows of Φx are short (unit limb axes, lever arms under a metre): only a tiny det
+        // needs the bound.
+        let singular = det.abs() < 1e-9
+            && det.abs()
+                <= SINGULAR_RATIO * (0..4).map(|i| k.jacobian.row(i).norm()).product::<f64>();
         let forces = forces.filter(|f| !singular && f.iter().all(|v| v.is_finite()));
         Ok(PoseEvaluation {
             pose: *pose,
