@@ -7,16 +7,18 @@
 //! tables) are those of the project's model reference; every length is in metres and every angle
 //! in radians unless a name says otherwise (`_deg`, `_mm`).
 
+#![warn(missing_docs)]
+
+pub mod check;
+pub mod cli;
+pub mod design;
 pub mod error;
+pub mod evaluation;
 pub mod kinematics;
 pub mod report;
 pub mod robot;
 pub mod singularity;
 pub mod statics;
+pub mod trajectory;
 
 pub use error::{Error, Result};
-pub mod check;
-pub mod cli;
-pub mod design;
-pub mod evaluation;
-pub mod trajectory;

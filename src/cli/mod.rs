@@ -21,8 +21,10 @@ use std::path::PathBuf;
 #[derive(Debug, Parser)]
 #[command(name = "pkm", version, about, long_about = None)]
 pub struct Cli {
+    /// Robot and layout options, shared by every command.
     #[command(flatten)]
     pub model: ModelArgs,
+    /// The command to run.
     #[command(subcommand)]
     pub command: Command,
 }
@@ -139,7 +141,7 @@ pub enum Command {
     /// with multistart and dense verification. Exit 0 feasible, 1 none found, 2 bad input.
     Optimize(design_cmds::OptimizeArgs),
     /// The paper's two-stage study over Tr1-Tr8: 7 variables, median mobile platform, then 4
-    /// variables; writes table2.md, table3.md and results.json with --out.
+    /// variables; writes table2.md, table3.md, results.json and report.html with --out.
     Study(design_cmds::StudyArgs),
     /// Write the lab controller's reference files (`ref_cart_*.txt`, `ref_qinde_*.txt`) for an
     /// exercise on a layout; refuses (exit 1) an exercise the layout cannot run.
