@@ -191,11 +191,11 @@ pub fn track(
             n => 2.0 * out[n - 1].solution.pose - out[n - 2].solution.pose,
         };
         let solution = solve(geometry, l, &guess, opts)
-            .or_else(|_| match out.last() {
+            .or_else(|e| match out.last() {
                 Some(prev) => solve(geometry, l, &prev.solution.pose, opts),
-                None => Err(Error::NoConvergence(String::new())),
+                None => Err(e),
             })
-            .map_err(|e| Error::NoConvergence(format!("step {i}: {e}")))?;
+            .map_err(|e| Error::NoConvergence(format!("row {}: {e}", i + 1)))?;
         let mode_change = out
             .last()
             .is_some_and(|prev| prev.solution.det.signum() != solution.det.signum());
