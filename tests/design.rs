@@ -417,3 +417,25 @@ fn optimized_mobile_platform_gives_every_exercise_a_4v_layout() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn cobyla_is_a_drop_in_solver() {
+    let v = pkm_json(
+        &[
+            "optimize", "tr1", "--solver", "cobyla", "--starts", "4", "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["solver"], "cobyla");
+    assert_eq!(v["feasible"], true);
+    assert_eq!(v["dense_feasible"], true);
+    let s = pkm_json(&["optimize", "tr1", "--starts", "4", "--json"], 0);
+    assert_eq!(s["solver"], "slsqp");
+    // Both land in the same region of cost (the paper's optima are ~1.5e5 N² here).
+    let (a, b) = (
+        v["objective_N2"].as_f64().unwrap(),
+        s["objective_N2"].as_f64().unwrap(),
+    );
+    assert!(a < 3e5 && b < 3e5, "{a} {b}");
+    pkm_fails(&["optimize", "tr1", "--solver", "nlopt"], 2, "nlopt");
+}
