@@ -41,40 +41,33 @@ fn objective_and_constraints_two_ways() {
         let x = space.project(&g).unwrap();
         let v = pr.values(&x);
         let robot = Robot::upv_3ups_rpu();
-        let mut direct = 0.0;
-        let mut dets = Vec::new();
-        for s in &pr.points {
-            let e = PoseEvaluation::new(
-                &robot,
-                &g,
-                &s.pose,
-                &s.velocity,
-                &ExternalLoad::paper(),
-                &StaticsOptions::default(),
-            )
-            .unwrap();
-            direct += e.forces.unwrap().norm_squared();
-            dets.push(e.det);
-        }
+        let evals: Vec<PoseEvaluation> = pr
+            .points
+            .iter()
+            .map(|s| {
+                PoseEvaluation::new(
+                    &robot,
+                    &g,
+                    &s.pose,
+                    &s.velocity,
+                    &ExternalLoad::paper(),
+                    &StaticsOptions::default(),
+                )
+                .unwrap()
+            })
+            .collect();
+        let direct: f64 = evals.iter().map(|e| e.forces.unwrap().norm_squared()).sum();
         assert!(
             (v.objective_n2 - direct).abs() < 1e-9 * direct,
             "{} vs {direct}",
             v.objective_n2
         );
-        let det_ref = *dets
+        let det_ref = evals
             .iter()
+            .map(|e| e.det)
             .max_by(|a, b| a.abs().total_cmp(&b.abs()))
             .unwrap();
-        for (k, s) in pr.points.iter().enumerate() {
-            let e = PoseEvaluation::new(
-                &robot,
-                &g,
-                &s.pose,
-                &s.velocity,
-                &ExternalLoad::paper(),
-                &StaticsOptions::default(),
-            )
-            .unwrap();
+        for (k, e) in evals.iter().enumerate() {
             let block = &v.constraints[k * CONSTRAINTS_PER_POINT..(k + 1) * CONSTRAINTS_PER_POINT];
             // (20) written as the paper does, divided by det_ref².
             let paper20 = 2.0 * det_ref * e.det - e.det * e.det;
