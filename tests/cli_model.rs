@@ -1,7 +1,7 @@
 //! `pkm pose`, `pkm fk`, `pkm ik`, `pkm robot`, `pkm geometry` end to end, with bad input.
 
 mod common;
-use common::{lab_file, pkm, pkm_fails, pkm_json};
+use common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
 
 fn num(v: &serde_json::Value) -> f64 {
     v.as_f64().expect("a number")
@@ -281,13 +281,7 @@ fn geometry_sources_agree() {
         ],
         0,
     );
-    let vals = a["geometry"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| format!("{}", num(v)))
-        .collect::<Vec<_>>()
-        .join(",");
+    let vals = geometry_values(&a["geometry"]);
     let c = pkm_json(
         &[
             "pose",

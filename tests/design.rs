@@ -2,7 +2,7 @@
 //! differences, the paper's Tr5 case, reproducibility, dense verification, the study, bad input.
 
 mod common;
-use common::{pkm, pkm_fails, pkm_json};
+use common::{geometry_values, pkm, pkm_fails, pkm_json};
 use pkm::design::{
     optimize, DesignProblem, DesignSpace, OptimizeOptions, Slsqp, CONSTRAINTS_PER_POINT,
 };
@@ -207,18 +207,13 @@ fn dense_verification_adds_samples_until_the_grid_is_clean() {
     assert!(v["dense_rounds"].as_u64().unwrap() >= 1);
     assert!(!v["added_times"].as_array().unwrap().is_empty());
     // pkm check agrees with the optimizer's dense verdict.
-    let geom: Vec<String> = v["geometry"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| format!("{}", x.as_f64().unwrap()))
-        .collect();
+    let geom = geometry_values(&v["geometry"]);
     let c = pkm_json(
         &[
             "check",
             p,
             "--geometry-values",
-            &geom.join(","),
+            &geom,
             "--load",
             "45,0,-45",
             "--json",
@@ -282,18 +277,13 @@ fn study_finds_dense_feasible_layouts_and_check_agrees() {
             );
         }
         // Re-checking the returned layout agrees with the dense verdict.
-        let geom: Vec<String> = seven["geometry"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| format!("{}", x.as_f64().unwrap()))
-            .collect();
+        let geom = geometry_values(&seven["geometry"]);
         let c = pkm_json(
             &[
                 "check",
                 &name,
                 "--geometry-values",
-                &geom.join(","),
+                &geom,
                 "--load",
                 "45,0,-45",
                 "--json",

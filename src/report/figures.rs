@@ -123,9 +123,38 @@ pub fn ots_plot(exercise: &str, runs: &[Run]) -> LinePlot {
     p
 }
 
+/// Four panels, one per limb, each with every run's `value` against time (NaN where undefined).
+fn limb_panels(
+    exercise: &str,
+    what: &str,
+    y_label: &str,
+    runs: &[Run],
+    value: &dyn Fn(&PoseEvaluation, usize) -> Option<f64>,
+) -> Vec<LinePlot> {
+    (0..4)
+        .map(|limb| {
+            let mut p = line_plot(
+                format!("{exercise}: {what}, limb {}", limb + 1),
+                "time (s)",
+                y_label,
+            );
+            for (i, r) in runs.iter().enumerate() {
+                let y = r
+                    .evals
+                    .iter()
+                    .map(|e| value(e, limb).unwrap_or(f64::NAN))
+                    .collect();
+                p.series
+                    .push(series(r.label.clone(), &r.times, y, i, i > 0));
+            }
+            p
+        })
+        .collect()
+}
+
 /// A per-limb quantity, clipped so one singular spike does not flatten the rest: the view ends at
-/// 3× the largest value of the best-behaved run (at least `floor`).
-fn per_limb_panels(
+/// 3× the largest value of the best-behaved run (at least `floor`); crossings marked.
+fn clipped_limb_panels(
     exercise: &str,
     what: &str,
     unit: &str,
@@ -143,37 +172,24 @@ fn per_limb_panels(
         })
         .fold(f64::INFINITY, f64::min);
     let clip = (3.0 * peak).max(floor);
-    (0..4)
-        .map(|limb| {
-            let mut p = line_plot(
-                format!("{exercise}: {what}, limb {}", limb + 1),
-                "time (s)",
-                &format!("{what} ({unit})"),
-            );
-            for (i, r) in runs.iter().enumerate() {
-                let y = r
-                    .evals
-                    .iter()
-                    .map(|e| value(e, limb).unwrap_or(f64::NAN))
-                    .collect();
-                p.series
-                    .push(series(r.label.clone(), &r.times, y, i, i > 0));
-                for c in &r.report.crossings {
-                    p.vmarks.push(VMark {
-                        x: c.t,
-                        label: format!("{}: det = 0", r.label),
-                    });
-                }
+    let mut panels = limb_panels(exercise, what, &format!("{what} ({unit})"), runs, value);
+    for p in &mut panels {
+        for r in runs {
+            for c in &r.report.crossings {
+                p.vmarks.push(VMark {
+                    x: c.t,
+                    label: format!("{}: det = 0", r.label),
+                });
             }
-            p.y_clip = clip.is_finite().then_some((-clip, clip));
-            p
-        })
-        .collect()
+        }
+        p.y_clip = clip.is_finite().then_some((-clip, clip));
+    }
+    panels
 }
 
 /// Actuator forces, one panel per limb.
 pub fn force_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
-    per_limb_panels(
+    clipped_limb_panels(
         exercise,
         "force",
         "N",
@@ -185,7 +201,7 @@ pub fn force_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
 
 /// Actuator power, one panel per limb.
 pub fn power_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
-    per_limb_panels(
+    clipped_limb_panels(
         exercise,
         "power",
         "W",
@@ -197,57 +213,36 @@ pub fn power_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
 
 /// Actuator lengths inside the stroke band, one panel per limb.
 pub fn length_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlot> {
-    (0..4)
-        .map(|limb| {
-            let mut p = line_plot(
-                format!("{exercise}: length, limb {}", limb + 1),
-                "time (s)",
-                "length (m)",
-            );
-            for (i, r) in runs.iter().enumerate() {
-                p.series.push(series(
-                    r.label.clone(),
-                    &r.times,
-                    r.evals.iter().map(|e| e.lengths[limb]).collect(),
-                    i,
-                    i > 0,
-                ));
-            }
-            p.bands.push(Band {
-                lo: robot.strokes.min_length_m[limb],
-                hi: robot.strokes.max_length(limb),
-                label: "stroke".into(),
-            });
-            p
-        })
-        .collect()
+    let mut panels = limb_panels(exercise, "length", "length (m)", runs, &|e, i| {
+        Some(e.lengths[i])
+    });
+    for (limb, p) in panels.iter_mut().enumerate() {
+        p.bands.push(Band {
+            lo: robot.strokes.min_length_m[limb],
+            hi: robot.strokes.max_length(limb),
+            label: "stroke".into(),
+        });
+    }
+    panels
 }
 
 /// Joint angles against their limit, one panel per limb.
 pub fn angle_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlot> {
-    (0..4)
-        .map(|limb| {
-            let mut p = line_plot(
-                format!("{exercise}: joint angle, limb {}", limb + 1),
-                "time (s)",
-                "angle to platform normal (deg)",
-            );
-            for (i, r) in runs.iter().enumerate() {
-                p.series.push(series(
-                    r.label.clone(),
-                    &r.times,
-                    r.evals.iter().map(|e| e.joint_angles_deg[limb]).collect(),
-                    i,
-                    i > 0,
-                ));
-            }
-            p.hlines.push(HLine {
-                y: robot.joint_limits.max_angle_deg[limb],
-                label: format!("limit {:.0} deg", robot.joint_limits.max_angle_deg[limb]),
-            });
-            p
-        })
-        .collect()
+    let mut panels = limb_panels(
+        exercise,
+        "joint angle",
+        "angle to platform normal (deg)",
+        runs,
+        &|e, i| Some(e.joint_angles_deg[i]),
+    );
+    for (limb, p) in panels.iter_mut().enumerate() {
+        let limit = robot.joint_limits.max_angle_deg[limb];
+        p.hlines.push(HLine {
+            y: limit,
+            label: format!("limit {limit:.0} deg"),
+        });
+    }
+    panels
 }
 
 /// FK-tracked pose against the reference, one panel per coordinate.

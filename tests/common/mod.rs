@@ -60,3 +60,13 @@ pub fn pkm_fails(args: &[&str], code: i32, needle: &str) {
     );
     assert!(!err.contains("panicked"), "pkm {args:?} panicked: {err}");
 }
+
+/// The `--geometry-values` argument for a JSON `geometry` array (the 11 numbers).
+pub fn geometry_values(v: &serde_json::Value) -> String {
+    v.as_array()
+        .expect("a geometry array")
+        .iter()
+        .map(|x| format!("{}", x.as_f64().expect("a number")))
+        .collect::<Vec<_>>()
+        .join(",")
+}
