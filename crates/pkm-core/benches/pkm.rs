@@ -1,0 +1,135 @@
+//! Speed targets (see BENCHMARKS.md): one pose evaluation, one local SQP solve, a dense check, the
+//! whole study, and scaling with the number of via points and of starts.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use pkm_core::check::{check, CheckOptions};
+use pkm_core::design::{
+    optimize, run_study, DesignProblem, DesignSpace, LocalSolver, MobileRule, OptimizeOptions,
+    Slsqp, StudySetup,
+};
+use pkm_core::evaluation::PoseEvaluation;
+use pkm_core::kinematics::{Pose, PoseKinematics};
+use pkm_core::robot::{Geometry, Robot};
+use pkm_core::singularity::ots_index;
+use pkm_core::statics::{actuator_forces, ExternalLoad, StaticsOptions};
+use pkm_core::trajectory::{builtin, dense, via_points, DENSE_STEP_S};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn problem(name: &str, p: usize) -> DesignProblem {
+    let traj = builtin(name).unwrap();
+    let via = via_points(&traj, p).unwrap();
+    DesignProblem {
+        robot: Robot::upv_3ups_rpu(),
+        space: DesignSpace::seven(),
+        points: via.states.clone(),
+        times: via.times.clone(),
+        via_points: via.len(),
+        load: ExternalLoad::paper(),
+        statics: StaticsOptions::default(),
+        det_margin: 1e-6,
+    }
+}
+
+fn pose_evaluation(c: &mut Criterion) {
+    let robot = Robot::upv_3ups_rpu();
+    let g = Geometry::preset("cf1").unwrap();
+    let x = Pose::new(0.02, 0.71, 0.1, -0.05);
+    let v = Pose::new(0.02, 0.0, 0.01, 0.0);
+    let load = ExternalLoad::paper();
+    let opts = StaticsOptions::default();
+    c.bench_function("pose evaluation: IK + Φx + det + OTS + forces", |b| {
+        b.iter(|| {
+            let k = PoseKinematics::new(black_box(&g), black_box(&x));
+            let det = k.jacobian.determinant();
+            let ots = ots_index(&k.jacobian);
+            let f = actuator_forces(&robot, &k, &v, &load, &opts);
+            black_box((det, ots, f))
+        })
+    });
+    c.bench_function("pose evaluation, full report (PoseEvaluation)", |b| {
+        b.iter(|| {
+            PoseEvaluation::new(&robot, black_box(&g), black_box(&x), &v, &load, &opts).unwrap()
+        })
+    });
+}
+
+fn local_solve(c: &mut Criterion) {
+    let pr = problem("tr5", 11);
+    let x0 = DesignSpace::seven()
+        .project(&Geometry::preset("cf0").unwrap())
+        .unwrap();
+    c.bench_function("7-variable SLSQP solve, Tr5 from CF0, 11 via points", |b| {
+        b.iter(|| Slsqp.minimize(black_box(&pr), black_box(&x0), 400))
+    });
+    let x = vec![0.38, 0.23, -0.06, 0.44, 0.32, 1.65, 1.08];
+    let mut group = c.benchmark_group("problem values and exact gradients vs via points");
+    for p in [11, 67, 150] {
+        let pr = problem("tr5", p);
+        group.bench_with_input(BenchmarkId::from_parameter(p), &pr, |b, pr| {
+            b.iter(|| pr.values_and_gradients(black_box(&x)))
+        });
+    }
+    group.finish();
+}
+
+fn dense_check(c: &mut Criterion) {
+    let robot = Robot::upv_3ups_rpu();
+    let g = Geometry::preset("cf3").unwrap();
+    let traj = builtin("tr7").unwrap();
+    let samples = dense(&traj, DENSE_STEP_S).unwrap();
+    assert_eq!(samples.len(), 2001);
+    c.bench_function("dense check, 20 s at 100 Hz (2001 samples)", |b| {
+        b.iter(|| {
+            check(
+                &robot,
+                &g,
+                &traj,
+                black_box(&samples),
+                &CheckOptions::default(),
+            )
+            .unwrap()
+        })
+    });
+}
+
+fn multistart(c: &mut Criterion) {
+    let robot = Robot::upv_3ups_rpu();
+    let traj = builtin("tr5").unwrap();
+    let mut group = c.benchmark_group("optimize Tr5 (7 variables) vs starts");
+    group.sample_size(10);
+    for starts in [1, 8, 32, 64] {
+        let opts = OptimizeOptions {
+            starts,
+            ..OptimizeOptions::default()
+        };
+        group.bench_with_input(BenchmarkId::from_parameter(starts), &opts, |b, opts| {
+            b.iter(|| optimize(&robot, &traj, &DesignSpace::seven(), &Slsqp, opts, &|| {}).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn study(c: &mut Criterion) {
+    let robot = Robot::upv_3ups_rpu();
+    let setup = StudySetup::new(None, MobileRule::Median).unwrap();
+    let mut group = c.benchmark_group("study");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(30));
+    group.bench_function(
+        "two-stage study, 8 exercises, 64 starts, dense verification",
+        |b| b.iter(|| run_study(&robot, &setup, &Slsqp, &|| {}).unwrap()),
+    );
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    pose_evaluation,
+    local_solve,
+    dense_check,
+    multistart,
+    study
+);
+criterion_main!(benches);

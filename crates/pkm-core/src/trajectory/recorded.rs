@@ -1,0 +1,367 @@
+//! Recorded exercises: poses sampled in time (the lab's files are at a fixed 100 Hz; a timed pose
+//! file gives its own increasing times).
+//!
+//! Between samples the pose is interpolated linearly. Velocities at the samples come from the poses
+//! by central differences (one-sided at the two ends), accelerations likewise from those
+//! velocities; both are interpolated linearly between samples too.
+
+use super::{check_time, lab, MotionState, Pose};
+use crate::error::{Error, Result};
+
+/// A recorded exercise: `n ≥ 2` poses at strictly increasing times starting at 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recorded {
+    name: String,
+    description: String,
+    times: Vec<f64>,
+    poses: Vec<Pose>,
+    velocities: Vec<Pose>,
+    accelerations: Vec<Pose>,
+}
+
+/// Derivative at each sample: central differences inside, one-sided at the ends (`n ≥ 2`).
+fn differentiate(values: &[Pose], times: &[f64]) -> Vec<Pose> {
+    let n = values.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            (values[b] - values[a]) / (times[b] - times[a])
+        })
+        .collect()
+}
+
+impl Recorded {
+    /// Build from poses `(xm, zm, θ, ψ)` (m, m, rad, rad) sampled every `dt` seconds. Needs at
+    /// least 2 finite poses and a finite `dt > 0`.
+    pub fn from_poses(name: impl Into<String>, dt: f64, poses: Vec<Pose>) -> Result<Recorded> {
+        let name = name.into();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::input(format!(
+                "{name}: the sample step dt must be a positive finite number of seconds, got {dt}"
+            )));
+        }
+        let times = (0..poses.len()).map(|k| k as f64 * dt).collect();
+        Recorded::from_timed_poses(name, times, poses)
+    }
+
+    /// Build from poses at the given strictly increasing times (s); the first time becomes 0.
+    pub fn from_timed_poses(
+        name: impl Into<String>,
+        times: Vec<f64>,
+        poses: Vec<Pose>,
+    ) -> Result<Recorded> {
+        let name = name.into();
+        if poses.len() < 2 {
+            return Err(Error::input(format!(
+                "{name}: a recorded exercise needs at least 2 poses, got {}",
+                poses.len()
+            )));
+        }
+        if times.len() != poses.len() {
+            return Err(Error::input(format!(
+                "{name}: {} times for {} poses",
+                times.len(),
+                poses.len()
+            )));
+        }
+        if let Some(k) = times.iter().position(|t| !t.is_finite()) {
+            return Err(Error::input(format!(
+                "{name}: time of sample {} is not finite",
+                k + 1
+            )));
+        }
+        if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::input(format!(
+                "{name}: time does not increase at sample {} ({} s after {} s)",
+                k + 2,
+                times[k + 1],
+                times[k]
+            )));
+        }
+        let t0 = times[0];
+        let times: Vec<f64> = times.iter().map(|t| t - t0).collect();
+        if let Some(k) = poses.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(Error::input(format!(
+                "{name}: pose {} (t = {} s) is not finite",
+                k + 1,
+                times[k]
+            )));
+        }
+        let duration = *times.last().expect("at least 2");
+        let velocities = differentiate(&poses, &times);
+        let accelerations = differentiate(&velocities, &times);
+        let description = format!("recorded: {} poses over {} s", poses.len(), duration);
+        Ok(Recorded {
+            name,
+            description,
+            times,
+            poses,
+            velocities,
+            accelerations,
+        })
+    }
+
+    /// Read a lab pose file (`ref_cart_*.txt`: rows `x z θ ψ` in m and rad, one per
+    /// [`lab::LAB_TICK_S`]); the name is the file stem.
+    ///
+    /// A file whose rows have five numbers is a timed pose file: `t x z θ ψ` (s, m, m, rad, rad)
+    /// with strictly increasing t.
+    pub fn from_cart_file(file: &std::path::Path) -> Result<Recorded> {
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| Error::Io(format!("{}: cannot read: {e}", file.display())))?;
+        let source = file.display().to_string();
+        let name = file
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("recorded")
+            .to_string();
+        let built = if lab::column_count(&text) == 5 {
+            let rows = lab::parse_table::<5>(&text, &source)?;
+            let times = rows.iter().map(|r| r[0]).collect();
+            let poses = rows
+                .iter()
+                .map(|r| Pose::new(r[1], r[2], r[3], r[4]))
+                .collect();
+            Recorded::from_timed_poses(name, times, poses)
+        } else {
+            let rows = lab::parse_rows(&text, &source)?;
+            let poses = rows.iter().map(|r| Pose::from_row_slice(r)).collect();
+            Recorded::from_poses(name, lab::LAB_TICK_S, poses)
+        };
+        built
+            .map_err(|e| Error::input(format!("{}: {e}", file.display())))
+            .map(|r| {
+                let description = format!("{} from {}", r.description, file.display());
+                r.with_description(description)
+            })
+    }
+
+    /// Read a lab joint file (`ref_qinde_*.txt`: rows `q13 q23 q33 q42` in m, one per
+    /// [`lab::LAB_TICK_S`]) and turn it into poses by forward kinematics: the first row in the
+    /// working assembly mode (a level start), every later row by continuation from the previous
+    /// pose, as the robot's controller would follow it.
+    pub fn from_qinde_file(
+        file: &std::path::Path,
+        geometry: &crate::robot::Geometry,
+    ) -> Result<Recorded> {
+        use crate::kinematics::fk;
+        let rows = lab::read_rows(file)?;
+        let source = file.display().to_string();
+        let opts = fk::FkOptions::default();
+        let mut poses: Vec<Pose> = Vec::with_capacity(rows.len());
+        for (i, r) in rows.iter().enumerate() {
+            let q = nalgebra::Vector4::from(*r);
+            let solved = match poses.len() {
+                0 => fk::solve_working_mode(geometry, &q, &opts).map(|(s, _)| s),
+                n => {
+                    let guess = if n >= 2 {
+                        2.0 * poses[n - 1] - poses[n - 2]
+                    } else {
+                        poses[n - 1]
+                    };
+                    fk::solve(geometry, &q, &guess, &opts)
+                        .or_else(|_| fk::solve(geometry, &q, &poses[n - 1], &opts))
+                }
+            };
+            let s = solved.map_err(|e| Error::input(format!("{source}:{}: {e}", i + 1)))?;
+            poses.push(s.pose);
+        }
+        let name = file
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("recorded")
+            .to_string();
+        Recorded::from_poses(name, lab::LAB_TICK_S, poses)
+            .map_err(|e| Error::input(format!("{source}: {e}")))
+            .map(|r| {
+                let description =
+                    format!("{} from {} by forward kinematics", r.description, source);
+                r.with_description(description)
+            })
+    }
+
+    /// Replace the one-line description.
+    pub fn with_description(mut self, description: impl Into<String>) -> Recorded {
+        self.description = description.into();
+        self
+    }
+
+    /// Exercise name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// One-line description.
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// Mean sample step (s).
+    pub fn dt(&self) -> f64 {
+        self.duration() / (self.times.len() - 1) as f64
+    }
+
+    /// Sample times (s), from 0.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Always false (at least 2 samples); present for API symmetry with [`Recorded::len`].
+    pub fn is_empty(&self) -> bool {
+        self.poses.is_empty()
+    }
+
+    /// The recorded poses, (m, m, rad, rad).
+    pub fn poses(&self) -> &[Pose] {
+        &self.poses
+    }
+
+    /// Duration (s): the last sample's time.
+    pub fn duration(&self) -> f64 {
+        *self.times.last().expect("at least 2 samples")
+    }
+
+    /// State at `t` (s): linear interpolation of the poses and of the sample velocities and
+    /// accelerations. `t` outside `[0, T]` is an error.
+    pub fn state(&self, t: f64) -> Result<MotionState> {
+        let t = check_time(&self.name, t, self.duration())?;
+        let last = self.poses.len() - 2;
+        let k = self
+            .times
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1)
+            .min(last);
+        let f = ((t - self.times[k]) / (self.times[k + 1] - self.times[k])).clamp(0.0, 1.0);
+        let lerp = |v: &[Pose]| v[k] * (1.0 - f) + v[k + 1] * f;
+        Ok(MotionState {
+            pose: lerp(&self.poses),
+            velocity: lerp(&self.velocities),
+            acceleration: lerp(&self.accelerations),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timed_pose_files() {
+        let dir = std::env::temp_dir().join(format!("pkm-timed-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("timed.txt");
+        std::fs::write(&f, "1.0 0.0 0.7 0 0\n1.5 0.01 0.7 0 0\n2.5 0.03 0.7 0 0\n").unwrap();
+        let r = Recorded::from_cart_file(&f).unwrap();
+        assert_eq!(r.times(), &[0.0, 0.5, 1.5]);
+        assert!((r.state(1.0).unwrap().pose[0] - 0.02).abs() < 1e-15);
+        assert!((r.state(0.5).unwrap().velocity[0] - 0.02).abs() < 1e-12);
+        std::fs::write(&f, "1.0 0.0 0.7 0 0\n1.0 0.01 0.7 0 0\n").unwrap();
+        let e = Recorded::from_cart_file(&f).unwrap_err().to_string();
+        assert!(e.contains("does not increase at sample 2"), "{e}");
+        std::fs::write(&f, "1.0 0.0 0.7 0 0\n2.0 0.01 0.7 0\n").unwrap();
+        let e = Recorded::from_cart_file(&f).unwrap_err().to_string();
+        assert!(e.contains("timed.txt:2: expected 5"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn quadratic_samples() {
+        // x = c t², z = 0.7 + w t, θ = ψ = 0.
+        let (c, w, dt) = (0.5, 0.01, 0.01);
+        let poses: Vec<Pose> = (0..101)
+            .map(|k| {
+                let t = k as f64 * dt;
+                Pose::new(c * t * t, 0.7 + w * t, 0.0, 0.0)
+            })
+            .collect();
+        let r = Recorded::from_poses("quad", dt, poses).unwrap();
+        assert_eq!(r.len(), 101);
+        assert!((r.duration() - 1.0).abs() < 1e-15);
+        // At a sample.
+        let s = r.state(0.5).unwrap();
+        assert!((s.pose[0] - 0.125).abs() < 1e-12);
+        assert!((s.velocity[0] - 2.0 * c * 0.5).abs() < 1e-12);
+        assert!((s.acceleration[0] - 2.0 * c).abs() < 1e-9);
+        assert!((s.velocity[1] - w).abs() < 1e-12);
+        assert!(s.acceleration[1].abs() < 1e-9);
+        // Between samples: linear interpolation of the pose.
+        let s = r.state(0.505).unwrap();
+        let expected = 0.5 * (c * 0.25 + c * 0.51 * 0.51);
+        assert!((s.pose[0] - expected).abs() < 1e-12);
+        assert!((s.velocity[0] - 2.0 * c * 0.505).abs() < 1e-12);
+        // Ends: one-sided differences.
+        let s = r.state(0.0).unwrap();
+        assert_eq!(s.pose[0], 0.0);
+        assert!((s.velocity[0] - c * dt).abs() < 1e-12);
+        let s = r.state(1.0).unwrap();
+        assert!((s.pose[0] - c).abs() < 1e-12);
+        assert!((s.velocity[0] - c * (1.0 - (0.99f64).powi(2)) / dt).abs() < 1e-9);
+        assert!(r.state(1.01).is_err());
+        assert!(r.state(-0.001).is_err());
+    }
+
+    #[test]
+    fn bad_inputs() {
+        let p = vec![Pose::zeros(), Pose::zeros()];
+        let e = Recorded::from_poses("r", 0.0, p.clone())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("dt"), "{e}");
+        assert!(Recorded::from_poses("r", f64::NAN, p.clone()).is_err());
+        let e = Recorded::from_poses("r", 0.01, vec![Pose::zeros()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at least 2"), "{e}");
+        let e = Recorded::from_poses(
+            "r",
+            0.01,
+            vec![Pose::zeros(), Pose::new(0.0, f64::NAN, 0.0, 0.0)],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("pose 2"), "{e}");
+        let two = Recorded::from_poses(
+            "two",
+            0.01,
+            vec![Pose::zeros(), Pose::new(0.001, 0.0, 0.0, 0.0)],
+        )
+        .unwrap();
+        let s = two.state(0.005).unwrap();
+        assert!((s.velocity[0] - 0.1).abs() < 1e-12 && s.acceleration[0] == 0.0);
+    }
+
+    #[test]
+    fn lab_file() {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/data/upv-lab/ref_cart_TRR8_CF1_V1.txt");
+        if !file.exists() {
+            eprintln!("skipping: {} not found", file.display());
+            return;
+        }
+        let r = Recorded::from_cart_file(&file).unwrap();
+        assert_eq!(r.name(), "ref_cart_TRR8_CF1_V1");
+        assert_eq!(r.len(), 8793);
+        assert!((r.duration() - 87.92).abs() < 1e-9);
+        assert_eq!(r.dt(), lab::LAB_TICK_S);
+        let rows = lab::read_rows(&file).unwrap();
+        let s = r.state(0.0).unwrap();
+        assert_eq!(s.pose, Pose::from_row_slice(&rows[0]));
+        let k = 4000;
+        let s = r.state(k as f64 * 0.01 + 0.005).unwrap();
+        let mid = (Pose::from_row_slice(&rows[k]) + Pose::from_row_slice(&rows[k + 1])) / 2.0;
+        assert!((s.pose - mid).norm() < 1e-12);
+        let end = r.state(r.duration()).unwrap();
+        assert_eq!(end.pose, Pose::from_row_slice(&rows[8792]));
+        assert!(r.description().contains("8793 poses"));
+        let missing = Recorded::from_cart_file(std::path::Path::new("/no/such/ref_cart.txt"));
+        assert!(missing
+            .unwrap_err()
+            .to_string()
+            .contains("/no/such/ref_cart.txt"));
+    }
+}

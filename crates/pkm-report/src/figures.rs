@@ -1,0 +1,512 @@
+//! The figures people judge a layout by, built from check and tracking data: det Φx and OTS
+//! angle (the paper's Figures 9, 11, 13), forces and power (10, 12, 14), lengths against strokes,
+//! joint angles against their limit, FK tracking (Figure 8), the layout itself, the hole
+//! configurations, and a singularity map over the sagittal plane.
+
+use super::plot::{Band, Drawing, Format, HLine, HeatMap, LinePlot, Series, Shape, Span, VMark};
+use pkm_core::check::{CheckReport, TrackReport};
+use pkm_core::evaluation::PoseEvaluation;
+use pkm_core::kinematics::{check_pose, Pose, PoseKinematics};
+use pkm_core::robot::{Geometry, Robot};
+use pkm_core::singularity::{ots_index, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
+use pkm_core::trajectory::Samples;
+
+/// The kinds `pkm plot` draws.
+pub const PLOT_KINDS: [&str; 10] = [
+    "det", "ots", "forces", "power", "lengths", "angles", "track", "layout", "map", "holes",
+];
+
+/// One layout's dense check of one exercise.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Legend label (e.g. `cf0` or `optimized`).
+    pub label: String,
+    /// The layout.
+    pub geometry: Geometry,
+    /// Sample times (s).
+    pub times: Vec<f64>,
+    /// Evaluations at the samples.
+    pub evals: Vec<PoseEvaluation>,
+    /// The check's report.
+    pub report: CheckReport,
+}
+
+fn line_plot(title: String, x_label: &str, y_label: &str) -> LinePlot {
+    LinePlot {
+        title,
+        x_label: x_label.to_string(),
+        y_label: y_label.to_string(),
+        series: Vec::new(),
+        bands: Vec::new(),
+        hlines: Vec::new(),
+        vmarks: Vec::new(),
+        spans: Vec::new(),
+        y_clip: None,
+    }
+}
+
+fn series(label: String, x: &[f64], y: Vec<f64>, color: usize, dashed: bool) -> Series {
+    Series {
+        label,
+        x: x.to_vec(),
+        y,
+        color,
+        dashed,
+    }
+}
+
+fn crossings_and_spans(plot: &mut LinePlot, run: &Run) {
+    for c in &run.report.crossings {
+        plot.vmarks.push(VMark {
+            x: c.t,
+            label: format!("{}: det = 0 at {:.2} s", run.label, c.t),
+        });
+    }
+    for s in &run.report.near_singular {
+        plot.spans.push(Span {
+            x0: s.t_start,
+            x1: s.t_end,
+            label: format!("{}: near singular", run.label),
+        });
+    }
+}
+
+/// det Φx against time, every run on one plot.
+pub fn det_plot(exercise: &str, runs: &[Run]) -> LinePlot {
+    let mut p = line_plot(
+        format!("{exercise}: det Phi_x vs time"),
+        "time (s)",
+        "det Phi_x (-)",
+    );
+    for (i, r) in runs.iter().enumerate() {
+        p.series.push(series(
+            r.label.clone(),
+            &r.times,
+            r.evals.iter().map(|e| e.det).collect(),
+            i,
+            i > 0,
+        ));
+        crossings_and_spans(&mut p, r);
+    }
+    p.hlines.push(HLine {
+        y: NEAR_SINGULAR_DET,
+        label: "|det| = 0.015 (lab near-singular)".into(),
+    });
+    p.hlines.push(HLine {
+        y: -NEAR_SINGULAR_DET,
+        label: String::new(),
+    });
+    p
+}
+
+/// Minimum OTS angle against time.
+pub fn ots_plot(exercise: &str, runs: &[Run]) -> LinePlot {
+    let mut p = line_plot(
+        format!("{exercise}: min OTS angle vs time"),
+        "time (s)",
+        "min OTS angle (deg)",
+    );
+    for (i, r) in runs.iter().enumerate() {
+        p.series.push(series(
+            r.label.clone(),
+            &r.times,
+            r.evals.iter().map(|e| e.ots.min_deg).collect(),
+            i,
+            i > 0,
+        ));
+        crossings_and_spans(&mut p, r);
+    }
+    p.hlines.push(HLine {
+        y: NEAR_SINGULAR_OTS_DEG,
+        label: "2 deg (lab near-singular)".into(),
+    });
+    p
+}
+
+/// Four panels, one per limb, each with every run's `value` against time (NaN where undefined).
+fn limb_panels(
+    exercise: &str,
+    what: &str,
+    y_label: &str,
+    runs: &[Run],
+    value: &dyn Fn(&PoseEvaluation, usize) -> Option<f64>,
+) -> Vec<LinePlot> {
+    (0..4)
+        .map(|limb| {
+            let mut p = line_plot(
+                format!("{exercise}: {what}, limb {}", limb + 1),
+                "time (s)",
+                y_label,
+            );
+            for (i, r) in runs.iter().enumerate() {
+                let y = r
+                    .evals
+                    .iter()
+                    .map(|e| value(e, limb).unwrap_or(f64::NAN))
+                    .collect();
+                p.series
+                    .push(series(r.label.clone(), &r.times, y, i, i > 0));
+            }
+            p
+        })
+        .collect()
+}
+
+/// A per-limb quantity, clipped so one singular spike does not flatten the rest: the view ends at
+/// 3× the largest value of the best-behaved run (at least `floor`); crossings marked.
+fn clipped_limb_panels(
+    exercise: &str,
+    what: &str,
+    unit: &str,
+    runs: &[Run],
+    value: &dyn Fn(&PoseEvaluation, usize) -> Option<f64>,
+    floor: f64,
+) -> Vec<LinePlot> {
+    let peak = runs
+        .iter()
+        .map(|r| {
+            r.evals
+                .iter()
+                .flat_map(|e| (0..4).filter_map(|i| value(e, i)))
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+        })
+        .fold(f64::INFINITY, f64::min);
+    let clip = (3.0 * peak).max(floor);
+    let mut panels = limb_panels(exercise, what, &format!("{what} ({unit})"), runs, value);
+    for p in &mut panels {
+        for r in runs {
+            for c in &r.report.crossings {
+                p.vmarks.push(VMark {
+                    x: c.t,
+                    label: format!("{}: det = 0", r.label),
+                });
+            }
+        }
+        p.y_clip = clip.is_finite().then_some((-clip, clip));
+    }
+    panels
+}
+
+/// Actuator forces, one panel per limb.
+pub fn force_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
+    clipped_limb_panels(
+        exercise,
+        "force",
+        "N",
+        runs,
+        &|e, i| e.forces.map(|f| f[i]),
+        50.0,
+    )
+}
+
+/// Actuator power, one panel per limb.
+pub fn power_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
+    clipped_limb_panels(
+        exercise,
+        "power",
+        "W",
+        runs,
+        &|e, i| e.powers.map(|p| p[i]),
+        1.0,
+    )
+}
+
+/// Actuator lengths inside the stroke band, one panel per limb.
+pub fn length_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlot> {
+    let mut panels = limb_panels(exercise, "length", "length (m)", runs, &|e, i| {
+        Some(e.lengths[i])
+    });
+    for (limb, p) in panels.iter_mut().enumerate() {
+        p.bands.push(Band {
+            lo: robot.strokes.min_length_m[limb],
+            hi: robot.strokes.max_length(limb),
+            label: "stroke".into(),
+        });
+    }
+    panels
+}
+
+/// Joint angles against their limit, one panel per limb.
+pub fn angle_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlot> {
+    let mut panels = limb_panels(
+        exercise,
+        "joint angle",
+        "angle to platform normal (deg)",
+        runs,
+        &|e, i| Some(e.joint_angles_deg[i]),
+    );
+    for (limb, p) in panels.iter_mut().enumerate() {
+        let limit = robot.joint_limits.max_angle_deg[limb];
+        p.hlines.push(HLine {
+            y: limit,
+            label: format!("limit {limit:.0} deg"),
+        });
+    }
+    panels
+}
+
+/// FK-tracked pose against the reference, one panel per coordinate.
+pub fn track_panels(exercise: &str, label: &str, t: &TrackReport) -> Vec<LinePlot> {
+    let names = ["xm (m)", "zm (m)", "theta (deg)", "psi (deg)"];
+    (0..4)
+        .map(|c| {
+            let scale = if c >= 2 {
+                180.0 / std::f64::consts::PI
+            } else {
+                1.0
+            };
+            let mut p = line_plot(
+                format!("{exercise} on {label}: FK tracking, {}", names[c]),
+                "time (s)",
+                names[c],
+            );
+            p.series.push(series(
+                "reference".into(),
+                &t.times,
+                t.reference.iter().map(|r| r[c] * scale).collect(),
+                0,
+                false,
+            ));
+            let n = t.tracked.len();
+            p.series.push(series(
+                "forward kinematics".into(),
+                &t.times[..n],
+                t.tracked.iter().map(|r| r[c] * scale).collect(),
+                1,
+                true,
+            ));
+            if let Some(d) = &t.departure {
+                p.vmarks.push(VMark {
+                    x: d.t,
+                    label: format!("assembly-mode change at {:.2} s", d.t),
+                });
+            }
+            if let Some(l) = t.lost_at {
+                p.vmarks.push(VMark {
+                    x: l,
+                    label: format!("FK lost at {l:.2} s"),
+                });
+            }
+            p
+        })
+        .collect()
+}
+
+fn circle_points(r: f64) -> Vec<(f64, f64)> {
+    (0..=72)
+        .map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 72.0;
+            (r * a.cos(), r * a.sin())
+        })
+        .collect()
+}
+
+/// Top view (X right, Y up) of both platforms' anchors for each layout: base anchors A_i joined
+/// as the base triangle, platform anchors P_i (platform frame, level pose) as the platform's.
+pub fn layout_top_view(layouts: &[(String, Geometry)]) -> Drawing {
+    let mut shapes = Vec::new();
+    for (i, (label, g)) in layouts.iter().enumerate() {
+        let a = g.base_anchors();
+        let p = g.platform_anchors();
+        let dashed = i > 0;
+        shapes.push(Shape::Polyline {
+            points: vec![
+                (a[0].x, a[0].y),
+                (a[1].x, a[1].y),
+                (a[2].x, a[2].y),
+                (a[0].x, a[0].y),
+            ],
+            color: i,
+            width: 2,
+            dashed,
+            label: Some(format!("{label}: base anchors A1-A3")),
+        });
+        shapes.push(Shape::Polyline {
+            points: vec![
+                (p[0].x, p[0].y),
+                (p[1].x, p[1].y),
+                (p[2].x, p[2].y),
+                (p[0].x, p[0].y),
+            ],
+            color: i,
+            width: 1,
+            dashed: true,
+            label: Some(format!("{label}: platform anchors P1-P3")),
+        });
+        for (k, v) in a.iter().enumerate() {
+            shapes.push(Shape::Circle {
+                center: (v.x, v.y),
+                radius_px: 5,
+                color: i,
+                filled: true,
+                label: None,
+            });
+            shapes.push(Shape::Text {
+                at: (v.x + 0.01, v.y + 0.01),
+                text: format!("A{}", k + 1),
+            });
+        }
+        for (k, v) in p.iter().take(3).enumerate() {
+            shapes.push(Shape::Circle {
+                center: (v.x, v.y),
+                radius_px: 4,
+                color: i,
+                filled: false,
+                label: None,
+            });
+            shapes.push(Shape::Text {
+                at: (v.x + 0.01, v.y - 0.02),
+                text: format!("P{}", k + 1),
+            });
+        }
+    }
+    shapes.push(Shape::Polyline {
+        points: circle_points(0.5),
+        color: 7,
+        width: 1,
+        dashed: true,
+        label: None,
+    });
+    Drawing {
+        title: "Layout, top view: base and platform anchors".into(),
+        x_label: "X (m)".into(),
+        y_label: "Y (m)".into(),
+        shapes,
+    }
+}
+
+/// Side view (X right, Z up) of the robot at the given poses: limbs and platform.
+pub fn side_view(label: &str, g: &Geometry, poses: &[(String, Pose)]) -> Drawing {
+    let mut shapes = Vec::new();
+    for (i, (name, x)) in poses.iter().enumerate() {
+        let k = PoseKinematics::new(g, x);
+        for limb in 0..4 {
+            let a = k.base_anchors[limb];
+            let p = k.platform_points[limb];
+            shapes.push(Shape::Polyline {
+                points: vec![(a.x, a.z), (p.x, p.z)],
+                color: i,
+                width: if limb == 3 { 3 } else { 2 },
+                dashed: false,
+                label: (limb == 0).then(|| name.to_string()),
+            });
+        }
+        let pts = &k.platform_points;
+        shapes.push(Shape::Polyline {
+            points: vec![
+                (pts[0].x, pts[0].z),
+                (pts[1].x, pts[1].z),
+                (pts[2].x, pts[2].z),
+                (pts[0].x, pts[0].z),
+            ],
+            color: i,
+            width: 1,
+            dashed: true,
+            label: None,
+        });
+    }
+    shapes.push(Shape::Polyline {
+        points: vec![(-0.55, 0.0), (0.55, 0.0)],
+        color: 7,
+        width: 2,
+        dashed: false,
+        label: Some("base plane".into()),
+    });
+    Drawing {
+        title: format!("Side view on {label}"),
+        x_label: "X (m)".into(),
+        y_label: "Z (m)".into(),
+        shapes,
+    }
+}
+
+/// The lab's hole configurations CF0-CF8, one top view each.
+pub fn hole_configurations() -> Vec<Drawing> {
+    (0..9)
+        .map(|i| {
+            let name = format!("cf{i}");
+            let mut d =
+                layout_top_view(&[(name.clone(), Geometry::preset(&name).expect("preset"))]);
+            d.title = name.to_uppercase();
+            d
+        })
+        .collect()
+}
+
+/// Which index a singularity map shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapIndex {
+    /// det Φx (signed; its zero level is the singularity).
+    Det,
+    /// Minimum OTS angle (deg).
+    Ots,
+}
+
+/// det Φx or the OTS angle over an (xm, zm) grid at a fixed orientation, with the exercise's path.
+pub fn singularity_map(
+    g: &Geometry,
+    index: MapIndex,
+    orientation: (f64, f64),
+    x_range: (f64, f64),
+    z_range: (f64, f64),
+    n: usize,
+    path: Option<(&str, &Samples)>,
+) -> HeatMap {
+    let n = n.clamp(2, 400);
+    let xs: Vec<f64> = (0..n)
+        .map(|i| x_range.0 + (x_range.1 - x_range.0) * i as f64 / (n - 1) as f64)
+        .collect();
+    let zs: Vec<f64> = (0..n)
+        .map(|i| z_range.0 + (z_range.1 - z_range.0) * i as f64 / (n - 1) as f64)
+        .collect();
+    let values = zs
+        .iter()
+        .map(|z| {
+            xs.iter()
+                .map(
+                    |x| match check_pose(g, &Pose::new(*x, *z, orientation.0, orientation.1)) {
+                        Ok(k) => match index {
+                            MapIndex::Det => k.jacobian.determinant(),
+                            MapIndex::Ots => ots_index(&k.jacobian).min_deg,
+                        },
+                        Err(_) => f64::NAN,
+                    },
+                )
+                .collect()
+        })
+        .collect();
+    let overlay = path
+        .map(|(name, s)| {
+            vec![Series {
+                label: name.to_string(),
+                x: s.states.iter().map(|st| st.pose[0]).collect(),
+                y: s.states.iter().map(|st| st.pose[1]).collect(),
+                color: 0,
+                dashed: false,
+            }]
+        })
+        .unwrap_or_default();
+    let (what, diverging) = match index {
+        MapIndex::Det => ("det Phi_x (-)", true),
+        MapIndex::Ots => ("min OTS angle (deg)", false),
+    };
+    HeatMap {
+        title: format!(
+            "Singularity map: {what} at theta = {:.1} deg, psi = {:.1} deg",
+            orientation.0.to_degrees(),
+            orientation.1.to_degrees()
+        ),
+        x_label: "xm (m)".into(),
+        y_label: "zm (m)".into(),
+        x: xs,
+        y: zs,
+        values,
+        value_label: what.into(),
+        diverging,
+        overlay,
+        contour_zero: index == MapIndex::Det,
+    }
+}
+
+/// The default format for figures in reports.
+pub const REPORT_FORMAT: Format = Format::Svg;

@@ -1,0 +1,235 @@
+//! The `pkm` command line: argument parsing (clap) and dispatch.
+//!
+//! Exit codes: 0 success, 1 an honest negative answer (infeasible), 2 bad input or a numerical
+//! failure the user must act on.
+
+mod design_cmds;
+mod model_cmds;
+mod progress;
+mod report_cmds;
+mod traj_cmds;
+
+use clap::{Args, Parser, Subcommand};
+use pkm_core::error::{Error, Result};
+use pkm_core::robot::{Geometry, Robot};
+use std::path::PathBuf;
+
+/// Reconfiguration design of the 3UPS-RPU knee-rehabilitation parallel robot.
+///
+/// Units: metres and radians on input (`--pose`, `--geometry-values`, `--lengths`), unless an
+/// option says otherwise; outputs name their units.
+#[derive(Debug, Parser)]
+#[command(name = "pkm", version, about, long_about = None)]
+pub struct Cli {
+    /// Robot and layout options, shared by every command.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Options that select the robot and its anchor layout; every command takes them.
+#[derive(Debug, Args, Clone)]
+pub struct ModelArgs {
+    /// Robot description: a preset (upv-3ups-rpu) or a TOML file.
+    #[arg(
+        long,
+        global = true,
+        default_value = "upv-3ups-rpu",
+        value_name = "PRESET|FILE"
+    )]
+    pub robot: String,
+    /// Joint-angle limits: `paper` (45°, default), `lab` (38° limbs 1-3, 90° limb 4) or four
+    /// numbers in degrees.
+    #[arg(long, global = true, value_name = "paper|lab|A,B,C,D")]
+    pub joint_limits: Option<String>,
+    /// Anchor layout preset: cf0..cf8 (`original` = cf0). Default cf1, the lab's.
+    #[arg(long, global = true, value_name = "PRESET")]
+    pub geometry: Option<String>,
+    /// Anchor layout from a TOML file (`preset = ...`, `[anchors]` or `[design]`).
+    #[arg(long, global = true, value_name = "FILE")]
+    pub geometry_file: Option<PathBuf>,
+    /// Anchor layout as the 11 numbers R1,R2,R3,R4,β2,β3,r1,r2,r3,α2,α3 (m and rad).
+    #[arg(
+        long,
+        global = true,
+        allow_hyphen_values = true,
+        value_name = "11 NUMBERS"
+    )]
+    pub geometry_values: Option<String>,
+    /// Change layout variables: e.g. `R=0.3,ds=0.1,betaFD=90deg` (m, rad, or deg with suffix).
+    #[arg(
+        long,
+        global = true,
+        allow_hyphen_values = true,
+        value_name = "NAME=VALUE,..."
+    )]
+    pub set: Option<String>,
+}
+
+impl ModelArgs {
+    /// The robot, with the chosen joint limits.
+    pub fn robot(&self) -> Result<Robot> {
+        let robot = Robot::load(&self.robot)?;
+        match &self.joint_limits {
+            Some(spec) => robot.with_joint_limits(spec),
+            None => Ok(robot),
+        }
+    }
+
+    /// The anchor layout and a label for it.
+    pub fn geometry(&self) -> Result<(Geometry, String)> {
+        let given = [
+            self.geometry.is_some(),
+            self.geometry_file.is_some(),
+            self.geometry_values.is_some(),
+        ];
+        if given.iter().filter(|g| **g).count() > 1 {
+            return Err(Error::input(
+                "give only one of --geometry, --geometry-file, --geometry-values",
+            ));
+        }
+        let (mut g, mut label) = if let Some(p) = &self.geometry {
+            (Geometry::preset(p)?, p.to_ascii_lowercase())
+        } else if let Some(f) = &self.geometry_file {
+            let text = std::fs::read_to_string(f)
+                .map_err(|e| Error::Io(format!("{}: cannot read: {e}", f.display())))?;
+            (
+                Geometry::from_toml_str(&text, &f.display().to_string())?,
+                f.display().to_string(),
+            )
+        } else if let Some(v) = &self.geometry_values {
+            (Geometry::from_values(v)?, "custom".to_string())
+        } else {
+            (Geometry::preset("cf1")?, "cf1".to_string())
+        };
+        if let Some(s) = &self.set {
+            g.apply_assignments(s)?;
+            g.validate()?;
+            label = format!("{label} with {s}");
+        }
+        Ok((g, label))
+    }
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The robot description.
+    #[command(subcommand)]
+    Robot(RobotCommand),
+    /// Anchor layouts: presets and the active one.
+    #[command(subcommand)]
+    Geometry(GeometryCommand),
+    /// Evaluate one pose: lengths, det Φx, OTS angle, joint angles, actuator forces.
+    Pose(model_cmds::PoseArgs),
+    /// Forward kinematics: the pose from four actuator lengths.
+    Fk(model_cmds::FkArgs),
+    /// Inverse kinematics of a lab `ref_cart` file, written as `ref_qinde` rows.
+    Ik(model_cmds::IkArgs),
+    /// Exercises: the built-in library and trajectory files.
+    #[command(subcommand)]
+    Traj(traj_cmds::TrajCommand),
+    /// Can this layout run this exercise? Singularity crossings, strokes, joint angles, forces.
+    /// Exit 0 feasible, 1 infeasible, 2 bad input.
+    Check(traj_cmds::CheckArgs),
+    /// Follow the exercise's actuator lengths with forward kinematics, as the controller would,
+    /// and report where the platform leaves the reference (another assembly mode).
+    Track(traj_cmds::TrackArgs),
+    /// Find the anchor layout for an exercise: least Σ F² subject to the paper's constraints,
+    /// with multistart and dense verification. Exit 0 feasible, 1 none found, 2 bad input.
+    Optimize(design_cmds::OptimizeArgs),
+    /// The paper's two-stage study over Tr1-Tr8: 7 variables, median mobile platform, then 4
+    /// variables; writes table2.md, table3.md, results.json and report.html with --out.
+    Study(design_cmds::StudyArgs),
+    /// Write the lab controller's reference files (`ref_cart_*.txt`, `ref_qinde_*.txt`) for an
+    /// exercise on a layout; refuses (exit 1) an exercise the layout cannot run.
+    Export(traj_cmds::ExportArgs),
+    /// Draw one figure (SVG or PNG): det, ots, forces, power, lengths, angles, track, layout,
+    /// map, holes.
+    Plot(report_cmds::PlotArgs),
+    /// Write a self-contained HTML report (with its SVG figures) for exercises on a layout.
+    Report(report_cmds::ReportArgs),
+}
+
+/// `pkm robot ...`
+#[derive(Debug, Subcommand)]
+pub enum RobotCommand {
+    /// Print the active robot description (TOML, or JSON with --json).
+    Show {
+        /// JSON instead of TOML.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// `pkm geometry ...`
+#[derive(Debug, Subcommand)]
+pub enum GeometryCommand {
+    /// Print the active layout: the 11 numbers, the paper's 7 when they apply, TOML.
+    Show {
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the hole configurations CF0-CF8.
+    List {
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Parse the arguments, run, and return the process exit code.
+pub fn main_with_args<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match run(&cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("pkm: error: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+/// Run a parsed command line; `Ok(code)` is 0 (success) or 1 (an honest negative answer).
+pub fn run(cli: &Cli) -> Result<i32> {
+    match &cli.command {
+        Command::Robot(RobotCommand::Show { json }) => model_cmds::robot_show(&cli.model, *json),
+        Command::Geometry(GeometryCommand::Show { json }) => {
+            model_cmds::geometry_show(&cli.model, *json)
+        }
+        Command::Geometry(GeometryCommand::List { json }) => model_cmds::geometry_list(*json),
+        Command::Pose(a) => model_cmds::pose(&cli.model, a),
+        Command::Fk(a) => model_cmds::fk(&cli.model, a),
+        Command::Ik(a) => model_cmds::ik(&cli.model, a),
+        Command::Traj(c) => traj_cmds::traj(&cli.model, c),
+        Command::Check(a) => traj_cmds::check_cmd(&cli.model, a),
+        Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
+        Command::Optimize(a) => design_cmds::optimize_cmd(&cli.model, a),
+        Command::Study(a) => design_cmds::study_cmd(&cli.model, a),
+        Command::Export(a) => traj_cmds::export_cmd(&cli.model, a),
+        Command::Plot(a) => report_cmds::plot_cmd(&cli.model, a),
+        Command::Report(a) => report_cmds::report_cmd(&cli.model, a),
+    }
+}
+
+/// Print JSON to stdout.
+pub(crate) fn print_json(v: &serde_json::Value) {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(v).expect("JSON values always serialize")
+    );
+}

@@ -1,0 +1,476 @@
+//! `pkm traj`, `pkm check`, `pkm track`: exercises and the feasibility answer.
+
+use super::{print_json, ModelArgs};
+use clap::{Args, Subcommand};
+use nalgebra::Vector3;
+use pkm_core::check::{self, CheckOptions, TrackOptions};
+use pkm_core::error::{Error, Result};
+use pkm_core::robot::{parse_list, Geometry};
+use pkm_core::statics::{ExternalLoad, StaticsOptions};
+use pkm_core::trajectory::{
+    self, builtin_description, builtin_names, dense_window, sample_at, summarize, Recorded,
+    Samples, Trajectory, DENSE_STEP_S,
+};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Which exercise: a built-in name or a file, or a lab recording.
+#[derive(Debug, Args, Clone)]
+pub struct TrajArgs {
+    /// Built-in exercise (see `pkm traj list`) or a trajectory file (`.toml`, or a lab pose file).
+    #[arg(value_name = "TRAJ")]
+    pub traj: Option<String>,
+    /// A lab `ref_cart` file (rows x z θ ψ at 100 Hz, m and rad) instead of TRAJ.
+    #[arg(long, value_name = "FILE")]
+    pub cart: Option<PathBuf>,
+    /// A lab `ref_qinde` file (rows q13 q23 q33 q42 at 100 Hz, m), turned into poses by forward
+    /// kinematics with continuation on the chosen geometry, instead of TRAJ.
+    #[arg(long, value_name = "FILE")]
+    pub qinde: Option<PathBuf>,
+}
+
+impl TrajArgs {
+    /// Resolve to a trajectory; `geometry` is needed for `--qinde`.
+    pub fn load(&self, geometry: &Geometry) -> Result<Trajectory> {
+        let given = [
+            self.traj.is_some(),
+            self.cart.is_some(),
+            self.qinde.is_some(),
+        ];
+        match given.iter().filter(|g| **g).count() {
+            0 => Err(Error::input(
+                "no exercise: give TRAJ (a built-in name or a file), --cart FILE or --qinde FILE",
+            )),
+            1 => {
+                if let Some(t) = &self.traj {
+                    Trajectory::resolve(t)
+                } else if let Some(c) = &self.cart {
+                    Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
+                } else {
+                    let q = self.qinde.as_ref().expect("counted");
+                    Ok(Trajectory::Recorded(Recorded::from_qinde_file(
+                        q, geometry,
+                    )?))
+                }
+            }
+            _ => Err(Error::input("give only one of TRAJ, --cart, --qinde")),
+        }
+    }
+}
+
+/// The time grid.
+#[derive(Debug, Args, Clone)]
+pub struct SamplingArgs {
+    /// Dense grid step (s); default 0.01, the controller's tick.
+    #[arg(long, value_name = "SECONDS")]
+    pub dt: Option<f64>,
+    /// Instead of a step, this many samples evenly in time (both ends included).
+    #[arg(long, value_name = "N", conflicts_with = "dt")]
+    pub samples: Option<usize>,
+    /// Start of the time window (s).
+    #[arg(long, value_name = "SECONDS")]
+    pub from: Option<f64>,
+    /// End of the time window (s).
+    #[arg(long, value_name = "SECONDS")]
+    pub to: Option<f64>,
+}
+
+impl SamplingArgs {
+    /// Sample `traj` on the requested grid.
+    pub fn sample(&self, traj: &Trajectory) -> Result<Samples> {
+        let t_end = traj.duration();
+        let t0 = self.from.unwrap_or(0.0);
+        let t1 = self.to.unwrap_or(t_end);
+        if !(t0.is_finite() && t1.is_finite() && t0 >= 0.0 && t1 <= t_end + 1e-12 && t0 < t1) {
+            return Err(Error::input(format!(
+                "time window --from {t0} --to {t1} s must satisfy 0 ≤ from < to ≤ {t_end} s"
+            )));
+        }
+        match self.samples {
+            Some(n) if n < 2 => Err(Error::input(format!(
+                "--samples must be at least 2, got {n}"
+            ))),
+            Some(n) => {
+                let times: Vec<f64> = (0..n)
+                    .map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64)
+                    .collect();
+                sample_at(traj, &times)
+            }
+            None => {
+                let dt = self.dt.unwrap_or(DENSE_STEP_S);
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(Error::input(format!(
+                        "--dt must be a positive number of seconds, got {dt}"
+                    )));
+                }
+                dense_window(traj, dt, t0, t1.min(t_end))
+            }
+        }
+    }
+}
+
+/// The external load and model switches.
+#[derive(Debug, Args, Clone)]
+pub struct LoadArgs {
+    /// External force on the platform Fx,Fy,Fz (N, platform frame); the paper's is 45,0,-45.
+    #[arg(
+        long,
+        visible_alias = "force",
+        allow_hyphen_values = true,
+        value_name = "FX,FY,FZ"
+    )]
+    pub load: Option<String>,
+    /// External torque on the platform (N·m, platform frame).
+    #[arg(long, allow_hyphen_values = true, value_name = "TX,TY,TZ")]
+    pub torque: Option<String>,
+    /// Point of application of the force (m, platform frame); default the platform origin.
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
+    pub force_point: Option<String>,
+    /// Add the patient boot to the platform.
+    #[arg(long)]
+    pub payload: bool,
+    /// Leave out actuator friction.
+    #[arg(long)]
+    pub no_friction: bool,
+}
+
+fn vec3(spec: &Option<String>, what: &str) -> Result<Vector3<f64>> {
+    Ok(match spec {
+        Some(s) => Vector3::from(parse_list::<3>(s, what)?),
+        None => Vector3::zeros(),
+    })
+}
+
+impl LoadArgs {
+    /// The external wrench.
+    pub fn load(&self) -> Result<ExternalLoad> {
+        Ok(ExternalLoad {
+            force_n: vec3(&self.load, "--load")?,
+            torque_n_m: vec3(&self.torque, "--torque")?,
+            point_m: vec3(&self.force_point, "--force-point")?,
+        })
+    }
+
+    /// Payload and friction switches.
+    pub fn statics(&self) -> StaticsOptions {
+        StaticsOptions {
+            payload: self.payload,
+            friction: !self.no_friction,
+        }
+    }
+}
+
+/// `pkm traj ...`
+#[derive(Debug, Subcommand)]
+pub enum TrajCommand {
+    /// List the built-in exercises.
+    List {
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Duration, ranges and definition (TOML) of an exercise.
+    Show {
+        #[command(flatten)]
+        traj: TrajArgs,
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Arguments of `pkm check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    pub traj: TrajArgs,
+    #[command(flatten)]
+    pub sampling: SamplingArgs,
+    #[command(flatten)]
+    pub load: LoadArgs,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `pkm track`.
+#[derive(Debug, Args)]
+pub struct TrackArgs {
+    #[command(flatten)]
+    pub traj: TrajArgs,
+    #[command(flatten)]
+    pub sampling: SamplingArgs,
+    /// Departure threshold on any pose coordinate (m or rad).
+    #[arg(long, default_value_t = 1e-4, value_name = "TOL")]
+    pub tolerance: f64,
+    /// Start each Newton solve from a linear extrapolation of the two previous poses instead of
+    /// the previous pose.
+    #[arg(long)]
+    pub extrapolate: bool,
+    /// Write `t x_ref z_ref θ_ref ψ_ref x z θ ψ` rows of the tracking here.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Include the sampled series in the JSON.
+    #[arg(long)]
+    pub series: bool,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
+    match cmd {
+        TrajCommand::List { json: as_json } => {
+            if *as_json {
+                let m: serde_json::Map<String, serde_json::Value> = builtin_names()
+                    .iter()
+                    .map(|n| {
+                        let t = trajectory::builtin(n).expect("built-in");
+                        (
+                            n.to_string(),
+                            json!({"description": builtin_description(n).expect("built-in"),
+                                   "duration_s": t.duration()}),
+                        )
+                    })
+                    .collect();
+                print_json(&serde_json::Value::Object(m));
+            } else {
+                for n in builtin_names() {
+                    let t = trajectory::builtin(n).expect("built-in");
+                    println!(
+                        "{n:<15} {:>6.2} s  {}",
+                        t.duration(),
+                        builtin_description(n).expect("built-in")
+                    );
+                }
+            }
+            Ok(0)
+        }
+        TrajCommand::Show {
+            traj,
+            json: as_json,
+        } => {
+            let (g, _) = model.geometry()?;
+            let t = traj.load(&g)?;
+            let summary = summarize(&t, DENSE_STEP_S)?;
+            let definition = match &t {
+                Trajectory::Analytic(p) => Some(p.to_toml_string()?),
+                Trajectory::Recorded(_) => None,
+            };
+            if *as_json {
+                let mut v = serde_json::to_value(&summary).expect("summary serializes");
+                v["definition_toml"] = json!(definition);
+                print_json(&v);
+            } else {
+                print!("{summary}");
+                if let Some(d) = definition {
+                    println!("\ndefinition (TOML):\n{d}");
+                }
+            }
+            Ok(0)
+        }
+    }
+}
+
+pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
+    let robot = model.robot()?;
+    let (g, label) = model.geometry()?;
+    let t = a.traj.load(&g)?;
+    let samples = a.sampling.sample(&t)?;
+    let opts = CheckOptions {
+        load: a.load.load()?,
+        statics: a.load.statics(),
+    };
+    let bar = super::progress::Progress::delayed(
+        samples.len() as u64,
+        "check",
+        a.json,
+        std::time::Duration::from_secs(1),
+    );
+    let (report, _) =
+        check::check_with_progress(&robot, &g, &t, &samples, &opts, &|k| bar.set(k as u64))?;
+    bar.finish();
+    if a.json {
+        let mut v = serde_json::to_value(&report).expect("report serializes");
+        v["geometry_label"] = json!(label);
+        print_json(&v);
+    } else {
+        println!("geometry {label}, robot {}", robot.name);
+        print!("{}", report.to_text());
+    }
+    Ok(if report.feasible { 0 } else { 1 })
+}
+
+pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
+    let (g, label) = model.geometry()?;
+    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
+        return Err(Error::input(format!(
+            "--tolerance must be positive, got {}",
+            a.tolerance
+        )));
+    }
+    let t = a.traj.load(&g)?;
+    let samples = a.sampling.sample(&t)?;
+    let report = check::track(
+        &g,
+        &samples,
+        &TrackOptions {
+            tolerance: a.tolerance,
+            extrapolate: a.extrapolate,
+        },
+    )?;
+    if let Some(path) = &a.out {
+        let mut text = String::new();
+        for (k, x) in report.tracked.iter().enumerate() {
+            let r = report.reference[k];
+            text.push_str(&format!(
+                "{:.6} {:.6} {:.6} {:.6} {:.6} {:.6} {:.6} {:.6} {:.6}\n",
+                report.times[k], r[0], r[1], r[2], r[3], x[0], x[1], x[2], x[3]
+            ));
+        }
+        std::fs::write(path, text)
+            .map_err(|e| Error::Io(format!("{}: cannot write: {e}", path.display())))?;
+    }
+    if a.json {
+        let mut v = serde_json::to_value(&report).expect("report serializes");
+        if !a.series {
+            let o = v.as_object_mut().expect("an object");
+            o.remove("times");
+            o.remove("reference");
+            o.remove("tracked");
+        }
+        v["trajectory"] = json!(t.name());
+        v["geometry_label"] = json!(label);
+        print_json(&v);
+    } else {
+        println!(
+            "FK tracking of {} on geometry {label} ({} samples)",
+            t.name(),
+            samples.len()
+        );
+        match &report.departure {
+            None => println!(
+                "the tracked pose follows the reference (max deviation {:.2e})",
+                report.max_deviation
+            ),
+            Some(d) => println!(
+                "the tracked pose leaves the reference at t = {:.2} s: reference {}, tracked {} — \
+                 another assembly mode",
+                d.t,
+                pkm_core::kinematics::describe_pose(&d.reference_pose, 4),
+                pkm_core::kinematics::describe_pose(&d.tracked_pose, 4)
+            ),
+        }
+        if !report.det_sign_changes.is_empty() {
+            let n = report.det_sign_changes.len();
+            let ts: Vec<String> = report
+                .det_sign_changes
+                .iter()
+                .take(8)
+                .map(|t| format!("{t:.2}"))
+                .collect();
+            let more = if n > 8 {
+                format!(" and {} more times", n - 8)
+            } else {
+                String::new()
+            };
+            println!(
+                "det Φx of the tracked pose changes sign at t = {} s{more}",
+                ts.join(", ")
+            );
+        }
+        if let Some(t) = report.lost_at {
+            println!(
+                "forward kinematics lost the platform at t = {t:.2} s (Newton did not converge)"
+            );
+        }
+    }
+    Ok(if report.follows_reference { 0 } else { 1 })
+}
+
+/// Arguments of `pkm export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub traj: TrajArgs,
+    /// Rows per second (the lab's controller: 100).
+    #[arg(long, default_value_t = 100.0)]
+    pub rate: f64,
+    /// Directory for `ref_cart_<name>.txt` and `ref_qinde_<name>.txt`.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// File name part (default: the exercise's name and the geometry's).
+    #[arg(long)]
+    pub name: Option<String>,
+    #[command(flatten)]
+    pub load: LoadArgs,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
+    use pkm_report::export::{controller_rows, file_stem};
+    let robot = model.robot()?;
+    let (g, label) = model.geometry()?;
+    let t = a.traj.load(&g)?;
+    let rows = controller_rows(&g, &t, a.rate)?;
+    let name = file_stem(
+        &a.name
+            .clone()
+            .unwrap_or_else(|| format!("{}_{}", t.name(), label)),
+    );
+    // Check exactly what the controller would replay.
+    let replay = Trajectory::Recorded(rows.as_recorded(&name)?);
+    let samples = pkm_core::trajectory::sample_at(
+        &replay,
+        &(0..rows.cart.len())
+            .map(|k| k as f64 * rows.period_s)
+            .collect::<Vec<_>>(),
+    )?;
+    let opts = CheckOptions {
+        load: a.load.load()?,
+        statics: a.load.statics(),
+    };
+    let (report, _) = check::check(&robot, &g, &replay, &samples, &opts)?;
+    if !report.feasible {
+        let msg = format!(
+            "refusing to export {}: geometry {label} cannot run it ({}); see `pkm check`",
+            t.name(),
+            report.difficulties.join(", ")
+        );
+        if a.json {
+            print_json(&json!({"exported": false, "reason": msg, "check": report}));
+        } else {
+            eprintln!("pkm: {msg}");
+        }
+        return Ok(1);
+    }
+    let [cart, qinde] = rows.write(&a.out, &name)?;
+    if !report.near_singular.is_empty() {
+        eprintln!(
+            "pkm: warning: {} near-singular stretch(es) (OTS < 2° or |det| < 0.015), min OTS {:.2}°",
+            report.near_singular.len(),
+            report.min_ots_deg
+        );
+    }
+    if a.json {
+        print_json(&json!({
+            "exported": true,
+            "rows": rows.cart.len(),
+            "period_s": rows.period_s,
+            "cart": cart.display().to_string(),
+            "qinde": qinde.display().to_string(),
+            "check": report,
+        }));
+    } else {
+        println!(
+            "wrote {} and {} ({} rows every {} s)",
+            cart.display(),
+            qinde.display(),
+            rows.cart.len(),
+            rows.period_s
+        );
+    }
+    Ok(0)
+}

@@ -1,0 +1,7 @@
+//! The `pkm` binary: see `pkm --help`.
+
+mod cli;
+
+fn main() {
+    std::process::exit(cli::main_with_args(std::env::args_os()));
+}

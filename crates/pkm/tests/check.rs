@@ -1,0 +1,349 @@
+//! `pkm check` and `pkm track`: the paper's Table 1 difficulties, the experiment of section 7.2,
+//! Tr8-paper, the lab's recordings, and bad input.
+
+mod common;
+use common::{lab_file, pkm, pkm_fails, pkm_json};
+use pkm_core::check::{check, track, CheckOptions, TrackOptions};
+use pkm_core::robot::{Geometry, Robot, GEOMETRY_PRESETS};
+use pkm_core::trajectory::{builtin, dense, DENSE_STEP_S};
+use serde_json::Value;
+
+fn difficulties(v: &Value) -> Vec<String> {
+    v["difficulties"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d.as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn cf0_shows_the_difficulties_of_table_1() {
+    let expected: [(&str, &[&str]); 8] = [
+        ("tr1", &["singularity"]),
+        ("tr2", &["singularity"]),
+        ("tr3", &["stroke"]),
+        ("tr4", &["singularity"]),
+        ("tr5", &["stroke"]),
+        ("tr6", &["singularity", "stroke"]),
+        ("tr7", &["singularity", "stroke"]),
+        ("tr8", &["singularity", "joint_angle"]),
+    ];
+    for (name, want) in expected {
+        let v = pkm_json(&["check", name, "--geometry", "cf0", "--json"], 1);
+        assert_eq!(difficulties(&v), want, "{name}");
+        assert_eq!(v["feasible"], false);
+        let crossed = !v["crossings"].as_array().unwrap().is_empty();
+        assert_eq!(
+            crossed,
+            want.contains(&"singularity"),
+            "{name}: crossings {}",
+            v["crossings"]
+        );
+    }
+}
+
+#[test]
+fn experiment_crosses_at_xm_zero_with_cf0_only() {
+    let robot = Robot::upv_3ups_rpu();
+    let traj = builtin("tr1-experiment").unwrap();
+    let samples = dense(&traj, DENSE_STEP_S).unwrap();
+    let (r0, _) = check(
+        &robot,
+        &Geometry::preset("cf0").unwrap(),
+        &traj,
+        &samples,
+        &CheckOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(r0.crossings.len(), 2, "{:?}", r0.crossings);
+    let c = &r0.crossings[0];
+    assert!((c.t - 12.4).abs() < 0.01 && c.pose[0].abs() < 1e-6, "{c:?}");
+    assert!(
+        (r0.crossings[1].t - 32.6).abs() < 0.01,
+        "{:?}",
+        r0.crossings[1]
+    );
+    let (r1, _) = check(
+        &robot,
+        &Geometry::preset("cf1").unwrap(),
+        &traj,
+        &samples,
+        &CheckOptions::default(),
+    )
+    .unwrap();
+    assert!(r1.crossings.is_empty());
+    for r in [&r0, &r1] {
+        let low = r
+            .stroke_violations
+            .iter()
+            .find(|v| v.limb == 1 && v.side == "below_min")
+            .expect("limb 1 short");
+        assert_eq!(low.first_t, 0.0);
+        assert!(r.difficulties.contains(&"stroke"));
+    }
+    // Limb 1 at the first pose: 0.649 m with CF0, 0.633 m with CF1, against 0.6537 m.
+    let first = |r: &pkm_core::check::CheckReport| {
+        r.stroke_violations
+            .iter()
+            .find(|v| v.limb == 1)
+            .unwrap()
+            .limit_m
+    };
+    assert_eq!(first(&r0), 0.6537);
+}
+
+#[test]
+fn tr8_paper_is_infeasible_for_every_builtin_geometry() {
+    for g in &GEOMETRY_PRESETS {
+        let v = pkm_json(&["check", "tr8-paper", "--geometry", g, "--json"], 1);
+        assert_eq!(v["feasible"], false, "{g}");
+        assert!(difficulties(&v).contains(&"stroke".to_string()), "{g}");
+    }
+}
+
+#[test]
+fn lab_recordings_near_and_away_from_the_singularity() {
+    let (Some(vs), Some(vns), Some(trr6)) = (
+        lab_file("ref_cart_TRR15_CF1_VS1.txt"),
+        lab_file("ref_cart_TRR15_CF1_VNS1.txt"),
+        lab_file("ref_cart_TRR6_CF3_VS1.txt"),
+    ) else {
+        return;
+    };
+    let v = pkm_json(
+        &[
+            "check",
+            "--cart",
+            vs.to_str().unwrap(),
+            "--geometry",
+            "cf1",
+            "--json",
+        ],
+        0,
+    );
+    let min_ots = v["min_ots_deg"].as_f64().unwrap();
+    assert!(min_ots < 0.5, "VS1 min OTS {min_ots}");
+    assert!(!v["near_singular"].as_array().unwrap().is_empty());
+    let v = pkm_json(
+        &[
+            "check",
+            "--cart",
+            vns.to_str().unwrap(),
+            "--geometry",
+            "cf1",
+            "--json",
+        ],
+        0,
+    );
+    let min_ots = v["min_ots_deg"].as_f64().unwrap();
+    assert!(min_ots >= 1.9, "VNS1 min OTS {min_ots}");
+    let v = pkm_json(
+        &[
+            "check",
+            "--cart",
+            trr6.to_str().unwrap(),
+            "--geometry",
+            "cf3",
+            "--json",
+        ],
+        0,
+    );
+    let stretches = v["near_singular"].as_array().unwrap();
+    assert!(!stretches.is_empty());
+    assert!(stretches[0]["min_ots_deg"].as_f64().unwrap() < 2.0);
+    assert_eq!(v["samples"], 5201);
+}
+
+#[test]
+fn qinde_files_enter_through_forward_kinematics() {
+    let (Some(cart), Some(qinde)) = (
+        lab_file("ref_cart_TRR8_CF1_V1.txt"),
+        lab_file("ref_qinde_TRR8_CF1_V1.txt"),
+    ) else {
+        return;
+    };
+    let a = pkm_json(
+        &[
+            "check",
+            "--cart",
+            cart.to_str().unwrap(),
+            "--geometry",
+            "cf1",
+            "--json",
+        ],
+        0,
+    );
+    let b = pkm_json(
+        &[
+            "check",
+            "--qinde",
+            qinde.to_str().unwrap(),
+            "--geometry",
+            "cf1",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(a["samples"], b["samples"]);
+    // The joint file has 6 decimals: the poses from FK agree with the cart file to ~1e-5.
+    let (oa, ob) = (
+        a["min_ots_deg"].as_f64().unwrap(),
+        b["min_ots_deg"].as_f64().unwrap(),
+    );
+    assert!((oa - ob).abs() < 0.05, "{oa} vs {ob}");
+    let (da, db) = (
+        a["min_abs_det"].as_f64().unwrap(),
+        b["min_abs_det"].as_f64().unwrap(),
+    );
+    assert!((da - db).abs() < 1e-4, "{da} vs {db}");
+}
+
+#[test]
+fn tracking_leaves_the_reference_at_the_crossing() {
+    let traj = builtin("tr1-experiment").unwrap();
+    let samples = dense(&traj, DENSE_STEP_S).unwrap();
+    let r0 = track(
+        &Geometry::preset("cf0").unwrap(),
+        &samples,
+        &TrackOptions::default(),
+    )
+    .unwrap();
+    assert!(!r0.follows_reference);
+    let d = r0.departure.as_ref().unwrap();
+    assert!((d.t - 12.4).abs() < 0.05, "departure at {}", d.t);
+    let r1 = track(
+        &Geometry::preset("cf1").unwrap(),
+        &samples,
+        &TrackOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        r1.follows_reference && r1.max_deviation < 1e-8,
+        "{}",
+        r1.max_deviation
+    );
+    let v = pkm_json(
+        &["track", "tr1-experiment", "--geometry", "cf0", "--json"],
+        1,
+    );
+    assert_eq!(v["follows_reference"], false);
+    let v = pkm_json(
+        &["track", "tr1-experiment", "--geometry", "cf1", "--json"],
+        0,
+    );
+    assert_eq!(v["follows_reference"], true);
+}
+
+#[test]
+fn check_options_and_window() {
+    let v = pkm_json(
+        &[
+            "check",
+            "tr5",
+            "--geometry",
+            "cf3",
+            "--samples",
+            "11",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["samples"], 11);
+    let v = pkm_json(
+        &[
+            "check",
+            "tr1",
+            "--geometry",
+            "cf0",
+            "--from",
+            "3",
+            "--to",
+            "10",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(
+        v["feasible"], true,
+        "the crossing at 2.4 s lies outside the window"
+    );
+    assert_eq!(v["samples"], 701);
+    let a = pkm_json(&["check", "tr5", "--geometry", "cf3", "--json"], 0);
+    let b = pkm_json(
+        &[
+            "check",
+            "tr5",
+            "--geometry",
+            "cf3",
+            "--load",
+            "45,0,-45",
+            "--json",
+        ],
+        0,
+    );
+    assert_ne!(a["max_abs_force_N"], b["max_abs_force_N"]);
+    let out = pkm(&["check", "tr1", "--geometry", "cf0"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("INFEASIBLE: singularity") && text.contains("t = 2.4000 s"),
+        "{text}"
+    );
+}
+
+#[test]
+fn traj_list_and_show() {
+    let v = pkm_json(&["traj", "list", "--json"], 0);
+    assert_eq!(v.as_object().unwrap().len(), 10);
+    assert_eq!(v["tr1-experiment"]["duration_s"], 45.0);
+    let v = pkm_json(&["traj", "show", "tr5", "--json"], 0);
+    assert!((v["duration_s"].as_f64().unwrap() - 0.1f64.hypot(0.1) / 0.02).abs() < 1e-9);
+    assert!(v["definition_toml"]
+        .as_str()
+        .unwrap()
+        .contains("kind = \"line\""));
+    let out = pkm(&["traj", "show", "tr7"]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("[[segment]]"));
+}
+
+#[test]
+fn bad_trajectory_input() {
+    let dir = std::env::temp_dir().join(format!("pkm-badtraj-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("bad_cart.txt");
+    let p = f.to_str().unwrap();
+    std::fs::write(&f, "0 0.7 0 0\n0 0.7 0\n").unwrap();
+    pkm_fails(&["check", "--cart", p], 2, "bad_cart.txt:2: expected 4");
+    std::fs::write(&f, "0 0.7 0 0\n0 0.7 zero 0\n").unwrap();
+    pkm_fails(&["check", "--cart", p], 2, "bad_cart.txt:2: column 3");
+    std::fs::write(&f, "0 0.7 0 0\nNaN 0.7 0 0\n").unwrap();
+    pkm_fails(&["check", "--cart", p], 2, "bad_cart.txt:2: column 1");
+    std::fs::write(&f, "0 0 0.7 0 0\n0 0 0.7 0 0\n").unwrap();
+    pkm_fails(&["check", "--cart", p], 2, "does not increase");
+    std::fs::write(&f, "").unwrap();
+    pkm_fails(&["check", "--cart", p], 2, "no rows");
+    // A pose that collapses a limb is rejected with the time.
+    std::fs::write(&f, "0 0 0 0\n0 0.7 0 0\n").unwrap();
+    pkm_fails(&["check", "--cart", p, "--geometry", "cf0"], 2, "t = 0 s");
+    let t = dir.join("t.toml");
+    let tp = t.to_str().unwrap();
+    std::fs::write(&t, "[start]\nx_m = 0.0\nz_m = 0.7\n[[segment]]\nkind = \"line\"\nto_x_m = 0.0\nto_z_m = 0.7\nspeed_m_s = 0.02\n").unwrap();
+    pkm_fails(&["check", tp], 2, "t.toml");
+    std::fs::write(&t, "[start]\nx_m = 0.0\nz_m = 0.7\n").unwrap();
+    pkm_fails(&["check", tp], 2, "t.toml");
+    std::fs::write(
+        &t,
+        "[start]\nx_m = 0.0\nz_m = 0.7\nbogus = 1\n[[segment]]\nkind = \"hold\"\nduration_s = 1\n",
+    )
+    .unwrap();
+    pkm_fails(&["check", tp], 2, "bogus");
+    pkm_fails(&["check", "tr99"], 2, "tr1-experiment");
+    pkm_fails(&["check"], 2, "no exercise");
+    pkm_fails(&["check", "tr1", "--cart", p], 2, "only one of");
+    pkm_fails(&["check", "tr1", "--dt", "0"], 2, "--dt");
+    pkm_fails(&["check", "tr1", "--samples", "1"], 2, "at least 2");
+    pkm_fails(&["check", "tr1", "--from", "5", "--to", "3"], 2, "window");
+    pkm_fails(&["check", "tr1", "--load", "1,2"], 2, "--load");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,356 @@
+//! Figures, the HTML report (rendered in headless Chromium) and the controller export.
+
+mod common;
+use common::{pkm, pkm_fails, pkm_json};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pkm-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn every_plot_kind_renders_an_svg_with_title_and_axes() {
+    let dir = temp_dir("plots");
+    let cases: [(&str, &str, &[&str]); 10] = [
+        (
+            "det",
+            "det Phi_x vs time",
+            &["time (s)", "det Phi_x (-)", "det = 0 at 12.40 s"],
+        ),
+        (
+            "ots",
+            "min OTS angle vs time",
+            &[
+                "time (s)",
+                "min OTS angle (deg)",
+                "2 deg (lab near-singular)",
+            ],
+        ),
+        (
+            "forces",
+            "actuator forces",
+            &["time (s)", "force (N)", "limb 4"],
+        ),
+        ("power", "actuator power", &["time (s)", "power (W)"]),
+        (
+            "lengths",
+            "actuator lengths and strokes",
+            &["time (s)", "length (m)", "stroke"],
+        ),
+        (
+            "angles",
+            "joint angles",
+            &["time (s)", "angle to platform normal (deg)", "limit 45 deg"],
+        ),
+        (
+            "track",
+            "forward-kinematics tracking",
+            &["time (s)", "xm (m)", "assembly-mode change"],
+        ),
+        (
+            "layout",
+            "Layout",
+            &["X (m)", "Y (m)", "Z (m)", "base anchors A1-A3"],
+        ),
+        (
+            "map",
+            "Singularity map",
+            &["xm (m)", "zm (m)", "tr1-experiment"],
+        ),
+        (
+            "holes",
+            "Hole configurations CF0-CF8",
+            &["CF0", "CF8", "X (m)"],
+        ),
+    ];
+    for (kind, title, labels) in cases {
+        let out = dir.join(format!("{kind}.svg"));
+        let o = pkm(&[
+            "plot",
+            kind,
+            "tr1-experiment",
+            "--geometry",
+            "cf0",
+            "--compare",
+            "cf1",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{kind}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert!(svg.len() > 1000 && svg.contains("<svg"), "{kind}: empty");
+        assert!(svg.contains(title), "{kind}: no title '{title}'");
+        for l in labels {
+            assert!(svg.contains(l), "{kind}: no '{l}'");
+        }
+    }
+    // PNG on request.
+    let png = dir.join("det.png");
+    let o = pkm(&[
+        "plot",
+        "det",
+        "tr5",
+        "--geometry",
+        "cf3",
+        "--out",
+        png.to_str().unwrap(),
+        "--width",
+        "640",
+        "--height",
+        "400",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!(u32::from_be_bytes(bytes[16..20].try_into().unwrap()), 640);
+    assert_eq!(u32::from_be_bytes(bytes[20..24].try_into().unwrap()), 400);
+    // Side views at chosen times.
+    let lay = dir.join("at.svg");
+    let o = pkm(&[
+        "plot",
+        "layout",
+        "tr1",
+        "--at",
+        "0,5",
+        "--out",
+        lay.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let svg = std::fs::read_to_string(&lay).unwrap();
+    assert!(svg.contains("t = 5.0 s") && !svg.contains("t = 10.0 s"));
+    pkm_fails(
+        &[
+            "plot",
+            "layout",
+            "tr1",
+            "--at",
+            "0,x",
+            "--out",
+            lay.to_str().unwrap(),
+        ],
+        2,
+        "--at",
+    );
+    pkm_fails(
+        &[
+            "plot",
+            "layout",
+            "tr1",
+            "--at",
+            "99",
+            "--out",
+            lay.to_str().unwrap(),
+        ],
+        2,
+        "outside",
+    );
+    pkm_fails(
+        &[
+            "plot",
+            "det",
+            "tr1",
+            "--out",
+            dir.join("x.txt").to_str().unwrap(),
+        ],
+        2,
+        "x.txt",
+    );
+    pkm_fails(
+        &["plot", "det", "--out", dir.join("x.svg").to_str().unwrap()],
+        2,
+        "needs an exercise",
+    );
+    pkm_fails(
+        &[
+            "plot",
+            "det",
+            "tr1",
+            "--compare",
+            "cf12",
+            "--out",
+            dir.join("x.svg").to_str().unwrap(),
+        ],
+        2,
+        "--compare 'cf12'",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Headless Chromium: the DOM after scripts ran, and every console line it printed.
+fn chromium_dom(page: &Path, profile: &Path) -> Option<(String, Vec<String>)> {
+    let exe = ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
+        .into_iter()
+        .find(|p| Path::new(p).exists());
+    let Some(exe) = exe else {
+        if std::env::var_os("CI").is_some() {
+            panic!("chromium is missing in CI (.ci/run installs it)");
+        }
+        eprintln!("notice: skipping the browser check, chromium is not installed");
+        return None;
+    };
+    let out = Command::new(exe)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--virtual-time-budget=3000",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg("--dump-dom")
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("chromium runs");
+    let console = String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .filter(|l| l.contains(":CONSOLE"))
+        .map(str::to_string)
+        .collect();
+    Some((String::from_utf8_lossy(&out.stdout).to_string(), console))
+}
+
+#[test]
+fn study_report_renders_in_headless_chromium() {
+    let dir = temp_dir("study-report");
+    let file = dir.join("s.toml");
+    std::fs::write(&file, "exercises = [\"tr1\", \"tr6\"]\nstarts = 8\n").unwrap();
+    let out = dir.join("out");
+    let o = pkm(&[
+        "study",
+        "--file",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let page = out.join("report.html");
+    let html = std::fs::read_to_string(&page).unwrap();
+    // Self-contained: no external scripts, styles or images.
+    assert!(
+        !html.contains("<script src")
+            && !html.contains("<link")
+            && !html.contains("<img src=\"http")
+    );
+    // Every figure it shows is also a file beside it.
+    for f in [
+        "holes.svg",
+        "tr1_det.svg",
+        "tr1_forces.svg",
+        "tr6_lengths.svg",
+        "tr6_track.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+        assert!(html.contains(&format!("href=\"{f}\"")), "{f} not linked");
+    }
+    let Some((dom, console)) = chromium_dom(&page, &dir.join("profile")) else {
+        return;
+    };
+    assert!(console.is_empty(), "console output: {console:?}");
+    assert!(dom.contains("data-ready=\"4\""), "animations did not start");
+    assert!(dom.contains("Table 2: objective") && dom.contains("Table 3: 4-variable layouts"));
+    assert!(dom.contains("<th>tr1</th>") && dom.contains("<th>tr6"));
+    assert!(dom.contains("<canvas"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn report_command_writes_a_page() {
+    let dir = temp_dir("report");
+    let o = pkm(&[
+        "report",
+        "tr5",
+        "--geometry",
+        "cf3",
+        "--compare",
+        "cf0",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(
+        html.contains("tr5")
+            && html.contains("verdict: FEASIBLE")
+            && html.contains("INFEASIBLE: stroke")
+    );
+    if let Some((dom, console)) = chromium_dom(&dir.join("report.html"), &dir.join("profile")) {
+        assert!(console.is_empty(), "console output: {console:?}");
+        assert!(dom.contains("data-ready=\"2\""));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn export_reads_back_with_the_same_verdict_and_ik() {
+    let dir = temp_dir("export");
+    let d = dir.to_str().unwrap();
+    let v = pkm_json(
+        &["export", "tr5", "--geometry", "cf3", "--out", d, "--json"],
+        0,
+    );
+    assert_eq!(v["exported"], true);
+    assert_eq!(v["rows"], 708);
+    let cart = dir.join("ref_cart_tr5_cf3.txt");
+    let qinde = dir.join("ref_qinde_tr5_cf3.txt");
+    let text = std::fs::read_to_string(&cart).unwrap();
+    let first = text.lines().next().unwrap();
+    assert_eq!(first, "0.050000 0.700000 0.349066 -0.174533");
+    // Read back: the same verdict as the analytic exercise.
+    let a = pkm_json(&["check", "tr5", "--geometry", "cf3", "--json"], 0);
+    let b = pkm_json(
+        &[
+            "check",
+            "--cart",
+            cart.to_str().unwrap(),
+            "--geometry",
+            "cf3",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(a["feasible"], b["feasible"]);
+    assert_eq!(a["difficulties"], b["difficulties"]);
+    // The joint file is the IK of the cart file within 1e-6 m.
+    let ik = pkm(&["ik", "--geometry", "cf3", "--cart", cart.to_str().unwrap()]);
+    let ours =
+        pkm_core::trajectory::lab::parse_rows(&String::from_utf8_lossy(&ik.stdout), "ik").unwrap();
+    let written = pkm_core::trajectory::lab::read_rows(&qinde).unwrap();
+    assert_eq!(ours.len(), written.len());
+    for (x, y) in ours.iter().zip(&written) {
+        for i in 0..4 {
+            assert!((x[i] - y[i]).abs() <= 1e-6, "{x:?} vs {y:?}");
+        }
+    }
+    // An exercise the layout cannot run is refused with the reason, exit 1.
+    let o = pkm(&["export", "tr1", "--geometry", "cf0", "--out", d]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr)
+        .contains("refusing to export tr1: geometry cf0 cannot run it (singularity)"));
+    assert!(!dir.join("ref_cart_tr1_cf0.txt").exists());
+    pkm_fails(&["export", "tr1", "--rate", "0", "--out", d], 2, "--rate");
+    std::fs::remove_dir_all(&dir).ok();
+}
