@@ -7,8 +7,10 @@ use pkm_core::design::{
     optimize, run_study, DesignProblem, DesignSpace, LocalSolver, MobileRule, OptimizeOptions,
     Slsqp, StudySetup,
 };
-use pkm_core::evaluation::PoseEvaluation;
+use pkm_core::feasibility::Limits;
 use pkm_core::kinematics::{Pose, PoseKinematics};
+use pkm_core::linalg::det4;
+use pkm_core::model::Model;
 use pkm_core::robot::{Geometry, Robot};
 use pkm_core::singularity::ots_index;
 use pkm_core::statics::{actuator_forces, ExternalLoad, StaticsOptions};
@@ -19,16 +21,16 @@ use std::time::Duration;
 fn problem(name: &str, p: usize) -> DesignProblem {
     let traj = builtin(name).unwrap();
     let via = via_points(&traj, p).unwrap();
-    DesignProblem {
-        robot: Robot::upv_3ups_rpu(),
-        space: DesignSpace::seven(),
-        points: via.states.clone(),
-        times: via.times.clone(),
-        via_points: via.len(),
-        load: ExternalLoad::paper(),
-        statics: StaticsOptions::default(),
-        det_margin: 1e-6,
-    }
+    let robot = Robot::upv_3ups_rpu();
+    DesignProblem::new(
+        robot.clone(),
+        DesignSpace::seven(),
+        Limits::of(&robot),
+        &via,
+        ExternalLoad::paper(),
+        StaticsOptions::default(),
+    )
+    .unwrap()
 }
 
 fn pose_evaluation(c: &mut Criterion) {
@@ -38,19 +40,18 @@ fn pose_evaluation(c: &mut Criterion) {
     let v = Pose::new(0.02, 0.0, 0.01, 0.0);
     let load = ExternalLoad::paper();
     let opts = StaticsOptions::default();
+    let model = Model::new(robot.clone(), g).unwrap();
     c.bench_function("pose evaluation: IK + Φx + det + OTS + forces", |b| {
         b.iter(|| {
             let k = PoseKinematics::new(black_box(&g), black_box(&x));
-            let det = k.jacobian.determinant();
+            let det = det4(&k.jacobian);
             let ots = ots_index(&k.jacobian);
             let f = actuator_forces(&robot, &k, &v, &load, &opts);
             black_box((det, ots, f))
         })
     });
     c.bench_function("pose evaluation, full report (PoseEvaluation)", |b| {
-        b.iter(|| {
-            PoseEvaluation::new(&robot, black_box(&g), black_box(&x), &v, &load, &opts).unwrap()
-        })
+        b.iter(|| model.evaluate(black_box(&x), &v, &load, &opts).unwrap())
     });
 }
 
@@ -60,7 +61,7 @@ fn local_solve(c: &mut Criterion) {
         .project(&Geometry::preset("cf0").unwrap())
         .unwrap();
     c.bench_function("7-variable SLSQP solve, Tr5 from CF0, 11 via points", |b| {
-        b.iter(|| Slsqp.minimize(black_box(&pr), black_box(&x0), 400))
+        b.iter(|| Slsqp::default().minimize(black_box(&pr), black_box(&x0), 400))
     });
     let x = vec![0.38, 0.23, -0.06, 0.44, 0.32, 1.65, 1.08];
     let mut group = c.benchmark_group("problem values and exact gradients vs via points");
@@ -74,19 +75,17 @@ fn local_solve(c: &mut Criterion) {
 }
 
 fn dense_check(c: &mut Criterion) {
-    let robot = Robot::upv_3ups_rpu();
-    let g = Geometry::preset("cf3").unwrap();
+    let model = Model::preset("cf3").unwrap();
     let traj = builtin("tr7").unwrap();
     let samples = dense(&traj, DENSE_STEP_S).unwrap();
     assert_eq!(samples.len(), 2001);
     c.bench_function("dense check, 20 s at 100 Hz (2001 samples)", |b| {
         b.iter(|| {
             check(
-                &robot,
-                &g,
+                &model,
                 &traj,
                 black_box(&samples),
-                &CheckOptions::default(),
+                &CheckOptions::of(&model),
             )
             .unwrap()
         })
@@ -104,7 +103,7 @@ fn multistart(c: &mut Criterion) {
             ..OptimizeOptions::default()
         };
         group.bench_with_input(BenchmarkId::from_parameter(starts), &opts, |b, opts| {
-            b.iter(|| optimize(&robot, &traj, &DesignSpace::seven(), &Slsqp, opts, &|| {}).unwrap())
+            b.iter(|| optimize(&robot, &traj, &DesignSpace::seven(), opts, &|| {}).unwrap())
         });
     }
     group.finish();
@@ -119,7 +118,7 @@ fn study(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(30));
     group.bench_function(
         "two-stage study, 8 exercises, 64 starts, dense verification",
-        |b| b.iter(|| run_study(&robot, &setup, &Slsqp, &|| {}).unwrap()),
+        |b| b.iter(|| run_study(&robot, &setup, &|| {}).unwrap()),
     );
     group.finish();
 }

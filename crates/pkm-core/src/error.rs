@@ -1,26 +1,55 @@
-//! Error type shared by the library and the command line.
+//! Error type of the library.
 //!
-//! Every error carries a one-line message that names the file, line, field or value at fault.
-//! The command line maps [`Error::exit_code`] to the process exit code: 2 for bad input and for
-//! numerical failures a user must act on (e.g. forward kinematics that does not converge).
+//! Every error carries a one-line message naming the file, line, field or value at fault; file
+//! errors keep the underlying [`std::io::Error`] as their source. Library messages name fields and
+//! values, never a command-line flag: a front end adds its own context with [`Error::context`].
 
 use std::fmt;
+use std::sync::Arc;
 
 /// What went wrong, with a message meant for a person.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum Error {
-    /// The input (file, option, field, value) is malformed or out of its domain.
+    /// The input (file, field, value) is malformed or out of its domain.
     Input(String),
     /// A numerical procedure (e.g. forward-kinematics Newton iterations) failed to converge.
     NoConvergence(String),
+    /// An output (a figure, a page) could not be produced.
+    Output(String),
     /// A file could not be read or written.
-    Io(String),
+    Io {
+        /// The file (as given).
+        path: String,
+        /// What was attempted: `read`, `write`, `create`, `rename`.
+        action: &'static str,
+        /// The operating system's error.
+        source: Arc<std::io::Error>,
+    },
 }
 
 impl Error {
     /// Shorthand for [`Error::Input`].
     pub fn input(msg: impl Into<String>) -> Self {
         Error::Input(msg.into())
+    }
+
+    /// A file error on `path`.
+    pub fn io(path: impl fmt::Display, action: &'static str, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_string(),
+            action,
+            source: Arc::new(source),
+        }
+    }
+
+    /// The same error with `prefix: ` in front of its message (a file error keeps its path).
+    pub fn context(self, prefix: impl fmt::Display) -> Self {
+        match self {
+            Error::Input(m) => Error::Input(format!("{prefix}: {m}")),
+            Error::NoConvergence(m) => Error::NoConvergence(format!("{prefix}: {m}")),
+            Error::Output(m) => Error::Output(format!("{prefix}: {m}")),
+            io @ Error::Io { .. } => io,
+        }
     }
 
     /// The process exit code for this error (always 2: the run could not answer the question).
@@ -32,14 +61,24 @@ impl Error {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Error::Input(m) => write!(f, "{m}"),
-            Error::NoConvergence(m) => write!(f, "{m}"),
-            Error::Io(m) => write!(f, "{m}"),
+            Error::Input(m) | Error::NoConvergence(m) | Error::Output(m) => write!(f, "{m}"),
+            Error::Io {
+                path,
+                action,
+                source,
+            } => write!(f, "{path}: cannot {action}: {source}"),
         }
     }
 }
 
-impl std::error::Error for Error {}
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::Io { source, .. } => Some(source.as_ref()),
+            _ => None,
+        }
+    }
+}
 
 /// Result with the crate's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
@@ -52,5 +91,80 @@ pub fn require_finite(value: f64, what: &str) -> Result<f64> {
         Err(Error::input(format!(
             "{what} must be a finite number, got {value}"
         )))
+    }
+}
+
+/// A value quoted for a message, with invisible characters (byte-order marks, NULs, control
+/// characters) shown as escapes so the user sees what is wrong.
+pub fn quoted(s: &str) -> String {
+    let mut out = String::from("'");
+    for c in s.chars() {
+        if c.is_control()
+            || matches!(
+                c,
+                '\u{feff}' | '\u{200b}'..='\u{200f}' | '\u{2028}' | '\u{2029}'
+            )
+        {
+            out.push_str(&c.escape_unicode().to_string());
+        } else {
+            out.push(c);
+        }
+    }
+    out.push('\'');
+    out
+}
+
+/// Read a whole text file, as an [`Error::Io`] naming it on failure.
+pub fn read_text(path: &std::path::Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path.display(), "read", e))
+}
+
+/// One-line message from a TOML error: `source:line:column: [key: ]message`, naming the key of
+/// the offending line when the parser's message does not.
+pub fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
+    let message = e.message().trim().replace('\n', " ");
+    let Some(span) = e.span() else {
+        return Error::input(format!("{source}: {message}"));
+    };
+    let mut cut = span.start.min(text.len());
+    while !text.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    let upto = &text[..cut];
+    let line = upto.matches('\n').count() + 1;
+    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let key = text
+        .lines()
+        .nth(line - 1)
+        .and_then(|l| l.split_once('='))
+        .map(|(k, _)| k.trim().trim_matches('"'))
+        .filter(|k| !k.is_empty() && !k.starts_with(['[', '#']));
+    match key {
+        Some(k) if !message.contains(&format!("`{k}`")) => {
+            Error::input(format!("{source}:{line}:{column}: {k}: {message}"))
+        }
+        _ => Error::input(format!("{source}:{line}:{column}: {message}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn io_errors_keep_their_source_and_name_the_file() {
+        let e = read_text(std::path::Path::new("/no/such/file.toml")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("/no/such/file.toml: cannot read:"),
+            "{e}"
+        );
+        let src = std::error::Error::source(&e).expect("an io source");
+        let io = src.downcast_ref::<std::io::Error>().unwrap();
+        assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
+        assert_eq!(e.clone().context("ignored").to_string(), e.to_string());
+        let i = Error::input("bad value").context("robot.toml");
+        assert_eq!(i.to_string(), "robot.toml: bad value");
+        assert_eq!(i.exit_code(), 2);
     }
 }

@@ -1,23 +1,29 @@
 //! Everything the tool reports about one pose of one layout: the shared evaluation that `pkm
-//! pose`, the trajectory check and the optimizer's verification read.
+//! pose`, the trajectory check, the report and the optimizer's verification read.
 
 use crate::error::Result;
-use crate::kinematics::{check_pose_with, Pose};
-use crate::robot::{Geometry, Robot};
-use crate::singularity::{ots_index, OtsIndex, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
-use crate::statics::{actuator_powers, forces_and_det, ExternalLoad, StaticsOptions};
+use crate::feasibility::{Constraint, Limits, PointValues};
+use crate::kinematics::Pose;
+use crate::linalg::{det_adjugate4, mat4_vec};
+use crate::model::Model;
+use crate::robot::Geometry;
+use crate::singularity::{ots_from_adjugate, OtsIndex, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
+use crate::statics::{actuator_powers, forces_with_adjugate, ExternalLoad, StaticsOptions};
 use nalgebra::{Matrix4, Vector3, Vector4};
+use serde::{Deserialize, Serialize};
 
 /// Below this ratio of |det Φx| to Hadamard's bound (the product of the row norms) a pose counts
 /// as numerically singular and its forces as undefined.
 pub const SINGULAR_RATIO: f64 = 1e-12;
 
-/// The evaluation of one pose (f64).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The evaluation of one pose (f64). Vectors serialize as arrays; `jacobian` as its 16 entries
+/// column by column.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PoseEvaluation {
     /// The pose (m, rad).
     pub pose: Pose,
     /// Actuator lengths q (m).
+    #[serde(rename = "q")]
     pub lengths: Vector4<f64>,
     /// Forward Jacobian Φx.
     pub jacobian: Matrix4<f64>,
@@ -27,62 +33,83 @@ pub struct PoseEvaluation {
     pub ots: OtsIndex,
     /// Angle of each limb to the platform normal (deg).
     pub joint_angles_deg: [f64; 4],
+    /// cos of each joint angle (u·n), what the joint-angle constraint reads.
+    pub cos_joint_angles: [f64; 4],
     /// Unit limb axes u_i (fixed frame).
     pub axes: [Vector3<f64>; 4],
     /// Actuator velocities q̇ (m/s).
+    #[serde(rename = "qdot")]
     pub actuator_velocities: Vector4<f64>,
     /// Quasi-static actuator forces (N); `None` at a numerically singular pose.
+    #[serde(rename = "forces_N")]
     pub forces: Option<Vector4<f64>>,
     /// Actuator powers f·q̇ (W); `None` with the forces.
+    #[serde(rename = "power_W")]
     pub powers: Option<Vector4<f64>>,
 }
 
-impl PoseEvaluation {
+impl Model {
     /// Evaluate `pose` moving at `pose_rate` under `load`.
-    pub fn new(
-        robot: &Robot,
-        geometry: &Geometry,
+    pub fn evaluate(
+        &self,
         pose: &Pose,
         pose_rate: &Pose,
         load: &ExternalLoad,
         opts: &StaticsOptions,
-    ) -> Result<Self> {
-        let anchors = (geometry.base_anchors(), geometry.platform_anchors());
-        Self::with_anchors(robot, &anchors, pose, pose_rate, load, opts)
-    }
-
-    /// [`PoseEvaluation::new`] with the layout's anchors (base, platform) already computed, for
-    /// loops over many poses of one layout.
-    pub fn with_anchors(
-        robot: &Robot,
-        anchors: &([Vector3<f64>; 4], [Vector3<f64>; 4]),
-        pose: &Pose,
-        pose_rate: &Pose,
-        load: &ExternalLoad,
-        opts: &StaticsOptions,
-    ) -> Result<Self> {
-        let k = check_pose_with(anchors, pose)?;
-        let qdot = k.jacobian * pose_rate;
-        let (det, forces) = forces_and_det(robot, &k, pose_rate, load, opts);
+    ) -> Result<PoseEvaluation> {
+        let k = self.checked_kinematics(pose)?;
+        let qdot = mat4_vec(&k.jacobian, pose_rate);
+        let (det, adj) = det_adjugate4(&k.jacobian);
         // Numerically singular (|det| tiny against Hadamard's bound): forces are undefined there.
         // The rows of Φx are short (unit limb axes, lever arms under a metre): only a tiny det
         // needs the bound.
         let singular = det.abs() < 1e-9
             && det.abs()
                 <= SINGULAR_RATIO * (0..4).map(|i| k.jacobian.row(i).norm()).product::<f64>();
-        let forces = forces.filter(|f| !singular && f.iter().all(|v| v.is_finite()));
+        let forces = if singular {
+            None
+        } else {
+            forces_with_adjugate(self.robot(), &k, det, &adj, pose_rate, load, opts)
+                .filter(|f| f.iter().all(|v| v.is_finite()))
+        };
         Ok(PoseEvaluation {
             pose: *pose,
             lengths: k.lengths,
             jacobian: k.jacobian,
             det,
-            ots: ots_index(&k.jacobian),
+            ots: ots_from_adjugate(&adj),
             joint_angles_deg: k.joint_angles().map(f64::to_degrees),
+            cos_joint_angles: k.cos_joint_angles(),
             axes: k.axes,
             actuator_velocities: qdot,
             powers: forces.map(|f| actuator_powers(&f, &qdot)),
             forces,
         })
+    }
+}
+
+impl PoseEvaluation {
+    /// What the constraints read at this pose.
+    pub fn point_values(&self) -> PointValues<f64> {
+        PointValues {
+            det: self.det,
+            lengths: self.lengths,
+            cos_joint_angles: self.cos_joint_angles,
+        }
+    }
+
+    /// The constraints this pose violates on its own. Alone, a pose is its own det_ref: it
+    /// violates the singularity constraint when it is numerically singular (forces undefined).
+    pub fn violated(&self, limits: &Limits) -> Vec<Constraint> {
+        let p = self.point_values();
+        limits
+            .constraints()
+            .into_iter()
+            .filter(|c| match c {
+                Constraint::Singularity => self.forces.is_none(),
+                _ => c.value(limits, &p, self.det) < 0.0,
+            })
+            .collect()
     }
 
     /// Base universal-joint angles (q_i1, q_i2) of limbs 1-3 and q41 of limb 4 (deg), from the
@@ -102,17 +129,15 @@ impl PoseEvaluation {
         self.det.abs() < NEAR_SINGULAR_DET || self.ots.min_deg < NEAR_SINGULAR_OTS_DEG
     }
 
-    /// Per limb: how far the length lies outside its stroke (m; negative below, positive above,
+    /// Per limb: how far the length lies outside its limits (m; negative below, positive above,
     /// 0 inside).
-    pub fn stroke_excess(&self, robot: &Robot) -> [f64; 4] {
+    pub fn stroke_excess(&self, limits: &Limits) -> [f64; 4] {
         std::array::from_fn(|i| {
             let q = self.lengths[i];
-            let lo = robot.strokes.min_length_m[i];
-            let hi = robot.strokes.max_length(i);
-            if q < lo {
-                q - lo
-            } else if q > hi {
-                q - hi
+            if q < limits.min_length_m[i] {
+                q - limits.min_length_m[i]
+            } else if q > limits.max_length_m[i] {
+                q - limits.max_length_m[i]
             } else {
                 0.0
             }
@@ -120,9 +145,141 @@ impl PoseEvaluation {
     }
 
     /// Per limb: how far the joint angle exceeds its limit (deg, 0 when within).
-    pub fn angle_excess(&self, robot: &Robot) -> [f64; 4] {
-        std::array::from_fn(|i| {
-            (self.joint_angles_deg[i] - robot.joint_limits.max_angle_deg[i]).max(0.0)
-        })
+    pub fn angle_excess(&self, limits: &Limits) -> [f64; 4] {
+        std::array::from_fn(|i| (self.joint_angles_deg[i] - limits.max_joint_angle_deg[i]).max(0.0))
+    }
+}
+
+/// Base universal-joint angles, as `pkm pose` reports them (deg).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BaseJointAngles {
+    /// (q_i1, q_i2) of the UPS limbs 1-3.
+    pub ups: [[f64; 2]; 3],
+    /// q41 of the RPU limb.
+    pub rpu_q41: f64,
+}
+
+/// The report of one pose (`pkm pose --json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseReport {
+    /// The layout's name.
+    pub geometry_label: String,
+    /// The layout's 11 numbers (m, rad).
+    pub geometry: Geometry,
+    /// The pose (m, rad).
+    pub pose: Pose,
+    /// Its rate (m/s, rad/s).
+    pub velocity: Pose,
+    /// Actuator lengths (m).
+    pub q: Vector4<f64>,
+    /// Actuator velocities (m/s).
+    pub qdot: Vector4<f64>,
+    /// det Φx.
+    pub det: f64,
+    /// Smallest OTS angle (deg).
+    pub ots_min_deg: f64,
+    /// Its limb pair.
+    pub ots_pair: [usize; 2],
+    /// The lab controller's near-singular test.
+    pub near_singular: bool,
+    /// Joint angles (deg).
+    pub joint_angles_deg: [f64; 4],
+    /// Their limits (deg).
+    pub joint_angle_limits_deg: [f64; 4],
+    /// Base universal-joint angles (deg).
+    pub base_joint_angles_deg: BaseJointAngles,
+    /// Length outside the stroke per limb (m, signed; 0 inside).
+    pub stroke_excess_m: [f64; 4],
+    /// Joint angle over its limit per limb (deg, 0 within).
+    pub angle_excess_deg: [f64; 4],
+    /// The constraints violated at this pose.
+    pub violated: Vec<Constraint>,
+    /// Quasi-static actuator forces (N), null at a singular pose.
+    #[serde(rename = "forces_N")]
+    pub forces_n: Option<Vector4<f64>>,
+    /// Actuator powers (W), null with the forces.
+    #[serde(rename = "power_W")]
+    pub power_w: Option<Vector4<f64>>,
+    /// What the forces are (or why they are missing).
+    pub forces_note: String,
+}
+
+impl PoseReport {
+    /// The report of `eval` on `model` under `limits`.
+    pub fn new(model: &Model, eval: &PoseEvaluation, velocity: &Pose, limits: &Limits) -> Self {
+        let (ups, rpu_q41) = eval.base_joint_angles_deg();
+        PoseReport {
+            geometry_label: model.label().to_string(),
+            geometry: *model.geometry(),
+            pose: eval.pose,
+            velocity: *velocity,
+            q: eval.lengths,
+            qdot: eval.actuator_velocities,
+            det: eval.det,
+            ots_min_deg: eval.ots.min_deg,
+            ots_pair: eval.ots.pair,
+            near_singular: eval.near_singular(),
+            joint_angles_deg: eval.joint_angles_deg,
+            joint_angle_limits_deg: limits.max_joint_angle_deg,
+            base_joint_angles_deg: BaseJointAngles { ups, rpu_q41 },
+            stroke_excess_m: eval.stroke_excess(limits),
+            angle_excess_deg: eval.angle_excess(limits),
+            violated: eval.violated(limits),
+            forces_n: eval.forces,
+            power_w: eval.powers,
+            forces_note: if eval.forces.is_none() {
+                "undefined: Φx is singular at this pose".into()
+            } else {
+                "quasi-static".into()
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cf1_check_values_through_the_model() {
+        let m = Model::preset("cf1").unwrap();
+        let e = m
+            .evaluate(
+                &Pose::new(0.0, 0.70, 0.0, 0.0),
+                &Pose::zeros(),
+                &ExternalLoad::none(),
+                &StaticsOptions::default(),
+            )
+            .unwrap();
+        let f = e.forces.unwrap();
+        for (a, b) in f.iter().zip([21.82, 33.91, -49.35, 139.18]) {
+            assert!((a - b).abs() < 0.01, "{f:?}");
+        }
+        assert!((e.det - 0.0273146).abs() < 1e-6);
+        assert!((e.ots.min_deg - 3.53).abs() < 0.01);
+        assert!(!e.near_singular() || e.det.abs() < 0.015);
+        let limits = Limits::of(m.robot());
+        assert!(e.violated(&limits).is_empty());
+        let json = serde_json::to_string(&e).unwrap();
+        let back: PoseEvaluation = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, e);
+    }
+
+    #[test]
+    fn exactly_singular_pose_has_no_forces() {
+        let m = Model::preset("cf0").unwrap();
+        let e = m
+            .evaluate(
+                &Pose::new(0.0, 0.70, 0.0, 0.0),
+                &Pose::zeros(),
+                &ExternalLoad::paper(),
+                &StaticsOptions::default(),
+            )
+            .unwrap();
+        assert!(e.det.abs() < 1e-12);
+        assert!(e.forces.is_none() && e.powers.is_none());
+        assert!(e.ots.min_deg < 1e-6);
+        let limits = Limits::of(m.robot());
+        assert!(e.violated(&limits).contains(&Constraint::Singularity));
     }
 }

@@ -13,10 +13,17 @@ pub mod check;
 pub mod design;
 pub mod error;
 pub mod evaluation;
+pub mod feasibility;
 pub mod kinematics;
+pub mod linalg;
+pub mod model;
 pub mod robot;
+pub mod scalar;
 pub mod singularity;
 pub mod statics;
 pub mod trajectory;
 
 pub use error::{Error, Result};
+pub use feasibility::{Constraint, Difficulty, Limits};
+pub use model::Model;
+pub use scalar::Scalar;

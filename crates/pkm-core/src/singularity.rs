@@ -5,7 +5,10 @@
 //! ω_k, each folded into [0°, 90°]. The columns of the adjugate (det Φx·Φx⁻¹) give the same
 //! directions and stay defined at the singularity itself.
 
-use nalgebra::{Matrix3, Matrix4, RealField};
+use crate::linalg::det_adjugate4;
+use crate::scalar::Scalar;
+use nalgebra::Matrix4;
+use serde::{Deserialize, Serialize};
 
 /// The lab controller's near-singular threshold on |det Φx|.
 pub const NEAR_SINGULAR_DET: f64 = 0.015;
@@ -13,7 +16,7 @@ pub const NEAR_SINGULAR_DET: f64 = 0.015;
 pub const NEAR_SINGULAR_OTS_DEG: f64 = 2.0;
 
 /// The OTS-angle index of one pose.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OtsIndex {
     /// Smallest pairwise angle (deg), in [0, 90].
     pub min_deg: f64,
@@ -22,20 +25,8 @@ pub struct OtsIndex {
 }
 
 /// The adjugate of a 4×4 matrix (transposed cofactor matrix), defined also when it is singular.
-pub fn adjugate<T: RealField + Copy>(m: &Matrix4<T>) -> Matrix4<T> {
-    let mut adj = Matrix4::zeros();
-    for r in 0..4 {
-        for c in 0..4 {
-            let minor = Matrix3::from_fn(|i, j| {
-                let ii = if i < r { i } else { i + 1 };
-                let jj = if j < c { j } else { j + 1 };
-                m[(ii, jj)]
-            });
-            let cof = minor.determinant();
-            adj[(c, r)] = if (r + c) % 2 == 0 { cof } else { -cof };
-        }
-    }
-    adj
+pub fn adjugate<T: Scalar>(m: &Matrix4<T>) -> Matrix4<T> {
+    det_adjugate4(m).1
 }
 
 /// The OTS angle index from Φx.
@@ -44,7 +35,11 @@ pub fn adjugate<T: RealField + Copy>(m: &Matrix4<T>) -> Matrix4<T> {
 /// column k. A column with no angular part (that actuator alone only translates the platform)
 /// has no direction to compare: its pairs count as 90°.
 pub fn ots_index(jacobian: &Matrix4<f64>) -> OtsIndex {
-    let adj = adjugate(jacobian);
+    ots_from_adjugate(&adjugate(jacobian))
+}
+
+/// The OTS angle index from adj(Φx) (see [`ots_index`]).
+pub fn ots_from_adjugate(adj: &Matrix4<f64>) -> OtsIndex {
     let scale = adj.amax();
     let omega: [(f64, f64); 4] = std::array::from_fn(|k| (adj[(2, k)], adj[(3, k)]));
     let mut best = OtsIndex {
@@ -89,8 +84,8 @@ pub fn ots_index(jacobian: &Matrix4<f64>) -> OtsIndex {
 /// The paper's singularity constraint (20) at one via point: `2·det_ref·det_i − det_i²`, which
 /// must stay positive (no sign change, no zero); det_ref is the via-point det of largest
 /// magnitude, sign kept.
-pub fn det_margin<T: RealField + Copy>(det_ref: T, det: T) -> T {
-    (det_ref + det_ref) * det - det * det
+pub fn det_margin<T: Scalar>(det_ref: T, det: T) -> T {
+    (det_ref + det_ref) * det - det.sq()
 }
 
 #[cfg(test)]
@@ -98,17 +93,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn adjugate_is_det_times_inverse() {
-        let m = Matrix4::new(
-            2.0, 0.3, -1.0, 0.5, 0.1, 1.5, 0.2, -0.4, 0.7, -0.2, 3.0, 0.1, 0.0, 0.6, 0.3, 1.2,
-        );
-        let adj = adjugate(&m);
-        let expect = m.try_inverse().unwrap() * m.determinant();
-        assert!((adj - expect).amax() < 1e-12);
-        // Singular matrix: m·adj(m) = det·I = 0.
-        let mut s = m;
-        s.set_row(3, &(m.row(0) * 2.0 - m.row(1)));
-        assert!((s * adjugate(&s)).amax() < 1e-12);
+    fn ots_of_a_singular_jacobian_is_zero_and_of_a_diagonal_is_ninety() {
+        // Columns of the adjugate of diag(1, 1, 1, 1): ω_3 = e_y-part only, ω_4 = n-part only.
+        let ots = ots_index(&Matrix4::identity());
+        assert_eq!(ots.min_deg, 90.0);
+        // Rows 3 and 4 proportional: θ and ψ motions cannot be told apart.
+        let mut m = Matrix4::identity();
+        m[(3, 2)] = 2.0;
+        m[(3, 3)] = 0.0;
+        m[(2, 3)] = 0.0;
+        let ots = ots_index(&m);
+        assert!(ots.min_deg < 1e-9, "{ots:?}");
     }
 
     #[test]

@@ -9,51 +9,55 @@
 //! The generalized forces are kept as separate terms ([`GeneralizedForces`]) so an inertial term
 //! (full inverse dynamics) can be added beside gravity without touching the rest.
 
-use crate::kinematics::ik::mat3_vec;
 use crate::kinematics::PoseKinematics;
+use crate::linalg::{det_adjugate4, mat3_vec, mat4_tr_vec, mat4_vec};
 use crate::robot::{Body, Robot};
-use nalgebra::{RealField, Vector3, Vector4};
+use crate::scalar::Scalar;
+use nalgebra::{Matrix4, Vector3, Vector4};
+use serde::{Deserialize, Serialize};
 
-fn cast<T: RealField + Copy>(x: f64) -> T {
-    nalgebra::convert(x)
+fn cast<T: Scalar>(x: f64) -> T {
+    T::from_f64(x)
 }
 
-fn vec3<T: RealField + Copy>(v: [f64; 3]) -> Vector3<T> {
+fn vec3<T: Scalar>(v: [f64; 3]) -> Vector3<T> {
     Vector3::new(cast(v[0]), cast(v[1]), cast(v[2]))
 }
 
 /// An external wrench on the platform, given in the platform frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ExternalLoad {
     /// Force (N), platform frame.
-    pub force_n: Vector3<f64>,
+    #[serde(rename = "force_N")]
+    pub force_n: [f64; 3],
     /// Torque (N·m), platform frame.
-    pub torque_n_m: Vector3<f64>,
+    #[serde(rename = "torque_N_m")]
+    pub torque_n_m: [f64; 3],
     /// Point of application of the force, platform frame (m).
-    pub point_m: Vector3<f64>,
+    pub point_m: [f64; 3],
 }
 
 impl ExternalLoad {
     /// No load.
     pub fn none() -> Self {
         ExternalLoad {
-            force_n: Vector3::zeros(),
-            torque_n_m: Vector3::zeros(),
-            point_m: Vector3::zeros(),
+            force_n: [0.0; 3],
+            torque_n_m: [0.0; 3],
+            point_m: [0.0; 3],
         }
     }
 
     /// The paper's patient load: F = (45, 0, −45) N in the platform frame at its origin.
     pub fn paper() -> Self {
         ExternalLoad {
-            force_n: Vector3::new(45.0, 0.0, -45.0),
+            force_n: [45.0, 0.0, -45.0],
             ..ExternalLoad::none()
         }
     }
 }
 
 /// What the quasi-static model includes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StaticsOptions {
     /// Add the patient boot's weight to the platform.
     pub payload: bool,
@@ -79,7 +83,7 @@ pub struct GeneralizedForces<T> {
     pub external: Vector4<T>,
 }
 
-impl<T: RealField + Copy> GeneralizedForces<T> {
+impl<T: Scalar> GeneralizedForces<T> {
     /// The right-hand side of Φxᵀ·f = ∇ₓV − Q_ext.
     pub fn actuation_demand(&self) -> Vector4<T> {
         self.gravity - self.external
@@ -99,7 +103,7 @@ struct LimbFrame<T> {
 /// u = (cos q1 sin q2, −cos q2, sin q1 sin q2), so s = sin q2 = √(ux² + uz²). The gradients of
 /// the frame components in u (as written, extended off the sphere) are summed against the
 /// non-zero components of g only: gravity is usually vertical.
-fn ups_frame<T: RealField + Copy>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
+fn ups_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     let (ux, uy, uz) = (u.x, u.y, u.z);
     let s = (ux * ux + uz * uz).sqrt();
     // Divisions are dear with dual numbers: take the two reciprocals once.
@@ -131,7 +135,7 @@ fn ups_frame<T: RealField + Copy>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> 
 }
 
 /// RPU limb: u = (−sin q41, 0, cos q41), x = (cos q41, 0, sin q41) = (uz, 0, −ux), y = e_y.
-fn rpu_frame<T: RealField + Copy>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
+fn rpu_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     let z = T::zero();
     let o = T::one();
     LimbFrame {
@@ -144,7 +148,7 @@ fn rpu_frame<T: RealField + Copy>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> 
 }
 
 /// The bodies of limb i: (mass, com in the body frame, origin at the platform point?).
-fn limb_bodies<T: RealField + Copy>(robot: &Robot, limb: usize) -> [(T, Vector3<T>, bool); 2] {
+fn limb_bodies<T: Scalar>(robot: &Robot, limb: usize) -> [(T, Vector3<T>, bool); 2] {
     let m = &robot.mass;
     if limb < 3 {
         let c = m.ups_cylinders[limb];
@@ -168,7 +172,7 @@ fn limb_bodies<T: RealField + Copy>(robot: &Robot, limb: usize) -> [(T, Vector3<
     }
 }
 
-fn frame_of<T: RealField + Copy>(limb: usize, u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
+fn frame_of<T: Scalar>(limb: usize, u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     if limb < 3 {
         ups_frame(u, g)
     } else {
@@ -182,7 +186,7 @@ fn platform_bodies(robot: &Robot, opts: &StaticsOptions) -> impl Iterator<Item =
 }
 
 /// Potential energy V = −Σ m·g·c of all bodies (J), for checks.
-pub fn potential_energy<T: RealField + Copy>(
+pub fn potential_energy<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     opts: &StaticsOptions,
@@ -215,7 +219,7 @@ pub fn potential_energy<T: RealField + Copy>(
 /// For a limb body with centre c = origin + F(u)·c_local, `gᵀ·∂c/∂x` splits into the origin's
 /// term and `wᵀ·∂u/∂x` with `w = (∂(F·c_local)/∂u)ᵀ·g`; since ∂u/∂x = (I − u·uᵀ)·∂p/∂x / q, the
 /// whole limb reduces to one fixed-frame vector applied at its platform anchor p.
-pub fn potential_gradient<T: RealField + Copy>(
+pub fn potential_gradient<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     opts: &StaticsOptions,
@@ -245,25 +249,22 @@ pub fn potential_gradient<T: RealField + Copy>(
 }
 
 /// Q_ext of a platform-frame wrench.
-pub fn external_generalized<T: RealField + Copy>(
-    kin: &PoseKinematics<T>,
-    load: &ExternalLoad,
-) -> Vector4<T> {
-    let f_world = mat3_vec(&kin.rotation, &vec3::<T>(load.force_n.into()));
-    let t_world = mat3_vec(&kin.rotation, &vec3::<T>(load.torque_n_m.into()));
+pub fn external_generalized<T: Scalar>(kin: &PoseKinematics<T>, load: &ExternalLoad) -> Vector4<T> {
+    let f_world = mat3_vec(&kin.rotation, &vec3::<T>(load.force_n));
+    let t_world = mat3_vec(&kin.rotation, &vec3::<T>(load.torque_n_m));
     let n = kin.normal();
-    kin.point_force(&vec3(load.point_m.into()), &f_world)
+    kin.point_force(&vec3(load.point_m), &f_world)
         + Vector4::new(T::zero(), T::zero(), t_world.y, n.dot(&t_world))
 }
 
 /// All generalized-force terms at a pose.
-pub fn generalized_forces<T: RealField + Copy>(
+pub fn generalized_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     load: &ExternalLoad,
     opts: &StaticsOptions,
 ) -> GeneralizedForces<T> {
-    let external = if load.force_n == Vector3::zeros() && load.torque_n_m == Vector3::zeros() {
+    let external = if load.force_n == [0.0; 3] && load.torque_n_m == [0.0; 3] {
         Vector4::zeros()
     } else {
         external_generalized(kin, load)
@@ -275,7 +276,7 @@ pub fn generalized_forces<T: RealField + Copy>(
 }
 
 /// Actuator forces (N) at a pose moving with ẋ = `pose_rate`; `None` where Φx is singular.
-pub fn actuator_forces<T: RealField + Copy>(
+pub fn actuator_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     pose_rate: &Vector4<T>,
@@ -285,37 +286,48 @@ pub fn actuator_forces<T: RealField + Copy>(
     forces_and_det(robot, kin, pose_rate, load, opts).1
 }
 
-/// det Φx and the actuator forces from one LU factorization of Φxᵀ (det Φxᵀ = det Φx).
-pub fn forces_and_det<T: RealField + Copy>(
+/// det Φx and the actuator forces, from one adjugate of Φx.
+pub fn forces_and_det<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     pose_rate: &Vector4<T>,
     load: &ExternalLoad,
     opts: &StaticsOptions,
 ) -> (T, Option<Vector4<T>>) {
+    let (det, adj) = det_adjugate4(&kin.jacobian);
+    let f = forces_with_adjugate(robot, kin, det, &adj, pose_rate, load, opts);
+    (det, f)
+}
+
+/// The forces from det Φx and adj(Φx) already computed: Φxᵀ·f = demand gives
+/// f = adj(Φx)ᵀ·demand / det; then friction along q̇ in the form
+/// `μc·sign(q̇) + μv·q̇` (sign(0) = 0), which an enclosure can evaluate without branching.
+pub fn forces_with_adjugate<T: Scalar>(
+    robot: &Robot,
+    kin: &PoseKinematics<T>,
+    det: T,
+    adjugate: &Matrix4<T>,
+    pose_rate: &Vector4<T>,
+    load: &ExternalLoad,
+    opts: &StaticsOptions,
+) -> Option<Vector4<T>> {
+    if det.value() == 0.0 || !det.is_finite() {
+        return None;
+    }
     let demand = generalized_forces(robot, kin, load, opts).actuation_demand();
-    let lu = kin.jacobian.transpose().lu();
-    let det = lu.determinant();
-    let Some(mut f) = lu.solve(&demand) else {
-        return (det, None);
-    };
+    let mut f = mat4_tr_vec(adjugate, &demand) * (T::one() / det);
     if opts.friction {
-        let qdot = kin.actuator_velocities(pose_rate);
+        let qdot = mat4_vec(&kin.jacobian, pose_rate);
         for i in 0..4 {
             let v = qdot[i];
-            let mag = cast::<T>(robot.friction.coulomb_n[i])
-                + cast::<T>(robot.friction.viscous_n_s_per_m[i]) * v.abs();
-            if v > T::zero() {
-                f[i] += mag;
-            } else if v < T::zero() {
-                f[i] -= mag;
-            }
+            f[i] +=
+                v.signum0() * robot.friction.coulomb_n[i] + v * robot.friction.viscous_n_s_per_m[i];
         }
     }
-    (det, Some(f))
+    Some(f)
 }
 
 /// Actuator powers P_i = f_i·q̇_i (W).
-pub fn actuator_powers<T: RealField + Copy>(forces: &Vector4<T>, qdot: &Vector4<T>) -> Vector4<T> {
+pub fn actuator_powers<T: Scalar>(forces: &Vector4<T>, qdot: &Vector4<T>) -> Vector4<T> {
     forces.component_mul(qdot)
 }

@@ -3,6 +3,7 @@
 
 use nalgebra::{Vector3, Vector4};
 use pkm_core::kinematics::{fk, jacobian_rate, lengths, FkOptions, Pose, PoseKinematics};
+use pkm_core::model::Model;
 use pkm_core::robot::{Design7, Geometry, Robot};
 use pkm_core::singularity::ots_index;
 use pkm_core::statics::{actuator_forces, potential_energy, ExternalLoad, StaticsOptions};
@@ -148,7 +149,7 @@ proptest! {
         robot.gravity_m_s2 = [tilt[0], tilt[1], -9.81];
         let v = Pose::from(v);
         let opts = StaticsOptions { payload, friction: false };
-        let load = ExternalLoad { force_n: f.into(), torque_n_m: t.into(), point_m: d.into() };
+        let load = ExternalLoad { force_n: f, torque_n_m: t, point_m: d };
         let k = PoseKinematics::new(&g, &x);
         prop_assume!(k.jacobian.determinant().abs() > 1e-3);
         let forces = actuator_forces(&robot, &k, &v, &load, &opts).unwrap();
@@ -161,11 +162,11 @@ proptest! {
         // External power: F·v_D + T·ω in the world frame.
         let ext = |s: f64| {
             let ks = PoseKinematics::new(&g, &(x + v * s));
-            Vector3::new(ks.pose[0], 0.0, ks.pose[1]) + ks.rotation * load.point_m
+            Vector3::new(ks.pose[0], 0.0, ks.pose[1]) + ks.rotation * Vector3::from(load.point_m)
         };
         let v_d = (ext(h) - ext(-h)) / (2.0 * h);
         let omega = k.angular_jacobian() * v;
-        let external_power = (k.rotation * load.force_n).dot(&v_d) + (k.rotation * load.torque_n_m).dot(&omega);
+        let external_power = (k.rotation * Vector3::from(load.force_n)).dot(&v_d) + (k.rotation * Vector3::from(load.torque_n_m)).dot(&omega);
         let expect = dv_dt - external_power;
         prop_assert!((actuator_power - expect).abs() < 1e-6 * (1.0 + expect.abs()),
             "Σ f q̇ = {actuator_power}, dV/dt − P_ext = {expect}");
@@ -210,6 +211,7 @@ fn fk_inverts_ik() {
     let opts = FkOptions::default();
     for name in ["cf1", "cf3", "cf5", "cf8"] {
         let g = Geometry::preset(name).unwrap();
+        let m = Model::preset(name).unwrap();
         for x in [
             Pose::new(0.05, 0.72, 0.1, -0.05),
             Pose::new(-0.08, 0.66, -0.15, 0.2),
@@ -217,7 +219,7 @@ fn fk_inverts_ik() {
         ] {
             let q = lengths(&g, &x);
             let guess = x + Pose::new(0.02, -0.02, 0.05, -0.05);
-            let s = fk::solve(&g, &q, &guess, &opts).unwrap();
+            let s = fk::solve(&m, &q, &guess, &opts).unwrap();
             assert!((s.pose - x).amax() < 1e-9, "{name}: {} vs {}", s.pose, x);
             assert!(s.residual_m <= 1e-12 && s.iterations < 20);
         }
@@ -229,6 +231,7 @@ fn fk_far_guess_lands_in_another_assembly_mode() {
     // From a guess on the other side of the singular surface, Newton converges to a second
     // solution of the same lengths: det Φx has the other sign.
     let g = Geometry::preset("cf1").unwrap();
+    let m = Model::preset("cf1").unwrap();
     let x = Pose::new(0.0, 0.70, 0.0, 0.0);
     let q = lengths(&g, &x);
     let det_ref = PoseKinematics::new(&g, &x).jacobian.determinant();
@@ -241,7 +244,7 @@ fn fk_far_guess_lands_in_another_assembly_mode() {
         Pose::new(0.0, 0.70, 0.0, -1.2),
         Pose::new(0.2, 0.6, 0.5, 0.8),
     ] {
-        if let Ok(s) = fk::solve(&g, &q, &guess, &opts) {
+        if let Ok(s) = fk::solve(&m, &q, &guess, &opts) {
             assert!((lengths(&g, &s.pose) - q).amax() < 1e-11);
             if s.det.signum() != det_ref.signum() {
                 assert!((s.pose - x).amax() > 1e-3);
@@ -251,16 +254,16 @@ fn fk_far_guess_lands_in_another_assembly_mode() {
     }
     assert!(found_other, "no far guess reached another assembly mode");
     // The working mode, reached from a level start, is the reference pose itself.
-    let (w, _) = fk::solve_working_mode(&g, &q, &opts).unwrap();
+    let (w, _) = fk::solve_working_mode(&m, &q, &opts).unwrap();
     assert!((w.pose - x).amax() < 1e-9);
-    let far = fk::solve(&g, &q, &Pose::new(0.0, 0.70, -0.6, 0.0), &opts).unwrap();
+    let far = fk::solve(&m, &q, &Pose::new(0.0, 0.70, -0.6, 0.0), &opts).unwrap();
     assert!((far.pose - x).amax() > 0.05 && far.det < 0.0);
-    assert!(!fk::same_assembly_mode(&g, &x, &far.pose, 200));
+    assert!(!fk::same_assembly_mode(&m, &x, &far.pose, 200));
 }
 
 #[test]
 fn fk_rejects_unreachable_lengths() {
-    let g = Geometry::preset("cf1").unwrap();
+    let g = Model::preset("cf1").unwrap();
     let opts = FkOptions::default();
     let guess = Pose::new(0.0, 0.7, 0.0, 0.0);
     // Limb 4 hinges in the XZ plane at (0.15, 0, 0); limb 1 can't be 5 m while limb 4 is 0.7 m.
@@ -279,7 +282,16 @@ fn continuation_reports_the_mode_change_through_a_singularity() {
         .map(|k| Pose::new(-0.048 + 0.2 * k as f64 / 200.0, 0.72, 0.0, 0.0))
         .collect();
     let qs: Vec<Vector4<f64>> = poses.iter().map(|x| lengths(&g, x)).collect();
-    let steps = fk::track(&g, &qs, &poses[0], &FkOptions::default()).unwrap();
+    let m = Model::preset("cf0").unwrap();
+    let steps = fk::continuation(
+        &m,
+        &qs,
+        fk::Start::Guess(poses[0]),
+        fk::Predictor::Linear,
+        &FkOptions::default(),
+    )
+    .into_result()
+    .unwrap();
     let changes: Vec<usize> = steps
         .iter()
         .enumerate()

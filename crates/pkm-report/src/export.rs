@@ -4,11 +4,16 @@
 //! actuator lengths `q13 q23 q33 q42` (m), one row per control tick, 6 decimals, space-separated:
 //! the format of the lab's reference server. The joint rows are the inverse kinematics of the
 //! pose rows exactly as written (after rounding), so the two files agree to the last digit.
+//! [`export`] checks exactly the rows the controller would replay and refuses an exercise the
+//! layout cannot run.
 
+use pkm_core::check::{check, CheckOptions, CheckReport};
 use pkm_core::error::{Error, Result};
-use pkm_core::kinematics::{check_pose, Pose};
-use pkm_core::robot::Geometry;
-use pkm_core::trajectory::{lab, Recorded, Trajectory};
+use pkm_core::kinematics::Pose;
+use pkm_core::model::Model;
+use pkm_core::trajectory::{lab, sample_at, Recorded, Trajectory};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// The rows of both files.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,16 +33,8 @@ fn round6(v: f64) -> f64 {
 
 /// Sample `traj` at `rate_hz` (t = k/rate, the last row at T when the grid lands on it) and
 /// compute both files' rows.
-pub fn controller_rows(
-    geometry: &Geometry,
-    traj: &Trajectory,
-    rate_hz: f64,
-) -> Result<ControllerRows> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 10_000.0) {
-        return Err(Error::input(format!(
-            "--rate must be in (0, 10000] Hz, got {rate_hz}"
-        )));
-    }
+pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result<ControllerRows> {
+    check_rate(rate_hz)?;
     let period = 1.0 / rate_hz;
     let n = (traj.duration() / period + 1e-9).floor() as usize + 1;
     let mut cart = Vec::with_capacity(n);
@@ -46,8 +43,9 @@ pub fn controller_rows(
         let t = (k as f64 * period).min(traj.duration());
         let p = traj.state(t)?.pose;
         let row = [round6(p[0]), round6(p[1]), round6(p[2]), round6(p[3])];
-        let q = check_pose(geometry, &Pose::from(row))
-            .map_err(|e| Error::input(format!("t = {t} s: {e}")))?
+        let q = model
+            .checked_kinematics(&Pose::from(row))
+            .map_err(|e| e.context(format!("t = {t} s")))?
             .lengths;
         cart.push(row);
         qinde.push(q.into());
@@ -59,6 +57,17 @@ pub fn controller_rows(
     })
 }
 
+/// Reject a row rate outside (0, 10000] Hz.
+pub fn check_rate(rate_hz: f64) -> Result<()> {
+    if rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 10_000.0 {
+        Ok(())
+    } else {
+        Err(Error::input(format!(
+            "the rate must be in (0, 10000] Hz, got {rate_hz}"
+        )))
+    }
+}
+
 impl ControllerRows {
     /// The exported poses as a recorded exercise (what the controller will replay).
     pub fn as_recorded(&self, name: &str) -> Result<Recorded> {
@@ -66,18 +75,21 @@ impl ControllerRows {
         Recorded::from_poses(name, self.period_s, poses)
     }
 
-    /// Write `ref_cart_<name>.txt` and `ref_qinde_<name>.txt` into `dir`; returns both paths.
-    pub fn write(&self, dir: &std::path::Path, name: &str) -> Result<[std::path::PathBuf; 2]> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Error::Io(format!("{}: cannot create: {e}", dir.display())))?;
+    /// Write `ref_cart_<name>.txt` and `ref_qinde_<name>.txt` into `dir`, both replaced
+    /// together; returns both paths.
+    pub fn write(&self, dir: &Path, name: &str) -> Result<[std::path::PathBuf; 2]> {
         let cart = dir.join(format!("ref_cart_{name}.txt"));
         let qinde = dir.join(format!("ref_qinde_{name}.txt"));
-        for (path, rows) in [(&cart, &self.cart), (&qinde, &self.qinde)] {
-            let mut text = Vec::new();
-            lab::write_rows(&mut text, rows).expect("writing to memory cannot fail");
-            std::fs::write(path, text)
-                .map_err(|e| Error::Io(format!("{}: cannot write: {e}", path.display())))?;
-        }
+        let text = |rows: &[[f64; 4]]| {
+            let mut t = Vec::new();
+            // Writing into memory cannot fail.
+            let _ = lab::write_rows(&mut t, rows);
+            t
+        };
+        crate::fs::write_all_atomic(&[
+            (cart.clone(), text(&self.cart)),
+            (qinde.clone(), text(&self.qinde)),
+        ])?;
         Ok([cart, qinde])
     }
 }
@@ -93,4 +105,74 @@ pub fn file_stem(name: &str) -> String {
             }
         })
         .collect()
+}
+
+/// What [`export`] did (`pkm export --json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExportOutcome {
+    /// True when the files were written.
+    pub exported: bool,
+    /// Why not, when they were not.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub reason: Option<String>,
+    /// Rows in each file.
+    pub rows: usize,
+    /// Row period (s).
+    pub period_s: f64,
+    /// The pose file, when written.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub cart: Option<String>,
+    /// The joint file, when written.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub qinde: Option<String>,
+    /// The check of the rows as the controller replays them.
+    pub check: CheckReport,
+}
+
+/// Check the rows the controller would replay and, when the layout can run them, write both
+/// files into `dir` as `ref_cart_<name>.txt` and `ref_qinde_<name>.txt`.
+pub fn export(
+    model: &Model,
+    traj: &Trajectory,
+    rate_hz: f64,
+    opts: &CheckOptions,
+    dir: &Path,
+    name: &str,
+) -> Result<ExportOutcome> {
+    let rows = controller_rows(model, traj, rate_hz)?;
+    let replay = Trajectory::Recorded(rows.as_recorded(name)?);
+    let times: Vec<f64> = (0..rows.cart.len())
+        .map(|k| k as f64 * rows.period_s)
+        .collect();
+    let samples = sample_at(&replay, &times)?;
+    let (report, _) = check(model, &replay, &samples, opts)?;
+    let mut outcome = ExportOutcome {
+        exported: false,
+        reason: None,
+        rows: rows.cart.len(),
+        period_s: rows.period_s,
+        cart: None,
+        qinde: None,
+        check: report,
+    };
+    if !outcome.check.feasible {
+        let names: Vec<&str> = outcome
+            .check
+            .difficulties
+            .iter()
+            .map(|d| d.as_str())
+            .collect();
+        outcome.reason = Some(format!(
+            "refusing to export {}: geometry {} cannot run it ({})",
+            traj.name(),
+            model.label(),
+            names.join(", ")
+        ));
+        return Ok(outcome);
+    }
+    let [cart, qinde] = rows.write(dir, name)?;
+    outcome.exported = true;
+    outcome.cart = Some(cart.display().to_string());
+    outcome.qinde = Some(qinde.display().to_string());
+    Ok(outcome)
 }

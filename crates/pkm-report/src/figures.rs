@@ -6,8 +6,11 @@
 use super::plot::{Band, Drawing, Format, HLine, HeatMap, LinePlot, Series, Shape, Span, VMark};
 use pkm_core::check::{CheckReport, TrackReport};
 use pkm_core::evaluation::PoseEvaluation;
-use pkm_core::kinematics::{check_pose, Pose, PoseKinematics};
-use pkm_core::robot::{Geometry, Robot};
+use pkm_core::feasibility::Limits;
+use pkm_core::kinematics::{Pose, PoseKinematics};
+use pkm_core::linalg::det4;
+use pkm_core::model::Model;
+use pkm_core::robot::Geometry;
 use pkm_core::singularity::{ots_index, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
 use pkm_core::trajectory::Samples;
 
@@ -16,7 +19,7 @@ pub const PLOT_KINDS: [&str; 10] = [
     "det", "ots", "forces", "power", "lengths", "angles", "track", "layout", "map", "holes",
 ];
 
-/// One layout's dense check of one exercise.
+/// One layout's dense check of one exercise: the evaluations at the samples and the verdict.
 #[derive(Debug, Clone)]
 pub struct Run {
     /// Legend label (e.g. `cf0` or `optimized`).
@@ -29,6 +32,23 @@ pub struct Run {
     pub evals: Vec<PoseEvaluation>,
     /// The check's report.
     pub report: CheckReport,
+}
+
+impl Run {
+    /// Every k-th sample, about `target` of them (the last one kept), for drawing; the verdict
+    /// stays that of the full run.
+    pub fn thinned(&self, target: usize) -> Run {
+        let n = self.times.len();
+        let k = n.div_ceil(target.max(2)).max(1);
+        let keep = |i: &usize| i.is_multiple_of(k) || *i + 1 == n;
+        Run {
+            label: self.label.clone(),
+            geometry: self.geometry,
+            times: (0..n).filter(keep).map(|i| self.times[i]).collect(),
+            evals: (0..n).filter(keep).map(|i| self.evals[i]).collect(),
+            report: self.report.clone(),
+        }
+    }
 }
 
 fn line_plot(title: String, x_label: &str, y_label: &str) -> LinePlot {
@@ -212,14 +232,14 @@ pub fn power_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
 }
 
 /// Actuator lengths inside the stroke band, one panel per limb.
-pub fn length_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlot> {
+pub fn length_panels(exercise: &str, runs: &[Run], limits: &Limits) -> Vec<LinePlot> {
     let mut panels = limb_panels(exercise, "length", "length (m)", runs, &|e, i| {
         Some(e.lengths[i])
     });
     for (limb, p) in panels.iter_mut().enumerate() {
         p.bands.push(Band {
-            lo: robot.strokes.min_length_m[limb],
-            hi: robot.strokes.max_length(limb),
+            lo: limits.min_length_m[limb],
+            hi: limits.max_length_m[limb],
             label: "stroke".into(),
         });
     }
@@ -227,7 +247,7 @@ pub fn length_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlo
 }
 
 /// Joint angles against their limit, one panel per limb.
-pub fn angle_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlot> {
+pub fn angle_panels(exercise: &str, runs: &[Run], limits: &Limits) -> Vec<LinePlot> {
     let mut panels = limb_panels(
         exercise,
         "joint angle",
@@ -236,7 +256,7 @@ pub fn angle_panels(exercise: &str, runs: &[Run], robot: &Robot) -> Vec<LinePlot
         &|e, i| Some(e.joint_angles_deg[i]),
     );
     for (limb, p) in panels.iter_mut().enumerate() {
-        let limit = robot.joint_limits.max_angle_deg[limb];
+        let limit = limits.max_joint_angle_deg[limb];
         p.hlines.push(HLine {
             y: limit,
             label: format!("limit {limit:.0} deg"),
@@ -425,8 +445,9 @@ pub fn hole_configurations() -> Vec<Drawing> {
     (0..9)
         .map(|i| {
             let name = format!("cf{i}");
-            let mut d =
-                layout_top_view(&[(name.clone(), Geometry::preset(&name).expect("preset"))]);
+            let g =
+                Geometry::preset(&name).unwrap_or_else(|_| unreachable!("cf0..cf8 are built in"));
+            let mut d = layout_top_view(&[(name.clone(), g)]);
             d.title = name.to_uppercase();
             d
         })
@@ -444,7 +465,7 @@ pub enum MapIndex {
 
 /// det Φx or the OTS angle over an (xm, zm) grid at a fixed orientation, with the exercise's path.
 pub fn singularity_map(
-    g: &Geometry,
+    model: &Model,
     index: MapIndex,
     orientation: (f64, f64),
     x_range: (f64, f64),
@@ -463,15 +484,16 @@ pub fn singularity_map(
         .iter()
         .map(|z| {
             xs.iter()
-                .map(
-                    |x| match check_pose(g, &Pose::new(*x, *z, orientation.0, orientation.1)) {
+                .map(|x| {
+                    match model.checked_kinematics(&Pose::new(*x, *z, orientation.0, orientation.1))
+                    {
                         Ok(k) => match index {
-                            MapIndex::Det => k.jacobian.determinant(),
+                            MapIndex::Det => det4(&k.jacobian),
                             MapIndex::Ots => ots_index(&k.jacobian).min_deg,
                         },
                         Err(_) => f64::NAN,
-                    },
-                )
+                    }
+                })
                 .collect()
         })
         .collect();

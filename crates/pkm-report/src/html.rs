@@ -2,7 +2,8 @@
 //! beside the page), and an animated view of the robot along each exercise. No network access is
 //! needed to open it.
 
-use pkm_core::error::{Error, Result};
+use pkm_core::design::{Cell, CellStatus, Table};
+use pkm_core::error::Result;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -62,8 +63,8 @@ pub struct Report {
     pub title: String,
     /// Introductory lines (plain text).
     pub intro: Vec<String>,
-    /// Markdown tables (as `pkm study` writes them) shown first.
-    pub tables_markdown: Vec<String>,
+    /// Result tables shown first.
+    pub tables: Vec<Table>,
     /// Figures shown before the sections (e.g. the hole configurations).
     pub figures: Vec<Figure>,
     /// Sections.
@@ -78,65 +79,32 @@ pub fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// The subset of Markdown that `pkm` writes (headings, pipe tables, bullet notes) as HTML.
-pub fn markdown_to_html(md: &str) -> String {
-    let mut out = String::new();
-    let mut in_table = false;
-    let mut header_done = false;
-    let mut in_list = false;
-    for line in md.lines() {
-        let l = line.trim();
-        if l.starts_with('|') {
-            if in_list {
-                out.push_str("</ul>\n");
-                in_list = false;
-            }
-            let cells: Vec<&str> = l.trim_matches('|').split('|').map(str::trim).collect();
-            if cells
-                .iter()
-                .all(|c| !c.is_empty() && c.chars().all(|ch| ch == '-' || ch == ':'))
-            {
-                continue;
-            }
-            if !in_table {
-                out.push_str("<table>\n");
-                in_table = true;
-                header_done = false;
-            }
-            let tag = if header_done { "td" } else { "th" };
-            out.push_str("<tr>");
-            for c in cells {
-                let class = if c.contains("infeasible") || c == "none" {
-                    " class=\"bad\""
-                } else {
-                    ""
-                };
-                let _ = write!(out, "<{tag}{class}>{}</{tag}>", escape(c));
-            }
-            out.push_str("</tr>\n");
-            header_done = true;
-            continue;
-        }
-        if in_table {
-            out.push_str("</table>\n");
-            in_table = false;
-        }
-        if let Some(h) = l.strip_prefix("# ") {
-            let _ = writeln!(out, "<h2>{}</h2>", escape(h));
-        } else if let Some(item) = l.strip_prefix("- ") {
-            if !in_list {
-                out.push_str("<ul class=\"notes\">\n");
-                in_list = true;
-            }
-            let _ = writeln!(out, "<li>{}</li>", escape(item));
-        } else if !l.is_empty() {
-            let _ = writeln!(out, "<p>{}</p>", escape(l));
-        }
+/// A result table as HTML; each cell's class says what it shows (`bad` for no feasible
+/// layout, `fallback` for a fallback).
+pub fn table_html(t: &Table) -> String {
+    let class = |c: &Cell| match c.status {
+        CellStatus::Infeasible => " class=\"bad\"",
+        CellStatus::Fallback => " class=\"fallback\"",
+        CellStatus::Feasible | CellStatus::Plain => "",
+    };
+    let mut out = format!("<h2>{}</h2>\n<table>\n<tr><th></th>", escape(&t.title));
+    for c in &t.header {
+        let _ = write!(out, "<th{}>{}</th>", class(c), escape(&c.text));
     }
-    if in_table {
-        out.push_str("</table>\n");
+    out.push_str("</tr>\n");
+    for (label, cells) in &t.rows {
+        let _ = write!(out, "<tr><th>{}</th>", escape(label));
+        for c in cells {
+            let _ = write!(out, "<td{}>{}</td>", class(c), escape(&c.text));
+        }
+        out.push_str("</tr>\n");
     }
-    if in_list {
+    out.push_str("</table>\n");
+    if !t.notes.is_empty() {
+        out.push_str("<ul class=\"notes\">\n");
+        for n in &t.notes {
+            let _ = writeln!(out, "<li>{}</li>", escape(n));
+        }
         out.push_str("</ul>\n");
     }
     out
@@ -144,7 +112,7 @@ pub fn markdown_to_html(md: &str) -> String {
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;color:#222}\
 table{border-collapse:collapse;margin:1em 0;font-size:90%}th,td{border:1px solid #bbb;padding:3px 8px;text-align:right}\
-th{background:#eef}td.bad{color:#b00;font-weight:bold}figure{display:inline-block;margin:0.5em;vertical-align:top}\
+th{background:#eef}td.bad{color:#b00;font-weight:bold}.fallback{color:#a60}figure{display:inline-block;margin:0.5em;vertical-align:top}\
 figcaption{font-size:85%;color:#444;max-width:640px}.verdict{font-family:monospace;white-space:pre-wrap;background:#f6f6f6;padding:0.5em}\
 .anim{display:inline-block;border:1px solid #ccc;padding:0.5em;margin:0.5em}section{border-top:2px solid #ccd;margin-top:1.5em}";
 
@@ -174,8 +142,8 @@ pub fn render(report: &Report) -> String {
     for l in &report.intro {
         let _ = writeln!(h, "<p>{}</p>", escape(l));
     }
-    for t in &report.tables_markdown {
-        h.push_str(&markdown_to_html(t));
+    for t in &report.tables {
+        h.push_str(&table_html(t));
     }
     for f in &report.figures {
         h.push_str(&figure_html(f));
@@ -190,8 +158,9 @@ pub fn render(report: &Report) -> String {
             );
         }
         for (caption, a) in &s.animations {
+            // An animation is numbers and booleans only: it always serializes.
             let data = serde_json::to_string(a)
-                .expect("animation serializes")
+                .unwrap_or_default()
                 .replace("</", "<\\/");
             let _ = write!(
                 h,
@@ -217,20 +186,22 @@ pub fn render(report: &Report) -> String {
 
 /// Write `report.html` and every figure's SVG into `dir`; returns the page's path.
 pub fn write(dir: &Path, report: &Report) -> Result<PathBuf> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Io(format!("{}: cannot create: {e}", dir.display())))?;
-    let all = report
+    write_with(dir, report, &[])
+}
+
+/// [`write`], with more files (name, bytes) written into `dir` together with the page: every
+/// file is staged first and then renamed, so a failure leaves the previous set in place.
+pub fn write_with(dir: &Path, report: &Report, extra: &[(&str, Vec<u8>)]) -> Result<PathBuf> {
+    let page = dir.join("report.html");
+    let mut files: Vec<(PathBuf, Vec<u8>)> = report
         .figures
         .iter()
-        .chain(report.sections.iter().flat_map(|s| s.figures.iter()));
-    for f in all {
-        let p = dir.join(&f.file);
-        std::fs::write(&p, &f.svg)
-            .map_err(|e| Error::Io(format!("{}: cannot write: {e}", p.display())))?;
-    }
-    let page = dir.join("report.html");
-    std::fs::write(&page, render(report))
-        .map_err(|e| Error::Io(format!("{}: cannot write: {e}", page.display())))?;
+        .chain(report.sections.iter().flat_map(|s| s.figures.iter()))
+        .map(|f| (dir.join(&f.file), f.svg.clone().into_bytes()))
+        .collect();
+    files.extend(extra.iter().map(|(n, b)| (dir.join(n), b.clone())));
+    files.push((page.clone(), render(report).into_bytes()));
+    crate::fs::write_all_atomic(&files)?;
     Ok(page)
 }
 
@@ -239,14 +210,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn markdown_tables_become_html() {
-        let md = "# Table 2: objective\n\n| | tr1 | tr6 |\n|---|---|---|\n| F 7v | 1.5e5 | infeasible |\n\n- tr6: note\n";
-        let h = markdown_to_html(md);
+    fn tables_become_html_with_status_classes() {
+        let t = Table {
+            title: "Table 2: objective".into(),
+            header: vec![
+                Cell::new("tr1", CellStatus::Plain),
+                Cell::new("tr6 (7v fallback)", CellStatus::Fallback),
+            ],
+            rows: vec![(
+                "F 7v".into(),
+                vec![
+                    Cell::new("1.5e5", CellStatus::Feasible),
+                    Cell::new("infeasible", CellStatus::Infeasible),
+                ],
+            )],
+            notes: vec!["tr6: note".into()],
+        };
+        let h = table_html(&t);
         assert!(h.contains("<h2>Table 2: objective</h2>"));
         assert!(h.contains("<th>tr1</th>") && h.contains("<td>1.5e5</td>"));
         assert!(h.contains("<td class=\"bad\">infeasible</td>"));
+        assert!(h.contains("<th class=\"fallback\">tr6 (7v fallback)</th>"));
         assert!(h.contains("<li>tr6: note</li>"));
-        assert!(!h.contains("---"));
     }
 
     #[test]
@@ -254,7 +239,7 @@ mod tests {
         let r = Report {
             title: "t <1>".into(),
             intro: vec!["hello".into()],
-            tables_markdown: vec![],
+            tables: vec![],
             figures: vec![Figure {
                 file: "a.svg".into(),
                 caption: "cap".into(),

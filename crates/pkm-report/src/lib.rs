@@ -2,5 +2,7 @@
 
 pub mod export;
 pub mod figures;
+pub mod fs;
 pub mod html;
 pub mod plot;
+pub mod sections;

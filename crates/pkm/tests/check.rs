@@ -4,8 +4,10 @@
 mod common;
 use common::{lab_file, pkm, pkm_fails, pkm_json};
 use pkm_core::check::{check, track, CheckOptions, TrackOptions};
-use pkm_core::robot::{Geometry, Robot, GEOMETRY_PRESETS};
+use pkm_core::model::Model;
+use pkm_core::robot::GEOMETRY_PRESETS;
 use pkm_core::trajectory::{builtin, dense, DENSE_STEP_S};
+use pkm_core::{check::StrokeSide, Difficulty};
 use serde_json::Value;
 
 fn difficulties(v: &Value) -> Vec<String> {
@@ -33,29 +35,29 @@ fn cf0_shows_the_difficulties_of_table_1() {
         let v = pkm_json(&["check", name, "--geometry", "cf0", "--json"], 1);
         assert_eq!(difficulties(&v), want, "{name}");
         assert_eq!(v["feasible"], false);
+        // Singular means det Φx changes sign, or vanishes (Tr4 starts exactly on CF0's
+        // singular pose at xm = 0 and leaves it without a sign change).
         let crossed = !v["crossings"].as_array().unwrap().is_empty();
+        let touches_zero = v["min_abs_det"].as_f64().unwrap() < 1e-9;
         assert_eq!(
-            crossed,
+            crossed || touches_zero,
             want.contains(&"singularity"),
             "{name}: crossings {}",
             v["crossings"]
         );
+        if name == "tr4" {
+            assert_eq!(v["t_min_abs_det"], 0.0);
+        }
     }
 }
 
 #[test]
 fn experiment_crosses_at_xm_zero_with_cf0_only() {
-    let robot = Robot::upv_3ups_rpu();
     let traj = builtin("tr1-experiment").unwrap();
     let samples = dense(&traj, DENSE_STEP_S).unwrap();
-    let (r0, _) = check(
-        &robot,
-        &Geometry::preset("cf0").unwrap(),
-        &traj,
-        &samples,
-        &CheckOptions::default(),
-    )
-    .unwrap();
+    let cf0 = Model::preset("cf0").unwrap();
+    let cf1 = Model::preset("cf1").unwrap();
+    let (r0, _) = check(&cf0, &traj, &samples, &CheckOptions::of(&cf0)).unwrap();
     assert_eq!(r0.crossings.len(), 2, "{:?}", r0.crossings);
     let c = &r0.crossings[0];
     assert!((c.t - 12.4).abs() < 0.01 && c.pose[0].abs() < 1e-6, "{c:?}");
@@ -64,23 +66,16 @@ fn experiment_crosses_at_xm_zero_with_cf0_only() {
         "{:?}",
         r0.crossings[1]
     );
-    let (r1, _) = check(
-        &robot,
-        &Geometry::preset("cf1").unwrap(),
-        &traj,
-        &samples,
-        &CheckOptions::default(),
-    )
-    .unwrap();
+    let (r1, _) = check(&cf1, &traj, &samples, &CheckOptions::of(&cf1)).unwrap();
     assert!(r1.crossings.is_empty());
     for r in [&r0, &r1] {
         let low = r
             .stroke_violations
             .iter()
-            .find(|v| v.limb == 1 && v.side == "below_min")
+            .find(|v| v.limb == 1 && v.side == StrokeSide::BelowMin)
             .expect("limb 1 short");
         assert_eq!(low.first_t, 0.0);
-        assert!(r.difficulties.contains(&"stroke"));
+        assert!(r.difficulties.contains(&Difficulty::Stroke));
     }
     // Limb 1 at the first pose: 0.649 m with CF0, 0.633 m with CF1, against 0.6537 m.
     let first = |r: &pkm_core::check::CheckReport| {
@@ -204,7 +199,7 @@ fn tracking_leaves_the_reference_at_the_crossing() {
     let traj = builtin("tr1-experiment").unwrap();
     let samples = dense(&traj, DENSE_STEP_S).unwrap();
     let r0 = track(
-        &Geometry::preset("cf0").unwrap(),
+        &Model::preset("cf0").unwrap(),
         &samples,
         &TrackOptions::default(),
     )
@@ -213,7 +208,7 @@ fn tracking_leaves_the_reference_at_the_crossing() {
     let d = r0.departure.as_ref().unwrap();
     assert!((d.t - 12.4).abs() < 0.05, "departure at {}", d.t);
     let r1 = track(
-        &Geometry::preset("cf1").unwrap(),
+        &Model::preset("cf1").unwrap(),
         &samples,
         &TrackOptions::default(),
     )

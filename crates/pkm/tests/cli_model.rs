@@ -365,7 +365,7 @@ fn bad_input_is_a_clear_error_with_exit_2() {
     pkm_fails(
         &["pose", "--pose", "0,0.7,0,0", "--robot", "nosuch"],
         2,
-        "--robot 'nosuch'",
+        "--robot: robot 'nosuch' is neither",
     );
     pkm_fails(
         &[

@@ -3,26 +3,31 @@
 
 mod common;
 use common::{geometry_values, pkm, pkm_fails, pkm_json};
-use pkm_core::design::{
-    optimize, DesignProblem, DesignSpace, OptimizeOptions, Slsqp, CONSTRAINTS_PER_POINT,
-};
+use pkm_core::design::{optimize, DesignProblem, DesignSpace, OptimizeOptions};
 use pkm_core::evaluation::PoseEvaluation;
+use pkm_core::feasibility::Limits;
+use pkm_core::model::Model;
 use pkm_core::robot::{Geometry, MobilePlatform, Robot};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{builtin, via_points, Trajectory};
 
 fn problem(traj: &Trajectory, space: DesignSpace, p: usize) -> DesignProblem {
     let via = via_points(traj, p).unwrap();
-    DesignProblem {
-        robot: Robot::upv_3ups_rpu(),
+    let robot = Robot::upv_3ups_rpu();
+    // The paper's (20) exactly: no margin on the normalized singularity constraint.
+    let limits = Limits {
+        det_ratio_margin: 0.0,
+        ..Limits::of(&robot)
+    };
+    DesignProblem::new(
+        robot,
         space,
-        points: via.states.clone(),
-        times: via.times.clone(),
-        via_points: via.len(),
-        load: ExternalLoad::paper(),
-        statics: StaticsOptions::default(),
-        det_margin: 0.0,
-    }
+        limits,
+        &via,
+        ExternalLoad::paper(),
+        StaticsOptions::default(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -41,19 +46,19 @@ fn objective_and_constraints_two_ways() {
         let x = space.project(&g).unwrap();
         let v = pr.values(&x);
         let robot = Robot::upv_3ups_rpu();
+        let model = Model::new(robot.clone(), g).unwrap();
         let evals: Vec<PoseEvaluation> = pr
-            .points
+            .points()
             .iter()
             .map(|s| {
-                PoseEvaluation::new(
-                    &robot,
-                    &g,
-                    &s.pose,
-                    &s.velocity,
-                    &ExternalLoad::paper(),
-                    &StaticsOptions::default(),
-                )
-                .unwrap()
+                model
+                    .evaluate(
+                        &s.pose,
+                        &s.velocity,
+                        &ExternalLoad::paper(),
+                        &StaticsOptions::default(),
+                    )
+                    .unwrap()
             })
             .collect();
         let direct: f64 = evals.iter().map(|e| e.forces.unwrap().norm_squared()).sum();
@@ -67,8 +72,10 @@ fn objective_and_constraints_two_ways() {
             .map(|e| e.det)
             .max_by(|a, b| a.abs().total_cmp(&b.abs()))
             .unwrap();
+        let per = pr.constraints_per_point();
+        assert_eq!(per, 13);
         for (k, e) in evals.iter().enumerate() {
-            let block = &v.constraints[k * CONSTRAINTS_PER_POINT..(k + 1) * CONSTRAINTS_PER_POINT];
+            let block = &v.constraints[k * per..(k + 1) * per];
             // (20) written as the paper does, divided by det_ref².
             let paper20 = 2.0 * det_ref * e.det - e.det * e.det;
             assert!((block[0] - paper20 / (det_ref * det_ref)).abs() < 1e-12);
@@ -165,8 +172,8 @@ fn same_seed_same_result() {
         seed: 7,
         ..OptimizeOptions::default()
     };
-    let a = optimize(&robot, &traj, &DesignSpace::seven(), &Slsqp, &opts, &|| {}).unwrap();
-    let b = optimize(&robot, &traj, &DesignSpace::seven(), &Slsqp, &opts, &|| {}).unwrap();
+    let a = optimize(&robot, &traj, &DesignSpace::seven(), &opts, &|| {}).unwrap();
+    let b = optimize(&robot, &traj, &DesignSpace::seven(), &opts, &|| {}).unwrap();
     assert_eq!(a.x, b.x);
     assert_eq!(a.objective_n2, b.objective_n2);
     assert_eq!(a.start_index, b.start_index);
@@ -348,7 +355,7 @@ fn study_file_and_bad_design_input() {
         "--via must be at least 2",
     );
     pkm_fails(&["optimize", "tr99"], 2, "tr99");
-    pkm_fails(&["optimize", "tr1", "--vars", "5"], 2, "7 or 4");
+    pkm_fails(&["optimize", "tr1", "--vars", "5"], 2, "7, 4 or 11");
     pkm_fails(
         &[
             "optimize",

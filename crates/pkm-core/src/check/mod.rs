@@ -11,41 +11,61 @@ pub mod track;
 
 use crate::error::{Error, Result};
 use crate::evaluation::PoseEvaluation;
-use crate::kinematics::{check_pose, Pose};
-use crate::robot::{Geometry, Robot};
+use crate::feasibility::{reference_index, Constraint, Difficulty, Limits};
+use crate::kinematics::Pose;
+use crate::linalg::det4;
+use crate::model::Model;
+use crate::robot::Geometry;
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{Samples, Trajectory};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 pub use track::{track, TrackOptions, TrackReport};
 
-/// Load and model options of a check.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Load, model options and limits of a check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckOptions {
     /// External wrench on the platform.
     pub load: ExternalLoad,
     /// Payload and friction switches.
     pub statics: StaticsOptions,
+    /// What the exercise must respect.
+    pub limits: Limits,
 }
 
-impl Default for CheckOptions {
-    fn default() -> Self {
+impl CheckOptions {
+    /// No external load, friction on, and the model's robot limits.
+    pub fn of(model: &Model) -> CheckOptions {
         CheckOptions {
             load: ExternalLoad::none(),
             statics: StaticsOptions::default(),
+            limits: Limits::of(model.robot()),
         }
     }
 }
 
-/// The paper's difficulties, as named in JSON.
-pub const SINGULARITY: &str = "singularity";
-/// Actuator out of stroke.
-pub const STROKE: &str = "stroke";
-/// Joint angle over its limit.
-pub const JOINT_ANGLE: &str = "joint_angle";
+/// Which end of its stroke a limb leaves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StrokeSide {
+    /// Shorter than its shortest length.
+    BelowMin,
+    /// Longer than its longest length.
+    AboveMax,
+}
+
+impl StrokeSide {
+    /// `below min` or `above max`.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            StrokeSide::BelowMin => "below min",
+            StrokeSide::AboveMax => "above max",
+        }
+    }
+}
 
 /// A Type-II crossing: det Φx changes sign.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Crossing {
     /// Time of the zero (s), refined between the bracketing samples.
     pub t: f64,
@@ -56,12 +76,12 @@ pub struct Crossing {
 }
 
 /// Samples of one limb outside its stroke on one side.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct StrokeViolation {
     /// Limb 1-4.
     pub limb: usize,
     /// `below_min` or `above_max`.
-    pub side: &'static str,
+    pub side: StrokeSide,
     /// First and last sample time outside (s).
     pub first_t: f64,
     /// Last sample time outside (s).
@@ -77,7 +97,7 @@ pub struct StrokeViolation {
 }
 
 /// Samples of one limb over its joint-angle limit.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct AngleViolation {
     /// Limb 1-4.
     pub limb: usize,
@@ -100,7 +120,7 @@ pub const NEAR_SINGULAR_MERGE_GAP_S: f64 = 0.5;
 
 /// A stretch of near-singular samples (lab thresholds), gaps under
 /// [`NEAR_SINGULAR_MERGE_GAP_S`] included.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct NearSingularStretch {
     /// First sample time (s).
     pub t_start: f64,
@@ -115,12 +135,14 @@ pub struct NearSingularStretch {
 }
 
 /// The verdict and everything behind it.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct CheckReport {
     /// Trajectory name.
     pub trajectory: String,
+    /// The layout's name.
+    pub geometry_label: String,
     /// The layout's 11 numbers (m, rad).
-    pub geometry: [f64; 11],
+    pub geometry: Geometry,
     /// Exercise duration (s).
     pub duration_s: f64,
     /// Number of samples checked.
@@ -128,7 +150,9 @@ pub struct CheckReport {
     /// True when none of the difficulties occurs.
     pub feasible: bool,
     /// The difficulties found: `singularity`, `stroke`, `joint_angle`.
-    pub difficulties: Vec<&'static str>,
+    pub difficulties: Vec<Difficulty>,
+    /// Every constraint violated somewhere.
+    pub violated: Vec<Constraint>,
     /// Sign changes of det Φx.
     pub crossings: Vec<Crossing>,
     /// Smallest |det Φx| over the samples (0 at a sampled singular pose).
@@ -163,13 +187,11 @@ pub struct CheckReport {
 
 /// Evaluate every sample; `on_progress(done)` is called every 1024 samples.
 pub fn evaluate_samples(
-    robot: &Robot,
-    geometry: &Geometry,
+    model: &Model,
     samples: &Samples,
     opts: &CheckOptions,
     on_progress: &dyn Fn(usize),
 ) -> Result<Vec<PoseEvaluation>> {
-    let anchors = (geometry.base_anchors(), geometry.platform_anchors());
     samples
         .times
         .iter()
@@ -179,27 +201,21 @@ pub fn evaluate_samples(
             if k % 1024 == 1023 {
                 on_progress(k + 1);
             }
-            PoseEvaluation::with_anchors(
-                robot,
-                &anchors,
-                &s.pose,
-                &s.velocity,
-                &opts.load,
-                &opts.statics,
-            )
-            .map_err(|e| Error::input(format!("t = {t} s: {e}")))
+            model
+                .evaluate(&s.pose, &s.velocity, &opts.load, &opts.statics)
+                .map_err(|e| e.context(format!("t = {t} s")))
         })
         .collect()
 }
 
-fn det_at(geometry: &Geometry, traj: &Trajectory, t: f64) -> Result<(f64, Pose)> {
+fn det_at(model: &Model, traj: &Trajectory, t: f64) -> Result<(f64, Pose)> {
     let pose = traj.state(t)?.pose;
-    Ok((check_pose(geometry, &pose)?.jacobian.determinant(), pose))
+    Ok((det4(&model.checked_kinematics(&pose)?.jacobian), pose))
 }
 
 /// Refine the zero of det Φx(t) bracketed by `[a, b]` (Illinois regula falsi, to 1e-9 s).
 fn refine_crossing(
-    geometry: &Geometry,
+    model: &Model,
     traj: &Trajectory,
     (mut a, mut fa): (f64, f64),
     (mut b, mut fb): (f64, f64),
@@ -219,7 +235,7 @@ fn refine_crossing(
         } else {
             0.5 * (a + b)
         };
-        let (fc, _) = det_at(geometry, traj, c)?;
+        let (fc, _) = det_at(model, traj, c)?;
         if fc == 0.0 {
             return Ok(c);
         }
@@ -244,19 +260,17 @@ fn refine_crossing(
 
 /// Check `samples` of `traj` (which must be the samples' source, used to refine crossings).
 pub fn check(
-    robot: &Robot,
-    geometry: &Geometry,
+    model: &Model,
     traj: &Trajectory,
     samples: &Samples,
     opts: &CheckOptions,
 ) -> Result<(CheckReport, Vec<PoseEvaluation>)> {
-    check_with_progress(robot, geometry, traj, samples, opts, &|_| {})
+    check_with_progress(model, traj, samples, opts, &|_| {})
 }
 
 /// [`check`], reporting the number of samples evaluated so far.
 pub fn check_with_progress(
-    robot: &Robot,
-    geometry: &Geometry,
+    model: &Model,
     traj: &Trajectory,
     samples: &Samples,
     opts: &CheckOptions,
@@ -268,19 +282,47 @@ pub fn check_with_progress(
             traj.name()
         )));
     }
-    let evals = evaluate_samples(robot, geometry, samples, opts, on_progress)?;
-    let report = summarize(robot, geometry, traj, samples, &evals)?;
+    let evals = evaluate_samples(model, samples, opts, on_progress)?;
+    let report = summarize(model, traj, samples, &evals, &opts.limits)?;
     Ok((report, evals))
 }
 
-/// Build the report from evaluated samples.
+/// The constraint values of every sample, `g ≥ 0` feasible (see [`crate::feasibility`]): one row
+/// per sample, one column per constraint of `limits.constraints()`, with the det of largest
+/// magnitude over the samples as det_ref.
+pub fn constraint_values(evals: &[PoseEvaluation], limits: &Limits) -> Vec<Vec<f64>> {
+    let det_ref = evals
+        .get(reference_index(evals.iter().map(|e| e.det)))
+        .map_or(0.0, |e| e.det);
+    let constraints = limits.constraints();
+    evals
+        .iter()
+        .map(|e| {
+            let p = e.point_values();
+            constraints
+                .iter()
+                .map(|c| c.value(limits, &p, det_ref))
+                .collect()
+        })
+        .collect()
+}
+
+/// Build the report from evaluated samples (one per sample, at least one).
 pub fn summarize(
-    robot: &Robot,
-    geometry: &Geometry,
+    model: &Model,
     traj: &Trajectory,
     samples: &Samples,
     evals: &[PoseEvaluation],
+    limits: &Limits,
 ) -> Result<CheckReport> {
+    if evals.is_empty() || evals.len() != samples.len() {
+        return Err(Error::input(format!(
+            "{}: {} evaluations for {} samples (at least one needed)",
+            traj.name(),
+            evals.len(),
+            samples.len()
+        )));
+    }
     let times = &samples.times;
     // Crossings: sign changes between consecutive nonzero dets; exact zeros in between are the
     // crossing itself.
@@ -294,12 +336,12 @@ pub fn summarize(
             let dj = evals[j].det;
             if dj.signum() != e.det.signum() {
                 let t = if k == j + 1 {
-                    refine_crossing(geometry, traj, (times[j], dj), (times[k], e.det))?
+                    refine_crossing(model, traj, (times[j], dj), (times[k], e.det))?
                 } else {
                     0.5 * (times[j + 1] + times[k - 1])
                 };
-                let (_, pose) = det_at(geometry, traj, t)?;
-                let ots = crate::singularity::ots_index(&check_pose(geometry, &pose)?.jacobian);
+                let (_, pose) = det_at(model, traj, t)?;
+                let ots = crate::singularity::ots_index(&model.checked_kinematics(&pose)?.jacobian);
                 crossings.push(Crossing {
                     t,
                     pose: pose.into(),
@@ -309,12 +351,76 @@ pub fn summarize(
         }
         last_nonzero = Some(k);
     }
-    let exact_zero = evals.iter().any(|e| e.det == 0.0);
+
+    // The verdict: every constraint's value at every sample.
+    let constraints = limits.constraints();
+    let values = constraint_values(evals, limits);
+    let violated_at =
+        |c: usize| -> Vec<usize> { (0..evals.len()).filter(|&k| values[k][c] < 0.0).collect() };
+    let mut violated = Vec::new();
+    let mut difficulties: Vec<Difficulty> = Vec::new();
+    let mut stroke_violations = Vec::new();
+    let mut angle_violations = Vec::new();
+    for (ci, c) in constraints.iter().enumerate() {
+        let at = violated_at(ci);
+        let (Some(&first), Some(&last)) = (at.first(), at.last()) else {
+            continue;
+        };
+        violated.push(*c);
+        if !difficulties.contains(&c.difficulty()) {
+            difficulties.push(c.difficulty());
+        }
+        match *c {
+            Constraint::StrokeMin(l) | Constraint::StrokeMax(l) => {
+                let i = l - 1;
+                let (side, limit) = match c {
+                    Constraint::StrokeMin(_) => (StrokeSide::BelowMin, limits.min_length_m[i]),
+                    _ => (StrokeSide::AboveMax, limits.max_length_m[i]),
+                };
+                let excess = |k: usize| (evals[k].lengths[i] - limit).abs();
+                let worst = at
+                    .iter()
+                    .copied()
+                    .max_by(|&a, &b| excess(a).total_cmp(&excess(b)))
+                    .unwrap_or(first);
+                stroke_violations.push(StrokeViolation {
+                    limb: l,
+                    side,
+                    first_t: times[first],
+                    last_t: times[last],
+                    worst_excess_mm: excess(worst) * 1000.0,
+                    worst_t: times[worst],
+                    limit_m: limit,
+                    samples: at.len(),
+                });
+            }
+            Constraint::JointAngle(l) => {
+                let i = l - 1;
+                let angle = |k: usize| evals[k].joint_angles_deg[i];
+                let worst = at
+                    .iter()
+                    .copied()
+                    .max_by(|&a, &b| angle(a).total_cmp(&angle(b)))
+                    .unwrap_or(first);
+                angle_violations.push(AngleViolation {
+                    limb: l,
+                    first_t: times[first],
+                    last_t: times[last],
+                    worst_angle_deg: angle(worst),
+                    worst_t: times[worst],
+                    limit_deg: limits.max_joint_angle_deg[i],
+                    samples: at.len(),
+                });
+            }
+            Constraint::Singularity => {}
+        }
+    }
+    difficulties.sort();
 
     let argmin = |f: &dyn Fn(&PoseEvaluation) -> f64| -> usize {
         (0..evals.len())
             .min_by(|&a, &b| f(&evals[a]).total_cmp(&f(&evals[b])))
-            .expect("samples are not empty")
+            .unwrap_or(0)
     };
     let k_det = argmin(&|e| e.det.abs());
     let k_ots = argmin(&|e| e.ots.min_deg);
@@ -343,72 +449,15 @@ pub fn summarize(
                 min_abs_det: e.det.abs(),
             });
         }
-        let s = near_singular.last_mut().expect("present");
+        let Some(s) = near_singular.last_mut() else {
+            continue;
+        };
         s.t_end = times[k];
         if e.ots.min_deg < s.min_ots_deg {
             s.min_ots_deg = e.ots.min_deg;
             s.ots_pair = e.ots.pair;
         }
         s.min_abs_det = s.min_abs_det.min(e.det.abs());
-    }
-
-    // Stroke and joint-angle violations.
-    let mut stroke_violations = Vec::new();
-    let mut angle_violations = Vec::new();
-    for limb in 0..4 {
-        for (side, below) in [("below_min", true), ("above_max", false)] {
-            let limit = if below {
-                robot.strokes.min_length_m[limb]
-            } else {
-                robot.strokes.max_length(limb)
-            };
-            let out: Vec<(usize, f64)> = evals
-                .iter()
-                .enumerate()
-                .map(|(k, e)| {
-                    let q = e.lengths[limb];
-                    (k, if below { limit - q } else { q - limit })
-                })
-                .filter(|(_, excess)| *excess > 0.0)
-                .collect();
-            if let (Some(first), Some(last)) = (out.first(), out.last()) {
-                let worst = out
-                    .iter()
-                    .max_by(|a, b| a.1.total_cmp(&b.1))
-                    .expect("not empty");
-                stroke_violations.push(StrokeViolation {
-                    limb: limb + 1,
-                    side,
-                    first_t: times[first.0],
-                    last_t: times[last.0],
-                    worst_excess_mm: worst.1 * 1000.0,
-                    worst_t: times[worst.0],
-                    limit_m: limit,
-                    samples: out.len(),
-                });
-            }
-        }
-        let limit = robot.joint_limits.max_angle_deg[limb];
-        let over: Vec<usize> = (0..evals.len())
-            .filter(|&k| evals[k].joint_angles_deg[limb] > limit)
-            .collect();
-        if let (Some(&first), Some(&last)) = (over.first(), over.last()) {
-            let worst = *over
-                .iter()
-                .max_by(|&&a, &&b| {
-                    evals[a].joint_angles_deg[limb].total_cmp(&evals[b].joint_angles_deg[limb])
-                })
-                .expect("not empty");
-            angle_violations.push(AngleViolation {
-                limb: limb + 1,
-                first_t: times[first],
-                last_t: times[last],
-                worst_angle_deg: evals[worst].joint_angles_deg[limb],
-                worst_t: times[worst],
-                limit_deg: limit,
-                samples: over.len(),
-            });
-        }
     }
 
     // Forces and power.
@@ -431,23 +480,15 @@ pub fn summarize(
         }
     }
 
-    let mut difficulties = Vec::new();
-    if !crossings.is_empty() || exact_zero {
-        difficulties.push(SINGULARITY);
-    }
-    if !stroke_violations.is_empty() {
-        difficulties.push(STROKE);
-    }
-    if !angle_violations.is_empty() {
-        difficulties.push(JOINT_ANGLE);
-    }
     Ok(CheckReport {
         trajectory: traj.name().to_string(),
-        geometry: geometry.to_array(),
+        geometry_label: model.label().to_string(),
+        geometry: *model.geometry(),
         duration_s: traj.duration(),
         samples: evals.len(),
         feasible: difficulties.is_empty(),
         difficulties,
+        violated,
         crossings,
         min_abs_det: evals[k_det].det.abs(),
         t_min_abs_det: times[k_det],
@@ -482,7 +523,8 @@ impl CheckReport {
         let verdict = if self.feasible {
             "FEASIBLE".to_string()
         } else {
-            format!("INFEASIBLE: {}", self.difficulties.join(", "))
+            let names: Vec<&str> = self.difficulties.iter().map(|d| d.as_str()).collect();
+            format!("INFEASIBLE: {}", names.join(", "))
         };
         let _ = writeln!(
             s,
@@ -541,7 +583,7 @@ impl CheckReport {
                 s,
                 "stroke: limb {} {} ({:.4} m) from {:.2} to {:.2} s, worst {:.1} mm at t = {:.2} s",
                 v.limb,
-                v.side.replace('_', " "),
+                v.side.describe(),
                 v.limit_m,
                 v.first_t,
                 v.last_t,

@@ -3,13 +3,13 @@
 //! assembly-mode change: the paper's Figure 8).
 
 use crate::error::{Error, Result};
-use crate::kinematics::{check_pose, fk, Pose};
-use crate::robot::Geometry;
+use crate::kinematics::fk::{self, Predictor, Start};
+use crate::model::Model;
 use crate::trajectory::Samples;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Tracking settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrackOptions {
     /// The tracked pose has left the reference when any coordinate differs by more than this
     /// (m or rad).
@@ -29,7 +29,7 @@ impl Default for TrackOptions {
 }
 
 /// Where and how the tracked pose left the reference.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Departure {
     /// First sample time off the reference (s).
     pub t: f64,
@@ -40,8 +40,13 @@ pub struct Departure {
 }
 
 /// The tracking result.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct TrackReport {
+    /// The exercise's name (set by the caller; empty when unknown).
+    #[serde(default)]
+    pub trajectory: String,
+    /// The layout's name.
+    pub geometry_label: String,
     /// True when the tracked pose stays on the reference throughout.
     pub follows_reference: bool,
     /// The first departure from the reference.
@@ -53,48 +58,57 @@ pub struct TrackReport {
     pub lost_at: Option<f64>,
     /// Largest deviation from the reference over the tracked samples (m or rad).
     pub max_deviation: f64,
-    /// Sample times (s).
+    /// Sample times (s); empty after [`TrackReport::without_series`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub times: Vec<f64>,
     /// Reference poses.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub reference: Vec<[f64; 4]>,
     /// Tracked poses (up to `lost_at`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tracked: Vec<[f64; 4]>,
 }
 
+impl TrackReport {
+    /// The report without its sampled series (a short summary).
+    pub fn without_series(mut self) -> Self {
+        self.times.clear();
+        self.reference.clear();
+        self.tracked.clear();
+        self
+    }
+}
+
 /// Track `samples` with forward kinematics, starting from the reference's first pose.
-pub fn track(geometry: &Geometry, samples: &Samples, opts: &TrackOptions) -> Result<TrackReport> {
+pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<TrackReport> {
     if samples.is_empty() {
         return Err(Error::input("nothing to track: no samples"));
     }
-    let fk_opts = fk::FkOptions::default();
-    let mut tracked: Vec<Pose> = Vec::with_capacity(samples.len());
-    let mut dets: Vec<f64> = Vec::with_capacity(samples.len());
-    let mut lost_at = None;
-    for (k, (t, s)) in samples.times.iter().zip(&samples.states).enumerate() {
-        let q = check_pose(geometry, &s.pose)
-            .map_err(|e| Error::input(format!("t = {t} s: {e}")))?
-            .lengths;
-        let guess = match tracked.len() {
-            0 => s.pose,
-            1 => tracked[0],
-            n if opts.extrapolate => 2.0 * tracked[n - 1] - tracked[n - 2],
-            n => tracked[n - 1],
-        };
-        let solved = fk::solve(geometry, &q, &guess, &fk_opts).or_else(|e| match tracked.last() {
-            Some(prev) if k > 0 && opts.extrapolate => fk::solve(geometry, &q, prev, &fk_opts),
-            _ => Err(e),
-        });
-        match solved {
-            Ok(sol) => {
-                tracked.push(sol.pose);
-                dets.push(sol.det);
-            }
-            Err(_) => {
-                lost_at = Some(*t);
-                break;
-            }
-        }
-    }
+    let lengths = samples
+        .times
+        .iter()
+        .zip(&samples.states)
+        .map(|(t, s)| {
+            model
+                .checked_kinematics(&s.pose)
+                .map(|k| k.lengths)
+                .map_err(|e| e.context(format!("t = {t} s")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let predictor = if opts.extrapolate {
+        Predictor::Linear
+    } else {
+        Predictor::Previous
+    };
+    let run = fk::continuation(
+        model,
+        &lengths,
+        Start::Guess(samples.states[0].pose),
+        predictor,
+        &fk::FkOptions::default(),
+    );
+    let lost_at = run.lost.as_ref().map(|(k, _)| samples.times[*k]);
+    let tracked: Vec<_> = run.steps.iter().map(|s| s.solution.pose).collect();
     let mut departure = None;
     let mut max_deviation: f64 = 0.0;
     for (k, x) in tracked.iter().enumerate() {
@@ -109,13 +123,16 @@ pub fn track(geometry: &Geometry, samples: &Samples, opts: &TrackOptions) -> Res
             });
         }
     }
-    let det_sign_changes = dets
-        .windows(2)
+    let det_sign_changes = run
+        .steps
+        .iter()
         .enumerate()
-        .filter(|(_, w)| w[0].signum() != w[1].signum())
-        .map(|(k, _)| samples.times[k + 1])
+        .filter(|(_, s)| s.mode_change)
+        .map(|(k, _)| samples.times[k])
         .collect();
     Ok(TrackReport {
+        trajectory: String::new(),
+        geometry_label: model.label().to_string(),
         follows_reference: departure.is_none() && lost_at.is_none(),
         departure,
         det_sign_changes,

@@ -1,20 +1,25 @@
 //! The whole optimizer: feasibility phase, seeded multistart in parallel, and dense verification
 //! that adds the worst violating samples to the constraint set and solves again.
 
-use super::problem::{ConstraintKind, DesignProblem, CONSTRAINTS_PER_POINT};
-use super::solver::{restore_feasibility, LocalResult, LocalSolver, FEASIBILITY_TOLERANCE};
+use super::problem::DesignProblem;
+use super::solver::{
+    restore_feasibility, LocalResult, LocalSolver, SolveStatus, SolverKind, SolverSettings,
+};
 use super::space::DesignSpace;
 use crate::check::{check, CheckOptions, CheckReport};
 use crate::error::{Error, Result};
-use crate::robot::{Geometry, Robot};
+use crate::feasibility::{Constraint, Limits};
+use crate::model::Model;
+use crate::robot::{Geometry, NamedDesign, Robot};
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{dense, via_points, Samples, Trajectory, DENSE_STEP_S};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Settings of one optimization.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OptimizeOptions {
     /// Number of via points p (the paper's 11).
     pub via: usize,
@@ -37,14 +42,18 @@ pub struct OptimizeOptions {
     pub dense_dt: f64,
     /// Rounds of dense verification (each adds violating samples and solves again).
     pub max_dense_rounds: usize,
-    /// Required value of the normalized singularity constraint `2r − r²` (0 is the paper's > 0).
-    pub det_margin: f64,
+    /// The limits to respect; `None`: the robot's own (strokes as built, active joint limits).
+    pub limits: Option<Limits>,
     /// External load (default the paper's F = (45, 0, −45) N).
     pub load: ExternalLoad,
     /// Payload and friction.
     pub statics: StaticsOptions,
     /// The start layout (the paper's: CF0).
     pub start: Geometry,
+    /// The local solver.
+    pub solver: SolverKind,
+    /// Its tolerances.
+    pub solver_settings: SolverSettings,
 }
 
 impl Default for OptimizeOptions {
@@ -59,28 +68,64 @@ impl Default for OptimizeOptions {
             polish: 8,
             dense_dt: DENSE_STEP_S,
             max_dense_rounds: 8,
-            det_margin: 1e-6,
+            limits: None,
             load: ExternalLoad::paper(),
             statics: StaticsOptions::default(),
-            start: Geometry::preset("cf0").expect("preset"),
+            start: Geometry::preset("cf0").unwrap_or_else(|_| unreachable!("cf0 is built in")),
+            solver: SolverKind::Slsqp,
+            solver_settings: SolverSettings::default(),
         }
     }
 }
 
 /// A violated constraint of the best attempt.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "ViolationJson", from = "ViolationJson")]
 pub struct Violation {
     /// Time of the constraint point (s).
     pub t: f64,
     /// What is violated.
-    pub constraint: String,
+    pub constraint: Constraint,
     /// The constraint's value (negative: violated), in its normalized units.
     pub value: f64,
 }
 
+/// JSON shape of a violation: `constraint` is the description people read, `constraint_kind`
+/// the typed kind programs read.
+#[derive(Serialize, Deserialize)]
+struct ViolationJson {
+    t: f64,
+    constraint: String,
+    constraint_kind: Constraint,
+    value: f64,
+}
+
+impl From<Violation> for ViolationJson {
+    fn from(v: Violation) -> Self {
+        ViolationJson {
+            t: v.t,
+            constraint: v.constraint.describe(),
+            constraint_kind: v.constraint,
+            value: v.value,
+        }
+    }
+}
+
+impl From<ViolationJson> for Violation {
+    fn from(v: ViolationJson) -> Self {
+        Violation {
+            t: v.t,
+            constraint: v.constraint_kind,
+            value: v.value,
+        }
+    }
+}
+
 /// The outcome of [`optimize`].
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct OptimizeOutcome {
+    /// The exercise's name.
+    pub exercise: String,
     /// Feasible at the via points (the paper's criterion).
     pub feasible: bool,
     /// Feasible on the dense grid too (`pkm check`'s verdict).
@@ -92,8 +137,12 @@ pub struct OptimizeOutcome {
     pub x: Vec<f64>,
     /// Names of the free variables.
     pub variables: Vec<String>,
-    /// The layout's 11 numbers (m, rad).
-    pub geometry: [f64; 11],
+    /// The design space searched.
+    pub space: DesignSpace,
+    /// The layout (serialized as its 11 numbers, m and rad).
+    pub geometry: Geometry,
+    /// The layout as the paper's 7 variables, when it is in that family.
+    pub design: Option<NamedDesign>,
     /// Starts tried.
     pub starts: usize,
     /// Index of the start that gave the answer (0 = the start layout).
@@ -102,6 +151,8 @@ pub struct OptimizeOutcome {
     pub evaluations: usize,
     /// Wall-clock time (s).
     pub seconds: f64,
+    /// How the local solve of the answer ended.
+    pub status: SolveStatus,
     /// Dense verification rounds run.
     pub dense_rounds: usize,
     /// Dense samples added to the constraint set (s).
@@ -112,7 +163,14 @@ pub struct OptimizeOutcome {
     /// The dense check of the returned design.
     pub check: CheckReport,
     /// The solver used.
-    pub solver: String,
+    pub solver: SolverKind,
+}
+
+impl OptimizeOutcome {
+    /// Feasible at the via points and on the dense grid: a layout that can be used.
+    pub fn usable(&self) -> bool {
+        self.feasible && self.dense_feasible
+    }
 }
 
 fn start_points(space: &DesignSpace, opts: &OptimizeOptions) -> Result<Vec<Vec<f64>>> {
@@ -124,8 +182,10 @@ fn start_points(space: &DesignSpace, opts: &OptimizeOptions) -> Result<Vec<Vec<f
     }
     let d = space.dim() as u32;
     for i in 0..opts.starts.saturating_sub(1) {
+        let index = u32::try_from(i)
+            .map_err(|_| Error::input(format!("starts: {} is too many", opts.starts)))?;
         let u: Vec<f64> = (0..d)
-            .map(|j| f64::from(sobol_burley::sample(i as u32, j, opts.seed)))
+            .map(|j| f64::from(sobol_burley::sample(index, j, opts.seed)))
             .collect();
         out.push(space.from_unit(&u));
     }
@@ -141,8 +201,14 @@ fn solve_from(
 ) -> LocalResult {
     let mut evaluations = 0;
     let mut start = x0.to_vec();
-    if !opts.paper && problem.values(x0).max_violation() > FEASIBILITY_TOLERANCE {
-        let (x, n) = restore_feasibility(problem, x0, opts.max_evals.min(4 * max_evals));
+    let tol = opts.solver_settings.feasibility_tolerance;
+    if !opts.paper && problem.values(x0).max_violation() > tol {
+        let (x, n) = restore_feasibility(
+            problem,
+            x0,
+            opts.max_evals.min(4 * max_evals),
+            &opts.solver_settings,
+        );
         start = x;
         evaluations += n;
     }
@@ -151,12 +217,15 @@ fn solve_from(
     r
 }
 
+/// A local result and the index of the start it came from.
+type Tracked = (usize, LocalResult);
+
 /// Indices of `results`, best first (feasible before infeasible, then objective or violation;
 /// ties keep the start order, so the ranking is reproducible).
-fn ranking(results: &[LocalResult]) -> Vec<usize> {
+fn ranking(results: &[Tracked]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..results.len()).collect();
     order.sort_by(|&a, &b| {
-        let (ra, rb) = (&results[a], &results[b]);
+        let (ra, rb) = (&results[a].1, &results[b].1);
         rb.feasible.cmp(&ra.feasible).then(if ra.feasible {
             ra.values.objective_n2.total_cmp(&rb.values.objective_n2)
         } else {
@@ -176,28 +245,29 @@ fn multistart(
     starts: &[Vec<f64>],
     opts: &OptimizeOptions,
     on_start_done: &(dyn Fn() + Sync),
-) -> (Vec<LocalResult>, usize) {
+) -> (Vec<Tracked>, usize) {
     let screening = opts.screen_evals > 0 && starts.len() > opts.polish;
     let budget = if screening {
         opts.screen_evals
     } else {
         opts.max_evals
     };
-    let screened: Vec<LocalResult> = starts
+    let screened: Vec<Tracked> = starts
         .par_iter()
-        .map(|x0| {
+        .enumerate()
+        .map(|(i, x0)| {
             let r = solve_from(problem, solver, x0, opts, budget);
             on_start_done();
-            r
+            (i, r)
         })
         .collect();
-    let mut evaluations: usize = screened.iter().map(|r| r.evaluations).sum();
+    let mut evaluations: usize = screened.iter().map(|r| r.1.evaluations).sum();
     if !screening {
         return (screened, evaluations);
     }
     // Polish the best feasible screened points; when none is feasible, only a few of the least
     // violating ones (for an honest best attempt), since SLSQP spends its whole budget there.
-    let any_feasible = screened.iter().any(|r| r.feasible);
+    let any_feasible = screened.iter().any(|r| r.1.feasible);
     let count = if any_feasible {
         opts.polish
     } else {
@@ -206,113 +276,123 @@ fn multistart(
     let chosen: Vec<usize> = ranking(&screened)
         .into_iter()
         .take(count)
-        .filter(|&i| screened[i].feasible || !any_feasible)
+        .filter(|&i| screened[i].1.feasible || !any_feasible)
         .collect();
     let polished: Vec<LocalResult> = chosen
         .par_iter()
-        .map(|&i| solver.minimize(problem, &screened[i].x, opts.max_evals))
+        .map(|&i| solver.minimize(problem, &screened[i].1.x, opts.max_evals))
         .collect();
     evaluations += polished.iter().map(|r| r.evaluations).sum::<usize>();
     // Each polished result replaces its screened start, keeping the start indices.
     let mut results = screened;
     for (k, &i) in chosen.iter().enumerate() {
-        results[i] = polished[k].clone();
+        results[i].1 = polished[k].clone();
     }
     (results, evaluations)
 }
 
-/// The dense samples that violate the constraints worst: one per violated constraint kind and
-/// limb, on the given design.
+/// The dense samples that violate the constraints worst: one per violated constraint, on the
+/// given design.
 fn worst_dense_samples(problem: &DesignProblem, x: &[f64], dense_samples: &Samples) -> Vec<usize> {
-    // The singularity constraint needs the via points' det_ref: evaluate the dense samples
+    // The singularity constraint needs det_ref over every point: evaluate the dense samples
     // appended to the current points and read their block.
-    let mut probe = problem.clone();
-    probe.points.extend(dense_samples.states.iter().copied());
-    probe.times.extend(dense_samples.times.iter().copied());
+    let probe = problem.with_points(&dense_samples.times, &dense_samples.states);
     let v = probe.values(x);
-    let offset = problem.points.len();
+    let per = problem.constraints_per_point();
+    let offset = problem.points().len();
     let mut picks = Vec::new();
-    for j in 0..CONSTRAINTS_PER_POINT {
+    for j in 0..per {
         let mut worst: Option<(usize, f64)> = None;
-        for k in 0..dense_samples.len() {
-            let g = v.constraints[(offset + k) * CONSTRAINTS_PER_POINT + j];
+        for k in 0..probe.points().len() - offset {
+            let g = v.constraints[(offset + k) * per + j];
             if g < 0.0 && worst.is_none_or(|(_, w)| g < w) {
                 worst = Some((k, g));
             }
         }
         if let Some((k, _)) = worst {
-            if !picks.contains(&k) {
-                picks.push(k);
+            // `with_points` skipped samples already present: map back by time.
+            let t = probe.times()[offset + k];
+            if let Some(i) = dense_samples.times.iter().position(|s| *s == t) {
+                if !picks.contains(&i) {
+                    picks.push(i);
+                }
             }
         }
     }
     picks
 }
 
-fn violations_of(problem: &DesignProblem, x: &[f64]) -> Vec<Violation> {
+fn violations_of(problem: &DesignProblem, x: &[f64], tolerance: f64) -> Vec<Violation> {
     let v = problem.values(x);
     v.constraints
         .iter()
         .enumerate()
-        .filter(|(_, g)| **g < -FEASIBILITY_TOLERANCE)
-        .map(|(i, g)| Violation {
-            t: problem.times[i / CONSTRAINTS_PER_POINT],
-            constraint: ConstraintKind::of(i % CONSTRAINTS_PER_POINT).describe(),
-            value: *g,
+        .filter(|(_, g)| g.is_nan() || **g < -tolerance)
+        .filter_map(|(i, g)| {
+            problem.constraint_at(i).map(|(t, constraint)| Violation {
+                t,
+                constraint,
+                value: *g,
+            })
         })
         .collect()
 }
 
 /// Find the layout for `traj`: the design of least Σ F² that satisfies the constraints at the via
-/// points and, unless `--paper`, on the dense grid. `on_start_done` is called after each local
+/// points and, unless `paper`, on the dense grid. `on_start_done` is called after each local
 /// solve (for a progress bar).
 pub fn optimize(
     robot: &Robot,
     traj: &Trajectory,
     space: &DesignSpace,
-    solver: &dyn LocalSolver,
     opts: &OptimizeOptions,
     on_start_done: &(dyn Fn() + Sync),
 ) -> Result<OptimizeOutcome> {
     let clock = Instant::now();
     if opts.via < 2 {
         return Err(Error::input(format!(
-            "--via must be at least 2, got {}",
+            "via points: at least 2 are needed, got {}",
             opts.via
         )));
     }
     if opts.starts < 1 {
-        return Err(Error::input("--starts must be at least 1"));
+        return Err(Error::input("starts: at least 1 is needed"));
     }
+    let robot = Arc::new(robot.clone());
+    let base = Model::new(robot.clone(), opts.start)?.with_label("optimized");
+    let limits = opts.limits.clone().unwrap_or_else(|| Limits::of(&robot));
+    let solver = opts.solver.solver(opts.solver_settings);
+    let solver = solver.as_ref();
     let via = via_points(traj, opts.via)?;
-    let mut problem = DesignProblem {
-        robot: robot.clone(),
-        space: space.clone(),
-        points: via.states.clone(),
-        times: via.times.clone(),
-        via_points: via.len(),
-        load: opts.load,
-        statics: opts.statics,
-        det_margin: opts.det_margin,
-    };
+    let mut problem = DesignProblem::new(
+        robot.clone(),
+        space.clone(),
+        limits.clone(),
+        &via,
+        opts.load,
+        opts.statics,
+    )?;
     let dense_samples = dense(traj, opts.dense_dt)?;
     let check_opts = CheckOptions {
         load: opts.load,
         statics: opts.statics,
+        limits,
     };
     let starts = start_points(space, opts)?;
     let (mut results, mut evaluations) = multistart(&problem, solver, &starts, opts, on_start_done);
     let mut best = ranking(&results)[0];
-    let start_index = best;
-    let mut x = results[best].x.clone();
+    let mut x = results[best].1.x.clone();
     let mut rounds = 0;
     let mut added_times = Vec::new();
-    let dense_check = |x: &[f64]| {
-        check(robot, &space.geometry(x), traj, &dense_samples, &check_opts).map(|r| r.0)
+    let dense_check = |x: &[f64]| -> Result<CheckReport> {
+        let model = base
+            .with_geometry(space.geometry(x)?)?
+            .with_label("optimized");
+        Ok(check(&model, traj, &dense_samples, &check_opts)?.0)
     };
     let mut report = dense_check(&x)?;
     while !opts.paper
-        && results[best].feasible
+        && results[best].1.feasible
         && !report.feasible
         && rounds < opts.max_dense_rounds
     {
@@ -325,43 +405,52 @@ pub fn optimize(
         let states: Vec<_> = picks.iter().map(|&k| dense_samples.states[k]).collect();
         added_times.extend(&times);
         problem.add_points(&times, &states);
-        // Solve again from the best few finishing points of the previous round.
-        let seeds: Vec<Vec<f64>> = ranking(&results)
+        // Solve again from the best few finishing points of the previous round, each keeping
+        // the index of the start it came from.
+        let seeds: Vec<(usize, Vec<f64>)> = ranking(&results)
             .iter()
             .take(opts.polish.max(1))
-            .map(|&i| results[i].x.clone())
+            .map(|&i| (results[i].0, results[i].1.x.clone()))
             .collect();
         results = seeds
             .par_iter()
-            .map(|x0| solve_from(&problem, solver, x0, opts, opts.max_evals))
+            .map(|(origin, x0)| {
+                (
+                    *origin,
+                    solve_from(&problem, solver, x0, opts, opts.max_evals),
+                )
+            })
             .collect();
-        evaluations += results.iter().map(|r| r.evaluations).sum::<usize>();
+        evaluations += results.iter().map(|r| r.1.evaluations).sum::<usize>();
         best = ranking(&results)[0];
-        x = results[best].x.clone();
+        x = results[best].1.x.clone();
         report = dense_check(&x)?;
     }
     let final_values = problem.values(&x);
-    // The via-point verdict is the paper's: the first `via` points only.
-    let mut via_only = problem.clone();
-    via_only.points.truncate(problem.via_points);
-    via_only.times.truncate(problem.via_points);
+    let tol = opts.solver_settings.feasibility_tolerance;
+    // The via-point verdict is the paper's: the via points only.
     let via_feasible =
-        via_only.values(&x).max_violation() <= FEASIBILITY_TOLERANCE && final_values.forces_defined;
+        problem.via_only().values(&x).max_violation() <= tol && final_values.forces_defined;
+    let geometry = space.geometry(&x)?;
     Ok(OptimizeOutcome {
+        exercise: traj.name().to_string(),
         feasible: via_feasible,
         dense_feasible: report.feasible,
         objective_n2: final_values.objective_n2,
         variables: space.names().iter().map(|s| s.to_string()).collect(),
-        geometry: space.geometry(&x).to_array(),
+        space: space.clone(),
+        design: geometry.to_design7().map(NamedDesign::from),
+        geometry,
         x: x.clone(),
         starts: starts.len(),
-        start_index,
+        start_index: results[best].0,
         evaluations,
         seconds: clock.elapsed().as_secs_f64(),
+        status: results[best].1.status,
         dense_rounds: rounds,
         added_times,
-        violations: violations_of(&problem, &x),
+        violations: violations_of(&problem, &x, tol),
         check: report,
-        solver: solver.name().to_string(),
+        solver: opts.solver,
     })
 }

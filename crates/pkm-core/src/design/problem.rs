@@ -2,67 +2,30 @@
 //!
 //! Objective (17)/(24): `Σ_k Σ_j F_kj²` over the p via points and the 4 actuators, quasi-static
 //! forces with the exercise's load and friction at the exercise's velocity. Constraints at every
-//! constraint point (the via points, plus dense samples added by verification), written `g ≥ 0`:
-//! - singularity (20): `2·det_ref·det_k − det_k² > 0`, normalized by det_ref² (so it reads
-//!   `2r − r² ≥ margin` with r = det_k/det_ref), det_ref the constraint-point det of largest
-//!   magnitude, sign kept;
-//! - strokes (21): `(q − l_min)/stroke ≥ 0` and `(l_max − q)/stroke ≥ 0`;
-//! - joint angles (22): `u·n − cos(limit) ≥ 0` (smooth where the angle itself is not).
+//! constraint point (the via points, plus dense samples added by verification), `g ≥ 0`, are
+//! those of [`crate::feasibility`] — the same values the dense check judges by — with det_ref
+//! the constraint-point det of largest magnitude.
 //!
 //! Values and exact gradients come from the same generic code, evaluated with `f64` or with
 //! `num-dual` vector duals.
 
 use super::space::DesignSpace;
-use crate::kinematics::PoseKinematics;
+use crate::error::{Error, Result};
+use crate::feasibility::{reference_index, Constraint, Limits, PointValues};
+use crate::linalg::det_adjugate4;
+use crate::model::Model;
 use crate::robot::Robot;
-use crate::statics::{forces_and_det, ExternalLoad, StaticsOptions};
-use crate::trajectory::MotionState;
-use nalgebra::{RealField, Vector3, Vector4};
-use num_dual::DualSVec64;
-
-/// Constraints per constraint point: singularity, 4 stroke minima, 4 stroke maxima, 4 angles.
-pub const CONSTRAINTS_PER_POINT: usize = 13;
+use crate::scalar::{seeded, Gradient};
+use crate::statics::{forces_with_adjugate, ExternalLoad, StaticsOptions};
+use crate::trajectory::{MotionState, Samples};
+use nalgebra::Vector4;
+use std::sync::Arc;
 
 /// Objective scale: N² → solver units (the paper's optima are ~1e5 N²).
 pub const OBJECTIVE_SCALE: f64 = 1e-5;
 
 /// Value returned for the objective where the forces are undefined (det Φx = 0 exactly).
 const UNDEFINED_OBJECTIVE: f64 = 1e12;
-
-/// What kind of constraint an index is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ConstraintKind {
-    /// The paper's (20).
-    Singularity,
-    /// Actuator below its shortest length, limb 1-4.
-    StrokeMin(usize),
-    /// Actuator above its longest length, limb 1-4.
-    StrokeMax(usize),
-    /// Joint angle over the limit, limb 1-4.
-    JointAngle(usize),
-}
-
-impl ConstraintKind {
-    /// The kind of constraint `j` within a point's block.
-    pub fn of(j: usize) -> Self {
-        match j {
-            0 => ConstraintKind::Singularity,
-            1..=4 => ConstraintKind::StrokeMin(j),
-            5..=8 => ConstraintKind::StrokeMax(j - 4),
-            _ => ConstraintKind::JointAngle(j - 8),
-        }
-    }
-
-    /// A short description.
-    pub fn describe(&self) -> String {
-        match self {
-            ConstraintKind::Singularity => "singularity (20)".into(),
-            ConstraintKind::StrokeMin(l) => format!("limb {l} below its stroke (21)"),
-            ConstraintKind::StrokeMax(l) => format!("limb {l} above its stroke (21)"),
-            ConstraintKind::JointAngle(l) => format!("limb {l} joint angle (22)"),
-        }
-    }
-}
 
 /// One evaluation of the problem at a design vector.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,14 +34,15 @@ pub struct ProblemValues {
     pub objective_n2: f64,
     /// Gradient of the unscaled objective (empty without gradients).
     pub objective_grad: Vec<f64>,
-    /// Constraint values, `g ≥ 0` feasible, `CONSTRAINTS_PER_POINT` per point.
+    /// Constraint values, `g ≥ 0` feasible, [`DesignProblem::constraints_per_point`] per point.
     pub constraints: Vec<f64>,
     /// Constraint gradients, row-major: constraint i's gradient is
     /// `constraint_grads[i·n..(i+1)·n]` for n variables (empty without gradients).
     pub constraint_grads: Vec<f64>,
     /// det Φx at each constraint point.
     pub dets: Vec<f64>,
-    /// False where a via point's forces are undefined (exactly singular).
+    /// False where a via point's forces are undefined (exactly singular), or the values are not
+    /// finite.
     pub forces_defined: bool,
 }
 
@@ -97,177 +61,204 @@ impl ProblemValues {
             |m: f64, g| if g.is_nan() { f64::INFINITY } else { m.max(-g) },
         )
     }
-}
 
-/// The problem: robot, design space, constraint points and load.
-#[derive(Debug, Clone)]
-pub struct DesignProblem {
-    /// The robot (strokes, limits, masses, friction).
-    pub robot: Robot,
-    /// Free variables and bounds.
-    pub space: DesignSpace,
-    /// States of the constraint points; the first `via_points` are the via points, which also
-    /// carry the objective.
-    pub points: Vec<MotionState>,
-    /// Times of the constraint points (s).
-    pub times: Vec<f64>,
-    /// How many of the points are via points.
-    pub via_points: usize,
-    /// External load on the platform.
-    pub load: ExternalLoad,
-    /// Payload and friction switches.
-    pub statics: StaticsOptions,
-    /// Required value of the normalized singularity constraint `2r − r²`.
-    pub det_margin: f64,
-}
-
-/// Per-point quantities, generic over the number type.
-struct PointTerms<T> {
-    det: T,
-    forces: Option<Vector4<T>>,
-    lengths: Vector4<T>,
-    cos_angles: [T; 4],
-}
-
-fn cast<T: RealField + Copy>(x: f64) -> T {
-    nalgebra::convert(x)
-}
-
-/// Extract value and gradient from the number types the problem is evaluated with.
-trait Differentiable: RealField + Copy {
-    fn value(&self) -> f64;
-    fn gradient(&self, out: &mut [f64]);
-}
-
-impl Differentiable for f64 {
-    fn value(&self) -> f64 {
-        *self
-    }
-    fn gradient(&self, _: &mut [f64]) {}
-}
-
-impl<const N: usize> Differentiable for DualSVec64<N> {
-    fn value(&self) -> f64 {
-        self.re
-    }
-    fn gradient(&self, out: &mut [f64]) {
-        match &self.eps.0 {
-            Some(m) => out.copy_from_slice(m.as_slice()),
-            None => out.iter_mut().for_each(|v| *v = 0.0),
+    /// Values of a point that cannot be evaluated: never feasible, never better than any other.
+    fn undefined(n: usize, m: usize, gradients: bool) -> Self {
+        ProblemValues {
+            objective_n2: UNDEFINED_OBJECTIVE,
+            objective_grad: vec![0.0; n],
+            constraints: vec![f64::NAN; m],
+            constraint_grads: if gradients {
+                vec![0.0; n * m]
+            } else {
+                Vec::new()
+            },
+            dets: Vec::new(),
+            forces_defined: false,
         }
     }
+}
+
+/// The problem: robot, design space, limits, constraint points and load.
+#[derive(Debug, Clone)]
+pub struct DesignProblem {
+    robot: Arc<Robot>,
+    space: DesignSpace,
+    limits: Limits,
+    constraints: Vec<Constraint>,
+    points: Vec<MotionState>,
+    times: Vec<f64>,
+    via_points: usize,
+    load: ExternalLoad,
+    statics: StaticsOptions,
 }
 
 impl DesignProblem {
-    fn point_terms<T: RealField + Copy>(
-        &self,
-        anchors: &([Vector3<T>; 4], [Vector3<T>; 4]),
-        state: &MotionState,
-        with_forces: bool,
-    ) -> PointTerms<T> {
-        let pose = state.pose.map(cast::<T>);
-        let rate = state.velocity.map(cast::<T>);
-        let k = PoseKinematics::from_anchors(&anchors.0, &anchors.1, &pose);
-        let (det, forces) = if with_forces {
-            forces_and_det(&self.robot, &k, &rate, &self.load, &self.statics)
-        } else {
-            (k.jacobian.determinant(), None)
-        };
-        let n = k.normal();
-        PointTerms {
-            det,
-            forces,
-            lengths: k.lengths,
-            cos_angles: k.axes.map(|u| u.dot(&n)),
+    /// The problem over `space` with the objective and constraints at the `via` samples (at
+    /// least one).
+    pub fn new(
+        robot: impl Into<Arc<Robot>>,
+        space: DesignSpace,
+        limits: Limits,
+        via: &Samples,
+        load: ExternalLoad,
+        statics: StaticsOptions,
+    ) -> Result<Self> {
+        if via.is_empty() {
+            return Err(Error::input("design problem: no via points"));
         }
+        let robot = robot.into();
+        robot.validate()?;
+        Ok(DesignProblem {
+            robot,
+            space,
+            constraints: limits.constraints(),
+            limits,
+            points: via.states.clone(),
+            times: via.times.clone(),
+            via_points: via.len(),
+            load,
+            statics,
+        })
     }
 
-    fn evaluate_with<T: Differentiable>(&self, x: &[T], gradients: bool) -> ProblemValues {
+    /// The design space.
+    pub fn space(&self) -> &DesignSpace {
+        &self.space
+    }
+
+    /// The limits the constraints encode.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Arc<Robot> {
+        &self.robot
+    }
+
+    /// Times of the constraint points (s); the first [`DesignProblem::via_points`] are the via
+    /// points.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// States of the constraint points.
+    pub fn points(&self) -> &[MotionState] {
+        &self.points
+    }
+
+    /// How many of the points are via points (they also carry the objective).
+    pub fn via_points(&self) -> usize {
+        self.via_points
+    }
+
+    /// Constraints at each point, in the order of [`Limits::constraints`].
+    pub fn constraints_per_point(&self) -> usize {
+        self.constraints.len()
+    }
+
+    /// Number of constraints.
+    pub fn constraint_count(&self) -> usize {
+        self.points.len() * self.constraints.len()
+    }
+
+    /// Which constraint index `i` is: its point's time and kind.
+    pub fn constraint_at(&self, i: usize) -> Option<(f64, Constraint)> {
+        let per = self.constraints.len();
+        Some((*self.times.get(i / per)?, self.constraints[i % per]))
+    }
+
+    /// The same problem restricted to its via points.
+    pub fn via_only(&self) -> DesignProblem {
+        let mut p = self.clone();
+        p.points.truncate(self.via_points);
+        p.times.truncate(self.via_points);
+        p
+    }
+
+    /// The same problem with more constraint points appended (the objective stays on the via
+    /// points); points within 1e-12 s of one already present are skipped.
+    pub fn with_points(&self, times: &[f64], states: &[MotionState]) -> DesignProblem {
+        let mut p = self.clone();
+        for (t, s) in times.iter().zip(states) {
+            if !p.times.iter().any(|u| (u - t).abs() < 1e-12) {
+                p.times.push(*t);
+                p.points.push(*s);
+            }
+        }
+        p
+    }
+
+    /// Add constraint points (dense samples found violating by verification).
+    pub fn add_points(&mut self, times: &[f64], states: &[MotionState]) {
+        *self = self.with_points(times, states);
+    }
+
+    fn evaluate_with<T: Gradient>(&self, x: &[T], gradients: bool) -> ProblemValues {
         let n = self.space.dim();
-        let geometry = self.space.geometry(x);
-        let anchors = (geometry.base_anchors(), geometry.platform_anchors());
-        let terms: Vec<PointTerms<T>> = self
+        let m = self.constraint_count();
+        let Ok(geometry) = self.space.geometry(x) else {
+            return ProblemValues::undefined(n, m, gradients);
+        };
+        let model = Model::derived(self.robot.clone(), geometry);
+        let mut forces_defined = x.iter().all(|v| v.is_finite());
+        let mut objective = T::zero();
+        let points: Vec<PointValues<T>> = self
             .points
             .iter()
             .enumerate()
-            .map(|(k, s)| self.point_terms(&anchors, s, k < self.via_points))
-            .collect();
-        let mut forces_defined = true;
-        let mut objective = T::zero();
-        for t in terms.iter().take(self.via_points) {
-            match &t.forces {
-                Some(f) if f.iter().all(|v| v.value().is_finite()) => {
-                    objective += f.dot(f);
+            .map(|(k, s)| {
+                let pose = s.pose.map(T::from_f64);
+                let kin = model.kinematics(&pose);
+                let (det, adj) = det_adjugate4(&kin.jacobian);
+                if k < self.via_points {
+                    let rate = s.velocity.map(T::from_f64);
+                    let f: Option<Vector4<T>> = forces_with_adjugate(
+                        &self.robot,
+                        &kin,
+                        det,
+                        &adj,
+                        &rate,
+                        &self.load,
+                        &self.statics,
+                    );
+                    match f {
+                        Some(f) if f.iter().all(|v| v.is_finite()) => objective += f.dot(&f),
+                        _ => forces_defined = false,
+                    }
                 }
-                _ => forces_defined = false,
-            }
-        }
-        let grad = |v: &T| {
+                PointValues {
+                    det,
+                    lengths: kin.lengths,
+                    cos_joint_angles: kin.cos_joint_angles(),
+                }
+            })
+            .collect();
+        forces_defined &= objective.is_finite();
+        let (objective_n2, objective_grad) = if forces_defined {
             let mut g = vec![0.0; n];
             if gradients {
-                v.gradient(&mut g);
+                objective.gradient_into(&mut g);
             }
-            g
-        };
-        let finite_point = x.iter().all(|v| v.value().is_finite());
-        forces_defined &= finite_point && objective.value().is_finite();
-        let (objective_n2, objective_grad) = if forces_defined {
-            (objective.value(), grad(&objective))
+            (objective.value(), g)
         } else {
             (UNDEFINED_OBJECTIVE, vec![0.0; n])
         };
-        let ref_index = (0..terms.len())
-            .max_by(|&a, &b| {
-                terms[a]
-                    .det
-                    .value()
-                    .abs()
-                    .total_cmp(&terms[b].det.value().abs())
-            })
-            .unwrap_or(0);
-        let det_ref = terms[ref_index].det;
-        let strokes = &self.robot.strokes;
-        let limits = &self.robot.joint_limits.max_angle_deg;
-        let mut constraints = Vec::with_capacity(terms.len() * CONSTRAINTS_PER_POINT);
-        let mut constraint_grads = Vec::with_capacity(if gradients {
-            terms.len() * CONSTRAINTS_PER_POINT * n
-        } else {
-            0
-        });
+        let det_ref = points
+            .get(reference_index(points.iter().map(|p| p.det.value())))
+            .map_or(T::zero(), |p| p.det);
+        let mut constraints = Vec::with_capacity(m);
+        let mut constraint_grads = Vec::with_capacity(if gradients { m * n } else { 0 });
         let mut row = vec![0.0; n];
-        let mut push = |g: T, constraints: &mut Vec<f64>| {
-            constraints.push(g.value());
-            if gradients {
-                g.gradient(&mut row);
-                constraint_grads.extend_from_slice(&row);
-            }
-        };
-        for t in &terms {
-            let r = if det_ref.value() == 0.0 {
-                -T::one()
-            } else {
-                t.det / det_ref
-            };
-            push(r + r - r * r - cast(self.det_margin), &mut constraints);
-            for i in 0..4 {
-                let s = cast::<T>(strokes.stroke_m[i]);
-                push(
-                    (t.lengths[i] - cast(strokes.min_length_m[i])) / s,
-                    &mut constraints,
-                );
-            }
-            for i in 0..4 {
-                let s = cast::<T>(strokes.stroke_m[i]);
-                push(
-                    (cast::<T>(strokes.max_length(i)) - t.lengths[i]) / s,
-                    &mut constraints,
-                );
-            }
-            for (i, limit) in limits.iter().enumerate() {
-                push(
-                    t.cos_angles[i] - cast(limit.to_radians().cos()),
-                    &mut constraints,
-                );
+        for p in &points {
+            for c in &self.constraints {
+                let g = c.value(&self.limits, p, det_ref);
+                constraints.push(g.value());
+                if gradients {
+                    g.gradient_into(&mut row);
+                    constraint_grads.extend_from_slice(&row);
+                }
             }
         }
         ProblemValues {
@@ -275,7 +266,7 @@ impl DesignProblem {
             objective_grad,
             constraints,
             constraint_grads,
-            dets: terms.iter().map(|t| t.det.value()).collect(),
+            dets: points.iter().map(|p| p.det.value()).collect(),
             forces_defined,
         }
     }
@@ -287,30 +278,91 @@ impl DesignProblem {
 
     /// Values with exact gradients (forward-mode duals).
     pub fn values_and_gradients(&self, x: &[f64]) -> ProblemValues {
-        fn seeded<const N: usize>(x: &[f64]) -> Vec<DualSVec64<N>> {
-            (0..N)
-                .map(|i| DualSVec64::<N>::from_re(x[i]).derivative(i))
-                .collect()
+        if x.len() != self.space.dim() {
+            return ProblemValues::undefined(self.space.dim(), self.constraint_count(), true);
         }
         match self.space.dim() {
             7 => self.evaluate_with(&seeded::<7>(x), true),
             4 => self.evaluate_with(&seeded::<4>(x), true),
-            d => unreachable!("design spaces have 4 or 7 variables, not {d}"),
+            _ => self.evaluate_with(&seeded::<11>(x), true),
         }
     }
+}
 
-    /// Number of constraints.
-    pub fn constraint_count(&self) -> usize {
-        self.points.len() * CONSTRAINTS_PER_POINT
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Geometry;
+    use crate::trajectory::{builtin, via_points};
+
+    fn problem(space: DesignSpace) -> DesignProblem {
+        let robot = Robot::upv_3ups_rpu();
+        let limits = Limits::of(&robot);
+        let via = via_points(&builtin("tr5").unwrap(), 11).unwrap();
+        DesignProblem::new(
+            robot,
+            space,
+            limits,
+            &via,
+            ExternalLoad::paper(),
+            StaticsOptions::default(),
+        )
+        .unwrap()
     }
 
-    /// Add constraint points (dense samples found violating by verification).
-    pub fn add_points(&mut self, times: &[f64], states: &[MotionState]) {
-        for (t, s) in times.iter().zip(states) {
-            if !self.times.iter().any(|u| (u - t).abs() < 1e-12) {
-                self.times.push(*t);
-                self.points.push(*s);
+    #[test]
+    fn gradients_match_central_differences_in_every_parametrization() {
+        let cf1 = Geometry::preset("cf1").unwrap();
+        for space in [DesignSpace::seven(), DesignSpace::eleven()] {
+            let pr = problem(space.clone());
+            let x = space.project(&cf1).unwrap();
+            let v = pr.values_and_gradients(&x);
+            assert_eq!(v.constraints.len(), 11 * 13);
+            let plain = pr.values(&x);
+            for (a, b) in plain.constraints.iter().zip(&v.constraints) {
+                assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+            }
+            for j in 0..x.len() {
+                let h = 1e-6;
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[j] += h;
+                xm[j] -= h;
+                let (vp, vm) = (pr.values(&xp), pr.values(&xm));
+                let fd = (vp.objective_n2 - vm.objective_n2) / (2.0 * h);
+                let tol = 1e-5 * v.objective_grad[j].abs().max(1.0);
+                assert!((fd - v.objective_grad[j]).abs() < tol, "objective, var {j}");
+                for i in [0, 5, 9, 30, 142] {
+                    let fd = (vp.constraints[i] - vm.constraints[i]) / (2.0 * h);
+                    let g = v.constraint_gradient(i)[j];
+                    assert!(
+                        (fd - g).abs() < 1e-6 * g.abs().max(1.0),
+                        "constraint {i}, var {j}"
+                    );
+                }
             }
         }
+    }
+
+    #[test]
+    fn bad_vectors_are_never_feasible_and_problems_need_points() {
+        let pr = problem(DesignSpace::seven());
+        let v = pr.values(&[0.3, 0.2]);
+        assert!(v.max_violation().is_infinite() && !v.forces_defined);
+        assert!(pr.values_and_gradients(&[f64::NAN; 7]).max_violation() > 0.0);
+        assert_eq!(
+            pr.constraint_at(13),
+            Some((pr.times()[1], Constraint::Singularity))
+        );
+        let robot = Robot::upv_3ups_rpu();
+        let e = DesignProblem::new(
+            robot.clone(),
+            DesignSpace::seven(),
+            Limits::of(&robot),
+            &Samples::default(),
+            ExternalLoad::paper(),
+            StaticsOptions::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("no via points"));
     }
 }

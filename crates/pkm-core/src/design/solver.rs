@@ -7,14 +7,63 @@
 //! none was feasible, the point of least violation.
 
 use super::problem::{DesignProblem, ProblemValues, OBJECTIVE_SCALE};
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 
 /// A point counts as feasible when no constraint is violated by more than this (normalized
 /// constraint units).
 pub const FEASIBILITY_TOLERANCE: f64 = 1e-7;
 
-/// Solvers are asked for this much slack, so that their tiny violations stay on the safe side.
-const SOLVER_MARGIN: f64 = 1e-6;
+/// Tolerances of the local solvers.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolverSettings {
+    /// Slack the solvers are asked to keep on every constraint, so that their tiny violations
+    /// stay on the safe side (normalized constraint units).
+    pub constraint_margin: f64,
+    /// A point counts as feasible when no constraint is violated by more than this.
+    pub feasibility_tolerance: f64,
+    /// SLSQP: stop when the objective changes by less than this fraction.
+    pub ftol_rel: f64,
+    /// SLSQP: stop when every variable changes by less than this (m or rad).
+    pub xtol_abs: f64,
+    /// COBYLA: its relative objective tolerance.
+    pub cobyla_ftol_rel: f64,
+    /// COBYLA: its variable tolerance (m or rad).
+    pub cobyla_xtol_abs: f64,
+    /// COBYLA: the initial trust radius as a fraction of each variable's range.
+    pub cobyla_rho_fraction: f64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            constraint_margin: 1e-6,
+            feasibility_tolerance: FEASIBILITY_TOLERANCE,
+            ftol_rel: 1e-6,
+            xtol_abs: 1e-6,
+            cobyla_ftol_rel: 1e-10,
+            cobyla_xtol_abs: 1e-9,
+            cobyla_rho_fraction: 0.1,
+        }
+    }
+}
+
+/// How a local solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveStatus {
+    /// The solver's own stopping test was met (objective or step tolerance).
+    Converged,
+    /// The evaluation budget ran out first.
+    EvaluationLimit,
+    /// The line search (or the trust region) could not make progress: roundoff limited.
+    LineSearchFailure,
+    /// The model returned non-finite values at the best point (e.g. an exactly singular pose).
+    NonFinite,
+    /// The solver gave up for another reason.
+    Failed,
+}
 
 /// The result of one local solve.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,37 +72,73 @@ pub struct LocalResult {
     pub x: Vec<f64>,
     /// The problem's values there.
     pub values: ProblemValues,
-    /// Whether it satisfies every constraint.
+    /// Whether it satisfies every constraint (and its values are finite).
     pub feasible: bool,
     /// Problem evaluations used.
     pub evaluations: usize,
+    /// How the solve ended.
+    pub status: SolveStatus,
 }
 
 /// A local optimizer of a [`DesignProblem`] from a start point.
 pub trait LocalSolver: Sync {
-    /// The solver's name, as `--solver` spells it.
-    fn name(&self) -> &'static str;
+    /// Which solver this is.
+    fn kind(&self) -> SolverKind;
     /// Minimize the objective subject to the constraints from `x0`, within `max_evals`
     /// evaluations.
     fn minimize(&self, problem: &DesignProblem, x0: &[f64], max_evals: usize) -> LocalResult;
 }
 
-/// Which solver, by name.
-pub fn solver_by_name(name: &str) -> Option<Box<dyn LocalSolver>> {
-    match name.to_ascii_lowercase().as_str() {
-        "slsqp" => Some(Box::new(Slsqp)),
-        "cobyla" => Some(Box::new(Cobyla)),
-        _ => None,
+/// The local solvers there are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKind {
+    /// SLSQP with exact gradients (default).
+    Slsqp,
+    /// COBYLA, derivative-free.
+    Cobyla,
+}
+
+impl SolverKind {
+    /// Every kind, by name.
+    pub const ALL: [SolverKind; 2] = [SolverKind::Slsqp, SolverKind::Cobyla];
+
+    /// The name (`slsqp`, `cobyla`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SolverKind::Slsqp => "slsqp",
+            SolverKind::Cobyla => "cobyla",
+        }
+    }
+
+    /// The solver with these settings.
+    pub fn solver(&self, settings: SolverSettings) -> Box<dyn LocalSolver> {
+        match self {
+            SolverKind::Slsqp => Box::new(Slsqp { settings }),
+            SolverKind::Cobyla => Box::new(Cobyla { settings }),
+        }
     }
 }
 
-/// Names accepted by [`solver_by_name`].
+impl std::str::FromStr for SolverKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        SolverKind::ALL
+            .into_iter()
+            .find(|k| k.as_str().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| Error::input(format!("unknown solver '{s}' (known: slsqp, cobyla)")))
+    }
+}
+
+/// Names of the solvers.
 pub const SOLVER_NAMES: [&str; 2] = ["slsqp", "cobyla"];
 
 /// Keeps the best point seen and caches the last evaluation (solvers evaluate the objective and
 /// then each constraint at the same x).
 struct Tracker<'a> {
     problem: &'a DesignProblem,
+    tolerance: f64,
+    saw_non_finite: bool,
     last: Option<(Vec<f64>, ProblemValues, bool)>,
     best: Option<(Vec<f64>, ProblemValues, bool)>,
     evaluations: usize,
@@ -69,9 +154,11 @@ fn better(a: &ProblemValues, a_feasible: bool, b: &ProblemValues, b_feasible: bo
 }
 
 impl<'a> Tracker<'a> {
-    fn new(problem: &'a DesignProblem) -> Self {
+    fn new(problem: &'a DesignProblem, settings: &SolverSettings) -> Self {
         Tracker {
             problem,
+            tolerance: settings.feasibility_tolerance,
+            saw_non_finite: false,
             last: None,
             best: None,
             evaluations: 0,
@@ -88,7 +175,8 @@ impl<'a> Tracker<'a> {
                 self.problem.values(x)
             };
             self.evaluations += 1;
-            let feasible = v.max_violation() <= FEASIBILITY_TOLERANCE && v.forces_defined;
+            self.saw_non_finite |= !v.forces_defined;
+            let feasible = v.max_violation() <= self.tolerance && v.forces_defined;
             let replace = match &self.best {
                 None => true,
                 Some((_, b, bf)) => better(&v, feasible, b, *bf),
@@ -101,28 +189,58 @@ impl<'a> Tracker<'a> {
         &self.last.as_ref().expect("just set").1
     }
 
-    fn finish(self) -> LocalResult {
-        let (x, values, feasible) = self.best.expect("at least one evaluation");
+    /// The best point seen, and how the solve ended given the solver's own word.
+    fn finish(mut self, x0: &[f64], solver_status: SolveStatus) -> LocalResult {
+        if self.best.is_none() {
+            self.at(x0, false);
+        }
+        let evaluations = self.evaluations;
+        let Some((x, values, feasible)) = self.best else {
+            unreachable!("x0 was just evaluated")
+        };
+        let status = if !values.forces_defined {
+            SolveStatus::NonFinite
+        } else {
+            solver_status
+        };
         LocalResult {
             x,
             values,
             feasible,
-            evaluations: self.evaluations,
+            evaluations,
+            status,
         }
     }
 }
 
+macro_rules! status_of {
+    ($crate_name:ident, $r:expr) => {
+        match $r {
+            Ok(($crate_name::SuccessStatus::MaxEvalReached, ..))
+            | Ok(($crate_name::SuccessStatus::MaxTimeReached, ..)) => SolveStatus::EvaluationLimit,
+            Ok(_) => SolveStatus::Converged,
+            Err(($crate_name::FailStatus::RoundoffLimited, ..)) => SolveStatus::LineSearchFailure,
+            Err(_) => SolveStatus::Failed,
+        }
+    };
+}
+
 /// SLSQP (the `slsqp` crate, a pure-Rust port of NLopt's), with exact gradients from dual
 /// numbers; an SQP method of the same family as the paper's NLPQLP.
-pub struct Slsqp;
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Slsqp {
+    /// Tolerances.
+    pub settings: SolverSettings,
+}
 
 impl LocalSolver for Slsqp {
-    fn name(&self) -> &'static str {
-        "slsqp"
+    fn kind(&self) -> SolverKind {
+        SolverKind::Slsqp
     }
 
     fn minimize(&self, problem: &DesignProblem, x0: &[f64], max_evals: usize) -> LocalResult {
-        let tracker = RefCell::new(Tracker::new(problem));
+        let margin = self.settings.constraint_margin;
+        let tracker = RefCell::new(Tracker::new(problem, &self.settings));
         let n = x0.len();
         let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
             let mut t = tracker.borrow_mut();
@@ -145,39 +263,44 @@ impl LocalSolver for Slsqp {
                             *gi = -vi;
                         }
                     }
-                    SOLVER_MARGIN - v.constraints[i]
+                    margin - v.constraints[i]
                 }
             })
             .collect();
         let tols = slsqp::StopTols {
-            ftol_rel: 1e-6,
-            xtol_abs: vec![1e-6; n],
+            ftol_rel: self.settings.ftol_rel,
+            xtol_abs: vec![self.settings.xtol_abs; n],
             ..Default::default()
         };
-        let _ = slsqp::minimize(
+        let r = slsqp::minimize(
             objective,
             x0,
-            &problem.space.bounds,
+            problem.space().bounds(),
             &constraints,
             (),
             max_evals,
             Some(tols),
         );
         drop(constraints);
-        tracker.into_inner().finish()
+        tracker.into_inner().finish(x0, status_of!(slsqp, r))
     }
 }
 
 /// COBYLA (the `cobyla` crate): derivative-free, linear approximations.
-pub struct Cobyla;
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Cobyla {
+    /// Tolerances.
+    pub settings: SolverSettings,
+}
 
 impl LocalSolver for Cobyla {
-    fn name(&self) -> &'static str {
-        "cobyla"
+    fn kind(&self) -> SolverKind {
+        SolverKind::Cobyla
     }
 
     fn minimize(&self, problem: &DesignProblem, x0: &[f64], max_evals: usize) -> LocalResult {
-        let tracker = RefCell::new(Tracker::new(problem));
+        let margin = self.settings.constraint_margin;
+        let tracker = RefCell::new(Tracker::new(problem, &self.settings));
         let objective = |x: &[f64], _: &mut ()| -> f64 {
             tracker.borrow_mut().at(x, false).objective_n2 * OBJECTIVE_SCALE
         };
@@ -185,25 +308,25 @@ impl LocalSolver for Cobyla {
             .map(|i| {
                 let tracker = &tracker;
                 move |x: &[f64], _: &mut ()| -> f64 {
-                    tracker.borrow_mut().at(x, false).constraints[i] - SOLVER_MARGIN
+                    tracker.borrow_mut().at(x, false).constraints[i] - margin
                 }
             })
             .collect();
         let rho: Vec<f64> = problem
-            .space
-            .bounds
+            .space()
+            .bounds()
             .iter()
-            .map(|(lo, hi)| 0.1 * (hi - lo))
+            .map(|(lo, hi)| self.settings.cobyla_rho_fraction * (hi - lo))
             .collect();
         let tols = cobyla::StopTols {
-            ftol_rel: 1e-10,
-            xtol_abs: vec![1e-9; x0.len()],
+            ftol_rel: self.settings.cobyla_ftol_rel,
+            xtol_abs: vec![self.settings.cobyla_xtol_abs; x0.len()],
             ..Default::default()
         };
-        let _ = cobyla::minimize(
+        let r = cobyla::minimize(
             objective,
             x0,
-            &problem.space.bounds,
+            problem.space().bounds(),
             &constraints,
             (),
             max_evals,
@@ -211,7 +334,7 @@ impl LocalSolver for Cobyla {
             Some(tols),
         );
         drop(constraints);
-        tracker.into_inner().finish()
+        tracker.into_inner().finish(x0, status_of!(cobyla, r))
     }
 }
 
@@ -224,6 +347,7 @@ pub fn restore_feasibility(
     problem: &DesignProblem,
     x0: &[f64],
     max_evals: usize,
+    settings: &SolverSettings,
 ) -> (Vec<f64>, usize) {
     const TARGET: f64 = 1e-4;
     let evaluations = RefCell::new(0usize);
@@ -252,7 +376,7 @@ pub fn restore_feasibility(
         if let Some(g) = grad {
             g.copy_from_slice(&g_out);
         }
-        let key = (v.max_violation() > FEASIBILITY_TOLERANCE, total);
+        let key = (v.max_violation() > settings.feasibility_tolerance, total);
         let mut b = best.borrow_mut();
         if (key.0, key.1).partial_cmp(&b.0) == Some(std::cmp::Ordering::Less) {
             *b = (key, x.to_vec());
@@ -268,7 +392,7 @@ pub fn restore_feasibility(
     let _ = slsqp::minimize(
         phi,
         x0,
-        &problem.space.bounds,
+        problem.space().bounds(),
         &no_constraints,
         (),
         max_evals,

@@ -1,33 +1,47 @@
-//! The design variables: the paper's 7 (R, Rm, ds, β_FD, β_FI, β_MD, β_MI) with bounds (16), or
-//! the 4 base variables (R, ds, β_FD, β_FI) with bounds (23) and a fixed mobile platform.
+//! The design variables: a parametrization maps a vector x to the 11-number layout.
+//!
+//! - the paper's 7 (R, Rm, ds, β_FD, β_FI, β_MD, β_MI) with bounds (16);
+//! - the 4 base variables (R, ds, β_FD, β_FI) with bounds (23) and a fixed mobile platform;
+//! - all 11 numbers, each radius and angle within the paper's bounds for its kind (R4 within
+//!   ds's).
+//!
+//! Callers never index x by position: [`DesignSpace::geometry`] gives the layout and
+//! [`DesignSpace::project`] the vector of a layout.
 
 use crate::error::{Error, Result};
 use crate::robot::{
     Design4, Design7, Geometry, MobilePlatform, DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES,
+    GEOMETRY_NAMES,
 };
-use nalgebra::RealField;
-use serde::Serialize;
+use crate::scalar::Scalar;
+use serde::{Deserialize, Serialize};
 
 /// Which variables are free.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Variables {
     /// All 7 of the paper's variables.
     Seven,
     /// The base's 4, with this mobile platform.
     Four(MobilePlatform),
+    /// All 11 numbers of the layout.
+    Eleven,
 }
 
 /// The design space: free variables and their bounds (m, rad).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DesignSpace {
-    /// Free variables.
-    pub variables: Variables,
-    /// Lower and upper bound of each free variable, in the order of [`DesignSpace::names`].
-    pub bounds: Vec<(f64, f64)>,
+    variables: Variables,
+    bounds: Vec<(f64, f64)>,
 }
 
-fn cast<T: RealField + Copy>(x: f64) -> T {
-    nalgebra::convert(x)
+/// The bounds of the 11 numbers implied by the paper's bounds on the 7 (in that order).
+fn eleven_bounds(b7: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    // R1..R3 ~ R, R4 ~ ds, β2 ~ β_FD, β3 ~ β_FI, r1..r3 ~ Rm, α2 ~ β_MD, α3 ~ β_MI.
+    [0, 0, 0, 2, 3, 4, 1, 1, 1, 5, 6]
+        .iter()
+        .map(|&i| b7[i])
+        .collect()
 }
 
 impl DesignSpace {
@@ -47,6 +61,30 @@ impl DesignSpace {
         }
     }
 
+    /// All 11 numbers free, each within the paper's bounds (16) for its kind.
+    pub fn eleven() -> Self {
+        DesignSpace {
+            variables: Variables::Eleven,
+            bounds: eleven_bounds(&DESIGN7_BOUNDS),
+        }
+    }
+
+    /// The same kind of space with the 7-variable bounds `b7` carried over to its variables.
+    pub fn with_bounds7(self, b7: &[(f64, f64)]) -> Result<Self> {
+        if b7.len() != 7 {
+            return Err(Error::input(format!(
+                "bounds: expected 7 pairs for the paper's variables, got {}",
+                b7.len()
+            )));
+        }
+        let bounds = match self.variables {
+            Variables::Seven => b7.to_vec(),
+            Variables::Four(_) => [0, 2, 3, 4].iter().map(|&i| b7[i]).collect(),
+            Variables::Eleven => eleven_bounds(b7),
+        };
+        self.with_bounds(bounds)
+    }
+
     /// Replace the bounds, checking lo ≤ hi, finiteness and positive radii; names the variable.
     pub fn with_bounds(mut self, bounds: Vec<(f64, f64)>) -> Result<Self> {
         if bounds.len() != self.dim() {
@@ -56,7 +94,7 @@ impl DesignSpace {
                 bounds.len()
             )));
         }
-        for (name, (lo, hi)) in self.names().iter().zip(&bounds) {
+        for (i, (name, (lo, hi))) in self.names().iter().zip(&bounds).enumerate() {
             if !(lo.is_finite() && hi.is_finite()) {
                 return Err(Error::input(format!("bounds of {name}: not finite")));
             }
@@ -65,7 +103,7 @@ impl DesignSpace {
                     "bounds of {name}: lower bound {lo} is above upper bound {hi}"
                 )));
             }
-            if (*name == "R" || *name == "Rm") && *lo <= 0.0 {
+            if self.is_radius(i) && *lo <= 0.0 {
                 return Err(Error::input(format!(
                     "bounds of {name}: a radius must stay positive, lower bound {lo}"
                 )));
@@ -75,11 +113,30 @@ impl DesignSpace {
         Ok(self)
     }
 
+    fn is_radius(&self, i: usize) -> bool {
+        match self.variables {
+            Variables::Seven => i <= 1,
+            Variables::Four(_) => i == 0,
+            Variables::Eleven => matches!(i, 0..=2 | 6..=8),
+        }
+    }
+
+    /// Which variables are free.
+    pub fn variables(&self) -> &Variables {
+        &self.variables
+    }
+
+    /// Lower and upper bound of each free variable, in the order of [`DesignSpace::names`].
+    pub fn bounds(&self) -> &[(f64, f64)] {
+        &self.bounds
+    }
+
     /// Number of free variables.
     pub fn dim(&self) -> usize {
         match self.variables {
             Variables::Seven => 7,
             Variables::Four(_) => 4,
+            Variables::Eleven => 11,
         }
     }
 
@@ -88,36 +145,57 @@ impl DesignSpace {
         match self.variables {
             Variables::Seven => &DESIGN7_NAMES,
             Variables::Four(_) => &DESIGN4_NAMES,
+            Variables::Eleven => &GEOMETRY_NAMES,
         }
     }
 
-    /// The layout of a design vector.
-    pub fn geometry<T: RealField + Copy>(&self, x: &[T]) -> Geometry<T> {
-        self.design7(x).geometry()
+    /// The fixed mobile platform of the 4-variable space.
+    pub fn fixed_mobile(&self) -> Option<MobilePlatform> {
+        match self.variables {
+            Variables::Four(m) => Some(m),
+            _ => None,
+        }
     }
 
-    /// The full 7-variable design of a design vector.
-    pub fn design7<T: RealField + Copy>(&self, x: &[T]) -> Design7<T> {
-        match &self.variables {
-            Variables::Seven => Design7::from_array([x[0], x[1], x[2], x[3], x[4], x[5], x[6]]),
-            Variables::Four(m) => {
-                Design4::from_array([x[0], x[1], x[2], x[3]]).with_mobile(&MobilePlatform {
-                    platform_radius: cast(m.platform_radius),
-                    beta_md: cast(m.beta_md),
-                    beta_mi: cast(m.beta_mi),
-                })
+    /// The layout of a design vector (any number type); an error when x has the wrong length.
+    pub fn geometry<T: Scalar>(&self, x: &[T]) -> Result<Geometry<T>> {
+        if x.len() != self.dim() {
+            return Err(Error::input(format!(
+                "design vector: expected {} numbers ({}), got {}",
+                self.dim(),
+                self.names().join(", "),
+                x.len()
+            )));
+        }
+        Ok(match &self.variables {
+            Variables::Seven => {
+                Design7::from_array([x[0], x[1], x[2], x[3], x[4], x[5], x[6]]).geometry()
             }
-        }
+            Variables::Four(m) => Design4::from_array([x[0], x[1], x[2], x[3]])
+                .with_mobile(&MobilePlatform {
+                    platform_radius: T::from_f64(m.platform_radius),
+                    beta_md: T::from_f64(m.beta_md),
+                    beta_mi: T::from_f64(m.beta_mi),
+                })
+                .geometry(),
+            Variables::Eleven => Geometry::from_array(std::array::from_fn(|i| x[i])),
+        })
     }
 
-    /// The design vector of a layout in the 7-variable family (e.g. CF0, the paper's start).
+    /// The design vector of a layout; an error when the layout is not in this space's family
+    /// (for 4 variables, its mobile platform is replaced by the fixed one).
     pub fn project(&self, g: &Geometry) -> Result<Vec<f64>> {
+        if let Variables::Eleven = self.variables {
+            return Ok(g.to_array().to_vec());
+        }
         let d = g.to_design7().ok_or_else(|| {
-            Error::input("the start layout is not in the paper's 7-variable family")
+            Error::input(
+                "the start layout is not in the paper's 7-variable family (R1 = R2 = R3, r1 = r2 = r3)",
+            )
         })?;
         Ok(match self.variables {
-            Variables::Seven => d.to_array().to_vec(),
             Variables::Four(_) => d.split().0.to_array().to_vec(),
+            _ => d.to_array().to_vec(),
         })
     }
 
@@ -134,5 +212,42 @@ impl DesignSpace {
             .zip(&self.bounds)
             .map(|(u, (lo, hi))| lo + u * (hi - lo))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parametrizations_map_to_layouts() {
+        let cf0 = Geometry::preset("cf0").unwrap();
+        for space in [
+            DesignSpace::seven(),
+            DesignSpace::eleven(),
+            DesignSpace::four(cf0.to_design7().unwrap().split().1),
+        ] {
+            let x = space.project(&cf0).unwrap();
+            assert_eq!(x.len(), space.dim());
+            assert_eq!(space.names().len(), space.dim());
+            assert_eq!(space.geometry(&x).unwrap(), cf0);
+            assert!(space.geometry(&x[1..]).is_err());
+        }
+        let e = DesignSpace::seven()
+            .with_bounds(vec![(0.3, 0.2); 7])
+            .unwrap_err();
+        assert!(e.to_string().contains("bounds of R"), "{e}");
+        let e = DesignSpace::eleven()
+            .with_bounds7(&{
+                let mut b = DESIGN7_BOUNDS.to_vec();
+                b[1] = (0.0, 0.3);
+                b
+            })
+            .unwrap_err();
+        assert!(e.to_string().contains("bounds of r1"), "{e}");
+        let mut g = cf0;
+        g.base_radius[2] = 0.3;
+        assert!(DesignSpace::seven().project(&g).is_err());
+        assert_eq!(DesignSpace::eleven().bounds()[3], DESIGN7_BOUNDS[2]);
     }
 }

@@ -5,17 +5,28 @@
 //! layout with the lowest summed objective.
 
 use super::optimize::{optimize, OptimizeOptions, OptimizeOutcome};
-use super::solver::LocalSolver;
 use super::space::DesignSpace;
+use super::table::{Cell, CellStatus, Table};
 use crate::error::{Error, Result};
-use crate::robot::{MobilePlatform, Robot, DESIGN7_BOUNDS, DESIGN7_NAMES};
+use crate::robot::{Geometry, MobilePlatform, Robot, DESIGN7_BOUNDS, DESIGN7_NAMES};
 use crate::statics::ExternalLoad;
 use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
+/// The paper's median mobile platform of its stage 1 (Rm = 0.23 m, β_MD = 90°, β_MI = 100°): the
+/// default fixed platform of a lone 4-variable optimization.
+pub fn paper_median_mobile() -> MobilePlatform {
+    MobilePlatform {
+        platform_radius: 0.23,
+        beta_md: 90f64.to_radians(),
+        beta_mi: 100f64.to_radians(),
+    }
+}
+
 /// How the shared mobile platform of stage 2 is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum MobileRule {
     /// The paper's: median of the stage-1 values, rounded.
     Median,
@@ -65,6 +76,29 @@ impl Default for RoundingFile {
     }
 }
 
+impl MobileRule {
+    /// The name (`median`, `optimize`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            MobileRule::Median => "median",
+            MobileRule::Optimize => "optimize",
+        }
+    }
+}
+
+impl std::str::FromStr for MobileRule {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "median" => Ok(MobileRule::Median),
+            "optimize" => Ok(MobileRule::Optimize),
+            _ => Err(Error::input(format!(
+                "unknown mobile-platform rule '{s}' (known: median, optimize)"
+            ))),
+        }
+    }
+}
+
 /// The study's settings.
 #[derive(Debug, Clone)]
 pub struct StudySetup {
@@ -84,12 +118,9 @@ impl StudySetup {
     /// Defaults (Tr1..Tr8, p = 11, 64 starts, the paper's load and bounds), then a study file.
     pub fn new(file: Option<(&str, &str)>, mobile: MobileRule) -> Result<Self> {
         let parsed: StudyFile = match file {
-            Some((text, source)) => toml::from_str(text).map_err(|e| {
-                Error::input(format!(
-                    "{source}: {}",
-                    crate::robot::description::one_line(&e)
-                ))
-            })?,
+            Some((text, source)) => {
+                toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?
+            }
             None => StudyFile::default(),
         };
         let source = file.map_or("study", |f| f.1);
@@ -101,11 +132,19 @@ impl StudySetup {
                 "{source}: exercises: the list is empty"
             )));
         }
+        // Relative file names in a study file are relative to the file, not to the caller.
+        let base_dir = file
+            .and_then(|f| std::path::Path::new(f.1).parent())
+            .filter(|d| !d.as_os_str().is_empty());
         let exercises = names
             .iter()
             .map(|n| {
-                Trajectory::resolve(n)
-                    .map_err(|e| Error::input(format!("{source}: exercises: {e}")))
+                let relative = base_dir.map(|d| d.join(n)).filter(|p| p.is_file());
+                match relative {
+                    Some(p) if std::path::Path::new(n).is_relative() => Trajectory::from_file(&p),
+                    _ => Trajectory::resolve(n),
+                }
+                .map_err(|e| e.context(format!("{source}: exercises")))
             })
             .collect::<Result<Vec<_>>>()?;
         let mut options = OptimizeOptions::default();
@@ -133,7 +172,7 @@ impl StudySetup {
                 return Err(Error::input(format!("{source}: load_N: not finite")));
             }
             options.load = ExternalLoad {
-                force_n: f.into(),
+                force_n: f,
                 ..ExternalLoad::none()
             };
         }
@@ -171,16 +210,44 @@ impl StudySetup {
     }
 
     /// The 4-variable space for a mobile platform, with this study's base bounds.
-    fn space4(&self, m: MobilePlatform) -> DesignSpace {
-        let b = [0, 2, 3, 4].iter().map(|&i| self.bounds7[i]).collect();
-        DesignSpace::four(m)
-            .with_bounds(b)
-            .expect("checked with the 7-variable bounds")
+    fn space4(&self, m: MobilePlatform) -> Result<DesignSpace> {
+        DesignSpace::four(m).with_bounds7(&self.bounds7)
+    }
+
+    /// The settings as recorded in `results.json`.
+    pub fn settings(&self) -> StudySettings {
+        StudySettings {
+            exercises: self
+                .exercises
+                .iter()
+                .map(|t| t.name().to_string())
+                .collect(),
+            options: self.options.clone(),
+            bounds7: self.bounds7.clone(),
+            rounding: self.rounding,
+            mobile: self.mobile,
+        }
     }
 }
 
+/// What a study ran with, recorded beside its results so the file alone says how to reproduce
+/// them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudySettings {
+    /// The exercises, by name.
+    pub exercises: Vec<String>,
+    /// Optimizer settings shared by all solves (load, via points, starts, seed, solver, ...).
+    pub options: OptimizeOptions,
+    /// Bounds of the 7 variables (m, rad).
+    pub bounds7: Vec<(f64, f64)>,
+    /// Rounding of the median mobile platform.
+    pub rounding: RoundingFile,
+    /// The mobile-platform rule.
+    pub mobile: MobileRule,
+}
+
 /// One exercise's results.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExerciseResult {
     /// Stage 1.
     #[serde(rename = "7v")]
@@ -191,13 +258,28 @@ pub struct ExerciseResult {
     /// Stage 2 with the optimized mobile platform (with `MobileRule::Optimize`).
     #[serde(
         rename = "4v_optimized_mobile",
+        default,
         skip_serializing_if = "Option::is_none"
     )]
     pub four_optimized: Option<OptimizeOutcome>,
 }
 
+impl ExerciseResult {
+    /// The layout to use: the 4-variable one when usable, else the 7-variable fallback (marked
+    /// `true`), else none.
+    pub fn chosen(&self) -> Option<(&OptimizeOutcome, bool)> {
+        if self.four.usable() {
+            Some((&self.four, false))
+        } else if self.seven.usable() {
+            Some((&self.seven, true))
+        } else {
+            None
+        }
+    }
+}
+
 /// A shared mobile platform and how it was found.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MobileChoice {
     /// Rm (m).
     #[serde(rename = "Rm_m")]
@@ -223,10 +305,12 @@ impl MobileChoice {
     }
 }
 
-/// The whole study.
-#[derive(Debug, Clone, Serialize)]
+/// The whole study; serialized as `results.json`:
+/// `{"exercises": {"tr1": {"7v": .., "4v": ..}, ..}, "median_mobile": .., ...}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudyResults {
-    /// Per exercise, in order.
+    /// Per exercise, in order (a JSON object keyed by exercise name, in this order).
+    #[serde(with = "ordered_map")]
     pub exercises: Vec<(String, ExerciseResult)>,
     /// The median rule's mobile platform.
     pub median_mobile: MobileChoice,
@@ -234,6 +318,48 @@ pub struct StudyResults {
     pub optimized_mobile: Option<MobileChoice>,
     /// Wall-clock time (s).
     pub seconds: f64,
+    /// The settings the study ran with.
+    pub settings: StudySettings,
+}
+
+/// A list of (name, value) pairs as a JSON object that keeps its order both ways.
+mod ordered_map {
+    use serde::de::{MapAccess, Visitor};
+    use serde::ser::SerializeMap;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use std::fmt;
+    use std::marker::PhantomData;
+
+    pub fn serialize<S: Serializer, V: Serialize>(
+        v: &[(String, V)],
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(v.len()))?;
+        for (k, x) in v {
+            m.serialize_entry(k, x)?;
+        }
+        m.end()
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, V: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Vec<(String, V)>, D::Error> {
+        struct Pairs<V>(PhantomData<V>);
+        impl<'de, V: Deserialize<'de>> Visitor<'de> for Pairs<V> {
+            type Value = Vec<(String, V)>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object keyed by exercise name")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                let mut out = Vec::new();
+                while let Some((k, v)) = a.next_entry()? {
+                    out.push((k, v));
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_map(Pairs(PhantomData))
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -254,36 +380,41 @@ fn round_to(v: f64, step: f64) -> f64 {
 /// worst violation (so the search can walk towards feasibility), summed objective (N²).
 type MobileScore = (usize, f64, f64);
 
+/// The mobile platform (Rm, β_MD, β_MI) of a layout in the paper's family: r1 and α2, α3.
+fn mobile_of(g: &Geometry) -> (f64, f64, f64) {
+    (g.platform_radius[0], g.alpha2, g.alpha3)
+}
+
 /// Run the study; `on_solve` is called after every local solve (for a progress bar).
 pub fn run_study(
     robot: &Robot,
     setup: &StudySetup,
-    solver: &dyn LocalSolver,
     on_solve: &(dyn Fn() + Sync),
 ) -> Result<StudyResults> {
     let clock = std::time::Instant::now();
+    if setup.exercises.is_empty() {
+        return Err(Error::input("study: no exercises"));
+    }
     let seven = DesignSpace::seven().with_bounds(setup.bounds7.clone())?;
     let stage1: Vec<OptimizeOutcome> = setup
         .exercises
         .iter()
-        .map(|t| optimize(robot, t, &seven, solver, &setup.options, on_solve))
+        .map(|t| optimize(robot, t, &seven, &setup.options, on_solve))
         .collect::<Result<_>>()?;
-    // The median over the exercises whose 7-variable layout is feasible (all of them, if none).
+    // The median over the exercises whose 7-variable layout is usable (all of them, if none).
     let usable: Vec<&OptimizeOutcome> = {
-        let ok: Vec<&OptimizeOutcome> = stage1
-            .iter()
-            .filter(|o| o.feasible && o.dense_feasible)
-            .collect();
+        let ok: Vec<&OptimizeOutcome> = stage1.iter().filter(|o| o.usable()).collect();
         if ok.is_empty() {
             stage1.iter().collect()
         } else {
             ok
         }
     };
+    let mobiles: Vec<(f64, f64, f64)> = usable.iter().map(|o| mobile_of(&o.geometry)).collect();
     let raw = [
-        median(usable.iter().map(|o| o.x[1]).collect()),
-        median(usable.iter().map(|o| o.x[5].to_degrees()).collect()),
-        median(usable.iter().map(|o| o.x[6].to_degrees()).collect()),
+        median(mobiles.iter().map(|m| m.0).collect()),
+        median(mobiles.iter().map(|m| m.1.to_degrees()).collect()),
+        median(mobiles.iter().map(|m| m.2.to_degrees()).collect()),
     ];
     let clamp_to = |v: f64, i: usize, deg: bool| {
         let (lo, hi) = setup.bounds7[i];
@@ -302,11 +433,11 @@ pub fn run_study(
         unrounded: raw,
     };
     let stage2 = |m: &MobileChoice, opts: &OptimizeOptions| -> Result<Vec<OptimizeOutcome>> {
-        let space = setup.space4(m.platform());
+        let space = setup.space4(m.platform())?;
         setup
             .exercises
             .iter()
-            .map(|t| optimize(robot, t, &space, solver, opts, on_solve))
+            .map(|t| optimize(robot, t, &space, opts, on_solve))
             .collect()
     };
     let four = stage2(&median_mobile, &setup.options)?;
@@ -338,6 +469,7 @@ pub fn run_study(
         median_mobile,
         optimized_mobile,
         seconds: clock.elapsed().as_secs_f64(),
+        settings: setup.settings(),
     })
 }
 
@@ -375,14 +507,17 @@ fn search_mobile(
             return Ok(*s);
         }
         let outcomes = stage2(m, &inner)?;
-        let ok = |o: &&OptimizeOutcome| o.feasible && o.dense_feasible;
-        let infeasible = outcomes.iter().filter(|o| !ok(o)).count();
+        let infeasible = outcomes.iter().filter(|o| !o.usable()).count();
         let violation: f64 = outcomes
             .iter()
-            .filter(|o| !ok(o))
+            .filter(|o| !o.usable())
             .map(|o| o.violations.iter().map(|v| -v.value).fold(1e-9, f64::max))
             .sum();
-        let total: f64 = outcomes.iter().filter(ok).map(|o| o.objective_n2).sum();
+        let total: f64 = outcomes
+            .iter()
+            .filter(|o| o.usable())
+            .map(|o| o.objective_n2)
+            .sum();
         let s = (infeasible, violation, total);
         scores.insert(key(m), s);
         Ok(s)
@@ -397,12 +532,9 @@ fn search_mobile(
         median_mobile.beta_md_deg,
         median_mobile.beta_mi_deg,
     ));
-    for o in stage1.iter().filter(|o| o.feasible && o.dense_feasible) {
-        candidates.push(lattice(
-            o.x[1] * 1e3,
-            o.x[5].to_degrees(),
-            o.x[6].to_degrees(),
-        ));
+    for o in stage1.iter().filter(|o| o.usable()) {
+        let (rm, md, mi) = mobile_of(&o.geometry);
+        candidates.push(lattice(rm * 1e3, md.to_degrees(), mi.to_degrees()));
     }
     let mut best = candidates[0];
     let mut best_score = score(&best)?;
@@ -443,36 +575,39 @@ fn search_mobile(
     Ok(best)
 }
 
-fn cell_objective(o: &OptimizeOutcome) -> String {
-    if o.feasible && o.dense_feasible {
-        format!("{:.3e}", o.objective_n2)
+/// A row of Table 3: its label, the value read from a layout, and the display scale.
+type TableRow = (&'static str, fn(&Geometry) -> f64, f64);
+
+fn objective_cell(o: &OptimizeOutcome) -> Cell {
+    if o.usable() {
+        Cell::new(format!("{:.3e}", o.objective_n2), CellStatus::Feasible)
     } else {
-        "infeasible".to_string()
+        Cell::new("infeasible", CellStatus::Infeasible)
     }
 }
 
 impl StudyResults {
+    fn header(&self) -> Vec<Cell> {
+        self.exercises
+            .iter()
+            .map(|(n, _)| Cell::new(n.clone(), CellStatus::Plain))
+            .collect()
+    }
+
     /// Table 2: objective (N²) per exercise, 7 and 4 variables.
-    pub fn table2(&self) -> String {
-        let names: Vec<&str> = self.exercises.iter().map(|(n, _)| n.as_str()).collect();
-        let mut s = String::from("# Table 2: objective Σ F² (N²) over the via points\n\n");
-        s.push_str(&format!(
-            "| | {} |\n|---|{}\n",
-            names.join(" | "),
-            "---|".repeat(names.len())
-        ));
-        let row = |label: &str, f: &dyn Fn(&ExerciseResult) -> Option<&OptimizeOutcome>| {
-            let cells: Vec<String> = self
+    pub fn table2(&self) -> Table {
+        let row = |label: String, f: &dyn Fn(&ExerciseResult) -> Option<&OptimizeOutcome>| {
+            let cells = self
                 .exercises
                 .iter()
-                .map(|(_, e)| f(e).map_or("-".to_string(), cell_objective))
+                .map(|(_, e)| f(e).map_or(Cell::new("-", CellStatus::Plain), objective_cell))
                 .collect();
-            format!("| {label} | {} |\n", cells.join(" | "))
+            (label, cells)
         };
-        s.push_str(&row("F 7v", &|e| Some(&e.seven)));
+        let mut rows = vec![row("F 7v".into(), &|e| Some(&e.seven))];
         let m = &self.median_mobile;
-        s.push_str(&row(
-            &format!(
+        rows.push(row(
+            format!(
                 "F 4v (median Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°)",
                 m.rm_m * 1e3,
                 m.beta_md_deg,
@@ -481,8 +616,8 @@ impl StudyResults {
             &|e| Some(&e.four),
         ));
         if let Some(o) = &self.optimized_mobile {
-            s.push_str(&row(
-                &format!(
+            rows.push(row(
+                format!(
                     "F 4v (optimized Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°)",
                     o.rm_m * 1e3,
                     o.beta_md_deg,
@@ -491,121 +626,148 @@ impl StudyResults {
                 &|e| e.four_optimized.as_ref(),
             ));
         }
-        s.push_str(&self.notes());
-        s
+        Table {
+            title: "Table 2: objective Σ F² (N²) over the via points".into(),
+            header: self.header(),
+            rows,
+            notes: self.notes(),
+        }
     }
 
-    fn notes(&self) -> String {
-        let mut s = String::new();
+    /// Why an exercise lacks a layout, one line each.
+    pub fn notes(&self) -> Vec<String> {
+        let mut notes = Vec::new();
         for (name, e) in &self.exercises {
-            let seven_ok = e.seven.feasible && e.seven.dense_feasible;
+            let seven_ok = e.seven.usable();
             if !seven_ok {
-                s.push_str(&format!(
-                    "\n- {name}: no feasible 7-variable layout was found.\n"
-                ));
+                notes.push(format!("{name}: no feasible 7-variable layout was found."));
             }
             for (label, o) in [
                 ("median", Some(&e.four)),
                 ("optimized", e.four_optimized.as_ref()),
             ] {
-                if let Some(o) = o {
-                    if !(o.feasible && o.dense_feasible) {
-                        let fallback = if seven_ok {
-                            "; its 7-variable layout is the fallback"
-                        } else {
-                            ""
-                        };
-                        let why = o
-                            .violations
-                            .first()
-                            .map(|v| {
-                                format!(" (best attempt: {} at t = {:.2} s)", v.constraint, v.t)
-                            })
-                            .unwrap_or_default();
-                        s.push_str(&format!(
-                            "\n- {name}: no feasible 4-variable layout with the {label} mobile platform{why}{fallback}.\n"
-                        ));
-                    }
+                let Some(o) = o else { continue };
+                if o.usable() {
+                    continue;
                 }
+                let fallback = if seven_ok {
+                    "; its 7-variable layout is the fallback"
+                } else {
+                    ""
+                };
+                let why = o
+                    .violations
+                    .first()
+                    .map(|v| format!(" (best attempt: {} at t = {:.2} s)", v.constraint, v.t))
+                    .unwrap_or_default();
+                notes.push(format!(
+                    "{name}: no feasible 4-variable layout with the {label} mobile platform{why}{fallback}."
+                ));
             }
         }
-        s
+        notes
     }
 
-    /// Table 3: the 4-variable layouts (mm, deg); an exercise without one shows its 7-variable
-    /// fallback, marked.
-    pub fn table3(&self) -> String {
-        let mut s = String::new();
-        let mut one = |title: &str, pick: &dyn Fn(&ExerciseResult) -> Option<&OptimizeOutcome>| {
-            let cols: Vec<(String, Option<(&OptimizeOutcome, bool)>)> = self
+    /// Table 3 (and 3b with an optimized platform): the 4-variable layouts (mm, deg); an exercise
+    /// without one shows its 7-variable fallback, marked.
+    pub fn table3(&self) -> Vec<Table> {
+        let one = |title: &str, pick: &dyn Fn(&ExerciseResult) -> Option<&OptimizeOutcome>| {
+            let chosen: Vec<Option<(&OptimizeOutcome, bool)>> = self
                 .exercises
                 .iter()
-                .map(|(n, e)| {
-                    let chosen = pick(e).and_then(|o| {
-                        if o.feasible && o.dense_feasible {
+                .map(|(_, e)| {
+                    pick(e).and_then(|o| {
+                        if o.usable() {
                             Some((o, false))
-                        } else if e.seven.feasible && e.seven.dense_feasible {
+                        } else if e.seven.usable() {
                             Some((&e.seven, true))
                         } else {
                             None
                         }
-                    });
-                    (n.clone(), chosen)
-                })
-                .collect();
-            s.push_str(&format!("# {title}\n\n"));
-            let header: Vec<String> = cols
-                .iter()
-                .map(|(n, c)| {
-                    if matches!(c, Some((_, true))) {
-                        format!("{n} (7v fallback)")
-                    } else {
-                        n.clone()
-                    }
-                })
-                .collect();
-            s.push_str(&format!(
-                "| | {} |\n|---|{}\n",
-                header.join(" | "),
-                "---|".repeat(cols.len())
-            ));
-            let rows: [(&str, usize, f64); 7] = [
-                ("ds (mm)", 2, 1e3),
-                ("R (mm)", 0, 1e3),
-                ("Rm (mm)", 1, 1e3),
-                ("βFD (°)", 3, 180.0 / std::f64::consts::PI),
-                ("βFI (°)", 4, 180.0 / std::f64::consts::PI),
-                ("βMD (°)", 5, 180.0 / std::f64::consts::PI),
-                ("βMI (°)", 6, 180.0 / std::f64::consts::PI),
-            ];
-            for (label, i, scale) in rows {
-                let cells: Vec<String> = cols
-                    .iter()
-                    .map(|(_, c)| match c {
-                        Some((o, _)) => {
-                            let d = crate::robot::Geometry::from_array(o.geometry)
-                                .to_design7()
-                                .expect("designs are in the 7-variable family");
-                            format!("{:.0}", d.to_array()[i] * scale)
-                        }
-                        None => "none".to_string(),
                     })
-                    .collect();
-                s.push_str(&format!("| {label} | {} |\n", cells.join(" | ")));
+                })
+                .collect();
+            let header = self
+                .exercises
+                .iter()
+                .zip(&chosen)
+                .map(|((n, _), c)| match c {
+                    Some((_, true)) => {
+                        Cell::new(format!("{n} (7v fallback)"), CellStatus::Fallback)
+                    }
+                    _ => Cell::new(n.clone(), CellStatus::Plain),
+                })
+                .collect();
+            let deg = 180.0 / std::f64::consts::PI;
+            let rows: [TableRow; 7] = [
+                ("ds (mm)", |g| g.strut_offset, 1e3),
+                ("R (mm)", |g| g.base_radius[0], 1e3),
+                ("Rm (mm)", |g| g.platform_radius[0], 1e3),
+                ("βFD (°)", |g| g.beta2, deg),
+                ("βFI (°)", |g| g.beta3, deg),
+                ("βMD (°)", |g| g.alpha2, deg),
+                ("βMI (°)", |g| g.alpha3, deg),
+            ];
+            let rows = rows
+                .iter()
+                .map(|(label, value, scale)| {
+                    let cells = chosen
+                        .iter()
+                        .map(|c| match c {
+                            Some((o, fallback)) if o.geometry.to_design7().is_some() => Cell::new(
+                                format!("{:.0}", value(&o.geometry) * scale),
+                                if *fallback {
+                                    CellStatus::Fallback
+                                } else {
+                                    CellStatus::Feasible
+                                },
+                            ),
+                            Some(_) => Cell::new("n/a (11 numbers)", CellStatus::Plain),
+                            None => Cell::new("none", CellStatus::Infeasible),
+                        })
+                        .collect();
+                    (label.to_string(), cells)
+                })
+                .collect();
+            Table {
+                title: title.to_string(),
+                header,
+                rows,
+                notes: Vec::new(),
             }
-            s.push('\n');
         };
-        one(
+        let mut tables = vec![one(
             "Table 3: 4-variable layouts, median mobile platform",
             &|e| Some(&e.four),
-        );
+        )];
         if self.optimized_mobile.is_some() {
-            one(
+            tables.push(one(
                 "Table 3b: 4-variable layouts, optimized mobile platform",
                 &|e| e.four_optimized.as_ref(),
-            );
+            ));
         }
-        s.push_str(&self.notes());
-        s
+        if let Some(last) = tables.last_mut() {
+            last.notes = self.notes();
+        }
+        tables
+    }
+
+    /// `table2.md` as written.
+    pub fn table2_markdown(&self) -> String {
+        self.table2().to_markdown()
+    }
+
+    /// `table3.md` as written.
+    pub fn table3_markdown(&self) -> String {
+        self.table3()
+            .iter()
+            .map(Table::to_markdown)
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    /// True when every exercise has a usable layout (4-variable, or its 7-variable fallback).
+    pub fn every_exercise_served(&self) -> bool {
+        self.exercises.iter().all(|(_, e)| e.chosen().is_some())
     }
 }

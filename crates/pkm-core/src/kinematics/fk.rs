@@ -1,10 +1,13 @@
 //! Forward kinematics: the pose from the actuator lengths, by Newton-Raphson, and continuation
 //! along a sequence of lengths that watches for assembly-mode changes (the paper's Figure 8).
 
-use super::ik::{Pose, PoseKinematics};
+use super::ik::Pose;
 use crate::error::{Error, Result};
-use crate::robot::Geometry;
+use crate::linalg::{det4, solve4};
+use crate::model::Model;
+use crate::singularity::ots_index;
 use nalgebra::Vector4;
+use serde::{Deserialize, Serialize};
 
 /// Newton-Raphson settings.
 #[derive(Debug, Clone, Copy)]
@@ -28,7 +31,7 @@ impl Default for FkOptions {
 }
 
 /// A converged forward-kinematics solution.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FkSolution {
     /// The pose (xm, zm, θ, ψ).
     pub pose: Pose,
@@ -42,7 +45,7 @@ pub struct FkSolution {
 
 /// Solve q(x) = `lengths` from `guess`.
 pub fn solve(
-    geometry: &Geometry,
+    model: &Model,
     lengths: &Vector4<f64>,
     guess: &Pose,
     opts: &FkOptions,
@@ -59,7 +62,7 @@ pub fn solve(
         return Err(Error::input("forward kinematics guess must be finite"));
     }
     let mut x = *guess;
-    let mut k = PoseKinematics::new(geometry, &x);
+    let mut k = model.kinematics(&x);
     let mut r = k.lengths - lengths;
     let mut res = r.amax();
     for it in 0..=opts.max_iterations {
@@ -68,16 +71,16 @@ pub fn solve(
                 pose: x,
                 iterations: it,
                 residual_m: res,
-                det: k.jacobian.determinant(),
+                det: det4(&k.jacobian),
             });
         }
         if it == opts.max_iterations {
             break;
         }
-        let Some(step) = k.jacobian.lu().solve(&r) else {
+        let Some(step) = solve4(&k.jacobian, &r) else {
             return Err(Error::NoConvergence(format!(
                 "forward kinematics: singular Jacobian at iteration {it} (pose {:.6}, {:.6}, {:.6}, {:.6}); \
-                 try another --guess",
+                 try another guess",
                 x[0], x[1], x[2], x[3]
             )));
         };
@@ -91,7 +94,7 @@ pub fn solve(
         let mut accepted = false;
         for _ in 0..30 {
             let trial = x - step;
-            let kt = PoseKinematics::new(geometry, &trial);
+            let kt = model.kinematics(&trial);
             let rt = kt.lengths - lengths;
             if rt.iter().all(|v| v.is_finite()) && rt.norm() < r.norm() {
                 x = trial;
@@ -109,7 +112,7 @@ pub fn solve(
     }
     Err(Error::NoConvergence(format!(
         "forward kinematics did not converge: residual {res:.3e} m after Newton iterations from guess \
-         ({:.4}, {:.4}, {:.4}, {:.4}); the lengths may be unreachable, or try another --guess",
+         ({:.4}, {:.4}, {:.4}, {:.4}); the lengths may be unreachable, or try another guess",
         guess[0], guess[1], guess[2], guess[3]
     )))
 }
@@ -117,12 +120,8 @@ pub fn solve(
 /// True when det Φx keeps its sign (and never vanishes) along the straight segment from pose `a`
 /// to pose `b`, sampled at `samples` points: then `b` lies in the same assembly mode as `a` as
 /// far as the segment can tell. A sign change means a Type-II singularity separates them.
-pub fn same_assembly_mode(geometry: &Geometry, a: &Pose, b: &Pose, samples: usize) -> bool {
-    let det_at = |s: f64| {
-        PoseKinematics::new(geometry, &(a + (b - a) * s))
-            .jacobian
-            .determinant()
-    };
+pub fn same_assembly_mode(model: &Model, a: &Pose, b: &Pose, samples: usize) -> bool {
+    let det_at = |s: f64| det4(&model.kinematics(&(a + (b - a) * s)).jacobian);
     let d0 = det_at(0.0);
     let n = samples.max(2);
     (0..=n).all(|k| {
@@ -133,8 +132,9 @@ pub fn same_assembly_mode(geometry: &Geometry, a: &Pose, b: &Pose, samples: usiz
 
 /// Starting poses for the robot's working assembly mode: a level platform above limb 4's base
 /// joint, then slightly tilted variants.
-pub fn level_guesses(geometry: &Geometry, lengths: &Vector4<f64>) -> Vec<Pose> {
-    let mut out = vec![Pose::new(geometry.strut_offset, lengths[3], 0.0, 0.0)];
+pub fn level_guesses(model: &Model, lengths: &Vector4<f64>) -> Vec<Pose> {
+    let ds = model.geometry().strut_offset;
+    let mut out = vec![Pose::new(ds, lengths[3], 0.0, 0.0)];
     for (dt, dp) in [
         (0.2, 0.0),
         (-0.2, 0.0),
@@ -143,7 +143,7 @@ pub fn level_guesses(geometry: &Geometry, lengths: &Vector4<f64>) -> Vec<Pose> {
         (0.2, 0.2),
         (-0.2, -0.2),
     ] {
-        out.push(Pose::new(geometry.strut_offset, lengths[3] * 0.98, dt, dp));
+        out.push(Pose::new(ds, lengths[3] * 0.98, dt, dp));
     }
     out
 }
@@ -151,22 +151,22 @@ pub fn level_guesses(geometry: &Geometry, lengths: &Vector4<f64>) -> Vec<Pose> {
 /// The solution in the working assembly mode: Newton from [`level_guesses`], first that
 /// converges. Returns the solution and the guess that reached it.
 pub fn solve_working_mode(
-    geometry: &Geometry,
+    model: &Model,
     lengths: &Vector4<f64>,
     opts: &FkOptions,
 ) -> Result<(FkSolution, Pose)> {
-    let mut last_err = None;
-    for guess in level_guesses(geometry, lengths) {
-        match solve(geometry, lengths, &guess, opts) {
+    let mut last_err = Error::NoConvergence("forward kinematics: no start pose".into());
+    for guess in level_guesses(model, lengths) {
+        match solve(model, lengths, &guess, opts) {
             Ok(s) => return Ok((s, guess)),
-            Err(e) => last_err = Some(e),
+            Err(e) => last_err = e,
         }
     }
-    Err(last_err.expect("at least one guess is tried"))
+    Err(last_err)
 }
 
 /// One step of a continuation run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrackedStep {
     /// The solution at this step.
     pub solution: FkSolution,
@@ -175,34 +175,239 @@ pub struct TrackedStep {
     pub mode_change: bool,
 }
 
-/// Continuation: solve each length vector warm-started from the previous solution (linearly
-/// extrapolated from the two previous ones), reporting sign changes of det Φx.
-pub fn track(
-    geometry: &Geometry,
-    lengths: &[Vector4<f64>],
-    first_guess: &Pose,
-    opts: &FkOptions,
-) -> Result<Vec<TrackedStep>> {
-    let mut out: Vec<TrackedStep> = Vec::with_capacity(lengths.len());
-    for (i, l) in lengths.iter().enumerate() {
-        let guess = match out.len() {
-            0 => *first_guess,
-            1 => out[0].solution.pose,
-            n => 2.0 * out[n - 1].solution.pose - out[n - 2].solution.pose,
-        };
-        let solution = solve(geometry, l, &guess, opts)
-            .or_else(|e| match out.last() {
-                Some(prev) => solve(geometry, l, &prev.solution.pose, opts),
-                None => Err(e),
-            })
-            .map_err(|e| Error::NoConvergence(format!("row {}: {e}", i + 1)))?;
-        let mode_change = out
-            .last()
-            .is_some_and(|prev| prev.solution.det.signum() != solution.det.signum());
-        out.push(TrackedStep {
-            solution,
-            mode_change,
-        });
+/// Where each Newton solve of a continuation starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Predictor {
+    /// The previous pose, as the paper's (and the lab controller's) Newton-Raphson does.
+    Previous,
+    /// A linear prediction from the two previous poses, falling back to the previous pose when
+    /// Newton does not converge from the prediction.
+    Linear,
+}
+
+/// Where a continuation's first solve starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// From this pose.
+    Guess(Pose),
+    /// In the robot's working assembly mode ([`solve_working_mode`]).
+    WorkingMode,
+}
+
+/// The result of [`continuation`]: the steps solved, and where (0-based row) and why it stopped
+/// early, if it did.
+#[derive(Debug, Clone)]
+pub struct Continuation {
+    /// One step per solved row.
+    pub steps: Vec<TrackedStep>,
+    /// The row Newton could not solve, and its error.
+    pub lost: Option<(usize, Error)>,
+}
+
+impl Continuation {
+    /// The steps, or the error of the row that stopped the run (rows named 1-based).
+    pub fn into_result(self) -> Result<Vec<TrackedStep>> {
+        match self.lost {
+            None => Ok(self.steps),
+            Some((row, e)) => Err(e.context(format!("row {}", row + 1))),
+        }
     }
-    Ok(out)
+}
+
+/// Follow a sequence of actuator lengths with forward kinematics, each row solved from the
+/// predicted pose, reporting sign changes of det Φx; stops at the first row that does not
+/// converge.
+pub fn continuation(
+    model: &Model,
+    lengths: &[Vector4<f64>],
+    start: Start,
+    predictor: Predictor,
+    opts: &FkOptions,
+) -> Continuation {
+    let mut steps: Vec<TrackedStep> = Vec::with_capacity(lengths.len());
+    for (i, l) in lengths.iter().enumerate() {
+        let solved = match (steps.len(), start) {
+            (0, Start::WorkingMode) => solve_working_mode(model, l, opts).map(|(s, _)| s),
+            (0, Start::Guess(g)) => solve(model, l, &g, opts),
+            (n, _) => {
+                let prev = steps[n - 1].solution.pose;
+                match predictor {
+                    Predictor::Linear if n >= 2 => {
+                        let guess = 2.0 * prev - steps[n - 2].solution.pose;
+                        solve(model, l, &guess, opts).or_else(|_| solve(model, l, &prev, opts))
+                    }
+                    _ => solve(model, l, &prev, opts),
+                }
+            }
+        };
+        match solved {
+            Ok(solution) => {
+                let mode_change = steps
+                    .last()
+                    .is_some_and(|p| p.solution.det.signum() != solution.det.signum());
+                steps.push(TrackedStep {
+                    solution,
+                    mode_change,
+                });
+            }
+            Err(e) => {
+                return Continuation {
+                    steps,
+                    lost: Some((i, e)),
+                }
+            }
+        }
+    }
+    Continuation { steps, lost: None }
+}
+
+/// Forward kinematics of one set of lengths, with the assembly-mode facts a user needs
+/// (`pkm fk --json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FkReport {
+    /// The pose found (m, rad).
+    pub pose: Pose,
+    /// Newton iterations.
+    pub iterations: usize,
+    /// Final max |q(x) − q| (m).
+    pub residual: f64,
+    /// det Φx at the pose.
+    pub det: f64,
+    /// Smallest OTS angle there (deg).
+    pub ots_min_deg: f64,
+    /// The start pose of Newton.
+    pub guess: Pose,
+    /// False when det Φx changes sign between guess and solution: a Type-II singularity
+    /// separates them.
+    pub same_assembly_mode_as_guess: bool,
+    /// True when the solution is the working assembly mode (the one a level start reaches);
+    /// null when no level start converges.
+    pub working_assembly_mode: Option<bool>,
+    /// The working mode's pose, when a level start converges.
+    pub working_mode_pose: Option<Pose>,
+}
+
+/// Solve `lengths` from `guess` (or in the working mode without one) and say which assembly
+/// mode the solution is in.
+pub fn report(
+    model: &Model,
+    lengths: &Vector4<f64>,
+    guess: Option<Pose>,
+    opts: &FkOptions,
+) -> Result<FkReport> {
+    let working = solve_working_mode(model, lengths, opts);
+    let (sol, guess) = match guess {
+        Some(g) => (solve(model, lengths, &g, opts)?, g),
+        None => working.clone()?,
+    };
+    let working_pose = working.as_ref().ok().map(|(w, _)| w.pose);
+    Ok(FkReport {
+        pose: sol.pose,
+        iterations: sol.iterations,
+        residual: sol.residual_m,
+        det: sol.det,
+        ots_min_deg: ots_index(&model.kinematics(&sol.pose).jacobian).min_deg,
+        guess,
+        same_assembly_mode_as_guess: same_assembly_mode(model, &guess, &sol.pose, 200),
+        working_assembly_mode: working_pose.map(|w| (w - sol.pose).amax() < 1e-8),
+        working_mode_pose: working_pose,
+    })
+}
+
+/// Continuation along a lab joint file (`pkm fk --qinde --json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContinuationReport {
+    /// Rows solved.
+    pub rows: usize,
+    /// Times (s) of the rows where det Φx changed sign.
+    pub det_sign_changes_t: Vec<f64>,
+    /// Largest Newton residual (m).
+    pub max_residual: f64,
+    /// The poses, one per row (absent when they were written to a file).
+    pub poses: Option<Vec<Pose>>,
+}
+
+impl ContinuationReport {
+    /// Summarize the steps of rows `tick_s` apart.
+    pub fn new(steps: &[TrackedStep], tick_s: f64) -> Self {
+        ContinuationReport {
+            rows: steps.len(),
+            det_sign_changes_t: steps
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.mode_change)
+                .map(|(k, _)| k as f64 * tick_s)
+                .collect(),
+            max_residual: steps
+                .iter()
+                .map(|s| s.solution.residual_m)
+                .fold(0.0, f64::max),
+            poses: Some(steps.iter().map(|s| s.solution.pose).collect()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn newton_inverts_ik_and_continuation_follows_a_path() {
+        let m = Model::preset("cf1").unwrap();
+        let poses: Vec<Pose> = (0..50)
+            .map(|k| Pose::new(-0.02 + 0.001 * k as f64, 0.72, 0.01 * k as f64 / 50.0, 0.0))
+            .collect();
+        let lengths: Vec<Vector4<f64>> = poses.iter().map(|p| m.kinematics(p).lengths).collect();
+        let s = solve(&m, &lengths[10], &poses[9], &FkOptions::default()).unwrap();
+        assert!((s.pose - poses[10]).amax() < 1e-10 && s.residual_m <= 1e-12);
+        for predictor in [Predictor::Previous, Predictor::Linear] {
+            let c = continuation(
+                &m,
+                &lengths,
+                Start::WorkingMode,
+                predictor,
+                &FkOptions::default(),
+            );
+            let steps = c.into_result().unwrap();
+            assert_eq!(steps.len(), 50);
+            assert!(steps.iter().all(|s| !s.mode_change));
+            for (st, p) in steps.iter().zip(&poses) {
+                assert!((st.solution.pose - p).amax() < 1e-9);
+            }
+        }
+        let r = report(&m, &lengths[0], None, &FkOptions::default()).unwrap();
+        assert_eq!(r.working_assembly_mode, Some(true));
+        assert!(r.same_assembly_mode_as_guess);
+        let cr = ContinuationReport::new(
+            &continuation(
+                &m,
+                &lengths,
+                Start::Guess(poses[0]),
+                Predictor::Linear,
+                &FkOptions::default(),
+            )
+            .steps,
+            0.01,
+        );
+        assert_eq!(cr.rows, 50);
+        assert!(cr.det_sign_changes_t.is_empty() && cr.max_residual <= 1e-12);
+    }
+
+    #[test]
+    fn unreachable_lengths_stop_the_continuation_with_the_row() {
+        let m = Model::preset("cf1").unwrap();
+        let good = m.kinematics(&Pose::new(0.0, 0.72, 0.0, 0.0)).lengths;
+        let bad = Vector4::new(5.0, 0.1, 0.1, 5.0);
+        let c = continuation(
+            &m,
+            &[good, bad],
+            Start::WorkingMode,
+            Predictor::Linear,
+            &FkOptions::default(),
+        );
+        assert_eq!(c.steps.len(), 1);
+        let e = c.into_result().unwrap_err().to_string();
+        assert!(e.starts_with("row 2: "), "{e}");
+    }
 }

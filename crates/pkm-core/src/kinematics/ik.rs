@@ -4,38 +4,21 @@
 //! R = Ry(θ)·Rz(ψ), and each actuator's length is `q_i = |O + R·P_i − A_i|` (the paper's eq. 1).
 //! Row i of Φx = ∂q/∂x is `u_iᵀ·∂(O + R·P_i)/∂x`, with u_i the unit limb axis.
 
+use crate::linalg::{mat3_vec, mat4_vec, norm3};
 use crate::robot::Geometry;
-use nalgebra::{Matrix3, Matrix3x4, Matrix4, RealField, Vector3, Vector4};
+use crate::scalar::Scalar;
+use nalgebra::{Matrix3, Matrix3x4, Matrix4, Vector3, Vector4};
 
 /// A platform pose (xm, zm, θ, ψ) in m and rad.
 pub type Pose<T = f64> = Vector4<T>;
 
-/// `m·v` written out: nalgebra's generic product runs through its gemv kernel, which for dual
-/// numbers spends whole dual operations on the α = 1, β = 0 scalings.
-#[inline]
-pub fn mat3_vec<T: RealField + Copy>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
-    Vector3::new(
-        m[(0, 0)] * v.x + m[(0, 1)] * v.y + m[(0, 2)] * v.z,
-        m[(1, 0)] * v.x + m[(1, 1)] * v.y + m[(1, 2)] * v.z,
-        m[(2, 0)] * v.x + m[(2, 1)] * v.y + m[(2, 2)] * v.z,
-    )
-}
-
-/// `m·v` for 4×4, written out (see [`mat3_vec`]).
-#[inline]
-pub fn mat4_vec<T: RealField + Copy>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
-    Vector4::from_fn(|r, _| {
-        m[(r, 0)] * v[0] + m[(r, 1)] * v[1] + m[(r, 2)] * v[2] + m[(r, 3)] * v[3]
-    })
-}
-
 /// The platform rotation R = Ry(θ)·Rz(ψ).
-pub fn rotation<T: RealField + Copy>(theta: T, psi: T) -> Matrix3<T> {
+pub fn rotation<T: Scalar>(theta: T, psi: T) -> Matrix3<T> {
     rotation_and_derivatives(theta, psi)[0]
 }
 
 /// R and its partial derivatives ∂R/∂θ, ∂R/∂ψ, in closed form (R = Ry(θ)·Rz(ψ)).
-fn rotation_and_derivatives<T: RealField + Copy>(theta: T, psi: T) -> [Matrix3<T>; 3] {
+fn rotation_and_derivatives<T: Scalar>(theta: T, psi: T) -> [Matrix3<T>; 3] {
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = psi.sin_cos();
     let z = T::zero();
@@ -75,7 +58,7 @@ pub struct PoseKinematics<T = f64> {
     pub jacobian: Matrix4<T>,
 }
 
-impl<T: RealField + Copy> PoseKinematics<T> {
+impl<T: Scalar> PoseKinematics<T> {
     /// Solve the inverse kinematics of `pose` for `geometry`.
     ///
     /// A limb of zero length (platform anchor on its base anchor) has no axis; callers at the
@@ -103,7 +86,7 @@ impl<T: RealField + Copy> PoseKinematics<T> {
         for i in 0..4 {
             let p = origin + mat3_vec(&rotation, &platform_anchors[i]);
             let d = p - base_anchors[i];
-            let q = d.norm();
+            let q = norm3(&d);
             let u = d / q;
             platform_points[i] = p;
             axes[i] = u;
@@ -186,8 +169,14 @@ impl<T: RealField + Copy> PoseKinematics<T> {
         self.axes.map(|u| {
             let c = u.dot(&n);
             // acos is ill-conditioned near 0; atan2 of sine and cosine is not.
-            u.cross(&n).norm().atan2(c)
+            norm3(&u.cross(&n)).atan2(c)
         })
+    }
+
+    /// cos α_j = u_j·n of each limb: the smooth form of the joint-angle constraint (22).
+    pub fn cos_joint_angles(&self) -> [T; 4] {
+        let n = self.normal();
+        self.axes.map(|u| u.dot(&n))
     }
 
     /// Universal-joint angles at the base: (q_i1, q_i2) of limbs 1-3 and q41 of limb 4 (rad),
@@ -204,7 +193,7 @@ impl<T: RealField + Copy> PoseKinematics<T> {
 }
 
 /// Actuator lengths of a pose, q(x).
-pub fn lengths<T: RealField + Copy>(geometry: &Geometry<T>, pose: &Pose<T>) -> Vector4<T> {
+pub fn lengths<T: Scalar>(geometry: &Geometry<T>, pose: &Pose<T>) -> Vector4<T> {
     PoseKinematics::new(geometry, pose).lengths
 }
 
@@ -224,5 +213,6 @@ pub fn actuator_accelerations(
     pose_accel: &Pose,
 ) -> Vector4<f64> {
     let k = PoseKinematics::new(geometry, pose);
-    k.jacobian * pose_accel + jacobian_rate(geometry, pose, pose_rate) * pose_rate
+    mat4_vec(&k.jacobian, pose_accel)
+        + mat4_vec(&jacobian_rate(geometry, pose, pose_rate), pose_rate)
 }

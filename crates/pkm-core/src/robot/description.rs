@@ -178,8 +178,8 @@ impl Robot {
 
     /// Parse a robot description from TOML; `source` names the file in messages.
     pub fn from_toml_str(text: &str, source: &str) -> Result<Robot> {
-        let robot: Robot = toml::from_str(text)
-            .map_err(|e| Error::input(format!("{source}: {}", one_line(&e))))?;
+        let robot: Robot =
+            toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?;
         robot
             .validate()
             .map_err(|e| Error::input(format!("{source}: {e}")))?;
@@ -195,12 +195,11 @@ impl Robot {
         }
         let path = std::path::Path::new(spec);
         if path.exists() {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| Error::Io(format!("{spec}: cannot read: {e}")))?;
+            let text = crate::error::read_text(path)?;
             return Robot::from_toml_str(&text, spec);
         }
         Err(Error::input(format!(
-            "--robot '{spec}' is neither a preset ({}) nor an existing file",
+            "robot '{spec}' is neither a preset ({}) nor an existing file",
             ROBOT_PRESETS.join(", ")
         )))
     }
@@ -305,11 +304,11 @@ impl Robot {
             "paper" => self.joint_limits.paper_deg,
             "lab" => self.joint_limits.lab_deg,
             _ => {
-                let v = crate::robot::parse_list::<4>(spec, "--joint-limits")?;
+                let v = crate::robot::parse_list::<4>(spec, "joint limits")?;
                 for (i, a) in v.iter().enumerate() {
                     if !(*a > 0.0 && *a <= 180.0) {
                         return Err(Error::input(format!(
-                            "--joint-limits: limb {} limit must be in (0, 180] deg, got {a}",
+                            "joint limits: limb {} limit must be in (0, 180] deg, got {a}",
                             i + 1
                         )));
                     }
@@ -318,22 +317,6 @@ impl Robot {
             }
         };
         Ok(self)
-    }
-}
-
-/// First line of a (possibly multi-line) parser message, for one-line errors.
-pub(crate) fn one_line(e: &dyn std::fmt::Display) -> String {
-    let s = e.to_string();
-    let mut parts = s.lines().map(str::trim).filter(|l| !l.is_empty());
-    let first = parts.next().unwrap_or("").to_string();
-    // toml puts the location first and the reason last; keep both.
-    match s
-        .lines()
-        .map(str::trim)
-        .rfind(|l| !l.is_empty() && !l.starts_with('|') && !l.starts_with('^'))
-    {
-        Some(last) if last != first => format!("{first} {last}"),
-        _ => first,
     }
 }
 

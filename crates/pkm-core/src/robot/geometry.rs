@@ -7,7 +7,8 @@
 //! All lengths in metres, angles in radians.
 
 use crate::error::{Error, Result};
-use nalgebra::{RealField, Vector3};
+use crate::scalar::Scalar;
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// The general anchor layout (11 numbers), generic over the number type so that derivatives with
@@ -80,11 +81,7 @@ pub const GEOMETRY_PRESETS: [&str; 10] = [
     "cf0", "cf1", "cf2", "cf3", "cf4", "cf5", "cf6", "cf7", "cf8", "original",
 ];
 
-fn cast<T: RealField + Copy>(x: f64) -> T {
-    nalgebra::convert(x)
-}
-
-impl<T: RealField + Copy> Geometry<T> {
+impl<T: Scalar> Geometry<T> {
     /// The 11 numbers in the order of [`GEOMETRY_NAMES`].
     pub fn to_array(&self) -> [T; 11] {
         let [r1, r2, r3] = self.base_radius;
@@ -121,10 +118,12 @@ impl<T: RealField + Copy> Geometry<T> {
     pub fn base_anchors(&self) -> [Vector3<T>; 4] {
         let z = T::zero();
         let [r1, r2, r3] = self.base_radius;
+        let (s2, c2) = self.beta2.sin_cos();
+        let (s3, c3) = self.beta3.sin_cos();
         [
             Vector3::new(-r1, z, z),
-            Vector3::new(r2 * self.beta2.cos(), r2 * self.beta2.sin(), z),
-            Vector3::new(r3 * self.beta3.cos(), -r3 * self.beta3.sin(), z),
+            Vector3::new(r2 * c2, r2 * s2, z),
+            Vector3::new(r3 * c3, -r3 * s3, z),
             Vector3::new(self.strut_offset, z, z),
         ]
     }
@@ -133,10 +132,12 @@ impl<T: RealField + Copy> Geometry<T> {
     pub fn platform_anchors(&self) -> [Vector3<T>; 4] {
         let z = T::zero();
         let [p1, p2, p3] = self.platform_radius;
+        let (s2, c2) = self.alpha2.sin_cos();
+        let (s3, c3) = self.alpha3.sin_cos();
         [
             Vector3::new(-p1, z, z),
-            Vector3::new(p2 * self.alpha2.cos(), p2 * self.alpha2.sin(), z),
-            Vector3::new(p3 * self.alpha3.cos(), -p3 * self.alpha3.sin(), z),
+            Vector3::new(p2 * c2, p2 * s2, z),
+            Vector3::new(p3 * c3, -p3 * s3, z),
             Vector3::new(z, z, z),
         ]
     }
@@ -170,8 +171,8 @@ impl Geometry<f64> {
     }
 
     /// Cast to another number type (e.g. a dual number with zero derivative part).
-    pub fn cast<T: RealField + Copy>(&self) -> Geometry<T> {
-        Geometry::from_array(self.to_array().map(cast::<T>))
+    pub fn cast<T: Scalar>(&self) -> Geometry<T> {
+        Geometry::from_array(self.to_array().map(T::from_f64))
     }
 
     /// Check the layout: finite numbers and positive radii; the message names the field.
@@ -223,9 +224,9 @@ impl Geometry<f64> {
     /// Lengths in m, angles in rad, or in degrees with a `deg` suffix (`betaFD=90deg`).
     pub fn apply_assignments(&mut self, spec: &str) -> Result<()> {
         for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let (name, value) = item.split_once('=').ok_or_else(|| {
-                Error::input(format!("--set: '{item}' is not of the form name=value"))
-            })?;
+            let (name, value) = item
+                .split_once('=')
+                .ok_or_else(|| Error::input(format!("'{item}' is not of the form name=value")))?;
             let name = name.trim();
             let value = value.trim();
             let (number, in_degrees) = match value.strip_suffix("deg") {
@@ -234,16 +235,13 @@ impl Geometry<f64> {
             };
             let mut v: f64 = number
                 .parse()
-                .map_err(|_| Error::input(format!("--set {name}: '{value}' is not a number")))?;
+                .map_err(|_| Error::input(format!("{name}: '{value}' is not a number")))?;
             if !v.is_finite() {
-                return Err(Error::input(format!(
-                    "--set {name}: '{value}' is not finite"
-                )));
+                return Err(Error::input(format!("{name}: '{value}' is not finite")));
             }
-            let key = name
-                .replace('β', "beta")
-                .replace(['_', '-'], "")
-                .to_ascii_lowercase();
+            // Separators go before the case is looked at: `r_1` is r1 (platform), `R_1` is R1.
+            let stripped = name.replace('β', "beta").replace(['_', '-'], "");
+            let key = stripped.to_ascii_lowercase();
             let angle = matches!(
                 key.as_str(),
                 "beta2" | "beta3" | "alpha2" | "alpha3" | "betafd" | "betafi" | "betamd" | "betami"
@@ -251,15 +249,15 @@ impl Geometry<f64> {
             if in_degrees {
                 if !angle {
                     return Err(Error::input(format!(
-                        "--set {name}: 'deg' applies to angles only"
+                        "{name}: 'deg' applies to angles only"
                     )));
                 }
                 v = v.to_radians();
             }
             match key.as_str() {
-                "r1" if name == "r1" => self.platform_radius[0] = v,
-                "r2" if name == "r2" => self.platform_radius[1] = v,
-                "r3" if name == "r3" => self.platform_radius[2] = v,
+                "r1" if stripped == "r1" => self.platform_radius[0] = v,
+                "r2" if stripped == "r2" => self.platform_radius[1] = v,
+                "r3" if stripped == "r3" => self.platform_radius[2] = v,
                 "r1" => self.base_radius[0] = v,
                 "r2" => self.base_radius[1] = v,
                 "r3" => self.base_radius[2] = v,
@@ -268,11 +266,11 @@ impl Geometry<f64> {
                 "beta3" | "betafi" => self.beta3 = v,
                 "alpha2" | "betamd" => self.alpha2 = v,
                 "alpha3" | "betami" => self.alpha3 = v,
-                "r" if name == "R" => self.base_radius = [v; 3],
+                "r" if stripped == "R" => self.base_radius = [v; 3],
                 "rm" => self.platform_radius = [v; 3],
                 _ => {
                     return Err(Error::input(format!(
-                        "--set: unknown geometry variable '{name}' (known: R1, R2, R3, R4, beta2, \
+                        "unknown geometry variable '{name}' (known: R1, R2, R3, R4, beta2, \
                          beta3, r1, r2, r3, alpha2, alpha3, R, Rm, ds, betaFD, betaFI, betaMD, betaMI)"
                     )))
                 }
@@ -283,7 +281,7 @@ impl Geometry<f64> {
 
     /// Parse the 11 numbers `R1,R2,R3,R4,β2,β3,r1,r2,r3,α2,α3` (m and rad).
     pub fn from_values(spec: &str) -> Result<Geometry> {
-        let v = crate::robot::parse_list::<11>(spec, "--geometry-values")?;
+        let v = crate::robot::parse_list::<11>(spec, "geometry values")?;
         let g = Geometry::from_array(v);
         g.validate()?;
         Ok(g)
@@ -294,12 +292,8 @@ impl Geometry<f64> {
     /// `alpha3_deg`), or a `[design]` table with the paper's 7 (`R_m`, `Rm_m`, `ds_m`,
     /// `beta_FD_deg`, `beta_FI_deg`, `beta_MD_deg`, `beta_MI_deg`).
     pub fn from_toml_str(text: &str, source: &str) -> Result<Geometry> {
-        let file: GeometryFile = toml::from_str(text).map_err(|e| {
-            Error::input(format!(
-                "{source}: {}",
-                crate::robot::description::one_line(&e)
-            ))
-        })?;
+        let file: GeometryFile =
+            toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?;
         let given = [
             file.preset.is_some(),
             file.anchors.is_some(),
@@ -326,8 +320,7 @@ impl Geometry<f64> {
                 a.alpha2_deg.to_radians(),
                 a.alpha3_deg.to_radians(),
             ])
-        } else {
-            let d = file.design.expect("checked above");
+        } else if let Some(d) = file.design {
             Design7 {
                 base_radius: d.r_m,
                 platform_radius: d.rm_m,
@@ -338,6 +331,8 @@ impl Geometry<f64> {
                 beta_mi: d.beta_mi_deg.to_radians(),
             }
             .geometry()
+        } else {
+            unreachable!("exactly one of the three was counted above")
         };
         g.validate()
             .map_err(|e| Error::input(format!("{source}: {e}")))?;
@@ -365,6 +360,23 @@ impl Geometry<f64> {
             design: None,
         };
         toml::to_string_pretty(&file).expect("a geometry always serializes")
+    }
+}
+
+/// Serialized as the 11 numbers in the order of [`GEOMETRY_NAMES`] (m and rad), as JSON output
+/// calls `geometry`; deserializing validates them.
+impl Serialize for Geometry<f64> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.to_array().serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Geometry<f64> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let a = <[f64; 11]>::deserialize(d)?;
+        let g = Geometry::from_array(a);
+        g.validate().map_err(serde::de::Error::custom)?;
+        Ok(g)
     }
 }
 
@@ -460,7 +472,7 @@ pub const DESIGN7_BOUNDS: [(f64, f64); 7] = [
     (0.10, std::f64::consts::PI),
 ];
 
-impl<T: RealField + Copy> Design7<T> {
+impl<T: Scalar> Design7<T> {
     /// The 11-number layout of this design.
     pub fn geometry(&self) -> Geometry<T> {
         Geometry {
@@ -552,7 +564,7 @@ pub struct MobilePlatform<T = f64> {
     pub beta_mi: T,
 }
 
-impl<T: RealField + Copy> Design4<T> {
+impl<T: Scalar> Design4<T> {
     /// Join with a mobile platform into the 7-variable design.
     pub fn with_mobile(&self, m: &MobilePlatform<T>) -> Design7<T> {
         Design7 {
@@ -584,6 +596,97 @@ impl<T: RealField + Copy> Design4<T> {
             beta_fd: v[2],
             beta_fi: v[3],
         }
+    }
+}
+
+/// The paper's 7 variables by name (m, rad), as JSON output calls `design`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NamedDesign {
+    /// R (m).
+    #[serde(rename = "R")]
+    pub r: f64,
+    /// Rm (m).
+    #[serde(rename = "Rm")]
+    pub rm: f64,
+    /// ds (m).
+    pub ds: f64,
+    /// β_FD (rad).
+    #[serde(rename = "beta_FD")]
+    pub beta_fd: f64,
+    /// β_FI (rad).
+    #[serde(rename = "beta_FI")]
+    pub beta_fi: f64,
+    /// β_MD (rad).
+    #[serde(rename = "beta_MD")]
+    pub beta_md: f64,
+    /// β_MI (rad).
+    #[serde(rename = "beta_MI")]
+    pub beta_mi: f64,
+}
+
+impl From<Design7> for NamedDesign {
+    fn from(d: Design7) -> Self {
+        NamedDesign {
+            r: d.base_radius,
+            rm: d.platform_radius,
+            ds: d.strut_offset,
+            beta_fd: d.beta_fd,
+            beta_fi: d.beta_fi,
+            beta_md: d.beta_md,
+            beta_mi: d.beta_mi,
+        }
+    }
+}
+
+/// The active layout for `pkm geometry show --json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GeometryReport {
+    /// The layout's name.
+    pub label: String,
+    /// The 11 numbers (m, rad).
+    pub geometry: Geometry,
+    /// Their names, in order.
+    pub geometry_names: Vec<String>,
+    /// The paper's 7 variables, when the layout is in that family.
+    pub design7: Option<NamedDesign>,
+}
+
+impl GeometryReport {
+    /// The report of `g`, named `label`.
+    pub fn new(label: &str, g: &Geometry) -> Self {
+        GeometryReport {
+            label: label.to_string(),
+            geometry: *g,
+            geometry_names: GEOMETRY_NAMES.iter().map(|s| s.to_string()).collect(),
+            design7: g.to_design7().map(NamedDesign::from),
+        }
+    }
+}
+
+/// Named layouts, serialized as a JSON object keyed by name in order (`pkm geometry list`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PresetList(pub Vec<(String, Geometry)>);
+
+impl PresetList {
+    /// The lab's hole configurations CF0-CF8.
+    pub fn builtin() -> Self {
+        PresetList(
+            HOLE_CONFIGS
+                .iter()
+                .filter_map(|(n, _)| Geometry::preset(n).ok().map(|g| (n.to_string(), g)))
+                .collect(),
+        )
+    }
+}
+
+impl Serialize for PresetList {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, g) in &self.0 {
+            m.serialize_entry(k, g)?;
+        }
+        m.end()
     }
 }
 
@@ -664,6 +767,20 @@ mod tests {
             .to_string()
             .contains("R"));
         assert!(g.apply_assignments("R=1deg").is_err());
+        // Separators do not change the case: r_1 is the platform's r1, R_1 the base's R1.
+        let mut h = Geometry::preset("cf1").unwrap();
+        h.apply_assignments("r_1=0.33, R-2=0.31, beta_FD=1.0")
+            .unwrap();
+        assert_eq!(h.platform_radius[0], 0.33);
+        assert_eq!(h.base_radius, [0.40, 0.31, 0.40]);
+        assert_eq!(h.beta2, 1.0);
+        let json = serde_json::to_string(&h).unwrap();
+        let back: Geometry = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, h);
+        assert!(serde_json::from_str::<Geometry>("[1,2,3]").is_err());
+        assert!(
+            serde_json::from_str::<Geometry>("[0.4,0.4,-0.4,0.15,1,1,0.3,0.3,0.3,1,1]").is_err()
+        );
         let v =
             Geometry::from_values("0.4,0.4,0.4,0.15,1.5707963,0.7,0.3,0.3,0.3,0.87266,1.5707963")
                 .unwrap();

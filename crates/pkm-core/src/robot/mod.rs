@@ -5,8 +5,8 @@ pub mod geometry;
 
 pub use description::{Body, Friction, JointLimits, MassModel, Robot, Strokes, ROBOT_PRESETS};
 pub use geometry::{
-    Design4, Design7, Geometry, MobilePlatform, DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES,
-    GEOMETRY_NAMES, GEOMETRY_PRESETS,
+    Design4, Design7, Geometry, GeometryReport, MobilePlatform, NamedDesign, PresetList,
+    DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS,
 };
 
 use crate::error::{Error, Result};
@@ -22,9 +22,13 @@ pub fn parse_list<const N: usize>(spec: &str, what: &str) -> Result<[f64; N]> {
     }
     let mut out = [0.0; N];
     for (i, p) in parts.iter().enumerate() {
-        let v: f64 = p
-            .parse()
-            .map_err(|_| Error::input(format!("{what}: value {} '{p}' is not a number", i + 1)))?;
+        let v: f64 = p.parse().map_err(|_| {
+            Error::input(format!(
+                "{what}: value {} {} is not a number",
+                i + 1,
+                crate::error::quoted(p)
+            ))
+        })?;
         if !v.is_finite() {
             return Err(Error::input(format!(
                 "{what}: value {} '{p}' is not a finite number",

@@ -57,8 +57,7 @@ pub fn parse_table<const N: usize>(text: &str, source: &str) -> Result<Vec<[f64;
 
 /// Read a lab file of four columns.
 pub fn read_rows(path: &Path) -> Result<Vec<[f64; 4]>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::Io(format!("{}: cannot read: {e}", path.display())))?;
+    let text = crate::error::read_text(path)?;
     parse_rows(&text, &path.display().to_string())
 }
 

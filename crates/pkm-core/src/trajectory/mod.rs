@@ -22,23 +22,25 @@ pub use recorded::Recorded;
 pub use sampling::{
     dense, dense_window, sample_at, via_points, Samples, DENSE_STEP_S, MAX_SAMPLES,
 };
-pub use summary::{summarize, PoseReport, Range, Summary};
+pub use summary::{summarize, BuiltinEntry, BuiltinList, PoseReport, Range, Summary};
 
 use crate::error::{Error, Result};
+use crate::scalar::Scalar;
 
 /// A platform pose `(xm, zm, θ, ψ)` in (m, m, rad, rad); also used for its time derivatives
 /// (m/s, rad/s) and (m/s², rad/s²).
-pub type Pose = nalgebra::Vector4<f64>;
+pub type Pose<T = f64> = nalgebra::Vector4<T>;
 
-/// Pose and its first two time derivatives at one instant.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MotionState {
+/// Pose and its first two time derivatives at one instant (over any [`Scalar`]: a dual number
+/// in time gives the derivatives exactly, an interval of times encloses the states over it).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MotionState<T: Scalar = f64> {
     /// `(xm, zm, θ, ψ)` in (m, m, rad, rad).
-    pub pose: Pose,
+    pub pose: Pose<T>,
     /// Time derivative of the pose, (m/s, m/s, rad/s, rad/s).
-    pub velocity: Pose,
+    pub velocity: Pose<T>,
     /// Second time derivative of the pose, (m/s², m/s², rad/s², rad/s²).
-    pub acceleration: Pose,
+    pub acceleration: Pose<T>,
 }
 
 /// Any exercise: analytic or recorded.
@@ -78,10 +80,31 @@ impl Trajectory {
     /// Pose, velocity and acceleration at time `t` (s), `0 ≤ t ≤ T`; other `t` give an
     /// [`Error::Input`] naming `t` and the range.
     pub fn state(&self, t: f64) -> Result<MotionState> {
+        self.state_at(t)
+    }
+
+    /// [`Trajectory::state`] over any number type. The piece (segment, or pair of recorded
+    /// samples) is chosen by `t.value()`: an enclosure of times must lie within one piece (see
+    /// [`Trajectory::breakpoints`]).
+    pub fn state_at<T: Scalar>(&self, t: T) -> Result<MotionState<T>> {
         match self {
-            Trajectory::Analytic(p) => p.state(t),
-            Trajectory::Recorded(r) => r.state(t),
+            Trajectory::Analytic(p) => p.state_at(t),
+            Trajectory::Recorded(r) => r.state_at(t),
         }
+    }
+
+    /// Times (s) where the closed form changes: segment junctions of an analytic path, every
+    /// sample of a recorded exercise; both ends included.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        let mut v = vec![0.0];
+        match self {
+            Trajectory::Analytic(p) => v.extend(p.junction_times()),
+            Trajectory::Recorded(r) => v.extend(r.times().iter().skip(1).copied()),
+        }
+        if v.last() != Some(&self.duration()) {
+            v.push(self.duration());
+        }
+        v
     }
 
     /// Times (s) where the analytic path switches segment (empty for a recorded exercise); the
@@ -115,7 +138,7 @@ impl Trajectory {
             return builtin(&key);
         }
         let file = std::path::Path::new(name_or_file);
-        if file.exists() {
+        if file.is_file() {
             return Trajectory::from_file(file);
         }
         Err(Error::input(format!(
@@ -187,7 +210,7 @@ mod tests {
         assert!((v[0] - 0.1).abs() < 1e-9);
         let e = Trajectory::from_file(&dir.join("missing.toml")).unwrap_err();
         assert!(
-            matches!(e, Error::Io(_)) && e.to_string().contains("missing.toml"),
+            matches!(e, Error::Io { .. }) && e.to_string().contains("missing.toml"),
             "{e}"
         );
         std::fs::remove_dir_all(&dir).ok();

@@ -29,6 +29,7 @@
 
 use super::{check_time, MotionState, Pose};
 use crate::error::{Error, Result};
+use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
 /// An ellipse segment's start (the previous end) must lie on its curve within this distance in
@@ -227,15 +228,21 @@ struct Segment {
 impl Segment {
     /// State at local time `tau ∈ [0, duration]`.
     fn eval(&self, tau: f64) -> MotionState {
+        self.eval_at(tau)
+    }
+
+    /// State at local time `tau`, over any number type.
+    fn eval_at<T: Scalar>(&self, tau: T) -> MotionState<T> {
+        let c = T::from_f64;
         let d = self.duration;
         let s = tau / d;
         let (x, z, vx, vz, az) = match self.shape {
             Shape::Line { x0, z0, x1, z1 } => (
-                x0 * (1.0 - s) + x1 * s,
-                z0 * (1.0 - s) + z1 * s,
-                (x1 - x0) / d,
-                (z1 - z0) / d,
-                0.0,
+                s * (x1 - x0) + x0,
+                s * (z1 - z0) + z0,
+                c((x1 - x0) / d),
+                c((z1 - z0) / d),
+                T::zero(),
             ),
             Shape::Ellipse {
                 x0,
@@ -245,30 +252,39 @@ impl Segment {
                 b,
                 xc,
             } => {
-                let x = x0 * (1.0 - s) + x1 * s;
+                let x = s * (x1 - x0) + x0;
                 let vx = (x1 - x0) / d;
                 let u = (x - xc) / b;
                 // Validation keeps 1 − u² > 0 on the whole arc.
-                let r = (1.0 - u * u).sqrt();
-                let z = z0 + a * r;
-                let vz = -a * u * vx / (b * r);
-                let az = -a * vx * vx / (b * b * r * r * r);
-                (x, z, vx, vz, az)
+                let r = (-u.sq() + 1.0).sqrt();
+                let z = r * a + z0;
+                let vz = u * (-a * vx / b) / r;
+                let az = (r * r * r).recip_scaled(-a * vx * vx / (b * b));
+                (x, z, c(vx), vz, az)
             }
-            Shape::Hold { x, z } => (x, z, 0.0, 0.0, 0.0),
+            Shape::Hold { x, z } => (c(x), c(z), T::zero(), T::zero(), T::zero()),
         };
         MotionState {
             pose: Pose::new(
                 x,
                 z,
-                self.theta0 + self.theta_rate * tau,
-                self.psi0 + self.psi_rate * tau,
+                tau * self.theta_rate + self.theta0,
+                tau * self.psi_rate + self.psi0,
             ),
-            velocity: Pose::new(vx, vz, self.theta_rate, self.psi_rate),
-            acceleration: Pose::new(0.0, az, 0.0, 0.0),
+            velocity: Pose::new(vx, vz, c(self.theta_rate), c(self.psi_rate)),
+            acceleration: Pose::new(T::zero(), az, T::zero(), T::zero()),
         }
     }
 }
+
+/// `k / self`, for the ellipse's acceleration.
+trait RecipScaled: Scalar {
+    fn recip_scaled(self, k: f64) -> Self {
+        Self::from_f64(k) / self
+    }
+}
+
+impl<T: Scalar> RecipScaled for T {}
 
 /// An analytic trajectory: a start pose plus segments joined end to end.
 #[derive(Clone, Debug, PartialEq)]
@@ -573,46 +589,18 @@ fn start_angle(
     }
 }
 
-/// One-line message from a TOML error: `source:line:column: [key: ]message`, naming the key of
-/// the offending line when the parser's message does not.
-fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
-    let message = e.message().trim().replace('\n', " ");
-    let Some(span) = e.span() else {
-        return Error::input(format!("{source}: {message}"));
-    };
-    let mut cut = span.start.min(text.len());
-    while !text.is_char_boundary(cut) {
-        cut -= 1;
-    }
-    let upto = &text[..cut];
-    let line = upto.matches('\n').count() + 1;
-    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    let key = text
-        .lines()
-        .nth(line - 1)
-        .and_then(|l| l.split_once('='))
-        .map(|(k, _)| k.trim().trim_matches('"'))
-        .filter(|k| !k.is_empty() && !k.starts_with(['[', '#']));
-    match key {
-        Some(k) if !message.contains(&format!("`{k}`")) => {
-            Error::input(format!("{source}:{line}:{column}: {k}: {message}"))
-        }
-        _ => Error::input(format!("{source}:{line}:{column}: {message}")),
-    }
-}
-
 impl Path {
     /// Parse a TOML description; `source_name` (e.g. the file name) prefixes every error message
     /// and gives the default name (its file stem).
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Path> {
-        let spec: PathSpec = toml::from_str(text).map_err(|e| toml_error(text, source_name, &e))?;
+        let spec: PathSpec =
+            toml::from_str(text).map_err(|e| crate::error::toml_error(text, source_name, &e))?;
         Path::from_spec(spec, source_name)
     }
 
     /// Read and parse a TOML file (see [`Path::from_toml_str`]).
     pub fn from_toml_file(file: &std::path::Path) -> Result<Path> {
-        let text = std::fs::read_to_string(file)
-            .map_err(|e| Error::Io(format!("{}: cannot read: {e}", file.display())))?;
+        let text = crate::error::read_text(file)?;
         Path::from_toml_str(&text, &file.display().to_string())
     }
 
@@ -733,14 +721,20 @@ impl Path {
     /// used; `t = T` gives the end of the last. `t` outside `[0, T]` is an error (a rounding slack
     /// of 1e-12·max(1, T) s is accepted and clamped).
     pub fn state(&self, t: f64) -> Result<MotionState> {
-        let t = check_time(&self.name, t, self.duration)?;
+        self.state_at(t)
+    }
+
+    /// [`Path::state`] over any number type; the segment is chosen by `t.value()`.
+    pub fn state_at<T: Scalar>(&self, t: T) -> Result<MotionState<T>> {
+        let tv = check_time(&self.name, t.value(), self.duration)?;
         let index = self
             .segments
-            .partition_point(|s| s.t0 <= t)
+            .partition_point(|s| s.t0 <= tv)
             .saturating_sub(1);
         let segment = &self.segments[index];
-        let tau = (t - segment.t0).clamp(0.0, segment.duration);
-        Ok(segment.eval(tau))
+        // The checked time may have been clamped into [0, T]: keep t's derivative or width.
+        let tau = t + (tv - t.value()) - segment.t0;
+        Ok(segment.eval_at(tau))
     }
 }
 

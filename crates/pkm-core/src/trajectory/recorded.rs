@@ -7,6 +7,7 @@
 
 use super::{check_time, lab, MotionState, Pose};
 use crate::error::{Error, Result};
+use crate::scalar::Scalar;
 
 /// A recorded exercise: `n ≥ 2` poses at strictly increasing times starting at 0.
 #[derive(Clone, Debug, PartialEq)]
@@ -107,8 +108,7 @@ impl Recorded {
     /// A file whose rows have five numbers is a timed pose file: `t x z θ ψ` (s, m, m, rad, rad)
     /// with strictly increasing t.
     pub fn from_cart_file(file: &std::path::Path) -> Result<Recorded> {
-        let text = std::fs::read_to_string(file)
-            .map_err(|e| Error::Io(format!("{}: cannot read: {e}", file.display())))?;
+        let text = crate::error::read_text(file)?;
         let source = file.display().to_string();
         let name = file
             .file_stem()
@@ -142,30 +142,24 @@ impl Recorded {
     /// pose, as the robot's controller would follow it.
     pub fn from_qinde_file(
         file: &std::path::Path,
-        geometry: &crate::robot::Geometry,
+        model: &crate::model::Model,
     ) -> Result<Recorded> {
         use crate::kinematics::fk;
         let rows = lab::read_rows(file)?;
         let source = file.display().to_string();
-        let opts = fk::FkOptions::default();
-        let mut poses: Vec<Pose> = Vec::with_capacity(rows.len());
-        for (i, r) in rows.iter().enumerate() {
-            let q = nalgebra::Vector4::from(*r);
-            let solved = match poses.len() {
-                0 => fk::solve_working_mode(geometry, &q, &opts).map(|(s, _)| s),
-                n => {
-                    let guess = if n >= 2 {
-                        2.0 * poses[n - 1] - poses[n - 2]
-                    } else {
-                        poses[n - 1]
-                    };
-                    fk::solve(geometry, &q, &guess, &opts)
-                        .or_else(|_| fk::solve(geometry, &q, &poses[n - 1], &opts))
-                }
-            };
-            let s = solved.map_err(|e| Error::input(format!("{source}:{}: {e}", i + 1)))?;
-            poses.push(s.pose);
+        let lengths: Vec<nalgebra::Vector4<f64>> =
+            rows.iter().map(|r| nalgebra::Vector4::from(*r)).collect();
+        let run = fk::continuation(
+            model,
+            &lengths,
+            fk::Start::WorkingMode,
+            fk::Predictor::Linear,
+            &fk::FkOptions::default(),
+        );
+        if let Some((row, e)) = run.lost {
+            return Err(e.context(format!("{source}:{}", row + 1)));
         }
+        let poses: Vec<Pose> = run.steps.iter().map(|s| s.solution.pose).collect();
         let name = file
             .file_stem()
             .and_then(|s| s.to_str())
@@ -229,15 +223,20 @@ impl Recorded {
     /// State at `t` (s): linear interpolation of the poses and of the sample velocities and
     /// accelerations. `t` outside `[0, T]` is an error.
     pub fn state(&self, t: f64) -> Result<MotionState> {
-        let t = check_time(&self.name, t, self.duration())?;
+        self.state_at(t)
+    }
+
+    /// [`Recorded::state`] over any number type; the pair of samples is chosen by `t.value()`.
+    pub fn state_at<T: Scalar>(&self, t: T) -> Result<MotionState<T>> {
+        let tv = check_time(&self.name, t.value(), self.duration())?;
         let last = self.poses.len() - 2;
         let k = self
             .times
-            .partition_point(|&s| s <= t)
+            .partition_point(|&s| s <= tv)
             .saturating_sub(1)
             .min(last);
-        let f = ((t - self.times[k]) / (self.times[k + 1] - self.times[k])).clamp(0.0, 1.0);
-        let lerp = |v: &[Pose]| v[k] * (1.0 - f) + v[k + 1] * f;
+        let f = (t + (tv - t.value()) - self.times[k]) / (self.times[k + 1] - self.times[k]);
+        let lerp = |v: &[Pose]| Pose::<T>::from_fn(|i, _| (-f + 1.0) * v[k][i] + f * v[k + 1][i]);
         Ok(MotionState {
             pose: lerp(&self.poses),
             velocity: lerp(&self.velocities),

@@ -84,6 +84,51 @@ pub struct Summary {
     pub psi_deg: Range,
     /// Largest speed of the platform origin, `|(ẋm, żm)|`, over the grid (m/s).
     pub max_speed_m_s: f64,
+    /// The definition as TOML (analytic paths; null for a recording).
+    pub definition_toml: Option<String>,
+}
+
+/// One built-in exercise in `pkm traj list --json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BuiltinEntry {
+    /// One-line description.
+    pub description: String,
+    /// Duration (s).
+    pub duration_s: f64,
+}
+
+/// The built-in exercises, serialized as an object keyed by name in the library's order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BuiltinList(pub Vec<(String, BuiltinEntry)>);
+
+impl BuiltinList {
+    /// Every built-in exercise.
+    pub fn all() -> Result<Self> {
+        super::builtin_names()
+            .iter()
+            .map(|n| {
+                Ok((
+                    n.to_string(),
+                    BuiltinEntry {
+                        description: super::builtin_description(n)?.to_string(),
+                        duration_s: super::builtin(n)?.duration(),
+                    },
+                ))
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(BuiltinList)
+    }
+}
+
+impl Serialize for BuiltinList {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
 }
 
 /// Summarize a trajectory over a dense grid of step `dt` (s), e.g.
@@ -120,6 +165,10 @@ pub fn summarize(traj: &Trajectory, dt: f64) -> Result<Summary> {
         theta_deg: deg(Range::of(coord(2))),
         psi_deg: deg(Range::of(coord(3))),
         max_speed_m_s: max_speed,
+        definition_toml: match traj {
+            Trajectory::Analytic(p) => Some(p.to_toml_string()?),
+            Trajectory::Recorded(_) => None,
+        },
     })
 }
 

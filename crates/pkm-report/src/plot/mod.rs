@@ -141,7 +141,7 @@ pub(crate) fn ensure_fonts() -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::Io(
+        Err(Error::Output(
             "cannot register the embedded DejaVu Sans font for plot text".to_string(),
         ))
     }
@@ -149,7 +149,7 @@ pub(crate) fn ensure_fonts() -> Result<()> {
 
 /// Turn a `plotters` error into the crate's error, naming the plot that failed.
 pub(crate) fn draw_err<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> Error + '_ {
-    move |e| Error::Io(format!("cannot draw {what}: {e}"))
+    move |e| Error::Output(format!("cannot draw {what}: {e}"))
 }
 
 /// Something that paints itself on a drawing area of any backend.
@@ -214,12 +214,8 @@ pub(crate) fn render(
                 painter.paint(&root)?;
                 root.present().map_err(draw_err(what))?;
             }
-            std::fs::read(&file.0).map_err(|e| {
-                Error::Io(format!(
-                    "cannot read back the PNG of {what} from '{}': {e}",
-                    file.0.display()
-                ))
-            })
+            std::fs::read(&file.0)
+                .map_err(|e| Error::io(file.0.display(), "read back", e).context(what))
         }
     }
 }

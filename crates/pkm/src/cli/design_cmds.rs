@@ -1,25 +1,23 @@
-//! `pkm optimize` (and, later, `pkm study`).
+//! `pkm optimize` and `pkm study`.
 
 use super::traj_cmds::{LoadArgs, TrajArgs};
-use super::{print_json, ModelArgs};
+use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
 use pkm_core::design::{
-    self, solver_by_name, DesignSpace, OptimizeOptions, OptimizeOutcome, SOLVER_NAMES,
+    self, paper_median_mobile, DesignSpace, MobileRule, OptimizeOptions, OptimizeOutcome,
+    SolverKind, SOLVER_NAMES,
 };
 use pkm_core::error::{Error, Result};
 use pkm_core::robot::{parse_list, Geometry, MobilePlatform};
 use pkm_core::statics::ExternalLoad;
-use serde_json::json;
-
-/// The paper's median mobile platform of its stage 1 (Rm = 0.23 m, β_MD = 90°, β_MI = 100°).
-pub const PAPER_MEDIAN_MOBILE: [f64; 3] = [0.23, 90.0, 100.0];
 
 /// Arguments of `pkm optimize`.
 #[derive(Debug, Args)]
 pub struct OptimizeArgs {
     #[command(flatten)]
     pub traj: TrajArgs,
-    /// Free variables: 7 (R, Rm, ds, βFD, βFI, βMD, βMI) or 4 (R, ds, βFD, βFI).
+    /// Free variables: 7 (R, Rm, ds, βFD, βFI, βMD, βMI), 4 (R, ds, βFD, βFI) or 11 (every
+    /// anchor: R1..R4, β2, β3, r1..r3, α2, α3).
     #[arg(long, default_value_t = 7, value_parser = parse_vars)]
     pub vars: usize,
     /// With --vars 4: the fixed mobile platform Rm,βMD,βMI (m, rad); default the paper's median
@@ -61,7 +59,8 @@ fn parse_vars(s: &str) -> std::result::Result<usize, String> {
     match s {
         "7" => Ok(7),
         "4" => Ok(4),
-        _ => Err(format!("--vars takes 7 or 4, not '{s}'")),
+        "11" => Ok(11),
+        _ => Err(format!("--vars takes 7, 4 or 11, not '{s}'")),
     }
 }
 
@@ -99,61 +98,46 @@ pub fn design_space(
     fixed_mobile: &Option<String>,
     bounds: &Option<String>,
 ) -> Result<DesignSpace> {
-    let space = if vars == 7 {
-        if fixed_mobile.is_some() {
-            return Err(Error::input("--fixed-mobile applies to --vars 4 only"));
+    if vars != 4 && fixed_mobile.is_some() {
+        return Err(Error::input("--fixed-mobile applies to --vars 4 only"));
+    }
+    let space = match vars {
+        7 => DesignSpace::seven(),
+        11 => DesignSpace::eleven(),
+        _ => {
+            let m = match fixed_mobile {
+                Some(s) => {
+                    let m = parse_list::<3>(s, "--fixed-mobile")?;
+                    MobilePlatform {
+                        platform_radius: m[0],
+                        beta_md: m[1],
+                        beta_mi: m[2],
+                    }
+                }
+                None => paper_median_mobile(),
+            };
+            if m.platform_radius <= 0.0 {
+                return Err(Error::input(format!(
+                    "--fixed-mobile: Rm must be positive, got {}",
+                    m.platform_radius
+                )));
+            }
+            DesignSpace::four(m)
         }
-        DesignSpace::seven()
-    } else {
-        let m = match fixed_mobile {
-            Some(s) => parse_list::<3>(s, "--fixed-mobile")?,
-            None => [
-                PAPER_MEDIAN_MOBILE[0],
-                PAPER_MEDIAN_MOBILE[1].to_radians(),
-                PAPER_MEDIAN_MOBILE[2].to_radians(),
-            ],
-        };
-        if m[0] <= 0.0 {
-            return Err(Error::input(format!(
-                "--fixed-mobile: Rm must be positive, got {}",
-                m[0]
-            )));
-        }
-        DesignSpace::four(MobilePlatform {
-            platform_radius: m[0],
-            beta_md: m[1],
-            beta_mi: m[2],
-        })
     };
     match bounds {
         Some(b) => {
             let n = space.dim();
-            space.with_bounds(parse_bounds(b, n)?)
+            space
+                .with_bounds(parse_bounds(b, n)?)
+                .map_err(|e| e.context("--bounds"))
         }
         None => Ok(space),
     }
 }
 
-/// The design as named SI values, `{"R": .., "Rm": .., ...}` (all 7).
-pub fn design_json(space: &DesignSpace, x: &[f64]) -> serde_json::Value {
-    let d = space.design7(x);
-    let m: serde_json::Map<String, serde_json::Value> = pkm_core::robot::DESIGN7_NAMES
-        .iter()
-        .zip(d.to_array())
-        .map(|(n, v)| (n.to_string(), json!(v)))
-        .collect();
-    serde_json::Value::Object(m)
-}
-
-/// The outcome as JSON (the keys `pkm optimize --json` prints).
-pub fn outcome_json(space: &DesignSpace, o: &OptimizeOutcome) -> serde_json::Value {
-    let mut v = serde_json::to_value(o).expect("outcome serializes");
-    v["design"] = design_json(space, &o.x);
-    v
-}
-
 /// A human-readable summary of an outcome.
-pub fn outcome_text(space: &DesignSpace, o: &OptimizeOutcome) -> String {
+pub fn outcome_text(o: &OptimizeOutcome) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let verdict = match (o.feasible, o.dense_feasible) {
@@ -164,22 +148,47 @@ pub fn outcome_text(space: &DesignSpace, o: &OptimizeOutcome) -> String {
     let _ = writeln!(s, "{verdict}");
     let _ = writeln!(
         s,
-        "objective Σ F² = {:.4e} N² over the via points; {} starts (best from start {}), {} evaluations, {:.2} s, solver {}",
-        o.objective_n2, o.starts, o.start_index, o.evaluations, o.seconds, o.solver
+        "objective Σ F² = {:.4e} N² over the via points; {} starts (best from start {}, {}), {} evaluations, {:.2} s, solver {}",
+        o.objective_n2,
+        o.starts,
+        o.start_index,
+        serde_json::to_value(o.status).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+        o.evaluations,
+        o.seconds,
+        o.solver.as_str()
     );
-    let d = space.design7(&o.x);
-    let _ = writeln!(
-        s,
-        "layout: R = {:.1} mm, Rm = {:.1} mm, ds = {:.1} mm, βFD = {:.1}°, βFI = {:.1}°, βMD = {:.1}°, βMI = {:.1}°",
-        d.base_radius * 1e3,
-        d.platform_radius * 1e3,
-        d.strut_offset * 1e3,
-        d.beta_fd.to_degrees(),
-        d.beta_fi.to_degrees(),
-        d.beta_md.to_degrees(),
-        d.beta_mi.to_degrees()
-    );
-    let g: Vec<String> = o.geometry.iter().map(|v| format!("{v:.6}")).collect();
+    match &o.design {
+        Some(d) => {
+            let _ = writeln!(
+                s,
+                "layout: R = {:.1} mm, Rm = {:.1} mm, ds = {:.1} mm, βFD = {:.1}°, βFI = {:.1}°, βMD = {:.1}°, βMI = {:.1}°",
+                d.r * 1e3,
+                d.rm * 1e3,
+                d.ds * 1e3,
+                d.beta_fd.to_degrees(),
+                d.beta_fi.to_degrees(),
+                d.beta_md.to_degrees(),
+                d.beta_mi.to_degrees()
+            );
+        }
+        None => {
+            let a = o.geometry.to_array();
+            let _ = writeln!(
+                s,
+                "layout: R1..R4 = {:.1}, {:.1}, {:.1}, {:.1} mm, β2 = {:.1}°, β3 = {:.1}°, r1..r3 = {:.1}, {:.1}, {:.1} mm, α2 = {:.1}°, α3 = {:.1}°",
+                a[0] * 1e3, a[1] * 1e3, a[2] * 1e3, a[3] * 1e3,
+                a[4].to_degrees(), a[5].to_degrees(),
+                a[6] * 1e3, a[7] * 1e3, a[8] * 1e3,
+                a[9].to_degrees(), a[10].to_degrees()
+            );
+        }
+    }
+    let g: Vec<String> = o
+        .geometry
+        .to_array()
+        .iter()
+        .map(|v| format!("{v:.6}"))
+        .collect();
     let _ = writeln!(s, "--geometry-values {}", g.join(","));
     if o.dense_rounds > 0 {
         let _ = writeln!(
@@ -209,14 +218,22 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         || model.geometry_file.is_some()
         || model.geometry_values.is_some()
         || model.set.is_some();
-    let start = if any_geometry {
-        model.geometry()?.0
+    let start_model = if any_geometry {
+        model.model()?
     } else {
-        Geometry::preset("cf0")?
+        pkm_core::model::Model::new(robot.clone(), Geometry::preset("cf0")?)?.with_label("cf0")
     };
-    let traj = a.traj.load(&start)?;
+    if a.via < 2 {
+        return Err(Error::input(format!(
+            "--via must be at least 2, got {}",
+            a.via
+        )));
+    }
+    if a.starts < 1 {
+        return Err(Error::input("--starts must be at least 1"));
+    }
+    let traj = a.traj.load(&start_model)?;
     let space = design_space(a.vars, &a.fixed_mobile, &a.bounds)?;
-    let solver = solver_by_name(&a.solver).expect("clap checked the name");
     let opts = OptimizeOptions {
         via: a.via,
         starts: if a.paper { 1 } else { a.starts },
@@ -224,36 +241,30 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         paper: a.paper,
         max_evals: a.max_evals,
         max_dense_rounds: a.dense_rounds,
-        det_margin: OptimizeOptions::default().det_margin,
-        load: if a.load.load.is_some() || a.load.torque.is_some() {
-            a.load.load()?
-        } else {
-            ExternalLoad::paper()
-        },
+        load: a.load.load_or(ExternalLoad::paper())?,
         statics: a.load.statics(),
-        start,
+        start: *start_model.geometry(),
+        solver: a.solver.parse::<SolverKind>()?,
         ..OptimizeOptions::default()
     };
     let bar = super::progress::Progress::new(opts.starts as u64, "starts", a.json);
-    let outcome = design::optimize(&robot, &traj, &space, solver.as_ref(), &opts, &|| bar.inc())?;
+    let outcome = design::optimize(&robot, &traj, &space, &opts, &|| bar.inc())?;
     bar.finish();
     if a.json {
-        let mut v = outcome_json(&space, &outcome);
-        v["exercise"] = json!(traj.name());
-        print_json(&v);
+        print_json(&outcome)?;
     } else {
-        println!(
+        outln!(
             "optimize {} ({} variables, {} via points)",
             traj.name(),
             space.dim(),
             opts.via
         );
-        print!("{}", outcome_text(&space, &outcome));
+        print_text(&outcome_text(&outcome))?;
     }
     let ok = if a.paper {
         outcome.feasible
     } else {
-        outcome.feasible && outcome.dense_feasible
+        outcome.usable()
     };
     Ok(if ok { 0 } else { 1 })
 }
@@ -288,44 +299,14 @@ pub struct StudyArgs {
     pub json: bool,
 }
 
-/// `results.json`: `{"exercises": {"tr1": {"7v": .., "4v": ..}}, "median_mobile": ..}`.
-pub fn study_json(results: &design::StudyResults) -> serde_json::Value {
-    let seven = DesignSpace::seven();
-    let space4 = |m: &design::study::MobileChoice| DesignSpace::four(m.platform());
-    let mut ex = serde_json::Map::new();
-    for (name, e) in &results.exercises {
-        let mut v = json!({
-            "7v": outcome_json(&seven, &e.seven),
-            "4v": outcome_json(&space4(&results.median_mobile), &e.four),
-        });
-        if let (Some(o), Some(m)) = (&e.four_optimized, &results.optimized_mobile) {
-            v["4v_optimized_mobile"] = outcome_json(&space4(m), o);
-        }
-        ex.insert(name.clone(), v);
-    }
-    json!({
-        "exercises": ex,
-        "median_mobile": results.median_mobile,
-        "optimized_mobile": results.optimized_mobile,
-        "seconds": results.seconds,
-    })
-}
-
 pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     let robot = model.robot()?;
     let text = match &a.file {
-        Some(f) => Some(
-            std::fs::read_to_string(f)
-                .map_err(|e| Error::Io(format!("{}: cannot read: {e}", f.display())))?,
-        ),
+        Some(f) => Some(pkm_core::error::read_text(f)?),
         None => None,
     };
     let source = a.file.as_ref().map(|f| f.display().to_string());
-    let rule = if a.mobile == "optimize" {
-        design::MobileRule::Optimize
-    } else {
-        design::MobileRule::Median
-    };
+    let rule: MobileRule = a.mobile.parse()?;
     let mut setup = design::StudySetup::new(text.as_deref().zip(source.as_deref()), rule)?;
     if let Some(s) = a.starts {
         if s < 1 {
@@ -342,121 +323,59 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         }
         setup.options.via = v;
     }
-    let solver = solver_by_name(&a.solver).expect("clap checked the name");
+    setup.options.solver = a.solver.parse()?;
     let per_exercise = setup.options.starts as u64 * 2;
     let bar = super::progress::Progress::new(
         per_exercise * setup.exercises.len() as u64,
         "study",
         a.json,
     );
-    let results = design::run_study(&robot, &setup, solver.as_ref(), &|| bar.inc())?;
+    let results = design::run_study(&robot, &setup, &|| bar.inc())?;
     bar.finish();
-    let t2 = results.table2();
-    let t3 = results.table3();
-    let js = study_json(&results);
+    let t2 = results.table2_markdown();
+    let t3 = results.table3_markdown();
     if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Error::Io(format!("{}: cannot create: {e}", dir.display())))?;
-        let write = |name: &str, body: &str| {
-            let p = dir.join(name);
-            std::fs::write(&p, body)
-                .map_err(|e| Error::Io(format!("{}: cannot write: {e}", p.display())))
-        };
-        write("table2.md", &t2)?;
-        write("table3.md", &t3)?;
-        write(
-            "results.json",
-            &serde_json::to_string_pretty(&js).expect("serializes"),
+        let json = serde_json::to_string_pretty(&results)
+            .map_err(|e| Error::Output(format!("cannot write results.json: {e}")))?;
+        let bar = super::progress::Progress::new(setup.exercises.len() as u64, "report", a.json);
+        let report =
+            pkm_report::sections::study_report(&robot, &setup.exercises, &results, &|| bar.inc())?;
+        bar.finish();
+        pkm_report::html::write_with(
+            dir,
+            &report,
+            &[
+                ("table2.md", t2.clone().into_bytes()),
+                ("table3.md", t3.clone().into_bytes()),
+                ("results.json", json.into_bytes()),
+            ],
         )?;
-        study_report(&robot, &setup, &results, &t2, &t3, dir)?;
     }
     if a.json {
-        print_json(&js);
+        print_json(&results)?;
     } else {
-        println!("{t2}\n{t3}");
-        println!(
+        // Table 2 carries the notes; Table 3 is shown without repeating them.
+        let mut t3_tables = results.table3();
+        if let Some(last) = t3_tables.last_mut() {
+            last.notes.clear();
+        }
+        let t3_shown: Vec<String> = t3_tables.iter().map(|t| t.to_markdown()).collect();
+        outln!("{t2}\n{}", t3_shown.join("\n"));
+        outln!(
             "study: {} exercises in {:.1} s",
             results.exercises.len(),
             results.seconds
         );
         if let Some(dir) = &a.out {
-            println!(
+            outln!(
                 "wrote {0}/table2.md, {0}/table3.md, {0}/results.json, {0}/report.html",
                 dir.display()
             );
         }
     }
-    let every_exercise_has_a_layout = results.exercises.iter().all(|(_, e)| {
-        (e.seven.feasible && e.seven.dense_feasible) || (e.four.feasible && e.four.dense_feasible)
-    });
-    Ok(if every_exercise_has_a_layout { 0 } else { 1 })
-}
-
-/// The study's HTML report: both tables, then per exercise the original layout (CF0) against the
-/// chosen one (the 4-variable layout, or the 7-variable fallback).
-fn study_report(
-    robot: &pkm_core::robot::Robot,
-    setup: &design::StudySetup,
-    results: &design::StudyResults,
-    t2: &str,
-    t3: &str,
-    dir: &std::path::Path,
-) -> Result<()> {
-    use super::report_cmds::{exercise_section, holes_figure};
-    use pkm_report::html;
-    let opts = pkm_core::check::CheckOptions {
-        load: setup.options.load,
-        statics: setup.options.statics,
-    };
-    let mut sections = Vec::new();
-    for ((name, e), traj) in results.exercises.iter().zip(&setup.exercises) {
-        let ok = |o: &OptimizeOutcome| o.feasible && o.dense_feasible;
-        let chosen = if ok(&e.four) {
-            Some(("4v layout".to_string(), &e.four))
-        } else if ok(&e.seven) {
-            Some(("7v fallback".to_string(), &e.seven))
-        } else {
-            None
-        };
-        let mut layouts = vec![("cf0 (original)".to_string(), Geometry::preset("cf0")?)];
-        if let Some((label, o)) = chosen {
-            layouts.push((label, Geometry::from_array(o.geometry)));
-        }
-        let mut section = exercise_section(robot, traj, &layouts, &opts)?;
-        if layouts.len() == 1 {
-            section
-                .verdict
-                .insert(0, format!("{name}: no feasible layout was found"));
-        }
-        sections.push(section);
-    }
-    let m = &results.median_mobile;
-    let report = html::Report {
-        title: "pkm study: reconfiguration of the 3UPS-RPU for the test exercises".into(),
-        intro: vec![
-            format!(
-                "Robot {}; {} exercises; {} via points, {} starts, seed {}; load F = ({}, {}, {}) N in the platform frame.",
-                robot.name,
-                results.exercises.len(),
-                setup.options.via,
-                setup.options.starts,
-                setup.options.seed,
-                setup.options.load.force_n.x,
-                setup.options.load.force_n.y,
-                setup.options.load.force_n.z
-            ),
-            format!(
-                "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°. Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",
-                m.rm_m * 1e3,
-                m.beta_md_deg,
-                m.beta_mi_deg,
-                results.seconds
-            ),
-        ],
-        tables_markdown: vec![t2.to_string(), t3.to_string()],
-        figures: vec![holes_figure()?],
-        sections,
-    };
-    html::write(dir, &report)?;
-    Ok(())
+    Ok(if results.every_exercise_served() {
+        0
+    } else {
+        1
+    })
 }

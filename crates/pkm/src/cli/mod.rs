@@ -11,6 +11,7 @@ mod traj_cmds;
 
 use clap::{Args, Parser, Subcommand};
 use pkm_core::error::{Error, Result};
+use pkm_core::model::Model;
 use pkm_core::robot::{Geometry, Robot};
 use std::path::PathBuf;
 
@@ -71,11 +72,19 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The robot, with the chosen joint limits.
     pub fn robot(&self) -> Result<Robot> {
-        let robot = Robot::load(&self.robot)?;
+        let robot = Robot::load(&self.robot).map_err(|e| e.context("--robot"))?;
         match &self.joint_limits {
-            Some(spec) => robot.with_joint_limits(spec),
+            Some(spec) => robot
+                .with_joint_limits(spec)
+                .map_err(|e| e.context("--joint-limits")),
             None => Ok(robot),
         }
+    }
+
+    /// The robot with the chosen layout, labelled.
+    pub fn model(&self) -> Result<Model> {
+        let (g, label) = self.geometry()?;
+        Ok(Model::new(self.robot()?, g)?.with_label(label))
     }
 
     /// The anchor layout and a label for it.
@@ -93,20 +102,22 @@ impl ModelArgs {
         let (mut g, mut label) = if let Some(p) = &self.geometry {
             (Geometry::preset(p)?, p.to_ascii_lowercase())
         } else if let Some(f) = &self.geometry_file {
-            let text = std::fs::read_to_string(f)
-                .map_err(|e| Error::Io(format!("{}: cannot read: {e}", f.display())))?;
+            let text = pkm_core::error::read_text(f)?;
             (
                 Geometry::from_toml_str(&text, &f.display().to_string())?,
                 f.display().to_string(),
             )
         } else if let Some(v) = &self.geometry_values {
-            (Geometry::from_values(v)?, "custom".to_string())
+            (
+                Geometry::from_values(v).map_err(|e| e.context("--geometry-values"))?,
+                "custom".to_string(),
+            )
         } else {
             (Geometry::preset("cf1")?, "cf1".to_string())
         };
         if let Some(s) = &self.set {
-            g.apply_assignments(s)?;
-            g.validate()?;
+            g.apply_assignments(s).map_err(|e| e.context("--set"))?;
+            g.validate().map_err(|e| e.context("--set"))?;
             label = format!("{label} with {s}");
         }
         Ok((g, label))
@@ -226,10 +237,28 @@ pub fn run(cli: &Cli) -> Result<i32> {
     }
 }
 
-/// Print JSON to stdout.
-pub(crate) fn print_json(v: &serde_json::Value) {
-    println!(
-        "{}",
-        serde_json::to_string_pretty(v).expect("JSON values always serialize")
-    );
+/// Print a library result as JSON to stdout.
+pub(crate) fn print_json<T: serde::Serialize>(v: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(v)
+        .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
+    print_text(&format!("{text}\n"))
 }
+
+/// Print to stdout; a closed pipe (`| head`) or a full device ends the output quietly, as Unix
+/// tools do, never with a panic.
+pub(crate) fn print_text(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.map_err(|e| Error::io("stdout", "write", e)),
+    }
+}
+
+/// `println!` through [`print_text`].
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::print_text(&format!("{}\n", format!($($arg)*)))?
+    };
+}
+pub(crate) use outln;

@@ -1,16 +1,17 @@
 //! `pkm robot`, `pkm geometry`, `pkm pose`, `pkm fk`, `pkm ik`.
 
-use super::{print_json, ModelArgs};
+use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
 use nalgebra::Vector4;
 use pkm_core::error::{Error, Result};
-use pkm_core::evaluation::PoseEvaluation;
-use pkm_core::kinematics::{
-    check_pose, describe_pose, fk as fk_solver, FkOptions, Pose, PoseKinematics,
+use pkm_core::evaluation::PoseReport;
+use pkm_core::feasibility::Limits;
+use pkm_core::kinematics::fk::{self as fk_solver, ContinuationReport, Predictor, Start};
+use pkm_core::kinematics::{describe_pose, FkOptions, Pose};
+use pkm_core::robot::{
+    parse_list, Geometry, GeometryReport, PresetList, DESIGN7_NAMES, GEOMETRY_NAMES,
 };
-use pkm_core::robot::{parse_list, Geometry, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS};
 use pkm_core::trajectory::lab;
-use serde_json::json;
 use std::path::PathBuf;
 
 /// Arguments of `pkm pose`.
@@ -71,95 +72,74 @@ pub struct IkArgs {
 pub(super) fn robot_show(model: &ModelArgs, json_out: bool) -> Result<i32> {
     let robot = model.robot()?;
     if json_out {
-        print_json(&serde_json::to_value(&robot).expect("robot serializes"));
+        print_json(&robot)?;
     } else {
-        print!("{}", robot.to_toml_string());
+        print_text(&robot.to_toml_string())?;
     }
     Ok(0)
 }
 
-fn geometry_json(g: &Geometry) -> serde_json::Value {
-    json!(g.to_array())
-}
-
-fn design7_json(g: &Geometry) -> serde_json::Value {
-    match g.to_design7() {
-        Some(d) => {
-            let m: serde_json::Map<String, serde_json::Value> = DESIGN7_NAMES
-                .iter()
-                .zip(d.to_array())
-                .map(|(n, v)| (n.to_string(), json!(v)))
-                .collect();
-            serde_json::Value::Object(m)
-        }
-        None => serde_json::Value::Null,
-    }
-}
-
-fn print_geometry_table(g: &Geometry) {
+fn print_geometry_table(g: &Geometry) -> Result<()> {
     let a = g.to_array();
     for (i, name) in GEOMETRY_NAMES.iter().enumerate() {
-        let angle = matches!(i, 4 | 5 | 9 | 10);
-        if angle {
-            println!(
+        if matches!(i, 4 | 5 | 9 | 10) {
+            outln!(
                 "  {name:<7} {:>10.4} deg  ({:.6} rad)",
                 a[i].to_degrees(),
                 a[i]
             );
         } else {
-            println!("  {name:<7} {:>10.1} mm   ({:.6} m)", a[i] * 1000.0, a[i]);
+            outln!("  {name:<7} {:>10.1} mm   ({:.6} m)", a[i] * 1000.0, a[i]);
         }
     }
+    Ok(())
 }
 
 pub(super) fn geometry_show(model: &ModelArgs, json_out: bool) -> Result<i32> {
     let (g, label) = model.geometry()?;
     if json_out {
-        print_json(&json!({
-            "label": label,
-            "geometry": geometry_json(&g),
-            "geometry_names": GEOMETRY_NAMES,
-            "design7": design7_json(&g),
-        }));
+        print_json(&GeometryReport::new(&label, &g))?;
         return Ok(0);
     }
-    println!("geometry {label} (the 11 numbers of --geometry-values, m and rad):");
-    print_geometry_table(&g);
+    outln!("geometry {label} (the 11 numbers of --geometry-values, m and rad):");
+    print_geometry_table(&g)?;
     match g.to_design7() {
         Some(d) => {
-            println!("paper's 7 variables:");
+            outln!("paper's 7 variables:");
             for (n, v) in DESIGN7_NAMES.iter().zip(d.to_array()) {
-                println!("  {n:<8} {v:.6}");
+                outln!("  {n:<8} {v:.6}");
             }
         }
-        None => println!("not in the paper's 7-variable family (radii differ between limbs)"),
+        None => outln!("not in the paper's 7-variable family (radii differ between limbs)"),
     }
-    println!("as a geometry file:\n{}", g.to_toml_string());
+    outln!("as a geometry file:\n{}", g.to_toml_string());
     Ok(0)
 }
 
 pub(super) fn geometry_list(json_out: bool) -> Result<i32> {
-    let names = &GEOMETRY_PRESETS[..9];
+    let list = PresetList::builtin();
     if json_out {
-        let m: serde_json::Map<String, serde_json::Value> = names
-            .iter()
-            .map(|n| {
-                (
-                    n.to_string(),
-                    geometry_json(&Geometry::preset(n).expect("preset")),
-                )
-            })
-            .collect();
-        print_json(&serde_json::Value::Object(m));
+        print_json(&list)?;
         return Ok(0);
     }
-    println!(
+    outln!(
         "{:<5} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}",
-        "name", "R1mm", "R2mm", "R3mm", "R4mm", "β2°", "β3°", "r1mm", "r2mm", "r3mm", "α2°", "α3°"
+        "name",
+        "R1mm",
+        "R2mm",
+        "R3mm",
+        "R4mm",
+        "β2°",
+        "β3°",
+        "r1mm",
+        "r2mm",
+        "r3mm",
+        "α2°",
+        "α3°"
     );
-    for n in names {
-        let a = Geometry::preset(n).expect("preset").to_array();
-        let cells: Vec<String> = a
+    for (n, g) in &list.0 {
+        let cells: Vec<String> = g
+            .to_array()
             .iter()
             .enumerate()
             .map(|(i, v)| {
@@ -170,15 +150,14 @@ pub(super) fn geometry_list(json_out: bool) -> Result<i32> {
                 }
             })
             .collect();
-        println!("{n:<5} {}", cells.join(" "));
+        outln!("{n:<5} {}", cells.join(" "));
     }
-    println!("(cf0 = original, the paper's layout (25); cf1 is the lab's default)");
+    outln!("(cf0 = original, the paper's layout (25); cf1 is the lab's default)");
     Ok(0)
 }
 
 pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
-    let robot = model.robot()?;
-    let (g, label) = model.geometry()?;
+    let m = model.model()?;
     let x = Pose::from(parse_list::<4>(&a.pose, "--pose")?);
     let v = match &a.velocity {
         Some(s) => Pose::from(parse_list::<4>(s, "--velocity")?),
@@ -186,118 +165,85 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
     };
     let load = a.load.load()?;
     let opts = a.load.statics();
-    let e = PoseEvaluation::new(&robot, &g, &x, &v, &load, &opts)?;
-    let stroke = e.stroke_excess(&robot);
-    let angle = e.angle_excess(&robot);
+    let e = m.evaluate(&x, &v, &load, &opts)?;
+    let limits = Limits::of(m.robot());
+    let r = PoseReport::new(&m, &e, &v, &limits);
     if a.json {
-        let (ups, q41) = e.base_joint_angles_deg();
-        print_json(&json!({
-            "geometry_label": label,
-            "geometry": geometry_json(&g),
-            "pose": x.as_slice(),
-            "velocity": v.as_slice(),
-            "q": e.lengths.as_slice(),
-            "qdot": e.actuator_velocities.as_slice(),
-            "det": e.det,
-            "ots_min_deg": e.ots.min_deg,
-            "ots_pair": e.ots.pair,
-            "near_singular": e.near_singular(),
-            "joint_angles_deg": e.joint_angles_deg,
-            "joint_angle_limits_deg": robot.joint_limits.max_angle_deg,
-            "base_joint_angles_deg": {"ups": ups, "rpu_q41": q41},
-            "stroke_excess_m": stroke,
-            "forces_N": e.forces.map(|f| f.as_slice().to_vec()),
-            "power_W": e.powers.map(|p| p.as_slice().to_vec()),
-            "forces_note": if e.forces.is_none() { "undefined: Φx is singular at this pose" } else { "quasi-static" },
-        }));
+        print_json(&r)?;
         return Ok(0);
     }
-    println!("geometry {label}, robot {}", robot.name);
-    println!("pose          {}", describe_pose(&x.into(), 6));
-    println!("limb                      1           2           3           4");
-    let row = |name: &str, vals: [f64; 4], prec: usize| {
+    outln!("geometry {}, robot {}", r.geometry_label, m.robot().name);
+    outln!("pose          {}", describe_pose(&x.into(), 6));
+    outln!("limb                      1           2           3           4");
+    let row = |name: &str, vals: [f64; 4], prec: usize| -> Result<()> {
         let cells: Vec<String> = vals.iter().map(|v| format!("{v:>11.prec$}")).collect();
-        println!("{name:<17}{}", cells.join(" "));
+        outln!("{name:<17}{}", cells.join(" "));
+        Ok(())
     };
-    row("length (m)", e.lengths.into(), 6);
-    row("stroke excess mm", stroke.map(|s| s * 1000.0), 2);
-    row("joint angle (°)", e.joint_angles_deg, 3);
-    row("angle excess (°)", angle, 3);
+    row("length (m)", e.lengths.into(), 6)?;
+    row("stroke excess mm", r.stroke_excess_m.map(|s| s * 1000.0), 2)?;
+    row("joint angle (°)", e.joint_angles_deg, 3)?;
+    row("angle excess (°)", r.angle_excess_deg, 3)?;
     if a.velocity.is_some() {
-        row("q̇ (m/s)", e.actuator_velocities.into(), 6);
+        row("q̇ (m/s)", e.actuator_velocities.into(), 6)?;
     }
     match (e.forces, e.powers) {
         (Some(f), Some(p)) => {
-            row("force (N)", f.into(), 2);
+            row("force (N)", f.into(), 2)?;
             if a.velocity.is_some() {
-                row("power (W)", p.into(), 3);
+                row("power (W)", p.into(), 3)?;
             }
         }
-        _ => println!("force (N)        undefined: Φx is singular at this pose"),
+        _ => outln!("force (N)        undefined: Φx is singular at this pose"),
     }
-    println!("det Φx        {:.7}", e.det);
-    println!(
+    outln!("det Φx        {:.7}", e.det);
+    outln!(
         "OTS angle     {:.3}° (limbs {} and {})",
-        e.ots.min_deg, e.ots.pair[0], e.ots.pair[1]
+        e.ots.min_deg,
+        e.ots.pair[0],
+        e.ots.pair[1]
     );
     if e.near_singular() {
-        println!("warning: near singular (lab thresholds |det Φx| < 0.015 or OTS < 2°)");
+        outln!("warning: near singular (lab thresholds |det Φx| < 0.015 or OTS < 2°)");
     }
     Ok(0)
 }
 
 /// `pkm fk --qinde FILE`: forward kinematics with continuation along a joint file.
-fn fk_continuation(g: &Geometry, a: &FkArgs, file: &std::path::Path) -> Result<i32> {
+fn fk_continuation(m: &pkm_core::model::Model, a: &FkArgs, file: &std::path::Path) -> Result<i32> {
     let rows = lab::read_rows(file)?;
     let source = file.display().to_string();
     let lengths: Vec<Vector4<f64>> = rows.iter().map(|r| Vector4::from(*r)).collect();
-    let opts = FkOptions::default();
-    let first = match &a.guess {
-        Some(s) => Pose::from(parse_list::<4>(s, "--guess")?),
-        None => {
-            fk_solver::solve_working_mode(g, &lengths[0], &opts)
-                .map_err(|e| Error::input(format!("{source}:1: {e}")))?
-                .0
-                .pose
-        }
+    let start = match &a.guess {
+        Some(s) => Start::Guess(Pose::from(parse_list::<4>(s, "--guess")?)),
+        None => Start::WorkingMode,
     };
-    let steps = fk_solver::track(g, &lengths, &first, &opts)
-        .map_err(|e| Error::input(format!("{source}: {e}")))?;
-    let poses: Vec<[f64; 4]> = steps.iter().map(|s| s.solution.pose.into()).collect();
-    let changes: Vec<f64> = steps
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.mode_change)
-        .map(|(k, _)| k as f64 * lab::LAB_TICK_S)
-        .collect();
+    let run = fk_solver::continuation(m, &lengths, start, Predictor::Linear, &FkOptions::default());
+    if let Some((row, e)) = run.lost {
+        return Err(e.context(format!("{source}:{}", row + 1)));
+    }
+    let mut report = ContinuationReport::new(&run.steps, lab::LAB_TICK_S);
+    let poses: Vec<[f64; 4]> = run.steps.iter().map(|s| s.solution.pose.into()).collect();
+    let mut text = Vec::new();
+    // Writing into memory cannot fail.
+    let _ = lab::write_rows(&mut text, &poses);
     match &a.out {
         Some(path) => {
-            let mut text = Vec::new();
-            lab::write_rows(&mut text, &poses).expect("memory");
-            std::fs::write(path, text)
-                .map_err(|e| Error::Io(format!("{}: cannot write: {e}", path.display())))?;
+            pkm_report::fs::write_atomic(path, &text)?;
+            report.poses = None;
         }
-        None if !a.json => {
-            let stdout = std::io::stdout();
-            let mut w = std::io::BufWriter::new(stdout.lock());
-            match lab::write_rows(&mut w, &poses).and_then(|_| std::io::Write::flush(&mut w)) {
-                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-                    return Err(Error::Io(format!("stdout: {e}")))
-                }
-                _ => {}
-            }
-        }
+        None if !a.json => print_text(&String::from_utf8_lossy(&text))?,
         None => {}
     }
     if a.json {
-        print_json(&json!({
-            "rows": poses.len(),
-            "det_sign_changes_t": changes,
-            "max_residual": steps.iter().map(|s| s.solution.residual_m).fold(0.0, f64::max),
-            "poses": if a.out.is_none() { json!(poses) } else { serde_json::Value::Null },
-        }));
-    } else if !changes.is_empty() {
-        let ts: Vec<String> = changes.iter().take(8).map(|t| format!("{t:.2}")).collect();
+        print_json(&report)?;
+    } else if !report.det_sign_changes_t.is_empty() {
+        let ts: Vec<String> = report
+            .det_sign_changes_t
+            .iter()
+            .take(8)
+            .map(|t| format!("{t:.2}"))
+            .collect();
         eprintln!(
             "pkm: det Φx changes sign at t = {} s (10 ms rows): a singularity crossing or another assembly mode",
             ts.join(", ")
@@ -307,94 +253,67 @@ fn fk_continuation(g: &Geometry, a: &FkArgs, file: &std::path::Path) -> Result<i
 }
 
 pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
-    let (g, _) = model.geometry()?;
+    let m = model.model()?;
     if let Some(file) = &a.qinde {
-        return fk_continuation(&g, a, file);
+        return fk_continuation(&m, a, file);
     }
     let spec = a
         .lengths
         .as_deref()
-        .expect("clap requires --lengths without --qinde");
+        .ok_or_else(|| Error::input("give --lengths Q1,Q2,Q3,Q4 or --qinde FILE"))?;
     let q = Vector4::from(parse_list::<4>(spec, "--lengths")?);
-    let opts = FkOptions::default();
-    let working = fk_solver::solve_working_mode(&g, &q, &opts);
-    let (sol, guess) = match &a.guess {
-        Some(s) => {
-            let guess = Pose::from(parse_list::<4>(s, "--guess")?);
-            (fk_solver::solve(&g, &q, &guess, &opts)?, guess)
-        }
-        None => working.clone()?,
+    let guess = match &a.guess {
+        Some(s) => Some(Pose::from(parse_list::<4>(s, "--guess")?)),
+        None => None,
     };
-    // Another assembly mode than the guess's: a Type-II singularity lies between them.
-    let same_mode = fk_solver::same_assembly_mode(&g, &guess, &sol.pose, 200);
-    // The working mode is the one reached from a level platform.
-    let in_working_mode = match &working {
-        Ok((w, _)) => Some((w.pose - sol.pose).amax() < 1e-8),
-        Err(_) => None,
-    };
-    let ots = pkm_core::singularity::ots_index(&PoseKinematics::new(&g, &sol.pose).jacobian);
+    let r = fk_solver::report(&m, &q, guess, &FkOptions::default())?;
     if a.json {
-        print_json(&json!({
-            "pose": sol.pose.as_slice(),
-            "iterations": sol.iterations,
-            "residual": sol.residual_m,
-            "det": sol.det,
-            "ots_min_deg": ots.min_deg,
-            "guess": guess.as_slice(),
-            "same_assembly_mode_as_guess": same_mode,
-            "working_assembly_mode": in_working_mode,
-            "working_mode_pose": working.as_ref().ok().map(|(w, _)| w.pose.as_slice().to_vec()),
-        }));
-    } else {
-        println!("pose  {}", describe_pose(&sol.pose.into(), 6));
-        println!(
-            "Newton iterations {}, residual {:.2e} m, det Φx {:.6}, OTS {:.3}°",
-            sol.iterations, sol.residual_m, sol.det, ots.min_deg
+        print_json(&r)?;
+        return Ok(0);
+    }
+    outln!("pose  {}", describe_pose(&r.pose.into(), 6));
+    outln!(
+        "Newton iterations {}, residual {:.2e} m, det Φx {:.6}, OTS {:.3}°",
+        r.iterations,
+        r.residual,
+        r.det,
+        r.ots_min_deg
+    );
+    if let (Some(false), Some(w)) = (r.working_assembly_mode, r.working_mode_pose) {
+        outln!(
+            "note: another assembly mode than the working one, which a level start reaches at {}",
+            describe_pose(&w.into(), 6)
         );
-        if in_working_mode == Some(false) {
-            let w = working.as_ref().expect("checked").0.pose;
-            println!(
-                "note: another assembly mode than the working one, which a level start reaches at {}",
-                describe_pose(&w.into(), 6)
-            );
-        }
-        if !same_mode {
-            println!(
-                "note: the solution lies in another assembly mode than the guess \
-                 (det Φx changes sign between them)"
-            );
-        }
+    }
+    if !r.same_assembly_mode_as_guess {
+        outln!(
+            "note: the solution lies in another assembly mode than the guess \
+             (det Φx changes sign between them)"
+        );
     }
     Ok(0)
 }
 
 pub(super) fn ik(model: &ModelArgs, a: &IkArgs) -> Result<i32> {
-    let (g, _) = model.geometry()?;
+    let m = model.model()?;
     let source = a.cart.display().to_string();
     let rows = lab::read_rows(&a.cart)?;
     let mut out_rows = Vec::with_capacity(rows.len());
     for (i, r) in rows.iter().enumerate() {
-        let k = check_pose(&g, &Pose::from(*r))
-            .map_err(|e| Error::input(format!("{source}: row {}: {e}", i + 1)))?;
+        let k = m
+            .checked_kinematics(&Pose::from(*r))
+            .map_err(|e| e.context(format!("{source}: row {}", i + 1)))?;
         out_rows.push(<[f64; 4]>::from(k.lengths));
     }
-    let result = match &a.out {
-        Some(path) => std::fs::File::create(path)
-            .and_then(|f| {
-                let mut w = std::io::BufWriter::new(f);
-                lab::write_rows(&mut w, &out_rows)?;
-                std::io::Write::flush(&mut w)
-            })
-            .map_err(|e| Error::Io(format!("{}: cannot write: {e}", path.display()))),
-        None => {
-            let stdout = std::io::stdout();
-            let mut w = std::io::BufWriter::new(stdout.lock());
-            match lab::write_rows(&mut w, &out_rows).and_then(|_| std::io::Write::flush(&mut w)) {
-                // A closed pipe (`| head`) is the reader's choice, not an error.
-                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-                r => r.map_err(|e| Error::Io(format!("stdout: {e}"))),
-            }
+    let mut text = Vec::new();
+    // Writing into memory cannot fail.
+    let _ = lab::write_rows(&mut text, &out_rows);
+    match &a.out {
+        Some(path) => {
+            pkm_report::fs::write_atomic(path, &text)?;
+            eprintln!("pkm: wrote {} ({} rows)", path.display(), out_rows.len());
         }
-    };
-    result.map(|_| 0)
+        None => print_text(&String::from_utf8_lossy(&text))?,
+    }
+    Ok(0)
 }

@@ -1,17 +1,16 @@
 //! `pkm traj`, `pkm check`, `pkm track`: exercises and the feasibility answer.
 
-use super::{print_json, ModelArgs};
+use super::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
-use nalgebra::Vector3;
 use pkm_core::check::{self, CheckOptions, TrackOptions};
 use pkm_core::error::{Error, Result};
-use pkm_core::robot::{parse_list, Geometry};
+use pkm_core::model::Model;
+use pkm_core::robot::parse_list;
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{
-    self, builtin_description, builtin_names, dense_window, sample_at, summarize, Recorded,
+    builtin_description, builtin_names, dense_window, sample_at, summarize, BuiltinList, Recorded,
     Samples, Trajectory, DENSE_STEP_S,
 };
-use serde_json::json;
 use std::path::PathBuf;
 
 /// Which exercise: a built-in name or a file, or a lab recording.
@@ -30,8 +29,8 @@ pub struct TrajArgs {
 }
 
 impl TrajArgs {
-    /// Resolve to a trajectory; `geometry` is needed for `--qinde`.
-    pub fn load(&self, geometry: &Geometry) -> Result<Trajectory> {
+    /// Resolve to a trajectory; the model is needed for `--qinde`.
+    pub fn load(&self, model: &Model) -> Result<Trajectory> {
         let given = [
             self.traj.is_some(),
             self.cart.is_some(),
@@ -47,10 +46,11 @@ impl TrajArgs {
                 } else if let Some(c) = &self.cart {
                     Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
                 } else {
-                    let q = self.qinde.as_ref().expect("counted");
-                    Ok(Trajectory::Recorded(Recorded::from_qinde_file(
-                        q, geometry,
-                    )?))
+                    let q = self
+                        .qinde
+                        .as_ref()
+                        .ok_or_else(|| Error::input("no --qinde"))?;
+                    Ok(Trajectory::Recorded(Recorded::from_qinde_file(q, model)?))
                 }
             }
             _ => Err(Error::input("give only one of TRAJ, --cart, --qinde")),
@@ -134,14 +134,22 @@ pub struct LoadArgs {
     pub no_friction: bool,
 }
 
-fn vec3(spec: &Option<String>, what: &str) -> Result<Vector3<f64>> {
+fn vec3(spec: &Option<String>, what: &str) -> Result<[f64; 3]> {
     Ok(match spec {
-        Some(s) => Vector3::from(parse_list::<3>(s, what)?),
-        None => Vector3::zeros(),
+        Some(s) => parse_list::<3>(s, what)?,
+        None => [0.0; 3],
     })
 }
 
 impl LoadArgs {
+    /// The external wrench, or `default` when neither --load nor --torque is given.
+    pub fn load_or(&self, default: ExternalLoad) -> Result<ExternalLoad> {
+        if self.load.is_none() && self.torque.is_none() && self.force_point.is_none() {
+            return Ok(default);
+        }
+        self.load()
+    }
+
     /// The external wrench.
     pub fn load(&self) -> Result<ExternalLoad> {
         Ok(ExternalLoad {
@@ -221,26 +229,16 @@ pub struct TrackArgs {
 pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
     match cmd {
         TrajCommand::List { json: as_json } => {
+            let list = BuiltinList::all()?;
             if *as_json {
-                let m: serde_json::Map<String, serde_json::Value> = builtin_names()
-                    .iter()
-                    .map(|n| {
-                        let t = trajectory::builtin(n).expect("built-in");
-                        (
-                            n.to_string(),
-                            json!({"description": builtin_description(n).expect("built-in"),
-                                   "duration_s": t.duration()}),
-                        )
-                    })
-                    .collect();
-                print_json(&serde_json::Value::Object(m));
+                print_json(&list)?;
             } else {
                 for n in builtin_names() {
-                    let t = trajectory::builtin(n).expect("built-in");
-                    println!(
+                    let t = pkm_core::trajectory::builtin(n)?;
+                    outln!(
                         "{n:<15} {:>6.2} s  {}",
                         t.duration(),
-                        builtin_description(n).expect("built-in")
+                        builtin_description(n)?
                     );
                 }
             }
@@ -250,21 +248,15 @@ pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
             traj,
             json: as_json,
         } => {
-            let (g, _) = model.geometry()?;
-            let t = traj.load(&g)?;
+            let m = model.model()?;
+            let t = traj.load(&m)?;
             let summary = summarize(&t, DENSE_STEP_S)?;
-            let definition = match &t {
-                Trajectory::Analytic(p) => Some(p.to_toml_string()?),
-                Trajectory::Recorded(_) => None,
-            };
             if *as_json {
-                let mut v = serde_json::to_value(&summary).expect("summary serializes");
-                v["definition_toml"] = json!(definition);
-                print_json(&v);
+                print_json(&summary)?;
             } else {
-                print!("{summary}");
-                if let Some(d) = definition {
-                    println!("\ndefinition (TOML):\n{d}");
+                outln!("{summary}");
+                if let Some(d) = &summary.definition_toml {
+                    outln!("\ndefinition (TOML):\n{d}");
                 }
             }
             Ok(0)
@@ -272,53 +264,56 @@ pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
     }
 }
 
+/// The check options of a command: its load (none unless given) and the robot's limits.
+pub fn check_options(m: &Model, load: &LoadArgs) -> Result<CheckOptions> {
+    Ok(CheckOptions {
+        load: load.load()?,
+        statics: load.statics(),
+        ..CheckOptions::of(m)
+    })
+}
+
 pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
-    let robot = model.robot()?;
-    let (g, label) = model.geometry()?;
-    let t = a.traj.load(&g)?;
+    let m = model.model()?;
+    let t = a.traj.load(&m)?;
     let samples = a.sampling.sample(&t)?;
-    let opts = CheckOptions {
-        load: a.load.load()?,
-        statics: a.load.statics(),
-    };
+    let opts = check_options(&m, &a.load)?;
     let bar = super::progress::Progress::delayed(
         samples.len() as u64,
         "check",
         a.json,
         std::time::Duration::from_secs(1),
     );
-    let (report, _) =
-        check::check_with_progress(&robot, &g, &t, &samples, &opts, &|k| bar.set(k as u64))?;
+    let (report, _) = check::check_with_progress(&m, &t, &samples, &opts, &|k| bar.set(k as u64))?;
     bar.finish();
     if a.json {
-        let mut v = serde_json::to_value(&report).expect("report serializes");
-        v["geometry_label"] = json!(label);
-        print_json(&v);
+        print_json(&report)?;
     } else {
-        println!("geometry {label}, robot {}", robot.name);
-        print!("{}", report.to_text());
+        outln!("geometry {}, robot {}", m.label(), m.robot().name);
+        print_text(&report.to_text())?;
     }
     Ok(if report.feasible { 0 } else { 1 })
 }
 
 pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
-    let (g, label) = model.geometry()?;
+    let m = model.model()?;
     if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
         return Err(Error::input(format!(
             "--tolerance must be positive, got {}",
             a.tolerance
         )));
     }
-    let t = a.traj.load(&g)?;
+    let t = a.traj.load(&m)?;
     let samples = a.sampling.sample(&t)?;
-    let report = check::track(
-        &g,
+    let mut report = check::track(
+        &m,
         &samples,
         &TrackOptions {
             tolerance: a.tolerance,
             extrapolate: a.extrapolate,
         },
     )?;
+    report.trajectory = t.name().to_string();
     if let Some(path) = &a.out {
         let mut text = String::new();
         for (k, x) in report.tracked.iter().enumerate() {
@@ -328,32 +323,28 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
                 report.times[k], r[0], r[1], r[2], r[3], x[0], x[1], x[2], x[3]
             ));
         }
-        std::fs::write(path, text)
-            .map_err(|e| Error::Io(format!("{}: cannot write: {e}", path.display())))?;
+        pkm_report::fs::write_atomic(path, text.as_bytes())?;
     }
     if a.json {
-        let mut v = serde_json::to_value(&report).expect("report serializes");
-        if !a.series {
-            let o = v.as_object_mut().expect("an object");
-            o.remove("times");
-            o.remove("reference");
-            o.remove("tracked");
-        }
-        v["trajectory"] = json!(t.name());
-        v["geometry_label"] = json!(label);
-        print_json(&v);
+        let shown = if a.series {
+            report.clone()
+        } else {
+            report.clone().without_series()
+        };
+        print_json(&shown)?;
     } else {
-        println!(
-            "FK tracking of {} on geometry {label} ({} samples)",
+        outln!(
+            "FK tracking of {} on geometry {} ({} samples)",
             t.name(),
+            m.label(),
             samples.len()
         );
         match &report.departure {
-            None => println!(
+            None => outln!(
                 "the tracked pose follows the reference (max deviation {:.2e})",
                 report.max_deviation
             ),
-            Some(d) => println!(
+            Some(d) => outln!(
                 "the tracked pose leaves the reference at t = {:.2} s: reference {}, tracked {} — \
                  another assembly mode",
                 d.t,
@@ -374,13 +365,13 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
             } else {
                 String::new()
             };
-            println!(
+            outln!(
                 "det Φx of the tracked pose changes sign at t = {} s{more}",
                 ts.join(", ")
             );
         }
         if let Some(t) = report.lost_at {
-            println!(
+            outln!(
                 "forward kinematics lost the platform at t = {t:.2} s (Newton did not converge)"
             );
         }
@@ -410,43 +401,27 @@ pub struct ExportArgs {
 }
 
 pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
-    use pkm_report::export::{controller_rows, file_stem};
-    let robot = model.robot()?;
-    let (g, label) = model.geometry()?;
-    let t = a.traj.load(&g)?;
-    let rows = controller_rows(&g, &t, a.rate)?;
+    use pkm_report::export::{check_rate, export, file_stem};
+    check_rate(a.rate).map_err(|e| e.context("--rate"))?;
+    let m = model.model()?;
+    let t = a.traj.load(&m)?;
     let name = file_stem(
         &a.name
             .clone()
-            .unwrap_or_else(|| format!("{}_{}", t.name(), label)),
+            .unwrap_or_else(|| format!("{}_{}", t.name(), m.label())),
     );
-    // Check exactly what the controller would replay.
-    let replay = Trajectory::Recorded(rows.as_recorded(&name)?);
-    let samples = pkm_core::trajectory::sample_at(
-        &replay,
-        &(0..rows.cart.len())
-            .map(|k| k as f64 * rows.period_s)
-            .collect::<Vec<_>>(),
-    )?;
-    let opts = CheckOptions {
-        load: a.load.load()?,
-        statics: a.load.statics(),
-    };
-    let (report, _) = check::check(&robot, &g, &replay, &samples, &opts)?;
-    if !report.feasible {
-        let msg = format!(
-            "refusing to export {}: geometry {label} cannot run it ({}); see `pkm check`",
-            t.name(),
-            report.difficulties.join(", ")
-        );
-        if a.json {
-            print_json(&json!({"exported": false, "reason": msg, "check": report}));
-        } else {
-            eprintln!("pkm: {msg}");
+    let opts = check_options(&m, &a.load)?;
+    let outcome = export(&m, &t, a.rate, &opts, &a.out, &name)?;
+    if a.json {
+        print_json(&outcome)?;
+    }
+    if let Some(reason) = &outcome.reason {
+        if !a.json {
+            eprintln!("pkm: {reason}; see `pkm check`");
         }
         return Ok(1);
     }
-    let [cart, qinde] = rows.write(&a.out, &name)?;
+    let report = &outcome.check;
     if !report.near_singular.is_empty() {
         eprintln!(
             "pkm: warning: {} near-singular stretch(es) (OTS < 2° or |det| < 0.015), min OTS {:.2}°",
@@ -454,22 +429,13 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
             report.min_ots_deg
         );
     }
-    if a.json {
-        print_json(&json!({
-            "exported": true,
-            "rows": rows.cart.len(),
-            "period_s": rows.period_s,
-            "cart": cart.display().to_string(),
-            "qinde": qinde.display().to_string(),
-            "check": report,
-        }));
-    } else {
-        println!(
+    if !a.json {
+        outln!(
             "wrote {} and {} ({} rows every {} s)",
-            cart.display(),
-            qinde.display(),
-            rows.cart.len(),
-            rows.period_s
+            outcome.cart.as_deref().unwrap_or("?"),
+            outcome.qinde.as_deref().unwrap_or("?"),
+            outcome.rows,
+            outcome.period_s
         );
     }
     Ok(0)

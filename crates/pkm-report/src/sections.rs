@@ -1,0 +1,447 @@
+//! The report's pages: one section per exercise (verdicts, figures, animations), the study's
+//! page, and the report of exercises on chosen layouts. Every check is run once: figures are
+//! drawn from thinned copies of the dense evaluations, and layouts the study already verified
+//! keep the study's own verdict.
+
+use crate::export::file_stem;
+use crate::figures::{self, Run};
+use crate::html::{Animation, Figure, Frame, Report, Section};
+use crate::plot::{self, Format};
+use pkm_core::check::{self, CheckOptions, CheckReport, TrackOptions};
+use pkm_core::design::{OptimizeOutcome, StudyResults};
+use pkm_core::error::{Error, Result};
+use pkm_core::feasibility::{Constraint, Limits};
+use pkm_core::kinematics::Pose;
+use pkm_core::model::Model;
+use pkm_core::robot::Robot;
+use pkm_core::trajectory::{dense, Samples, Trajectory, DENSE_STEP_S};
+
+/// Samples drawn per figure.
+const DRAWN_SAMPLES: usize = 1200;
+
+/// Frames per animation, at most.
+const FRAMES: usize = 400;
+
+/// Check `model` along `samples` and keep the evaluations for the figures.
+pub fn check_run(
+    model: &Model,
+    traj: &Trajectory,
+    samples: &Samples,
+    opts: &CheckOptions,
+) -> Result<Run> {
+    let (report, evals) = check::check(model, traj, samples, opts)?;
+    Ok(run_of(model, samples, evals, report))
+}
+
+/// A run from evaluations and a verdict already made (e.g. by the optimizer's dense check).
+pub fn verified_run(
+    model: &Model,
+    samples: &Samples,
+    opts: &CheckOptions,
+    report: CheckReport,
+) -> Result<Run> {
+    let evals = check::evaluate_samples(model, samples, opts, &|_| {})?;
+    Ok(run_of(model, samples, evals, report))
+}
+
+fn run_of(
+    model: &Model,
+    samples: &Samples,
+    evals: Vec<pkm_core::evaluation::PoseEvaluation>,
+    report: CheckReport,
+) -> Run {
+    Run {
+        label: model.label().to_string(),
+        geometry: *model.geometry(),
+        times: samples.times.clone(),
+        evals,
+        report,
+    }
+}
+
+/// Animation frames of one layout along an exercise (at most [`FRAMES`]); each limb is coloured
+/// by the fraction of its nearest limit left, read from the feasibility constraints.
+pub fn animation(model: &Model, run: &Run, limits: &Limits) -> Animation {
+    let base = model.base_anchors().map(|a| [a.x, a.y, a.z]);
+    let n = run.evals.len();
+    let step = n.div_ceil(FRAMES).max(1);
+    let frames = (0..n)
+        .step_by(step)
+        .map(|k| {
+            let e = &run.evals[k];
+            let kin = model.kinematics(&e.pose);
+            let p = e.point_values();
+            let margin = std::array::from_fn(|i| {
+                let l = i + 1;
+                [
+                    Constraint::StrokeMin(l),
+                    Constraint::StrokeMax(l),
+                    Constraint::JointAngle(l),
+                ]
+                .iter()
+                .map(|c| c.fraction(limits, c.value(limits, &p, e.det)))
+                .fold(1.0, f64::min)
+            });
+            Frame {
+                t: run.times[k],
+                p: kin.platform_points.map(|p| [p.x, p.y, p.z]),
+                margin,
+                near: e.near_singular(),
+            }
+        })
+        .collect();
+    Animation {
+        base,
+        frames,
+        near: run
+            .report
+            .near_singular
+            .iter()
+            .map(|s| [s.t_start, s.t_end])
+            .collect(),
+    }
+}
+
+fn svg(bytes: Vec<u8>) -> Result<String> {
+    String::from_utf8(bytes).map_err(|_| Error::Output("a figure is not UTF-8".into()))
+}
+
+fn poses_at(traj: &Trajectory, times: &[f64]) -> Result<Vec<(String, Pose)>> {
+    times
+        .iter()
+        .map(|&s| Ok((format!("t = {s:.1} s"), traj.state(s)?.pose)))
+        .collect()
+}
+
+/// Start, middle and end poses of an exercise, labelled with their times.
+pub fn start_mid_end(traj: &Trajectory) -> Result<Vec<(String, Pose)>> {
+    let t = traj.duration();
+    poses_at(traj, &[0.0, 0.5 * t, t])
+}
+
+/// The section of one exercise on the given layouts, each with its run along `samples` (the
+/// dense grid). `stem` names the figure files (unique per section).
+pub fn exercise_section(
+    traj: &Trajectory,
+    layouts: &[(Model, Run)],
+    samples: &Samples,
+    limits: &Limits,
+    stem: &str,
+) -> Result<Section> {
+    let name = traj.name();
+    let drawn: Vec<Run> = layouts
+        .iter()
+        .map(|(_, r)| r.thinned(DRAWN_SAMPLES))
+        .collect();
+    let mut verdict = Vec::new();
+    for (_, r) in layouts {
+        verdict.push(format!("── {} ──", r.label));
+        verdict.extend(r.report.to_text().lines().map(str::to_string));
+    }
+    let (w, h) = (900, 560);
+    let mut figs: Vec<(String, &str, Vec<u8>)> = vec![
+        (
+            format!("{stem}_det.svg"),
+            "det Φx along the exercise (zero crossings marked, near-singular stretches shaded)",
+            plot::render_line_plot(&figures::det_plot(name, &drawn), Format::Svg, w, h)?,
+        ),
+        (
+            format!("{stem}_ots.svg"),
+            "minimum OTS angle; the lab's near-singular threshold is 2°",
+            plot::render_line_plot(&figures::ots_plot(name, &drawn), Format::Svg, w, h)?,
+        ),
+        (
+            format!("{stem}_forces.svg"),
+            "quasi-static actuator forces",
+            plot::render_panels(
+                &format!("{name}: actuator forces"),
+                &figures::force_panels(name, &drawn),
+                2,
+                Format::Svg,
+                w,
+                h,
+            )?,
+        ),
+        (
+            format!("{stem}_power.svg"),
+            "actuator power",
+            plot::render_panels(
+                &format!("{name}: actuator power"),
+                &figures::power_panels(name, &drawn),
+                2,
+                Format::Svg,
+                w,
+                h,
+            )?,
+        ),
+        (
+            format!("{stem}_lengths.svg"),
+            "actuator lengths inside their strokes",
+            plot::render_panels(
+                &format!("{name}: actuator lengths and strokes"),
+                &figures::length_panels(name, &drawn, limits),
+                2,
+                Format::Svg,
+                w,
+                h,
+            )?,
+        ),
+        (
+            format!("{stem}_angles.svg"),
+            "joint angles against their limit",
+            plot::render_panels(
+                &format!("{name}: joint angles"),
+                &figures::angle_panels(name, &drawn, limits),
+                2,
+                Format::Svg,
+                w,
+                h,
+            )?,
+        ),
+    ];
+    let poses = start_mid_end(traj)?;
+    let geometries: Vec<(String, pkm_core::robot::Geometry)> = layouts
+        .iter()
+        .map(|(m, _)| (m.label().to_string(), *m.geometry()))
+        .collect();
+    let mut drawings = vec![figures::layout_top_view(&geometries)];
+    for (label, g) in &geometries {
+        drawings.push(figures::side_view(label, g, &poses));
+    }
+    let cols = drawings.len().min(3);
+    figs.push((
+        format!("{stem}_layout.svg"),
+        "the layouts: anchors from above, the robot from the side at start, middle and end",
+        plot::render_sheet(
+            &format!("{name}: layout"),
+            &drawings,
+            cols,
+            Format::Svg,
+            420 * cols as u32,
+            420,
+        )?,
+    ));
+    let mut panels = Vec::new();
+    for (m, _) in layouts {
+        let tr = check::track(m, samples, &TrackOptions::default())?;
+        panels.extend(figures::track_panels(name, m.label(), &tr));
+    }
+    figs.push((
+        format!("{stem}_track.svg"),
+        "forward-kinematics tracking of the exercise's actuator lengths at the check's step, \
+         each solve from the previous pose (assembly-mode changes marked)",
+        plot::render_panels(
+            &format!("{name}: forward-kinematics tracking"),
+            &panels,
+            2,
+            Format::Svg,
+            w,
+            280 * panels.len().div_ceil(2) as u32,
+        )?,
+    ));
+    let figures = figs
+        .into_iter()
+        .map(|(file, caption, bytes)| {
+            Ok(Figure {
+                file,
+                caption: caption.to_string(),
+                svg: svg(bytes)?,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let animations = layouts
+        .iter()
+        .map(|(m, r)| {
+            (
+                format!(
+                    "{name} on {}: limbs green far from their limits, red at a limit; red background when near singular",
+                    r.label
+                ),
+                animation(m, r, limits),
+            )
+        })
+        .collect();
+    Ok(Section {
+        title: format!("{name}: {}", traj.description()),
+        verdict,
+        figures,
+        animations,
+    })
+}
+
+/// The hole-configurations sheet as a figure.
+pub fn holes_figure() -> Result<Figure> {
+    let bytes = plot::render_sheet(
+        "Hole configurations CF0-CF8 (top view)",
+        &figures::hole_configurations(),
+        3,
+        Format::Svg,
+        900,
+        900,
+    )?;
+    Ok(Figure {
+        file: "holes.svg".into(),
+        caption: "the lab's hole configurations CF0-CF8".into(),
+        svg: svg(bytes)?,
+    })
+}
+
+/// Figure-file stems for exercises, unique even when two exercises share a name.
+fn unique_stems<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut seen: Vec<String> = Vec::new();
+    names
+        .map(|n| {
+            let base = file_stem(n);
+            let mut stem = base.clone();
+            let mut k = 2;
+            while seen.contains(&stem) {
+                stem = format!("{base}_{k}");
+                k += 1;
+            }
+            seen.push(stem.clone());
+            stem
+        })
+        .collect()
+}
+
+/// The report of exercises on the given layouts (`pkm report`); `on_exercise` is called after
+/// each exercise.
+pub fn exercises_report(
+    layouts: &[Model],
+    exercises: &[Trajectory],
+    opts: &CheckOptions,
+    on_exercise: &dyn Fn(),
+) -> Result<Report> {
+    let Some(first) = layouts.first() else {
+        return Err(Error::input("report: no layout given"));
+    };
+    let stems = unique_stems(exercises.iter().map(|t| t.name()));
+    let mut sections = Vec::new();
+    for (traj, stem) in exercises.iter().zip(&stems) {
+        let samples = dense(traj, DENSE_STEP_S)?;
+        let runs = layouts
+            .iter()
+            .map(|m| Ok((m.clone(), check_run(m, traj, &samples, opts)?)))
+            .collect::<Result<Vec<_>>>()?;
+        sections.push(exercise_section(traj, &runs, &samples, &opts.limits, stem)?);
+        on_exercise();
+    }
+    let labels: Vec<&str> = layouts.iter().map(|m| m.label()).collect();
+    Ok(Report {
+        title: format!("pkm report: {}", labels.join(" vs ")),
+        intro: vec![format!(
+            "Robot {}; layouts {}; dense check every 10 ms; {}.",
+            first.robot().name,
+            labels.join(", "),
+            describe_load(opts)
+        )],
+        tables: Vec::new(),
+        figures: vec![holes_figure()?],
+        sections,
+    })
+}
+
+/// The load a page was computed under, for a person.
+pub fn describe_load(opts: &CheckOptions) -> String {
+    let f = opts.load.force_n;
+    let mut s = format!(
+        "load F = ({}, {}, {}) N in the platform frame",
+        f[0], f[1], f[2]
+    );
+    if opts.load.torque_n_m != [0.0; 3] {
+        let t = opts.load.torque_n_m;
+        s.push_str(&format!(", torque ({}, {}, {}) N·m", t[0], t[1], t[2]));
+    }
+    if opts.statics.payload {
+        s.push_str(", patient boot carried");
+    }
+    if !opts.statics.friction {
+        s.push_str(", no friction");
+    }
+    s
+}
+
+/// The study's report: both tables, the hole configurations, then per exercise the original
+/// layout (CF0) against the chosen one (the 4-variable layout, or the 7-variable fallback),
+/// whose verdict is the study's own dense check.
+pub fn study_report(
+    robot: &Robot,
+    exercises: &[Trajectory],
+    results: &StudyResults,
+    on_exercise: &dyn Fn(),
+) -> Result<Report> {
+    let options = &results.settings.options;
+    let limits = options.limits.clone().unwrap_or_else(|| Limits::of(robot));
+    let opts = CheckOptions {
+        load: options.load,
+        statics: options.statics,
+        limits: limits.clone(),
+    };
+    let cf0 = Model::new(robot.clone(), pkm_core::robot::Geometry::preset("cf0")?)?
+        .with_label("cf0 (original)");
+    let stems = unique_stems(results.exercises.iter().map(|(n, _)| n.as_str()));
+    let mut sections = Vec::new();
+    for (((name, e), traj), stem) in results.exercises.iter().zip(exercises).zip(&stems) {
+        let samples = dense(traj, DENSE_STEP_S)?;
+        let mut layouts = vec![(cf0.clone(), check_run(&cf0, traj, &samples, &opts)?)];
+        let chosen: Option<(&OptimizeOutcome, &str)> = e
+            .chosen()
+            .map(|(o, fallback)| (o, if fallback { "7v fallback" } else { "4v layout" }));
+        if let Some((o, label)) = chosen {
+            let m = cf0.with_geometry(o.geometry)?.with_label(label);
+            let run = verified_run(&m, &samples, &opts, o.check.clone())?;
+            layouts.push((m, run));
+        }
+        let mut section = exercise_section(traj, &layouts, &samples, &limits, stem)?;
+        if chosen.is_none() {
+            section
+                .verdict
+                .insert(0, format!("{name}: no feasible layout was found"));
+        }
+        sections.push(section);
+        on_exercise();
+    }
+    let m = &results.median_mobile;
+    Ok(Report {
+        title: "pkm study: reconfiguration of the 3UPS-RPU for the test exercises".into(),
+        intro: vec![
+            format!(
+                "Robot {}; {} exercises; {} via points, {} starts, seed {}; {}.",
+                robot.name,
+                results.exercises.len(),
+                options.via,
+                options.starts,
+                options.seed,
+                describe_load(&opts)
+            ),
+            format!(
+                "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°. Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",
+                m.rm_m * 1e3,
+                m.beta_md_deg,
+                m.beta_mi_deg,
+                results.seconds
+            ),
+        ],
+        tables: {
+            let mut t = vec![results.table2()];
+            t.extend(results.table3());
+            if let Some(last) = t.last_mut() {
+                last.notes.clear();
+            }
+            t
+        },
+        figures: vec![holes_figure()?],
+        sections,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stems_stay_unique() {
+        let s = unique_stems(["tr1", "my ex", "tr1", "tr1"].into_iter());
+        assert_eq!(s, vec!["tr1", "my_ex", "tr1_2", "tr1_3"]);
+    }
+}
