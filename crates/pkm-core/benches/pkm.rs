@@ -7,30 +7,19 @@ use pkm_core::design::{
     optimize, run_study, DesignProblem, DesignSpace, LocalSolver, MobileRule, OptimizeOptions,
     Slsqp, StudySetup,
 };
-use pkm_core::feasibility::Limits;
 use pkm_core::kinematics::{Pose, PoseKinematics};
 use pkm_core::linalg::det4;
 use pkm_core::model::Model;
 use pkm_core::robot::{Geometry, Robot};
 use pkm_core::singularity::ots_index;
 use pkm_core::statics::{actuator_forces, ExternalLoad, StaticsOptions};
-use pkm_core::trajectory::{builtin, dense, via_points, DENSE_STEP_S};
+use pkm_core::trajectory::{builtin, dense, DENSE_STEP_S};
 use std::hint::black_box;
 use std::time::Duration;
 
 fn problem(name: &str, p: usize) -> DesignProblem {
     let traj = builtin(name).unwrap();
-    let via = via_points(&traj, p).unwrap();
-    let robot = Robot::upv_3ups_rpu();
-    DesignProblem::new(
-        robot.clone(),
-        DesignSpace::seven(),
-        Limits::of(&robot),
-        &via,
-        ExternalLoad::paper(),
-        StaticsOptions::default(),
-    )
-    .unwrap()
+    DesignProblem::paper(&Robot::upv_3ups_rpu(), DesignSpace::seven(), &traj, p).unwrap()
 }
 
 fn pose_evaluation(c: &mut Criterion) {

@@ -41,27 +41,14 @@ pub fn norm3<T: Scalar>(v: &Vector3<T>) -> T {
     v.dot(v).sqrt()
 }
 
-/// The 2×2 minors of rows (0, 1) and of rows (2, 3).
+/// The 2×2 minors of rows (0, 1) and of rows (2, 3), columns in the order (0,1), (0,2),
+/// (0,3), (1,2), (1,3), (2,3).
 #[inline]
 fn minors<T: Scalar>(m: &Matrix4<T>) -> ([T; 6], [T; 6]) {
-    let a = |i: usize, j: usize| m[(i, j)];
-    let s = [
-        a(0, 0) * a(1, 1) - a(1, 0) * a(0, 1),
-        a(0, 0) * a(1, 2) - a(1, 0) * a(0, 2),
-        a(0, 0) * a(1, 3) - a(1, 0) * a(0, 3),
-        a(0, 1) * a(1, 2) - a(1, 1) * a(0, 2),
-        a(0, 1) * a(1, 3) - a(1, 1) * a(0, 3),
-        a(0, 2) * a(1, 3) - a(1, 2) * a(0, 3),
-    ];
-    let c = [
-        a(2, 0) * a(3, 1) - a(3, 0) * a(2, 1),
-        a(2, 0) * a(3, 2) - a(3, 0) * a(2, 2),
-        a(2, 0) * a(3, 3) - a(3, 0) * a(2, 3),
-        a(2, 1) * a(3, 2) - a(3, 1) * a(2, 2),
-        a(2, 1) * a(3, 3) - a(3, 1) * a(2, 3),
-        a(2, 2) * a(3, 3) - a(3, 2) * a(2, 3),
-    ];
-    (s, c)
+    const COLS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    let minor =
+        |r: usize, (a, b): (usize, usize)| m[(r, a)] * m[(r + 1, b)] - m[(r + 1, a)] * m[(r, b)];
+    (COLS.map(|c| minor(0, c)), COLS.map(|c| minor(2, c)))
 }
 
 #[inline]

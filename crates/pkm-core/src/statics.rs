@@ -331,3 +331,38 @@ pub fn forces_with_adjugate<T: Scalar>(
 pub fn actuator_powers<T: Scalar>(forces: &Vector4<T>, qdot: &Vector4<T>) -> Vector4<T> {
     forces.component_mul(qdot)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+
+    #[test]
+    fn friction_acts_along_the_actuator_velocity_and_vanishes_at_rest() {
+        let m = Model::preset("cf1").unwrap();
+        let k = m.kinematics(&Vector4::new(0.02, 0.72, 0.05, -0.03));
+        let load = ExternalLoad::paper();
+        let with = StaticsOptions::default();
+        let without = StaticsOptions {
+            friction: false,
+            ..with
+        };
+        let rate = Vector4::new(0.02, -0.01, 0.0, 0.0);
+        let f1 = actuator_forces(m.robot(), &k, &rate, &load, &with).unwrap();
+        let f0 = actuator_forces(m.robot(), &k, &rate, &load, &without).unwrap();
+        let qdot = mat4_vec(&k.jacobian, &rate);
+        let fr = &m.robot().friction;
+        for i in 0..4 {
+            let expect =
+                qdot[i].signum() * (fr.coulomb_n[i] + fr.viscous_n_s_per_m[i] * qdot[i].abs());
+            assert!((f1[i] - f0[i] - expect).abs() < 1e-9, "limb {}", i + 1);
+        }
+        // At rest: no friction at all (sign(0) = 0).
+        let rest = actuator_forces(m.robot(), &k, &Vector4::zeros(), &load, &with).unwrap();
+        let rest0 = actuator_forces(m.robot(), &k, &Vector4::zeros(), &load, &without).unwrap();
+        assert_eq!(rest, rest0);
+        // Φxᵀ·f equals the demand ∇V − Q_ext without friction.
+        let demand = generalized_forces(m.robot(), &k, &load, &without).actuation_demand();
+        assert!((k.jacobian.transpose() * f0 - demand).amax() < 1e-9);
+    }
+}

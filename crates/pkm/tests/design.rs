@@ -11,14 +11,14 @@ use pkm_core::robot::{Geometry, MobilePlatform, Robot};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{builtin, via_points, Trajectory};
 
+/// The paper's problem with (20) exactly: no margin on the normalized singularity constraint.
 fn problem(traj: &Trajectory, space: DesignSpace, p: usize) -> DesignProblem {
-    let via = via_points(traj, p).unwrap();
     let robot = Robot::upv_3ups_rpu();
-    // The paper's (20) exactly: no margin on the normalized singularity constraint.
     let limits = Limits {
         det_ratio_margin: 0.0,
         ..Limits::of(&robot)
     };
+    let via = via_points(traj, p).unwrap();
     DesignProblem::new(
         robot,
         space,

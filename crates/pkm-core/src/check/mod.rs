@@ -630,3 +630,66 @@ impl CheckReport {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::{builtin, dense};
+
+    #[test]
+    fn cf0_on_tr1_crosses_at_xm_zero_and_the_report_round_trips() {
+        let m = Model::preset("cf0").unwrap();
+        let traj = builtin("tr1").unwrap();
+        let samples = dense(&traj, 0.01).unwrap();
+        let (r, evals) = check(&m, &traj, &samples, &CheckOptions::of(&m)).unwrap();
+        assert_eq!(evals.len(), samples.len());
+        assert!(!r.feasible);
+        assert_eq!(r.difficulties, vec![Difficulty::Singularity]);
+        assert_eq!(r.violated, vec![Constraint::Singularity]);
+        assert_eq!(r.crossings.len(), 1);
+        // xm = −0.048 + 0.02·t is 0 at t = 2.4 s.
+        assert!((r.crossings[0].t - 2.4).abs() < 1e-6, "{:?}", r.crossings);
+        assert!(r.crossings[0].pose[0].abs() < 1e-8);
+        assert_eq!(r.geometry_label, "cf0");
+        let json = serde_json::to_string(&r).unwrap();
+        assert!(json.contains("\"difficulties\":[\"singularity\"]"));
+        let back: CheckReport = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, r);
+        // The constraint values the verdict comes from: only singularity is ever negative.
+        let g = constraint_values(&evals, &CheckOptions::of(&m).limits);
+        assert!(g.iter().any(|row| row[0] < 0.0));
+        assert!(g.iter().all(|row| row[1..].iter().all(|v| *v >= 0.0)));
+    }
+
+    #[test]
+    fn summarize_needs_one_evaluation_per_sample() {
+        let m = Model::preset("cf1").unwrap();
+        let traj = builtin("tr1").unwrap();
+        let samples = dense(&traj, 1.0).unwrap();
+        let limits = Limits::of(m.robot());
+        let e = summarize(&m, &traj, &samples, &[], &limits).unwrap_err();
+        assert!(e.to_string().contains("0 evaluations"), "{e}");
+        let e = check(&m, &traj, &Samples::default(), &CheckOptions::of(&m)).unwrap_err();
+        assert!(e.to_string().contains("no samples"), "{e}");
+    }
+
+    #[test]
+    fn joint_limits_of_the_profile_decide_the_verdict() {
+        // Tr8 on CF0 bends a limb past 45°: with the limit raised to 60° that difficulty goes.
+        let m = Model::preset("cf0").unwrap();
+        let traj = builtin("tr8").unwrap();
+        let samples = dense(&traj, 0.05).unwrap();
+        let mut opts = CheckOptions::of(&m);
+        let (r, _) = check(&m, &traj, &samples, &opts).unwrap();
+        assert!(r.difficulties.contains(&Difficulty::JointAngle));
+        let worst = r
+            .angle_violations
+            .iter()
+            .map(|v| v.worst_angle_deg)
+            .fold(0.0, f64::max);
+        opts.limits.max_joint_angle_deg = [worst + 1.0; 4];
+        let (r, _) = check(&m, &traj, &samples, &opts).unwrap();
+        assert!(!r.difficulties.contains(&Difficulty::JointAngle));
+        assert!(r.angle_violations.is_empty());
+    }
+}

@@ -122,6 +122,25 @@ impl DesignProblem {
         })
     }
 
+    /// The paper's problem for an exercise: `p` via points, the robot's own limits, the
+    /// paper's load F = (45, 0, −45) N, friction on.
+    pub fn paper(
+        robot: &Robot,
+        space: DesignSpace,
+        traj: &crate::trajectory::Trajectory,
+        p: usize,
+    ) -> Result<Self> {
+        let via = crate::trajectory::via_points(traj, p)?;
+        DesignProblem::new(
+            robot.clone(),
+            space,
+            Limits::of(robot),
+            &via,
+            ExternalLoad::paper(),
+            StaticsOptions::default(),
+        )
+    }
+
     /// The design space.
     pub fn space(&self) -> &DesignSpace {
         &self.space
@@ -293,21 +312,10 @@ impl DesignProblem {
 mod tests {
     use super::*;
     use crate::robot::Geometry;
-    use crate::trajectory::{builtin, via_points};
+    use crate::trajectory::builtin;
 
     fn problem(space: DesignSpace) -> DesignProblem {
-        let robot = Robot::upv_3ups_rpu();
-        let limits = Limits::of(&robot);
-        let via = via_points(&builtin("tr5").unwrap(), 11).unwrap();
-        DesignProblem::new(
-            robot,
-            space,
-            limits,
-            &via,
-            ExternalLoad::paper(),
-            StaticsOptions::default(),
-        )
-        .unwrap()
+        DesignProblem::paper(&Robot::upv_3ups_rpu(), space, &builtin("tr5").unwrap(), 11).unwrap()
     }
 
     #[test]

@@ -771,3 +771,66 @@ impl StudyResults {
         self.exercises.iter().all(|(_, e)| e.chosen().is_some())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_small_study_round_trips_and_reads_layouts_by_name() {
+        let text = "exercises = [\"tr1\", \"tr3\"]\nstarts = 8\n";
+        let setup = StudySetup::new(Some((text, "small.toml")), MobileRule::Median).unwrap();
+        let robot = Robot::upv_3ups_rpu();
+        let r = run_study(&robot, &setup, &|| {}).unwrap();
+        assert_eq!(r.exercises.len(), 2);
+        assert!(r.every_exercise_served());
+        for (_, e) in &r.exercises {
+            let (o, _) = e.chosen().unwrap();
+            assert!(o.usable() && o.check.feasible);
+            assert!(o.start_index < o.starts);
+            assert_eq!(o.status, crate::design::SolveStatus::Converged);
+        }
+        // The median platform is the median of the 7-variable layouts' r1, α2, α3, rounded.
+        let rms: Vec<f64> = r
+            .exercises
+            .iter()
+            .map(|(_, e)| e.seven.geometry.platform_radius[0])
+            .collect();
+        assert!((r.median_mobile.unrounded[0] - 0.5 * (rms[0] + rms[1])).abs() < 1e-12);
+        assert_eq!((r.median_mobile.rm_m * 1e3).round() % 10.0, 0.0);
+        let json = serde_json::to_string(&r).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert!(v["exercises"]["tr1"]["7v"]["objective_N2"].is_number());
+        assert_eq!(v["settings"]["options"]["starts"], 8);
+        let back: StudyResults = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, r);
+        assert_eq!(back.exercises[0].0, "tr1");
+        let md = r.table2_markdown();
+        assert!(
+            md.starts_with("# Table 2") && md.contains("| F 7v |"),
+            "{md}"
+        );
+        let t3 = r.table3();
+        assert_eq!(t3[0].rows.len(), 7);
+        assert!(t3[0]
+            .rows
+            .iter()
+            .all(|(_, cells)| cells.iter().all(|c| c.status == CellStatus::Feasible)));
+    }
+
+    #[test]
+    fn study_setups_are_checked() {
+        let e =
+            StudySetup::new(Some(("exercises = []\n", "s.toml")), MobileRule::Median).unwrap_err();
+        assert!(e.to_string().contains("empty"), "{e}");
+        let mut setup = StudySetup::new(None, MobileRule::Median).unwrap();
+        setup.exercises.clear();
+        let e = run_study(&Robot::upv_3ups_rpu(), &setup, &|| {}).unwrap_err();
+        assert!(e.to_string().contains("no exercises"), "{e}");
+        assert_eq!(
+            "optimize".parse::<MobileRule>().unwrap(),
+            MobileRule::Optimize
+        );
+        assert!("best".parse::<MobileRule>().is_err());
+    }
+}

@@ -216,3 +216,34 @@ pub fn actuator_accelerations(
     mat4_vec(&k.jacobian, pose_accel)
         + mat4_vec(&jacobian_rate(geometry, pose, pose_rate), pose_rate)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Geometry;
+
+    #[test]
+    fn lengths_rotation_and_jacobian_rows() {
+        let g = Geometry::preset("cf1").unwrap();
+        let x = Pose::new(0.03, 0.71, 0.2, -0.1);
+        let k = PoseKinematics::new(&g, &x);
+        // R = Ry(θ)·Rz(ψ) is a rotation whose third column is the normal (sin θ, 0, cos θ).
+        assert!((k.rotation.transpose() * k.rotation - Matrix3::identity()).amax() < 1e-15);
+        assert!((k.normal() - Vector3::new(0.2f64.sin(), 0.0, 0.2f64.cos())).amax() < 1e-15);
+        // Limb 4 hinges at (R4, 0, 0) on the platform origin.
+        assert!((k.lengths[3] - (0.03f64 - 0.15).hypot(0.71)).abs() < 1e-15);
+        // Row i of Φx is ∂q_i/∂x: central differences.
+        for c in 0..4 {
+            let h = 1e-7;
+            let mut e = Pose::zeros();
+            e[c] = h;
+            let fd = (lengths(&g, &(x + e)) - lengths(&g, &(x - e))) / (2.0 * h);
+            assert!((fd - k.jacobian.column(c)).amax() < 1e-7, "column {c}");
+        }
+        // Joint angles: atan2 form and cos form agree.
+        for (a, c) in k.joint_angles().iter().zip(k.cos_joint_angles()) {
+            assert!((a.cos() - c).abs() < 1e-14);
+        }
+        assert!((actuator_accelerations(&g, &x, &Pose::zeros(), &Pose::zeros())).amax() == 0.0);
+    }
+}

@@ -43,8 +43,11 @@ pub struct MotionState<T: Scalar = f64> {
     pub acceleration: Pose<T>,
 }
 
-/// Any exercise: analytic or recorded.
-#[derive(Clone, Debug, PartialEq)]
+/// Any exercise: analytic or recorded. Serialized as `{"analytic": <the TOML description as
+/// data>}` or `{"recorded": {"name", "description", "times", "poses"}}`; deserializing
+/// validates it as reading a file does.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Trajectory {
     /// An analytic path (built-in or from a TOML file).
     Analytic(Path),
@@ -164,6 +167,37 @@ pub(crate) fn check_time(name: &str, t: f64, duration: f64) -> Result<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn trajectories_round_trip_through_json() {
+        for name in ["tr1", "tr7", "tr1-experiment"] {
+            let t = builtin(name).unwrap();
+            let json = serde_json::to_string(&t).unwrap();
+            let back: Trajectory = serde_json::from_str(&json).unwrap();
+            assert_eq!(back, t, "{name}");
+            assert_eq!(back.state(1.234).unwrap(), t.state(1.234).unwrap());
+        }
+        let r = Recorded::from_poses(
+            "rec",
+            0.01,
+            vec![
+                Pose::new(0.0, 0.7, 0.0, 0.0),
+                Pose::new(0.001, 0.7, 0.0, 0.01),
+            ],
+        )
+        .unwrap();
+        let t = Trajectory::Recorded(r);
+        let back: Trajectory = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        assert_eq!(back, t);
+        // Invalid data is refused as a file would be.
+        let bad = r#"{"recorded":{"name":"x","description":"","times":[0.0,0.0],"poses":[[0,0.7,0,0],[0,0.7,0,0]]}}"#;
+        let e = serde_json::from_str::<Trajectory>(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("does not increase"), "{e}");
+        let bad = r#"{"analytic":{"start":{"x_m":0.0,"z_m":0.7},"segment":[]}}"#;
+        assert!(serde_json::from_str::<Trajectory>(bad).is_err());
+    }
 
     #[test]
     fn resolve_builtin_and_unknown() {

@@ -286,8 +286,10 @@ trait RecipScaled: Scalar {
 
 impl<T: Scalar> RecipScaled for T {}
 
-/// An analytic trajectory: a start pose plus segments joined end to end.
-#[derive(Clone, Debug, PartialEq)]
+/// An analytic trajectory: a start pose plus segments joined end to end. Serialized as its
+/// [`PathSpec`]; deserializing validates the spec.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "PathSpec", try_from = "PathSpec")]
 pub struct Path {
     name: String,
     description: String,
@@ -586,6 +588,20 @@ fn start_angle(
         None => Ok(0.0),
         Some((name, v)) if name == deg.0 => finite(v.to_radians(), ctx, name),
         Some((_, v)) => Ok(v),
+    }
+}
+
+impl From<Path> for PathSpec {
+    fn from(p: Path) -> PathSpec {
+        p.spec
+    }
+}
+
+impl TryFrom<PathSpec> for Path {
+    type Error = Error;
+    fn try_from(spec: PathSpec) -> Result<Path> {
+        let source = spec.name.clone().unwrap_or_else(|| "trajectory".into());
+        Path::from_spec(spec, &source)
     }
 }
 

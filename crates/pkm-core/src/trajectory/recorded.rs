@@ -9,8 +9,10 @@ use super::{check_time, lab, MotionState, Pose};
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;
 
-/// A recorded exercise: `n ≥ 2` poses at strictly increasing times starting at 0.
-#[derive(Clone, Debug, PartialEq)]
+/// A recorded exercise: `n ≥ 2` poses at strictly increasing times starting at 0. Serialized as
+/// its name, description, times and poses; deserializing validates them.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "RecordedData", try_from = "RecordedData")]
 pub struct Recorded {
     name: String,
     description: String,
@@ -18,6 +20,35 @@ pub struct Recorded {
     poses: Vec<Pose>,
     velocities: Vec<Pose>,
     accelerations: Vec<Pose>,
+}
+
+/// The stored form of a recording (the derivatives are recomputed).
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RecordedData {
+    name: String,
+    description: String,
+    times: Vec<f64>,
+    poses: Vec<[f64; 4]>,
+}
+
+impl From<Recorded> for RecordedData {
+    fn from(r: Recorded) -> Self {
+        RecordedData {
+            poses: r.poses.iter().map(|p| (*p).into()).collect(),
+            name: r.name,
+            description: r.description,
+            times: r.times,
+        }
+    }
+}
+
+impl TryFrom<RecordedData> for Recorded {
+    type Error = Error;
+    fn try_from(d: RecordedData) -> Result<Recorded> {
+        let poses = d.poses.into_iter().map(Pose::from).collect();
+        Ok(Recorded::from_timed_poses(d.name, d.times, poses)?.with_description(d.description))
+    }
 }
 
 /// Derivative at each sample: central differences inside, one-sided at the ends (`n ≥ 2`).
