@@ -7,8 +7,12 @@ use crate::kinematics::Pose;
 use crate::linalg::{det_adjugate4, mat4_vec};
 use crate::model::Model;
 use crate::robot::Geometry;
-use crate::singularity::{ots_from_adjugate, OtsIndex, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
+use crate::scalar::Scalar;
+use crate::singularity::{
+    ots_angle, ots_from_adjugate, OtsIndex, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG,
+};
 use crate::statics::{actuator_powers, forces_with_adjugate, ExternalLoad, StaticsOptions};
+use crate::trajectory::MotionState;
 use nalgebra::{Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
@@ -88,6 +92,38 @@ impl Model {
     }
 }
 
+/// What the constraints read at a pose of a model over any number type: the per-point half of
+/// the one definition of feasibility. Forces are computed when `forces` is set (the objective
+/// or a force cap needs them), the OTS angle when the limits need it.
+pub fn point_values<T: Scalar>(
+    model: &Model<T>,
+    state: &MotionState,
+    load: &ExternalLoad,
+    statics: &StaticsOptions,
+    limits: &Limits,
+    forces: bool,
+) -> PointValues<T> {
+    let pose = state.pose.map(T::from_f64);
+    let kin = model.kinematics(&pose);
+    let (det, adj) = det_adjugate4(&kin.jacobian);
+    let forces = (forces || limits.needs_forces()).then(|| {
+        let rate = state.velocity.map(T::from_f64);
+        forces_with_adjugate(model.robot(), &kin, det, &adj, &rate, load, statics)
+            .filter(|f| f.iter().all(|v| v.is_finite()))
+    });
+    PointValues {
+        det,
+        lengths: kin.lengths,
+        cos_joint_angles: kin.cos_joint_angles(),
+        ots_angle: if limits.needs_ots() {
+            ots_angle(&adj)
+        } else {
+            None
+        },
+        forces,
+    }
+}
+
 impl PoseEvaluation {
     /// What the constraints read at this pose.
     pub fn point_values(&self) -> PointValues<f64> {
@@ -95,6 +131,8 @@ impl PoseEvaluation {
             det: self.det,
             lengths: self.lengths,
             cos_joint_angles: self.cos_joint_angles,
+            ots_angle: Some(self.ots.min_deg.to_radians()),
+            forces: Some(self.forces),
         }
     }
 
@@ -134,10 +172,10 @@ impl PoseEvaluation {
     pub fn stroke_excess(&self, limits: &Limits) -> [f64; 4] {
         std::array::from_fn(|i| {
             let q = self.lengths[i];
-            if q < limits.min_length_m[i] {
-                q - limits.min_length_m[i]
-            } else if q > limits.max_length_m[i] {
-                q - limits.max_length_m[i]
+            if q < limits.min_length(i) {
+                q - limits.min_length(i)
+            } else if q > limits.max_length(i) {
+                q - limits.max_length(i)
             } else {
                 0.0
             }
@@ -146,7 +184,7 @@ impl PoseEvaluation {
 
     /// Per limb: how far the joint angle exceeds its limit (deg, 0 when within).
     pub fn angle_excess(&self, limits: &Limits) -> [f64; 4] {
-        std::array::from_fn(|i| (self.joint_angles_deg[i] - limits.max_joint_angle_deg[i]).max(0.0))
+        std::array::from_fn(|i| (self.joint_angles_deg[i] - limits.max_joint_angle(i)).max(0.0))
     }
 }
 
@@ -220,7 +258,7 @@ impl PoseReport {
             ots_pair: eval.ots.pair,
             near_singular: eval.near_singular(),
             joint_angles_deg: eval.joint_angles_deg,
-            joint_angle_limits_deg: limits.max_joint_angle_deg,
+            joint_angle_limits_deg: std::array::from_fn(|i| limits.max_joint_angle(i)),
             base_joint_angles_deg: BaseJointAngles { ups, rpu_q41 },
             stroke_excess_m: eval.stroke_excess(limits),
             angle_excess_deg: eval.angle_excess(limits),

@@ -11,8 +11,10 @@
 //! - Strokes (21): `(q − l_min)/stroke ≥ 0` and `(l_max − q)/stroke ≥ 0`.
 //! - Joint angles (22): `cos α − cos α_max ≥ 0`, smooth where the angle itself is not.
 
+use crate::error::{Error, Result};
 use crate::robot::Robot;
-use crate::scalar::Scalar;
+use crate::scalar::{Scalar, Sign};
+use crate::singularity::{NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -20,54 +22,245 @@ use std::fmt;
 /// Required value of the normalized singularity constraint by default (the paper asks > 0).
 pub const DEFAULT_DET_RATIO_MARGIN: f64 = 1e-6;
 
-/// The limits an exercise must respect along its whole length.
+/// Which set of limits an exercise must respect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    /// The paper's constraints: joint angles within 45°, det Φx keeps its sign.
+    #[default]
+    Paper,
+    /// The real robot: the lab's joint limits (38°, 38°, 38°, 90°) and the lab controller's
+    /// near-singular criterion (OTS ≥ 2°, |det Φx| ≥ 0.015) at every instant.
+    Lab,
+}
+
+impl Profile {
+    /// The name (`paper`, `lab`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Profile::Paper => "paper",
+            Profile::Lab => "lab",
+        }
+    }
+}
+
+impl std::str::FromStr for Profile {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "paper" => Ok(Profile::Paper),
+            "lab" => Ok(Profile::Lab),
+            _ => Err(Error::input(format!(
+                "unknown profile '{s}' (known: paper, lab)"
+            ))),
+        }
+    }
+}
+
+impl fmt::Display for Profile {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Margins required on top of a profile's limits (all zero by default).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Margins {
+    /// Distance kept from both ends of every stroke (mm).
+    #[serde(default)]
+    pub stroke_mm: f64,
+    /// Angle kept below every joint-angle limit (deg).
+    #[serde(default)]
+    pub joint_angle_deg: f64,
+    /// Smallest OTS angle allowed at any instant (deg); the larger of this and the profile's.
+    #[serde(default)]
+    pub min_ots_deg: f64,
+    /// Smallest |det Φx| allowed at any instant; the larger of this and the profile's.
+    #[serde(default)]
+    pub min_abs_det: f64,
+    /// Largest |actuator force| allowed at any instant (N); none when absent.
+    #[serde(
+        default,
+        rename = "max_force_N",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub max_force_n: Option<f64>,
+}
+
+impl Margins {
+    /// Check every margin's domain; `name` maps a field to the name the caller gave it (a flag
+    /// or a key).
+    pub fn validate(&self, name: &dyn Fn(&str) -> String) -> Result<()> {
+        let check = |v: f64, field: &str, hi: f64, unit: &str| -> Result<()> {
+            if !v.is_finite() || v < 0.0 {
+                return Err(Error::input(format!(
+                    "{}: must be a non-negative number of {unit}, got {v}",
+                    name(field)
+                )));
+            }
+            if v >= hi {
+                return Err(Error::input(format!(
+                    "{}: {v} {unit} is not plausible (must be below {hi} {unit})",
+                    name(field)
+                )));
+            }
+            Ok(())
+        };
+        check(self.stroke_mm, "stroke_mm", 140.0, "mm")?;
+        check(self.joint_angle_deg, "joint_angle_deg", 90.0, "deg")?;
+        check(self.min_ots_deg, "min_ots_deg", 45.0, "deg")?;
+        check(self.min_abs_det, "min_abs_det", 1.0, "(det Φx)")?;
+        if let Some(f) = self.max_force_n {
+            if !(f.is_finite() && f > 0.0 && f < 1e6) {
+                return Err(Error::input(format!(
+                    "{}: must be a positive number of N below 1e6, got {f}",
+                    name("max_force_N")
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The limits an exercise must respect along its whole length: a profile's, with margins.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Limits {
-    /// Shortest admissible actuator length per limb (m).
+    /// The profile the limits come from.
+    #[serde(default)]
+    pub profile: Profile,
+    /// Shortest actuator length per limb as built (m).
     pub min_length_m: [f64; 4],
-    /// Longest admissible actuator length per limb (m).
+    /// Longest actuator length per limb as built (m).
     pub max_length_m: [f64; 4],
     /// Stroke per limb (m): the unit the stroke constraints are measured in.
     pub stroke_m: [f64; 4],
-    /// Largest joint angle per limb (deg).
+    /// The profile's largest joint angle per limb (deg).
     pub max_joint_angle_deg: [f64; 4],
+    /// The profile's smallest |det Φx| (0: only the sign is kept).
+    #[serde(default)]
+    pub min_abs_det: f64,
+    /// The profile's smallest OTS angle (deg; 0: none).
+    #[serde(default)]
+    pub min_ots_deg: f64,
+    /// Margins required on top.
+    #[serde(default)]
+    pub margins: Margins,
     /// Required value of the normalized singularity constraint `2r − r²`.
     pub det_ratio_margin: f64,
 }
 
 impl Limits {
-    /// The robot's strokes as built and its active joint-angle limits.
+    /// The robot's strokes as built and its active joint-angle limits: the paper's profile
+    /// (unless the robot's active limits were changed).
     pub fn of(robot: &Robot) -> Limits {
         let s = &robot.strokes;
         Limits {
+            profile: Profile::Paper,
             min_length_m: s.min_length_m,
             max_length_m: std::array::from_fn(|i| s.max_length(i)),
             stroke_m: s.stroke_m,
             max_joint_angle_deg: robot.joint_limits.max_angle_deg,
+            min_abs_det: 0.0,
+            min_ots_deg: 0.0,
+            margins: Margins::default(),
             det_ratio_margin: DEFAULT_DET_RATIO_MARGIN,
         }
     }
 
+    /// A profile's limits for the robot: `paper` keeps the robot's active joint limits (the
+    /// paper's 45° unless changed); `lab` takes the lab's joint limits and the lab controller's
+    /// near-singular criterion.
+    pub fn profile(robot: &Robot, profile: Profile) -> Limits {
+        let base = Limits::of(robot);
+        match profile {
+            Profile::Paper => base,
+            Profile::Lab => Limits {
+                profile,
+                max_joint_angle_deg: robot.joint_limits.lab_deg,
+                min_abs_det: NEAR_SINGULAR_DET,
+                min_ots_deg: NEAR_SINGULAR_OTS_DEG,
+                ..base
+            },
+        }
+    }
+
+    /// The same limits with these margins on top.
+    pub fn with_margins(mut self, margins: Margins) -> Limits {
+        self.margins = margins;
+        self
+    }
+
+    /// Shortest length allowed for limb `i` (0-based): as built plus the stroke margin (m).
+    pub fn min_length(&self, i: usize) -> f64 {
+        self.min_length_m[i] + self.margins.stroke_mm * 1e-3
+    }
+
+    /// Longest length allowed for limb `i` (0-based) (m).
+    pub fn max_length(&self, i: usize) -> f64 {
+        self.max_length_m[i] - self.margins.stroke_mm * 1e-3
+    }
+
+    /// Largest joint angle allowed for limb `i` (0-based) (deg).
+    pub fn max_joint_angle(&self, i: usize) -> f64 {
+        self.max_joint_angle_deg[i] - self.margins.joint_angle_deg
+    }
+
+    /// Smallest |det Φx| allowed (0: only the sign is kept).
+    pub fn abs_det_floor(&self) -> f64 {
+        self.min_abs_det.max(self.margins.min_abs_det)
+    }
+
+    /// Smallest OTS angle allowed (deg; 0: none).
+    pub fn ots_floor_deg(&self) -> f64 {
+        self.min_ots_deg.max(self.margins.min_ots_deg)
+    }
+
     /// The constraints at each point, in a fixed order: singularity, the four stroke minima, the
-    /// four stroke maxima, the four joint angles.
+    /// four stroke maxima, the four joint angles; then, when the profile or the margins ask for
+    /// them, the near-singular det and OTS floors and the four force caps.
     pub fn constraints(&self) -> Vec<Constraint> {
         let mut v = vec![Constraint::Singularity];
         v.extend((1..=4).map(Constraint::StrokeMin));
         v.extend((1..=4).map(Constraint::StrokeMax));
         v.extend((1..=4).map(Constraint::JointAngle));
+        if self.abs_det_floor() > 0.0 {
+            v.push(Constraint::NearSingularDet);
+        }
+        if self.ots_floor_deg() > 0.0 {
+            v.push(Constraint::Ots);
+        }
+        if self.margins.max_force_n.is_some() {
+            v.extend((1..=4).map(Constraint::Force));
+        }
         v
+    }
+
+    /// True when the OTS angle enters the constraints.
+    pub fn needs_ots(&self) -> bool {
+        self.ots_floor_deg() > 0.0
+    }
+
+    /// True when forces enter the constraints at every point (a force cap).
+    pub fn needs_forces(&self) -> bool {
+        self.margins.max_force_n.is_some()
     }
 }
 
 /// What the constraints read at one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PointValues<T> {
+pub struct PointValues<T: Scalar> {
     /// det Φx.
     pub det: T,
     /// Actuator lengths (m).
     pub lengths: Vector4<T>,
     /// cos α of each limb's joint angle.
     pub cos_joint_angles: [T; 4],
+    /// The OTS angle (rad), when the constraints need it.
+    pub ots_angle: Option<T>,
+    /// The actuator forces (N), when the constraints need them; `None` inside also when they
+    /// are undefined.
+    pub forces: Option<Option<Vector4<T>>>,
 }
 
 /// A paper's difficulty: the kind of limit an exercise runs into.
@@ -80,6 +273,10 @@ pub enum Difficulty {
     Stroke,
     /// (3) A joint angle over its limit.
     JointAngle,
+    /// The lab controller's near-singular criterion (|det Φx| or OTS angle below its floor).
+    NearSingular,
+    /// An actuator force over its cap.
+    Force,
 }
 
 impl Difficulty {
@@ -89,6 +286,8 @@ impl Difficulty {
             Difficulty::Singularity => "singularity",
             Difficulty::Stroke => "stroke",
             Difficulty::JointAngle => "joint_angle",
+            Difficulty::NearSingular => "near_singular",
+            Difficulty::Force => "force",
         }
     }
 }
@@ -111,6 +310,12 @@ pub enum Constraint {
     StrokeMax(usize),
     /// (22): the limb's joint angle within its limit.
     JointAngle(usize),
+    /// |det Φx| at or above its floor, sign kept.
+    NearSingularDet,
+    /// The OTS angle at or above its floor.
+    Ots,
+    /// The limb's |actuator force| at or below the cap.
+    Force(usize),
 }
 
 impl Constraint {
@@ -120,16 +325,19 @@ impl Constraint {
             Constraint::Singularity => Difficulty::Singularity,
             Constraint::StrokeMin(_) | Constraint::StrokeMax(_) => Difficulty::Stroke,
             Constraint::JointAngle(_) => Difficulty::JointAngle,
+            Constraint::NearSingularDet | Constraint::Ots => Difficulty::NearSingular,
+            Constraint::Force(_) => Difficulty::Force,
         }
     }
 
     /// The limb (1-4), when the constraint is about one.
     pub fn limb(&self) -> Option<usize> {
         match self {
-            Constraint::Singularity => None,
-            Constraint::StrokeMin(l) | Constraint::StrokeMax(l) | Constraint::JointAngle(l) => {
-                Some(*l)
-            }
+            Constraint::Singularity | Constraint::NearSingularDet | Constraint::Ots => None,
+            Constraint::StrokeMin(l)
+            | Constraint::StrokeMax(l)
+            | Constraint::JointAngle(l)
+            | Constraint::Force(l) => Some(*l),
         }
     }
 
@@ -140,6 +348,9 @@ impl Constraint {
             Constraint::StrokeMin(l) => format!("limb {l} below its stroke (21)"),
             Constraint::StrokeMax(l) => format!("limb {l} above its stroke (21)"),
             Constraint::JointAngle(l) => format!("limb {l} joint angle (22)"),
+            Constraint::NearSingularDet => "|det Φx| below its floor (near singular)".into(),
+            Constraint::Ots => "OTS angle below its floor (near singular)".into(),
+            Constraint::Force(l) => format!("limb {l} force over its cap"),
         }
     }
 
@@ -157,14 +368,38 @@ impl Constraint {
                 }
             }
             Constraint::StrokeMin(l) => {
-                (p.lengths[l - 1] - limits.min_length_m[l - 1]) / limits.stroke_m[l - 1]
+                (p.lengths[l - 1] - limits.min_length(l - 1)) / limits.stroke_m[l - 1]
             }
             Constraint::StrokeMax(l) => {
-                (-p.lengths[l - 1] + limits.max_length_m[l - 1]) / limits.stroke_m[l - 1]
+                (-p.lengths[l - 1] + limits.max_length(l - 1)) / limits.stroke_m[l - 1]
             }
             Constraint::JointAngle(l) => {
-                p.cos_joint_angles[l - 1] - limits.max_joint_angle_deg[l - 1].to_radians().cos()
+                p.cos_joint_angles[l - 1] - limits.max_joint_angle(l - 1).to_radians().cos()
             }
+            Constraint::NearSingularDet => {
+                let floor = limits.abs_det_floor();
+                match det_ref.sign() {
+                    Sign::Positive => p.det / floor - 1.0,
+                    Sign::Negative => -p.det / floor - 1.0,
+                    _ => T::from_f64(-1.0),
+                }
+            }
+            Constraint::Ots => {
+                // sin(a − a_min)/cos(a_min): 0 at the floor, 1 at 90°, smooth in a.
+                let floor = limits.ots_floor_deg().to_radians();
+                match p.ots_angle {
+                    Some(a) => {
+                        let (s, c) = a.sin_cos();
+                        (s * floor.cos() - c * floor.sin()) / floor.cos()
+                    }
+                    None => T::from_f64(-1.0),
+                }
+            }
+            Constraint::Force(l) => match (p.forces, limits.margins.max_force_n) {
+                (Some(Some(f)), Some(cap)) => -(f[l - 1] / cap).sq() + 1.0,
+                (_, None) => T::one(),
+                _ => T::from_f64(-1.0),
+            },
         }
     }
 
@@ -172,12 +407,14 @@ impl Constraint {
     /// limb along the normal, 0 at (or beyond) the limit. The animation colours limbs by it.
     pub fn fraction(&self, limits: &Limits, value: f64) -> f64 {
         let full = match *self {
-            Constraint::Singularity => 1.0,
+            Constraint::Singularity
+            | Constraint::NearSingularDet
+            | Constraint::Ots
+            | Constraint::Force(_) => 1.0,
             Constraint::StrokeMin(l) | Constraint::StrokeMax(l) => {
-                0.5 * (limits.max_length_m[l - 1] - limits.min_length_m[l - 1])
-                    / limits.stroke_m[l - 1]
+                0.5 * (limits.max_length(l - 1) - limits.min_length(l - 1)) / limits.stroke_m[l - 1]
             }
-            Constraint::JointAngle(l) => 1.0 - limits.max_joint_angle_deg[l - 1].to_radians().cos(),
+            Constraint::JointAngle(l) => 1.0 - limits.max_joint_angle(l - 1).to_radians().cos(),
         };
         if full > 0.0 {
             (value / full).clamp(0.0, 1.0)
@@ -190,6 +427,67 @@ impl Constraint {
 impl fmt::Display for Constraint {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.describe())
+    }
+}
+
+/// The constraint values of points considered together, point by point and in the order of
+/// `constraints`: det_ref is the det of largest magnitude among them (by value, sign kept).
+pub fn values_of<T: Scalar>(
+    limits: &Limits,
+    constraints: &[Constraint],
+    points: &[PointValues<T>],
+    mut emit: impl FnMut(usize, usize, T),
+) {
+    let Some(det_ref) = points
+        .get(reference_index(points.iter().map(|p| p.det.value())))
+        .map(|p| p.det)
+    else {
+        return;
+    };
+    for (k, p) in points.iter().enumerate() {
+        for (j, c) in constraints.iter().enumerate() {
+            emit(k, j, c.value(limits, p, det_ref));
+        }
+    }
+}
+
+/// A build tolerance: each of the 11 numbers of a layout may be off independently, the 7
+/// lengths by ±`mm` and the 4 angles by ±`deg` (an ordinary boring and assembly error).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tolerance {
+    /// Length tolerance (mm).
+    pub mm: f64,
+    /// Angle tolerance (deg).
+    pub deg: f64,
+}
+
+impl Tolerance {
+    /// A validated tolerance: 0 ≤ mm ≤ 50, 0 ≤ deg ≤ 20.
+    pub fn new(mm: f64, deg: f64) -> Result<Tolerance> {
+        if !(mm.is_finite() && (0.0..=50.0).contains(&mm)) {
+            return Err(Error::input(format!(
+                "tolerance: the length tolerance must be in [0, 50] mm, got {mm}"
+            )));
+        }
+        if !(deg.is_finite() && (0.0..=20.0).contains(&deg)) {
+            return Err(Error::input(format!(
+                "tolerance: the angle tolerance must be in [0, 20] deg, got {deg}"
+            )));
+        }
+        Ok(Tolerance { mm, deg })
+    }
+
+    /// The half-width of the box for each of the 11 numbers, in the order of
+    /// [`crate::robot::GEOMETRY_NAMES`] (m and rad).
+    pub fn half_widths(&self) -> [f64; 11] {
+        std::array::from_fn(|i| {
+            if matches!(i, 4 | 5 | 9 | 10) {
+                self.deg.to_radians()
+            } else {
+                self.mm * 1e-3
+            }
+        })
     }
 }
 
@@ -213,6 +511,8 @@ mod tests {
             det,
             lengths: Vector4::from(q),
             cos_joint_angles: angles_deg.map(|a: f64| a.to_radians().cos()),
+            ots_angle: None,
+            forces: None,
         }
     }
 

@@ -81,6 +81,41 @@ pub fn ots_from_adjugate(adj: &Matrix4<f64>) -> OtsIndex {
     best
 }
 
+/// The OTS angle (rad) from adj(Φx) over any number type: the pair of smallest angle is chosen
+/// by value (as [`ots_from_adjugate`] ranks them) and its angle `atan2(|ω_i × ω_j|, |ω_i·ω_j|)`
+/// carries the derivatives. `None` when the adjugate vanishes (rank ≤ 2, fully singular).
+pub fn ots_angle<T: Scalar>(adj: &Matrix4<T>) -> Option<T> {
+    let omega: [(T, T); 4] = std::array::from_fn(|k| (adj[(2, k)], adj[(3, k)]));
+    let scale = adj.iter().fold(0.0f64, |m, v| m.max(v.value().abs()));
+    if scale == 0.0 || !scale.is_finite() {
+        return None;
+    }
+    let tiny = (1e-14 * scale) * (1e-14 * scale);
+    let mut winner: Option<(T, T)> = None;
+    let mut best = (f64::INFINITY, 0.0f64);
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let (a, b) = (omega[i], omega[j]);
+            if (a.0.sq() + a.1.sq()).value() <= tiny || (b.0.sq() + b.1.sq()).value() <= tiny {
+                continue;
+            }
+            let cross = (a.0 * b.1 - a.1 * b.0).abs();
+            let dot = (a.0 * b.0 + a.1 * b.1).abs();
+            // tan(angle) = cross/dot, compared without dividing: cross·best_dot < best_cross·dot.
+            let smaller = winner.is_none() || cross.value() * best.1 < best.0 * dot.value();
+            if smaller {
+                best = (cross.value(), dot.value());
+                winner = Some((cross, dot));
+            }
+        }
+    }
+    Some(match winner {
+        Some((cross, dot)) => cross.atan2(dot),
+        // No column has an angular part: no two motions to confuse.
+        None => T::from_f64(std::f64::consts::FRAC_PI_2),
+    })
+}
+
 /// The paper's singularity constraint (20) at one via point: `2·det_ref·det_i − det_i²`, which
 /// must stay positive (no sign change, no zero); det_ref is the via-point det of largest
 /// magnitude, sign kept.
@@ -104,6 +139,45 @@ mod tests {
         m[(2, 3)] = 0.0;
         let ots = ots_index(&m);
         assert!(ots.min_deg < 1e-9, "{ots:?}");
+    }
+
+    #[test]
+    fn generic_ots_angle_agrees_with_the_index_and_has_exact_derivatives() {
+        use crate::model::Model;
+        use crate::scalar::Gradient;
+        use nalgebra::Vector4;
+        use num_dual::DualSVec64;
+        let m = Model::preset("cf1").unwrap();
+        let x = Vector4::new(0.03, 0.72, 0.1, 0.05);
+        let adj = adjugate(&m.kinematics(&x).jacobian);
+        let a = ots_angle(&adj).unwrap();
+        assert!((a.to_degrees() - ots_from_adjugate(&adj).min_deg).abs() < 1e-12);
+        // d(angle)/dθ by a dual number in the pose against central differences.
+        let g = m.geometry().cast::<DualSVec64<1>>();
+        let md = Model::derived(m.shared_robot().clone(), g);
+        let xd = Vector4::new(
+            DualSVec64::from(x[0]),
+            DualSVec64::from(x[1]),
+            DualSVec64::from_re(x[2]).derivative(0),
+            DualSVec64::from(x[3]),
+        );
+        let ad = ots_angle(&adjugate(&md.kinematics(&xd).jacobian)).unwrap();
+        let mut d = [0.0];
+        ad.gradient_into(&mut d);
+        let h = 1e-6;
+        let at = |t: f64| {
+            ots_angle(&adjugate(
+                &m.kinematics(&Vector4::new(x[0], x[1], t, x[3])).jacobian,
+            ))
+            .unwrap()
+        };
+        let fd = (at(x[2] + h) - at(x[2] - h)) / (2.0 * h);
+        assert!(
+            (d[0] - fd).abs() < 1e-6 * fd.abs().max(1.0),
+            "{} vs {fd}",
+            d[0]
+        );
+        assert!(ots_angle(&Matrix4::<f64>::zeros()).is_none());
     }
 
     #[test]

@@ -80,18 +80,20 @@ impl ControllerRows {
     pub fn write(&self, dir: &Path, name: &str) -> Result<[std::path::PathBuf; 2]> {
         let cart = dir.join(format!("ref_cart_{name}.txt"));
         let qinde = dir.join(format!("ref_qinde_{name}.txt"));
-        let text = |rows: &[[f64; 4]]| {
-            let mut t = Vec::new();
-            // Writing into memory cannot fail.
-            let _ = lab::write_rows(&mut t, rows);
-            t
-        };
         crate::fs::write_all_atomic(&[
-            (cart.clone(), text(&self.cart)),
-            (qinde.clone(), text(&self.qinde)),
+            (cart.clone(), lab_text(&self.cart)),
+            (qinde.clone(), lab_text(&self.qinde)),
         ])?;
         Ok([cart, qinde])
     }
+}
+
+/// Rows as the lab's text.
+fn lab_text(rows: &[[f64; 4]]) -> Vec<u8> {
+    let mut t = Vec::new();
+    // Writing into memory cannot fail.
+    let _ = lab::write_rows(&mut t, rows);
+    t
 }
 
 /// A file-name-safe version of an exercise name.
@@ -105,6 +107,35 @@ pub fn file_stem(name: &str) -> String {
             }
         })
         .collect()
+}
+
+/// What the exported files are for, written beside them as `pkm_<name>.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExportMetadata {
+    /// The pkm version that wrote the files.
+    pub pkm_version: String,
+    /// The exercise.
+    pub exercise: String,
+    /// The layout's name.
+    pub geometry_label: String,
+    /// The layout (its 11 numbers, m and rad).
+    pub geometry: pkm_core::robot::Geometry,
+    /// The profile checked against.
+    pub profile: pkm_core::feasibility::Profile,
+    /// The limits checked against (the profile's, with the margins required).
+    pub limits: pkm_core::feasibility::Limits,
+    /// The margins the replayed rows keep.
+    pub margins: pkm_core::check::MarginsAchieved,
+    /// The load the forces were computed under.
+    pub load: pkm_core::statics::ExternalLoad,
+    /// Payload and friction.
+    pub statics: pkm_core::statics::StaticsOptions,
+    /// Rows per second.
+    pub rate_hz: f64,
+    /// Rows in each file.
+    pub rows: usize,
+    /// The two reference files.
+    pub files: [String; 2],
 }
 
 /// What [`export`] did (`pkm export --json`).
@@ -125,6 +156,9 @@ pub struct ExportOutcome {
     /// The joint file, when written.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub qinde: Option<String>,
+    /// The metadata file, when written.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub metadata: Option<String>,
     /// The check of the rows as the controller replays them.
     pub check: CheckReport,
 }
@@ -153,6 +187,7 @@ pub fn export(
         period_s: rows.period_s,
         cart: None,
         qinde: None,
+        metadata: None,
         check: report,
     };
     if !outcome.check.feasible {
@@ -170,9 +205,33 @@ pub fn export(
         ));
         return Ok(outcome);
     }
-    let [cart, qinde] = rows.write(dir, name)?;
+    let cart = dir.join(format!("ref_cart_{name}.txt"));
+    let qinde = dir.join(format!("ref_qinde_{name}.txt"));
+    let meta_path = dir.join(format!("pkm_{name}.json"));
+    let metadata = ExportMetadata {
+        pkm_version: env!("CARGO_PKG_VERSION").to_string(),
+        exercise: traj.name().to_string(),
+        geometry_label: model.label().to_string(),
+        geometry: *model.geometry(),
+        profile: opts.limits.profile,
+        limits: opts.limits.clone(),
+        margins: outcome.check.margins.clone(),
+        load: opts.load,
+        statics: opts.statics,
+        rate_hz,
+        rows: rows.cart.len(),
+        files: [cart.display().to_string(), qinde.display().to_string()],
+    };
+    let json = serde_json::to_string_pretty(&metadata)
+        .map_err(|e| Error::Output(format!("cannot write the export metadata: {e}")))?;
+    crate::fs::write_all_atomic(&[
+        (cart.clone(), lab_text(&rows.cart)),
+        (qinde.clone(), lab_text(&rows.qinde)),
+        (meta_path.clone(), json.into_bytes()),
+    ])?;
     outcome.exported = true;
     outcome.cart = Some(cart.display().to_string());
     outcome.qinde = Some(qinde.display().to_string());
+    outcome.metadata = Some(meta_path.display().to_string());
     Ok(outcome)
 }

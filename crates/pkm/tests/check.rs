@@ -272,12 +272,26 @@ fn check_options_and_window() {
             "--geometry",
             "cf3",
             "--load",
+            "0,0,0",
+            "--json",
+        ],
+        0,
+    );
+    // The default load is the paper's F = (45, 0, −45) N, as in optimize: `--load 0,0,0` for none.
+    assert_ne!(a["max_abs_force_N"], b["max_abs_force_N"]);
+    let c = pkm_json(
+        &[
+            "check",
+            "tr5",
+            "--geometry",
+            "cf3",
+            "--load",
             "45,0,-45",
             "--json",
         ],
         0,
     );
-    assert_ne!(a["max_abs_force_N"], b["max_abs_force_N"]);
+    assert_eq!(a["max_abs_force_N"], c["max_abs_force_N"]);
     let out = pkm(&["check", "tr1", "--geometry", "cf0"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(

@@ -309,7 +309,17 @@ fn export_reads_back_with_the_same_verdict_and_ik() {
     let dir = temp_dir("export");
     let d = dir.to_str().unwrap();
     let v = pkm_json(
-        &["export", "tr5", "--geometry", "cf3", "--out", d, "--json"],
+        &[
+            "export",
+            "tr5",
+            "--geometry",
+            "cf3",
+            "--profile",
+            "paper",
+            "--out",
+            d,
+            "--json",
+        ],
         0,
     );
     assert_eq!(v["exported"], true);
@@ -349,7 +359,7 @@ fn export_reads_back_with_the_same_verdict_and_ik() {
     let o = pkm(&["export", "tr1", "--geometry", "cf0", "--out", d]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr)
-        .contains("refusing to export tr1: geometry cf0 cannot run it (singularity)"));
+        .contains("refusing to export tr1: geometry cf0 cannot run it (singularity"));
     assert!(!dir.join("ref_cart_tr1_cf0.txt").exists());
     pkm_fails(&["export", "tr1", "--rate", "0", "--out", d], 2, "--rate");
     std::fs::remove_dir_all(&dir).ok();

@@ -7,11 +7,12 @@
 //! over its limit. It also reports the lab's near-singular warnings (|det Φx| < 0.015 or OTS <
 //! 2°), which do not by themselves make an exercise infeasible.
 
+pub mod builds;
 pub mod track;
 
 use crate::error::{Error, Result};
 use crate::evaluation::PoseEvaluation;
-use crate::feasibility::{reference_index, Constraint, Difficulty, Limits};
+use crate::feasibility::{values_of, Constraint, Difficulty, Limits};
 use crate::kinematics::Pose;
 use crate::linalg::det4;
 use crate::model::Model;
@@ -20,6 +21,7 @@ use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{Samples, Trajectory};
 use serde::{Deserialize, Serialize};
 
+pub use builds::{check_builds, ToleranceReport, WorstBuild};
 pub use track::{track, TrackOptions, TrackReport};
 
 /// Load, model options and limits of a check.
@@ -34,10 +36,11 @@ pub struct CheckOptions {
 }
 
 impl CheckOptions {
-    /// No external load, friction on, and the model's robot limits.
+    /// The paper's load F = (45, 0, −45) N at the platform origin (the one default load of
+    /// every command), friction on, and the model's robot limits (the paper's profile).
     pub fn of(model: &Model) -> CheckOptions {
         CheckOptions {
-            load: ExternalLoad::none(),
+            load: ExternalLoad::paper(),
             statics: StaticsOptions::default(),
             limits: Limits::of(model.robot()),
         }
@@ -115,6 +118,25 @@ pub struct AngleViolation {
     pub samples: usize,
 }
 
+/// Samples where a near-singular floor or a force cap is violated.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct LimitViolation {
+    /// The constraint.
+    pub constraint: Constraint,
+    /// First sample time in violation (s).
+    pub first_t: f64,
+    /// Last sample time in violation (s).
+    pub last_t: f64,
+    /// Time of the worst value (s).
+    pub worst_t: f64,
+    /// The worst value of the constrained quantity: |det Φx|, the OTS angle (deg) or |F| (N).
+    pub worst: f64,
+    /// The floor or cap.
+    pub limit: f64,
+    /// Number of samples in violation.
+    pub samples: usize,
+}
+
 /// Near-singular samples closer than this (s) belong to one stretch.
 pub const NEAR_SINGULAR_MERGE_GAP_S: f64 = 0.5;
 
@@ -134,6 +156,135 @@ pub struct NearSingularStretch {
     pub min_abs_det: f64,
 }
 
+/// Which of the lab controller's near-singular criteria fire somewhere (whatever the profile).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LabFlags {
+    /// The OTS angle falls below 2°.
+    pub ots: bool,
+    /// |det Φx| falls below 0.015.
+    pub det: bool,
+}
+
+/// The margins a layout keeps along an exercise, against the strokes as built and the profile's
+/// joint-angle limits (before any required margin): how far from each limit the exercise stays.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MarginsAchieved {
+    /// Per limb, the least distance to either end of the stroke (mm; negative: outside).
+    pub stroke_mm: [f64; 4],
+    /// When it is least (s).
+    pub stroke_t: [f64; 4],
+    /// Per limb, the largest joint angle (deg).
+    pub max_joint_angle_deg: [f64; 4],
+    /// Per limb, the profile's limit minus that angle (deg; negative: over the limit).
+    pub joint_angle_margin_deg: [f64; 4],
+    /// The smallest OTS angle (deg).
+    pub min_ots_deg: f64,
+    /// The smallest |det Φx|.
+    pub min_abs_det: f64,
+    /// The largest |actuator force| over the limbs (N).
+    #[serde(rename = "max_abs_force_N")]
+    pub max_abs_force_n: f64,
+    /// Which of the lab controller's near-singular criteria fire.
+    pub lab_near_singular: LabFlags,
+}
+
+impl MarginsAchieved {
+    /// The least stroke margin over the limbs (mm).
+    pub fn least_stroke_mm(&self) -> f64 {
+        self.stroke_mm.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The least joint-angle margin over the limbs (deg).
+    pub fn least_joint_angle_deg(&self) -> f64 {
+        self.joint_angle_margin_deg
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// True when the lab controller would call some instant near singular.
+    pub fn lab_flagged(&self) -> bool {
+        self.lab_near_singular.ots || self.lab_near_singular.det
+    }
+
+    /// One line for a person: `stroke ≥ 1.2 mm, joint angles ≤ 44.9° (0.1° left), OTS ≥ 3.29°,
+    /// |det Φx| ≥ 0.0160, |F| ≤ 152 N`, with the lab's flags.
+    pub fn summary(&self) -> String {
+        let worst_angle = self
+            .max_joint_angle_deg
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut s = format!(
+            "stroke margin {:.1} mm, joint angle ≤ {:.1}° ({:.1}° left), OTS ≥ {:.2}°, |det Φx| ≥ {:.4}, |F| ≤ {:.0} N",
+            self.least_stroke_mm(),
+            worst_angle,
+            self.least_joint_angle_deg(),
+            self.min_ots_deg,
+            self.min_abs_det,
+            self.max_abs_force_n
+        );
+        if self.lab_flagged() {
+            let mut why = Vec::new();
+            if self.lab_near_singular.ots {
+                why.push("OTS < 2°");
+            }
+            if self.lab_near_singular.det {
+                why.push("|det Φx| < 0.015");
+            }
+            s.push_str(&format!(
+                "; the lab controller flags it near singular ({})",
+                why.join(", ")
+            ));
+        }
+        s
+    }
+}
+
+fn margins_achieved(times: &[f64], evals: &[PoseEvaluation], limits: &Limits) -> MarginsAchieved {
+    let mut stroke_mm = [f64::INFINITY; 4];
+    let mut stroke_t = [0.0; 4];
+    let mut max_angle = [f64::NEG_INFINITY; 4];
+    let mut max_force: f64 = 0.0;
+    for (k, e) in evals.iter().enumerate() {
+        for i in 0..4 {
+            let q = e.lengths[i];
+            let m = (q - limits.min_length_m[i]).min(limits.max_length_m[i] - q) * 1e3;
+            if m < stroke_mm[i] {
+                stroke_mm[i] = m;
+                stroke_t[i] = times[k];
+            }
+            max_angle[i] = max_angle[i].max(e.joint_angles_deg[i]);
+            if let Some(f) = e.forces {
+                max_force = max_force.max(f[i].abs());
+            }
+        }
+    }
+    let min_ots = evals
+        .iter()
+        .map(|e| e.ots.min_deg)
+        .fold(f64::INFINITY, f64::min);
+    let min_det = evals
+        .iter()
+        .map(|e| e.det.abs())
+        .fold(f64::INFINITY, f64::min);
+    MarginsAchieved {
+        stroke_mm,
+        stroke_t,
+        max_joint_angle_deg: max_angle,
+        joint_angle_margin_deg: std::array::from_fn(|i| {
+            limits.max_joint_angle_deg[i] - max_angle[i]
+        }),
+        min_ots_deg: min_ots,
+        min_abs_det: min_det,
+        max_abs_force_n: max_force,
+        lab_near_singular: LabFlags {
+            ots: min_ots < crate::singularity::NEAR_SINGULAR_OTS_DEG,
+            det: min_det < crate::singularity::NEAR_SINGULAR_DET,
+        },
+    }
+}
+
 /// The verdict and everything behind it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct CheckReport {
@@ -149,7 +300,14 @@ pub struct CheckReport {
     pub samples: usize,
     /// True when none of the difficulties occurs.
     pub feasible: bool,
-    /// The difficulties found: `singularity`, `stroke`, `joint_angle`.
+    /// The profile checked against.
+    pub profile: crate::feasibility::Profile,
+    /// The limits checked against (the profile's, with the margins required).
+    pub limits: Limits,
+    /// The margins kept (always reported, whatever the verdict).
+    pub margins: MarginsAchieved,
+    /// The difficulties found: `singularity`, `stroke`, `joint_angle`, `near_singular`,
+    /// `force`.
     pub difficulties: Vec<Difficulty>,
     /// Every constraint violated somewhere.
     pub violated: Vec<Constraint>,
@@ -173,6 +331,8 @@ pub struct CheckReport {
     pub stroke_violations: Vec<StrokeViolation>,
     /// Joint-angle violations, per limb.
     pub angle_violations: Vec<AngleViolation>,
+    /// Near-singular floors and force caps violated (profile `lab`, or required margins).
+    pub limit_violations: Vec<LimitViolation>,
     /// Largest |actuator force| per limb (N).
     #[serde(rename = "max_abs_force_N")]
     pub max_abs_force_n: [f64; 4],
@@ -183,6 +343,9 @@ pub struct CheckReport {
     pub max_abs_power_w: [f64; 4],
     /// Samples at exactly singular poses, where forces are undefined.
     pub samples_without_forces: usize,
+    /// The builds within a tolerance, when asked for (see [`check_builds`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<ToleranceReport>,
 }
 
 /// Evaluate every sample; `on_progress(done)` is called every 1024 samples.
@@ -291,20 +454,11 @@ pub fn check_with_progress(
 /// per sample, one column per constraint of `limits.constraints()`, with the det of largest
 /// magnitude over the samples as det_ref.
 pub fn constraint_values(evals: &[PoseEvaluation], limits: &Limits) -> Vec<Vec<f64>> {
-    let det_ref = evals
-        .get(reference_index(evals.iter().map(|e| e.det)))
-        .map_or(0.0, |e| e.det);
     let constraints = limits.constraints();
-    evals
-        .iter()
-        .map(|e| {
-            let p = e.point_values();
-            constraints
-                .iter()
-                .map(|c| c.value(limits, &p, det_ref))
-                .collect()
-        })
-        .collect()
+    let points: Vec<_> = evals.iter().map(|e| e.point_values()).collect();
+    let mut out = vec![Vec::with_capacity(constraints.len()); evals.len()];
+    values_of(limits, &constraints, &points, |k, _, g| out[k].push(g));
+    out
 }
 
 /// Build the report from evaluated samples (one per sample, at least one).
@@ -361,6 +515,7 @@ pub fn summarize(
     let mut difficulties: Vec<Difficulty> = Vec::new();
     let mut stroke_violations = Vec::new();
     let mut angle_violations = Vec::new();
+    let mut limit_violations = Vec::new();
     for (ci, c) in constraints.iter().enumerate() {
         let at = violated_at(ci);
         let (Some(&first), Some(&last)) = (at.first(), at.last()) else {
@@ -374,8 +529,8 @@ pub fn summarize(
             Constraint::StrokeMin(l) | Constraint::StrokeMax(l) => {
                 let i = l - 1;
                 let (side, limit) = match c {
-                    Constraint::StrokeMin(_) => (StrokeSide::BelowMin, limits.min_length_m[i]),
-                    _ => (StrokeSide::AboveMax, limits.max_length_m[i]),
+                    Constraint::StrokeMin(_) => (StrokeSide::BelowMin, limits.min_length(i)),
+                    _ => (StrokeSide::AboveMax, limits.max_length(i)),
                 };
                 let excess = |k: usize| (evals[k].lengths[i] - limit).abs();
                 let worst = at
@@ -408,7 +563,45 @@ pub fn summarize(
                     last_t: times[last],
                     worst_angle_deg: angle(worst),
                     worst_t: times[worst],
-                    limit_deg: limits.max_joint_angle_deg[i],
+                    limit_deg: limits.max_joint_angle(i),
+                    samples: at.len(),
+                });
+            }
+            Constraint::NearSingularDet | Constraint::Ots | Constraint::Force(_) => {
+                let (quantity, limit, lower_is_worse): (&dyn Fn(usize) -> f64, f64, bool) = match c
+                {
+                    Constraint::NearSingularDet => {
+                        (&|k| evals[k].det.abs(), limits.abs_det_floor(), true)
+                    }
+                    Constraint::Ots => (&|k| evals[k].ots.min_deg, limits.ots_floor_deg(), true),
+                    _ => {
+                        let i = c.limb().unwrap_or(1) - 1;
+                        (
+                            &move |k: usize| evals[k].forces.map_or(f64::INFINITY, |f| f[i].abs()),
+                            limits.margins.max_force_n.unwrap_or(f64::INFINITY),
+                            false,
+                        )
+                    }
+                };
+                let worst = at
+                    .iter()
+                    .copied()
+                    .min_by(|&a, &b| {
+                        let o = quantity(a).total_cmp(&quantity(b));
+                        if lower_is_worse {
+                            o
+                        } else {
+                            o.reverse()
+                        }
+                    })
+                    .unwrap_or(first);
+                limit_violations.push(LimitViolation {
+                    constraint: *c,
+                    first_t: times[first],
+                    last_t: times[last],
+                    worst_t: times[worst],
+                    worst: quantity(worst),
+                    limit,
                     samples: at.len(),
                 });
             }
@@ -484,6 +677,9 @@ pub fn summarize(
         trajectory: traj.name().to_string(),
         geometry_label: model.label().to_string(),
         geometry: *model.geometry(),
+        profile: limits.profile,
+        limits: limits.clone(),
+        margins: margins_achieved(times, evals, limits),
         duration_s: traj.duration(),
         samples: evals.len(),
         feasible: difficulties.is_empty(),
@@ -499,10 +695,12 @@ pub fn summarize(
         near_singular,
         stroke_violations,
         angle_violations,
+        limit_violations,
         max_abs_force_n,
         t_max_abs_force,
         max_abs_power_w,
         samples_without_forces,
+        tolerance: None,
     })
 }
 
@@ -510,6 +708,8 @@ pub fn summarize(
 fn readable(v: f64) -> String {
     if v.abs() >= 1e5 {
         format!("{v:.2e}")
+    } else if v.abs() < 1.0 {
+        format!("{v:.4}")
     } else {
         format!("{v:.2}")
     }
@@ -528,9 +728,10 @@ impl CheckReport {
         };
         let _ = writeln!(
             s,
-            "{}: {} samples over {:.2} s\nverdict: {verdict}",
-            self.trajectory, self.samples, self.duration_s
+            "{}: {} samples over {:.2} s, profile {}\nverdict: {verdict}",
+            self.trajectory, self.samples, self.duration_s, self.profile
         );
+        let _ = writeln!(s, "margins: {}", self.margins.summary());
         if self.crossings.is_empty() {
             let _ = writeln!(s, "Type-II crossings: none");
         } else {
@@ -601,6 +802,19 @@ impl CheckReport {
                 v.limb, v.limit_deg, v.first_t, v.last_t, v.worst_angle_deg, v.worst_t
             );
         }
+        for v in &self.limit_violations {
+            let _ = writeln!(
+                s,
+                "{}: from {:.2} to {:.2} s ({} samples), worst {} at t = {:.2} s (limit {})",
+                v.constraint,
+                v.first_t,
+                v.last_t,
+                v.samples,
+                readable(v.worst),
+                v.worst_t,
+                readable(v.limit)
+            );
+        }
         let f = self.max_abs_force_n.map(readable);
         let _ = writeln!(
             s,
@@ -620,6 +834,20 @@ impl CheckReport {
             "max |power| (W):  {:.2}, {:.2}, {:.2}, {:.2}",
             p[0], p[1], p[2], p[3]
         );
+        if let Some(t) = &self.tolerance {
+            let _ = writeln!(
+                s,
+                "builds within ±{} mm / ±{}°: {} of {} pass{}; least slack: {} at t = {:.2} s (value {:.3e})",
+                t.mm,
+                t.deg,
+                t.builds_feasible,
+                t.builds_checked,
+                if t.robust { " (robust)" } else { " (NOT robust)" },
+                t.worst.constraint,
+                t.worst.t,
+                t.worst.value
+            );
+        }
         if self.samples_without_forces > 0 {
             let _ = writeln!(
                 s,

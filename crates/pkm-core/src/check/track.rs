@@ -3,13 +3,15 @@
 //! assembly-mode change: the paper's Figure 8).
 
 use crate::error::{Error, Result};
+use crate::feasibility::{Constraint, Limits};
 use crate::kinematics::fk::{self, Predictor, Start};
 use crate::model::Model;
+use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::Samples;
 use serde::{Deserialize, Serialize};
 
 /// Tracking settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrackOptions {
     /// The tracked pose has left the reference when any coordinate differs by more than this
     /// (m or rad).
@@ -17,6 +19,10 @@ pub struct TrackOptions {
     /// Predict each Newton start by linear extrapolation of the two previous poses; otherwise
     /// start from the previous pose, as the paper's Newton-Raphson does.
     pub extrapolate: bool,
+    /// Limits the tracked platform is watched against: the first tracked pose that violates
+    /// them is where the controller would stop (none: not watched).
+    #[serde(default)]
+    pub limits: Option<Limits>,
 }
 
 impl Default for TrackOptions {
@@ -24,8 +30,18 @@ impl Default for TrackOptions {
         TrackOptions {
             tolerance: 1e-4,
             extrapolate: false,
+            limits: None,
         }
     }
+}
+
+/// Where the tracked platform first violates the watched limits.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ControllerStop {
+    /// Sample time (s).
+    pub t: f64,
+    /// The constraints violated there.
+    pub constraints: Vec<Constraint>,
 }
 
 /// Where and how the tracked pose left the reference.
@@ -58,6 +74,9 @@ pub struct TrackReport {
     pub lost_at: Option<f64>,
     /// Largest deviation from the reference over the tracked samples (m or rad).
     pub max_deviation: f64,
+    /// Where the tracked platform first violates the watched limits (with `limits`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_stop: Option<ControllerStop>,
     /// Sample times (s); empty after [`TrackReport::without_series`].
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub times: Vec<f64>,
@@ -123,6 +142,28 @@ pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<Tr
             });
         }
     }
+    let mut controller_stop = None;
+    if let Some(limits) = &opts.limits {
+        for (k, x) in tracked.iter().enumerate() {
+            let e = model.evaluate(
+                x,
+                &samples.states[k].velocity,
+                &ExternalLoad::paper(),
+                &StaticsOptions::default(),
+            );
+            let violated = match e {
+                Ok(e) => e.violated(limits),
+                Err(_) => vec![Constraint::Singularity],
+            };
+            if !violated.is_empty() {
+                controller_stop = Some(ControllerStop {
+                    t: samples.times[k],
+                    constraints: violated,
+                });
+                break;
+            }
+        }
+    }
     let det_sign_changes = run
         .steps
         .iter()
@@ -138,6 +179,7 @@ pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<Tr
         det_sign_changes,
         lost_at,
         max_deviation,
+        controller_stop,
         times: samples.times.clone(),
         reference: samples.states.iter().map(|s| s.pose.into()).collect(),
         tracked: tracked.iter().map(|x| (*x).into()).collect(),

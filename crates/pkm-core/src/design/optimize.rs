@@ -6,9 +6,11 @@ use super::solver::{
     restore_feasibility, LocalResult, LocalSolver, SolveStatus, SolverKind, SolverSettings,
 };
 use super::space::DesignSpace;
-use crate::check::{check, CheckOptions, CheckReport};
+use crate::check::{
+    check, check_builds, CheckOptions, CheckReport, MarginsAchieved, ToleranceReport,
+};
 use crate::error::{Error, Result};
-use crate::feasibility::{Constraint, Limits};
+use crate::feasibility::{Constraint, Limits, Tolerance};
 use crate::model::Model;
 use crate::robot::{Geometry, NamedDesign, Robot};
 use crate::statics::{ExternalLoad, StaticsOptions};
@@ -54,6 +56,31 @@ pub struct OptimizeOptions {
     pub solver: SolverKind,
     /// Its tolerances.
     pub solver_settings: SolverSettings,
+    /// A build tolerance the layout must be robust to (every build in the box keeps the limits
+    /// along the exercise); none: the nominal layout only.
+    #[serde(default)]
+    pub tolerance: Option<Tolerance>,
+    /// Quasi-random builds checked beyond the nominal one and the sensitivity corners.
+    #[serde(default = "default_robust_builds")]
+    pub robust_builds: usize,
+    /// Safety factor on the first-order slack a build error needs (curvature).
+    #[serde(default = "default_robust_kappa")]
+    pub robust_kappa: f64,
+    /// Rounds of robust re-solves (each adds the failing builds' worst samples).
+    #[serde(default = "default_robust_rounds")]
+    pub max_robust_rounds: usize,
+}
+
+fn default_robust_builds() -> usize {
+    256
+}
+
+fn default_robust_kappa() -> f64 {
+    1.5
+}
+
+fn default_robust_rounds() -> usize {
+    4
 }
 
 impl Default for OptimizeOptions {
@@ -74,6 +101,10 @@ impl Default for OptimizeOptions {
             start: Geometry::preset("cf0").unwrap_or_else(|_| unreachable!("cf0 is built in")),
             solver: SolverKind::Slsqp,
             solver_settings: SolverSettings::default(),
+            tolerance: None,
+            robust_builds: default_robust_builds(),
+            robust_kappa: default_robust_kappa(),
+            max_robust_rounds: default_robust_rounds(),
         }
     }
 }
@@ -162,14 +193,42 @@ pub struct OptimizeOutcome {
     pub violations: Vec<Violation>,
     /// The dense check of the returned design.
     pub check: CheckReport,
+    /// The margins the design keeps (as in `check`).
+    pub margins: MarginsAchieved,
+    /// Its builds within the tolerance, when one was asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<ToleranceReport>,
     /// The solver used.
     pub solver: SolverKind,
 }
 
 impl OptimizeOutcome {
-    /// Feasible at the via points and on the dense grid: a layout that can be used.
+    /// Feasible at the via points and on the dense grid, and robust to the tolerance when one
+    /// was asked for: a layout that can be used.
     pub fn usable(&self) -> bool {
-        self.feasible && self.dense_feasible
+        self.feasible && self.dense_feasible && self.tolerance.as_ref().is_none_or(|t| t.robust)
+    }
+
+    /// What stands in the way, for a person: the binding constraint (kind, limb, time) of the
+    /// best attempt, or of its worst build; `None` when usable.
+    pub fn binding(&self) -> Option<String> {
+        if self.usable() {
+            return None;
+        }
+        if let Some(v) = self.violations.first() {
+            return Some(format!("{} at t = {:.2} s", v.constraint, v.t));
+        }
+        if !self.check.feasible {
+            if let Some(c) = self.check.violated.first() {
+                return Some(format!("{c} on the dense grid"));
+            }
+        }
+        self.tolerance.as_ref().map(|t| {
+            format!(
+                "{} at t = {:.2} s in a build within ±{} mm / ±{}° (value {:.3e})",
+                t.worst.constraint, t.worst.t, t.mm, t.deg, t.worst.value
+            )
+        })
     }
 }
 
@@ -426,6 +485,63 @@ pub fn optimize(
         x = results[best].1.x.clone();
         report = dense_check(&x)?;
     }
+    let mut tolerance_report = None;
+    if let (Some(tol), false) = (opts.tolerance, opts.paper) {
+        let mut kappa = opts.robust_kappa;
+        for round in 0..=opts.max_robust_rounds {
+            if !results[best].1.feasible {
+                break;
+            }
+            let model = base
+                .with_geometry(space.geometry(&x)?)?
+                .with_label("optimized");
+            let builds = check_builds(
+                &model,
+                traj,
+                &dense_samples,
+                &check_opts,
+                &tol,
+                opts.robust_builds,
+                opts.seed,
+            )?;
+            let robust = builds.robust;
+            tolerance_report = Some(builds);
+            if robust || round == opts.max_robust_rounds {
+                break;
+            }
+            // The worst build's binding sample joins the constraint points; the slack every
+            // constraint needs for the box is recomputed at the current design and required.
+            if let Some(t) = tolerance_report.as_ref().map(|b| b.worst.t) {
+                if let Some(k) = dense_samples.times.iter().position(|s| *s == t) {
+                    problem.add_points(&[t], &[dense_samples.states[k]]);
+                    added_times.push(t);
+                }
+            }
+            let offsets = problem.robust_offsets(&x, &tol, kappa)?;
+            problem.set_offsets(offsets)?;
+            kappa *= 1.5;
+            let seeds: Vec<(usize, Vec<f64>)> = ranking(&results)
+                .iter()
+                .take(opts.polish.max(1))
+                .map(|&i| (results[i].0, results[i].1.x.clone()))
+                .collect();
+            results = seeds
+                .par_iter()
+                .map(|(origin, x0)| {
+                    (
+                        *origin,
+                        solve_from(&problem, solver, x0, opts, opts.max_evals),
+                    )
+                })
+                .collect();
+            evaluations += results.iter().map(|r| r.1.evaluations).sum::<usize>();
+            best = ranking(&results)[0];
+            x = results[best].1.x.clone();
+            report = dense_check(&x)?;
+        }
+    }
+    // The objective and the verdicts are those of the nominal layout: drop the robust slack.
+    problem.set_offsets(Vec::new())?;
     let final_values = problem.values(&x);
     let tol = opts.solver_settings.feasibility_tolerance;
     // The via-point verdict is the paper's: the via points only.
@@ -450,7 +566,9 @@ pub fn optimize(
         dense_rounds: rounds,
         added_times,
         violations: violations_of(&problem, &x, tol),
+        margins: report.margins.clone(),
         check: report,
+        tolerance: tolerance_report,
         solver: opts.solver,
     })
 }

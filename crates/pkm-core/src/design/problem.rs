@@ -11,14 +11,13 @@
 
 use super::space::DesignSpace;
 use crate::error::{Error, Result};
-use crate::feasibility::{reference_index, Constraint, Limits, PointValues};
-use crate::linalg::det_adjugate4;
+use crate::evaluation::point_values;
+use crate::feasibility::{values_of, Constraint, Limits, PointValues, Tolerance};
 use crate::model::Model;
 use crate::robot::Robot;
 use crate::scalar::{seeded, Gradient};
-use crate::statics::{forces_with_adjugate, ExternalLoad, StaticsOptions};
+use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{MotionState, Samples};
-use nalgebra::Vector4;
 use std::sync::Arc;
 
 /// Objective scale: N² → solver units (the paper's optima are ~1e5 N²).
@@ -91,6 +90,8 @@ pub struct DesignProblem {
     via_points: usize,
     load: ExternalLoad,
     statics: StaticsOptions,
+    /// Slack required of each constraint beyond 0 (robustness to build errors); empty: none.
+    offsets: Vec<f64>,
 }
 
 impl DesignProblem {
@@ -119,6 +120,7 @@ impl DesignProblem {
             via_points: via.len(),
             load,
             statics,
+            offsets: Vec::new(),
         })
     }
 
@@ -206,7 +208,55 @@ impl DesignProblem {
                 p.points.push(*s);
             }
         }
+        if !p.offsets.is_empty() {
+            p.offsets.resize(p.constraint_count(), 0.0);
+        }
         p
+    }
+
+    /// Require every constraint to keep `offsets[i]` of slack (one per constraint, in the
+    /// order of the values); an empty vector removes them.
+    pub fn set_offsets(&mut self, offsets: Vec<f64>) -> Result<()> {
+        if !offsets.is_empty() && offsets.len() != self.constraint_count() {
+            return Err(Error::input(format!(
+                "design problem: {} offsets for {} constraints",
+                offsets.len(),
+                self.constraint_count()
+            )));
+        }
+        self.offsets = offsets;
+        Ok(())
+    }
+
+    /// The slack each constraint needs at `x` so that every build within `tolerance` keeps it,
+    /// to first order: `kappa · Σ_j |∂g/∂p_j|·δ_j` over the 11 numbers p of the layout (exact
+    /// derivatives from 11-number dual numbers), `kappa` a safety factor for curvature.
+    pub fn robust_offsets(&self, x: &[f64], tolerance: &Tolerance, kappa: f64) -> Result<Vec<f64>> {
+        let g = self.space.geometry(x)?;
+        let gd = crate::robot::Geometry::from_array(std::array::from_fn(|i| {
+            num_dual::DualSVec64::<11>::from_re(g.to_array()[i]).derivative(i)
+        }));
+        let model = Model::derived(self.robot.clone(), gd);
+        let points: Vec<PointValues<num_dual::DualSVec64<11>>> = self
+            .points
+            .iter()
+            .map(|s| point_values(&model, s, &self.load, &self.statics, &self.limits, false))
+            .collect();
+        let delta = tolerance.half_widths();
+        let mut out = Vec::with_capacity(self.constraint_count());
+        let mut grad = [0.0; 11];
+        values_of(&self.limits, &self.constraints, &points, |_, _, v| {
+            v.gradient_into(&mut grad);
+            out.push(
+                kappa
+                    * grad
+                        .iter()
+                        .zip(&delta)
+                        .map(|(d, w)| d.abs() * w)
+                        .sum::<f64>(),
+            );
+        });
+        Ok(out)
     }
 
     /// Add constraint points (dense samples found violating by verification).
@@ -228,30 +278,15 @@ impl DesignProblem {
             .iter()
             .enumerate()
             .map(|(k, s)| {
-                let pose = s.pose.map(T::from_f64);
-                let kin = model.kinematics(&pose);
-                let (det, adj) = det_adjugate4(&kin.jacobian);
-                if k < self.via_points {
-                    let rate = s.velocity.map(T::from_f64);
-                    let f: Option<Vector4<T>> = forces_with_adjugate(
-                        &self.robot,
-                        &kin,
-                        det,
-                        &adj,
-                        &rate,
-                        &self.load,
-                        &self.statics,
-                    );
-                    match f {
-                        Some(f) if f.iter().all(|v| v.is_finite()) => objective += f.dot(&f),
+                let via = k < self.via_points;
+                let p = point_values(&model, s, &self.load, &self.statics, &self.limits, via);
+                if via {
+                    match p.forces {
+                        Some(Some(f)) => objective += f.dot(&f),
                         _ => forces_defined = false,
                     }
                 }
-                PointValues {
-                    det,
-                    lengths: kin.lengths,
-                    cos_joint_angles: kin.cos_joint_angles(),
-                }
+                p
             })
             .collect();
         forces_defined &= objective.is_finite();
@@ -264,22 +299,18 @@ impl DesignProblem {
         } else {
             (UNDEFINED_OBJECTIVE, vec![0.0; n])
         };
-        let det_ref = points
-            .get(reference_index(points.iter().map(|p| p.det.value())))
-            .map_or(T::zero(), |p| p.det);
         let mut constraints = Vec::with_capacity(m);
         let mut constraint_grads = Vec::with_capacity(if gradients { m * n } else { 0 });
         let mut row = vec![0.0; n];
-        for p in &points {
-            for c in &self.constraints {
-                let g = c.value(&self.limits, p, det_ref);
-                constraints.push(g.value());
-                if gradients {
-                    g.gradient_into(&mut row);
-                    constraint_grads.extend_from_slice(&row);
-                }
+        let per = self.constraints.len();
+        values_of(&self.limits, &self.constraints, &points, |k, j, g| {
+            let g = g - self.offsets.get(k * per + j).copied().unwrap_or(0.0);
+            constraints.push(g.value());
+            if gradients {
+                g.gradient_into(&mut row);
+                constraint_grads.extend_from_slice(&row);
             }
-        }
+        });
         ProblemValues {
             objective_n2,
             objective_grad,

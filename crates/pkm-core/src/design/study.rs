@@ -7,7 +7,9 @@
 use super::optimize::{optimize, OptimizeOptions, OptimizeOutcome};
 use super::space::DesignSpace;
 use super::table::{Cell, CellStatus, Table};
+use crate::check::MarginsAchieved;
 use crate::error::{Error, Result};
+use crate::feasibility::{Limits, Margins, Profile, Tolerance};
 use crate::robot::{Geometry, MobilePlatform, Robot, DESIGN7_BOUNDS, DESIGN7_NAMES};
 use crate::statics::ExternalLoad;
 use crate::trajectory::Trajectory;
@@ -54,6 +56,47 @@ pub struct StudyFile {
     pub rounding: Option<RoundingFile>,
     /// Bounds of the 7 variables: `R = [lo, hi]` etc. (m, rad); missing ones keep the paper's.
     pub bounds: Option<HashMap<String, [f64; 2]>>,
+    /// Feasibility profile: `paper` (default) or `lab`.
+    pub profile: Option<String>,
+    /// Margins on top of the profile.
+    pub margins: Option<Margins>,
+    /// Build tolerance `[mm, deg]`.
+    pub tolerance: Option<[f64; 2]>,
+    /// The buildable layouts added beside the paper's (profile, margins, tolerance).
+    pub buildable: Option<BuildableFile>,
+}
+
+/// The rules of the buildable layouts in a study file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuildableFile {
+    /// Profile (default `lab`).
+    pub profile: Option<String>,
+    /// Margins (default none).
+    pub margins: Option<Margins>,
+    /// Build tolerance `[mm, deg]` (default `[1.0, 0.5]`).
+    pub tolerance: Option<[f64; 2]>,
+}
+
+/// The rules a buildable layout is found under: a profile, margins and a build tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BuildableRule {
+    /// The profile (default `lab`).
+    pub profile: Profile,
+    /// Margins on top of it.
+    pub margins: Margins,
+    /// The build tolerance (default ±1 mm, ±0.5°).
+    pub tolerance: Tolerance,
+}
+
+impl Default for BuildableRule {
+    fn default() -> Self {
+        BuildableRule {
+            profile: Profile::Lab,
+            margins: Margins::default(),
+            tolerance: Tolerance { mm: 1.0, deg: 0.5 },
+        }
+    }
 }
 
 /// Rounding steps of the median mobile platform.
@@ -112,6 +155,19 @@ pub struct StudySetup {
     pub rounding: RoundingFile,
     /// The mobile-platform rule.
     pub mobile: MobileRule,
+    /// The feasibility profile of both stages.
+    pub profile: Profile,
+    /// Margins on top of it.
+    pub margins: Margins,
+    /// A build tolerance every layout must be robust to.
+    pub tolerance: Option<Tolerance>,
+    /// The buildable layouts added per exercise beside the paper's; none when the study itself
+    /// is run under a tolerance.
+    pub buildable: Option<BuildableRule>,
+}
+
+fn tolerance_of(v: [f64; 2], source: &str, key: &str) -> Result<Tolerance> {
+    Tolerance::new(v[0], v[1]).map_err(|e| e.context(format!("{source}: {key}")))
 }
 
 impl StudySetup {
@@ -200,12 +256,46 @@ impl StudySetup {
                 .with_bounds(bounds7.clone())
                 .map_err(|e| Error::input(format!("{source}: {e}")))?;
         }
+        let key = |prefix: &'static str| {
+            let source = source.to_string();
+            move |field: &str| format!("{source}: {prefix}{field}")
+        };
+        let profile = match &parsed.profile {
+            Some(p) => p
+                .parse()
+                .map_err(|e: Error| e.context(format!("{source}: profile")))?,
+            None => Profile::Paper,
+        };
+        let margins = parsed.margins.unwrap_or_default();
+        margins.validate(&key("margins."))?;
+        let tolerance = parsed
+            .tolerance
+            .map(|t| tolerance_of(t, source, "tolerance"))
+            .transpose()?;
+        let b = parsed.buildable.unwrap_or_default();
+        let mut buildable = BuildableRule::default();
+        if let Some(p) = &b.profile {
+            buildable.profile = p
+                .parse()
+                .map_err(|e: Error| e.context(format!("{source}: buildable.profile")))?;
+        }
+        if let Some(m) = b.margins {
+            m.validate(&key("buildable.margins."))?;
+            buildable.margins = m;
+        }
+        if let Some(t) = b.tolerance {
+            buildable.tolerance = tolerance_of(t, source, "buildable.tolerance")?;
+        }
         Ok(StudySetup {
             exercises,
             options,
             bounds7,
             rounding,
             mobile,
+            profile,
+            margins,
+            tolerance,
+            buildable: Some(buildable),
         })
     }
 
@@ -215,18 +305,33 @@ impl StudySetup {
     }
 
     /// The settings as recorded in `results.json`.
-    pub fn settings(&self) -> StudySettings {
+    pub fn settings(&self, robot: &Robot) -> StudySettings {
         StudySettings {
             exercises: self
                 .exercises
                 .iter()
                 .map(|t| t.name().to_string())
                 .collect(),
-            options: self.options.clone(),
+            options: self.options_for(robot),
             bounds7: self.bounds7.clone(),
             rounding: self.rounding,
             mobile: self.mobile,
+            buildable: self.buildable_rule(),
         }
+    }
+
+    /// The optimizer options of both stages: the study's, with its limits and tolerance.
+    pub fn options_for(&self, robot: &Robot) -> OptimizeOptions {
+        OptimizeOptions {
+            limits: Some(Limits::profile(robot, self.profile).with_margins(self.margins)),
+            tolerance: self.tolerance,
+            ..self.options.clone()
+        }
+    }
+
+    /// The buildable rule, unless the study itself already runs under a tolerance.
+    fn buildable_rule(&self) -> Option<BuildableRule> {
+        self.buildable.filter(|_| self.tolerance.is_none())
     }
 }
 
@@ -244,6 +349,9 @@ pub struct StudySettings {
     pub rounding: RoundingFile,
     /// The mobile-platform rule.
     pub mobile: MobileRule,
+    /// The rule of the buildable layouts, when they were added.
+    #[serde(default)]
+    pub buildable: Option<BuildableRule>,
 }
 
 /// One exercise's results.
@@ -262,9 +370,20 @@ pub struct ExerciseResult {
         skip_serializing_if = "Option::is_none"
     )]
     pub four_optimized: Option<OptimizeOutcome>,
+    /// The buildable layout (7 variables, the buildable rule), when the study adds one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub buildable: Option<OptimizeOutcome>,
 }
 
 impl ExerciseResult {
+    /// The cost of robustness: the buildable layout's Σ F² over the 7-variable optimum's, in %.
+    pub fn robustness_cost_percent(&self) -> Option<f64> {
+        let b = self.buildable.as_ref().filter(|b| b.usable())?;
+        self.seven
+            .usable()
+            .then(|| 100.0 * (b.objective_n2 / self.seven.objective_n2 - 1.0))
+    }
+
     /// The layout to use: the 4-variable one when usable, else the 7-variable fallback (marked
     /// `true`), else none.
     pub fn chosen(&self) -> Option<(&OptimizeOutcome, bool)> {
@@ -396,10 +515,11 @@ pub fn run_study(
         return Err(Error::input("study: no exercises"));
     }
     let seven = DesignSpace::seven().with_bounds(setup.bounds7.clone())?;
+    let options = setup.options_for(robot);
     let stage1: Vec<OptimizeOutcome> = setup
         .exercises
         .iter()
-        .map(|t| optimize(robot, t, &seven, &setup.options, on_solve))
+        .map(|t| optimize(robot, t, &seven, &options, on_solve))
         .collect::<Result<_>>()?;
     // The median over the exercises whose 7-variable layout is usable (all of them, if none).
     let usable: Vec<&OptimizeOutcome> = {
@@ -440,13 +560,30 @@ pub fn run_study(
             .map(|t| optimize(robot, t, &space, opts, on_solve))
             .collect()
     };
-    let four = stage2(&median_mobile, &setup.options)?;
+    let four = stage2(&median_mobile, &options)?;
     let (optimized_mobile, four_optimized) = match setup.mobile {
         MobileRule::Median => (None, None),
         MobileRule::Optimize => {
-            let best = search_mobile(setup, &stage1, &median_mobile, &stage2)?;
-            let outcomes = stage2(&best, &setup.options)?;
+            let best = search_mobile(setup, &options, &stage1, &median_mobile, &stage2)?;
+            let outcomes = stage2(&best, &options)?;
             (Some(best), Some(outcomes))
+        }
+    };
+    let buildable: Option<Vec<OptimizeOutcome>> = match setup.buildable_rule() {
+        None => None,
+        Some(rule) => {
+            let opts = OptimizeOptions {
+                limits: Some(Limits::profile(robot, rule.profile).with_margins(rule.margins)),
+                tolerance: Some(rule.tolerance),
+                ..setup.options.clone()
+            };
+            Some(
+                setup
+                    .exercises
+                    .iter()
+                    .map(|t| optimize(robot, t, &seven, &opts, on_solve))
+                    .collect::<Result<_>>()?,
+            )
         }
     };
     let exercises = setup
@@ -460,6 +597,7 @@ pub fn run_study(
                     seven: stage1[i].clone(),
                     four: four[i].clone(),
                     four_optimized: four_optimized.as_ref().map(|f| f[i].clone()),
+                    buildable: buildable.as_ref().map(|b| b[i].clone()),
                 },
             )
         })
@@ -469,7 +607,7 @@ pub fn run_study(
         median_mobile,
         optimized_mobile,
         seconds: clock.elapsed().as_secs_f64(),
-        settings: setup.settings(),
+        settings: setup.settings(robot),
     })
 }
 
@@ -478,13 +616,14 @@ pub fn run_study(
 /// inner solves (a quarter of the starts).
 fn search_mobile(
     setup: &StudySetup,
+    options: &OptimizeOptions,
     stage1: &[OptimizeOutcome],
     median_mobile: &MobileChoice,
     stage2: &dyn Fn(&MobileChoice, &OptimizeOptions) -> Result<Vec<OptimizeOutcome>>,
 ) -> Result<MobileChoice> {
     let r = setup.rounding;
-    let mut inner = setup.options.clone();
-    inner.starts = (setup.options.starts / 4).max(4);
+    let mut inner = options.clone();
+    inner.starts = (options.starts / 4).max(4);
     let lattice = |rm_mm: f64, md: f64, mi: f64| -> MobileChoice {
         let b = &setup.bounds7;
         MobileChoice {
@@ -578,6 +717,30 @@ fn search_mobile(
 /// A row of Table 3: its label, the value read from a layout, and the display scale.
 type TableRow = (&'static str, fn(&Geometry) -> f64, f64);
 
+/// Row labels of the margins in Table 2.
+const MARGINS_LABEL_7V: &str =
+    "margins 7v (stroke mm, joint-angle margin °, min OTS °, min abs det)";
+const MARGINS_LABEL_4V: &str = "margins 4v";
+const MARGINS_LABEL_BUILDABLE: &str = "margins buildable";
+
+/// The margins of a usable layout in one cell; marked when the lab controller would flag it.
+fn margin_cell(o: &OptimizeOutcome) -> Cell {
+    let m = &o.margins;
+    let mut text = format!(
+        "{:.1}, {:.1}, {:.2}, {:.4}",
+        m.least_stroke_mm(),
+        m.least_joint_angle_deg(),
+        m.min_ots_deg,
+        m.min_abs_det
+    );
+    if m.lab_flagged() {
+        text.push_str(" (lab: near singular)");
+        Cell::new(text, CellStatus::Fallback)
+    } else {
+        Cell::new(text, CellStatus::Feasible)
+    }
+}
+
 fn objective_cell(o: &OptimizeOutcome) -> Cell {
     if o.usable() {
         Cell::new(format!("{:.3e}", o.objective_n2), CellStatus::Feasible)
@@ -626,6 +789,45 @@ impl StudyResults {
                 &|e| e.four_optimized.as_ref(),
             ));
         }
+        if let Some(rule) = &self.settings.buildable {
+            rows.push((
+                format!(
+                    "F buildable ({}, ±{} mm / ±{}° builds, 7v)",
+                    rule.profile, rule.tolerance.mm, rule.tolerance.deg
+                ),
+                self.exercises
+                    .iter()
+                    .map(|(_, e)| match (&e.buildable, e.robustness_cost_percent()) {
+                        (Some(b), Some(cost)) if b.usable() => Cell::new(
+                            format!("{:.3e} ({cost:+.1} %)", b.objective_n2),
+                            CellStatus::Feasible,
+                        ),
+                        (Some(b), None) if b.usable() => {
+                            Cell::new(format!("{:.3e}", b.objective_n2), CellStatus::Feasible)
+                        }
+                        _ => Cell::new("none", CellStatus::Infeasible),
+                    })
+                    .collect(),
+            ));
+        }
+        let margin_row = |label: &str, f: &dyn Fn(&ExerciseResult) -> Option<&OptimizeOutcome>| {
+            let cells = self
+                .exercises
+                .iter()
+                .map(|(_, e)| match f(e) {
+                    Some(o) if o.usable() => margin_cell(o),
+                    _ => Cell::new("-", CellStatus::Plain),
+                })
+                .collect();
+            (label.to_string(), cells)
+        };
+        rows.push(margin_row(MARGINS_LABEL_7V, &|e| Some(&e.seven)));
+        rows.push(margin_row(MARGINS_LABEL_4V, &|e| Some(&e.four)));
+        if self.settings.buildable.is_some() {
+            rows.push(margin_row(MARGINS_LABEL_BUILDABLE, &|e| {
+                e.buildable.as_ref()
+            }));
+        }
         Table {
             title: "Table 2: objective Σ F² (N²) over the via points".into(),
             header: self.header(),
@@ -663,6 +865,19 @@ impl StudyResults {
                 notes.push(format!(
                     "{name}: no feasible 4-variable layout with the {label} mobile platform{why}{fallback}."
                 ));
+            }
+            if let Some(b) = &e.buildable {
+                if let Some(why) = b.binding() {
+                    notes.push(format!("{name}: no buildable layout: {why}."));
+                }
+            }
+            for (label, o) in [("7-variable", &e.seven), ("4-variable", &e.four)] {
+                if o.usable() && o.margins.lab_flagged() {
+                    notes.push(format!(
+                        "{name}: the {label} layout is near singular by the lab controller's criterion (min OTS {:.2}°, min |det Φx| {:.4}).",
+                        o.margins.min_ots_deg, o.margins.min_abs_det
+                    ));
+                }
             }
         }
         notes
@@ -708,7 +923,7 @@ impl StudyResults {
                 ("βMD (°)", |g| g.alpha2, deg),
                 ("βMI (°)", |g| g.alpha3, deg),
             ];
-            let rows = rows
+            let mut rows: Vec<(String, Vec<Cell>)> = rows
                 .iter()
                 .map(|(label, value, scale)| {
                     let cells = chosen
@@ -729,6 +944,40 @@ impl StudyResults {
                     (label.to_string(), cells)
                 })
                 .collect();
+            let margin: [(&str, fn(&MarginsAchieved) -> String); 5] = [
+                ("stroke margin (mm)", |m| {
+                    format!("{:.1}", m.least_stroke_mm())
+                }),
+                ("joint-angle margin (°)", |m| {
+                    format!("{:.1}", m.least_joint_angle_deg())
+                }),
+                ("min OTS (°)", |m| format!("{:.2}", m.min_ots_deg)),
+                ("min abs det Φx", |m| format!("{:.4}", m.min_abs_det)),
+                ("lab controller", |m| {
+                    if m.lab_flagged() {
+                        "near singular".into()
+                    } else {
+                        "ok".into()
+                    }
+                }),
+            ];
+            for (label, f) in margin {
+                let cells = chosen
+                    .iter()
+                    .map(|c| match c {
+                        Some((o, _)) => Cell::new(
+                            f(&o.margins),
+                            if o.margins.lab_flagged() {
+                                CellStatus::Fallback
+                            } else {
+                                CellStatus::Plain
+                            },
+                        ),
+                        None => Cell::new("-", CellStatus::Plain),
+                    })
+                    .collect();
+                rows.push((label.to_string(), cells));
+            }
             Table {
                 title: title.to_string(),
                 header,
@@ -811,11 +1060,21 @@ mod tests {
             "{md}"
         );
         let t3 = r.table3();
-        assert_eq!(t3[0].rows.len(), 7);
-        assert!(t3[0]
-            .rows
+        // 7 layout rows, then 5 margin rows.
+        assert_eq!(t3[0].rows.len(), 12);
+        assert!(t3[0].rows[..7]
             .iter()
             .all(|(_, cells)| cells.iter().all(|c| c.status == CellStatus::Feasible)));
+        // Every layout reports its margins; a buildable layout is robust and lab-clean.
+        for (_, e) in &r.exercises {
+            let b = e.buildable.as_ref().unwrap();
+            if b.usable() {
+                let t = b.tolerance.as_ref().unwrap();
+                assert!(t.robust && t.builds_checked > 256, "{t:?}");
+                assert!(!b.margins.lab_flagged());
+                assert!(b.margins.stroke_mm.iter().all(|m| *m >= 0.0));
+            }
+        }
     }
 
     #[test]

@@ -65,8 +65,11 @@ impl Table {
             let texts: Vec<&str> = cells.iter().map(|c| c.text.as_str()).collect();
             let _ = writeln!(s, "| {label} | {} |", texts.join(" | "));
         }
+        if !self.notes.is_empty() {
+            s.push('\n');
+        }
         for n in &self.notes {
-            let _ = write!(s, "\n- {n}\n");
+            let _ = writeln!(s, "- {n}");
         }
         s
     }

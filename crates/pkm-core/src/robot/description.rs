@@ -85,6 +85,32 @@ pub struct Friction {
     pub note: String,
 }
 
+/// What the feasibility profiles mean for this robot (text for people; the numbers are the
+/// joint limits above and the lab controller's near-singular criterion).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileNotes {
+    /// The `paper` profile.
+    pub paper: String,
+    /// The `lab` profile.
+    pub lab: String,
+}
+
+impl Default for ProfileNotes {
+    fn default() -> Self {
+        ProfileNotes {
+            paper: "the paper's constraints (20)-(22): joint angles within joint_limits.paper_deg \
+                    (45°), det Φx keeps its sign, strokes as built"
+                .into(),
+            lab: "the real robot: joint angles within joint_limits.lab_deg (38° for the spherical \
+                  joints of limbs 1-3, 90° for limb 4's universal joint), strokes as built, and \
+                  the lab controller's near-singular criterion as a hard limit at every instant: \
+                  OTS angle ≥ 2° and |det Φx| ≥ 0.015"
+                .into(),
+        }
+    }
+}
+
 /// The whole robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -104,6 +130,9 @@ pub struct Robot {
     pub mass: MassModel,
     /// Actuator friction.
     pub friction: Friction,
+    /// What the `paper` and `lab` feasibility profiles mean.
+    #[serde(default)]
+    pub profiles: ProfileNotes,
 }
 
 /// Names of the built-in robot presets.
@@ -162,6 +191,7 @@ impl Robot {
                 assumed: true,
                 note: "assumed: the identified coefficients are not published".into(),
             },
+            profiles: ProfileNotes::default(),
         }
     }
 

@@ -3,7 +3,9 @@
 pub mod description;
 pub mod geometry;
 
-pub use description::{Body, Friction, JointLimits, MassModel, Robot, Strokes, ROBOT_PRESETS};
+pub use description::{
+    Body, Friction, JointLimits, MassModel, ProfileNotes, Robot, Strokes, ROBOT_PRESETS,
+};
 pub use geometry::{
     Design4, Design7, Geometry, GeometryReport, MobilePlatform, NamedDesign, PresetList,
     DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS,

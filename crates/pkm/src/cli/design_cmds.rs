@@ -1,6 +1,6 @@
 //! `pkm optimize` and `pkm study`.
 
-use super::traj_cmds::{LoadArgs, TrajArgs};
+use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
 use pkm_core::design::{
@@ -8,6 +8,7 @@ use pkm_core::design::{
     SolverKind, SOLVER_NAMES,
 };
 use pkm_core::error::{Error, Result};
+use pkm_core::feasibility::Profile;
 use pkm_core::robot::{parse_list, Geometry, MobilePlatform};
 use pkm_core::statics::ExternalLoad;
 
@@ -50,6 +51,8 @@ pub struct OptimizeArgs {
     pub bounds: Option<String>,
     #[command(flatten)]
     pub load: LoadArgs,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -208,6 +211,21 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
     if o.violations.len() > 12 {
         let _ = writeln!(s, "... and {} more violations", o.violations.len() - 12);
     }
+    let _ = writeln!(s, "margins: {}", o.margins.summary());
+    if let Some(t) = &o.tolerance {
+        let _ = writeln!(
+            s,
+            "builds within ±{} mm / ±{}°: {} of {} pass{}; least slack {} at t = {:.2} s (value {:.3e})",
+            t.mm,
+            t.deg,
+            t.builds_feasible,
+            t.builds_checked,
+            if t.robust { " (robust)" } else { " (NOT robust)" },
+            t.worst.constraint,
+            t.worst.t,
+            t.worst.value
+        );
+    }
     let _ = write!(s, "dense check: {}", o.check.to_text());
     s
 }
@@ -245,6 +263,8 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         statics: a.load.statics(),
         start: *start_model.geometry(),
         solver: a.solver.parse::<SolverKind>()?,
+        limits: Some(a.limits.limits(model, &start_model, Profile::Paper)?),
+        tolerance: a.limits.tolerance()?,
         ..OptimizeOptions::default()
     };
     let bar = super::progress::Progress::new(opts.starts as u64, "starts", a.json);
@@ -260,6 +280,9 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
             opts.via
         );
         print_text(&outcome_text(&outcome))?;
+    }
+    if let Some(why) = outcome.binding() {
+        eprintln!("pkm: no usable layout: {why}");
     }
     let ok = if a.paper {
         outcome.feasible
@@ -294,6 +317,11 @@ pub struct StudyArgs {
     /// Local solver.
     #[arg(long, default_value = "slsqp", value_parser = clap::builder::PossibleValuesParser::new(SOLVER_NAMES))]
     pub solver: String,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
+    /// Skip the buildable layouts (lab profile, ±1 mm / ±0.5° builds) the default study adds.
+    #[arg(long)]
+    pub no_buildable: bool,
     /// Print results.json instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -324,6 +352,22 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         setup.options.via = v;
     }
     setup.options.solver = a.solver.parse()?;
+    setup.profile = a.limits.profile_or(setup.profile)?;
+    let l = &a.limits;
+    if l.stroke_margin_mm.is_some()
+        || l.angle_margin_deg.is_some()
+        || l.min_ots_deg.is_some()
+        || l.min_abs_det.is_some()
+        || l.max_force_n.is_some()
+    {
+        setup.margins = l.margins()?;
+    }
+    if let Some(t) = l.tolerance()? {
+        setup.tolerance = Some(t);
+    }
+    if a.no_buildable {
+        setup.buildable = None;
+    }
     let per_exercise = setup.options.starts as u64 * 2;
     let bar = super::progress::Progress::new(
         per_exercise * setup.exercises.len() as u64,

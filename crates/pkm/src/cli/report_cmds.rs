@@ -1,10 +1,11 @@
 //! `pkm plot` and `pkm report`: figures and the HTML report.
 
-use super::traj_cmds::{check_options, LoadArgs, SamplingArgs, TrajArgs};
+use super::traj_cmds::{check_options, LimitsArgs, LoadArgs, SamplingArgs, TrajArgs};
 use super::{outln, ModelArgs};
 use clap::Args;
 use pkm_core::check::{CheckOptions, TrackOptions};
 use pkm_core::error::{Error, Result};
+use pkm_core::feasibility::Profile;
 use pkm_core::model::Model;
 use pkm_core::robot::Geometry;
 use pkm_core::trajectory::{Samples, Trajectory};
@@ -50,6 +51,8 @@ pub struct PlotArgs {
     pub sampling: SamplingArgs,
     #[command(flatten)]
     pub load: LoadArgs,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
     /// For `map`: the index, det or ots.
     #[arg(long, default_value = "det", value_parser = clap::builder::PossibleValuesParser::new(["det", "ots"]))]
     pub index: String,
@@ -283,7 +286,7 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
         }
         None => None,
     };
-    let opts = check_options(&ls[0], &a.load)?;
+    let opts = check_options(model, &ls[0], &a.load, &a.limits, Profile::Paper)?;
     let at = a.at.as_deref().map(parse_times).transpose()?;
     let bytes = render_kind(
         &a.kind,
@@ -315,6 +318,8 @@ pub struct ReportArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub load: LoadArgs,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
 }
 
 pub(super) fn report_cmd(model: &ModelArgs, a: &ReportArgs) -> Result<i32> {
@@ -328,7 +333,7 @@ pub(super) fn report_cmd(model: &ModelArgs, a: &ReportArgs) -> Result<i32> {
         .iter()
         .map(|n| Trajectory::resolve(n))
         .collect::<Result<Vec<_>>>()?;
-    let opts = check_options(&ls[0], &a.load)?;
+    let opts = check_options(model, &ls[0], &a.load, &a.limits, Profile::Paper)?;
     let bar = super::progress::Progress::new(names.len() as u64, "report", false);
     let report = exercises_report(&ls, &exercises, &opts, &|| bar.inc())?;
     bar.finish();

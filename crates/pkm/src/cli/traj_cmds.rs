@@ -4,6 +4,7 @@ use super::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
 use pkm_core::check::{self, CheckOptions, TrackOptions};
 use pkm_core::error::{Error, Result};
+use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
 use pkm_core::model::Model;
 use pkm_core::robot::parse_list;
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
@@ -168,6 +169,89 @@ impl LoadArgs {
     }
 }
 
+/// The limits an exercise must respect: a profile, margins on top, a build tolerance.
+#[derive(Debug, Args, Clone)]
+pub struct LimitsArgs {
+    /// Feasibility profile: `paper` (45° joint angles, det Φx keeps its sign) or `lab` (the lab's
+    /// 38°/90° joint limits and its controller's near-singular criterion, OTS ≥ 2° and
+    /// |det Φx| ≥ 0.015, at every instant). Default `paper` (`lab` for export).
+    #[arg(long, value_name = "paper|lab")]
+    pub profile: Option<String>,
+    /// Keep every actuator this far from both ends of its stroke (mm).
+    #[arg(long, value_name = "MM")]
+    pub stroke_margin_mm: Option<f64>,
+    /// Keep every joint angle this far below its limit (deg).
+    #[arg(long, value_name = "DEG")]
+    pub angle_margin_deg: Option<f64>,
+    /// Smallest OTS angle allowed at any instant (deg).
+    #[arg(long, value_name = "DEG")]
+    pub min_ots_deg: Option<f64>,
+    /// Smallest |det Φx| allowed at any instant.
+    #[arg(long, value_name = "DET")]
+    pub min_abs_det: Option<f64>,
+    /// Largest |actuator force| allowed at any instant (N).
+    #[arg(long = "max-force-n", value_name = "N")]
+    pub max_force_n: Option<f64>,
+    /// Build tolerance: each of the 11 numbers off by up to ±MM (lengths) or ±DEG (angles).
+    #[arg(long, value_name = "MM,DEG")]
+    pub tolerance: Option<String>,
+}
+
+impl LimitsArgs {
+    /// The profile asked for, or `default`.
+    pub fn profile_or(&self, default: Profile) -> Result<Profile> {
+        match &self.profile {
+            Some(p) => p.parse().map_err(|e: Error| e.context("--profile")),
+            None => Ok(default),
+        }
+    }
+
+    /// The margins asked for (zero when absent).
+    pub fn margins(&self) -> Result<Margins> {
+        let m = Margins {
+            stroke_mm: self.stroke_margin_mm.unwrap_or(0.0),
+            joint_angle_deg: self.angle_margin_deg.unwrap_or(0.0),
+            min_ots_deg: self.min_ots_deg.unwrap_or(0.0),
+            min_abs_det: self.min_abs_det.unwrap_or(0.0),
+            max_force_n: self.max_force_n,
+        };
+        m.validate(&|field| {
+            match field {
+                "stroke_mm" => "--stroke-margin-mm",
+                "joint_angle_deg" => "--angle-margin-deg",
+                "min_ots_deg" => "--min-ots-deg",
+                "min_abs_det" => "--min-abs-det",
+                _ => "--max-force-n",
+            }
+            .to_string()
+        })?;
+        Ok(m)
+    }
+
+    /// The limits for `model`'s robot: the profile's (an explicit `--joint-limits` wins over the
+    /// profile's joint limits), with the margins.
+    pub fn limits(&self, model: &ModelArgs, m: &Model, default: Profile) -> Result<Limits> {
+        let mut limits = Limits::profile(m.robot(), self.profile_or(default)?);
+        if model.joint_limits.is_some() {
+            limits.max_joint_angle_deg = m.robot().joint_limits.max_angle_deg;
+        }
+        Ok(limits.with_margins(self.margins()?))
+    }
+
+    /// The build tolerance, when one was asked for.
+    pub fn tolerance(&self) -> Result<Option<Tolerance>> {
+        match &self.tolerance {
+            None => Ok(None),
+            Some(s) => {
+                let [mm, deg] = parse_list::<2>(s, "--tolerance")?;
+                Tolerance::new(mm, deg)
+                    .map(Some)
+                    .map_err(|e| e.context("--tolerance"))
+            }
+        }
+    }
+}
+
 /// `pkm traj ...`
 #[derive(Debug, Subcommand)]
 pub enum TrajCommand {
@@ -196,6 +280,11 @@ pub struct CheckArgs {
     pub sampling: SamplingArgs,
     #[command(flatten)]
     pub load: LoadArgs,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
+    /// Builds checked within --tolerance beyond the nominal one and the sensitivity corners.
+    #[arg(long, default_value_t = 256, value_name = "N")]
+    pub builds: usize,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -208,6 +297,10 @@ pub struct TrackArgs {
     pub traj: TrajArgs,
     #[command(flatten)]
     pub sampling: SamplingArgs,
+    /// Feasibility profile: with `lab`, also report where the lab controller would stop the
+    /// tracked platform (near singular, or a limb at a limit).
+    #[arg(long, value_name = "paper|lab")]
+    pub profile: Option<String>,
     /// Departure threshold on any pose coordinate (m or rad).
     #[arg(long, default_value_t = 1e-4, value_name = "TOL")]
     pub tolerance: f64,
@@ -264,12 +357,19 @@ pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
     }
 }
 
-/// The check options of a command: its load (none unless given) and the robot's limits.
-pub fn check_options(m: &Model, load: &LoadArgs) -> Result<CheckOptions> {
+/// The check options of a command: its load (the paper's F = (45, 0, −45) N unless given) and
+/// the limits of its profile and margins.
+pub fn check_options(
+    model: &ModelArgs,
+    m: &Model,
+    load: &LoadArgs,
+    limits: &LimitsArgs,
+    default_profile: Profile,
+) -> Result<CheckOptions> {
     Ok(CheckOptions {
-        load: load.load()?,
+        load: load.load_or(ExternalLoad::paper())?,
         statics: load.statics(),
-        ..CheckOptions::of(m)
+        limits: limits.limits(model, m, default_profile)?,
     })
 }
 
@@ -277,23 +377,40 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
     let m = model.model()?;
     let t = a.traj.load(&m)?;
     let samples = a.sampling.sample(&t)?;
-    let opts = check_options(&m, &a.load)?;
+    let opts = check_options(model, &m, &a.load, &a.limits, Profile::Paper)?;
+    let tolerance = a.limits.tolerance()?;
+    if a.builds > MAX_BUILDS {
+        return Err(Error::input(format!(
+            "--builds: at most {MAX_BUILDS}, got {}",
+            a.builds
+        )));
+    }
     let bar = super::progress::Progress::delayed(
         samples.len() as u64,
         "check",
         a.json,
         std::time::Duration::from_secs(1),
     );
-    let (report, _) = check::check_with_progress(&m, &t, &samples, &opts, &|k| bar.set(k as u64))?;
+    let (mut report, _) =
+        check::check_with_progress(&m, &t, &samples, &opts, &|k| bar.set(k as u64))?;
     bar.finish();
+    if let Some(tol) = &tolerance {
+        report.tolerance = Some(check::check_builds(
+            &m, &t, &samples, &opts, tol, a.builds, 1,
+        )?);
+    }
     if a.json {
         print_json(&report)?;
     } else {
         outln!("geometry {}, robot {}", m.label(), m.robot().name);
         print_text(&report.to_text())?;
     }
-    Ok(if report.feasible { 0 } else { 1 })
+    let robust = report.tolerance.as_ref().is_none_or(|t| t.robust);
+    Ok(if report.feasible && robust { 0 } else { 1 })
 }
+
+/// Most builds a check may be asked to verify.
+const MAX_BUILDS: usize = 100_000;
 
 pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
     let m = model.model()?;
@@ -311,6 +428,13 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
         &TrackOptions {
             tolerance: a.tolerance,
             extrapolate: a.extrapolate,
+            limits: match &a.profile {
+                Some(p) => Some(Limits::profile(
+                    m.robot(),
+                    p.parse().map_err(|e: Error| e.context("--profile"))?,
+                )),
+                None => None,
+            },
         },
     )?;
     report.trajectory = t.name().to_string();
@@ -370,6 +494,14 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
                 ts.join(", ")
             );
         }
+        if let Some(stop) = &report.controller_stop {
+            let names: Vec<String> = stop.constraints.iter().map(|c| c.to_string()).collect();
+            outln!(
+                "the controller would stop the tracked platform at t = {:.2} s: {}",
+                stop.t,
+                names.join(", ")
+            );
+        }
         if let Some(t) = report.lost_at {
             outln!(
                 "forward kinematics lost the platform at t = {t:.2} s (Newton did not converge)"
@@ -395,6 +527,8 @@ pub struct ExportArgs {
     pub name: Option<String>,
     #[command(flatten)]
     pub load: LoadArgs,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -410,7 +544,13 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
             .clone()
             .unwrap_or_else(|| format!("{}_{}", t.name(), m.label())),
     );
-    let opts = check_options(&m, &a.load)?;
+    let opts = check_options(model, &m, &a.load, &a.limits, Profile::Lab)?;
+    if opts.limits.profile == Profile::Paper {
+        eprintln!(
+            "pkm: warning: exporting under the paper's profile: the lab's 38° joints and its \
+             controller's near-singular criterion are not checked"
+        );
+    }
     let outcome = export(&m, &t, a.rate, &opts, &a.out, &name)?;
     if a.json {
         print_json(&outcome)?;
@@ -431,12 +571,16 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
     }
     if !a.json {
         outln!(
-            "wrote {} and {} ({} rows every {} s)",
+            "wrote {}, {} and {} ({} rows every {} s, profile {}, {})",
             outcome.cart.as_deref().unwrap_or("?"),
             outcome.qinde.as_deref().unwrap_or("?"),
+            outcome.metadata.as_deref().unwrap_or("?"),
             outcome.rows,
-            outcome.period_s
+            outcome.period_s,
+            opts.limits.profile,
+            pkm_report::sections::describe_load(&opts)
         );
+        outln!("margins: {}", report.margins.summary());
     }
     Ok(0)
 }
