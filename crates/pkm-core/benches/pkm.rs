@@ -7,6 +7,7 @@ use pkm_core::design::{
     optimize, run_study, DesignProblem, DesignSpace, LocalSolver, MobileRule, OptimizeOptions,
     Slsqp, StudySetup,
 };
+use pkm_core::feasibility::{Limits, Profile, Tolerance};
 use pkm_core::kinematics::{Pose, PoseKinematics};
 use pkm_core::linalg::det4;
 use pkm_core::model::Model;
@@ -98,6 +99,32 @@ fn multistart(c: &mut Criterion) {
     group.finish();
 }
 
+fn buildable(c: &mut Criterion) {
+    let robot = Robot::upv_3ups_rpu();
+    let mut group = c.benchmark_group("buildable");
+    group.sample_size(10);
+    let opts = OptimizeOptions {
+        limits: Some(Limits::profile(&robot, Profile::Lab)),
+        tolerance: Some(Tolerance::new(1.0, 0.5).unwrap()),
+        ..OptimizeOptions::default()
+    };
+    for name in ["tr1", "tr5", "tr7"] {
+        let traj = builtin(name).unwrap();
+        group.bench_function(
+            BenchmarkId::new("optimize, lab profile, builds within 1 mm / 0.5 deg", name),
+            |b| b.iter(|| optimize(&robot, &traj, &DesignSpace::seven(), &opts, &|| {}).unwrap()),
+        );
+    }
+    let mut setup = StudySetup::new(None, MobileRule::Median).unwrap();
+    setup.profile = Profile::Lab;
+    setup.tolerance = Some(Tolerance::new(1.0, 0.5).unwrap());
+    group.measurement_time(Duration::from_secs(60));
+    group.bench_function("study, lab profile, builds within 1 mm / 0.5 deg", |b| {
+        b.iter(|| run_study(&robot, &setup, &|| {}).unwrap())
+    });
+    group.finish();
+}
+
 fn study(c: &mut Criterion) {
     let robot = Robot::upv_3ups_rpu();
     let setup = StudySetup::new(None, MobileRule::Median).unwrap();
@@ -118,6 +145,7 @@ criterion_group!(
     local_solve,
     dense_check,
     multistart,
-    study
+    study,
+    buildable
 );
 criterion_main!(benches);

@@ -9,7 +9,7 @@ use crate::model::Model;
 use crate::robot::Geometry;
 use crate::scalar::Scalar;
 use crate::singularity::{
-    ots_angle, ots_from_adjugate, OtsIndex, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG,
+    ots_angle, ots_from_adjugate, OtsIndex, LAB_OTS_FLOOR_DEG, NEAR_SINGULAR_DET,
 };
 use crate::statics::{actuator_powers, forces_with_adjugate, ExternalLoad, StaticsOptions};
 use crate::trajectory::MotionState;
@@ -162,9 +162,10 @@ impl PoseEvaluation {
         (ups, (-u4.x).atan2(u4.z).to_degrees())
     }
 
-    /// The lab controller's near-singular test: |det Φx| < 0.015 or OTS angle < 2°.
+    /// The lab controller's near-singular test: |det Φx| < 0.015 or OTS angle < 2° (to the
+    /// controller's 0.01°, see [`LAB_OTS_FLOOR_DEG`]).
     pub fn near_singular(&self) -> bool {
-        self.det.abs() < NEAR_SINGULAR_DET || self.ots.min_deg < NEAR_SINGULAR_OTS_DEG
+        self.det.abs() < NEAR_SINGULAR_DET || self.ots.min_deg < LAB_OTS_FLOOR_DEG
     }
 
     /// Per limb: how far the length lies outside its limits (m; negative below, positive above,

@@ -14,7 +14,7 @@
 use crate::error::{Error, Result};
 use crate::robot::Robot;
 use crate::scalar::{Scalar, Sign};
-use crate::singularity::{NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
+use crate::singularity::{LAB_OTS_FLOOR_DEG, NEAR_SINGULAR_DET};
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -179,7 +179,7 @@ impl Limits {
                 profile,
                 max_joint_angle_deg: robot.joint_limits.lab_deg,
                 min_abs_det: NEAR_SINGULAR_DET,
-                min_ots_deg: NEAR_SINGULAR_OTS_DEG,
+                min_ots_deg: LAB_OTS_FLOOR_DEG,
                 ..base
             },
         }

@@ -15,6 +15,15 @@ pub const NEAR_SINGULAR_DET: f64 = 0.015;
 /// The lab controller's near-singular threshold on the OTS angle (deg).
 pub const NEAR_SINGULAR_OTS_DEG: f64 = 2.0;
 
+/// The controller compares the OTS angle to 0.01° (rounded): a pose at 1.995° or more is not
+/// near singular for it. The lab's own recording kept away from the singularity
+/// (`ref_cart_TRR15_CF1_VNS1`) hovers at 1.99509°.
+pub const NEAR_SINGULAR_OTS_RESOLUTION_DEG: f64 = 0.005;
+
+/// The OTS angle below which the lab controller calls a pose near singular (deg): 2° to its
+/// resolution.
+pub const LAB_OTS_FLOOR_DEG: f64 = NEAR_SINGULAR_OTS_DEG - NEAR_SINGULAR_OTS_RESOLUTION_DEG;
+
 /// The OTS-angle index of one pose.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OtsIndex {

@@ -207,28 +207,44 @@ fn clipped_limb_panels(
     panels
 }
 
-/// Actuator forces, one panel per limb.
-pub fn force_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
-    clipped_limb_panels(
-        exercise,
-        "force",
-        "N",
-        runs,
-        &|e, i| e.forces.map(|f| f[i]),
-        50.0,
+/// Actuator forces, one panel per limb; `load` (e.g. `load F = (45, 0, -45) N`) is stated in
+/// each title.
+pub fn force_panels(exercise: &str, runs: &[Run], load: &str) -> Vec<LinePlot> {
+    with_load(
+        clipped_limb_panels(
+            exercise,
+            "force",
+            "N",
+            runs,
+            &|e, i| e.forces.map(|f| f[i]),
+            50.0,
+        ),
+        load,
     )
 }
 
-/// Actuator power, one panel per limb.
-pub fn power_panels(exercise: &str, runs: &[Run]) -> Vec<LinePlot> {
-    clipped_limb_panels(
-        exercise,
-        "power",
-        "W",
-        runs,
-        &|e, i| e.powers.map(|p| p[i]),
-        1.0,
+/// Actuator power, one panel per limb; `load` is stated in each title.
+pub fn power_panels(exercise: &str, runs: &[Run], load: &str) -> Vec<LinePlot> {
+    with_load(
+        clipped_limb_panels(
+            exercise,
+            "power",
+            "W",
+            runs,
+            &|e, i| e.powers.map(|p| p[i]),
+            1.0,
+        ),
+        load,
     )
+}
+
+fn with_load(mut panels: Vec<LinePlot>, load: &str) -> Vec<LinePlot> {
+    if !load.is_empty() {
+        for p in &mut panels {
+            p.title = format!("{} ({load})", p.title);
+        }
+    }
+    panels
 }
 
 /// Actuator lengths inside the stroke band, one panel per limb.

@@ -125,9 +125,11 @@ pub fn exercise_section(
     traj: &Trajectory,
     layouts: &[(Model, Run)],
     samples: &Samples,
-    limits: &Limits,
+    opts: &CheckOptions,
     stem: &str,
 ) -> Result<Section> {
+    let limits = &opts.limits;
+    let load = describe_load(opts);
     let name = traj.name();
     let drawn: Vec<Run> = layouts
         .iter()
@@ -155,7 +157,7 @@ pub fn exercise_section(
             "quasi-static actuator forces",
             plot::render_panels(
                 &format!("{name}: actuator forces"),
-                &figures::force_panels(name, &drawn),
+                &figures::force_panels(name, &drawn, &load),
                 2,
                 Format::Svg,
                 w,
@@ -167,7 +169,7 @@ pub fn exercise_section(
             "actuator power",
             plot::render_panels(
                 &format!("{name}: actuator power"),
-                &figures::power_panels(name, &drawn),
+                &figures::power_panels(name, &drawn, &load),
                 2,
                 Format::Svg,
                 w,
@@ -323,7 +325,7 @@ pub fn exercises_report(
             .iter()
             .map(|m| Ok((m.clone(), check_run(m, traj, &samples, opts)?)))
             .collect::<Result<Vec<_>>>()?;
-        sections.push(exercise_section(traj, &runs, &samples, &opts.limits, stem)?);
+        sections.push(exercise_section(traj, &runs, &samples, opts, stem)?);
         on_exercise();
     }
     let labels: Vec<&str> = layouts.iter().map(|m| m.label()).collect();
@@ -375,7 +377,7 @@ pub fn study_report(
     let opts = CheckOptions {
         load: options.load,
         statics: options.statics,
-        limits: limits.clone(),
+        limits,
     };
     let cf0 = Model::new(robot.clone(), pkm_core::robot::Geometry::preset("cf0")?)?
         .with_label("cf0 (original)");
@@ -392,11 +394,41 @@ pub fn study_report(
             let run = verified_run(&m, &samples, &opts, o.check.clone())?;
             layouts.push((m, run));
         }
-        let mut section = exercise_section(traj, &layouts, &samples, &limits, stem)?;
+        let mut section = exercise_section(traj, &layouts, &samples, &opts, stem)?;
         if chosen.is_none() {
             section
                 .verdict
                 .insert(0, format!("{name}: no feasible layout was found"));
+        }
+        if let (Some(b), Some(rule)) = (&e.buildable, &results.settings.buildable) {
+            let head = format!(
+                "── buildable layout ({} profile, builds within ±{} mm / ±{}°) ──",
+                rule.profile, rule.tolerance.mm, rule.tolerance.deg
+            );
+            let mut lines = vec![head];
+            match (b.usable(), e.robustness_cost_percent()) {
+                (true, cost) => {
+                    lines.push(format!(
+                        "Σ F² = {:.4e} N²{}",
+                        b.objective_n2,
+                        cost.map(|c| format!(", {c:+.1} % against the 7-variable optimum"))
+                            .unwrap_or_default()
+                    ));
+                    lines.push(format!("margins: {}", b.margins.summary()));
+                    let g: Vec<String> = b
+                        .geometry
+                        .to_array()
+                        .iter()
+                        .map(|v| format!("{v:.6}"))
+                        .collect();
+                    lines.push(format!("--geometry-values {}", g.join(",")));
+                }
+                (false, _) => lines.push(format!(
+                    "none: {}",
+                    b.binding().unwrap_or_else(|| "no feasible layout".into())
+                )),
+            }
+            section.verdict.extend(lines);
         }
         sections.push(section);
         on_exercise();

@@ -279,7 +279,7 @@ fn margins_achieved(times: &[f64], evals: &[PoseEvaluation], limits: &Limits) ->
         min_abs_det: min_det,
         max_abs_force_n: max_force,
         lab_near_singular: LabFlags {
-            ots: min_ots < crate::singularity::NEAR_SINGULAR_OTS_DEG,
+            ots: min_ots < crate::singularity::LAB_OTS_FLOOR_DEG,
             det: min_det < crate::singularity::NEAR_SINGULAR_DET,
         },
     }

@@ -714,6 +714,9 @@ fn search_mobile(
     Ok(best)
 }
 
+/// A margins row of Table 3: its label and the cell text of a layout's margins.
+type MarginRow = (&'static str, fn(&MarginsAchieved) -> String);
+
 /// A row of Table 3: its label, the value read from a layout, and the display scale.
 type TableRow = (&'static str, fn(&Geometry) -> f64, f64);
 
@@ -842,7 +845,14 @@ impl StudyResults {
         for (name, e) in &self.exercises {
             let seven_ok = e.seven.usable();
             if !seven_ok {
-                notes.push(format!("{name}: no feasible 7-variable layout was found."));
+                let why = e
+                    .seven
+                    .binding()
+                    .map(|w| format!(" ({w})"))
+                    .unwrap_or_default();
+                notes.push(format!(
+                    "{name}: no feasible 7-variable layout was found{why}."
+                ));
             }
             for (label, o) in [
                 ("median", Some(&e.four)),
@@ -944,7 +954,7 @@ impl StudyResults {
                     (label.to_string(), cells)
                 })
                 .collect();
-            let margin: [(&str, fn(&MarginsAchieved) -> String); 5] = [
+            let margin: [MarginRow; 5] = [
                 ("stroke margin (mm)", |m| {
                     format!("{:.1}", m.least_stroke_mm())
                 }),

@@ -211,7 +211,6 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
     if o.violations.len() > 12 {
         let _ = writeln!(s, "... and {} more violations", o.violations.len() - 12);
     }
-    let _ = writeln!(s, "margins: {}", o.margins.summary());
     if let Some(t) = &o.tolerance {
         let _ = writeln!(
             s,

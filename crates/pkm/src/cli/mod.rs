@@ -43,7 +43,12 @@ pub struct ModelArgs {
     pub robot: String,
     /// Joint-angle limits: `paper` (45°, default), `lab` (38° limbs 1-3, 90° limb 4) or four
     /// numbers in degrees.
-    #[arg(long, global = true, value_name = "paper|lab|A,B,C,D")]
+    #[arg(
+        long,
+        global = true,
+        value_name = "paper|lab|A,B,C,D",
+        allow_hyphen_values = true
+    )]
     pub joint_limits: Option<String>,
     /// Anchor layout preset: cf0..cf8 (`original` = cf0). Default cf1, the lab's.
     #[arg(long, global = true, value_name = "PRESET")]

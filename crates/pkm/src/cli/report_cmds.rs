@@ -220,7 +220,7 @@ fn render_kind(
                 "ots" => plot::render_line_plot(&figures::ots_plot(name, &rs), format, w, h),
                 "forces" => plot::render_panels(
                     &format!("{name}: actuator forces"),
-                    &figures::force_panels(name, &rs),
+                    &figures::force_panels(name, &rs, &pkm_report::sections::describe_load(opts)),
                     2,
                     format,
                     w,
@@ -228,7 +228,7 @@ fn render_kind(
                 ),
                 "power" => plot::render_panels(
                     &format!("{name}: actuator power"),
-                    &figures::power_panels(name, &rs),
+                    &figures::power_panels(name, &rs, &pkm_report::sections::describe_load(opts)),
                     2,
                     format,
                     w,

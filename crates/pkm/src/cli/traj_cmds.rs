@@ -63,7 +63,7 @@ impl TrajArgs {
 #[derive(Debug, Args, Clone)]
 pub struct SamplingArgs {
     /// Dense grid step (s); default 0.01, the controller's tick.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Instead of a step, this many samples evenly in time (both ends included).
     #[arg(long, value_name = "N", conflicts_with = "dt")]
@@ -178,22 +178,22 @@ pub struct LimitsArgs {
     #[arg(long, value_name = "paper|lab")]
     pub profile: Option<String>,
     /// Keep every actuator this far from both ends of its stroke (mm).
-    #[arg(long, value_name = "MM")]
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub stroke_margin_mm: Option<f64>,
     /// Keep every joint angle this far below its limit (deg).
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub angle_margin_deg: Option<f64>,
     /// Smallest OTS angle allowed at any instant (deg).
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub min_ots_deg: Option<f64>,
     /// Smallest |det Φx| allowed at any instant.
-    #[arg(long, value_name = "DET")]
+    #[arg(long, value_name = "DET", allow_hyphen_values = true)]
     pub min_abs_det: Option<f64>,
     /// Largest |actuator force| allowed at any instant (N).
-    #[arg(long = "max-force-n", value_name = "N")]
+    #[arg(long = "max-force-n", value_name = "N", allow_hyphen_values = true)]
     pub max_force_n: Option<f64>,
     /// Build tolerance: each of the 11 numbers off by up to ±MM (lengths) or ±DEG (angles).
-    #[arg(long, value_name = "MM,DEG")]
+    #[arg(long, value_name = "MM,DEG", allow_hyphen_values = true)]
     pub tolerance: Option<String>,
 }
 
@@ -517,7 +517,7 @@ pub struct ExportArgs {
     #[command(flatten)]
     pub traj: TrajArgs,
     /// Rows per second (the lab's controller: 100).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
     pub rate: f64,
     /// Directory for `ref_cart_<name>.txt` and `ref_qinde_<name>.txt`.
     #[arg(long, value_name = "DIR")]
