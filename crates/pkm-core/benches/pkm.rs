@@ -99,6 +99,28 @@ fn multistart(c: &mut Criterion) {
     group.finish();
 }
 
+fn default_optimize(c: &mut Criterion) {
+    let robot = Robot::upv_3ups_rpu();
+    let mut group = c.benchmark_group("default optimize (7 variables, 256 starts) per exercise");
+    group.sample_size(10);
+    for name in ["tr1", "tr2", "tr3", "tr4", "tr5", "tr6", "tr7", "tr8"] {
+        let traj = builtin(name).unwrap();
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                optimize(
+                    &robot,
+                    &traj,
+                    &DesignSpace::seven(),
+                    &OptimizeOptions::default(),
+                    &|| {},
+                )
+                .unwrap()
+            })
+        });
+    }
+    group.finish();
+}
+
 fn buildable(c: &mut Criterion) {
     let robot = Robot::upv_3ups_rpu();
     let mut group = c.benchmark_group("buildable");
@@ -127,13 +149,15 @@ fn buildable(c: &mut Criterion) {
 
 fn study(c: &mut Criterion) {
     let robot = Robot::upv_3ups_rpu();
-    let setup = StudySetup::new(None, MobileRule::Median).unwrap();
+    let mut setup = StudySetup::new(None, MobileRule::Median).unwrap();
+    // The paper's study: 7, 4 and 11 variables (the buildable column is benchmarked apart).
+    setup.buildable = None;
     let mut group = c.benchmark_group("study");
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(30));
     group.bench_function(
-        "two-stage study, 8 exercises, 64 starts, dense verification",
+        "two-stage study, 8 exercises x (7v + 4v + 11v), 256 starts, dense verification",
         |b| b.iter(|| run_study(&robot, &setup, &|| {}).unwrap()),
     );
     group.finish();
@@ -146,6 +170,7 @@ criterion_group!(
     dense_check,
     multistart,
     study,
-    buildable
+    buildable,
+    default_optimize
 );
 criterion_main!(benches);

@@ -56,6 +56,8 @@ pub trait Scalar:
     fn sin_cos(self) -> (Self, Self);
     /// Four-quadrant arctangent of `self / x`.
     fn atan2(self, x: Self) -> Self;
+    /// Hyperbolic tangent (monotone, so an enclosure maps to the hull of its ends).
+    fn tanh(self) -> Self;
     /// Absolute value.
     fn abs(self) -> Self;
     /// The sign, possibly unknown for an enclosure.
@@ -92,6 +94,10 @@ impl Scalar for f64 {
     #[inline]
     fn atan2(self, x: Self) -> Self {
         f64::atan2(self, x)
+    }
+    #[inline]
+    fn tanh(self) -> Self {
+        f64::tanh(self)
     }
     #[inline]
     fn abs(self) -> Self {
@@ -148,6 +154,10 @@ macro_rules! impl_scalar_for_dual {
         #[inline]
         fn atan2(self, x: Self) -> Self {
             num_dual::DualNum::atan2(&self, x)
+        }
+        #[inline]
+        fn tanh(self) -> Self {
+            num_dual::DualNum::tanh(&self)
         }
         #[inline]
         fn abs(self) -> Self {

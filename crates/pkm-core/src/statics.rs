@@ -320,11 +320,30 @@ pub fn forces_with_adjugate<T: Scalar>(
         let qdot = mat4_vec(&kin.jacobian, pose_rate);
         for i in 0..4 {
             let v = qdot[i];
-            f[i] +=
-                v.signum0() * robot.friction.coulomb_n[i] + v * robot.friction.viscous_n_s_per_m[i];
+            f[i] += smooth_sign(v) * robot.friction.coulomb_n[i]
+                + v * robot.friction.viscous_n_s_per_m[i];
         }
     }
     Some(f)
+}
+
+/// Below this actuator speed (m/s) Coulomb friction's sign is rounded off.
+pub const FRICTION_SIGN_WIDTH_M_S: f64 = 1e-4;
+
+/// The sign of an actuator velocity for Coulomb friction, `tanh(v / w)` with
+/// w = [`FRICTION_SIGN_WIDTH_M_S`]: 0 at rest, within 5e-9 of ±1 from 1 mm/s on. The exact
+/// sign jumps where a limb's velocity crosses zero at a via point, which makes the design
+/// objective discontinuous in the layout (an optimizer then parks a limb at rest exactly on a
+/// via point, where sign(0) = 0 saves its Coulomb term); rounded off over 0.1 mm/s it is smooth,
+/// and no force differs by more than μc·5e-9 where the actuator moves faster than 1 mm/s.
+pub fn smooth_sign<T: Scalar>(v: T) -> T {
+    let a = v / FRICTION_SIGN_WIDTH_M_S;
+    // Past 20 widths tanh is ±1 to 1e-17 (and a dual number's tanh would overflow far out).
+    if a.value().abs() > 20.0 {
+        T::from_f64(a.value().signum())
+    } else {
+        a.tanh()
+    }
 }
 
 /// Actuator powers P_i = f_i·q̇_i (W).
@@ -353,11 +372,16 @@ mod tests {
         let qdot = mat4_vec(&k.jacobian, &rate);
         let fr = &m.robot().friction;
         for i in 0..4 {
-            let expect =
-                qdot[i].signum() * (fr.coulomb_n[i] + fr.viscous_n_s_per_m[i] * qdot[i].abs());
+            let expect = smooth_sign(qdot[i]) * fr.coulomb_n[i] + fr.viscous_n_s_per_m[i] * qdot[i];
+            // This motion moves every actuator faster than 1 mm/s: the sign is the sign.
+            assert!(qdot[i].abs() > 1e-3 && (smooth_sign(qdot[i]) - qdot[i].signum()).abs() < 5e-9);
             assert!((f1[i] - f0[i] - expect).abs() < 1e-9, "limb {}", i + 1);
         }
-        // At rest: no friction at all (sign(0) = 0).
+        // Fast enough, the rounded sign is the sign; at rest, no friction at all (sign(0) = 0).
+        for v in [1e-3, 0.02, -0.5] {
+            assert!((smooth_sign(v) - v.signum()).abs() < 5e-9, "{v}");
+        }
+        assert_eq!(smooth_sign(0.0), 0.0);
         let rest = actuator_forces(m.robot(), &k, &Vector4::zeros(), &load, &with).unwrap();
         let rest0 = actuator_forces(m.robot(), &k, &Vector4::zeros(), &load, &without).unwrap();
         assert_eq!(rest, rest0);

@@ -79,7 +79,9 @@ fn pose_with_load_and_velocity_adds_friction_and_power() {
     let coulomb = [10.0, 10.0, 10.0, 20.0];
     let viscous = [50.0, 50.0, 50.0, 100.0];
     for i in 0..4 {
-        let expect = fs[i] + qd[i].signum() * (coulomb[i] + viscous[i] * qd[i].abs());
+        // Coulomb's sign rounded off over 0.1 mm/s (pkm_core::statics::smooth_sign).
+        let sign = (qd[i] / 1e-4).tanh();
+        let expect = fs[i] + sign * coulomb[i] + viscous[i] * qd[i];
         assert!(
             (fm[i] - expect).abs() < 1e-9,
             "limb {i}: {} vs {expect}",

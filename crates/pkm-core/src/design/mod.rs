@@ -9,7 +9,10 @@ pub mod study;
 pub mod table;
 
 pub use crate::robot::NamedDesign;
-pub use optimize::{optimize, OptimizeOptions, OptimizeOutcome, Violation};
+pub use optimize::{
+    optimize, optimize_seeds, Alternative, Confidence, OptimizeOptions, OptimizeOutcome,
+    SeedSpread, Violation,
+};
 pub use problem::{DesignProblem, ProblemValues};
 pub use solver::{
     Cobyla, LocalResult, LocalSolver, Slsqp, SolveStatus, SolverKind, SolverSettings, SOLVER_NAMES,

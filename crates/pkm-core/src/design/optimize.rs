@@ -38,8 +38,25 @@ pub struct OptimizeOptions {
     /// [`OptimizeOptions::polish`] screened points are then solved to convergence. 0 solves every
     /// start to convergence.
     pub screen_evals: usize,
-    /// How many screened starts are solved to convergence.
+    /// How many screened starts are solved to convergence (the best of distinct basins).
     pub polish: usize,
+    /// Screened points closer than this (max over the variables, as a fraction of each
+    /// variable's range) to one already chosen for polishing share its basin and are skipped.
+    #[serde(default = "default_cluster_radius")]
+    pub cluster_radius: f64,
+    /// How many of the best distinct polished answers are solved once more with tight
+    /// tolerances.
+    #[serde(default = "default_refine")]
+    pub refine: usize,
+    /// Basin hops from the best answer (perturbed copies solved to convergence).
+    #[serde(default = "default_hops")]
+    pub hops: usize,
+    /// Largest hop, as a fraction of each variable's range.
+    #[serde(default = "default_hop_radius")]
+    pub hop_radius: f64,
+    /// Hops solved in parallel before the centre moves.
+    #[serde(default = "default_hop_batch")]
+    pub hop_batch: usize,
     /// Dense verification step (s).
     pub dense_dt: f64,
     /// Rounds of dense verification (each adds violating samples and solves again).
@@ -69,6 +86,48 @@ pub struct OptimizeOptions {
     /// Rounds of robust re-solves (each adds the failing builds' worst samples).
     #[serde(default = "default_robust_rounds")]
     pub max_robust_rounds: usize,
+    /// Alternatives reported, at most.
+    #[serde(default = "default_alternatives")]
+    pub alternatives: usize,
+    /// How far above the best objective an alternative may be (%).
+    #[serde(default = "default_alternative_percent")]
+    pub alternative_percent: f64,
+    /// How far apart from the best and from one another alternatives must be: a length by more
+    /// than `[0]` mm or an angle by more than `[1]` deg.
+    #[serde(default = "default_alternative_apart")]
+    pub alternative_apart: [f64; 2],
+}
+
+fn default_alternatives() -> usize {
+    5
+}
+
+fn default_alternative_percent() -> f64 {
+    2.0
+}
+
+fn default_alternative_apart() -> [f64; 2] {
+    [10.0, 5.0]
+}
+
+fn default_cluster_radius() -> f64 {
+    0.05
+}
+
+fn default_refine() -> usize {
+    3
+}
+
+fn default_hops() -> usize {
+    24
+}
+
+fn default_hop_radius() -> f64 {
+    0.1
+}
+
+fn default_hop_batch() -> usize {
+    8
 }
 
 fn default_robust_builds() -> usize {
@@ -87,12 +146,17 @@ impl Default for OptimizeOptions {
     fn default() -> Self {
         OptimizeOptions {
             via: 11,
-            starts: 64,
+            starts: 256,
             seed: 1,
             paper: false,
             max_evals: 400,
-            screen_evals: 30,
-            polish: 8,
+            screen_evals: 80,
+            polish: 16,
+            cluster_radius: default_cluster_radius(),
+            refine: default_refine(),
+            hops: default_hops(),
+            hop_radius: default_hop_radius(),
+            hop_batch: default_hop_batch(),
             dense_dt: DENSE_STEP_S,
             max_dense_rounds: 8,
             limits: None,
@@ -105,6 +169,9 @@ impl Default for OptimizeOptions {
             robust_builds: default_robust_builds(),
             robust_kappa: default_robust_kappa(),
             max_robust_rounds: default_robust_rounds(),
+            alternatives: default_alternatives(),
+            alternative_percent: default_alternative_percent(),
+            alternative_apart: default_alternative_apart(),
         }
     }
 }
@@ -150,6 +217,163 @@ impl From<ViolationJson> for Violation {
             value: v.value,
         }
     }
+}
+
+/// How sure an answer is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Confidence {
+    /// Local solves run to convergence that ended feasible.
+    pub local_answers: usize,
+    /// Distinct ones among them (apart by more than 1 % of a variable's range).
+    pub distinct_optima: usize,
+    /// How many of them reached the best objective (within 0.1 %).
+    pub reached_best: usize,
+    /// Variables of the answer at a bound, e.g. `R at its upper bound 0.5`.
+    pub active_bounds: Vec<String>,
+}
+
+/// A distinct layout near the best.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Alternative {
+    /// The layout (its 11 numbers).
+    pub geometry: Geometry,
+    /// Its design vector.
+    pub x: Vec<f64>,
+    /// Its objective (N²).
+    #[serde(rename = "objective_N2")]
+    pub objective_n2: f64,
+    /// How far above the best objective (%).
+    pub above_best_percent: f64,
+    /// Its largest difference from the best layout: lengths (mm) and angles (deg).
+    pub differs_by: [f64; 2],
+    /// The margins it keeps on the dense grid.
+    pub margins: MarginsAchieved,
+}
+
+/// Answers over several seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedSpread {
+    /// The seeds run.
+    pub seeds: Vec<u32>,
+    /// The objective each reached (N²; infinite where none was usable).
+    #[serde(rename = "objectives_N2")]
+    pub objectives_n2: Vec<f64>,
+    /// (largest − smallest) / smallest over the usable ones (%).
+    pub spread_percent: f64,
+}
+
+fn confidence_of(
+    space: &DesignSpace,
+    answers: &[Tracked],
+    best: &[f64],
+    best_obj: f64,
+) -> Confidence {
+    let feasible: Vec<&LocalResult> = answers
+        .iter()
+        .map(|r| &r.1)
+        .filter(|r| r.feasible)
+        .collect();
+    let mut distinct: Vec<&[f64]> = Vec::new();
+    for r in &feasible {
+        if distinct
+            .iter()
+            .all(|d| distance_in_box(space, d, &r.x) > 0.01)
+        {
+            distinct.push(&r.x);
+        }
+    }
+    let reached_best = feasible
+        .iter()
+        .filter(|r| r.values.objective_n2 <= best_obj * 1.001)
+        .count();
+    let active_bounds = space
+        .names()
+        .iter()
+        .zip(best)
+        .zip(space.bounds())
+        .filter_map(|((name, v), (lo, hi))| {
+            let tol = 1e-6 * (hi - lo).max(1e-9);
+            if (v - lo).abs() <= tol {
+                Some(format!("{name} at its lower bound {lo}"))
+            } else if (hi - v).abs() <= tol {
+                Some(format!("{name} at its upper bound {hi}"))
+            } else {
+                None
+            }
+        })
+        .collect();
+    Confidence {
+        local_answers: feasible.len(),
+        distinct_optima: distinct.len(),
+        reached_best,
+        active_bounds,
+    }
+}
+
+/// Lengths (mm) and angles (deg) of the largest difference between two layouts.
+fn differs_by(a: &Geometry, b: &Geometry) -> [f64; 2] {
+    let (a, b) = (a.to_array(), b.to_array());
+    let mut out = [0.0f64; 2];
+    for i in 0..11 {
+        let d = (a[i] - b[i]).abs();
+        if matches!(i, 4 | 5 | 9 | 10) {
+            out[1] = out[1].max(d.to_degrees());
+        } else {
+            out[0] = out[0].max(d * 1e3);
+        }
+    }
+    out
+}
+
+/// Up to `opts.alternatives` layouts within `opts.alternative_percent` of the best, each apart
+/// from the best and from one another by more than `opts.alternative_apart` (mm, deg), each
+/// passing the dense check.
+fn alternatives_of(
+    problem: &DesignProblem,
+    answers: &[Tracked],
+    best: &[f64],
+    best_obj: f64,
+    opts: &OptimizeOptions,
+    dense_check: &dyn Fn(&[f64]) -> Result<CheckReport>,
+) -> Result<Vec<Alternative>> {
+    let space = problem.space();
+    let best_g = space.geometry(best)?;
+    let apart = |a: &Geometry, b: &Geometry| {
+        let d = differs_by(a, b);
+        d[0] > opts.alternative_apart[0] || d[1] > opts.alternative_apart[1]
+    };
+    let mut order: Vec<&LocalResult> = answers
+        .iter()
+        .map(|r| &r.1)
+        .filter(|r| {
+            r.feasible
+                && r.values.objective_n2 <= best_obj * (1.0 + opts.alternative_percent / 100.0)
+        })
+        .collect();
+    order.sort_by(|a, b| a.values.objective_n2.total_cmp(&b.values.objective_n2));
+    let mut out: Vec<Alternative> = Vec::new();
+    for r in order {
+        if out.len() == opts.alternatives {
+            break;
+        }
+        let g = space.geometry(&r.x)?;
+        if !apart(&g, &best_g) || out.iter().any(|a| !apart(&g, &a.geometry)) {
+            continue;
+        }
+        let report = dense_check(&r.x)?;
+        if !report.feasible {
+            continue;
+        }
+        out.push(Alternative {
+            geometry: g,
+            x: r.x.clone(),
+            objective_n2: r.values.objective_n2,
+            above_best_percent: 100.0 * (r.values.objective_n2 / best_obj - 1.0),
+            differs_by: differs_by(&g, &best_g),
+            margins: report.margins,
+        });
+    }
+    Ok(out)
 }
 
 /// The outcome of [`optimize`].
@@ -198,6 +422,13 @@ pub struct OptimizeOutcome {
     /// Its builds within the tolerance, when one was asked for.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<ToleranceReport>,
+    /// How sure the answer is: the local answers behind it.
+    pub confidence: Confidence,
+    /// Distinct layouts within a few percent of the best, each dense-feasible.
+    pub alternatives: Vec<Alternative>,
+    /// The spread over seeds, when several were run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seeds: Option<SeedSpread>,
     /// The solver used.
     pub solver: SolverKind,
 }
@@ -304,7 +535,7 @@ fn multistart(
     starts: &[Vec<f64>],
     opts: &OptimizeOptions,
     on_start_done: &(dyn Fn() + Sync),
-) -> (Vec<Tracked>, usize) {
+) -> (Vec<Tracked>, usize, Vec<usize>) {
     let screening = opts.screen_evals > 0 && starts.len() > opts.polish;
     let budget = if screening {
         opts.screen_evals
@@ -322,7 +553,10 @@ fn multistart(
         .collect();
     let mut evaluations: usize = screened.iter().map(|r| r.1.evaluations).sum();
     if !screening {
-        return (screened, evaluations);
+        let all = (0..screened.len()).collect();
+        let mut results = screened;
+        evaluations += refine(problem, &mut results, opts);
+        return (results, evaluations, all);
     }
     // Polish the best feasible screened points; when none is feasible, only a few of the least
     // violating ones (for an honest best attempt), since SLSQP spends its whole budget there.
@@ -332,11 +566,24 @@ fn multistart(
     } else {
         opts.polish.min(3)
     };
-    let chosen: Vec<usize> = ranking(&screened)
-        .into_iter()
-        .take(count)
-        .filter(|&i| screened[i].1.feasible || !any_feasible)
-        .collect();
+    // One start per basin: a screened point close to one already chosen (in the unit box of
+    // the bounds) is left out, so the polishing budget goes to distinct basins.
+    let mut chosen: Vec<usize> = Vec::with_capacity(count);
+    for i in ranking(&screened) {
+        if chosen.len() == count {
+            break;
+        }
+        if !screened[i].1.feasible && any_feasible {
+            continue;
+        }
+        let near = chosen.iter().any(|&j| {
+            distance_in_box(problem.space(), &screened[i].1.x, &screened[j].1.x)
+                < opts.cluster_radius
+        });
+        if !near {
+            chosen.push(i);
+        }
+    }
     let polished: Vec<LocalResult> = chosen
         .par_iter()
         .map(|&i| solver.minimize(problem, &screened[i].1.x, opts.max_evals))
@@ -347,7 +594,125 @@ fn multistart(
     for (k, &i) in chosen.iter().enumerate() {
         results[i].1 = polished[k].clone();
     }
-    (results, evaluations)
+    evaluations += refine(problem, &mut results, opts);
+    evaluations += basin_hops(problem, solver, &mut results, &mut chosen, opts);
+    (results, evaluations, chosen)
+}
+
+/// Monotone basin hopping from the best answer: batches of perturbed copies (scrambled Sobol
+/// steps of up to `hop_radius` of each variable's range, seeded) are solved to convergence in
+/// parallel, and the best improvement becomes the next centre. Returns the evaluations spent;
+/// every hop's answer joins `results` (and `polished`).
+fn basin_hops(
+    problem: &DesignProblem,
+    solver: &dyn LocalSolver,
+    results: &mut Vec<Tracked>,
+    polished: &mut Vec<usize>,
+    opts: &OptimizeOptions,
+) -> usize {
+    let Some(&first) = ranking(results).first() else {
+        return 0;
+    };
+    if opts.hops == 0 || !results[first].1.feasible {
+        return 0;
+    }
+    let space = problem.space();
+    let (origin, mut centre) = (results[first].0, results[first].1.clone());
+    let mut spent = 0;
+    let batch = opts.hop_batch.max(1);
+    let mut done = 0;
+    while done < opts.hops {
+        let n = batch.min(opts.hops - done);
+        let candidates: Vec<Vec<f64>> = (0..n)
+            .map(|k| {
+                let index = u32::try_from(done + k).unwrap_or(u32::MAX);
+                let mut x: Vec<f64> = centre
+                    .x
+                    .iter()
+                    .zip(space.bounds())
+                    .enumerate()
+                    .map(|(d, (v, (lo, hi)))| {
+                        let u = f64::from(sobol_burley::sample(
+                            index,
+                            d as u32,
+                            opts.seed.wrapping_mul(0x9e37_79b9) ^ 0x5bd1_e995,
+                        ));
+                        v + (2.0 * u - 1.0) * opts.hop_radius * (hi - lo)
+                    })
+                    .collect();
+                space.clamp(&mut x);
+                x
+            })
+            .collect();
+        let solved: Vec<LocalResult> = candidates
+            .par_iter()
+            .map(|x0| solve_from(problem, solver, x0, opts, opts.max_evals))
+            .collect();
+        done += n;
+        for r in solved {
+            spent += r.evaluations;
+            if r.feasible && r.values.objective_n2 < centre.values.objective_n2 {
+                centre = r.clone();
+            }
+            results.push((origin, r));
+            polished.push(results.len() - 1);
+        }
+    }
+    spent
+}
+
+/// Solve the best few distinct feasible answers once more with tight tolerances (the landscape
+/// is flat along some directions, where the default tolerances stop early); returns the
+/// evaluations spent.
+fn refine(problem: &DesignProblem, results: &mut [Tracked], opts: &OptimizeOptions) -> usize {
+    if opts.refine == 0 {
+        return 0;
+    }
+    let tight = SolverSettings {
+        ftol_rel: 1e-12,
+        xtol_abs: 1e-10,
+        ..opts.solver_settings
+    };
+    let solver = opts.solver.solver(tight);
+    let mut picked: Vec<usize> = Vec::new();
+    for i in ranking(results) {
+        if picked.len() == opts.refine || !results[i].1.feasible {
+            break;
+        }
+        let far = picked
+            .iter()
+            .all(|&j| distance_in_box(problem.space(), &results[i].1.x, &results[j].1.x) > 1e-3);
+        if far {
+            picked.push(i);
+        }
+    }
+    let refined: Vec<LocalResult> = picked
+        .par_iter()
+        .map(|&i| solver.minimize(problem, &results[i].1.x, 2 * opts.max_evals))
+        .collect();
+    let spent = refined.iter().map(|r| r.evaluations).sum();
+    for (k, &i) in picked.iter().enumerate() {
+        let r = &refined[k];
+        if r.feasible && r.values.objective_n2 <= results[i].1.values.objective_n2 {
+            results[i].1 = r.clone();
+        }
+    }
+    spent
+}
+
+/// The largest difference of two design vectors, each variable as a fraction of its range.
+fn distance_in_box(space: &DesignSpace, a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip(space.bounds())
+        .map(|((x, y), (lo, hi))| {
+            if hi > lo {
+                (x - y).abs() / (hi - lo)
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// The dense samples that violate the constraints worst: one per violated constraint, on the
@@ -438,7 +803,9 @@ pub fn optimize(
         limits,
     };
     let starts = start_points(space, opts)?;
-    let (mut results, mut evaluations) = multistart(&problem, solver, &starts, opts, on_start_done);
+    let (mut results, mut evaluations, polished) =
+        multistart(&problem, solver, &starts, opts, on_start_done);
+    let mut local_answers: Vec<Tracked> = polished.iter().map(|&i| results[i].clone()).collect();
     let mut best = ranking(&results)[0];
     let mut x = results[best].1.x.clone();
     let mut rounds = 0;
@@ -542,12 +909,28 @@ pub fn optimize(
     }
     // The objective and the verdicts are those of the nominal layout: drop the robust slack.
     problem.set_offsets(Vec::new())?;
+    if rounds > 0 || tolerance_report.is_some() {
+        local_answers = results.clone();
+    }
     let final_values = problem.values(&x);
     let tol = opts.solver_settings.feasibility_tolerance;
     // The via-point verdict is the paper's: the via points only.
     let via_feasible =
         problem.via_only().values(&x).max_violation() <= tol && final_values.forces_defined;
     let geometry = space.geometry(&x)?;
+    let confidence = confidence_of(space, &local_answers, &x, final_values.objective_n2);
+    let alternatives = if opts.alternatives == 0 || opts.paper {
+        Vec::new()
+    } else {
+        alternatives_of(
+            &problem,
+            &local_answers,
+            &x,
+            final_values.objective_n2,
+            opts,
+            &|x: &[f64]| dense_check(x),
+        )?
+    };
     Ok(OptimizeOutcome {
         exercise: traj.name().to_string(),
         feasible: via_feasible,
@@ -569,6 +952,76 @@ pub fn optimize(
         margins: report.margins.clone(),
         check: report,
         tolerance: tolerance_report,
+        confidence,
+        alternatives,
+        seeds: None,
         solver: opts.solver,
     })
+}
+
+/// [`optimize`] with `seeds` consecutive seeds from `opts.seed`: the best usable answer, with
+/// the spread of the seeds' objectives (`seeds` in the outcome).
+pub fn optimize_seeds(
+    robot: &Robot,
+    traj: &Trajectory,
+    space: &DesignSpace,
+    opts: &OptimizeOptions,
+    seeds: usize,
+    on_start_done: &(dyn Fn() + Sync),
+) -> Result<OptimizeOutcome> {
+    if seeds == 0 {
+        return Err(Error::input("seeds: at least 1 is needed"));
+    }
+    let mut outcomes = Vec::with_capacity(seeds);
+    for k in 0..seeds {
+        let seed = opts
+            .seed
+            .checked_add(u32::try_from(k).unwrap_or(u32::MAX))
+            .ok_or_else(|| Error::input("seeds: the seeds run past 2^32"))?;
+        let o = optimize(
+            robot,
+            traj,
+            space,
+            &OptimizeOptions {
+                seed,
+                ..opts.clone()
+            },
+            on_start_done,
+        )?;
+        outcomes.push((seed, o));
+    }
+    let objective = |o: &OptimizeOutcome| {
+        if o.usable() {
+            o.objective_n2
+        } else {
+            f64::INFINITY
+        }
+    };
+    let objectives: Vec<f64> = outcomes.iter().map(|(_, o)| objective(o)).collect();
+    let usable: Vec<f64> = objectives
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let spread = match (
+        usable.iter().copied().reduce(f64::min),
+        usable.iter().copied().reduce(f64::max),
+    ) {
+        (Some(lo), Some(hi)) => 100.0 * (hi - lo) / lo,
+        _ => 0.0,
+    };
+    let seeds_run: Vec<u32> = outcomes.iter().map(|(s, _)| *s).collect();
+    let best = (0..outcomes.len())
+        .min_by(|&a, &b| objectives[a].total_cmp(&objectives[b]))
+        .unwrap_or(0);
+    let mut out = outcomes.swap_remove(best).1;
+    if seeds == 1 {
+        return Ok(out);
+    }
+    out.seeds = Some(SeedSpread {
+        seeds: seeds_run,
+        objectives_n2: objectives,
+        spread_percent: spread,
+    });
+    Ok(out)
 }

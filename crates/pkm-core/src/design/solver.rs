@@ -13,7 +13,7 @@ use std::cell::RefCell;
 
 /// A point counts as feasible when no constraint is violated by more than this (normalized
 /// constraint units).
-pub const FEASIBILITY_TOLERANCE: f64 = 1e-7;
+pub const FEASIBILITY_TOLERANCE: f64 = 0.0;
 
 /// Tolerances of the local solvers.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -29,11 +29,14 @@ pub struct OptimizeArgs {
     #[arg(long, default_value_t = 11)]
     pub via: usize,
     /// Number of starts (the start layout plus Sobol points over the bounds).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 256)]
     pub starts: usize,
     /// Seed of the quasi-random starts.
     #[arg(long, default_value_t = 1)]
     pub seed: u32,
+    /// Run this many consecutive seeds from --seed and keep the best, reporting their spread.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seeds: usize,
     /// The paper's set-up: single start from CF0 (or --geometry), via-point constraints only.
     #[arg(long)]
     pub paper: bool,
@@ -43,6 +46,12 @@ pub struct OptimizeArgs {
     /// Evaluations allowed per local solve.
     #[arg(long, default_value_t = 400)]
     pub max_evals: usize,
+    /// Screened starts (best of distinct basins) solved to convergence.
+    #[arg(long, value_name = "N")]
+    pub polish: Option<usize>,
+    /// Evaluations of the screening solve every start gets (0: solve every start to convergence).
+    #[arg(long, value_name = "N")]
+    pub screen_evals: Option<usize>,
     /// Rounds of dense verification.
     #[arg(long, default_value_t = 8)]
     pub dense_rounds: usize,
@@ -193,6 +202,52 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
         .map(|v| format!("{v:.6}"))
         .collect();
     let _ = writeln!(s, "--geometry-values {}", g.join(","));
+    let c = &o.confidence;
+    let _ = writeln!(
+        s,
+        "confidence: {} local answers, {} distinct, {} reached the best{}",
+        c.local_answers,
+        c.distinct_optima,
+        c.reached_best,
+        if c.active_bounds.is_empty() {
+            String::new()
+        } else {
+            format!("; at a bound: {}", c.active_bounds.join(", "))
+        }
+    );
+    if let Some(sp) = &o.seeds {
+        let objs: Vec<String> = sp
+            .objectives_n2
+            .iter()
+            .map(|v| format!("{v:.4e}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "seeds {:?}: Σ F² = {} N², spread {:.2} %",
+            sp.seeds,
+            objs.join(", "),
+            sp.spread_percent
+        );
+    }
+    for a in &o.alternatives {
+        let g: Vec<String> = a
+            .geometry
+            .to_array()
+            .iter()
+            .map(|v| format!("{v:.6}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "alternative: Σ F² = {:.4e} N² (+{:.2} %), differs by up to {:.0} mm / {:.0}°, stroke margin {:.1} mm, min OTS {:.2}°: --geometry-values {}",
+            a.objective_n2,
+            a.above_best_percent,
+            a.differs_by[0],
+            a.differs_by[1],
+            a.margins.least_stroke_mm(),
+            a.margins.min_ots_deg,
+            g.join(",")
+        );
+    }
     if o.dense_rounds > 0 {
         let _ = writeln!(
             s,
@@ -262,12 +317,26 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         statics: a.load.statics(),
         start: *start_model.geometry(),
         solver: a.solver.parse::<SolverKind>()?,
+        polish: a.polish.unwrap_or(OptimizeOptions::default().polish),
+        screen_evals: a
+            .screen_evals
+            .unwrap_or(OptimizeOptions::default().screen_evals),
         limits: Some(a.limits.limits(model, &start_model, Profile::Paper)?),
         tolerance: a.limits.tolerance()?,
         ..OptimizeOptions::default()
     };
-    let bar = super::progress::Progress::new(opts.starts as u64, "starts", a.json);
-    let outcome = design::optimize(&robot, &traj, &space, &opts, &|| bar.inc())?;
+    let bar = super::progress::Progress::new(
+        (opts.starts * a.seeds.clamp(1, 1000)) as u64,
+        "starts",
+        a.json,
+    );
+    if a.seeds == 0 || a.seeds > 1000 {
+        return Err(Error::input(format!(
+            "--seeds must be between 1 and 1000, got {}",
+            a.seeds
+        )));
+    }
+    let outcome = design::optimize_seeds(&robot, &traj, &space, &opts, a.seeds, &|| bar.inc())?;
     bar.finish();
     if a.json {
         print_json(&outcome)?;
