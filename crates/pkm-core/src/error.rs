@@ -114,9 +114,32 @@ pub fn quoted(s: &str) -> String {
     out
 }
 
-/// Read a whole text file, as an [`Error::Io`] naming it on failure.
+/// Largest input file read (bytes): a lab recording of a whole day at 100 Hz is under 300 MB.
+pub const MAX_INPUT_BYTES: u64 = 512 * 1024 * 1024;
+
+/// Read a whole text file (at most [`MAX_INPUT_BYTES`]), as an [`Error::Io`] naming it on
+/// failure; a file that is not UTF-8 text is an input error naming the byte offset.
 pub fn read_text(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io(path.display(), "read", e))
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path.display(), "read", e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path.display(), "read", e))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(Error::input(format!(
+            "{}: larger than the limit of {} MiB",
+            path.display(),
+            MAX_INPUT_BYTES / (1024 * 1024)
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        Error::input(format!(
+            "{}: not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+    })
 }
 
 /// One-line message from a TOML error: `source:line:column: [key: ]message`, naming the key of

@@ -15,6 +15,12 @@ use std::sync::Arc;
 /// Smallest limb length accepted at a pose (m): below it the limb axis is undefined.
 pub const MIN_LIMB_LENGTH_M: f64 = 1e-6;
 
+/// Largest |xm| and |zm| of a pose (m): far outside any workspace of this robot.
+pub const MAX_POSITION_M: f64 = 100.0;
+
+/// Largest |angle| accepted anywhere (rad): 2π, so that degrees typed as radians are caught.
+pub const MAX_ANGLE_RAD: f64 = std::f64::consts::TAU;
+
 /// A robot and one anchor layout.
 #[derive(Debug, Clone)]
 pub struct Model<T: Scalar = f64> {
@@ -67,6 +73,21 @@ impl Model<f64> {
             if !v.is_finite() {
                 return Err(Error::input(format!(
                     "pose {name}: {v} is not a finite number"
+                )));
+            }
+        }
+        for (v, name) in [(pose[0], "xm"), (pose[1], "zm")] {
+            if v.abs() > MAX_POSITION_M {
+                return Err(Error::input(format!(
+                    "pose {name} = {v} m is not plausible (|{name}| ≤ {MAX_POSITION_M} m)"
+                )));
+            }
+        }
+        for (v, name) in [(pose[2], "theta"), (pose[3], "psi")] {
+            if v.abs() > MAX_ANGLE_RAD {
+                return Err(Error::input(format!(
+                    "pose {name} = {v} rad is outside ±2π: angles are in radians (degrees typed \
+                     as radians?)"
                 )));
             }
         }

@@ -9,6 +9,7 @@
 //! The generalized forces are kept as separate terms ([`GeneralizedForces`]) so an inertial term
 //! (full inverse dynamics) can be added beside gravity without touching the rest.
 
+use crate::error::{Error, Result};
 use crate::kinematics::PoseKinematics;
 use crate::linalg::{det_adjugate4, mat3_vec, mat4_tr_vec, mat4_vec};
 use crate::robot::{Body, Robot};
@@ -45,6 +46,23 @@ impl ExternalLoad {
             torque_n_m: [0.0; 3],
             point_m: [0.0; 3],
         }
+    }
+
+    /// Check the wrench's domain: finite, |F| and |T| components at most 1e6 N (N·m), the
+    /// point within 10 m of the platform origin; the message names the part.
+    pub fn validate(&self) -> Result<()> {
+        for (what, v, hi, unit) in [
+            ("force", self.force_n, 1e6, "N"),
+            ("torque", self.torque_n_m, 1e6, "N·m"),
+            ("force point", self.point_m, 10.0, "m"),
+        ] {
+            if let Some(x) = v.iter().find(|x| !(x.is_finite() && x.abs() <= hi)) {
+                return Err(Error::input(format!(
+                    "{what}: component {x} {unit} is not plausible (finite, at most {hi:e} {unit})"
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The paper's patient load: F = (45, 0, −45) N in the platform frame at its origin.

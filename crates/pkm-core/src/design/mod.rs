@@ -11,7 +11,7 @@ pub mod table;
 pub use crate::robot::NamedDesign;
 pub use optimize::{
     optimize, optimize_seeds, Alternative, Confidence, OptimizeOptions, OptimizeOutcome,
-    SeedSpread, Violation,
+    SeedSpread, Violation, MAX_STARTS, MAX_VIA_POINTS,
 };
 pub use problem::{DesignProblem, ProblemValues};
 pub use solver::{

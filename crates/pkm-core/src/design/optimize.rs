@@ -20,6 +20,12 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Instant;
 
+/// Most starts an optimization may be asked for (about 15 minutes on 2 cores).
+pub const MAX_STARTS: usize = 100_000;
+
+/// Most via points (each costs a constraint block in every local solve).
+pub const MAX_VIA_POINTS: usize = 10_000;
+
 /// Settings of one optimization.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OptimizeOptions {
@@ -146,7 +152,7 @@ impl Default for OptimizeOptions {
     fn default() -> Self {
         OptimizeOptions {
             via: 11,
-            starts: 256,
+            starts: 160,
             seed: 1,
             paper: false,
             max_evals: 400,
@@ -779,9 +785,19 @@ pub fn optimize(
             opts.via
         )));
     }
-    if opts.starts < 1 {
-        return Err(Error::input("starts: at least 1 is needed"));
+    if opts.starts < 1 || opts.starts > MAX_STARTS {
+        return Err(Error::input(format!(
+            "starts: between 1 and {MAX_STARTS}, got {}",
+            opts.starts
+        )));
     }
+    if opts.via > MAX_VIA_POINTS {
+        return Err(Error::input(format!(
+            "via points: at most {MAX_VIA_POINTS}, got {}",
+            opts.via
+        )));
+    }
+    opts.load.validate()?;
     let robot = Arc::new(robot.clone());
     let base = Model::new(robot.clone(), opts.start)?.with_label("optimized");
     let limits = opts.limits.clone().unwrap_or_else(|| Limits::of(&robot));
@@ -862,15 +878,23 @@ pub fn optimize(
             let model = base
                 .with_geometry(space.geometry(&x)?)?
                 .with_label("optimized");
-            let builds = check_builds(
-                &model,
-                traj,
-                &dense_samples,
-                &check_opts,
-                &tol,
-                opts.robust_builds,
-                opts.seed,
-            )?;
+            let verify = |random: usize| {
+                check_builds(
+                    &model,
+                    traj,
+                    &dense_samples,
+                    &check_opts,
+                    &tol,
+                    random,
+                    opts.seed,
+                )
+            };
+            // The first layout usually sits on its constraints: its sensitivity corners alone
+            // show it; the quasi-random builds are checked once the corners pass.
+            let mut builds = verify(0)?;
+            if builds.robust {
+                builds = verify(opts.robust_builds)?;
+            }
             let robust = builds.robust;
             tolerance_report = Some(builds);
             if robust || round == opts.max_robust_rounds {
@@ -887,9 +911,10 @@ pub fn optimize(
             let offsets = problem.robust_offsets(&x, &tol, kappa)?;
             problem.set_offsets(offsets)?;
             kappa *= 1.5;
+            // The robust slack moves the answer little: the best few answers are enough seeds.
             let seeds: Vec<(usize, Vec<f64>)> = ranking(&results)
                 .iter()
-                .take(opts.polish.max(1))
+                .take(opts.polish.clamp(1, 4))
                 .map(|&i| (results[i].0, results[i].1.x.clone()))
                 .collect();
             results = seeds

@@ -213,9 +213,10 @@ impl StudySetup {
             options.via = v;
         }
         if let Some(s) = parsed.starts {
-            if s < 1 {
+            if !(1..=super::optimize::MAX_STARTS).contains(&s) {
                 return Err(Error::input(format!(
-                    "{source}: starts: must be at least 1"
+                    "{source}: starts: must be between 1 and {}, got {s}",
+                    super::optimize::MAX_STARTS
                 )));
             }
             options.starts = s;
@@ -224,13 +225,14 @@ impl StudySetup {
             options.seed = s;
         }
         if let Some(f) = parsed.load_n {
-            if f.iter().any(|v| !v.is_finite()) {
-                return Err(Error::input(format!("{source}: load_N: not finite")));
-            }
             options.load = ExternalLoad {
                 force_n: f,
                 ..ExternalLoad::none()
             };
+            options
+                .load
+                .validate()
+                .map_err(|e| e.context(format!("{source}: load_N")))?;
         }
         let rounding = parsed.rounding.unwrap_or_default();
         if !(rounding.rm_mm > 0.0 && rounding.angle_deg > 0.0) {
@@ -572,7 +574,12 @@ pub fn run_study(
             .map(|t| optimize(robot, t, &space, opts, on_solve))
             .collect()
     };
-    let mut four = stage2(&median_mobile, &options)?;
+    // Four variables need fewer starts than seven: half of them.
+    let options4 = OptimizeOptions {
+        starts: (options.starts / 2).max(1),
+        ..options.clone()
+    };
+    let mut four = stage2(&median_mobile, &options4)?;
     // The 4-variable family lies inside the 7-variable one: a 4-variable answer below the
     // 7-variable one means stage 1 missed it, so stage 1 is solved again from there.
     let mut stage1 = stage1;
@@ -600,9 +607,10 @@ pub fn run_study(
         .iter()
         .enumerate()
         .map(|(i, t)| {
+            // Warm-started from the 7-variable answer: an eighth of the starts is enough.
             let from7 = OptimizeOptions {
                 start: stage1[i].geometry,
-                starts: (options.starts / 4).max(1),
+                starts: (options.starts / 8).max(1),
                 ..options.clone()
             };
             let o = optimize(robot, t, &eleven_space, &from7, on_solve)?;
@@ -621,7 +629,7 @@ pub fn run_study(
         MobileRule::Median => (None, None),
         MobileRule::Optimize => {
             let best = search_mobile(setup, &options, &stage1, &median_mobile, &stage2)?;
-            let outcomes = stage2(&best, &options)?;
+            let outcomes = stage2(&best, &options4)?;
             (Some(best), Some(outcomes))
         }
     };

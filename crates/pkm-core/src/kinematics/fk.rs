@@ -67,6 +67,13 @@ pub fn solve(
     let mut res = r.amax();
     for it in 0..=opts.max_iterations {
         if res <= opts.tolerance_m {
+            if x[1] <= 0.0 {
+                return Err(Error::NoConvergence(format!(
+                    "forward kinematics: the lengths are met with the platform origin below the base \
+                     plane (zm = {:.4} m), which the robot cannot reach; try another guess",
+                    x[1]
+                )));
+            }
             return Ok(FkSolution {
                 pose: x,
                 iterations: it,

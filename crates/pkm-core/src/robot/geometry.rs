@@ -184,6 +184,19 @@ impl Geometry<f64> {
                 )));
             }
         }
+        for (i, (v, name)) in self.to_array().iter().zip(GEOMETRY_NAMES).enumerate() {
+            let angle = matches!(i, 4 | 5 | 9 | 10);
+            if angle && v.abs() > std::f64::consts::TAU {
+                return Err(Error::input(format!(
+                    "geometry {name}: {v} rad is outside ±2π: angles are in radians (degrees typed as radians?)"
+                )));
+            }
+            if !angle && v.abs() > 10.0 {
+                return Err(Error::input(format!(
+                    "geometry {name}: {v} m is not plausible for this robot (|{name}| ≤ 10 m)"
+                )));
+            }
+        }
         for (i, r) in self.base_radius.iter().enumerate() {
             if *r <= 0.0 {
                 return Err(Error::input(format!(

@@ -24,6 +24,12 @@ pub fn parse_table<const N: usize>(text: &str, source: &str) -> Result<Vec<[f64;
         if trimmed.is_empty() {
             continue;
         }
+        // A byte-order mark at the start of the file is not part of the first number.
+        let trimmed = if index == 0 {
+            trimmed.trim_start_matches('\u{feff}')
+        } else {
+            trimmed
+        };
         let fields: Vec<&str> = trimmed.split_whitespace().collect();
         if fields.len() != N {
             return Err(Error::input(format!(
@@ -35,8 +41,9 @@ pub fn parse_table<const N: usize>(text: &str, source: &str) -> Result<Vec<[f64;
         for (col, field) in fields.iter().enumerate() {
             let value: f64 = field.parse().map_err(|_| {
                 Error::input(format!(
-                    "{source}:{line_no}: column {}: '{field}' is not a number",
-                    col + 1
+                    "{source}:{line_no}: column {}: {} is not a number",
+                    col + 1,
+                    crate::error::quoted(field)
                 ))
             })?;
             if !value.is_finite() {

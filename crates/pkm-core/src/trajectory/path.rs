@@ -34,7 +34,10 @@ use serde::{Deserialize, Serialize};
 
 /// An ellipse segment's start (the previous end) must lie on its curve within this distance in
 /// `zm` (m).
-pub const ELLIPSE_START_TOL_M: f64 = 1e-9;
+pub const ELLIPSE_START_TOL_M: f64 = 1e-6;
+
+/// Shortest segment accepted (s): a shorter one is a typo (a speed in mm/s typed as m/s, …).
+pub const MIN_SEGMENT_DURATION_S: f64 = 1e-3;
 
 /// A line shorter than this (m) counts as zero length.
 const MIN_LENGTH_M: f64 = 1e-12;
@@ -321,6 +324,18 @@ fn positive(value: f64, ctx: &str, field: &str) -> Result<f64> {
 }
 
 /// A moving segment's duration: from its speed over `distance`, or given directly (exactly one).
+/// A segment duration, at least [`MIN_SEGMENT_DURATION_S`].
+fn long_enough(duration: f64, ctx: &str, field: &str) -> Result<f64> {
+    let d = positive(duration, ctx, field)?;
+    if d < MIN_SEGMENT_DURATION_S {
+        return Err(Error::input(format!(
+            "{ctx}: {field} = {d:e} s is shorter than {MIN_SEGMENT_DURATION_S} s: check the speed \
+             or the duration"
+        )));
+    }
+    Ok(d)
+}
+
 fn travel_duration(
     ctx: &str,
     what: &str,
@@ -333,10 +348,10 @@ fn travel_duration(
         None => Err(Error::input(format!(
             "{ctx}: {what} needs {speed_key} or duration_s"
         ))),
-        Some(("duration_s", v)) => positive(v, ctx, "duration_s"),
+        Some(("duration_s", v)) => long_enough(v, ctx, "duration_s"),
         Some((_, v)) => {
             let speed = positive(v, ctx, speed_key)?;
-            positive(distance / speed, ctx, &format!("duration ({derived})"))
+            long_enough(distance / speed, ctx, &format!("duration ({derived})"))
         }
     }
 }
@@ -533,7 +548,7 @@ fn build_segment(ctx: &str, spec: &SegmentSpec, start: &Pose, t0: f64) -> Result
             let d = required(ctx, kind, "duration_s", spec.duration_s)?;
             (
                 Shape::Hold { x: x0, z: z0 },
-                positive(d, ctx, "duration_s")?,
+                long_enough(d, ctx, "duration_s")?,
             )
         }
     };
@@ -1068,8 +1083,13 @@ psi_rate_deg_s = 2.0
         assert!(
             Path::from_toml_str(&format!("{on}to_x_m = 0.1\nspeed_x_m_s = 0.01\n"), "ok").is_ok()
         );
+        // Within the tolerance (1e-6 m) the start is taken as on the curve; beyond, it is not.
+        let near = on.replace("z_m = 0.8", "z_m = 0.8000005");
+        assert!(
+            Path::from_toml_str(&format!("{near}to_x_m = 0.1\nspeed_x_m_s = 0.01\n"), "ok").is_ok()
+        );
         // Start off the curve.
-        let off = on.replace("z_m = 0.8", "z_m = 0.8000001");
+        let off = on.replace("z_m = 0.8", "z_m = 0.80001");
         let m = err(&format!("{off}to_x_m = 0.1\nspeed_x_m_s = 0.01\n"));
         assert!(
             m.contains("not on the ellipse")

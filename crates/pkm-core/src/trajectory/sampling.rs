@@ -6,8 +6,9 @@ use crate::error::{Error, Result};
 /// Default step of a dense grid (s): the lab controller's 100 Hz.
 pub const DENSE_STEP_S: f64 = 0.01;
 
-/// Largest number of samples a grid may hold (guards against a tiny step on a long exercise).
-pub const MAX_SAMPLES: usize = 10_000_000;
+/// Largest number of samples a grid may hold (guards against a tiny step on a long exercise):
+/// a million samples is 2.8 hours at the controller's 100 Hz and about 0.5 GB of evaluations.
+pub const MAX_SAMPLES: usize = 1_000_000;
 
 /// Two grid times closer than this (s) count as the same.
 const SAME_TIME_S: f64 = 1e-9;
@@ -50,8 +51,15 @@ impl Samples {
     }
 }
 
-/// States at the given times (s), each within `[0, T]`.
+/// States at the given times (s), each within `[0, T]`; at most [`MAX_SAMPLES`].
 pub fn sample_at(traj: &Trajectory, times: &[f64]) -> Result<Samples> {
+    if times.len() > MAX_SAMPLES {
+        return Err(Error::input(format!(
+            "{}: {} samples is more than the limit of {MAX_SAMPLES}",
+            traj.name(),
+            times.len()
+        )));
+    }
     let states = times
         .iter()
         .map(|&t| traj.state(t))

@@ -29,7 +29,7 @@ pub struct OptimizeArgs {
     #[arg(long, default_value_t = 11)]
     pub via: usize,
     /// Number of starts (the start layout plus Sobol points over the bounds).
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 160)]
     pub starts: usize,
     /// Seed of the quasi-random starts.
     #[arg(long, default_value_t = 1)]
@@ -52,6 +52,9 @@ pub struct OptimizeArgs {
     /// Evaluations of the screening solve every start gets (0: solve every start to convergence).
     #[arg(long, value_name = "N")]
     pub screen_evals: Option<usize>,
+    /// Basin hops from the best answer.
+    #[arg(long, value_name = "N")]
+    pub hops: Option<usize>,
     /// Rounds of dense verification.
     #[arg(long, default_value_t = 8)]
     pub dense_rounds: usize,
@@ -128,6 +131,11 @@ pub fn design_space(
                 }
                 None => paper_median_mobile(),
             };
+            if m.beta_md.abs() > std::f64::consts::TAU || m.beta_mi.abs() > std::f64::consts::TAU {
+                return Err(Error::input(
+                    "--fixed-mobile: angles are in radians and must lie within ±2π (degrees typed as radians?)",
+                ));
+            }
             if m.platform_radius <= 0.0 {
                 return Err(Error::input(format!(
                     "--fixed-mobile: Rm must be positive, got {}",
@@ -301,8 +309,19 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
             a.via
         )));
     }
-    if a.starts < 1 {
-        return Err(Error::input("--starts must be at least 1"));
+    if !(1..=design::MAX_STARTS).contains(&a.starts) {
+        return Err(Error::input(format!(
+            "--starts must be between 1 and {}, got {}",
+            design::MAX_STARTS,
+            a.starts
+        )));
+    }
+    if a.via > design::MAX_VIA_POINTS {
+        return Err(Error::input(format!(
+            "--via: at most {}, got {}",
+            design::MAX_VIA_POINTS,
+            a.via
+        )));
     }
     let traj = a.traj.load(&start_model)?;
     let space = design_space(a.vars, &a.fixed_mobile, &a.bounds)?;
@@ -405,8 +424,11 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     let rule: MobileRule = a.mobile.parse()?;
     let mut setup = design::StudySetup::new(text.as_deref().zip(source.as_deref()), rule)?;
     if let Some(s) = a.starts {
-        if s < 1 {
-            return Err(Error::input("--starts must be at least 1"));
+        if !(1..=design::MAX_STARTS).contains(&s) {
+            return Err(Error::input(format!(
+                "--starts must be between 1 and {}, got {s}",
+                design::MAX_STARTS
+            )));
         }
         setup.options.starts = s;
     }
@@ -414,8 +436,11 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         setup.options.seed = s;
     }
     if let Some(v) = a.via {
-        if v < 2 {
-            return Err(Error::input(format!("--via must be at least 2, got {v}")));
+        if !(2..=design::MAX_VIA_POINTS).contains(&v) {
+            return Err(Error::input(format!(
+                "--via must be between 2 and {}, got {v}",
+                design::MAX_VIA_POINTS
+            )));
         }
         setup.options.via = v;
     }

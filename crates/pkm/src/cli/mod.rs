@@ -220,8 +220,35 @@ where
     }
 }
 
+/// Refuse layout options a command does not read (they would be silently ignored).
+fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<()> {
+    let given = [
+        ("--geometry", model.geometry.is_some()),
+        ("--geometry-file", model.geometry_file.is_some()),
+        ("--geometry-values", model.geometry_values.is_some()),
+        ("--set", model.set.is_some()),
+    ];
+    match given.iter().find(|(_, g)| *g) {
+        Some((flag, _)) => Err(Error::input(format!(
+            "{flag} is not used by `pkm {command}`: it works on its own layouts"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Run a parsed command line; `Ok(code)` is 0 (success) or 1 (an honest negative answer).
 pub fn run(cli: &Cli) -> Result<i32> {
+    match &cli.command {
+        Command::Robot(_) => refuse_layout_options(&cli.model, "robot show")?,
+        Command::Geometry(GeometryCommand::List { .. }) => {
+            refuse_layout_options(&cli.model, "geometry list")?
+        }
+        Command::Traj(traj_cmds::TrajCommand::List { .. }) => {
+            refuse_layout_options(&cli.model, "traj list")?
+        }
+        Command::Study(_) => refuse_layout_options(&cli.model, "study")?,
+        _ => {}
+    }
     match &cli.command {
         Command::Robot(RobotCommand::Show { json }) => model_cmds::robot_show(&cli.model, *json),
         Command::Geometry(GeometryCommand::Show { json }) => {

@@ -253,6 +253,11 @@ fn fk_continuation(m: &pkm_core::model::Model, a: &FkArgs, file: &std::path::Pat
 }
 
 pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
+    if a.out.is_some() && a.qinde.is_none() {
+        return Err(Error::input(
+            "--out writes the poses of --qinde FILE; with --lengths the pose is printed",
+        ));
+    }
     let m = model.model()?;
     if let Some(file) = &a.qinde {
         return fk_continuation(&m, a, file);

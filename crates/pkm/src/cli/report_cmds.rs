@@ -267,6 +267,12 @@ fn layouts(model: &ModelArgs, compare: &Option<String>) -> Result<Vec<Model>> {
 }
 
 pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
+    if !(2..=400).contains(&a.grid) {
+        return Err(Error::input(format!(
+            "--grid: between 2 and 400 points per axis, got {}",
+            a.grid
+        )));
+    }
     let format = Format::from_path(&a.out)?;
     let ls = layouts(model, &a.compare)?;
     let has_traj = a.traj.traj.is_some() || a.traj.cart.is_some() || a.traj.qinde.is_some();

@@ -91,6 +91,10 @@ impl SamplingArgs {
             Some(n) if n < 2 => Err(Error::input(format!(
                 "--samples must be at least 2, got {n}"
             ))),
+            Some(n) if n > pkm_core::trajectory::MAX_SAMPLES => Err(Error::input(format!(
+                "--samples: at most {}, got {n}",
+                pkm_core::trajectory::MAX_SAMPLES
+            ))),
             Some(n) => {
                 let times: Vec<f64> = (0..n)
                     .map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64)
@@ -153,11 +157,14 @@ impl LoadArgs {
 
     /// The external wrench.
     pub fn load(&self) -> Result<ExternalLoad> {
-        Ok(ExternalLoad {
+        let load = ExternalLoad {
             force_n: vec3(&self.load, "--load")?,
             torque_n_m: vec3(&self.torque, "--torque")?,
             point_m: vec3(&self.force_point, "--force-point")?,
-        })
+        };
+        load.validate()
+            .map_err(|e| e.context("--load/--torque/--force-point"))?;
+        Ok(load)
     }
 
     /// Payload and friction switches.

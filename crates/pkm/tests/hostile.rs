@@ -1,0 +1,220 @@
+//! Bad, huge and hostile input: every row exits 2 with a one-line message naming what is wrong,
+//! and nothing panics. Closed and full standard outputs end quietly.
+
+mod common;
+use common::pkm;
+use std::process::{Command, Stdio};
+
+fn temp(name: &str, text: &[u8]) -> String {
+    let dir = std::env::temp_dir().join(format!("pkm-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
+    let big_row = temp("big.txt", b"0 1e308 0 0\n0 0.7 0 0\n");
+    let nul = temp("nul.txt", b"0 0.7\x00 0 0\n");
+    let fast = temp(
+        "fast.toml",
+        b"[start]\nx_m = 0.0\nz_m = 0.7\n[[segment]]\nkind = \"line\"\nto_x_m = 0.1\nspeed_m_s = 1e308\n",
+    );
+    let rows: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["check", "tr1", "--samples", "18446744073709551615"],
+            "--samples",
+        ),
+        (
+            vec![
+                "plot",
+                "det",
+                "tr1",
+                "--samples",
+                "18446744073709551615",
+                "--out",
+                "/tmp/x.svg",
+            ],
+            "--samples",
+        ),
+        (
+            vec!["track", "tr1", "--samples", "1000000000000"],
+            "--samples",
+        ),
+        (vec!["check", "tr1", "--samples", "100000000"], "--samples"),
+        (vec!["check", "tr1", "--dt", "1e-9"], "samples"),
+        (
+            vec!["optimize", "tr1", "--starts", "18446744073709551615"],
+            "--starts",
+        ),
+        (vec!["optimize", "tr1", "--via", "100000"], "--via"),
+        (vec!["study", "--starts", "1000000"], "--starts"),
+        (vec!["ik", "--cart", &big_row], "not plausible"),
+        (vec!["pose", "--pose", "0,1e308,0,0"], "not plausible"),
+        (
+            vec!["pose", "--pose", "0,0.7,0,0", "--set", "R=1e308"],
+            "not plausible",
+        ),
+        (
+            vec!["pose", "--pose", "0,0.7,0,0", "--load", "1e308,0,0"],
+            "--load",
+        ),
+        (vec!["check", "tr1", "--load", "1e308,0,0"], "--load"),
+        (vec!["optimize", "tr1", "--load", "1e308,0,0"], "--load"),
+        (
+            vec!["study", "--geometry", "cf42"],
+            "--geometry is not used",
+        ),
+        (vec!["traj", "list", "--set", "foo=1"], "--set is not used"),
+        (
+            vec!["geometry", "list", "--geometry-values", "1,2"],
+            "--geometry-values is not used",
+        ),
+        (
+            vec!["robot", "show", "--geometry", "cf1"],
+            "--geometry is not used",
+        ),
+        (vec!["check", "tr1", "--set", "betaFD=90"], "±2π"),
+        (
+            vec![
+                "optimize",
+                "tr1",
+                "--vars",
+                "4",
+                "--fixed-mobile",
+                "0.23,90,100",
+            ],
+            "±2π",
+        ),
+        (vec!["pose", "--pose", "0,0.7,90,0"], "±2π"),
+        (vec!["check", &fast], "shorter than"),
+        (
+            vec![
+                "fk",
+                "--lengths",
+                "0.707107,0.745754,0.755178,0.715891",
+                "--guess",
+                "0,-0.7,0,0",
+            ],
+            "below the base",
+        ),
+        (
+            vec!["plot", "map", "tr1", "--grid", "0", "--out", "/tmp/x.svg"],
+            "--grid",
+        ),
+        (
+            vec![
+                "plot",
+                "map",
+                "tr1",
+                "--grid",
+                "100000",
+                "--out",
+                "/tmp/x.svg",
+            ],
+            "--grid",
+        ),
+        (vec!["check", "tr1", "--dt", "-0.01"], "--dt"),
+        (
+            vec!["export", "tr1", "--rate", "-100", "--out", "/tmp/pkm-x"],
+            "--rate",
+        ),
+        (
+            vec!["check", "tr1", "--joint-limits", "-10,20,30,40"],
+            "joint limits",
+        ),
+        (vec!["check", "--cart", &nul], "\\u{0}"),
+        (
+            vec!["fk", "--lengths", "0.7,0.7,0.7,0.7", "--out", "/tmp/f.txt"],
+            "--qinde",
+        ),
+    ];
+    for (args, needle) in &rows {
+        let out = pkm(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "pkm {args:?}: {err}");
+        assert!(!err.contains("panicked"), "pkm {args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "pkm {args:?}: stderr lacks '{needle}': {err}"
+        );
+    }
+}
+
+#[test]
+fn a_byte_order_mark_is_not_part_of_the_first_number() {
+    let bom = temp(
+        "bom.txt",
+        "\u{feff}0.0 0.72 0 0\n0.001 0.72 0 0\n0.002 0.72 0 0\n".as_bytes(),
+    );
+    let out = pkm(&["check", "--cart", &bom, "--geometry", "cf1"]);
+    assert!(
+        matches!(out.status.code(), Some(0) | Some(1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn a_closed_or_full_standard_output_ends_quietly() {
+    for args in [
+        vec!["traj", "show", "tr1"],
+        vec!["check", "tr1", "--json"],
+        vec!["pose", "--pose", "0,0.7,0,0", "--json"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_pkm"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            matches!(out.status.code(), Some(0) | Some(1)),
+            "{args:?}: {err}"
+        );
+    }
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        let out = Command::new(env!("CARGO_BIN_EXE_pkm"))
+            .args(["pose", "--pose", "0,0.7,0,0", "--json"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("stdout: cannot write") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn the_readmes_trajectory_example_is_a_valid_file() {
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    let at = readme
+        .find("name = \"my-exercise\"")
+        .expect("the example is in the README");
+    let start = readme[..at].rfind("```toml").unwrap() + "```toml".len();
+    let end = start + readme[start..].find("```").unwrap();
+    let text: String = readme[start..end]
+        .lines()
+        .map(|l| l.trim_start())
+        .collect::<Vec<_>>()
+        .join("\n");
+    let file = temp("readme-example.toml", text.as_bytes());
+    let out = pkm(&["traj", "show", &file]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
