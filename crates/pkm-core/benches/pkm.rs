@@ -101,7 +101,7 @@ fn multistart(c: &mut Criterion) {
 
 fn default_optimize(c: &mut Criterion) {
     let robot = Robot::upv_3ups_rpu();
-    let mut group = c.benchmark_group("default optimize (7 variables, 256 starts) per exercise");
+    let mut group = c.benchmark_group("default optimize (7 variables, 160 starts) per exercise");
     group.sample_size(10);
     for name in ["tr1", "tr2", "tr3", "tr4", "tr5", "tr6", "tr7", "tr8"] {
         let traj = builtin(name).unwrap();
@@ -157,7 +157,7 @@ fn study(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(30));
     group.bench_function(
-        "two-stage study, 8 exercises x (7v + 4v + 11v), 256 starts, dense verification",
+        "two-stage study, 8 exercises x (7v + 4v + 11v), 160 starts, dense verification",
         |b| b.iter(|| run_study(&robot, &setup, &|| {}).unwrap()),
     );
     group.finish();
