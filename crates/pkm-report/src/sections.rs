@@ -400,6 +400,29 @@ pub fn study_report(
                 .verdict
                 .insert(0, format!("{name}: no feasible layout was found"));
         }
+        if !e.seven.alternatives.is_empty() {
+            section.verdict.push(format!(
+                "── alternatives to the 7-variable layout (within {} % of its Σ F²) ──",
+                results.settings.options.alternative_percent
+            ));
+            for a in &e.seven.alternatives {
+                let g: Vec<String> = a
+                    .geometry
+                    .to_array()
+                    .iter()
+                    .map(|v| format!("{v:.6}"))
+                    .collect();
+                section.verdict.push(format!(
+                    "Σ F² = {:.4e} N² (+{:.2} %), differs by up to {:.0} mm / {:.0}°; {}; --geometry-values {}",
+                    a.objective_n2,
+                    a.above_best_percent,
+                    a.differs_by[0],
+                    a.differs_by[1],
+                    a.margins.summary(),
+                    g.join(",")
+                ));
+            }
+        }
         if let (Some(b), Some(rule)) = (&e.buildable, &results.settings.buildable) {
             let head = format!(
                 "── buildable layout ({} profile, builds within ±{} mm / ±{}°) ──",

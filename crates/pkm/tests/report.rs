@@ -261,6 +261,25 @@ fn study_report_renders_in_headless_chromium() {
         assert!(out.join(f).exists(), "{f} missing");
         assert!(html.contains(&format!("href=\"{f}\"")), "{f} not linked");
     }
+    // The buildable column, the margins and the alternatives are on the page.
+    assert!(
+        html.contains("buildable layout (lab profile"),
+        "no buildable section"
+    );
+    assert!(html.contains("margins 7v"), "no margins row");
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let alts = results["exercises"]["tr1"]["7v"]["alternatives"]
+        .as_array()
+        .unwrap();
+    assert_eq!(
+        html.contains("alternatives to the 7-variable layout"),
+        !alts.is_empty()
+            || !results["exercises"]["tr6"]["7v"]["alternatives"]
+                .as_array()
+                .unwrap()
+                .is_empty()
+    );
     let Some((dom, console)) = chromium_dom(&page, &dir.join("profile")) else {
         return;
     };
