@@ -114,6 +114,48 @@ pub fn quoted(s: &str) -> String {
     out
 }
 
+/// Refuse arrays of the wrong length in a TOML text: `parsed` is what the text deserialized to;
+/// serde reads a fixed-size array from the first items and drops the rest, so every array of
+/// the text is compared with the same key of `parsed` written back.
+pub fn check_toml_array_lengths<T: serde::Serialize>(
+    text: &str,
+    source: &str,
+    parsed: &T,
+) -> Result<()> {
+    fn walk(given: &toml::Table, back: &toml::Table, path: &str, source: &str) -> Result<()> {
+        for (key, value) in given {
+            let here = if path.is_empty() {
+                key.clone()
+            } else {
+                format!("{path}.{key}")
+            };
+            match (value, back.get(key)) {
+                (toml::Value::Array(a), Some(toml::Value::Array(b))) => {
+                    if a.len() != b.len() {
+                        return Err(Error::input(format!(
+                            "{source}: {here}: {} items, expected {}",
+                            a.len(),
+                            b.len()
+                        )));
+                    }
+                    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                        if let (toml::Value::Table(x), toml::Value::Table(y)) = (x, y) {
+                            walk(x, y, &format!("{here}[{k}]"), source)?;
+                        }
+                    }
+                }
+                (toml::Value::Table(x), Some(toml::Value::Table(y))) => walk(x, y, &here, source)?,
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+    let (Ok(given), Ok(back)) = (text.parse::<toml::Table>(), toml::Table::try_from(parsed)) else {
+        return Ok(());
+    };
+    walk(&given, &back, "", source)
+}
+
 /// Largest input file read (bytes): a lab recording of a whole day at 100 Hz is under 300 MB.
 pub const MAX_INPUT_BYTES: u64 = 512 * 1024 * 1024;
 

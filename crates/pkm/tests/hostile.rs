@@ -21,7 +21,34 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
         "fast.toml",
         b"[start]\nx_m = 0.0\nz_m = 0.7\n[[segment]]\nkind = \"line\"\nto_x_m = 0.1\nspeed_m_s = 1e308\n",
     );
+    let robot = {
+        let out = pkm(&["robot", "show"]);
+        let good = String::from_utf8_lossy(&out.stdout).to_string();
+        let i = good.find("gravity_m_s2 = [").unwrap();
+        let j = i + good[i..].find(']').unwrap();
+        temp(
+            "robot4.toml",
+            format!(
+                "{}gravity_m_s2 = [1.0, 0.0, 0.0, -9.81{}",
+                &good[..i],
+                &good[j..]
+            )
+            .as_bytes(),
+        )
+    };
+    let study3 = temp(
+        "study3.toml",
+        b"exercises = [\"tr1\"]\n[bounds]\nR = [0.2, 0.4, 0.5]\n",
+    );
     let rows: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["--robot", &robot, "robot", "show"],
+            "gravity_m_s2: 4 items, expected 3",
+        ),
+        (
+            vec!["study", "--file", &study3],
+            "bounds.R: 3 items, expected 2",
+        ),
         (
             vec!["check", "tr1", "--samples", "18446744073709551615"],
             "--samples",

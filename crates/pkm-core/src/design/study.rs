@@ -38,7 +38,7 @@ pub enum MobileRule {
 }
 
 /// A study file (TOML). Every key is optional.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct StudyFile {
     /// Exercises: built-in names or trajectory files (default tr1..tr8).
@@ -67,7 +67,7 @@ pub struct StudyFile {
 }
 
 /// The rules of the buildable layouts in a study file.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BuildableFile {
     /// Profile (default `lab`).
@@ -175,7 +175,10 @@ impl StudySetup {
     pub fn new(file: Option<(&str, &str)>, mobile: MobileRule) -> Result<Self> {
         let parsed: StudyFile = match file {
             Some((text, source)) => {
-                toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?
+                let parsed: StudyFile =
+                    toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?;
+                crate::error::check_toml_array_lengths(text, source, &parsed)?;
+                parsed
             }
             None => StudyFile::default(),
         };

@@ -210,6 +210,7 @@ impl Robot {
     pub fn from_toml_str(text: &str, source: &str) -> Result<Robot> {
         let robot: Robot =
             toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?;
+        crate::error::check_toml_array_lengths(text, source, &robot)?;
         robot
             .validate()
             .map_err(|e| Error::input(format!("{source}: {e}")))?;
@@ -371,6 +372,24 @@ mod tests {
             .to_string();
         assert!(e.starts_with("r.toml:"), "{e}");
         assert!(e.contains("nmae"), "{e}");
+        // Too many items is an error naming the key and the count.
+        let good = Robot::upv_3ups_rpu().to_toml_string();
+        let i = good.find("gravity_m_s2 = [").unwrap();
+        let j = i + good[i..].find(']').unwrap();
+        let long = format!(
+            "{}gravity_m_s2 = [1.0, 0.0, 0.0, -9.81{}",
+            &good[..i],
+            &good[j..]
+        );
+        let e = Robot::from_toml_str(&long, "g.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "g.toml: gravity_m_s2: 4 items, expected 3");
+        let five = good.replacen("0.549,", "0.549,\n    0.6,", 1);
+        let e = Robot::from_toml_str(&five, "s.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("strokes.min_length_m: 5 items"), "{e}");
         let mut r = Robot::upv_3ups_rpu();
         r.strokes.min_length_m[2] = -1.0;
         let e = r.validate().unwrap_err().to_string();
