@@ -406,21 +406,7 @@ pub fn study_report(
                 results.settings.options.alternative_percent
             ));
             for a in &e.seven.alternatives {
-                let g: Vec<String> = a
-                    .geometry
-                    .to_array()
-                    .iter()
-                    .map(|v| format!("{v:.6}"))
-                    .collect();
-                section.verdict.push(format!(
-                    "Σ F² = {:.4e} N² (+{:.2} %), differs by up to {:.0} mm / {:.0}°; {}; --geometry-values {}",
-                    a.objective_n2,
-                    a.above_best_percent,
-                    a.differs_by[0],
-                    a.differs_by[1],
-                    a.margins.summary(),
-                    g.join(",")
-                ));
+                section.verdict.push(a.summary());
             }
         }
         if let (Some(b), Some(rule)) = (&e.buildable, &results.settings.buildable) {

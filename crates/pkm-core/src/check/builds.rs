@@ -50,6 +50,23 @@ pub struct ToleranceReport {
     pub worst: WorstBuild,
 }
 
+impl ToleranceReport {
+    /// One line for a person.
+    pub fn summary(&self) -> String {
+        format!(
+            "builds within ±{} mm / ±{}°: {} of {} pass{}; least slack: {} at t = {:.2} s (value {:.3e})",
+            self.mm,
+            self.deg,
+            self.builds_feasible,
+            self.builds_checked,
+            if self.robust { " (robust)" } else { " (NOT robust)" },
+            self.worst.constraint,
+            self.worst.t,
+            self.worst.value
+        )
+    }
+}
+
 /// The deviations of the builds to check: none (nominal), the sensitivity corners, then
 /// `random` scrambled-Sobol builds seeded by `seed`.
 fn build_deviations(

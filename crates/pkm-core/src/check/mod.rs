@@ -835,18 +835,7 @@ impl CheckReport {
             p[0], p[1], p[2], p[3]
         );
         if let Some(t) = &self.tolerance {
-            let _ = writeln!(
-                s,
-                "builds within ±{} mm / ±{}°: {} of {} pass{}; least slack: {} at t = {:.2} s (value {:.3e})",
-                t.mm,
-                t.deg,
-                t.builds_feasible,
-                t.builds_checked,
-                if t.robust { " (robust)" } else { " (NOT robust)" },
-                t.worst.constraint,
-                t.worst.t,
-                t.worst.value
-            );
+            let _ = writeln!(s, "{}", t.summary());
         }
         if self.samples_without_forces > 0 {
             let _ = writeln!(

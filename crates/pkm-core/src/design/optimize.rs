@@ -256,6 +256,27 @@ pub struct Alternative {
     pub margins: MarginsAchieved,
 }
 
+impl Alternative {
+    /// One line for a person, with the layout as `--geometry-values`.
+    pub fn summary(&self) -> String {
+        let g: Vec<String> = self
+            .geometry
+            .to_array()
+            .iter()
+            .map(|v| format!("{v:.6}"))
+            .collect();
+        format!(
+            "Σ F² = {:.4e} N² (+{:.2} %), differs by up to {:.0} mm / {:.0}°; {}; --geometry-values {}",
+            self.objective_n2,
+            self.above_best_percent,
+            self.differs_by[0],
+            self.differs_by[1],
+            self.margins.summary(),
+            g.join(",")
+        )
+    }
+}
+
 /// Answers over several seeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeedSpread {
@@ -667,6 +688,31 @@ fn basin_hops(
     spent
 }
 
+/// Solve `problem` (changed since `results` were found) again from the `count` best results,
+/// each keeping the index of the start it came from.
+fn resolve_from_best(
+    problem: &DesignProblem,
+    solver: &dyn LocalSolver,
+    results: &[Tracked],
+    opts: &OptimizeOptions,
+    count: usize,
+) -> Vec<Tracked> {
+    let seeds: Vec<(usize, Vec<f64>)> = ranking(results)
+        .iter()
+        .take(count)
+        .map(|&i| (results[i].0, results[i].1.x.clone()))
+        .collect();
+    seeds
+        .par_iter()
+        .map(|(origin, x0)| {
+            (
+                *origin,
+                solve_from(problem, solver, x0, opts, opts.max_evals),
+            )
+        })
+        .collect()
+}
+
 /// Solve the best few distinct feasible answers once more with tight tolerances (the landscape
 /// is flat along some directions, where the default tolerances stop early); returns the
 /// evaluations spent.
@@ -847,22 +893,8 @@ pub fn optimize(
         let states: Vec<_> = picks.iter().map(|&k| dense_samples.states[k]).collect();
         added_times.extend(&times);
         problem.add_points(&times, &states);
-        // Solve again from the best few finishing points of the previous round, each keeping
-        // the index of the start it came from.
-        let seeds: Vec<(usize, Vec<f64>)> = ranking(&results)
-            .iter()
-            .take(opts.polish.max(1))
-            .map(|&i| (results[i].0, results[i].1.x.clone()))
-            .collect();
-        results = seeds
-            .par_iter()
-            .map(|(origin, x0)| {
-                (
-                    *origin,
-                    solve_from(&problem, solver, x0, opts, opts.max_evals),
-                )
-            })
-            .collect();
+        // Solve again from the best few finishing points of the previous round.
+        results = resolve_from_best(&problem, solver, &results, opts, opts.polish.max(1));
         evaluations += results.iter().map(|r| r.1.evaluations).sum::<usize>();
         best = ranking(&results)[0];
         x = results[best].1.x.clone();
@@ -912,20 +944,7 @@ pub fn optimize(
             problem.set_offsets(offsets)?;
             kappa *= 1.5;
             // The robust slack moves the answer little: the best few answers are enough seeds.
-            let seeds: Vec<(usize, Vec<f64>)> = ranking(&results)
-                .iter()
-                .take(opts.polish.clamp(1, 4))
-                .map(|&i| (results[i].0, results[i].1.x.clone()))
-                .collect();
-            results = seeds
-                .par_iter()
-                .map(|(origin, x0)| {
-                    (
-                        *origin,
-                        solve_from(&problem, solver, x0, opts, opts.max_evals),
-                    )
-                })
-                .collect();
+            results = resolve_from_best(&problem, solver, &results, opts, opts.polish.clamp(1, 4));
             evaluations += results.iter().map(|r| r.1.evaluations).sum::<usize>();
             best = ranking(&results)[0];
             x = results[best].1.x.clone();

@@ -238,23 +238,7 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
         );
     }
     for a in &o.alternatives {
-        let g: Vec<String> = a
-            .geometry
-            .to_array()
-            .iter()
-            .map(|v| format!("{v:.6}"))
-            .collect();
-        let _ = writeln!(
-            s,
-            "alternative: Σ F² = {:.4e} N² (+{:.2} %), differs by up to {:.0} mm / {:.0}°, stroke margin {:.1} mm, min OTS {:.2}°: --geometry-values {}",
-            a.objective_n2,
-            a.above_best_percent,
-            a.differs_by[0],
-            a.differs_by[1],
-            a.margins.least_stroke_mm(),
-            a.margins.min_ots_deg,
-            g.join(",")
-        );
+        let _ = writeln!(s, "alternative: {}", a.summary());
     }
     if o.dense_rounds > 0 {
         let _ = writeln!(
@@ -275,18 +259,7 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
         let _ = writeln!(s, "... and {} more violations", o.violations.len() - 12);
     }
     if let Some(t) = &o.tolerance {
-        let _ = writeln!(
-            s,
-            "builds within ±{} mm / ±{}°: {} of {} pass{}; least slack {} at t = {:.2} s (value {:.3e})",
-            t.mm,
-            t.deg,
-            t.builds_feasible,
-            t.builds_checked,
-            if t.robust { " (robust)" } else { " (NOT robust)" },
-            t.worst.constraint,
-            t.worst.t,
-            t.worst.value
-        );
+        let _ = writeln!(s, "{}", t.summary());
     }
     let _ = write!(s, "dense check: {}", o.check.to_text());
     s
