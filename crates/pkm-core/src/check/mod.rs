@@ -302,6 +302,9 @@ pub struct CheckReport {
     pub feasible: bool,
     /// The profile checked against.
     pub profile: crate::feasibility::Profile,
+    /// The external load the forces were computed under.
+    #[serde(default = "ExternalLoad::paper")]
+    pub load: ExternalLoad,
     /// The limits checked against (the profile's, with the margins required).
     pub limits: Limits,
     /// The margins kept (always reported, whatever the verdict).
@@ -446,7 +449,7 @@ pub fn check_with_progress(
         )));
     }
     let evals = evaluate_samples(model, samples, opts, on_progress)?;
-    let report = summarize(model, traj, samples, &evals, &opts.limits)?;
+    let report = summarize(model, traj, samples, &evals, opts)?;
     Ok((report, evals))
 }
 
@@ -461,14 +464,16 @@ pub fn constraint_values(evals: &[PoseEvaluation], limits: &Limits) -> Vec<Vec<f
     out
 }
 
-/// Build the report from evaluated samples (one per sample, at least one).
+/// Build the report from evaluated samples (one per sample, at least one), evaluated under
+/// `opts`.
 pub fn summarize(
     model: &Model,
     traj: &Trajectory,
     samples: &Samples,
     evals: &[PoseEvaluation],
-    limits: &Limits,
+    opts: &CheckOptions,
 ) -> Result<CheckReport> {
+    let limits = &opts.limits;
     if evals.is_empty() || evals.len() != samples.len() {
         return Err(Error::input(format!(
             "{}: {} evaluations for {} samples (at least one needed)",
@@ -678,6 +683,7 @@ pub fn summarize(
         geometry_label: model.label().to_string(),
         geometry: *model.geometry(),
         profile: limits.profile,
+        load: opts.load,
         limits: limits.clone(),
         margins: margins_achieved(times, evals, limits),
         duration_s: traj.duration(),
@@ -728,8 +734,14 @@ impl CheckReport {
         };
         let _ = writeln!(
             s,
-            "{}: {} samples over {:.2} s, profile {}\nverdict: {verdict}",
-            self.trajectory, self.samples, self.duration_s, self.profile
+            "{}: {} samples over {:.2} s, profile {}, load F = ({}, {}, {}) N\nverdict: {verdict}",
+            self.trajectory,
+            self.samples,
+            self.duration_s,
+            self.profile,
+            self.load.force_n[0],
+            self.load.force_n[1],
+            self.load.force_n[2]
         );
         let _ = writeln!(s, "margins: {}", self.margins.summary());
         if self.crossings.is_empty() {
@@ -883,8 +895,7 @@ mod tests {
         let m = Model::preset("cf1").unwrap();
         let traj = builtin("tr1").unwrap();
         let samples = dense(&traj, 1.0).unwrap();
-        let limits = Limits::of(m.robot());
-        let e = summarize(&m, &traj, &samples, &[], &limits).unwrap_err();
+        let e = summarize(&m, &traj, &samples, &[], &CheckOptions::of(&m)).unwrap_err();
         assert!(e.to_string().contains("0 evaluations"), "{e}");
         let e = check(&m, &traj, &Samples::default(), &CheckOptions::of(&m)).unwrap_err();
         assert!(e.to_string().contains("no samples"), "{e}");
