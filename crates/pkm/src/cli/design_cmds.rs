@@ -328,6 +328,14 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
             a.seeds
         )));
     }
+    if a.seeds.saturating_mul(opts.starts) > design::MAX_STARTS {
+        return Err(Error::input(format!(
+            "--seeds × --starts: at most {} starts in all, got {} × {}",
+            design::MAX_STARTS,
+            a.seeds,
+            opts.starts
+        )));
+    }
     let outcome = design::optimize_seeds(&robot, &traj, &space, &opts, a.seeds, &|| bar.inc())?;
     bar.finish();
     if a.json {
