@@ -190,11 +190,15 @@ fn chromium_dom(page: &Path, profile: &Path) -> Option<(String, Vec<String>)> {
         .into_iter()
         .find(|p| Path::new(p).exists());
     let Some(exe) = exe else {
-        if std::env::var_os("CI").is_some() {
-            panic!("chromium is missing in CI (.ci/run installs it)");
+        // Skipping is explicit: a silent pass would hide that the page was never rendered.
+        if std::env::var_os("PKM_SKIP_CHROMIUM").is_some() && std::env::var_os("CI").is_none() {
+            eprintln!("notice: PKM_SKIP_CHROMIUM is set: the browser check is skipped");
+            return None;
         }
-        eprintln!("notice: skipping the browser check, chromium is not installed");
-        return None;
+        panic!(
+            "chromium is not installed: install Debian's `chromium` (.ci/run does), or set \
+             PKM_SKIP_CHROMIUM=1 to skip the browser check outside CI"
+        );
     };
     let out = Command::new(exe)
         .args([
