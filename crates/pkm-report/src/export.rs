@@ -31,12 +31,12 @@ fn round6(v: f64) -> f64 {
     format!("{v:.6}").parse().unwrap_or(v)
 }
 
-/// Sample `traj` at `rate_hz` (t = k/rate, the last row at T when the grid lands on it) and
-/// compute both files' rows.
+/// Sample `traj` at `rate_hz` (t = k/rate) and compute both files' rows; the last row is the
+/// exercise's end T, less than one period after the row before it when T is off the grid.
 pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result<ControllerRows> {
     check_rate(rate_hz)?;
     let period = 1.0 / rate_hz;
-    let n = (traj.duration() / period + 1e-9).floor() as usize + 1;
+    let n = (traj.duration() / period - 1e-9).ceil().max(0.0) as usize + 1;
     let mut cart = Vec::with_capacity(n);
     let mut qinde = Vec::with_capacity(n);
     for k in 0..n {

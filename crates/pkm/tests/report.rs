@@ -346,10 +346,16 @@ fn export_reads_back_with_the_same_verdict_and_ik() {
         0,
     );
     assert_eq!(v["exported"], true);
-    assert_eq!(v["rows"], 708);
+    // Tr5 lasts 7.0711 s: 708 rows on the 10 ms grid, then the end pose itself.
+    assert_eq!(v["rows"], 709);
     let cart = dir.join("ref_cart_tr5_cf3.txt");
     let qinde = dir.join("ref_qinde_tr5_cf3.txt");
     let text = std::fs::read_to_string(&cart).unwrap();
+    assert_eq!(
+        text.lines().last().unwrap(),
+        "0.150000 0.800000 0.349066 -0.174533",
+        "the last row is the end of the exercise"
+    );
     let first = text.lines().next().unwrap();
     assert_eq!(first, "0.050000 0.700000 0.349066 -0.174533");
     // Read back: the same verdict as the analytic exercise.
@@ -386,4 +392,31 @@ fn export_reads_back_with_the_same_verdict_and_ik() {
     assert!(!dir.join("ref_cart_tr1_cf0.txt").exists());
     pkm_fails(&["export", "tr1", "--rate", "0", "--out", d], 2, "--rate");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn exported_files_are_named_after_the_geometry_files_stem() {
+    let dir = temp_dir("export-name");
+    let g = dir.join("opt7.toml");
+    std::fs::write(&g, "preset = \"cf1\"\n").unwrap();
+    let out = dir.join("out");
+    let o = pkm(&[
+        "export",
+        "tr1",
+        "--geometry-file",
+        g.to_str().unwrap(),
+        "--profile",
+        "paper",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.join("ref_cart_tr1_opt7.txt").exists());
+    assert!(out.join("ref_qinde_tr1_opt7.txt").exists());
+    assert!(out.join("pkm_tr1_opt7.json").exists());
 }

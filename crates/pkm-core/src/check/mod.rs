@@ -97,6 +97,9 @@ pub struct StrokeViolation {
     pub limit_m: f64,
     /// Number of samples outside.
     pub samples: usize,
+    /// The stretches of consecutive samples outside, `[first, last]` (s).
+    #[serde(default)]
+    pub intervals: Vec<[f64; 2]>,
 }
 
 /// Samples of one limb over its joint-angle limit.
@@ -116,6 +119,9 @@ pub struct AngleViolation {
     pub limit_deg: f64,
     /// Number of samples over the limit.
     pub samples: usize,
+    /// The stretches of consecutive samples over the limit, `[first, last]` (s).
+    #[serde(default)]
+    pub intervals: Vec<[f64; 2]>,
 }
 
 /// Samples where a near-singular floor or a force cap is violated.
@@ -135,6 +141,9 @@ pub struct LimitViolation {
     pub limit: f64,
     /// Number of samples in violation.
     pub samples: usize,
+    /// The stretches of consecutive samples in violation, `[first, last]` (s).
+    #[serde(default)]
+    pub intervals: Vec<[f64; 2]>,
 }
 
 /// Near-singular samples closer than this (s) belong to one stretch.
@@ -464,6 +473,38 @@ pub fn constraint_values(evals: &[PoseEvaluation], limits: &Limits) -> Vec<Vec<f
     out
 }
 
+/// The stretches of consecutive sample indices in `at` (sorted), as `[first, last]` times.
+fn intervals(times: &[f64], at: &[usize]) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    let mut prev: Option<usize> = None;
+    for &k in at {
+        match (prev, out.last_mut()) {
+            (Some(p), Some(last)) if k == p + 1 => last[1] = times[k],
+            _ => out.push([times[k], times[k]]),
+        }
+        prev = Some(k);
+    }
+    out
+}
+
+/// "from 1.00 to 2.00 s" for one stretch, or the stretches (at most 6 shown) for several.
+fn describe_intervals(first: f64, last: f64, iv: &[[f64; 2]]) -> String {
+    if iv.len() <= 1 {
+        return format!("from {first:.2} to {last:.2} s");
+    }
+    let shown: Vec<String> = iv
+        .iter()
+        .take(6)
+        .map(|[a, b]| format!("{a:.2}-{b:.2}"))
+        .collect();
+    let more = if iv.len() > 6 {
+        format!(" and {} more", iv.len() - 6)
+    } else {
+        String::new()
+    };
+    format!("in {} stretches: {} s{more}", iv.len(), shown.join(", "))
+}
+
 /// Build the report from evaluated samples (one per sample, at least one), evaluated under
 /// `opts`.
 pub fn summarize(
@@ -552,6 +593,7 @@ pub fn summarize(
                     worst_t: times[worst],
                     limit_m: limit,
                     samples: at.len(),
+                    intervals: intervals(times, &at),
                 });
             }
             Constraint::JointAngle(l) => {
@@ -570,6 +612,7 @@ pub fn summarize(
                     worst_t: times[worst],
                     limit_deg: limits.max_joint_angle(i),
                     samples: at.len(),
+                    intervals: intervals(times, &at),
                 });
             }
             Constraint::NearSingularDet | Constraint::Ots | Constraint::Force(_) => {
@@ -608,6 +651,7 @@ pub fn summarize(
                     worst: quantity(worst),
                     limit,
                     samples: at.len(),
+                    intervals: intervals(times, &at),
                 });
             }
             Constraint::Singularity => {}
@@ -794,12 +838,12 @@ impl CheckReport {
         for v in &self.stroke_violations {
             let _ = writeln!(
                 s,
-                "stroke: limb {} {} ({:.4} m) from {:.2} to {:.2} s, worst {:.1} mm at t = {:.2} s",
+                "stroke: limb {} {} ({:.4} m) {} ({} samples), worst {:.1} mm at t = {:.2} s",
                 v.limb,
                 v.side.describe(),
                 v.limit_m,
-                v.first_t,
-                v.last_t,
+                describe_intervals(v.first_t, v.last_t, &v.intervals),
+                v.samples,
                 v.worst_excess_mm,
                 v.worst_t
             );
@@ -810,17 +854,21 @@ impl CheckReport {
         for v in &self.angle_violations {
             let _ = writeln!(
                 s,
-                "joint angle: limb {} over {:.0}° from {:.2} to {:.2} s, worst {:.2}° at t = {:.2} s",
-                v.limb, v.limit_deg, v.first_t, v.last_t, v.worst_angle_deg, v.worst_t
+                "joint angle: limb {} over {:.0}° {} ({} samples), worst {:.2}° at t = {:.2} s",
+                v.limb,
+                v.limit_deg,
+                describe_intervals(v.first_t, v.last_t, &v.intervals),
+                v.samples,
+                v.worst_angle_deg,
+                v.worst_t
             );
         }
         for v in &self.limit_violations {
             let _ = writeln!(
                 s,
-                "{}: from {:.2} to {:.2} s ({} samples), worst {} at t = {:.2} s (limit {})",
+                "{}: {} ({} samples), worst {} at t = {:.2} s (limit {})",
                 v.constraint,
-                v.first_t,
-                v.last_t,
+                describe_intervals(v.first_t, v.last_t, &v.intervals),
                 v.samples,
                 readable(v.worst),
                 v.worst_t,
@@ -888,6 +936,21 @@ mod tests {
         let g = constraint_values(&evals, &CheckOptions::of(&m).limits);
         assert!(g.iter().any(|row| row[0] < 0.0));
         assert!(g.iter().all(|row| row[1..].iter().all(|v| *v >= 0.0)));
+    }
+
+    #[test]
+    fn violations_list_their_stretches() {
+        let t = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5];
+        assert_eq!(intervals(&t, &[0, 1, 2, 4]), vec![[0.0, 0.2], [0.4, 0.4]]);
+        assert_eq!(intervals(&t, &[]), Vec::<[f64; 2]>::new());
+        assert_eq!(
+            describe_intervals(0.0, 0.4, &[[0.0, 0.2], [0.4, 0.4]]),
+            "in 2 stretches: 0.00-0.20, 0.40-0.40 s"
+        );
+        assert_eq!(
+            describe_intervals(0.0, 0.2, &[[0.0, 0.2]]),
+            "from 0.00 to 0.20 s"
+        );
     }
 
     #[test]

@@ -110,7 +110,10 @@ impl ModelArgs {
             let text = pkm_core::error::read_text(f)?;
             (
                 Geometry::from_toml_str(&text, &f.display().to_string())?,
-                f.display().to_string(),
+                // The file's stem names the layout (`opt7.toml` → `opt7`).
+                f.file_stem()
+                    .and_then(|s| s.to_str())
+                    .map_or_else(|| f.display().to_string(), str::to_string),
             )
         } else if let Some(v) = &self.geometry_values {
             (
