@@ -83,10 +83,18 @@ fn crossings_and_spans(plot: &mut LinePlot, run: &Run) {
         });
     }
     for s in &run.report.near_singular {
+        let why = match (
+            s.min_ots_deg < pkm_core::singularity::LAB_OTS_FLOOR_DEG,
+            s.min_abs_det < NEAR_SINGULAR_DET,
+        ) {
+            (true, true) => "OTS < 2 deg and |det| < 0.015",
+            (true, false) => "OTS < 2 deg",
+            _ => "|det| < 0.015",
+        };
         plot.spans.push(Span {
             x0: s.t_start,
             x1: s.t_end,
-            label: format!("{}: near singular", run.label),
+            label: format!("{}: near singular ({why})", run.label),
         });
     }
 }
@@ -96,7 +104,7 @@ pub fn det_plot(exercise: &str, runs: &[Run]) -> LinePlot {
     let mut p = line_plot(
         format!("{exercise}: det Phi_x vs time"),
         "time (s)",
-        "det Phi_x (-)",
+        "det Phi_x (m^2)",
     );
     for (i, r) in runs.iter().enumerate() {
         p.series.push(series(
@@ -110,11 +118,11 @@ pub fn det_plot(exercise: &str, runs: &[Run]) -> LinePlot {
     }
     p.hlines.push(HLine {
         y: NEAR_SINGULAR_DET,
-        label: "|det| = 0.015 (lab near-singular)".into(),
+        label: "det = +0.015 (lab near-singular)".into(),
     });
     p.hlines.push(HLine {
         y: -NEAR_SINGULAR_DET,
-        label: String::new(),
+        label: "det = -0.015 (lab near-singular)".into(),
     });
     p
 }
@@ -525,7 +533,7 @@ pub fn singularity_map(
         })
         .unwrap_or_default();
     let (what, diverging) = match index {
-        MapIndex::Det => ("det Phi_x (-)", true),
+        MapIndex::Det => ("det Phi_x (m^2)", true),
         MapIndex::Ots => ("min OTS angle (deg)", false),
     };
     HeatMap {

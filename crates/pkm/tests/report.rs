@@ -18,7 +18,7 @@ fn every_plot_kind_renders_an_svg_with_title_and_axes() {
         (
             "det",
             "det Phi_x vs time",
-            &["time (s)", "det Phi_x (-)", "det = 0 at 12.40 s"],
+            &["time (s)", "det Phi_x (m^2)", "det = 0 at 12.40 s"],
         ),
         (
             "ots",
