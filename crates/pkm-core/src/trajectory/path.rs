@@ -262,7 +262,7 @@ impl Segment {
                 let r = (-u.sq() + 1.0).sqrt();
                 let z = r * a + z0;
                 let vz = u * (-a * vx / b) / r;
-                let az = (r * r * r).recip_scaled(-a * vx * vx / (b * b));
+                let az = c(-a * vx * vx / (b * b)) / (r * r * r);
                 (x, z, c(vx), vz, az)
             }
             Shape::Hold { x, z } => (c(x), c(z), T::zero(), T::zero(), T::zero()),
@@ -279,15 +279,6 @@ impl Segment {
         }
     }
 }
-
-/// `k / self`, for the ellipse's acceleration.
-trait RecipScaled: Scalar {
-    fn recip_scaled(self, k: f64) -> Self {
-        Self::from_f64(k) / self
-    }
-}
-
-impl<T: Scalar> RecipScaled for T {}
 
 /// An analytic trajectory: a start pose plus segments joined end to end. Serialized as its
 /// [`PathSpec`]; deserializing validates the spec.
@@ -907,6 +898,26 @@ psi_rate_deg_s = 2.0
         let z_ellipse_end = 0.3 + 0.5 * (1.0f64 - 0.5625).sqrt();
         assert!((s.velocity[1] - (0.75 - z_ellipse_end) / 2.5).abs() < 1e-12);
         check_derivatives(&p, 400);
+    }
+
+    #[test]
+    fn evaluation_over_dual_time_gives_the_analytic_velocity() {
+        use num_dual::Dual64;
+        let p = Path::from_toml_str(ALL_KINDS, "all.toml").unwrap();
+        for t in [1.3, 12.7, 25.0, 39.1, 42.0] {
+            let exact = p.state(t).unwrap();
+            let dual = p.state_at(Dual64::new(t, 1.0)).unwrap();
+            for i in 0..4 {
+                assert!((dual.pose[i].re - exact.pose[i]).abs() < 1e-15);
+                assert!(
+                    (dual.pose[i].eps - exact.velocity[i]).abs() < 1e-12,
+                    "t = {t}, coord {i}: {} vs {}",
+                    dual.pose[i].eps,
+                    exact.velocity[i]
+                );
+                assert!((dual.velocity[i].eps - exact.acceleration[i]).abs() < 1e-9);
+            }
+        }
     }
 
     #[test]
