@@ -83,17 +83,6 @@ impl std::error::Error for Error {
 /// Result with the crate's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Reject NaN and infinities, naming the value's role in the message.
-pub fn require_finite(value: f64, what: &str) -> Result<f64> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(Error::input(format!(
-            "{what} must be a finite number, got {value}"
-        )))
-    }
-}
-
 /// A value quoted for a message, with invisible characters (byte-order marks, NULs, control
 /// characters) shown as escapes so the user sees what is wrong.
 pub fn quoted(s: &str) -> String {

@@ -101,7 +101,7 @@ impl Margins {
             }
             if v >= hi {
                 return Err(Error::input(format!(
-                    "{}: {v} {unit} is not plausible (must be below {hi} {unit})",
+                    "{}: {v:e} {unit} is not plausible (must be below {hi} {unit})",
                     name(field)
                 )));
             }
@@ -114,7 +114,7 @@ impl Margins {
         if let Some(f) = self.max_force_n {
             if !(f.is_finite() && f > 0.0 && f < 1e6) {
                 return Err(Error::input(format!(
-                    "{}: must be a positive number of N below 1e6, got {f}",
+                    "{}: must be a positive number of N below 1e6, got {f:e}",
                     name("max_force_N")
                 )));
             }

@@ -74,18 +74,6 @@ impl ControllerRows {
         let poses = self.cart.iter().map(|r| Pose::from(*r)).collect();
         Recorded::from_poses(name, self.period_s, poses)
     }
-
-    /// Write `ref_cart_<name>.txt` and `ref_qinde_<name>.txt` into `dir`, both replaced
-    /// together; returns both paths.
-    pub fn write(&self, dir: &Path, name: &str) -> Result<[std::path::PathBuf; 2]> {
-        let cart = dir.join(format!("ref_cart_{name}.txt"));
-        let qinde = dir.join(format!("ref_qinde_{name}.txt"));
-        crate::fs::write_all_atomic(&[
-            (cart.clone(), lab_text(&self.cart)),
-            (qinde.clone(), lab_text(&self.qinde)),
-        ])?;
-        Ok([cart, qinde])
-    }
 }
 
 /// Rows as the lab's text.

@@ -76,6 +76,8 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
             "--starts",
         ),
         (vec!["optimize", "tr1", "--via", "100000"], "--via"),
+        (vec!["optimize", "tr1", "--hops", "1000000"], "--hops"),
+        (vec!["check", "tr1", "--max-force-n", "1e308"], "got 1e308"),
         (vec!["study", "--starts", "1000000"], "--starts"),
         (vec!["ik", "--cart", &big_row], "not plausible"),
         (vec!["pose", "--pose", "0,1e308,0,0"], "not plausible"),

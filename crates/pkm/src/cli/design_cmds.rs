@@ -289,6 +289,11 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
             a.starts
         )));
     }
+    if a.hops.unwrap_or(0) > 10_000 || a.polish.unwrap_or(0) > design::MAX_STARTS {
+        return Err(Error::input(
+            "--hops: at most 10000; --polish: at most the starts' limit",
+        ));
+    }
     if a.via > design::MAX_VIA_POINTS {
         return Err(Error::input(format!(
             "--via: at most {}, got {}",
