@@ -11,7 +11,10 @@ use crate::scalar::Scalar;
 use crate::singularity::{
     ots_angle, ots_from_adjugate, OtsIndex, LAB_OTS_FLOOR_DEG, NEAR_SINGULAR_DET,
 };
-use crate::statics::{actuator_powers, forces_with_adjugate, ExternalLoad, StaticsOptions};
+use crate::statics::{
+    actuator_powers, forces_from_demand, forces_with_adjugate, generalized_forces, ExternalLoad,
+    StaticsOptions,
+};
 use crate::trajectory::MotionState;
 use nalgebra::{Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -64,18 +67,15 @@ impl Model {
         let k = self.checked_kinematics(pose)?;
         let qdot = mat4_vec(&k.jacobian, pose_rate);
         let (det, adj) = det_adjugate4(&k.jacobian);
-        // Numerically singular (|det| tiny against Hadamard's bound): forces are undefined there.
-        // The rows of Φx are short (unit limb axes, lever arms under a metre): only a tiny det
-        // needs the bound.
-        let singular = det.abs() < 1e-9
-            && det.abs()
-                <= SINGULAR_RATIO * (0..4).map(|i| k.jacobian.row(i).norm()).product::<f64>();
-        let forces = if singular {
-            None
-        } else {
-            forces_with_adjugate(self.robot(), &k, det, &adj, pose_rate, load, opts)
-                .filter(|f| f.iter().all(|v| v.is_finite()))
-        };
+        let forces = checked_forces(
+            self.robot(),
+            &k.jacobian,
+            det,
+            &adj,
+            pose_rate,
+            opts,
+            || generalized_forces(self.robot(), &k, load, opts).actuation_demand(),
+        );
         Ok(PoseEvaluation {
             pose: *pose,
             lengths: k.lengths,
@@ -90,6 +90,29 @@ impl Model {
             forces,
         })
     }
+}
+
+/// The forces as the dense check reports them, from Φx, its det and adjugate and the demand
+/// ∇ₓV − Q_ext: `None` at a numerically singular pose (|det| tiny against Hadamard's bound, the
+/// product of the row norms) or where they are not finite.
+pub fn checked_forces(
+    robot: &crate::robot::Robot,
+    jacobian: &Matrix4<f64>,
+    det: f64,
+    adj: &Matrix4<f64>,
+    pose_rate: &Pose,
+    opts: &StaticsOptions,
+    demand: impl FnOnce() -> Vector4<f64>,
+) -> Option<Vector4<f64>> {
+    // The rows of Φx are short (unit limb axes, lever arms under a metre): only a tiny det
+    // needs the bound.
+    let singular = det.abs() < 1e-9
+        && det.abs() <= SINGULAR_RATIO * (0..4).map(|i| jacobian.row(i).norm()).product::<f64>();
+    if singular || det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    forces_from_demand(robot, jacobian, det, adj, &demand(), pose_rate, opts)
+        .filter(|f| f.iter().all(|v| v.is_finite()))
 }
 
 /// What the constraints read at a pose of a model over any number type: the per-point half of

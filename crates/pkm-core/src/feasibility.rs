@@ -367,14 +367,8 @@ impl Constraint {
                     r + r - r.sq() - limits.det_ratio_margin
                 }
             }
-            Constraint::StrokeMin(l) => {
-                (p.lengths[l - 1] - limits.min_length(l - 1)) / limits.stroke_m[l - 1]
-            }
-            Constraint::StrokeMax(l) => {
-                (-p.lengths[l - 1] + limits.max_length(l - 1)) / limits.stroke_m[l - 1]
-            }
-            Constraint::JointAngle(l) => {
-                p.cos_joint_angles[l - 1] - limits.max_joint_angle(l - 1).to_radians().cos()
+            Constraint::StrokeMin(l) | Constraint::StrokeMax(l) | Constraint::JointAngle(l) => {
+                self.limb_value(limits, p.lengths[l - 1], p.cos_joint_angles[l - 1])
             }
             Constraint::NearSingularDet => {
                 let floor = limits.abs_det_floor();
@@ -401,6 +395,29 @@ impl Constraint {
                 _ => T::from_f64(-1.0),
             },
         }
+    }
+
+    /// The value of a constraint that reads one limb only (its stroke ends and joint angle)
+    /// from that limb's length `q` (m) and cos α; `g ≥ 0` feasible. Other constraints, which
+    /// couple the limbs, give 0 here.
+    #[inline]
+    pub fn limb_value<T: Scalar>(&self, limits: &Limits, q: T, cos_angle: T) -> T {
+        match *self {
+            Constraint::StrokeMin(l) => (q - limits.min_length(l - 1)) / limits.stroke_m[l - 1],
+            Constraint::StrokeMax(l) => (-q + limits.max_length(l - 1)) / limits.stroke_m[l - 1],
+            Constraint::JointAngle(l) => {
+                cos_angle - limits.max_joint_angle(l - 1).to_radians().cos()
+            }
+            _ => T::zero(),
+        }
+    }
+
+    /// True for the constraints that read one limb only (strokes and joint angles).
+    pub fn is_per_limb(&self) -> bool {
+        matches!(
+            self,
+            Constraint::StrokeMin(_) | Constraint::StrokeMax(_) | Constraint::JointAngle(_)
+        )
     }
 
     /// How far a point is from this limit as a fraction in [0, 1]: 1 at mid-stroke or with the

@@ -73,6 +73,7 @@ pub mod design;
 pub mod error;
 pub mod evaluation;
 pub mod feasibility;
+pub mod holes;
 pub mod kinematics;
 pub mod linalg;
 pub mod model;

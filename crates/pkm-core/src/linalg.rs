@@ -41,18 +41,25 @@ pub fn norm3<T: Scalar>(v: &Vector3<T>) -> T {
     v.dot(v).sqrt()
 }
 
-/// The 2×2 minors of rows (0, 1) and of rows (2, 3), columns in the order (0,1), (0,2),
-/// (0,3), (1,2), (1,3), (2,3).
+/// The six 2×2 minors of two rows `x` (upper) and `y` (lower), columns in the order (0,1),
+/// (0,2), (0,3), (1,2), (1,3), (2,3).
 #[inline]
-fn minors<T: Scalar>(m: &Matrix4<T>) -> ([T; 6], [T; 6]) {
+pub fn row_minors<T: Scalar>(x: &[T; 4], y: &[T; 4]) -> [T; 6] {
     const COLS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-    let minor =
-        |r: usize, (a, b): (usize, usize)| m[(r, a)] * m[(r + 1, b)] - m[(r + 1, a)] * m[(r, b)];
-    (COLS.map(|c| minor(0, c)), COLS.map(|c| minor(2, c)))
+    COLS.map(|(a, b)| x[a] * y[b] - y[a] * x[b])
 }
 
+/// The 2×2 minors of rows (0, 1) and of rows (2, 3) (see [`row_minors`]).
 #[inline]
-fn det_from<T: Scalar>(s: &[T; 6], c: &[T; 6]) -> T {
+fn minors<T: Scalar>(m: &Matrix4<T>) -> ([T; 6], [T; 6]) {
+    let row = |r: usize| [m[(r, 0)], m[(r, 1)], m[(r, 2)], m[(r, 3)]];
+    (row_minors(&row(0), &row(1)), row_minors(&row(2), &row(3)))
+}
+
+/// The determinant from the minors of rows (0, 1) and of rows (2, 3) (Laplace expansion): a
+/// search that pairs many upper with many lower row pairs computes each side's minors once.
+#[inline]
+pub fn det_from_minors<T: Scalar>(s: &[T; 6], c: &[T; 6]) -> T {
     s[0] * c[5] - s[1] * c[4] + s[2] * c[3] + s[3] * c[2] - s[4] * c[1] + s[5] * c[0]
 }
 
@@ -60,7 +67,7 @@ fn det_from<T: Scalar>(s: &[T; 6], c: &[T; 6]) -> T {
 #[inline]
 pub fn det4<T: Scalar>(m: &Matrix4<T>) -> T {
     let (s, c) = minors(m);
-    det_from(&s, &c)
+    det_from_minors(&s, &c)
 }
 
 /// The determinant and the adjugate (det·m⁻¹, defined also when m is singular).
@@ -85,7 +92,7 @@ pub fn det_adjugate4<T: Scalar>(m: &Matrix4<T>) -> (T, Matrix4<T>) {
         -a(3, 0) * s[3] + a(3, 1) * s[1] - a(3, 2) * s[0],
         a(2, 0) * s[3] - a(2, 1) * s[1] + a(2, 2) * s[0],
     );
-    (det_from(&s, &c), adj)
+    (det_from_minors(&s, &c), adj)
 }
 
 /// Solve `m·x = b` as `adj(m)·b / det`; `None` when det is zero or not finite.

@@ -10,7 +10,7 @@
 //! (full inverse dynamics) can be added beside gravity without touching the rest.
 
 use crate::error::{Error, Result};
-use crate::kinematics::PoseKinematics;
+use crate::kinematics::{LimbKinematics, PoseKinematics};
 use crate::linalg::{det_adjugate4, mat3_vec, mat4_tr_vec, mat4_vec};
 use crate::robot::{Body, Robot};
 use crate::scalar::Scalar;
@@ -242,26 +242,60 @@ pub fn potential_gradient<T: Scalar>(
     kin: &PoseKinematics<T>,
     opts: &StaticsOptions,
 ) -> Vector4<T> {
+    let limbs: [Vector4<T>; 4] =
+        std::array::from_fn(|limb| limb_gravity_force(robot, limb, &kin.limb(limb)));
+    sum_gravity(&limbs, &platform_gravity_forces(robot, kin, opts))
+}
+
+/// Limb `limb`'s (0-based) part of ∇ₓV: it depends on the limb's own anchors only.
+pub fn limb_gravity_force<T: Scalar>(
+    robot: &Robot,
+    limb: usize,
+    kin: &LimbKinematics<T>,
+) -> Vector4<T> {
     let g: Vector3<T> = vec3(robot.gravity_m_s2);
-    let mut grad = Vector4::zeros();
-    for limb in 0..4 {
-        let u = kin.axes[limb];
-        let q = kin.lengths[limb];
-        let f = frame_of(limb, &u, &robot.gravity_m_s2);
-        // Σ over the limb's bodies of m·(∂c/∂u)ᵀ·g, and m·g for bodies riding on the anchor.
-        let mut w = Vector3::zeros();
-        let mut at_anchor = Vector3::zeros();
-        for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
-            w += (f.dex_g * c.x + f.dey_g * c.y + g * c.z) * mass;
-            if at_platform {
-                at_anchor += g * mass;
-            }
+    let u = kin.axis;
+    let f = frame_of(limb, &u, &robot.gravity_m_s2);
+    // Σ over the limb's bodies of m·(∂c/∂u)ᵀ·g, and m·g for bodies riding on the anchor.
+    let mut w = Vector3::zeros();
+    let mut at_anchor = Vector3::zeros();
+    for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
+        w += (f.dex_g * c.x + f.dey_g * c.y + g * c.z) * mass;
+        if at_platform {
+            at_anchor += g * mass;
         }
-        let tangential = (w - u * u.dot(&w)) / q;
-        grad -= kin.anchor_force(limb, &(tangential + at_anchor));
     }
-    for b in platform_bodies(robot, opts) {
-        grad -= kin.point_force(&vec3(b.com_m), &(g * cast::<T>(b.mass_kg)));
+    let tangential = (w - u * u.dot(&w)) / kin.length;
+    kin.anchor_force(&(tangential + at_anchor))
+}
+
+/// The platform's (and the boot's, when carried) part of ∇ₓV, which no anchor changes:
+/// `(∂c/∂x)ᵀ·m·g` of each body rigid with the platform.
+pub fn platform_gravity_forces<T: Scalar>(
+    robot: &Robot,
+    kin: &PoseKinematics<T>,
+    opts: &StaticsOptions,
+) -> [Option<Vector4<T>>; 2] {
+    let g: Vector3<T> = vec3(robot.gravity_m_s2);
+    let mut out = [None, None];
+    for (slot, b) in out.iter_mut().zip(platform_bodies(robot, opts)) {
+        *slot = Some(kin.point_force(&vec3(b.com_m), &(g * cast::<T>(b.mass_kg))));
+    }
+    out
+}
+
+/// ∇ₓV from its parts, summed in one fixed order (limbs 1-4, then the platform's bodies) so
+/// that every caller gets the same bits.
+pub fn sum_gravity<T: Scalar>(
+    limbs: &[Vector4<T>; 4],
+    platform: &[Option<Vector4<T>>; 2],
+) -> Vector4<T> {
+    let mut grad = Vector4::zeros();
+    for l in limbs {
+        grad -= l;
+    }
+    for p in platform.iter().flatten() {
+        grad -= p;
     }
     grad
 }
@@ -333,9 +367,34 @@ pub fn forces_with_adjugate<T: Scalar>(
         return None;
     }
     let demand = generalized_forces(robot, kin, load, opts).actuation_demand();
-    let mut f = mat4_tr_vec(adjugate, &demand) * (T::one() / det);
+    forces_from_demand(
+        robot,
+        &kin.jacobian,
+        det,
+        adjugate,
+        &demand,
+        pose_rate,
+        opts,
+    )
+}
+
+/// The forces from Φx, its det and adjugate and the demand ∇ₓV − Q_ext (see
+/// [`forces_with_adjugate`]); `None` where det is zero or not finite.
+pub fn forces_from_demand<T: Scalar>(
+    robot: &Robot,
+    jacobian: &Matrix4<T>,
+    det: T,
+    adjugate: &Matrix4<T>,
+    demand: &Vector4<T>,
+    pose_rate: &Vector4<T>,
+    opts: &StaticsOptions,
+) -> Option<Vector4<T>> {
+    if det.value() == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let mut f = mat4_tr_vec(adjugate, demand) * (T::one() / det);
     if opts.friction {
-        let qdot = mat4_vec(&kin.jacobian, pose_rate);
+        let qdot = mat4_vec(jacobian, pose_rate);
         for i in 0..4 {
             let v = qdot[i];
             f[i] += smooth_sign(v) * robot.friction.coulomb_n[i]

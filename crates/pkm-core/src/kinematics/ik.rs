@@ -28,6 +28,101 @@ fn rotation_and_derivatives<T: Scalar>(theta: T, psi: T) -> [Matrix3<T>; 3] {
     [r, dr_dtheta, dr_dpsi]
 }
 
+/// What a pose alone fixes, whatever the layout: the platform rotation and its derivatives.
+#[derive(Debug, Clone, Copy)]
+pub struct PoseFrame<T = f64> {
+    /// The pose (xm, zm, θ, ψ).
+    pub pose: Pose<T>,
+    /// Platform rotation R.
+    pub rotation: Matrix3<T>,
+    /// ∂R/∂θ.
+    pub rotation_dtheta: Matrix3<T>,
+    /// ∂R/∂ψ.
+    pub rotation_dpsi: Matrix3<T>,
+}
+
+/// One limb's part of the inverse kinematics: everything that depends on its own two anchors
+/// only (the row of Φx among them), so that a search over holes computes each limb once per
+/// anchor pair and pose.
+#[derive(Debug, Clone, Copy)]
+pub struct LimbKinematics<T = f64> {
+    /// The platform anchor in the fixed frame, O + R·P.
+    pub point: Vector3<T>,
+    /// Unit limb axis u, from the base anchor towards the platform.
+    pub axis: Vector3<T>,
+    /// Actuator length q (m).
+    pub length: T,
+    /// The limb's row of Φx: (u_x, u_z, u·∂p/∂θ, u·∂p/∂ψ).
+    pub row: [T; 4],
+    /// ∂(O + R·P)/∂θ (fixed frame).
+    pub anchor_dtheta: Vector3<T>,
+    /// ∂(O + R·P)/∂ψ (fixed frame).
+    pub anchor_dpsi: Vector3<T>,
+}
+
+impl<T: Scalar> PoseFrame<T> {
+    /// The frame of `pose`.
+    pub fn new(pose: &Pose<T>) -> Self {
+        let [rotation, rotation_dtheta, rotation_dpsi] = rotation_and_derivatives(pose[2], pose[3]);
+        PoseFrame {
+            pose: *pose,
+            rotation,
+            rotation_dtheta,
+            rotation_dpsi,
+        }
+    }
+
+    /// The platform normal n = R·e_z = (sin θ, 0, cos θ).
+    pub fn normal(&self) -> Vector3<T> {
+        self.rotation.column(2).into_owned()
+    }
+
+    /// The kinematics of a limb from base anchor `a` (fixed frame) to platform anchor `p`
+    /// (platform frame).
+    #[inline]
+    pub fn limb(&self, a: &Vector3<T>, p: &Vector3<T>) -> LimbKinematics<T> {
+        let origin = Vector3::new(self.pose[0], T::zero(), self.pose[1]);
+        let point = origin + mat3_vec(&self.rotation, p);
+        let d = point - a;
+        let length = norm3(&d);
+        let axis = d / length;
+        let anchor_dtheta = mat3_vec(&self.rotation_dtheta, p);
+        let anchor_dpsi = mat3_vec(&self.rotation_dpsi, p);
+        LimbKinematics {
+            point,
+            axis,
+            length,
+            row: [
+                axis.x,
+                axis.z,
+                axis.dot(&anchor_dtheta),
+                axis.dot(&anchor_dpsi),
+            ],
+            anchor_dtheta,
+            anchor_dpsi,
+        }
+    }
+}
+
+impl<T: Scalar> LimbKinematics<T> {
+    /// cos of the limb's joint angle to the platform normal `n`, u·n.
+    #[inline]
+    pub fn cos_joint_angle(&self, n: &Vector3<T>) -> T {
+        self.axis.dot(n)
+    }
+
+    /// `vᵀ·∂(O + R·P)/∂x`: the generalized force of a fixed-frame force v at the anchor.
+    #[inline]
+    pub fn anchor_force(&self, v: &Vector3<T>) -> Vector4<T> {
+        Vector4::new(
+            v.x,
+            v.z,
+            v.dot(&self.anchor_dtheta),
+            v.dot(&self.anchor_dpsi),
+        )
+    }
+}
+
 /// Everything the inverse kinematics of one pose yields: the per-evaluation workspace that the
 /// singularity indices and the statics read from.
 #[derive(Debug, Clone, Copy)]
@@ -74,45 +169,34 @@ impl<T: Scalar> PoseKinematics<T> {
         platform_anchors: &[Vector3<T>; 4],
         pose: &Pose<T>,
     ) -> Self {
-        let [rotation, rotation_dtheta, rotation_dpsi] = rotation_and_derivatives(pose[2], pose[3]);
-        let (base_anchors, platform_anchors) = (*base_anchors, *platform_anchors);
-        let origin = Vector3::new(pose[0], T::zero(), pose[1]);
-        let mut platform_points = [Vector3::zeros(); 4];
-        let mut axes = [Vector3::zeros(); 4];
-        let mut lengths = Vector4::zeros();
-        let mut jacobian = Matrix4::zeros();
-        let mut anchor_dtheta = [Vector3::zeros(); 4];
-        let mut anchor_dpsi = [Vector3::zeros(); 4];
-        for i in 0..4 {
-            let p = origin + mat3_vec(&rotation, &platform_anchors[i]);
-            let d = p - base_anchors[i];
-            let q = norm3(&d);
-            let u = d / q;
-            platform_points[i] = p;
-            axes[i] = u;
-            lengths[i] = q;
-            let dp_dtheta = mat3_vec(&rotation_dtheta, &platform_anchors[i]);
-            let dp_dpsi = mat3_vec(&rotation_dpsi, &platform_anchors[i]);
-            jacobian[(i, 0)] = u.x;
-            jacobian[(i, 1)] = u.z;
-            jacobian[(i, 2)] = u.dot(&dp_dtheta);
-            jacobian[(i, 3)] = u.dot(&dp_dpsi);
-            anchor_dtheta[i] = dp_dtheta;
-            anchor_dpsi[i] = dp_dpsi;
-        }
+        let frame = PoseFrame::new(pose);
+        let limbs: [LimbKinematics<T>; 4] =
+            std::array::from_fn(|i| frame.limb(&base_anchors[i], &platform_anchors[i]));
         PoseKinematics {
             pose: *pose,
-            rotation,
-            rotation_dtheta,
-            rotation_dpsi,
-            base_anchors,
-            platform_anchors,
-            platform_points,
-            lengths,
-            axes,
-            anchor_dtheta,
-            anchor_dpsi,
-            jacobian,
+            rotation: frame.rotation,
+            rotation_dtheta: frame.rotation_dtheta,
+            rotation_dpsi: frame.rotation_dpsi,
+            base_anchors: *base_anchors,
+            platform_anchors: *platform_anchors,
+            platform_points: limbs.map(|l| l.point),
+            lengths: Vector4::from_fn(|i, _| limbs[i].length),
+            axes: limbs.map(|l| l.axis),
+            anchor_dtheta: limbs.map(|l| l.anchor_dtheta),
+            anchor_dpsi: limbs.map(|l| l.anchor_dpsi),
+            jacobian: Matrix4::from_fn(|i, c| limbs[i].row[c]),
+        }
+    }
+
+    /// Limb `i`'s part of the kinematics (0-based).
+    pub fn limb(&self, i: usize) -> LimbKinematics<T> {
+        LimbKinematics {
+            point: self.platform_points[i],
+            axis: self.axes[i],
+            length: self.lengths[i],
+            row: [0, 1, 2, 3].map(|c| self.jacobian[(i, c)]),
+            anchor_dtheta: self.anchor_dtheta[i],
+            anchor_dpsi: self.anchor_dpsi[i],
         }
     }
 
@@ -143,12 +227,7 @@ impl<T: Scalar> PoseKinematics<T> {
 
     /// `vᵀ·∂(O + R·P_i)/∂x` for platform anchor i.
     pub fn anchor_force(&self, i: usize, v: &Vector3<T>) -> Vector4<T> {
-        Vector4::new(
-            v.x,
-            v.z,
-            v.dot(&self.anchor_dtheta[i]),
-            v.dot(&self.anchor_dpsi[i]),
-        )
+        self.limb(i).anchor_force(v)
     }
 
     /// ∂ω/∂ẋ (3×4): the platform's angular velocity is ω = θ̇·e_y + ψ̇·n.

@@ -4,7 +4,10 @@ pub mod fk;
 pub mod ik;
 
 pub use fk::{Continuation, FkOptions, FkReport, FkSolution, Predictor, TrackedStep};
-pub use ik::{actuator_accelerations, jacobian_rate, lengths, rotation, Pose, PoseKinematics};
+pub use ik::{
+    actuator_accelerations, jacobian_rate, lengths, rotation, LimbKinematics, Pose, PoseFrame,
+    PoseKinematics,
+};
 
 /// A pose for a person: `xm = … m, zm = … m, θ = …°, ψ = …°` (lengths to `digits` decimals).
 pub fn describe_pose(p: &[f64; 4], digits: usize) -> String {

@@ -1,0 +1,869 @@
+//! The exact search of a hole catalogue: the layout of least Σ F² among all its mix-and-match
+//! layouts that pass the dense check.
+//!
+//! Every constraint is the dense check's own ([`crate::feasibility`]), computed from the same
+//! per-limb kinematics ([`PoseFrame::limb`]) and the same Laplace expansion of det Φx, so a
+//! layout passes here exactly when `pkm check` passes it. The search is organized around what
+//! couples the limbs:
+//!
+//! 1. strokes and joint angles read one limb only: each limb's (base hole, platform hole) pairs
+//!    are checked on their own, along the whole exercise, and pruned;
+//! 2. det Φx is a sum of products of the 2×2 minors of rows (1, 2) and of rows (3, 4): the
+//!    minors of every surviving (limb 1, limb 2) and (limb 3, limb 4) pair of pairs are computed
+//!    once, and each layout's det at a sample costs six products;
+//! 3. the objective (at the via points) and the coupled limits that need Φx's adjugate (the
+//!    OTS angle, force caps) are computed only for the layouts left.
+//!
+//! Samples are visited in a van der Corput order so an infeasible layout is usually found out
+//! after a few samples; layouts are searched in parallel.
+
+use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
+use crate::check::{check, CheckOptions, CheckReport};
+use crate::error::{Error, Result};
+use crate::evaluation::checked_forces;
+use crate::feasibility::{reference_index, Constraint, Limits, PointValues, Profile};
+use crate::kinematics::{Pose, PoseFrame};
+use crate::linalg::{det_adjugate4, det_from_minors, row_minors};
+use crate::model::{Model, MIN_LIMB_LENGTH_M};
+use crate::robot::{Geometry, Robot};
+use crate::singularity::ots_from_adjugate;
+use crate::statics::{
+    external_generalized, forces_from_demand, limb_gravity_force, platform_gravity_forces,
+    sum_gravity, ExternalLoad, StaticsOptions,
+};
+use crate::trajectory::{dense, via_points, Samples, Trajectory};
+use nalgebra::{Matrix4, Vector3, Vector4};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What a hole search respects and how it samples the exercise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HoleOptions {
+    /// The limits (profile and margins) every sample must keep.
+    pub limits: Limits,
+    /// External load (the paper's F = (45, 0, −45) N by default).
+    pub load: ExternalLoad,
+    /// Payload and friction.
+    pub statics: StaticsOptions,
+    /// Dense sampling step (s).
+    pub dt: f64,
+    /// Via points of the objective (the paper's 11).
+    pub via: usize,
+    /// How many layouts to rank after the best.
+    pub ranking: usize,
+}
+
+impl HoleOptions {
+    /// The study's set-up: the robot's limits (paper profile), the paper's load, friction on,
+    /// every 10 ms, 11 via points, five runners-up.
+    pub fn of(robot: &Robot) -> HoleOptions {
+        HoleOptions {
+            limits: Limits::of(robot),
+            load: ExternalLoad::paper(),
+            statics: StaticsOptions::default(),
+            dt: 0.01,
+            via: 11,
+            ranking: 5,
+        }
+    }
+
+    /// The dense check's options for the same set-up.
+    pub fn check_options(&self) -> CheckOptions {
+        CheckOptions {
+            load: self.load,
+            statics: self.statics,
+            limits: self.limits.clone(),
+        }
+    }
+}
+
+/// The candidate holes of each slot, each either bored already or new (to be bored).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidates {
+    /// Holes per slot, in the order of [`SLOTS`].
+    pub holes: [Vec<Hole>; 7],
+    /// Whether each is new.
+    pub new: [Vec<bool>; 7],
+    /// How many new holes a layout must use: `Some(k)` exactly k, `None` any number.
+    pub new_holes: Option<usize>,
+}
+
+impl Candidates {
+    /// A catalogue's holes, all bored.
+    pub fn of(catalogue: &Catalogue) -> Candidates {
+        Candidates {
+            new: std::array::from_fn(|s| vec![false; catalogue.holes[s].len()]),
+            holes: catalogue.holes.clone(),
+            new_holes: None,
+        }
+    }
+
+    /// The layout of hole indices `idx`.
+    pub fn geometry(&self, idx: &[usize; 7]) -> Geometry {
+        let mut a = [0.0; 11];
+        for (s, slot) in SLOTS.iter().enumerate() {
+            slot.set(&mut a, &self.holes[s][idx[s]]);
+        }
+        Geometry::from_array(a)
+    }
+}
+
+/// Why the pairs of one limb were ruled out, and how many are left.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LimbPrune {
+    /// The limb (1-4).
+    pub limb: usize,
+    /// Its (base hole, platform hole) pairs.
+    pub pairs: usize,
+    /// Pairs that keep the limb's own limits along the whole exercise.
+    pub survivors: usize,
+    /// Pairs ruled out, by the constraint found violated (`limb 1 below its stroke (21)`, …).
+    pub ruled_out: BTreeMap<String, usize>,
+}
+
+/// Layouts (of limbs that each pass on their own) ruled out by what couples the limbs.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct CoupledCounts {
+    /// Layouts examined (every survivor pair of every limb combined).
+    pub layouts: u64,
+    /// det Φx changes sign or vanishes (the paper's (20)).
+    pub singularity: u64,
+    /// |det Φx| below its floor.
+    pub near_singular_det: u64,
+    /// OTS angle below its floor.
+    pub ots: u64,
+    /// A force over its cap.
+    pub force: u64,
+    /// Forces undefined at a via point (the objective cannot be computed).
+    pub forces_undefined: u64,
+}
+
+impl CoupledCounts {
+    fn add(mut self, o: CoupledCounts) -> CoupledCounts {
+        self.layouts += o.layouts;
+        self.singularity += o.singularity;
+        self.near_singular_det += o.near_singular_det;
+        self.ots += o.ots;
+        self.force += o.force;
+        self.forces_undefined += o.forces_undefined;
+        self
+    }
+}
+
+/// The hole one anchor of a layout uses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UsedHole {
+    /// The platform it is bored in.
+    pub platform: Platform,
+    /// The limb (1-4).
+    pub limb: usize,
+    /// Its number among the anchor's holes (1-based); for a new hole, among the candidates.
+    pub hole: usize,
+    /// Radius (m); for limb 4's base hinge, the offset ds along x.
+    pub radius_m: f64,
+    /// Angle (deg), limbs 2 and 3.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub angle_deg: Option<f64>,
+    /// Position on its platform (mm).
+    pub x_mm: f64,
+    /// Position on its platform (mm).
+    pub y_mm: f64,
+    /// True when the hole is not bored yet.
+    pub new: bool,
+    /// The named configurations that use it.
+    pub configurations: Vec<String>,
+}
+
+/// One layout of a catalogue that runs the exercise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HoleLayout {
+    /// Its 11 numbers.
+    pub geometry: Geometry,
+    /// Σ F² at the via points (N²), the study's objective.
+    #[serde(rename = "objective_N2")]
+    pub objective_n2: f64,
+    /// The hole index of each slot (0-based, in the order of [`SLOTS`]).
+    pub indices: [usize; 7],
+    /// The named configuration it is, if it is one.
+    pub configuration: Option<String>,
+    /// How many of its holes are new.
+    pub new_holes: usize,
+    /// The hole of each anchor, keyed `base.limb1` … `mobile.limb3`.
+    pub holes: BTreeMap<String, UsedHole>,
+}
+
+/// What a search found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HoleSearch {
+    /// The exercise.
+    pub trajectory: String,
+    /// The profile of the limits.
+    pub profile: Profile,
+    /// The limits kept.
+    pub limits: Limits,
+    /// The layout of least Σ F² that passes, if any.
+    pub best: Option<HoleLayout>,
+    /// The next best, in order.
+    pub ranking: Vec<HoleLayout>,
+    /// Layouts the search covered (all of the candidates').
+    pub searched: u64,
+    /// Layouts that pass the dense check.
+    pub feasible: u64,
+    /// Per limb: pairs and why they were ruled out.
+    pub limbs: Vec<LimbPrune>,
+    /// Layouts ruled out by what couples the limbs.
+    pub coupled: CoupledCounts,
+    /// Dense samples of the exercise.
+    pub samples: usize,
+    /// Wall-clock time (s).
+    pub seconds: f64,
+}
+
+impl HoleSearch {
+    /// Why no layout runs the exercise (empty when one does): which limb and constraint rule
+    /// the holes out, then what rules out the layouts left.
+    pub fn reasons(&self) -> Vec<String> {
+        if self.best.is_some() {
+            return Vec::new();
+        }
+        let mut out = Vec::new();
+        for l in &self.limbs {
+            if l.survivors == 0 || l.survivors < l.pairs {
+                let why: Vec<String> = l
+                    .ruled_out
+                    .iter()
+                    .map(|(c, n)| format!("{c}: {n}"))
+                    .collect();
+                out.push(format!(
+                    "limb {}: {} of {} hole pairs pass on their own ({})",
+                    l.limb,
+                    l.survivors,
+                    l.pairs,
+                    why.join(", ")
+                ));
+            }
+        }
+        let c = &self.coupled;
+        if c.layouts > 0 {
+            let mut parts = Vec::new();
+            for (n, what) in [
+                (c.singularity, "a singularity (det Φx changes sign)"),
+                (c.near_singular_det, "|det Φx| below its floor"),
+                (c.ots, "OTS angle below its floor"),
+                (c.force, "a force over its cap"),
+                (c.forces_undefined, "forces undefined at a via point"),
+            ] {
+                if n > 0 {
+                    parts.push(format!("{n} by {what}"));
+                }
+            }
+            out.push(format!(
+                "of the {} layouts whose limbs each pass, {}",
+                c.layouts,
+                parts.join(", ")
+            ));
+        }
+        out
+    }
+}
+
+/// The exercise's samples and everything at them that no anchor changes.
+struct Sampled {
+    frames: Vec<PoseFrame>,
+    normals: Vec<Vector3<f64>>,
+    rates: Vec<Pose>,
+    platform: Vec<[Option<Vector4<f64>>; 2]>,
+    external: Vec<Vector4<f64>>,
+}
+
+impl Sampled {
+    fn new(robot: &Arc<Robot>, samples: &Samples, opts: &HoleOptions) -> Result<Sampled> {
+        // Any layout gives the same pose-only terms; the poses are checked as the check would.
+        let reference = Model::new(robot.clone(), Geometry::preset("cf1")?)?;
+        let mut out = Sampled {
+            frames: Vec::with_capacity(samples.len()),
+            normals: Vec::with_capacity(samples.len()),
+            rates: Vec::with_capacity(samples.len()),
+            platform: Vec::with_capacity(samples.len()),
+            external: Vec::with_capacity(samples.len()),
+        };
+        let zero_load = opts.load.force_n == [0.0; 3] && opts.load.torque_n_m == [0.0; 3];
+        for (t, s) in samples.times.iter().zip(&samples.states) {
+            let kin = reference
+                .checked_kinematics(&s.pose)
+                .map_err(|e| e.context(format!("t = {t} s")))?;
+            let frame = PoseFrame::new(&s.pose);
+            out.normals.push(frame.normal());
+            out.frames.push(frame);
+            out.rates.push(s.velocity);
+            out.platform
+                .push(platform_gravity_forces(robot, &kin, &opts.statics));
+            out.external.push(if zero_load {
+                Vector4::zeros()
+            } else {
+                external_generalized(&kin, &opts.load)
+            });
+        }
+        Ok(out)
+    }
+
+    fn len(&self) -> usize {
+        self.frames.len()
+    }
+}
+
+/// One limb's anchor pair that keeps the limb's own limits, with its rows of Φx (and its part
+/// of ∇V) at every sample.
+struct Pair {
+    base: usize,
+    mobile: usize,
+    new: usize,
+    rows: Vec<[f64; 4]>,
+    gravity: Vec<Vector4<f64>>,
+    via_rows: Vec<[f64; 4]>,
+    via_gravity: Vec<Vector4<f64>>,
+}
+
+/// The slot indices of limb `li`'s base and platform holes (limb 4 has no platform slot).
+fn limb_slots(li: usize) -> (usize, Option<usize>) {
+    match li {
+        0 => (0, Some(4)),
+        1 => (1, Some(5)),
+        2 => (2, Some(6)),
+        _ => (3, None),
+    }
+}
+
+/// The anchors of limb `li` with these holes, computed as the layout computes them.
+fn anchors(li: usize, base: &Hole, mobile: Option<&Hole>) -> (Vector3<f64>, Vector3<f64>) {
+    let (bs, ms) = limb_slots(li);
+    let mut a = [0.4, 0.4, 0.4, 0.0, 1.0, 1.0, 0.2, 0.2, 0.2, 1.0, 1.0];
+    SLOTS[bs].set(&mut a, base);
+    if let (Some(ms), Some(h)) = (ms, mobile) {
+        SLOTS[ms].set(&mut a, h);
+    }
+    let g = Geometry::from_array(a);
+    (g.base_anchors()[li], g.platform_anchors()[li])
+}
+
+/// Samples in van der Corput order: early ones spread over the whole exercise.
+fn spread_order(n: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&k| ((k as u64).reverse_bits(), k));
+    order
+}
+
+struct LimbContext<'a> {
+    robot: &'a Robot,
+    limits: &'a Limits,
+    dense: &'a Sampled,
+    via: &'a Sampled,
+    order: &'a [usize],
+    keep_gravity: bool,
+}
+
+/// Check one limb's pair along the exercise: `Ok(pair)` or the constraint it violates.
+fn limb_pair(
+    cx: &LimbContext,
+    li: usize,
+    (base, mobile, new): (usize, usize, usize),
+    holes: (&Hole, Option<&Hole>),
+) -> std::result::Result<Pair, String> {
+    let (a, p) = anchors(li, holes.0, holes.1);
+    let constraints = [
+        Constraint::StrokeMin(li + 1),
+        Constraint::StrokeMax(li + 1),
+        Constraint::JointAngle(li + 1),
+    ];
+    let n = cx.dense.len();
+    let mut rows = vec![[0.0; 4]; n];
+    let mut gravity = Vec::new();
+    if cx.keep_gravity {
+        gravity = vec![Vector4::zeros(); n];
+    }
+    for &k in cx.order {
+        let lk = cx.dense.frames[k].limb(&a, &p);
+        if lk.length.is_nan() || lk.length < MIN_LIMB_LENGTH_M {
+            return Err(format!("limb {} collapses", li + 1));
+        }
+        let cos = lk.cos_joint_angle(&cx.dense.normals[k]);
+        for c in &constraints {
+            let g = c.limb_value(cx.limits, lk.length, cos);
+            if g.is_nan() || g < 0.0 {
+                return Err(c.describe());
+            }
+        }
+        rows[k] = lk.row;
+        if cx.keep_gravity {
+            gravity[k] = limb_gravity_force(cx.robot, li, &lk);
+        }
+    }
+    let (mut via_rows, mut via_gravity) = (Vec::new(), Vec::new());
+    for f in &cx.via.frames {
+        let lk = f.limb(&a, &p);
+        via_rows.push(lk.row);
+        via_gravity.push(limb_gravity_force(cx.robot, li, &lk));
+    }
+    Ok(Pair {
+        base,
+        mobile,
+        new,
+        rows,
+        gravity,
+        via_rows,
+        via_gravity,
+    })
+}
+
+/// Every pair of limb `li` that passes on its own, with the prune report.
+fn limb_pairs(cx: &LimbContext, li: usize, cands: &Candidates) -> (Vec<Pair>, LimbPrune) {
+    let (bs, ms) = limb_slots(li);
+    let mobiles = ms.map_or(1, |m| cands.holes[m].len());
+    let max_new = cands.new_holes.unwrap_or(usize::MAX);
+    let jobs: Vec<(usize, usize, usize)> = (0..cands.holes[bs].len())
+        .flat_map(|b| (0..mobiles).map(move |m| (b, m)))
+        .map(|(b, m)| {
+            let new =
+                usize::from(cands.new[bs][b]) + ms.map_or(0, |ms| usize::from(cands.new[ms][m]));
+            (b, m, new)
+        })
+        .filter(|j| j.2 <= max_new)
+        .collect();
+    let results: Vec<std::result::Result<Pair, String>> = jobs
+        .par_iter()
+        .map(|&(b, m, new)| {
+            let mobile = ms.map(|ms| &cands.holes[ms][m]);
+            limb_pair(cx, li, (b, m, new), (&cands.holes[bs][b], mobile))
+        })
+        .collect();
+    let mut prune = LimbPrune {
+        limb: li + 1,
+        pairs: jobs.len(),
+        survivors: 0,
+        ruled_out: BTreeMap::new(),
+    };
+    let mut pairs = Vec::new();
+    for r in results {
+        match r {
+            Ok(p) => pairs.push(p),
+            Err(why) => *prune.ruled_out.entry(why).or_default() += 1,
+        }
+    }
+    prune.survivors = pairs.len();
+    (pairs, prune)
+}
+
+/// Pairs of pairs: (limb 1, limb 2) on the upper side, (limb 3, limb 4) on the lower.
+struct Side {
+    entries: Vec<(usize, usize)>,
+    new: Vec<usize>,
+}
+
+fn side(first: &[Pair], second: &[Pair]) -> Side {
+    let mut s = Side {
+        entries: Vec::with_capacity(first.len() * second.len()),
+        new: Vec::with_capacity(first.len() * second.len()),
+    };
+    for (i, a) in first.iter().enumerate() {
+        for (j, b) in second.iter().enumerate() {
+            s.entries.push((i, j));
+            s.new.push(a.new + b.new);
+        }
+    }
+    s
+}
+
+fn minors_into(out: &mut [[f64; 6]], a: &Pair, b: &Pair) {
+    for (k, m) in out.iter_mut().enumerate() {
+        *m = row_minors(&a.rows[k], &b.rows[k]);
+    }
+}
+
+enum Verdict {
+    Feasible(f64),
+    Fails(fn(&mut CoupledCounts)),
+}
+
+struct Coupled<'a> {
+    robot: &'a Robot,
+    opts: &'a HoleOptions,
+    dense: &'a Sampled,
+    via: &'a Sampled,
+    order: &'a [usize],
+    det_constraints: Vec<Constraint>,
+    adjugate_constraints: Vec<Constraint>,
+}
+
+impl Coupled<'_> {
+    /// The coupled verdict of the layout of pairs `p` (limbs 1-4), with its dets at the samples
+    /// computed from the minors `upper` (rows 1, 2) and `lower` (rows 3, 4).
+    fn verdict(
+        &self,
+        p: [&Pair; 4],
+        upper: &[[f64; 6]],
+        lower: &[[f64; 6]],
+        dets: &mut [f64],
+    ) -> Verdict {
+        let limits = &self.opts.limits;
+        let floor = limits.abs_det_floor();
+        let mut sign = 0.0;
+        for &k in self.order {
+            let d = det_from_minors(&upper[k], &lower[k]);
+            if d == 0.0 || d.is_nan() {
+                return Verdict::Fails(|c| c.singularity += 1);
+            }
+            if sign == 0.0 {
+                sign = d.signum();
+            } else if d.signum() != sign {
+                return Verdict::Fails(|c| c.singularity += 1);
+            }
+            if d.abs() < floor {
+                return Verdict::Fails(|c| c.near_singular_det += 1);
+            }
+            dets[k] = d;
+        }
+        // The verdict of the check's own constraint values, det_ref as the check takes it.
+        let det_ref = dets[reference_index(dets.iter().copied())];
+        for &d in dets.iter() {
+            let point = PointValues {
+                det: d,
+                lengths: Vector4::zeros(),
+                cos_joint_angles: [0.0; 4],
+                ots_angle: None,
+                forces: None,
+            };
+            for c in &self.det_constraints {
+                if c.value(limits, &point, det_ref) < 0.0 {
+                    return Verdict::Fails(match c {
+                        Constraint::Singularity => |c| c.singularity += 1,
+                        _ => |c| c.near_singular_det += 1,
+                    });
+                }
+            }
+        }
+        // The objective at the via points, as the design problem computes it.
+        let mut objective = 0.0;
+        for v in 0..self.via.len() {
+            let j = Matrix4::from_fn(|i, c| p[i].via_rows[v][c]);
+            let (det, adj) = det_adjugate4(&j);
+            let g = [0, 1, 2, 3].map(|i| p[i].via_gravity[v]);
+            let demand = sum_gravity(&g, &self.via.platform[v]) - self.via.external[v];
+            let f = forces_from_demand(
+                self.robot,
+                &j,
+                det,
+                &adj,
+                &demand,
+                &self.via.rates[v],
+                &self.opts.statics,
+            )
+            .filter(|f| f.iter().all(|x| x.is_finite()));
+            match f {
+                Some(f) => objective += f.dot(&f),
+                None => return Verdict::Fails(|c| c.forces_undefined += 1),
+            }
+        }
+        if !objective.is_finite() {
+            return Verdict::Fails(|c| c.forces_undefined += 1);
+        }
+        if !self.adjugate_constraints.is_empty() {
+            let needs_ots = limits.needs_ots();
+            let needs_forces = limits.needs_forces();
+            for &k in self.order {
+                let j = Matrix4::from_fn(|i, c| p[i].rows[k][c]);
+                let (det, adj) = det_adjugate4(&j);
+                let forces = needs_forces.then(|| {
+                    checked_forces(
+                        self.robot,
+                        &j,
+                        det,
+                        &adj,
+                        &self.dense.rates[k],
+                        &self.opts.statics,
+                        || {
+                            let g = [0, 1, 2, 3].map(|i| p[i].gravity[k]);
+                            sum_gravity(&g, &self.dense.platform[k]) - self.dense.external[k]
+                        },
+                    )
+                });
+                let point = PointValues {
+                    det,
+                    lengths: Vector4::zeros(),
+                    cos_joint_angles: [0.0; 4],
+                    ots_angle: needs_ots.then(|| ots_from_adjugate(&adj).min_deg.to_radians()),
+                    forces,
+                };
+                for c in &self.adjugate_constraints {
+                    if c.value(limits, &point, det_ref) < 0.0 {
+                        return Verdict::Fails(match c {
+                            Constraint::Ots => |c| c.ots += 1,
+                            _ => |c| c.force += 1,
+                        });
+                    }
+                }
+            }
+        }
+        Verdict::Feasible(objective)
+    }
+}
+
+/// Largest memory for the minors kept of one side (bytes); beyond it they are recomputed.
+const MAX_STORED_MINORS_BYTES: usize = 1 << 30;
+
+/// Search the candidates for the layouts that run `traj`: the best and `opts.ranking` more by
+/// Σ F², and the counts of what was ruled out. `on_progress(done, total)` reports upper-side
+/// entries done.
+pub fn search_candidates(
+    robot: &Arc<Robot>,
+    cands: &Candidates,
+    configurations: &[(String, [usize; 7])],
+    traj: &Trajectory,
+    opts: &HoleOptions,
+    on_progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<HoleSearch> {
+    let clock = Instant::now();
+    opts.load.validate()?;
+    if cands.holes.iter().any(|h| h.is_empty()) {
+        return Err(Error::input(
+            "hole search: an anchor has no candidate holes",
+        ));
+    }
+    let samples = dense(traj, opts.dt)?;
+    let via = via_points(traj, opts.via)?;
+    let dense_s = Sampled::new(robot, &samples, opts)?;
+    let via_s = Sampled::new(robot, &via, opts)?;
+    let order = spread_order(dense_s.len());
+    let limits = &opts.limits;
+    let cx = LimbContext {
+        robot,
+        limits,
+        dense: &dense_s,
+        via: &via_s,
+        order: &order,
+        keep_gravity: limits.needs_forces(),
+    };
+    let mut pairs = Vec::with_capacity(4);
+    let mut prunes = Vec::with_capacity(4);
+    for li in 0..4 {
+        let (p, r) = limb_pairs(&cx, li, cands);
+        pairs.push(p);
+        prunes.push(r);
+    }
+    let upper = side(&pairs[0], &pairs[1]);
+    let lower = side(&pairs[2], &pairs[3]);
+    let n = dense_s.len();
+    let constraints = limits.constraints();
+    let coupled = Coupled {
+        robot,
+        opts,
+        dense: &dense_s,
+        via: &via_s,
+        order: &order,
+        det_constraints: constraints
+            .iter()
+            .copied()
+            .filter(|c| matches!(c, Constraint::Singularity | Constraint::NearSingularDet))
+            .collect(),
+        adjugate_constraints: constraints
+            .iter()
+            .copied()
+            .filter(|c| matches!(c, Constraint::Ots | Constraint::Force(_)))
+            .collect(),
+    };
+    let want_new = cands.new_holes;
+    // The lower side's minors are kept when they fit; the upper side's are computed per entry.
+    let store_lower =
+        lower.entries.len().saturating_mul(n).saturating_mul(48) <= MAX_STORED_MINORS_BYTES;
+    let lower_minors: Vec<[f64; 6]> = if store_lower {
+        let mut m = vec![[0.0; 6]; lower.entries.len() * n];
+        m.par_chunks_mut(n.max(1))
+            .zip(&lower.entries)
+            .for_each(|(out, &(a, b))| minors_into(out, &pairs[2][a], &pairs[3][b]));
+        m
+    } else {
+        Vec::new()
+    };
+    let done = AtomicUsize::new(0);
+    let total = upper.entries.len();
+    type Found = (f64, usize, usize);
+    let (mut found, counts): (Vec<Found>, CoupledCounts) = (0..upper.entries.len())
+        .into_par_iter()
+        .fold(
+            || {
+                (
+                    Vec::new(),
+                    CoupledCounts::default(),
+                    vec![[0.0; 6]; n],
+                    vec![[0.0; 6]; n],
+                    vec![0.0; n],
+                )
+            },
+            |(mut found, mut counts, mut up, mut low, mut dets), u| {
+                let (i1, i2) = upper.entries[u];
+                let un = upper.new[u];
+                if want_new.is_some_and(|k| un > k) {
+                    return (found, counts, up, low, dets);
+                }
+                minors_into(&mut up, &pairs[0][i1], &pairs[1][i2]);
+                for (l, &(i3, i4)) in lower.entries.iter().enumerate() {
+                    if want_new.is_some_and(|k| un + lower.new[l] != k) {
+                        continue;
+                    }
+                    let lm: &[[f64; 6]] = if store_lower {
+                        &lower_minors[l * n..(l + 1) * n]
+                    } else {
+                        minors_into(&mut low, &pairs[2][i3], &pairs[3][i4]);
+                        &low
+                    };
+                    counts.layouts += 1;
+                    let p = [&pairs[0][i1], &pairs[1][i2], &pairs[2][i3], &pairs[3][i4]];
+                    match coupled.verdict(p, &up, lm, &mut dets) {
+                        Verdict::Feasible(f) => found.push((f, u, l)),
+                        Verdict::Fails(count) => count(&mut counts),
+                    }
+                }
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if d.is_multiple_of(16) || d == total {
+                    on_progress(d, total);
+                }
+                (found, counts, up, low, dets)
+            },
+        )
+        .map(|(f, c, ..)| (f, c))
+        .reduce(
+            || (Vec::new(), CoupledCounts::default()),
+            |(mut a, ca), (b, cb)| {
+                a.extend(b);
+                (a, ca.add(cb))
+            },
+        );
+    // Ties in Σ F² are broken by the hole indices, so the answer never depends on threads.
+    let index_of = |&(_, u, l): &Found| -> [usize; 7] {
+        let (i1, i2) = upper.entries[u];
+        let (i3, i4) = lower.entries[l];
+        let (p1, p2, p3, p4) = (&pairs[0][i1], &pairs[1][i2], &pairs[2][i3], &pairs[3][i4]);
+        [
+            p1.base, p2.base, p3.base, p4.base, p1.mobile, p2.mobile, p3.mobile,
+        ]
+    };
+    found.sort_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then_with(|| index_of(a).cmp(&index_of(b)))
+    });
+    let layout = |f: &Found| -> HoleLayout {
+        let idx = index_of(f);
+        describe_layout(cands, configurations, &idx, f.0)
+    };
+    let mut ranked = found.iter().take(opts.ranking + 1).map(layout);
+    let best = ranked.next();
+    let ranking: Vec<HoleLayout> = ranked.collect();
+    let searched = cands.holes.iter().map(|h| h.len() as u64).product();
+    Ok(HoleSearch {
+        trajectory: traj.name().to_string(),
+        profile: limits.profile,
+        limits: limits.clone(),
+        best,
+        ranking,
+        searched,
+        feasible: found.len() as u64,
+        limbs: prunes,
+        coupled: counts,
+        samples: n,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The report of layout `idx` of the candidates.
+pub fn describe_layout(
+    cands: &Candidates,
+    configurations: &[(String, [usize; 7])],
+    idx: &[usize; 7],
+    objective_n2: f64,
+) -> HoleLayout {
+    let mut holes = BTreeMap::new();
+    let mut new_holes = 0;
+    for (s, slot) in SLOTS.iter().enumerate() {
+        let h = cands.holes[s][idx[s]];
+        let new = cands.new[s][idx[s]];
+        new_holes += usize::from(new);
+        let [x, y] = h.position(*slot);
+        holes.insert(
+            slot.key(),
+            UsedHole {
+                platform: slot.platform(),
+                limb: slot.limb(),
+                hole: idx[s] + 1,
+                radius_m: h.radius_m,
+                angle_deg: h.angle_deg,
+                x_mm: x * 1e3,
+                y_mm: y * 1e3,
+                new,
+                configurations: configurations
+                    .iter()
+                    .filter(|(_, c)| !new && c[s] == idx[s])
+                    .map(|(n, _)| n.clone())
+                    .collect(),
+            },
+        );
+    }
+    HoleLayout {
+        geometry: cands.geometry(idx),
+        objective_n2,
+        indices: *idx,
+        configuration: configurations
+            .iter()
+            .find(|(_, c)| new_holes == 0 && c == idx)
+            .map(|(n, _)| n.clone()),
+        new_holes,
+        holes,
+    }
+}
+
+/// Search a catalogue (see [`search_candidates`]).
+pub fn search(
+    robot: &Arc<Robot>,
+    catalogue: &Catalogue,
+    traj: &Trajectory,
+    opts: &HoleOptions,
+    on_progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<HoleSearch> {
+    catalogue.validate()?;
+    search_candidates(
+        robot,
+        &Candidates::of(catalogue),
+        &catalogue.configurations,
+        traj,
+        opts,
+        on_progress,
+    )
+}
+
+/// The dense check of a layout found by a search, under the search's limits: its margins.
+pub fn verify(
+    robot: &Arc<Robot>,
+    layout: &HoleLayout,
+    traj: &Trajectory,
+    opts: &HoleOptions,
+) -> Result<CheckReport> {
+    let model = Model::new(robot.clone(), layout.geometry)?;
+    let samples = dense(traj, opts.dt)?;
+    Ok(check(&model, traj, &samples, &opts.check_options())?.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samples_are_visited_once_spread_out() {
+        let o = spread_order(10);
+        let mut s = o.clone();
+        s.sort();
+        assert_eq!(s, (0..10).collect::<Vec<_>>());
+        assert_eq!(&o[..2], &[0, 8]);
+    }
+}
