@@ -556,3 +556,89 @@ pub fn singularity_map(
 
 /// The default format for figures in reports.
 pub const REPORT_FORMAT: Format = Format::Svg;
+
+/// The holes of a catalogue on the base and on the mobile platform (top views): every bored hole
+/// as a ring, the holes `layout` uses as filled discs labelled with their anchor, new holes (not
+/// bored yet) in a second colour and larger.
+pub fn catalogue_holes(
+    catalogue: &pkm_core::holes::Catalogue,
+    layout: &pkm_core::holes::HoleLayout,
+) -> Vec<Drawing> {
+    use pkm_core::holes::{Platform, SLOTS};
+    [Platform::Base, Platform::Mobile]
+        .iter()
+        .map(|side| {
+            let mut shapes = Vec::new();
+            let mut bored_labelled = false;
+            for (s, slot) in SLOTS.iter().enumerate() {
+                if slot.platform() != *side {
+                    continue;
+                }
+                for h in &catalogue.holes[s] {
+                    let [x, y] = h.position(*slot);
+                    shapes.push(Shape::Circle {
+                        center: (x, y),
+                        radius_px: 4,
+                        color: 7,
+                        filled: false,
+                        label: (!bored_labelled).then(|| "bored hole".to_string()),
+                    });
+                    bored_labelled = true;
+                }
+            }
+            let (mut used_labelled, mut new_labelled) = (false, false);
+            for used in layout.holes.values().filter(|u| u.platform == *side) {
+                let (x, y) = (used.x_mm * 1e-3, used.y_mm * 1e-3);
+                let label = if used.new {
+                    (!new_labelled).then(|| "new hole to bore".to_string())
+                } else {
+                    (!used_labelled).then(|| "hole used".to_string())
+                };
+                if used.new {
+                    new_labelled = true;
+                } else {
+                    used_labelled = true;
+                }
+                shapes.push(Shape::Circle {
+                    center: (x, y),
+                    radius_px: if used.new { 8 } else { 6 },
+                    color: if used.new { 1 } else { 0 },
+                    filled: true,
+                    label,
+                });
+                let name = match side {
+                    Platform::Base => format!("A{}", used.limb),
+                    Platform::Mobile => format!("P{}", used.limb),
+                };
+                shapes.push(Shape::Text {
+                    at: (x + 0.012, y + 0.012),
+                    text: if used.new {
+                        format!("{name} (new)")
+                    } else {
+                        name
+                    },
+                });
+            }
+            let (title, r) = match side {
+                Platform::Base => ("Base: holes (top view)", catalogue.extent.base_radius_max_m),
+                Platform::Mobile => (
+                    "Mobile platform: holes (platform frame, top view)",
+                    catalogue.extent.mobile_radius_max_m,
+                ),
+            };
+            shapes.push(Shape::Polyline {
+                points: circle_points(r),
+                color: 7,
+                width: 1,
+                dashed: true,
+                label: None,
+            });
+            Drawing {
+                title: title.into(),
+                x_label: "X (m)".into(),
+                y_label: "Y (m)".into(),
+                shapes,
+            }
+        })
+        .collect()
+}

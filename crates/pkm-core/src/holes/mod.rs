@@ -1,11 +1,18 @@
 //! Reconfiguring on real holes: hole catalogues, the exact best layout of a catalogue for an
 //! exercise, new holes to bore, and the fewest layouts for a session of exercises.
 
+pub mod answer;
 pub mod catalogue;
+pub mod cover;
+pub mod plan;
 pub mod search;
+pub mod suggest;
 
+pub use answer::{answer, AnswerOptions, HolesAnswer};
 pub use catalogue::{default_grid, Catalogue, Extent, Hole, Platform, Slot, SLOTS};
+pub use plan::{plan, Plan, PlanGroup};
 pub use search::{
-    search, search_candidates, verify, Candidates, CoupledCounts, HoleLayout, HoleOptions,
-    HoleSearch, LimbPrune, UsedHole,
+    describe_layout, feasible_layouts, search, search_candidates, verify, Candidates,
+    CoupledCounts, HoleLayout, HoleOptions, HoleSearch, LimbPrune, UsedHole,
 };
+pub use suggest::{suggest, NewHole, Suggestion};

@@ -615,8 +615,8 @@ impl Coupled<'_> {
 const MAX_STORED_MINORS_BYTES: usize = 1 << 30;
 
 /// Search the candidates for the layouts that run `traj`: the best and `opts.ranking` more by
-/// Σ F², and the counts of what was ruled out. `on_progress(done, total)` reports upper-side
-/// entries done.
+/// Σ F², and the counts of what was ruled out. `on_progress(done, total)` reports the search's
+/// outer entries done.
 pub fn search_candidates(
     robot: &Arc<Robot>,
     cands: &Candidates,
@@ -625,6 +625,21 @@ pub fn search_candidates(
     opts: &HoleOptions,
     on_progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<HoleSearch> {
+    Ok(feasible_layouts(robot, cands, configurations, traj, opts, on_progress)?.0)
+}
+
+/// A layout's hole indices (one per slot, in the order of [`SLOTS`]) and its Σ F² (N²).
+pub type RankedIndices = ([usize; 7], f64);
+
+/// [`search_candidates`], with every layout that passes (hole indices and Σ F², best first).
+pub fn feasible_layouts(
+    robot: &Arc<Robot>,
+    cands: &Candidates,
+    configurations: &[(String, [usize; 7])],
+    traj: &Trajectory,
+    opts: &HoleOptions,
+    on_progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(HoleSearch, Vec<RankedIndices>)> {
     let clock = Instant::now();
     opts.load.validate()?;
     if cands.holes.iter().any(|h| h.is_empty()) {
@@ -675,22 +690,33 @@ pub fn search_candidates(
             .collect(),
     };
     let want_new = cands.new_holes;
-    // The lower side's minors are kept when they fit; the upper side's are computed per entry.
-    let store_lower =
-        lower.entries.len().saturating_mul(n).saturating_mul(48) <= MAX_STORED_MINORS_BYTES;
-    let lower_minors: Vec<[f64; 6]> = if store_lower {
-        let mut m = vec![[0.0; 6]; lower.entries.len() * n];
+    // The smaller side's minors are kept (when they fit); the larger side is the outer loop,
+    // its minors computed per entry.
+    let upper_outer = upper.entries.len() >= lower.entries.len();
+    let (outer, inner, outer_limbs, inner_limbs) = if upper_outer {
+        (&upper, &lower, (0, 1), (2, 3))
+    } else {
+        (&lower, &upper, (2, 3), (0, 1))
+    };
+    let minors_of = |out: &mut [[f64; 6]], limbs: (usize, usize), (a, b): (usize, usize)| {
+        minors_into(out, &pairs[limbs.0][a], &pairs[limbs.1][b])
+    };
+    let store_inner =
+        inner.entries.len().saturating_mul(n).saturating_mul(48) <= MAX_STORED_MINORS_BYTES;
+    let inner_minors: Vec<[f64; 6]> = if store_inner {
+        let mut m = vec![[0.0; 6]; inner.entries.len() * n];
         m.par_chunks_mut(n.max(1))
-            .zip(&lower.entries)
-            .for_each(|(out, &(a, b))| minors_into(out, &pairs[2][a], &pairs[3][b]));
+            .zip(&inner.entries)
+            .for_each(|(out, &e)| minors_of(out, inner_limbs, e));
         m
     } else {
         Vec::new()
     };
     let done = AtomicUsize::new(0);
-    let total = upper.entries.len();
+    let total = outer.entries.len();
+    // (Σ F², upper entry, lower entry).
     type Found = (f64, usize, usize);
-    let (mut found, counts): (Vec<Found>, CoupledCounts) = (0..upper.entries.len())
+    let (mut found, counts): (Vec<Found>, CoupledCounts) = (0..outer.entries.len())
         .into_par_iter()
         .fold(
             || {
@@ -702,26 +728,32 @@ pub fn search_candidates(
                     vec![0.0; n],
                 )
             },
-            |(mut found, mut counts, mut up, mut low, mut dets), u| {
-                let (i1, i2) = upper.entries[u];
-                let un = upper.new[u];
-                if want_new.is_some_and(|k| un > k) {
-                    return (found, counts, up, low, dets);
+            |(mut found, mut counts, mut om, mut im, mut dets), o| {
+                let on = outer.new[o];
+                if want_new.is_some_and(|k| on > k) {
+                    return (found, counts, om, im, dets);
                 }
-                minors_into(&mut up, &pairs[0][i1], &pairs[1][i2]);
-                for (l, &(i3, i4)) in lower.entries.iter().enumerate() {
-                    if want_new.is_some_and(|k| un + lower.new[l] != k) {
+                minors_of(&mut om, outer_limbs, outer.entries[o]);
+                for (i, &e) in inner.entries.iter().enumerate() {
+                    if want_new.is_some_and(|k| on + inner.new[i] != k) {
                         continue;
                     }
-                    let lm: &[[f64; 6]] = if store_lower {
-                        &lower_minors[l * n..(l + 1) * n]
+                    let stored: &[[f64; 6]] = if store_inner {
+                        &inner_minors[i * n..(i + 1) * n]
                     } else {
-                        minors_into(&mut low, &pairs[2][i3], &pairs[3][i4]);
-                        &low
+                        minors_of(&mut im, inner_limbs, e);
+                        &im
                     };
+                    let (u, l, up, low) = if upper_outer {
+                        (o, i, &om[..], stored)
+                    } else {
+                        (i, o, stored, &om[..])
+                    };
+                    let (i1, i2) = upper.entries[u];
+                    let (i3, i4) = lower.entries[l];
                     counts.layouts += 1;
                     let p = [&pairs[0][i1], &pairs[1][i2], &pairs[2][i3], &pairs[3][i4]];
-                    match coupled.verdict(p, &up, lm, &mut dets) {
+                    match coupled.verdict(p, up, low, &mut dets) {
                         Verdict::Feasible(f) => found.push((f, u, l)),
                         Verdict::Fails(count) => count(&mut counts),
                     }
@@ -730,7 +762,7 @@ pub fn search_candidates(
                 if d.is_multiple_of(16) || d == total {
                     on_progress(d, total);
                 }
-                (found, counts, up, low, dets)
+                (found, counts, om, im, dets)
             },
         )
         .map(|(f, c, ..)| (f, c))
@@ -758,23 +790,27 @@ pub fn search_candidates(
         let idx = index_of(f);
         describe_layout(cands, configurations, &idx, f.0)
     };
+    let all: Vec<RankedIndices> = found.iter().map(|f| (index_of(f), f.0)).collect();
     let mut ranked = found.iter().take(opts.ranking + 1).map(layout);
     let best = ranked.next();
     let ranking: Vec<HoleLayout> = ranked.collect();
     let searched = cands.holes.iter().map(|h| h.len() as u64).product();
-    Ok(HoleSearch {
-        trajectory: traj.name().to_string(),
-        profile: limits.profile,
-        limits: limits.clone(),
-        best,
-        ranking,
-        searched,
-        feasible: found.len() as u64,
-        limbs: prunes,
-        coupled: counts,
-        samples: n,
-        seconds: clock.elapsed().as_secs_f64(),
-    })
+    Ok((
+        HoleSearch {
+            trajectory: traj.name().to_string(),
+            profile: limits.profile,
+            limits: limits.clone(),
+            best,
+            ranking,
+            searched,
+            feasible: found.len() as u64,
+            limbs: prunes,
+            coupled: counts,
+            samples: n,
+            seconds: clock.elapsed().as_secs_f64(),
+        },
+        all,
+    ))
 }
 
 /// The report of layout `idx` of the candidates.

@@ -4,6 +4,7 @@
 //! failure the user must act on.
 
 mod design_cmds;
+mod holes_cmds;
 mod model_cmds;
 mod progress;
 mod report_cmds;
@@ -168,6 +169,13 @@ pub enum Command {
     /// Draw one figure (SVG or PNG): det, ots, forces, power, lengths, angles, track, layout,
     /// map, holes.
     Plot(report_cmds::PlotArgs),
+    /// The best layout of a hole catalogue for an exercise (an exact search over every
+    /// combination of bored holes), or with --suggest the fewest new holes to bore. Exit 0 found,
+    /// 1 none, 2 bad input.
+    Holes(holes_cmds::HolesArgs),
+    /// Split a session's exercises into the fewest catalogue layouts (fewest reconfigurations).
+    /// Exit 0 all served, 1 some unserved, 2 bad input.
+    Plan(holes_cmds::PlanArgs),
     /// Write a self-contained HTML report (with its SVG figures) for exercises on a layout.
     Report(report_cmds::ReportArgs),
 }
@@ -250,6 +258,8 @@ pub fn run(cli: &Cli) -> Result<i32> {
             refuse_layout_options(&cli.model, "traj list")?
         }
         Command::Study(_) => refuse_layout_options(&cli.model, "study")?,
+        Command::Holes(_) => refuse_layout_options(&cli.model, "holes")?,
+        Command::Plan(_) => refuse_layout_options(&cli.model, "plan")?,
         _ => {}
     }
     match &cli.command {
@@ -269,6 +279,8 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Export(a) => traj_cmds::export_cmd(&cli.model, a),
         Command::Plot(a) => report_cmds::plot_cmd(&cli.model, a),
         Command::Report(a) => report_cmds::report_cmd(&cli.model, a),
+        Command::Holes(a) => holes_cmds::holes_cmd(&cli.model, a),
+        Command::Plan(a) => holes_cmds::plan_cmd(&cli.model, a),
     }
 }
 

@@ -68,6 +68,15 @@ impl Progress {
         }
     }
 
+    /// Set the position and the total (for work whose size is known only once it runs).
+    pub fn set_of(&self, done: u64, total: u64) {
+        if let Some(b) = &self.bar {
+            b.set_length(total);
+            b.set_position(done);
+            self.reveal();
+        }
+    }
+
     /// Remove the bar.
     pub fn finish(&self) {
         if let Some(b) = &self.bar {

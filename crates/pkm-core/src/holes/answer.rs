@@ -1,0 +1,213 @@
+//! The whole answer of `pkm holes`: the exact search, the dense check of the best layout (its
+//! margins), robustness to a build tolerance, and the continuous 11-number optimum beside it.
+
+use super::catalogue::Catalogue;
+use super::search::{
+    describe_layout, feasible_layouts, Candidates, CoupledCounts, HoleLayout, HoleOptions,
+    LimbPrune,
+};
+use crate::check::{check, check_builds, MarginsAchieved, ToleranceReport};
+use crate::design::{optimize, DesignSpace, OptimizeOptions};
+use crate::error::Result;
+use crate::feasibility::{Limits, Profile, Tolerance};
+use crate::model::Model;
+use crate::robot::{Geometry, Robot};
+use crate::trajectory::{dense, Trajectory};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What to add to the search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AnswerOptions {
+    /// The search's set-up.
+    pub search: HoleOptions,
+    /// A build tolerance every build of the answer must keep.
+    pub tolerance: Option<Tolerance>,
+    /// Quasi-random builds checked per layout under a tolerance (beyond the nominal one and the
+    /// sensitivity corners).
+    pub robust_builds: usize,
+    /// Under a tolerance: how many of the best nominal layouts are tried, in order.
+    pub robust_candidates: usize,
+    /// Starts of the continuous 11-number optimization beside the catalogue's best; `None`
+    /// skips it.
+    pub continuous_starts: Option<usize>,
+}
+
+impl AnswerOptions {
+    /// Defaults: 128 builds, 32 candidates under a tolerance, a 40-start continuous bound.
+    pub fn of(robot: &Robot) -> AnswerOptions {
+        AnswerOptions {
+            search: HoleOptions::of(robot),
+            tolerance: None,
+            robust_builds: 128,
+            robust_candidates: 32,
+            continuous_starts: Some(40),
+        }
+    }
+}
+
+/// The answer (`pkm holes --json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HolesAnswer {
+    /// The catalogue.
+    pub catalogue: String,
+    /// The exercise.
+    pub trajectory: String,
+    /// The profile of the limits.
+    pub profile: Profile,
+    /// The limits kept.
+    pub limits: Limits,
+    /// The layout of least Σ F² that passes (every build within the tolerance, when one is
+    /// given), if any.
+    pub best: Option<HoleLayout>,
+    /// The next best, in order.
+    pub ranking: Vec<HoleLayout>,
+    /// Layouts covered by the search.
+    pub searched: u64,
+    /// Layouts that pass the dense check (nominal builds).
+    pub feasible: u64,
+    /// The margins the best layout keeps along the exercise (its dense check).
+    pub margins: Option<MarginsAchieved>,
+    /// The best layout's builds within the tolerance.
+    pub tolerance: Option<ToleranceReport>,
+    /// Under a tolerance: nominal layouts tried before the answer (or all tried).
+    pub robust_tried: usize,
+    /// Σ F² of the continuous optimum over all 11 numbers within the paper's bounds, under the
+    /// same limits (what boring new holes could still gain), when it was computed and found.
+    #[serde(rename = "continuous_optimum_N2")]
+    pub continuous_optimum_n2: Option<f64>,
+    /// Its layout.
+    pub continuous_geometry: Option<Geometry>,
+    /// Per limb: hole pairs and why they were ruled out.
+    pub limbs: Vec<LimbPrune>,
+    /// Layouts ruled out by what couples the limbs.
+    pub coupled: CoupledCounts,
+    /// Why no layout runs the exercise (empty when one does).
+    pub reasons: Vec<String>,
+    /// Dense samples of the exercise.
+    pub samples: usize,
+    /// Time of the exact search alone (s).
+    pub search_seconds: f64,
+    /// Wall-clock time of the whole answer (s).
+    pub seconds: f64,
+}
+
+/// Answer `pkm holes` for `traj` on `catalogue`.
+pub fn answer(
+    robot: &Arc<Robot>,
+    catalogue: &Catalogue,
+    traj: &Trajectory,
+    opts: &AnswerOptions,
+    on_progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<HolesAnswer> {
+    let clock = Instant::now();
+    catalogue.validate()?;
+    let cands = Candidates::of(catalogue);
+    let (found, all) = feasible_layouts(
+        robot,
+        &cands,
+        &catalogue.configurations,
+        traj,
+        &opts.search,
+        on_progress,
+    )?;
+    let check_opts = opts.search.check_options();
+    let samples = dense(traj, opts.search.dt)?;
+    let mut reasons = found.reasons();
+    let (mut best, mut ranking, mut tolerance, mut robust_tried) =
+        (found.best.clone(), found.ranking.clone(), None, 0);
+    if let Some(tol) = &opts.tolerance {
+        // The best layouts in order until enough keep every build.
+        let mut robust: Vec<(HoleLayout, ToleranceReport)> = Vec::new();
+        for (idx, f) in all.iter().take(opts.robust_candidates) {
+            robust_tried += 1;
+            let model = Model::new(robot.clone(), catalogue.geometry(idx))?;
+            let report = check_builds(
+                &model,
+                traj,
+                &samples,
+                &check_opts,
+                tol,
+                opts.robust_builds,
+                1,
+            )?;
+            if report.robust {
+                let layout = describe_layout(&cands, &catalogue.configurations, idx, *f);
+                robust.push((layout, report));
+                if robust.len() > opts.search.ranking {
+                    break;
+                }
+            }
+        }
+        let mut it = robust.into_iter();
+        match it.next() {
+            Some((b, t)) => {
+                best = Some(b);
+                tolerance = Some(t);
+            }
+            None => {
+                best = None;
+                if !all.is_empty() {
+                    reasons.push(format!(
+                        "none of the {robust_tried} best layouts that pass keeps every build within \
+                         ±{} mm / ±{}°",
+                        tol.mm, tol.deg
+                    ));
+                }
+            }
+        }
+        ranking = it.map(|(l, _)| l).collect();
+    }
+    let margins = match &best {
+        Some(b) => {
+            let model = Model::new(robot.clone(), b.geometry)?;
+            Some(check(&model, traj, &samples, &check_opts)?.0.margins)
+        }
+        None => None,
+    };
+    let (mut continuous_optimum_n2, mut continuous_geometry) = (None, None);
+    if let Some(starts) = opts.continuous_starts {
+        let o = optimize(
+            robot,
+            traj,
+            &DesignSpace::eleven(),
+            &OptimizeOptions {
+                starts: starts.max(1),
+                via: opts.search.via,
+                dense_dt: opts.search.dt,
+                limits: Some(opts.search.limits.clone()),
+                load: opts.search.load,
+                statics: opts.search.statics,
+                tolerance: opts.tolerance,
+                ..OptimizeOptions::default()
+            },
+            &|| {},
+        )?;
+        if o.usable() {
+            continuous_optimum_n2 = Some(o.objective_n2);
+            continuous_geometry = Some(o.geometry);
+        }
+    }
+    Ok(HolesAnswer {
+        catalogue: catalogue.name.clone(),
+        trajectory: found.trajectory,
+        profile: found.profile,
+        limits: found.limits,
+        best,
+        ranking,
+        searched: found.searched,
+        feasible: found.feasible,
+        margins,
+        tolerance,
+        robust_tried,
+        continuous_optimum_n2,
+        continuous_geometry,
+        limbs: found.limbs,
+        coupled: found.coupled,
+        reasons,
+        samples: found.samples,
+        search_seconds: found.seconds,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,195 @@
+//! New holes to bore: when a catalogue cannot serve an exercise, the fewest new holes from a
+//! grid of candidates that make it (and every other exercise asked for) feasible, then the
+//! least Σ F².
+//!
+//! Each exercise may use at most one new hole in its layout: for every anchor in turn, the
+//! grid's positions are added to the catalogue's holes of that anchor and the search keeps the
+//! layouts that use exactly one of them. The fewest new holes serving every exercise that one
+//! new hole can serve is then an exact cover ([`super::cover`]): a session of several exercises
+//! may need several new holes, each exercise on a layout with one of them.
+
+use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
+use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
+use super::search::{
+    describe_layout, feasible_layouts, search, Candidates, HoleLayout, HoleOptions,
+};
+use crate::error::{Error, Result};
+use crate::feasibility::Profile;
+use crate::robot::Robot;
+use crate::trajectory::Trajectory;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// A hole to bore.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NewHole {
+    /// The platform to bore it in.
+    pub platform: Platform,
+    /// The limb whose anchor goes there (1-4).
+    pub limb: usize,
+    /// Radius (m); for limb 4's base hinge, the offset ds along x.
+    pub radius_m: f64,
+    /// Angle (deg), limbs 2 and 3.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub angle_deg: Option<f64>,
+    /// Position on its platform (mm).
+    pub x_mm: f64,
+    /// Position on its platform (mm).
+    pub y_mm: f64,
+    /// The exercises it serves.
+    pub serves: Vec<String>,
+}
+
+/// The answer of a suggestion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Suggestion {
+    /// The catalogue.
+    pub catalogue: String,
+    /// The grid of candidates.
+    pub grid: String,
+    /// The profile of the limits.
+    pub profile: Profile,
+    /// The fewest new holes to bore.
+    pub new_holes: Vec<NewHole>,
+    /// Each exercise's layout (with a new hole or on the catalogue alone), keyed by exercise.
+    pub layouts: BTreeMap<String, HoleLayout>,
+    /// Exercises that the catalogue serves without a new hole.
+    pub served_already: Vec<String>,
+    /// Exercises that no layout with one new hole serves.
+    pub unserved: Vec<String>,
+    /// Candidate new holes tried (per exercise that needed one).
+    pub candidates: usize,
+    /// Wall-clock time (s).
+    pub seconds: f64,
+}
+
+/// Suggest new holes for `exercises` (at most 12) on `catalogue`, from the candidates of `grid`.
+pub fn suggest(
+    robot: &Arc<Robot>,
+    catalogue: &Catalogue,
+    grid: &Catalogue,
+    exercises: &[Trajectory],
+    opts: &HoleOptions,
+    on_step: &(dyn Fn(&str) + Sync),
+) -> Result<Suggestion> {
+    let clock = Instant::now();
+    let n = exercises.len();
+    if n == 0 || n > MAX_COVER_EXERCISES {
+        return Err(Error::input(format!(
+            "suggest: between 1 and {MAX_COVER_EXERCISES} exercises, got {n}"
+        )));
+    }
+    catalogue.validate()?;
+    for (s, slot) in SLOTS.iter().enumerate() {
+        if grid.holes[s].is_empty() {
+            return Err(Error::input(format!(
+                "{}: {}: no candidate holes",
+                grid.name,
+                slot.key()
+            )));
+        }
+    }
+    let mut layouts = BTreeMap::new();
+    let mut served_already = Vec::new();
+    // Candidate new holes: (slot, hole) → its index among `items`.
+    let mut items: Vec<(usize, Hole)> = Vec::new();
+    let mut costs: Vec<Vec<Option<f64>>> = Vec::new();
+    // Per (item, exercise): the best layout with that new hole.
+    let mut best_layout: BTreeMap<(usize, usize), HoleLayout> = BTreeMap::new();
+    let mut candidates = 0;
+    for (e, traj) in exercises.iter().enumerate() {
+        on_step(traj.name());
+        let plain = search(robot, catalogue, traj, opts, &|_, _| {})
+            .map_err(|err| err.context(traj.name()))?;
+        if let Some(best) = plain.best {
+            served_already.push(traj.name().to_string());
+            layouts.insert(traj.name().to_string(), best);
+            continue;
+        }
+        for (s, _) in SLOTS.iter().enumerate() {
+            let fresh: Vec<Hole> = grid.holes[s]
+                .iter()
+                .filter(|h| catalogue.index_of(s, h).is_none())
+                .copied()
+                .collect();
+            candidates += fresh.len();
+            let mut cands = Candidates::of(catalogue);
+            let bored = cands.holes[s].len();
+            cands.holes[s].extend(&fresh);
+            cands.new[s].extend(std::iter::repeat_n(true, fresh.len()));
+            cands.new_holes = Some(1);
+            let (_, all) = feasible_layouts(
+                robot,
+                &cands,
+                &catalogue.configurations,
+                traj,
+                opts,
+                &|_, _| {},
+            )
+            .map_err(|err| err.context(traj.name()))?;
+            // `all` is best first: the first layout with each new hole is its best.
+            for (idx, f) in all {
+                let hole = cands.holes[s][idx[s]];
+                debug_assert!(idx[s] >= bored);
+                let item = match items.iter().position(|(is, ih)| *is == s && *ih == hole) {
+                    Some(i) => i,
+                    None => {
+                        items.push((s, hole));
+                        costs.push(vec![None; n]);
+                        items.len() - 1
+                    }
+                };
+                if costs[item][e].is_none() {
+                    costs[item][e] = Some(f);
+                    best_layout.insert(
+                        (item, e),
+                        describe_layout(&cands, &catalogue.configurations, &idx, f),
+                    );
+                }
+            }
+        }
+    }
+    let cover = fewest_cover(&costs, n);
+    let mut new_holes = Vec::new();
+    for c in &cover {
+        let (s, hole) = items[c.item];
+        let slot = SLOTS[s];
+        let [x, y] = hole.position(slot);
+        let serves: Vec<String> = (0..n)
+            .filter(|e| c.mask >> e & 1 == 1)
+            .map(|e| exercises[e].name().to_string())
+            .collect();
+        for e in (0..n).filter(|e| c.mask >> e & 1 == 1) {
+            if let Some(l) = best_layout.get(&(c.item, e)) {
+                layouts.insert(exercises[e].name().to_string(), l.clone());
+            }
+        }
+        new_holes.push(NewHole {
+            platform: slot.platform(),
+            limb: slot.limb(),
+            radius_m: hole.radius_m,
+            angle_deg: hole.angle_deg,
+            x_mm: x * 1e3,
+            y_mm: y * 1e3,
+            serves,
+        });
+    }
+    let unserved = exercises
+        .iter()
+        .map(|t| t.name().to_string())
+        .filter(|name| !layouts.contains_key(name))
+        .collect();
+    Ok(Suggestion {
+        catalogue: catalogue.name.clone(),
+        grid: grid.name.clone(),
+        profile: opts.limits.profile,
+        new_holes,
+        layouts,
+        served_already,
+        unserved,
+        candidates,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}

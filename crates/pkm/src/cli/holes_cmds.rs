@@ -1,0 +1,452 @@
+//! `pkm holes` and `pkm plan`: layouts on the holes bored in the platforms.
+
+use super::traj_cmds::{LimitsArgs, LoadArgs};
+use super::{outln, print_json, ModelArgs};
+use clap::Args;
+use pkm_core::error::{read_text, Error, Result};
+use pkm_core::feasibility::Profile;
+use pkm_core::holes::{
+    self, default_grid, AnswerOptions, Catalogue, HoleLayout, HoleOptions, SLOTS,
+};
+use pkm_core::model::Model;
+use pkm_core::robot::{Geometry, Robot};
+use pkm_core::statics::ExternalLoad;
+use pkm_core::trajectory::Trajectory;
+use pkm_report::plot::{render_sheet, Format};
+use std::fmt::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Options shared by `pkm holes` and `pkm plan`.
+#[derive(Debug, Args)]
+pub struct CatalogueArgs {
+    /// Hole catalogue: `built` (the holes bored for CF0-CF8, mixed and matched) or a TOML file.
+    #[arg(long, default_value = "built", value_name = "built|FILE")]
+    pub catalogue: String,
+    /// Dense sampling step (s).
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+    pub dt: f64,
+    #[command(flatten)]
+    pub load: LoadArgs,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `pkm holes`.
+#[derive(Debug, Args)]
+pub struct HolesArgs {
+    /// Built-in exercise or trajectory file; with --suggest, several separated by commas.
+    #[arg(value_name = "TRAJ")]
+    pub traj: String,
+    #[command(flatten)]
+    pub common: CatalogueArgs,
+    /// Runners-up listed after the best.
+    #[arg(long, default_value_t = 5)]
+    pub ranking: usize,
+    /// When the catalogue cannot serve the exercise(s): the fewest new holes to bore.
+    #[arg(long)]
+    pub suggest: bool,
+    /// With --suggest: the candidate new holes, a catalogue file (default: radii every 10 mm and
+    /// angles every 5° within the paper's bounds).
+    #[arg(long, value_name = "FILE")]
+    pub grid: Option<PathBuf>,
+    /// Skip the continuous 11-number optimum reported beside the catalogue's best.
+    #[arg(long)]
+    pub no_continuous: bool,
+    /// Write the hole drawings (holes_base_mobile.svg), the hole table (holes.csv) and the
+    /// answer (holes.json) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `pkm plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The session's exercises, separated by commas (built-in names or trajectory files).
+    #[arg(value_name = "EX1,EX2,...")]
+    pub exercises: String,
+    #[command(flatten)]
+    pub common: CatalogueArgs,
+}
+
+impl CatalogueArgs {
+    fn catalogue(&self) -> Result<Catalogue> {
+        if self.catalogue.eq_ignore_ascii_case("built") {
+            return Ok(Catalogue::built());
+        }
+        let path = PathBuf::from(&self.catalogue);
+        if !path.exists() {
+            return Err(Error::input(format!(
+                "--catalogue: '{}' is neither `built` nor an existing file",
+                self.catalogue
+            )));
+        }
+        Catalogue::from_toml_str(&read_text(&path)?, &self.catalogue)
+    }
+
+    fn options(&self, model: &ModelArgs, robot: &Robot) -> Result<HoleOptions> {
+        if !(self.dt.is_finite() && self.dt >= 1e-4 && self.dt <= 1.0) {
+            return Err(Error::input(format!(
+                "--dt: the sampling step must be between 1e-4 and 1 s, got {}",
+                self.dt
+            )));
+        }
+        let m = Model::new(robot.clone(), Geometry::preset("cf1")?)?;
+        Ok(HoleOptions {
+            limits: self.limits.limits(model, &m, Profile::Paper)?,
+            load: self.load.load_or(ExternalLoad::paper())?,
+            statics: self.load.statics(),
+            dt: self.dt,
+            ..HoleOptions::of(robot)
+        })
+    }
+}
+
+fn exercises(list: &str) -> Result<Vec<Trajectory>> {
+    let names: Vec<&str> = list
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    if names.is_empty() {
+        return Err(Error::input("no exercise given"));
+    }
+    let mut out: Vec<Trajectory> = Vec::new();
+    for n in names {
+        let t = Trajectory::resolve(n)?;
+        if out.iter().any(|o| o.name() == t.name()) {
+            return Err(Error::input(format!(
+                "exercise '{}' is given twice",
+                t.name()
+            )));
+        }
+        out.push(t);
+    }
+    Ok(out)
+}
+
+/// `0.400 m` or `(0.400 m, 90.0°)`.
+fn hole_text(radius_m: f64, angle_deg: Option<f64>) -> String {
+    match angle_deg {
+        Some(a) => format!("{:.3} m, {:>5.1}°", radius_m, a),
+        None => format!("{radius_m:.3} m       "),
+    }
+}
+
+/// The hole table of a layout, one row per anchor: what a technician mounts.
+fn hole_table(layout: &HoleLayout) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "  anchor          hole  position           x (mm)   y (mm)  in"
+    );
+    for slot in SLOTS {
+        let Some(h) = layout.holes.get(&slot.key()) else {
+            continue;
+        };
+        let _ = writeln!(
+            s,
+            "  {:<14} {:>5}  {}  {:>7.1}  {:>7.1}  {}",
+            slot.key(),
+            if h.new {
+                "NEW".to_string()
+            } else {
+                h.hole.to_string()
+            },
+            hole_text(h.radius_m, h.angle_deg),
+            h.x_mm,
+            h.y_mm,
+            if h.new {
+                "to bore".to_string()
+            } else {
+                h.configurations.join(", ")
+            }
+        );
+    }
+    s
+}
+
+fn hole_csv(layout: &HoleLayout) -> String {
+    let mut s = String::from("anchor,platform,limb,hole,new,radius_m,angle_deg,x_mm,y_mm\n");
+    for slot in SLOTS {
+        if let Some(h) = layout.holes.get(&slot.key()) {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{:.3},{:.3}",
+                slot.key(),
+                if slot.platform() == holes::Platform::Base {
+                    "base"
+                } else {
+                    "mobile"
+                },
+                h.limb,
+                h.hole,
+                h.new,
+                h.radius_m,
+                h.angle_deg.map_or(String::new(), |a| a.to_string()),
+                h.x_mm,
+                h.y_mm
+            );
+        }
+    }
+    s
+}
+
+fn geometry_values(g: &Geometry) -> String {
+    let v: Vec<String> = g.to_array().iter().map(|x| format!("{x:.6}")).collect();
+    v.join(",")
+}
+
+fn layout_line(l: &HoleLayout) -> String {
+    format!(
+        "Σ F² = {:.4e} N²{}",
+        l.objective_n2,
+        match &l.configuration {
+            Some(c) => format!(" ({})", c.to_uppercase()),
+            None => String::new(),
+        }
+    )
+}
+
+fn write_outputs(
+    dir: &PathBuf,
+    catalogue: &Catalogue,
+    layout: &HoleLayout,
+    json: String,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), "create", e))?;
+    let sheet = render_sheet(
+        "Holes of the layout: base and mobile platform",
+        &pkm_report::figures::catalogue_holes(catalogue, layout),
+        2,
+        Format::Svg,
+        1200,
+        620,
+    )?;
+    pkm_report::fs::write_all_atomic(&[
+        (dir.join("holes_base_mobile.svg"), sheet),
+        (dir.join("holes.csv"), hole_csv(layout).into_bytes()),
+        (dir.join("holes.json"), json.into_bytes()),
+    ])
+}
+
+pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
+    let robot = Arc::new(model.robot()?);
+    let catalogue = a.common.catalogue()?;
+    let opts = a.common.options(model, &robot)?;
+    if a.ranking > 1000 {
+        return Err(Error::input(format!(
+            "--ranking: at most 1000, got {}",
+            a.ranking
+        )));
+    }
+    if a.grid.is_some() && !a.suggest {
+        return Err(Error::input("--grid is used only with --suggest"));
+    }
+    let list = exercises(&a.traj)?;
+    if a.suggest {
+        return suggest_cmd(&robot, &catalogue, a, &list, &opts);
+    }
+    let [traj] = list.as_slice() else {
+        return Err(Error::input(
+            "one exercise at a time (several only with --suggest; a session: `pkm plan`)",
+        ));
+    };
+    let tolerance = a.common.limits.tolerance()?;
+    let answer_opts = AnswerOptions {
+        search: HoleOptions {
+            ranking: a.ranking,
+            ..opts
+        },
+        tolerance,
+        continuous_starts: (!a.no_continuous).then_some(40),
+        ..AnswerOptions::of(&robot)
+    };
+    let bar = super::progress::Progress::delayed(
+        1,
+        "layouts",
+        a.common.json,
+        std::time::Duration::from_millis(500),
+    );
+    let ans = holes::answer(&robot, &catalogue, traj, &answer_opts, &|d, t| {
+        bar.set_of(d as u64, t as u64);
+    })?;
+    bar.finish();
+    let json = serde_json::to_string_pretty(&ans)
+        .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
+    if let (Some(dir), Some(best)) = (&a.out, &ans.best) {
+        write_outputs(dir, &catalogue, best, format!("{json}\n"))?;
+    }
+    if a.common.json {
+        print_json(&ans)?;
+    } else {
+        outln!(
+            "{} on catalogue {} ({} profile): {} layouts searched, {} pass the dense check ({} samples); search {:.2} s",
+            ans.trajectory,
+            ans.catalogue,
+            ans.profile,
+            ans.searched,
+            ans.feasible,
+            ans.samples,
+            ans.search_seconds
+        );
+        match &ans.best {
+            Some(b) => {
+                outln!("best: {}", layout_line(b));
+                super::print_text(&hole_table(b))?;
+                outln!("--geometry-values {}", geometry_values(&b.geometry));
+                if let Some(m) = &ans.margins {
+                    outln!("margins: {}", m.summary());
+                }
+                if let Some(t) = &ans.tolerance {
+                    outln!("{}", t.summary());
+                }
+                for (k, r) in ans.ranking.iter().enumerate() {
+                    outln!("{}. {}", k + 2, layout_line(r));
+                }
+                match ans.continuous_optimum_n2 {
+                    Some(c) => outln!(
+                        "continuous optimum over all 11 numbers (paper's bounds): Σ F² = {:.4e} N² ({:+.1} % against the catalogue's best)",
+                        c,
+                        (b.objective_n2 / c - 1.0) * 100.0
+                    ),
+                    None if !a.no_continuous => {
+                        outln!("continuous optimum over all 11 numbers: none found")
+                    }
+                    None => {}
+                }
+                if let Some(dir) = &a.out {
+                    outln!(
+                        "wrote {}/holes_base_mobile.svg, holes.csv, holes.json",
+                        dir.display()
+                    );
+                }
+            }
+            None => {
+                outln!("no layout of the catalogue runs {}:", ans.trajectory);
+                for r in &ans.reasons {
+                    outln!("  {r}");
+                }
+                outln!("(`--suggest` finds the fewest new holes to bore)");
+            }
+        }
+    }
+    Ok(if ans.best.is_some() { 0 } else { 1 })
+}
+
+fn suggest_cmd(
+    robot: &Arc<Robot>,
+    catalogue: &Catalogue,
+    a: &HolesArgs,
+    list: &[Trajectory],
+    opts: &HoleOptions,
+) -> Result<i32> {
+    if a.common.limits.tolerance.is_some() {
+        return Err(Error::input(
+            "--tolerance is not used by --suggest (check the suggested layouts with `pkm holes` on a catalogue with the new holes, or `pkm check --builds`)",
+        ));
+    }
+    let grid = match &a.grid {
+        Some(p) => Catalogue::from_toml_str(&read_text(p)?, &p.display().to_string())?,
+        None => default_grid(),
+    };
+    let s = holes::suggest(robot, catalogue, &grid, list, opts, &|_| {})?;
+    if a.common.json {
+        print_json(&s)?;
+    } else {
+        for e in &s.served_already {
+            outln!("{e}: served by the catalogue already (no new hole)");
+        }
+        if s.new_holes.is_empty() && s.served_already.len() < list.len() {
+            outln!("no single new hole from the grid serves the other exercises");
+        }
+        for h in &s.new_holes {
+            outln!(
+                "bore on the {} for limb {}: {} at x = {:.1} mm, y = {:.1} mm (serves {})",
+                if h.platform == holes::Platform::Base {
+                    "base"
+                } else {
+                    "mobile platform"
+                },
+                h.limb,
+                hole_text(h.radius_m, h.angle_deg).trim_end(),
+                h.x_mm,
+                h.y_mm,
+                h.serves.join(", ")
+            );
+        }
+        for (e, l) in &s.layouts {
+            if s.served_already.contains(e) {
+                continue;
+            }
+            outln!("{e}: {}", layout_line(l));
+            super::print_text(&hole_table(l))?;
+            outln!("--geometry-values {}", geometry_values(&l.geometry));
+        }
+        for e in &s.unserved {
+            outln!("{e}: no layout with one new hole from the grid runs it");
+        }
+        outln!(
+            "{} candidate new holes tried, {:.2} s",
+            s.candidates,
+            s.seconds
+        );
+    }
+    Ok(if s.unserved.is_empty() { 0 } else { 1 })
+}
+
+pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
+    let robot = Arc::new(model.robot()?);
+    let catalogue = a.common.catalogue()?;
+    let opts = a.common.options(model, &robot)?;
+    if a.common.limits.tolerance.is_some() {
+        return Err(Error::input("--tolerance is not used by `pkm plan`"));
+    }
+    let list = exercises(&a.exercises)?;
+    let p = holes::plan(&robot, &catalogue, &list, &opts, &|_| {})?;
+    if a.common.json {
+        print_json(&p)?;
+    } else {
+        outln!(
+            "{} exercises on catalogue {} ({} profile): {} layout(s){}; {:.2} s",
+            list.len(),
+            p.catalogue,
+            p.profile,
+            p.groups.len(),
+            if p.unserved.is_empty() {
+                String::new()
+            } else {
+                format!(", {} exercise(s) unserved", p.unserved.len())
+            },
+            p.seconds
+        );
+        for (k, g) in p.groups.iter().enumerate() {
+            let objs: Vec<String> = g
+                .exercises
+                .iter()
+                .map(|e| format!("{e} {:.3e} N²", g.objective_n2[e]))
+                .collect();
+            outln!(
+                "layout {}{}: {}",
+                k + 1,
+                g.layout
+                    .configuration
+                    .as_ref()
+                    .map_or(String::new(), |c| format!(" ({})", c.to_uppercase())),
+                objs.join(", ")
+            );
+            super::print_text(&hole_table(&g.layout))?;
+            outln!("--geometry-values {}", geometry_values(&g.geometry));
+        }
+        for e in &p.unserved {
+            outln!("{e}: no layout of the catalogue runs it");
+            for r in p.reasons.get(e).into_iter().flatten() {
+                outln!("  {r}");
+            }
+        }
+    }
+    Ok(if p.unserved.is_empty() { 0 } else { 1 })
+}

@@ -1,0 +1,210 @@
+//! `pkm holes` and `pkm plan` end to end: answers that `pkm check` accepts, honest negatives,
+//! new holes that make an exercise pass, and catalogue errors naming file, line and key.
+
+mod common;
+use common::{geometry_values, pkm, pkm_fails, pkm_json};
+use serde_json::Value;
+
+fn passes(exercise: &str, geometry: &Value, profile: &str) {
+    let g = geometry_values(geometry);
+    let v = pkm_json(
+        &[
+            "check",
+            exercise,
+            "--geometry-values",
+            &g,
+            "--profile",
+            profile,
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["feasible"], true, "{exercise} on {g}");
+}
+
+#[test]
+fn the_best_layout_of_the_built_catalogue_passes_the_check() {
+    let v = pkm_json(&["holes", "tr1", "--json"], 0);
+    assert_eq!(v["searched"], 112_896);
+    assert!(v["feasible"].as_u64().unwrap() > 1000);
+    let best = &v["best"];
+    assert_eq!(best["geometry"].as_array().unwrap().len(), 11);
+    let f = best["objective_N2"].as_f64().unwrap();
+    assert!(f > 1e5 && f < 2e5, "{f}");
+    let holes = best["holes"].as_object().unwrap();
+    assert_eq!(holes.len(), 7);
+    assert!(holes["base.limb2"]["angle_deg"].is_number());
+    assert!(holes["base.limb1"]["x_mm"].as_f64().unwrap() < 0.0);
+    let ranking = v["ranking"].as_array().unwrap();
+    assert_eq!(ranking.len(), 5);
+    assert!(ranking[0]["objective_N2"].as_f64().unwrap() >= f);
+    assert!(v["continuous_optimum_N2"].as_f64().unwrap().is_finite());
+    assert!(v["seconds"].as_f64().unwrap() > 0.0);
+    assert!(v["margins"]["stroke_mm"].is_array());
+    passes("tr1", &best["geometry"], "paper");
+    for r in ranking {
+        passes("tr1", &r["geometry"], "paper");
+    }
+
+    let v = pkm_json(
+        &[
+            "holes",
+            "tr5",
+            "--profile",
+            "lab",
+            "--stroke-margin-mm",
+            "2",
+            "--no-continuous",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["profile"], "lab");
+    assert!(v["continuous_optimum_N2"].is_null());
+    let g = geometry_values(&v["best"]["geometry"]);
+    let c = pkm_json(
+        &[
+            "check",
+            "tr5",
+            "--geometry-values",
+            &g,
+            "--profile",
+            "lab",
+            "--stroke-margin-mm",
+            "2",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(c["feasible"], true);
+}
+
+#[test]
+fn an_exercise_no_layout_runs_gets_its_reason_and_new_holes_that_make_it_pass() {
+    let out = pkm(&["holes", "tr6", "--no-continuous"]);
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("limb 1: 0 of 16 hole pairs pass on their own (limb 1 below its stroke"),
+        "{text}"
+    );
+    let v = pkm_json(&["holes", "tr6", "--suggest", "--json"], 0);
+    let new = v["new_holes"].as_array().unwrap();
+    assert_eq!(new.len(), 1);
+    assert_eq!(new[0]["platform"], "base");
+    assert_eq!(new[0]["limb"], 1);
+    let layout = &v["layouts"]["tr6"];
+    assert_eq!(layout["new_holes"], 1);
+    passes("tr6", &layout["geometry"], "paper");
+    // Served already, or with new holes: every exercise of the list passes on its layout.
+    let v = pkm_json(&["holes", "tr1,tr6", "--suggest", "--json"], 0);
+    assert_eq!(v["served_already"], serde_json::json!(["tr1"]));
+    for e in ["tr1", "tr6"] {
+        passes(e, &v["layouts"][e]["geometry"], "paper");
+    }
+}
+
+#[test]
+fn every_group_of_a_plan_runs_each_of_its_exercises() {
+    let v = pkm_json(&["plan", "tr1,tr2,tr3,tr4,tr5,tr7,tr8", "--json"], 0);
+    let groups = v["groups"].as_array().unwrap();
+    assert!(!groups.is_empty() && groups.len() <= 3, "{}", groups.len());
+    let mut seen = Vec::new();
+    for g in groups {
+        for e in g["exercises"].as_array().unwrap() {
+            let e = e.as_str().unwrap();
+            passes(e, &g["geometry"], "paper");
+            assert!(g["objective_N2"][e].as_f64().unwrap() > 0.0);
+            seen.push(e.to_string());
+        }
+    }
+    seen.sort();
+    assert_eq!(seen, ["tr1", "tr2", "tr3", "tr4", "tr5", "tr7", "tr8"]);
+    assert!(v["unserved"].as_array().unwrap().is_empty());
+    // One unserved exercise: exit 1, named.
+    let v = pkm_json(&["plan", "tr1,tr6", "--json"], 1);
+    assert_eq!(v["unserved"], serde_json::json!(["tr6"]));
+    assert_eq!(v["groups"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn bad_catalogues_and_options_exit_2_naming_the_place() {
+    let dir = std::env::temp_dir().join(format!("pkm_holes_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good =
+        "[base]\nlimb1 = [0.40]\nlimb2 = [[0.40, 90]]\nlimb3 = [[0.40, 45]]\nlimb4 = [0.15]\n\
+                [mobile]\nlimb1 = [0.30]\nlimb2 = [[0.30, 50]]\nlimb3 = [[0.30, 90]]\n";
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    // CF1 alone: its one layout, reported as such.
+    let one = write("one.toml", &format!("{good}[configurations]\ncf1 = [0.40, 0.40, 0.40, 0.15, 90, 45, 0.30, 0.30, 0.30, 50, 90]\n"));
+    let v = pkm_json(
+        &[
+            "holes",
+            "tr1",
+            "--catalogue",
+            &one,
+            "--no-continuous",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["searched"], 1);
+    assert_eq!(v["best"]["configuration"], "cf1");
+    for (name, text, needle) in [
+        (
+            "empty.toml",
+            good.replace("limb4 = [0.15]", "limb4 = []"),
+            "empty.toml:5:9: base.limb4: no holes",
+        ),
+        (
+            "dup.toml",
+            good.replace("[[0.40, 90]]", "[[0.40, 90], [0.4, 90.0]]"),
+            "base.limb2: hole 2 (0.4 m, 90°) duplicates hole 1",
+        ),
+        (
+            "outside.toml",
+            good.replace("limb1 = [0.30]", "limb1 = [0.45]"),
+            "mobile.limb1: hole 1: radius 0.45 m is outside the platform",
+        ),
+        (
+            "angle.toml",
+            good.replace("[[0.30, 50]]", "[[0.30, 250]]"),
+            "mobile.limb2: hole 1: angle 250° is outside [0°, 180°]",
+        ),
+        (
+            "limb5.toml",
+            good.replace(
+                "limb3 = [[0.30, 90]]\n",
+                "limb3 = [[0.30, 90]]\nlimb5 = [1.0]\n",
+            ),
+            "limb5",
+        ),
+        ("key.toml", format!("{good}colour = 3\n"), "colour"),
+    ] {
+        let p = write(name, &text);
+        pkm_fails(&["holes", "tr1", "--catalogue", &p], 2, needle);
+    }
+    pkm_fails(
+        &["holes", "tr1", "--catalogue", "nosuch"],
+        2,
+        "neither `built` nor an existing file",
+    );
+    pkm_fails(&["holes", "tr1,tr2"], 2, "one exercise at a time");
+    pkm_fails(
+        &["holes", "tr1", "--geometry", "cf0"],
+        2,
+        "--geometry is not used by `pkm holes`",
+    );
+    pkm_fails(
+        &["holes", "tr1", "--grid", &one],
+        2,
+        "--grid is used only with --suggest",
+    );
+    pkm_fails(&["plan", "tr1,tr1"], 2, "given twice");
+    pkm_fails(&["holes", "tr1", "--dt", "0"], 2, "--dt");
+    std::fs::remove_dir_all(&dir).ok();
+}
