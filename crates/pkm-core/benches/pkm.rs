@@ -163,8 +163,39 @@ fn study(c: &mut Criterion) {
     group.finish();
 }
 
+fn holes(c: &mut Criterion) {
+    use pkm_core::holes::{plan, search, Catalogue, HoleOptions};
+    use std::sync::Arc;
+    let robot = Arc::new(Robot::upv_3ups_rpu());
+    let built = Catalogue::built();
+    let opts = HoleOptions::of(&robot);
+    let mut group = c.benchmark_group("holes");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    for name in ["tr1", "tr2", "tr7"] {
+        let traj = builtin(name).unwrap();
+        group.bench_function(
+            BenchmarkId::new(
+                "exact search of the built catalogue (112,896 layouts)",
+                name,
+            ),
+            |b| b.iter(|| search(&robot, &built, &traj, &opts, &|_, _| {}).unwrap()),
+        );
+    }
+    let all: Vec<_> = ["tr1", "tr2", "tr3", "tr4", "tr5", "tr6", "tr7", "tr8"]
+        .iter()
+        .map(|n| builtin(n).unwrap())
+        .collect();
+    group.bench_function("plan of the eight exercises on the built catalogue", |b| {
+        b.iter(|| plan(&robot, &built, &all, &opts, &|_| {}).unwrap())
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    holes,
     pose_evaluation,
     local_solve,
     dense_check,

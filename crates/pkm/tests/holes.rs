@@ -208,3 +208,65 @@ fn bad_catalogues_and_options_exit_2_naming_the_place() {
     pkm_fails(&["holes", "tr1", "--dt", "0"], 2, "--dt");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_tolerance_keeps_only_layouts_whose_every_build_passes() {
+    let v = pkm_json(
+        &[
+            "holes",
+            "tr1",
+            "--profile",
+            "lab",
+            "--tolerance",
+            "1,0.5",
+            "--no-continuous",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["tolerance"]["robust"], true);
+    assert!(v["robust_tried"].as_u64().unwrap() >= 1);
+    let g = geometry_values(&v["best"]["geometry"]);
+    let c = pkm_json(
+        &[
+            "check",
+            "tr1",
+            "--geometry-values",
+            &g,
+            "--profile",
+            "lab",
+            "--tolerance",
+            "1,0.5",
+            "--builds",
+            "512",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(c["tolerance"]["robust"], true);
+}
+
+#[test]
+fn the_readmes_catalogue_example_is_a_valid_catalogue() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    let at = readme.find("**Catalogue files**").expect("the section");
+    let start = readme[at..].find("```toml").unwrap() + at + 8;
+    let end = readme[start..].find("```").unwrap() + start;
+    let path = std::env::temp_dir().join(format!("pkm_readme_cat_{}.toml", std::process::id()));
+    std::fs::write(&path, &readme[start..end]).unwrap();
+    let v = pkm_json(
+        &[
+            "holes",
+            "tr1",
+            "--catalogue",
+            path.to_str().unwrap(),
+            "--no-continuous",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["catalogue"], "lab, with two new holes");
+    assert_eq!(v["searched"], 4 * 3 * 18 * 2 * 4 * 3 * 2);
+    std::fs::remove_file(&path).ok();
+}

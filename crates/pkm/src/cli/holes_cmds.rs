@@ -57,7 +57,8 @@ pub struct HolesArgs {
     #[arg(long)]
     pub no_continuous: bool,
     /// Write the hole drawings (holes_base_mobile.svg), the hole table (holes.csv) and the
-    /// answer (holes.json) into this directory.
+    /// answer (holes.json) into this directory; with --suggest, per exercise that needs new
+    /// holes holes_EXERCISE_base_mobile.svg and holes_EXERCISE.csv, and suggest.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -233,6 +234,44 @@ fn write_outputs(
     ])
 }
 
+/// Per exercise that needs a new hole: its drawing and hole table; and the answer.
+fn write_suggestion(
+    dir: &PathBuf,
+    catalogue: &Catalogue,
+    s: &holes::Suggestion,
+    json: String,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), "create", e))?;
+    let mut files = vec![(dir.join("suggest.json"), json.into_bytes())];
+    for (e, layout) in s.layouts.iter().filter(|(_, l)| l.new_holes > 0) {
+        let sheet = render_sheet(
+            &format!("Holes of the layout for {e}: new holes to bore"),
+            &pkm_report::figures::catalogue_holes(catalogue, layout),
+            2,
+            Format::Svg,
+            1200,
+            620,
+        )?;
+        // Exercise names are unique (checked on input); keep them file-name safe.
+        let stem: String = e
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        files.push((dir.join(format!("holes_{stem}_base_mobile.svg")), sheet));
+        files.push((
+            dir.join(format!("holes_{stem}.csv")),
+            hole_csv(layout).into_bytes(),
+        ));
+    }
+    pkm_report::fs::write_all_atomic(&files)
+}
+
 pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     let robot = Arc::new(model.robot()?);
     let catalogue = a.common.catalogue()?;
@@ -354,6 +393,11 @@ fn suggest_cmd(
         None => default_grid(),
     };
     let s = holes::suggest(robot, catalogue, &grid, list, opts, &|_| {})?;
+    if let Some(dir) = &a.out {
+        let json = serde_json::to_string_pretty(&s)
+            .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
+        write_suggestion(dir, catalogue, &s, format!("{json}\n"))?;
+    }
     if a.common.json {
         print_json(&s)?;
     } else {
