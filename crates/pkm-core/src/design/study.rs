@@ -164,6 +164,9 @@ pub struct StudySetup {
     /// The buildable layouts added per exercise beside the paper's; none when the study itself
     /// is run under a tolerance.
     pub buildable: Option<BuildableRule>,
+    /// A hole catalogue whose exact best layout is reported per exercise beside the optimized
+    /// ones (default the lab's built catalogue); none: no catalogue row.
+    pub catalogue: Option<crate::holes::Catalogue>,
 }
 
 fn tolerance_of(v: [f64; 2], source: &str, key: &str) -> Result<Tolerance> {
@@ -301,6 +304,7 @@ impl StudySetup {
             margins,
             tolerance,
             buildable: Some(buildable),
+            catalogue: Some(crate::holes::Catalogue::built()),
         })
     }
 
@@ -322,6 +326,7 @@ impl StudySetup {
             rounding: self.rounding,
             mobile: self.mobile,
             buildable: self.buildable_rule(),
+            catalogue: self.catalogue.as_ref().map(|c| c.name.clone()),
         }
     }
 
@@ -357,6 +362,9 @@ pub struct StudySettings {
     /// The rule of the buildable layouts, when they were added.
     #[serde(default)]
     pub buildable: Option<BuildableRule>,
+    /// The hole catalogue searched per exercise, when one was.
+    #[serde(default)]
+    pub catalogue: Option<String>,
 }
 
 /// One exercise's results.
@@ -381,6 +389,10 @@ pub struct ExerciseResult {
     /// The buildable layout (7 variables, the buildable rule), when the study adds one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub buildable: Option<OptimizeOutcome>,
+    /// The exact best layout of the study's hole catalogue under the study's limits (nominal
+    /// builds), when the study searches one (`pkm holes`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub catalogue: Option<crate::holes::HoleSearch>,
 }
 
 impl ExerciseResult {
@@ -656,6 +668,28 @@ pub fn run_study(
             )
         }
     };
+    let catalogue: Option<Vec<crate::holes::HoleSearch>> = match &setup.catalogue {
+        None => None,
+        Some(c) => {
+            let robot = std::sync::Arc::new(robot.clone());
+            let o = setup.options_for(&robot);
+            let opts = crate::holes::HoleOptions {
+                limits: o.limits.clone().unwrap_or_else(|| Limits::of(&robot)),
+                load: o.load,
+                statics: o.statics,
+                dt: o.dense_dt,
+                via: o.via,
+                ranking: 0,
+            };
+            Some(
+                setup
+                    .exercises
+                    .iter()
+                    .map(|t| crate::holes::search(&robot, c, t, &opts, &|_, _| {}))
+                    .collect::<Result<_>>()?,
+            )
+        }
+    };
     let exercises = setup
         .exercises
         .iter()
@@ -669,6 +703,7 @@ pub fn run_study(
                     four_optimized: four_optimized.as_ref().map(|f| f[i].clone()),
                     eleven: Some(eleven[i].clone()),
                     buildable: buildable.as_ref().map(|b| b[i].clone()),
+                    catalogue: catalogue.as_ref().map(|c| c[i].clone()),
                 },
             )
         })
@@ -886,6 +921,28 @@ impl StudyResults {
                         }
                         _ => Cell::new("none", CellStatus::Infeasible),
                     })
+                    .collect(),
+            ));
+        }
+        if let Some(name) = &self.settings.catalogue {
+            rows.push((
+                format!("F on bored holes (catalogue {name}, exact best)"),
+                self.exercises
+                    .iter()
+                    .map(
+                        |(_, e)| match e.catalogue.as_ref().and_then(|c| c.best.as_ref()) {
+                            Some(b) => Cell::new(
+                                match &b.configuration {
+                                    Some(cf) => {
+                                        format!("{:.3e} ({})", b.objective_n2, cf.to_uppercase())
+                                    }
+                                    None => format!("{:.3e}", b.objective_n2),
+                                },
+                                CellStatus::Feasible,
+                            ),
+                            None => Cell::new("none", CellStatus::Infeasible),
+                        },
+                    )
                     .collect(),
             ));
         }

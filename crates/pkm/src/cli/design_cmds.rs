@@ -395,6 +395,10 @@ pub struct StudyArgs {
     /// Skip the buildable layouts (lab profile, ±1 mm / ±0.5° builds) the default study adds.
     #[arg(long)]
     pub no_buildable: bool,
+    /// The hole catalogue whose exact best layout (`pkm holes`) each exercise gets beside the
+    /// optimized ones: `built` (the holes bored for CF0-CF8), a catalogue file, or `none`.
+    #[arg(long, default_value = "built", value_name = "built|FILE|none")]
+    pub catalogue: String,
     /// Print results.json instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -447,6 +451,23 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     if a.no_buildable {
         setup.buildable = None;
     }
+    setup.catalogue = match a.catalogue.to_ascii_lowercase().as_str() {
+        "none" => None,
+        "built" => Some(pkm_core::holes::Catalogue::built()),
+        _ => {
+            let path = std::path::Path::new(&a.catalogue);
+            if !path.exists() {
+                return Err(Error::input(format!(
+                    "--catalogue: '{}' is neither `built`, `none` nor an existing file",
+                    a.catalogue
+                )));
+            }
+            Some(pkm_core::holes::Catalogue::from_toml_str(
+                &pkm_core::error::read_text(path)?,
+                &a.catalogue,
+            )?)
+        }
+    };
     let per_exercise = setup.options.starts as u64 * 2;
     let bar = super::progress::Progress::new(
         per_exercise * setup.exercises.len() as u64,
