@@ -193,3 +193,25 @@ fn no_layout_of_the_built_catalogue_runs_tr6_and_the_reason_names_limb_1() {
         "{reasons:?}"
     );
 }
+
+#[test]
+fn a_search_too_large_for_memory_is_refused_before_it_starts() {
+    use pkm_core::holes::{default_grid, search_candidates, Candidates};
+    let robot = Arc::new(Robot::upv_3ups_rpu());
+    // Every grid position of every anchor: 607,600 pairs for limb 2 alone.
+    let grid = default_grid();
+    let cands = Candidates::of(&grid);
+    let e = search_candidates(
+        &robot,
+        &cands,
+        &[],
+        &builtin("tr1").unwrap(),
+        &HoleOptions::of(&robot),
+        &|_, _| {},
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("more than the hole search's limit"),
+        "{e}"
+    );
+}

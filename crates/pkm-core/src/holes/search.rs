@@ -611,6 +611,9 @@ impl Coupled<'_> {
     }
 }
 
+/// Largest memory for the limb pairs' per-sample rows (bytes, an upper bound before pruning).
+const MAX_PAIR_BYTES: f64 = 4e9;
+
 /// Largest memory for the minors kept of one side (bytes); beyond it they are recomputed.
 const MAX_STORED_MINORS_BYTES: usize = 1 << 30;
 
@@ -661,6 +664,25 @@ pub fn feasible_layouts(
         order: &order,
         keep_gravity: limits.needs_forces(),
     };
+    // Each limb pair keeps its rows of Φx (and, with a force cap, its part of ∇V) per sample.
+    let pair_count: f64 = (0..4)
+        .map(|li| {
+            let (bs, ms) = limb_slots(li);
+            cands.holes[bs].len() as f64 * ms.map_or(1.0, |m| cands.holes[m].len() as f64)
+        })
+        .sum();
+    let per_sample = if cx.keep_gravity { 64.0 } else { 32.0 };
+    let bytes = pair_count * dense_s.len() as f64 * per_sample;
+    if bytes > MAX_PAIR_BYTES {
+        return Err(Error::input(format!(
+            "{}: {} samples × {pair_count} hole pairs need {:.1} GB, more than the hole search's \
+             limit of {:.0} GB: use a larger sampling step or a smaller catalogue",
+            traj.name(),
+            dense_s.len(),
+            bytes / 1e9,
+            MAX_PAIR_BYTES / 1e9
+        )));
+    }
     let mut pairs = Vec::with_capacity(4);
     let mut prunes = Vec::with_capacity(4);
     for li in 0..4 {
