@@ -173,6 +173,18 @@ pub fn read_text(path: &std::path::Path) -> Result<String> {
     })
 }
 
+/// The 1-based line and column of a byte offset of `text`.
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut cut = offset.min(text.len());
+    while !text.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    let upto = &text[..cut];
+    let line = upto.matches('\n').count() + 1;
+    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
 /// One-line message from a TOML error: `source:line:column: [key: ]message`, naming the key of
 /// the offending line when the parser's message does not.
 pub fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
@@ -180,13 +192,7 @@ pub fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
     let Some(span) = e.span() else {
         return Error::input(format!("{source}: {message}"));
     };
-    let mut cut = span.start.min(text.len());
-    while !text.is_char_boundary(cut) {
-        cut -= 1;
-    }
-    let upto = &text[..cut];
-    let line = upto.matches('\n').count() + 1;
-    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let (line, column) = line_column(text, span.start);
     let key = text
         .lines()
         .nth(line - 1)

@@ -445,13 +445,7 @@ fn slot_angle_deg(slot: Slot, v: &[f64]) -> Option<f64> {
 
 /// `source:line:column` of a byte offset.
 fn location(text: &str, source: &str, offset: usize) -> String {
-    let mut cut = offset.min(text.len());
-    while !text.is_char_boundary(cut) {
-        cut -= 1;
-    }
-    let upto = &text[..cut];
-    let line = upto.matches('\n').count() + 1;
-    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let (line, column) = crate::error::line_column(text, offset);
     format!("{source}:{line}:{column}")
 }
 

@@ -95,6 +95,7 @@ pub fn suggest(
     let mut served_already = Vec::new();
     // Candidate new holes: (slot, hole) → its index among `items`.
     let mut items: Vec<(usize, Hole)> = Vec::new();
+    let mut item_of: std::collections::HashMap<(usize, usize), usize> = Default::default();
     let mut costs: Vec<Vec<Option<f64>>> = Vec::new();
     // Per (item, exercise): the best layout with that new hole.
     let mut best_layout: BTreeMap<(usize, usize), HoleLayout> = BTreeMap::new();
@@ -133,14 +134,12 @@ pub fn suggest(
             for (idx, f) in all {
                 let hole = cands.holes[s][idx[s]];
                 debug_assert!(idx[s] >= bored);
-                let item = match items.iter().position(|(is, ih)| *is == s && *ih == hole) {
-                    Some(i) => i,
-                    None => {
-                        items.push((s, hole));
-                        costs.push(vec![None; n]);
-                        items.len() - 1
-                    }
-                };
+                // A slot's candidates are the same for every exercise: index them by position.
+                let item = *item_of.entry((s, idx[s])).or_insert_with(|| {
+                    items.push((s, hole));
+                    costs.push(vec![None; n]);
+                    items.len() - 1
+                });
                 if costs[item][e].is_none() {
                     costs[item][e] = Some(f);
                     best_layout.insert(
