@@ -68,12 +68,14 @@
 
 #![warn(missing_docs)]
 
+pub mod certify;
 pub mod check;
 pub mod design;
 pub mod error;
 pub mod evaluation;
 pub mod feasibility;
 pub mod holes;
+pub mod interval;
 pub mod kinematics;
 pub mod linalg;
 pub mod model;

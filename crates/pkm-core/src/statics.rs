@@ -416,7 +416,9 @@ pub const FRICTION_SIGN_WIDTH_M_S: f64 = 1e-4;
 pub fn smooth_sign<T: Scalar>(v: T) -> T {
     let a = v / FRICTION_SIGN_WIDTH_M_S;
     // Past 20 widths tanh is ±1 to 1e-17 (and a dual number's tanh would overflow far out).
-    if a.value().abs() > 20.0 {
+    // The test is on the sign of |a| − 20, so an enclosure takes the constant only when all of
+    // it lies past 20 widths.
+    if (a.abs() - 20.0).sign() == crate::scalar::Sign::Positive {
         T::from_f64(a.value().signum())
     } else {
         a.tanh()

@@ -1,6 +1,7 @@
 //! The whole optimizer: feasibility phase, seeded multistart in parallel, and dense verification
 //! that adds the worst violating samples to the constraint set and solves again.
 
+use crate::certify::{certify, Certificate, CertifyOptions};
 use super::problem::DesignProblem;
 use super::solver::{
     restore_feasibility, LocalResult, LocalSolver, SolveStatus, SolverKind, SolverSettings,
@@ -83,6 +84,10 @@ pub struct OptimizeOptions {
     /// along the exercise); none: the nominal layout only.
     #[serde(default)]
     pub tolerance: Option<Tolerance>,
+    /// Accept the answer only with an interval certificate ([`crate::certify`]) of the
+    /// limits over every instant (and every build within the tolerance, if any).
+    #[serde(default)]
+    pub certify: bool,
     /// Quasi-random builds checked beyond the nominal one and the sensitivity corners.
     #[serde(default = "default_robust_builds")]
     pub robust_builds: usize,
@@ -172,6 +177,7 @@ impl Default for OptimizeOptions {
             solver: SolverKind::Slsqp,
             solver_settings: SolverSettings::default(),
             tolerance: None,
+            certify: false,
             robust_builds: default_robust_builds(),
             robust_kappa: default_robust_kappa(),
             max_robust_rounds: default_robust_rounds(),
@@ -449,6 +455,10 @@ pub struct OptimizeOutcome {
     /// Its builds within the tolerance, when one was asked for.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<ToleranceReport>,
+    /// The interval certificate of the answer, when one was asked for
+    /// ([`OptimizeOptions::certify`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
     /// How sure the answer is: the local answers behind it.
     pub confidence: Confidence,
     /// Distinct layouts within a few percent of the best, each dense-feasible.
@@ -464,7 +474,10 @@ impl OptimizeOutcome {
     /// Feasible at the via points and on the dense grid, and robust to the tolerance when one
     /// was asked for: a layout that can be used.
     pub fn usable(&self) -> bool {
-        self.feasible && self.dense_feasible && self.tolerance.as_ref().is_none_or(|t| t.robust)
+        self.feasible
+            && self.dense_feasible
+            && self.tolerance.as_ref().is_none_or(|t| t.robust)
+            && self.certificate.as_ref().is_none_or(|c| c.certified)
     }
 
     /// What stands in the way, for a person: the binding constraint (kind, limb, time) of the
@@ -481,11 +494,15 @@ impl OptimizeOutcome {
                 return Some(format!("{c} on the dense grid"));
             }
         }
-        self.tolerance.as_ref().map(|t| {
-            format!(
+        if let Some(t) = self.tolerance.as_ref().filter(|t| !t.robust) {
+            return Some(format!(
                 "{} at t = {:.2} s in a build within ±{} mm / ±{}° (value {:.3e})",
                 t.worst.constraint, t.worst.t, t.mm, t.deg, t.worst.value
-            )
+            ));
+        }
+        self.certificate.as_ref().map(|c| match c.failures.first() {
+            Some(f) => format!("not certified: {}", f.describe()),
+            None => "not certified".to_string(),
         })
     }
 }
@@ -975,6 +992,13 @@ pub fn optimize(
             &|x: &[f64]| dense_check(x),
         )?
     };
+    let certificate = if opts.certify {
+        let mut c = CertifyOptions::new(check_opts.clone());
+        c.tolerance = opts.tolerance;
+        Some(certify(&base.with_geometry(geometry)?, traj, &c)?)
+    } else {
+        None
+    };
     Ok(OptimizeOutcome {
         exercise: traj.name().to_string(),
         feasible: via_feasible,
@@ -996,6 +1020,7 @@ pub fn optimize(
         margins: report.margins.clone(),
         check: report,
         tolerance: tolerance_report,
+        certificate,
         confidence,
         alternatives,
         seeds: None,

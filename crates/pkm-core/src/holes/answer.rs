@@ -6,6 +6,7 @@ use super::search::{
     describe_layout, feasible_layouts, Candidates, CoupledCounts, HoleLayout, HoleOptions,
     LimbPrune,
 };
+use crate::certify::{certify, Certificate, CertifyOptions};
 use crate::check::{check, check_builds, MarginsAchieved, ToleranceReport};
 use crate::design::{optimize, DesignSpace, OptimizeOptions};
 use crate::error::Result;
@@ -32,6 +33,10 @@ pub struct AnswerOptions {
     /// Starts of the continuous 11-number optimization beside the catalogue's best; `None`
     /// skips it.
     pub continuous_starts: Option<usize>,
+    /// Accept a layout only with an interval certificate ([`crate::certify`]) over every
+    /// instant (and every build within the tolerance): the best layouts that pass are tried in
+    /// order, at most `robust_candidates` of them.
+    pub certify: bool,
 }
 
 impl AnswerOptions {
@@ -43,6 +48,7 @@ impl AnswerOptions {
             robust_builds: 128,
             robust_candidates: 32,
             continuous_starts: Some(40),
+            certify: false,
         }
     }
 }
@@ -73,6 +79,12 @@ pub struct HolesAnswer {
     pub tolerance: Option<ToleranceReport>,
     /// Under a tolerance: nominal layouts tried before the answer (or all tried).
     pub robust_tried: usize,
+    /// The best layout's interval certificate, when certificates were asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
+    /// With certificates: layouts certified (or refused) before the answer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certify_tried: Option<usize>,
     /// Σ F² of the continuous optimum over all 11 numbers within the paper's bounds, under the
     /// same limits (what boring new holes could still gain), when it was computed and found.
     #[serde(rename = "continuous_optimum_N2")]
@@ -159,6 +171,73 @@ pub fn answer(
         }
         ranking = it.map(|(l, _)| l).collect();
     }
+    let (mut certificate, mut certify_tried) = (None, None);
+    if opts.certify {
+        // The layouts accepted so far, in order; each needs its certificate.
+        let candidates: Vec<HoleLayout> = if opts.tolerance.is_some() {
+            best.iter().chain(ranking.iter()).cloned().collect()
+        } else {
+            all.iter()
+                .take(opts.robust_candidates)
+                .map(|(idx, f)| describe_layout(&cands, &catalogue.configurations, idx, *f))
+                .collect()
+        };
+        let mut certify_opts = CertifyOptions::new(check_opts.clone());
+        certify_opts.tolerance = opts.tolerance;
+        let mut accepted: Vec<(HoleLayout, Certificate)> = Vec::new();
+        let mut first_refusal: Option<Certificate> = None;
+        let mut tried = 0;
+        for layout in candidates {
+            if accepted.len() > opts.search.ranking {
+                break;
+            }
+            tried += 1;
+            let model = Model::new(robot.clone(), layout.geometry)?;
+            let c = certify(&model, traj, &certify_opts)?;
+            if c.certified {
+                accepted.push((layout, c));
+            } else if first_refusal.is_none() {
+                first_refusal = Some(c);
+            }
+        }
+        certify_tried = Some(tried);
+        let had_best = best.is_some();
+        let mut it = accepted.into_iter();
+        match it.next() {
+            Some((b, c)) => {
+                if opts.tolerance.is_some() && best.as_ref() != Some(&b) {
+                    // The robust report was the refused layout's: redo it for the answer.
+                    let model = Model::new(robot.clone(), b.geometry)?;
+                    if let Some(tol) = &opts.tolerance {
+                        tolerance = Some(check_builds(
+                            &model,
+                            traj,
+                            &samples,
+                            &check_opts,
+                            tol,
+                            opts.robust_builds,
+                            1,
+                        )?);
+                    }
+                }
+                best = Some(b);
+                certificate = Some(c);
+            }
+            None => {
+                best = None;
+                tolerance = None;
+                if had_best {
+                    let why = first_refusal
+                        .map(|c| c.summary())
+                        .unwrap_or_else(|| "no certificate".into());
+                    reasons.push(format!(
+                        "none of the {tried} best layouts that pass has a certificate (the best: {why})"
+                    ));
+                }
+            }
+        }
+        ranking = it.map(|(l, _)| l).collect();
+    }
     let margins = match &best {
         Some(b) => {
             let model = Model::new(robot.clone(), b.geometry)?;
@@ -201,6 +280,8 @@ pub fn answer(
         margins,
         tolerance,
         robust_tried,
+        certificate,
+        certify_tried,
         continuous_optimum_n2,
         continuous_geometry,
         limbs: found.limbs,

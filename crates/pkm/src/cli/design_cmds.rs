@@ -65,6 +65,10 @@ pub struct OptimizeArgs {
     pub load: LoadArgs,
     #[command(flatten)]
     pub limits: LimitsArgs,
+    /// Accept the layout only with an interval certificate (`pkm certify`) of the limits over
+    /// every instant, and every build within --tolerance if given.
+    #[arg(long)]
+    pub certify: bool,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -261,6 +265,9 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
     if let Some(t) = &o.tolerance {
         let _ = writeln!(s, "{}", t.summary());
     }
+    if let Some(c) = &o.certificate {
+        let _ = writeln!(s, "certificate: {}", c.summary());
+    }
     let _ = write!(s, "dense check: {}", o.check.to_text());
     s
 }
@@ -320,6 +327,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
             .unwrap_or(OptimizeOptions::default().screen_evals),
         limits: Some(a.limits.limits(model, &start_model, Profile::Paper)?),
         tolerance: a.limits.tolerance()?,
+        certify: a.certify,
         ..OptimizeOptions::default()
     };
     let bar = super::progress::Progress::new(

@@ -56,6 +56,10 @@ pub struct HolesArgs {
     /// Skip the continuous 11-number optimum reported beside the catalogue's best.
     #[arg(long)]
     pub no_continuous: bool,
+    /// Accept a layout only with an interval certificate (`pkm certify`) over every instant,
+    /// and every build within --tolerance if given: the best layouts are tried in order.
+    #[arg(long)]
+    pub certify: bool,
     /// Write the hole drawings (holes_base_mobile.svg), the hole table (holes.csv) and the
     /// answer (holes.json) into this directory; with --suggest, per exercise that needs new
     /// holes holes_EXERCISE_base_mobile.svg and holes_EXERCISE.csv, and suggest.json.
@@ -285,6 +289,11 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     if a.grid.is_some() && !a.suggest {
         return Err(Error::input("--grid is used only with --suggest"));
     }
+    if a.certify && a.suggest {
+        return Err(Error::input(
+            "--certify is not used with --suggest: certify the suggested layout with `pkm certify`",
+        ));
+    }
     let list = exercises(&a.traj)?;
     if a.suggest {
         return suggest_cmd(&robot, &catalogue, a, &list, &opts);
@@ -302,6 +311,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         },
         tolerance,
         continuous_starts: (!a.no_continuous).then_some(40),
+        certify: a.certify,
         ..AnswerOptions::of(&robot)
     };
     let bar = super::progress::Progress::delayed(
@@ -342,6 +352,13 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
                 }
                 if let Some(t) = &ans.tolerance {
                     outln!("{}", t.summary());
+                }
+                if let Some(c) = &ans.certificate {
+                    outln!(
+                        "certificate: {} ({} layout(s) tried)",
+                        c.summary(),
+                        ans.certify_tried.unwrap_or(1)
+                    );
                 }
                 for (k, r) in ans.ranking.iter().enumerate() {
                     outln!("{}. {}", k + 2, layout_line(r));

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 an honest negative answer (infeasible), 2 bad input or a numerical
 //! failure the user must act on.
 
+mod certify_cmds;
 mod design_cmds;
 mod holes_cmds;
 mod model_cmds;
@@ -154,6 +155,10 @@ pub enum Command {
     /// Can this layout run this exercise? Singularity crossings, strokes, joint angles, forces.
     /// Exit 0 feasible, 1 infeasible, 2 bad input.
     Check(traj_cmds::CheckArgs),
+    /// Prove (interval arithmetic) that a layout runs an exercise: det Φx keeps its sign and
+    /// margin, strokes, joint angles and the profile's floors hold at every instant, and with
+    /// --tolerance for every build. Exit 0 certified, 1 not certified or undecided, 2 bad input.
+    Certify(certify_cmds::CertifyArgs),
     /// Follow the exercise's actuator lengths with forward kinematics, as the controller would,
     /// and report where the platform leaves the reference (another assembly mode).
     Track(traj_cmds::TrackArgs),
@@ -274,6 +279,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Traj(c) => traj_cmds::traj(&cli.model, c),
         Command::Check(a) => traj_cmds::check_cmd(&cli.model, a),
         Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
+        Command::Certify(a) => certify_cmds::certify_cmd(&cli.model, a),
         Command::Optimize(a) => design_cmds::optimize_cmd(&cli.model, a),
         Command::Study(a) => design_cmds::study_cmd(&cli.model, a),
         Command::Export(a) => traj_cmds::export_cmd(&cli.model, a),
