@@ -26,7 +26,13 @@ impl Lcg {
 
 /// Every dense sample (`dt`) where a constraint is violated must lie in a failure of that
 /// constraint; a certified layout must have none.
-fn assert_sound(model: &Model, traj: &Trajectory, opts: &CheckOptions, cert: &Certificate, dt: f64) {
+fn assert_sound(
+    model: &Model,
+    traj: &Trajectory,
+    opts: &CheckOptions,
+    cert: &Certificate,
+    dt: f64,
+) {
     let samples = dense(traj, dt).unwrap();
     let constraints = opts.limits.constraints();
     let mut violations = 0;
@@ -37,9 +43,9 @@ fn assert_sound(model: &Model, traj: &Trajectory, opts: &CheckOptions, cert: &Ce
             if v < 0.0 {
                 violations += 1;
                 assert!(
-                    cert.failures.iter().any(|f| f.constraint == *c
-                        && f.t[0] - 1e-9 <= *t
-                        && *t <= f.t[1] + 1e-9),
+                    cert.failures
+                        .iter()
+                        .any(|f| f.constraint == *c && f.t[0] - 1e-9 <= *t && *t <= f.t[1] + 1e-9),
                     "{} on {:?}: {c} violated at t = {t} ({v:e}) outside every failure: {:#?}",
                     traj.name(),
                     model.geometry().to_array(),
@@ -70,7 +76,11 @@ fn random_layouts_are_never_certified_where_dense_sampling_finds_a_violation() {
             continue;
         };
         let traj = builtin(["tr1", "tr5", "tr2"][k % 3]).unwrap();
-        let profile = if k % 2 == 0 { Profile::Paper } else { Profile::Lab };
+        let profile = if k % 2 == 0 {
+            Profile::Paper
+        } else {
+            Profile::Lab
+        };
         let mut opts = CheckOptions::of(&model);
         opts.limits = Limits::profile(model.robot(), profile);
         let Ok(cert) = certify(&model, &traj, &CertifyOptions::new(opts.clone())) else {
@@ -98,7 +108,10 @@ fn random_layouts_are_never_certified_where_dense_sampling_finds_a_violation() {
         }
     }
     // The sample must hold both answers for the test to mean something.
-    assert!(certified >= 4 && violated >= 4, "{certified} certified, {violated} violated");
+    assert!(
+        certified >= 4 && violated >= 4,
+        "{certified} certified, {violated} violated"
+    );
     assert!(robust_checked >= 1);
 }
 
@@ -144,8 +157,14 @@ fn knife_edge_strokes_between_two_dense_samples() {
         if !expect_certified {
             let f = &cert.failures[0];
             assert_eq!(cert.failures.len(), 1, "{}", cert.to_text());
-            assert_eq!((f.kind, f.constraint), (FailureKind::Stroke, Constraint::StrokeMax(limb + 1)));
-            assert!(f.t[0] < 1.005 && 1.005 < f.t[1] && f.t[1] - f.t[0] < 0.01, "{f:?}");
+            assert_eq!(
+                (f.kind, f.constraint),
+                (FailureKind::Stroke, Constraint::StrokeMax(limb + 1))
+            );
+            assert!(
+                f.t[0] < 1.005 && 1.005 < f.t[1] && f.t[1] - f.t[0] < 0.01,
+                "{f:?}"
+            );
             let w = f.witness.as_ref().unwrap();
             assert!(w.value_at_most < 0.0 && (w.t - 1.005).abs() < 0.005);
         }
@@ -157,7 +176,12 @@ fn knife_edge_strokes_between_two_dense_samples() {
 fn cf0_on_tr1_crosses_a_singularity_at_xm_zero() {
     let model = Model::preset("cf0").unwrap();
     let traj = builtin("tr1").unwrap();
-    let cert = certify(&model, &traj, &CertifyOptions::new(CheckOptions::of(&model))).unwrap();
+    let cert = certify(
+        &model,
+        &traj,
+        &CertifyOptions::new(CheckOptions::of(&model)),
+    )
+    .unwrap();
     assert!(!cert.certified);
     let f: Vec<_> = cert
         .failures
@@ -207,10 +231,16 @@ fn optimized_layouts_of_tr1_and_tr5_are_certified_and_a_tolerance_agrees_with_bu
         let samples = dense(&traj, 0.01).unwrap();
         let builds = check_builds(&model, &traj, &samples, &check_opts, &tol, 64, 1).unwrap();
         if cert.certified {
-            assert!(builds.robust, "{name}: certified but a build fails: {builds:?}");
+            assert!(
+                builds.robust,
+                "{name}: certified but a build fails: {builds:?}"
+            );
         }
         if !builds.robust {
-            assert!(cert.violated(), "{name}: a build fails, the certificate must say so");
+            assert!(
+                cert.violated(),
+                "{name}: a build fails, the certificate must say so"
+            );
         }
     }
 }
@@ -239,9 +269,20 @@ fn a_tolerance_that_breaks_the_layout_has_a_violating_build_as_witness() {
     let g = Geometry::from_array(std::array::from_fn(|i| nominal[i] + w.deviation[i]));
     let build = model.with_geometry(g).unwrap();
     let s = traj.state(w.t).unwrap();
-    let p = point_values(&build, &s, &check_opts.load, &check_opts.statics, &check_opts.limits, false);
+    let p = point_values(
+        &build,
+        &s,
+        &check_opts.load,
+        &check_opts.statics,
+        &check_opts.limits,
+        false,
+    );
     let v = f.constraint.value(&check_opts.limits, &p, cert.det_ref);
-    assert!(v < 0.0 && v <= w.value_at_most + 1e-12, "{v} vs {}", w.value_at_most);
+    assert!(
+        v < 0.0 && v <= w.value_at_most + 1e-12,
+        "{v} vs {}",
+        w.value_at_most
+    );
     // Random builds checked densely find failing builds too.
     let samples = dense(&traj, 0.001).unwrap();
     let tol = Tolerance::new(1.0, 0.5).unwrap();

@@ -265,6 +265,9 @@ fn study_finds_dense_feasible_layouts_and_check_agrees() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let t2 = std::fs::read_to_string(dir.join("table2.md")).unwrap();
     let t3 = std::fs::read_to_string(dir.join("table3.md")).unwrap();
+    let f7 = t2.lines().find(|l| l.starts_with("| F 7v |")).unwrap();
+    assert_eq!(f7.matches(" ✓").count(), 8, "{f7}");
+    assert!(t2.contains("✓: interval-certified"));
     let cf0 = Geometry::preset("cf0").unwrap();
     for i in 1..=8 {
         let name = format!("tr{i}");
@@ -272,6 +275,9 @@ fn study_finds_dense_feasible_layouts_and_check_agrees() {
         let seven = &e["7v"];
         assert_eq!(seven["feasible"], true, "{name}");
         assert_eq!(seven["dense_feasible"], true, "{name}");
+        // Accepted only with its interval certificate, marked in Table 2.
+        assert_eq!(seven["certificate"]["certified"], true, "{name}");
+        assert_eq!(e["4v"]["certificate"].is_object(), true, "{name}");
         // Wherever CF0 is feasible at the via points, the optimum is below CF0's objective.
         let traj = builtin(&name).unwrap();
         let pr = problem(&traj, DesignSpace::seven(), 11);

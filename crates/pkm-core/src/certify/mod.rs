@@ -183,7 +183,11 @@ impl Failure {
         };
         let mut s = format!("{what} from {:.6} to {:.6} s", self.t[0], self.t[1]);
         if let Some(w) = &self.witness {
-            let _ = write!(s, " (violated at t = {:.6} s, value ≤ {:.3e}", w.t, w.value_at_most);
+            let _ = write!(
+                s,
+                " (violated at t = {:.6} s, value ≤ {:.3e}",
+                w.t, w.value_at_most
+            );
             if w.deviation.iter().any(|d| *d != 0.0) {
                 s.push_str(", on a build within the tolerance");
             }
@@ -246,7 +250,12 @@ impl Certificate {
             Some(t) => format!("every instant and build within ±{} mm / ±{}°", t.mm, t.deg),
             None => "every instant".to_string(),
         };
-        let mut s = format!("{} over {over} ({} boxes, {:.2} s)", self.verdict(), self.boxes, self.seconds);
+        let mut s = format!(
+            "{} over {over} ({} boxes, {:.2} s)",
+            self.verdict(),
+            self.boxes,
+            self.seconds
+        );
         if let Some(f) = self.failures.first() {
             let _ = write!(s, ": {}", f.describe());
             if self.failures.len() > 1 {

@@ -90,9 +90,7 @@ fn item_values<T: Scalar>(ctx: &Context, t: T, geometry: [T; 11]) -> Result<Vec<
         .items
         .iter()
         .map(|item| match *item {
-            Item::Whole(c @ Constraint::Force(_)) => {
-                forces.map(|_| c.value(limits, &p, det_ref))
-            }
+            Item::Whole(c @ Constraint::Force(_)) => forces.map(|_| c.value(limits, &p, det_ref)),
             Item::Whole(c) => Some(c.value(limits, &p, det_ref)),
             Item::OtsPair(i, j) => {
                 let (a, b) = ((adj[(2, i)], adj[(3, i)]), (adj[(2, j)], adj[(3, j)]));
@@ -218,7 +216,10 @@ fn corner_witness(ctx: &Context, cell: &Cell, item: u16, e: &Enclosure) -> Resul
     });
     // In time the descent corner, and (with a tolerance) the centre: near a tangency in time
     // the slope says little.
-    let times = [Some(pick(cell.t, e.slope[0])), ctx.builds.then(|| cell.t.mid())];
+    let times = [
+        Some(pick(cell.t, e.slope[0])),
+        ctx.builds.then(|| cell.t.mid()),
+    ];
     for t in times.into_iter().flatten() {
         let v = item_values::<Interval>(ctx, Interval::point(t), g.map(Interval::point))?;
         if let Some(v) = v[item as usize].filter(|v| v.hi() < 0.0) {
@@ -443,7 +444,11 @@ pub(super) fn run(
         }
         let n = ((b - a) / MAX_PIECE_S).ceil().max(1.0) as usize;
         for k in 0..n {
-            let lo = if k == 0 { a } else { a + (b - a) * k as f64 / n as f64 };
+            let lo = if k == 0 {
+                a
+            } else {
+                a + (b - a) * k as f64 / n as f64
+            };
             let hi = if k + 1 == n {
                 b
             } else {

@@ -1,12 +1,12 @@
 //! The whole optimizer: feasibility phase, seeded multistart in parallel, and dense verification
 //! that adds the worst violating samples to the constraint set and solves again.
 
-use crate::certify::{certify, Certificate, CertifyOptions};
 use super::problem::DesignProblem;
 use super::solver::{
     restore_feasibility, LocalResult, LocalSolver, SolveStatus, SolverKind, SolverSettings,
 };
 use super::space::DesignSpace;
+use crate::certify::{certify, Certificate, CertifyOptions};
 use crate::check::{
     check, check_builds, CheckOptions, CheckReport, MarginsAchieved, ToleranceReport,
 };

@@ -7,9 +7,12 @@
 use super::optimize::{optimize, OptimizeOptions, OptimizeOutcome};
 use super::space::DesignSpace;
 use super::table::{Cell, CellStatus, Table};
+use crate::certify::{certify, Certificate, CertifyOptions};
+use crate::check::CheckOptions;
 use crate::check::MarginsAchieved;
 use crate::error::{Error, Result};
 use crate::feasibility::{Limits, Margins, Profile, Tolerance};
+use crate::model::Model;
 use crate::robot::{Geometry, MobilePlatform, Robot, DESIGN7_BOUNDS, DESIGN7_NAMES};
 use crate::statics::ExternalLoad;
 use crate::trajectory::Trajectory;
@@ -209,7 +212,11 @@ impl StudySetup {
                 .map_err(|e| e.context(format!("{source}: exercises")))
             })
             .collect::<Result<Vec<_>>>()?;
-        let mut options = OptimizeOptions::default();
+        // The study accepts a layout only with its interval certificate.
+        let mut options = OptimizeOptions {
+            certify: true,
+            ..OptimizeOptions::default()
+        };
         if let Some(v) = parsed.via {
             if v < 2 {
                 return Err(Error::input(format!(
@@ -393,6 +400,9 @@ pub struct ExerciseResult {
     /// builds), when the study searches one (`pkm holes`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub catalogue: Option<crate::holes::HoleSearch>,
+    /// The interval certificate of the catalogue's best layout, when there is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub catalogue_certificate: Option<Certificate>,
 }
 
 impl ExerciseResult {
@@ -668,28 +678,46 @@ pub fn run_study(
             )
         }
     };
-    let catalogue: Option<Vec<crate::holes::HoleSearch>> = match &setup.catalogue {
-        None => None,
-        Some(c) => {
-            let robot = std::sync::Arc::new(robot.clone());
-            let o = setup.options_for(&robot);
-            let opts = crate::holes::HoleOptions {
-                limits: o.limits.clone().unwrap_or_else(|| Limits::of(&robot)),
-                load: o.load,
-                statics: o.statics,
-                dt: o.dense_dt,
-                via: o.via,
-                ranking: 0,
-            };
-            Some(
-                setup
-                    .exercises
-                    .iter()
-                    .map(|t| crate::holes::search(&robot, c, t, &opts, &|_, _| {}))
-                    .collect::<Result<_>>()?,
-            )
-        }
-    };
+    let catalogue: Option<Vec<(crate::holes::HoleSearch, Option<Certificate>)>> =
+        match &setup.catalogue {
+            None => None,
+            Some(c) => {
+                let robot = std::sync::Arc::new(robot.clone());
+                let o = setup.options_for(&robot);
+                let opts = crate::holes::HoleOptions {
+                    limits: o.limits.clone().unwrap_or_else(|| Limits::of(&robot)),
+                    load: o.load,
+                    statics: o.statics,
+                    dt: o.dense_dt,
+                    via: o.via,
+                    ranking: 0,
+                };
+                Some(
+                    setup
+                        .exercises
+                        .iter()
+                        .map(|t| {
+                            let found = crate::holes::search(&robot, c, t, &opts, &|_, _| {})?;
+                            let certificate = match &found.best {
+                                Some(b) if o.certify => {
+                                    let model = Model::new(robot.clone(), b.geometry)?;
+                                    let check = CheckOptions {
+                                        load: o.load,
+                                        statics: o.statics,
+                                        limits: opts.limits.clone(),
+                                    };
+                                    let mut c = CertifyOptions::new(check);
+                                    c.tolerance = o.tolerance;
+                                    Some(certify(&model, t, &c)?)
+                                }
+                                _ => None,
+                            };
+                            Ok((found, certificate))
+                        })
+                        .collect::<Result<Vec<_>>>()?,
+                )
+            }
+        };
     let exercises = setup
         .exercises
         .iter()
@@ -703,7 +731,8 @@ pub fn run_study(
                     four_optimized: four_optimized.as_ref().map(|f| f[i].clone()),
                     eleven: Some(eleven[i].clone()),
                     buildable: buildable.as_ref().map(|b| b[i].clone()),
-                    catalogue: catalogue.as_ref().map(|c| c[i].clone()),
+                    catalogue: catalogue.as_ref().map(|c| c[i].0.clone()),
+                    catalogue_certificate: catalogue.as_ref().and_then(|c| c[i].1.clone()),
                 },
             )
         })
@@ -850,9 +879,26 @@ fn margin_cell(o: &OptimizeOutcome) -> Cell {
     }
 }
 
+/// The mark of an interval-certified layout in the tables.
+pub const CERTIFIED_MARK: &str = "✓";
+
+fn certified_mark(c: Option<&Certificate>) -> &'static str {
+    match c {
+        Some(c) if c.certified => " ✓",
+        _ => "",
+    }
+}
+
 fn objective_cell(o: &OptimizeOutcome) -> Cell {
     if o.usable() {
-        Cell::new(format!("{:.3e}", o.objective_n2), CellStatus::Feasible)
+        Cell::new(
+            format!(
+                "{:.3e}{}",
+                o.objective_n2,
+                certified_mark(o.certificate.as_ref())
+            ),
+            CellStatus::Feasible,
+        )
     } else {
         Cell::new("infeasible", CellStatus::Infeasible)
     }
@@ -913,12 +959,21 @@ impl StudyResults {
                     .iter()
                     .map(|(_, e)| match (&e.buildable, e.robustness_cost_percent()) {
                         (Some(b), Some(cost)) if b.usable() => Cell::new(
-                            format!("{:.3e} ({cost:+.1} %)", b.objective_n2),
+                            format!(
+                                "{:.3e} ({cost:+.1} %){}",
+                                b.objective_n2,
+                                certified_mark(b.certificate.as_ref())
+                            ),
                             CellStatus::Feasible,
                         ),
-                        (Some(b), None) if b.usable() => {
-                            Cell::new(format!("{:.3e}", b.objective_n2), CellStatus::Feasible)
-                        }
+                        (Some(b), None) if b.usable() => Cell::new(
+                            format!(
+                                "{:.3e}{}",
+                                b.objective_n2,
+                                certified_mark(b.certificate.as_ref())
+                            ),
+                            CellStatus::Feasible,
+                        ),
                         _ => Cell::new("none", CellStatus::Infeasible),
                     })
                     .collect(),
@@ -929,20 +984,31 @@ impl StudyResults {
                 format!("F on bored holes (catalogue {name}, exact best)"),
                 self.exercises
                     .iter()
-                    .map(
-                        |(_, e)| match e.catalogue.as_ref().and_then(|c| c.best.as_ref()) {
-                            Some(b) => Cell::new(
+                    .map(|(_, e)| {
+                        let best = e.catalogue.as_ref().and_then(|c| c.best.as_ref());
+                        let cert = e.catalogue_certificate.as_ref();
+                        match best {
+                            Some(b) if cert.is_none_or(|c| c.certified) => Cell::new(
                                 match &b.configuration {
-                                    Some(cf) => {
-                                        format!("{:.3e} ({})", b.objective_n2, cf.to_uppercase())
+                                    Some(cf) => format!(
+                                        "{:.3e} ({}){}",
+                                        b.objective_n2,
+                                        cf.to_uppercase(),
+                                        certified_mark(cert)
+                                    ),
+                                    None => {
+                                        format!("{:.3e}{}", b.objective_n2, certified_mark(cert))
                                     }
-                                    None => format!("{:.3e}", b.objective_n2),
                                 },
                                 CellStatus::Feasible,
                             ),
+                            Some(b) => Cell::new(
+                                format!("{:.3e} (not certified)", b.objective_n2),
+                                CellStatus::Infeasible,
+                            ),
                             None => Cell::new("none", CellStatus::Infeasible),
-                        },
-                    )
+                        }
+                    })
                     .collect(),
             ));
         }
@@ -975,6 +1041,13 @@ impl StudyResults {
     /// Why an exercise lacks a layout, one line each.
     pub fn notes(&self) -> Vec<String> {
         let mut notes = Vec::new();
+        if self.settings.options.certify {
+            notes.push(format!(
+                "{CERTIFIED_MARK}: interval-certified (`pkm certify`) over every instant of the \
+                 exercise, the buildable row over every build within its tolerance too; a layout \
+                 without its certificate is not accepted."
+            ));
+        }
         for (name, e) in &self.exercises {
             let seven_ok = e.seven.usable();
             if !seven_ok {

@@ -97,6 +97,8 @@ impl<const N: usize> Sub for Gradient<N> {
     }
 }
 
+// The product and quotient rules use the other operators on purpose.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<const N: usize> Mul for Gradient<N> {
     type Output = Self;
     #[inline]
@@ -117,6 +119,7 @@ impl<const N: usize> Mul for Gradient<N> {
     }
 }
 
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<const N: usize> Div for Gradient<N> {
     type Output = Self;
     #[inline]
@@ -267,11 +270,7 @@ impl<const N: usize> Scalar for Gradient<N> {
     fn signum0(self) -> Self {
         let v = self.value.signum0();
         // A jump inside the box has no derivative bound.
-        let d = if v.lo == v.hi {
-            ZERO
-        } else {
-            Interval::ENTIRE
-        };
+        let d = if v.lo == v.hi { ZERO } else { Interval::ENTIRE };
         self.chain(v, d)
     }
     fn is_finite(&self) -> bool {

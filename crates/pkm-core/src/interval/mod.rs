@@ -290,7 +290,7 @@ impl Scalar for Interval {
         // atan2 is monotone in each argument over a box that stays off its branch cut (x ≤ 0,
         // y = 0) and off the origin: its extremes are then at the corners.
         let monotone = x.lo > 0.0 || y.lo > 0.0 || y.hi < 0.0;
-        if !monotone || !(x.is_finite() && y.is_finite()) {
+        if !(monotone && x.is_finite() && y.is_finite()) {
             return Interval::new(lib_down(-PI), lib_up(PI));
         }
         let c = [

@@ -3,10 +3,10 @@
 
 use super::traj_cmds::{check_options, LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, ModelArgs};
+use clap::Args;
 use pkm_core::certify::{certify, CertifyOptions, DEFAULT_MAX_BOXES};
 use pkm_core::feasibility::Profile;
 use pkm_core::Result;
-use clap::Args;
 
 /// Arguments of `pkm certify`.
 #[derive(Debug, Args)]
@@ -28,7 +28,13 @@ pub struct CertifyArgs {
 pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
     let m = model.model()?;
     let t = a.traj.load(&m)?;
-    let mut opts = CertifyOptions::new(check_options(model, &m, &a.load, &a.limits, Profile::Paper)?);
+    let mut opts = CertifyOptions::new(check_options(
+        model,
+        &m,
+        &a.load,
+        &a.limits,
+        Profile::Paper,
+    )?);
     opts.tolerance = a.limits.tolerance()?;
     opts.max_boxes = a.boxes;
     let c = certify(&m, &t, &opts)?;

@@ -1,0 +1,154 @@
+//! `pkm certify` and the certificates of optimize and holes, end to end.
+
+mod common;
+use common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
+
+#[test]
+fn cf0_on_tr1_is_not_certified_and_cf1_is() {
+    let j = pkm_json(&["--geometry", "cf0", "certify", "tr1", "--json"], 1);
+    assert_eq!(j["certified"], false);
+    let f = &j["failures"][0];
+    assert_eq!(f["kind"], "singularity");
+    let t = [f["t"][0].as_f64().unwrap(), f["t"][1].as_f64().unwrap()];
+    assert!(
+        (t[0] - 2.4).abs() < 1e-3 || (t[1] - 2.4).abs() < 1e-3,
+        "{t:?}"
+    );
+    assert!(f["witness"]["value_at_most"].as_f64().unwrap() < 0.0);
+    assert!(j["boxes"].as_u64().unwrap() > 0);
+    let out = pkm(&["--geometry", "cf1", "certify", "tr1"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("verdict: CERTIFIED"), "{text}");
+    // The lab profile adds the near-singular floors; tr5 leaves limb 1's stroke on cf1.
+    let j = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "certify",
+            "tr5",
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        1,
+    );
+    let kinds: Vec<&str> = j["failures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["kind"].as_str().unwrap())
+        .collect();
+    assert!(
+        kinds.contains(&"stroke") && kinds.contains(&"joint_angle"),
+        "{kinds:?}"
+    );
+    assert_eq!(j["profile"], "lab");
+}
+
+#[test]
+fn a_small_budget_is_undecided_and_bad_input_is_refused() {
+    let out = pkm(&["--geometry", "cf1", "certify", "tr1", "--boxes", "2"]);
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("UNDECIDED") && text.contains("raise --boxes"),
+        "{text}"
+    );
+    pkm_fails(&["certify", "tr1", "--boxes", "0"], 2, "--boxes");
+    pkm_fails(&["certify", "tr1", "--tolerance", "1"], 2, "--tolerance");
+    pkm_fails(&["certify", "nosuch"], 2, "nosuch");
+    pkm_fails(&["holes", "tr1", "--suggest", "--certify"], 2, "--certify");
+}
+
+#[test]
+fn a_lab_recording_is_certified_between_its_rows_as_the_check_judges_its_samples() {
+    let Some(f) = lab_file("ref_cart_TRR15_CF1_VS1.txt") else {
+        return;
+    };
+    let f = f.to_str().unwrap();
+    let check = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "check",
+            "--cart",
+            f,
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(check["feasible"], false);
+    let j = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "certify",
+            "--cart",
+            f,
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(j["certified"], false);
+    assert!(j["failures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|f| f["kind"] != "undecided"));
+    // The recording kept away from the singularity passes the paper's limits, at every instant.
+    let Some(g) = lab_file("ref_cart_TRR15_CF1_VNS1.txt") else {
+        return;
+    };
+    let g = g.to_str().unwrap();
+    let check = pkm_json(&["--geometry", "cf1", "check", "--cart", g, "--json"], 0);
+    assert_eq!(check["feasible"], true);
+    let j = pkm_json(&["--geometry", "cf1", "certify", "--cart", g, "--json"], 0);
+    assert_eq!(j["certified"], true);
+}
+
+#[test]
+fn optimize_and_holes_accept_only_certified_layouts() {
+    let o = pkm_json(
+        &[
+            "optimize",
+            "tr5",
+            "--starts",
+            "24",
+            "--certify",
+            "--tolerance",
+            "0.5,0.2",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(o["certificate"]["certified"], true);
+    assert_eq!(o["certificate"]["tolerance"]["mm"], 0.5);
+    // The certified layout passes `pkm certify` on its own.
+    let g = geometry_values(&o["geometry"]);
+    let c = pkm_json(
+        &[
+            "--geometry-values",
+            &g,
+            "certify",
+            "tr5",
+            "--tolerance",
+            "0.5,0.2",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(c["certified"], true);
+    let h = pkm_json(
+        &["holes", "tr1", "--certify", "--no-continuous", "--json"],
+        0,
+    );
+    assert_eq!(h["certificate"]["certified"], true);
+    assert!(h["certify_tried"].as_u64().unwrap() >= 1);
+    let g = geometry_values(&h["best"]["geometry"]);
+    pkm_json(&["--geometry-values", &g, "certify", "tr1", "--json"], 0);
+}
