@@ -193,8 +193,50 @@ fn holes(c: &mut Criterion) {
     group.finish();
 }
 
+/// Interval certification of tr7 (20 s) on its optimized layout, alone and under a tolerance;
+/// and of a lab recording (20 s, 2,000 rows) under the lab profile.
+fn certification(c: &mut Criterion) {
+    use pkm_core::certify::{certify, CertifyOptions};
+    let cf0 = Model::preset("cf0").unwrap();
+    let tr7 = builtin("tr7").unwrap();
+    let best = optimize(
+        cf0.robot(),
+        &tr7,
+        &DesignSpace::seven(),
+        &OptimizeOptions::default(),
+        &|| {},
+    )
+    .unwrap();
+    let model = cf0.with_geometry(best.geometry).unwrap();
+    let mut group = c.benchmark_group("certify");
+    group.sample_size(10);
+    let opts = CertifyOptions::new(CheckOptions::of(&model));
+    group.bench_function("tr7 on its optimized layout, every instant", |b| {
+        b.iter(|| assert!(certify(&model, &tr7, &opts).unwrap().certified))
+    });
+    let mut tol = opts.clone();
+    tol.tolerance = Some(Tolerance::new(1.0, 0.5).unwrap());
+    group.bench_function(
+        "tr7 on its optimized layout, every build within 1 mm / 0.5 deg",
+        |b| b.iter(|| certify(&model, &tr7, &tol).unwrap()),
+    );
+    let lab = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/upv-lab/ref_cart_TRR8_CF1_V1.txt");
+    if let Ok(t) = pkm_core::trajectory::Trajectory::from_file(&lab) {
+        let cf1 = Model::preset("cf1").unwrap();
+        let mut o = CheckOptions::of(&cf1);
+        o.limits = Limits::profile(cf1.robot(), Profile::Lab);
+        let opts = CertifyOptions::new(o);
+        group.bench_function("lab recording TRR8 on cf1, lab profile", |b| {
+            b.iter(|| certify(&cf1, &t, &opts).unwrap())
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    certification,
     holes,
     pose_evaluation,
     local_solve,
