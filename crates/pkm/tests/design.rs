@@ -277,7 +277,7 @@ fn study_finds_dense_feasible_layouts_and_check_agrees() {
         assert_eq!(seven["dense_feasible"], true, "{name}");
         // Accepted only with its interval certificate, marked in Table 2.
         assert_eq!(seven["certificate"]["certified"], true, "{name}");
-        assert_eq!(e["4v"]["certificate"].is_object(), true, "{name}");
+        assert!(e["4v"]["certificate"].is_object(), "{name}");
         // Wherever CF0 is feasible at the via points, the optimum is below CF0's objective.
         let traj = builtin(&name).unwrap();
         let pr = problem(&traj, DesignSpace::seven(), 11);
