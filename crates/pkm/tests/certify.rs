@@ -152,3 +152,55 @@ fn optimize_and_holes_accept_only_certified_layouts() {
     let g = geometry_values(&h["best"]["geometry"]);
     pkm_json(&["--geometry-values", &g, "certify", "tr1", "--json"], 0);
 }
+
+#[test]
+fn fk_all_lists_every_assembly_mode_and_track_names_the_one_it_jumps_to() {
+    for pose in ["0,0.7,0,0", "0.05,0.72,0.1,-0.05", "-0.06,0.66,-0.1,0.15"] {
+        let p = pkm_json(&["pose", "--pose", pose, "--json"], 0);
+        let q: Vec<String> = p["q"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| format!("{}", v.as_f64().unwrap()))
+            .collect();
+        let q = q.join(",");
+        let all = pkm_json(&["fk", "--all", "--lengths", &q, "--json"], 0);
+        assert_eq!(all["complete"], true, "{all}");
+        let target: Vec<f64> = pose.split(',').map(|v| v.parse().unwrap()).collect();
+        let sols = all["solutions"].as_array().unwrap();
+        assert!(sols.len() >= 2, "{all}");
+        let ik = sols
+            .iter()
+            .position(|s| (0..4).all(|i| (s["pose"][i].as_f64().unwrap() - target[i]).abs() < 1e-7))
+            .expect("the IK pose is among the solutions");
+        assert_eq!(all["level_start"].as_u64(), Some(ik as u64));
+        for s in sols {
+            assert!(s["pose"][1].as_f64().unwrap() > 0.0);
+            assert!(s["residual_m"].as_f64().unwrap() < 1e-9);
+            assert!(s["det"].is_number() && s["within_limits"].is_boolean());
+        }
+    }
+    pkm_fails(&["fk", "--all", "--lengths", "0.7,0.7,0.7"], 2, "--lengths");
+    pkm_fails(
+        &["fk", "--all", "--lengths", "0.7,0.7,0.7,-1"],
+        2,
+        "--lengths",
+    );
+    // CF0 on the paper's experiment: the tracked platform jumps at xm = 0 into the mode of the
+    // other det Φx sign.
+    let t = pkm_json(
+        &["--geometry", "cf0", "track", "tr1-experiment", "--json"],
+        1,
+    );
+    let j = &t["departure"]["jump"];
+    let (tracked, reference) = (
+        j["tracked"].as_u64().unwrap(),
+        j["reference"].as_u64().unwrap(),
+    );
+    assert_ne!(tracked, reference);
+    let det = |k: u64| j["modes"]["solutions"][k as usize]["det"].as_f64().unwrap();
+    assert!(det(tracked) * det(reference) < 0.0, "{j}");
+    let out = pkm(&["--geometry", "cf0", "track", "tr1-experiment"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("the platform is in mode"), "{text}");
+}

@@ -5,6 +5,8 @@
 use crate::error::{Error, Result};
 use crate::feasibility::{Constraint, Limits};
 use crate::kinematics::fk::{self, Predictor, Start};
+use crate::kinematics::fk_all::{all_modes, AllModes, DEFAULT_FK_BOXES};
+use crate::kinematics::Pose;
 use crate::model::Model;
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::Samples;
@@ -53,6 +55,87 @@ pub struct Departure {
     pub reference_pose: [f64; 4],
     /// The tracked (forward-kinematics) pose there.
     pub tracked_pose: [f64; 4],
+    /// The assembly mode the platform jumps to, named among every forward-kinematics solution
+    /// of the reference lengths where it is clearly away from the reference.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jump: Option<ModeJump>,
+}
+
+/// The assembly mode the tracked platform jumps to.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ModeJump {
+    /// Sample time (s) where it is named: the first where the tracked pose is at least
+    /// [`MODE_JUMP_DEVIATION`] from the reference (or the departure itself).
+    pub t: f64,
+    /// Every solution of the reference lengths there (`pkm fk --all`).
+    pub modes: AllModes,
+    /// The tracked platform's mode (index in `modes.solutions`).
+    pub tracked: Option<usize>,
+    /// The reference's mode.
+    pub reference: Option<usize>,
+}
+
+impl ModeJump {
+    /// One line for a person.
+    pub fn describe(&self) -> String {
+        let n = self.modes.solutions.len();
+        let name = |k: Option<usize>| match k {
+            Some(k) => {
+                let s = &self.modes.solutions[k];
+                format!(
+                    "mode {} of {n} (det Φx {:+.4}{})",
+                    k + 1,
+                    s.det,
+                    if s.within_limits {
+                        ""
+                    } else {
+                        ", joint angles beyond the limits"
+                    }
+                )
+            }
+            None => "a pose not among the modes found".to_string(),
+        };
+        format!(
+            "at t = {:.2} s the platform is in {}; the reference is {}{}",
+            self.t,
+            name(self.tracked),
+            name(self.reference),
+            if self.modes.complete {
+                ""
+            } else {
+                " (the list of modes may be incomplete)"
+            }
+        )
+    }
+}
+
+/// Deviation from the reference (m or rad) beyond which the tracked pose is named as another
+/// assembly mode.
+pub const MODE_JUMP_DEVIATION: f64 = 1e-2;
+
+fn nearest_mode(modes: &AllModes, pose: &Pose) -> Option<usize> {
+    let gap = |a: &Pose| {
+        (0..4)
+            .map(|i| {
+                let d = a[i] - pose[i];
+                if i >= 2 {
+                    (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                        - std::f64::consts::PI
+                } else {
+                    d
+                }
+                .abs()
+            })
+            .fold(0.0f64, f64::max)
+    };
+    modes
+        .solutions
+        .iter()
+        .enumerate()
+        .map(|(k, s)| (k, gap(&s.pose)))
+        .filter(|(_, g)| *g < 1e-5)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
 }
 
 /// The tracking result.
@@ -135,13 +218,37 @@ pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<Tr
         let dev = (x - r).amax();
         max_deviation = max_deviation.max(dev);
         if departure.is_none() && dev > opts.tolerance {
-            departure = Some(Departure {
-                t: samples.times[k],
-                reference_pose: r.into(),
-                tracked_pose: (*x).into(),
-            });
+            departure = Some((
+                k,
+                Departure {
+                    t: samples.times[k],
+                    reference_pose: r.into(),
+                    tracked_pose: (*x).into(),
+                    jump: None,
+                },
+            ));
         }
     }
+    let departure = match departure {
+        Some((k0, mut d)) => {
+            let k = (k0..tracked.len())
+                .find(|&k| (tracked[k] - samples.states[k].pose).amax() >= MODE_JUMP_DEVIATION)
+                .unwrap_or(k0);
+            let limits = opts
+                .limits
+                .clone()
+                .unwrap_or_else(|| Limits::of(model.robot()));
+            let modes = all_modes(model, &lengths[k], &limits, DEFAULT_FK_BOXES)?;
+            d.jump = Some(ModeJump {
+                t: samples.times[k],
+                tracked: nearest_mode(&modes, &tracked[k]),
+                reference: nearest_mode(&modes, &samples.states[k].pose),
+                modes,
+            });
+            Some(d)
+        }
+        None => None,
+    };
     let mut controller_stop = None;
     if let Some(limits) = &opts.limits {
         for (k, x) in tracked.iter().enumerate() {

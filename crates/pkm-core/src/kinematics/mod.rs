@@ -1,9 +1,11 @@
 //! Inverse kinematics, the forward Jacobian Φx and forward kinematics.
 
 pub mod fk;
+pub mod fk_all;
 pub mod ik;
 
 pub use fk::{Continuation, FkOptions, FkReport, FkSolution, Predictor, TrackedStep};
+pub use fk_all::{all_modes, AllModes, ModeSolution};
 pub use ik::{
     actuator_accelerations, jacobian_rate, lengths, rotation, LimbKinematics, Pose, PoseFrame,
     PoseKinematics,

@@ -5,9 +5,11 @@ use clap::Args;
 use nalgebra::Vector4;
 use pkm_core::error::{Error, Result};
 use pkm_core::evaluation::PoseReport;
-use pkm_core::feasibility::Limits;
+use pkm_core::feasibility::{Limits, Profile};
 use pkm_core::kinematics::fk::{self as fk_solver, ContinuationReport, Predictor, Start};
-use pkm_core::kinematics::{describe_pose, FkOptions, Pose};
+use pkm_core::kinematics::fk_all::DEFAULT_FK_BOXES;
+use pkm_core::kinematics::{all_modes, describe_pose, FkOptions, Pose};
+use pkm_core::model::Model;
 use pkm_core::robot::{
     parse_list, Geometry, GeometryReport, PresetList, DESIGN7_NAMES, GEOMETRY_NAMES,
 };
@@ -53,6 +55,14 @@ pub struct FkArgs {
     /// Starting pose for Newton-Raphson (m, rad); default: above limb 4's base, level.
     #[arg(long, allow_hyphen_values = true, value_name = "X,Z,THETA,PSI")]
     pub guess: Option<String>,
+    /// Every assembly mode: all real solutions with the platform above the base (interval
+    /// branch-and-prune with the Krawczyk test), each with its det Φx and whether its joint
+    /// angles are within the --profile's limits, and the one a level start reaches.
+    #[arg(long, conflicts_with_all = ["qinde", "guess"])]
+    pub all: bool,
+    /// With --all: the joint limits `within_limits` is judged by (default paper).
+    #[arg(long, value_name = "paper|lab", requires = "all")]
+    pub profile: Option<String>,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -267,6 +277,9 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
         .as_deref()
         .ok_or_else(|| Error::input("give --lengths Q1,Q2,Q3,Q4 or --qinde FILE"))?;
     let q = Vector4::from(parse_list::<4>(spec, "--lengths")?);
+    if a.all {
+        return fk_all(&m, a, &q);
+    }
     let guess = match &a.guess {
         Some(s) => Some(Pose::from(parse_list::<4>(s, "--guess")?)),
         None => None,
@@ -297,6 +310,53 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
         );
     }
     Ok(0)
+}
+
+fn fk_all(m: &Model, a: &FkArgs, q: &Vector4<f64>) -> Result<i32> {
+    let profile: Profile = match &a.profile {
+        Some(p) => p.parse().map_err(|e: Error| e.context("--profile"))?,
+        None => Profile::Paper,
+    };
+    let limits = Limits::profile(m.robot(), profile);
+    let all = all_modes(m, q, &limits, DEFAULT_FK_BOXES).map_err(|e| e.context("--lengths"))?;
+    if a.json {
+        print_json(&all)?;
+    } else {
+        outln!(
+            "{} solution(s) with the platform above the base{} ({} boxes)",
+            all.solutions.len(),
+            if all.complete {
+                ", complete: every solution"
+            } else {
+                "; INCOMPLETE: some boxes could not be resolved"
+            },
+            all.boxes
+        );
+        for (k, s) in all.solutions.iter().enumerate() {
+            outln!(
+                "{}. {}  det Φx {:+.6}{}{}{}",
+                k + 1,
+                describe_pose(&s.pose.into(), 6),
+                s.det,
+                if s.within_limits {
+                    ""
+                } else {
+                    ", joint angles beyond the limits"
+                },
+                if s.verified {
+                    ""
+                } else {
+                    ", not proven unique"
+                },
+                if all.level_start == Some(k) {
+                    "  <- a level start reaches this one"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    Ok(if all.solutions.is_empty() { 1 } else { 0 })
 }
 
 pub(super) fn ik(model: &ModelArgs, a: &IkArgs) -> Result<i32> {

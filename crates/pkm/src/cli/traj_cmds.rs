@@ -475,13 +475,18 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
                 "the tracked pose follows the reference (max deviation {:.2e})",
                 report.max_deviation
             ),
-            Some(d) => outln!(
-                "the tracked pose leaves the reference at t = {:.2} s: reference {}, tracked {} — \
-                 another assembly mode",
-                d.t,
-                pkm_core::kinematics::describe_pose(&d.reference_pose, 4),
-                pkm_core::kinematics::describe_pose(&d.tracked_pose, 4)
-            ),
+            Some(d) => {
+                outln!(
+                    "the tracked pose leaves the reference at t = {:.2} s: reference {}, tracked {} — \
+                     another assembly mode",
+                    d.t,
+                    pkm_core::kinematics::describe_pose(&d.reference_pose, 4),
+                    pkm_core::kinematics::describe_pose(&d.tracked_pose, 4)
+                );
+                if let Some(j) = &d.jump {
+                    outln!("{}", j.describe());
+                }
+            }
         }
         if !report.det_sign_changes.is_empty() {
             let n = report.det_sign_changes.len();
