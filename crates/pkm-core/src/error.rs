@@ -25,6 +25,8 @@ pub enum Error {
         /// The operating system's error.
         source: Arc<std::io::Error>,
     },
+    /// The computation was asked to stop ([`crate::interrupt`]).
+    Interrupted,
 }
 
 impl Error {
@@ -49,6 +51,7 @@ impl Error {
             Error::NoConvergence(m) => Error::NoConvergence(format!("{prefix}: {m}")),
             Error::Output(m) => Error::Output(format!("{prefix}: {m}")),
             io @ Error::Io { .. } => io,
+            Error::Interrupted => Error::Interrupted,
         }
     }
 
@@ -62,6 +65,7 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::Input(m) | Error::NoConvergence(m) | Error::Output(m) => write!(f, "{m}"),
+            Error::Interrupted => write!(f, "interrupted"),
             Error::Io {
                 path,
                 action,

@@ -75,6 +75,7 @@ pub mod error;
 pub mod evaluation;
 pub mod feasibility;
 pub mod holes;
+pub mod interrupt;
 pub mod interval;
 pub mod kinematics;
 pub mod linalg;

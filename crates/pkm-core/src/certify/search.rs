@@ -291,6 +291,7 @@ fn run_piece(ctx: &Context, t: Interval) -> Result<Piece> {
         exhausted: false,
     };
     while let Some(cell) = stack.pop() {
+        crate::interrupt::check()?;
         // Each piece has its share of the budget, so that a hard piece cannot leave the others
         // undecided; the total stays within the budget.
         if piece.boxes >= ctx.share || ctx.budget.fetch_add(1, Ordering::Relaxed) >= opts.max_boxes

@@ -861,6 +861,7 @@ pub fn optimize(
         )));
     }
     opts.load.validate()?;
+    crate::interrupt::check()?;
     let robot = Arc::new(robot.clone());
     let base = Model::new(robot.clone(), opts.start)?.with_label("optimized");
     let limits = opts.limits.clone().unwrap_or_else(|| Limits::of(&robot));
@@ -884,6 +885,7 @@ pub fn optimize(
     let starts = start_points(space, opts)?;
     let (mut results, mut evaluations, polished) =
         multistart(&problem, solver, &starts, opts, on_start_done);
+    crate::interrupt::check()?;
     let mut local_answers: Vec<Tracked> = polished.iter().map(|&i| results[i].clone()).collect();
     let mut best = ranking(&results)[0];
     let mut x = results[best].1.x.clone();

@@ -8,6 +8,7 @@
 //! Callers never index x by position: [`DesignSpace::geometry`] gives the layout and
 //! [`DesignSpace::project`] the vector of a layout.
 
+use super::study::paper_median_mobile;
 use crate::error::{Error, Result};
 use crate::robot::{
     Design4, Design7, Geometry, MobilePlatform, DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES,
@@ -45,6 +46,39 @@ fn eleven_bounds(b7: &[(f64, f64)]) -> Vec<(f64, f64)> {
 }
 
 impl DesignSpace {
+    /// The space of `vars` variables: 7 (the paper's), 4 (the paper's stage 2, with the mobile
+    /// platform `mobile` fixed, by default the paper's median) or 11 (every anchor free).
+    pub fn for_vars(vars: usize, mobile: Option<MobilePlatform>) -> Result<Self> {
+        if vars != 4 && mobile.is_some() {
+            return Err(Error::input(
+                "fixed mobile platform: applies to 4 variables only",
+            ));
+        }
+        match vars {
+            7 => Ok(DesignSpace::seven()),
+            11 => Ok(DesignSpace::eleven()),
+            4 => {
+                let m = mobile.unwrap_or_else(paper_median_mobile);
+                if m.beta_md.abs() > std::f64::consts::TAU
+                    || m.beta_mi.abs() > std::f64::consts::TAU
+                {
+                    return Err(Error::input(
+                        "fixed mobile platform: angles are in radians and must lie within ±2π \
+                         (degrees typed as radians?)",
+                    ));
+                }
+                if !(m.platform_radius.is_finite() && m.platform_radius > 0.0) {
+                    return Err(Error::input(format!(
+                        "fixed mobile platform: Rm must be positive, got {}",
+                        m.platform_radius
+                    )));
+                }
+                Ok(DesignSpace::four(m))
+            }
+            _ => Err(Error::input(format!("variables: 4, 7 or 11, got {vars}"))),
+        }
+    }
+
     /// The paper's 7-variable problem with bounds (16).
     pub fn seven() -> Self {
         DesignSpace {

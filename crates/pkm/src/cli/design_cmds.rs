@@ -4,8 +4,7 @@ use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
 use pkm_core::design::{
-    self, paper_median_mobile, DesignSpace, MobileRule, OptimizeOptions, OptimizeOutcome,
-    SolverKind, SOLVER_NAMES,
+    self, DesignSpace, MobileRule, OptimizeOptions, OptimizeOutcome, SolverKind, SOLVER_NAMES,
 };
 use pkm_core::error::{Error, Result};
 use pkm_core::feasibility::Profile;
@@ -117,38 +116,21 @@ pub fn design_space(
     fixed_mobile: &Option<String>,
     bounds: &Option<String>,
 ) -> Result<DesignSpace> {
-    if vars != 4 && fixed_mobile.is_some() {
+    let mobile = match fixed_mobile {
+        Some(s) => {
+            let m = parse_list::<3>(s, "--fixed-mobile")?;
+            Some(MobilePlatform {
+                platform_radius: m[0],
+                beta_md: m[1],
+                beta_mi: m[2],
+            })
+        }
+        None => None,
+    };
+    if vars != 4 && mobile.is_some() {
         return Err(Error::input("--fixed-mobile applies to --vars 4 only"));
     }
-    let space = match vars {
-        7 => DesignSpace::seven(),
-        11 => DesignSpace::eleven(),
-        _ => {
-            let m = match fixed_mobile {
-                Some(s) => {
-                    let m = parse_list::<3>(s, "--fixed-mobile")?;
-                    MobilePlatform {
-                        platform_radius: m[0],
-                        beta_md: m[1],
-                        beta_mi: m[2],
-                    }
-                }
-                None => paper_median_mobile(),
-            };
-            if m.beta_md.abs() > std::f64::consts::TAU || m.beta_mi.abs() > std::f64::consts::TAU {
-                return Err(Error::input(
-                    "--fixed-mobile: angles are in radians and must lie within ±2π (degrees typed as radians?)",
-                ));
-            }
-            if m.platform_radius <= 0.0 {
-                return Err(Error::input(format!(
-                    "--fixed-mobile: Rm must be positive, got {}",
-                    m.platform_radius
-                )));
-            }
-            DesignSpace::four(m)
-        }
-    };
+    let space = DesignSpace::for_vars(vars, mobile).map_err(|e| e.context("--fixed-mobile"))?;
     match bounds {
         Some(b) => {
             let n = space.dim();
