@@ -1,0 +1,48 @@
+"""pkm: layouts of the UPV 3UPS-RPU knee-rehabilitation parallel robot away from singularities.
+
+The Rust library `pkm-core` as a Python module, numpy in and out. Names mirror the library and
+the keyword arguments are the CLI's option names:
+
+    import pkm
+    robot = pkm.Robot.preset()                      # the lab's robot
+    cf1 = pkm.Geometry.preset("cf1")
+    r = pkm.check(robot, cf1, "tr1", profile="lab")  # r.to_dict() == `pkm check tr1 --json ...`
+    best = pkm.optimize(robot, "tr5", vars=7)        # best.feasible, best["geometry"]
+    out = pkm.evaluate(robot, cf1, poses)            # poses: (N, 4) array -> dict of arrays
+
+Bad input raises ValueError with the library's message; an infeasible answer is a result with
+``feasible == False``. Long calls release the interpreter, accept ``progress=callable(n)`` and
+stop on Ctrl-C (KeyboardInterrupt).
+"""
+
+from ._pkm import (
+    Geometry,
+    PkmResult,
+    Robot,
+    Trajectory,
+    __version__,
+    certify,
+    check,
+    evaluate,
+    fk_all,
+    holes,
+    optimize,
+    plan,
+    study,
+)
+
+__all__ = [
+    "Geometry",
+    "PkmResult",
+    "Robot",
+    "Trajectory",
+    "__version__",
+    "certify",
+    "check",
+    "evaluate",
+    "fk_all",
+    "holes",
+    "optimize",
+    "plan",
+    "study",
+]

@@ -1,0 +1,192 @@
+"""Type stubs of the compiled module (see the package docstring)."""
+
+from os import PathLike
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class Robot:
+    @staticmethod
+    def preset(name: str = "upv-3ups-rpu") -> "Robot": ...
+    @staticmethod
+    def from_toml(text: str, source: str = "robot.toml") -> "Robot": ...
+    def to_toml(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+
+class Geometry:
+    @staticmethod
+    def preset(name: str) -> "Geometry": ...
+    @staticmethod
+    def from_values(values: Sequence[float]) -> "Geometry": ...
+    @staticmethod
+    def from_seven(values: Sequence[float]) -> "Geometry": ...
+    @staticmethod
+    def from_four(
+        values: Sequence[float], mobile: Optional[Tuple[float, float, float]] = None
+    ) -> "Geometry": ...
+    def values(self) -> List[float]: ...
+    @property
+    def label(self) -> str: ...
+
+class Trajectory:
+    @staticmethod
+    def builtin(name: str) -> "Trajectory": ...
+    @staticmethod
+    def from_toml(text: str, source: str = "trajectory.toml") -> "Trajectory": ...
+    @staticmethod
+    def from_file(path: Union[str, PathLike[str]]) -> "Trajectory": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def duration(self) -> float: ...
+    def sample(
+        self, dt: float = 0.01
+    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+
+class PkmResult:
+    def to_dict(self) -> Dict[str, Any]: ...
+    def to_json(self) -> str: ...
+    @property
+    def feasible(self) -> bool: ...
+    @property
+    def kind(self) -> str: ...
+    def __getitem__(self, key: str) -> Any: ...
+
+Exercise = Union[str, Trajectory]
+Progress = Optional[Callable[[int], object]]
+
+def evaluate(
+    robot: Robot,
+    geometry: Geometry,
+    poses: npt.ArrayLike,
+    velocities: Optional[npt.ArrayLike] = None,
+    load: Optional[Tuple[float, float, float]] = None,
+    payload: bool = False,
+    no_friction: bool = False,
+) -> Dict[str, npt.NDArray[np.float64]]: ...
+def check(
+    robot: Robot,
+    geometry: Geometry,
+    exercise: Exercise,
+    *,
+    dt: float = 0.01,
+    profile: Optional[str] = None,
+    stroke_margin_mm: Optional[float] = None,
+    angle_margin_deg: Optional[float] = None,
+    min_ots_deg: Optional[float] = None,
+    min_abs_det: Optional[float] = None,
+    max_force_n: Optional[float] = None,
+    tolerance: Optional[Tuple[float, float]] = None,
+    builds: int = 256,
+    load: Optional[Tuple[float, float, float]] = None,
+    payload: bool = False,
+    no_friction: bool = False,
+) -> PkmResult: ...
+def optimize(
+    robot: Robot,
+    exercise: Exercise,
+    *,
+    vars: int = 7,
+    fixed_mobile: Optional[Tuple[float, float, float]] = None,
+    via: int = 11,
+    starts: int = 160,
+    seed: int = 1,
+    seeds: int = 1,
+    paper: bool = False,
+    solver: str = "slsqp",
+    max_evals: int = 400,
+    start: Optional[Geometry] = None,
+    profile: Optional[str] = None,
+    stroke_margin_mm: Optional[float] = None,
+    angle_margin_deg: Optional[float] = None,
+    min_ots_deg: Optional[float] = None,
+    min_abs_det: Optional[float] = None,
+    max_force_n: Optional[float] = None,
+    tolerance: Optional[Tuple[float, float]] = None,
+    certify: bool = False,
+    load: Optional[Tuple[float, float, float]] = None,
+    payload: bool = False,
+    no_friction: bool = False,
+    progress: Progress = None,
+) -> PkmResult: ...
+def study(
+    robot: Optional[Robot] = None,
+    *,
+    file: Optional[Union[str, PathLike[str]]] = None,
+    mobile: str = "median",
+    starts: Optional[int] = None,
+    seed: Optional[int] = None,
+    via: Optional[int] = None,
+    solver: str = "slsqp",
+    profile: Optional[str] = None,
+    stroke_margin_mm: Optional[float] = None,
+    angle_margin_deg: Optional[float] = None,
+    min_ots_deg: Optional[float] = None,
+    min_abs_det: Optional[float] = None,
+    max_force_n: Optional[float] = None,
+    tolerance: Optional[Tuple[float, float]] = None,
+    no_buildable: bool = False,
+    catalogue: str = "built",
+    progress: Progress = None,
+) -> PkmResult: ...
+def holes(
+    robot: Robot,
+    exercise: Exercise,
+    *,
+    catalogue: str = "built",
+    dt: float = 0.01,
+    ranking: int = 5,
+    no_continuous: bool = False,
+    certify: bool = False,
+    profile: Optional[str] = None,
+    stroke_margin_mm: Optional[float] = None,
+    angle_margin_deg: Optional[float] = None,
+    min_ots_deg: Optional[float] = None,
+    min_abs_det: Optional[float] = None,
+    max_force_n: Optional[float] = None,
+    tolerance: Optional[Tuple[float, float]] = None,
+    load: Optional[Tuple[float, float, float]] = None,
+    progress: Progress = None,
+) -> PkmResult: ...
+def plan(
+    robot: Robot,
+    exercises: Sequence[Exercise],
+    *,
+    catalogue: str = "built",
+    dt: float = 0.01,
+    profile: Optional[str] = None,
+    stroke_margin_mm: Optional[float] = None,
+    angle_margin_deg: Optional[float] = None,
+    min_ots_deg: Optional[float] = None,
+    min_abs_det: Optional[float] = None,
+    max_force_n: Optional[float] = None,
+    load: Optional[Tuple[float, float, float]] = None,
+) -> PkmResult: ...
+def certify(
+    robot: Robot,
+    geometry: Geometry,
+    exercise: Exercise,
+    *,
+    boxes: int = 2000000,
+    profile: Optional[str] = None,
+    stroke_margin_mm: Optional[float] = None,
+    angle_margin_deg: Optional[float] = None,
+    min_ots_deg: Optional[float] = None,
+    min_abs_det: Optional[float] = None,
+    max_force_n: Optional[float] = None,
+    tolerance: Optional[Tuple[float, float]] = None,
+    load: Optional[Tuple[float, float, float]] = None,
+    payload: bool = False,
+    no_friction: bool = False,
+) -> PkmResult: ...
+def fk_all(
+    robot: Robot,
+    geometry: Geometry,
+    lengths: Sequence[float],
+    *,
+    profile: Optional[str] = None,
+) -> PkmResult: ...

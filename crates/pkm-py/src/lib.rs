@@ -1,0 +1,1057 @@
+//! Python bindings of `pkm-core` (the module `pkm._pkm`, re-exported by the `pkm` package).
+//!
+//! Names mirror the library; keyword arguments are the CLI's option names. Every result is a
+//! [`PkmResult`] whose `to_dict()` is the CLI's JSON for the same inputs. Long calls release the
+//! interpreter, report progress to an optional callback, and stop on Ctrl-C (the library's
+//! cooperative [`pkm_core::interrupt`]).
+
+use nalgebra::Vector4;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pkm_core::certify::{certify as certify_layout, CertifyOptions, DEFAULT_MAX_BOXES};
+use pkm_core::check::{check as dense_check, check_builds, CheckOptions};
+use pkm_core::design::{self, DesignSpace, MobileRule, OptimizeOptions, SolverKind, StudySetup};
+use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
+use pkm_core::holes::{self as hole_search, AnswerOptions, Catalogue, HoleOptions};
+use pkm_core::kinematics::fk_all::DEFAULT_FK_BOXES;
+use pkm_core::kinematics::{all_modes, Pose};
+use pkm_core::robot::{Design4, Design7, MobilePlatform};
+use pkm_core::statics::{ExternalLoad, StaticsOptions};
+use pkm_core::trajectory::{dense, Trajectory as CoreTrajectory};
+use pkm_core::{Error, Model};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// A library error as a Python exception: bad input is `ValueError` with the library's message.
+fn py_err(e: Error) -> PyErr {
+    match e {
+        Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
+        e => PyValueError::new_err(e.to_string()),
+    }
+}
+
+fn ok<T>(r: pkm_core::Result<T>) -> PyResult<T> {
+    r.map_err(py_err)
+}
+
+/// A robot description (`pkm robot show`).
+#[pyclass(module = "pkm", frozen)]
+#[derive(Clone)]
+struct Robot {
+    inner: Arc<pkm_core::robot::Robot>,
+}
+
+#[pymethods]
+impl Robot {
+    /// A built-in robot by name (`upv-3ups-rpu`, the lab's).
+    #[staticmethod]
+    #[pyo3(signature = (name = "upv-3ups-rpu"))]
+    fn preset(name: &str) -> PyResult<Self> {
+        Ok(Robot {
+            inner: Arc::new(ok(pkm_core::robot::Robot::preset(name))?),
+        })
+    }
+
+    /// A robot from the text of a robot TOML file (`pkm robot show` prints one).
+    #[staticmethod]
+    #[pyo3(signature = (text, source = "robot.toml"))]
+    fn from_toml(text: &str, source: &str) -> PyResult<Self> {
+        Ok(Robot {
+            inner: Arc::new(ok(pkm_core::robot::Robot::from_toml_str(text, source))?),
+        })
+    }
+
+    /// The description as TOML.
+    fn to_toml(&self) -> String {
+        self.inner.to_toml_string()
+    }
+
+    /// Its name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Robot('{}')", self.inner.name)
+    }
+}
+
+/// An anchor layout: the 11 numbers (m, rad) and a label.
+#[pyclass(module = "pkm", frozen)]
+#[derive(Clone)]
+struct Geometry {
+    inner: pkm_core::robot::Geometry,
+    label: String,
+}
+
+#[pymethods]
+impl Geometry {
+    /// A hole configuration `cf0`..`cf8` (`original` = `cf0`).
+    #[staticmethod]
+    fn preset(name: &str) -> PyResult<Self> {
+        Ok(Geometry {
+            inner: ok(pkm_core::robot::Geometry::preset(name))?,
+            label: name.to_ascii_lowercase(),
+        })
+    }
+
+    /// The 11 numbers R1, R2, R3, R4, β2, β3, r1, r2, r3, α2, α3 (m, rad), as
+    /// `--geometry-values`.
+    #[staticmethod]
+    fn from_values(values: Vec<f64>) -> PyResult<Self> {
+        let text: Vec<String> = values.iter().map(|v| format!("{v:?}")).collect();
+        let g = ok(pkm_core::robot::Geometry::from_values(&text.join(",")))?;
+        Ok(Geometry {
+            inner: g,
+            label: "custom".into(),
+        })
+    }
+
+    /// The paper's 7 variables R, Rm, ds, β_FD, β_FI, β_MD, β_MI (m, rad).
+    #[staticmethod]
+    fn from_seven(values: Vec<f64>) -> PyResult<Self> {
+        let [r, rm, ds, fd, fi, md, mi]: [f64; 7] = values.try_into().map_err(|v: Vec<f64>| {
+            PyValueError::new_err(format!("from_seven: expected 7 numbers, got {}", v.len()))
+        })?;
+        let g = Design7 {
+            base_radius: r,
+            platform_radius: rm,
+            strut_offset: ds,
+            beta_fd: fd,
+            beta_fi: fi,
+            beta_md: md,
+            beta_mi: mi,
+        }
+        .geometry();
+        ok(g.validate())?;
+        Ok(Geometry {
+            inner: g,
+            label: "custom".into(),
+        })
+    }
+
+    /// The paper's 4 variables R, ds, β_FD, β_FI (m, rad) with a mobile platform
+    /// (Rm, β_MD, β_MI) (m, rad; default the paper's median).
+    #[staticmethod]
+    #[pyo3(signature = (values, mobile = None))]
+    fn from_four(values: Vec<f64>, mobile: Option<[f64; 3]>) -> PyResult<Self> {
+        let [r, ds, fd, fi]: [f64; 4] = values.try_into().map_err(|v: Vec<f64>| {
+            PyValueError::new_err(format!("from_four: expected 4 numbers, got {}", v.len()))
+        })?;
+        let m = match mobile {
+            Some([rm, md, mi]) => MobilePlatform {
+                platform_radius: rm,
+                beta_md: md,
+                beta_mi: mi,
+            },
+            None => design::paper_median_mobile(),
+        };
+        let g = Design4 {
+            base_radius: r,
+            strut_offset: ds,
+            beta_fd: fd,
+            beta_fi: fi,
+        }
+        .with_mobile(&m)
+        .geometry();
+        ok(g.validate())?;
+        Ok(Geometry {
+            inner: g,
+            label: "custom".into(),
+        })
+    }
+
+    /// The 11 numbers (m, rad).
+    fn values(&self) -> Vec<f64> {
+        self.inner.to_array().to_vec()
+    }
+
+    /// The label reports use (`cf1`, or `custom`).
+    #[getter]
+    fn label(&self) -> String {
+        self.label.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Geometry('{}', {:?})", self.label, self.inner.to_array())
+    }
+}
+
+/// Sample times (N,) and poses (N, 4).
+type TimesAndPoses<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// An exercise: analytic (built-in or TOML) or recorded (a lab file).
+#[pyclass(module = "pkm", frozen)]
+#[derive(Clone)]
+struct Trajectory {
+    inner: CoreTrajectory,
+}
+
+#[pymethods]
+impl Trajectory {
+    /// A built-in exercise (`tr1`..`tr8`, `tr8-paper`, `tr1-experiment`).
+    #[staticmethod]
+    fn builtin(name: &str) -> PyResult<Self> {
+        Ok(Trajectory {
+            inner: ok(pkm_core::trajectory::builtin(name))?,
+        })
+    }
+
+    /// An analytic exercise from the text of a trajectory TOML file.
+    #[staticmethod]
+    #[pyo3(signature = (text, source = "trajectory.toml"))]
+    fn from_toml(text: &str, source: &str) -> PyResult<Self> {
+        Ok(Trajectory {
+            inner: CoreTrajectory::Analytic(ok(pkm_core::trajectory::Path::from_toml_str(
+                text, source,
+            ))?),
+        })
+    }
+
+    /// A file: `*.toml` as an analytic exercise, anything else as a lab pose file (`ref_cart`).
+    #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
+        Ok(Trajectory {
+            inner: ok(CoreTrajectory::from_file(&path))?,
+        })
+    }
+
+    /// Its name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name().to_string()
+    }
+
+    /// Duration (s).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+
+    /// Sample every `dt` seconds (ending exactly at the end): times (N,) and poses (N, 4), in
+    /// m and rad.
+    #[pyo3(signature = (dt = 0.01))]
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        dt: f64,
+    ) -> PyResult<TimesAndPoses<'py>> {
+        let s = ok(dense(&self.inner, dt))?;
+        let n = s.len();
+        let poses: Vec<f64> = s
+            .states
+            .iter()
+            .flat_map(|st| st.pose.iter().copied())
+            .collect();
+        Ok((
+            s.times.into_pyarray(py),
+            poses.into_pyarray(py).reshape([n, 4])?,
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Trajectory('{}', {:.2} s)",
+            self.inner.name(),
+            self.inner.duration()
+        )
+    }
+}
+
+/// A built-in exercise name, a trajectory file, or a `Trajectory`.
+#[derive(FromPyObject)]
+enum Exercise {
+    Object(Py<Trajectory>),
+    Name(String),
+}
+
+impl Exercise {
+    fn resolve(self) -> PyResult<CoreTrajectory> {
+        match self {
+            Exercise::Object(t) => Ok(t.get().inner.clone()),
+            Exercise::Name(n) => ok(CoreTrajectory::resolve(&n)),
+        }
+    }
+}
+
+/// A result: what the CLI prints with `--json`, and the honest verdict.
+#[pyclass(module = "pkm", frozen)]
+struct PkmResult {
+    kind: &'static str,
+    json: String,
+    feasible: bool,
+}
+
+impl PkmResult {
+    fn of<T: serde::Serialize>(kind: &'static str, value: &T, feasible: bool) -> PyResult<Self> {
+        let json = serde_json::to_string(value)
+            .map_err(|e| PyValueError::new_err(format!("cannot serialize the result: {e}")))?;
+        Ok(PkmResult {
+            kind,
+            json,
+            feasible,
+        })
+    }
+}
+
+#[pymethods]
+impl PkmResult {
+    /// The result as Python objects: equal to the CLI's JSON for the same inputs.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("json")?
+            .call_method1("loads", (self.json.as_str(),))
+    }
+
+    /// The CLI's JSON text.
+    fn to_json(&self) -> String {
+        self.json.clone()
+    }
+
+    /// The honest verdict: a feasible check, a usable layout, a certificate, every exercise
+    /// served. False is an answer, not an error.
+    #[getter]
+    fn feasible(&self) -> bool {
+        self.feasible
+    }
+
+    /// Which call produced it (`check`, `optimize`, ...).
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.kind
+    }
+
+    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.to_dict(py)?.get_item(key)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "PkmResult(kind='{}', feasible={})",
+            self.kind, self.feasible
+        )
+    }
+}
+
+/// The load: `(fx, fy, fz)` N at the platform origin, the paper's (45, 0, −45) N by default.
+fn load_of(load: Option<[f64; 3]>) -> PyResult<ExternalLoad> {
+    let l = match load {
+        Some(f) => ExternalLoad {
+            force_n: f,
+            ..ExternalLoad::none()
+        },
+        None => ExternalLoad::paper(),
+    };
+    ok(l.validate())?;
+    Ok(l)
+}
+
+/// The limits options every command shares, named as the CLI's.
+#[derive(Default)]
+struct LimitsKw {
+    profile: Option<String>,
+    stroke_margin_mm: Option<f64>,
+    angle_margin_deg: Option<f64>,
+    min_ots_deg: Option<f64>,
+    min_abs_det: Option<f64>,
+    max_force_n: Option<f64>,
+    tolerance: Option<(f64, f64)>,
+}
+
+impl LimitsKw {
+    fn profile(&self, default: Profile) -> PyResult<Profile> {
+        match &self.profile {
+            Some(p) => ok(p.parse().map_err(|e: Error| e.context("profile"))),
+            None => Ok(default),
+        }
+    }
+
+    fn margins(&self) -> PyResult<Margins> {
+        let m = Margins {
+            stroke_mm: self.stroke_margin_mm.unwrap_or(0.0),
+            joint_angle_deg: self.angle_margin_deg.unwrap_or(0.0),
+            min_ots_deg: self.min_ots_deg.unwrap_or(0.0),
+            min_abs_det: self.min_abs_det.unwrap_or(0.0),
+            max_force_n: self.max_force_n,
+        };
+        ok(m.validate(&|f| {
+            match f {
+                "stroke_mm" => "stroke_margin_mm",
+                "joint_angle_deg" => "angle_margin_deg",
+                "max_force_N" => "max_force_n",
+                other => other,
+            }
+            .to_string()
+        }))?;
+        Ok(m)
+    }
+
+    fn limits(&self, robot: &pkm_core::robot::Robot, default: Profile) -> PyResult<Limits> {
+        Ok(Limits::profile(robot, self.profile(default)?).with_margins(self.margins()?))
+    }
+
+    fn tolerance(&self) -> PyResult<Option<Tolerance>> {
+        self.tolerance
+            .map(|(mm, deg)| ok(Tolerance::new(mm, deg)))
+            .transpose()
+    }
+}
+
+/// Progress and Ctrl-C while the interpreter is released: the callback (if any) gets the
+/// number of steps done; a pending KeyboardInterrupt asks the library to stop.
+struct Watch {
+    callback: Option<Py<PyAny>>,
+    done: std::sync::atomic::AtomicUsize,
+    interrupted: AtomicBool,
+    /// The callback's exception (raised on a worker thread, re-raised by the caller).
+    error: std::sync::Mutex<Option<PyErr>>,
+}
+
+impl Watch {
+    fn new(callback: Option<Py<PyAny>>) -> Self {
+        pkm_core::interrupt::clear();
+        Watch {
+            callback,
+            done: Default::default(),
+            interrupted: AtomicBool::new(false),
+            error: std::sync::Mutex::new(None),
+        }
+    }
+
+    fn stop(&self, error: Option<PyErr>) {
+        if let (Some(e), Ok(mut slot)) = (error, self.error.lock()) {
+            slot.get_or_insert(e);
+        }
+        self.interrupted.store(true, Ordering::SeqCst);
+        pkm_core::interrupt::request();
+    }
+
+    fn step(&self) {
+        let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if self.interrupted.load(Ordering::Relaxed) {
+            return;
+        }
+        Python::attach(|py| {
+            if let Some(cb) = &self.callback {
+                // A failing callback stops the computation; its error is re-raised.
+                if let Err(e) = cb.call1(py, (n,)) {
+                    self.stop(Some(e));
+                }
+            }
+        });
+    }
+
+    fn finish<T>(&self, r: pkm_core::Result<T>) -> PyResult<T> {
+        pkm_core::interrupt::clear();
+        if self.interrupted.load(Ordering::SeqCst) {
+            if let Some(e) = self.error.lock().ok().and_then(|mut e| e.take()) {
+                return Err(e);
+            }
+            return Err(PyKeyboardInterrupt::new_err("interrupted"));
+        }
+        ok(r)
+    }
+}
+
+/// Run a long computation with the interpreter released, on a thread of its own, while this
+/// (the main) thread watches for Ctrl-C: Python runs signal handlers on the main thread only.
+fn run_released<T: Send>(
+    py: Python<'_>,
+    watch: &Watch,
+    f: impl FnOnce() -> pkm_core::Result<T> + Send,
+) -> PyResult<T> {
+    let r = py.detach(|| {
+        std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let worker = scope.spawn(move || {
+                let _ = tx.send(());
+                f()
+            });
+            let _ = rx.recv();
+            while !worker.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(10));
+                Python::attach(|py| {
+                    if let Err(e) = py.check_signals() {
+                        watch.stop(Some(e));
+                    }
+                });
+            }
+            worker.join()
+        })
+    });
+    match r {
+        Ok(r) => watch.finish(r),
+        Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err(
+            "pkm: the computation failed unexpectedly (a panic); please report it",
+        )),
+    }
+}
+
+fn model_of(robot: &Robot, geometry: &Geometry) -> PyResult<Model> {
+    Ok(ok(Model::new(robot.inner.clone(), geometry.inner))?.with_label(geometry.label.clone()))
+}
+
+/// Evaluate N poses (an (N, 4) array, m and rad) of a layout: a dict of arrays `q` (N, 4),
+/// `det` (N,), `ots_min_deg` (N,), `joint_angles_deg` (N, 4), `forces_N` (N, 4, NaN where Φx is
+/// singular).
+#[pyfunction]
+#[pyo3(signature = (robot, geometry, poses, velocities = None, load = None, payload = false, no_friction = false))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate<'py>(
+    py: Python<'py>,
+    robot: &Robot,
+    geometry: &Geometry,
+    poses: PyReadonlyArray2<'py, f64>,
+    velocities: Option<PyReadonlyArray2<'py, f64>>,
+    load: Option<[f64; 3]>,
+    payload: bool,
+    no_friction: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let model = model_of(robot, geometry)?;
+    let shape = poses.shape();
+    if shape.len() != 2 || shape[1] != 4 {
+        return Err(PyValueError::new_err(format!(
+            "poses: expected an (N, 4) array of xm, zm, θ, ψ, got shape {shape:?}"
+        )));
+    }
+    let n = shape[0];
+    let p = poses.as_array();
+    let pose_rows: Vec<Pose> = (0..n)
+        .map(|i| Pose::new(p[[i, 0]], p[[i, 1]], p[[i, 2]], p[[i, 3]]))
+        .collect();
+    let rate_rows: Vec<Pose> = match &velocities {
+        Some(v) => {
+            if v.shape() != [n, 4] {
+                return Err(PyValueError::new_err(format!(
+                    "velocities: expected shape ({n}, 4) like the poses, got {:?}",
+                    v.shape()
+                )));
+            }
+            let v = v.as_array();
+            (0..n)
+                .map(|i| Pose::new(v[[i, 0]], v[[i, 1]], v[[i, 2]], v[[i, 3]]))
+                .collect()
+        }
+        None => vec![Pose::zeros(); n],
+    };
+    let load = load_of(load)?;
+    let statics = StaticsOptions {
+        payload,
+        friction: !no_friction,
+    };
+    // One row per pose, in parallel: q (4), det, OTS, joint angles (4), forces (4).
+    let row_of = |i: usize| -> Result<[f64; 14], Error> {
+        let e = model
+            .evaluate(&pose_rows[i], &rate_rows[i], &load, &statics)
+            .map_err(|e| e.context(format!("poses row {i}")))?;
+        let f = e.forces.map_or([f64::NAN; 4], |f| f.into());
+        let mut row = [0.0; 14];
+        row[..4].copy_from_slice(e.lengths.as_slice());
+        row[4] = e.det;
+        row[5] = e.ots.min_deg;
+        row[6..10].copy_from_slice(&e.joint_angles_deg);
+        row[10..].copy_from_slice(&f);
+        Ok(row)
+    };
+    // Threads pay off only for many poses.
+    let out = py.detach(|| {
+        if n >= 512 {
+            (0..n)
+                .into_par_iter()
+                .map(row_of)
+                .collect::<Result<Vec<_>, Error>>()
+        } else {
+            (0..n).map(row_of).collect::<Result<Vec<_>, Error>>()
+        }
+    });
+    let rows = ok(out)?;
+    let (mut q, mut det, mut ots, mut angles, mut forces) = (
+        Vec::with_capacity(4 * n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(4 * n),
+        Vec::with_capacity(4 * n),
+    );
+    for r in &rows {
+        q.extend_from_slice(&r[..4]);
+        det.push(r[4]);
+        ots.push(r[5]);
+        angles.extend_from_slice(&r[6..10]);
+        forces.extend_from_slice(&r[10..]);
+    }
+    let d = PyDict::new(py);
+    d.set_item("q", q.into_pyarray(py).reshape([n, 4])?)?;
+    d.set_item("det", det.into_pyarray(py))?;
+    d.set_item("ots_min_deg", ots.into_pyarray(py))?;
+    d.set_item("joint_angles_deg", angles.into_pyarray(py).reshape([n, 4])?)?;
+    d.set_item("forces_N", forces.into_pyarray(py).reshape([n, 4])?)?;
+    Ok(d)
+}
+
+/// `pkm check`: can this layout run this exercise? `to_dict()` is `pkm check --json`.
+#[pyfunction]
+#[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
+    angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
+    tolerance = None, builds = 256, load = None, payload = false, no_friction = false))]
+#[allow(clippy::too_many_arguments)]
+fn check(
+    py: Python<'_>,
+    robot: &Robot,
+    geometry: &Geometry,
+    exercise: Exercise,
+    dt: f64,
+    profile: Option<String>,
+    stroke_margin_mm: Option<f64>,
+    angle_margin_deg: Option<f64>,
+    min_ots_deg: Option<f64>,
+    min_abs_det: Option<f64>,
+    max_force_n: Option<f64>,
+    tolerance: Option<(f64, f64)>,
+    builds: usize,
+    load: Option<[f64; 3]>,
+    payload: bool,
+    no_friction: bool,
+) -> PyResult<PkmResult> {
+    let kw = LimitsKw {
+        profile,
+        stroke_margin_mm,
+        angle_margin_deg,
+        min_ots_deg,
+        min_abs_det,
+        max_force_n,
+        tolerance,
+    };
+    let model = model_of(robot, geometry)?;
+    let traj = exercise.resolve()?;
+    let opts = CheckOptions {
+        load: load_of(load)?,
+        statics: StaticsOptions {
+            payload,
+            friction: !no_friction,
+        },
+        limits: kw.limits(model.robot(), Profile::Paper)?,
+    };
+    let tol = kw.tolerance()?;
+    let report = py.detach(|| {
+        let samples = dense(&traj, dt)?;
+        let (mut report, _) = dense_check(&model, &traj, &samples, &opts)?;
+        if let Some(t) = &tol {
+            report.tolerance = Some(check_builds(&model, &traj, &samples, &opts, t, builds, 1)?);
+        }
+        Ok::<_, Error>(report)
+    });
+    let report = ok(report)?;
+    let robust = report.tolerance.as_ref().is_none_or(|t| t.robust);
+    PkmResult::of("check", &report, report.feasible && robust)
+}
+
+/// `pkm optimize`: the layout of least Σ F² for an exercise. `to_dict()` is `pkm optimize
+/// --json`; `progress(n)` is called after each start.
+#[pyfunction]
+#[pyo3(signature = (robot, exercise, *, vars = 7, fixed_mobile = None, via = 11, starts = 160,
+    seed = 1, seeds = 1, paper = false, solver = "slsqp", max_evals = 400, start = None,
+    profile = None, stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None,
+    min_abs_det = None, max_force_n = None, tolerance = None, certify = false, load = None,
+    payload = false, no_friction = false, progress = None))]
+#[allow(clippy::too_many_arguments)]
+fn optimize(
+    py: Python<'_>,
+    robot: &Robot,
+    exercise: Exercise,
+    vars: usize,
+    fixed_mobile: Option<[f64; 3]>,
+    via: usize,
+    starts: usize,
+    seed: u32,
+    seeds: usize,
+    paper: bool,
+    solver: &str,
+    max_evals: usize,
+    start: Option<Geometry>,
+    profile: Option<String>,
+    stroke_margin_mm: Option<f64>,
+    angle_margin_deg: Option<f64>,
+    min_ots_deg: Option<f64>,
+    min_abs_det: Option<f64>,
+    max_force_n: Option<f64>,
+    tolerance: Option<(f64, f64)>,
+    certify: bool,
+    load: Option<[f64; 3]>,
+    payload: bool,
+    no_friction: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PkmResult> {
+    let kw = LimitsKw {
+        profile,
+        stroke_margin_mm,
+        angle_margin_deg,
+        min_ots_deg,
+        min_abs_det,
+        max_force_n,
+        tolerance,
+    };
+    let traj = exercise.resolve()?;
+    let mobile = fixed_mobile.map(|[rm, md, mi]| MobilePlatform {
+        platform_radius: rm,
+        beta_md: md,
+        beta_mi: mi,
+    });
+    let space = ok(DesignSpace::for_vars(vars, mobile))?;
+    let start = match start {
+        Some(g) => g.inner,
+        None => ok(pkm_core::robot::Geometry::preset("cf0"))?,
+    };
+    let opts = OptimizeOptions {
+        via,
+        starts: if paper { 1 } else { starts },
+        seed,
+        paper,
+        max_evals,
+        load: load_of(load)?,
+        statics: StaticsOptions {
+            payload,
+            friction: !no_friction,
+        },
+        start,
+        solver: ok(solver.parse::<SolverKind>())?,
+        limits: Some(kw.limits(&robot.inner, Profile::Paper)?),
+        tolerance: kw.tolerance()?,
+        certify,
+        ..OptimizeOptions::default()
+    };
+    let watch = Watch::new(progress);
+    let outcome = run_released(py, &watch, || {
+        design::optimize_seeds(&robot.inner, &traj, &space, &opts, seeds, &|| watch.step())
+    })?;
+    let usable = if paper {
+        outcome.feasible
+    } else {
+        outcome.usable()
+    };
+    PkmResult::of("optimize", &outcome, usable)
+}
+
+/// `pkm study`: the paper's two-stage study over Tr1-Tr8 (or a study file's exercises).
+/// `to_dict()` is `results.json`; `progress(n)` is called after each start.
+#[pyfunction]
+#[pyo3(signature = (robot = None, *, file = None, mobile = "median", starts = None, seed = None,
+    via = None, solver = "slsqp", profile = None, stroke_margin_mm = None, angle_margin_deg = None,
+    min_ots_deg = None, min_abs_det = None, max_force_n = None, tolerance = None,
+    no_buildable = false, catalogue = "built", progress = None))]
+#[allow(clippy::too_many_arguments)]
+fn study(
+    py: Python<'_>,
+    robot: Option<Robot>,
+    file: Option<std::path::PathBuf>,
+    mobile: &str,
+    starts: Option<usize>,
+    seed: Option<u32>,
+    via: Option<usize>,
+    solver: &str,
+    profile: Option<String>,
+    stroke_margin_mm: Option<f64>,
+    angle_margin_deg: Option<f64>,
+    min_ots_deg: Option<f64>,
+    min_abs_det: Option<f64>,
+    max_force_n: Option<f64>,
+    tolerance: Option<(f64, f64)>,
+    no_buildable: bool,
+    catalogue: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PkmResult> {
+    let robot = match robot {
+        Some(r) => r,
+        None => Robot::preset("upv-3ups-rpu")?,
+    };
+    let kw = LimitsKw {
+        profile,
+        stroke_margin_mm,
+        angle_margin_deg,
+        min_ots_deg,
+        min_abs_det,
+        max_force_n,
+        tolerance,
+    };
+    let text = match &file {
+        Some(f) => Some(ok(pkm_core::error::read_text(f))?),
+        None => None,
+    };
+    let source = file.as_ref().map(|f| f.display().to_string());
+    let rule: MobileRule = ok(mobile.parse())?;
+    let mut setup = ok(StudySetup::new(
+        text.as_deref().zip(source.as_deref()),
+        rule,
+    ))?;
+    if let Some(s) = starts {
+        if !(1..=design::MAX_STARTS).contains(&s) {
+            return Err(PyValueError::new_err(format!(
+                "starts must be between 1 and {}, got {s}",
+                design::MAX_STARTS
+            )));
+        }
+        setup.options.starts = s;
+    }
+    if let Some(s) = seed {
+        setup.options.seed = s;
+    }
+    if let Some(v) = via {
+        setup.options.via = v;
+    }
+    setup.options.solver = ok(solver.parse())?;
+    setup.profile = kw.profile(setup.profile)?;
+    if [
+        stroke_margin_mm,
+        angle_margin_deg,
+        min_ots_deg,
+        min_abs_det,
+        max_force_n,
+    ]
+    .iter()
+    .any(Option::is_some)
+    {
+        setup.margins = kw.margins()?;
+    }
+    if let Some(t) = kw.tolerance()? {
+        setup.tolerance = Some(t);
+    }
+    if no_buildable {
+        setup.buildable = None;
+    }
+    setup.catalogue = match catalogue.to_ascii_lowercase().as_str() {
+        "none" => None,
+        _ => Some(catalogue_of(catalogue)?),
+    };
+    let watch = Watch::new(progress);
+    let results = run_released(py, &watch, || {
+        design::run_study(&robot.inner, &setup, &|| watch.step())
+    })?;
+    let all = results.exercises.iter().all(|(_, e)| e.seven.usable());
+    PkmResult::of("study", &results, all)
+}
+
+fn catalogue_of(name: &str) -> PyResult<Catalogue> {
+    if name.eq_ignore_ascii_case("built") {
+        return Ok(Catalogue::built());
+    }
+    let path = std::path::Path::new(name);
+    if !path.exists() {
+        return Err(PyValueError::new_err(format!(
+            "catalogue: '{name}' is neither `built` nor an existing file"
+        )));
+    }
+    ok(Catalogue::from_toml_str(
+        &ok(pkm_core::error::read_text(path))?,
+        name,
+    ))
+}
+
+fn hole_options(
+    robot: &Robot,
+    kw: &LimitsKw,
+    dt: f64,
+    load: Option<[f64; 3]>,
+) -> PyResult<HoleOptions> {
+    Ok(HoleOptions {
+        limits: kw.limits(&robot.inner, Profile::Paper)?,
+        load: load_of(load)?,
+        dt,
+        ..HoleOptions::of(&robot.inner)
+    })
+}
+
+/// `pkm holes`: the best layout on a hole catalogue for an exercise (exact search).
+/// `to_dict()` is `pkm holes --json`; `feasible` is False when no layout of the catalogue runs it.
+#[pyfunction]
+#[pyo3(signature = (robot, exercise, *, catalogue = "built", dt = 0.01, ranking = 5,
+    no_continuous = false, certify = false, profile = None, stroke_margin_mm = None,
+    angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
+    tolerance = None, load = None, progress = None))]
+#[allow(clippy::too_many_arguments)]
+fn holes(
+    py: Python<'_>,
+    robot: &Robot,
+    exercise: Exercise,
+    catalogue: &str,
+    dt: f64,
+    ranking: usize,
+    no_continuous: bool,
+    certify: bool,
+    profile: Option<String>,
+    stroke_margin_mm: Option<f64>,
+    angle_margin_deg: Option<f64>,
+    min_ots_deg: Option<f64>,
+    min_abs_det: Option<f64>,
+    max_force_n: Option<f64>,
+    tolerance: Option<(f64, f64)>,
+    load: Option<[f64; 3]>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PkmResult> {
+    let kw = LimitsKw {
+        profile,
+        stroke_margin_mm,
+        angle_margin_deg,
+        min_ots_deg,
+        min_abs_det,
+        max_force_n,
+        tolerance,
+    };
+    let traj = exercise.resolve()?;
+    let cat = catalogue_of(catalogue)?;
+    let opts = AnswerOptions {
+        search: HoleOptions {
+            ranking,
+            ..hole_options(robot, &kw, dt, load)?
+        },
+        tolerance: kw.tolerance()?,
+        continuous_starts: (!no_continuous).then_some(40),
+        certify,
+        ..AnswerOptions::of(&robot.inner)
+    };
+    let watch = Watch::new(progress);
+    let ans = run_released(py, &watch, || {
+        hole_search::answer(&robot.inner, &cat, &traj, &opts, &|_, _| watch.step())
+    })?;
+    let found = ans.best.is_some();
+    PkmResult::of("holes", &ans, found)
+}
+
+/// `pkm plan`: the fewest catalogue layouts serving several exercises. `to_dict()` is `pkm plan
+/// --json`; `feasible` is False when some exercise is unserved.
+#[pyfunction]
+#[pyo3(signature = (robot, exercises, *, catalogue = "built", dt = 0.01, profile = None,
+    stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
+    max_force_n = None, load = None))]
+#[allow(clippy::too_many_arguments)]
+fn plan(
+    py: Python<'_>,
+    robot: &Robot,
+    exercises: Vec<Exercise>,
+    catalogue: &str,
+    dt: f64,
+    profile: Option<String>,
+    stroke_margin_mm: Option<f64>,
+    angle_margin_deg: Option<f64>,
+    min_ots_deg: Option<f64>,
+    min_abs_det: Option<f64>,
+    max_force_n: Option<f64>,
+    load: Option<[f64; 3]>,
+) -> PyResult<PkmResult> {
+    let kw = LimitsKw {
+        profile,
+        stroke_margin_mm,
+        angle_margin_deg,
+        min_ots_deg,
+        min_abs_det,
+        max_force_n,
+        tolerance: None,
+    };
+    let list = exercises
+        .into_iter()
+        .map(Exercise::resolve)
+        .collect::<PyResult<Vec<_>>>()?;
+    let cat = catalogue_of(catalogue)?;
+    let opts = hole_options(robot, &kw, dt, load)?;
+    let watch = Watch::new(None);
+    let p = run_released(py, &watch, || {
+        hole_search::plan(&robot.inner, &cat, &list, &opts, &|_| watch.step())
+    })?;
+    let served = p.unserved.is_empty();
+    PkmResult::of("plan", &p, served)
+}
+
+/// `pkm certify`: an interval proof that the layout runs the exercise at every instant (and
+/// every build within `tolerance`). `to_dict()` is `pkm certify --json`.
+#[pyfunction]
+#[pyo3(signature = (robot, geometry, exercise, *, boxes = DEFAULT_MAX_BOXES, profile = None,
+    stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
+    max_force_n = None, tolerance = None, load = None, payload = false, no_friction = false))]
+#[allow(clippy::too_many_arguments)]
+fn certify(
+    py: Python<'_>,
+    robot: &Robot,
+    geometry: &Geometry,
+    exercise: Exercise,
+    boxes: usize,
+    profile: Option<String>,
+    stroke_margin_mm: Option<f64>,
+    angle_margin_deg: Option<f64>,
+    min_ots_deg: Option<f64>,
+    min_abs_det: Option<f64>,
+    max_force_n: Option<f64>,
+    tolerance: Option<(f64, f64)>,
+    load: Option<[f64; 3]>,
+    payload: bool,
+    no_friction: bool,
+) -> PyResult<PkmResult> {
+    let kw = LimitsKw {
+        profile,
+        stroke_margin_mm,
+        angle_margin_deg,
+        min_ots_deg,
+        min_abs_det,
+        max_force_n,
+        tolerance,
+    };
+    let model = model_of(robot, geometry)?;
+    let traj = exercise.resolve()?;
+    let mut opts = CertifyOptions::new(CheckOptions {
+        load: load_of(load)?,
+        statics: StaticsOptions {
+            payload,
+            friction: !no_friction,
+        },
+        limits: kw.limits(model.robot(), Profile::Paper)?,
+    });
+    opts.tolerance = kw.tolerance()?;
+    opts.max_boxes = boxes;
+    let watch = Watch::new(None);
+    let c = run_released(py, &watch, || certify_layout(&model, &traj, &opts))?;
+    let certified = c.certified;
+    PkmResult::of("certify", &c, certified)
+}
+
+/// `pkm fk --all`: every forward-kinematics solution of four actuator lengths (m).
+#[pyfunction]
+#[pyo3(signature = (robot, geometry, lengths, *, profile = None))]
+fn fk_all(
+    py: Python<'_>,
+    robot: &Robot,
+    geometry: &Geometry,
+    lengths: [f64; 4],
+    profile: Option<String>,
+) -> PyResult<PkmResult> {
+    let model = model_of(robot, geometry)?;
+    let kw = LimitsKw {
+        profile,
+        ..LimitsKw::default()
+    };
+    let limits = Limits::profile(model.robot(), kw.profile(Profile::Paper)?);
+    let q = Vector4::from(lengths);
+    let all = ok(py.detach(|| all_modes(&model, &q, &limits, DEFAULT_FK_BOXES)))?;
+    let any = !all.solutions.is_empty();
+    PkmResult::of("fk_all", &all, any)
+}
+
+/// The module `pkm._pkm`.
+#[pymodule]
+fn _pkm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Robot>()?;
+    m.add_class::<Geometry>()?;
+    m.add_class::<Trajectory>()?;
+    m.add_class::<PkmResult>()?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
+    m.add_function(wrap_pyfunction!(holes, m)?)?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(certify, m)?)?;
+    m.add_function(wrap_pyfunction!(fk_all, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

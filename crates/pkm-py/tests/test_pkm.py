@@ -1,0 +1,184 @@
+"""Tests of the Python module: the CLI's JSON, MODEL.md's check values, numpy shapes, errors."""
+
+import json
+import os
+import pathlib
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import pkm
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+SHARED = ROOT.parent / "shared"
+
+
+def cli_binary():
+    path = os.environ.get("PKM_BIN") or str(ROOT / "target" / "release" / "pkm")
+    if not pathlib.Path(path).exists():
+        pytest.fail(f"the pkm binary is needed to compare with the CLI: {path} (build it or set PKM_BIN)")
+    return path
+
+
+def cli_json(*args, code=0):
+    out = subprocess.run([cli_binary(), *args], capture_output=True, text=True)
+    assert out.returncode == code, out.stderr
+    return json.loads(out.stdout)
+
+
+# Wall-clock times differ from run to run; everything else must be equal.
+TIMES = {"seconds", "search_seconds"}
+
+
+def without_times(v):
+    if isinstance(v, dict):
+        return {k: without_times(x) for k, x in v.items() if k not in TIMES}
+    if isinstance(v, list):
+        return [without_times(x) for x in v]
+    return v
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return pkm.Robot.preset()
+
+
+def test_model_check_values(robot):
+    out = pkm.evaluate(robot, pkm.Geometry.preset("cf1"), np.array([[0.0, 0.70, 0.0, 0.0]]), load=(0, 0, 0))
+    assert out["det"][0] == pytest.approx(0.0273146, abs=1e-6)
+    assert out["ots_min_deg"][0] == pytest.approx(3.53, abs=0.01)
+    np.testing.assert_allclose(out["forces_N"][0], [21.82, 33.91, -49.35, 139.18], atol=0.01)
+    # Limb 4 joins the platform origin to its base anchor (ds, 0, 0): q4 = |(−0.15, 0.70)|.
+    assert out["q"][0, 3] == pytest.approx(np.hypot(0.15, 0.70), abs=1e-12)
+
+
+def test_shapes_dtypes_and_nan_where_singular(robot):
+    traj = pkm.Trajectory.builtin("tr1")
+    times, poses = traj.sample(0.01)
+    assert times.shape == (1001,) and poses.shape == (1001, 4)
+    assert times.dtype == np.float64 and poses.dtype == np.float64
+    out = pkm.evaluate(robot, pkm.Geometry.preset("cf0"), poses, velocities=np.zeros_like(poses))
+    assert set(out) == {"q", "det", "ots_min_deg", "joint_angles_deg", "forces_N"}
+    for key, shape in [("q", (1001, 4)), ("det", (1001,)), ("ots_min_deg", (1001,)),
+                       ("joint_angles_deg", (1001, 4)), ("forces_N", (1001, 4))]:
+        assert out[key].shape == shape and out[key].dtype == np.float64, key
+    # CF0 crosses det Φx = 0 at xm = 0 (t = 2.4 s): the sign changes there.
+    k = int(np.argmin(np.abs(poses[:, 0])))
+    assert np.sign(out["det"][k - 5]) != np.sign(out["det"][k + 5])
+    exact = pkm.evaluate(robot, pkm.Geometry.preset("cf0"), np.array([[0.0, 0.72, 0.0, 0.0]]))
+    assert abs(exact["det"][0]) < 1e-12
+    assert np.isnan(exact["forces_N"]).all()
+
+
+def test_check_equals_the_cli_json(robot):
+    r = pkm.check(robot, pkm.Geometry.preset("cf0"), "tr1")
+    assert r.feasible is False
+    assert without_times(r.to_dict()) == without_times(cli_json("--geometry", "cf0", "check", "tr1", "--json", code=1))
+    r = pkm.check(robot, pkm.Geometry.preset("cf1"), "tr2", profile="lab", stroke_margin_mm=5, tolerance=(1, 0.5), builds=16)
+    cli = cli_json("--geometry", "cf1", "check", "tr2", "--profile", "lab", "--stroke-margin-mm", "5",
+                   "--tolerance", "1,0.5", "--builds", "16", "--json", code=0 if r.feasible else 1)
+    assert without_times(r.to_dict()) == without_times(cli)
+
+
+def test_optimize_equals_the_cli_json_and_reports_progress(robot):
+    seen = []
+    r = pkm.optimize(robot, "tr5", vars=7, starts=24, progress=seen.append)
+    assert r.feasible and r["dense_feasible"]
+    assert seen == list(range(1, 25))
+    cli = cli_json("optimize", "tr5", "--vars", "7", "--starts", "24", "--json")
+    assert without_times(r.to_dict()) == without_times(cli)
+    g = pkm.Geometry.from_values(r["geometry"])
+    c = pkm.certify(robot, g, "tr5")
+    assert c.feasible and c["certified"]
+    cli = cli_json("--geometry-values", ",".join(repr(v) for v in r["geometry"]), "certify", "tr5", "--json")
+    assert without_times(c.to_dict()) == without_times(cli)
+
+
+def test_holes_plan_and_fk_all_equal_the_cli(robot):
+    h = pkm.holes(robot, "tr1", no_continuous=True)
+    assert h.feasible
+    assert without_times(h.to_dict()) == without_times(cli_json("holes", "tr1", "--no-continuous", "--json"))
+    p = pkm.plan(robot, ["tr1", "tr2", "tr6"])
+    assert p.feasible is False and p["unserved"] == ["tr6"]
+    assert without_times(p.to_dict()) == without_times(cli_json("plan", "tr1,tr2,tr6", "--json", code=1))
+    q = pkm.evaluate(robot, pkm.Geometry.preset("cf1"), np.array([[0.0, 0.7, 0.0, 0.0]]))["q"][0]
+    modes = pkm.fk_all(robot, pkm.Geometry.preset("cf1"), list(q))
+    assert modes["complete"] and len(modes["solutions"]) >= 2
+
+
+def test_trajectories_from_text_and_lab_files(robot):
+    t = pkm.Trajectory.from_toml('name = "mine"\n[start]\nx_m = 0.0\nz_m = 0.7\n[[segment]]\nkind = "hold"\nduration_s = 1.5\n')
+    assert t.name == "mine" and t.duration == pytest.approx(1.5)
+    assert pkm.check(robot, pkm.Geometry.preset("cf1"), t).feasible
+    lab = SHARED / "data" / "upv-lab" / "ref_cart_TRR15_CF1_VNS1.txt"
+    if not lab.exists():
+        if os.environ.get("CI"):
+            pytest.fail(f"lab file {lab} is missing in CI")
+        pytest.skip(f"lab file {lab} is absent")
+    rec = pkm.Trajectory.from_file(lab)
+    times, poses = rec.sample(0.01)
+    assert poses.shape[1] == 4 and times[-1] == pytest.approx(rec.duration)
+    r = pkm.check(robot, pkm.Geometry.preset("cf1"), rec)
+    cli = cli_json("--geometry", "cf1", "check", "--cart", str(lab), "--json", code=0 if r.feasible else 1)
+    assert without_times(r.to_dict()) == without_times(cli)
+
+
+def test_bad_input_raises_value_error_with_the_library_message(robot):
+    with pytest.raises(ValueError, match="unknown geometry preset 'cf42'"):
+        pkm.Geometry.preset("cf42")
+    with pytest.raises(ValueError, match="tr99"):
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr99")
+    with pytest.raises(ValueError, match=r"\(N, 4\)"):
+        pkm.evaluate(robot, pkm.Geometry.preset("cf1"), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="poses row 1: .*above the base plane"):
+        pkm.evaluate(robot, pkm.Geometry.preset("cf1"), np.array([[0, 0.7, 0, 0], [0, -0.1, 0, 0]], dtype=float))
+    with pytest.raises(ValueError, match="profile"):
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", profile="factory")
+    with pytest.raises(ValueError, match="tolerance"):
+        pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", tolerance=(60, 0))
+    with pytest.raises(ValueError, match="expected 7 numbers"):
+        pkm.Geometry.from_seven([0.4, 0.3])
+    with pytest.raises(ValueError, match="robot.toml:1:9"):
+        pkm.Robot.from_toml("name = [")
+
+
+def test_a_failing_progress_callback_stops_the_call_with_its_error(robot):
+    def stop(n):
+        if n == 3:
+            raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        pkm.optimize(robot, "tr1", starts=40, progress=stop)
+    # The library is usable again afterwards.
+    assert pkm.optimize(robot, "tr1", starts=4).feasible
+
+
+def test_vectorised_evaluation_beats_a_python_loop(robot):
+    g = pkm.Geometry.preset("cf1")
+    rng = np.random.default_rng(1)
+    poses = np.array([0.02, 0.71, 0.1, -0.05]) + rng.normal(0, 0.01, (10_000, 4))
+    one = min(_timed(lambda: pkm.evaluate(robot, g, poses)) for _ in range(5))
+    loop = _timed(lambda: [pkm.evaluate(robot, g, p.reshape(1, 4)) for p in poses])
+    # Measured on 2 cores: about 20 times (0.3 µs per pose against 6.7 µs per call).
+    assert loop / one >= 10, f"one call {one:.4f} s, loop {loop:.4f} s"
+
+
+def _timed(f):
+    t = time.perf_counter()
+    f()
+    return time.perf_counter() - t
+
+
+def test_ctrl_c_stops_a_long_call(robot):
+    import signal
+    import threading
+
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        pkm.study(robot)  # about 10 s when left to run
+    assert time.perf_counter() - start < 4.0
+    assert pkm.optimize(robot, "tr1", starts=4).feasible
