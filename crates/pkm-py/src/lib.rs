@@ -237,11 +237,7 @@ impl Trajectory {
     /// Sample every `dt` seconds (ending exactly at the end): times (N,) and poses (N, 4), in
     /// m and rad.
     #[pyo3(signature = (dt = 0.01))]
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        dt: f64,
-    ) -> PyResult<TimesAndPoses<'py>> {
+    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<TimesAndPoses<'py>> {
         let s = ok(dense(&self.inner, dt))?;
         let n = s.len();
         let poses: Vec<f64> = s
