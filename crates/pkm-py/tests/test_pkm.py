@@ -67,7 +67,7 @@ def test_shapes_dtypes_and_nan_where_singular(robot):
     # CF0 crosses det Φx = 0 at xm = 0 (t = 2.4 s): the sign changes there.
     k = int(np.argmin(np.abs(poses[:, 0])))
     assert np.sign(out["det"][k - 5]) != np.sign(out["det"][k + 5])
-    exact = pkm.evaluate(robot, pkm.Geometry.preset("cf0"), np.array([[0.0, 0.72, 0.0, 0.0]]))
+    exact = pkm.evaluate(robot, pkm.Geometry.preset("cf0"), [[0, 0.72, 0, 0]])  # a list is fine
     assert abs(exact["det"][0]) < 1e-12
     assert np.isnan(exact["forces_N"]).all()
 
@@ -94,6 +94,14 @@ def test_optimize_equals_the_cli_json_and_reports_progress(robot):
     assert c.feasible and c["certified"]
     cli = cli_json("--geometry-values", ",".join(repr(v) for v in r["geometry"]), "certify", "tr5", "--json")
     assert without_times(c.to_dict()) == without_times(cli)
+
+
+def test_study_equals_the_cli_results_json(robot):
+    r = pkm.study(robot, starts=16, catalogue="none")
+    assert r.feasible
+    cli = cli_json("study", "--starts", "16", "--catalogue", "none", "--json")
+    assert without_times(r.to_dict()) == without_times(cli)
+    assert all(e["7v"]["certificate"]["certified"] for e in r["exercises"].values())
 
 
 def test_holes_plan_and_fk_all_equal_the_cli(robot):

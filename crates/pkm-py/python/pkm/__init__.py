@@ -15,6 +15,11 @@ Bad input raises ValueError with the library's message; an infeasible answer is 
 stop on Ctrl-C (KeyboardInterrupt).
 """
 
+from typing import Dict, Optional, Tuple
+
+import numpy as _np
+
+from . import _pkm
 from ._pkm import (
     Geometry,
     PkmResult,
@@ -23,13 +28,33 @@ from ._pkm import (
     __version__,
     certify,
     check,
-    evaluate,
     fk_all,
     holes,
     optimize,
     plan,
     study,
 )
+
+
+def evaluate(
+    robot: Robot,
+    geometry: Geometry,
+    poses: "_np.typing.ArrayLike",
+    velocities: "Optional[_np.typing.ArrayLike]" = None,
+    load: Optional[Tuple[float, float, float]] = None,
+    payload: bool = False,
+    no_friction: bool = False,
+) -> Dict[str, "_np.ndarray"]:
+    """Evaluate N poses of a layout (see ``pkm._pkm.evaluate``).
+
+    ``poses`` (and ``velocities``) may be any array-like of shape (N, 4): a list of lists, an
+    integer or non-contiguous array; they are converted to contiguous float64 arrays.
+    """
+    poses = _np.ascontiguousarray(poses, dtype=_np.float64)
+    if velocities is not None:
+        velocities = _np.ascontiguousarray(velocities, dtype=_np.float64)
+    return _pkm.evaluate(robot, geometry, poses, velocities, load, payload, no_friction)
+
 
 __all__ = [
     "Geometry",
