@@ -171,6 +171,46 @@ proptest! {
         prop_assert!((actuator_power - expect).abs() < 1e-6 * (1.0 + expect.abs()),
             "Σ f q̇ = {actuator_power}, dV/dt − P_ext = {expect}");
     }
+
+    /// Near a Type-II singularity (a sign change of det Φx along xm, bisected to the last bit)
+    /// the forces are either undefined (`None`) or a genuine solution of Φxᵀ·f = ∇ₓV − Q_ext,
+    /// however large: never garbage.
+    #[test]
+    fn forces_near_a_singularity_are_undefined_or_solve_the_statics(
+        g in general_geometry_strategy(), x in pose_strategy(), k in 0usize..12
+    ) {
+        let m = Model::new(Robot::upv_3ups_rpu(), g).unwrap();
+        let det_at = |xm: f64| {
+            let p = Pose::new(xm, x[1], x[2], x[3]);
+            PoseKinematics::new(&g, &p).jacobian.determinant()
+        };
+        let grid: Vec<f64> = (0..=80).map(|i| -0.2 + 0.4 * i as f64 / 80.0).collect();
+        let Some(w) = grid.windows(2).find(|w| det_at(w[0]).signum() != det_at(w[1]).signum()) else {
+            return Ok(());
+        };
+        let (mut a, mut b) = (w[0], w[1]);
+        for _ in 0..200 {
+            let c = 0.5 * (a + b);
+            if c <= a || c >= b { break; }
+            if det_at(c).signum() == det_at(a).signum() { a = c } else { b = c }
+        }
+        // At the crossing and 10^-k m away from it.
+        let xm = a + (b - a) * 0.5 + 10f64.powi(-(k as i32)) * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let pose = Pose::new(xm, x[1], x[2], x[3]);
+        let opts = StaticsOptions { payload: false, friction: false };
+        let load = ExternalLoad::paper();
+        let Ok(e) = m.evaluate(&pose, &Pose::zeros(), &load, &opts) else { return Ok(()); };
+        if let Some(f) = e.forces {
+            prop_assert!(f.iter().all(|v| v.is_finite()));
+            let kin = PoseKinematics::new(&g, &pose);
+            let demand = pkm_core::statics::generalized_forces(m.robot(), &kin, &load, &opts)
+                .actuation_demand();
+            let residual = (kin.jacobian.transpose() * f - demand).amax();
+            let scale = kin.jacobian.amax() * f.amax() + demand.amax();
+            prop_assert!(residual <= 1e-6 * scale,
+                "det {:e}: residual {residual:e} against {scale:e}", e.det);
+        }
+    }
 }
 
 #[test]

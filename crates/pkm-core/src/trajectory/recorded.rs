@@ -140,14 +140,19 @@ impl Recorded {
     /// with strictly increasing t.
     pub fn from_cart_file(file: &std::path::Path) -> Result<Recorded> {
         let text = crate::error::read_text(file)?;
-        let source = file.display().to_string();
         let name = file
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("recorded")
             .to_string();
-        let built = if lab::column_count(&text) == 5 {
-            let rows = lab::parse_table::<5>(&text, &source)?;
+        Recorded::from_cart_text(&text, &file.display().to_string(), name)
+    }
+
+    /// [`Recorded::from_cart_file`] from the file's text; `source` names it in messages.
+    pub fn from_cart_text(text: &str, source: &str, name: impl Into<String>) -> Result<Recorded> {
+        let name = name.into();
+        let built = if lab::column_count(text) == 5 {
+            let rows = lab::parse_table::<5>(text, source)?;
             let times = rows.iter().map(|r| r[0]).collect();
             let poses = rows
                 .iter()
@@ -155,14 +160,14 @@ impl Recorded {
                 .collect();
             Recorded::from_timed_poses(name, times, poses)
         } else {
-            let rows = lab::parse_rows(&text, &source)?;
+            let rows = lab::parse_rows(text, source)?;
             let poses = rows.iter().map(|r| Pose::from_row_slice(r)).collect();
             Recorded::from_poses(name, lab::LAB_TICK_S, poses)
         };
         built
-            .map_err(|e| Error::input(format!("{}: {e}", file.display())))
+            .map_err(|e| Error::input(format!("{source}: {e}")))
             .map(|r| {
-                let description = format!("{} from {}", r.description, file.display());
+                let description = format!("{} from {source}", r.description);
                 r.with_description(description)
             })
     }
