@@ -84,6 +84,7 @@ pub mod robot;
 pub mod scalar;
 pub mod singularity;
 pub mod statics;
+pub mod text;
 pub mod trajectory;
 
 pub use error::{Error, Result};

@@ -62,6 +62,7 @@ fn line_plot(title: String, x_label: &str, y_label: &str) -> LinePlot {
         vmarks: Vec::new(),
         spans: Vec::new(),
         y_clip: None,
+        min_span: 0.0,
     }
 }
 
@@ -153,7 +154,6 @@ pub fn ots_plot(exercise: &str, runs: &[Run]) -> LinePlot {
 
 /// Four panels, one per limb, each with every run's `value` against time (NaN where undefined).
 fn limb_panels(
-    exercise: &str,
     what: &str,
     y_label: &str,
     runs: &[Run],
@@ -161,11 +161,8 @@ fn limb_panels(
 ) -> Vec<LinePlot> {
     (0..4)
         .map(|limb| {
-            let mut p = line_plot(
-                format!("{exercise}: {what}, limb {}", limb + 1),
-                "time (s)",
-                y_label,
-            );
+            // Panels sit two abreast: the exercise is in the figure's title.
+            let mut p = line_plot(format!("{what}, limb {}", limb + 1), "time (s)", y_label);
             for (i, r) in runs.iter().enumerate() {
                 let y = r
                     .evals
@@ -181,26 +178,32 @@ fn limb_panels(
 }
 
 /// A per-limb quantity, clipped so one singular spike does not flatten the rest: the view ends at
-/// 3× the largest value of the best-behaved run (at least `floor`); crossings marked.
+/// 3× the 90th percentile of |value| of the best-behaved run (at least `floor`); crossings marked.
 fn clipped_limb_panels(
-    exercise: &str,
     what: &str,
     unit: &str,
     runs: &[Run],
     value: &dyn Fn(&PoseEvaluation, usize) -> Option<f64>,
     floor: f64,
 ) -> Vec<LinePlot> {
+    // The 90th percentile of |value| of the best-behaved run: a singular spike (a few samples)
+    // does not set the scale even when every run has one.
     let peak = runs
         .iter()
         .map(|r| {
-            r.evals
+            let mut v: Vec<f64> = r
+                .evals
                 .iter()
                 .flat_map(|e| (0..4).filter_map(|i| value(e, i)))
-                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .map(f64::abs)
+                .filter(|v| v.is_finite())
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() * 9 / 10).copied().unwrap_or(0.0)
         })
         .fold(f64::INFINITY, f64::min);
     let clip = (3.0 * peak).max(floor);
-    let mut panels = limb_panels(exercise, what, &format!("{what} ({unit})"), runs, value);
+    let mut panels = limb_panels(what, &format!("{what} ({unit})"), runs, value);
     for p in &mut panels {
         for r in runs {
             for c in &r.report.crossings {
@@ -215,51 +218,29 @@ fn clipped_limb_panels(
     panels
 }
 
-/// Actuator forces, one panel per limb; `load` (e.g. `load F = (45, 0, -45) N`) is stated in
-/// each title.
-pub fn force_panels(exercise: &str, runs: &[Run], load: &str) -> Vec<LinePlot> {
-    with_load(
-        clipped_limb_panels(
-            exercise,
-            "force",
-            "N",
-            runs,
-            &|e, i| e.forces.map(|f| f[i]),
-            50.0,
-        ),
-        load,
-    )
+/// Actuator forces, one panel per limb (the figure's title states the exercise and the load).
+pub fn force_panels(runs: &[Run]) -> Vec<LinePlot> {
+    clipped_limb_panels("force", "N", runs, &|e, i| e.forces.map(|f| f[i]), 50.0)
 }
 
-/// Actuator power, one panel per limb; `load` is stated in each title.
-pub fn power_panels(exercise: &str, runs: &[Run], load: &str) -> Vec<LinePlot> {
-    with_load(
-        clipped_limb_panels(
-            exercise,
-            "power",
-            "W",
-            runs,
-            &|e, i| e.powers.map(|p| p[i]),
-            1.0,
-        ),
-        load,
-    )
+/// Actuator power, one panel per limb (the figure's title states the exercise and the load).
+pub fn power_panels(runs: &[Run]) -> Vec<LinePlot> {
+    clipped_limb_panels("power", "W", runs, &|e, i| e.powers.map(|p| p[i]), 1.0)
 }
 
-fn with_load(mut panels: Vec<LinePlot>, load: &str) -> Vec<LinePlot> {
-    if !load.is_empty() {
-        for p in &mut panels {
-            p.title = format!("{} ({load})", p.title);
-        }
+/// The title of a figure of per-limb panels: the exercise, the quantity and, when given, the
+/// load.
+pub fn panels_title(exercise: &str, what: &str, load: &str) -> String {
+    if load.is_empty() {
+        format!("{exercise}: {what}")
+    } else {
+        format!("{exercise}: {what} ({load})")
     }
-    panels
 }
 
 /// Actuator lengths inside the stroke band, one panel per limb.
-pub fn length_panels(exercise: &str, runs: &[Run], limits: &Limits) -> Vec<LinePlot> {
-    let mut panels = limb_panels(exercise, "length", "length (m)", runs, &|e, i| {
-        Some(e.lengths[i])
-    });
+pub fn length_panels(runs: &[Run], limits: &Limits) -> Vec<LinePlot> {
+    let mut panels = limb_panels("length", "length (m)", runs, &|e, i| Some(e.lengths[i]));
     for (limb, p) in panels.iter_mut().enumerate() {
         p.bands.push(Band {
             lo: limits.min_length_m[limb],
@@ -271,9 +252,8 @@ pub fn length_panels(exercise: &str, runs: &[Run], limits: &Limits) -> Vec<LineP
 }
 
 /// Joint angles against their limit, one panel per limb.
-pub fn angle_panels(exercise: &str, runs: &[Run], limits: &Limits) -> Vec<LinePlot> {
+pub fn angle_panels(runs: &[Run], limits: &Limits) -> Vec<LinePlot> {
     let mut panels = limb_panels(
-        exercise,
         "joint angle",
         "angle to platform normal (deg)",
         runs,
@@ -290,7 +270,7 @@ pub fn angle_panels(exercise: &str, runs: &[Run], limits: &Limits) -> Vec<LinePl
 }
 
 /// FK-tracked pose against the reference, one panel per coordinate.
-pub fn track_panels(exercise: &str, label: &str, t: &TrackReport) -> Vec<LinePlot> {
+pub fn track_panels(label: &str, t: &TrackReport) -> Vec<LinePlot> {
     let names = ["xm (m)", "zm (m)", "theta (deg)", "psi (deg)"];
     (0..4)
         .map(|c| {
@@ -300,10 +280,12 @@ pub fn track_panels(exercise: &str, label: &str, t: &TrackReport) -> Vec<LinePlo
                 1.0
             };
             let mut p = line_plot(
-                format!("{exercise} on {label}: FK tracking, {}", names[c]),
+                format!("{label}: FK tracking, {}", names[c]),
                 "time (s)",
                 names[c],
             );
+            // A steady coordinate tracked to 1e-13 is steady: at least 1 mm or 1° of view.
+            p.min_span = if c >= 2 { 1.0 } else { 1e-3 };
             p.series.push(series(
                 "reference".into(),
                 &t.times,
@@ -348,6 +330,15 @@ fn circle_points(r: f64) -> Vec<(f64, f64)> {
 /// Top view (X right, Y up) of both platforms' anchors for each layout: base anchors A_i joined
 /// as the base triangle, platform anchors P_i (platform frame, level pose) as the platform's.
 pub fn layout_top_view(layouts: &[(String, Geometry)]) -> Drawing {
+    // One layout needs no name in its legend (the title has it), and then a sheet of such
+    // drawings shares one legend beside the grid instead of one inside every cell.
+    let named = |label: &str, what: &str| {
+        if layouts.len() == 1 {
+            what.to_string()
+        } else {
+            format!("{label}: {what}")
+        }
+    };
     let mut shapes = Vec::new();
     for (i, (label, g)) in layouts.iter().enumerate() {
         let a = g.base_anchors();
@@ -363,7 +354,7 @@ pub fn layout_top_view(layouts: &[(String, Geometry)]) -> Drawing {
             color: i,
             width: 2,
             dashed,
-            label: Some(format!("{label}: base anchors A1-A3")),
+            label: Some(named(label, "base anchors A1-A3")),
         });
         shapes.push(Shape::Polyline {
             points: vec![
@@ -375,7 +366,7 @@ pub fn layout_top_view(layouts: &[(String, Geometry)]) -> Drawing {
             color: i,
             width: 1,
             dashed: true,
-            label: Some(format!("{label}: platform anchors P1-P3")),
+            label: Some(named(label, "platform anchors P1-P3")),
         });
         for (k, v) in a.iter().enumerate() {
             shapes.push(Shape::Circle {
@@ -641,4 +632,34 @@ pub fn catalogue_holes(
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::Shape;
+
+    fn labels(d: &Drawing) -> Vec<String> {
+        d.shapes
+            .iter()
+            .filter_map(|s| match s {
+                Shape::Polyline { label, .. } | Shape::Circle { label, .. } => label.clone(),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn single_layout_legends_are_unnamed_so_a_sheet_shares_one() {
+        let sheet = hole_configurations();
+        let first = labels(&sheet[0]);
+        assert!(first.iter().all(|l| !l.contains("cf0")), "{first:?}");
+        assert!(sheet.iter().all(|d| labels(d) == first));
+        // Two layouts in one drawing keep their names.
+        let two = layout_top_view(&[
+            ("cf0".into(), Geometry::preset("cf0").unwrap()),
+            ("cf1".into(), Geometry::preset("cf1").unwrap()),
+        ]);
+        assert!(labels(&two).iter().any(|l| l.starts_with("cf1: ")));
+    }
 }

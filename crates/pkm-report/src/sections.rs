@@ -156,8 +156,8 @@ pub fn exercise_section(
             format!("{stem}_forces.svg"),
             "quasi-static actuator forces",
             plot::render_panels(
-                &format!("{name}: actuator forces"),
-                &figures::force_panels(name, &drawn, &load),
+                &figures::panels_title(name, "actuator forces", &load),
+                &figures::force_panels(&drawn),
                 2,
                 Format::Svg,
                 w,
@@ -168,8 +168,8 @@ pub fn exercise_section(
             format!("{stem}_power.svg"),
             "actuator power",
             plot::render_panels(
-                &format!("{name}: actuator power"),
-                &figures::power_panels(name, &drawn, &load),
+                &figures::panels_title(name, "actuator power", &load),
+                &figures::power_panels(&drawn),
                 2,
                 Format::Svg,
                 w,
@@ -181,7 +181,7 @@ pub fn exercise_section(
             "actuator lengths inside their strokes",
             plot::render_panels(
                 &format!("{name}: actuator lengths and strokes"),
-                &figures::length_panels(name, &drawn, limits),
+                &figures::length_panels(&drawn, limits),
                 2,
                 Format::Svg,
                 w,
@@ -193,7 +193,7 @@ pub fn exercise_section(
             "joint angles against their limit",
             plot::render_panels(
                 &format!("{name}: joint angles"),
-                &figures::angle_panels(name, &drawn, limits),
+                &figures::angle_panels(&drawn, limits),
                 2,
                 Format::Svg,
                 w,
@@ -226,7 +226,7 @@ pub fn exercise_section(
     let mut panels = Vec::new();
     for (m, _) in layouts {
         let tr = check::track(m, samples, &TrackOptions::default())?;
-        panels.extend(figures::track_panels(name, m.label(), &tr));
+        panels.extend(figures::track_panels(m.label(), &tr));
     }
     figs.push((
         format!("{stem}_track.svg"),

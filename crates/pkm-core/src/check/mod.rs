@@ -759,9 +759,9 @@ fn readable(v: f64) -> String {
     if v.abs() >= 1e5 {
         format!("{v:.2e}")
     } else if v.abs() < 1.0 {
-        format!("{v:.4}")
+        crate::text::fixed(v, 4)
     } else {
-        format!("{v:.2}")
+        crate::text::fixed(v, 2)
     }
 }
 

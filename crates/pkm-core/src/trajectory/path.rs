@@ -734,6 +734,29 @@ impl Path {
             .collect()
     }
 
+    /// The exact range (min, max) of each pose coordinate (xm, zm, θ, ψ) over the whole path: the
+    /// coordinates are linear in time on every segment except an ellipse's zm, whose extreme is
+    /// at the arc's centre x when the arc passes over it.
+    pub fn ranges(&self) -> [(f64, f64); 4] {
+        let mut r = [(f64::INFINITY, f64::NEG_INFINITY); 4];
+        let mut add = |p: &Pose| {
+            for (i, v) in p.iter().enumerate() {
+                r[i] = (r[i].0.min(*v), r[i].1.max(*v));
+            }
+        };
+        add(&self.start);
+        for s in &self.segments {
+            add(&s.eval(0.0).pose);
+            add(&s.eval(s.duration).pose);
+            if let Shape::Ellipse { x0, x1, xc, .. } = s.shape {
+                if (x0.min(x1)..=x0.max(x1)).contains(&xc) && x1 != x0 {
+                    add(&s.eval((xc - x0) / (x1 - x0) * s.duration).pose);
+                }
+            }
+        }
+        r
+    }
+
     /// Interior junction times (s), where one segment ends and the next begins.
     pub fn junction_times(&self) -> Vec<f64> {
         self.segments.iter().skip(1).map(|s| s.t0).collect()
@@ -762,6 +785,35 @@ impl Path {
 
 #[cfg(test)]
 pub(crate) mod tests {
+
+    #[test]
+    fn exact_ranges_hold_every_sample_and_are_reached() {
+        for name in crate::trajectory::builtin_names() {
+            let t = crate::trajectory::builtin(name).unwrap();
+            let crate::trajectory::Trajectory::Analytic(p) = &t else {
+                continue;
+            };
+            let r = p.ranges();
+            let s = crate::trajectory::dense(&t, 1e-3).unwrap();
+            for i in 0..4 {
+                let (lo, hi) = s
+                    .states
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |a, st| {
+                        (a.0.min(st.pose[i]), a.1.max(st.pose[i]))
+                    });
+                assert!(
+                    r[i].0 <= lo + 1e-12 && hi <= r[i].1 + 1e-12,
+                    "{name} {i}: {r:?}"
+                );
+                assert!(
+                    lo - r[i].0 < 1e-6 && r[i].1 - hi < 1e-6,
+                    "{name} {i}: {r:?} vs {lo}, {hi}"
+                );
+            }
+        }
+    }
+
     use super::*;
 
     /// Check analytic velocity/acceleration against central differences (h = 1e-6 s) at `n`

@@ -2,6 +2,7 @@
 
 use super::{sampling, Pose, Trajectory};
 use crate::error::Result;
+use crate::text::fixed;
 use serde::Serialize;
 use std::fmt;
 
@@ -141,6 +142,17 @@ pub fn summarize(traj: &Trajectory, dt: f64) -> Result<Summary> {
         Trajectory::Analytic(p) => ("analytic", p.segment_count()),
         Trajectory::Recorded(r) => ("recorded", r.len()),
     };
+    // Analytic paths have exact ranges; a recording's extremes lie on its rows (the pose is
+    // linear between them), which the samples need not hit.
+    let exact = |i: usize| -> Option<Range> {
+        match traj {
+            Trajectory::Analytic(p) => {
+                let (min, max) = p.ranges()[i];
+                Some(Range { min, max })
+            }
+            Trajectory::Recorded(r) => Some(Range::of(r.poses().iter().map(|p| p[i]))),
+        }
+    };
     let deg = |r: Range| Range {
         min: r.min.to_degrees(),
         max: r.max.to_degrees(),
@@ -160,10 +172,10 @@ pub fn summarize(traj: &Trajectory, dt: f64) -> Result<Summary> {
         samples: samples.len(),
         start: poses[0].into(),
         end: poses[poses.len() - 1].into(),
-        x_m: Range::of(coord(0)),
-        z_m: Range::of(coord(1)),
-        theta_deg: deg(Range::of(coord(2))),
-        psi_deg: deg(Range::of(coord(3))),
+        x_m: exact(0).unwrap_or_else(|| Range::of(coord(0))),
+        z_m: exact(1).unwrap_or_else(|| Range::of(coord(1))),
+        theta_deg: deg(exact(2).unwrap_or_else(|| Range::of(coord(2)))),
+        psi_deg: deg(exact(3).unwrap_or_else(|| Range::of(coord(3)))),
         max_speed_m_s: max_speed,
         definition_toml: match traj {
             Trajectory::Analytic(p) => Some(p.to_toml_string()?),
@@ -194,23 +206,38 @@ impl fmt::Display for Summary {
         )?;
         let pose = |p: &PoseReport| {
             format!(
-                "x = {:.4} m, z = {:.4} m, θ = {:.3}°, ψ = {:.3}°",
-                p.x_m, p.z_m, p.theta_deg, p.psi_deg
+                "x = {} m, z = {} m, θ = {}°, ψ = {}°",
+                fixed(p.x_m, 4),
+                fixed(p.z_m, 4),
+                fixed(p.theta_deg, 3),
+                fixed(p.psi_deg, 3)
             )
         };
         writeln!(f, "  start: {}", pose(&self.start))?;
         writeln!(f, "  end:   {}", pose(&self.end))?;
-        writeln!(f, "  x: [{:.4}, {:.4}] m", self.x_m.min, self.x_m.max)?;
-        writeln!(f, "  z: [{:.4}, {:.4}] m", self.z_m.min, self.z_m.max)?;
         writeln!(
             f,
-            "  θ: [{:.3}, {:.3}]°",
-            self.theta_deg.min, self.theta_deg.max
+            "  x: [{}, {}] m",
+            fixed(self.x_m.min, 4),
+            fixed(self.x_m.max, 4)
         )?;
         writeln!(
             f,
-            "  ψ: [{:.3}, {:.3}]°",
-            self.psi_deg.min, self.psi_deg.max
+            "  z: [{}, {}] m",
+            fixed(self.z_m.min, 4),
+            fixed(self.z_m.max, 4)
+        )?;
+        writeln!(
+            f,
+            "  θ: [{}, {}]°",
+            fixed(self.theta_deg.min, 3),
+            fixed(self.theta_deg.max, 3)
+        )?;
+        writeln!(
+            f,
+            "  ψ: [{}, {}]°",
+            fixed(self.psi_deg.min, 3),
+            fixed(self.psi_deg.max, 3)
         )?;
         write!(f, "  max origin speed: {:.4} m/s", self.max_speed_m_s)
     }

@@ -331,8 +331,29 @@ impl<'d, DB: DrawingBackend> Prepared<'d, DB> {
         if extents(d, &self.area, None).0.is_empty() {
             frame::draw_note(&self.area, &chart, "no shapes", what)?;
         }
+        // The legend goes in the corner that hides the least: an anchor or a label weighs as
+        // much as a long stretch of outline (polylines sampled along their segments).
+        let mut data: Vec<(f64, f64)> = Vec::new();
+        for shape in &d.shapes {
+            match shape {
+                Shape::Polyline { points, .. } => {
+                    for w in points.windows(2) {
+                        let (a, b) = (w[0], w[1]);
+                        if a.0.is_finite() && a.1.is_finite() && b.0.is_finite() && b.1.is_finite()
+                        {
+                            data.extend((0..=8).map(|k| {
+                                let f = k as f64 / 8.0;
+                                (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))
+                            }));
+                        }
+                    }
+                }
+                Shape::Circle { center, .. } => data.extend(std::iter::repeat_n(*center, 1000)),
+                Shape::Text { at, .. } => data.extend(std::iter::repeat_n(*at, 1000)),
+            }
+        }
         self.legend
-            .draw(&self.area, &chart, self.outside.is_some(), what)?;
+            .draw_avoiding(&self.area, &chart, self.outside.is_some(), &data, what)?;
         Ok(scales)
     }
 }

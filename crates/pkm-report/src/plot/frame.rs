@@ -492,17 +492,47 @@ impl Legend {
         outside: bool,
         what: &str,
     ) -> Result<()> {
+        self.draw_avoiding(area, chart, outside, &[], what)
+    }
+
+    /// [`Legend::draw`], but inside the plotting area in the corner that covers the fewest of
+    /// `data` (data coordinates), the upper right on a tie.
+    pub fn draw_avoiding<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        chart: &Chart<'_, DB>,
+        outside: bool,
+        data: &[(f64, f64)],
+        what: &str,
+    ) -> Result<()> {
         if self.is_empty() {
             return Ok(());
         }
         let (w, h) = self.size(area);
+        let (w, h) = (w as i32, h as i32);
         let (xr, yr) = chart.plotting_area().get_pixel_range();
-        let (x, y) = if outside {
-            (xr.end + 8, yr.start)
-        } else {
-            (xr.end - w as i32 - 6, yr.start + 6)
+        if outside {
+            return self.draw_at(area, (xr.end + 8, yr.start), (w, h), what);
+        }
+        let corners = [
+            (xr.end - w - 6, yr.start + 6),
+            (xr.start + 6, yr.start + 6),
+            (xr.end - w - 6, yr.end - h - 6),
+            (xr.start + 6, yr.end - h - 6),
+        ];
+        let pixels: Vec<(i32, i32)> = data.iter().map(|p| chart.backend_coord(p)).collect();
+        let covered = |(x, y): (i32, i32)| {
+            pixels
+                .iter()
+                .filter(|(px, py)| *px >= x && *px <= x + w && *py >= y && *py <= y + h)
+                .count()
         };
-        self.draw_at(area, (x, y), (w as i32, h as i32), what)
+        let best = corners
+            .iter()
+            .copied()
+            .min_by_key(|c| covered(*c))
+            .unwrap_or(corners[0]);
+        self.draw_at(area, best, (w, h), what)
     }
 
     /// Draw the legend at the upper-left corner of `area` (inset by a few pixels).

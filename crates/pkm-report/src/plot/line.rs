@@ -82,6 +82,9 @@ pub struct LinePlot {
     pub spans: Vec<Span>,
     /// Confine the y view to `(lo, hi)`, marking the values beyond.
     pub y_clip: Option<(f64, f64)>,
+    /// Smallest span of the y view (in the plot's units; 0: none), so that round-off noise
+    /// on a steady curve is not blown up into visible chatter.
+    pub min_span: f64,
 }
 
 /// Colours of bands, by band index (wrapping).
@@ -195,7 +198,11 @@ fn ranges(plot: &LinePlot) -> ((f64, f64), (f64, f64), (f64, f64)) {
         ye = ye.clamped(lo, hi);
     }
     let x = xe.view(0.01);
-    let y = ye.view(0.05);
+    let mut y = ye.view(0.05);
+    if plot.min_span.is_finite() && y.1 - y.0 < plot.min_span {
+        let c = 0.5 * (y.0 + y.1);
+        y = (c - 0.5 * plot.min_span, c + 0.5 * plot.min_span);
+    }
     (x, y, window.unwrap_or((-LIMIT, LIMIT)))
 }
 
@@ -312,6 +319,37 @@ fn clip_marks(run: &[(f64, f64)], (lo, hi): (f64, f64)) -> Vec<ClipMark> {
     marks
 }
 
+/// A run cut where it crosses the clip window's bounds (at the crossing point): pieces inside
+/// the window, and pieces beyond it (`false`).
+fn split_at_window(run: &[(f64, f64)], (lo, hi): (f64, f64)) -> Vec<(Vec<(f64, f64)>, bool)> {
+    let inside = |y: f64| (lo..=hi).contains(&y);
+    let mut out: Vec<(Vec<(f64, f64)>, bool)> = Vec::new();
+    for (k, &p) in run.iter().enumerate() {
+        if k > 0 {
+            let q = run[k - 1];
+            if inside(q.1) != inside(p.1) {
+                // Where the segment q → p crosses the bound it leaves or enters by.
+                let bound = if q.1 > hi || p.1 > hi { hi } else { lo };
+                let f = if p.1 != q.1 {
+                    (bound - q.1) / (p.1 - q.1)
+                } else {
+                    0.0
+                };
+                let c = (q.0 + f.clamp(0.0, 1.0) * (p.0 - q.0), bound);
+                if let Some(last) = out.last_mut() {
+                    last.0.push(c);
+                }
+                out.push((vec![c], inside(p.1)));
+            }
+        }
+        match out.last_mut() {
+            Some(last) if last.1 == inside(p.1) => last.0.push(p),
+            _ => out.push((vec![p], inside(p.1))),
+        }
+    }
+    out
+}
+
 /// Whether any finite value of the plot's curves lies outside the clip window.
 fn has_clipped(plot: &LinePlot, window: (f64, f64)) -> bool {
     plot.y_clip.is_some()
@@ -426,15 +464,29 @@ pub(crate) fn paint_line_plot<DB: DrawingBackend>(
             if plot.y_clip.is_some() {
                 marks.extend(clip_marks(&run, window));
             }
-            let pts: Vec<(f64, f64)> = run.iter().map(|&(x, y)| (px(x), py(y))).collect();
-            if pts.len() == 1 {
-                pa.draw(&Circle::new(pts[0], 3, color.filled()))
-                    .map_err(&err)?;
-            } else if s.dashed {
-                pa.draw(&DashedPathElement::new(pts, 8, 5, style))
-                    .map_err(&err)?;
-            } else {
-                pa.draw(&PathElement::new(pts, style)).map_err(&err)?;
+            // Off-scale stretches are drawn thin and dotted along the bound, in the clip
+            // colour, so that a clipped spike cannot pass for a plateau.
+            for (piece, inside) in split_at_window(&run, window) {
+                let pts: Vec<(f64, f64)> = piece.iter().map(|&(x, y)| (px(x), py(y))).collect();
+                if !inside {
+                    if pts.len() > 1 {
+                        pa.draw(&DashedPathElement::new(
+                            pts,
+                            2,
+                            4,
+                            CLIP_COLOR.stroke_width(1),
+                        ))
+                        .map_err(&err)?;
+                    }
+                } else if pts.len() == 1 {
+                    pa.draw(&Circle::new(pts[0], 3, color.filled()))
+                        .map_err(&err)?;
+                } else if s.dashed {
+                    pa.draw(&DashedPathElement::new(pts, 8, 5, style))
+                        .map_err(&err)?;
+                } else {
+                    pa.draw(&PathElement::new(pts, style)).map_err(&err)?;
+                }
             }
         }
     }
@@ -456,7 +508,14 @@ pub(crate) fn paint_line_plot<DB: DrawingBackend>(
     {
         frame::draw_note(&area, &chart, "no data", what)?;
     }
-    legend.draw(&area, &chart, outside.is_some(), what)
+    // The legend goes where it hides the least of the curves.
+    let data: Vec<(f64, f64)> = plot
+        .series
+        .iter()
+        .flat_map(|s| finite_runs(&s.x, &s.y).into_iter().flatten())
+        .map(|(x, y)| (px(x), py(y)))
+        .collect();
+    legend.draw_avoiding(&area, &chart, outside.is_some(), &data, what)
 }
 
 /// Paints one line plot on a whole image.
@@ -628,6 +687,7 @@ mod tests {
                 label: "near-singular".into(),
             }],
             y_clip: None,
+            min_span: 0.0,
         }
     }
 
@@ -788,6 +848,35 @@ mod tests {
         assert!(!svg.contains("e12"), "view was not clipped");
         let png = render_line_plot(&plot, Format::Png, 800, 450).unwrap();
         assert_eq!(png_size(&png), (800, 450));
+    }
+
+    #[test]
+    fn runs_split_where_they_leave_the_window() {
+        let run = [(0.0, 0.0), (1.0, 10.0), (2.0, 10.0), (3.0, 0.0)];
+        let pieces = split_at_window(&run, (-5.0, 5.0));
+        assert_eq!(pieces.len(), 3);
+        assert_eq!(pieces[0], (vec![(0.0, 0.0), (0.5, 5.0)], true));
+        assert_eq!(
+            pieces[1],
+            (
+                vec![(0.5, 5.0), (1.0, 10.0), (2.0, 10.0), (2.5, 5.0)],
+                false
+            )
+        );
+        assert_eq!(pieces[2], (vec![(2.5, 5.0), (3.0, 0.0)], true));
+        // A plot whose noise is far below its minimum span keeps that span.
+        let plot = LinePlot {
+            series: vec![series(
+                "s",
+                vec![0.0, 1.0, 2.0],
+                vec![0.0, 1e-13, -1e-13],
+                0,
+            )],
+            min_span: 2.0,
+            ..Default::default()
+        };
+        let (_, y, _) = ranges(&plot);
+        assert!((y.1 - y.0 - 2.0).abs() < 1e-12, "{y:?}");
     }
 
     #[test]

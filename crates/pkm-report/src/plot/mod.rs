@@ -415,6 +415,7 @@ mod tests {
             } else {
                 None
             },
+            min_span: if g.below(3) == 0 { g.value() } else { 0.0 },
         }
     }
 

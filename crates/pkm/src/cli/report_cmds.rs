@@ -200,7 +200,7 @@ fn render_kind(
             let mut panels = Vec::new();
             for m in layouts {
                 let r = pkm_core::check::track(m, s, &TrackOptions::default())?;
-                panels.extend(figures::track_panels(t.name(), m.label(), &r));
+                panels.extend(figures::track_panels(m.label(), &r));
             }
             plot::render_panels(
                 &format!("{}: forward-kinematics tracking", t.name()),
@@ -219,16 +219,24 @@ fn render_kind(
                 "det" => plot::render_line_plot(&figures::det_plot(name, &rs), format, w, h),
                 "ots" => plot::render_line_plot(&figures::ots_plot(name, &rs), format, w, h),
                 "forces" => plot::render_panels(
-                    &format!("{name}: actuator forces"),
-                    &figures::force_panels(name, &rs, &pkm_report::sections::describe_load(opts)),
+                    &figures::panels_title(
+                        name,
+                        "actuator forces",
+                        &pkm_report::sections::describe_load(opts),
+                    ),
+                    &figures::force_panels(&rs),
                     2,
                     format,
                     w,
                     h,
                 ),
                 "power" => plot::render_panels(
-                    &format!("{name}: actuator power"),
-                    &figures::power_panels(name, &rs, &pkm_report::sections::describe_load(opts)),
+                    &figures::panels_title(
+                        name,
+                        "actuator power",
+                        &pkm_report::sections::describe_load(opts),
+                    ),
+                    &figures::power_panels(&rs),
                     2,
                     format,
                     w,
@@ -236,7 +244,7 @@ fn render_kind(
                 ),
                 "lengths" => plot::render_panels(
                     &format!("{name}: actuator lengths and strokes"),
-                    &figures::length_panels(name, &rs, &opts.limits),
+                    &figures::length_panels(&rs, &opts.limits),
                     2,
                     format,
                     w,
@@ -244,7 +252,7 @@ fn render_kind(
                 ),
                 "angles" => plot::render_panels(
                     &format!("{name}: joint angles"),
-                    &figures::angle_panels(name, &rs, &opts.limits),
+                    &figures::angle_panels(&rs, &opts.limits),
                     2,
                     format,
                     w,
