@@ -3,7 +3,9 @@
 //! joint angles against their limit, FK tracking (Figure 8), the layout itself, the hole
 //! configurations, and a singularity map over the sagittal plane.
 
-use super::plot::{Band, Drawing, Format, HLine, HeatMap, LinePlot, Series, Shape, Span, VMark};
+use super::plot::{
+    Band, Drawing, Format, HLine, HeatMap, Level, LinePlot, Series, Shape, Span, VMark,
+};
 use pkm_core::check::{CheckReport, TrackReport};
 use pkm_core::evaluation::PoseEvaluation;
 use pkm_core::feasibility::Limits;
@@ -542,6 +544,19 @@ pub fn singularity_map(
         diverging,
         overlay,
         contour_zero: index == MapIndex::Det,
+        // The lab controller's near-singular thresholds.
+        levels: match index {
+            MapIndex::Det => [-NEAR_SINGULAR_DET, NEAR_SINGULAR_DET]
+                .map(|v| Level {
+                    value: v,
+                    label: format!("|det Phi_x| = {NEAR_SINGULAR_DET} (lab near-singular)"),
+                })
+                .to_vec(),
+            MapIndex::Ots => vec![Level {
+                value: NEAR_SINGULAR_OTS_DEG,
+                label: format!("OTS = {NEAR_SINGULAR_OTS_DEG} deg (lab near-singular)"),
+            }],
+        },
     }
 }
 

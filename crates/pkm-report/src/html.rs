@@ -114,7 +114,9 @@ const STYLE: &str = "body{font-family:sans-serif;max-width:1200px;margin:1em aut
 table{border-collapse:collapse;margin:1em 0;font-size:90%}th,td{border:1px solid #bbb;padding:3px 8px;text-align:right}\
 th{background:#eef}td.bad{color:#b00;font-weight:bold}.fallback{color:#a60}figure{display:inline-block;margin:0.5em;vertical-align:top}\
 figcaption{font-size:85%;color:#444;max-width:640px}.verdict{font-family:monospace;white-space:pre-wrap;background:#f6f6f6;padding:0.5em}\
-.anim{display:inline-block;border:1px solid #ccc;padding:0.5em;margin:0.5em}section{border-top:2px solid #ccd;margin-top:1.5em}";
+.anim{display:inline-block;border:1px solid #ccc;padding:0.5em;margin:0.5em}section{border-top:2px solid #ccd;margin-top:1.5em}\
+figure{max-width:100%}figure svg,.anim canvas{max-width:100%;height:auto}table{display:block;overflow-x:auto;max-width:100%}\
+.anim{max-width:calc(100% - 2em)}";
 
 fn figure_html(f: &Figure) -> String {
     // Inline SVG: strip any XML prolog so it nests in HTML.
@@ -135,7 +137,7 @@ pub fn render(report: &Report) -> String {
     let mut h = String::new();
     let _ = write!(
         h,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head>\n<body>\n<h1>{}</h1>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width\"><title>{}</title><style>{STYLE}</style></head>\n<body>\n<h1>{}</h1>\n",
         escape(&report.title),
         escape(&report.title)
     );

@@ -213,6 +213,8 @@ fn chromium_dom(page: &Path, profile: &Path) -> Option<(String, Vec<String>)> {
             "--enable-logging=stderr",
             "--v=0",
             "--virtual-time-budget=3000",
+            // Narrower than a laptop: the page must fit without scrolling sideways.
+            "--window-size=1000,900",
         ])
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg("--dump-dom")
@@ -289,6 +291,10 @@ fn study_report_renders_in_headless_chromium() {
     };
     assert!(console.is_empty(), "console output: {console:?}");
     assert!(dom.contains("data-ready=\"4\""), "animations did not start");
+    assert!(
+        dom.contains("data-fits=\"true\""),
+        "the page overflows a 1000 px window"
+    );
     assert!(dom.contains("Table 2: objective") && dom.contains("Table 3: 4-variable layouts"));
     assert!(dom.contains("<th>tr1</th>") && dom.contains("<th>tr6"));
     assert!(dom.contains("<canvas"));
@@ -419,4 +425,38 @@ fn exported_files_are_named_after_the_geometry_files_stem() {
     assert!(out.join("ref_cart_tr1_opt7.txt").exists());
     assert!(out.join("ref_qinde_tr1_opt7.txt").exists());
     assert!(out.join("pkm_tr1_opt7.json").exists());
+}
+
+#[test]
+fn a_map_draws_one_layout_and_says_so_when_asked_for_two() {
+    let dir = temp_dir("map-compare");
+    let out = dir.join("map.svg");
+    pkm_fails(
+        &[
+            "plot",
+            "map",
+            "tr1",
+            "--compare",
+            "cf0",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        2,
+        "--compare",
+    );
+    assert!(!out.exists());
+    let out = pkm(&[
+        "plot",
+        "map",
+        "tr1",
+        "--out",
+        dir.join("map.svg").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let svg = std::fs::read_to_string(dir.join("map.svg")).unwrap();
+    assert!(
+        svg.contains("lab near-singular"),
+        "threshold contours in the legend"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

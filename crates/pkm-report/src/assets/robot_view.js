@@ -90,4 +90,7 @@
   var nodes = document.querySelectorAll("script.pkm-animation");
   for (var i = 0; i < nodes.length; i++) { setup(nodes[i]); }
   document.body.setAttribute("data-ready", String(nodes.length));
+  // Whether the page fits its window without horizontal scrolling (the report test reads it).
+  var root = document.documentElement;
+  document.body.setAttribute("data-fits", String(root.scrollWidth <= root.clientWidth));
 })();

@@ -41,7 +41,26 @@ pub struct HeatMap {
     pub overlay: Vec<Series>,
     /// Draw a black line on each cell boundary across which the value changes sign.
     pub contour_zero: bool,
+    /// Threshold contours: a dashed line on each cell boundary across which the value crosses
+    /// `value` (e.g. the lab's |det Φx| = 0.015), in the legend by label.
+    pub levels: Vec<Level>,
 }
+
+/// A threshold contour of a heat map.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Level {
+    /// The value the contour follows.
+    pub value: f64,
+    /// Legend text; levels with the same label share a colour and an entry.
+    pub label: String,
+}
+
+/// Colours of threshold contours, by distinct label.
+const LEVEL_COLORS: [RGBColor; 3] = [
+    RGBColor(0, 140, 60),
+    RGBColor(160, 0, 160),
+    RGBColor(230, 120, 0),
+];
 
 /// Colour of undefined cells.
 const UNDEFINED: RGBColor = RGBColor(185, 185, 185);
@@ -238,6 +257,31 @@ impl Paint for HeatPainter<'_> {
             vec![]
         };
 
+        let mut level_labels: Vec<String> = Vec::new();
+        let level_lines: Vec<(usize, Vec<[(f64, f64); 2]>)> = if ex.is_empty() || ey.is_empty() {
+            vec![]
+        } else {
+            map.levels
+                .iter()
+                .filter(|l| l.value.is_finite())
+                .map(|l| {
+                    let shifted: Vec<Vec<f64>> = map
+                        .values
+                        .iter()
+                        .map(|r| r.iter().map(|v| v - l.value).collect())
+                        .collect();
+                    let slot = match level_labels.iter().position(|x| *x == l.label) {
+                        Some(i) => i,
+                        None => {
+                            level_labels.push(l.label.clone());
+                            level_labels.len() - 1
+                        }
+                    };
+                    (slot, sign_changes(&shifted, &ex, &ey))
+                })
+                .collect()
+        };
+
         // View: the cells plus the overlay.
         let mut xe = Extent::empty();
         let mut ye = Extent::empty();
@@ -279,6 +323,21 @@ impl Paint for HeatPainter<'_> {
                     width: 2,
                 },
             );
+        }
+        for (slot, label) in level_labels.iter().enumerate() {
+            if level_lines
+                .iter()
+                .any(|(k, segs)| *k == slot && !segs.is_empty())
+            {
+                legend.push(
+                    label,
+                    Glyph::Line {
+                        color: LEVEL_COLORS[slot % LEVEL_COLORS.len()],
+                        dashed: true,
+                        width: 2,
+                    },
+                );
+            }
         }
         for s in &map.overlay {
             legend.push(
@@ -330,6 +389,18 @@ impl Paint for HeatPainter<'_> {
                 BLACK.stroke_width(2),
             ))
             .map_err(&err)?;
+        }
+        for (slot, segs) in &level_lines {
+            let c = LEVEL_COLORS[slot % LEVEL_COLORS.len()];
+            for [a, b] in segs {
+                pa.draw(&DashedPathElement::new(
+                    vec![(px(a.0), py(a.1)), (px(b.0), py(b.1))],
+                    3,
+                    2,
+                    c.stroke_width(2),
+                ))
+                .map_err(&err)?;
+            }
         }
         for s in &map.overlay {
             let color = palette(s.color);
@@ -519,7 +590,35 @@ mod tests {
                 dashed: false,
             }],
             contour_zero: true,
+            levels: vec![],
         }
+    }
+
+    #[test]
+    fn threshold_levels_are_drawn_where_crossed_and_listed_once() {
+        let mut map = det_map();
+        map.levels = [-0.05, 0.05]
+            .map(|v| Level {
+                value: v,
+                label: "|det| = 0.05".into(),
+            })
+            .to_vec();
+        map.levels.push(Level {
+            value: 99.0,
+            label: "never reached".into(),
+        });
+        let svg = svg_text(render_heatmap(&map, Format::Svg, 900, 600).unwrap());
+        assert_eq!(
+            svg.matches(">\n|det| = 0.05\n<").count() + svg.matches(">|det| = 0.05<").count(),
+            1,
+            "one legend entry"
+        );
+        assert!(
+            !svg.contains("never reached"),
+            "a level the data never crosses is not listed"
+        );
+        let plain = svg_text(render_heatmap(&det_map(), Format::Svg, 900, 600).unwrap());
+        assert!(svg.len() > plain.len(), "the contour segments are drawn");
     }
 
     #[test]

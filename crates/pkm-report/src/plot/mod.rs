@@ -27,7 +27,7 @@ mod heatmap;
 mod line;
 
 pub use drawing::{render_drawing, render_sheet, Drawing, Shape};
-pub use heatmap::{render_heatmap, HeatMap};
+pub use heatmap::{render_heatmap, HeatMap, Level};
 pub use line::{render_line_plot, render_panels, Band, HLine, LinePlot, Span, VMark};
 
 use pkm_core::error::{Error, Result};
@@ -437,6 +437,12 @@ mod tests {
             diverging: g.below(2) == 0,
             overlay: (0..g.below(3)).map(|_| g.series()).collect(),
             contour_zero: g.below(2) == 0,
+            levels: (0..g.below(3))
+                .map(|_| Level {
+                    value: g.value(),
+                    label: g.label(),
+                })
+                .collect(),
         }
     }
 

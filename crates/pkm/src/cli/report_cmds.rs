@@ -163,6 +163,11 @@ fn render_kind(
             )
         }
         "map" => {
+            if layouts.len() > 1 {
+                return Err(Error::input(
+                    "--compare: `plot map` draws one layout's map; run it once per layout",
+                ));
+            }
             let (t, s) = need()?;
             let (index, orientation, grid) = map;
             let orientation = match orientation {
