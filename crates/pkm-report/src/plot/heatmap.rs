@@ -55,6 +55,9 @@ pub struct Level {
     pub label: String,
 }
 
+/// A line segment between two points (data coordinates).
+type Segment = [(f64, f64); 2];
+
 /// Colours of threshold contours, by distinct label.
 const LEVEL_COLORS: [RGBColor; 3] = [
     RGBColor(0, 140, 60),
@@ -258,7 +261,7 @@ impl Paint for HeatPainter<'_> {
         };
 
         let mut level_labels: Vec<String> = Vec::new();
-        let level_lines: Vec<(usize, Vec<[(f64, f64); 2]>)> = if ex.is_empty() || ey.is_empty() {
+        let level_lines: Vec<(usize, Vec<Segment>)> = if ex.is_empty() || ey.is_empty() {
             vec![]
         } else {
             map.levels
