@@ -117,6 +117,29 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
             "±2π",
         ),
         (vec!["pose", "--pose", "0,0.7,90,0"], "±2π"),
+        (vec!["certify", "tr1", "--boxes", "0"], "--boxes"),
+        (
+            vec!["certify", "tr1", "--boxes", "1000000000000"],
+            "--boxes",
+        ),
+        (vec!["certify", "tr1", "--tolerance", "1,90"], "--tolerance"),
+        (vec!["certify", "--cart", &nul], "nul.txt"),
+        (
+            vec!["fk", "--all", "--lengths", "0.7,0.7,0.7,1e308"],
+            "--lengths",
+        ),
+        (
+            vec![
+                "fk",
+                "--all",
+                "--lengths",
+                "0.7,0.7,0.7,0.7",
+                "--guess",
+                "0,0.7,0,0",
+            ],
+            "--guess",
+        ),
+        (vec!["holes", "tr1", "--suggest", "--certify"], "--certify"),
         (vec!["check", &fast], "shorter than"),
         (
             vec![
