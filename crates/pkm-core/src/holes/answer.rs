@@ -129,9 +129,10 @@ pub fn answer(
     let mut reasons = found.reasons();
     let (mut best, mut ranking, mut tolerance, mut robust_tried) =
         (found.best.clone(), found.ranking.clone(), None, 0);
+    // Under a tolerance: the layouts that keep every build, with their reports, best first.
+    let mut robust: Vec<(HoleLayout, ToleranceReport)> = Vec::new();
     if let Some(tol) = &opts.tolerance {
         // The best layouts in order until enough keep every build.
-        let mut robust: Vec<(HoleLayout, ToleranceReport)> = Vec::new();
         for (idx, f) in all.iter().take(opts.robust_candidates) {
             robust_tried += 1;
             let model = Model::new(robot.clone(), catalogue.geometry(idx))?;
@@ -152,11 +153,10 @@ pub fn answer(
                 }
             }
         }
-        let mut it = robust.into_iter();
-        match it.next() {
+        match robust.first() {
             Some((b, t)) => {
-                best = Some(b);
-                tolerance = Some(t);
+                best = Some(b.clone());
+                tolerance = Some(t.clone());
             }
             None => {
                 best = None;
@@ -169,7 +169,7 @@ pub fn answer(
                 }
             }
         }
-        ranking = it.map(|(l, _)| l).collect();
+        ranking = robust.iter().skip(1).map(|(l, _)| l.clone()).collect();
     }
     let (mut certificate, mut certify_tried) = (None, None);
     if opts.certify {
@@ -205,20 +205,9 @@ pub fn answer(
         let mut it = accepted.into_iter();
         match it.next() {
             Some((b, c)) => {
-                if opts.tolerance.is_some() && best.as_ref() != Some(&b) {
-                    // The robust report was the refused layout's: redo it for the answer.
-                    let model = Model::new(robot.clone(), b.geometry)?;
-                    if let Some(tol) = &opts.tolerance {
-                        tolerance = Some(check_builds(
-                            &model,
-                            traj,
-                            &samples,
-                            &check_opts,
-                            tol,
-                            opts.robust_builds,
-                            1,
-                        )?);
-                    }
+                if opts.tolerance.is_some() {
+                    // The builds report of the layout accepted, not of one refused before it.
+                    tolerance = robust.iter().find(|(l, _)| *l == b).map(|(_, r)| r.clone());
                 }
                 best = Some(b);
                 certificate = Some(c);
