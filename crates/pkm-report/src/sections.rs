@@ -220,7 +220,7 @@ pub fn exercise_section(
             cols,
             Format::Svg,
             420 * cols as u32,
-            420,
+            plot::sheet_height(&drawings, cols, 420 * cols as u32),
         )?,
     ));
     let mut panels = Vec::new();

@@ -68,17 +68,13 @@ fn every_plot_kind_renders_an_svg_with_title_and_axes() {
     ];
     for (kind, title, labels) in cases {
         let out = dir.join(format!("{kind}.svg"));
-        let o = pkm(&[
-            "plot",
-            kind,
-            "tr1-experiment",
-            "--geometry",
-            "cf0",
-            "--compare",
-            "cf1",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        // A map is of one layout (it refuses --compare); the other kinds draw both.
+        let mut args = vec!["plot", kind, "tr1-experiment", "--geometry", "cf0"];
+        if kind != "map" {
+            args.extend(["--compare", "cf1"]);
+        }
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = pkm(&args);
         assert_eq!(
             o.status.code(),
             Some(0),

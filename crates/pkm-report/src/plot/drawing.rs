@@ -385,11 +385,13 @@ fn paint_common_scale<DB: DrawingBackend>(
     for cell in cells {
         prepared.push(Prepared::new(cell, title_size)?);
     }
-    // Union of the extents; a first scale; then room for circles and texts at that scale.
-    let union = |k: Option<f64>| {
+    // Drawings of the same plane (the same axis labels) share a centre; all share one scale.
+    // Union of each plane's extents; a first scale; then room for circles and texts at it.
+    let plane = |p: &Prepared<'_, DB>| (p.drawing.x_label.clone(), p.drawing.y_label.clone());
+    let union = |k: Option<f64>, which: &(String, String)| {
         let mut xe = Extent::empty();
         let mut ye = Extent::empty();
-        for p in &prepared {
+        for p in prepared.iter().filter(|p| plane(p) == *which) {
             let (x, y) = extents(p.drawing, &p.area, k);
             for v in [x.lo, x.hi] {
                 xe.add(v);
@@ -400,27 +402,34 @@ fn paint_common_scale<DB: DrawingBackend>(
         }
         (xe, ye)
     };
-    let scale = |size: (f64, f64), prepared: &[Prepared<'_, DB>]| {
+    let fits = |k: Option<f64>, prepared: &[Prepared<'_, DB>]| -> Vec<((f64, f64), (f64, f64))> {
         prepared
             .iter()
-            .map(|p| px_size(size, mapped_px(&p.layout)))
+            .map(|p| padded(union(k, &plane(p))).unwrap_or(((0.5, 0.5), (1.0, 1.0))))
+            .collect()
+    };
+    let scale = |fit: &[((f64, f64), (f64, f64))], prepared: &[Prepared<'_, DB>]| {
+        prepared
+            .iter()
+            .zip(fit)
+            .map(|(p, (_, size))| px_size(*size, mapped_px(&p.layout)))
             .fold(0.0_f64, f64::max)
     };
-    let (c, size) = padded(union(None)).unwrap_or(((0.5, 0.5), (1.0, 1.0)));
-    let k = scale(size, &prepared);
-    let (c, size) = padded(union(Some(k))).unwrap_or((c, size));
-    let mut k = scale(size, &prepared);
-    for (p, cell) in prepared.iter_mut().zip(cells) {
-        let (x, y) = equal_ranges(c, k, mapped_px(&p.layout));
+    let fit = fits(None, &prepared);
+    let k = scale(&fit, &prepared);
+    let fit = fits(Some(k), &prepared);
+    let mut k = scale(&fit, &prepared);
+    for ((p, cell), (c, _)) in prepared.iter_mut().zip(cells).zip(&fit) {
+        let (x, y) = equal_ranges(*c, k, mapped_px(&p.layout));
         p.relayout(x, y, &cell.what)?;
     }
-    k = k.max(scale(size, &prepared));
+    k = k.max(scale(&fit, &prepared));
     if !(k.is_finite() && k > 0.0) {
         k = 1.0;
     }
     let mut out = Vec::with_capacity(prepared.len());
-    for (p, cell) in prepared.iter().zip(cells) {
-        let (x, y) = equal_ranges(c, k, mapped_px(&p.layout));
+    for ((p, cell), (c, _)) in prepared.iter().zip(cells).zip(&fit) {
+        let (x, y) = equal_ranges(*c, k, mapped_px(&p.layout));
         out.push(((x, y), p.paint(x, y, &cell.what)?));
     }
     Ok(out)
@@ -536,13 +545,47 @@ impl Paint for SheetPainter<'_> {
 /// Render several drawings on one sheet, `columns` per row (clamped to `1..=drawings.len()`),
 /// under one overall `title` — e.g. the hole configurations CF0–CF8 on a 3×3 sheet.
 ///
-/// Every drawing is at equal aspect ratio and all share one scale and centre, so they compare
+/// Every drawing is at equal aspect ratio and all share one scale (drawings of one plane, one
+/// centre), so they compare
 /// at a glance. When all drawings have the same legend it is drawn once, right of the grid.
 /// No drawings gives an image with the title only. Errors as for
 /// [`render_drawing`], plus [`Error::Input`] when the image leaves a drawing less than about
 /// 120×100 px.
 ///
 /// [`Error::Input`]: pkm_core::error::Error::Input
+/// A height (px) for a sheet of `drawings` in `columns` at `width` px that fits their content
+/// at equal aspect without a mostly empty band: the tallest drawing's height-to-width ratio,
+/// plus room for titles, axes and tick labels, per row (between 250 and 2,000 px).
+pub fn sheet_height(drawings: &[Drawing], columns: usize, width: u32) -> u32 {
+    let columns = columns.max(1);
+    let rows = drawings.len().div_ceil(columns).max(1) as f64;
+    let aspect = drawings
+        .iter()
+        .map(|d| {
+            let (mut xe, mut ye) = (Extent::empty(), Extent::empty());
+            for s in &d.shapes {
+                let mut add = |(x, y): (f64, f64)| {
+                    if x.is_finite() && y.is_finite() {
+                        xe.add(x);
+                        ye.add(y);
+                    }
+                };
+                match s {
+                    Shape::Polyline { points, .. } => points.iter().copied().for_each(&mut add),
+                    Shape::Circle { center, .. } => add(*center),
+                    Shape::Text { at, .. } => add(*at),
+                }
+            }
+            let (x, y) = (xe.view(PAD), ye.view(PAD));
+            ((y.1 - y.0) / (x.1 - x.0)).clamp(0.2, 3.0)
+        })
+        .fold(0.2f64, f64::max);
+    // About 130 px of a cell's width go to the y axis and an outside legend, 110 px of its
+    // height to its title and the x axis.
+    let plot_w = (f64::from(width) / columns as f64 - 130.0).max(100.0);
+    (40.0 + rows * (plot_w * aspect + 110.0)).clamp(250.0, 2000.0) as u32
+}
+
 pub fn render_sheet(
     title: &str,
     drawings: &[Drawing],
@@ -570,6 +613,28 @@ mod tests {
     use super::*;
     use crate::plot::test_util::{assert_has_text, png_size, svg_text};
     use pkm_core::error::Error;
+
+    #[test]
+    fn sheet_height_follows_the_drawings_aspect() {
+        let line = |points: Vec<(f64, f64)>| Drawing {
+            title: "d".into(),
+            shapes: vec![Shape::Polyline {
+                points,
+                color: 0,
+                width: 1,
+                dashed: false,
+                label: None,
+            }],
+            ..Default::default()
+        };
+        let flat = line(vec![(-1.0, 0.0), (1.0, 0.2)]);
+        let tall = line(vec![(0.0, -1.0), (0.5, 1.0)]);
+        let (h_flat, h_tall) = (
+            sheet_height(&[flat.clone(), flat.clone()], 2, 1200),
+            sheet_height(&[flat, tall], 2, 1200),
+        );
+        assert!(h_flat < 400 && h_tall > 2 * h_flat, "{h_flat} {h_tall}");
+    }
 
     fn top_view(k: usize) -> Drawing {
         let r = 0.25 + 0.01 * k as f64;

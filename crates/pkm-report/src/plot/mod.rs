@@ -26,7 +26,7 @@ mod frame;
 mod heatmap;
 mod line;
 
-pub use drawing::{render_drawing, render_sheet, Drawing, Shape};
+pub use drawing::{render_drawing, render_sheet, sheet_height, Drawing, Shape};
 pub use heatmap::{render_heatmap, HeatMap, Level};
 pub use line::{render_line_plot, render_panels, Band, HLine, LinePlot, Span, VMark};
 

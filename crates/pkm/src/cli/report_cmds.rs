@@ -68,9 +68,9 @@ pub struct PlotArgs {
     /// Image width (px).
     #[arg(long, default_value_t = 900)]
     pub width: u32,
-    /// Image height (px).
-    #[arg(long, default_value_t = 600)]
-    pub height: u32,
+    /// Image height (px); default 600, and for `layout` the height its drawings need.
+    #[arg(long)]
+    pub height: Option<u32>,
 }
 
 /// Check each layout along the samples (thinned for drawing).
@@ -117,9 +117,10 @@ fn render_kind(
     map: (&str, Option<(f64, f64)>, usize),
     at: Option<&[f64]>,
     format: Format,
-    size: (u32, u32),
+    size: (u32, Option<u32>),
 ) -> Result<Vec<u8>> {
-    let (w, h) = size;
+    let (w, size_given) = (size.0, size.1.is_some());
+    let h = size.1.unwrap_or(600);
     let need = || -> Result<(&Trajectory, &Samples)> {
         match (traj, samples) {
             (Some(t), Some(s)) => Ok((t, s)),
@@ -153,13 +154,18 @@ fn render_kind(
                 }
             }
             let cols = drawings.len().min(3);
+            let width = w.max(400 * cols as u32);
             plot::render_sheet(
                 "Layout",
                 &drawings,
                 cols,
                 format,
-                w.max(400 * cols as u32),
-                h,
+                width,
+                if size_given {
+                    h
+                } else {
+                    plot::sheet_height(&drawings, cols, width)
+                },
             )
         }
         "map" => {
