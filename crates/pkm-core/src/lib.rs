@@ -13,7 +13,7 @@
 //! robot + layout → [`Model`] → trajectory → samples → per-pose [`evaluation`] → constraints
 //! ([`feasibility`], one definition with the [`Limits`]) → [`check`] (the dense verdict) or
 //! [`design::DesignProblem`] → local solver → multistart and dense verification
-//! ([`design::optimize`]) → the two-stage study ([`design::run_study`]).
+//! ([`design::optimize()`]) → the two-stage study ([`design::run_study`]).
 //!
 //! ```
 //! use pkm_core::check::{check, CheckOptions};
@@ -56,7 +56,8 @@
 //!
 //! Kinematics, statics, the constraints and trajectory evaluation are written once over the
 //! [`Scalar`] trait and evaluated with `f64`, with `num-dual` dual numbers (exact gradients of
-//! the design problem) and, later, with enclosures; nothing branches on a comparison of two
+//! the design problem) and with enclosures ([`interval`]: the certificates of [`certify`] and
+//! every assembly mode of [`kinematics::fk_all`]); nothing branches on a comparison of two
 //! generic numbers, and the 4×4 determinant and solve come from the adjugate ([`linalg`]).
 //!
 //! # Conventions

@@ -157,7 +157,7 @@ impl<T: Scalar> PoseKinematics<T> {
     /// Solve the inverse kinematics of `pose` for `geometry`.
     ///
     /// A limb of zero length (platform anchor on its base anchor) has no axis; callers at the
-    /// f64 boundary reject such poses with [`crate::kinematics::check_pose`].
+    /// f64 boundary reject such poses with [`crate::Model::checked_kinematics`].
     pub fn new(geometry: &Geometry<T>, pose: &Pose<T>) -> Self {
         Self::from_anchors(&geometry.base_anchors(), &geometry.platform_anchors(), pose)
     }
