@@ -311,3 +311,24 @@ fn a_budget_too_small_is_undecided_never_certified() {
         .to_string()
         .contains("--boxes"));
 }
+
+#[test]
+fn a_recording_is_enclosed_tightly_between_its_rows() {
+    use pkm_core::interval::Interval;
+    use pkm_core::trajectory::Recorded;
+    // zm constant, xm moving: the enclosure of zm over a whole row interval is (almost) a point.
+    let poses = vec![
+        Pose::new(0.0, 0.7, 0.0, 0.0),
+        Pose::new(0.001, 0.7, 0.0, 0.0),
+    ];
+    let t = Trajectory::Recorded(Recorded::from_poses("two", 0.01, poses).unwrap());
+    let s = t.state_at(Interval::new(0.0, 0.01)).unwrap();
+    assert!(s.pose[1].width() < 1e-12, "{:?}", s.pose[1]);
+    assert!(s.pose[0].lo() >= -1e-15 && s.pose[0].hi() <= 0.001 + 1e-15);
+    // So a build tolerance is proven at once, not after millions of boxes.
+    let model = Model::preset("cf1").unwrap();
+    let mut opts = CertifyOptions::new(CheckOptions::of(&model));
+    opts.tolerance = Some(Tolerance::new(1.0, 0.5).unwrap());
+    let cert = certify(&model, &t, &opts).unwrap();
+    assert!(cert.certified && cert.boxes <= 4, "{}", cert.to_text());
+}

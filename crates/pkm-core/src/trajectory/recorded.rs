@@ -272,7 +272,8 @@ impl Recorded {
             .saturating_sub(1)
             .min(last);
         let f = (t + (tv - t.value()) - self.times[k]) / (self.times[k + 1] - self.times[k]);
-        let lerp = |v: &[Pose]| Pose::<T>::from_fn(|i, _| (-f + 1.0) * v[k][i] + f * v[k + 1][i]);
+        // One occurrence of f: an enclosure of times maps to a tight enclosure of poses.
+        let lerp = |v: &[Pose]| Pose::<T>::from_fn(|i, _| f * (v[k + 1][i] - v[k][i]) + v[k][i]);
         Ok(MotionState {
             pose: lerp(&self.poses),
             velocity: lerp(&self.velocities),
