@@ -105,6 +105,41 @@ fn an_exercise_no_layout_runs_gets_its_reason_and_new_holes_that_make_it_pass() 
 }
 
 #[test]
+fn an_exercise_one_new_hole_cannot_serve_gets_two_that_make_it_pass() {
+    // A catalogue of CF0's holes alone: Tr6 needs two new holes at once.
+    let dir = std::env::temp_dir().join(format!("pkm-two-holes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cat = dir.join("only-cf0.toml");
+    std::fs::write(
+        &cat,
+        "name = \"only cf0\"\n[base]\nlimb1 = [0.40]\nlimb2 = [[0.40, 50]]\nlimb3 = [[0.40, 40]]\n\
+         limb4 = [0.0]\n[mobile]\nlimb1 = [0.20]\nlimb2 = [[0.20, 30]]\nlimb3 = [[0.20, 40]]\n",
+    )
+    .unwrap();
+    let c = cat.to_str().unwrap();
+    let v = pkm_json(
+        &["holes", "tr6", "--catalogue", c, "--suggest", "--json"],
+        0,
+    );
+    let new = v["new_holes"].as_array().unwrap();
+    assert_eq!(new.len(), 2, "{v}");
+    assert!(new
+        .iter()
+        .all(|h| h["serves"] == serde_json::json!(["tr6"])));
+    let layout = &v["layouts"]["tr6"];
+    assert_eq!(layout["new_holes"], 2);
+    passes("tr6", &layout["geometry"], "paper");
+    // Under the lab profile Tr8 is not served by two new holes either (nor by any continuous
+    // layout): an honest exit 1 naming it.
+    let v = pkm_json(
+        &["holes", "tr8", "--profile", "lab", "--suggest", "--json"],
+        1,
+    );
+    assert_eq!(v["unserved"], serde_json::json!(["tr8"]));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn every_group_of_a_plan_runs_each_of_its_exercises() {
     let v = pkm_json(&["plan", "tr1,tr2,tr3,tr4,tr5,tr7,tr8", "--json"], 0);
     let groups = v["groups"].as_array().unwrap();

@@ -2,11 +2,13 @@
 //! grid of candidates that make it (and every other exercise asked for) feasible, then the
 //! least Σ F².
 //!
-//! Each exercise may use at most one new hole in its layout: for every anchor in turn, the
-//! grid's positions are added to the catalogue's holes of that anchor and the search keeps the
-//! layouts that use exactly one of them. The fewest new holes serving every exercise that one
-//! new hole can serve is then an exact cover ([`super::cover`]): a session of several exercises
-//! may need several new holes, each exercise on a layout with one of them.
+//! First one new hole per exercise: for every anchor in turn, the grid's positions are added to
+//! the catalogue's holes of that anchor and the search keeps the layouts that use exactly one of
+//! them. The fewest new holes serving every exercise that one new hole can serve is then an
+//! exact cover ([`super::cover`]): a session of several exercises may need several new holes,
+//! each exercise on a layout with one of them. An exercise no single new hole serves then gets
+//! two, on two anchors: every pair of anchors is searched exactly on a coarser grid (every third
+//! radius and angle), per exercise.
 
 use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
 use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
@@ -57,7 +59,7 @@ pub struct Suggestion {
     pub layouts: BTreeMap<String, HoleLayout>,
     /// Exercises that the catalogue serves without a new hole.
     pub served_already: Vec<String>,
-    /// Exercises that no layout with one new hole serves.
+    /// Exercises that no layout with one or two new holes serves.
     pub unserved: Vec<String>,
     /// Candidate new holes tried (per exercise that needed one).
     pub candidates: usize,
@@ -151,6 +153,58 @@ pub fn suggest(
         }
     }
     let cover = fewest_cover(&costs, n);
+    // Exercises that no layout with one new hole serves: two new holes (two anchors) at once, on
+    // a coarser grid (every third radius and angle), each exercise on its own pair.
+    let mut pairs: Vec<(usize, [(usize, Hole); 2], HoleLayout)> = Vec::new();
+    let coarse: [Vec<Hole>; 7] = std::array::from_fn(|s| {
+        coarser(
+            &grid.holes[s]
+                .iter()
+                .filter(|h| catalogue.index_of(s, h).is_none())
+                .copied()
+                .collect::<Vec<_>>(),
+        )
+    });
+    for (e, traj) in exercises.iter().enumerate() {
+        let served = layouts.contains_key(traj.name()) || costs.iter().any(|c| c[e].is_some());
+        if served {
+            continue;
+        }
+        on_step(traj.name());
+        let mut best: Option<([(usize, Hole); 2], HoleLayout)> = None;
+        for s1 in 0..SLOTS.len() {
+            for s2 in s1 + 1..SLOTS.len() {
+                let mut cands = Candidates::of(catalogue);
+                for s in [s1, s2] {
+                    candidates += coarse[s].len();
+                    cands.holes[s].extend(&coarse[s]);
+                    cands.new[s].extend(std::iter::repeat_n(true, coarse[s].len()));
+                }
+                cands.new_holes = Some(2);
+                let (_, all) = feasible_layouts(
+                    robot,
+                    &cands,
+                    &catalogue.configurations,
+                    traj,
+                    opts,
+                    &|_, _| {},
+                )
+                .map_err(|err| err.context(traj.name()))?;
+                if let Some((idx, f)) = all.first() {
+                    if best.as_ref().is_none_or(|(_, l)| *f < l.objective_n2) {
+                        let holes = [s1, s2].map(|s| (s, cands.holes[s][idx[s]]));
+                        best = Some((
+                            holes,
+                            describe_layout(&cands, &catalogue.configurations, idx, *f),
+                        ));
+                    }
+                }
+            }
+        }
+        if let Some((holes, layout)) = best {
+            pairs.push((e, holes, layout));
+        }
+    }
     let mut new_holes = Vec::new();
     for c in &cover {
         let (s, hole) = items[c.item];
@@ -175,6 +229,23 @@ pub fn suggest(
             serves,
         });
     }
+    for (e, holes, layout) in pairs {
+        let name = exercises[e].name().to_string();
+        for (s, hole) in holes {
+            let slot = SLOTS[s];
+            let [x, y] = hole.position(slot);
+            new_holes.push(NewHole {
+                platform: slot.platform(),
+                limb: slot.limb(),
+                radius_m: hole.radius_m,
+                angle_deg: hole.angle_deg,
+                x_mm: x * 1e3,
+                y_mm: y * 1e3,
+                serves: vec![name.clone()],
+            });
+        }
+        layouts.insert(name, layout);
+    }
     let unserved = exercises
         .iter()
         .map(|t| t.name().to_string())
@@ -191,4 +262,22 @@ pub fn suggest(
         candidates,
         seconds: clock.elapsed().as_secs_f64(),
     })
+}
+
+/// Every third radius and every third angle of a slot's candidate holes (the two-hole stage's
+/// grid: its pairs of candidates grow as the square of the grid).
+fn coarser(holes: &[Hole]) -> Vec<Hole> {
+    let every_third = |mut v: Vec<f64>| -> Vec<f64> {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.into_iter().step_by(3).collect()
+    };
+    let radii = every_third(holes.iter().map(|h| h.radius_m).collect());
+    let angles = every_third(holes.iter().filter_map(|h| h.angle_deg).collect());
+    holes
+        .iter()
+        .filter(|h| radii.contains(&h.radius_m))
+        .filter(|h| h.angle_deg.is_none_or(|a| angles.contains(&a)))
+        .copied()
+        .collect()
 }

@@ -448,7 +448,7 @@ fn suggest_cmd(
             outln!("--geometry-values {}", geometry_values(&l.geometry));
         }
         for e in &s.unserved {
-            outln!("{e}: no layout with one new hole from the grid runs it");
+            outln!("{e}: no layout with one or two new holes from the grid runs it");
         }
         outln!(
             "{} candidate new holes tried, {:.2} s",
