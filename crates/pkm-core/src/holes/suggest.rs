@@ -24,6 +24,9 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Instant;
 
+/// Two new holes: (slot, hole) each.
+type HolePair = [(usize, Hole); 2];
+
 /// A hole to bore.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NewHole {
@@ -155,7 +158,7 @@ pub fn suggest(
     let cover = fewest_cover(&costs, n);
     // Exercises that no layout with one new hole serves: two new holes (two anchors) at once, on
     // a coarser grid (every third radius and angle), each exercise on its own pair.
-    let mut pairs: Vec<(usize, [(usize, Hole); 2], HoleLayout)> = Vec::new();
+    let mut pairs: Vec<(usize, HolePair, HoleLayout)> = Vec::new();
     let coarse: [Vec<Hole>; 7] = std::array::from_fn(|s| {
         coarser(
             &grid.holes[s]
@@ -171,7 +174,7 @@ pub fn suggest(
             continue;
         }
         on_step(traj.name());
-        let mut best: Option<([(usize, Hole); 2], HoleLayout)> = None;
+        let mut best: Option<(HolePair, HoleLayout)> = None;
         for s1 in 0..SLOTS.len() {
             for s2 in s1 + 1..SLOTS.len() {
                 let mut cands = Candidates::of(catalogue);
