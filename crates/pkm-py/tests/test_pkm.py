@@ -190,3 +190,14 @@ def test_ctrl_c_stops_a_long_call(robot):
         pkm.study(robot)  # about 10 s when left to run
     assert time.perf_counter() - start < 4.0
     assert pkm.optimize(robot, "tr1", starts=4).feasible
+
+
+def test_the_readmes_python_example_runs():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Python: `import pkm`"):]
+    code = section[section.index("```python") + len("```python"):]
+    code = code[: code.index("```")]
+    code = code.replace("progress=print", "progress=lambda n: None")
+    namespace = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["r"].kind == "check" and namespace["best"].feasible
