@@ -102,6 +102,13 @@ impl Candidates {
         }
     }
 
+    /// These candidates with `holes` added to slot `s` as new holes.
+    pub fn with_new(mut self, s: usize, holes: &[Hole]) -> Candidates {
+        self.holes[s].extend(holes);
+        self.new[s].extend(std::iter::repeat_n(true, holes.len()));
+        self
+    }
+
     /// The layout of hole indices `idx`.
     pub fn geometry(&self, idx: &[usize; 7]) -> Geometry {
         let mut a = [0.0; 11];

@@ -47,6 +47,23 @@ pub struct NewHole {
     pub serves: Vec<String>,
 }
 
+impl NewHole {
+    /// `hole` in slot `s` (an index of [`SLOTS`]), serving `serves`.
+    fn at(s: usize, hole: &Hole, serves: Vec<String>) -> NewHole {
+        let slot = SLOTS[s];
+        let [x, y] = hole.position(slot);
+        NewHole {
+            platform: slot.platform(),
+            limb: slot.limb(),
+            radius_m: hole.radius_m,
+            angle_deg: hole.angle_deg,
+            x_mm: x * 1e3,
+            y_mm: y * 1e3,
+            serves,
+        }
+    }
+}
+
 /// The answer of a suggestion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Suggestion {
@@ -96,6 +113,19 @@ pub fn suggest(
             )));
         }
     }
+    // The feasible layouts of some candidates, best first.
+    let ranked = |cands: &Candidates, traj: &Trajectory| {
+        feasible_layouts(
+            robot,
+            cands,
+            &catalogue.configurations,
+            traj,
+            opts,
+            &|_, _| {},
+        )
+        .map(|(_, all)| all)
+        .map_err(|err| err.context(traj.name()))
+    };
     let mut layouts = BTreeMap::new();
     let mut served_already = Vec::new();
     // Candidate new holes: (slot, hole) → its index among `items`.
@@ -121,20 +151,10 @@ pub fn suggest(
                 .copied()
                 .collect();
             candidates += fresh.len();
-            let mut cands = Candidates::of(catalogue);
-            let bored = cands.holes[s].len();
-            cands.holes[s].extend(&fresh);
-            cands.new[s].extend(std::iter::repeat_n(true, fresh.len()));
+            let bored = catalogue.holes[s].len();
+            let mut cands = Candidates::of(catalogue).with_new(s, &fresh);
             cands.new_holes = Some(1);
-            let (_, all) = feasible_layouts(
-                robot,
-                &cands,
-                &catalogue.configurations,
-                traj,
-                opts,
-                &|_, _| {},
-            )
-            .map_err(|err| err.context(traj.name()))?;
+            let all = ranked(&cands, traj)?;
             // `all` is best first: the first layout with each new hole is its best.
             for (idx, f) in all {
                 let hole = cands.holes[s][idx[s]];
@@ -177,22 +197,12 @@ pub fn suggest(
         let mut best: Option<(HolePair, HoleLayout)> = None;
         for s1 in 0..SLOTS.len() {
             for s2 in s1 + 1..SLOTS.len() {
-                let mut cands = Candidates::of(catalogue);
-                for s in [s1, s2] {
-                    candidates += coarse[s].len();
-                    cands.holes[s].extend(&coarse[s]);
-                    cands.new[s].extend(std::iter::repeat_n(true, coarse[s].len()));
-                }
+                candidates += coarse[s1].len() + coarse[s2].len();
+                let mut cands = Candidates::of(catalogue)
+                    .with_new(s1, &coarse[s1])
+                    .with_new(s2, &coarse[s2]);
                 cands.new_holes = Some(2);
-                let (_, all) = feasible_layouts(
-                    robot,
-                    &cands,
-                    &catalogue.configurations,
-                    traj,
-                    opts,
-                    &|_, _| {},
-                )
-                .map_err(|err| err.context(traj.name()))?;
+                let all = ranked(&cands, traj)?;
                 if let Some((idx, f)) = all.first() {
                     if best.as_ref().is_none_or(|(_, l)| *f < l.objective_n2) {
                         let holes = [s1, s2].map(|s| (s, cands.holes[s][idx[s]]));
@@ -211,8 +221,6 @@ pub fn suggest(
     let mut new_holes = Vec::new();
     for c in &cover {
         let (s, hole) = items[c.item];
-        let slot = SLOTS[s];
-        let [x, y] = hole.position(slot);
         let serves: Vec<String> = (0..n)
             .filter(|e| c.mask >> e & 1 == 1)
             .map(|e| exercises[e].name().to_string())
@@ -222,30 +230,12 @@ pub fn suggest(
                 layouts.insert(exercises[e].name().to_string(), l.clone());
             }
         }
-        new_holes.push(NewHole {
-            platform: slot.platform(),
-            limb: slot.limb(),
-            radius_m: hole.radius_m,
-            angle_deg: hole.angle_deg,
-            x_mm: x * 1e3,
-            y_mm: y * 1e3,
-            serves,
-        });
+        new_holes.push(NewHole::at(s, &hole, serves));
     }
     for (e, holes, layout) in pairs {
         let name = exercises[e].name().to_string();
         for (s, hole) in holes {
-            let slot = SLOTS[s];
-            let [x, y] = hole.position(slot);
-            new_holes.push(NewHole {
-                platform: slot.platform(),
-                limb: slot.limb(),
-                radius_m: hole.radius_m,
-                angle_deg: hole.angle_deg,
-                x_mm: x * 1e3,
-                y_mm: y * 1e3,
-                serves: vec![name.clone()],
-            });
+            new_holes.push(NewHole::at(s, &hole, vec![name.clone()]));
         }
         layouts.insert(name, layout);
     }
