@@ -20,6 +20,11 @@ fn cf0_on_tr1_is_not_certified_and_cf1_is() {
     assert_eq!(out.status.code(), Some(0));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("verdict: CERTIFIED"), "{text}");
+    // Under which load, and how far from the limits the layout runs.
+    assert!(
+        text.contains("load F = (45, 0, -45) N") && text.contains("stroke margin"),
+        "{text}"
+    );
     // The lab profile adds the near-singular floors; tr5 leaves limb 1's stroke on cf1.
     let j = pkm_json(
         &[

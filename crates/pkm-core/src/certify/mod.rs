@@ -21,12 +21,12 @@
 
 mod search;
 
-use crate::check::CheckOptions;
+use crate::check::{check, CheckOptions, MarginsAchieved};
 use crate::error::{Error, Result};
 use crate::feasibility::{reference_index, Constraint, Tolerance};
-use crate::linalg::det4;
 use crate::model::Model;
 use crate::robot::Geometry;
+use crate::statics::ExternalLoad;
 use crate::trajectory::{dense, Trajectory};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -223,6 +223,11 @@ pub struct Certificate {
     pub tolerance: Option<Tolerance>,
     /// True when the box budget ran out (what was left is undecided).
     pub budget_exhausted: bool,
+    /// The external load on the platform (it enters the force caps).
+    pub load: ExternalLoad,
+    /// The margins the nominal layout keeps on the samples every [`DET_REF_DT_S`] (what is
+    /// proven is the limits; these say how far from them the layout runs).
+    pub sampled_margins: MarginsAchieved,
 }
 
 impl Certificate {
@@ -305,6 +310,15 @@ impl Certificate {
                 "the box budget ran out: raise --boxes to decide what is left"
             );
         }
+        let f = self.load.force_n;
+        let _ = writeln!(
+            s,
+            "load F = ({}, {}, {}) N in the platform frame; margins on the 10 ms samples: {}",
+            f[0],
+            f[1],
+            f[2],
+            self.sampled_margins.summary()
+        );
         let _ = writeln!(
             s,
             "{} boxes, {:.2} s; det_ref = {:.6} (10 ms samples)",
@@ -314,23 +328,26 @@ impl Certificate {
     }
 }
 
-/// det_ref of the singularity constraint: the det of largest magnitude, sign kept, over the
-/// samples every [`DET_REF_DT_S`] of the nominal layout.
-pub fn det_ref(model: &Model, traj: &Trajectory) -> Result<f64> {
+/// The dense check every [`DET_REF_DT_S`] of the nominal layout: det_ref of the singularity
+/// constraint (the det of largest magnitude, sign kept, the check's own) and the margins kept
+/// on those samples.
+fn sampled(
+    model: &Model,
+    traj: &Trajectory,
+    opts: &CertifyOptions,
+) -> Result<(f64, MarginsAchieved)> {
     let samples = dense(traj, DET_REF_DT_S)?;
-    let dets = samples
-        .states
-        .iter()
-        .map(|s| Ok(det4(&model.checked_kinematics(&s.pose)?.jacobian)))
-        .collect::<Result<Vec<f64>>>()?;
-    Ok(dets[reference_index(dets.iter().copied())])
+    let (report, evals) = check(model, traj, &samples, &opts.check)?;
+    let dets = evals.iter().map(|e| e.det);
+    let det_ref = evals[reference_index(dets)].det;
+    Ok((det_ref, report.margins))
 }
 
 /// Certify `model` on `traj` (see the module docs).
 pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Result<Certificate> {
     opts.validate()?;
     let start = std::time::Instant::now();
-    let det_ref = det_ref(model, traj)?;
+    let (det_ref, sampled_margins) = sampled(model, traj, opts)?;
     let outcome = search::run(model, traj, opts, det_ref)?;
     let limits = &opts.check.limits;
     Ok(Certificate {
@@ -345,5 +362,7 @@ pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Resul
         det_ref,
         tolerance: opts.tolerance,
         budget_exhausted: outcome.budget_exhausted,
+        load: opts.check.load,
+        sampled_margins,
     })
 }
