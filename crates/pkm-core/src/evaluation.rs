@@ -57,6 +57,7 @@ pub struct PoseEvaluation {
 
 impl Model {
     /// Evaluate `pose` moving at `pose_rate` under `load`.
+    #[inline]
     pub fn evaluate(
         &self,
         pose: &Pose,
@@ -82,7 +83,15 @@ impl Model {
             jacobian: k.jacobian,
             det,
             ots: ots_from_adjugate(&adj),
-            joint_angles_deg: k.joint_angles().map(f64::to_degrees),
+            joint_angles_deg: {
+                let [a, b, c, d] = k.joint_angles();
+                [
+                    a.to_degrees(),
+                    b.to_degrees(),
+                    c.to_degrees(),
+                    d.to_degrees(),
+                ]
+            },
             cos_joint_angles: k.cos_joint_angles(),
             axes: k.axes,
             actuator_velocities: qdot,

@@ -68,6 +68,7 @@ impl Model<f64> {
     /// The inverse kinematics of `pose`, rejecting poses that are not finite, that put the
     /// platform origin on or below the base plane, or that collapse a limb; names the coordinate
     /// at fault.
+    #[inline]
     pub fn checked_kinematics(&self, pose: &Pose) -> Result<PoseKinematics> {
         for (v, name) in pose.iter().zip(["xm", "zm", "theta", "psi"]) {
             if !v.is_finite() {
@@ -152,6 +153,7 @@ impl<T: Scalar> Model<T> {
     }
 
     /// The inverse kinematics of `pose` (no checks: see [`Model::checked_kinematics`]).
+    #[inline]
     pub fn kinematics(&self, pose: &Pose<T>) -> PoseKinematics<T> {
         PoseKinematics::from_anchors(&self.base_anchors, &self.platform_anchors, pose)
     }

@@ -121,6 +121,7 @@ struct LimbFrame<T> {
 /// u = (cos q1 sin q2, −cos q2, sin q1 sin q2), so s = sin q2 = √(ux² + uz²). The gradients of
 /// the frame components in u (as written, extended off the sphere) are summed against the
 /// non-zero components of g only: gravity is usually vertical.
+#[inline(always)]
 fn ups_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     let (ux, uy, uz) = (u.x, u.y, u.z);
     let s = (ux * ux + uz * uz).sqrt();
@@ -153,6 +154,7 @@ fn ups_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
 }
 
 /// RPU limb: u = (−sin q41, 0, cos q41), x = (cos q41, 0, sin q41) = (uz, 0, −ux), y = e_y.
+#[inline]
 fn rpu_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     let z = T::zero();
     let o = T::one();
@@ -166,6 +168,7 @@ fn rpu_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
 }
 
 /// The bodies of limb i: (mass, com in the body frame, origin at the platform point?).
+#[inline]
 fn limb_bodies<T: Scalar>(robot: &Robot, limb: usize) -> [(T, Vector3<T>, bool); 2] {
     let m = &robot.mass;
     if limb < 3 {
@@ -190,6 +193,7 @@ fn limb_bodies<T: Scalar>(robot: &Robot, limb: usize) -> [(T, Vector3<T>, bool);
     }
 }
 
+#[inline(always)]
 fn frame_of<T: Scalar>(limb: usize, u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     if limb < 3 {
         ups_frame(u, g)
@@ -237,17 +241,20 @@ pub fn potential_energy<T: Scalar>(
 /// For a limb body with centre c = origin + F(u)·c_local, `gᵀ·∂c/∂x` splits into the origin's
 /// term and `wᵀ·∂u/∂x` with `w = (∂(F·c_local)/∂u)ᵀ·g`; since ∂u/∂x = (I − u·uᵀ)·∂p/∂x / q, the
 /// whole limb reduces to one fixed-frame vector applied at its platform anchor p.
+#[inline]
 pub fn potential_gradient<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     opts: &StaticsOptions,
 ) -> Vector4<T> {
-    let limbs: [Vector4<T>; 4] =
-        std::array::from_fn(|limb| limb_gravity_force(robot, limb, &kin.limb(limb)));
+    // Written out so that the four limbs inline (see `PoseKinematics::from_anchors`).
+    let limb = |i: usize| limb_gravity_force(robot, i, &kin.limb(i));
+    let limbs: [Vector4<T>; 4] = [limb(0), limb(1), limb(2), limb(3)];
     sum_gravity(&limbs, &platform_gravity_forces(robot, kin, opts))
 }
 
 /// Limb `limb`'s (0-based) part of ∇ₓV: it depends on the limb's own anchors only.
+#[inline(always)]
 pub fn limb_gravity_force<T: Scalar>(
     robot: &Robot,
     limb: usize,
@@ -271,6 +278,7 @@ pub fn limb_gravity_force<T: Scalar>(
 
 /// The platform's (and the boot's, when carried) part of ∇ₓV, which no anchor changes:
 /// `(∂c/∂x)ᵀ·m·g` of each body rigid with the platform.
+#[inline]
 pub fn platform_gravity_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
@@ -286,6 +294,7 @@ pub fn platform_gravity_forces<T: Scalar>(
 
 /// ∇ₓV from its parts, summed in one fixed order (limbs 1-4, then the platform's bodies) so
 /// that every caller gets the same bits.
+#[inline]
 pub fn sum_gravity<T: Scalar>(
     limbs: &[Vector4<T>; 4],
     platform: &[Option<Vector4<T>>; 2],
@@ -301,6 +310,7 @@ pub fn sum_gravity<T: Scalar>(
 }
 
 /// Q_ext of a platform-frame wrench.
+#[inline]
 pub fn external_generalized<T: Scalar>(kin: &PoseKinematics<T>, load: &ExternalLoad) -> Vector4<T> {
     let f_world = mat3_vec(&kin.rotation, &vec3::<T>(load.force_n));
     let t_world = mat3_vec(&kin.rotation, &vec3::<T>(load.torque_n_m));
@@ -310,6 +320,7 @@ pub fn external_generalized<T: Scalar>(kin: &PoseKinematics<T>, load: &ExternalL
 }
 
 /// All generalized-force terms at a pose.
+#[inline]
 pub fn generalized_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,

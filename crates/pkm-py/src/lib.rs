@@ -24,6 +24,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -516,70 +517,82 @@ fn evaluate<'py>(
         )));
     }
     let n = shape[0];
-    let p = poses.as_array();
-    let pose_rows: Vec<Pose> = (0..n)
-        .map(|i| Pose::new(p[[i, 0]], p[[i, 1]], p[[i, 2]], p[[i, 3]]))
-        .collect();
-    let rate_rows: Vec<Pose> = match &velocities {
-        Some(v) => {
-            if v.shape() != [n, 4] {
-                return Err(PyValueError::new_err(format!(
-                    "velocities: expected shape ({n}, 4) like the poses, got {:?}",
-                    v.shape()
-                )));
-            }
-            let v = v.as_array();
-            (0..n)
-                .map(|i| Pose::new(v[[i, 0]], v[[i, 1]], v[[i, 2]], v[[i, 3]]))
-                .collect()
+    if let Some(v) = &velocities {
+        if v.shape() != [n, 4] {
+            return Err(PyValueError::new_err(format!(
+                "velocities: expected shape ({n}, 4) like the poses, got {:?}",
+                v.shape()
+            )));
         }
-        None => vec![Pose::zeros(); n],
-    };
+    }
+    // Plain row-major slices index fastest: borrowed when the arrays already are, else copied.
+    fn row_major<'a>(a: numpy::ndarray::ArrayView2<'a, f64>) -> Cow<'a, [f64]> {
+        match a.to_slice() {
+            Some(s) => Cow::Borrowed(s),
+            None => Cow::Owned(a.iter().copied().collect()),
+        }
+    }
+    let p = row_major(poses.as_array());
+    let v = velocities.as_ref().map(|v| row_major(v.as_array()));
     let load = load_of(load)?;
     let statics = StaticsOptions {
         payload,
         friction: !no_friction,
     };
-    // One row per pose, in parallel: q (4), det, OTS, joint angles (4), forces (4).
-    let row_of = |i: usize| -> Result<[f64; 14], Error> {
-        let e = model
-            .evaluate(&pose_rows[i], &rate_rows[i], &load, &statics)
-            .map_err(|e| e.context(format!("poses row {i}")))?;
-        let f = e.forces.map_or([f64::NAN; 4], |f| f.into());
-        let mut row = [0.0; 14];
-        row[..4].copy_from_slice(e.lengths.as_slice());
-        row[4] = e.det;
-        row[5] = e.ots.min_deg;
-        row[6..10].copy_from_slice(&e.joint_angles_deg);
-        row[10..].copy_from_slice(&f);
-        Ok(row)
+    let (mut q, mut det, mut ots, mut angles, mut forces) = (
+        vec![0.0; 4 * n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; 4 * n],
+        vec![0.0; 4 * n],
+    );
+    // Each block of poses writes its own slices of the five outputs: no rows to gather after.
+    const BLOCK: usize = 256;
+    let fill = |start: usize,
+                q: &mut [f64],
+                det: &mut [f64],
+                ots: &mut [f64],
+                angles: &mut [f64],
+                forces: &mut [f64]| {
+        for k in 0..det.len() {
+            let i = start + k;
+            let pose = Pose::from_column_slice(&p[4 * i..4 * i + 4]);
+            let rate = v.as_ref().map_or_else(Pose::zeros, |v| {
+                Pose::from_column_slice(&v[4 * i..4 * i + 4])
+            });
+            let e = model
+                .evaluate(&pose, &rate, &load, &statics)
+                .map_err(|e| e.context(format!("poses row {i}")))?;
+            q[4 * k..4 * k + 4].copy_from_slice(e.lengths.as_slice());
+            det[k] = e.det;
+            ots[k] = e.ots.min_deg;
+            angles[4 * k..4 * k + 4].copy_from_slice(&e.joint_angles_deg);
+            forces[4 * k..4 * k + 4].copy_from_slice(&e.forces.map_or([f64::NAN; 4], |f| f.into()));
+        }
+        Ok::<(), Error>(())
     };
-    // Threads pay off only for many poses.
     let out = py.detach(|| {
-        if n >= 512 {
-            (0..n)
+        let blocks = q
+            .chunks_mut(4 * BLOCK)
+            .zip(det.chunks_mut(BLOCK))
+            .zip(ots.chunks_mut(BLOCK))
+            .zip(angles.chunks_mut(4 * BLOCK))
+            .zip(forces.chunks_mut(4 * BLOCK))
+            .enumerate()
+            .map(|(b, ((((q, d), o), a), f))| (b * BLOCK, q, d, o, a, f));
+        // Threads pay off only for many poses.
+        if n >= 2 * BLOCK {
+            blocks
+                .collect::<Vec<_>>()
                 .into_par_iter()
-                .map(row_of)
-                .collect::<Result<Vec<_>, Error>>()
+                .try_for_each(|(s, q, d, o, a, f)| fill(s, q, d, o, a, f))
         } else {
-            (0..n).map(row_of).collect::<Result<Vec<_>, Error>>()
+            blocks
+                .into_iter()
+                .try_for_each(|(s, q, d, o, a, f)| fill(s, q, d, o, a, f))
         }
     });
-    let rows = ok(out)?;
-    let (mut q, mut det, mut ots, mut angles, mut forces) = (
-        Vec::with_capacity(4 * n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(4 * n),
-        Vec::with_capacity(4 * n),
-    );
-    for r in &rows {
-        q.extend_from_slice(&r[..4]);
-        det.push(r[4]);
-        ots.push(r[5]);
-        angles.extend_from_slice(&r[6..10]);
-        forces.extend_from_slice(&r[10..]);
-    }
+    ok(out)?;
     let d = PyDict::new(py);
     d.set_item("q", q.into_pyarray(py).reshape([n, 4])?)?;
     d.set_item("det", det.into_pyarray(py))?;

@@ -167,10 +167,35 @@ def test_vectorised_evaluation_beats_a_python_loop(robot):
     g = pkm.Geometry.preset("cf1")
     rng = np.random.default_rng(1)
     poses = np.array([0.02, 0.71, 0.1, -0.05]) + rng.normal(0, 0.01, (10_000, 4))
-    one = min(_timed(lambda: pkm.evaluate(robot, g, poses)) for _ in range(5))
+    one = min(_timed(lambda: pkm.evaluate(robot, g, poses)) for _ in range(10))
     loop = _timed(lambda: [pkm.evaluate(robot, g, p.reshape(1, 4)) for p in poses])
-    # Measured on 2 cores: about 20 times (0.3 µs per pose against 6.7 µs per call).
-    assert loop / one >= 10, f"one call {one:.4f} s, loop {loop:.4f} s"
+    # The 50 times of the target is measured by examples/bench_evaluate.py (45-80 times on 2
+    # cores, BENCHMARKS.md); this floor only catches a per-pose overhead creeping in.
+    assert loop / one >= 20, f"one call {one:.4f} s, loop {loop:.4f} s"
+
+
+def test_evaluation_reads_any_array_layout_and_the_velocities(robot):
+    g = pkm.Geometry.preset("cf1")
+    rng = np.random.default_rng(2)
+    poses = np.array([0.02, 0.71, 0.1, -0.05]) + rng.normal(0, 0.01, (700, 4))
+    vel = rng.normal(0, 0.02, (700, 4))
+    ref = pkm.evaluate(robot, g, poses, vel)
+    # Fortran order and a strided view are copied to rows; the values are the same bits.
+    for p, v in [(np.asfortranarray(poses), np.asfortranarray(vel)),
+                 (np.repeat(poses, 2, axis=0)[::2], np.repeat(vel, 2, axis=0)[::2])]:
+        assert not p.flags["C_CONTIGUOUS"]
+        out = pkm.evaluate(robot, g, p, v)
+        for key in ref:
+            np.testing.assert_array_equal(out[key], ref[key])
+    # Row i of a batch is the single-pose call on row i.
+    for i in [0, 255, 256, 699]:
+        one = pkm.evaluate(robot, g, poses[i:i + 1], vel[i:i + 1])
+        for key in ref:
+            np.testing.assert_array_equal(one[key][0], ref[key][i])
+    # Friction follows q̇: the velocities change the forces, not the geometry.
+    still = pkm.evaluate(robot, g, poses)
+    np.testing.assert_array_equal(still["q"], ref["q"])
+    assert np.abs(still["forces_N"] - ref["forces_N"]).max() > 1.0
 
 
 def _timed(f):

@@ -18,6 +18,7 @@ pub fn rotation<T: Scalar>(theta: T, psi: T) -> Matrix3<T> {
 }
 
 /// R and its partial derivatives ∂R/∂θ, ∂R/∂ψ, in closed form (R = Ry(θ)·Rz(ψ)).
+#[inline]
 fn rotation_and_derivatives<T: Scalar>(theta: T, psi: T) -> [Matrix3<T>; 3] {
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = psi.sin_cos();
@@ -62,6 +63,7 @@ pub struct LimbKinematics<T = f64> {
 
 impl<T: Scalar> PoseFrame<T> {
     /// The frame of `pose`.
+    #[inline]
     pub fn new(pose: &Pose<T>) -> Self {
         let [rotation, rotation_dtheta, rotation_dpsi] = rotation_and_derivatives(pose[2], pose[3]);
         PoseFrame {
@@ -164,14 +166,17 @@ impl<T: Scalar> PoseKinematics<T> {
 
     /// [`PoseKinematics::new`] from anchors already computed (they depend on the layout only, so
     /// a loop over many poses of one layout computes them once).
+    #[inline]
     pub fn from_anchors(
         base_anchors: &[Vector3<T>; 4],
         platform_anchors: &[Vector3<T>; 4],
         pose: &Pose<T>,
     ) -> Self {
         let frame = PoseFrame::new(pose);
-        let limbs: [LimbKinematics<T>; 4] =
-            std::array::from_fn(|i| frame.limb(&base_anchors[i], &platform_anchors[i]));
+        // Written out: array::from_fn's and map's closures are not always inlined, and the four
+        // limbs' sqrt/div chains then cannot overlap.
+        let limb = |i: usize| frame.limb(&base_anchors[i], &platform_anchors[i]);
+        let limbs: [LimbKinematics<T>; 4] = [limb(0), limb(1), limb(2), limb(3)];
         PoseKinematics {
             pose: *pose,
             rotation: frame.rotation,
@@ -242,20 +247,11 @@ impl<T: Scalar> PoseKinematics<T> {
         mat4_vec(&self.jacobian, pose_rate)
     }
 
-    /// Angle between each limb's axis and the platform normal (rad), the paper's α_j in (22).
-    pub fn joint_angles(&self) -> [T; 4] {
-        let n = self.normal();
-        self.axes.map(|u| {
-            let c = u.dot(&n);
-            // acos is ill-conditioned near 0; atan2 of sine and cosine is not.
-            norm3(&u.cross(&n)).atan2(c)
-        })
-    }
-
     /// cos α_j = u_j·n of each limb: the smooth form of the joint-angle constraint (22).
     pub fn cos_joint_angles(&self) -> [T; 4] {
         let n = self.normal();
-        self.axes.map(|u| u.dot(&n))
+        let [a, b, c, d] = &self.axes;
+        [a.dot(&n), b.dot(&n), c.dot(&n), d.dot(&n)]
     }
 
     /// Universal-joint angles at the base: (q_i1, q_i2) of limbs 1-3 and q41 of limb 4 (rad),
@@ -296,6 +292,31 @@ pub fn actuator_accelerations(
         + mat4_vec(&jacobian_rate(geometry, pose, pose_rate), pose_rate)
 }
 
+impl PoseKinematics<f64> {
+    /// Angle between each limb's axis and the platform normal (rad), the paper's α_j in (22).
+    pub fn joint_angles(&self) -> [f64; 4] {
+        let n = self.normal();
+        let angle = |u: &Vector3<f64>| {
+            let c = u.dot(&n);
+            // Each inverse function where it is well conditioned (slope ≤ √2): asin of |u × n|
+            // within 45° of the normal (acos loses half the digits near 0°), acos beyond.
+            // Twice as fast as atan2 of the two, which the evaluation of a pose feels.
+            if c.abs() >= std::f64::consts::FRAC_1_SQRT_2 {
+                let a = norm3(&u.cross(&n)).min(1.0).asin();
+                if c > 0.0 {
+                    a
+                } else {
+                    std::f64::consts::PI - a
+                }
+            } else {
+                c.acos()
+            }
+        };
+        let [a, b, c, d] = &self.axes;
+        [angle(a), angle(b), angle(c), angle(d)]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -319,9 +340,15 @@ mod tests {
             let fd = (lengths(&g, &(x + e)) - lengths(&g, &(x - e))) / (2.0 * h);
             assert!((fd - k.jacobian.column(c)).amax() < 1e-7, "column {c}");
         }
-        // Joint angles: atan2 form and cos form agree.
-        for (a, c) in k.joint_angles().iter().zip(k.cos_joint_angles()) {
+        // Joint angles: the angle form and the cos form agree; sine and cosine both.
+        for ((a, c), u) in k
+            .joint_angles()
+            .iter()
+            .zip(k.cos_joint_angles())
+            .zip(k.axes)
+        {
             assert!((a.cos() - c).abs() < 1e-14);
+            assert!((a.sin() - u.cross(&k.normal()).norm()).abs() < 1e-14);
         }
         assert!((actuator_accelerations(&g, &x, &Pose::zeros(), &Pose::zeros())).amax() == 0.0);
     }
