@@ -136,6 +136,40 @@ fn the_search_equals_brute_force_on_small_catalogues() {
 }
 
 #[test]
+fn a_limb_with_many_pairs_is_screened_by_det_and_the_search_still_equals_brute_force() {
+    let robot = Robot::upv_3ups_rpu();
+    // Limb 2 has 7 × 9 = 63 pairs, the other limbs 4 × 1 × 2 = 8 combinations: limb 2's pairs
+    // are followed with the det of each combination (504 layouts).
+    let c = small([
+        &[0, 1],
+        &[0, 1, 2, 3, 4, 5, 6],
+        &[0],
+        &[0, 1],
+        &[0, 1],
+        &[0, 1, 2, 3, 4, 5, 6, 7, 8],
+        &[0],
+    ]);
+    let screened = "singular (det Φx) with every layout of the other limbs";
+    let mut seen = 0;
+    for (exercise, profile) in [
+        ("tr1", Profile::Paper),
+        ("tr5", Profile::Paper),
+        ("tr3", Profile::Lab),
+    ] {
+        let mut opts = HoleOptions::of(&robot);
+        opts.limits = Limits::profile(&robot, profile);
+        agree(&c, exercise, &opts);
+        let traj = builtin(exercise).unwrap();
+        let found = search(&Arc::new(robot.clone()), &c, &traj, &opts, &|_, _| {}).unwrap();
+        seen += found.limbs[1].ruled_out.get(screened).copied().unwrap_or(0);
+    }
+    assert!(
+        seen > 0,
+        "the screen must rule pairs out for the test to mean anything"
+    );
+}
+
+#[test]
 fn the_built_catalogues_best_layouts_pass_the_check() {
     let robot = Arc::new(Robot::upv_3ups_rpu());
     let built = Catalogue::built();
@@ -195,7 +229,7 @@ fn no_layout_of_the_built_catalogue_runs_tr6_and_the_reason_names_limb_1() {
 }
 
 #[test]
-fn a_search_too_large_for_memory_is_refused_before_it_starts() {
+fn a_search_too_large_for_memory_is_refused() {
     use pkm_core::holes::{default_grid, search_candidates, Candidates};
     let robot = Arc::new(Robot::upv_3ups_rpu());
     // Every grid position of every anchor: 607,600 pairs for limb 2 alone.

@@ -105,7 +105,7 @@ fn an_exercise_no_layout_runs_gets_its_reason_and_new_holes_that_make_it_pass() 
 }
 
 #[test]
-fn an_exercise_one_new_hole_cannot_serve_gets_two_that_make_it_pass() {
+fn exercises_one_new_hole_cannot_serve_get_the_fewest_more_and_a_session_shares_them() {
     // A catalogue of CF0's holes alone: Tr6 needs two new holes at once.
     let dir = std::env::temp_dir().join(format!("pkm-two-holes-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -129,13 +129,66 @@ fn an_exercise_one_new_hole_cannot_serve_gets_two_that_make_it_pass() {
     let layout = &v["layouts"]["tr6"];
     assert_eq!(layout["new_holes"], 2);
     passes("tr6", &layout["geometry"], "paper");
-    // Under the lab profile Tr8 is not served by two new holes either (nor by any continuous
-    // layout): an honest exit 1 naming it.
+    // Under the lab profile, Tr6 on CF0's holes is served by no layout with up to three new
+    // holes: an honest exit 1 naming it.
     let v = pkm_json(
-        &["holes", "tr8", "--profile", "lab", "--suggest", "--json"],
+        &[
+            "holes",
+            "tr6",
+            "--catalogue",
+            c,
+            "--profile",
+            "lab",
+            "--suggest",
+            "--json",
+        ],
         1,
     );
-    assert_eq!(v["unserved"], serde_json::json!(["tr8"]));
+    assert_eq!(v["unserved"], serde_json::json!(["tr6"]));
+    assert!(v["new_holes"].as_array().unwrap().is_empty());
+
+    // Under the lab profile Tr5 needs three new holes on CF0's holes (none, one and two were
+    // searched on the whole grid first).
+    let v = pkm_json(
+        &[
+            "holes",
+            "tr5",
+            "--catalogue",
+            c,
+            "--profile",
+            "lab",
+            "--suggest",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["new_holes"].as_array().unwrap().len(), 3, "{v}");
+    assert_eq!(v["layouts"]["tr5"]["new_holes"], 3);
+    passes("tr5", &v["layouts"]["tr5"]["geometry"], "lab");
+
+    // A session shares them: Tr3 runs on the two holes bored for Tr1 (each needs two alone).
+    let v = pkm_json(
+        &[
+            "holes",
+            "tr1,tr3",
+            "--catalogue",
+            c,
+            "--profile",
+            "lab",
+            "--suggest",
+            "--json",
+        ],
+        0,
+    );
+    let new = v["new_holes"].as_array().unwrap();
+    assert_eq!(new.len(), 2, "{v}");
+    for h in new {
+        assert_eq!(h["serves"], serde_json::json!(["tr1", "tr3"]), "{h}");
+    }
+    for e in ["tr1", "tr3"] {
+        assert_eq!(v["layouts"][e]["new_holes"], 2);
+        passes(e, &v["layouts"][e]["geometry"], "lab");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -304,4 +357,18 @@ fn the_readmes_catalogue_example_is_a_valid_catalogue() {
     assert_eq!(v["catalogue"], "lab, with two new holes");
     assert_eq!(v["searched"], 4 * 3 * 18 * 2 * 4 * 3 * 2);
     std::fs::remove_file(&path).ok();
+}
+
+#[test]
+fn tr8_under_the_lab_profile_needs_three_new_holes_in_the_built_platforms() {
+    // No layout of the built catalogue, none with one or two new holes: three, on the whole
+    // default grid, and the layout passes the lab's check.
+    let v = pkm_json(
+        &["holes", "tr8", "--profile", "lab", "--suggest", "--json"],
+        0,
+    );
+    assert_eq!(v["new_holes"].as_array().unwrap().len(), 3, "{v}");
+    assert_eq!(v["layouts"]["tr8"]["new_holes"], 3);
+    assert!(v["unserved"].as_array().unwrap().is_empty());
+    passes("tr8", &v["layouts"]["tr8"]["geometry"], "lab");
 }

@@ -373,27 +373,20 @@ struct LimbContext<'a> {
     keep_gravity: bool,
 }
 
-/// Check one limb's pair along the exercise: `Ok(pair)` or the constraint it violates.
-fn limb_pair(
+/// Check one limb's pair along the exercise: `Ok(())` or the constraint it violates. Nothing is
+/// stored: most pairs of a large grid fail within a few samples, and only survivors keep rows.
+fn limb_pair_passes(
     cx: &LimbContext,
     li: usize,
-    (base, mobile, new): (usize, usize, usize),
-    holes: (&Hole, Option<&Hole>),
-) -> std::result::Result<Pair, String> {
-    let (a, p) = anchors(li, holes.0, holes.1);
+    (a, p): (&Vector3<f64>, &Vector3<f64>),
+) -> std::result::Result<(), String> {
     let constraints = [
         Constraint::StrokeMin(li + 1),
         Constraint::StrokeMax(li + 1),
         Constraint::JointAngle(li + 1),
     ];
-    let n = cx.dense.len();
-    let mut rows = vec![[0.0; 4]; n];
-    let mut gravity = Vec::new();
-    if cx.keep_gravity {
-        gravity = vec![Vector4::zeros(); n];
-    }
     for &k in cx.order {
-        let lk = cx.dense.frames[k].limb(&a, &p);
+        let lk = cx.dense.frames[k].limb(a, p);
         if lk.length.is_nan() || lk.length < MIN_LIMB_LENGTH_M {
             return Err(format!("limb {} collapses", li + 1));
         }
@@ -404,18 +397,33 @@ fn limb_pair(
                 return Err(c.describe());
             }
         }
-        rows[k] = lk.row;
+    }
+    Ok(())
+}
+
+/// A surviving pair's rows of Φx (and parts of ∇V) at the samples and via points.
+fn limb_pair(
+    cx: &LimbContext,
+    li: usize,
+    (base, mobile, new): (usize, usize, usize),
+    (a, p): (&Vector3<f64>, &Vector3<f64>),
+) -> Pair {
+    let mut rows = Vec::with_capacity(cx.dense.len());
+    let mut gravity = Vec::new();
+    for f in &cx.dense.frames {
+        let lk = f.limb(a, p);
+        rows.push(lk.row);
         if cx.keep_gravity {
-            gravity[k] = limb_gravity_force(cx.robot, li, &lk);
+            gravity.push(limb_gravity_force(cx.robot, li, &lk));
         }
     }
     let (mut via_rows, mut via_gravity) = (Vec::new(), Vec::new());
     for f in &cx.via.frames {
-        let lk = f.limb(&a, &p);
+        let lk = f.limb(a, p);
         via_rows.push(lk.row);
         via_gravity.push(limb_gravity_force(cx.robot, li, &lk));
     }
-    Ok(Pair {
+    Pair {
         base,
         mobile,
         new,
@@ -423,15 +431,124 @@ fn limb_pair(
         gravity,
         via_rows,
         via_gravity,
-    })
+    }
 }
 
+/// Bytes a surviving pair keeps.
+fn pair_bytes(cx: &LimbContext) -> f64 {
+    let per_sample = if cx.keep_gravity { 64.0 } else { 32.0 };
+    cx.dense.len() as f64 * per_sample + cx.via.len() as f64 * 64.0
+}
+
+/// A limb's (base hole, platform hole, new holes among the two).
+type Job = (usize, usize, usize);
+
 /// Every pair of limb `li` that passes on its own, with the prune report.
-fn limb_pairs(cx: &LimbContext, li: usize, cands: &Candidates) -> (Vec<Pair>, LimbPrune) {
+fn limb_survivors(cx: &LimbContext, li: usize, cands: &Candidates) -> (Vec<Job>, LimbPrune) {
+    let (mut jobs, mut prune) = limb_jobs(li, cands);
+    let verdicts: Vec<std::result::Result<(), String>> = jobs
+        .par_iter()
+        .map(|j| {
+            let (a, p) = job_anchors(li, cands, j);
+            limb_pair_passes(cx, li, (&a, &p))
+        })
+        .collect();
+    let kept = keep(&mut jobs, verdicts, &mut prune);
+    (kept, prune)
+}
+
+/// Most combinations of the other limbs' pairs for which a limb's pairs are screened by det Φx
+/// along with their own limits.
+const MAX_SCREEN_COMBINATIONS: usize = 64;
+
+/// [`limb_survivors`] for a limb whose pairs are many while the other limbs' pairs make few
+/// layouts (`others`, the other limbs' pairs in limb order): each pair is followed along the
+/// samples with its own limits and, with every combination of the others, the det tests of
+/// the coupled stage (the same products, so a pair dropped here fails there too). Most pairs of
+/// a grid of new holes for both anchors of one limb are singular with every combination within
+/// a few samples, and never keep rows.
+fn limb_survivors_screened(
+    cx: &LimbContext,
+    li: usize,
+    cands: &Candidates,
+    others: [&[Pair]; 3],
+    floor: f64,
+) -> (Vec<Job>, LimbPrune) {
+    let (mut jobs, mut prune) = limb_jobs(li, cands);
+    let combos: Vec<[&Pair; 3]> = others[0]
+        .iter()
+        .flat_map(|a| others[1].iter().map(move |b| (a, b)))
+        .flat_map(|(a, b)| others[2].iter().map(move |c| [a, b, c]))
+        .collect();
+    const SINGULAR: &str = "singular (det Φx) with every layout of the other limbs";
+    let verdicts: Vec<std::result::Result<(), String>> = jobs
+        .par_iter()
+        .map(|j| {
+            let (a, p) = job_anchors(li, cands, j);
+            let constraints = [
+                Constraint::StrokeMin(li + 1),
+                Constraint::StrokeMax(li + 1),
+                Constraint::JointAngle(li + 1),
+            ];
+            // Per combination: the sign of its det so far (0 before the first), NaN once out.
+            let mut sign = vec![0.0f64; combos.len()];
+            let mut alive = combos.len();
+            for &k in cx.order {
+                let lk = cx.dense.frames[k].limb(&a, &p);
+                if lk.length.is_nan() || lk.length < MIN_LIMB_LENGTH_M {
+                    return Err(format!("limb {} collapses", li + 1));
+                }
+                let cos = lk.cos_joint_angle(&cx.dense.normals[k]);
+                for c in &constraints {
+                    let g = c.limb_value(cx.limits, lk.length, cos);
+                    if g.is_nan() || g < 0.0 {
+                        return Err(c.describe());
+                    }
+                }
+                if alive == 0 {
+                    continue;
+                }
+                for (combo, sg) in combos.iter().zip(sign.iter_mut()) {
+                    if sg.is_nan() {
+                        continue;
+                    }
+                    let mut rows = [&lk.row; 4];
+                    for (slot, pair) in (0..4).filter(|&l| l != li).zip(combo) {
+                        rows[slot] = &pair.rows[k];
+                    }
+                    let d = det_from_minors(
+                        &row_minors(rows[0], rows[1]),
+                        &row_minors(rows[2], rows[3]),
+                    );
+                    let out = d == 0.0
+                        || d.is_nan()
+                        || (*sg != 0.0 && d.signum() != *sg)
+                        || d.abs() < floor;
+                    if out {
+                        *sg = f64::NAN;
+                        alive -= 1;
+                    } else {
+                        *sg = d.signum();
+                    }
+                }
+                if alive == 0 {
+                    // The limb's own limits are not followed further: the pair is out anyway.
+                    return Err(SINGULAR.to_string());
+                }
+            }
+            Ok(())
+        })
+        .collect();
+    let kept = keep(&mut jobs, verdicts, &mut prune);
+    (kept, prune)
+}
+
+/// A limb's candidate pairs (with at most the new holes asked for) and an empty prune report.
+fn limb_jobs(li: usize, cands: &Candidates) -> (Vec<Job>, LimbPrune) {
     let (bs, ms) = limb_slots(li);
     let mobiles = ms.map_or(1, |m| cands.holes[m].len());
     let max_new = cands.new_holes.unwrap_or(usize::MAX);
-    let jobs: Vec<(usize, usize, usize)> = (0..cands.holes[bs].len())
+    let jobs: Vec<Job> = (0..cands.holes[bs].len())
         .flat_map(|b| (0..mobiles).map(move |m| (b, m)))
         .map(|(b, m)| {
             let new =
@@ -440,28 +557,45 @@ fn limb_pairs(cx: &LimbContext, li: usize, cands: &Candidates) -> (Vec<Pair>, Li
         })
         .filter(|j| j.2 <= max_new)
         .collect();
-    let results: Vec<std::result::Result<Pair, String>> = jobs
-        .par_iter()
-        .map(|&(b, m, new)| {
-            let mobile = ms.map(|ms| &cands.holes[ms][m]);
-            limb_pair(cx, li, (b, m, new), (&cands.holes[bs][b], mobile))
-        })
-        .collect();
-    let mut prune = LimbPrune {
+    let prune = LimbPrune {
         limb: li + 1,
         pairs: jobs.len(),
         survivors: 0,
         ruled_out: BTreeMap::new(),
     };
-    let mut pairs = Vec::new();
-    for r in results {
-        match r {
-            Ok(p) => pairs.push(p),
+    (jobs, prune)
+}
+
+/// The jobs whose verdict is `Ok`, the others counted by reason.
+fn keep(
+    jobs: &mut Vec<Job>,
+    verdicts: Vec<std::result::Result<(), String>>,
+    prune: &mut LimbPrune,
+) -> Vec<Job> {
+    let mut kept = Vec::new();
+    for (j, v) in jobs.drain(..).zip(verdicts) {
+        match v {
+            Ok(()) => kept.push(j),
             Err(why) => *prune.ruled_out.entry(why).or_default() += 1,
         }
     }
-    prune.survivors = pairs.len();
-    (pairs, prune)
+    prune.survivors = kept.len();
+    kept
+}
+
+fn job_anchors(li: usize, cands: &Candidates, &(b, m, _): &Job) -> (Vector3<f64>, Vector3<f64>) {
+    let (bs, ms) = limb_slots(li);
+    anchors(li, &cands.holes[bs][b], ms.map(|ms| &cands.holes[ms][m]))
+}
+
+/// The pairs (rows and all) of these survivors of limb `li`.
+fn build_pairs(cx: &LimbContext, li: usize, cands: &Candidates, jobs: &[Job]) -> Vec<Pair> {
+    jobs.par_iter()
+        .map(|j| {
+            let (a, p) = job_anchors(li, cands, j);
+            limb_pair(cx, li, *j, (&a, &p))
+        })
+        .collect()
 }
 
 /// Pairs of pairs: (limb 1, limb 2) on the upper side, (limb 3, limb 4) on the lower.
@@ -624,101 +758,17 @@ const MAX_PAIR_BYTES: f64 = 4e9;
 /// Largest memory for the minors kept of one side (bytes); beyond it they are recomputed.
 const MAX_STORED_MINORS_BYTES: usize = 1 << 30;
 
-/// Search the candidates for the layouts that run `traj`: the best and `opts.ranking` more by
-/// Σ F², and the counts of what was ruled out. `on_progress(done, total)` reports the search's
-/// outer entries done.
-pub fn search_candidates(
-    robot: &Arc<Robot>,
-    cands: &Candidates,
-    configurations: &[(String, [usize; 7])],
-    traj: &Trajectory,
-    opts: &HoleOptions,
+/// The coupled stage over the pairs of each limb: every layout (of `want_new` new holes, when
+/// set) that passes, with its hole indices and Σ F², and the counts of what was ruled out.
+fn coupled_stage(
+    coupled: &Coupled,
+    pairs: [&[Pair]; 4],
+    n: usize,
+    want_new: Option<usize>,
     on_progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<HoleSearch> {
-    Ok(feasible_layouts(robot, cands, configurations, traj, opts, on_progress)?.0)
-}
-
-/// A layout's hole indices (one per slot, in the order of [`SLOTS`]) and its Σ F² (N²).
-pub type RankedIndices = ([usize; 7], f64);
-
-/// [`search_candidates`], with every layout that passes (hole indices and Σ F², best first).
-pub fn feasible_layouts(
-    robot: &Arc<Robot>,
-    cands: &Candidates,
-    configurations: &[(String, [usize; 7])],
-    traj: &Trajectory,
-    opts: &HoleOptions,
-    on_progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<(HoleSearch, Vec<RankedIndices>)> {
-    let clock = Instant::now();
-    opts.load.validate()?;
-    if cands.holes.iter().any(|h| h.is_empty()) {
-        return Err(Error::input(
-            "hole search: an anchor has no candidate holes",
-        ));
-    }
-    let samples = dense(traj, opts.dt)?;
-    let via = via_points(traj, opts.via)?;
-    let dense_s = Sampled::new(robot, &samples, opts)?;
-    let via_s = Sampled::new(robot, &via, opts)?;
-    let order = spread_order(dense_s.len());
-    let limits = &opts.limits;
-    let cx = LimbContext {
-        robot,
-        limits,
-        dense: &dense_s,
-        via: &via_s,
-        order: &order,
-        keep_gravity: limits.needs_forces(),
-    };
-    // Each limb pair keeps its rows of Φx (and, with a force cap, its part of ∇V) per sample.
-    let pair_count: f64 = (0..4)
-        .map(|li| {
-            let (bs, ms) = limb_slots(li);
-            cands.holes[bs].len() as f64 * ms.map_or(1.0, |m| cands.holes[m].len() as f64)
-        })
-        .sum();
-    let per_sample = if cx.keep_gravity { 64.0 } else { 32.0 };
-    let bytes = pair_count * dense_s.len() as f64 * per_sample;
-    if bytes > MAX_PAIR_BYTES {
-        return Err(Error::input(format!(
-            "{}: {} samples × {pair_count} hole pairs need {:.1} GB, more than the hole search's \
-             limit of {:.0} GB: use a larger sampling step or a smaller catalogue",
-            traj.name(),
-            dense_s.len(),
-            bytes / 1e9,
-            MAX_PAIR_BYTES / 1e9
-        )));
-    }
-    let mut pairs = Vec::with_capacity(4);
-    let mut prunes = Vec::with_capacity(4);
-    for li in 0..4 {
-        let (p, r) = limb_pairs(&cx, li, cands);
-        pairs.push(p);
-        prunes.push(r);
-    }
-    let upper = side(&pairs[0], &pairs[1]);
-    let lower = side(&pairs[2], &pairs[3]);
-    let n = dense_s.len();
-    let constraints = limits.constraints();
-    let coupled = Coupled {
-        robot,
-        opts,
-        dense: &dense_s,
-        via: &via_s,
-        order: &order,
-        det_constraints: constraints
-            .iter()
-            .copied()
-            .filter(|c| matches!(c, Constraint::Singularity | Constraint::NearSingularDet))
-            .collect(),
-        adjugate_constraints: constraints
-            .iter()
-            .copied()
-            .filter(|c| matches!(c, Constraint::Ots | Constraint::Force(_)))
-            .collect(),
-    };
-    let want_new = cands.new_holes;
+) -> (Vec<RankedIndices>, CoupledCounts) {
+    let upper = side(pairs[0], pairs[1]);
+    let lower = side(pairs[2], pairs[3]);
     // The smaller side's minors are kept (when they fit); the larger side is the outer loop,
     // its minors computed per entry.
     let upper_outer = upper.entries.len() >= lower.entries.len();
@@ -743,9 +793,15 @@ pub fn feasible_layouts(
     };
     let done = AtomicUsize::new(0);
     let total = outer.entries.len();
-    // (Σ F², upper entry, lower entry).
-    type Found = (f64, usize, usize);
-    let (mut found, counts): (Vec<Found>, CoupledCounts) = (0..outer.entries.len())
+    let index_of = |u: usize, l: usize| -> [usize; 7] {
+        let (i1, i2) = upper.entries[u];
+        let (i3, i4) = lower.entries[l];
+        let (p1, p2, p3, p4) = (&pairs[0][i1], &pairs[1][i2], &pairs[2][i3], &pairs[3][i4]);
+        [
+            p1.base, p2.base, p3.base, p4.base, p1.mobile, p2.mobile, p3.mobile,
+        ]
+    };
+    (0..outer.entries.len())
         .into_par_iter()
         .fold(
             || {
@@ -783,7 +839,7 @@ pub fn feasible_layouts(
                     counts.layouts += 1;
                     let p = [&pairs[0][i1], &pairs[1][i2], &pairs[2][i3], &pairs[3][i4]];
                     match coupled.verdict(p, up, low, &mut dets) {
-                        Verdict::Feasible(f) => found.push((f, u, l)),
+                        Verdict::Feasible(f) => found.push((index_of(u, l), f)),
                         Verdict::Fails(count) => count(&mut counts),
                     }
                 }
@@ -801,26 +857,197 @@ pub fn feasible_layouts(
                 a.extend(b);
                 (a, ca.add(cb))
             },
+        )
+}
+
+/// Search the candidates for the layouts that run `traj`: the best and `opts.ranking` more by
+/// Σ F², and the counts of what was ruled out. `on_progress(done, total)` reports the search's
+/// outer entries done.
+pub fn search_candidates(
+    robot: &Arc<Robot>,
+    cands: &Candidates,
+    configurations: &[(String, [usize; 7])],
+    traj: &Trajectory,
+    opts: &HoleOptions,
+    on_progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<HoleSearch> {
+    Ok(feasible_layouts(robot, cands, configurations, traj, opts, on_progress)?.0)
+}
+
+/// A layout's hole indices (one per slot, in the order of [`SLOTS`]) and its Σ F² (N²).
+pub type RankedIndices = ([usize; 7], f64);
+
+/// [`search_candidates`], with every layout that passes (hole indices and Σ F², best first).
+pub fn feasible_layouts(
+    robot: &Arc<Robot>,
+    cands: &Candidates,
+    configurations: &[(String, [usize; 7])],
+    traj: &Trajectory,
+    opts: &HoleOptions,
+    on_progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(HoleSearch, Vec<RankedIndices>)> {
+    feasible_layouts_within(
+        robot,
+        cands,
+        configurations,
+        traj,
+        opts,
+        on_progress,
+        MAX_PAIR_BYTES,
+    )
+}
+
+/// [`feasible_layouts`] with `max_bytes` for the pairs' rows.
+fn feasible_layouts_within(
+    robot: &Arc<Robot>,
+    cands: &Candidates,
+    configurations: &[(String, [usize; 7])],
+    traj: &Trajectory,
+    opts: &HoleOptions,
+    on_progress: &(dyn Fn(usize, usize) + Sync),
+    max_bytes: f64,
+) -> Result<(HoleSearch, Vec<RankedIndices>)> {
+    let clock = Instant::now();
+    opts.load.validate()?;
+    if cands.holes.iter().any(|h| h.is_empty()) {
+        return Err(Error::input(
+            "hole search: an anchor has no candidate holes",
+        ));
+    }
+    let samples = dense(traj, opts.dt)?;
+    let via = via_points(traj, opts.via)?;
+    let dense_s = Sampled::new(robot, &samples, opts)?;
+    let via_s = Sampled::new(robot, &via, opts)?;
+    let order = spread_order(dense_s.len());
+    let limits = &opts.limits;
+    let cx = LimbContext {
+        robot,
+        limits,
+        dense: &dense_s,
+        via: &via_s,
+        order: &order,
+        keep_gravity: limits.needs_forces(),
+    };
+    // The limb with the most candidate pairs comes last: when the others leave few layouts,
+    // its pairs are screened by det Φx with each of them as well.
+    let candidate_pairs = |li: usize| limb_jobs(li, cands).1.pairs;
+    let largest = (0..4)
+        .max_by_key(|&li| (candidate_pairs(li), 3 - li))
+        .unwrap_or(0);
+    let mut survivors: Vec<Vec<Job>> = vec![Vec::new(); 4];
+    let mut prunes: Vec<Option<LimbPrune>> = vec![None; 4];
+    for li in (0..4).filter(|&li| li != largest) {
+        let (kept, prune) = limb_survivors(&cx, li, cands);
+        survivors[li] = kept;
+        prunes[li] = Some(prune);
+    }
+    let combinations: usize = (0..4)
+        .filter(|&li| li != largest)
+        .map(|li| survivors[li].len())
+        .product();
+    let mut screened: Option<[Vec<Pair>; 3]> = None;
+    if combinations == 0 {
+        // No layout at all: the largest limb's pairs are not worth following.
+        let (jobs, mut prune) = limb_jobs(largest, cands);
+        prune
+            .ruled_out
+            .insert("not checked: another limb has no pair".into(), jobs.len());
+        prunes[largest] = Some(prune);
+    } else if combinations <= MAX_SCREEN_COMBINATIONS && candidate_pairs(largest) > combinations {
+        let others: Vec<usize> = (0..4).filter(|&li| li != largest).collect();
+        let built: [Vec<Pair>; 3] =
+            std::array::from_fn(|i| build_pairs(&cx, others[i], cands, &survivors[others[i]]));
+        let (kept, prune) = limb_survivors_screened(
+            &cx,
+            largest,
+            cands,
+            [&built[0], &built[1], &built[2]],
+            limits.abs_det_floor(),
         );
-    // Ties in Σ F² are broken by the hole indices, so the answer never depends on threads.
-    let index_of = |&(_, u, l): &Found| -> [usize; 7] {
-        let (i1, i2) = upper.entries[u];
-        let (i3, i4) = lower.entries[l];
-        let (p1, p2, p3, p4) = (&pairs[0][i1], &pairs[1][i2], &pairs[2][i3], &pairs[3][i4]);
-        [
-            p1.base, p2.base, p3.base, p4.base, p1.mobile, p2.mobile, p3.mobile,
-        ]
+        survivors[largest] = kept;
+        prunes[largest] = Some(prune);
+        screened = Some(built);
+    } else {
+        let (kept, prune) = limb_survivors(&cx, largest, cands);
+        survivors[largest] = kept;
+        prunes[largest] = Some(prune);
+    }
+    let prunes: Vec<LimbPrune> = prunes.into_iter().flatten().collect();
+    let n = dense_s.len();
+    let constraints = limits.constraints();
+    let coupled = Coupled {
+        robot,
+        opts,
+        dense: &dense_s,
+        via: &via_s,
+        order: &order,
+        det_constraints: constraints
+            .iter()
+            .copied()
+            .filter(|c| matches!(c, Constraint::Singularity | Constraint::NearSingularDet))
+            .collect(),
+        adjugate_constraints: constraints
+            .iter()
+            .copied()
+            .filter(|c| matches!(c, Constraint::Ots | Constraint::Force(_)))
+            .collect(),
     };
-    found.sort_by(|a, b| {
-        a.0.total_cmp(&b.0)
-            .then_with(|| index_of(a).cmp(&index_of(b)))
-    });
-    let layout = |f: &Found| -> HoleLayout {
-        let idx = index_of(f);
-        describe_layout(cands, configurations, &idx, f.0)
-    };
-    let all: Vec<RankedIndices> = found.iter().map(|f| (index_of(f), f.0)).collect();
-    let mut ranked = found.iter().take(opts.ranking + 1).map(layout);
+    // Each surviving pair keeps its rows of Φx (and, with a force cap, its part of ∇V) per
+    // sample. When they do not all fit, the limb with the most survivors is taken in chunks
+    // (two anchors of one limb on a grid of new holes make hundreds of thousands of pairs), the
+    // coupled stage run once per chunk.
+    let bytes = pair_bytes(&cx);
+    let streamed = (0..4)
+        .max_by_key(|&li| (survivors[li].len(), 3 - li))
+        .unwrap_or(0);
+    let others: f64 = (0..4)
+        .filter(|&li| li != streamed)
+        .map(|li| survivors[li].len() as f64 * bytes)
+        .sum();
+    if others + bytes > max_bytes {
+        return Err(Error::input(format!(
+            "{}: {} samples × the hole pairs that keep their limb's limits need {:.1} GB, more \
+             than the hole search's limit of {:.0} GB: use a larger sampling step or a smaller \
+             catalogue",
+            traj.name(),
+            n,
+            (others + survivors[streamed].len() as f64 * bytes) / 1e9,
+            max_bytes / 1e9
+        )));
+    }
+    let chunk = ((max_bytes - others) / bytes).floor().max(1.0) as usize;
+    let mut reused = screened
+        .map(|b| b.into_iter())
+        .filter(|_| streamed == largest);
+    let fixed: Vec<Option<Vec<Pair>>> = (0..4)
+        .map(|li| {
+            (li != streamed).then(|| match reused.as_mut().and_then(Iterator::next) {
+                Some(built) => built,
+                None => build_pairs(&cx, li, cands, &survivors[li]),
+            })
+        })
+        .collect();
+    let chunks: Vec<&[Job]> = survivors[streamed].chunks(chunk).collect();
+    let mut found: Vec<RankedIndices> = Vec::new();
+    let mut counts = CoupledCounts::default();
+    for (c, jobs) in chunks.iter().enumerate() {
+        let part = build_pairs(&cx, streamed, cands, jobs);
+        let pairs: [&[Pair]; 4] =
+            std::array::from_fn(|li| fixed[li].as_deref().unwrap_or(&part[..]));
+        let progress = |d: usize, total: usize| {
+            on_progress(c * total + d, chunks.len() * total);
+        };
+        let (f, k) = coupled_stage(&coupled, pairs, n, cands.new_holes, &progress);
+        found.extend(f);
+        counts = counts.add(k);
+    }
+    // Ties in Σ F² are broken by the hole indices, so the answer never depends on threads or
+    // chunks.
+    found.sort_by(|a, b| a.1.total_cmp(&b.1).then_with(|| a.0.cmp(&b.0)));
+    let mut ranked = found
+        .iter()
+        .take(opts.ranking + 1)
+        .map(|(idx, f)| describe_layout(cands, configurations, idx, *f));
     let best = ranked.next();
     let ranking: Vec<HoleLayout> = ranked.collect();
     let searched = cands.holes.iter().map(|h| h.len() as u64).product();
@@ -838,7 +1065,7 @@ pub fn feasible_layouts(
             samples: n,
             seconds: clock.elapsed().as_secs_f64(),
         },
-        all,
+        found,
     ))
 }
 
@@ -930,5 +1157,46 @@ mod tests {
         s.sort();
         assert_eq!(s, (0..10).collect::<Vec<_>>());
         assert_eq!(&o[..2], &[0, 8]);
+    }
+
+    #[test]
+    fn a_search_in_chunks_finds_what_a_search_at_once_finds() {
+        let robot = Arc::new(Robot::upv_3ups_rpu());
+        let built = Catalogue::built();
+        let traj = crate::trajectory::builtin("tr2").unwrap();
+        let opts = HoleOptions::of(&robot);
+        let cands = Candidates::of(&built);
+        let search = |max_bytes: f64| {
+            feasible_layouts_within(&robot, &cands, &[], &traj, &opts, &|_, _| {}, max_bytes)
+                .unwrap()
+        };
+        let (whole, all) = search(MAX_PAIR_BYTES);
+        // Room for the other limbs and a few of the largest limb's pairs at a time.
+        let per_pair = 1001.0 * 32.0 + 11.0 * 64.0;
+        let others: usize = whole.limbs.iter().map(|l| l.survivors).sum::<usize>()
+            - whole.limbs.iter().map(|l| l.survivors).max().unwrap();
+        let largest = whole.limbs.iter().map(|l| l.survivors).max().unwrap();
+        assert!(largest > 20, "{largest}: several chunks of 5");
+        let (chunked, all_chunked) = search((others as f64 + 5.0) * per_pair);
+        assert!(whole.feasible > 1000, "{}", whole.feasible);
+        assert_eq!(all, all_chunked);
+        assert_eq!(whole.best, chunked.best);
+        assert_eq!(whole.ranking, chunked.ranking);
+        assert_eq!(whole.coupled, chunked.coupled);
+        // Too little room even for the other limbs: refused with the reason.
+        let e = feasible_layouts_within(
+            &robot,
+            &cands,
+            &[],
+            &traj,
+            &opts,
+            &|_, _| {},
+            others as f64 * per_pair,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("more than the hole search's limit"),
+            "{e}"
+        );
     }
 }

@@ -6,9 +6,15 @@
 //! the catalogue's holes of that anchor and the search keeps the layouts that use exactly one of
 //! them. The fewest new holes serving every exercise that one new hole can serve is then an
 //! exact cover ([`super::cover`]): a session of several exercises may need several new holes,
-//! each exercise on a layout with one of them. An exercise no single new hole serves then gets
-//! two, on two anchors: every pair of anchors is searched exactly on a coarser grid (every third
-//! radius and angle), per exercise.
+//! each exercise on a layout with one of them.
+//!
+//! Then each exercise no single new hole serves, in turn: the holes chosen so far count as
+//! bored (a later exercise may share them, or combine two of them), and the search adds 0, 1,
+//! 2, then 3 ([`MAX_NEW_HOLES`]) new holes on as many anchors, every combination of anchors
+//! exactly on the whole grid, until a layout passes; the layout of least Σ F² with that number
+//! is kept. For one exercise the count is the fewest (every smaller count was searched
+//! exhaustively); for a session it is the exact cover of the one-hole exercises, then greedy
+//! for the others, in the order given.
 
 use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
 use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
@@ -23,9 +29,6 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Instant;
-
-/// Two new holes: (slot, hole) each.
-type HolePair = [(usize, Hole); 2];
 
 /// A hole to bore.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,7 +82,8 @@ pub struct Suggestion {
     pub layouts: BTreeMap<String, HoleLayout>,
     /// Exercises that the catalogue serves without a new hole.
     pub served_already: Vec<String>,
-    /// Exercises that no layout with one or two new holes serves.
+    /// Exercises that no layout with up to [`MAX_NEW_HOLES`] new holes (beyond the chosen ones)
+    /// serves.
     pub unserved: Vec<String>,
     /// Candidate new holes tried (per exercise that needed one).
     pub candidates: usize,
@@ -176,49 +180,9 @@ pub fn suggest(
         }
     }
     let cover = fewest_cover(&costs, n);
-    // Exercises that no layout with one new hole serves: two new holes (two anchors) at once, on
-    // a coarser grid (every third radius and angle), each exercise on its own pair.
-    let mut pairs: Vec<(usize, HolePair, HoleLayout)> = Vec::new();
-    let coarse: [Vec<Hole>; 7] = std::array::from_fn(|s| {
-        coarser(
-            &grid.holes[s]
-                .iter()
-                .filter(|h| catalogue.index_of(s, h).is_none())
-                .copied()
-                .collect::<Vec<_>>(),
-        )
-    });
-    for (e, traj) in exercises.iter().enumerate() {
-        let served = layouts.contains_key(traj.name()) || costs.iter().any(|c| c[e].is_some());
-        if served {
-            continue;
-        }
-        on_step(traj.name());
-        let mut best: Option<(HolePair, HoleLayout)> = None;
-        for s1 in 0..SLOTS.len() {
-            for s2 in s1 + 1..SLOTS.len() {
-                candidates += coarse[s1].len() + coarse[s2].len();
-                let mut cands = Candidates::of(catalogue)
-                    .with_new(s1, &coarse[s1])
-                    .with_new(s2, &coarse[s2]);
-                cands.new_holes = Some(2);
-                let all = ranked(&cands, traj)?;
-                if let Some((idx, f)) = all.first() {
-                    if best.as_ref().is_none_or(|(_, l)| *f < l.objective_n2) {
-                        let holes = [s1, s2].map(|s| (s, cands.holes[s][idx[s]]));
-                        best = Some((
-                            holes,
-                            describe_layout(&cands, &catalogue.configurations, idx, *f),
-                        ));
-                    }
-                }
-            }
-        }
-        if let Some((holes, layout)) = best {
-            pairs.push((e, holes, layout));
-        }
-    }
     let mut new_holes = Vec::new();
+    // The holes the cover bores, usable by every later layout at no cost.
+    let mut chosen: Vec<(usize, Hole)> = Vec::new();
     for c in &cover {
         let (s, hole) = items[c.item];
         let serves: Vec<String> = (0..n)
@@ -231,11 +195,77 @@ pub fn suggest(
             }
         }
         new_holes.push(NewHole::at(s, &hole, serves));
+        chosen.push((s, hole));
     }
-    for (e, holes, layout) in pairs {
-        let name = exercises[e].name().to_string();
-        for (s, hole) in holes {
+    // Exercises that no single new hole serves, in turn: the holes chosen so far are free, then
+    // the fewest further new holes (0 to MAX_NEW_HOLES, on that many anchors, the whole grid),
+    // then the least Σ F².
+    for traj in exercises {
+        let name = traj.name().to_string();
+        if layouts.contains_key(&name) {
+            continue;
+        }
+        on_step(traj.name());
+        let mut with_chosen = Candidates::of(catalogue);
+        for (s, hole) in &chosen {
+            with_chosen.holes[*s].push(*hole);
+            with_chosen.new[*s].push(false);
+        }
+        let fresh: [Vec<Hole>; 7] = std::array::from_fn(|s| {
+            grid.holes[s]
+                .iter()
+                .filter(|h| catalogue.index_of(s, h).is_none())
+                .filter(|h| !chosen.iter().any(|(cs, c)| *cs == s && c == *h))
+                .copied()
+                .collect()
+        });
+        let mut answer: Option<(Vec<(usize, Hole)>, HoleLayout)> = None;
+        for k in 0..=MAX_NEW_HOLES {
+            // Without chosen holes, none and one new hole were searched already.
+            if k <= 1 && chosen.is_empty() {
+                continue;
+            }
+            for slots in subsets(SLOTS.len(), k) {
+                let mut cands = with_chosen.clone();
+                for &s in &slots {
+                    candidates += fresh[s].len();
+                    cands = cands.with_new(s, &fresh[s]);
+                }
+                cands.new_holes = Some(k);
+                let Some((idx, f)) = ranked(&cands, traj)?.first().copied() else {
+                    continue;
+                };
+                if answer.as_ref().is_some_and(|(_, l)| l.objective_n2 <= f) {
+                    continue;
+                }
+                // The report marks the chosen holes new as well: none is bored yet.
+                let mut report = cands.clone();
+                for (s, flags) in report.new.iter_mut().enumerate() {
+                    let bored = catalogue.holes[s].len();
+                    flags.iter_mut().skip(bored).for_each(|f| *f = true);
+                }
+                let added = slots.iter().map(|&s| (s, cands.holes[s][idx[s]])).collect();
+                answer = Some((
+                    added,
+                    describe_layout(&report, &catalogue.configurations, &idx, f),
+                ));
+            }
+            if answer.is_some() {
+                break;
+            }
+        }
+        let Some((added, layout)) = answer else {
+            continue;
+        };
+        // The chosen holes this layout uses serve it too.
+        for (k, (s, hole)) in chosen.iter().enumerate() {
+            if *hole == cands_hole(&layout, *s) {
+                new_holes[k].serves.push(name.clone());
+            }
+        }
+        for (s, hole) in added {
             new_holes.push(NewHole::at(s, &hole, vec![name.clone()]));
+            chosen.push((s, hole));
         }
         layouts.insert(name, layout);
     }
@@ -257,20 +287,49 @@ pub fn suggest(
     })
 }
 
-/// Every third radius and every third angle of a slot's candidate holes (the two-hole stage's
-/// grid: its pairs of candidates grow as the square of the grid).
-fn coarser(holes: &[Hole]) -> Vec<Hole> {
-    let every_third = |mut v: Vec<f64>| -> Vec<f64> {
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-        v.into_iter().step_by(3).collect()
-    };
-    let radii = every_third(holes.iter().map(|h| h.radius_m).collect());
-    let angles = every_third(holes.iter().filter_map(|h| h.angle_deg).collect());
-    holes
-        .iter()
-        .filter(|h| radii.contains(&h.radius_m))
-        .filter(|h| h.angle_deg.is_none_or(|a| angles.contains(&a)))
-        .copied()
-        .collect()
+/// Most new holes one exercise may add to those already chosen for the others.
+pub const MAX_NEW_HOLES: usize = 3;
+
+/// The hole a layout uses in slot `s`.
+fn cands_hole(layout: &HoleLayout, s: usize) -> Hole {
+    let h = &layout.holes[&SLOTS[s].key()];
+    Hole {
+        radius_m: h.radius_m,
+        angle_deg: h.angle_deg,
+    }
+}
+
+/// Every k-element subset of 0..n, in lexicographic order.
+fn subsets(n: usize, k: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    let mut pick = Vec::with_capacity(k);
+    fn go(start: usize, n: usize, k: usize, pick: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+        if pick.len() == k {
+            out.push(pick.clone());
+            return;
+        }
+        for i in start..n {
+            pick.push(i);
+            go(i + 1, n, k, pick, out);
+            pick.pop();
+        }
+    }
+    go(0, n, k, &mut pick, &mut out);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn subsets_are_all_and_distinct() {
+        assert_eq!(subsets(7, 0), vec![Vec::<usize>::new()]);
+        assert_eq!(subsets(7, 1).len(), 7);
+        assert_eq!(subsets(7, 2).len(), 21);
+        let three = subsets(7, 3);
+        assert_eq!(three.len(), 35);
+        assert!(three.iter().all(|s| s.windows(2).all(|w| w[0] < w[1])));
+        assert_eq!(subsets(3, 3), vec![vec![0, 1, 2]]);
+    }
 }
