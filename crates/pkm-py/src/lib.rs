@@ -277,6 +277,22 @@ impl Exercise {
     }
 }
 
+/// One exercise or a list of them.
+#[derive(FromPyObject)]
+enum Exercises {
+    One(Exercise),
+    Many(Vec<Exercise>),
+}
+
+impl Exercises {
+    fn into_vec(self) -> Vec<Exercise> {
+        match self {
+            Exercises::One(e) => vec![e],
+            Exercises::Many(v) => v,
+        }
+    }
+}
+
 /// A result: what the CLI prints with `--json`, and the honest verdict.
 #[pyclass(module = "pkm", frozen)]
 struct PkmResult {
@@ -875,17 +891,21 @@ fn hole_options(
 
 /// `pkm holes`: the best layout on a hole catalogue for an exercise (exact search).
 /// `to_dict()` is `pkm holes --json`; `feasible` is False when no layout of the catalogue runs it.
+/// With `suggest=True` (`pkm holes --suggest [--grid FILE]`): the fewest new holes to bore for
+/// one exercise or a list of them; `feasible` is False when some exercise stays unserved.
 #[pyfunction]
-#[pyo3(signature = (robot, exercise, *, catalogue = "built", dt = 0.01, ranking = 5,
-    no_continuous = false, certify = false, profile = None, stroke_margin_mm = None,
-    angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
-    tolerance = None, load = None, progress = None))]
+#[pyo3(signature = (robot, exercise, *, catalogue = "built", suggest = false, grid = None,
+    dt = 0.01, ranking = 5, no_continuous = false, certify = false, profile = None,
+    stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
+    max_force_n = None, tolerance = None, load = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn holes(
     py: Python<'_>,
     robot: &Robot,
-    exercise: Exercise,
+    exercise: Exercises,
     catalogue: &str,
+    suggest: bool,
+    grid: Option<String>,
     dt: f64,
     ranking: usize,
     no_continuous: bool,
@@ -909,8 +929,38 @@ fn holes(
         max_force_n,
         tolerance,
     };
-    let traj = exercise.resolve()?;
     let cat = catalogue_of(catalogue)?;
+    if suggest {
+        if kw.tolerance.is_some() {
+            return Err(PyValueError::new_err(
+                "tolerance is not used by suggest (check the suggested layouts with `holes` on a \
+                 catalogue with the new holes)",
+            ));
+        }
+        let list: Vec<CoreTrajectory> = exercise
+            .into_vec()
+            .into_iter()
+            .map(|e| e.resolve())
+            .collect::<PyResult<_>>()?;
+        let grid = match grid {
+            Some(g) => catalogue_of(&g)?,
+            None => hole_search::default_grid(),
+        };
+        let opts = hole_options(robot, &kw, dt, load)?;
+        let watch = Watch::new(progress);
+        let s = run_released(py, &watch, || {
+            hole_search::suggest(&robot.inner, &cat, &grid, &list, &opts, &|_| watch.step())
+        })?;
+        let served = s.unserved.is_empty();
+        return PkmResult::of("holes", &s, served);
+    }
+    if grid.is_some() {
+        return Err(PyValueError::new_err("grid is used only with suggest=True"));
+    }
+    let [single] = <[Exercise; 1]>::try_from(exercise.into_vec()).map_err(|_| {
+        PyValueError::new_err("holes: one exercise (a list is for suggest=True, or `plan`)")
+    })?;
+    let traj = single.resolve()?;
     let opts = AnswerOptions {
         search: HoleOptions {
             ranking,

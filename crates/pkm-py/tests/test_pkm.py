@@ -111,6 +111,13 @@ def test_holes_plan_and_fk_all_equal_the_cli(robot):
     p = pkm.plan(robot, ["tr1", "tr2", "tr6"])
     assert p.feasible is False and p["unserved"] == ["tr6"]
     assert without_times(p.to_dict()) == without_times(cli_json("plan", "tr1,tr2,tr6", "--json", code=1))
+    s = pkm.holes(robot, ["tr1", "tr6"], suggest=True)
+    assert s.feasible and s["served_already"] == ["tr1"] and len(s["new_holes"]) == 1
+    assert without_times(s.to_dict()) == without_times(cli_json("holes", "tr1,tr6", "--suggest", "--json"))
+    with pytest.raises(ValueError, match="one exercise"):
+        pkm.holes(robot, ["tr1", "tr6"])
+    with pytest.raises(ValueError, match="only with suggest"):
+        pkm.holes(robot, "tr1", grid="grid.toml")
     q = pkm.evaluate(robot, pkm.Geometry.preset("cf1"), np.array([[0.0, 0.7, 0.0, 0.0]]))["q"][0]
     modes = pkm.fk_all(robot, pkm.Geometry.preset("cf1"), list(q))
     assert modes["complete"] and len(modes["solutions"]) >= 2

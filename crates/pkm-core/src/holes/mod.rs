@@ -15,4 +15,4 @@ pub use search::{
     describe_layout, feasible_layouts, search, search_candidates, verify, Candidates,
     CoupledCounts, HoleLayout, HoleOptions, HoleSearch, LimbPrune, UsedHole,
 };
-pub use suggest::{suggest, NewHole, Suggestion};
+pub use suggest::{suggest, NewHole, Suggestion, MAX_NEW_HOLES};

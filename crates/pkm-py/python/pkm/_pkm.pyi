@@ -135,9 +135,11 @@ def study(
 ) -> PkmResult: ...
 def holes(
     robot: Robot,
-    exercise: Exercise,
+    exercise: Union[Exercise, Sequence[Exercise]],
     *,
     catalogue: str = "built",
+    suggest: bool = False,
+    grid: Optional[str] = None,
     dt: float = 0.01,
     ranking: int = 5,
     no_continuous: bool = False,

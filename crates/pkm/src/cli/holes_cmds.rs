@@ -421,9 +421,6 @@ fn suggest_cmd(
         for e in &s.served_already {
             outln!("{e}: served by the catalogue already (no new hole)");
         }
-        if s.new_holes.is_empty() && s.served_already.len() < list.len() {
-            outln!("no single new hole from the grid serves the other exercises");
-        }
         for h in &s.new_holes {
             outln!(
                 "bore on the {} for limb {}: {} at x = {:.1} mm, y = {:.1} mm (serves {})",
@@ -448,7 +445,10 @@ fn suggest_cmd(
             outln!("--geometry-values {}", geometry_values(&l.geometry));
         }
         for e in &s.unserved {
-            outln!("{e}: no layout with one or two new holes from the grid runs it");
+            outln!(
+                "{e}: no layout with up to {} new holes from the grid (beyond those above) runs it",
+                holes::MAX_NEW_HOLES
+            );
         }
         outln!(
             "{} candidate new holes tried, {:.2} s",
