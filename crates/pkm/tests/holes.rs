@@ -146,6 +146,7 @@ fn exercises_one_new_hole_cannot_serve_get_the_fewest_more_and_a_session_shares_
     );
     assert_eq!(v["unserved"], serde_json::json!(["tr6"]));
     assert!(v["new_holes"].as_array().unwrap().is_empty());
+    assert_eq!(v["fewest_proven"], false);
 
     // Under the lab profile Tr5 needs three new holes on CF0's holes (none, one and two were
     // searched on the whole grid first).
@@ -164,6 +165,7 @@ fn exercises_one_new_hole_cannot_serve_get_the_fewest_more_and_a_session_shares_
     );
     assert_eq!(v["new_holes"].as_array().unwrap().len(), 3, "{v}");
     assert_eq!(v["layouts"]["tr5"]["new_holes"], 3);
+    assert_eq!(v["fewest_proven"], true);
     passes("tr5", &v["layouts"]["tr5"]["geometry"], "lab");
 
     // A session shares them: Tr3 runs on the two holes bored for Tr1 (each needs two alone).
@@ -182,6 +184,8 @@ fn exercises_one_new_hole_cannot_serve_get_the_fewest_more_and_a_session_shares_
     );
     let new = v["new_holes"].as_array().unwrap();
     assert_eq!(new.len(), 2, "{v}");
+    // Tr1 alone needs two: two for the session is the fewest.
+    assert_eq!(v["fewest_proven"], true);
     for h in new {
         assert_eq!(h["serves"], serde_json::json!(["tr1", "tr3"]), "{h}");
     }

@@ -85,6 +85,11 @@ pub struct Suggestion {
     /// Exercises that no layout with up to [`MAX_NEW_HOLES`] new holes (beyond the chosen ones)
     /// serves.
     pub unserved: Vec<String>,
+    /// True when the number of new holes is proven the fewest on the grid for the whole list:
+    /// every exercise is served and the count equals a lower bound (the largest of the
+    /// exercises' own fewest counts known exactly). A session whose exercises need several new
+    /// holes each may be served with fewer than the greedy order found: then false.
+    pub fewest_proven: bool,
     /// Candidate new holes tried (per exercise that needed one).
     pub candidates: usize,
     /// Wall-clock time (s).
@@ -197,6 +202,9 @@ pub fn suggest(
         new_holes.push(NewHole::at(s, &hole, serves));
         chosen.push((s, hole));
     }
+    // A lower bound on the new holes of any answer: the largest count some exercise needs on
+    // its own, as far as it is known exactly.
+    let mut lower_bound = usize::from(served_already.len() < n);
     // Exercises that no single new hole serves, in turn: the holes chosen so far are free, then
     // the fewest further new holes (0 to MAX_NEW_HOLES, on that many anchors, the whole grid),
     // then the least Σ F².
@@ -206,6 +214,9 @@ pub fn suggest(
             continue;
         }
         on_step(traj.name());
+        // No single new hole serves it (the first stage searched them all).
+        lower_bound = lower_bound.max(2);
+        let alone = chosen.is_empty();
         let mut with_chosen = Candidates::of(catalogue);
         for (s, hole) in &chosen {
             with_chosen.holes[*s].push(*hole);
@@ -257,6 +268,10 @@ pub fn suggest(
         let Some((added, layout)) = answer else {
             continue;
         };
+        if alone {
+            // Searched alone: every smaller count was searched exhaustively.
+            lower_bound = lower_bound.max(added.len());
+        }
         // The chosen holes this layout uses serve it too.
         for (k, (s, hole)) in chosen.iter().enumerate() {
             if *hole == cands_hole(&layout, *s) {
@@ -269,11 +284,12 @@ pub fn suggest(
         }
         layouts.insert(name, layout);
     }
-    let unserved = exercises
+    let unserved: Vec<String> = exercises
         .iter()
         .map(|t| t.name().to_string())
         .filter(|name| !layouts.contains_key(name))
         .collect();
+    let fewest_proven = unserved.is_empty() && new_holes.len() == lower_bound;
     Ok(Suggestion {
         catalogue: catalogue.name.clone(),
         grid: grid.name.clone(),
@@ -281,6 +297,7 @@ pub fn suggest(
         new_holes,
         layouts,
         served_already,
+        fewest_proven,
         unserved,
         candidates,
         seconds: clock.elapsed().as_secs_f64(),

@@ -450,6 +450,16 @@ fn suggest_cmd(
                 holes::MAX_NEW_HOLES
             );
         }
+        if s.unserved.is_empty() && !s.new_holes.is_empty() {
+            outln!(
+                "{}",
+                if s.fewest_proven {
+                    "the fewest new holes on the grid (proven: no exercise alone needs fewer)"
+                } else {
+                    "new holes chosen exercise by exercise: the session might need fewer"
+                }
+            );
+        }
         outln!(
             "{} candidate new holes tried, {:.2} s",
             s.candidates,
