@@ -409,7 +409,17 @@ fn suggest_cmd(
         Some(p) => Catalogue::from_toml_str(&read_text(p)?, &p.display().to_string())?,
         None => default_grid(),
     };
-    let s = holes::suggest(robot, catalogue, &grid, list, opts, &|_| {})?;
+    // Each exercise is searched once with one new hole, and once more if that is not enough.
+    let bar = super::progress::Progress::delayed(
+        2 * list.len() as u64,
+        "new holes",
+        a.common.json,
+        std::time::Duration::from_millis(500),
+    );
+    let s = holes::suggest(robot, catalogue, &grid, list, opts, &|name| {
+        bar.step(format!("new holes for {name}"));
+    })?;
+    bar.finish();
     if let Some(dir) = &a.out {
         let json = serde_json::to_string_pretty(&s)
             .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;

@@ -77,6 +77,15 @@ impl Progress {
         }
     }
 
+    /// Say what is being done now, one more step of it.
+    pub fn step(&self, msg: String) {
+        if let Some(b) = &self.bar {
+            b.set_message(msg);
+            b.inc(1);
+            self.reveal();
+        }
+    }
+
     /// Remove the bar.
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
