@@ -509,9 +509,13 @@ fn model_of(robot: &Robot, geometry: &Geometry) -> PyResult<Model> {
     Ok(ok(Model::new(robot.inner.clone(), geometry.inner))?.with_label(geometry.label.clone()))
 }
 
+/// Largest |velocity| component `evaluate` accepts (m/s, rad/s).
+const MAX_RATE: f64 = 100.0;
+
 /// Evaluate N poses (an (N, 4) array, m and rad) of a layout: a dict of arrays `q` (N, 4),
 /// `det` (N,), `ots_min_deg` (N,), `joint_angles_deg` (N, 4), `forces_N` (N, 4, NaN where Φx is
-/// singular).
+/// singular). The load is the paper's patient load F = (45, 0, −45) N unless `load` is given
+/// (`pkm pose` has none by default); friction follows the velocities (zero when omitted).
 #[pyfunction]
 #[pyo3(signature = (robot, geometry, poses, velocities = None, load = None, payload = false, no_friction = false))]
 #[allow(clippy::too_many_arguments)]
@@ -550,6 +554,21 @@ fn evaluate<'py>(
     }
     let p = row_major(poses.as_array());
     let v = velocities.as_ref().map(|v| row_major(v.as_array()));
+    if let Some(v) = &v {
+        // As the CLI's --velocity: finite, and within what any exercise of this robot reaches.
+        if let Some(i) = v
+            .iter()
+            .position(|x| !(x.is_finite() && x.abs() <= MAX_RATE))
+        {
+            return Err(PyValueError::new_err(format!(
+                "velocities row {} column {}: {} is not a plausible rate (finite, at most {MAX_RATE} \
+                 m/s or rad/s)",
+                i / 4,
+                i % 4,
+                v[i]
+            )));
+        }
+    }
     let load = load_of(load)?;
     let statics = StaticsOptions {
         payload,
@@ -931,6 +950,12 @@ fn holes(
     };
     let cat = catalogue_of(catalogue)?;
     if suggest {
+        if certify || no_continuous {
+            return Err(PyValueError::new_err(
+                "certify and no_continuous are not used by suggest (certify a suggested layout \
+                 with `certify`)",
+            ));
+        }
         if kw.tolerance.is_some() {
             return Err(PyValueError::new_err(
                 "tolerance is not used by suggest (check the suggested layouts with `holes` on a \

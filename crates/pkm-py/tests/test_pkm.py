@@ -114,6 +114,8 @@ def test_holes_plan_and_fk_all_equal_the_cli(robot):
     s = pkm.holes(robot, ["tr1", "tr6"], suggest=True)
     assert s.feasible and s["served_already"] == ["tr1"] and len(s["new_holes"]) == 1
     assert without_times(s.to_dict()) == without_times(cli_json("holes", "tr1,tr6", "--suggest", "--json"))
+    with pytest.raises(ValueError, match="given twice"):
+        pkm.holes(robot, ["tr6", "tr6"], suggest=True)
     with pytest.raises(ValueError, match="one exercise"):
         pkm.holes(robot, ["tr1", "tr6"])
     with pytest.raises(ValueError, match="only with suggest"):
@@ -199,6 +201,11 @@ def test_evaluation_reads_any_array_layout_and_the_velocities(robot):
         one = pkm.evaluate(robot, g, poses[i:i + 1], vel[i:i + 1])
         for key in ref:
             np.testing.assert_array_equal(one[key][0], ref[key][i])
+    # Velocities are checked like the poses.
+    bad = vel.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match="velocities row 3 column 1"):
+        pkm.evaluate(robot, g, poses, bad)
     # Friction follows q̇: the velocities change the forces, not the geometry.
     still = pkm.evaluate(robot, g, poses)
     np.testing.assert_array_equal(still["q"], ref["q"])

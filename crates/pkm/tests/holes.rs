@@ -193,6 +193,63 @@ fn exercises_one_new_hole_cannot_serve_get_the_fewest_more_and_a_session_shares_
         assert_eq!(v["layouts"][e]["new_holes"], 2);
         passes(e, &v["layouts"][e]["geometry"], "lab");
     }
+    // Each layout is the best on CF0's holes and the ones to bore: the exact search of that
+    // catalogue finds the same Σ F².
+    let mut holes: std::collections::BTreeMap<String, Vec<String>> = Default::default();
+    for (key, first) in [
+        ("base.limb1", "0.40"),
+        ("base.limb2", "[0.40, 50]"),
+        ("base.limb3", "[0.40, 40]"),
+        ("base.limb4", "0.0"),
+        ("mobile.limb1", "0.20"),
+        ("mobile.limb2", "[0.20, 30]"),
+        ("mobile.limb3", "[0.20, 40]"),
+    ] {
+        holes.entry(key.into()).or_default().push(first.into());
+    }
+    for h in new {
+        let key = format!("{}.limb{}", h["platform"].as_str().unwrap(), h["limb"]);
+        let r = h["radius_m"].as_f64().unwrap();
+        holes
+            .get_mut(&key)
+            .unwrap()
+            .push(match h["angle_deg"].as_f64() {
+                Some(a) => format!("[{r}, {a}]"),
+                None => format!("{r}"),
+            });
+    }
+    let mut text = String::from("name = \"with the new holes\"\n");
+    for platform in ["base", "mobile"] {
+        text += &format!("[{platform}]\n");
+        for (key, list) in holes.iter().filter(|(k, _)| k.starts_with(platform)) {
+            text += &format!("{} = [{}]\n", &key[platform.len() + 1..], list.join(", "));
+        }
+    }
+    let merged = dir.join("with-new.toml");
+    std::fs::write(&merged, text).unwrap();
+    for e in ["tr1", "tr3"] {
+        let best = pkm_json(
+            &[
+                "holes",
+                e,
+                "--catalogue",
+                merged.to_str().unwrap(),
+                "--profile",
+                "lab",
+                "--no-continuous",
+                "--json",
+            ],
+            0,
+        );
+        let (a, b) = (
+            best["best"]["objective_N2"].as_f64().unwrap(),
+            v["layouts"][e]["objective_N2"].as_f64().unwrap(),
+        );
+        assert!(
+            (a - b).abs() <= 1e-9 * a,
+            "{e}: {a} on the holes, {b} suggested"
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -12,7 +12,7 @@ pub use answer::{answer, AnswerOptions, HolesAnswer};
 pub use catalogue::{default_grid, Catalogue, Extent, Hole, Platform, Slot, SLOTS};
 pub use plan::{plan, Plan, PlanGroup};
 pub use search::{
-    describe_layout, feasible_layouts, search, search_candidates, verify, Candidates,
-    CoupledCounts, HoleLayout, HoleOptions, HoleSearch, LimbPrune, UsedHole,
+    describe_layout, feasible_layouts, feasible_layouts_bounded, search, search_candidates, verify,
+    Candidates, CoupledCounts, HoleLayout, HoleOptions, HoleSearch, LimbPrune, UsedHole,
 };
-pub use suggest::{suggest, NewHole, Suggestion, MAX_NEW_HOLES};
+pub use suggest::{suggest, NewHole, Suggestion, MAX_NEW_HOLES, MAX_SUGGEST_LAYOUTS};

@@ -449,6 +449,9 @@ fn limb_survivors(cx: &LimbContext, li: usize, cands: &Candidates) -> (Vec<Job>,
     let verdicts: Vec<std::result::Result<(), String>> = jobs
         .par_iter()
         .map(|j| {
+            if crate::interrupt::requested() {
+                return Err("interrupted".into());
+            }
             let (a, p) = job_anchors(li, cands, j);
             limb_pair_passes(cx, li, (&a, &p))
         })
@@ -484,6 +487,9 @@ fn limb_survivors_screened(
     let verdicts: Vec<std::result::Result<(), String>> = jobs
         .par_iter()
         .map(|j| {
+            if crate::interrupt::requested() {
+                return Err("interrupted".into());
+            }
             let (a, p) = job_anchors(li, cands, j);
             let constraints = [
                 Constraint::StrokeMin(li + 1),
@@ -686,31 +692,8 @@ impl Coupled<'_> {
                 }
             }
         }
-        // The objective at the via points, as the design problem computes it.
-        let mut objective = 0.0;
-        for v in 0..self.via.len() {
-            let j = Matrix4::from_fn(|i, c| p[i].via_rows[v][c]);
-            let (det, adj) = det_adjugate4(&j);
-            let g = [0, 1, 2, 3].map(|i| p[i].via_gravity[v]);
-            let demand = sum_gravity(&g, &self.via.platform[v]) - self.via.external[v];
-            let f = forces_from_demand(
-                self.robot,
-                &j,
-                det,
-                &adj,
-                &demand,
-                &self.via.rates[v],
-                &self.opts.statics,
-            )
-            .filter(|f| f.iter().all(|x| x.is_finite()));
-            match f {
-                Some(f) => objective += f.dot(&f),
-                None => return Verdict::Fails(|c| c.forces_undefined += 1),
-            }
-        }
-        if !objective.is_finite() {
-            return Verdict::Fails(|c| c.forces_undefined += 1);
-        }
+        // The limits that need the adjugate before the objective: a force cap or an OTS floor
+        // usually fails at the first samples of the spread order, the objective never.
         if !self.adjugate_constraints.is_empty() {
             let needs_ots = limits.needs_ots();
             let needs_forces = limits.needs_forces();
@@ -747,6 +730,31 @@ impl Coupled<'_> {
                     }
                 }
             }
+        }
+        // The objective at the via points, as the design problem computes it.
+        let mut objective = 0.0;
+        for v in 0..self.via.len() {
+            let j = Matrix4::from_fn(|i, c| p[i].via_rows[v][c]);
+            let (det, adj) = det_adjugate4(&j);
+            let g = [0, 1, 2, 3].map(|i| p[i].via_gravity[v]);
+            let demand = sum_gravity(&g, &self.via.platform[v]) - self.via.external[v];
+            let f = forces_from_demand(
+                self.robot,
+                &j,
+                det,
+                &adj,
+                &demand,
+                &self.via.rates[v],
+                &self.opts.statics,
+            )
+            .filter(|f| f.iter().all(|x| x.is_finite()));
+            match f {
+                Some(f) => objective += f.dot(&f),
+                None => return Verdict::Fails(|c| c.forces_undefined += 1),
+            }
+        }
+        if !objective.is_finite() {
+            return Verdict::Fails(|c| c.forces_undefined += 1);
         }
         Verdict::Feasible(objective)
     }
@@ -815,7 +823,8 @@ fn coupled_stage(
             },
             |(mut found, mut counts, mut om, mut im, mut dets), o| {
                 let on = outer.new[o];
-                if want_new.is_some_and(|k| on > k) {
+                // Ctrl-C (or a failing progress callback) ends the stage; the caller reports it.
+                if want_new.is_some_and(|k| on > k) || crate::interrupt::requested() {
                     return (found, counts, om, im, dets);
                 }
                 minors_of(&mut om, outer_limbs, outer.entries[o]);
@@ -886,7 +895,7 @@ pub fn feasible_layouts(
     opts: &HoleOptions,
     on_progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(HoleSearch, Vec<RankedIndices>)> {
-    feasible_layouts_within(
+    let found = feasible_layouts_within(
         robot,
         cands,
         configurations,
@@ -894,10 +903,59 @@ pub fn feasible_layouts(
         opts,
         on_progress,
         MAX_PAIR_BYTES,
+        None,
+    )?;
+    found.ok_or_else(|| Error::input("hole search: no budget was set"))
+}
+
+/// [`feasible_layouts`], or `None` when more than `max_layouts` layouts (of limbs that each
+/// pass on their own) would be examined: the caller decides what such a search is worth.
+pub fn feasible_layouts_bounded(
+    robot: &Arc<Robot>,
+    cands: &Candidates,
+    configurations: &[(String, [usize; 7])],
+    traj: &Trajectory,
+    opts: &HoleOptions,
+    max_layouts: f64,
+) -> Result<Option<(HoleSearch, Vec<RankedIndices>)>> {
+    feasible_layouts_within(
+        robot,
+        cands,
+        configurations,
+        traj,
+        opts,
+        &|_, _| {},
+        MAX_PAIR_BYTES,
+        Some(max_layouts),
     )
 }
 
-/// [`feasible_layouts`] with `max_bytes` for the pairs' rows.
+/// The layouts the coupled stage examines: one survivor pair per limb, with exactly `want`
+/// new holes when set.
+fn layouts_to_examine(survivors: &[Vec<Job>], want: Option<usize>) -> f64 {
+    let Some(k) = want else {
+        return survivors.iter().map(|s| s.len() as f64).product();
+    };
+    // Counts by number of new holes, convolved limb by limb.
+    let mut by_new = vec![1.0f64];
+    for limb in survivors {
+        let mut h = [0.0f64; 3];
+        for j in limb {
+            h[j.2.min(2)] += 1.0;
+        }
+        let mut next = vec![0.0; by_new.len() + 2];
+        for (a, &x) in by_new.iter().enumerate() {
+            for (b, &y) in h.iter().enumerate() {
+                next[a + b] += x * y;
+            }
+        }
+        by_new = next;
+    }
+    by_new.get(k).copied().unwrap_or(0.0)
+}
+
+/// [`feasible_layouts`] with `max_bytes` for the pairs' rows and an optional layout budget.
+#[allow(clippy::too_many_arguments)]
 fn feasible_layouts_within(
     robot: &Arc<Robot>,
     cands: &Candidates,
@@ -906,7 +964,8 @@ fn feasible_layouts_within(
     opts: &HoleOptions,
     on_progress: &(dyn Fn(usize, usize) + Sync),
     max_bytes: f64,
-) -> Result<(HoleSearch, Vec<RankedIndices>)> {
+    max_layouts: Option<f64>,
+) -> Result<Option<(HoleSearch, Vec<RankedIndices>)>> {
     let clock = Instant::now();
     opts.load.validate()?;
     if cands.holes.iter().any(|h| h.is_empty()) {
@@ -973,6 +1032,10 @@ fn feasible_layouts_within(
         prunes[largest] = Some(prune);
     }
     let prunes: Vec<LimbPrune> = prunes.into_iter().flatten().collect();
+    crate::interrupt::check()?;
+    if max_layouts.is_some_and(|max| layouts_to_examine(&survivors, cands.new_holes) > max) {
+        return Ok(None);
+    }
     let n = dense_s.len();
     let constraints = limits.constraints();
     let coupled = Coupled {
@@ -1038,6 +1101,7 @@ fn feasible_layouts_within(
             on_progress(c * total + d, chunks.len() * total);
         };
         let (f, k) = coupled_stage(&coupled, pairs, n, cands.new_holes, &progress);
+        crate::interrupt::check()?;
         found.extend(f);
         counts = counts.add(k);
     }
@@ -1051,7 +1115,7 @@ fn feasible_layouts_within(
     let best = ranked.next();
     let ranking: Vec<HoleLayout> = ranked.collect();
     let searched = cands.holes.iter().map(|h| h.len() as u64).product();
-    Ok((
+    Ok(Some((
         HoleSearch {
             trajectory: traj.name().to_string(),
             profile: limits.profile,
@@ -1066,7 +1130,7 @@ fn feasible_layouts_within(
             seconds: clock.elapsed().as_secs_f64(),
         },
         found,
-    ))
+    )))
 }
 
 /// The report of layout `idx` of the candidates.
@@ -1167,8 +1231,18 @@ mod tests {
         let opts = HoleOptions::of(&robot);
         let cands = Candidates::of(&built);
         let search = |max_bytes: f64| {
-            feasible_layouts_within(&robot, &cands, &[], &traj, &opts, &|_, _| {}, max_bytes)
-                .unwrap()
+            feasible_layouts_within(
+                &robot,
+                &cands,
+                &[],
+                &traj,
+                &opts,
+                &|_, _| {},
+                max_bytes,
+                None,
+            )
+            .unwrap()
+            .unwrap()
         };
         let (whole, all) = search(MAX_PAIR_BYTES);
         // Room for the other limbs and a few of the largest limb's pairs at a time.
@@ -1192,11 +1266,34 @@ mod tests {
             &opts,
             &|_, _| {},
             others as f64 * per_pair,
+            None,
         )
         .unwrap_err();
         assert!(
             e.to_string().contains("more than the hole search's limit"),
             "{e}"
         );
+        // The layout budget counts what the coupled stage examines.
+        let n = whole.coupled.layouts as f64;
+        let bounded = |max| feasible_layouts_bounded(&robot, &cands, &[], &traj, &opts, max);
+        assert!(bounded(n - 1.0).unwrap().is_none());
+        assert_eq!(bounded(n).unwrap().unwrap().1, all);
+    }
+
+    #[test]
+    fn layouts_to_examine_counts_by_new_holes() {
+        // Limb jobs (base, mobile, new): two limbs with one new pair each, two plain limbs.
+        let a = vec![(0, 0, 0), (1, 0, 1)];
+        let b = vec![(0, 0, 0), (0, 1, 1), (1, 1, 2)];
+        let c = vec![(0, 0, 0)];
+        let survivors = [a.clone(), b.clone(), c.clone(), c.clone()];
+        assert_eq!(layouts_to_examine(&survivors, None), 6.0);
+        // Exactly one new hole: (new a, plain b) or (plain a, one-new b).
+        assert_eq!(layouts_to_examine(&survivors, Some(1)), 2.0);
+        // Two: (new a, one-new b) or (plain a, two-new b); three: (new a, two-new b).
+        assert_eq!(layouts_to_examine(&survivors, Some(2)), 2.0);
+        assert_eq!(layouts_to_examine(&survivors, Some(3)), 1.0);
+        assert_eq!(layouts_to_examine(&survivors, Some(4)), 0.0);
+        assert_eq!(layouts_to_examine(&survivors, Some(0)), 1.0);
     }
 }

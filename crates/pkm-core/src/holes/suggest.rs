@@ -19,7 +19,8 @@
 use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
 use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
 use super::search::{
-    describe_layout, feasible_layouts, search, Candidates, HoleLayout, HoleOptions,
+    describe_layout, feasible_layouts, feasible_layouts_bounded, search, Candidates, HoleLayout,
+    HoleOptions,
 };
 use crate::error::{Error, Result};
 use crate::feasibility::Profile;
@@ -90,7 +91,13 @@ pub struct Suggestion {
     /// exercises' own fewest counts known exactly). A session whose exercises need several new
     /// holes each may be served with fewer than the greedy order found: then false.
     pub fewest_proven: bool,
-    /// Candidate new holes tried (per exercise that needed one).
+    /// Per exercise, the searches of new holes not run because they would examine more than
+    /// [`MAX_SUGGEST_LAYOUTS`] layouts (tight force caps or floors leave too many layouts that
+    /// pass det Φx on a grid): its count and Σ F² are then not proven, and "unserved" means
+    /// undecided.
+    pub incomplete: BTreeMap<String, usize>,
+    /// Candidate new holes tried, summed over the searches (a position counts once per
+    /// exercise and combination of anchors it was tried with).
     pub candidates: usize,
     /// Wall-clock time (s).
     pub seconds: f64,
@@ -112,6 +119,14 @@ pub fn suggest(
             "suggest: between 1 and {MAX_COVER_EXERCISES} exercises, got {n}"
         )));
     }
+    for (i, t) in exercises.iter().enumerate() {
+        if exercises[..i].iter().any(|u| u.name() == t.name()) {
+            return Err(Error::input(format!(
+                "suggest: exercise '{}' is given twice",
+                t.name()
+            )));
+        }
+    }
     catalogue.validate()?;
     for (s, slot) in SLOTS.iter().enumerate() {
         if grid.holes[s].is_empty() {
@@ -122,8 +137,10 @@ pub fn suggest(
             )));
         }
     }
-    // The feasible layouts of some candidates, best first.
+    // The feasible layouts of some candidates, best first. Each search is a step.
     let ranked = |cands: &Candidates, traj: &Trajectory| {
+        on_step(traj.name());
+        crate::interrupt::check()?;
         feasible_layouts(
             robot,
             cands,
@@ -146,6 +163,7 @@ pub fn suggest(
     let mut candidates = 0;
     for (e, traj) in exercises.iter().enumerate() {
         on_step(traj.name());
+        crate::interrupt::check()?;
         let plain = search(robot, catalogue, traj, opts, &|_, _| {})
             .map_err(|err| err.context(traj.name()))?;
         if let Some(best) = plain.best {
@@ -205,6 +223,7 @@ pub fn suggest(
     // A lower bound on the new holes of any answer: the largest count some exercise needs on
     // its own, as far as it is known exactly.
     let mut lower_bound = usize::from(served_already.len() < n);
+    let mut incomplete = BTreeMap::new();
     // Exercises that no single new hole serves, in turn: the holes chosen so far are free, then
     // the fewest further new holes (0 to MAX_NEW_HOLES, on that many anchors, the whole grid),
     // then the least Σ F².
@@ -213,7 +232,6 @@ pub fn suggest(
         if layouts.contains_key(&name) {
             continue;
         }
-        on_step(traj.name());
         // No single new hole serves it (the first stage searched them all).
         lower_bound = lower_bound.max(2);
         let alone = chosen.is_empty();
@@ -231,6 +249,8 @@ pub fn suggest(
                 .collect()
         });
         let mut answer: Option<(Vec<(usize, Hole)>, HoleLayout)> = None;
+        // Searches of anchor combinations over the layout budget, not run.
+        let mut skipped = 0usize;
         for k in 0..=MAX_NEW_HOLES {
             // Without chosen holes, none and one new hole were searched already.
             if k <= 1 && chosen.is_empty() {
@@ -243,7 +263,22 @@ pub fn suggest(
                     cands = cands.with_new(s, &fresh[s]);
                 }
                 cands.new_holes = Some(k);
-                let Some((idx, f)) = ranked(&cands, traj)?.first().copied() else {
+                on_step(traj.name());
+                crate::interrupt::check()?;
+                let bounded = feasible_layouts_bounded(
+                    robot,
+                    &cands,
+                    &catalogue.configurations,
+                    traj,
+                    opts,
+                    MAX_SUGGEST_LAYOUTS,
+                )
+                .map_err(|err| err.context(traj.name()))?;
+                let Some((_, all)) = bounded else {
+                    skipped += 1;
+                    continue;
+                };
+                let Some((idx, f)) = all.first().copied() else {
                     continue;
                 };
                 if answer.as_ref().is_some_and(|(_, l)| l.objective_n2 <= f) {
@@ -265,10 +300,13 @@ pub fn suggest(
                 break;
             }
         }
+        if skipped > 0 {
+            incomplete.insert(traj.name().to_string(), skipped);
+        }
         let Some((added, layout)) = answer else {
             continue;
         };
-        if alone {
+        if alone && skipped == 0 {
             // Searched alone: every smaller count was searched exhaustively.
             lower_bound = lower_bound.max(added.len());
         }
@@ -284,12 +322,55 @@ pub fn suggest(
         }
         layouts.insert(name, layout);
     }
+    // With every hole fixed, each exercise's layout is chosen again among all of them (bored
+    // and to bore): a hole chosen for a later exercise may serve an earlier one better.
+    if !chosen.is_empty() {
+        let mut all = Candidates::of(catalogue);
+        for (s, hole) in &chosen {
+            all.holes[*s].push(*hole);
+            all.new[*s].push(true);
+        }
+        for traj in exercises {
+            let name = traj.name().to_string();
+            let Some(old) = layouts.get(&name) else {
+                continue;
+            };
+            if let Some((idx, f)) = ranked(&all, traj)?.first() {
+                if *f < old.objective_n2 {
+                    let better = describe_layout(&all, &catalogue.configurations, idx, *f);
+                    // Which chosen holes serve which exercise follows the new layout.
+                    for (k, (s, hole)) in chosen.iter().enumerate() {
+                        let was = cands_hole(old, *s) == *hole;
+                        let is = cands_hole(&better, *s) == *hole;
+                        let serves = &mut new_holes[k].serves;
+                        if is && !was {
+                            serves.push(name.clone());
+                        } else if was && !is {
+                            serves.retain(|e| *e != name);
+                        }
+                    }
+                    if served_already.contains(&name) && better.new_holes > 0 {
+                        served_already.retain(|e| *e != name);
+                    }
+                    layouts.insert(name, better);
+                }
+            }
+        }
+        // A hole no layout uses any more is not bored.
+        new_holes.retain(|h| !h.serves.is_empty());
+        // Keep each hole's exercises in the order given.
+        for h in &mut new_holes {
+            h.serves
+                .sort_by_key(|e| exercises.iter().position(|t| t.name() == e));
+        }
+    }
     let unserved: Vec<String> = exercises
         .iter()
         .map(|t| t.name().to_string())
         .filter(|name| !layouts.contains_key(name))
         .collect();
-    let fewest_proven = unserved.is_empty() && new_holes.len() == lower_bound;
+    let fewest_proven =
+        unserved.is_empty() && incomplete.is_empty() && new_holes.len() == lower_bound;
     Ok(Suggestion {
         catalogue: catalogue.name.clone(),
         grid: grid.name.clone(),
@@ -298,11 +379,16 @@ pub fn suggest(
         layouts,
         served_already,
         fewest_proven,
+        incomplete,
         unserved,
         candidates,
         seconds: clock.elapsed().as_secs_f64(),
     })
 }
+
+/// Most layouts one search of new holes examines (those whose limbs each pass on their own):
+/// some 10-60 s on 2 cores.
+pub const MAX_SUGGEST_LAYOUTS: f64 = 2e9;
 
 /// Most new holes one exercise may add to those already chosen for the others.
 pub const MAX_NEW_HOLES: usize = 3;

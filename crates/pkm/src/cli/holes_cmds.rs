@@ -405,13 +405,16 @@ fn suggest_cmd(
             "--tolerance is not used by --suggest (check the suggested layouts with `pkm holes` on a catalogue with the new holes, or `pkm check --builds`)",
         ));
     }
+    if a.no_continuous {
+        return Err(Error::input(
+            "--no-continuous is not used by --suggest (it reports no continuous bound)",
+        ));
+    }
     let grid = match &a.grid {
         Some(p) => Catalogue::from_toml_str(&read_text(p)?, &p.display().to_string())?,
         None => default_grid(),
     };
-    // Each exercise is searched once with one new hole, and once more if that is not enough.
-    let bar = super::progress::Progress::delayed(
-        2 * list.len() as u64,
+    let bar = super::progress::Progress::spinner(
         "new holes",
         a.common.json,
         std::time::Duration::from_millis(500),
@@ -458,6 +461,13 @@ fn suggest_cmd(
             outln!(
                 "{e}: no layout with up to {} new holes from the grid (beyond those above) runs it",
                 holes::MAX_NEW_HOLES
+            );
+        }
+        for (e, n) in &s.incomplete {
+            outln!(
+                "{e}: {n} searches of new holes not run (each would examine more than {:.0e} \
+                 layouts): its count and Σ F² are not proven",
+                holes::MAX_SUGGEST_LAYOUTS
             );
         }
         if s.unserved.is_empty() && !s.new_holes.is_empty() {

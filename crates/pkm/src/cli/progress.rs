@@ -14,13 +14,17 @@ pub struct Progress {
 impl Progress {
     /// A bar of `total` steps labelled `what`; hidden when `quiet` or stderr is not a terminal.
     pub fn new(total: u64, what: &str, quiet: bool) -> Self {
+        Progress::drawn(total, what, quiet, ProgressDrawTarget::stderr())
+    }
+
+    fn drawn(total: u64, what: &str, quiet: bool, target: ProgressDrawTarget) -> Self {
         if quiet || !std::io::stderr().is_terminal() {
             return Progress {
                 bar: None,
                 shown_after: None,
             };
         }
-        let bar = ProgressBar::new(total);
+        let bar = ProgressBar::with_draw_target(Some(total), target);
         bar.set_style(
             ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} ({elapsed})")
                 .expect("a valid template")
@@ -36,9 +40,9 @@ impl Progress {
     /// Like [`Progress::new`], but the bar appears only when the work is still running after
     /// `delay`.
     pub fn delayed(total: u64, what: &str, quiet: bool, delay: Duration) -> Self {
-        let mut p = Progress::new(total, what, quiet);
-        if let Some(b) = &p.bar {
-            b.set_draw_target(ProgressDrawTarget::hidden());
+        // Hidden from the start: nothing is drawn before the delay.
+        let mut p = Progress::drawn(total, what, quiet, ProgressDrawTarget::hidden());
+        if p.bar.is_some() {
             p.shown_after = Some((Instant::now(), delay));
         }
         p
@@ -75,6 +79,20 @@ impl Progress {
             b.set_position(done);
             self.reveal();
         }
+    }
+
+    /// A spinner for work of unknown size (`what` and a count of steps), shown only when still
+    /// running after `delay`; hidden when `quiet` or stderr is not a terminal.
+    pub fn spinner(what: &str, quiet: bool, delay: Duration) -> Self {
+        let p = Progress::delayed(0, what, quiet, delay);
+        if let Some(b) = &p.bar {
+            b.set_style(
+                ProgressStyle::with_template("{spinner} {msg}: {pos} searches ({elapsed})")
+                    .expect("a valid template"),
+            );
+            b.enable_steady_tick(Duration::from_millis(120));
+        }
+        p
     }
 
     /// Say what is being done now, one more step of it.
