@@ -201,6 +201,11 @@ def test_evaluation_reads_any_array_layout_and_the_velocities(robot):
         one = pkm.evaluate(robot, g, poses[i:i + 1], vel[i:i + 1])
         for key in ref:
             np.testing.assert_array_equal(one[key][0], ref[key][i])
+    # Shapes and types are named.
+    for bad_poses, what in [(poses[0], "shape \\[4\\]"), ([["a", 1, 2, 3]], "array of numbers"),
+                            (np.zeros((2, 2, 4)), "shape \\[2, 2, 4\\]")]:
+        with pytest.raises(ValueError, match=what):
+            pkm.evaluate(robot, g, bad_poses)
     # Velocities are checked like the poses.
     bad = vel.copy()
     bad[3, 1] = np.nan

@@ -355,6 +355,18 @@ fn bad_catalogues_and_options_exit_2_naming_the_place() {
     );
     pkm_fails(&["plan", "tr1,tr1"], 2, "given twice");
     pkm_fails(&["holes", "tr1", "--dt", "0"], 2, "--dt");
+    pkm_fails(&["holes", "tr1,,tr2", "--suggest"], 2, "an empty name");
+    pkm_fails(
+        &["holes", "tr6", "--suggest", "--no-continuous"],
+        2,
+        "--no-continuous is not used by --suggest",
+    );
+    // An --out that is a file is refused before the search.
+    pkm_fails(
+        &["holes", "tr1", "--out", &one],
+        2,
+        "is a file, not a directory",
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -320,15 +320,22 @@ impl Catalogue {
     /// Check the catalogue: every anchor has holes, none twice, all on their platform, and not
     /// so many layouts that an exact search is out of reach. Messages name the key.
     pub fn validate(&self) -> Result<()> {
-        for (s, slot) in SLOTS.iter().enumerate() {
-            validate_holes(*slot, &self.holes[s], &self.extent, &slot.key())?;
-        }
+        self.validate_holes()?;
         let n = self.layouts();
         if n > MAX_LAYOUTS {
             return Err(Error::input(format!(
                 "{}: {n:.3e} layouts, more than the {MAX_LAYOUTS:e} an exact search covers",
                 self.name
             )));
+        }
+        Ok(())
+    }
+
+    /// Check the holes alone (every anchor has holes, none twice, all on their platform): a
+    /// grid of candidate new holes is never searched whole, so its layouts are not counted.
+    pub fn validate_holes(&self) -> Result<()> {
+        for (s, slot) in SLOTS.iter().enumerate() {
+            validate_holes(*slot, &self.holes[s], &self.extent, &slot.key())?;
         }
         Ok(())
     }
@@ -425,8 +432,10 @@ impl Catalogue {
             }
             catalogue.configurations.push((name, idx));
         }
+        // The layouts are counted where the catalogue is searched whole, not here: the same
+        // files are grids of candidates.
         catalogue
-            .validate()
+            .validate_holes()
             .map_err(|e| Error::input(format!("{source}: {e}")))?;
         Ok(catalogue)
     }

@@ -19,9 +19,10 @@
 use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
 use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
 use super::search::{
-    describe_layout, feasible_layouts, feasible_layouts_bounded, search, Candidates, HoleLayout,
-    HoleOptions,
+    describe_layout, feasible_layouts, feasible_layouts_bounded, search, verify, Candidates,
+    HoleLayout, HoleOptions,
 };
+use crate::check::MarginsAchieved;
 use crate::error::{Error, Result};
 use crate::feasibility::Profile;
 use crate::robot::Robot;
@@ -81,6 +82,9 @@ pub struct Suggestion {
     pub new_holes: Vec<NewHole>,
     /// Each exercise's layout (with a new hole or on the catalogue alone), keyed by exercise.
     pub layouts: BTreeMap<String, HoleLayout>,
+    /// The margins each exercise's layout keeps along it (its dense check), keyed by exercise:
+    /// a layout that passes may still pass by a hair, or need large forces.
+    pub margins: BTreeMap<String, MarginsAchieved>,
     /// Exercises that the catalogue serves without a new hole.
     pub served_already: Vec<String>,
     /// Exercises that no layout with up to [`MAX_NEW_HOLES`] new holes (beyond the chosen ones)
@@ -96,8 +100,7 @@ pub struct Suggestion {
     /// pass det Φx on a grid): its count and Σ F² are then not proven, and "unserved" means
     /// undecided.
     pub incomplete: BTreeMap<String, usize>,
-    /// Candidate new holes tried, summed over the searches (a position counts once per
-    /// exercise and combination of anchors it was tried with).
+    /// Candidate new holes: the grid's positions that are not bored already.
     pub candidates: usize,
     /// Wall-clock time (s).
     pub seconds: f64,
@@ -160,7 +163,14 @@ pub fn suggest(
     let mut costs: Vec<Vec<Option<f64>>> = Vec::new();
     // Per (item, exercise): the best layout with that new hole.
     let mut best_layout: BTreeMap<(usize, usize), HoleLayout> = BTreeMap::new();
-    let mut candidates = 0;
+    let candidates = (0..SLOTS.len())
+        .map(|s| {
+            grid.holes[s]
+                .iter()
+                .filter(|h| catalogue.index_of(s, h).is_none())
+                .count()
+        })
+        .sum();
     for (e, traj) in exercises.iter().enumerate() {
         on_step(traj.name());
         crate::interrupt::check()?;
@@ -177,7 +187,6 @@ pub fn suggest(
                 .filter(|h| catalogue.index_of(s, h).is_none())
                 .copied()
                 .collect();
-            candidates += fresh.len();
             let bored = catalogue.holes[s].len();
             let mut cands = Candidates::of(catalogue).with_new(s, &fresh);
             cands.new_holes = Some(1);
@@ -259,7 +268,6 @@ pub fn suggest(
             for slots in subsets(SLOTS.len(), k) {
                 let mut cands = with_chosen.clone();
                 for &s in &slots {
-                    candidates += fresh[s].len();
                     cands = cands.with_new(s, &fresh[s]);
                 }
                 cands.new_holes = Some(k);
@@ -371,12 +379,22 @@ pub fn suggest(
         .collect();
     let fewest_proven =
         unserved.is_empty() && incomplete.is_empty() && new_holes.len() == lower_bound;
+    let mut margins = BTreeMap::new();
+    for traj in exercises {
+        if let Some(l) = layouts.get(traj.name()) {
+            margins.insert(
+                traj.name().to_string(),
+                verify(robot, l, traj, opts)?.margins,
+            );
+        }
+    }
     Ok(Suggestion {
         catalogue: catalogue.name.clone(),
         grid: grid.name.clone(),
         profile: opts.limits.profile,
         new_holes,
         layouts,
+        margins,
         served_already,
         fewest_proven,
         incomplete,

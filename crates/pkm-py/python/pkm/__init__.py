@@ -15,7 +15,7 @@ Bad input raises ValueError with the library's message; an infeasible answer is 
 stop on Ctrl-C (KeyboardInterrupt).
 """
 
-from typing import Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as _np
 
@@ -36,6 +36,20 @@ from ._pkm import (
 )
 
 
+def _as_rows(name: str, value: Any) -> "_np.ndarray":
+    """An (N, 4) float64 array, or a ValueError that says what was given."""
+    try:
+        rows = _np.ascontiguousarray(value, dtype=_np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}: expected an (N, 4) array of numbers ({e})") from None
+    if rows.ndim != 2 or rows.shape[1] != 4:
+        raise ValueError(
+            f"{name}: expected an (N, 4) array of xm, zm, θ, ψ, got shape {list(rows.shape)}"
+            " (one pose is [[xm, zm, θ, ψ]])"
+        )
+    return rows
+
+
 def evaluate(
     robot: Robot,
     geometry: Geometry,
@@ -50,9 +64,9 @@ def evaluate(
     ``poses`` (and ``velocities``) may be any array-like of shape (N, 4): a list of lists, an
     integer or non-contiguous array; they are converted to contiguous float64 arrays.
     """
-    poses = _np.ascontiguousarray(poses, dtype=_np.float64)
+    poses = _as_rows("poses", poses)
     if velocities is not None:
-        velocities = _np.ascontiguousarray(velocities, dtype=_np.float64)
+        velocities = _as_rows("velocities", velocities)
     return _pkm.evaluate(robot, geometry, poses, velocities, load, payload, no_friction)
 
 

@@ -111,13 +111,14 @@ impl CatalogueArgs {
 }
 
 fn exercises(list: &str) -> Result<Vec<Trajectory>> {
-    let names: Vec<&str> = list
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .collect();
-    if names.is_empty() {
+    let names: Vec<&str> = list.split(',').map(str::trim).collect();
+    if names.iter().all(|s| s.is_empty()) {
         return Err(Error::input("no exercise given"));
+    }
+    if names.iter().any(|s| s.is_empty()) {
+        return Err(Error::input(format!(
+            "an empty name in the list of exercises '{list}' (names separated by single commas)"
+        )));
     }
     let mut out: Vec<Trajectory> = Vec::new();
     for n in names {
@@ -294,6 +295,13 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
             "--certify is not used with --suggest: certify the suggested layout with `pkm certify`",
         ));
     }
+    if let Some(dir) = a.out.as_ref().filter(|d| d.exists() && !d.is_dir()) {
+        // Said before the search, not after it.
+        return Err(Error::input(format!(
+            "--out: '{}' is a file, not a directory",
+            dir.display()
+        )));
+    }
     let list = exercises(&a.traj)?;
     if a.suggest {
         return suggest_cmd(&robot, &catalogue, a, &list, &opts);
@@ -443,7 +451,12 @@ fn suggest_cmd(
                     "mobile platform"
                 },
                 h.limb,
-                hole_text(h.radius_m, h.angle_deg).trim_end(),
+                if h.platform == holes::Platform::Base && h.limb == 4 {
+                    // Limb 4's hinge moves along x: an offset, not a radius.
+                    format!("ds = {:.3} m", h.radius_m)
+                } else {
+                    hole_text(h.radius_m, h.angle_deg).trim_end().to_string()
+                },
                 h.x_mm,
                 h.y_mm,
                 h.serves.join(", ")
@@ -455,6 +468,9 @@ fn suggest_cmd(
             }
             outln!("{e}: {}", layout_line(l));
             super::print_text(&hole_table(l))?;
+            if let Some(m) = s.margins.get(e) {
+                outln!("margins: {}", m.summary());
+            }
             outln!("--geometry-values {}", geometry_values(&l.geometry));
         }
         for e in &s.unserved {
@@ -481,7 +497,7 @@ fn suggest_cmd(
             );
         }
         outln!(
-            "{} candidate new holes tried, {:.2} s",
+            "{} candidate new holes on the grid, {:.2} s",
             s.candidates,
             s.seconds
         );
