@@ -46,7 +46,8 @@ pub struct HolesArgs {
     /// Runners-up listed after the best.
     #[arg(long, default_value_t = 5)]
     pub ranking: usize,
-    /// When the catalogue cannot serve the exercise(s): the fewest new holes to bore.
+    /// When the catalogue cannot serve the exercise(s): the fewest new holes to bore (up to
+    /// three more per exercise; holes chosen for one exercise serve the others too).
     #[arg(long)]
     pub suggest: bool,
     /// With --suggest: the candidate new holes, a catalogue file (default: radii every 10 mm and
@@ -439,8 +440,18 @@ fn suggest_cmd(
     if a.common.json {
         print_json(&s)?;
     } else {
+        outln!(
+            "new holes from {} for {} (catalogue {}, {} profile)",
+            s.grid,
+            list.iter().map(|t| t.name()).collect::<Vec<_>>().join(", "),
+            s.catalogue,
+            s.profile
+        );
         for e in &s.served_already {
             outln!("{e}: served by the catalogue already (no new hole)");
+            if let Some(l) = s.layouts.get(e) {
+                outln!("  --geometry-values {}", geometry_values(&l.geometry));
+            }
         }
         for h in &s.new_holes {
             outln!(
