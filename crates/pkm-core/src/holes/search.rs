@@ -22,7 +22,7 @@ use crate::check::{check, CheckOptions, CheckReport};
 use crate::error::{Error, Result};
 use crate::evaluation::checked_forces;
 use crate::feasibility::{reference_index, Constraint, Limits, PointValues, Profile};
-use crate::kinematics::{Pose, PoseFrame};
+use crate::kinematics::{LimbKinematics, Pose, PoseFrame};
 use crate::linalg::{det_adjugate4, det_from_minors, row_minors};
 use crate::model::{Model, MIN_LIMB_LENGTH_M};
 use crate::robot::{Geometry, Robot};
@@ -380,25 +380,36 @@ fn limb_pair_passes(
     li: usize,
     (a, p): (&Vector3<f64>, &Vector3<f64>),
 ) -> std::result::Result<(), String> {
-    let constraints = [
+    for &k in cx.order {
+        limb_at(cx, li, (a, p), k)?;
+    }
+    Ok(())
+}
+
+/// Limb `li`'s kinematics at sample `k` with anchors (a, p), or the limit of its own (stroke,
+/// joint angle) that it violates there.
+fn limb_at(
+    cx: &LimbContext,
+    li: usize,
+    (a, p): (&Vector3<f64>, &Vector3<f64>),
+    k: usize,
+) -> std::result::Result<LimbKinematics, String> {
+    let lk = cx.dense.frames[k].limb(a, p);
+    if lk.length.is_nan() || lk.length < MIN_LIMB_LENGTH_M {
+        return Err(format!("limb {} collapses", li + 1));
+    }
+    let cos = lk.cos_joint_angle(&cx.dense.normals[k]);
+    for c in [
         Constraint::StrokeMin(li + 1),
         Constraint::StrokeMax(li + 1),
         Constraint::JointAngle(li + 1),
-    ];
-    for &k in cx.order {
-        let lk = cx.dense.frames[k].limb(a, p);
-        if lk.length.is_nan() || lk.length < MIN_LIMB_LENGTH_M {
-            return Err(format!("limb {} collapses", li + 1));
-        }
-        let cos = lk.cos_joint_angle(&cx.dense.normals[k]);
-        for c in &constraints {
-            let g = c.limb_value(cx.limits, lk.length, cos);
-            if g.is_nan() || g < 0.0 {
-                return Err(c.describe());
-            }
+    ] {
+        let g = c.limb_value(cx.limits, lk.length, cos);
+        if g.is_nan() || g < 0.0 {
+            return Err(c.describe());
         }
     }
-    Ok(())
+    Ok(lk)
 }
 
 /// A surviving pair's rows of Φx (and parts of ∇V) at the samples and via points.
@@ -491,29 +502,11 @@ fn limb_survivors_screened(
                 return Err("interrupted".into());
             }
             let (a, p) = job_anchors(li, cands, j);
-            let constraints = [
-                Constraint::StrokeMin(li + 1),
-                Constraint::StrokeMax(li + 1),
-                Constraint::JointAngle(li + 1),
-            ];
             // Per combination: the sign of its det so far (0 before the first), NaN once out.
             let mut sign = vec![0.0f64; combos.len()];
             let mut alive = combos.len();
             for &k in cx.order {
-                let lk = cx.dense.frames[k].limb(&a, &p);
-                if lk.length.is_nan() || lk.length < MIN_LIMB_LENGTH_M {
-                    return Err(format!("limb {} collapses", li + 1));
-                }
-                let cos = lk.cos_joint_angle(&cx.dense.normals[k]);
-                for c in &constraints {
-                    let g = c.limb_value(cx.limits, lk.length, cos);
-                    if g.is_nan() || g < 0.0 {
-                        return Err(c.describe());
-                    }
-                }
-                if alive == 0 {
-                    continue;
-                }
+                let lk = limb_at(cx, li, (&a, &p), k)?;
                 for (combo, sg) in combos.iter().zip(sign.iter_mut()) {
                     if sg.is_nan() {
                         continue;
@@ -570,6 +563,32 @@ fn limb_jobs(li: usize, cands: &Candidates) -> (Vec<Job>, LimbPrune) {
         ruled_out: BTreeMap::new(),
     };
     (jobs, prune)
+}
+
+/// How many pairs limb `li` has among the candidates (those [`limb_jobs`] lists), counted
+/// without listing them.
+fn candidate_pair_count(li: usize, cands: &Candidates) -> usize {
+    let (bs, ms) = limb_slots(li);
+    let max_new = cands.new_holes.unwrap_or(usize::MAX);
+    let count = |s: usize, new: bool| cands.new[s].iter().filter(|&&n| n == new).count();
+    let (b, m) = (
+        [count(bs, false), count(bs, true)],
+        ms.map(|m| [count(m, false), count(m, true)]),
+    );
+    let mut n = 0;
+    for (nb, cb) in b.iter().enumerate() {
+        match m {
+            None => n += if nb <= max_new { *cb } else { 0 },
+            Some(m) => {
+                for (nm, cm) in m.iter().enumerate() {
+                    if nb + nm <= max_new {
+                        n += cb * cm;
+                    }
+                }
+            }
+        }
+    }
+    n
 }
 
 /// The jobs whose verdict is `Ok`, the others counted by reason.
@@ -989,7 +1008,7 @@ fn feasible_layouts_within(
     };
     // The limb with the most candidate pairs comes last: when the others leave few layouts,
     // its pairs are screened by det Φx with each of them as well.
-    let candidate_pairs = |li: usize| limb_jobs(li, cands).1.pairs;
+    let candidate_pairs = |li: usize| candidate_pair_count(li, cands);
     let largest = (0..4)
         .max_by_key(|&li| (candidate_pairs(li), 3 - li))
         .unwrap_or(0);
@@ -1278,6 +1297,25 @@ mod tests {
         let bounded = |max| feasible_layouts_bounded(&robot, &cands, &[], &traj, &opts, max);
         assert!(bounded(n - 1.0).unwrap().is_none());
         assert_eq!(bounded(n).unwrap().unwrap().1, all);
+    }
+
+    #[test]
+    fn pairs_are_counted_as_they_are_listed() {
+        let grid = crate::holes::default_grid();
+        let built = Catalogue::built();
+        for new_holes in [None, Some(0), Some(1), Some(2)] {
+            let mut cands = Candidates::of(&built)
+                .with_new(1, &grid.holes[1][..40])
+                .with_new(5, &grid.holes[5][..30])
+                .with_new(3, &grid.holes[3][..5]);
+            cands.new_holes = new_holes;
+            for li in 0..4 {
+                assert_eq!(
+                    candidate_pair_count(li, &cands),
+                    limb_jobs(li, &cands).1.pairs
+                );
+            }
+        }
     }
 
     #[test]

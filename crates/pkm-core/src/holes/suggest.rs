@@ -19,8 +19,7 @@
 use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
 use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
 use super::search::{
-    describe_layout, feasible_layouts, feasible_layouts_bounded, search, verify, Candidates,
-    HoleLayout, HoleOptions,
+    describe_layout, feasible_layouts_bounded, search, verify, Candidates, HoleLayout, HoleOptions,
 };
 use crate::check::MarginsAchieved;
 use crate::error::{Error, Result};
@@ -140,20 +139,17 @@ pub fn suggest(
             )));
         }
     }
-    // The feasible layouts of some candidates, best first. Each search is a step.
-    let ranked = |cands: &Candidates, traj: &Trajectory| {
+    // The feasible layouts of some candidates, best first, or `None` when the search would
+    // examine more than `budget` layouts. Each search is a step.
+    let bounded = |cands: &Candidates, traj: &Trajectory, budget: f64| {
         on_step(traj.name());
         crate::interrupt::check()?;
-        feasible_layouts(
-            robot,
-            cands,
-            &catalogue.configurations,
-            traj,
-            opts,
-            &|_, _| {},
-        )
-        .map(|(_, all)| all)
-        .map_err(|err| err.context(traj.name()))
+        feasible_layouts_bounded(robot, cands, &catalogue.configurations, traj, opts, budget)
+            .map(|found| found.map(|(_, all)| all))
+            .map_err(|err| err.context(traj.name()))
+    };
+    let ranked = |cands: &Candidates, traj: &Trajectory| {
+        bounded(cands, traj, f64::INFINITY).map(Option::unwrap_or_default)
     };
     let mut layouts = BTreeMap::new();
     let mut served_already = Vec::new();
@@ -271,18 +267,7 @@ pub fn suggest(
                     cands = cands.with_new(s, &fresh[s]);
                 }
                 cands.new_holes = Some(k);
-                on_step(traj.name());
-                crate::interrupt::check()?;
-                let bounded = feasible_layouts_bounded(
-                    robot,
-                    &cands,
-                    &catalogue.configurations,
-                    traj,
-                    opts,
-                    MAX_SUGGEST_LAYOUTS,
-                )
-                .map_err(|err| err.context(traj.name()))?;
-                let Some((_, all)) = bounded else {
+                let Some(all) = bounded(&cands, traj, MAX_SUGGEST_LAYOUTS)? else {
                     skipped += 1;
                     continue;
                 };
