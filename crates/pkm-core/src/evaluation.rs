@@ -65,6 +65,38 @@ impl Model {
         load: &ExternalLoad,
         opts: &StaticsOptions,
     ) -> Result<PoseEvaluation> {
+        self.evaluate_with(pose, pose_rate, load, None, opts)
+    }
+
+    /// Evaluate an exercise's state: its pose and velocity, under its own wrench when it carries
+    /// one (a force file), else under `load`.
+    #[inline]
+    pub fn evaluate_state(
+        &self,
+        state: &MotionState,
+        load: &ExternalLoad,
+        opts: &StaticsOptions,
+    ) -> Result<PoseEvaluation> {
+        self.evaluate_with(
+            &state.pose,
+            &state.velocity,
+            load,
+            state.wrench.as_ref(),
+            opts,
+        )
+    }
+
+    /// [`Model::evaluate`] with the patient's wrench (fixed-frame axes, about the platform
+    /// origin), when given, in place of `load`.
+    #[inline]
+    pub fn evaluate_with(
+        &self,
+        pose: &Pose,
+        pose_rate: &Pose,
+        load: &ExternalLoad,
+        wrench: Option<&[f64; 6]>,
+        opts: &StaticsOptions,
+    ) -> Result<PoseEvaluation> {
         let k = self.checked_kinematics(pose)?;
         let qdot = mat4_vec(&k.jacobian, pose_rate);
         let (det, adj) = det_adjugate4(&k.jacobian);
@@ -75,7 +107,7 @@ impl Model {
             &adj,
             pose_rate,
             opts,
-            || generalized_forces(self.robot(), &k, load, opts).actuation_demand(),
+            || generalized_forces(self.robot(), &k, load, wrench, opts).actuation_demand(),
         );
         Ok(PoseEvaluation {
             pose: *pose,
@@ -140,8 +172,18 @@ pub fn point_values<T: Scalar>(
     let (det, adj) = det_adjugate4(&kin.jacobian);
     let forces = (forces || limits.needs_forces()).then(|| {
         let rate = state.velocity.map(T::from_f64);
-        forces_with_adjugate(model.robot(), &kin, det, &adj, &rate, load, statics)
-            .filter(|f| f.iter().all(|v| v.is_finite()))
+        let wrench = state.wrench.map(|w| w.map(T::from_f64));
+        forces_with_adjugate(
+            model.robot(),
+            &kin,
+            det,
+            &adj,
+            &rate,
+            load,
+            wrench.as_ref(),
+            statics,
+        )
+        .filter(|f| f.iter().all(|v| v.is_finite()))
     });
     PointValues {
         det,
@@ -198,6 +240,11 @@ impl PoseEvaluation {
     /// controller's 0.01°, see [`LAB_OTS_FLOOR_DEG`]).
     pub fn near_singular(&self) -> bool {
         self.det.abs() < NEAR_SINGULAR_DET || self.ots.min_deg < LAB_OTS_FLOOR_DEG
+    }
+
+    /// A robot's near-singular test (see [`crate::singularity::LabCriterion`]).
+    pub fn near_singular_by(&self, c: &crate::singularity::LabCriterion) -> bool {
+        c.near_singular(self.ots.min_deg, self.det.abs())
     }
 
     /// Per limb: how far the length lies outside its limits (m; negative below, positive above,
@@ -289,7 +336,7 @@ impl PoseReport {
             det: eval.det,
             ots_min_deg: eval.ots.min_deg,
             ots_pair: eval.ots.pair,
-            near_singular: eval.near_singular(),
+            near_singular: eval.near_singular_by(&model.robot().near_singular),
             joint_angles_deg: eval.joint_angles_deg,
             joint_angle_limits_deg: std::array::from_fn(|i| limits.max_joint_angle(i)),
             base_joint_angles_deg: BaseJointAngles { ups, rpu_q41 },

@@ -14,7 +14,7 @@
 use crate::error::{Error, Result};
 use crate::robot::Robot;
 use crate::scalar::{Scalar, Sign};
-use crate::singularity::{LAB_OTS_FLOOR_DEG, NEAR_SINGULAR_DET};
+use crate::singularity::LabCriterion;
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -143,6 +143,18 @@ pub struct Limits {
     /// The profile's smallest OTS angle (deg; 0: none).
     #[serde(default)]
     pub min_ots_deg: f64,
+    /// Actuator capacity per limb (N) when it is a limit (the lab profile, from the robot's
+    /// actuators): |f_i| ≤ capacity at every instant.
+    #[serde(
+        default,
+        rename = "capacity_N",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub capacity_n: Option<[f64; 4]>,
+    /// The robot's lab near-singular criterion: the floors of the `lab` profile, and the flags
+    /// reported under any profile.
+    #[serde(default)]
+    pub lab_criterion: LabCriterion,
     /// Margins required on top.
     #[serde(default)]
     pub margins: Margins,
@@ -163,14 +175,16 @@ impl Limits {
             max_joint_angle_deg: robot.joint_limits.max_angle_deg,
             min_abs_det: 0.0,
             min_ots_deg: 0.0,
+            capacity_n: None,
+            lab_criterion: robot.near_singular,
             margins: Margins::default(),
             det_ratio_margin: DEFAULT_DET_RATIO_MARGIN,
         }
     }
 
     /// A profile's limits for the robot: `paper` keeps the robot's active joint limits (the
-    /// paper's 45° unless changed); `lab` takes the lab's joint limits and the lab controller's
-    /// near-singular criterion.
+    /// paper's 45° unless changed); `lab` takes the lab's joint limits, the lab controller's
+    /// near-singular criterion and the actuators' capacity (when the robot states one).
     pub fn profile(robot: &Robot, profile: Profile) -> Limits {
         let base = Limits::of(robot);
         match profile {
@@ -178,8 +192,9 @@ impl Limits {
             Profile::Lab => Limits {
                 profile,
                 max_joint_angle_deg: robot.joint_limits.lab_deg,
-                min_abs_det: NEAR_SINGULAR_DET,
-                min_ots_deg: LAB_OTS_FLOOR_DEG,
+                min_abs_det: robot.near_singular.min_abs_det,
+                min_ots_deg: robot.near_singular.min_ots_deg,
+                capacity_n: robot.actuators.as_ref().map(|a| a.capacity_n),
                 ..base
             },
         }
@@ -216,6 +231,30 @@ impl Limits {
         self.min_ots_deg.max(self.margins.min_ots_deg)
     }
 
+    /// The same limits with the robot's actuator capacity as a limit (the lab profile has it).
+    pub fn with_capacity(mut self, robot: &Robot) -> Result<Limits> {
+        match &robot.actuators {
+            Some(a) => {
+                self.capacity_n = Some(a.capacity_n);
+                Ok(self)
+            }
+            None => Err(Error::input(format!(
+                "capacity: robot {} states no actuator capacity (an [actuators] table with \
+                 capacity_N)",
+                robot.name
+            ))),
+        }
+    }
+
+    /// Largest |force| allowed on limb `i` (0-based) (N): the smaller of the force cap and the
+    /// actuator's capacity; none when neither applies.
+    pub fn force_cap(&self, i: usize) -> Option<f64> {
+        match (self.margins.max_force_n, self.capacity_n.map(|c| c[i])) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
     /// The constraints at each point, in a fixed order: singularity, the four stroke minima, the
     /// four stroke maxima, the four joint angles; then, when the profile or the margins ask for
     /// them, the near-singular det and OTS floors and the four force caps.
@@ -230,7 +269,7 @@ impl Limits {
         if self.ots_floor_deg() > 0.0 {
             v.push(Constraint::Ots);
         }
-        if self.margins.max_force_n.is_some() {
+        if self.needs_forces() {
             v.extend((1..=4).map(Constraint::Force));
         }
         v
@@ -241,9 +280,9 @@ impl Limits {
         self.ots_floor_deg() > 0.0
     }
 
-    /// True when forces enter the constraints at every point (a force cap).
+    /// True when forces enter the constraints at every point (a force cap or the capacity).
     pub fn needs_forces(&self) -> bool {
-        self.margins.max_force_n.is_some()
+        self.margins.max_force_n.is_some() || self.capacity_n.is_some()
     }
 }
 
@@ -350,7 +389,7 @@ impl Constraint {
             Constraint::JointAngle(l) => format!("limb {l} joint angle (22)"),
             Constraint::NearSingularDet => "|det Φx| below its floor (near singular)".into(),
             Constraint::Ots => "OTS angle below its floor (near singular)".into(),
-            Constraint::Force(l) => format!("limb {l} force over its cap"),
+            Constraint::Force(l) => format!("limb {l} force over its cap or capacity"),
         }
     }
 
@@ -389,7 +428,7 @@ impl Constraint {
                     None => T::from_f64(-1.0),
                 }
             }
-            Constraint::Force(l) => match (p.forces, limits.margins.max_force_n) {
+            Constraint::Force(l) => match (p.forces, limits.force_cap(l - 1)) {
                 (Some(Some(f)), Some(cap)) => -(f[l - 1] / cap).sq() + 1.0,
                 (_, None) => T::one(),
                 _ => T::from_f64(-1.0),

@@ -24,6 +24,70 @@ pub const NEAR_SINGULAR_OTS_RESOLUTION_DEG: f64 = 0.005;
 /// resolution.
 pub const LAB_OTS_FLOOR_DEG: f64 = NEAR_SINGULAR_OTS_DEG - NEAR_SINGULAR_OTS_RESOLUTION_DEG;
 
+/// A robot's near-singular criterion as its lab controller applies it: a pose is near singular
+/// when |det Φx| is below `min_abs_det` or the OTS angle below `min_ots_deg` (0: that test is
+/// not applied).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabCriterion {
+    /// The |det Φx| floor.
+    pub min_abs_det: f64,
+    /// The OTS-angle floor (deg), to the controller's resolution; 0 when not applied.
+    pub min_ots_deg: f64,
+}
+
+impl Default for LabCriterion {
+    /// The 3UPS-RPU controller's: |det Φx| < 0.015 or OTS < 2° (to its 0.01°).
+    fn default() -> Self {
+        LabCriterion {
+            min_abs_det: NEAR_SINGULAR_DET,
+            min_ots_deg: LAB_OTS_FLOOR_DEG,
+        }
+    }
+}
+
+impl LabCriterion {
+    /// Which tests fire for these values: (OTS, det).
+    pub fn flags(&self, ots_deg: f64, abs_det: f64) -> (bool, bool) {
+        (ots_deg < self.min_ots_deg, abs_det < self.min_abs_det)
+    }
+
+    /// True when either test fires.
+    pub fn near_singular(&self, ots_deg: f64, abs_det: f64) -> bool {
+        let (a, b) = self.flags(ots_deg, abs_det);
+        a || b
+    }
+
+    /// The criterion for people: `|det Φx| < 0.015 or OTS < 2°`.
+    pub fn describe(&self) -> String {
+        let det = format!("|det Φx| < {}", self.min_abs_det);
+        if self.min_ots_deg > 0.0 {
+            // The floor sits half the controller's resolution below the round threshold.
+            let shown = (self.min_ots_deg * 100.0).round() / 100.0;
+            format!("{det} or OTS < {shown}°")
+        } else {
+            det
+        }
+    }
+
+    /// Check the floors: finite, |det| floor in [0, 1), OTS floor in [0, 45) deg.
+    pub fn validate(&self, field: &str) -> crate::error::Result<()> {
+        if !(self.min_abs_det.is_finite() && (0.0..1.0).contains(&self.min_abs_det)) {
+            return Err(crate::error::Error::input(format!(
+                "field {field}.min_abs_det: must be in [0, 1), got {}",
+                self.min_abs_det
+            )));
+        }
+        if !(self.min_ots_deg.is_finite() && (0.0..45.0).contains(&self.min_ots_deg)) {
+            return Err(crate::error::Error::input(format!(
+                "field {field}.min_ots_deg: must be in [0, 45) deg, got {}",
+                self.min_ots_deg
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// The OTS-angle index of one pose.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OtsIndex {

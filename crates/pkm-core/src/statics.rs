@@ -65,6 +65,25 @@ impl ExternalLoad {
         Ok(())
     }
 
+    /// The load for a person: `load F = (45, 0, -45) N in the platform frame`, with the torque
+    /// and point when given.
+    pub fn describe(&self) -> String {
+        let f = self.force_n;
+        let mut s = format!(
+            "load F = ({}, {}, {}) N in the platform frame",
+            f[0], f[1], f[2]
+        );
+        if self.torque_n_m != [0.0; 3] {
+            let t = self.torque_n_m;
+            s.push_str(&format!(", torque ({}, {}, {}) N·m", t[0], t[1], t[2]));
+        }
+        if self.point_m != [0.0; 3] {
+            let p = self.point_m;
+            s.push_str(&format!(" at ({}, {}, {}) m", p[0], p[1], p[2]));
+        }
+        s
+    }
+
     /// The paper's patient load: F = (45, 0, −45) N in the platform frame at its origin.
     pub fn paper() -> Self {
         ExternalLoad {
@@ -319,19 +338,41 @@ pub fn external_generalized<T: Scalar>(kin: &PoseKinematics<T>, load: &ExternalL
         + Vector4::new(T::zero(), T::zero(), t_world.y, n.dot(&t_world))
 }
 
-/// All generalized-force terms at a pose.
+/// Q_ext of the patient's wrench `[Fx, Fy, Fz, Mx, My, Mz]` (N, N·m) in fixed-frame axes about
+/// the platform origin (a force file's row): the origin moves in XZ, so Q = (Fx, Fz, My, n·M);
+/// Fy and Mx do no work.
+#[inline]
+pub fn wrench_generalized<T: Scalar>(kin: &PoseKinematics<T>, w: &[T; 6]) -> Vector4<T> {
+    let n = kin.normal();
+    Vector4::new(w[0], w[2], w[4], n.x * w[3] + n.y * w[4] + n.z * w[5])
+}
+
+/// Q_ext at an instant: the exercise's own wrench when it carries one (see
+/// [`wrench_generalized`]), else the constant `load`.
+#[inline]
+pub fn external_at<T: Scalar>(
+    kin: &PoseKinematics<T>,
+    load: &ExternalLoad,
+    wrench: Option<&[T; 6]>,
+) -> Vector4<T> {
+    match wrench {
+        Some(w) => wrench_generalized(kin, w),
+        None if load.force_n == [0.0; 3] && load.torque_n_m == [0.0; 3] => Vector4::zeros(),
+        None => external_generalized(kin, load),
+    }
+}
+
+/// All generalized-force terms at a pose, under the constant `load` or, when given, the
+/// exercise's wrench at that instant (which replaces it).
 #[inline]
 pub fn generalized_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     load: &ExternalLoad,
+    wrench: Option<&[T; 6]>,
     opts: &StaticsOptions,
 ) -> GeneralizedForces<T> {
-    let external = if load.force_n == [0.0; 3] && load.torque_n_m == [0.0; 3] {
-        Vector4::zeros()
-    } else {
-        external_generalized(kin, load)
-    };
+    let external = external_at(kin, load, wrench);
     GeneralizedForces {
         gravity: potential_gradient(robot, kin, opts),
         external,
@@ -358,13 +399,15 @@ pub fn forces_and_det<T: Scalar>(
     opts: &StaticsOptions,
 ) -> (T, Option<Vector4<T>>) {
     let (det, adj) = det_adjugate4(&kin.jacobian);
-    let f = forces_with_adjugate(robot, kin, det, &adj, pose_rate, load, opts);
+    let f = forces_with_adjugate(robot, kin, det, &adj, pose_rate, load, None, opts);
     (det, f)
 }
 
 /// The forces from det Φx and adj(Φx) already computed: Φxᵀ·f = demand gives
 /// f = adj(Φx)ᵀ·demand / det; then friction along q̇ in the form
-/// `μc·sign(q̇) + μv·q̇` (sign(0) = 0), which an enclosure can evaluate without branching.
+/// `μc·sign(q̇) + μv·q̇` (sign(0) = 0), which an enclosure can evaluate without branching. The
+/// exercise's `wrench`, when given, replaces `load` (see [`generalized_forces`]).
+#[allow(clippy::too_many_arguments)]
 pub fn forces_with_adjugate<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
@@ -372,12 +415,13 @@ pub fn forces_with_adjugate<T: Scalar>(
     adjugate: &Matrix4<T>,
     pose_rate: &Vector4<T>,
     load: &ExternalLoad,
+    wrench: Option<&[T; 6]>,
     opts: &StaticsOptions,
 ) -> Option<Vector4<T>> {
     if det.value() == 0.0 || !det.is_finite() {
         return None;
     }
-    let demand = generalized_forces(robot, kin, load, opts).actuation_demand();
+    let demand = generalized_forces(robot, kin, load, wrench, opts).actuation_demand();
     forces_from_demand(
         robot,
         &kin.jacobian,
@@ -476,7 +520,7 @@ mod tests {
         let rest0 = actuator_forces(m.robot(), &k, &Vector4::zeros(), &load, &without).unwrap();
         assert_eq!(rest, rest0);
         // Φxᵀ·f equals the demand ∇V − Q_ext without friction.
-        let demand = generalized_forces(m.robot(), &k, &load, &without).actuation_demand();
+        let demand = generalized_forces(m.robot(), &k, &load, None, &without).actuation_demand();
         assert!((k.jacobian.transpose() * f0 - demand).amax() < 1e-9);
     }
 }

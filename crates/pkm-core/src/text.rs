@@ -10,9 +10,27 @@ pub fn fixed(v: f64, decimals: usize) -> String {
     }
 }
 
+/// `v` for a message: as typed for ordinary magnitudes, in scientific notation when huge or
+/// tiny (a 300-digit number never reaches a person).
+pub fn number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::fixed;
+    use super::{fixed, number};
+
+    #[test]
+    fn numbers_for_messages() {
+        assert_eq!(number(142.5), "142.5");
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(-2.5e-7), "-2.5e-7");
+        assert_eq!(number(f64::NAN), "NaN");
+    }
 
     #[test]
     fn no_negative_zero() {

@@ -203,7 +203,7 @@ proptest! {
         if let Some(f) = e.forces {
             prop_assert!(f.iter().all(|v| v.is_finite()));
             let kin = PoseKinematics::new(&g, &pose);
-            let demand = pkm_core::statics::generalized_forces(m.robot(), &kin, &load, &opts)
+            let demand = pkm_core::statics::generalized_forces(m.robot(), &kin, &load, None, &opts)
                 .actuation_demand();
             let residual = (kin.jacobian.transpose() * f - demand).amax();
             let scale = kin.jacobian.amax() * f.amax() + demand.amax();

@@ -93,11 +93,17 @@ struct Geometry {
 
 #[pymethods]
 impl Geometry {
-    /// A hole configuration `cf0`..`cf8` (`original` = `cf0`).
+    /// A hole configuration of `robot` (default the 3UPS-RPU: `cf0`..`cf8`, `original` =
+    /// `cf0`; the 5p: `cf1`..`cf8`).
     #[staticmethod]
-    fn preset(name: &str) -> PyResult<Self> {
+    #[pyo3(signature = (name, robot = None))]
+    fn preset(name: &str, robot: Option<&Robot>) -> PyResult<Self> {
+        let inner = match robot {
+            Some(r) => ok(r.inner.layout(name))?,
+            None => ok(pkm_core::robot::Geometry::preset(name))?,
+        };
         Ok(Geometry {
-            inner: ok(pkm_core::robot::Geometry::preset(name))?,
+            inner,
             label: name.to_ascii_lowercase(),
         })
     }
@@ -221,6 +227,45 @@ impl Trajectory {
         Ok(Trajectory {
             inner: ok(CoreTrajectory::from_file(&path))?,
         })
+    }
+
+    /// A lab exercise folder (pose, length and force files of equal row counts); with
+    /// `robot` and `geometry`, its lengths are checked against their inverse kinematics
+    /// (within 0.1 mm), as `pkm check --lab-dir`.
+    #[staticmethod]
+    #[pyo3(signature = (folder, robot = None, geometry = None))]
+    fn from_lab_dir(
+        folder: std::path::PathBuf,
+        robot: Option<&Robot>,
+        geometry: Option<&Geometry>,
+    ) -> PyResult<Self> {
+        let model = match (robot, geometry) {
+            (Some(r), Some(g)) => Some(model_of(r, g)?),
+            (None, None) => None,
+            _ => {
+                return Err(PyValueError::new_err(
+                    "from_lab_dir: give robot and geometry together (or neither)",
+                ))
+            }
+        };
+        let (inner, _) = ok(pkm_core::trajectory::read_triplet(&folder, model.as_ref()))?;
+        Ok(Trajectory { inner })
+    }
+
+    /// The same exercise with the patient's force along it from a force file (the lab's 4
+    /// columns Fx Fz My Mz or 6 columns Fx Fy Fz Mx My Mz; by the patient on the platform,
+    /// fixed-frame axes, about the platform origin), replacing the constant load.
+    fn with_force_file(&self, path: std::path::PathBuf) -> PyResult<Self> {
+        let series = ok(pkm_core::trajectory::ForceSeries::from_file(&path))?;
+        Ok(Trajectory {
+            inner: ok(self.inner.clone().with_force(series))?,
+        })
+    }
+
+    /// True when the exercise carries the patient's force.
+    #[getter]
+    fn has_force(&self) -> bool {
+        self.inner.force().is_some()
     }
 
     /// Its name.
@@ -745,10 +790,10 @@ fn optimize(
         beta_md: md,
         beta_mi: mi,
     });
-    let space = ok(DesignSpace::for_vars(vars, mobile))?;
+    let space = ok(DesignSpace::for_robot(vars, mobile, &robot.inner))?;
     let start = match start {
         Some(g) => g.inner,
-        None => ok(pkm_core::robot::Geometry::preset("cf0"))?,
+        None => ok(robot.inner.design_start())?,
     };
     let opts = OptimizeOptions {
         via,
@@ -827,7 +872,8 @@ fn study(
     };
     let source = file.as_ref().map(|f| f.display().to_string());
     let rule: MobileRule = ok(mobile.parse())?;
-    let mut setup = ok(StudySetup::new(
+    let mut setup = ok(StudySetup::new_for(
+        &robot.inner,
         text.as_deref().zip(source.as_deref()),
         rule,
     ))?;
@@ -868,7 +914,7 @@ fn study(
     }
     setup.catalogue = match catalogue.to_ascii_lowercase().as_str() {
         "none" => None,
-        _ => Some(catalogue_of(catalogue)?),
+        _ => Some(catalogue_of(catalogue, &robot.inner)?),
     };
     let watch = Watch::new(progress);
     let results = run_released(py, &watch, || {
@@ -878,9 +924,9 @@ fn study(
     PkmResult::of("study", &results, all)
 }
 
-fn catalogue_of(name: &str) -> PyResult<Catalogue> {
+fn catalogue_of(name: &str, robot: &pkm_core::robot::Robot) -> PyResult<Catalogue> {
     if name.eq_ignore_ascii_case("built") {
-        return Ok(Catalogue::built());
+        return Ok(Catalogue::built_for(robot));
     }
     let path = std::path::Path::new(name);
     if !path.exists() {
@@ -948,7 +994,7 @@ fn holes(
         max_force_n,
         tolerance,
     };
-    let cat = catalogue_of(catalogue)?;
+    let cat = catalogue_of(catalogue, &robot.inner)?;
     if suggest {
         if certify || no_continuous {
             return Err(PyValueError::new_err(
@@ -968,8 +1014,8 @@ fn holes(
             .map(|e| e.resolve())
             .collect::<PyResult<_>>()?;
         let grid = match grid {
-            Some(g) => catalogue_of(&g)?,
-            None => hole_search::default_grid(),
+            Some(g) => catalogue_of(&g, &robot.inner)?,
+            None => hole_search::default_grid_for(&robot.inner),
         };
         let opts = hole_options(robot, &kw, dt, load)?;
         let watch = Watch::new(progress);
@@ -1038,7 +1084,7 @@ fn plan(
         .into_iter()
         .map(Exercise::resolve)
         .collect::<PyResult<Vec<_>>>()?;
-    let cat = catalogue_of(catalogue)?;
+    let cat = catalogue_of(catalogue, &robot.inner)?;
     let opts = hole_options(robot, &kw, dt, load)?;
     let watch = Watch::new(None);
     let p = run_released(py, &watch, || {

@@ -3,7 +3,10 @@
 //! `ref_cart_<name>.txt` holds the poses `x z θ ψ` (m, rad) and `ref_qinde_<name>.txt` the
 //! actuator lengths `q13 q23 q33 q42` (m), one row per control tick, 6 decimals, space-separated:
 //! the format of the lab's reference server. The joint rows are the inverse kinematics of the
-//! pose rows exactly as written (after rounding), so the two files agree to the last digit.
+//! pose rows exactly as written (after rounding), so the two files agree to the last digit. An
+//! exercise with the patient's force also gets `ref_Fent_<name>.txt`: the lab's 4 columns
+//! `Fx Fz My Mz` (N, N·m; by the patient on the platform, fixed-frame axes, about the platform
+//! origin), one row per pose row (Fy and Mx, which do no work on the platform, are not written).
 //! [`export`] checks exactly the rows the controller would replay and refuses an exercise the
 //! layout cannot run.
 
@@ -11,7 +14,7 @@ use pkm_core::check::{check, CheckOptions, CheckReport};
 use pkm_core::error::{Error, Result};
 use pkm_core::kinematics::Pose;
 use pkm_core::model::Model;
-use pkm_core::trajectory::{lab, sample_at, Recorded, Trajectory};
+use pkm_core::trajectory::{lab, sample_at, ForceSeries, Recorded, Trajectory};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -24,6 +27,8 @@ pub struct ControllerRows {
     pub qinde: Vec<[f64; 4]>,
     /// Row period (s).
     pub period_s: f64,
+    /// The patient's force at each row (`Fx Fz My Mz`), when the exercise carries one.
+    pub force: Option<Vec<[f64; 4]>>,
 }
 
 fn round6(v: f64) -> f64 {
@@ -39,9 +44,14 @@ pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result
     let n = (traj.duration() / period - 1e-9).ceil().max(0.0) as usize + 1;
     let mut cart = Vec::with_capacity(n);
     let mut qinde = Vec::with_capacity(n);
+    let mut force = traj.force().map(|_| Vec::with_capacity(n));
     for k in 0..n {
         let t = (k as f64 * period).min(traj.duration());
-        let p = traj.state(t)?.pose;
+        let state = traj.state(t)?;
+        if let (Some(rows), Some(w)) = (force.as_mut(), state.wrench) {
+            rows.push([w[0], w[2], w[4], w[5]].map(round6));
+        }
+        let p = state.pose;
         let row = [round6(p[0]), round6(p[1]), round6(p[2]), round6(p[3])];
         let q = model
             .checked_kinematics(&Pose::from(row))
@@ -54,6 +64,7 @@ pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result
         cart,
         qinde,
         period_s: period,
+        force,
     })
 }
 
@@ -69,10 +80,22 @@ pub fn check_rate(rate_hz: f64) -> Result<()> {
 }
 
 impl ControllerRows {
-    /// The exported poses as a recorded exercise (what the controller will replay).
+    /// The exported poses as a recorded exercise (what the controller will replay), with the
+    /// force rows as written.
     pub fn as_recorded(&self, name: &str) -> Result<Recorded> {
         let poses = self.cart.iter().map(|r| Pose::from(*r)).collect();
-        Recorded::from_poses(name, self.period_s, poses)
+        let r = Recorded::from_poses(name, self.period_s, poses)?;
+        match &self.force {
+            None => Ok(r),
+            Some(rows) => r.with_force(ForceSeries {
+                source: format!("ref_Fent_{name}.txt"),
+                dt_s: self.period_s,
+                rows: rows
+                    .iter()
+                    .map(|[fx, fz, my, mz]| [*fx, 0.0, *fz, 0.0, *my, *mz])
+                    .collect(),
+            }),
+        }
     }
 }
 
@@ -114,16 +137,19 @@ pub struct ExportMetadata {
     pub limits: pkm_core::feasibility::Limits,
     /// The margins the replayed rows keep.
     pub margins: pkm_core::check::MarginsAchieved,
-    /// The load the forces were computed under.
+    /// The load the forces were computed under (unless a force file replaces it).
     pub load: pkm_core::statics::ExternalLoad,
+    /// The patient's force along the exercise, when it carries one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_file: Option<pkm_core::trajectory::ForceFileInfo>,
     /// Payload and friction.
     pub statics: pkm_core::statics::StaticsOptions,
     /// Rows per second.
     pub rate_hz: f64,
     /// Rows in each file.
     pub rows: usize,
-    /// The two reference files.
-    pub files: [String; 2],
+    /// The reference files: poses, lengths, and forces when the exercise carries them.
+    pub files: Vec<String>,
 }
 
 /// What [`export`] did (`pkm export --json`).
@@ -147,6 +173,9 @@ pub struct ExportOutcome {
     /// The metadata file, when written.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub metadata: Option<String>,
+    /// The force file, when written (the exercise carries the patient's force).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub force: Option<String>,
     /// The check of the rows as the controller replays them.
     pub check: CheckReport,
 }
@@ -176,6 +205,7 @@ pub fn export(
         cart: None,
         qinde: None,
         metadata: None,
+        force: None,
         check: report,
     };
     if !outcome.check.feasible {
@@ -196,6 +226,12 @@ pub fn export(
     let cart = dir.join(format!("ref_cart_{name}.txt"));
     let qinde = dir.join(format!("ref_qinde_{name}.txt"));
     let meta_path = dir.join(format!("pkm_{name}.json"));
+    let force_path = rows
+        .force
+        .as_ref()
+        .map(|_| dir.join(format!("ref_Fent_{name}.txt")));
+    let mut files = vec![cart.display().to_string(), qinde.display().to_string()];
+    files.extend(force_path.iter().map(|p| p.display().to_string()));
     let metadata = ExportMetadata {
         pkm_version: env!("CARGO_PKG_VERSION").to_string(),
         exercise: traj.name().to_string(),
@@ -205,19 +241,25 @@ pub fn export(
         limits: opts.limits.clone(),
         margins: outcome.check.margins.clone(),
         load: opts.load,
+        force_file: outcome.check.force_file.clone(),
         statics: opts.statics,
         rate_hz,
         rows: rows.cart.len(),
-        files: [cart.display().to_string(), qinde.display().to_string()],
+        files,
     };
     let json = serde_json::to_string_pretty(&metadata)
         .map_err(|e| Error::Output(format!("cannot write the export metadata: {e}")))?;
-    crate::fs::write_all_atomic(&[
+    let mut written = vec![
         (cart.clone(), lab_text(&rows.cart)),
         (qinde.clone(), lab_text(&rows.qinde)),
         (meta_path.clone(), json.into_bytes()),
-    ])?;
+    ];
+    if let (Some(p), Some(f)) = (&force_path, &rows.force) {
+        written.push((p.clone(), lab_text(f)));
+    }
+    crate::fs::write_all_atomic(&written)?;
     outcome.exported = true;
+    outcome.force = force_path.map(|p| p.display().to_string());
     outcome.cart = Some(cart.display().to_string());
     outcome.qinde = Some(qinde.display().to_string());
     outcome.metadata = Some(meta_path.display().to_string());

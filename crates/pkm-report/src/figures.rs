@@ -457,18 +457,36 @@ pub fn side_view(label: &str, g: &Geometry, poses: &[(String, Pose)]) -> Drawing
     }
 }
 
-/// The lab's hole configurations CF0-CF8, one top view each.
+/// The lab's hole configurations CF0-CF8 of the 3UPS-RPU, one top view each.
 pub fn hole_configurations() -> Vec<Drawing> {
-    (0..9)
-        .map(|i| {
-            let name = format!("cf{i}");
-            let g =
-                Geometry::preset(&name).unwrap_or_else(|_| unreachable!("cf0..cf8 are built in"));
+    hole_configurations_of(&pkm_core::robot::Robot::upv_3ups_rpu())
+}
+
+/// A robot's hole configurations, one top view each.
+pub fn hole_configurations_of(robot: &pkm_core::robot::Robot) -> Vec<Drawing> {
+    pkm_core::robot::PresetList::of(robot)
+        .0
+        .into_iter()
+        .map(|(name, g)| {
             let mut d = layout_top_view(&[(name.clone(), g)]);
             d.title = name.to_uppercase();
             d
         })
         .collect()
+}
+
+/// The title of a robot's hole-configuration sheet: `Hole configurations CF0-CF8 (top view)`.
+pub fn hole_sheet_title(robot: &pkm_core::robot::Robot) -> String {
+    let names = robot.layouts.names();
+    match (names.first(), names.last()) {
+        (Some(a), Some(b)) if a != b => format!(
+            "Hole configurations {}-{} of {} (top view)",
+            a.to_uppercase(),
+            b.to_uppercase(),
+            robot.name
+        ),
+        _ => format!("Hole configurations of {} (top view)", robot.name),
+    }
 }
 
 /// Which index a singularity map shows.

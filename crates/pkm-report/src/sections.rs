@@ -86,7 +86,7 @@ pub fn animation(model: &Model, run: &Run, limits: &Limits) -> Animation {
                 t: run.times[k],
                 p: kin.platform_points.map(|p| [p.x, p.y, p.z]),
                 margin,
-                near: e.near_singular(),
+                near: e.near_singular_by(&limits.lab_criterion),
             }
         })
         .collect();
@@ -129,7 +129,7 @@ pub fn exercise_section(
     stem: &str,
 ) -> Result<Section> {
     let limits = &opts.limits;
-    let load = describe_load(opts);
+    let load = describe_load(opts, traj.force());
     let name = traj.name();
     let drawn: Vec<Run> = layouts
         .iter()
@@ -271,11 +271,11 @@ pub fn exercise_section(
     })
 }
 
-/// The hole-configurations sheet as a figure.
-pub fn holes_figure() -> Result<Figure> {
+/// The robot's hole-configurations sheet as a figure.
+pub fn holes_figure(robot: &Robot) -> Result<Figure> {
     let bytes = plot::render_sheet(
-        "Hole configurations CF0-CF8 (top view)",
-        &figures::hole_configurations(),
+        &figures::hole_sheet_title(robot),
+        &figures::hole_configurations_of(robot),
         3,
         Format::Svg,
         900,
@@ -335,25 +335,24 @@ pub fn exercises_report(
             "Robot {}; layouts {}; dense check every 10 ms; {}.",
             first.robot().name,
             labels.join(", "),
-            describe_load(opts)
+            describe_load(opts, None)
         )],
         tables: Vec::new(),
-        figures: vec![holes_figure()?],
+        figures: vec![holes_figure(first.robot())?],
         sections,
     })
 }
 
-/// The load a page was computed under, for a person.
-pub fn describe_load(opts: &CheckOptions) -> String {
-    let f = opts.load.force_n;
-    let mut s = format!(
-        "load F = ({}, {}, {}) N in the platform frame",
-        f[0], f[1], f[2]
-    );
-    if opts.load.torque_n_m != [0.0; 3] {
-        let t = opts.load.torque_n_m;
-        s.push_str(&format!(", torque ({}, {}, {}) N·m", t[0], t[1], t[2]));
-    }
+/// The load a page was computed under, for a person: the exercise's force file when it carries
+/// one, else the constant load.
+pub fn describe_load(
+    opts: &CheckOptions,
+    force: Option<&pkm_core::trajectory::ForceSeries>,
+) -> String {
+    let mut s = match force {
+        Some(f) => f.info().describe(),
+        None => opts.load.describe(),
+    };
     if opts.statics.payload {
         s.push_str(", patient boot carried");
     }
@@ -379,8 +378,14 @@ pub fn study_report(
         statics: options.statics,
         limits,
     };
-    let cf0 = Model::new(robot.clone(), pkm_core::robot::Geometry::preset("cf0")?)?
-        .with_label("cf0 (original)");
+    // The paper compares with its original layout; another robot, with its design start.
+    let start_name = &robot.layouts.design_start;
+    let cf0 =
+        Model::new(robot.clone(), robot.design_start()?)?.with_label(if start_name == "cf0" {
+            "cf0 (original)".to_string()
+        } else {
+            format!("{start_name} (start)")
+        });
     let stems = unique_stems(results.exercises.iter().map(|(n, _)| n.as_str()));
     let mut sections = Vec::new();
     for (((name, e), traj), stem) in results.exercises.iter().zip(exercises).zip(&stems) {
@@ -453,7 +458,7 @@ pub fn study_report(
                 options.via,
                 options.starts,
                 options.seed,
-                describe_load(&opts)
+                describe_load(&opts, None)
             ),
             format!(
                 "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°. Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",
@@ -471,7 +476,7 @@ pub fn study_report(
             }
             t
         },
-        figures: vec![holes_figure()?],
+        figures: vec![holes_figure(robot)?],
         sections,
     })
 }

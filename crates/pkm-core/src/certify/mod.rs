@@ -223,8 +223,12 @@ pub struct Certificate {
     pub tolerance: Option<Tolerance>,
     /// True when the box budget ran out (what was left is undecided).
     pub budget_exhausted: bool,
-    /// The external load on the platform (it enters the force caps).
+    /// The external load on the platform (it enters the force caps), unless a force file
+    /// replaces it.
     pub load: ExternalLoad,
+    /// The patient's force along the exercise, when it carries a force file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_file: Option<crate::trajectory::ForceFileInfo>,
     /// The margins the nominal layout keeps on the samples every [`DET_REF_DT_S`] (what is
     /// proven is the limits; these say how far from them the layout runs).
     pub sampled_margins: MarginsAchieved,
@@ -310,13 +314,13 @@ impl Certificate {
                 "the box budget ran out: raise --boxes to decide what is left"
             );
         }
-        let f = self.load.force_n;
         let _ = writeln!(
             s,
-            "load F = ({}, {}, {}) N in the platform frame; margins on the 10 ms samples: {}",
-            f[0],
-            f[1],
-            f[2],
+            "{}; margins on the 10 ms samples: {}",
+            match &self.force_file {
+                Some(f) => f.describe(),
+                None => self.load.describe(),
+            },
             self.sampled_margins.summary()
         );
         let _ = writeln!(
@@ -363,6 +367,7 @@ pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Resul
         tolerance: opts.tolerance,
         budget_exhausted: outcome.budget_exhausted,
         load: opts.check.load,
+        force_file: traj.force().map(|f| f.info()),
         sampled_margins,
     })
 }

@@ -70,6 +70,7 @@ fn item_values<T: Scalar>(ctx: &Context, t: T, geometry: [T; 11]) -> Result<Vec<
             &adj,
             &state.velocity,
             &ctx.opts.check.load,
+            state.wrench.as_ref(),
             &ctx.opts.check.statics,
         )
         .filter(|f| f.iter().all(|v| v.is_finite()))

@@ -193,6 +193,17 @@ pub struct MarginsAchieved {
     /// The largest |actuator force| over the limbs (N).
     #[serde(rename = "max_abs_force_N")]
     pub max_abs_force_n: f64,
+    /// Per limb, the largest |actuator force| (N).
+    #[serde(rename = "limb_max_abs_force_N", default)]
+    pub limb_max_abs_force_n: [f64; 4],
+    /// Per limb, the actuator's capacity minus that force (N; negative: beyond the capacity),
+    /// whenever the robot states a capacity (under any profile).
+    #[serde(
+        rename = "force_headroom_N",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub force_headroom_n: Option<[f64; 4]>,
     /// Which of the lab controller's near-singular criteria fire.
     pub lab_near_singular: LabFlags,
 }
@@ -233,6 +244,15 @@ impl MarginsAchieved {
             self.min_abs_det,
             self.max_abs_force_n
         );
+        if let Some(h) = self.force_headroom_n {
+            let least = h.iter().copied().fold(f64::INFINITY, f64::min);
+            let limb = h.iter().position(|v| *v == least).map_or(1, |i| i + 1);
+            if least.is_finite() {
+                s.push_str(&format!(", capacity headroom {:.1} N (limb {limb})", least));
+            } else {
+                s.push_str(", capacity headroom undefined (a singular sample)");
+            }
+        }
         if self.lab_flagged() {
             let mut why = Vec::new();
             if self.lab_near_singular.ots {
@@ -250,11 +270,17 @@ impl MarginsAchieved {
     }
 }
 
-fn margins_achieved(times: &[f64], evals: &[PoseEvaluation], limits: &Limits) -> MarginsAchieved {
+fn margins_achieved(
+    times: &[f64],
+    evals: &[PoseEvaluation],
+    limits: &Limits,
+    capacity: Option<[f64; 4]>,
+) -> MarginsAchieved {
     let mut stroke_mm = [f64::INFINITY; 4];
     let mut stroke_t = [0.0; 4];
     let mut max_angle = [f64::NEG_INFINITY; 4];
-    let mut max_force: f64 = 0.0;
+    let mut limb_force = [0.0f64; 4];
+    let mut forceless = false;
     for (k, e) in evals.iter().enumerate() {
         for i in 0..4 {
             let q = e.lengths[i];
@@ -264,8 +290,9 @@ fn margins_achieved(times: &[f64], evals: &[PoseEvaluation], limits: &Limits) ->
                 stroke_t[i] = times[k];
             }
             max_angle[i] = max_angle[i].max(e.joint_angles_deg[i]);
-            if let Some(f) = e.forces {
-                max_force = max_force.max(f[i].abs());
+            match e.forces {
+                Some(f) => limb_force[i] = limb_force[i].max(f[i].abs()),
+                None => forceless = true,
             }
         }
     }
@@ -286,10 +313,21 @@ fn margins_achieved(times: &[f64], evals: &[PoseEvaluation], limits: &Limits) ->
         }),
         min_ots_deg: min_ots,
         min_abs_det: min_det,
-        max_abs_force_n: max_force,
-        lab_near_singular: LabFlags {
-            ots: min_ots < crate::singularity::LAB_OTS_FLOOR_DEG,
-            det: min_det < crate::singularity::NEAR_SINGULAR_DET,
+        max_abs_force_n: limb_force.iter().copied().fold(0.0, f64::max),
+        limb_max_abs_force_n: limb_force,
+        // A sample without forces (exactly singular) leaves no headroom to speak of.
+        force_headroom_n: capacity.map(|c| {
+            std::array::from_fn(|i| {
+                if forceless {
+                    f64::NEG_INFINITY
+                } else {
+                    c[i] - limb_force[i]
+                }
+            })
+        }),
+        lab_near_singular: {
+            let (ots, det) = limits.lab_criterion.flags(min_ots, min_det);
+            LabFlags { ots, det }
         },
     }
 }
@@ -311,7 +349,10 @@ pub struct CheckReport {
     pub feasible: bool,
     /// The profile checked against.
     pub profile: crate::feasibility::Profile,
-    /// The external load the forces were computed under.
+    /// The patient's force along the exercise, when it carries a force file (it replaces `load`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_file: Option<crate::trajectory::ForceFileInfo>,
+    /// The external load the forces were computed under (unless a force file replaces it).
     #[serde(default = "ExternalLoad::paper")]
     pub load: ExternalLoad,
     /// The limits checked against (the profile's, with the margins required).
@@ -377,7 +418,7 @@ pub fn evaluate_samples(
                 on_progress(k + 1);
             }
             model
-                .evaluate(&s.pose, &s.velocity, &opts.load, &opts.statics)
+                .evaluate_state(s, &opts.load, &opts.statics)
                 .map_err(|e| e.context(format!("t = {t} s")))
         })
         .collect()
@@ -626,7 +667,7 @@ pub fn summarize(
                         let i = c.limb().unwrap_or(1) - 1;
                         (
                             &move |k: usize| evals[k].forces.map_or(f64::INFINITY, |f| f[i].abs()),
-                            limits.margins.max_force_n.unwrap_or(f64::INFINITY),
+                            limits.force_cap(i).unwrap_or(f64::INFINITY),
                             false,
                         )
                     }
@@ -676,7 +717,7 @@ pub fn summarize(
     // pose hovering at the threshold reads as one stretch.
     let mut near_singular: Vec<NearSingularStretch> = Vec::new();
     for (k, e) in evals.iter().enumerate() {
-        if !e.near_singular() {
+        if !e.near_singular_by(&limits.lab_criterion) {
             continue;
         }
         let joins = near_singular
@@ -728,8 +769,14 @@ pub fn summarize(
         geometry: *model.geometry(),
         profile: limits.profile,
         load: opts.load,
+        force_file: traj.force().map(|f| f.info()),
         limits: limits.clone(),
-        margins: margins_achieved(times, evals, limits),
+        margins: margins_achieved(
+            times,
+            evals,
+            limits,
+            model.robot().actuators.as_ref().map(|a| a.capacity_n),
+        ),
         duration_s: traj.duration(),
         samples: evals.len(),
         feasible: difficulties.is_empty(),
@@ -766,6 +813,14 @@ fn readable(v: f64) -> String {
 }
 
 impl CheckReport {
+    /// The load the forces were computed under, for a person.
+    pub fn load_text(&self) -> String {
+        match &self.force_file {
+            Some(f) => f.describe(),
+            None => self.load.describe(),
+        }
+    }
+
     /// A human-readable report.
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
@@ -778,14 +833,12 @@ impl CheckReport {
         };
         let _ = writeln!(
             s,
-            "{}: {} samples over {:.2} s, profile {}, load F = ({}, {}, {}) N\nverdict: {verdict}",
+            "{}: {} samples over {:.2} s, profile {}, {}\nverdict: {verdict}",
             self.trajectory,
             self.samples,
             self.duration_s,
             self.profile,
-            self.load.force_n[0],
-            self.load.force_n[1],
-            self.load.force_n[2]
+            self.load_text()
         );
         let _ = writeln!(s, "margins: {}", self.margins.summary());
         if self.crossings.is_empty() {
@@ -814,9 +867,17 @@ impl CheckReport {
             self.min_ots_deg, self.t_min_ots, self.ots_pair[0], self.ots_pair[1]
         );
         if self.near_singular.is_empty() {
-            let _ = writeln!(s, "near-singular (|det| < 0.015 or OTS < 2°): never");
+            let _ = writeln!(
+                s,
+                "near-singular ({}): never",
+                self.limits.lab_criterion.describe()
+            );
         } else {
-            let _ = writeln!(s, "near-singular (|det| < 0.015 or OTS < 2°):");
+            let _ = writeln!(
+                s,
+                "near-singular ({}):",
+                self.limits.lab_criterion.describe()
+            );
             for n in self.near_singular.iter().take(10) {
                 let _ = writeln!(
                     s,

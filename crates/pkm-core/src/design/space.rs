@@ -10,6 +10,7 @@
 
 use super::study::paper_median_mobile;
 use crate::error::{Error, Result};
+use crate::robot::Robot;
 use crate::robot::{
     Design4, Design7, Geometry, MobilePlatform, DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES,
     GEOMETRY_NAMES,
@@ -77,6 +78,27 @@ impl DesignSpace {
             }
             _ => Err(Error::input(format!("variables: 4, 7 or 11, got {vars}"))),
         }
+    }
+
+    /// [`DesignSpace::for_vars`] with the robot's own design bounds (the paper's (16) unless the
+    /// robot file states others); the 4-variable space's default mobile platform is the paper's
+    /// median on a robot with the paper's bounds, else the robot's design start's.
+    pub fn for_robot(vars: usize, mobile: Option<MobilePlatform>, robot: &Robot) -> Result<Self> {
+        if robot.layouts.design_bounds.is_none() {
+            return DesignSpace::for_vars(vars, mobile);
+        }
+        let mobile = match (vars, mobile) {
+            (4, None) => {
+                let g = robot.design_start()?;
+                Some(MobilePlatform {
+                    platform_radius: g.platform_radius[0],
+                    beta_md: g.alpha2,
+                    beta_mi: g.alpha3,
+                })
+            }
+            (_, m) => m,
+        };
+        DesignSpace::for_vars(vars, mobile)?.with_bounds7(&robot.layouts.design7_bounds())
     }
 
     /// The paper's 7-variable problem with bounds (16).

@@ -13,7 +13,7 @@ use crate::check::MarginsAchieved;
 use crate::error::{Error, Result};
 use crate::feasibility::{Limits, Margins, Profile, Tolerance};
 use crate::model::Model;
-use crate::robot::{Geometry, MobilePlatform, Robot, DESIGN7_BOUNDS, DESIGN7_NAMES};
+use crate::robot::{Geometry, MobilePlatform, Robot, DESIGN7_NAMES};
 use crate::statics::ExternalLoad;
 use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
@@ -162,6 +162,9 @@ pub struct StudySetup {
     pub profile: Profile,
     /// Margins on top of it.
     pub margins: Margins,
+    /// Hold every actuator within the robot's capacity under any profile (the lab profile
+    /// always does).
+    pub capacity: bool,
     /// A build tolerance every layout must be robust to.
     pub tolerance: Option<Tolerance>,
     /// The buildable layouts added per exercise beside the paper's; none when the study itself
@@ -177,8 +180,15 @@ fn tolerance_of(v: [f64; 2], source: &str, key: &str) -> Result<Tolerance> {
 }
 
 impl StudySetup {
-    /// Defaults (Tr1..Tr8, p = 11, 64 starts, the paper's load and bounds), then a study file.
+    /// Defaults (Tr1..Tr8, p = 11, 64 starts, the paper's load and bounds), then a study file,
+    /// for the 3UPS-RPU.
     pub fn new(file: Option<(&str, &str)>, mobile: MobileRule) -> Result<Self> {
+        StudySetup::new_for(&Robot::upv_3ups_rpu(), file, mobile)
+    }
+
+    /// [`StudySetup::new`] for a robot: its design bounds, its design start and its own
+    /// catalogue of bored holes (every hole of its configurations).
+    pub fn new_for(robot: &Robot, file: Option<(&str, &str)>, mobile: MobileRule) -> Result<Self> {
         let parsed: StudyFile = match file {
             Some((text, source)) => {
                 let parsed: StudyFile =
@@ -215,6 +225,7 @@ impl StudySetup {
         // The study accepts a layout only with its interval certificate.
         let mut options = OptimizeOptions {
             certify: true,
+            start: robot.design_start()?,
             ..OptimizeOptions::default()
         };
         if let Some(v) = parsed.via {
@@ -253,7 +264,7 @@ impl StudySetup {
                 "{source}: rounding: steps must be positive"
             )));
         }
-        let mut bounds7 = DESIGN7_BOUNDS.to_vec();
+        let mut bounds7 = robot.layouts.design7_bounds().to_vec();
         if let Some(b) = parsed.bounds {
             for (name, [lo, hi]) in b {
                 let i = DESIGN7_NAMES
@@ -309,9 +320,10 @@ impl StudySetup {
             mobile,
             profile,
             margins,
+            capacity: false,
             tolerance,
             buildable: Some(buildable),
-            catalogue: Some(crate::holes::Catalogue::built()),
+            catalogue: Some(crate::holes::Catalogue::built_for(robot)),
         })
     }
 
@@ -339,8 +351,12 @@ impl StudySetup {
 
     /// The optimizer options of both stages: the study's, with its limits and tolerance.
     pub fn options_for(&self, robot: &Robot) -> OptimizeOptions {
+        let mut limits = Limits::profile(robot, self.profile).with_margins(self.margins);
+        if self.capacity {
+            limits.capacity_n = robot.actuators.as_ref().map(|a| a.capacity_n);
+        }
         OptimizeOptions {
-            limits: Some(Limits::profile(robot, self.profile).with_margins(self.margins)),
+            limits: Some(limits),
             tolerance: self.tolerance,
             ..self.options.clone()
         }

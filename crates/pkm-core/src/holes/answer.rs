@@ -85,7 +85,8 @@ pub struct HolesAnswer {
     /// With certificates: layouts certified (or refused) before the answer.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub certify_tried: Option<usize>,
-    /// Σ F² of the continuous optimum over all 11 numbers within the paper's bounds, under the
+    /// Σ F² of the continuous optimum over all 11 numbers within the robot's design bounds (the
+    /// paper's (16) on the 3UPS-RPU), under the
     /// same limits (what boring new holes could still gain), when it was computed and found.
     #[serde(rename = "continuous_optimum_N2")]
     pub continuous_optimum_n2: Option<f64>,
@@ -239,7 +240,7 @@ pub fn answer(
         let o = optimize(
             robot,
             traj,
-            &DesignSpace::eleven(),
+            &DesignSpace::for_robot(11, None, robot)?,
             &OptimizeOptions {
                 starts: starts.max(1),
                 via: opts.search.via,
@@ -248,6 +249,7 @@ pub fn answer(
                 load: opts.search.load,
                 statics: opts.search.statics,
                 tolerance: opts.tolerance,
+                start: robot.design_start()?,
                 ..OptimizeOptions::default()
             },
             &|| {},

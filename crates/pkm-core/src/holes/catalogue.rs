@@ -246,15 +246,16 @@ impl Catalogue {
     /// `built`: the holes bored on the lab's robot for CF0-CF8, each anchor at any position its
     /// limb has in one of them (4 × 7 × 7 × 2 × 4 × 9 × 8 = 112,896 layouts).
     pub fn built() -> Catalogue {
+        Catalogue::built_for(&crate::robot::Robot::upv_3ups_rpu())
+    }
+
+    /// `built` for a robot: every hole of its hole configurations (the 3UPS-RPU's CF0-CF8 give
+    /// [`Catalogue::built`]; the 5p's CF1-CF8 give 1 × 7 × 7 × 1 × 1 × 1 × 1 = 49 layouts).
+    pub fn built_for(robot: &crate::robot::Robot) -> Catalogue {
         let mut holes: [Vec<Hole>; 7] = Default::default();
         let mut configurations = Vec::new();
-        for name in crate::robot::GEOMETRY_PRESETS
-            .iter()
-            .filter(|n| **n != "original")
-        {
-            let Ok(g) = Geometry::preset(name) else {
-                continue;
-            };
+        for (name, v) in &robot.layouts.hole_configs_deg {
+            let g = Geometry::from_degrees(*v);
             let mut idx = [0usize; 7];
             for (s, slot) in SLOTS.iter().enumerate() {
                 let h = slot.hole_of(&g);
@@ -277,7 +278,7 @@ impl Catalogue {
             name: "built".into(),
             holes,
             configurations,
-            extent: Extent::default(),
+            extent: Extent::of(robot),
         }
     }
 
@@ -673,10 +674,32 @@ struct SideFile {
     limb4: Option<Spanned<toml::Value>>,
 }
 
+impl Extent {
+    /// The platforms' size a robot's design bounds allow (the paper's (16) on the 3UPS-RPU).
+    pub fn of(robot: &crate::robot::Robot) -> Extent {
+        let b = robot.layouts.design7_bounds();
+        Extent {
+            base_radius_max_m: b[0].1,
+            mobile_radius_max_m: b[1].1,
+            strut_offset_max_m: b[2].0.abs().max(b[2].1.abs()),
+        }
+    }
+}
+
 /// The default grid of candidate new holes (within the paper's bounds (16)): base radii 0.20 to
 /// 0.50 m and platform radii 0.15 to 0.30 m every 10 mm, angles 10° to 180° every 5°, ds from
 /// −0.15 to 0.15 m every 10 mm.
 pub fn default_grid() -> Catalogue {
+    default_grid_for(&crate::robot::Robot::upv_3ups_rpu())
+}
+
+/// The default grid of a robot, within its design bounds: radii every 10 mm, angles every 5°
+/// (from the first multiple of 5° at or above the lower bound, at least 10°, to 180°), ds every
+/// 10 mm. On the 3UPS-RPU this is [`default_grid`].
+pub fn default_grid_for(robot: &crate::robot::Robot) -> Catalogue {
+    let b = robot.layouts.design7_bounds();
+    let angle_lo = ((b[3].0.to_degrees() - 1e-9) / 5.0).ceil().max(2.0) * 5.0;
+    let angle_hi = ((b[3].1.to_degrees() + 1e-9) / 5.0).floor().min(36.0) * 5.0;
     let range = |a: f64, b: f64, step: f64| -> Vec<f64> {
         let n = ((b - a) / step + 1e-9).floor() as usize;
         (0..=n)
@@ -696,28 +719,30 @@ pub fn default_grid() -> Catalogue {
         radii
             .iter()
             .flat_map(|r| {
-                range(10.0, 180.0, 5.0).into_iter().map(move |a| Hole {
-                    radius_m: *r,
-                    angle_deg: Some(a),
-                })
+                range(angle_lo, angle_hi, 5.0)
+                    .into_iter()
+                    .map(move |a| Hole {
+                        radius_m: *r,
+                        angle_deg: Some(a),
+                    })
             })
             .collect()
     };
-    let base = range(0.20, 0.50, 0.01);
-    let mobile = range(0.15, 0.30, 0.01);
+    let base = range(b[0].0, b[0].1, 0.01);
+    let mobile = range(b[1].0, b[1].1, 0.01);
     Catalogue {
         name: "default grid".into(),
         holes: [
             radial(&base),
             grid(&base),
             grid(&base),
-            radial(&range(-0.15, 0.15, 0.01)),
+            radial(&range(b[2].0, b[2].1, 0.01)),
             radial(&mobile),
             grid(&mobile),
             grid(&mobile),
         ],
         configurations: Vec::new(),
-        extent: Extent::default(),
+        extent: Extent::of(robot),
     }
 }
 

@@ -9,7 +9,9 @@ pub mod search;
 pub mod suggest;
 
 pub use answer::{answer, AnswerOptions, HolesAnswer};
-pub use catalogue::{default_grid, Catalogue, Extent, Hole, Platform, Slot, SLOTS};
+pub use catalogue::{
+    default_grid, default_grid_for, Catalogue, Extent, Hole, Platform, Slot, SLOTS,
+};
 pub use plan::{plan, Plan, PlanGroup};
 pub use search::{
     describe_layout, feasible_layouts, feasible_layouts_bounded, search, search_candidates, verify,

@@ -28,8 +28,8 @@ use crate::model::{Model, MIN_LIMB_LENGTH_M};
 use crate::robot::{Geometry, Robot};
 use crate::singularity::ots_from_adjugate;
 use crate::statics::{
-    external_generalized, forces_from_demand, limb_gravity_force, platform_gravity_forces,
-    sum_gravity, ExternalLoad, StaticsOptions,
+    external_at, forces_from_demand, limb_gravity_force, platform_gravity_forces, sum_gravity,
+    ExternalLoad, StaticsOptions,
 };
 use crate::trajectory::{dense, via_points, Samples, Trajectory};
 use nalgebra::{Matrix4, Vector3, Vector4};
@@ -290,7 +290,7 @@ struct Sampled {
 impl Sampled {
     fn new(robot: &Arc<Robot>, samples: &Samples, opts: &HoleOptions) -> Result<Sampled> {
         // Any layout gives the same pose-only terms; the poses are checked as the check would.
-        let reference = Model::new(robot.clone(), Geometry::preset("cf1")?)?;
+        let reference = Model::new(robot.clone(), robot.default_layout()?.0)?;
         let mut out = Sampled {
             frames: Vec::with_capacity(samples.len()),
             normals: Vec::with_capacity(samples.len()),
@@ -298,7 +298,6 @@ impl Sampled {
             platform: Vec::with_capacity(samples.len()),
             external: Vec::with_capacity(samples.len()),
         };
-        let zero_load = opts.load.force_n == [0.0; 3] && opts.load.torque_n_m == [0.0; 3];
         for (t, s) in samples.times.iter().zip(&samples.states) {
             let kin = reference
                 .checked_kinematics(&s.pose)
@@ -309,11 +308,8 @@ impl Sampled {
             out.rates.push(s.velocity);
             out.platform
                 .push(platform_gravity_forces(robot, &kin, &opts.statics));
-            out.external.push(if zero_load {
-                Vector4::zeros()
-            } else {
-                external_generalized(&kin, &opts.load)
-            });
+            out.external
+                .push(external_at(&kin, &opts.load, s.wrench.as_ref()));
         }
         Ok(out)
     }

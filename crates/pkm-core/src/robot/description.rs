@@ -4,9 +4,10 @@
 //! description is immutable; per-evaluation state lives in the kinematics and statics workspaces.
 
 use crate::error::{Error, Result};
+use crate::robot::Geometry;
 use serde::{Deserialize, Serialize};
 
-/// A rigid body's mass and centre of mass in its own frame.
+/// A rigid body's mass, centre of mass and (optionally) inertia, in its own frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
@@ -14,7 +15,86 @@ pub struct Body {
     pub mass_kg: f64,
     /// Centre of mass in the body's frame (m).
     pub com_m: [f64; 3],
+    /// Inertia tensor about the centre of mass, in the body's frame axes: the entries Ixx, Ixy,
+    /// Ixz, Iyy, Iyz, Izz (kg·m², in the lab's order; Ixy is the tensor's entry, as in URDF).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_kg_m2: Option<[f64; 6]>,
 }
+
+impl Body {
+    /// A body with mass and centre of mass, and no inertia data.
+    pub const fn point(mass_kg: f64, com_m: [f64; 3]) -> Body {
+        Body {
+            mass_kg,
+            com_m,
+            inertia_kg_m2: None,
+        }
+    }
+
+    /// From the lab's ten numbers: m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz.
+    pub const fn from_lab(p: [f64; 10]) -> Body {
+        Body {
+            mass_kg: p[0],
+            com_m: [p[1], p[2], p[3]],
+            inertia_kg_m2: Some([p[4], p[5], p[6], p[7], p[8], p[9]]),
+        }
+    }
+
+    /// The inertia tensor about the centre of mass as a symmetric 3×3 matrix (kg·m²).
+    pub fn inertia_matrix(&self) -> Option<nalgebra::Matrix3<f64>> {
+        self.inertia_kg_m2.map(|[xx, xy, xz, yy, yz, zz]| {
+            nalgebra::Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+        })
+    }
+}
+
+/// Check one body: finite numbers, a positive mass, and an inertia tensor that is positive
+/// semi-definite (to round-off of the data: eigenvalues ≥ −1e-6 kg·m²) with its principal moments
+/// obeying the triangle inequality a rigid body needs.
+fn validate_body(name: &str, b: &Body) -> Result<()> {
+    if !(b.mass_kg.is_finite() && b.mass_kg > 0.0) {
+        return Err(Error::input(format!(
+            "field {name}.mass_kg: must be a positive number of kg, got {}",
+            b.mass_kg
+        )));
+    }
+    for (k, c) in b.com_m.iter().enumerate() {
+        if !c.is_finite() {
+            return Err(Error::input(format!(
+                "field {name}.com_m[{k}]: {c} is not a finite number"
+            )));
+        }
+    }
+    if let Some(i) = b.inertia_kg_m2 {
+        if let Some(k) = i.iter().position(|v| !v.is_finite()) {
+            return Err(Error::input(format!(
+                "field {name}.inertia_kg_m2[{k}]: {} is not a finite number",
+                i[k]
+            )));
+        }
+        let m = b.inertia_matrix().unwrap_or_else(nalgebra::Matrix3::zeros);
+        let eig = m.symmetric_eigenvalues();
+        let least = eig.min();
+        if least < -INERTIA_TOL_KG_M2 {
+            return Err(Error::input(format!(
+                "field {name}.inertia_kg_m2: not positive semi-definite (an eigenvalue is                  {least:.3e} kg·m²): [Ixx, Ixy, Ixz, Iyy, Iyz, Izz] = {i:?}"
+            )));
+        }
+        let mut p = [eig[0], eig[1], eig[2]];
+        p.sort_by(f64::total_cmp);
+        if p[0] + p[1] < p[2] - INERTIA_TOL_KG_M2 {
+            return Err(Error::input(format!(
+                "field {name}.inertia_kg_m2: no rigid body has these principal moments \
+                 ({:.4}, {:.4}, {:.4} kg·m²: the two smaller must add up to the largest)",
+                p[0], p[1], p[2]
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Round-off allowed on an inertia tensor's eigenvalues (kg·m²): the lab's data have 4 decimals.
+const INERTIA_TOL_KG_M2: f64 = 1e-6;
 
 /// Masses and centres of mass of the 9 moving bodies (and the optional boot payload).
 ///
@@ -36,6 +116,10 @@ pub struct MassModel {
     pub rpu_rod_mass_kg: f64,
     /// Distance of limb 4's rod centre of mass behind the platform joint, along the limb (m).
     pub rpu_rod_offset_m: f64,
+    /// Inertia of limb 4's rod about its centre of mass with z along the limb (kg·m²; Ixx, Ixy,
+    /// Ixz, Iyy, Iyz, Izz). The lab's file gives it with the limb along y; y and z are swapped.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpu_rod_inertia_kg_m2: Option<[f64; 6]>,
     /// The mobile platform, centre of mass in the platform frame.
     pub platform: Body,
     /// Optional payload rigidly on the platform (the patient boot), platform frame.
@@ -50,6 +134,12 @@ pub struct Strokes {
     pub min_length_m: [f64; 4],
     /// Stroke of each actuator (m); the longest length is `min + stroke`.
     pub stroke_m: [f64; 4],
+    /// True when the source marks these limits as still to be confirmed.
+    #[serde(default)]
+    pub provisional: bool,
+    /// Where the numbers come from.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub note: String,
 }
 
 impl Strokes {
@@ -85,6 +175,70 @@ pub struct Friction {
     pub note: String,
 }
 
+/// What the actuators can give: the largest force each can exert in either direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Actuators {
+    /// Capacity per actuator, limbs 1-4 (N): |f_i| ≤ capacity_n[i] at every instant.
+    #[serde(rename = "capacity_N")]
+    pub capacity_n: [f64; 4],
+    /// False when the numbers are carried over from another robot or otherwise not confirmed.
+    pub verified: bool,
+    /// Where the numbers come from.
+    pub note: String,
+}
+
+/// The hole configurations built on this robot, and the layouts its commands start from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Layouts {
+    /// The layout used when none is named (`--geometry`).
+    pub default: String,
+    /// The optimizer's start when none is given (the paper starts from its original layout).
+    pub design_start: String,
+    /// Each configuration's 11 numbers: R1 R2 R3 R4 (m), β2 β3 (deg), r1 r2 r3 (m), α2 α3 (deg).
+    pub hole_configs_deg: std::collections::BTreeMap<String, [f64; 11]>,
+    /// Bounds of the paper's 7 design variables for this robot: R, Rm, ds (m), β_FD, β_FI, β_MD,
+    /// β_MI (deg); the paper's (16) when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_bounds: Option<[[f64; 2]; 7]>,
+    /// Where the configurations and bounds come from.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub note: String,
+}
+
+impl Layouts {
+    /// Names of the hole configurations, in order.
+    pub fn names(&self) -> Vec<&str> {
+        self.hole_configs_deg.keys().map(String::as_str).collect()
+    }
+
+    /// A configuration by name, case-insensitive (`original` is the paper's `cf0`, where the
+    /// robot has one).
+    pub fn geometry(&self, name: &str) -> Option<Geometry> {
+        let key = name.to_ascii_lowercase();
+        let key = if key == "original" { "cf0".into() } else { key };
+        self.hole_configs_deg
+            .get(&key)
+            .map(|v| Geometry::from_degrees(*v))
+    }
+
+    /// The bounds of the paper's 7 variables (m, rad).
+    pub fn design7_bounds(&self) -> [(f64, f64); 7] {
+        match self.design_bounds {
+            None => crate::robot::DESIGN7_BOUNDS,
+            Some(b) => std::array::from_fn(|i| {
+                let [lo, hi] = b[i];
+                if i >= 3 {
+                    (lo.to_radians(), hi.to_radians())
+                } else {
+                    (lo, hi)
+                }
+            }),
+        }
+    }
+}
+
 /// What the feasibility profiles mean for this robot (text for people; the numbers are the
 /// joint limits above and the lab controller's near-singular criterion).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -103,9 +257,10 @@ impl Default for ProfileNotes {
                     (45°), det Φx keeps its sign, strokes as built"
                 .into(),
             lab: "the real robot: joint angles within joint_limits.lab_deg (38° for the spherical \
-                  joints of limbs 1-3, 90° for limb 4's universal joint), strokes as built, and \
-                  the lab controller's near-singular criterion as a hard limit at every instant: \
-                  OTS angle ≥ 2° and |det Φx| ≥ 0.015"
+                  joints of limbs 1-3, 90° for limb 4's universal joint), strokes as built, the \
+                  actuator capacity (actuators.capacity_N), and the lab controller's \
+                  near-singular criterion as a hard limit at every instant: OTS angle ≥ 2° and \
+                  |det Φx| ≥ 0.015"
                 .into(),
         }
     }
@@ -133,77 +288,64 @@ pub struct Robot {
     /// What the `paper` and `lab` feasibility profiles mean.
     #[serde(default)]
     pub profiles: ProfileNotes,
+    /// The hole configurations of this robot (a file without them gets the 3UPS-RPU's CF0-CF8).
+    #[serde(default = "crate::robot::presets::upv_3ups_rpu_layouts")]
+    pub layouts: Layouts,
+    /// The lab controller's near-singular criterion for this robot (the `lab` profile's floors
+    /// and the flags every report shows); the 3UPS-RPU's when absent.
+    #[serde(default)]
+    pub near_singular: crate::singularity::LabCriterion,
+    /// Actuator capacity, when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<Actuators>,
 }
 
 /// Names of the built-in robot presets.
-pub const ROBOT_PRESETS: &[&str] = &["upv-3ups-rpu"];
+pub const ROBOT_PRESETS: &[&str] = &["upv-3ups-rpu", "upv-5p"];
 
 impl Robot {
     /// The UPV lab's 3UPS-RPU knee robot (CAD masses, lab strokes, paper joint limits).
     pub fn upv_3ups_rpu() -> Robot {
-        let ups_cyl = |cx: f64, cy: f64| Body {
-            mass_kg: 8.57287,
-            com_m: [cx, cy, 0.19460],
-        };
-        Robot {
-            name: "upv-3ups-rpu".into(),
-            description: "UPV 3UPS-RPU knee rehabilitation robot: CAD masses and centres of mass, \
-                          lab stroke limits (0.28 m strokes)"
-                .into(),
-            gravity_m_s2: [0.0, 0.0, -9.81],
-            strokes: Strokes {
-                min_length_m: [0.6537, 0.6474, 0.6502, 0.5490],
-                stroke_m: [0.28; 4],
-            },
-            joint_limits: JointLimits {
-                max_angle_deg: [45.0; 4],
-                paper_deg: [45.0; 4],
-                lab_deg: [38.0, 38.0, 38.0, 90.0],
-            },
-            mass: MassModel {
-                ups_cylinders: [
-                    ups_cyl(-0.03389, 0.00102),
-                    ups_cyl(0.03389, -0.00102),
-                    ups_cyl(0.03389, -0.00102),
-                ],
-                ups_rod: Body {
-                    mass_kg: 0.86261,
-                    com_m: [0.0, 0.0, -0.26250],
-                },
-                rpu_cylinder: Body {
-                    mass_kg: 8.81275,
-                    com_m: [0.00098, 0.01742, 0.13758],
-                },
-                rpu_rod_mass_kg: 1.73524,
-                rpu_rod_offset_m: 0.15148,
-                platform: Body {
-                    mass_kg: 9.82033,
-                    com_m: [0.00393, -0.00181, 0.03710],
-                },
-                boot: Body {
-                    mass_kg: 2.2816,
-                    com_m: [0.1201, 0.0007, 0.0453],
-                },
-            },
-            friction: Friction {
-                coulomb_n: [10.0, 10.0, 10.0, 20.0],
-                viscous_n_s_per_m: [50.0, 50.0, 50.0, 100.0],
-                assumed: true,
-                note: "assumed: the identified coefficients are not published".into(),
-            },
-            profiles: ProfileNotes::default(),
-        }
+        crate::robot::presets::upv_3ups_rpu()
     }
 
-    /// A built-in preset by name.
+    /// The UPV lab's second prototype, `robot_5p` (the lab controller's data; strokes provisional).
+    pub fn upv_5p() -> Robot {
+        crate::robot::presets::upv_5p()
+    }
+
+    /// A built-in preset by name (`upv` is the 3UPS-RPU).
     pub fn preset(name: &str) -> Result<Robot> {
         match name.to_ascii_lowercase().as_str() {
             "upv-3ups-rpu" | "upv" => Ok(Robot::upv_3ups_rpu()),
+            "upv-5p" => Ok(Robot::upv_5p()),
             _ => Err(Error::input(format!(
                 "unknown robot preset '{name}' (known: {})",
                 ROBOT_PRESETS.join(", ")
             ))),
         }
+    }
+
+    /// A hole configuration of this robot by name (see [`Layouts::geometry`]).
+    pub fn layout(&self, name: &str) -> Result<Geometry> {
+        self.layouts.geometry(name).ok_or_else(|| {
+            Error::input(format!(
+                "unknown geometry preset '{name}' for robot {} (known: {})",
+                self.name,
+                self.layouts.names().join(", ")
+            ))
+        })
+    }
+
+    /// The layout used when none is named, and its name.
+    pub fn default_layout(&self) -> Result<(Geometry, String)> {
+        let name = self.layouts.default.to_ascii_lowercase();
+        Ok((self.layout(&name)?, name))
+    }
+
+    /// The optimizer's default start.
+    pub fn design_start(&self) -> Result<Geometry> {
+        self.layout(&self.layouts.design_start)
     }
 
     /// Parse a robot description from TOML; `source` names the file in messages.
@@ -307,24 +449,71 @@ impl Robot {
         bodies.push(("mass.rpu_cylinder".into(), &m.rpu_cylinder));
         bodies.push(("mass.platform".into(), &m.platform));
         bodies.push(("mass.boot".into(), &m.boot));
-        for (name, b) in bodies {
-            finite(b.mass_kg, &format!("{name}.mass_kg"))?;
-            if b.mass_kg < 0.0 {
-                return Err(Error::input(format!(
-                    "field {name}.mass_kg: must not be negative, got {}",
-                    b.mass_kg
-                )));
-            }
-            for (k, c) in b.com_m.iter().enumerate() {
-                finite(*c, &format!("{name}.com_m[{k}]"))?;
+        for (name, b) in &bodies {
+            validate_body(name, b)?;
+        }
+        validate_body(
+            "mass.rpu_rod",
+            &Body {
+                mass_kg: m.rpu_rod_mass_kg,
+                com_m: [0.0, 0.0, m.rpu_rod_offset_m],
+                inertia_kg_m2: m.rpu_rod_inertia_kg_m2,
+            },
+        )
+        .map_err(|e| {
+            Error::input(
+                e.to_string()
+                    .replace("mass.rpu_rod.mass_kg", "mass.rpu_rod_mass_kg")
+                    .replace("mass.rpu_rod.com_m[2]", "mass.rpu_rod_offset_m")
+                    .replace("mass.rpu_rod.inertia_kg_m2", "mass.rpu_rod_inertia_kg_m2"),
+            )
+        })?;
+        if let Some(a) = &self.actuators {
+            for (i, c) in a.capacity_n.iter().enumerate() {
+                if !(c.is_finite() && *c > 0.0 && *c < 1e6) {
+                    return Err(Error::input(format!(
+                        "field actuators.capacity_N[{i}]: must be a positive number of N below \
+                         1e6, got {c:e}"
+                    )));
+                }
             }
         }
-        finite(m.rpu_rod_mass_kg, "mass.rpu_rod_mass_kg")?;
-        finite(m.rpu_rod_offset_m, "mass.rpu_rod_offset_m")?;
-        if m.rpu_rod_mass_kg < 0.0 {
+        self.near_singular.validate("near_singular")?;
+        let l = &self.layouts;
+        if l.hole_configs_deg.is_empty() {
             return Err(Error::input(
-                "field mass.rpu_rod_mass_kg: must not be negative",
+                "field layouts.hole_configs_deg: the robot needs at least one hole configuration",
             ));
+        }
+        for (name, v) in &l.hole_configs_deg {
+            if name.is_empty() || name.chars().any(|c| c.is_control() || c.is_whitespace()) {
+                return Err(Error::input(format!(
+                    "field layouts.hole_configs_deg: name {} must be a non-empty word",
+                    crate::error::quoted(name)
+                )));
+            }
+            Geometry::from_degrees(*v)
+                .validate()
+                .map_err(|e| Error::input(format!("field layouts.hole_configs_deg.{name}: {e}")))?;
+        }
+        for (field, n) in [("default", &l.default), ("design_start", &l.design_start)] {
+            if l.geometry(n).is_none() {
+                return Err(Error::input(format!(
+                    "field layouts.{field}: '{n}' is not one of the robot's hole configurations ({})",
+                    l.names().join(", ")
+                )));
+            }
+        }
+        if let Some(b) = l.design_bounds {
+            for (i, [lo, hi]) in b.iter().enumerate() {
+                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    return Err(Error::input(format!(
+                        "field layouts.design_bounds[{i}] ({}): needs lower < upper, got \
+                         [{lo}, {hi}]",
+                        crate::robot::DESIGN7_NAMES[i]
+                    )));
+                }
+            }
         }
         Ok(())
     }

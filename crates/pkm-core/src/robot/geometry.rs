@@ -37,7 +37,7 @@ pub const GEOMETRY_NAMES: [&str; 11] = [
 ];
 
 /// The lab's hole configurations, angles in degrees: R1 R2 R3 R4 β2 β3 r1 r2 r3 α2 α3.
-const HOLE_CONFIGS: [(&str, [f64; 11]); 9] = [
+pub(crate) const HOLE_CONFIGS: [(&str, [f64; 11]); 9] = [
     (
         "cf0",
         [0.40, 0.40, 0.40, 0.00, 50., 40., 0.20, 0.20, 0.20, 30., 40.],
@@ -155,19 +155,32 @@ impl Geometry<f64> {
         HOLE_CONFIGS
             .iter()
             .find(|(n, _)| *n == key)
-            .map(|(_, v)| {
-                let mut a = *v;
-                for i in [4, 5, 9, 10] {
-                    a[i] = a[i].to_radians();
-                }
-                Geometry::from_array(a)
-            })
+            .map(|(_, v)| Geometry::from_degrees(*v))
             .ok_or_else(|| {
                 Error::input(format!(
                     "unknown geometry preset '{name}' (known: {})",
                     GEOMETRY_PRESETS.join(", ")
                 ))
             })
+    }
+
+    /// From the 11 numbers with the four angles in degrees (R1 R2 R3 R4 m, β2 β3 deg, r1 r2 r3
+    /// m, α2 α3 deg), as hole tables give them; no validation.
+    pub fn from_degrees(v: [f64; 11]) -> Geometry {
+        let mut a = v;
+        for i in [4, 5, 9, 10] {
+            a[i] = a[i].to_radians();
+        }
+        Geometry::from_array(a)
+    }
+
+    /// The 11 numbers with the four angles in degrees (see [`Geometry::from_degrees`]).
+    pub fn to_degrees(&self) -> [f64; 11] {
+        let mut a = self.to_array();
+        for i in [4, 5, 9, 10] {
+            a[i] = a[i].to_degrees();
+        }
+        a
     }
 
     /// Cast to another number type (e.g. a dual number with zero derivative part).
@@ -305,6 +318,16 @@ impl Geometry<f64> {
     /// `alpha3_deg`), or a `[design]` table with the paper's 7 (`R_m`, `Rm_m`, `ds_m`,
     /// `beta_FD_deg`, `beta_FI_deg`, `beta_MD_deg`, `beta_MI_deg`).
     pub fn from_toml_str(text: &str, source: &str) -> Result<Geometry> {
+        Geometry::from_toml_str_with(text, source, &Geometry::preset)
+    }
+
+    /// [`Geometry::from_toml_str`] with `preset = "…"` resolved by `preset` (a robot's own
+    /// hole configurations, see [`crate::robot::Robot::layout`]).
+    pub fn from_toml_str_with(
+        text: &str,
+        source: &str,
+        preset: &dyn Fn(&str) -> Result<Geometry>,
+    ) -> Result<Geometry> {
         let file: GeometryFile =
             toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?;
         let given = [
@@ -318,7 +341,7 @@ impl Geometry<f64> {
             )));
         }
         let g = if let Some(p) = file.preset {
-            Geometry::preset(&p).map_err(|e| Error::input(format!("{source}: {e}")))?
+            preset(&p).map_err(|e| Error::input(format!("{source}: {e}")))?
         } else if let Some(a) = file.anchors {
             Geometry::from_array([
                 a.r1_base,
@@ -681,7 +704,19 @@ impl GeometryReport {
 pub struct PresetList(pub Vec<(String, Geometry)>);
 
 impl PresetList {
-    /// The lab's hole configurations CF0-CF8.
+    /// A robot's hole configurations, in order.
+    pub fn of(robot: &crate::robot::Robot) -> Self {
+        PresetList(
+            robot
+                .layouts
+                .hole_configs_deg
+                .iter()
+                .map(|(n, v)| (n.clone(), Geometry::from_degrees(*v)))
+                .collect(),
+        )
+    }
+
+    /// The lab's hole configurations CF0-CF8 of the 3UPS-RPU.
     pub fn builtin() -> Self {
         PresetList(
             HOLE_CONFIGS

@@ -2,9 +2,12 @@
 
 pub mod description;
 pub mod geometry;
+pub mod import;
+pub mod presets;
 
 pub use description::{
-    Body, Friction, JointLimits, MassModel, ProfileNotes, Robot, Strokes, ROBOT_PRESETS,
+    Actuators, Body, Friction, JointLimits, Layouts, MassModel, ProfileNotes, Robot, Strokes,
+    ROBOT_PRESETS,
 };
 pub use geometry::{
     Design4, Design7, Geometry, GeometryReport, MobilePlatform, NamedDesign, PresetList,

@@ -9,13 +9,16 @@
 //!
 //! The study's exercises (Tr1..Tr8, Tr8-paper, Tr1-experiment) are built in ([`builtin`]).
 
+pub mod force;
 pub mod lab;
 pub mod library;
 pub mod path;
 pub mod recorded;
 pub mod sampling;
 pub mod summary;
+pub mod triplet;
 
+pub use force::{ForceFileInfo, ForceSeries, FORCE_FILE_FRAME};
 pub use library::{builtin, builtin_description, builtin_names, builtin_toml};
 pub use path::{Path, PathSpec, SegmentKind, SegmentSpec, StartSpec, ELLIPSE_START_TOL_M};
 pub use recorded::Recorded;
@@ -23,6 +26,7 @@ pub use sampling::{
     dense, dense_window, sample_at, via_points, Samples, DENSE_STEP_S, MAX_SAMPLES,
 };
 pub use summary::{summarize, BuiltinEntry, BuiltinList, PoseReport, Range, Summary};
+pub use triplet::{read_triplet, TripletReport, TRIPLET_LENGTH_TOLERANCE_M};
 
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;
@@ -41,6 +45,11 @@ pub struct MotionState<T: Scalar = f64> {
     pub velocity: Pose<T>,
     /// Second time derivative of the pose, (m/s², m/s², rad/s², rad/s²).
     pub acceleration: Pose<T>,
+    /// The patient's wrench at this instant when the exercise carries a force file:
+    /// `[Fx, Fy, Fz, Mx, My, Mz]` (N, N·m) by the patient on the platform, fixed-frame axes,
+    /// about the platform origin (see [`force`]); it replaces the constant load.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrench: Option<[T; 6]>,
 }
 
 /// Any exercise: analytic or recorded. Serialized as `{"analytic": <the TOML description as
@@ -96,12 +105,38 @@ impl Trajectory {
         }
     }
 
-    /// Times (s) where the closed form changes: segment junctions of an analytic path, every
-    /// sample of a recorded exercise; both ends included.
+    /// The patient's force along the exercise, when it carries one.
+    pub fn force(&self) -> Option<&ForceSeries> {
+        match self {
+            Trajectory::Analytic(p) => p.force(),
+            Trajectory::Recorded(r) => r.force(),
+        }
+    }
+
+    /// The same exercise with the patient's force along it (replacing any it had). A recording
+    /// needs one row per pose row; an analytic path needs rows covering its whole duration at
+    /// the series' step.
+    pub fn with_force(self, force: ForceSeries) -> Result<Trajectory> {
+        Ok(match self {
+            Trajectory::Analytic(p) => Trajectory::Analytic(p.with_force(force)?),
+            Trajectory::Recorded(r) => Trajectory::Recorded(r.with_force(force)?),
+        })
+    }
+
+    /// Times (s) where the closed form changes: segment junctions of an analytic path (and the
+    /// rows of its force file), every sample of a recorded exercise; both ends included.
     pub fn breakpoints(&self) -> Vec<f64> {
         let mut v = vec![0.0];
         match self {
-            Trajectory::Analytic(p) => v.extend(p.junction_times()),
+            Trajectory::Analytic(p) => {
+                let mut t = p.junction_times();
+                if let Some(f) = p.force() {
+                    t.extend(f.interior_times(p.duration()));
+                    t.sort_by(f64::total_cmp);
+                    t.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+                }
+                v.extend(t)
+            }
             Trajectory::Recorded(r) => v.extend(r.times().iter().skip(1).copied()),
         }
         if v.last() != Some(&self.duration()) {
@@ -133,8 +168,9 @@ impl Trajectory {
         }
     }
 
-    /// A built-in name (case-insensitive, see [`builtin_names`]) or else a file path
-    /// (see [`Trajectory::from_file`]).
+    /// A built-in name (case-insensitive, see [`builtin_names`]), a file path (see
+    /// [`Trajectory::from_file`]) or a lab triplet folder (poses with the patient's force, see
+    /// [`triplet::read_triplet`]; its lengths are counted, not checked against a layout).
     pub fn resolve(name_or_file: &str) -> Result<Trajectory> {
         let key = name_or_file.trim().to_ascii_lowercase();
         if builtin_names().contains(&key.as_str()) {
@@ -144,8 +180,12 @@ impl Trajectory {
         if file.is_file() {
             return Trajectory::from_file(file);
         }
+        if file.is_dir() {
+            return Ok(triplet::read_triplet(file, None)?.0);
+        }
         Err(Error::input(format!(
-            "'{name_or_file}' is neither a built-in trajectory ({}) nor an existing file",
+            "'{name_or_file}' is neither a built-in trajectory ({}) nor an existing file or lab \
+             folder",
             builtin_names().join(", ")
         )))
     }

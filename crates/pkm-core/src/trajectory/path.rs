@@ -27,7 +27,7 @@
 //! speed_m_s = 0.02
 //! ```
 
-use super::{check_time, MotionState, Pose};
+use super::{check_time, ForceSeries, MotionState, Pose};
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
@@ -60,6 +60,10 @@ pub struct PathSpec {
     /// The segments, in order (TOML `[[segment]]`).
     #[serde(default, rename = "segment")]
     pub segments: Vec<SegmentSpec>,
+    /// The patient's force along the exercise: a force file (the lab's 4 columns or pkm's 6, one
+    /// row per 10 ms from t = 0, see [`super::force`]), relative to the TOML file's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_file: Option<String>,
 }
 
 /// The start pose (TOML `[start]`); each angle in degrees or radians (not both), default 0.
@@ -276,6 +280,7 @@ impl Segment {
             ),
             velocity: Pose::new(vx, vz, c(self.theta_rate), c(self.psi_rate)),
             acceleration: Pose::new(T::zero(), az, T::zero(), T::zero()),
+            wrench: None,
         }
     }
 }
@@ -291,6 +296,7 @@ pub struct Path {
     start: Pose,
     segments: Vec<Segment>,
     duration: f64,
+    force: Option<ForceSeries>,
 }
 
 fn finite(value: f64, ctx: &str, field: &str) -> Result<f64> {
@@ -623,11 +629,72 @@ impl Path {
     /// Read and parse a TOML file (see [`Path::from_toml_str`]).
     pub fn from_toml_file(file: &std::path::Path) -> Result<Path> {
         let text = crate::error::read_text(file)?;
-        Path::from_toml_str(&text, &file.display().to_string())
+        let source = file.display().to_string();
+        let spec: PathSpec =
+            toml::from_str(&text).map_err(|e| crate::error::toml_error(&text, &source, &e))?;
+        Path::from_spec_in(spec, &source, file.parent())
     }
 
     /// Validate a description and resolve its segments; `source_name` prefixes error messages.
-    pub fn from_spec(mut spec: PathSpec, source_name: &str) -> Result<Path> {
+    /// A `force_file` is read relative to the working folder.
+    pub fn from_spec(spec: PathSpec, source_name: &str) -> Result<Path> {
+        Path::from_spec_in(spec, source_name, None)
+    }
+
+    /// [`Path::from_spec`] with a `force_file` read relative to `folder`.
+    pub fn from_spec_in(
+        spec: PathSpec,
+        source_name: &str,
+        folder: Option<&std::path::Path>,
+    ) -> Result<Path> {
+        let force = match &spec.force_file {
+            None => None,
+            Some(f) => {
+                let file = match folder {
+                    Some(d) if std::path::Path::new(f).is_relative() => d.join(f),
+                    _ => std::path::PathBuf::from(f),
+                };
+                Some(
+                    ForceSeries::from_file(&file)
+                        .map_err(|e| e.context(format!("{source_name}: force_file")))?,
+                )
+            }
+        };
+        let path = Path::build(spec, source_name)?;
+        match force {
+            Some(f) => path
+                .with_force(f)
+                .map_err(|e| e.context(format!("{source_name}: force_file"))),
+            None => Ok(path),
+        }
+    }
+
+    /// The same path with the patient's force along it: rows at the series' step from t = 0,
+    /// covering the whole duration.
+    pub fn with_force(mut self, force: ForceSeries) -> Result<Path> {
+        force.validate()?;
+        if force.duration() < self.duration - 1e-9 {
+            return Err(Error::input(format!(
+                "{}: {} rows at {} s cover {:.2} s, but the exercise {} lasts {:.2} s",
+                force.source,
+                force.len(),
+                force.dt_s,
+                force.duration(),
+                self.name,
+                self.duration
+            )));
+        }
+        self.spec.force_file = Some(force.source.clone());
+        self.force = Some(force);
+        Ok(self)
+    }
+
+    /// The patient's force along the path, when it carries one.
+    pub fn force(&self) -> Option<&ForceSeries> {
+        self.force.as_ref()
+    }
+
+    fn build(mut spec: PathSpec, source_name: &str) -> Result<Path> {
         let name = match &spec.name {
             Some(n) if n.trim().is_empty() => {
                 return Err(Error::input(format!(
@@ -679,6 +746,7 @@ impl Path {
             start,
             segments,
             duration: t0,
+            force: None,
         })
     }
 
@@ -779,7 +847,11 @@ impl Path {
         let segment = &self.segments[index];
         // The checked time may have been clamped into [0, T]: keep t's derivative or width.
         let tau = t + (tv - t.value()) - segment.t0;
-        Ok(segment.eval_at(tau))
+        let mut state = segment.eval_at(tau);
+        if let Some(f) = &self.force {
+            state.wrench = Some(f.at(t + (tv - t.value())));
+        }
+        Ok(state)
     }
 }
 

@@ -5,7 +5,7 @@
 //! by central differences (one-sided at the two ends), accelerations likewise from those
 //! velocities; both are interpolated linearly between samples too.
 
-use super::{check_time, lab, MotionState, Pose};
+use super::{check_time, lab, ForceSeries, MotionState, Pose};
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;
 
@@ -20,6 +20,7 @@ pub struct Recorded {
     poses: Vec<Pose>,
     velocities: Vec<Pose>,
     accelerations: Vec<Pose>,
+    force: Option<ForceSeries>,
 }
 
 /// The stored form of a recording (the derivatives are recomputed).
@@ -30,11 +31,14 @@ struct RecordedData {
     description: String,
     times: Vec<f64>,
     poses: Vec<[f64; 4]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    force: Option<ForceSeries>,
 }
 
 impl From<Recorded> for RecordedData {
     fn from(r: Recorded) -> Self {
         RecordedData {
+            force: r.force,
             poses: r.poses.iter().map(|p| (*p).into()).collect(),
             name: r.name,
             description: r.description,
@@ -47,7 +51,11 @@ impl TryFrom<RecordedData> for Recorded {
     type Error = Error;
     fn try_from(d: RecordedData) -> Result<Recorded> {
         let poses = d.poses.into_iter().map(Pose::from).collect();
-        Ok(Recorded::from_timed_poses(d.name, d.times, poses)?.with_description(d.description))
+        let r = Recorded::from_timed_poses(d.name, d.times, poses)?.with_description(d.description);
+        match d.force {
+            Some(f) => r.with_force(f),
+            None => Ok(r),
+        }
     }
 }
 
@@ -130,6 +138,7 @@ impl Recorded {
             poses,
             velocities,
             accelerations,
+            force: None,
         })
     }
 
@@ -210,6 +219,29 @@ impl Recorded {
             })
     }
 
+    /// The same recording with the patient's force along it: one row per pose row (the rows
+    /// then follow the recording's own times).
+    pub fn with_force(mut self, force: ForceSeries) -> Result<Recorded> {
+        force.validate()?;
+        if force.len() != self.poses.len() {
+            return Err(Error::input(format!(
+                "{}: {} rows, but the exercise {} has {} pose rows: a force file needs one row per \
+                 pose row",
+                force.source,
+                force.len(),
+                self.name,
+                self.poses.len()
+            )));
+        }
+        self.force = Some(force);
+        Ok(self)
+    }
+
+    /// The patient's force along the recording, when it carries one.
+    pub fn force(&self) -> Option<&ForceSeries> {
+        self.force.as_ref()
+    }
+
     /// Replace the one-line description.
     pub fn with_description(mut self, description: impl Into<String>) -> Recorded {
         self.description = description.into();
@@ -278,6 +310,10 @@ impl Recorded {
             pose: lerp(&self.poses),
             velocity: lerp(&self.velocities),
             acceleration: lerp(&self.accelerations),
+            wrench: self.force.as_ref().map(|w| {
+                let (a, b) = (&w.rows[k], &w.rows[k + 1]);
+                std::array::from_fn(|i| f * (b[i] - a[i]) + a[i])
+            }),
         })
     }
 }

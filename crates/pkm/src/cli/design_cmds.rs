@@ -8,7 +8,7 @@ use pkm_core::design::{
 };
 use pkm_core::error::{Error, Result};
 use pkm_core::feasibility::Profile;
-use pkm_core::robot::{parse_list, Geometry, MobilePlatform};
+use pkm_core::robot::{parse_list, MobilePlatform};
 use pkm_core::statics::ExternalLoad;
 
 /// Arguments of `pkm optimize`.
@@ -112,6 +112,7 @@ fn parse_bounds(spec: &str, n: usize) -> Result<Vec<(f64, f64)>> {
 
 /// The design space from `--vars`, `--fixed-mobile` and `--bounds`.
 pub fn design_space(
+    robot: &pkm_core::robot::Robot,
     vars: usize,
     fixed_mobile: &Option<String>,
     bounds: &Option<String>,
@@ -130,7 +131,8 @@ pub fn design_space(
     if vars != 4 && mobile.is_some() {
         return Err(Error::input("--fixed-mobile applies to --vars 4 only"));
     }
-    let space = DesignSpace::for_vars(vars, mobile).map_err(|e| e.context("--fixed-mobile"))?;
+    let space =
+        DesignSpace::for_robot(vars, mobile, robot).map_err(|e| e.context("--fixed-mobile"))?;
     match bounds {
         Some(b) => {
             let n = space.dim();
@@ -256,14 +258,11 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
 
 pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
     let robot = model.robot()?;
-    let any_geometry = model.geometry.is_some()
-        || model.geometry_file.is_some()
-        || model.geometry_values.is_some()
-        || model.set.is_some();
-    let start_model = if any_geometry {
+    let start_model = if model.any_layout() {
         model.model()?
     } else {
-        pkm_core::model::Model::new(robot.clone(), Geometry::preset("cf0")?)?.with_label("cf0")
+        let name = robot.layouts.design_start.clone();
+        pkm_core::model::Model::new(robot.clone(), robot.design_start()?)?.with_label(name)
     };
     if a.via < 2 {
         return Err(Error::input(format!(
@@ -290,8 +289,14 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
             a.via
         )));
     }
-    let traj = a.traj.load(&start_model)?;
-    let space = design_space(a.vars, &a.fixed_mobile, &a.bounds)?;
+    // A lab recording (--qinde, --lab-dir) belongs to the layout it was made on: the one named,
+    // else the robot's default (the lab's), not the optimizer's start.
+    let traj = if model.any_layout() {
+        a.traj.load(&start_model)?
+    } else {
+        a.traj.load(&model.model()?)?
+    };
+    let space = design_space(&robot, a.vars, &a.fixed_mobile, &a.bounds)?;
     let opts = OptimizeOptions {
         via: a.via,
         starts: if a.paper { 1 } else { a.starts },
@@ -402,7 +407,8 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     };
     let source = a.file.as_ref().map(|f| f.display().to_string());
     let rule: MobileRule = a.mobile.parse()?;
-    let mut setup = design::StudySetup::new(text.as_deref().zip(source.as_deref()), rule)?;
+    let mut setup =
+        design::StudySetup::new_for(&robot, text.as_deref().zip(source.as_deref()), rule)?;
     if let Some(s) = a.starts {
         if !(1..=design::MAX_STARTS).contains(&s) {
             return Err(Error::input(format!(
@@ -426,6 +432,12 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     }
     setup.options.solver = a.solver.parse()?;
     setup.profile = a.limits.profile_or(setup.profile)?;
+    if a.limits.capacity {
+        pkm_core::feasibility::Limits::of(&robot)
+            .with_capacity(&robot)
+            .map_err(|e| e.context("--capacity"))?;
+        setup.capacity = true;
+    }
     let l = &a.limits;
     if l.stroke_margin_mm.is_some()
         || l.angle_margin_deg.is_some()
@@ -443,7 +455,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     }
     setup.catalogue = match a.catalogue.to_ascii_lowercase().as_str() {
         "none" => None,
-        "built" => Some(pkm_core::holes::Catalogue::built()),
+        "built" => Some(pkm_core::holes::Catalogue::built_for(&robot)),
         _ => {
             let path = std::path::Path::new(&a.catalogue);
             if !path.exists() {

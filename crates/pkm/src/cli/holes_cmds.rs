@@ -5,9 +5,7 @@ use super::{outln, print_json, ModelArgs};
 use clap::Args;
 use pkm_core::error::{read_text, Error, Result};
 use pkm_core::feasibility::Profile;
-use pkm_core::holes::{
-    self, default_grid, AnswerOptions, Catalogue, HoleLayout, HoleOptions, SLOTS,
-};
+use pkm_core::holes::{self, AnswerOptions, Catalogue, HoleLayout, HoleOptions, SLOTS};
 use pkm_core::model::Model;
 use pkm_core::robot::{Geometry, Robot};
 use pkm_core::statics::ExternalLoad;
@@ -20,9 +18,14 @@ use std::sync::Arc;
 /// Options shared by `pkm holes` and `pkm plan`.
 #[derive(Debug, Args)]
 pub struct CatalogueArgs {
-    /// Hole catalogue: `built` (the holes bored for CF0-CF8, mixed and matched) or a TOML file.
+    /// Hole catalogue: `built` (the holes bored for the robot's configurations, CF0-CF8 on the
+    /// 3UPS-RPU, mixed and matched) or a TOML file.
     #[arg(long, default_value = "built", value_name = "built|FILE")]
     pub catalogue: String,
+    /// The patient's force along the (single) exercise, replacing the constant load (as for
+    /// `pkm check --force-file`); a lab folder or a trajectory TOML's `force_file` brings its own.
+    #[arg(long, value_name = "FILE")]
+    pub force_file: Option<PathBuf>,
     /// Dense sampling step (s).
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub dt: f64,
@@ -51,7 +54,7 @@ pub struct HolesArgs {
     #[arg(long)]
     pub suggest: bool,
     /// With --suggest: the candidate new holes, a catalogue file (default: radii every 10 mm and
-    /// angles every 5° within the paper's bounds).
+    /// angles every 5° within the robot's design bounds, the paper's (16) on the 3UPS-RPU).
     #[arg(long, value_name = "FILE")]
     pub grid: Option<PathBuf>,
     /// Skip the continuous 11-number optimum reported beside the catalogue's best.
@@ -79,9 +82,9 @@ pub struct PlanArgs {
 }
 
 impl CatalogueArgs {
-    fn catalogue(&self) -> Result<Catalogue> {
+    fn catalogue(&self, robot: &Robot) -> Result<Catalogue> {
         if self.catalogue.eq_ignore_ascii_case("built") {
-            return Ok(Catalogue::built());
+            return Ok(Catalogue::built_for(robot));
         }
         let path = PathBuf::from(&self.catalogue);
         if !path.exists() {
@@ -100,7 +103,7 @@ impl CatalogueArgs {
                 self.dt
             )));
         }
-        let m = Model::new(robot.clone(), Geometry::preset("cf1")?)?;
+        let m = Model::new(robot.clone(), robot.default_layout()?.0)?;
         Ok(HoleOptions {
             limits: self.limits.limits(model, &m, Profile::Paper)?,
             load: self.load.load_or(ExternalLoad::paper())?,
@@ -111,7 +114,7 @@ impl CatalogueArgs {
     }
 }
 
-fn exercises(list: &str) -> Result<Vec<Trajectory>> {
+fn exercises(list: &str, force_file: Option<&std::path::Path>) -> Result<Vec<Trajectory>> {
     let names: Vec<&str> = list.split(',').map(str::trim).collect();
     if names.iter().all(|s| s.is_empty()) {
         return Err(Error::input("no exercise given"));
@@ -131,6 +134,22 @@ fn exercises(list: &str) -> Result<Vec<Trajectory>> {
             )));
         }
         out.push(t);
+    }
+    if let Some(f) = force_file {
+        if out.len() != 1 {
+            return Err(Error::input(format!(
+                "--force-file: goes with one exercise, got {} (give each its force in a lab \
+                 folder or a trajectory file's force_file)",
+                out.len()
+            )));
+        }
+        let series = pkm_core::trajectory::ForceSeries::from_file(f)
+            .map_err(|e| e.context("--force-file"))?;
+        let t = out.remove(0);
+        out.push(
+            t.with_force(series)
+                .map_err(|e| e.context("--force-file"))?,
+        );
     }
     Ok(out)
 }
@@ -280,7 +299,7 @@ fn write_suggestion(
 
 pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     let robot = Arc::new(model.robot()?);
-    let catalogue = a.common.catalogue()?;
+    let catalogue = a.common.catalogue(&robot)?;
     let opts = a.common.options(model, &robot)?;
     if a.ranking > 1000 {
         return Err(Error::input(format!(
@@ -303,7 +322,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
             dir.display()
         )));
     }
-    let list = exercises(&a.traj)?;
+    let list = exercises(&a.traj, a.common.force_file.as_deref())?;
     if a.suggest {
         return suggest_cmd(&robot, &catalogue, a, &list, &opts);
     }
@@ -374,7 +393,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
                 }
                 match ans.continuous_optimum_n2 {
                     Some(c) => outln!(
-                        "continuous optimum over all 11 numbers (paper's bounds): Σ F² = {:.4e} N² ({:+.1} % against the catalogue's best)",
+                        "continuous optimum over all 11 numbers (the robot's design bounds): Σ F² = {:.4e} N² ({:+.1} % against the catalogue's best)",
                         c,
                         (b.objective_n2 / c - 1.0) * 100.0
                     ),
@@ -421,7 +440,7 @@ fn suggest_cmd(
     }
     let grid = match &a.grid {
         Some(p) => Catalogue::from_toml_str(&read_text(p)?, &p.display().to_string())?,
-        None => default_grid(),
+        None => pkm_core::holes::default_grid_for(robot),
     };
     let bar = super::progress::Progress::spinner(
         "new holes",
@@ -518,12 +537,12 @@ fn suggest_cmd(
 
 pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
     let robot = Arc::new(model.robot()?);
-    let catalogue = a.common.catalogue()?;
+    let catalogue = a.common.catalogue(&robot)?;
     let opts = a.common.options(model, &robot)?;
     if a.common.limits.tolerance.is_some() {
         return Err(Error::input("--tolerance is not used by `pkm plan`"));
     }
-    let list = exercises(&a.exercises)?;
+    let list = exercises(&a.exercises, a.common.force_file.as_deref())?;
     let p = holes::plan(&robot, &catalogue, &list, &opts, &|_| {})?;
     if a.common.json {
         print_json(&p)?;

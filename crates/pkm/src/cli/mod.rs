@@ -35,7 +35,8 @@ pub struct Cli {
 /// Options that select the robot and its anchor layout; every command takes them.
 #[derive(Debug, Args, Clone)]
 pub struct ModelArgs {
-    /// Robot description: a preset (upv-3ups-rpu) or a TOML file.
+    /// Robot description: a preset (upv-3ups-rpu, the paper's; upv-5p, the lab's second
+    /// prototype) or a TOML file.
     #[arg(
         long,
         global = true,
@@ -52,7 +53,8 @@ pub struct ModelArgs {
         allow_hyphen_values = true
     )]
     pub joint_limits: Option<String>,
-    /// Anchor layout preset: cf0..cf8 (`original` = cf0). Default cf1, the lab's.
+    /// Anchor layout preset of the robot: cf0..cf8 on the 3UPS-RPU (`original` = cf0), cf1..cf8
+    /// on upv-5p. Default cf1, the lab's.
     #[arg(long, global = true, value_name = "PRESET")]
     pub geometry: Option<String>,
     /// Anchor layout from a TOML file (`preset = ...`, `[anchors]` or `[design]`).
@@ -90,12 +92,26 @@ impl ModelArgs {
 
     /// The robot with the chosen layout, labelled.
     pub fn model(&self) -> Result<Model> {
-        let (g, label) = self.geometry()?;
-        Ok(Model::new(self.robot()?, g)?.with_label(label))
+        let robot = self.robot()?;
+        let (g, label) = self.geometry_for(&robot)?;
+        Ok(Model::new(robot, g)?.with_label(label))
     }
 
-    /// The anchor layout and a label for it.
+    /// True when any layout option is given.
+    pub fn any_layout(&self) -> bool {
+        self.geometry.is_some()
+            || self.geometry_file.is_some()
+            || self.geometry_values.is_some()
+            || self.set.is_some()
+    }
+
+    /// The anchor layout and a label for it, presets resolved against the chosen robot.
     pub fn geometry(&self) -> Result<(Geometry, String)> {
+        self.geometry_for(&self.robot()?)
+    }
+
+    /// The anchor layout of `robot` the options name (its default layout when none), labelled.
+    pub fn geometry_for(&self, robot: &Robot) -> Result<(Geometry, String)> {
         let given = [
             self.geometry.is_some(),
             self.geometry_file.is_some(),
@@ -107,11 +123,16 @@ impl ModelArgs {
             ));
         }
         let (mut g, mut label) = if let Some(p) = &self.geometry {
-            (Geometry::preset(p)?, p.to_ascii_lowercase())
+            (
+                robot.layout(p).map_err(|e| e.context("--geometry"))?,
+                p.to_ascii_lowercase(),
+            )
         } else if let Some(f) = &self.geometry_file {
             let text = pkm_core::error::read_text(f)?;
             (
-                Geometry::from_toml_str(&text, &f.display().to_string())?,
+                Geometry::from_toml_str_with(&text, &f.display().to_string(), &|n| {
+                    robot.layout(n)
+                })?,
                 // The file's stem names the layout (`opt7.toml` → `opt7`).
                 f.file_stem()
                     .and_then(|s| s.to_str())
@@ -123,7 +144,7 @@ impl ModelArgs {
                 "custom".to_string(),
             )
         } else {
-            (Geometry::preset("cf1")?, "cf1".to_string())
+            robot.default_layout()?
         };
         if let Some(s) = &self.set {
             g.apply_assignments(s).map_err(|e| e.context("--set"))?;
@@ -194,6 +215,18 @@ pub enum RobotCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Read the lab controller's `config_params.yaml` and write a pkm robot file of the robot
+    /// named by --robot (`robot_3ups_rpu`, the default, or `robot_5p`; the presets' names
+    /// upv-3ups-rpu and upv-5p work too): its hole configurations, bodies with their inertia and
+    /// strokes; the rest (joint limits, friction, boot, capacity) from the matching preset.
+    Import {
+        /// The lab's configuration file.
+        #[arg(value_name = "CONFIG.yaml")]
+        file: PathBuf,
+        /// Write the robot file here instead of printing it.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+    },
 }
 
 /// `pkm geometry ...`
@@ -255,7 +288,17 @@ fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<()> {
 /// Run a parsed command line; `Ok(code)` is 0 (success) or 1 (an honest negative answer).
 pub fn run(cli: &Cli) -> Result<i32> {
     match &cli.command {
-        Command::Robot(_) => refuse_layout_options(&cli.model, "robot show")?,
+        Command::Robot(RobotCommand::Show { .. }) => {
+            refuse_layout_options(&cli.model, "robot show")?
+        }
+        Command::Robot(RobotCommand::Import { .. }) => {
+            refuse_layout_options(&cli.model, "robot import")?;
+            if cli.model.joint_limits.is_some() {
+                return Err(Error::input(
+                    "--joint-limits is not used by `pkm robot import`: edit the file it writes",
+                ));
+            }
+        }
         Command::Geometry(GeometryCommand::List { .. }) => {
             refuse_layout_options(&cli.model, "geometry list")?
         }
@@ -269,10 +312,15 @@ pub fn run(cli: &Cli) -> Result<i32> {
     }
     match &cli.command {
         Command::Robot(RobotCommand::Show { json }) => model_cmds::robot_show(&cli.model, *json),
+        Command::Robot(RobotCommand::Import { file, out }) => {
+            model_cmds::robot_import(&cli.model, file, out.as_deref())
+        }
         Command::Geometry(GeometryCommand::Show { json }) => {
             model_cmds::geometry_show(&cli.model, *json)
         }
-        Command::Geometry(GeometryCommand::List { json }) => model_cmds::geometry_list(*json),
+        Command::Geometry(GeometryCommand::List { json }) => {
+            model_cmds::geometry_list(&cli.model, *json)
+        }
         Command::Pose(a) => model_cmds::pose(&cli.model, a),
         Command::Fk(a) => model_cmds::fk(&cli.model, a),
         Command::Ik(a) => model_cmds::ik(&cli.model, a),

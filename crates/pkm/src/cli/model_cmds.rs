@@ -89,6 +89,33 @@ pub(super) fn robot_show(model: &ModelArgs, json_out: bool) -> Result<i32> {
     Ok(0)
 }
 
+pub(super) fn robot_import(
+    model: &ModelArgs,
+    file: &std::path::Path,
+    out: Option<&std::path::Path>,
+) -> Result<i32> {
+    let robot = pkm_core::robot::import::import_lab_config_file(file, &model.robot)?;
+    let text = format!(
+        "# pkm robot file imported from {} ({}).\n{}",
+        file.display(),
+        robot.name,
+        robot.to_toml_string()
+    );
+    match out {
+        None => print_text(&text)?,
+        Some(p) => {
+            pkm_report::fs::write_all_atomic(&[(p.to_path_buf(), text.into_bytes())])?;
+            eprintln!(
+                "wrote {} ({} hole configurations: {})",
+                p.display(),
+                robot.layouts.hole_configs_deg.len(),
+                robot.layouts.names().join(", ")
+            );
+        }
+    }
+    Ok(0)
+}
+
 fn print_geometry_table(g: &Geometry) -> Result<()> {
     let a = g.to_array();
     for (i, name) in GEOMETRY_NAMES.iter().enumerate() {
@@ -126,8 +153,8 @@ pub(super) fn geometry_show(model: &ModelArgs, json_out: bool) -> Result<i32> {
     Ok(0)
 }
 
-pub(super) fn geometry_list(json_out: bool) -> Result<i32> {
-    let list = PresetList::builtin();
+pub(super) fn geometry_list(model: &ModelArgs, json_out: bool) -> Result<i32> {
+    let list = PresetList::of(&model.robot()?);
     if json_out {
         print_json(&list)?;
         return Ok(0);
@@ -162,7 +189,17 @@ pub(super) fn geometry_list(json_out: bool) -> Result<i32> {
             .collect();
         outln!("{n:<5} {}", cells.join(" "));
     }
-    outln!("(cf0 = original, the paper's layout (25); cf1 is the lab's default)");
+    let robot = model.robot()?;
+    if robot.layouts.hole_configs_deg.contains_key("cf0") {
+        outln!("(cf0 = original, the paper's layout (25); cf1 is the lab's default)");
+    } else {
+        outln!(
+            "({} is {}'s default; {})",
+            robot.layouts.default,
+            robot.name,
+            robot.layouts.note
+        );
+    }
     Ok(0)
 }
 
@@ -213,8 +250,9 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
         e.ots.pair[0],
         e.ots.pair[1]
     );
-    if e.near_singular() {
-        outln!("warning: near singular (lab thresholds |det Φx| < 0.015 or OTS < 2°)");
+    let lab = &m.robot().near_singular;
+    if e.near_singular_by(lab) {
+        outln!("warning: near singular (lab thresholds {})", lab.describe());
     }
     Ok(0)
 }

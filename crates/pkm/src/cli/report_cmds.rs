@@ -16,8 +16,8 @@ use pkm_report::sections::{check_run, exercises_report, start_mid_end};
 use std::path::PathBuf;
 
 /// A layout given as a preset, a geometry TOML file, or the 11 numbers (m, rad).
-pub fn parse_layout(spec: &str) -> Result<(Geometry, String)> {
-    if let Ok(g) = Geometry::preset(spec) {
+pub fn parse_layout(robot: &pkm_core::robot::Robot, spec: &str) -> Result<(Geometry, String)> {
+    if let Ok(g) = robot.layout(spec) {
         return Ok((g, spec.to_ascii_lowercase()));
     }
     if spec.split(',').count() == 11 {
@@ -26,7 +26,10 @@ pub fn parse_layout(spec: &str) -> Result<(Geometry, String)> {
     let p = std::path::Path::new(spec);
     if p.is_file() {
         let text = pkm_core::error::read_text(p)?;
-        return Ok((Geometry::from_toml_str(&text, spec)?, spec.to_string()));
+        return Ok((
+            Geometry::from_toml_str_with(&text, spec, &|n| robot.layout(n))?,
+            spec.to_string(),
+        ));
     }
     Err(Error::input(format!(
         "--compare '{spec}' is neither a geometry preset, 11 numbers, nor an existing geometry file"
@@ -131,8 +134,8 @@ fn render_kind(
     };
     match kind {
         "holes" => plot::render_sheet(
-            "Hole configurations CF0-CF8 (top view)",
-            &figures::hole_configurations(),
+            &figures::hole_sheet_title(layouts[0].robot()),
+            &figures::hole_configurations_of(layouts[0].robot()),
             3,
             format,
             w.max(900),
@@ -233,7 +236,7 @@ fn render_kind(
                     &figures::panels_title(
                         name,
                         "actuator forces",
-                        &pkm_report::sections::describe_load(opts),
+                        &pkm_report::sections::describe_load(opts, traj.and_then(|t| t.force())),
                     ),
                     &figures::force_panels(&rs),
                     2,
@@ -245,7 +248,7 @@ fn render_kind(
                     &figures::panels_title(
                         name,
                         "actuator power",
-                        &pkm_report::sections::describe_load(opts),
+                        &pkm_report::sections::describe_load(opts, traj.and_then(|t| t.force())),
                     ),
                     &figures::power_panels(&rs),
                     2,
@@ -279,7 +282,7 @@ fn layouts(model: &ModelArgs, compare: &Option<String>) -> Result<Vec<Model>> {
     let first = model.model()?;
     let mut v = vec![first.clone()];
     if let Some(c) = compare {
-        let (g, l) = parse_layout(c)?;
+        let (g, l) = parse_layout(first.robot(), c)?;
         v.push(first.with_geometry(g)?.with_label(l));
     }
     Ok(v)

@@ -27,6 +27,16 @@ pub struct TrajArgs {
     /// kinematics with continuation on the chosen geometry, instead of TRAJ.
     #[arg(long, value_name = "FILE")]
     pub qinde: Option<PathBuf>,
+    /// A lab exercise folder instead of TRAJ: pose, length and force files of equal row counts
+    /// (TrayCart/TrayPatas/TrayFuerza or ref_cart_/ref_qinde_/ref_Fent_); the lengths are checked
+    /// against the inverse kinematics on the chosen layout (within 0.1 mm).
+    #[arg(long, value_name = "DIR")]
+    pub lab_dir: Option<PathBuf>,
+    /// The patient's force along the exercise, replacing the constant load: the lab's 4 columns
+    /// Fx Fz My Mz or 6 columns Fx Fy Fz Mx My Mz (N, N·m) by the patient on the platform,
+    /// fixed-frame axes, about the platform origin; one row per pose row (100 Hz).
+    #[arg(long, value_name = "FILE")]
+    pub force_file: Option<PathBuf>,
 }
 
 impl TrajArgs {
@@ -36,16 +46,23 @@ impl TrajArgs {
             self.traj.is_some(),
             self.cart.is_some(),
             self.qinde.is_some(),
+            self.lab_dir.is_some(),
         ];
-        match given.iter().filter(|g| **g).count() {
+        let traj = match given.iter().filter(|g| **g).count() {
             0 => Err(Error::input(
-                "no exercise: give TRAJ (a built-in name or a file), --cart FILE or --qinde FILE",
+                "no exercise: give TRAJ (a built-in name or a file), --cart FILE, --qinde FILE \
+                 or --lab-dir DIR",
             )),
             1 => {
                 if let Some(t) = &self.traj {
                     Trajectory::resolve(t)
                 } else if let Some(c) = &self.cart {
                     Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
+                } else if let Some(d) = &self.lab_dir {
+                    let (t, report) = pkm_core::trajectory::read_triplet(d, Some(model))
+                        .map_err(|e| e.context("--lab-dir"))?;
+                    eprintln!("note: {}", report.summary());
+                    Ok(t)
                 } else {
                     let q = self
                         .qinde
@@ -54,7 +71,18 @@ impl TrajArgs {
                     Ok(Trajectory::Recorded(Recorded::from_qinde_file(q, model)?))
                 }
             }
-            _ => Err(Error::input("give only one of TRAJ, --cart, --qinde")),
+            _ => Err(Error::input(
+                "give only one of TRAJ, --cart, --qinde, --lab-dir",
+            )),
+        }?;
+        match &self.force_file {
+            None => Ok(traj),
+            Some(f) => {
+                let series = pkm_core::trajectory::ForceSeries::from_file(f)
+                    .map_err(|e| e.context("--force-file"))?;
+                traj.with_force(series)
+                    .map_err(|e| e.context("--force-file"))
+            }
         }
     }
 }
@@ -179,9 +207,10 @@ impl LoadArgs {
 /// The limits an exercise must respect: a profile, margins on top, a build tolerance.
 #[derive(Debug, Args, Clone)]
 pub struct LimitsArgs {
-    /// Feasibility profile: `paper` (45° joint angles, det Φx keeps its sign) or `lab` (the lab's
-    /// 38°/90° joint limits and its controller's near-singular criterion, OTS ≥ 2° and
-    /// |det Φx| ≥ 0.015, at every instant). Default `paper` (`lab` for export).
+    /// Feasibility profile: `paper` (45° joint angles, det Φx keeps its sign) or `lab` (the
+    /// robot's lab joint limits, 38°/90° on the 3UPS-RPU, its actuator capacity, and its
+    /// controller's near-singular criterion, OTS ≥ 2° and |det Φx| ≥ 0.015 on the 3UPS-RPU, at
+    /// every instant). Default `paper` (`lab` for export).
     #[arg(long, value_name = "paper|lab")]
     pub profile: Option<String>,
     /// Keep every actuator this far from both ends of its stroke (mm).
@@ -199,6 +228,10 @@ pub struct LimitsArgs {
     /// Largest |actuator force| allowed at any instant (N).
     #[arg(long = "max-force-n", value_name = "N", allow_hyphen_values = true)]
     pub max_force_n: Option<f64>,
+    /// Hold every actuator within the robot's capacity (`pkm robot show`: ±142.3 N on limbs
+    /// 1-3, ±1233.4 N on limb 4 of the 3UPS-RPU) under any profile; `lab` always does.
+    #[arg(long)]
+    pub capacity: bool,
     /// Build tolerance: each of the 11 numbers off by up to ±MM (lengths) or ±DEG (angles).
     #[arg(long, value_name = "MM,DEG", allow_hyphen_values = true)]
     pub tolerance: Option<String>,
@@ -241,6 +274,11 @@ impl LimitsArgs {
         let mut limits = Limits::profile(m.robot(), self.profile_or(default)?);
         if model.joint_limits.is_some() {
             limits.max_joint_angle_deg = m.robot().joint_limits.max_angle_deg;
+        }
+        if self.capacity {
+            limits = limits
+                .with_capacity(m.robot())
+                .map_err(|e| e.context("--capacity"))?;
         }
         Ok(limits.with_margins(self.margins()?))
     }
@@ -590,7 +628,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
             outcome.rows,
             outcome.period_s,
             opts.limits.profile,
-            pkm_report::sections::describe_load(&opts)
+            pkm_report::sections::describe_load(&opts, t.force())
         );
         outln!("margins: {}", report.margins.summary());
     }

@@ -1,0 +1,173 @@
+//! Reading the lab controller's own robot configuration (`config_params.yaml` of the lab's ROS 2
+//! controller, `src/pr_bringup/config/`) into a pkm robot.
+//!
+//! Per robot (`robot_3ups_rpu`, `robot_5p`) the file gives `geometry` (the 11 numbers per
+//! configuration number, m and rad), `physical_properties` (per body m, cx, cy, cz, Ixx, Ixy, Ixz,
+//! Iyy, Iyz, Izz: `p11`, `p21`, `p31` the cylinders of limbs 1-3, `p12`, `p22`, `p32` their rods,
+//! `p41`, `p42` limb 4's cylinder and rod, `pm` the platform) and `q_lim` (`min`, `max`, m).
+//! What the file does not hold (joint limits, friction, the boot, the actuator capacity, the
+//! near-singular criterion, design bounds) comes from the matching preset.
+
+use super::description::{Body, Robot};
+use super::presets::{rpu_rod_inertia_from_lab, upv_3ups_rpu, upv_5p};
+use crate::error::{Error, Result};
+use serde_yaml_ng::Value;
+
+/// The robots a lab configuration file names, with the pkm preset each maps to.
+pub const LAB_ROBOT_KEYS: [(&str, &str); 2] =
+    [("robot_3ups_rpu", "upv-3ups-rpu"), ("robot_5p", "upv-5p")];
+
+fn at<'a>(v: &'a Value, key: &str, path: &str, source: &str) -> Result<&'a Value> {
+    v.get(key)
+        .ok_or_else(|| Error::input(format!("{source}: {path}: no key `{key}`")))
+}
+
+fn numbers<const N: usize>(v: &Value, path: &str, source: &str) -> Result<[f64; N]> {
+    let seq = v
+        .as_sequence()
+        .ok_or_else(|| Error::input(format!("{source}: {path}: expected a list of {N} numbers")))?;
+    if seq.len() != N {
+        return Err(Error::input(format!(
+            "{source}: {path}: {} numbers, expected {N}",
+            seq.len()
+        )));
+    }
+    let mut out = [0.0; N];
+    for (i, x) in seq.iter().enumerate() {
+        let v = x.as_f64().filter(|v| v.is_finite()).ok_or_else(|| {
+            Error::input(format!(
+                "{source}: {path}[{i}]: {} is not a finite number",
+                serde_yaml_ng::to_string(x).unwrap_or_default().trim()
+            ))
+        })?;
+        out[i] = v;
+    }
+    Ok(out)
+}
+
+/// Read `robot_key`'s configuration from the text of a lab `config_params.yaml`; `source`
+/// names the file in messages (with the key path of a bad entry).
+pub fn import_lab_config(text: &str, source: &str, robot_key: &str) -> Result<Robot> {
+    let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| {
+        let at = e
+            .location()
+            .map(|l| format!(":{}:{}", l.line(), l.column()))
+            .unwrap_or_default();
+        Error::input(format!(
+            "{source}{at}: not YAML the lab's controller reads: {e}"
+        ))
+    })?;
+    let Some((key, preset)) = LAB_ROBOT_KEYS
+        .iter()
+        .find(|(k, p)| robot_key.eq_ignore_ascii_case(k) || robot_key.eq_ignore_ascii_case(p))
+    else {
+        return Err(Error::input(format!(
+            "--robot: '{robot_key}' is not a robot of the lab's configuration (known: {})",
+            LAB_ROBOT_KEYS
+                .iter()
+                .map(|(k, _)| *k)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    };
+    let mut robot = if *preset == "upv-5p" {
+        upv_5p()
+    } else {
+        upv_3ups_rpu()
+    };
+    let r = at(&doc, key, "", source)?;
+    // Geometries: numbered configurations, named cf<N>.
+    let geo = at(r, "geometry", key, source)?
+        .as_mapping()
+        .ok_or_else(|| Error::input(format!("{source}: {key}.geometry: expected a mapping")))?;
+    let mut configs = std::collections::BTreeMap::new();
+    for (k, v) in geo {
+        let n = k
+            .as_u64()
+            .or_else(|| k.as_str().and_then(|s| s.trim().parse().ok()))
+            .ok_or_else(|| {
+                Error::input(format!(
+                    "{source}: {key}.geometry: configuration key {} is not a number",
+                    serde_yaml_ng::to_string(k).unwrap_or_default().trim()
+                ))
+            })?;
+        let path = format!("{key}.geometry.{n}");
+        let mut g = numbers::<11>(v, &path, source)?;
+        for i in [4, 5, 9, 10] {
+            g[i] = g[i].to_degrees();
+        }
+        super::Geometry::from_degrees(g)
+            .validate()
+            .map_err(|e| Error::input(format!("{source}: {path}: {e}")))?;
+        configs.insert(format!("cf{n}"), g);
+    }
+    if configs.is_empty() {
+        return Err(Error::input(format!(
+            "{source}: {key}.geometry: no configurations"
+        )));
+    }
+    robot.layouts.default = if configs.contains_key("cf1") {
+        "cf1".into()
+    } else {
+        configs.keys().next().cloned().unwrap_or_default()
+    };
+    if !configs.contains_key(&robot.layouts.design_start) {
+        robot.layouts.design_start = robot.layouts.default.clone();
+    }
+    robot.layouts.hole_configs_deg = configs;
+    robot.layouts.note = format!("imported from {source} ({key}.geometry)");
+    // Bodies.
+    let props = at(r, "physical_properties", key, source)?;
+    let body = |name: &str| -> Result<Body> {
+        let path = format!("{key}.physical_properties.{name}");
+        let p = numbers::<10>(at(props, name, &path, source)?, &path, source)?;
+        Ok(Body::from_lab(p))
+    };
+    let rods = [body("p12")?, body("p22")?, body("p32")?];
+    if rods[1] != rods[0] || rods[2] != rods[0] {
+        return Err(Error::input(format!(
+            "{source}: {key}.physical_properties: p12, p22 and p32 differ; pkm models the three \
+             rods of limbs 1-3 alike"
+        )));
+    }
+    robot.mass.ups_cylinders = [body("p11")?, body("p21")?, body("p31")?];
+    robot.mass.ups_rod = rods[0];
+    robot.mass.rpu_cylinder = body("p41")?;
+    let rod4 = body("p42")?;
+    robot.mass.rpu_rod_mass_kg = rod4.mass_kg;
+    // The lab gives limb 4's rod with the limb along y: its centre of mass sits at cy behind
+    // the platform joint.
+    robot.mass.rpu_rod_offset_m = rod4.com_m[1];
+    robot.mass.rpu_rod_inertia_kg_m2 = rod4.inertia_kg_m2.map(rpu_rod_inertia_from_lab);
+    robot.mass.platform = body("pm")?;
+    // Strokes.
+    let q = at(r, "q_lim", key, source)?;
+    let path = format!("{key}.q_lim");
+    let lo = numbers::<4>(at(q, "min", &path, source)?, &format!("{path}.min"), source)?;
+    let hi = numbers::<4>(at(q, "max", &path, source)?, &format!("{path}.max"), source)?;
+    robot.strokes.min_length_m = lo;
+    robot.strokes.stroke_m = std::array::from_fn(|i| hi[i] - lo[i]);
+    robot.strokes.note = format!(
+        "{}q_lim of {key} in {source}",
+        if robot.strokes.provisional {
+            "provisional (marked in the lab's file as still to be corrected): "
+        } else {
+            ""
+        }
+    );
+    robot.description = format!(
+        "{key} imported from {source}; what the file does not hold (joint limits, friction, \
+         boot, actuator capacity, near-singular criterion, design bounds) from pkm's {preset}"
+    );
+    robot.name = format!("{preset}-imported");
+    robot
+        .validate()
+        .map_err(|e| Error::input(format!("{source}: {key}: {e}")))?;
+    Ok(robot)
+}
+
+/// [`import_lab_config`] of a file.
+pub fn import_lab_config_file(file: &std::path::Path, robot_key: &str) -> Result<Robot> {
+    let text = crate::error::read_text(file)?;
+    import_lab_config(&text, &file.display().to_string(), robot_key)
+}
