@@ -142,6 +142,34 @@ def test_trajectories_from_text_and_lab_files(robot):
     assert without_times(r.to_dict()) == without_times(cli)
 
 
+def test_the_5p_runs_the_labs_exercise_with_its_force_as_the_cli(robot):
+    folder = SHARED / "data" / "upv-lab" / "bio" / "mus12"
+    if not folder.exists():
+        if os.environ.get("CI"):
+            pytest.fail(f"lab folder {folder} is missing in CI")
+        pytest.skip(f"lab folder {folder} is absent")
+    five = pkm.Robot.preset("upv-5p")
+    cf1 = pkm.Geometry.preset("cf1", five)
+    assert cf1.values()[:4] == pytest.approx([0.5, 0.45, 0.45, 0.15])
+    ex = pkm.Trajectory.from_lab_dir(folder, five, cf1)
+    assert ex.has_force and not pkm.Trajectory.builtin("tr1").has_force
+    r = pkm.check(five, cf1, ex, profile="lab")
+    cli = cli_json("--robot", "upv-5p", "--geometry", "cf1", "check", "--lab-dir", str(folder),
+                   "--profile", "lab", "--json")
+    assert r.feasible
+    assert without_times(r.to_dict()) == without_times(cli)
+    assert all(h > 0 for h in r["margins"]["force_headroom_N"])
+    # The same poses with the force file given apart are the same exercise.
+    again = pkm.Trajectory.from_file(folder / "TrayCart.txt").with_force_file(folder / "TrayFuerza.txt")
+    assert pkm.check(five, cf1, again, profile="lab")["max_abs_force_N"] == r["max_abs_force_N"]
+    h = pkm.holes(five, str(folder), profile="lab", no_continuous=True)
+    assert h["searched"] == 49
+    with pytest.raises(ValueError, match="cf1, cf2"):
+        pkm.Geometry.preset("cf0", five)
+    with pytest.raises(ValueError, match="robot and geometry together"):
+        pkm.Trajectory.from_lab_dir(folder, five)
+
+
 def test_bad_input_raises_value_error_with_the_library_message(robot):
     with pytest.raises(ValueError, match="unknown geometry preset 'cf42'"):
         pkm.Geometry.preset("cf42")

@@ -197,7 +197,8 @@ pub struct MarginsAchieved {
     #[serde(rename = "limb_max_abs_force_N", default)]
     pub limb_max_abs_force_n: [f64; 4],
     /// Per limb, the actuator's capacity minus that force (N; negative: beyond the capacity),
-    /// whenever the robot states a capacity (under any profile).
+    /// whenever the robot states a capacity (under any profile); absent where some sample is
+    /// exactly singular (forces unbounded there).
     #[serde(
         rename = "force_headroom_N",
         default,
@@ -247,11 +248,10 @@ impl MarginsAchieved {
         if let Some(h) = self.force_headroom_n {
             let least = h.iter().copied().fold(f64::INFINITY, f64::min);
             let limb = h.iter().position(|v| *v == least).map_or(1, |i| i + 1);
-            if least.is_finite() {
-                s.push_str(&format!(", capacity headroom {:.1} N (limb {limb})", least));
-            } else {
-                s.push_str(", capacity headroom undefined (a singular sample)");
-            }
+            s.push_str(&format!(
+                ", capacity headroom {} N (limb {limb})",
+                crate::text::fixed(least, 1)
+            ));
         }
         if self.lab_flagged() {
             let mut why = Vec::new();
@@ -315,16 +315,11 @@ fn margins_achieved(
         min_abs_det: min_det,
         max_abs_force_n: limb_force.iter().copied().fold(0.0, f64::max),
         limb_max_abs_force_n: limb_force,
-        // A sample without forces (exactly singular) leaves no headroom to speak of.
-        force_headroom_n: capacity.map(|c| {
-            std::array::from_fn(|i| {
-                if forceless {
-                    f64::NEG_INFINITY
-                } else {
-                    c[i] - limb_force[i]
-                }
-            })
-        }),
+        // A sample without forces (exactly singular: they are unbounded there) leaves no
+        // headroom to speak of.
+        force_headroom_n: capacity
+            .filter(|_| !forceless)
+            .map(|c| std::array::from_fn(|i| c[i] - limb_force[i])),
         lab_near_singular: {
             let (ots, det) = limits.lab_criterion.flags(min_ots, min_det);
             LabFlags { ots, det }

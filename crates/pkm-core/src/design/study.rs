@@ -249,6 +249,13 @@ impl StudySetup {
             options.seed = s;
         }
         if let Some(f) = parsed.load_n {
+            if let Some(t) = exercises.iter().find(|t| t.force().is_some()) {
+                return Err(Error::input(format!(
+                    "{source}: load_N: exercise {} carries the patient's force, which replaces \
+                     the constant load",
+                    t.name()
+                )));
+            }
             options.load = ExternalLoad {
                 force_n: f,
                 ..ExternalLoad::none()

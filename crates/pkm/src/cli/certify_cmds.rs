@@ -28,6 +28,7 @@ pub struct CertifyArgs {
 pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
     let m = model.model()?;
     let t = a.traj.load(&m)?;
+    a.load.refuse_beside_force([&t])?;
     let mut opts = CertifyOptions::new(check_options(
         model,
         &m,

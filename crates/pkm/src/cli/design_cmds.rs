@@ -296,6 +296,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
     } else {
         a.traj.load(&model.model()?)?
     };
+    a.load.refuse_beside_force([&traj])?;
     let space = design_space(&robot, a.vars, &a.fixed_mobile, &a.bounds)?;
     let opts = OptimizeOptions {
         via: a.via,

@@ -323,6 +323,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         )));
     }
     let list = exercises(&a.traj, a.common.force_file.as_deref())?;
+    a.common.load.refuse_beside_force(&list)?;
     if a.suggest {
         return suggest_cmd(&robot, &catalogue, a, &list, &opts);
     }
@@ -543,6 +544,7 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
         return Err(Error::input("--tolerance is not used by `pkm plan`"));
     }
     let list = exercises(&a.exercises, a.common.force_file.as_deref())?;
+    a.common.load.refuse_beside_force(&list)?;
     let p = holes::plan(&robot, &catalogue, &list, &opts, &|_| {})?;
     if a.common.json {
         print_json(&p)?;

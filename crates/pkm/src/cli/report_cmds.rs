@@ -128,7 +128,7 @@ fn render_kind(
         match (traj, samples) {
             (Some(t), Some(s)) => Ok((t, s)),
             _ => Err(Error::input(format!(
-                "plot {kind} needs an exercise (TRAJ, --cart or --qinde)"
+                "plot {kind} needs an exercise (TRAJ, --cart, --qinde or --lab-dir)"
             ))),
         }
     };
@@ -297,12 +297,18 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
     }
     let format = Format::from_path(&a.out)?;
     let ls = layouts(model, &a.compare)?;
-    let has_traj = a.traj.traj.is_some() || a.traj.cart.is_some() || a.traj.qinde.is_some();
+    let has_traj = a.traj.given();
+    if !has_traj && a.traj.force_file.is_some() {
+        return Err(Error::input(
+            "--force-file goes with an exercise (TRAJ, --cart, --lab-dir)",
+        ));
+    }
     let traj = if has_traj {
         Some(a.traj.load(&ls[0])?)
     } else {
         None
     };
+    a.load.refuse_beside_force(traj.iter())?;
     let samples = match &traj {
         Some(t) => Some(a.sampling.sample(t)?),
         None => None,
@@ -335,7 +341,8 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
 /// Arguments of `pkm report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
-    /// Exercises (built-in names or trajectory files); default tr1..tr8.
+    /// Exercises (built-in names, trajectory files or lab exercise folders with the patient's
+    /// force); default tr1..tr8.
     #[arg(value_name = "TRAJ")]
     pub exercises: Vec<String>,
     /// A second layout compared with --geometry (preset, geometry file, or the 11 numbers).
@@ -361,6 +368,7 @@ pub(super) fn report_cmd(model: &ModelArgs, a: &ReportArgs) -> Result<i32> {
         .iter()
         .map(|n| Trajectory::resolve(n))
         .collect::<Result<Vec<_>>>()?;
+    a.load.refuse_beside_force(&exercises)?;
     let opts = check_options(model, &ls[0], &a.load, &a.limits, Profile::Paper)?;
     let bar = super::progress::Progress::new(names.len() as u64, "report", false);
     let report = exercises_report(&ls, &exercises, &opts, &|| bar.inc())?;

@@ -40,6 +40,11 @@ pub struct TrajArgs {
 }
 
 impl TrajArgs {
+    /// True when an exercise is named (TRAJ, --cart, --qinde or --lab-dir).
+    pub fn given(&self) -> bool {
+        self.traj.is_some() || self.cart.is_some() || self.qinde.is_some() || self.lab_dir.is_some()
+    }
+
     /// Resolve to a trajectory; the model is needed for `--qinde`.
     pub fn load(&self, model: &Model) -> Result<Trajectory> {
         let given = [
@@ -181,6 +186,26 @@ impl LoadArgs {
             return Ok(default);
         }
         self.load()
+    }
+
+    /// Refuse --load, --torque or --force-point beside an exercise that carries the patient's
+    /// force: its force file replaces the constant load, which would be silently ignored.
+    pub fn refuse_beside_force<'a>(
+        &self,
+        exercises: impl IntoIterator<Item = &'a Trajectory>,
+    ) -> Result<()> {
+        if self.load.is_none() && self.torque.is_none() && self.force_point.is_none() {
+            return Ok(());
+        }
+        match exercises.into_iter().find(|t| t.force().is_some()) {
+            Some(t) => Err(Error::input(format!(
+                "--load/--torque/--force-point: exercise {} carries the patient's force ({}), \
+                 which replaces the constant load",
+                t.name(),
+                t.force().map_or("", |f| f.source.as_str())
+            ))),
+            None => Ok(()),
+        }
     }
 
     /// The external wrench.
@@ -421,6 +446,7 @@ pub fn check_options(
 pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
     let m = model.model()?;
     let t = a.traj.load(&m)?;
+    a.load.refuse_beside_force([&t])?;
     let samples = a.sampling.sample(&t)?;
     let opts = check_options(model, &m, &a.load, &a.limits, Profile::Paper)?;
     let tolerance = a.limits.tolerance()?;
@@ -594,6 +620,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
             .clone()
             .unwrap_or_else(|| format!("{}_{}", t.name(), m.label())),
     );
+    a.load.refuse_beside_force([&t])?;
     let opts = check_options(model, &m, &a.load, &a.limits, Profile::Lab)?;
     if opts.limits.profile == Profile::Paper {
         eprintln!(

@@ -1,0 +1,520 @@
+//! The lab's robot as it runs today from the command line: `--robot upv-5p`, lab exercise
+//! folders with the patient's force, actuator capacity and its headroom, the import of the lab's
+//! configuration, bad files.
+
+mod common;
+use common::{lab_file, pkm, pkm_fails, pkm_json};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pkm-lab-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A copy of a lab triplet with its force rows scaled by `k` (the pose and length files as
+/// they are).
+fn scaled_triplet(src: &Path, k: f64, tag: &str) -> PathBuf {
+    let d = temp_dir(tag);
+    for f in ["TrayCart.txt", "TrayPatas.txt"] {
+        std::fs::copy(src.join(f), d.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(src.join("TrayFuerza.txt")).unwrap();
+    let scaled: String = text
+        .lines()
+        .map(|l| {
+            l.split_whitespace()
+                .map(|v| format!("{:.6}", v.parse::<f64>().unwrap() * k))
+                .collect::<Vec<_>>()
+                .join(" ")
+                + "\n"
+        })
+        .collect();
+    std::fs::write(d.join("TrayFuerza.txt"), scaled).unwrap();
+    d
+}
+
+fn arr(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_labs_exercises_run_on_the_5p_with_their_forces_and_report_headroom() {
+    let Some(mus12) = lab_file("bio/mus12") else {
+        return;
+    };
+    let dir = mus12.to_str().unwrap();
+    let j = pkm_json(
+        &[
+            "check",
+            "--robot",
+            "upv-5p",
+            "--geometry",
+            "cf1",
+            "--lab-dir",
+            dir,
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(j["feasible"], true);
+    assert_eq!(j["samples"], 1531);
+    let ff = &j["force_file"];
+    assert!(ff["source"].as_str().unwrap().ends_with("TrayFuerza.txt"));
+    assert!(
+        (ff["peak_force_N"].as_f64().unwrap() - 28.5).abs() < 0.1,
+        "{ff}"
+    );
+    assert!(ff["frame"].as_str().unwrap().contains("fixed-frame axes"));
+    let cap = arr(&j["limits"]["capacity_N"]);
+    assert!((cap[0] - 142.314).abs() < 1e-9 && (cap[3] - 1233.3895).abs() < 1e-9);
+    let m = &j["margins"];
+    let limb = arr(&m["limb_max_abs_force_N"]);
+    let head = arr(&m["force_headroom_N"]);
+    for i in 0..4 {
+        assert!((head[i] - (cap[i] - limb[i])).abs() < 1e-9);
+        assert!(head[i] > 0.0, "{head:?}");
+    }
+    // The 5p's criterion keeps the det test only (its symmetric layouts read OTS = 0 at ψ = 0).
+    assert_eq!(m["lab_near_singular"]["ots"], false);
+    assert!(j["min_ots_deg"].as_f64().unwrap() < 1e-6);
+    // The forces differ from the constant default load's: the file's wrench replaced it.
+    let plain = pkm_json(
+        &[
+            "check",
+            "--robot",
+            "upv-5p",
+            "--cart",
+            mus12.join("TrayCart.txt").to_str().unwrap(),
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert!(plain.get("force_file").is_none());
+    assert_ne!(plain["max_abs_force_N"], j["max_abs_force_N"]);
+    // And the same file given with --force-file gives the same report.
+    let again = pkm_json(
+        &[
+            "check",
+            "--robot",
+            "upv-5p",
+            "--cart",
+            mus12.join("TrayCart.txt").to_str().unwrap(),
+            "--force-file",
+            mus12.join("TrayFuerza.txt").to_str().unwrap(),
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(again["max_abs_force_N"], j["max_abs_force_N"]);
+    // Certified over every instant with the patient's force.
+    let c = pkm_json(
+        &[
+            "certify",
+            "--robot",
+            "upv-5p",
+            "--lab-dir",
+            dir,
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(c["certified"], true, "{c}");
+    assert!(c["force_file"].is_object());
+}
+
+#[test]
+fn a_patient_beyond_the_capacity_is_refused_under_the_lab_profile() {
+    let Some(ramp) = lab_file("bio/ramp") else {
+        return;
+    };
+    // ramp's force reaches 85 N; three times that drives limb 1 past its 142.3 N.
+    let d = scaled_triplet(&ramp, 3.0, "strong");
+    let dir = d.to_str().unwrap();
+    let j = pkm_json(
+        &[
+            "check",
+            "--robot",
+            "upv-5p",
+            "--lab-dir",
+            dir,
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(j["feasible"], false);
+    assert!(
+        j["difficulties"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|d| d == "force"),
+        "{}",
+        j["difficulties"]
+    );
+    let over: Vec<&Value> = j["limit_violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v["constraint"].to_string().contains("force"))
+        .collect();
+    assert!(!over.is_empty());
+    for v in &over {
+        assert!(v["worst"].as_f64().unwrap() > v["limit"].as_f64().unwrap());
+        assert!((v["limit"].as_f64().unwrap() - 142.314).abs() < 1e-9, "{v}");
+    }
+    let head = arr(&j["margins"]["force_headroom_N"]);
+    assert!(head.iter().any(|h| *h < 0.0), "{head:?}");
+    // The paper's profile does not hold the capacity, but reports the headroom lost...
+    let p = pkm_json(
+        &["check", "--robot", "upv-5p", "--lab-dir", dir, "--json"],
+        0,
+    );
+    assert_eq!(arr(&p["margins"]["force_headroom_N"]), head);
+    // ... and --capacity holds it under any profile.
+    let c = pkm(&["check", "--robot", "upv-5p", "--lab-dir", dir, "--capacity"]);
+    assert_eq!(c.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&c.stdout).contains("capacity headroom -"));
+    // certify agrees: not certified.
+    let out = pkm(&[
+        "certify",
+        "--robot",
+        "upv-5p",
+        "--lab-dir",
+        dir,
+        "--profile",
+        "lab",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_force_file_gives_the_forces_of_pose_with_that_wrench() {
+    let Some(mus12) = lab_file("bio/mus12") else {
+        return;
+    };
+    // Row 1 of mus12, held: one pose at rest under the file's wrench.
+    let cart = std::fs::read_to_string(mus12.join("TrayCart.txt")).unwrap();
+    let pose: Vec<f64> = cart
+        .lines()
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let d = temp_dir("row");
+    let row = cart.lines().next().unwrap();
+    std::fs::write(d.join("cart.txt"), format!("{row}\n{row}\n")).unwrap();
+    let (fx, fz, my, mz) = (24.7, -10.5, 1.5, -0.8);
+    std::fs::write(
+        d.join("f.txt"),
+        format!("{fx} {fz} {my} {mz}\n{fx} {fz} {my} {mz}\n"),
+    )
+    .unwrap();
+    let c = pkm_json(
+        &[
+            "check",
+            "--robot",
+            "upv-5p",
+            "--cart",
+            d.join("cart.txt").to_str().unwrap(),
+            "--force-file",
+            d.join("f.txt").to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    // The fixed-frame wrench in platform axes: Rᵀ·F, Rᵀ·M with R = Ry(θ) (ψ = 0 here).
+    let th = pose[2];
+    let (s, co) = th.sin_cos();
+    let to_platform = |x: f64, z: f64| (co * x - s * z, s * x + co * z);
+    let (fpx, fpz) = to_platform(fx, fz);
+    let (mpx, mpz) = to_platform(0.0, mz);
+    let p = pkm_json(
+        &[
+            "pose",
+            "--robot",
+            "upv-5p",
+            "--pose",
+            &format!("{},{},{},{}", pose[0], pose[1], pose[2], pose[3]),
+            "--force",
+            &format!("{fpx},0,{fpz}"),
+            "--torque",
+            &format!("{mpx},{my},{mpz}"),
+            "--json",
+        ],
+        0,
+    );
+    let want = arr(&p["forces_N"]);
+    let got = arr(&c["max_abs_force_N"]);
+    for i in 0..4 {
+        assert!(
+            (got[i] - want[i].abs()).abs() < 1e-6,
+            "{got:?} against {want:?}"
+        );
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn bad_force_and_triplet_files_exit_2_naming_file_and_line() {
+    let d = temp_dir("bad");
+    let cart = d.join("cart.txt");
+    std::fs::write(&cart, "0 0.85 0 0\n0 0.85 0 0\n0 0.85 0 0\n").unwrap();
+    let f = d.join("f.txt");
+    let c = cart.to_str().unwrap();
+    let ff = f.to_str().unwrap();
+    let run = |text: &str, needle: &str| {
+        std::fs::write(&f, text).unwrap();
+        pkm_fails(
+            &[
+                "check",
+                "--robot",
+                "upv-5p",
+                "--cart",
+                c,
+                "--force-file",
+                ff,
+            ],
+            2,
+            needle,
+        );
+    };
+    run(
+        "1 2 3\n1 2 3\n1 2 3\n",
+        "f.txt:1: a force file has 4 columns",
+    );
+    run("1 2 3 4\n1 2 NaN 4\n1 2 3 4\n", "f.txt:2: column 3");
+    run("1 2 3 4\n1 2 3 4 5\n1 2 3 4\n", "f.txt:2:");
+    run(
+        "1 2 3 4\n1 2 3 4\n",
+        "2 rows, but the exercise cart has 3 pose rows",
+    );
+    run("1e7 2 3 4\n1 2 3 4\n1 2 3 4\n", "row 1: Fx");
+    // A triplet folder with unequal counts, and one made for another layout.
+    let t = d.join("trip");
+    std::fs::create_dir_all(&t).unwrap();
+    std::fs::write(t.join("TrayCart.txt"), "0 0.85 0 0\n0 0.85 0 0\n").unwrap();
+    std::fs::write(t.join("TrayPatas.txt"), "0.9 0.9 0.9 0.9\n").unwrap();
+    std::fs::write(t.join("TrayFuerza.txt"), "0 0 0 0\n0 0 0 0\n").unwrap();
+    let td = t.to_str().unwrap();
+    pkm_fails(
+        &["check", "--robot", "upv-5p", "--lab-dir", td],
+        2,
+        "unequal row counts: 2 poses (TrayCart.txt), 1 lengths (TrayPatas.txt), 2 forces",
+    );
+    std::fs::write(
+        t.join("TrayPatas.txt"),
+        "0.9 0.9 0.9 0.9\n0.9 0.9 0.9 0.9\n",
+    )
+    .unwrap();
+    pkm_fails(
+        &["check", "--robot", "upv-5p", "--lab-dir", td],
+        2,
+        "TrayPatas.txt:1: limb 2's length differs",
+    );
+    std::fs::remove_file(t.join("TrayFuerza.txt")).unwrap();
+    pkm_fails(
+        &["check", "--robot", "upv-5p", "--lab-dir", td],
+        2,
+        "no force file",
+    );
+    // Robot files: a non-positive mass, an indefinite inertia.
+    let robot = String::from_utf8(pkm(&["--robot", "upv-5p", "robot", "show"]).stdout).unwrap();
+    let r = d.join("r.toml");
+    let rs = r.to_str().unwrap();
+    std::fs::write(&r, robot.replacen("mass_kg = 8.5558", "mass_kg = -1.0", 1)).unwrap();
+    pkm_fails(
+        &["--robot", rs, "robot", "show"],
+        2,
+        "mass.platform.mass_kg",
+    );
+    std::fs::write(
+        &r,
+        robot.replacen(
+            "    0.0444,\n    0.0,\n    0.0,\n",
+            "    0.0444,\n    0.5,\n    0.0,\n",
+            1,
+        ),
+    )
+    .unwrap();
+    pkm_fails(
+        &["--robot", rs, "robot", "show"],
+        2,
+        "mass.ups_rod.inertia_kg_m2",
+    );
+    // The 5p has no CF0.
+    pkm_fails(
+        &["--robot", "upv-5p", "--geometry", "cf0", "geometry", "show"],
+        2,
+        "cf1, cf2",
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn the_labs_configuration_imports_and_runs() {
+    let Some(yaml) = lab_file("config_params.yaml") else {
+        return;
+    };
+    let d = temp_dir("import");
+    let out = d.join("r5p.toml");
+    let o = pkm(&[
+        "robot",
+        "import",
+        yaml.to_str().unwrap(),
+        "--robot",
+        "robot_5p",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mine = pkm_json(
+        &[
+            "--robot",
+            out.to_str().unwrap(),
+            "geometry",
+            "list",
+            "--json",
+        ],
+        0,
+    );
+    let preset = pkm_json(&["--robot", "upv-5p", "geometry", "list", "--json"], 0);
+    let (a, b) = (mine.as_object().unwrap(), preset.as_object().unwrap());
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (k, v) in a {
+        for (x, y) in arr(v).iter().zip(arr(&b[k])) {
+            assert!((x - y).abs() < 1e-6, "{k}: {x} against {y}");
+        }
+    }
+    // The imported robot runs a check as the preset does.
+    let Some(mus12) = lab_file("bio/mus12") else {
+        return;
+    };
+    let args = |r: &str| {
+        pkm_json(
+            &[
+                "check",
+                "--robot",
+                r,
+                "--lab-dir",
+                mus12.to_str().unwrap(),
+                "--json",
+            ],
+            0,
+        )
+    };
+    let (x, y) = (args(out.to_str().unwrap()), args("upv-5p"));
+    for (p, q) in arr(&x["max_abs_force_N"])
+        .iter()
+        .zip(arr(&y["max_abs_force_N"]))
+    {
+        assert!((p - q).abs() < 1e-3, "{p} against {q}");
+    }
+    pkm_fails(
+        &[
+            "robot",
+            "import",
+            yaml.to_str().unwrap(),
+            "--robot",
+            "robot_7p",
+        ],
+        2,
+        "robot_3ups_rpu, robot_5p",
+    );
+    std::fs::write(
+        d.join("bad.yaml"),
+        "robot_5p:\n  geometry:\n    1: [0.5, 0.45]\n",
+    )
+    .unwrap();
+    pkm_fails(
+        &[
+            "robot",
+            "import",
+            d.join("bad.yaml").to_str().unwrap(),
+            "--robot",
+            "robot_5p",
+        ],
+        2,
+        "robot_5p.geometry.1: 2 numbers, expected 11",
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn holes_and_export_on_the_5p_carry_the_patients_force() {
+    let Some(mus12) = lab_file("bio/mus12") else {
+        return;
+    };
+    let dir = mus12.to_str().unwrap();
+    let h = pkm_json(
+        &[
+            "holes",
+            dir,
+            "--robot",
+            "upv-5p",
+            "--profile",
+            "lab",
+            "--no-continuous",
+            "--json",
+        ],
+        0,
+    );
+    // The 5p's bored holes: 1 × 7 × 7 × 1 × 1 × 1 × 1 = 49 layouts.
+    assert_eq!(h["searched"], 49, "{}", h["searched"]);
+    assert!(h["feasible"].as_u64().unwrap() >= 1, "{}", h["feasible"]);
+    assert!(h["best"]["objective_N2"].as_f64().unwrap() > 0.0);
+    let head = arr(&h["margins"]["force_headroom_N"]);
+    assert!(head.iter().all(|v| *v > 0.0), "{head:?}");
+    // Export writes the force file beside the pose and length files, row for row.
+    let out = temp_dir("export");
+    let e = pkm_json(
+        &[
+            "export",
+            "--robot",
+            "upv-5p",
+            "--lab-dir",
+            dir,
+            "--out",
+            out.to_str().unwrap(),
+            "--name",
+            "mus12",
+            "--json",
+        ],
+        0,
+    );
+    let written = std::fs::read_to_string(e["force"].as_str().unwrap()).unwrap();
+    let source = std::fs::read_to_string(mus12.join("TrayFuerza.txt")).unwrap();
+    let (a, b): (Vec<&str>, Vec<&str>) = (written.lines().collect(), source.lines().collect());
+    assert_eq!(a.len(), 1531);
+    for (x, y) in a.iter().zip(&b) {
+        let xs: Vec<f64> = x.split_whitespace().map(|v| v.parse().unwrap()).collect();
+        let ys: Vec<f64> = y.split_whitespace().map(|v| v.parse().unwrap()).collect();
+        for (p, q) in xs.iter().zip(&ys) {
+            assert!((p - q).abs() <= 1e-6, "{x} against {y}");
+        }
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
