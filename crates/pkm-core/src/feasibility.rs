@@ -114,8 +114,9 @@ impl Margins {
         if let Some(f) = self.max_force_n {
             if !(f.is_finite() && f > 0.0 && f < 1e6) {
                 return Err(Error::input(format!(
-                    "{}: must be a positive number of N below 1e6, got {f:e}",
-                    name("max_force_N")
+                    "{}: must be a positive number of N below 1e6, got {}",
+                    name("max_force_N"),
+                    crate::text::number(f)
                 )));
             }
         }
@@ -200,10 +201,33 @@ impl Limits {
         }
     }
 
-    /// The same limits with these margins on top.
-    pub fn with_margins(mut self, margins: Margins) -> Limits {
+    /// The same limits with these margins on top; a margin that leaves no room is refused: a
+    /// stroke margin kept from both ends that covers a whole stroke, a joint-angle margin at or
+    /// above a limb's limit (the allowed angle would turn negative, and the cosine test would
+    /// read it as its opposite).
+    pub fn with_margins(mut self, margins: Margins) -> Result<Limits> {
+        for i in 0..4 {
+            let stroke_mm = self.stroke_m[i] * 1e3;
+            if 2.0 * margins.stroke_mm >= stroke_mm {
+                return Err(Error::input(format!(
+                    "stroke margin {} mm from both ends leaves no room in limb {}'s {} mm stroke",
+                    crate::text::number(margins.stroke_mm),
+                    i + 1,
+                    crate::text::fixed(stroke_mm, 1)
+                )));
+            }
+            if margins.joint_angle_deg >= self.max_joint_angle_deg[i] {
+                return Err(Error::input(format!(
+                    "joint-angle margin {}° leaves no room below limb {}'s {}° limit (profile {})",
+                    crate::text::number(margins.joint_angle_deg),
+                    i + 1,
+                    self.max_joint_angle_deg[i],
+                    self.profile
+                )));
+            }
+        }
         self.margins = margins;
-        self
+        Ok(self)
     }
 
     /// Shortest length allowed for limb `i` (0-based): as built plus the stroke margin (m).

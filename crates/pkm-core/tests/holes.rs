@@ -123,11 +123,13 @@ fn the_search_equals_brute_force_on_small_catalogues() {
         &[0, 1],
     ]);
     let mut lab = HoleOptions::of(&robot);
-    lab.limits = Limits::profile(&robot, Profile::Lab).with_margins(Margins {
-        stroke_mm: 2.0,
-        max_force_n: Some(250.0),
-        ..Margins::default()
-    });
+    lab.limits = Limits::profile(&robot, Profile::Lab)
+        .with_margins(Margins {
+            stroke_mm: 2.0,
+            max_force_n: Some(250.0),
+            ..Margins::default()
+        })
+        .unwrap();
     for exercise in ["tr2", "tr4"] {
         let (n, coupled) = agree(&c, exercise, &lab);
         assert!(n > 0, "{exercise}: some layouts pass");

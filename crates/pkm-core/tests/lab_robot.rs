@@ -208,16 +208,27 @@ fn the_5p_inverse_kinematics_reproduces_the_labs_length_files() {
         assert!(worst <= tol, "{folder}: {worst:e} m");
         // The triplet reader reports the same figure.
         let dir = cart.parent().unwrap();
-        let (t, report) = read_triplet(dir, Some(&model)).unwrap();
+        let (t, report) = read_triplet(dir, None, Some(&model)).unwrap();
         assert_eq!(report.rows, poses.len());
         assert_eq!(report.max_length_mismatch_m, Some(worst));
         assert!(t.force().is_some());
-        // On another layout the length file is refused, naming the row and limb.
+        // On another layout of the 5p the exercise runs, and says the layout it was made on.
         let cf4 = Model::new(robot.clone(), robot.layout("cf4").unwrap())
             .unwrap()
             .with_label("cf4");
-        let e = read_triplet(dir, Some(&cf4)).unwrap_err().to_string();
-        assert!(e.contains("TrayPatas.txt:") && e.contains("cf4"), "{e}");
+        let (_, on4) = read_triplet(dir, None, Some(&cf4)).unwrap();
+        assert_eq!(on4.made_for.as_deref(), Some("cf1"));
+        let (_, by_robot) = read_triplet(dir, Some(&robot), None).unwrap();
+        assert_eq!(by_robot.made_for.as_deref(), Some("cf1"));
+        // On the 3UPS-RPU it is refused, naming the row and limb.
+        let other = Model::preset("cf1").unwrap().with_label("cf1");
+        let e = read_triplet(dir, None, Some(&other))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("TrayPatas.txt:") && e.contains("no hole configuration of upv-3ups-rpu"),
+            "{e}"
+        );
     }
 }
 
@@ -228,7 +239,7 @@ fn a_force_file_row_gives_the_forces_of_its_wrench_in_platform_axes() {
     };
     let robot = Robot::upv_5p();
     let model = Model::new(robot.clone(), robot.layout("cf1").unwrap()).unwrap();
-    let (traj, _) = read_triplet(&dir, Some(&model)).unwrap();
+    let (traj, _) = read_triplet(&dir, None, Some(&model)).unwrap();
     let rows = lab::read_rows(&dir.join("TrayFuerza.txt")).unwrap();
     let opts = StaticsOptions::default();
     let Trajectory::Recorded(rec) = &traj else {

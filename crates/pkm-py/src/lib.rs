@@ -241,14 +241,18 @@ impl Trajectory {
     ) -> PyResult<Self> {
         let model = match (robot, geometry) {
             (Some(r), Some(g)) => Some(model_of(r, g)?),
-            (None, None) => None,
-            _ => {
+            (_, None) => None,
+            (None, Some(_)) => {
                 return Err(PyValueError::new_err(
-                    "from_lab_dir: give robot and geometry together (or neither)",
+                    "from_lab_dir: a geometry goes with its robot (robot=…)",
                 ))
             }
         };
-        let (inner, _) = ok(pkm_core::trajectory::read_triplet(&folder, model.as_ref()))?;
+        let (inner, _) = ok(pkm_core::trajectory::read_triplet(
+            &folder,
+            robot.map(|r| &*r.inner),
+            model.as_ref(),
+        ))?;
         Ok(Trajectory { inner })
     }
 
@@ -314,10 +318,12 @@ enum Exercise {
 }
 
 impl Exercise {
-    fn resolve(self) -> PyResult<CoreTrajectory> {
+    /// The exercise; a lab folder's length file is checked against the robot's hole
+    /// configurations.
+    fn resolve(self, robot: &Robot) -> PyResult<CoreTrajectory> {
         match self {
             Exercise::Object(t) => Ok(t.get().inner.clone()),
-            Exercise::Name(n) => ok(CoreTrajectory::resolve(&n)),
+            Exercise::Name(n) => ok(CoreTrajectory::resolve_for(&n, &robot.inner)),
         }
     }
 }
@@ -450,7 +456,7 @@ impl LimitsKw {
     }
 
     fn limits(&self, robot: &pkm_core::robot::Robot, default: Profile) -> PyResult<Limits> {
-        Ok(Limits::profile(robot, self.profile(default)?).with_margins(self.margins()?))
+        ok(Limits::profile(robot, self.profile(default)?).with_margins(self.margins()?))
     }
 
     fn tolerance(&self) -> PyResult<Option<Tolerance>> {
@@ -716,7 +722,7 @@ fn check(
         tolerance,
     };
     let model = model_of(robot, geometry)?;
-    let traj = exercise.resolve()?;
+    let traj = exercise.resolve(robot)?;
     let opts = CheckOptions {
         load: load_of(load)?,
         statics: StaticsOptions {
@@ -784,7 +790,7 @@ fn optimize(
         max_force_n,
         tolerance,
     };
-    let traj = exercise.resolve()?;
+    let traj = exercise.resolve(robot)?;
     let mobile = fixed_mobile.map(|[rm, md, mi]| MobilePlatform {
         platform_radius: rm,
         beta_md: md,
@@ -1011,7 +1017,7 @@ fn holes(
         let list: Vec<CoreTrajectory> = exercise
             .into_vec()
             .into_iter()
-            .map(|e| e.resolve())
+            .map(|e| e.resolve(robot))
             .collect::<PyResult<_>>()?;
         let grid = match grid {
             Some(g) => catalogue_of(&g, &robot.inner)?,
@@ -1031,7 +1037,7 @@ fn holes(
     let [single] = <[Exercise; 1]>::try_from(exercise.into_vec()).map_err(|_| {
         PyValueError::new_err("holes: one exercise (a list is for suggest=True, or `plan`)")
     })?;
-    let traj = single.resolve()?;
+    let traj = single.resolve(robot)?;
     let opts = AnswerOptions {
         search: HoleOptions {
             ranking,
@@ -1082,7 +1088,7 @@ fn plan(
     };
     let list = exercises
         .into_iter()
-        .map(Exercise::resolve)
+        .map(|e| e.resolve(robot))
         .collect::<PyResult<Vec<_>>>()?;
     let cat = catalogue_of(catalogue, &robot.inner)?;
     let opts = hole_options(robot, &kw, dt, load)?;
@@ -1128,7 +1134,7 @@ fn certify(
         tolerance,
     };
     let model = model_of(robot, geometry)?;
-    let traj = exercise.resolve()?;
+    let traj = exercise.resolve(robot)?;
     let mut opts = CertifyOptions::new(CheckOptions {
         load: load_of(load)?,
         statics: StaticsOptions {

@@ -166,8 +166,11 @@ def test_the_5p_runs_the_labs_exercise_with_its_force_as_the_cli(robot):
     assert h["searched"] == 49
     with pytest.raises(ValueError, match="cf1, cf2"):
         pkm.Geometry.preset("cf0", five)
-    with pytest.raises(ValueError, match="robot and geometry together"):
-        pkm.Trajectory.from_lab_dir(folder, five)
+    with pytest.raises(ValueError, match="leaves no room below limb 1's 45"):
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", angle_margin_deg=74)
+    with pytest.raises(ValueError, match="a geometry goes with its robot"):
+        pkm.Trajectory.from_lab_dir(folder, geometry=cf1)
+    assert pkm.Trajectory.from_lab_dir(folder, five).has_force
 
 
 def test_bad_input_raises_value_error_with_the_library_message(robot):

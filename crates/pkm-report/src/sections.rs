@@ -283,7 +283,11 @@ pub fn holes_figure(robot: &Robot) -> Result<Figure> {
     )?;
     Ok(Figure {
         file: "holes.svg".into(),
-        caption: "the lab's hole configurations CF0-CF8".into(),
+        caption: format!(
+            "the hole configurations of {} ({})",
+            robot.name,
+            robot.layouts.names().join(", ")
+        ),
         svg: svg(bytes)?,
     })
 }
@@ -335,12 +339,35 @@ pub fn exercises_report(
             "Robot {}; layouts {}; dense check every 10 ms; {}.",
             first.robot().name,
             labels.join(", "),
-            describe_load(opts, None)
+            describe_loads(opts, exercises)
         )],
         tables: Vec::new(),
         figures: vec![holes_figure(first.robot())?],
         sections,
     })
+}
+
+/// The loads of a page of several exercises: the constant load, and which exercises replace it
+/// with the patient's force.
+pub fn describe_loads(opts: &CheckOptions, exercises: &[Trajectory]) -> String {
+    let own: Vec<&str> = exercises
+        .iter()
+        .filter(|t| t.force().is_some())
+        .map(|t| t.name())
+        .collect();
+    let base = describe_load(opts, None);
+    match (own.len(), exercises.len()) {
+        (0, _) => base,
+        (n, m) if n == m => {
+            // Keep what follows the load (payload, friction).
+            let rest = base.strip_prefix(&opts.load.describe()).unwrap_or("");
+            format!("the patient's force of each exercise's force file{rest}")
+        }
+        _ => format!(
+            "{base}; {} with the patient's force of its force file instead",
+            own.join(", ")
+        ),
+    }
 }
 
 /// The load a page was computed under, for a person: the exercise's force file when it carries
@@ -458,7 +485,7 @@ pub fn study_report(
                 options.via,
                 options.starts,
                 options.seed,
-                describe_load(&opts, None)
+                describe_loads(&opts, exercises)
             ),
             format!(
                 "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°. Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",

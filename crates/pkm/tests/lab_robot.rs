@@ -518,3 +518,129 @@ fn holes_and_export_on_the_5p_carry_the_patients_force() {
     }
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_lab_folder_runs_on_any_layout_of_its_robot_but_not_on_another_robot() {
+    let Some(mus12) = lab_file("bio/mus12") else {
+        return;
+    };
+    let dir = mus12.to_str().unwrap();
+    // mus12 was made on CF1; checking it on CF4 (the layout holes recommends) uses its poses
+    // and force, and says on which layout its lengths were made.
+    let out = pkm(&[
+        "check",
+        "--robot",
+        "upv-5p",
+        "--geometry",
+        "cf4",
+        "--lab-dir",
+        dir,
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.code() == Some(0) || out.status.code() == Some(1),
+        "{err}"
+    );
+    assert!(err.contains("inverse kinematics on cf1 within"), "{err}");
+    // Lengths off by 1 mm everywhere match no configuration of the 5p: refused everywhere a
+    // folder is an exercise.
+    let d = temp_dir("off");
+    std::fs::copy(mus12.join("TrayCart.txt"), d.join("TrayCart.txt")).unwrap();
+    std::fs::copy(mus12.join("TrayFuerza.txt"), d.join("TrayFuerza.txt")).unwrap();
+    let patas = std::fs::read_to_string(mus12.join("TrayPatas.txt")).unwrap();
+    let off: String = patas
+        .lines()
+        .map(|l| {
+            l.split_whitespace()
+                .map(|v| format!("{:.8}", v.parse::<f64>().unwrap() + 1e-3))
+                .collect::<Vec<_>>()
+                .join(" ")
+                + "\n"
+        })
+        .collect();
+    std::fs::write(d.join("TrayPatas.txt"), off).unwrap();
+    let od = d.to_str().unwrap();
+    pkm_fails(
+        &["check", "--robot", "upv-5p", "--lab-dir", od],
+        2,
+        "matches no hole configuration of upv-5p",
+    );
+    pkm_fails(
+        &["holes", od, "--robot", "upv-5p"],
+        2,
+        "on no hole configuration of upv-5p",
+    );
+    pkm_fails(
+        &[
+            "check",
+            "--robot",
+            "upv-5p",
+            "--lab-dir",
+            dir,
+            "--force-file",
+            dir,
+        ],
+        2,
+        "a lab folder brings its own force file",
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_margin_that_leaves_no_room_is_refused() {
+    // 45° − 74° would be −29°, which the cosine test reads as 29°: a wrong FEASIBLE.
+    pkm_fails(
+        &["check", "tr1", "--angle-margin-deg", "74"],
+        2,
+        "joint-angle margin 74° leaves no room below limb 1's 45° limit",
+    );
+    pkm_fails(
+        &[
+            "certify",
+            "tr1",
+            "--profile",
+            "lab",
+            "--angle-margin-deg",
+            "38",
+        ],
+        2,
+        "leaves no room below limb 1's 38° limit (profile lab)",
+    );
+    // A robot with 0.2 m strokes has no room for 100 mm kept from both ends.
+    let robot = String::from_utf8(pkm(&["robot", "show"]).stdout).unwrap();
+    let d = temp_dir("short");
+    let r = d.join("short.toml");
+    std::fs::write(
+        &r,
+        robot
+            .replace("    0.28,\n", "    0.2,\n")
+            .replace("    0.28\n", "    0.2\n"),
+    )
+    .unwrap();
+    pkm_fails(
+        &[
+            "--robot",
+            r.to_str().unwrap(),
+            "optimize",
+            "tr1",
+            "--stroke-margin-mm",
+            "100",
+        ],
+        2,
+        "stroke margin 100 mm from both ends leaves no room in limb 1's 200.0 mm stroke",
+    );
+    std::fs::remove_dir_all(&d).ok();
+    pkm_fails(
+        &["holes", "tr1", "--angle-margin-deg", "50"],
+        2,
+        "leaves no room",
+    );
+    pkm_fails(
+        &["export", "tr1", "--out", "/tmp", "--angle-margin-deg", "80"],
+        2,
+        "leaves no room",
+    );
+    // A margin with room left still checks as before.
+    let j = pkm_json(&["check", "tr1", "--angle-margin-deg", "10", "--json"], 0);
+    assert_eq!(j["feasible"], true);
+}

@@ -836,6 +836,18 @@ impl CheckReport {
             self.load_text()
         );
         let _ = writeln!(s, "margins: {}", self.margins.summary());
+        if let (Some(h), None) = (self.margins.force_headroom_n, self.limits.capacity_n) {
+            for (i, v) in h.iter().enumerate().filter(|(_, v)| **v < 0.0) {
+                let _ = writeln!(
+                    s,
+                    "warning: limb {} exceeds its actuator capacity by {:.1} N, which profile {} \
+                     does not hold (--profile lab or --capacity does)",
+                    i + 1,
+                    -v,
+                    self.profile
+                );
+            }
+        }
         if self.crossings.is_empty() {
             let _ = writeln!(s, "Type-II crossings: none");
         } else {

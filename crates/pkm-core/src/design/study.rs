@@ -214,10 +214,12 @@ impl StudySetup {
         let exercises = names
             .iter()
             .map(|n| {
-                let relative = base_dir.map(|d| d.join(n)).filter(|p| p.is_file());
+                let relative = base_dir.map(|d| d.join(n)).filter(|p| p.exists());
                 match relative {
-                    Some(p) if std::path::Path::new(n).is_relative() => Trajectory::from_file(&p),
-                    _ => Trajectory::resolve(n),
+                    Some(p) if std::path::Path::new(n).is_relative() => {
+                        Trajectory::resolve_for(&p.display().to_string(), robot)
+                    }
+                    _ => Trajectory::resolve_for(n, robot),
                 }
                 .map_err(|e| e.context(format!("{source}: exercises")))
             })
@@ -340,33 +342,33 @@ impl StudySetup {
     }
 
     /// The settings as recorded in `results.json`.
-    pub fn settings(&self, robot: &Robot) -> StudySettings {
-        StudySettings {
+    pub fn settings(&self, robot: &Robot) -> Result<StudySettings> {
+        Ok(StudySettings {
             exercises: self
                 .exercises
                 .iter()
                 .map(|t| t.name().to_string())
                 .collect(),
-            options: self.options_for(robot),
+            options: self.options_for(robot)?,
             bounds7: self.bounds7.clone(),
             rounding: self.rounding,
             mobile: self.mobile,
             buildable: self.buildable_rule(),
             catalogue: self.catalogue.as_ref().map(|c| c.name.clone()),
-        }
+        })
     }
 
     /// The optimizer options of both stages: the study's, with its limits and tolerance.
-    pub fn options_for(&self, robot: &Robot) -> OptimizeOptions {
-        let mut limits = Limits::profile(robot, self.profile).with_margins(self.margins);
+    pub fn options_for(&self, robot: &Robot) -> Result<OptimizeOptions> {
+        let mut limits = Limits::profile(robot, self.profile).with_margins(self.margins)?;
         if self.capacity {
             limits.capacity_n = robot.actuators.as_ref().map(|a| a.capacity_n);
         }
-        OptimizeOptions {
+        Ok(OptimizeOptions {
             limits: Some(limits),
             tolerance: self.tolerance,
             ..self.options.clone()
-        }
+        })
     }
 
     /// The buildable rule, unless the study itself already runs under a tolerance.
@@ -577,7 +579,7 @@ pub fn run_study(
         return Err(Error::input("study: no exercises"));
     }
     let seven = DesignSpace::seven().with_bounds(setup.bounds7.clone())?;
-    let options = setup.options_for(robot);
+    let options = setup.options_for(robot)?;
     let stage1: Vec<OptimizeOutcome> = setup
         .exercises
         .iter()
@@ -687,7 +689,7 @@ pub fn run_study(
             // A quarter of the starts: the buildable column is a companion of the paper's, and
             // each robust answer is verified on its builds.
             let opts = OptimizeOptions {
-                limits: Some(Limits::profile(robot, rule.profile).with_margins(rule.margins)),
+                limits: Some(Limits::profile(robot, rule.profile).with_margins(rule.margins)?),
                 tolerance: Some(rule.tolerance),
                 starts: (setup.options.starts / 4).max(1),
                 ..setup.options.clone()
@@ -706,7 +708,7 @@ pub fn run_study(
             None => None,
             Some(c) => {
                 let robot = std::sync::Arc::new(robot.clone());
-                let o = setup.options_for(&robot);
+                let o = setup.options_for(&robot)?;
                 let opts = crate::holes::HoleOptions {
                     limits: o.limits.clone().unwrap_or_else(|| Limits::of(&robot)),
                     load: o.load,
@@ -765,7 +767,7 @@ pub fn run_study(
         median_mobile,
         optimized_mobile,
         seconds: clock.elapsed().as_secs_f64(),
-        settings: setup.settings(robot),
+        settings: setup.settings(robot)?,
     })
 }
 

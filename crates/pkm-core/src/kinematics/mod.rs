@@ -13,11 +13,12 @@ pub use ik::{
 
 /// A pose for a person: `xm = … m, zm = … m, θ = …°, ψ = …°` (lengths to `digits` decimals).
 pub fn describe_pose(p: &[f64; 4], digits: usize) -> String {
+    use crate::text::fixed;
     format!(
-        "xm = {:.digits$} m, zm = {:.digits$} m, θ = {:.2}°, ψ = {:.2}°",
-        p[0],
-        p[1],
-        p[2].to_degrees(),
-        p[3].to_degrees()
+        "xm = {} m, zm = {} m, θ = {}°, ψ = {}°",
+        fixed(p[0], digits),
+        fixed(p[1], digits),
+        fixed(p[2].to_degrees(), 2),
+        fixed(p[3].to_degrees(), 2)
     )
 }

@@ -77,7 +77,7 @@ fn validate_body(name: &str, b: &Body) -> Result<()> {
         let least = eig.min();
         if least < -INERTIA_TOL_KG_M2 {
             return Err(Error::input(format!(
-                "field {name}.inertia_kg_m2: not positive semi-definite (an eigenvalue is                  {least:.3e} kg·m²): [Ixx, Ixy, Ixz, Iyy, Iyz, Izz] = {i:?}"
+                "field {name}.inertia_kg_m2: not positive semi-definite (an eigenvalue is {least:.3e} kg·m²): [Ixx, Ixy, Ixz, Iyy, Iyz, Izz] = {i:?}"
             )));
         }
         let mut p = [eig[0], eig[1], eig[2]];
@@ -295,8 +295,11 @@ pub struct Robot {
     /// and the flags every report shows); the 3UPS-RPU's when absent.
     #[serde(default)]
     pub near_singular: crate::singularity::LabCriterion,
-    /// Actuator capacity, when known.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Actuator capacity (a file without it gets the 3UPS-RPU's, as for the layouts).
+    #[serde(
+        default = "crate::robot::presets::upv_3ups_rpu_actuators",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub actuators: Option<Actuators>,
 }
 
@@ -473,7 +476,8 @@ impl Robot {
                 if !(c.is_finite() && *c > 0.0 && *c < 1e6) {
                     return Err(Error::input(format!(
                         "field actuators.capacity_N[{i}]: must be a positive number of N below \
-                         1e6, got {c:e}"
+                         1e6, got {}",
+                        crate::text::number(*c)
                     )));
                 }
             }

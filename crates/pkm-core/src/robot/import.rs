@@ -18,9 +18,17 @@ pub const LAB_ROBOT_KEYS: [(&str, &str); 2] =
     [("robot_3ups_rpu", "upv-3ups-rpu"), ("robot_5p", "upv-5p")];
 
 fn at<'a>(v: &'a Value, key: &str, path: &str, source: &str) -> Result<&'a Value> {
-    v.get(key)
-        .ok_or_else(|| Error::input(format!("{source}: {path}: no key `{key}`")))
+    v.get(key).ok_or_else(|| {
+        if path.is_empty() {
+            Error::input(format!("{source}: no key `{key}`"))
+        } else {
+            Error::input(format!("{source}: {path}: no key `{key}`"))
+        }
+    })
 }
+
+/// The largest configuration file read (bytes): the lab's is 4 kB.
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 
 fn numbers<const N: usize>(v: &Value, path: &str, source: &str) -> Result<[f64; N]> {
     let seq = v
@@ -48,6 +56,8 @@ fn numbers<const N: usize>(v: &Value, path: &str, source: &str) -> Result<[f64; 
 /// Read `robot_key`'s configuration from the text of a lab `config_params.yaml`; `source`
 /// names the file in messages (with the key path of a bad entry).
 pub fn import_lab_config(text: &str, source: &str, robot_key: &str) -> Result<Robot> {
+    // A byte-order mark is not part of the first key.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| {
         let at = e
             .location()
@@ -145,6 +155,16 @@ pub fn import_lab_config(text: &str, source: &str, robot_key: &str) -> Result<Ro
     let path = format!("{key}.q_lim");
     let lo = numbers::<4>(at(q, "min", &path, source)?, &format!("{path}.min"), source)?;
     let hi = numbers::<4>(at(q, "max", &path, source)?, &format!("{path}.max"), source)?;
+    for i in 0..4 {
+        if !(lo[i] > 0.0 && hi[i] > lo[i]) {
+            return Err(Error::input(format!(
+                "{source}: {path}: limb {}: needs 0 < min < max, got min {} m, max {} m",
+                i + 1,
+                lo[i],
+                hi[i]
+            )));
+        }
+    }
     robot.strokes.min_length_m = lo;
     robot.strokes.stroke_m = std::array::from_fn(|i| hi[i] - lo[i]);
     robot.strokes.note = format!(
@@ -168,6 +188,15 @@ pub fn import_lab_config(text: &str, source: &str, robot_key: &str) -> Result<Ro
 
 /// [`import_lab_config`] of a file.
 pub fn import_lab_config_file(file: &std::path::Path, robot_key: &str) -> Result<Robot> {
+    if let Ok(m) = std::fs::metadata(file) {
+        if m.len() > MAX_CONFIG_BYTES {
+            return Err(Error::input(format!(
+                "{}: {} bytes is not a controller configuration (at most {MAX_CONFIG_BYTES})",
+                file.display(),
+                m.len()
+            )));
+        }
+    }
     let text = crate::error::read_text(file)?;
     import_lab_config(&text, &file.display().to_string(), robot_key)
 }

@@ -58,6 +58,18 @@ pub fn upv_3ups_rpu_layouts() -> Layouts {
     }
 }
 
+/// The 3UPS-RPU's actuator capacity: the controller's force-to-voltage factors and its clamp.
+pub fn upv_3ups_rpu_actuators() -> Option<Actuators> {
+    Some(Actuators {
+        capacity_n: lab_capacity_n(),
+        verified: true,
+        note: format!(
+            "the controller's force-to-voltage factors 28.4628 N/V (limbs 1-3) and 246.6779 N/V \
+             (limb 4) with its ±5 V clamp, in {SOURCE}"
+        ),
+    })
+}
+
 /// The 3UPS-RPU: CAD bodies with their inertia, the lab's strokes, the paper's joint limits.
 pub fn upv_3ups_rpu() -> Robot {
     let lab = |p: [f64; 10]| Body::from_lab(p);
@@ -117,14 +129,7 @@ pub fn upv_3ups_rpu() -> Robot {
         profiles: ProfileNotes::default(),
         layouts: upv_3ups_rpu_layouts(),
         near_singular: crate::singularity::LabCriterion::default(),
-        actuators: Some(Actuators {
-            capacity_n: lab_capacity_n(),
-            verified: true,
-            note: format!(
-                "the controller's force-to-voltage factors 28.4628 N/V (limbs 1-3) and \
-                 246.6779 N/V (limb 4) with its ±5 V clamp, in {SOURCE}"
-            ),
-        }),
+        actuators: upv_3ups_rpu_actuators(),
     }
 }
 

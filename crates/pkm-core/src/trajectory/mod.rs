@@ -168,6 +168,18 @@ impl Trajectory {
         }
     }
 
+    /// [`Trajectory::resolve`] with a lab folder's length file checked against the robot's hole
+    /// configurations (see [`triplet::read_triplet`]).
+    pub fn resolve_for(name_or_file: &str, robot: &crate::robot::Robot) -> Result<Trajectory> {
+        let file = std::path::Path::new(name_or_file);
+        if file.is_dir()
+            && !builtin_names().contains(&name_or_file.trim().to_ascii_lowercase().as_str())
+        {
+            return Ok(triplet::read_triplet(file, Some(robot), None)?.0);
+        }
+        Trajectory::resolve(name_or_file)
+    }
+
     /// A built-in name (case-insensitive, see [`builtin_names`]), a file path (see
     /// [`Trajectory::from_file`]) or a lab triplet folder (poses with the patient's force, see
     /// [`triplet::read_triplet`]; its lengths are counted, not checked against a layout).
@@ -181,7 +193,7 @@ impl Trajectory {
             return Trajectory::from_file(file);
         }
         if file.is_dir() {
-            return Ok(triplet::read_triplet(file, None)?.0);
+            return Ok(triplet::read_triplet(file, None, None)?.0);
         }
         Err(Error::input(format!(
             "'{name_or_file}' is neither a built-in trajectory ({}) nor an existing file or lab \

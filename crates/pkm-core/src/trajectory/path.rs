@@ -649,11 +649,22 @@ impl Path {
     ) -> Result<Path> {
         let force = match &spec.force_file {
             None => None,
+            Some(f) if f.trim().is_empty() => {
+                return Err(Error::input(format!(
+                    "{source_name}: force_file: must name a file"
+                )))
+            }
             Some(f) => {
                 let file = match folder {
                     Some(d) if std::path::Path::new(f).is_relative() => d.join(f),
                     _ => std::path::PathBuf::from(f),
                 };
+                if !file.is_file() {
+                    return Err(Error::input(format!(
+                        "{source_name}: force_file: {} is not a file",
+                        file.display()
+                    )));
+                }
                 Some(
                     ForceSeries::from_file(&file)
                         .map_err(|e| e.context(format!("{source_name}: force_file")))?,

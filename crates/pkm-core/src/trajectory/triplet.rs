@@ -25,11 +25,15 @@ pub struct TripletReport {
     pub files: [String; 3],
     /// Rows in each (equal).
     pub rows: usize,
-    /// The largest |q_file − q_IK| over rows and limbs (m), when checked against a layout.
+    /// The largest |q_file − q_IK| over rows and limbs (m) on the layout the length file was
+    /// made for, when checked.
     #[serde(rename = "max_length_mismatch_m")]
     pub max_length_mismatch_m: Option<f64>,
     /// Its row (1-based) and limb (1-4).
     pub mismatch_at: Option<[usize; 2]>,
+    /// The layout whose inverse kinematics the length file matches: the chosen one, or else
+    /// the robot's configuration it was made for.
+    pub made_for: Option<String>,
     /// The largest |F| (N) and |M| (N·m) of the force file.
     pub peak_force_n: f64,
     /// See [`TripletReport::peak_force_n`].
@@ -39,16 +43,15 @@ pub struct TripletReport {
 impl TripletReport {
     /// One line for a person.
     pub fn summary(&self) -> String {
-        let lengths = match (self.max_length_mismatch_m, self.mismatch_at) {
-            (Some(m), Some([row, limb])) => format!(
-                "lengths agree with the inverse kinematics within {m:.2e} m (row {row}, limb \
-                 {limb})"
+        let lengths = match (self.max_length_mismatch_m, self.mismatch_at, &self.made_for) {
+            (Some(m), Some([row, limb]), Some(layout)) => format!(
+                "lengths agree with the inverse kinematics on {layout} within {m:.2e} m (row \
+                 {row}, limb {limb})"
             ),
             _ => "lengths counted, not checked against a layout".into(),
         };
         format!(
-            "lab triplet {}: {} rows at 100 Hz; {lengths}; patient's force up to {:.1} N and \
-             {:.2} N·m",
+            "lab triplet {}: {} rows; {lengths}; patient's force up to {:.1} N and {:.2} N·m",
             self.folder, self.rows, self.peak_force_n, self.peak_moment_n_m
         )
     }
@@ -86,10 +89,42 @@ fn find(folder: &Path, what: &str, prefixes: &[&str]) -> Result<PathBuf> {
     }
 }
 
-/// Read a triplet folder as one exercise (poses with the patient's force); with `model`, check
-/// the length file against the inverse kinematics of the poses on it (a mismatch over
-/// [`TRIPLET_LENGTH_TOLERANCE_M`] is refused, naming the row and limb).
-pub fn read_triplet(folder: &Path, model: Option<&Model>) -> Result<(Trajectory, TripletReport)> {
+/// The largest |q_file − q_IK| over rows and limbs on `model` (m), with its row (1-based) and
+/// limb; an unreachable pose is an error naming the pose file's row.
+fn mismatch(
+    model: &Model,
+    rec: &Recorded,
+    lengths: &[[f64; 4]],
+    cart: &Path,
+) -> Result<(f64, [usize; 2])> {
+    let mut worst = (0.0, [1, 1]);
+    for (k, (pose, q)) in rec.poses().iter().zip(lengths).enumerate() {
+        let kin = model
+            .checked_kinematics(pose)
+            .map_err(|e| e.context(format!("{}:{}", cart.display(), k + 1)))?;
+        for (i, qi) in q.iter().enumerate() {
+            let d = (kin.lengths[i] - qi).abs();
+            if d > worst.0 {
+                worst = (d, [k + 1, i + 1]);
+            }
+        }
+    }
+    Ok(worst)
+}
+
+/// Read a triplet folder as one exercise (poses with the patient's force).
+///
+/// With `model` (the layout a command runs on), the length file must be the inverse kinematics
+/// of the poses on it, or on another of the robot's hole configurations (the layout the lab made
+/// the exercise on: the poses and the force are what a command uses) — within
+/// [`TRIPLET_LENGTH_TOLERANCE_M`]; a length file that matches none is refused, naming its worst
+/// row and limb on `model`. With only `robot`, the length file must match one of its
+/// configurations. With neither, the rows are counted.
+pub fn read_triplet(
+    folder: &Path,
+    robot: Option<&crate::robot::Robot>,
+    model: Option<&Model>,
+) -> Result<(Trajectory, TripletReport)> {
     let cart = find(folder, "pose", &["TrayCart", "ref_cart_"])?;
     let patas = find(folder, "length", &["TrayPatas", "ref_qinde_"])?;
     let force = find(
@@ -120,32 +155,50 @@ pub fn read_triplet(folder: &Path, model: Option<&Model>) -> Result<(Trajectory,
             file_name(&force)
         )));
     }
-    let mut worst: Option<(f64, [usize; 2])> = None;
+    let robot = robot.or(model.map(|m| m.robot()));
+    let mut found: Option<(f64, [usize; 2], String)> = None;
+    let mut on_chosen: Option<(f64, [usize; 2], String)> = None;
     if let Some(m) = model {
-        for (k, (pose, q)) in rec.poses().iter().zip(&lengths).enumerate() {
-            let kin = m
-                .checked_kinematics(pose)
-                .map_err(|e| e.context(format!("{}:{}", cart.display(), k + 1)))?;
-            for (i, qi) in q.iter().enumerate() {
-                let d = (kin.lengths[i] - qi).abs();
-                if worst.is_none_or(|(w, _)| d > w) {
-                    worst = Some((d, [k + 1, i + 1]));
-                }
+        let (d, at) = mismatch(m, &rec, &lengths, &cart)?;
+        if d <= TRIPLET_LENGTH_TOLERANCE_M {
+            found = Some((d, at, m.label().to_string()));
+        }
+        on_chosen = Some((d, at, m.label().to_string()));
+    }
+    if let (None, Some(r)) = (&found, robot) {
+        for name in r.layouts.names() {
+            let Ok(m) = Model::new(r.clone(), r.layout(name)?) else {
+                continue;
+            };
+            // A configuration some pose cannot reach is not the one the file was made on.
+            let Ok((d, at)) = mismatch(&m, &rec, &lengths, &cart) else {
+                continue;
+            };
+            if d <= TRIPLET_LENGTH_TOLERANCE_M && found.as_ref().is_none_or(|f| d < f.0) {
+                found = Some((d, at, name.to_string()));
             }
         }
-        if let Some((d, [row, limb])) = worst {
-            if d > TRIPLET_LENGTH_TOLERANCE_M {
-                return Err(Error::input(format!(
+        if found.is_none() {
+            return Err(match on_chosen {
+                Some((d, [row, limb], label)) => Error::input(format!(
                     "{}:{row}: limb {limb}'s length differs from the inverse kinematics of {} \
-                     on layout {} by {:.3} mm (more than {} mm): the triplet was made for \
-                     another robot or layout",
+                     on layout {label} by {:.3} mm (more than {} mm), and matches no hole \
+                     configuration of {} either: the triplet was made for another robot",
                     patas.display(),
                     file_name(&cart),
-                    m.label(),
                     d * 1e3,
+                    TRIPLET_LENGTH_TOLERANCE_M * 1e3,
+                    r.name
+                )),
+                None => Error::input(format!(
+                    "{}: the lengths are the inverse kinematics of {} on no hole configuration \
+                     of {} (within {} mm): the triplet was made for another robot",
+                    patas.display(),
+                    file_name(&cart),
+                    r.name,
                     TRIPLET_LENGTH_TOLERANCE_M * 1e3
-                )));
-            }
+                )),
+            });
         }
     }
     let (peak_force_n, peak_moment_n_m) = forces.peaks();
@@ -153,15 +206,21 @@ pub fn read_triplet(folder: &Path, model: Option<&Model>) -> Result<(Trajectory,
         folder: folder.display().to_string(),
         files: [&cart, &patas, &force].map(|p| file_name(p)),
         rows: counts[0],
-        max_length_mismatch_m: worst.map(|w| w.0),
-        mismatch_at: worst.map(|w| w.1),
+        max_length_mismatch_m: found.as_ref().map(|w| w.0),
+        mismatch_at: found.as_ref().map(|w| w.1),
+        made_for: found.map(|w| w.2),
         peak_force_n,
         peak_moment_n_m,
     };
     let description = format!(
-        "lab exercise {} ({} rows at 100 Hz) with the patient's force from {}",
+        "lab exercise {} ({} rows over {:.2} s{}) with the patient's force from {}",
         folder.display(),
         counts[0],
+        rec.duration(),
+        report
+            .made_for
+            .as_ref()
+            .map_or(String::new(), |l| format!(", made on {l}")),
         file_name(&force)
     );
     let traj = Trajectory::Recorded(rec.with_description(description).with_force(forces)?);

@@ -36,7 +36,8 @@ pub struct OptimizeArgs {
     /// Run this many consecutive seeds from --seed and keep the best, reporting their spread.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seeds: usize,
-    /// The paper's set-up: single start from CF0 (or --geometry), via-point constraints only.
+    /// The paper's set-up: single start from the robot's design start (CF0 on the 3UPS-RPU, or
+    /// --geometry), via-point constraints only.
     #[arg(long)]
     pub paper: bool,
     /// Local solver.
@@ -392,7 +393,8 @@ pub struct StudyArgs {
     #[arg(long)]
     pub no_buildable: bool,
     /// The hole catalogue whose exact best layout (`pkm holes`) each exercise gets beside the
-    /// optimized ones: `built` (the holes bored for CF0-CF8), a catalogue file, or `none`.
+    /// optimized ones: `built` (the holes bored for the robot's configurations), a catalogue
+    /// file, or `none`.
     #[arg(long, default_value = "built", value_name = "built|FILE|none")]
     pub catalogue: String,
     /// Print results.json instead of the tables.

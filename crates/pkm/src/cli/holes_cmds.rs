@@ -114,7 +114,11 @@ impl CatalogueArgs {
     }
 }
 
-fn exercises(list: &str, force_file: Option<&std::path::Path>) -> Result<Vec<Trajectory>> {
+fn exercises(
+    list: &str,
+    force_file: Option<&std::path::Path>,
+    robot: &Robot,
+) -> Result<Vec<Trajectory>> {
     let names: Vec<&str> = list.split(',').map(str::trim).collect();
     if names.iter().all(|s| s.is_empty()) {
         return Err(Error::input("no exercise given"));
@@ -126,7 +130,7 @@ fn exercises(list: &str, force_file: Option<&std::path::Path>) -> Result<Vec<Tra
     }
     let mut out: Vec<Trajectory> = Vec::new();
     for n in names {
-        let t = Trajectory::resolve(n)?;
+        let t = Trajectory::resolve_for(n, robot)?;
         if out.iter().any(|o| o.name() == t.name()) {
             return Err(Error::input(format!(
                 "exercise '{}' is given twice",
@@ -322,7 +326,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
             dir.display()
         )));
     }
-    let list = exercises(&a.traj, a.common.force_file.as_deref())?;
+    let list = exercises(&a.traj, a.common.force_file.as_deref(), &robot)?;
     a.common.load.refuse_beside_force(&list)?;
     if a.suggest {
         return suggest_cmd(&robot, &catalogue, a, &list, &opts);
@@ -394,7 +398,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
                 }
                 match ans.continuous_optimum_n2 {
                     Some(c) => outln!(
-                        "continuous optimum over all 11 numbers (the robot's design bounds): Σ F² = {:.4e} N² ({:+.1} % against the catalogue's best)",
+                        "continuous optimum over all 11 numbers (the robot's design bounds): Σ F² = {:.4e} N² (the catalogue's best costs {:+.1} % more)",
                         c,
                         (b.objective_n2 / c - 1.0) * 100.0
                     ),
@@ -543,7 +547,7 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
     if a.common.limits.tolerance.is_some() {
         return Err(Error::input("--tolerance is not used by `pkm plan`"));
     }
-    let list = exercises(&a.exercises, a.common.force_file.as_deref())?;
+    let list = exercises(&a.exercises, a.common.force_file.as_deref(), &robot)?;
     a.common.load.refuse_beside_force(&list)?;
     let p = holes::plan(&robot, &catalogue, &list, &opts, &|_| {})?;
     if a.common.json {

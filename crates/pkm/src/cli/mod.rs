@@ -238,7 +238,7 @@ pub enum GeometryCommand {
         #[arg(long)]
         json: bool,
     },
-    /// List the hole configurations CF0-CF8.
+    /// List the robot's hole configurations (CF0-CF8 of the 3UPS-RPU, CF1-CF8 of upv-5p).
     List {
         /// JSON output.
         #[arg(long)]

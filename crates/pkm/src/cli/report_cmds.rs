@@ -366,7 +366,7 @@ pub(super) fn report_cmd(model: &ModelArgs, a: &ReportArgs) -> Result<i32> {
     };
     let exercises = names
         .iter()
-        .map(|n| Trajectory::resolve(n))
+        .map(|n| Trajectory::resolve_for(n, ls[0].robot()))
         .collect::<Result<Vec<_>>>()?;
     a.load.refuse_beside_force(&exercises)?;
     let opts = check_options(model, &ls[0], &a.load, &a.limits, Profile::Paper)?;

@@ -59,15 +59,25 @@ impl TrajArgs {
                  or --lab-dir DIR",
             )),
             1 => {
-                if let Some(t) = &self.traj {
+                let folder = self.lab_dir.as_deref().or(self
+                    .traj
+                    .as_deref()
+                    .map(std::path::Path::new)
+                    .filter(|p| p.is_dir()));
+                if let Some(d) = folder {
+                    if self.force_file.is_some() {
+                        return Err(Error::input(
+                            "--force-file: a lab folder brings its own force file",
+                        ));
+                    }
+                    let (t, report) = pkm_core::trajectory::read_triplet(d, None, Some(model))
+                        .map_err(|e| e.context(d.display()))?;
+                    eprintln!("note: {}", report.summary());
+                    Ok(t)
+                } else if let Some(t) = &self.traj {
                     Trajectory::resolve(t)
                 } else if let Some(c) = &self.cart {
                     Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
-                } else if let Some(d) = &self.lab_dir {
-                    let (t, report) = pkm_core::trajectory::read_triplet(d, Some(model))
-                        .map_err(|e| e.context("--lab-dir"))?;
-                    eprintln!("note: {}", report.summary());
-                    Ok(t)
                 } else {
                     let q = self
                         .qinde
@@ -305,7 +315,9 @@ impl LimitsArgs {
                 .with_capacity(m.robot())
                 .map_err(|e| e.context("--capacity"))?;
         }
-        Ok(limits.with_margins(self.margins()?))
+        limits
+            .with_margins(self.margins()?)
+            .map_err(|e| e.context("--stroke-margin-mm/--angle-margin-deg"))
     }
 
     /// The build tolerance, when one was asked for.
@@ -648,9 +660,13 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
     }
     if !a.json {
         outln!(
-            "wrote {}, {} and {} ({} rows every {} s, profile {}, {})",
+            "wrote {}, {}{} and {} ({} rows every {} s, profile {}, {})",
             outcome.cart.as_deref().unwrap_or("?"),
             outcome.qinde.as_deref().unwrap_or("?"),
+            outcome
+                .force
+                .as_deref()
+                .map_or(String::new(), |f| format!(", {f}")),
             outcome.metadata.as_deref().unwrap_or("?"),
             outcome.rows,
             outcome.period_s,
