@@ -555,6 +555,12 @@ impl Tolerance {
                 "tolerance: the angle tolerance must be in [0, 20] deg, got {deg}"
             )));
         }
+        if mm == 0.0 && deg == 0.0 {
+            return Err(Error::input(
+                "tolerance: 0 mm and 0° is the nominal layout alone: give a tolerance with room, \
+                 or none",
+            ));
+        }
         Ok(Tolerance { mm, deg })
     }
 

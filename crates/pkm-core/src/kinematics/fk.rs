@@ -43,7 +43,30 @@ pub struct FkSolution {
     pub det: f64,
 }
 
-/// Solve q(x) = `lengths` from `guess`.
+/// An angle wrapped into (−π, π] (rad): the platform's θ and ψ are periodic, and a controller
+/// that does not wrap would turn the platform a whole revolution for 2π.
+pub fn wrap_angle(a: f64) -> f64 {
+    let w = a.rem_euclid(std::f64::consts::TAU);
+    if w > std::f64::consts::PI {
+        w - std::f64::consts::TAU
+    } else {
+        w
+    }
+}
+
+/// The pose with θ and ψ wrapped into (−π, π].
+pub fn wrap_pose(x: &Pose) -> Pose {
+    Pose::new(x[0], x[1], wrap_angle(x[2]), wrap_angle(x[3]))
+}
+
+/// `x` with its angles moved by whole turns to lie nearest `near`'s (the same platform pose).
+fn unwrap_near(x: &Pose, near: &Pose) -> Pose {
+    let shift = |a: f64, b: f64| b + wrap_angle(a - b);
+    Pose::new(x[0], x[1], shift(x[2], near[2]), shift(x[3], near[3]))
+}
+
+/// Solve q(x) = `lengths` from `guess`; θ and ψ of the solution are wrapped into (−π, π], and
+/// a guess angle outside ±2π is refused (degrees typed as radians?).
 pub fn solve(
     model: &Model,
     lengths: &Vector4<f64>,
@@ -61,6 +84,15 @@ pub fn solve(
     if guess.iter().any(|v| !v.is_finite()) {
         return Err(Error::input("forward kinematics guess must be finite"));
     }
+    for (i, name) in [(2, "θ"), (3, "ψ")] {
+        if guess[i].abs() > std::f64::consts::TAU {
+            return Err(Error::input(format!(
+                "forward kinematics guess: {name} = {} rad is outside ±2π (angles are in \
+                 radians; degrees typed as radians?)",
+                crate::text::number(guess[i])
+            )));
+        }
+    }
     let mut x = *guess;
     let mut k = model.kinematics(&x);
     let mut r = k.lengths - lengths;
@@ -75,7 +107,7 @@ pub fn solve(
                 )));
             }
             return Ok(FkSolution {
-                pose: x,
+                pose: wrap_pose(&x),
                 iterations: it,
                 residual_m: res,
                 det: det4(&k.jacobian),
@@ -241,7 +273,9 @@ pub fn continuation(
                 let prev = steps[n - 1].solution.pose;
                 match predictor {
                     Predictor::Linear if n >= 2 => {
-                        let guess = 2.0 * prev - steps[n - 2].solution.pose;
+                        // The step between wrapped solutions, taken the short way round.
+                        let before = unwrap_near(&steps[n - 2].solution.pose, &prev);
+                        let guess = wrap_pose(&(2.0 * prev - before));
                         solve(model, l, &guess, opts).or_else(|_| solve(model, l, &prev, opts))
                     }
                     _ => solve(model, l, &prev, opts),
@@ -316,8 +350,15 @@ pub fn report(
         det: sol.det,
         ots_min_deg: ots_index(&model.kinematics(&sol.pose).jacobian).min_deg,
         guess,
-        same_assembly_mode_as_guess: same_assembly_mode(model, &guess, &sol.pose, 200),
-        working_assembly_mode: working_pose.map(|w| (w - sol.pose).amax() < 1e-8),
+        // Whole turns apart are the same pose: compare along the short way round.
+        same_assembly_mode_as_guess: same_assembly_mode(
+            model,
+            &guess,
+            &unwrap_near(&sol.pose, &guess),
+            200,
+        ),
+        working_assembly_mode: working_pose
+            .map(|w| (unwrap_near(&w, &sol.pose) - sol.pose).amax() < 1e-8),
         working_mode_pose: working_pose,
     })
 }

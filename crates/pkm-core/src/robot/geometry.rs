@@ -143,6 +143,26 @@ impl<T: Scalar> Geometry<T> {
     }
 }
 
+/// The indices of the 11 numbers an assignment name sets (see
+/// [`Geometry::apply_assignments`]).
+fn touched_by(key: &str, stripped: &str) -> Vec<usize> {
+    match key {
+        "r1" if stripped == "r1" => vec![6],
+        "r2" if stripped == "r2" => vec![7],
+        "r3" if stripped == "r3" => vec![8],
+        "r1" => vec![0],
+        "r2" => vec![1],
+        "r3" => vec![2],
+        "r4" | "ds" => vec![3],
+        "beta2" | "betafd" => vec![4],
+        "beta3" | "betafi" => vec![5],
+        "alpha2" | "betamd" => vec![9],
+        "alpha3" | "betami" => vec![10],
+        "r" => vec![0, 1, 2],
+        _ => vec![6, 7, 8],
+    }
+}
+
 impl Geometry<f64> {
     /// A hole configuration by name (`cf0`..`cf8`, `original` = `cf0`), case-insensitive.
     pub fn preset(name: &str) -> Result<Geometry> {
@@ -249,7 +269,18 @@ impl Geometry<f64> {
     /// paper's 7 (`R`, `Rm`, `ds`, `betaFD`, `betaFI`, `betaMD`, `betaMI`; Greek `β` accepted).
     /// Lengths in m, angles in rad, or in degrees with a `deg` suffix (`betaFD=90deg`).
     pub fn apply_assignments(&mut self, spec: &str) -> Result<()> {
-        for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        if spec.trim().is_empty() {
+            return Err(Error::input("no assignment: give NAME=VALUE,..."));
+        }
+        // Which of the 11 numbers an item set, so that a second setting is refused rather than
+        // silently winning.
+        let mut set_by: [Option<String>; 11] = Default::default();
+        for item in spec.split(',').map(str::trim) {
+            if item.is_empty() {
+                return Err(Error::input(format!(
+                    "an empty assignment in '{spec}' (separate NAME=VALUE pairs by single commas)"
+                )));
+            }
             let (name, value) = item
                 .split_once('=')
                 .ok_or_else(|| Error::input(format!("'{item}' is not of the form name=value")))?;
@@ -300,6 +331,16 @@ impl Geometry<f64> {
                          beta3, r1, r2, r3, alpha2, alpha3, R, Rm, ds, betaFD, betaFI, betaMD, betaMI)"
                     )))
                 }
+            }
+            let touched = touched_by(&key, &stripped);
+            for i in touched {
+                if let Some(first) = &set_by[i] {
+                    return Err(Error::input(format!(
+                        "'{item}' sets {} again after '{first}'",
+                        GEOMETRY_NAMES[i]
+                    )));
+                }
+                set_by[i] = Some(item.to_string());
             }
         }
         Ok(())

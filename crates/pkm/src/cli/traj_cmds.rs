@@ -364,9 +364,10 @@ pub struct CheckArgs {
     pub load: LoadArgs,
     #[command(flatten)]
     pub limits: LimitsArgs,
-    /// Builds checked within --tolerance beyond the nominal one and the sensitivity corners.
-    #[arg(long, default_value_t = 256, value_name = "N")]
-    pub builds: usize,
+    /// Builds checked within --tolerance beyond the nominal one and the sensitivity corners
+    /// (default 256; needs --tolerance).
+    #[arg(long, value_name = "N")]
+    pub builds: Option<usize>,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -462,10 +463,15 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
     let samples = a.sampling.sample(&t)?;
     let opts = check_options(model, &m, &a.load, &a.limits, Profile::Paper)?;
     let tolerance = a.limits.tolerance()?;
-    if a.builds > MAX_BUILDS {
+    if a.builds.is_some() && tolerance.is_none() {
+        return Err(Error::input(
+            "--builds: the builds lie within a --tolerance box: give --tolerance MM,DEG",
+        ));
+    }
+    let builds = a.builds.unwrap_or(DEFAULT_BUILDS);
+    if builds > MAX_BUILDS {
         return Err(Error::input(format!(
-            "--builds: at most {MAX_BUILDS}, got {}",
-            a.builds
+            "--builds: at most {MAX_BUILDS}, got {builds}"
         )));
     }
     let bar = super::progress::Progress::delayed(
@@ -479,7 +485,7 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
     bar.finish();
     if let Some(tol) = &tolerance {
         report.tolerance = Some(check::check_builds(
-            &m, &t, &samples, &opts, tol, a.builds, 1,
+            &m, &t, &samples, &opts, tol, builds, 1,
         )?);
     }
     if a.json {
@@ -491,6 +497,9 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
     let robust = report.tolerance.as_ref().is_none_or(|t| t.robust);
     Ok(if report.feasible && robust { 0 } else { 1 })
 }
+
+/// Builds a check verifies within a tolerance unless told.
+const DEFAULT_BUILDS: usize = 256;
 
 /// Most builds a check may be asked to verify.
 const MAX_BUILDS: usize = 100_000;
