@@ -644,3 +644,67 @@ fn a_margin_that_leaves_no_room_is_refused() {
     let j = pkm_json(&["check", "tr1", "--angle-margin-deg", "10", "--json"], 0);
     assert_eq!(j["feasible"], true);
 }
+
+#[test]
+fn a_trajectory_file_names_its_force_file() {
+    let d = temp_dir("toml");
+    // A 2 s hold of the 5p at its CF1 pose, with a force file of 201 rows beside it.
+    std::fs::write(
+        d.join("hold.toml"),
+        "name = \"hold\"\nforce_file = \"push.txt\"\n[start]\nx_m = -0.1\nz_m = 0.85\n\
+         [[segment]]\nkind = \"hold\"\nduration_s = 2.0\n",
+    )
+    .unwrap();
+    let rows: String = (0..201)
+        .map(|k| format!("{} 0 0 0\n", k as f64 * 0.5))
+        .collect();
+    std::fs::write(d.join("push.txt"), rows).unwrap();
+    let file = d.join("hold.toml");
+    let f = file.to_str().unwrap();
+    let j = pkm_json(&["check", "--robot", "upv-5p", f, "--json"], 0);
+    assert_eq!(j["force_file"]["rows"], 201);
+    assert!((j["force_file"]["peak_force_N"].as_f64().unwrap() - 100.0).abs() < 1e-9);
+    // Forces are affine in the push (0 to 100 N forward; platform axes = fixed axes at θ = 0),
+    // so the largest |force| of the hold is at its first or last row: `pose` without load and
+    // with 100 N.
+    let at = |force: &str| {
+        let p = pkm_json(
+            &[
+                "pose",
+                "--robot",
+                "upv-5p",
+                "--pose",
+                "-0.1,0.85,0,0",
+                "--force",
+                force,
+                "--json",
+            ],
+            0,
+        );
+        arr(&p["forces_N"])
+    };
+    let (first, last) = (at("0,0,0"), at("100,0,0"));
+    let got = arr(&j["max_abs_force_N"]);
+    for i in 0..4 {
+        let want = first[i].abs().max(last[i].abs());
+        assert!(
+            (got[i] - want).abs() < 1e-6,
+            "{got:?} against {first:?} / {last:?}"
+        );
+    }
+    // A short file is refused naming the trajectory file and its key.
+    std::fs::write(d.join("push.txt"), "1 0 0 0\n2 0 0 0\n").unwrap();
+    pkm_fails(
+        &["check", "--robot", "upv-5p", f],
+        2,
+        "hold.toml: force_file",
+    );
+    std::fs::write(
+        d.join("hold.toml"),
+        "name = \"hold\"\nforce_file = \"nope.txt\"\n[start]\nx_m = -0.1\nz_m = 0.85\n\
+         [[segment]]\nkind = \"hold\"\nduration_s = 2.0\n",
+    )
+    .unwrap();
+    pkm_fails(&["check", "--robot", "upv-5p", f], 2, "force_file: ");
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -272,9 +272,10 @@ impl Geometry<f64> {
         if spec.trim().is_empty() {
             return Err(Error::input("no assignment: give NAME=VALUE,..."));
         }
-        // Which of the 11 numbers an item set, so that a second setting is refused rather than
-        // silently winning.
-        let mut set_by: [Option<String>; 11] = Default::default();
+        // Which item set each of the 11 numbers (and whether it set a group: R or Rm), so that
+        // a second setting is refused rather than silently winning; one limb's number may refine
+        // a group set before it (`Rm=0.2,r2=0.25`).
+        let mut set_by: [Option<(String, bool)>; 11] = Default::default();
         for item in spec.split(',').map(str::trim) {
             if item.is_empty() {
                 return Err(Error::input(format!(
@@ -333,14 +334,17 @@ impl Geometry<f64> {
                 }
             }
             let touched = touched_by(&key, &stripped);
+            let group = touched.len() > 1;
             for i in touched {
-                if let Some(first) = &set_by[i] {
-                    return Err(Error::input(format!(
-                        "'{item}' sets {} again after '{first}'",
-                        GEOMETRY_NAMES[i]
-                    )));
+                if let Some((first, first_group)) = &set_by[i] {
+                    if !(*first_group && !group) {
+                        return Err(Error::input(format!(
+                            "'{item}' sets {} again after '{first}'",
+                            GEOMETRY_NAMES[i]
+                        )));
+                    }
                 }
-                set_by[i] = Some(item.to_string());
+                set_by[i] = Some((item.to_string(), group));
             }
         }
         Ok(())
@@ -839,8 +843,15 @@ mod tests {
     #[test]
     fn assignments_and_values() {
         let mut g = Geometry::preset("cf1").unwrap();
-        g.apply_assignments("R=0.3, ds=0.1, betaFD=60deg, Rm=0.2, r2=0.25, R4=0.12")
+        g.apply_assignments("R=0.3, betaFD=60deg, Rm=0.2, r2=0.25, R4=0.12")
             .unwrap();
+        // ds and R4 are one number: setting it twice is refused, not won by the last.
+        let e = Geometry::preset("cf1")
+            .unwrap()
+            .apply_assignments("ds=0.1, R4=0.12")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sets R4 again after 'ds=0.1'"), "{e}");
         assert_eq!(g.base_radius, [0.3; 3]);
         assert_eq!(g.strut_offset, 0.12);
         assert!((g.beta2 - 60f64.to_radians()).abs() < 1e-15);
