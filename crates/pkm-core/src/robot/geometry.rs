@@ -337,7 +337,7 @@ impl Geometry<f64> {
             let group = touched.len() > 1;
             for i in touched {
                 if let Some((first, first_group)) = &set_by[i] {
-                    if !(*first_group && !group) {
+                    if !*first_group || group {
                         return Err(Error::input(format!(
                             "'{item}' sets {} again after '{first}'",
                             GEOMETRY_NAMES[i]
