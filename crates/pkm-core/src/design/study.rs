@@ -568,6 +568,16 @@ fn mobile_of(g: &Geometry) -> (f64, f64, f64) {
     (g.platform_radius[0], g.alpha2, g.alpha3)
 }
 
+/// The limits of the buildable column: its profile and margins, without the actuator capacity
+/// the lab profile adds. Certifying force enclosures over every build of the tolerance box made
+/// the default study about ten times slower; the column's dense check still reports each limb's
+/// capacity headroom.
+fn buildable_limits(robot: &Robot, rule: &BuildableRule) -> Result<Limits> {
+    let mut limits = Limits::profile(robot, rule.profile).with_margins(rule.margins)?;
+    limits.capacity_n = None;
+    Ok(limits)
+}
+
 /// Run the study; `on_solve` is called after every local solve (for a progress bar).
 pub fn run_study(
     robot: &Robot,
@@ -689,7 +699,7 @@ pub fn run_study(
             // A quarter of the starts: the buildable column is a companion of the paper's, and
             // each robust answer is verified on its builds.
             let opts = OptimizeOptions {
-                limits: Some(Limits::profile(robot, rule.profile).with_margins(rule.margins)?),
+                limits: Some(buildable_limits(robot, &rule)?),
                 tolerance: Some(rule.tolerance),
                 starts: (setup.options.starts / 4).max(1),
                 ..setup.options.clone()
