@@ -3,10 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use pkm_core::check::{check, CheckOptions};
-use pkm_core::design::{
-    optimize, run_study, DesignProblem, DesignSpace, LocalSolver, MobileRule, OptimizeOptions,
-    Slsqp, StudySetup,
-};
+use pkm_core::design::{optimize, DesignProblem, DesignSpace, LocalSolver, OptimizeOptions, Slsqp};
 use pkm_core::feasibility::{Limits, Profile, Tolerance};
 use pkm_core::kinematics::{Pose, PoseKinematics};
 use pkm_core::linalg::det4;
@@ -15,6 +12,7 @@ use pkm_core::robot::{Geometry, Robot};
 use pkm_core::singularity::ots_index;
 use pkm_core::statics::{actuator_forces, ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{builtin, dense, DENSE_STEP_S};
+use pkm_core::workflow::{run_study, MobileRule, StudySetup};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -164,7 +162,8 @@ fn study(c: &mut Criterion) {
 }
 
 fn holes(c: &mut Criterion) {
-    use pkm_core::holes::{plan, search, Catalogue, HoleOptions};
+    use pkm_core::holes::{search, Catalogue, HoleOptions};
+    use pkm_core::workflow::plan;
     use std::sync::Arc;
     let robot = Arc::new(Robot::upv_3ups_rpu());
     let built = Catalogue::built();

@@ -4,8 +4,8 @@
 //!
 //! `cargo run --release -p pkm-core --example study`
 
-use pkm_core::design::{run_study, MobileRule, StudySetup};
 use pkm_core::robot::Robot;
+use pkm_core::workflow::{run_study, MobileRule, StudySetup};
 
 fn main() -> pkm_core::Result<()> {
     let robot = Robot::upv_3ups_rpu();

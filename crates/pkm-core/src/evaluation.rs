@@ -354,6 +354,50 @@ impl PoseReport {
     }
 }
 
+/// One assembly mode of [`crate::forward::all_modes`] with feasibility's verdict on its joint
+/// angles.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JudgedMode {
+    /// The solution.
+    #[serde(flatten)]
+    pub solution: crate::forward::ModeSolution,
+    /// Every joint angle within the limits given.
+    pub within_limits: bool,
+}
+
+/// Every assembly mode for four lengths (`pkm fk --all --json`), each judged against the limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JudgedModes {
+    /// The solutions, by decreasing zm.
+    pub solutions: Vec<JudgedMode>,
+    /// True when the whole pose box was resolved: the list is every solution.
+    pub complete: bool,
+    /// The solution (index in `solutions`) Newton reaches from a level start.
+    pub level_start: Option<usize>,
+    /// Boxes examined.
+    pub boxes: usize,
+}
+
+impl JudgedModes {
+    /// Judge every mode's joint angles against `limits`.
+    pub fn of(model: &Model, modes: crate::forward::AllModes, limits: &Limits) -> JudgedModes {
+        JudgedModes {
+            solutions: modes
+                .solutions
+                .into_iter()
+                .map(|solution| JudgedMode {
+                    within_limits: limits
+                        .joint_angles_within(&model.kinematics(&solution.pose).cos_joint_angles()),
+                    solution,
+                })
+                .collect(),
+            complete: modes.complete,
+            level_start: modes.level_start,
+            boxes: modes.boxes,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

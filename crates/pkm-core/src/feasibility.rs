@@ -299,6 +299,14 @@ impl Limits {
         v
     }
 
+    /// True when every limb's joint angle keeps its limit ([`Constraint::JointAngle`]'s own
+    /// test), given cos α of each limb.
+    pub fn joint_angles_within(&self, cos_joint_angles: &[f64; 4]) -> bool {
+        (1..=4).all(|l| {
+            Constraint::JointAngle(l).limb_value(self, 0.0, cos_joint_angles[l - 1]) >= 0.0
+        })
+    }
+
     /// True when the OTS angle enters the constraints.
     pub fn needs_ots(&self) -> bool {
         self.ots_floor_deg() > 0.0

@@ -13,7 +13,7 @@
 //! robot + layout → [`Model`] → trajectory → samples → per-pose [`evaluation`] → constraints
 //! ([`feasibility`], one definition with the [`Limits`]) → [`check`] (the dense verdict) or
 //! [`design::DesignProblem`] → local solver → multistart and dense verification
-//! ([`design::optimize()`]) → the two-stage study ([`design::run_study`]).
+//! ([`design::optimize()`]) → the two-stage study ([`workflow::run_study`]).
 //!
 //! ```
 //! use pkm_core::check::{check, CheckOptions};
@@ -57,7 +57,7 @@
 //! Kinematics, statics, the constraints and trajectory evaluation are written once over the
 //! [`Scalar`] trait and evaluated with `f64`, with `num-dual` dual numbers (exact gradients of
 //! the design problem) and with enclosures ([`interval`]: the certificates of [`certify`] and
-//! every assembly mode of [`kinematics::fk_all`]); nothing branches on a comparison of two
+//! every assembly mode of [`forward::fk_all`]); nothing branches on a comparison of two
 //! generic numbers, and the 4×4 determinant and solve come from the adjugate ([`linalg`]).
 //!
 //! # Conventions
@@ -75,6 +75,7 @@ pub mod design;
 pub mod error;
 pub mod evaluation;
 pub mod feasibility;
+pub mod forward;
 pub mod holes;
 pub mod interrupt;
 pub mod interval;
@@ -87,6 +88,7 @@ pub mod singularity;
 pub mod statics;
 pub mod text;
 pub mod trajectory;
+pub mod workflow;
 
 pub use error::{Error, Result};
 pub use feasibility::{Constraint, Difficulty, Limits};

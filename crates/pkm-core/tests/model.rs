@@ -2,7 +2,8 @@
 //! the lab's check values, forward kinematics.
 
 use nalgebra::{Vector3, Vector4};
-use pkm_core::kinematics::{fk, jacobian_rate, lengths, FkOptions, Pose, PoseKinematics};
+use pkm_core::forward::{fk, FkOptions};
+use pkm_core::kinematics::{jacobian_rate, lengths, Pose, PoseKinematics};
 use pkm_core::model::Model;
 use pkm_core::robot::{Design7, Geometry, Robot};
 use pkm_core::singularity::ots_index;

@@ -11,14 +11,16 @@ use numpy::{
 };
 use pkm_core::certify::{certify as certify_layout, CertifyOptions, DEFAULT_MAX_BOXES};
 use pkm_core::check::{check as dense_check, check_builds, CheckOptions};
-use pkm_core::design::{self, DesignSpace, MobileRule, OptimizeOptions, SolverKind, StudySetup};
+use pkm_core::design::{self, DesignSpace, OptimizeOptions, SolverKind};
+use pkm_core::evaluation::JudgedModes;
 use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
-use pkm_core::holes::{self as hole_search, AnswerOptions, Catalogue, HoleOptions};
-use pkm_core::kinematics::fk_all::DEFAULT_FK_BOXES;
-use pkm_core::kinematics::{all_modes, Pose};
+use pkm_core::forward::{all_modes, DEFAULT_FK_BOXES};
+use pkm_core::holes::{self as hole_search, Catalogue, HoleOptions};
+use pkm_core::kinematics::Pose;
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{dense, Trajectory as CoreTrajectory};
+use pkm_core::workflow::{self, AnswerOptions, MobileRule, StudySetup};
 use pkm_core::{Error, Model};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -157,7 +159,7 @@ impl Geometry {
                 beta_md: md,
                 beta_mi: mi,
             },
-            None => design::paper_median_mobile(),
+            None => pkm_core::robot::MobilePlatform::paper_median(),
         };
         let g = Design4 {
             base_radius: r,
@@ -924,7 +926,7 @@ fn study(
     };
     let watch = Watch::new(progress);
     let results = run_released(py, &watch, || {
-        design::run_study(&robot.inner, &setup, &|| watch.step())
+        workflow::run_study(&robot.inner, &setup, &|| watch.step())
     })?;
     let all = results.exercises.iter().all(|(_, e)| e.seven.usable());
     PkmResult::of("study", &results, all)
@@ -1026,7 +1028,7 @@ fn holes(
         let opts = hole_options(robot, &kw, dt, load)?;
         let watch = Watch::new(progress);
         let s = run_released(py, &watch, || {
-            hole_search::suggest(&robot.inner, &cat, &grid, &list, &opts, &|_| watch.step())
+            workflow::suggest(&robot.inner, &cat, &grid, &list, &opts, &|_| watch.step())
         })?;
         let served = s.unserved.is_empty();
         return PkmResult::of("holes", &s, served);
@@ -1050,7 +1052,7 @@ fn holes(
     };
     let watch = Watch::new(progress);
     let ans = run_released(py, &watch, || {
-        hole_search::answer(&robot.inner, &cat, &traj, &opts, &|_, _| watch.step())
+        workflow::answer(&robot.inner, &cat, &traj, &opts, &|_, _| watch.step())
     })?;
     let found = ans.best.is_some();
     PkmResult::of("holes", &ans, found)
@@ -1094,7 +1096,7 @@ fn plan(
     let opts = hole_options(robot, &kw, dt, load)?;
     let watch = Watch::new(None);
     let p = run_released(py, &watch, || {
-        hole_search::plan(&robot.inner, &cat, &list, &opts, &|_| watch.step())
+        workflow::plan(&robot.inner, &cat, &list, &opts, &|_| watch.step())
     })?;
     let served = p.unserved.is_empty();
     PkmResult::of("plan", &p, served)
@@ -1168,7 +1170,8 @@ fn fk_all(
     };
     let limits = Limits::profile(model.robot(), kw.profile(Profile::Paper)?);
     let q = Vector4::from(lengths);
-    let all = ok(py.detach(|| all_modes(&model, &q, &limits, DEFAULT_FK_BOXES)))?;
+    let all = ok(py.detach(|| all_modes(&model, &q, DEFAULT_FK_BOXES)))?;
+    let all = JudgedModes::of(&model, all, &limits);
     let any = !all.solutions.is_empty();
     PkmResult::of("fk_all", &all, any)
 }

@@ -8,13 +8,14 @@ use crate::figures::{self, Run};
 use crate::html::{Animation, Figure, Frame, Report, Section};
 use crate::plot::{self, Format};
 use pkm_core::check::{self, CheckOptions, CheckReport, TrackOptions};
-use pkm_core::design::{OptimizeOutcome, StudyResults};
+use pkm_core::design::OptimizeOutcome;
 use pkm_core::error::{Error, Result};
 use pkm_core::feasibility::{Constraint, Limits};
 use pkm_core::kinematics::Pose;
 use pkm_core::model::Model;
 use pkm_core::robot::Robot;
 use pkm_core::trajectory::{dense, Samples, Trajectory, DENSE_STEP_S};
+use pkm_core::workflow::StudyResults;
 
 /// Samples drawn per figure.
 const DRAWN_SAMPLES: usize = 1200;

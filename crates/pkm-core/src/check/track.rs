@@ -3,9 +3,10 @@
 //! assembly-mode change: the paper's Figure 8).
 
 use crate::error::{Error, Result};
+use crate::evaluation::JudgedModes;
 use crate::feasibility::{Constraint, Limits};
-use crate::kinematics::fk::{self, Predictor, Start};
-use crate::kinematics::fk_all::{all_modes, AllModes, DEFAULT_FK_BOXES};
+use crate::forward::fk::{self, Predictor, Start};
+use crate::forward::fk_all::{all_modes, DEFAULT_FK_BOXES};
 use crate::kinematics::Pose;
 use crate::model::Model;
 use crate::statics::{ExternalLoad, StaticsOptions};
@@ -68,7 +69,7 @@ pub struct ModeJump {
     /// [`MODE_JUMP_DEVIATION`] from the reference (or the departure itself).
     pub t: f64,
     /// Every solution of the reference lengths there (`pkm fk --all`).
-    pub modes: AllModes,
+    pub modes: JudgedModes,
     /// The tracked platform's mode (index in `modes.solutions`).
     pub tracked: Option<usize>,
     /// The reference's mode.
@@ -85,7 +86,7 @@ impl ModeJump {
                 format!(
                     "mode {} of {n} (det Φx {:+.4}{})",
                     k + 1,
-                    s.det,
+                    s.solution.det,
                     if s.within_limits {
                         ""
                     } else {
@@ -113,7 +114,7 @@ impl ModeJump {
 /// assembly mode.
 pub const MODE_JUMP_DEVIATION: f64 = 1e-2;
 
-fn nearest_mode(modes: &AllModes, pose: &Pose) -> Option<usize> {
+fn nearest_mode(modes: &JudgedModes, pose: &Pose) -> Option<usize> {
     let gap = |a: &Pose| {
         (0..4)
             .map(|i| {
@@ -132,7 +133,7 @@ fn nearest_mode(modes: &AllModes, pose: &Pose) -> Option<usize> {
         .solutions
         .iter()
         .enumerate()
-        .map(|(k, s)| (k, gap(&s.pose)))
+        .map(|(k, s)| (k, gap(&s.solution.pose)))
         .filter(|(_, g)| *g < 1e-5)
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(k, _)| k)
@@ -238,7 +239,11 @@ pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<Tr
                 .limits
                 .clone()
                 .unwrap_or_else(|| Limits::of(model.robot()));
-            let modes = all_modes(model, &lengths[k], &limits, DEFAULT_FK_BOXES)?;
+            let modes = JudgedModes::of(
+                model,
+                all_modes(model, &lengths[k], DEFAULT_FK_BOXES)?,
+                &limits,
+            );
             d.jump = Some(ModeJump {
                 t: samples.times[k],
                 tracked: nearest_mode(&modes, &tracked[k]),

@@ -1,12 +1,11 @@
 //! Reconfiguration design: the design space, the problem of the paper's section 4, local
-//! solvers, multistart with dense verification, and the two-stage study.
+//! solvers, and multistart with dense verification. What combines a design with catalogues and
+//! certificates (the two-stage study) lives in [`crate::workflow`].
 
 pub mod optimize;
 pub mod problem;
 pub mod solver;
 pub mod space;
-pub mod study;
-pub mod table;
 
 pub use crate::robot::NamedDesign;
 pub use optimize::{
@@ -18,8 +17,3 @@ pub use solver::{
     Cobyla, LocalResult, LocalSolver, Slsqp, SolveStatus, SolverKind, SolverSettings, SOLVER_NAMES,
 };
 pub use space::{DesignSpace, Variables};
-pub use study::{
-    paper_median_mobile, run_study, ExerciseResult, MobileChoice, MobileRule, StudyResults,
-    StudySettings, StudySetup,
-};
-pub use table::{Cell, CellStatus, Table};

@@ -8,7 +8,6 @@
 //! Callers never index x by position: [`DesignSpace::geometry`] gives the layout and
 //! [`DesignSpace::project`] the vector of a layout.
 
-use super::study::paper_median_mobile;
 use crate::error::{Error, Result};
 use crate::robot::Robot;
 use crate::robot::{
@@ -59,7 +58,7 @@ impl DesignSpace {
             7 => Ok(DesignSpace::seven()),
             11 => Ok(DesignSpace::eleven()),
             4 => {
-                let m = mobile.unwrap_or_else(paper_median_mobile);
+                let m = mobile.unwrap_or_else(crate::robot::MobilePlatform::paper_median);
                 if m.beta_md.abs() > std::f64::consts::TAU
                     || m.beta_mi.abs() > std::f64::consts::TAU
                 {

@@ -1,11 +1,9 @@
-//! Inverse kinematics, the forward Jacobian Φx and forward kinematics.
+//! The pose and its closed-form inverse kinematics: limb vectors, lengths, the forward
+//! Jacobian Φx and the joint angles. Forward kinematics, which needs a [`crate::Model`], is in
+//! [`crate::forward`].
 
-pub mod fk;
-pub mod fk_all;
 pub mod ik;
 
-pub use fk::{Continuation, FkOptions, FkReport, FkSolution, Predictor, TrackedStep};
-pub use fk_all::{all_modes, AllModes, ModeSolution};
 pub use ik::{
     actuator_accelerations, jacobian_rate, lengths, rotation, LimbKinematics, Pose, PoseFrame,
     PoseKinematics,

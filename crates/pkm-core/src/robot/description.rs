@@ -289,7 +289,7 @@ pub struct Robot {
     #[serde(default)]
     pub profiles: ProfileNotes,
     /// The hole configurations of this robot (a file without them gets the 3UPS-RPU's CF0-CF8).
-    #[serde(default = "crate::robot::presets::upv_3ups_rpu_layouts")]
+    #[serde(default = "crate::robot::defaults::upv_3ups_rpu_layouts")]
     pub layouts: Layouts,
     /// The lab controller's near-singular criterion for this robot (the `lab` profile's floors
     /// and the flags every report shows); the 3UPS-RPU's when absent.
@@ -297,38 +297,13 @@ pub struct Robot {
     pub near_singular: crate::singularity::LabCriterion,
     /// Actuator capacity (a file without it gets the 3UPS-RPU's, as for the layouts).
     #[serde(
-        default = "crate::robot::presets::upv_3ups_rpu_actuators",
+        default = "crate::robot::defaults::upv_3ups_rpu_actuators",
         skip_serializing_if = "Option::is_none"
     )]
     pub actuators: Option<Actuators>,
 }
 
-/// Names of the built-in robot presets.
-pub const ROBOT_PRESETS: &[&str] = &["upv-3ups-rpu", "upv-5p"];
-
 impl Robot {
-    /// The UPV lab's 3UPS-RPU knee robot (CAD masses, lab strokes, paper joint limits).
-    pub fn upv_3ups_rpu() -> Robot {
-        crate::robot::presets::upv_3ups_rpu()
-    }
-
-    /// The UPV lab's second prototype, `robot_5p` (the lab controller's data; strokes provisional).
-    pub fn upv_5p() -> Robot {
-        crate::robot::presets::upv_5p()
-    }
-
-    /// A built-in preset by name (`upv` is the 3UPS-RPU).
-    pub fn preset(name: &str) -> Result<Robot> {
-        match name.to_ascii_lowercase().as_str() {
-            "upv-3ups-rpu" | "upv" => Ok(Robot::upv_3ups_rpu()),
-            "upv-5p" => Ok(Robot::upv_5p()),
-            _ => Err(Error::input(format!(
-                "unknown robot preset '{name}' (known: {})",
-                ROBOT_PRESETS.join(", ")
-            ))),
-        }
-    }
-
     /// A hole configuration of this robot by name (see [`Layouts::geometry`]).
     pub fn layout(&self, name: &str) -> Result<Geometry> {
         self.layouts.geometry(name).ok_or_else(|| {
@@ -360,24 +335,6 @@ impl Robot {
             .validate()
             .map_err(|e| Error::input(format!("{source}: {e}")))?;
         Ok(robot)
-    }
-
-    /// Load a preset name or a TOML file path.
-    pub fn load(spec: &str) -> Result<Robot> {
-        if ROBOT_PRESETS.contains(&spec.to_ascii_lowercase().as_str())
-            || spec.eq_ignore_ascii_case("upv")
-        {
-            return Robot::preset(spec);
-        }
-        let path = std::path::Path::new(spec);
-        if path.exists() {
-            let text = crate::error::read_text(path)?;
-            return Robot::from_toml_str(&text, spec);
-        }
-        Err(Error::input(format!(
-            "robot '{spec}' is neither a preset ({}) nor an existing file",
-            ROBOT_PRESETS.join(", ")
-        )))
     }
 
     /// The description as TOML.

@@ -645,6 +645,18 @@ pub struct MobilePlatform<T = f64> {
     pub beta_mi: T,
 }
 
+impl MobilePlatform {
+    /// The paper's median mobile platform of its stage 1 (Rm = 0.23 m, β_MD = 90°, β_MI = 100°):
+    /// the default fixed platform of a lone 4-variable optimization.
+    pub fn paper_median() -> MobilePlatform {
+        MobilePlatform {
+            platform_radius: 0.23,
+            beta_md: 90f64.to_radians(),
+            beta_mi: 100f64.to_radians(),
+        }
+    }
+}
+
 impl<T: Scalar> Design4<T> {
     /// Join with a mobile platform into the 7-variable design.
     pub fn with_mobile(&self, m: &MobilePlatform<T>) -> Design7<T> {

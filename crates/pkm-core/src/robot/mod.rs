@@ -1,5 +1,6 @@
 //! The robot: physical description (masses, strokes, limits) and anchor geometry.
 
+pub mod defaults;
 pub mod description;
 pub mod geometry;
 pub mod import;
@@ -7,12 +8,12 @@ pub mod presets;
 
 pub use description::{
     Actuators, Body, Friction, JointLimits, Layouts, MassModel, ProfileNotes, Robot, Strokes,
-    ROBOT_PRESETS,
 };
 pub use geometry::{
     Design4, Design7, Geometry, GeometryReport, MobilePlatform, NamedDesign, PresetList,
     DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS,
 };
+pub use presets::ROBOT_PRESETS;
 
 use crate::error::{Error, Result};
 

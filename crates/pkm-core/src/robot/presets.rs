@@ -7,25 +7,14 @@
 //! and the hole configurations. The actuator capacity follows from the controller's force-to-voltage
 //! factors (28.4628 N/V on limbs 1-3, 246.6779 N/V on limb 4) and its ±5 V clamp.
 
+use super::defaults::{lab_capacity_n, upv_3ups_rpu_actuators, upv_3ups_rpu_layouts, SOURCE};
 use super::description::{
     Actuators, Body, Friction, JointLimits, Layouts, MassModel, ProfileNotes, Robot, Strokes,
 };
-use super::geometry::HOLE_CONFIGS;
+use crate::error::{Error, Result};
 
-/// Newtons per volt of the lab controller's force command, limbs 1-4.
-pub const LAB_NEWTON_PER_VOLT: [f64; 4] = [28.4628, 28.4628, 28.4628, 246.6779];
-
-/// The lab controller's clamp on the actuator command (V).
-pub const LAB_COMMAND_CLAMP_V: f64 = 5.0;
-
-/// The actuator capacity the controller's clamp gives (N): 142.3 N on limbs 1-3, 1233.4 N on
-/// limb 4.
-pub fn lab_capacity_n() -> [f64; 4] {
-    LAB_NEWTON_PER_VOLT.map(|k| k * LAB_COMMAND_CLAMP_V)
-}
-
-const SOURCE: &str = "the lab controller's config_params.yaml (src/pr_bringup/config of the lab's \
-                      ROS 2 repository)";
+/// Names of the built-in robot presets.
+pub const ROBOT_PRESETS: &[&str] = &["upv-3ups-rpu", "upv-5p"];
 
 /// Limb 4's rod inertia from the lab's order (limb along y) to pkm's (limb along z): y and z
 /// swapped.
@@ -41,33 +30,6 @@ fn friction() -> Friction {
         assumed: true,
         note: "assumed: the identified coefficients are not published".into(),
     }
-}
-
-/// The 3UPS-RPU's hole configurations CF0-CF8 (default CF1, the lab's; the optimizer starts
-/// from CF0, the paper's original layout (25)).
-pub fn upv_3ups_rpu_layouts() -> Layouts {
-    Layouts {
-        default: "cf1".into(),
-        design_start: "cf0".into(),
-        hole_configs_deg: HOLE_CONFIGS
-            .iter()
-            .map(|(n, v)| (n.to_string(), *v))
-            .collect(),
-        design_bounds: None,
-        note: format!("CF0 is the paper's original layout (25); CF1-CF8 as in {SOURCE}"),
-    }
-}
-
-/// The 3UPS-RPU's actuator capacity: the controller's force-to-voltage factors and its clamp.
-pub fn upv_3ups_rpu_actuators() -> Option<Actuators> {
-    Some(Actuators {
-        capacity_n: lab_capacity_n(),
-        verified: true,
-        note: format!(
-            "the controller's force-to-voltage factors 28.4628 N/V (limbs 1-3) and 246.6779 N/V \
-             (limb 4) with its ±5 V clamp, in {SOURCE}"
-        ),
-    })
 }
 
 /// The 3UPS-RPU: CAD bodies with their inertia, the lab's strokes, the paper's joint limits.
@@ -252,5 +214,47 @@ pub fn upv_5p() -> Robot {
                    robot_5p"
                 .into(),
         }),
+    }
+}
+
+impl Robot {
+    /// The UPV lab's 3UPS-RPU knee robot (CAD masses, lab strokes, paper joint limits).
+    pub fn upv_3ups_rpu() -> Robot {
+        upv_3ups_rpu()
+    }
+
+    /// The UPV lab's second prototype, `robot_5p` (the lab controller's data; strokes provisional).
+    pub fn upv_5p() -> Robot {
+        upv_5p()
+    }
+
+    /// A built-in preset by name (`upv` is the 3UPS-RPU).
+    pub fn preset(name: &str) -> Result<Robot> {
+        match name.to_ascii_lowercase().as_str() {
+            "upv-3ups-rpu" | "upv" => Ok(Robot::upv_3ups_rpu()),
+            "upv-5p" => Ok(Robot::upv_5p()),
+            _ => Err(Error::input(format!(
+                "unknown robot preset '{name}' (known: {})",
+                ROBOT_PRESETS.join(", ")
+            ))),
+        }
+    }
+
+    /// Load a preset name or a TOML file path.
+    pub fn load(spec: &str) -> Result<Robot> {
+        if ROBOT_PRESETS.contains(&spec.to_ascii_lowercase().as_str())
+            || spec.eq_ignore_ascii_case("upv")
+        {
+            return Robot::preset(spec);
+        }
+        let path = std::path::Path::new(spec);
+        if path.exists() {
+            let text = crate::error::read_text(path)?;
+            return Robot::from_toml_str(&text, spec);
+        }
+        Err(Error::input(format!(
+            "robot '{spec}' is neither a preset ({}) nor an existing file",
+            ROBOT_PRESETS.join(", ")
+        )))
     }
 }

@@ -189,7 +189,7 @@ impl Recorded {
         file: &std::path::Path,
         model: &crate::model::Model,
     ) -> Result<Recorded> {
-        use crate::kinematics::fk;
+        use crate::forward::fk;
         let rows = lab::read_rows(file)?;
         let source = file.display().to_string();
         let lengths: Vec<nalgebra::Vector4<f64>> =

@@ -4,12 +4,13 @@ use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
 use pkm_core::design::{
-    self, DesignSpace, MobileRule, OptimizeOptions, OptimizeOutcome, SolverKind, SOLVER_NAMES,
+    self, DesignSpace, OptimizeOptions, OptimizeOutcome, SolverKind, SOLVER_NAMES,
 };
 use pkm_core::error::{Error, Result};
 use pkm_core::feasibility::Profile;
 use pkm_core::robot::{parse_list, MobilePlatform};
 use pkm_core::statics::ExternalLoad;
+use pkm_core::workflow::{self, MobileRule};
 
 /// Arguments of `pkm optimize`.
 #[derive(Debug, Args)]
@@ -411,7 +412,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     let source = a.file.as_ref().map(|f| f.display().to_string());
     let rule: MobileRule = a.mobile.parse()?;
     let mut setup =
-        design::StudySetup::new_for(&robot, text.as_deref().zip(source.as_deref()), rule)?;
+        workflow::StudySetup::new_for(&robot, text.as_deref().zip(source.as_deref()), rule)?;
     if let Some(s) = a.starts {
         if !(1..=design::MAX_STARTS).contains(&s) {
             return Err(Error::input(format!(
@@ -479,7 +480,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         "study",
         a.json,
     );
-    let results = design::run_study(&robot, &setup, &|| bar.inc())?;
+    let results = workflow::run_study(&robot, &setup, &|| bar.inc())?;
     bar.finish();
     let t2 = results.table2_markdown();
     let t3 = results.table3_markdown();

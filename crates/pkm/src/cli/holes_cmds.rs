@@ -5,11 +5,12 @@ use super::{outln, print_json, ModelArgs};
 use clap::Args;
 use pkm_core::error::{read_text, Error, Result};
 use pkm_core::feasibility::Profile;
-use pkm_core::holes::{self, AnswerOptions, Catalogue, HoleLayout, HoleOptions, SLOTS};
+use pkm_core::holes::{self, Catalogue, HoleLayout, HoleOptions, SLOTS};
 use pkm_core::model::Model;
 use pkm_core::robot::{Geometry, Robot};
 use pkm_core::statics::ExternalLoad;
 use pkm_core::trajectory::Trajectory;
+use pkm_core::workflow::{self, AnswerOptions};
 use pkm_report::plot::{render_sheet, Format};
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -267,7 +268,7 @@ fn write_outputs(
 fn write_suggestion(
     dir: &PathBuf,
     catalogue: &Catalogue,
-    s: &holes::Suggestion,
+    s: &workflow::Suggestion,
     json: String,
 ) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), "create", e))?;
@@ -353,7 +354,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         a.common.json,
         std::time::Duration::from_millis(500),
     );
-    let ans = holes::answer(&robot, &catalogue, traj, &answer_opts, &|d, t| {
+    let ans = workflow::answer(&robot, &catalogue, traj, &answer_opts, &|d, t| {
         bar.set_of(d as u64, t as u64);
     })?;
     bar.finish();
@@ -452,7 +453,7 @@ fn suggest_cmd(
         a.common.json,
         std::time::Duration::from_millis(500),
     );
-    let s = holes::suggest(robot, catalogue, &grid, list, opts, &|name| {
+    let s = workflow::suggest(robot, catalogue, &grid, list, opts, &|name| {
         bar.step(format!("new holes for {name}"));
     })?;
     bar.finish();
@@ -511,14 +512,14 @@ fn suggest_cmd(
         for e in &s.unserved {
             outln!(
                 "{e}: no layout with up to {} new holes from the grid (beyond those above) runs it",
-                holes::MAX_NEW_HOLES
+                workflow::MAX_NEW_HOLES
             );
         }
         for (e, n) in &s.incomplete {
             outln!(
                 "{e}: {n} searches of new holes not run (each would examine more than {:.0e} \
                  layouts): its count and Σ F² are not proven",
-                holes::MAX_SUGGEST_LAYOUTS
+                workflow::MAX_SUGGEST_LAYOUTS
             );
         }
         if s.unserved.is_empty() && !s.new_holes.is_empty() {
@@ -549,7 +550,7 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
     }
     let list = exercises(&a.exercises, a.common.force_file.as_deref(), &robot)?;
     a.common.load.refuse_beside_force(&list)?;
-    let p = holes::plan(&robot, &catalogue, &list, &opts, &|_| {})?;
+    let p = workflow::plan(&robot, &catalogue, &list, &opts, &|_| {})?;
     if a.common.json {
         print_json(&p)?;
     } else {

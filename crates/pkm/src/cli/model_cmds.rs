@@ -4,11 +4,12 @@ use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
 use nalgebra::Vector4;
 use pkm_core::error::{Error, Result};
+use pkm_core::evaluation::JudgedModes;
 use pkm_core::evaluation::PoseReport;
 use pkm_core::feasibility::{Limits, Profile};
-use pkm_core::kinematics::fk::{self as fk_solver, ContinuationReport, Predictor, Start};
-use pkm_core::kinematics::fk_all::DEFAULT_FK_BOXES;
-use pkm_core::kinematics::{all_modes, describe_pose, FkOptions, Pose};
+use pkm_core::forward::fk::{self as fk_solver, ContinuationReport, Predictor, Start};
+use pkm_core::forward::{all_modes, FkOptions, DEFAULT_FK_BOXES};
+use pkm_core::kinematics::{describe_pose, Pose};
 use pkm_core::model::Model;
 use pkm_core::robot::{
     parse_list, Geometry, GeometryReport, PresetList, DESIGN7_NAMES, GEOMETRY_NAMES,
@@ -356,7 +357,8 @@ fn fk_all(m: &Model, a: &FkArgs, q: &Vector4<f64>) -> Result<i32> {
         None => Profile::Paper,
     };
     let limits = Limits::profile(m.robot(), profile);
-    let all = all_modes(m, q, &limits, DEFAULT_FK_BOXES).map_err(|e| e.context("--lengths"))?;
+    let all = all_modes(m, q, DEFAULT_FK_BOXES).map_err(|e| e.context("--lengths"))?;
+    let all = JudgedModes::of(m, all, &limits);
     if a.json {
         print_json(&all)?;
     } else {
@@ -374,14 +376,14 @@ fn fk_all(m: &Model, a: &FkArgs, q: &Vector4<f64>) -> Result<i32> {
             outln!(
                 "{}. {}  det Φx {:+.6}{}{}{}",
                 k + 1,
-                describe_pose(&s.pose.into(), 6),
-                s.det,
+                describe_pose(&s.solution.pose.into(), 6),
+                s.solution.det,
                 if s.within_limits {
                     ""
                 } else {
                     ", joint angles beyond the limits"
                 },
-                if s.verified {
+                if s.solution.verified {
                     ""
                 } else {
                     ", not proven unique"

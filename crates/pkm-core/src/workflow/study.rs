@@ -4,12 +4,12 @@
 //! the shared mobile platform is itself optimized, so every exercise gets a feasible 4-variable
 //! layout with the lowest summed objective.
 
-use super::optimize::{optimize, OptimizeOptions, OptimizeOutcome};
-use super::space::DesignSpace;
 use super::table::{Cell, CellStatus, Table};
 use crate::certify::{certify, Certificate, CertifyOptions};
 use crate::check::CheckOptions;
 use crate::check::MarginsAchieved;
+use crate::design::optimize::{optimize, OptimizeOptions, OptimizeOutcome};
+use crate::design::space::DesignSpace;
 use crate::error::{Error, Result};
 use crate::feasibility::{Limits, Margins, Profile, Tolerance};
 use crate::model::Model;
@@ -18,16 +18,6 @@ use crate::statics::ExternalLoad;
 use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-
-/// The paper's median mobile platform of its stage 1 (Rm = 0.23 m, β_MD = 90°, β_MI = 100°): the
-/// default fixed platform of a lone 4-variable optimization.
-pub fn paper_median_mobile() -> MobilePlatform {
-    MobilePlatform {
-        platform_radius: 0.23,
-        beta_md: 90f64.to_radians(),
-        beta_mi: 100f64.to_radians(),
-    }
-}
 
 /// How the shared mobile platform of stage 2 is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -239,10 +229,10 @@ impl StudySetup {
             options.via = v;
         }
         if let Some(s) = parsed.starts {
-            if !(1..=super::optimize::MAX_STARTS).contains(&s) {
+            if !(1..=crate::design::MAX_STARTS).contains(&s) {
                 return Err(Error::input(format!(
                     "{source}: starts: must be between 1 and {}, got {s}",
-                    super::optimize::MAX_STARTS
+                    crate::design::MAX_STARTS
                 )));
             }
             options.starts = s;

@@ -5,7 +5,7 @@
 //! First one new hole per exercise: for every anchor in turn, the grid's positions are added to
 //! the catalogue's holes of that anchor and the search keeps the layouts that use exactly one of
 //! them. The fewest new holes serving every exercise that one new hole can serve is then an
-//! exact cover ([`super::cover`]): a session of several exercises may need several new holes,
+//! exact cover ([`crate::holes::cover`]): a session of several exercises may need several new holes,
 //! each exercise on a layout with one of them.
 //!
 //! Then each exercise no single new hole serves, in turn: the holes chosen so far count as
@@ -16,14 +16,14 @@
 //! exhaustively); for a session it is the exact cover of the one-hole exercises, then greedy
 //! for the others, in the order given.
 
-use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
-use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
-use super::search::{
-    describe_layout, feasible_layouts_bounded, search, verify, Candidates, HoleLayout, HoleOptions,
-};
 use crate::check::MarginsAchieved;
 use crate::error::{Error, Result};
 use crate::feasibility::Profile;
+use crate::holes::catalogue::{Catalogue, Hole, Platform, SLOTS};
+use crate::holes::cover::{fewest_cover, MAX_COVER_EXERCISES};
+use crate::holes::search::{
+    describe_layout, feasible_layouts_bounded, search, verify, Candidates, HoleLayout, HoleOptions,
+};
 use crate::robot::Robot;
 use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};

@@ -1,16 +1,16 @@
 //! The whole answer of `pkm holes`: the exact search, the dense check of the best layout (its
 //! margins), robustness to a build tolerance, and the continuous 11-number optimum beside it.
 
-use super::catalogue::Catalogue;
-use super::search::{
-    describe_layout, feasible_layouts, Candidates, CoupledCounts, HoleLayout, HoleOptions,
-    LimbPrune,
-};
 use crate::certify::{certify, Certificate, CertifyOptions};
 use crate::check::{check, check_builds, MarginsAchieved, ToleranceReport};
 use crate::design::{optimize, DesignSpace, OptimizeOptions};
 use crate::error::Result;
 use crate::feasibility::{Limits, Profile, Tolerance};
+use crate::holes::catalogue::Catalogue;
+use crate::holes::search::{
+    describe_layout, feasible_layouts, Candidates, CoupledCounts, HoleLayout, HoleOptions,
+    LimbPrune,
+};
 use crate::model::Model;
 use crate::robot::{Geometry, Robot};
 use crate::trajectory::{dense, Trajectory};

@@ -2,11 +2,13 @@
 //! catalogue layouts (fewest reconfigurations), each running every exercise of its group, ties
 //! broken by the total Σ F².
 
-use super::catalogue::Catalogue;
-use super::cover::{fewest_cover, MAX_COVER_EXERCISES};
-use super::search::{describe_layout, feasible_layouts, Candidates, HoleLayout, HoleOptions};
 use crate::error::{Error, Result};
 use crate::feasibility::Profile;
+use crate::holes::catalogue::Catalogue;
+use crate::holes::cover::{fewest_cover, MAX_COVER_EXERCISES};
+use crate::holes::search::{
+    describe_layout, feasible_layouts, Candidates, HoleLayout, HoleOptions,
+};
 use crate::robot::Robot;
 use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};

@@ -1,8 +1,8 @@
 //! Forward kinematics: the pose from the actuator lengths, by Newton-Raphson, and continuation
 //! along a sequence of lengths that watches for assembly-mode changes (the paper's Figure 8).
 
-use super::ik::Pose;
 use crate::error::{Error, Result};
+use crate::kinematics::Pose;
 use crate::linalg::{det4, solve4};
 use crate::model::Model;
 use crate::singularity::ots_index;

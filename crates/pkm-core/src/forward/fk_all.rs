@@ -14,10 +14,9 @@
 //! out make it incomplete, and say so.
 
 use super::fk::{solve_working_mode, FkOptions};
-use super::ik::{Pose, PoseFrame};
 use crate::error::{Error, Result};
-use crate::feasibility::Limits;
 use crate::interval::{Gradient, Interval};
+use crate::kinematics::{Pose, PoseFrame};
 use crate::linalg::{det4, mat3_vec};
 use crate::model::Model;
 use crate::robot::Geometry;
@@ -36,8 +35,6 @@ pub struct ModeSolution {
     pub pose: Pose,
     /// det Φx there: its sign labels the assembly mode.
     pub det: f64,
-    /// Every joint angle within the limits given.
-    pub within_limits: bool,
     /// Proven unique in a box around it (Krawczyk); false for a solution only located to the
     /// resolution (det Φx near 0).
     pub verified: bool,
@@ -132,13 +129,9 @@ fn examine(geometry: &Geometry, q: &Vector4<f64>, x: &IBox) -> Verdict {
 }
 
 /// Every forward-kinematics solution of `model` for `lengths` with the platform origin above the
-/// base plane (see the module docs); `limits` decide `within_limits`.
-pub fn all_modes(
-    model: &Model,
-    lengths: &Vector4<f64>,
-    limits: &Limits,
-    max_boxes: usize,
-) -> Result<AllModes> {
+/// base plane (see the module docs). Whether a solution keeps the joint-angle limits is
+/// feasibility's to say ([`crate::evaluation::JudgedModes`]).
+pub fn all_modes(model: &Model, lengths: &Vector4<f64>, max_boxes: usize) -> Result<AllModes> {
     for (i, l) in lengths.iter().enumerate() {
         if !(l.is_finite() && *l > 0.0 && *l < 10.0) {
             return Err(Error::input(format!(
@@ -251,13 +244,9 @@ pub fn all_modes(
         }
         let k = model.kinematics(&pose);
         let residual_m = (k.lengths - lengths).amax();
-        let normal = Vector3::new(pose[2].sin(), 0.0, pose[2].cos());
-        let within_limits =
-            (0..4).all(|i| k.axes[i].dot(&normal) >= limits.max_joint_angle(i).to_radians().cos());
         solutions.push(ModeSolution {
             pose,
             det: det4(&k.jacobian),
-            within_limits,
             verified,
             residual_m,
         });
@@ -301,14 +290,13 @@ mod tests {
     #[test]
     fn the_level_pose_is_among_all_modes_and_each_reproduces_the_lengths() {
         let m = Model::preset("cf1").unwrap();
-        let limits = Limits::of(m.robot());
         for pose in [
             Pose::new(0.0, 0.70, 0.0, 0.0),
             Pose::new(0.05, 0.72, 0.1, -0.05),
             Pose::new(-0.08, 0.65, -0.15, 0.2),
         ] {
             let q = m.kinematics(&pose).lengths;
-            let all = all_modes(&m, &q, &limits, DEFAULT_FK_BOXES).unwrap();
+            let all = all_modes(&m, &q, DEFAULT_FK_BOXES).unwrap();
             assert!(all.complete, "{all:?}");
             assert!(all.solutions.iter().any(|s| same_pose(&s.pose, &pose)));
             for s in &all.solutions {
@@ -331,7 +319,7 @@ mod tests {
         ] {
             let m = Model::preset(preset).unwrap();
             let q = m.kinematics(&pose).lengths;
-            let all = all_modes(&m, &q, &Limits::of(m.robot()), DEFAULT_FK_BOXES).unwrap();
+            let all = all_modes(&m, &q, DEFAULT_FK_BOXES).unwrap();
             assert!(all.complete);
             let ds = m.geometry().strut_offset;
             let mut state = 12345u64;
@@ -347,7 +335,7 @@ mod tests {
                     PI * (2.0 * unit() - 1.0),
                     PI * (2.0 * unit() - 1.0),
                 );
-                let Ok(s) = super::super::fk::solve(&m, &q, &guess, &FkOptions::default()) else {
+                let Ok(s) = crate::forward::fk::solve(&m, &q, &guess, &FkOptions::default()) else {
                     continue;
                 };
                 if s.pose[1] <= 1e-6 {
@@ -371,7 +359,7 @@ mod tests {
         let m = Model::preset("cf0").unwrap();
         let pose = Pose::new(0.0, 0.72, 0.0, 0.0);
         let q = m.kinematics(&pose).lengths;
-        let all = all_modes(&m, &q, &Limits::of(m.robot()), DEFAULT_FK_BOXES).unwrap();
+        let all = all_modes(&m, &q, DEFAULT_FK_BOXES).unwrap();
         assert!(!all.complete);
         let s = all
             .solutions
