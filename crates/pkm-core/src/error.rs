@@ -27,6 +27,69 @@ pub enum Error {
     },
     /// The computation was asked to stop ([`crate::interrupt`]).
     Interrupted,
+    /// A request ([`crate::request`]) names a field whose value cannot be used.
+    Request(RequestError),
+}
+
+/// What is wrong with one field of a request: its path in the request's JSON (`limits.tolerance`,
+/// `builds`), the value given, and why it cannot be used. Front ends show the field under their
+/// own name for it (a command-line flag, a keyword argument); a server answers it as JSON.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct RequestError {
+    /// The field's path in the request.
+    pub field: String,
+    /// The value given, as text (empty when the field is missing or the fault is elsewhere).
+    pub value: String,
+    /// Why it cannot be used.
+    pub reason: String,
+}
+
+impl RequestError {
+    /// A fault of `field` with `value`.
+    pub fn new(
+        field: impl Into<String>,
+        value: impl fmt::Display,
+        reason: impl Into<String>,
+    ) -> Self {
+        RequestError {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// A fault of `field` that a lower layer reported as `error`.
+    pub fn from_error(field: impl Into<String>, value: impl fmt::Display, error: &Error) -> Self {
+        RequestError::new(field, value, error.to_string())
+    }
+
+    /// The message with the field shown as `name` (e.g. `--builds` or `builds=`).
+    pub fn message_as(&self, name: &str) -> String {
+        if self.value.is_empty() {
+            format!("{name}: {}", self.reason)
+        } else {
+            format!("{name}: {}, got {}", self.reason, self.value)
+        }
+    }
+}
+
+impl fmt::Display for RequestError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message_as(&self.field))
+    }
+}
+
+impl From<serde_json::Error> for Error {
+    /// A request or answer that is not the JSON its type reads.
+    fn from(e: serde_json::Error) -> Self {
+        Error::Input(format!("JSON: {e}"))
+    }
+}
+
+impl From<RequestError> for Error {
+    fn from(e: RequestError) -> Self {
+        Error::Request(e)
+    }
 }
 
 impl Error {
@@ -52,6 +115,10 @@ impl Error {
             Error::Output(m) => Error::Output(format!("{prefix}: {m}")),
             io @ Error::Io { .. } => io,
             Error::Interrupted => Error::Interrupted,
+            Error::Request(r) => Error::Request(RequestError {
+                reason: format!("{prefix}: {}", r.reason),
+                ..r
+            }),
         }
     }
 
@@ -66,6 +133,7 @@ impl fmt::Display for Error {
         match self {
             Error::Input(m) | Error::NoConvergence(m) | Error::Output(m) => write!(f, "{m}"),
             Error::Interrupted => write!(f, "interrupted"),
+            Error::Request(r) => write!(f, "{r}"),
             Error::Io {
                 path,
                 action,

@@ -8,9 +8,7 @@ use crate::linalg::{det_adjugate4, mat4_vec};
 use crate::model::Model;
 use crate::robot::Geometry;
 use crate::scalar::Scalar;
-use crate::singularity::{
-    ots_angle, ots_from_adjugate, OtsIndex, LAB_OTS_FLOOR_DEG, NEAR_SINGULAR_DET,
-};
+use crate::singularity::{ots_angle, ots_from_adjugate, OtsIndex};
 use crate::statics::{
     actuator_powers, forces_from_demand, forces_with_adjugate, generalized_forces, ExternalLoad,
     StaticsOptions,
@@ -236,12 +234,6 @@ impl PoseEvaluation {
         (ups, (-u4.x).atan2(u4.z).to_degrees())
     }
 
-    /// The lab controller's near-singular test: |det Φx| < 0.015 or OTS angle < 2° (to the
-    /// controller's 0.01°, see [`LAB_OTS_FLOOR_DEG`]).
-    pub fn near_singular(&self) -> bool {
-        self.det.abs() < NEAR_SINGULAR_DET || self.ots.min_deg < LAB_OTS_FLOOR_DEG
-    }
-
     /// A robot's near-singular test (see [`crate::singularity::LabCriterion`]).
     pub fn near_singular_by(&self, c: &crate::singularity::LabCriterion) -> bool {
         c.near_singular(self.ots.min_deg, self.det.abs())
@@ -419,7 +411,19 @@ mod tests {
         }
         assert!((e.det - 0.0273146).abs() < 1e-6);
         assert!((e.ots.min_deg - 3.53).abs() < 0.01);
-        assert!(!e.near_singular() || e.det.abs() < 0.015);
+        // det 0.0273 and OTS 3.53° clear the lab's 0.015 and 2°; CF0 at Tr1's crossing does not.
+        let lab = m.robot().near_singular;
+        assert!(!e.near_singular_by(&lab));
+        let cf0 = Model::preset("cf0").unwrap();
+        let at_crossing = cf0
+            .evaluate(
+                &Pose::new(0.0, 0.72, 0.0, 0.0),
+                &Pose::zeros(),
+                &ExternalLoad::none(),
+                &StaticsOptions::default(),
+            )
+            .unwrap();
+        assert!(at_crossing.det.abs() < 1e-12 && at_crossing.near_singular_by(&lab));
         let limits = Limits::of(m.robot());
         assert!(e.violated(&limits).is_empty());
         let json = serde_json::to_string(&e).unwrap();

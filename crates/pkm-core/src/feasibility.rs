@@ -94,16 +94,20 @@ impl Margins {
     pub fn validate(&self, name: &dyn Fn(&str) -> String) -> Result<()> {
         let check = |v: f64, field: &str, hi: f64, unit: &str| -> Result<()> {
             if !v.is_finite() || v < 0.0 {
-                return Err(Error::input(format!(
-                    "{}: must be a non-negative number of {unit}, got {v}",
-                    name(field)
-                )));
+                return Err(crate::error::RequestError::new(
+                    name(field),
+                    crate::text::number(v),
+                    format!("must be a non-negative number of {unit}"),
+                )
+                .into());
             }
             if v >= hi {
-                return Err(Error::input(format!(
-                    "{}: {v:e} {unit} is not plausible (must be below {hi} {unit})",
-                    name(field)
-                )));
+                return Err(crate::error::RequestError::new(
+                    name(field),
+                    format!("{v:e} {unit}"),
+                    format!("not plausible (must be below {hi} {unit})"),
+                )
+                .into());
             }
             Ok(())
         };
@@ -113,11 +117,12 @@ impl Margins {
         check(self.min_abs_det, "min_abs_det", 1.0, "(det Φx)")?;
         if let Some(f) = self.max_force_n {
             if !(f.is_finite() && f > 0.0 && f < 1e6) {
-                return Err(Error::input(format!(
-                    "{}: must be a positive number of N below 1e6, got {}",
+                return Err(crate::error::RequestError::new(
                     name("max_force_N"),
-                    crate::text::number(f)
-                )));
+                    crate::text::number(f),
+                    "must be a positive number of N below 1e6",
+                )
+                .into());
             }
         }
         Ok(())

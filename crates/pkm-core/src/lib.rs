@@ -69,6 +69,7 @@
 
 #![warn(missing_docs)]
 
+pub mod acceptance;
 pub mod certify;
 pub mod check;
 pub mod design;
@@ -82,6 +83,7 @@ pub mod interval;
 pub mod kinematics;
 pub mod linalg;
 pub mod model;
+pub mod request;
 pub mod robot;
 pub mod scalar;
 pub mod singularity;

@@ -58,15 +58,40 @@ impl LabCriterion {
         a || b
     }
 
+    /// The det test as people read it: `|det Φx| < 0.015`.
+    pub fn det_label(&self) -> String {
+        format!("|det Φx| < {}", self.min_abs_det)
+    }
+
+    /// The OTS test as people read it, `OTS < 2°` (the floor sits half the controller's
+    /// resolution below the round threshold); none when the test is not applied.
+    pub fn ots_label(&self) -> Option<String> {
+        self.ots_threshold_deg().map(|t| format!("OTS < {t}°"))
+    }
+
+    /// The OTS threshold as the controller states it (the floor rounded to its 0.01°, 2° on the
+    /// 3UPS-RPU); none when the test is not applied.
+    pub fn ots_threshold_deg(&self) -> Option<f64> {
+        (self.min_ots_deg > 0.0).then(|| (self.min_ots_deg * 100.0).round() / 100.0)
+    }
+
+    /// The labels of the tests that fire, given which do (OTS, det).
+    pub fn labels(&self, ots: bool, det: bool) -> Vec<String> {
+        let mut out = Vec::new();
+        if ots {
+            out.extend(self.ots_label());
+        }
+        if det {
+            out.push(self.det_label());
+        }
+        out
+    }
+
     /// The criterion for people: `|det Φx| < 0.015 or OTS < 2°`.
     pub fn describe(&self) -> String {
-        let det = format!("|det Φx| < {}", self.min_abs_det);
-        if self.min_ots_deg > 0.0 {
-            // The floor sits half the controller's resolution below the round threshold.
-            let shown = (self.min_ots_deg * 100.0).round() / 100.0;
-            format!("{det} or OTS < {shown}°")
-        } else {
-            det
+        match self.ots_label() {
+            Some(ots) => format!("{} or {ots}", self.det_label()),
+            None => self.det_label(),
         }
     }
 

@@ -9,14 +9,17 @@ use nalgebra::Vector4;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
 };
-use pkm_core::certify::{certify as certify_layout, CertifyOptions, DEFAULT_MAX_BOXES};
-use pkm_core::check::{check as dense_check, check_builds, CheckOptions};
+use pkm_core::certify::DEFAULT_MAX_BOXES;
 use pkm_core::design::{self, DesignSpace, OptimizeOptions, SolverKind};
 use pkm_core::evaluation::JudgedModes;
 use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
 use pkm_core::forward::{all_modes, DEFAULT_FK_BOXES};
 use pkm_core::holes::{self as hole_search, Catalogue, HoleOptions};
 use pkm_core::kinematics::Pose;
+use pkm_core::request::{
+    CertifyRequest, CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, RobotSpec,
+    SamplingSpec,
+};
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{dense, Trajectory as CoreTrajectory};
@@ -34,7 +37,30 @@ use std::sync::Arc;
 fn py_err(e: Error) -> PyErr {
     match e {
         Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
+        Error::Request(r) => PyValueError::new_err(r.message_as(&keyword_of(&r.field))),
         e => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// The keyword argument that sets a request's field.
+fn keyword_of(field: &str) -> String {
+    match field {
+        f if f.starts_with("exercise") => "exercise".into(),
+        "model.robot" => "robot".into(),
+        f if f.starts_with("model.") => "geometry".into(),
+        "load" | "load.force" => "load".into(),
+        "limits" => "margins".into(),
+        f => f.rsplit('.').next().unwrap_or(f).to_string(),
+    }
+}
+
+/// The robot-and-layout part of a request for these objects.
+fn model_spec(robot: &Robot, geometry: &Geometry) -> ModelSpec {
+    ModelSpec {
+        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        geometry_values: Some(geometry.inner),
+        label: Some(geometry.label.clone()),
+        ..ModelSpec::default()
     }
 }
 
@@ -320,6 +346,14 @@ enum Exercise {
 }
 
 impl Exercise {
+    /// The exercise part of a request.
+    fn spec(self) -> ExerciseSpec {
+        match self {
+            Exercise::Object(t) => ExerciseSpec::inline(t.get().inner.clone()),
+            Exercise::Name(n) => ExerciseSpec::named(n),
+        }
+    }
+
     /// The exercise; a lab folder's length file is checked against the robot's hole
     /// configurations.
     fn resolve(self, robot: &Robot) -> PyResult<CoreTrajectory> {
@@ -427,9 +461,28 @@ struct LimitsKw {
     min_abs_det: Option<f64>,
     max_force_n: Option<f64>,
     tolerance: Option<(f64, f64)>,
+    capacity: bool,
 }
 
 impl LimitsKw {
+    /// The limits part of a request.
+    fn spec(&self) -> PyResult<LimitsSpec> {
+        Ok(LimitsSpec {
+            profile: self
+                .profile
+                .as_deref()
+                .map(|p| ok(p.parse().map_err(|e: Error| e.context("profile"))))
+                .transpose()?,
+            stroke_margin_mm: self.stroke_margin_mm,
+            angle_margin_deg: self.angle_margin_deg,
+            min_ots_deg: self.min_ots_deg,
+            min_abs_det: self.min_abs_det,
+            max_force_n: self.max_force_n,
+            capacity: self.capacity,
+            tolerance: self.tolerance.map(|(mm, deg)| [mm, deg]),
+        })
+    }
+
     fn profile(&self, default: Profile) -> PyResult<Profile> {
         match &self.profile {
             Some(p) => ok(p.parse().map_err(|e: Error| e.context("profile"))),
@@ -458,7 +511,11 @@ impl LimitsKw {
     }
 
     fn limits(&self, robot: &pkm_core::robot::Robot, default: Profile) -> PyResult<Limits> {
-        ok(Limits::profile(robot, self.profile(default)?).with_margins(self.margins()?))
+        let mut limits = Limits::profile(robot, self.profile(default)?);
+        if self.capacity {
+            limits = ok(limits.with_capacity(robot))?;
+        }
+        ok(limits.with_margins(self.margins()?))
     }
 
     fn tolerance(&self) -> PyResult<Option<Tolerance>> {
@@ -694,7 +751,8 @@ fn evaluate<'py>(
 #[pyfunction]
 #[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
     angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
-    tolerance = None, builds = 256, load = None, payload = false, no_friction = false))]
+    capacity = false, tolerance = None, builds = None, load = None, payload = false,
+    no_friction = false))]
 #[allow(clippy::too_many_arguments)]
 fn check(
     py: Python<'_>,
@@ -708,43 +766,44 @@ fn check(
     min_ots_deg: Option<f64>,
     min_abs_det: Option<f64>,
     max_force_n: Option<f64>,
+    capacity: bool,
     tolerance: Option<(f64, f64)>,
-    builds: usize,
+    builds: Option<usize>,
     load: Option<[f64; 3]>,
     payload: bool,
     no_friction: bool,
 ) -> PyResult<PkmResult> {
-    let kw = LimitsKw {
-        profile,
-        stroke_margin_mm,
-        angle_margin_deg,
-        min_ots_deg,
-        min_abs_det,
-        max_force_n,
-        tolerance,
-    };
-    let model = model_of(robot, geometry)?;
-    let traj = exercise.resolve(robot)?;
-    let opts = CheckOptions {
-        load: load_of(load)?,
-        statics: StaticsOptions {
-            payload,
-            friction: !no_friction,
+    let request = CheckRequest {
+        model: model_spec(robot, geometry),
+        exercise: exercise.spec(),
+        sampling: SamplingSpec {
+            dt: Some(dt),
+            ..SamplingSpec::default()
         },
-        limits: kw.limits(model.robot(), Profile::Paper)?,
-    };
-    let tol = kw.tolerance()?;
-    let report = py.detach(|| {
-        let samples = dense(&traj, dt)?;
-        let (mut report, _) = dense_check(&model, &traj, &samples, &opts)?;
-        if let Some(t) = &tol {
-            report.tolerance = Some(check_builds(&model, &traj, &samples, &opts, t, builds, 1)?);
+        load: LoadSpec {
+            force: load,
+            payload,
+            no_friction,
+            ..LoadSpec::default()
+        },
+        limits: LimitsKw {
+            profile,
+            stroke_margin_mm,
+            angle_margin_deg,
+            min_ots_deg,
+            min_abs_det,
+            max_force_n,
+            tolerance,
+            capacity,
         }
-        Ok::<_, Error>(report)
-    });
-    let report = ok(report)?;
-    let robust = report.tolerance.as_ref().is_none_or(|t| t.robust);
-    PkmResult::of("check", &report, report.feasible && robust)
+        .spec()?,
+        builds,
+    };
+    ok(request.validate())?;
+    let watch = Watch::new(None);
+    let answer = run_released(py, &watch, || request.run(&|_, _| {}))?;
+    let usable = answer.usable;
+    PkmResult::of("check", &answer, usable)
 }
 
 /// `pkm optimize`: the layout of least Σ F² for an exercise. `to_dict()` is `pkm optimize
@@ -791,6 +850,7 @@ fn optimize(
         min_abs_det,
         max_force_n,
         tolerance,
+        capacity: false,
     };
     let traj = exercise.resolve(robot)?;
     let mobile = fixed_mobile.map(|[rm, md, mi]| MobilePlatform {
@@ -873,6 +933,7 @@ fn study(
         min_abs_det,
         max_force_n,
         tolerance,
+        capacity: false,
     };
     let text = match &file {
         Some(f) => Some(ok(pkm_core::error::read_text(f))?),
@@ -928,7 +989,7 @@ fn study(
     let results = run_released(py, &watch, || {
         workflow::run_study(&robot.inner, &setup, &|| watch.step())
     })?;
-    let all = results.exercises.iter().all(|(_, e)| e.seven.usable());
+    let all = results.every_exercise_served();
     PkmResult::of("study", &results, all)
 }
 
@@ -1001,6 +1062,7 @@ fn holes(
         min_abs_det,
         max_force_n,
         tolerance,
+        capacity: false,
     };
     let cat = catalogue_of(catalogue, &robot.inner)?;
     if suggest {
@@ -1087,6 +1149,7 @@ fn plan(
         min_abs_det,
         max_force_n,
         tolerance: None,
+        capacity: false,
     };
     let list = exercises
         .into_iter()
@@ -1107,7 +1170,8 @@ fn plan(
 #[pyfunction]
 #[pyo3(signature = (robot, geometry, exercise, *, boxes = DEFAULT_MAX_BOXES, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, tolerance = None, load = None, payload = false, no_friction = false))]
+    max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
+    no_friction = false))]
 #[allow(clippy::too_many_arguments)]
 fn certify(
     py: Python<'_>,
@@ -1121,36 +1185,39 @@ fn certify(
     min_ots_deg: Option<f64>,
     min_abs_det: Option<f64>,
     max_force_n: Option<f64>,
+    capacity: bool,
     tolerance: Option<(f64, f64)>,
     load: Option<[f64; 3]>,
     payload: bool,
     no_friction: bool,
 ) -> PyResult<PkmResult> {
-    let kw = LimitsKw {
-        profile,
-        stroke_margin_mm,
-        angle_margin_deg,
-        min_ots_deg,
-        min_abs_det,
-        max_force_n,
-        tolerance,
-    };
-    let model = model_of(robot, geometry)?;
-    let traj = exercise.resolve(robot)?;
-    let mut opts = CertifyOptions::new(CheckOptions {
-        load: load_of(load)?,
-        statics: StaticsOptions {
+    let request = CertifyRequest {
+        model: model_spec(robot, geometry),
+        exercise: exercise.spec(),
+        load: LoadSpec {
+            force: load,
             payload,
-            friction: !no_friction,
+            no_friction,
+            ..LoadSpec::default()
         },
-        limits: kw.limits(model.robot(), Profile::Paper)?,
-    });
-    opts.tolerance = kw.tolerance()?;
-    opts.max_boxes = boxes;
+        limits: LimitsKw {
+            profile,
+            stroke_margin_mm,
+            angle_margin_deg,
+            min_ots_deg,
+            min_abs_det,
+            max_force_n,
+            tolerance,
+            capacity,
+        }
+        .spec()?,
+        boxes: Some(boxes),
+    };
+    ok(request.validate())?;
     let watch = Watch::new(None);
-    let c = run_released(py, &watch, || certify_layout(&model, &traj, &opts))?;
-    let certified = c.certified;
-    PkmResult::of("certify", &c, certified)
+    let answer = run_released(py, &watch, || request.run())?;
+    let usable = answer.usable;
+    PkmResult::of("certify", &answer, usable)
 }
 
 /// `pkm fk --all`: every forward-kinematics solution of four actuator lengths (m).

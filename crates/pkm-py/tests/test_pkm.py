@@ -82,6 +82,37 @@ def test_check_equals_the_cli_json(robot):
     assert without_times(r.to_dict()) == without_times(cli)
 
 
+def test_the_verdicts_and_the_caps_are_the_cores_in_python_and_the_cli(robot):
+    # One gate: Python's flag, the JSON's "usable" and the CLI's exit code agree.
+    for geometry, code in [("cf0", 1), ("cf1", 0)]:
+        r = pkm.check(robot, pkm.Geometry.preset(geometry), "tr1")
+        cli = cli_json("--geometry", geometry, "check", "tr1", "--json", code=code)
+        assert r.feasible is (code == 0) and r["usable"] is (code == 0) and cli["usable"] is (code == 0)
+    assert r.to_dict().get("reason") is None
+    bad = pkm.check(robot, pkm.Geometry.preset("cf0"), "tr1")
+    assert bad["reason"]["kind"] == "nominal" and abs(bad["reason"]["t"] - 2.40) < 0.01
+    # A nominally feasible layout whose builds fail is not usable, here as at the shell.
+    r = pkm.check(robot, pkm.Geometry.preset("cf1"), "tr2", profile="lab", tolerance=(8, 4), builds=16)
+    cli = cli_json("check", "tr2", "--profile", "lab", "--tolerance", "8,4", "--builds", "16", "--json", code=1)
+    assert r["feasible"] and not r.feasible and r["reason"]["kind"] == "build"
+    assert without_times(r.to_dict()) == without_times(cli)
+    c = pkm.certify(robot, pkm.Geometry.preset("cf0"), "tr1")
+    assert not c.feasible and c["usable"] is False and c["reason"]["kind"] == "certificate"
+    # The same caps refuse the same values, named as each front end names them.
+    with pytest.raises(ValueError, match=r"builds: at most 100000, got 1000000000"):
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", tolerance=(1, 0.5), builds=10**9)
+    with pytest.raises(ValueError, match=r"builds: the builds lie within a tolerance box"):
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", builds=10)
+    with pytest.raises(ValueError, match=r"dt: must be a time step"):
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", dt=0)
+    with pytest.raises(ValueError, match=r"boxes: must be between 1"):
+        pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", boxes=0)
+    # The capacity is held when asked for, as --capacity does.
+    r = pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", capacity=True)
+    cli = cli_json("check", "tr1", "--capacity", "--json", code=0 if r.feasible else 1)
+    assert r["limits"]["capacity_N"] is not None and without_times(r.to_dict()) == without_times(cli)
+
+
 def test_optimize_equals_the_cli_json_and_reports_progress(robot):
     seen = []
     r = pkm.optimize(robot, "tr5", vars=7, starts=24, progress=seen.append)

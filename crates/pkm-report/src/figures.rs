@@ -13,7 +13,7 @@ use pkm_core::kinematics::{Pose, PoseKinematics};
 use pkm_core::linalg::det4;
 use pkm_core::model::Model;
 use pkm_core::robot::Geometry;
-use pkm_core::singularity::{ots_index, NEAR_SINGULAR_DET, NEAR_SINGULAR_OTS_DEG};
+use pkm_core::singularity::{ots_index, LabCriterion};
 use pkm_core::trajectory::Samples;
 
 /// The kinds `pkm plot` draws.
@@ -85,15 +85,10 @@ fn crossings_and_spans(plot: &mut LinePlot, run: &Run) {
             label: format!("{}: det = 0 at {:.2} s", run.label, c.t),
         });
     }
+    let criterion = &run.report.limits.lab_criterion;
     for s in &run.report.near_singular {
-        let why = match (
-            s.min_ots_deg < pkm_core::singularity::LAB_OTS_FLOOR_DEG,
-            s.min_abs_det < NEAR_SINGULAR_DET,
-        ) {
-            (true, true) => "OTS < 2 deg and |det| < 0.015",
-            (true, false) => "OTS < 2 deg",
-            _ => "|det| < 0.015",
-        };
+        let (ots, det) = criterion.flags(s.min_ots_deg, s.min_abs_det);
+        let why = ascii_labels(criterion, ots, det);
         plot.spans.push(Span {
             x0: s.t_start,
             x1: s.t_end,
@@ -119,14 +114,13 @@ pub fn det_plot(exercise: &str, runs: &[Run]) -> LinePlot {
         ));
         crossings_and_spans(&mut p, r);
     }
-    p.hlines.push(HLine {
-        y: NEAR_SINGULAR_DET,
-        label: "det = +0.015 (lab near-singular)".into(),
-    });
-    p.hlines.push(HLine {
-        y: -NEAR_SINGULAR_DET,
-        label: "det = -0.015 (lab near-singular)".into(),
-    });
+    let c = criterion_of(runs);
+    for y in [c.min_abs_det, -c.min_abs_det] {
+        p.hlines.push(HLine {
+            y,
+            label: format!("det = {y:+} (lab near-singular)"),
+        });
+    }
     p
 }
 
@@ -147,11 +141,32 @@ pub fn ots_plot(exercise: &str, runs: &[Run]) -> LinePlot {
         ));
         crossings_and_spans(&mut p, r);
     }
-    p.hlines.push(HLine {
-        y: NEAR_SINGULAR_OTS_DEG,
-        label: "2 deg (lab near-singular)".into(),
-    });
+    let c = criterion_of(runs);
+    if let Some(y) = c.ots_threshold_deg() {
+        p.hlines.push(HLine {
+            y,
+            label: format!("{y} deg (lab near-singular)"),
+        });
+    }
     p
+}
+
+/// The tests of a near-singular criterion that fire, in the plots' plain text.
+fn ascii_labels(c: &LabCriterion, ots: bool, det: bool) -> String {
+    let mut why = Vec::new();
+    if let Some(t) = c.ots_threshold_deg().filter(|_| ots) {
+        why.push(format!("OTS < {t} deg"));
+    }
+    if det {
+        why.push(format!("|det| < {}", c.min_abs_det));
+    }
+    why.join(" and ")
+}
+
+/// The robot's near-singular criterion the runs were checked against.
+fn criterion_of(runs: &[Run]) -> LabCriterion {
+    runs.first()
+        .map_or_else(LabCriterion::default, |r| r.report.limits.lab_criterion)
 }
 
 /// Four panels, one per limb, each with every run's `value` against time (NaN where undefined).
@@ -508,6 +523,7 @@ pub fn singularity_map(
     n: usize,
     path: Option<(&str, &Samples)>,
 ) -> HeatMap {
+    let criterion = model.robot().near_singular;
     let n = n.clamp(2, 400);
     let xs: Vec<f64> = (0..n)
         .map(|i| x_range.0 + (x_range.1 - x_range.0) * i as f64 / (n - 1) as f64)
@@ -562,18 +578,25 @@ pub fn singularity_map(
         diverging,
         overlay,
         contour_zero: index == MapIndex::Det,
-        // The lab controller's near-singular thresholds.
+        // The robot's lab near-singular thresholds.
         levels: match index {
-            MapIndex::Det => [-NEAR_SINGULAR_DET, NEAR_SINGULAR_DET]
+            MapIndex::Det => [-criterion.min_abs_det, criterion.min_abs_det]
                 .map(|v| Level {
                     value: v,
-                    label: format!("|det Phi_x| = {NEAR_SINGULAR_DET} (lab near-singular)"),
+                    label: format!(
+                        "|det Phi_x| = {} (lab near-singular)",
+                        criterion.min_abs_det
+                    ),
                 })
                 .to_vec(),
-            MapIndex::Ots => vec![Level {
-                value: NEAR_SINGULAR_OTS_DEG,
-                label: format!("OTS = {NEAR_SINGULAR_OTS_DEG} deg (lab near-singular)"),
-            }],
+            MapIndex::Ots => criterion
+                .ots_threshold_deg()
+                .map(|value| Level {
+                    value,
+                    label: format!("OTS = {value} deg (lab near-singular)"),
+                })
+                .into_iter()
+                .collect(),
         },
     }
 }

@@ -142,6 +142,10 @@ pub fn exercise_section(
         verdict.extend(r.report.to_text().lines().map(str::to_string));
     }
     let (w, h) = (900, 560);
+    let ots_caption = match limits.lab_criterion.ots_label() {
+        Some(l) => format!("minimum OTS angle; the lab's near-singular threshold: {l}"),
+        None => "minimum OTS angle (this robot's lab criterion does not test it)".to_string(),
+    };
     let mut figs: Vec<(String, &str, Vec<u8>)> = vec![
         (
             format!("{stem}_det.svg"),
@@ -150,7 +154,7 @@ pub fn exercise_section(
         ),
         (
             format!("{stem}_ots.svg"),
-            "minimum OTS angle; the lab's near-singular threshold is 2°",
+            &ots_caption,
             plot::render_line_plot(&figures::ots_plot(name, &drawn), Format::Svg, w, h)?,
         ),
         (

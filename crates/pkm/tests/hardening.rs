@@ -98,7 +98,7 @@ fn options_that_would_be_silently_ignored_are_refused() {
     pkm_fails(
         &["check", "tr1", "--builds", "10"],
         2,
-        "give --tolerance MM,DEG",
+        "the builds lie within a tolerance box",
     );
     pkm_fails(
         &["check", "tr1", "--tolerance", "0,0"],

@@ -70,7 +70,10 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
             "--samples",
         ),
         (vec!["check", "tr1", "--samples", "100000000"], "--samples"),
-        (vec!["check", "tr1", "--dt", "1e-9"], "samples"),
+        (
+            vec!["check", "tr1", "--dt", "1e-9"],
+            "--dt: must be a time step",
+        ),
         (
             vec!["optimize", "tr1", "--starts", "18446744073709551615"],
             "--starts",

@@ -166,12 +166,15 @@ pub struct NearSingularStretch {
 }
 
 /// Which of the lab controller's near-singular criteria fire somewhere (whatever the profile).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LabFlags {
-    /// The OTS angle falls below 2°.
+    /// The OTS angle falls below the criterion's floor (2° on the 3UPS-RPU).
     pub ots: bool,
-    /// |det Φx| falls below 0.015.
+    /// |det Φx| falls below the criterion's floor (0.015 on the 3UPS-RPU).
     pub det: bool,
+    /// The robot's criterion the flags were judged by.
+    #[serde(default)]
+    pub criterion: crate::singularity::LabCriterion,
 }
 
 /// The margins a layout keeps along an exercise, against the strokes as built and the profile's
@@ -254,13 +257,8 @@ impl MarginsAchieved {
             ));
         }
         if self.lab_flagged() {
-            let mut why = Vec::new();
-            if self.lab_near_singular.ots {
-                why.push("OTS < 2°");
-            }
-            if self.lab_near_singular.det {
-                why.push("|det Φx| < 0.015");
-            }
+            let f = &self.lab_near_singular;
+            let why = f.criterion.labels(f.ots, f.det);
             s.push_str(&format!(
                 "; the lab controller flags it near singular ({})",
                 why.join(", ")
@@ -322,7 +320,11 @@ fn margins_achieved(
             .map(|c| std::array::from_fn(|i| c[i] - limb_force[i])),
         lab_near_singular: {
             let (ots, det) = limits.lab_criterion.flags(min_ots, min_det);
-            LabFlags { ots, det }
+            LabFlags {
+                ots,
+                det,
+                criterion: limits.lab_criterion,
+            }
         },
     }
 }
@@ -373,7 +375,8 @@ pub struct CheckReport {
     pub t_min_ots: f64,
     /// Limb pair at the smallest OTS angle.
     pub ots_pair: [usize; 2],
-    /// The lab's near-singular stretches (|det Φx| < 0.015 or OTS < 2°).
+    /// The lab's near-singular stretches (the robot's criterion: |det Φx| < 0.015 or OTS < 2°
+    /// on the 3UPS-RPU).
     pub near_singular: Vec<NearSingularStretch>,
     /// Stroke violations, per limb and side.
     pub stroke_violations: Vec<StrokeViolation>,

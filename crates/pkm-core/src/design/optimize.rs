@@ -6,6 +6,7 @@ use super::solver::{
     restore_feasibility, LocalResult, LocalSolver, SolveStatus, SolverKind, SolverSettings,
 };
 use super::space::DesignSpace;
+use crate::acceptance::{build_reason, certificate_reason, Acceptance, Reason, Stage};
 use crate::certify::{certify, Certificate, CertifyOptions};
 use crate::check::{
     check, check_builds, CheckOptions, CheckReport, MarginsAchieved, ToleranceReport,
@@ -468,42 +469,74 @@ pub struct OptimizeOutcome {
     pub seeds: Option<SeedSpread>,
     /// The solver used.
     pub solver: SolverKind,
+    /// The acceptance gate's verdict ([`OptimizeOutcome::acceptance`]): what the exit code says.
+    #[serde(default)]
+    pub usable: bool,
+    /// Why the answer is not usable (none when it is).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<Reason>,
 }
 
 impl OptimizeOutcome {
-    /// Feasible at the via points and on the dense grid, and robust to the tolerance when one
-    /// was asked for: a layout that can be used.
+    /// The tests the answer went through: via points and dense grid, the builds within the
+    /// tolerance, the certificate.
+    pub fn acceptance(&self) -> Acceptance {
+        Acceptance {
+            nominal: Some(self.feasible && self.dense_feasible),
+            builds: self.tolerance.as_ref().map(|t| t.robust),
+            certified: self.certificate.as_ref().map(|c| c.certified),
+        }
+    }
+
+    /// Feasible at the via points and on the dense grid, robust to the tolerance and certified
+    /// when those were asked for: a layout that can be used ([`Acceptance::usable`]).
     pub fn usable(&self) -> bool {
-        self.feasible
-            && self.dense_feasible
-            && self.tolerance.as_ref().is_none_or(|t| t.robust)
-            && self.certificate.as_ref().is_none_or(|c| c.certified)
+        self.acceptance().usable()
+    }
+
+    /// Record the gate's verdict and its reason in the outcome (`usable`, `reason`).
+    fn judge(mut self) -> OptimizeOutcome {
+        self.usable = self.usable();
+        self.reason = self.failure();
+        self
+    }
+
+    /// Why the answer is not usable, structured: the first failing test's binding constraint.
+    pub fn failure(&self) -> Option<Reason> {
+        match self.acceptance().failed_stage()? {
+            Stage::Nominal => {
+                if let Some(v) = self.violations.first() {
+                    return Some(Reason {
+                        kind: Stage::Nominal,
+                        constraint: v.constraint.describe(),
+                        limb: v.constraint.limb(),
+                        t: Some(v.t),
+                        build: None,
+                        text: format!("{} at t = {:.2} s", v.constraint, v.t),
+                    });
+                }
+                let c = self.check.violated.first();
+                Some(Reason {
+                    kind: Stage::Nominal,
+                    constraint: c.map(|c| c.describe()).unwrap_or_default(),
+                    limb: c.and_then(|c| c.limb()),
+                    t: None,
+                    build: None,
+                    text: match c {
+                        Some(c) => format!("{c} on the dense grid"),
+                        None => "infeasible on the dense grid".into(),
+                    },
+                })
+            }
+            Stage::Build => self.tolerance.as_ref().map(build_reason),
+            Stage::Certificate => self.certificate.as_ref().map(certificate_reason),
+        }
     }
 
     /// What stands in the way, for a person: the binding constraint (kind, limb, time) of the
     /// best attempt, or of its worst build; `None` when usable.
     pub fn binding(&self) -> Option<String> {
-        if self.usable() {
-            return None;
-        }
-        if let Some(v) = self.violations.first() {
-            return Some(format!("{} at t = {:.2} s", v.constraint, v.t));
-        }
-        if !self.check.feasible {
-            if let Some(c) = self.check.violated.first() {
-                return Some(format!("{c} on the dense grid"));
-            }
-        }
-        if let Some(t) = self.tolerance.as_ref().filter(|t| !t.robust) {
-            return Some(format!(
-                "{} at t = {:.2} s in a build within ±{} mm / ±{}° (value {:.3e})",
-                t.worst.constraint, t.worst.t, t.mm, t.deg, t.worst.value
-            ));
-        }
-        self.certificate.as_ref().map(|c| match c.failures.first() {
-            Some(f) => format!("not certified: {}", f.describe()),
-            None => "not certified".to_string(),
-        })
+        self.failure().map(|r| r.text)
     }
 }
 
@@ -1027,7 +1060,10 @@ pub fn optimize(
         alternatives,
         seeds: None,
         solver: opts.solver,
-    })
+        usable: false,
+        reason: None,
+    }
+    .judge())
 }
 
 /// [`optimize`] with `seeds` consecutive seeds from `opts.seed`: the best usable answer, with

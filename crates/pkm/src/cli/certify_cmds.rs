@@ -1,11 +1,12 @@
 //! `pkm certify`: an interval proof of a layout's feasibility over every instant of an
 //! exercise (and every build within a tolerance).
 
-use super::traj_cmds::{check_options, LimitsArgs, LoadArgs, TrajArgs};
+use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, ModelArgs};
 use clap::Args;
-use pkm_core::certify::{certify, CertifyOptions, DEFAULT_MAX_BOXES};
-use pkm_core::feasibility::Profile;
+use pkm_core::acceptance::Acceptance;
+use pkm_core::certify::DEFAULT_MAX_BOXES;
+use pkm_core::request::CertifyRequest;
 use pkm_core::Result;
 
 /// Arguments of `pkm certify`.
@@ -26,24 +27,22 @@ pub struct CertifyArgs {
 }
 
 pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
-    let m = model.model()?;
-    let t = a.traj.load(&m)?;
-    a.load.refuse_beside_force([&t])?;
-    let mut opts = CertifyOptions::new(check_options(
-        model,
-        &m,
-        &a.load,
-        &a.limits,
-        Profile::Paper,
-    )?);
-    opts.tolerance = a.limits.tolerance()?;
-    opts.max_boxes = a.boxes;
-    let c = certify(&m, &t, &opts)?;
-    if a.json {
-        print_json(&c)?;
-    } else {
-        outln!("geometry {}, robot {}", m.label(), m.robot().name);
-        super::print_text(&c.to_text())?;
+    let request = CertifyRequest {
+        model: model.spec()?,
+        exercise: a.traj.spec(),
+        load: a.load.spec()?,
+        limits: a.limits.spec()?,
+        boxes: Some(a.boxes),
+    };
+    let answer = request.run()?;
+    for n in &answer.notes {
+        eprintln!("note: {n}");
     }
-    Ok(if c.certified { 0 } else { 1 })
+    if a.json {
+        print_json(&answer)?;
+    } else {
+        outln!("geometry {}, robot {}", answer.geometry_label, answer.robot);
+        super::print_text(&answer.certificate.to_text())?;
+    }
+    Ok(Acceptance::of_certificate(&answer.certificate).exit_code())
 }

@@ -14,6 +14,8 @@ mod traj_cmds;
 use clap::{Args, Parser, Subcommand};
 use pkm_core::error::{Error, Result};
 use pkm_core::model::Model;
+use pkm_core::request::spec::one_layout;
+use pkm_core::request::{ModelSpec, RobotSpec};
 use pkm_core::robot::{Geometry, Robot};
 use std::path::PathBuf;
 
@@ -79,22 +81,36 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
+    /// The robot-and-layout part of a request.
+    pub fn spec(&self) -> Result<ModelSpec> {
+        one_layout([
+            self.geometry.is_some(),
+            self.geometry_file.is_some(),
+            self.geometry_values.is_some(),
+        ])?;
+        Ok(ModelSpec {
+            robot: RobotSpec::Named(self.robot.clone()),
+            joint_limits: self.joint_limits.clone(),
+            geometry: self.geometry.clone(),
+            geometry_file: self.geometry_file.clone(),
+            geometry_values: self
+                .geometry_values
+                .as_deref()
+                .map(|v| Geometry::from_values(v).map_err(|e| e.context("--geometry-values")))
+                .transpose()?,
+            set: self.set.clone(),
+            label: None,
+        })
+    }
+
     /// The robot, with the chosen joint limits.
     pub fn robot(&self) -> Result<Robot> {
-        let robot = Robot::load(&self.robot).map_err(|e| e.context("--robot"))?;
-        match &self.joint_limits {
-            Some(spec) => robot
-                .with_joint_limits(spec)
-                .map_err(|e| e.context("--joint-limits")),
-            None => Ok(robot),
-        }
+        self.spec()?.robot()
     }
 
     /// The robot with the chosen layout, labelled.
     pub fn model(&self) -> Result<Model> {
-        let robot = self.robot()?;
-        let (g, label) = self.geometry_for(&robot)?;
-        Ok(Model::new(robot, g)?.with_label(label))
+        self.spec()?.model()
     }
 
     /// True when any layout option is given.
@@ -112,46 +128,7 @@ impl ModelArgs {
 
     /// The anchor layout of `robot` the options name (its default layout when none), labelled.
     pub fn geometry_for(&self, robot: &Robot) -> Result<(Geometry, String)> {
-        let given = [
-            self.geometry.is_some(),
-            self.geometry_file.is_some(),
-            self.geometry_values.is_some(),
-        ];
-        if given.iter().filter(|g| **g).count() > 1 {
-            return Err(Error::input(
-                "give only one of --geometry, --geometry-file, --geometry-values",
-            ));
-        }
-        let (mut g, mut label) = if let Some(p) = &self.geometry {
-            (
-                robot.layout(p).map_err(|e| e.context("--geometry"))?,
-                p.to_ascii_lowercase(),
-            )
-        } else if let Some(f) = &self.geometry_file {
-            let text = pkm_core::error::read_text(f)?;
-            (
-                Geometry::from_toml_str_with(&text, &f.display().to_string(), &|n| {
-                    robot.layout(n)
-                })?,
-                // The file's stem names the layout (`opt7.toml` → `opt7`).
-                f.file_stem()
-                    .and_then(|s| s.to_str())
-                    .map_or_else(|| f.display().to_string(), str::to_string),
-            )
-        } else if let Some(v) = &self.geometry_values {
-            (
-                Geometry::from_values(v).map_err(|e| e.context("--geometry-values"))?,
-                "custom".to_string(),
-            )
-        } else {
-            robot.default_layout()?
-        };
-        if let Some(s) = &self.set {
-            g.apply_assignments(s).map_err(|e| e.context("--set"))?;
-            g.validate().map_err(|e| e.context("--set"))?;
-            label = format!("{label} with {s}");
-        }
-        Ok((g, label))
+        self.spec()?.geometry_for(robot)
     }
 }
 
@@ -263,9 +240,31 @@ where
     match run(&cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("pkm: error: {e}");
+            eprintln!("pkm: error: {}", message(&e));
             e.exit_code()
         }
+    }
+}
+
+/// An error for the command line: a request's field shown as the flag that sets it.
+fn message(e: &Error) -> String {
+    match e {
+        Error::Request(r) => r.message_as(&flag_of(&r.field)),
+        e => e.to_string(),
+    }
+}
+
+/// The flag (or argument) that sets a request's field.
+fn flag_of(field: &str) -> String {
+    match field {
+        "exercise" | "exercise.name" => "TRAJ".into(),
+        "load" => "--load/--torque/--force-point".into(),
+        "load.force" => "--load".into(),
+        "load.point" => "--force-point".into(),
+        "limits" => "--stroke-margin-mm/--angle-margin-deg".into(),
+        "sampling.from" => "--from/--to".into(),
+        f if f.starts_with('-') => f.into(),
+        f => format!("--{}", f.rsplit('.').next().unwrap_or(f).replace('_', "-")),
     }
 }
 

@@ -5,12 +5,12 @@ use clap::Args;
 use nalgebra::Vector4;
 use pkm_core::error::{Error, Result};
 use pkm_core::evaluation::JudgedModes;
-use pkm_core::evaluation::PoseReport;
 use pkm_core::feasibility::{Limits, Profile};
 use pkm_core::forward::fk::{self as fk_solver, ContinuationReport, Predictor, Start};
 use pkm_core::forward::{all_modes, FkOptions, DEFAULT_FK_BOXES};
 use pkm_core::kinematics::{describe_pose, Pose};
 use pkm_core::model::Model;
+use pkm_core::request::PoseRequest;
 use pkm_core::robot::{
     parse_list, Geometry, GeometryReport, PresetList, DESIGN7_NAMES, GEOMETRY_NAMES,
 };
@@ -205,21 +205,23 @@ pub(super) fn geometry_list(model: &ModelArgs, json_out: bool) -> Result<i32> {
 }
 
 pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
-    let m = model.model()?;
-    let x = Pose::from(parse_list::<4>(&a.pose, "--pose")?);
-    let v = match &a.velocity {
-        Some(s) => Pose::from(parse_list::<4>(s, "--velocity")?),
-        None => Pose::zeros(),
+    let request = PoseRequest {
+        model: model.spec()?,
+        pose: parse_list::<4>(&a.pose, "--pose")?,
+        velocity: a
+            .velocity
+            .as_deref()
+            .map(|s| parse_list::<4>(s, "--velocity"))
+            .transpose()?,
+        load: a.load.spec()?,
     };
-    let load = a.load.load()?;
-    let opts = a.load.statics();
-    let e = m.evaluate(&x, &v, &load, &opts)?;
-    let limits = Limits::of(m.robot());
-    let r = PoseReport::new(&m, &e, &v, &limits);
+    let r = request.run()?;
     if a.json {
         print_json(&r)?;
         return Ok(0);
     }
+    let m = request.model.model()?;
+    let x = r.pose;
     outln!("geometry {}, robot {}", r.geometry_label, m.robot().name);
     outln!("pose          {}", describe_pose(&x.into(), 6));
     outln!("limb                      1           2           3           4");
@@ -228,14 +230,14 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
         outln!("{name:<17}{}", cells.join(" "));
         Ok(())
     };
-    row("length (m)", e.lengths.into(), 6)?;
+    row("length (m)", r.q.into(), 6)?;
     row("stroke excess mm", r.stroke_excess_m.map(|s| s * 1000.0), 2)?;
-    row("joint angle (°)", e.joint_angles_deg, 3)?;
+    row("joint angle (°)", r.joint_angles_deg, 3)?;
     row("angle excess (°)", r.angle_excess_deg, 3)?;
     if a.velocity.is_some() {
-        row("q̇ (m/s)", e.actuator_velocities.into(), 6)?;
+        row("q̇ (m/s)", r.qdot.into(), 6)?;
     }
-    match (e.forces, e.powers) {
+    match (r.forces_n, r.power_w) {
         (Some(f), Some(p)) => {
             row("force (N)", f.into(), 2)?;
             if a.velocity.is_some() {
@@ -244,15 +246,15 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
         }
         _ => outln!("force (N)        undefined: Φx is singular at this pose"),
     }
-    outln!("det Φx        {:.7}", e.det);
+    outln!("det Φx        {:.7}", r.det);
     outln!(
         "OTS angle     {:.3}° (limbs {} and {})",
-        e.ots.min_deg,
-        e.ots.pair[0],
-        e.ots.pair[1]
+        r.ots_min_deg,
+        r.ots_pair[0],
+        r.ots_pair[1]
     );
     let lab = &m.robot().near_singular;
-    if e.near_singular_by(lab) {
+    if r.near_singular {
         outln!("warning: near singular (lab thresholds {})", lab.describe());
     }
     Ok(0)

@@ -64,14 +64,6 @@ impl Progress {
         }
     }
 
-    /// Set the position.
-    pub fn set(&self, done: u64) {
-        if let Some(b) = &self.bar {
-            b.set_position(done);
-            self.reveal();
-        }
-    }
-
     /// Set the position and the total (for work whose size is known only once it runs).
     pub fn set_of(&self, done: u64, total: u64) {
         if let Some(b) = &self.bar {

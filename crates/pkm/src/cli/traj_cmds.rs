@@ -6,11 +6,11 @@ use pkm_core::check::{self, CheckOptions, TrackOptions};
 use pkm_core::error::{Error, Result};
 use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
 use pkm_core::model::Model;
+use pkm_core::request::{CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, SamplingSpec};
 use pkm_core::robot::parse_list;
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{
-    builtin_description, builtin_names, dense_window, sample_at, summarize, BuiltinList, Recorded,
-    Samples, Trajectory, DENSE_STEP_S,
+    builtin_description, builtin_names, summarize, BuiltinList, Samples, Trajectory, DENSE_STEP_S,
 };
 use std::path::PathBuf;
 
@@ -42,63 +42,28 @@ pub struct TrajArgs {
 impl TrajArgs {
     /// True when an exercise is named (TRAJ, --cart, --qinde or --lab-dir).
     pub fn given(&self) -> bool {
-        self.traj.is_some() || self.cart.is_some() || self.qinde.is_some() || self.lab_dir.is_some()
+        self.spec().given()
     }
 
-    /// Resolve to a trajectory; the model is needed for `--qinde`.
-    pub fn load(&self, model: &Model) -> Result<Trajectory> {
-        let given = [
-            self.traj.is_some(),
-            self.cart.is_some(),
-            self.qinde.is_some(),
-            self.lab_dir.is_some(),
-        ];
-        let traj = match given.iter().filter(|g| **g).count() {
-            0 => Err(Error::input(
-                "no exercise: give TRAJ (a built-in name or a file), --cart FILE, --qinde FILE \
-                 or --lab-dir DIR",
-            )),
-            1 => {
-                let folder = self.lab_dir.as_deref().or(self
-                    .traj
-                    .as_deref()
-                    .map(std::path::Path::new)
-                    .filter(|p| p.is_dir()));
-                if let Some(d) = folder {
-                    if self.force_file.is_some() {
-                        return Err(Error::input(
-                            "--force-file: a lab folder brings its own force file",
-                        ));
-                    }
-                    let (t, report) = pkm_core::trajectory::read_triplet(d, None, Some(model))
-                        .map_err(|e| e.context(d.display()))?;
-                    eprintln!("note: {}", report.summary());
-                    Ok(t)
-                } else if let Some(t) = &self.traj {
-                    Trajectory::resolve(t)
-                } else if let Some(c) = &self.cart {
-                    Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
-                } else {
-                    let q = self
-                        .qinde
-                        .as_ref()
-                        .ok_or_else(|| Error::input("no --qinde"))?;
-                    Ok(Trajectory::Recorded(Recorded::from_qinde_file(q, model)?))
-                }
-            }
-            _ => Err(Error::input(
-                "give only one of TRAJ, --cart, --qinde, --lab-dir",
-            )),
-        }?;
-        match &self.force_file {
-            None => Ok(traj),
-            Some(f) => {
-                let series = pkm_core::trajectory::ForceSeries::from_file(f)
-                    .map_err(|e| e.context("--force-file"))?;
-                traj.with_force(series)
-                    .map_err(|e| e.context("--force-file"))
-            }
+    /// The exercise part of a request.
+    pub fn spec(&self) -> ExerciseSpec {
+        ExerciseSpec {
+            name: self.traj.clone(),
+            cart: self.cart.clone(),
+            qinde: self.qinde.clone(),
+            lab_dir: self.lab_dir.clone(),
+            inline: None,
+            force_file: self.force_file.clone(),
         }
+    }
+
+    /// Resolve to a trajectory; the model is needed for `--qinde` and lab folders.
+    pub fn load(&self, model: &Model) -> Result<Trajectory> {
+        let r = self.spec().resolve(model)?;
+        for n in &r.notes {
+            eprintln!("note: {n}");
+        }
+        Ok(r.trajectory)
     }
 }
 
@@ -120,40 +85,19 @@ pub struct SamplingArgs {
 }
 
 impl SamplingArgs {
+    /// The time-grid part of a request.
+    pub fn spec(&self) -> SamplingSpec {
+        SamplingSpec {
+            dt: self.dt,
+            samples: self.samples,
+            from: self.from,
+            to: self.to,
+        }
+    }
+
     /// Sample `traj` on the requested grid.
     pub fn sample(&self, traj: &Trajectory) -> Result<Samples> {
-        let t_end = traj.duration();
-        let t0 = self.from.unwrap_or(0.0);
-        let t1 = self.to.unwrap_or(t_end);
-        if !(t0.is_finite() && t1.is_finite() && t0 >= 0.0 && t1 <= t_end + 1e-12 && t0 < t1) {
-            return Err(Error::input(format!(
-                "time window --from {t0} --to {t1} s must satisfy 0 ≤ from < to ≤ {t_end} s"
-            )));
-        }
-        match self.samples {
-            Some(n) if n < 2 => Err(Error::input(format!(
-                "--samples must be at least 2, got {n}"
-            ))),
-            Some(n) if n > pkm_core::trajectory::MAX_SAMPLES => Err(Error::input(format!(
-                "--samples: at most {}, got {n}",
-                pkm_core::trajectory::MAX_SAMPLES
-            ))),
-            Some(n) => {
-                let times: Vec<f64> = (0..n)
-                    .map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64)
-                    .collect();
-                sample_at(traj, &times)
-            }
-            None => {
-                let dt = self.dt.unwrap_or(DENSE_STEP_S);
-                if !(dt.is_finite() && dt > 0.0) {
-                    return Err(Error::input(format!(
-                        "--dt must be a positive number of seconds, got {dt}"
-                    )));
-                }
-                dense_window(traj, dt, t0, t1.min(t_end))
-            }
-        }
+        self.spec().sample(traj)
     }
 }
 
@@ -182,20 +126,27 @@ pub struct LoadArgs {
     pub no_friction: bool,
 }
 
-fn vec3(spec: &Option<String>, what: &str) -> Result<[f64; 3]> {
-    Ok(match spec {
-        Some(s) => parse_list::<3>(s, what)?,
-        None => [0.0; 3],
-    })
+fn vec3(spec: &Option<String>, what: &str) -> Result<Option<[f64; 3]>> {
+    spec.as_deref()
+        .map(|s| parse_list::<3>(s, what))
+        .transpose()
 }
 
 impl LoadArgs {
+    /// The load part of a request.
+    pub fn spec(&self) -> Result<LoadSpec> {
+        Ok(LoadSpec {
+            force: vec3(&self.load, "--load")?,
+            torque: vec3(&self.torque, "--torque")?,
+            point: vec3(&self.force_point, "--force-point")?,
+            payload: self.payload,
+            no_friction: self.no_friction,
+        })
+    }
+
     /// The external wrench, or `default` when neither --load nor --torque is given.
     pub fn load_or(&self, default: ExternalLoad) -> Result<ExternalLoad> {
-        if self.load.is_none() && self.torque.is_none() && self.force_point.is_none() {
-            return Ok(default);
-        }
-        self.load()
+        self.spec()?.load_or(default)
     }
 
     /// Refuse --load, --torque or --force-point beside an exercise that carries the patient's
@@ -204,30 +155,7 @@ impl LoadArgs {
         &self,
         exercises: impl IntoIterator<Item = &'a Trajectory>,
     ) -> Result<()> {
-        if self.load.is_none() && self.torque.is_none() && self.force_point.is_none() {
-            return Ok(());
-        }
-        match exercises.into_iter().find(|t| t.force().is_some()) {
-            Some(t) => Err(Error::input(format!(
-                "--load/--torque/--force-point: exercise {} carries the patient's force ({}), \
-                 which replaces the constant load",
-                t.name(),
-                t.force().map_or("", |f| f.source.as_str())
-            ))),
-            None => Ok(()),
-        }
-    }
-
-    /// The external wrench.
-    pub fn load(&self) -> Result<ExternalLoad> {
-        let load = ExternalLoad {
-            force_n: vec3(&self.load, "--load")?,
-            torque_n_m: vec3(&self.torque, "--torque")?,
-            point_m: vec3(&self.force_point, "--force-point")?,
-        };
-        load.validate()
-            .map_err(|e| e.context("--load/--torque/--force-point"))?;
-        Ok(load)
+        self.spec()?.refuse_beside_force(exercises)
     }
 
     /// Payload and friction switches.
@@ -273,64 +201,47 @@ pub struct LimitsArgs {
 }
 
 impl LimitsArgs {
+    /// The limits part of a request.
+    pub fn spec(&self) -> Result<LimitsSpec> {
+        Ok(LimitsSpec {
+            profile: self
+                .profile
+                .as_deref()
+                .map(|p| p.parse().map_err(|e: Error| e.context("--profile")))
+                .transpose()?,
+            stroke_margin_mm: self.stroke_margin_mm,
+            angle_margin_deg: self.angle_margin_deg,
+            min_ots_deg: self.min_ots_deg,
+            min_abs_det: self.min_abs_det,
+            max_force_n: self.max_force_n,
+            capacity: self.capacity,
+            tolerance: self
+                .tolerance
+                .as_deref()
+                .map(|s| parse_list::<2>(s, "--tolerance"))
+                .transpose()?,
+        })
+    }
+
     /// The profile asked for, or `default`.
     pub fn profile_or(&self, default: Profile) -> Result<Profile> {
-        match &self.profile {
-            Some(p) => p.parse().map_err(|e: Error| e.context("--profile")),
-            None => Ok(default),
-        }
+        Ok(self.spec()?.profile.unwrap_or(default))
     }
 
     /// The margins asked for (zero when absent).
     pub fn margins(&self) -> Result<Margins> {
-        let m = Margins {
-            stroke_mm: self.stroke_margin_mm.unwrap_or(0.0),
-            joint_angle_deg: self.angle_margin_deg.unwrap_or(0.0),
-            min_ots_deg: self.min_ots_deg.unwrap_or(0.0),
-            min_abs_det: self.min_abs_det.unwrap_or(0.0),
-            max_force_n: self.max_force_n,
-        };
-        m.validate(&|field| {
-            match field {
-                "stroke_mm" => "--stroke-margin-mm",
-                "joint_angle_deg" => "--angle-margin-deg",
-                "min_ots_deg" => "--min-ots-deg",
-                "min_abs_det" => "--min-abs-det",
-                _ => "--max-force-n",
-            }
-            .to_string()
-        })?;
-        Ok(m)
+        self.spec()?.margins()
     }
 
     /// The limits for `model`'s robot: the profile's (an explicit `--joint-limits` wins over the
     /// profile's joint limits), with the margins.
     pub fn limits(&self, model: &ModelArgs, m: &Model, default: Profile) -> Result<Limits> {
-        let mut limits = Limits::profile(m.robot(), self.profile_or(default)?);
-        if model.joint_limits.is_some() {
-            limits.max_joint_angle_deg = m.robot().joint_limits.max_angle_deg;
-        }
-        if self.capacity {
-            limits = limits
-                .with_capacity(m.robot())
-                .map_err(|e| e.context("--capacity"))?;
-        }
-        limits
-            .with_margins(self.margins()?)
-            .map_err(|e| e.context("--stroke-margin-mm/--angle-margin-deg"))
+        self.spec()?.limits(&model.spec()?, m, default)
     }
 
     /// The build tolerance, when one was asked for.
     pub fn tolerance(&self) -> Result<Option<Tolerance>> {
-        match &self.tolerance {
-            None => Ok(None),
-            Some(s) => {
-                let [mm, deg] = parse_list::<2>(s, "--tolerance")?;
-                Tolerance::new(mm, deg)
-                    .map(Some)
-                    .map_err(|e| e.context("--tolerance"))
-            }
-        }
+        self.spec()?.tolerance()
     }
 }
 
@@ -457,52 +368,33 @@ pub fn check_options(
 }
 
 pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
-    let m = model.model()?;
-    let t = a.traj.load(&m)?;
-    a.load.refuse_beside_force([&t])?;
-    let samples = a.sampling.sample(&t)?;
-    let opts = check_options(model, &m, &a.load, &a.limits, Profile::Paper)?;
-    let tolerance = a.limits.tolerance()?;
-    if a.builds.is_some() && tolerance.is_none() {
-        return Err(Error::input(
-            "--builds: the builds lie within a --tolerance box: give --tolerance MM,DEG",
-        ));
-    }
-    let builds = a.builds.unwrap_or(DEFAULT_BUILDS);
-    if builds > MAX_BUILDS {
-        return Err(Error::input(format!(
-            "--builds: at most {MAX_BUILDS}, got {builds}"
-        )));
-    }
-    let bar = super::progress::Progress::delayed(
-        samples.len() as u64,
-        "check",
-        a.json,
-        std::time::Duration::from_secs(1),
-    );
-    let (mut report, _) =
-        check::check_with_progress(&m, &t, &samples, &opts, &|k| bar.set(k as u64))?;
+    let request = CheckRequest {
+        model: model.spec()?,
+        exercise: a.traj.spec(),
+        sampling: a.sampling.spec(),
+        load: a.load.spec()?,
+        limits: a.limits.spec()?,
+        builds: a.builds,
+    };
+    let bar =
+        super::progress::Progress::delayed(0, "check", a.json, std::time::Duration::from_secs(1));
+    let answer = request.run(&|k, n| bar.set_of(k as u64, n as u64))?;
     bar.finish();
-    if let Some(tol) = &tolerance {
-        report.tolerance = Some(check::check_builds(
-            &m, &t, &samples, &opts, tol, builds, 1,
-        )?);
+    for n in &answer.notes {
+        eprintln!("note: {n}");
     }
     if a.json {
-        print_json(&report)?;
+        print_json(&answer)?;
     } else {
-        outln!("geometry {}, robot {}", m.label(), m.robot().name);
-        print_text(&report.to_text())?;
+        outln!(
+            "geometry {}, robot {}",
+            answer.report.geometry_label,
+            answer.robot
+        );
+        print_text(&answer.report.to_text())?;
     }
-    let robust = report.tolerance.as_ref().is_none_or(|t| t.robust);
-    Ok(if report.feasible && robust { 0 } else { 1 })
+    Ok(answer.acceptance().exit_code())
 }
-
-/// Builds a check verifies within a tolerance unless told.
-const DEFAULT_BUILDS: usize = 256;
-
-/// Most builds a check may be asked to verify.
-const MAX_BUILDS: usize = 100_000;
 
 pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
     let m = model.model()?;
@@ -662,8 +554,9 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
     let report = &outcome.check;
     if !report.near_singular.is_empty() {
         eprintln!(
-            "pkm: warning: {} near-singular stretch(es) (OTS < 2° or |det| < 0.015), min OTS {:.2}°",
+            "pkm: warning: {} near-singular stretch(es) ({}), min OTS {:.2}°",
             report.near_singular.len(),
+            report.limits.lab_criterion.describe(),
             report.min_ots_deg
         );
     }

@@ -1,0 +1,99 @@
+//! `certify`: an interval proof that a layout runs an exercise at every instant (and every build
+//! within a tolerance).
+
+use super::check::check_options;
+use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
+use crate::acceptance::{certificate_reason, Acceptance, Reason};
+use crate::certify::{certify, Certificate, CertifyOptions, DEFAULT_MAX_BOXES};
+use crate::error::{RequestError, Result};
+use crate::feasibility::Profile;
+use serde::{Deserialize, Serialize};
+
+/// The largest box budget a request may ask for.
+pub const MAX_BOXES: usize = 1_000_000_000;
+
+/// A certificate of one exercise on one layout (`pkm certify`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CertifyRequest {
+    /// Robot and layout.
+    pub model: ModelSpec,
+    /// The exercise.
+    pub exercise: ExerciseSpec,
+    /// The load (default the paper's) and the model switches.
+    pub load: LoadSpec,
+    /// The limits (default profile `paper`), with the tolerance every build must keep.
+    pub limits: LimitsSpec,
+    /// Box budget (default 2,000,000): when it runs out, what is not proven is undecided.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub boxes: Option<usize>,
+}
+
+/// The answer: the certificate (`pkm certify --json`), the gate's verdict and its reason.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CertifyAnswer {
+    /// The certificate.
+    #[serde(flatten)]
+    pub certificate: Certificate,
+    /// The acceptance gate's verdict.
+    pub usable: bool,
+    /// Why not usable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<Reason>,
+    /// Notes on reading the exercise, for the user.
+    #[serde(skip)]
+    pub notes: Vec<String>,
+    /// The layout's name.
+    #[serde(skip)]
+    pub geometry_label: String,
+    /// The robot's name.
+    #[serde(skip)]
+    pub robot: String,
+}
+
+impl CertifyRequest {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.limits.margins()?;
+        self.limits.tolerance()?;
+        if let Some(b) = self.boxes {
+            if !(1..=MAX_BOXES).contains(&b) {
+                return Err(RequestError::new(
+                    "boxes",
+                    b,
+                    format!("must be between 1 and {MAX_BOXES}"),
+                )
+                .into());
+            }
+        }
+        Ok(())
+    }
+
+    /// Run the proof.
+    pub fn run(&self) -> Result<CertifyAnswer> {
+        self.validate()?;
+        let model = self.model.model()?;
+        let exercise = self.exercise.resolve(&model)?;
+        let t = &exercise.trajectory;
+        self.load.refuse_beside_force([t])?;
+        let mut opts = CertifyOptions::new(check_options(
+            &self.model,
+            &model,
+            &self.load,
+            &self.limits,
+            Profile::Paper,
+        )?);
+        opts.tolerance = self.limits.tolerance()?;
+        opts.max_boxes = self.boxes.unwrap_or(DEFAULT_MAX_BOXES);
+        let c = certify(&model, t, &opts)?;
+        let usable = Acceptance::of_certificate(&c).usable();
+        Ok(CertifyAnswer {
+            reason: (!usable).then(|| certificate_reason(&c)),
+            usable,
+            certificate: c,
+            notes: exercise.notes,
+            geometry_label: model.label().to_string(),
+            robot: model.robot().name.clone(),
+        })
+    }
+}

@@ -1,0 +1,131 @@
+//! `check`: can this layout run this exercise? The dense check, and with a tolerance its builds.
+
+use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, SamplingSpec};
+use crate::acceptance::{check_with_builds_reason, Acceptance, Reason};
+use crate::check::{check_builds, check_with_progress, CheckOptions, CheckReport};
+use crate::error::{RequestError, Result};
+use crate::feasibility::Profile;
+use crate::model::Model;
+use crate::statics::ExternalLoad;
+use serde::{Deserialize, Serialize};
+
+/// Builds checked within a tolerance by default (beyond the nominal one and the corners).
+pub const DEFAULT_BUILDS: usize = 256;
+
+/// The most builds a check may ask for.
+pub const MAX_BUILDS: usize = 100_000;
+
+/// A dense check of one exercise on one layout (`pkm check`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CheckRequest {
+    /// Robot and layout.
+    pub model: ModelSpec,
+    /// The exercise.
+    pub exercise: ExerciseSpec,
+    /// The time grid (default every 10 ms over the whole exercise).
+    pub sampling: SamplingSpec,
+    /// The load (default the paper's F = (45, 0, −45) N) and the model switches.
+    pub load: LoadSpec,
+    /// The limits (default profile `paper`).
+    pub limits: LimitsSpec,
+    /// Builds within `limits.tolerance` (default 256, at most 100,000).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub builds: Option<usize>,
+}
+
+/// The answer: the check's report (`pkm check --json`), the gate's verdict and its reason.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckAnswer {
+    /// The dense check, with its builds.
+    #[serde(flatten)]
+    pub report: CheckReport,
+    /// The acceptance gate's verdict: nominal check and every build.
+    pub usable: bool,
+    /// Why not usable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<Reason>,
+    /// Notes on reading the exercise, for the user.
+    #[serde(skip)]
+    pub notes: Vec<String>,
+    /// The robot's name.
+    #[serde(skip)]
+    pub robot: String,
+}
+
+impl CheckAnswer {
+    /// The tests behind the verdict.
+    pub fn acceptance(&self) -> Acceptance {
+        Acceptance::of_check(&self.report)
+    }
+}
+
+/// The check options of a question: its load (the paper's unless given) and its limits.
+pub(crate) fn check_options(
+    model_spec: &ModelSpec,
+    model: &Model,
+    load: &LoadSpec,
+    limits: &LimitsSpec,
+    default_profile: Profile,
+) -> Result<CheckOptions> {
+    Ok(CheckOptions {
+        load: load.load_or(ExternalLoad::paper())?,
+        statics: load.statics(),
+        limits: limits.limits(model_spec, model, default_profile)?,
+    })
+}
+
+impl CheckRequest {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.sampling.validate()?;
+        self.limits.margins()?;
+        let tolerance = self.limits.tolerance()?;
+        if let Some(b) = self.builds {
+            if tolerance.is_none() {
+                return Err(RequestError::new(
+                    "builds",
+                    b,
+                    "the builds lie within a tolerance box: give the tolerance",
+                )
+                .into());
+            }
+            if b > MAX_BUILDS {
+                return Err(RequestError::new("builds", b, format!("at most {MAX_BUILDS}")).into());
+            }
+        }
+        Ok(())
+    }
+
+    /// Run the check; `on_progress(done, total)` follows the samples.
+    pub fn run(&self, on_progress: &dyn Fn(usize, usize)) -> Result<CheckAnswer> {
+        self.validate()?;
+        let model = self.model.model()?;
+        let exercise = self.exercise.resolve(&model)?;
+        let t = &exercise.trajectory;
+        self.load.refuse_beside_force([t])?;
+        let samples = self.sampling.sample(t)?;
+        let opts = check_options(
+            &self.model,
+            &model,
+            &self.load,
+            &self.limits,
+            Profile::Paper,
+        )?;
+        let n = samples.len();
+        let (mut report, _) =
+            check_with_progress(&model, t, &samples, &opts, &|k| on_progress(k, n))?;
+        if let Some(tol) = self.limits.tolerance()? {
+            let builds = self.builds.unwrap_or(DEFAULT_BUILDS);
+            report.tolerance = Some(check_builds(&model, t, &samples, &opts, &tol, builds, 1)?);
+        }
+        let acceptance = Acceptance::of_check(&report);
+        Ok(CheckAnswer {
+            usable: acceptance.usable(),
+            reason: check_with_builds_reason(&report),
+            report,
+            notes: exercise.notes,
+            robot: model.robot().name.clone(),
+        })
+    }
+}

@@ -1,0 +1,41 @@
+//! Requests: each question the library answers, stated once as a serde type that holds every
+//! input, default and cap; `validate()` refuses a bad field with a [`RequestError`] naming it
+//! (`{field, value, reason}`), `run()` answers with the type the JSON output serializes, judged by
+//! the one [`crate::acceptance`] gate. Front ends (the command line, Python, a server) only map
+//! their arguments into a request; a request round-trips through JSON.
+//!
+//! ```
+//! use pkm_core::request::{CheckRequest, ExerciseSpec, ModelSpec};
+//!
+//! # fn main() -> pkm_core::Result<()> {
+//! let request: CheckRequest = serde_json::from_str(
+//!     r#"{"model": {"geometry": "cf0"}, "exercise": {"name": "tr1"}}"#,
+//! )?;
+//! request.validate()?;
+//! let answer = request.run(&|_, _| {})?;
+//! assert!(!answer.usable);
+//! assert_eq!(answer.reason.unwrap().t.map(|t| (t * 100.0).round() / 100.0), Some(2.4));
+//!
+//! let again = CheckRequest {
+//!     model: ModelSpec { geometry: Some("cf1".into()), ..ModelSpec::default() },
+//!     exercise: ExerciseSpec::named("tr1"),
+//!     ..CheckRequest::default()
+//! };
+//! assert!(again.run(&|_, _| {})?.usable);
+//! # Ok(())
+//! # }
+//! ```
+
+pub mod certify;
+pub mod check;
+pub mod pose;
+pub mod spec;
+
+pub use crate::error::RequestError;
+pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
+pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
+pub use pose::{check_rate, PoseRequest, MAX_RATE};
+pub use spec::{
+    ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, ResolvedExercise, RobotSpec, SamplingSpec,
+    DEFAULT_ROBOT, MIN_DT_S,
+};

@@ -1,0 +1,77 @@
+//! `pose`: everything about one pose of one layout.
+
+use super::spec::{LoadSpec, ModelSpec};
+use crate::error::{RequestError, Result};
+use crate::evaluation::PoseReport;
+use crate::feasibility::Limits;
+use crate::kinematics::Pose;
+use crate::statics::ExternalLoad;
+use serde::{Deserialize, Serialize};
+
+/// The largest |pose rate| component a request may give (m/s, rad/s): far beyond any exercise
+/// of a knee robot, and small enough that powers stay finite.
+pub const MAX_RATE: f64 = 100.0;
+
+/// One pose (`pkm pose`): lengths, det Φx, OTS angle, joint angles, forces, and with a rate the
+/// actuator velocities, friction and powers.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PoseRequest {
+    /// Robot and layout.
+    pub model: ModelSpec,
+    /// The pose xm, zm, θ, ψ (m, m, rad, rad).
+    pub pose: [f64; 4],
+    /// The pose rate ẋm, żm, θ̇, ψ̇ (m/s, rad/s); default at rest.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 4]>,
+    /// The load (default none: gravity only) and the model switches.
+    pub load: LoadSpec,
+}
+
+/// Check a pose rate: finite and within [`MAX_RATE`]; `field` names it.
+pub fn check_rate(rate: &[f64], field: &str) -> Result<()> {
+    match rate
+        .iter()
+        .position(|x| !(x.is_finite() && x.abs() <= MAX_RATE))
+    {
+        None => Ok(()),
+        Some(i) => Err(RequestError::new(
+            field,
+            crate::text::number(rate[i]),
+            format!(
+                "component {} is not a plausible rate (finite, at most {MAX_RATE} m/s or rad/s)",
+                i + 1
+            ),
+        )
+        .into()),
+    }
+}
+
+impl PoseRequest {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(i) = self.pose.iter().position(|x| !x.is_finite()) {
+            return Err(RequestError::new(
+                "pose",
+                crate::text::number(self.pose[i]),
+                format!("component {} is not a finite number", i + 1),
+            )
+            .into());
+        }
+        if let Some(v) = &self.velocity {
+            check_rate(v, "velocity")?;
+        }
+        Ok(())
+    }
+
+    /// Evaluate the pose.
+    pub fn run(&self) -> Result<PoseReport> {
+        self.validate()?;
+        let model = self.model.model()?;
+        let x = Pose::from(self.pose);
+        let v = self.velocity.map_or_else(Pose::zeros, Pose::from);
+        let load = self.load.load_or(ExternalLoad::none())?;
+        let e = model.evaluate(&x, &v, &load, &self.load.statics())?;
+        Ok(PoseReport::new(&model, &e, &v, &Limits::of(model.robot())))
+    }
+}

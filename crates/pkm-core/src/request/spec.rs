@@ -1,0 +1,530 @@
+//! The parts requests share: which robot and layout, which exercise, which time grid, which
+//! load, which limits. Each resolves itself against the library and reports a fault as a
+//! [`RequestError`] naming its field.
+
+use crate::error::{Error, RequestError, Result};
+use crate::feasibility::{Limits, Margins, Profile, Tolerance};
+use crate::model::Model;
+use crate::robot::{Geometry, Robot};
+use crate::statics::{ExternalLoad, StaticsOptions};
+use crate::trajectory::{
+    dense_window, read_triplet, sample_at, ForceSeries, Recorded, Samples, Trajectory,
+    DENSE_STEP_S, MAX_SAMPLES,
+};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The robot preset a request without one gets.
+pub const DEFAULT_ROBOT: &str = "upv-3ups-rpu";
+
+/// A robot: a preset name or a robot file (TOML), or the description itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RobotSpec {
+    /// A preset (`upv-3ups-rpu`, `upv-5p`) or the path of a robot file.
+    Named(String),
+    /// A whole robot description.
+    Inline(Box<Robot>),
+}
+
+impl Default for RobotSpec {
+    fn default() -> Self {
+        RobotSpec::Named(DEFAULT_ROBOT.into())
+    }
+}
+
+/// Which robot, with which joint limits, on which anchor layout.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelSpec {
+    /// The robot (default `upv-3ups-rpu`).
+    pub robot: RobotSpec,
+    /// Joint-angle limits: `paper`, `lab`, or four numbers in degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_limits: Option<String>,
+    /// One of the robot's hole configurations by name (default: the robot's default layout).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<String>,
+    /// A layout file (TOML: `preset = …`, `[anchors]` or `[design]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry_file: Option<PathBuf>,
+    /// The layout's 11 numbers R1..R4, β2, β3, r1..r3, α2, α3 (m and rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry_values: Option<Geometry>,
+    /// Changes to the layout: `R=0.3,ds=0.1,betaFD=90deg` (m, rad, or deg with the suffix).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub set: Option<String>,
+    /// The layout's name in answers (default: the preset's or the file's name).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+}
+
+/// Refuse more than one of a layout preset, a layout file and the 11 numbers (`given` in that
+/// order).
+pub fn one_layout(given: [bool; 3]) -> Result<()> {
+    if given.iter().filter(|g| **g).count() > 1 {
+        return Err(RequestError::new(
+            "model.geometry",
+            "",
+            "give only one of: a layout preset, a layout file, the 11 numbers",
+        )
+        .into());
+    }
+    Ok(())
+}
+
+impl ModelSpec {
+    /// The robot with its joint limits.
+    pub fn robot(&self) -> Result<Robot> {
+        let robot = match &self.robot {
+            RobotSpec::Named(spec) => {
+                Robot::load(spec).map_err(|e| RequestError::from_error("model.robot", "", &e))?
+            }
+            RobotSpec::Inline(r) => {
+                r.validate()
+                    .map_err(|e| RequestError::from_error("model.robot", "", &e))?;
+                (**r).clone()
+            }
+        };
+        match &self.joint_limits {
+            Some(spec) => robot
+                .with_joint_limits(spec)
+                .map_err(|e| RequestError::from_error("model.joint_limits", "", &e).into()),
+            None => Ok(robot),
+        }
+    }
+
+    /// True when a layout is named (otherwise the robot's default layout is used).
+    pub fn any_layout(&self) -> bool {
+        self.geometry.is_some()
+            || self.geometry_file.is_some()
+            || self.geometry_values.is_some()
+            || self.set.is_some()
+    }
+
+    /// The layout of `robot` the request names (the robot's default when none), labelled.
+    pub fn geometry_for(&self, robot: &Robot) -> Result<(Geometry, String)> {
+        one_layout([
+            self.geometry.is_some(),
+            self.geometry_file.is_some(),
+            self.geometry_values.is_some(),
+        ])?;
+        let (mut g, mut label) = if let Some(p) = &self.geometry {
+            (
+                robot
+                    .layout(p)
+                    .map_err(|e| RequestError::from_error("model.geometry", "", &e))?,
+                p.to_ascii_lowercase(),
+            )
+        } else if let Some(f) = &self.geometry_file {
+            let text = crate::error::read_text(f)?;
+            (
+                Geometry::from_toml_str_with(&text, &f.display().to_string(), &|n| {
+                    robot.layout(n)
+                })?,
+                // The file's stem names the layout (`opt7.toml` → `opt7`).
+                f.file_stem()
+                    .and_then(|s| s.to_str())
+                    .map_or_else(|| f.display().to_string(), str::to_string),
+            )
+        } else if let Some(v) = &self.geometry_values {
+            v.validate()
+                .map_err(|e| RequestError::from_error("model.geometry_values", "", &e))?;
+            (*v, "custom".to_string())
+        } else {
+            robot.default_layout()?
+        };
+        if let Some(s) = &self.set {
+            g.apply_assignments(s)
+                .and_then(|()| g.validate())
+                .map_err(|e| RequestError::from_error("model.set", "", &e))?;
+            label = format!("{label} with {s}");
+        }
+        Ok((g, self.label.clone().unwrap_or(label)))
+    }
+
+    /// The robot on its layout, labelled.
+    pub fn model(&self) -> Result<Model> {
+        let robot = self.robot()?;
+        let (g, label) = self.geometry_for(&robot)?;
+        Ok(Model::new(robot, g)?.with_label(label))
+    }
+}
+
+/// Which exercise: exactly one of a name (a built-in, a trajectory or lab pose file, or a lab
+/// folder), a lab pose or length file, a lab folder, or the trajectory itself; optionally the
+/// patient's force along it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExerciseSpec {
+    /// A built-in exercise, a trajectory file (`.toml`, or a lab pose file) or a lab folder.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A lab `ref_cart` file (rows x z θ ψ at 100 Hz, m and rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cart: Option<PathBuf>,
+    /// A lab `ref_qinde` file (rows q13 q23 q33 q42 at 100 Hz, m), turned into poses by forward
+    /// kinematics with continuation on the chosen layout.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qinde: Option<PathBuf>,
+    /// A lab exercise folder: pose, length and force files of equal row counts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lab_dir: Option<PathBuf>,
+    /// The trajectory itself.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inline: Option<Trajectory>,
+    /// The patient's force along the exercise (lab 4 or 6 columns, one row per pose row),
+    /// replacing the constant load.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_file: Option<PathBuf>,
+}
+
+/// An exercise and what was noticed while reading it (e.g. which layout a lab folder's lengths
+/// match).
+#[derive(Debug, Clone)]
+pub struct ResolvedExercise {
+    /// The exercise.
+    pub trajectory: Trajectory,
+    /// Notes for the user.
+    pub notes: Vec<String>,
+}
+
+impl ExerciseSpec {
+    /// The exercise called `name` (a built-in, a file or a lab folder).
+    pub fn named(name: impl Into<String>) -> ExerciseSpec {
+        ExerciseSpec {
+            name: Some(name.into()),
+            ..ExerciseSpec::default()
+        }
+    }
+
+    /// This trajectory.
+    pub fn inline(trajectory: Trajectory) -> ExerciseSpec {
+        ExerciseSpec {
+            inline: Some(trajectory),
+            ..ExerciseSpec::default()
+        }
+    }
+
+    /// True when an exercise is named.
+    pub fn given(&self) -> bool {
+        self.sources() > 0
+    }
+
+    fn sources(&self) -> usize {
+        [
+            self.name.is_some(),
+            self.cart.is_some(),
+            self.qinde.is_some(),
+            self.lab_dir.is_some(),
+            self.inline.is_some(),
+        ]
+        .iter()
+        .filter(|g| **g)
+        .count()
+    }
+
+    /// Read the exercise for `model` (a length file is solved on its layout; a lab folder's
+    /// lengths are checked against it, or else against the robot's configurations).
+    pub fn resolve(&self, model: &Model) -> Result<ResolvedExercise> {
+        let mut notes = Vec::new();
+        let field = "exercise";
+        let traj = match self.sources() {
+            0 => Err(RequestError::new(
+                field,
+                "",
+                "no exercise: name a built-in exercise, a trajectory file, a lab pose or length \
+                 file, or a lab folder",
+            )
+            .into()),
+            1 => {
+                let folder = self.lab_dir.as_deref().or(self
+                    .name
+                    .as_deref()
+                    .map(std::path::Path::new)
+                    .filter(|p| {
+                        p.is_dir()
+                            && !crate::trajectory::builtin_names()
+                                .contains(&p.to_string_lossy().to_ascii_lowercase().as_str())
+                    }));
+                if let Some(d) = folder {
+                    if self.force_file.is_some() {
+                        return Err(RequestError::new(
+                            "exercise.force_file",
+                            d.display(),
+                            "a lab folder brings its own force file",
+                        )
+                        .into());
+                    }
+                    let (t, report) = read_triplet(d, Some(model.robot()), Some(model))
+                        .map_err(|e| e.context(d.display()))?;
+                    notes.push(report.summary());
+                    Ok(t)
+                } else if let Some(t) = &self.name {
+                    Trajectory::resolve(t)
+                } else if let Some(c) = &self.cart {
+                    Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
+                } else if let Some(q) = &self.qinde {
+                    Ok(Trajectory::Recorded(Recorded::from_qinde_file(q, model)?))
+                } else {
+                    self.inline
+                        .clone()
+                        .ok_or_else(|| Error::input("no exercise"))
+                }
+            }
+            _ => Err(RequestError::new(
+                field,
+                "",
+                "give only one of: an exercise name, a lab pose file, a lab length file, a lab \
+                 folder or a trajectory",
+            )
+            .into()),
+        }?;
+        let trajectory = match &self.force_file {
+            None => traj,
+            Some(f) => {
+                let series = ForceSeries::from_file(f)
+                    .map_err(|e| RequestError::from_error("exercise.force_file", "", &e))?;
+                traj.with_force(series)
+                    .map_err(|e| RequestError::from_error("exercise.force_file", "", &e))?
+            }
+        };
+        Ok(ResolvedExercise { trajectory, notes })
+    }
+}
+
+/// The time grid: a step (default the controller's 10 ms) or a number of samples, over a
+/// window of the exercise (default all of it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SamplingSpec {
+    /// Step (s); default 0.01.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Instead of a step, this many samples evenly in time (both ends included).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
+    /// Start of the window (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub from: Option<f64>,
+    /// End of the window (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub to: Option<f64>,
+}
+
+/// The smallest time step a request may ask for (s): 10 µs, a thousandth of the controller's
+/// tick.
+pub const MIN_DT_S: f64 = 1e-5;
+
+impl SamplingSpec {
+    /// Check what can be checked without the exercise.
+    pub fn validate(&self) -> std::result::Result<(), RequestError> {
+        if self.dt.is_some() && self.samples.is_some() {
+            return Err(RequestError::new(
+                "sampling.samples",
+                "",
+                "give a step or a number of samples, not both",
+            ));
+        }
+        if let Some(dt) = self.dt {
+            if !(dt.is_finite() && dt >= MIN_DT_S) {
+                return Err(RequestError::new(
+                    "sampling.dt",
+                    crate::text::number(dt),
+                    format!("must be a time step of at least {MIN_DT_S} s"),
+                ));
+            }
+        }
+        if let Some(n) = self.samples {
+            if !(2..=MAX_SAMPLES).contains(&n) {
+                return Err(RequestError::new(
+                    "sampling.samples",
+                    n,
+                    format!("must be at least 2 and at most {MAX_SAMPLES}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sample `traj` on this grid.
+    pub fn sample(&self, traj: &Trajectory) -> Result<Samples> {
+        self.validate()?;
+        let t_end = traj.duration();
+        let t0 = self.from.unwrap_or(0.0);
+        let t1 = self.to.unwrap_or(t_end);
+        if !(t0.is_finite() && t1.is_finite() && t0 >= 0.0 && t1 <= t_end + 1e-12 && t0 < t1) {
+            return Err(RequestError::new(
+                "sampling.from",
+                format!("{t0} to {t1} s"),
+                format!("the window must satisfy 0 ≤ from < to ≤ {t_end} s"),
+            )
+            .into());
+        }
+        match self.samples {
+            Some(n) => {
+                let times: Vec<f64> = (0..n)
+                    .map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64)
+                    .collect();
+                sample_at(traj, &times)
+            }
+            None => dense_window(traj, self.dt.unwrap_or(DENSE_STEP_S), t0, t1.min(t_end)),
+        }
+    }
+}
+
+/// The external wrench on the platform (platform frame) and the model switches. Without force,
+/// torque or point, a request gets its question's default load.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LoadSpec {
+    /// Force Fx, Fy, Fz (N, platform frame).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force: Option<[f64; 3]>,
+    /// Torque (N·m, platform frame).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque: Option<[f64; 3]>,
+    /// Point of application of the force (m, platform frame); default the platform origin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point: Option<[f64; 3]>,
+    /// Add the patient boot to the platform.
+    pub payload: bool,
+    /// Leave out actuator friction.
+    pub no_friction: bool,
+}
+
+impl LoadSpec {
+    /// True when any part of the wrench is given.
+    pub fn given(&self) -> bool {
+        self.force.is_some() || self.torque.is_some() || self.point.is_some()
+    }
+
+    /// The wrench asked for, or `default` when none is given.
+    pub fn load_or(&self, default: ExternalLoad) -> Result<ExternalLoad> {
+        if !self.given() {
+            return Ok(default);
+        }
+        let load = ExternalLoad {
+            force_n: self.force.unwrap_or_default(),
+            torque_n_m: self.torque.unwrap_or_default(),
+            point_m: self.point.unwrap_or_default(),
+        };
+        load.validate()
+            .map_err(|e| RequestError::from_error("load", "", &e))?;
+        Ok(load)
+    }
+
+    /// Payload and friction switches.
+    pub fn statics(&self) -> StaticsOptions {
+        StaticsOptions {
+            payload: self.payload,
+            friction: !self.no_friction,
+        }
+    }
+
+    /// Refuse a constant load beside an exercise that carries the patient's force: the force
+    /// file replaces it, and it would be silently ignored.
+    pub fn refuse_beside_force<'a>(
+        &self,
+        exercises: impl IntoIterator<Item = &'a Trajectory>,
+    ) -> Result<()> {
+        if !self.given() {
+            return Ok(());
+        }
+        match exercises.into_iter().find(|t| t.force().is_some()) {
+            Some(t) => Err(RequestError::new(
+                "load",
+                "",
+                format!(
+                    "exercise {} carries the patient's force ({}), which replaces the constant \
+                     load",
+                    t.name(),
+                    t.force().map_or("", |f| f.source.as_str())
+                ),
+            )
+            .into()),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The limits an exercise must respect: a profile, margins on top, the actuator capacity, a
+/// build tolerance.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LimitsSpec {
+    /// `paper` or `lab` (default: the question's, `paper` for most).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<Profile>,
+    /// Keep every actuator this far from both ends of its stroke (mm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stroke_margin_mm: Option<f64>,
+    /// Keep every joint angle this far below its limit (deg).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle_margin_deg: Option<f64>,
+    /// Smallest OTS angle allowed at any instant (deg).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_ots_deg: Option<f64>,
+    /// Smallest |det Φx| allowed at any instant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_abs_det: Option<f64>,
+    /// Largest |actuator force| allowed at any instant (N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_force_n: Option<f64>,
+    /// Hold every actuator within the robot's capacity under any profile (`lab` always does).
+    pub capacity: bool,
+    /// Build tolerance: each of the 11 numbers off by up to ± mm (lengths) or ± deg (angles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<[f64; 2]>,
+}
+
+impl LimitsSpec {
+    /// The margins asked for (zero when absent).
+    pub fn margins(&self) -> Result<Margins> {
+        let m = Margins {
+            stroke_mm: self.stroke_margin_mm.unwrap_or(0.0),
+            joint_angle_deg: self.angle_margin_deg.unwrap_or(0.0),
+            min_ots_deg: self.min_ots_deg.unwrap_or(0.0),
+            min_abs_det: self.min_abs_det.unwrap_or(0.0),
+            max_force_n: self.max_force_n,
+        };
+        m.validate(&|field| {
+            match field {
+                "stroke_mm" => "limits.stroke_margin_mm",
+                "joint_angle_deg" => "limits.angle_margin_deg",
+                "min_ots_deg" => "limits.min_ots_deg",
+                "min_abs_det" => "limits.min_abs_det",
+                _ => "limits.max_force_n",
+            }
+            .to_string()
+        })?;
+        Ok(m)
+    }
+
+    /// The limits for `model`'s robot under the profile asked for (or `default`): an explicit
+    /// joint-limit choice of the model wins over the profile's joint limits.
+    pub fn limits(&self, spec: &ModelSpec, model: &Model, default: Profile) -> Result<Limits> {
+        let mut limits = Limits::profile(model.robot(), self.profile.unwrap_or(default));
+        if spec.joint_limits.is_some() {
+            limits.max_joint_angle_deg = model.robot().joint_limits.max_angle_deg;
+        }
+        if self.capacity {
+            limits = limits
+                .with_capacity(model.robot())
+                .map_err(|e| RequestError::from_error("limits.capacity", "", &e))?;
+        }
+        Ok(limits
+            .with_margins(self.margins()?)
+            .map_err(|e| RequestError::from_error("limits", "", &e))?)
+    }
+
+    /// The build tolerance, when one is asked for.
+    pub fn tolerance(&self) -> Result<Option<Tolerance>> {
+        match self.tolerance {
+            None => Ok(None),
+            Some([mm, deg]) => Tolerance::new(mm, deg).map(Some).map_err(|e| {
+                RequestError::from_error("limits.tolerance", format!("{mm},{deg}"), &e).into()
+            }),
+        }
+    }
+}

@@ -1,0 +1,277 @@
+//! The core's requests are what the command line runs: the same JSON, the same verdict, the same
+//! exit code, and the same refusals, with the request's field shown as its flag.
+
+mod common;
+use common::{pkm, pkm_fails, pkm_json};
+use pkm_core::acceptance::Stage;
+use pkm_core::request::{
+    CertifyRequest, CheckRequest, ExerciseSpec, LimitsSpec, ModelSpec, PoseRequest, SamplingSpec,
+};
+use serde_json::Value;
+
+fn cf(name: &str) -> ModelSpec {
+    ModelSpec {
+        geometry: Some(name.into()),
+        ..ModelSpec::default()
+    }
+}
+
+#[test]
+fn check_through_the_library_equals_the_cli_on_a_crossing_and_on_a_feasible_layout() {
+    for (geometry, code) in [("cf0", 1), ("cf1", 0)] {
+        let cli = pkm_json(&["check", "tr1", "--geometry", geometry, "--json"], code);
+        let request = CheckRequest {
+            model: cf(geometry),
+            exercise: ExerciseSpec::named("tr1"),
+            ..CheckRequest::default()
+        };
+        let answer = request.run(&|_, _| {}).unwrap();
+        let lib: Value = serde_json::to_value(&answer).unwrap();
+        assert_eq!(cli, lib, "{geometry}");
+        assert_eq!(answer.acceptance().exit_code(), code);
+        assert_eq!(cli["usable"], Value::Bool(code == 0));
+    }
+    // The crossing is the reason, at the time the check finds it.
+    let cli = pkm_json(&["check", "tr1", "--geometry", "cf0", "--json"], 1);
+    assert_eq!(cli["reason"]["kind"], "nominal");
+    let t = cli["reason"]["t"].as_f64().unwrap();
+    let crossing = cli["crossings"][0]["t"].as_f64().unwrap();
+    assert_eq!(t, crossing);
+    assert!((t - 2.40).abs() < 0.01, "{t}");
+}
+
+#[test]
+fn a_check_whose_builds_fail_is_not_usable_and_names_the_build() {
+    // CF1 runs Tr2 nominally under the lab profile; a ±8 mm / ±4° box has builds that do not.
+    let args = [
+        "check",
+        "tr2",
+        "--profile",
+        "lab",
+        "--tolerance",
+        "8,4",
+        "--builds",
+        "16",
+        "--json",
+    ];
+    let cli = pkm_json(&args, 1);
+    assert_eq!(
+        cli["feasible"],
+        Value::Bool(true),
+        "the nominal build passes"
+    );
+    assert_eq!(cli["usable"], Value::Bool(false));
+    assert_eq!(cli["reason"]["kind"], "build");
+    assert_eq!(cli["reason"]["build"].as_array().map(Vec::len), Some(11));
+    assert!(cli["reason"]["text"]
+        .as_str()
+        .unwrap()
+        .contains("±8 mm / ±4°"));
+    let request = CheckRequest {
+        exercise: ExerciseSpec::named("tr2"),
+        limits: LimitsSpec {
+            profile: Some(pkm_core::feasibility::Profile::Lab),
+            tolerance: Some([8.0, 4.0]),
+            ..LimitsSpec::default()
+        },
+        builds: Some(16),
+        ..CheckRequest::default()
+    };
+    let answer = request.run(&|_, _| {}).unwrap();
+    assert_eq!(answer.reason.as_ref().map(|r| r.kind), Some(Stage::Build));
+    assert_eq!(serde_json::to_value(&answer).unwrap(), cli);
+}
+
+#[test]
+fn certify_and_pose_through_the_library_equal_the_cli() {
+    let cli = pkm_json(&["certify", "tr1", "--geometry", "cf0", "--json"], 1);
+    let answer = CertifyRequest {
+        model: cf("cf0"),
+        exercise: ExerciseSpec::named("tr1"),
+        ..CertifyRequest::default()
+    }
+    .run()
+    .unwrap();
+    let mut lib = serde_json::to_value(&answer).unwrap();
+    let mut cli = cli;
+    for v in [&mut lib, &mut cli] {
+        v.as_object_mut().unwrap().remove("seconds");
+    }
+    assert_eq!(cli, lib);
+    assert_eq!(cli["usable"], Value::Bool(false));
+    assert_eq!(cli["reason"]["kind"], "certificate");
+
+    let cli = pkm_json(
+        &[
+            "pose",
+            "--pose",
+            "0,0.7,0.1,-0.05",
+            "--velocity",
+            "0.01,0,0,0.1",
+            "--json",
+        ],
+        0,
+    );
+    let lib = PoseRequest {
+        pose: [0.0, 0.7, 0.1, -0.05],
+        velocity: Some([0.01, 0.0, 0.0, 0.1]),
+        ..PoseRequest::default()
+    }
+    .run()
+    .unwrap();
+    assert_eq!(cli, serde_json::to_value(&lib).unwrap());
+}
+
+#[test]
+fn every_cap_is_refused_by_the_request_with_its_field_and_by_the_cli_with_its_flag() {
+    let refused = |e: pkm_core::Error, field: &str| match e {
+        pkm_core::Error::Request(r) => assert_eq!(r.field, field, "{r}"),
+        other => panic!("expected a request error on {field}, got {other}"),
+    };
+    let pose = PoseRequest {
+        pose: [0.0, 0.7, 0.0, 0.0],
+        velocity: Some([1e200, 0.0, 0.0, 0.0]),
+        ..PoseRequest::default()
+    };
+    refused(pose.validate().unwrap_err(), "velocity");
+    pkm_fails(
+        &["pose", "--pose", "0,0.7,0,0", "--velocity", "1e200,0,0,0"],
+        2,
+        "--velocity: component 1 is not a plausible rate",
+    );
+
+    let check = |f: &dyn Fn(&mut CheckRequest)| {
+        let mut r = CheckRequest {
+            exercise: ExerciseSpec::named("tr1"),
+            ..CheckRequest::default()
+        };
+        f(&mut r);
+        r.validate().unwrap_err()
+    };
+    refused(
+        check(&|r| {
+            r.limits.tolerance = Some([1.0, 0.5]);
+            r.builds = Some(1_000_000_000);
+        }),
+        "builds",
+    );
+    pkm_fails(
+        &[
+            "check",
+            "tr1",
+            "--tolerance",
+            "1,0.5",
+            "--builds",
+            "1000000000",
+        ],
+        2,
+        "--builds: at most 100000, got 1000000000",
+    );
+    refused(check(&|r| r.builds = Some(10)), "builds");
+    refused(
+        check(&|r| {
+            r.sampling = SamplingSpec {
+                dt: Some(0.0),
+                ..SamplingSpec::default()
+            }
+        }),
+        "sampling.dt",
+    );
+    pkm_fails(
+        &["check", "tr1", "--dt", "0"],
+        2,
+        "--dt: must be a time step",
+    );
+    refused(
+        check(&|r| r.limits.tolerance = Some([0.0, 0.0])),
+        "limits.tolerance",
+    );
+    pkm_fails(&["check", "tr1", "--tolerance", "0,0"], 2, "--tolerance");
+    refused(
+        check(&|r| r.limits.stroke_margin_mm = Some(-1.0)),
+        "limits.stroke_margin_mm",
+    );
+    pkm_fails(
+        &["check", "tr1", "--stroke-margin-mm", "-1"],
+        2,
+        "--stroke-margin-mm: must be a non-negative number of mm",
+    );
+    let certify = CertifyRequest {
+        exercise: ExerciseSpec::named("tr1"),
+        boxes: Some(0),
+        ..CertifyRequest::default()
+    };
+    refused(certify.validate().unwrap_err(), "boxes");
+    pkm_fails(&["certify", "tr1", "--boxes", "0"], 2, "--boxes");
+    // A layout that does not exist: the request names its field, the CLI its flag.
+    let bad = CheckRequest {
+        model: cf("cf42"),
+        exercise: ExerciseSpec::named("tr1"),
+        ..CheckRequest::default()
+    };
+    refused(bad.run(&|_, _| {}).unwrap_err(), "model.geometry");
+    pkm_fails(&["check", "tr1", "--geometry", "cf42"], 2, "--geometry:");
+}
+
+#[test]
+fn every_request_round_trips_through_json_and_refuses_unknown_keys() {
+    let check: CheckRequest = serde_json::from_str(
+        r#"{"model": {"robot": "upv-5p", "geometry": "cf2", "set": "R1=0.3", "joint_limits": "lab"},
+            "exercise": {"name": "tr3", "force_file": "f.txt"},
+            "sampling": {"dt": 0.02, "from": 1.0, "to": 3.0},
+            "load": {"force": [10, 0, -20], "torque": [0, 1, 0], "point": [0, 0, 0.1],
+                     "payload": true, "no_friction": true},
+            "limits": {"profile": "lab", "stroke_margin_mm": 2, "angle_margin_deg": 1,
+                       "min_ots_deg": 3, "min_abs_det": 0.02, "max_force_n": 200,
+                       "capacity": true, "tolerance": [1, 0.5]},
+            "builds": 64}"#,
+    )
+    .unwrap();
+    let text = serde_json::to_string(&check).unwrap();
+    assert_eq!(serde_json::from_str::<CheckRequest>(&text).unwrap(), check);
+    assert_eq!(check.builds, Some(64));
+    assert_eq!(check.limits.tolerance, Some([1.0, 0.5]));
+
+    let certify = CertifyRequest {
+        model: ModelSpec {
+            geometry_values: Some(*pkm_core::Model::preset("cf3").unwrap().geometry()),
+            ..ModelSpec::default()
+        },
+        exercise: ExerciseSpec::inline(pkm_core::trajectory::builtin("tr5").unwrap()),
+        boxes: Some(1000),
+        ..CertifyRequest::default()
+    };
+    let text = serde_json::to_string(&certify).unwrap();
+    assert_eq!(
+        serde_json::from_str::<CertifyRequest>(&text).unwrap(),
+        certify
+    );
+    let pose = PoseRequest {
+        pose: [0.01, 0.7, 0.1, 0.2],
+        velocity: Some([0.0, 0.1, 0.0, 0.0]),
+        ..PoseRequest::default()
+    };
+    let text = serde_json::to_string(&pose).unwrap();
+    assert_eq!(serde_json::from_str::<PoseRequest>(&text).unwrap(), pose);
+
+    for bad in [
+        r#"{"exercise": {"name": "tr1"}, "bogus": 1}"#,
+        r#"{"exercise": {"name": "tr1", "dt": 0.01}}"#,
+        r#"{"exercise": {"name": "tr1"}, "limits": {"tolerance": [1]}}"#,
+    ] {
+        assert!(serde_json::from_str::<CheckRequest>(bad).is_err(), "{bad}");
+    }
+}
+
+#[test]
+fn the_cli_exit_code_is_the_gate_s_for_check_and_certify() {
+    for (args, code) in [
+        (vec!["check", "tr1", "--geometry", "cf1"], 0),
+        (vec!["check", "tr3", "--geometry", "cf1"], 1),
+        (vec!["check", "tr1", "--geometry", "cf0"], 1),
+        (vec!["certify", "tr1", "--geometry", "cf0"], 1),
+    ] {
+        let out = pkm(&args);
+        assert_eq!(out.status.code(), Some(code), "{args:?}");
+    }
+}
