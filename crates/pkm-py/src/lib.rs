@@ -10,20 +10,20 @@ use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pkm_core::certify::DEFAULT_MAX_BOXES;
-use pkm_core::design::{self, DesignSpace, OptimizeOptions, SolverKind};
+use pkm_core::design::SolverKind;
 use pkm_core::evaluation::JudgedModes;
 use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
 use pkm_core::forward::{all_modes, DEFAULT_FK_BOXES};
 use pkm_core::holes::{self as hole_search, Catalogue, HoleOptions};
 use pkm_core::kinematics::Pose;
 use pkm_core::request::{
-    CertifyRequest, CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, RobotSpec,
-    SamplingSpec,
+    CertifyRequest, CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, OptimizeRequest,
+    RobotSpec, SamplingSpec, StudyRequest,
 };
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{dense, Trajectory as CoreTrajectory};
-use pkm_core::workflow::{self, AnswerOptions, MobileRule, StudySetup};
+use pkm_core::workflow::{self, AnswerOptions};
 use pkm_core::{Error, Model};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -812,7 +812,8 @@ fn check(
 #[pyo3(signature = (robot, exercise, *, vars = 7, fixed_mobile = None, via = 11, starts = 160,
     seed = 1, seeds = 1, paper = false, solver = "slsqp", max_evals = 400, start = None,
     profile = None, stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None,
-    min_abs_det = None, max_force_n = None, tolerance = None, certify = false, load = None,
+    min_abs_det = None, max_force_n = None, capacity = false, tolerance = None, certify = false,
+    load = None,
     payload = false, no_friction = false, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn optimize(
@@ -835,6 +836,7 @@ fn optimize(
     min_ots_deg: Option<f64>,
     min_abs_det: Option<f64>,
     max_force_n: Option<f64>,
+    capacity: bool,
     tolerance: Option<(f64, f64)>,
     certify: bool,
     load: Option<[f64; 3]>,
@@ -842,54 +844,47 @@ fn optimize(
     no_friction: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
-    let kw = LimitsKw {
-        profile,
-        stroke_margin_mm,
-        angle_margin_deg,
-        min_ots_deg,
-        min_abs_det,
-        max_force_n,
-        tolerance,
-        capacity: false,
-    };
-    let traj = exercise.resolve(robot)?;
-    let mobile = fixed_mobile.map(|[rm, md, mi]| MobilePlatform {
-        platform_radius: rm,
-        beta_md: md,
-        beta_mi: mi,
-    });
-    let space = ok(DesignSpace::for_robot(vars, mobile, &robot.inner))?;
-    let start = match start {
-        Some(g) => g.inner,
-        None => ok(robot.inner.design_start())?,
-    };
-    let opts = OptimizeOptions {
-        via,
-        starts: if paper { 1 } else { starts },
-        seed,
-        paper,
-        max_evals,
-        load: load_of(load)?,
-        statics: StaticsOptions {
-            payload,
-            friction: !no_friction,
+    let request = OptimizeRequest {
+        model: ModelSpec {
+            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+            geometry_values: start.as_ref().map(|g| g.inner),
+            label: start.as_ref().map(|g| g.label.clone()),
+            ..ModelSpec::default()
         },
-        start,
+        exercise: exercise.spec(),
+        load: LoadSpec {
+            force: load,
+            payload,
+            no_friction,
+            ..LoadSpec::default()
+        },
+        limits: LimitsKw {
+            profile,
+            stroke_margin_mm,
+            angle_margin_deg,
+            min_ots_deg,
+            min_abs_det,
+            max_force_n,
+            tolerance,
+            capacity,
+        }
+        .spec()?,
+        vars,
+        fixed_mobile,
+        via,
+        starts,
+        seed,
+        seeds,
+        paper,
         solver: ok(solver.parse::<SolverKind>())?,
-        limits: Some(kw.limits(&robot.inner, Profile::Paper)?),
-        tolerance: kw.tolerance()?,
+        max_evals,
         certify,
-        ..OptimizeOptions::default()
+        ..OptimizeRequest::default()
     };
+    ok(request.validate())?;
     let watch = Watch::new(progress);
-    let outcome = run_released(py, &watch, || {
-        design::optimize_seeds(&robot.inner, &traj, &space, &opts, seeds, &|| watch.step())
-    })?;
-    let usable = if paper {
-        outcome.feasible
-    } else {
-        outcome.usable()
-    };
+    let outcome = run_released(py, &watch, || request.run(&|| watch.step()))?;
+    let usable = outcome.usable;
     PkmResult::of("optimize", &outcome, usable)
 }
 
@@ -898,8 +893,8 @@ fn optimize(
 #[pyfunction]
 #[pyo3(signature = (robot = None, *, file = None, mobile = "median", starts = None, seed = None,
     via = None, solver = "slsqp", profile = None, stroke_margin_mm = None, angle_margin_deg = None,
-    min_ots_deg = None, min_abs_det = None, max_force_n = None, tolerance = None,
-    no_buildable = false, catalogue = "built", progress = None))]
+    min_ots_deg = None, min_abs_det = None, max_force_n = None, capacity = false,
+    tolerance = None, no_buildable = false, catalogue = "built", progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn study(
     py: Python<'_>,
@@ -916,6 +911,7 @@ fn study(
     min_ots_deg: Option<f64>,
     min_abs_det: Option<f64>,
     max_force_n: Option<f64>,
+    capacity: bool,
     tolerance: Option<(f64, f64)>,
     no_buildable: bool,
     catalogue: &str,
@@ -925,88 +921,39 @@ fn study(
         Some(r) => r,
         None => Robot::preset("upv-3ups-rpu")?,
     };
-    let kw = LimitsKw {
-        profile,
-        stroke_margin_mm,
-        angle_margin_deg,
-        min_ots_deg,
-        min_abs_det,
-        max_force_n,
-        tolerance,
-        capacity: false,
-    };
-    let text = match &file {
-        Some(f) => Some(ok(pkm_core::error::read_text(f))?),
-        None => None,
-    };
-    let source = file.as_ref().map(|f| f.display().to_string());
-    let rule: MobileRule = ok(mobile.parse())?;
-    let mut setup = ok(StudySetup::new_for(
-        &robot.inner,
-        text.as_deref().zip(source.as_deref()),
-        rule,
-    ))?;
-    if let Some(s) = starts {
-        if !(1..=design::MAX_STARTS).contains(&s) {
-            return Err(PyValueError::new_err(format!(
-                "starts must be between 1 and {}, got {s}",
-                design::MAX_STARTS
-            )));
+    let request = StudyRequest {
+        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        file,
+        mobile: ok(mobile.parse())?,
+        starts,
+        seed,
+        via,
+        solver: ok(solver.parse())?,
+        limits: LimitsKw {
+            profile,
+            stroke_margin_mm,
+            angle_margin_deg,
+            min_ots_deg,
+            min_abs_det,
+            max_force_n,
+            tolerance,
+            capacity,
         }
-        setup.options.starts = s;
-    }
-    if let Some(s) = seed {
-        setup.options.seed = s;
-    }
-    if let Some(v) = via {
-        setup.options.via = v;
-    }
-    setup.options.solver = ok(solver.parse())?;
-    setup.profile = kw.profile(setup.profile)?;
-    if [
-        stroke_margin_mm,
-        angle_margin_deg,
-        min_ots_deg,
-        min_abs_det,
-        max_force_n,
-    ]
-    .iter()
-    .any(Option::is_some)
-    {
-        setup.margins = kw.margins()?;
-    }
-    if let Some(t) = kw.tolerance()? {
-        setup.tolerance = Some(t);
-    }
-    if no_buildable {
-        setup.buildable = None;
-    }
-    setup.catalogue = match catalogue.to_ascii_lowercase().as_str() {
-        "none" => None,
-        _ => Some(catalogue_of(catalogue, &robot.inner)?),
+        .spec()?,
+        no_buildable,
+        catalogue: catalogue.to_string(),
     };
+    let setup = ok(request.setup(&robot.inner))?;
     let watch = Watch::new(progress);
-    let results = run_released(py, &watch, || {
-        workflow::run_study(&robot.inner, &setup, &|| watch.step())
+    let answer = run_released(py, &watch, || {
+        StudyRequest::run_setup(&robot.inner, &setup, &|| watch.step())
     })?;
-    let all = results.every_exercise_served();
-    PkmResult::of("study", &results, all)
+    let usable = answer.usable;
+    PkmResult::of("study", &answer, usable)
 }
 
 fn catalogue_of(name: &str, robot: &pkm_core::robot::Robot) -> PyResult<Catalogue> {
-    if name.eq_ignore_ascii_case("built") {
-        return Ok(Catalogue::built_for(robot));
-    }
-    let path = std::path::Path::new(name);
-    if !path.exists() {
-        return Err(PyValueError::new_err(format!(
-            "catalogue: '{name}' is neither `built` nor an existing file"
-        )));
-    }
-    ok(Catalogue::from_toml_str(
-        &ok(pkm_core::error::read_text(path))?,
-        name,
-    ))
+    ok(pkm_core::request::catalogue_for(name, robot, "catalogue"))
 }
 
 fn hole_options(

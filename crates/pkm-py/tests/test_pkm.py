@@ -107,6 +107,15 @@ def test_the_verdicts_and_the_caps_are_the_cores_in_python_and_the_cli(robot):
         pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", dt=0)
     with pytest.raises(ValueError, match=r"boxes: must be between 1"):
         pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", boxes=0)
+    with pytest.raises(ValueError, match=r"starts: must be between 1 and 100000, got 200000"):
+        pkm.optimize(robot, "tr1", starts=200000)
+    with pytest.raises(ValueError, match=r"builds: at most 100000, got 3000000"):
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", tolerance=(1, 0.5), builds=3000000)
+    # A robust search that fails says why, here as at the shell.
+    o = pkm.optimize(robot, "tr5", starts=4, profile="lab", tolerance=(8, 4))
+    cli = cli_json("optimize", "tr5", "--starts", "4", "--profile", "lab", "--tolerance", "8,4", "--json", code=1)
+    assert o["feasible"] and not o.feasible and o["reason"]["kind"] == "build"
+    assert without_times(o.to_dict()) == without_times(cli)
     # The capacity is held when asked for, as --capacity does.
     r = pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", capacity=True)
     cli = cli_json("check", "tr1", "--capacity", "--json", code=0 if r.feasible else 1)

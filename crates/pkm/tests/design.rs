@@ -358,7 +358,7 @@ fn study_file_and_bad_design_input() {
     pkm_fails(
         &["optimize", "tr1", "--via", "1"],
         2,
-        "--via must be at least 2",
+        "--via: must be between 2 and",
     );
     pkm_fails(&["optimize", "tr99"], 2, "tr99");
     pkm_fails(&["optimize", "tr1", "--vars", "5"], 2, "7, 4 or 11");
@@ -376,7 +376,7 @@ fn study_file_and_bad_design_input() {
     pkm_fails(
         &["optimize", "tr1", "--fixed-mobile", "0.2,1,1"],
         2,
-        "--vars 4",
+        "--fixed-mobile: applies to 4 variables only",
     );
     pkm_fails(
         &["optimize", "tr1", "--vars", "4", "--fixed-mobile", "0.2,1"],

@@ -275,3 +275,111 @@ fn the_cli_exit_code_is_the_gate_s_for_check_and_certify() {
         assert_eq!(out.status.code(), Some(code), "{args:?}");
     }
 }
+
+#[test]
+fn a_robust_search_that_fails_says_why_in_its_json_as_the_library_does() {
+    // Tr5 has a nominal layout under the lab profile, but none whose every build within
+    // ±8 mm / ±4° keeps its limits from 4 starts.
+    let args = [
+        "optimize",
+        "tr5",
+        "--starts",
+        "4",
+        "--profile",
+        "lab",
+        "--tolerance",
+        "8,4",
+        "--json",
+    ];
+    let out = pkm(&args);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let mut cli: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(cli["feasible"], Value::Bool(true));
+    assert_eq!(cli["usable"], Value::Bool(false));
+    let reason = &cli["reason"];
+    assert_eq!(reason["kind"], "build");
+    assert!(reason["limb"]
+        .as_u64()
+        .is_some_and(|l| (1..=4).contains(&l)));
+    assert!(reason["t"].as_f64().is_some());
+    assert_eq!(reason["build"].as_array().map(Vec::len), Some(11));
+    // The same words on stderr as in the JSON.
+    assert!(
+        stderr.contains(reason["text"].as_str().unwrap()),
+        "{stderr}"
+    );
+    let request = pkm_core::request::OptimizeRequest {
+        exercise: ExerciseSpec::named("tr5"),
+        starts: 4,
+        limits: LimitsSpec {
+            profile: Some(pkm_core::feasibility::Profile::Lab),
+            tolerance: Some([8.0, 4.0]),
+            ..LimitsSpec::default()
+        },
+        ..pkm_core::request::OptimizeRequest::default()
+    };
+    let o = request.run(&|| {}).unwrap();
+    assert!(!o.usable && o.acceptance().exit_code() == 1);
+    let mut lib = serde_json::to_value(&o).unwrap();
+    for v in [&mut lib, &mut cli] {
+        v.as_object_mut().unwrap().remove("seconds");
+    }
+    assert_eq!(lib, cli);
+}
+
+#[test]
+fn optimize_and_study_caps_are_the_request_s() {
+    let request = |f: &dyn Fn(&mut pkm_core::request::OptimizeRequest)| {
+        let mut r = pkm_core::request::OptimizeRequest {
+            exercise: ExerciseSpec::named("tr1"),
+            ..pkm_core::request::OptimizeRequest::default()
+        };
+        f(&mut r);
+        match r.validate().unwrap_err() {
+            pkm_core::Error::Request(e) => e.field,
+            e => panic!("{e}"),
+        }
+    };
+    assert_eq!(request(&|r| r.starts = 200_000), "starts");
+    assert_eq!(request(&|r| r.via = 1), "via");
+    assert_eq!(request(&|r| r.hops = Some(20_000)), "hops");
+    assert_eq!(
+        request(&|r| {
+            r.seeds = 200;
+            r.starts = 1000
+        }),
+        "seeds"
+    );
+    assert_eq!(request(&|r| r.vars = 5), "vars");
+    assert_eq!(
+        request(&|r| r.fixed_mobile = Some([0.2, 1.5, 1.7])),
+        "fixed_mobile"
+    );
+    pkm_fails(
+        &["optimize", "tr1", "--starts", "200000"],
+        2,
+        "--starts: must be between 1 and",
+    );
+    pkm_fails(
+        &["optimize", "tr1", "--seeds", "200", "--starts", "1000"],
+        2,
+        "--seeds: at most",
+    );
+    pkm_fails(
+        &["optimize", "tr1", "--hops", "20000"],
+        2,
+        "--hops: must be between 0 and 10000",
+    );
+    let study = pkm_core::request::StudyRequest {
+        starts: Some(0),
+        ..pkm_core::request::StudyRequest::default()
+    };
+    assert!(matches!(study.validate(), Err(pkm_core::Error::Request(e)) if e.field == "starts"));
+    pkm_fails(
+        &["study", "--starts", "0"],
+        2,
+        "--starts: must be between 1 and",
+    );
+    pkm_fails(&["study", "--catalogue", "no-such.toml"], 2, "--catalogue");
+}

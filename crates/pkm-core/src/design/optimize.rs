@@ -469,6 +469,10 @@ pub struct OptimizeOutcome {
     pub seeds: Option<SeedSpread>,
     /// The solver used.
     pub solver: SolverKind,
+    /// The paper's set-up (one start, via-point constraints only): its nominal test is the via
+    /// points alone.
+    #[serde(default)]
+    pub paper: bool,
     /// The acceptance gate's verdict ([`OptimizeOutcome::acceptance`]): what the exit code says.
     #[serde(default)]
     pub usable: bool,
@@ -478,11 +482,11 @@ pub struct OptimizeOutcome {
 }
 
 impl OptimizeOutcome {
-    /// The tests the answer went through: via points and dense grid, the builds within the
-    /// tolerance, the certificate.
+    /// The tests the answer went through: via points and dense grid (the via points alone in
+    /// the paper's set-up), the builds within the tolerance, the certificate.
     pub fn acceptance(&self) -> Acceptance {
         Acceptance {
-            nominal: Some(self.feasible && self.dense_feasible),
+            nominal: Some(self.feasible && (self.paper || self.dense_feasible)),
             builds: self.tolerance.as_ref().map(|t| t.robust),
             certified: self.certificate.as_ref().map(|c| c.certified),
         }
@@ -1060,6 +1064,7 @@ pub fn optimize(
         alternatives,
         seeds: None,
         solver: opts.solver,
+        paper: opts.paper,
         usable: false,
         reason: None,
     }

@@ -28,14 +28,18 @@
 
 pub mod certify;
 pub mod check;
+pub mod optimize;
 pub mod pose;
 pub mod spec;
+pub mod study;
 
 pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
+pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
 pub use pose::{check_rate, PoseRequest, MAX_RATE};
 pub use spec::{
-    ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, ResolvedExercise, RobotSpec, SamplingSpec,
-    DEFAULT_ROBOT, MIN_DT_S,
+    catalogue_for, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, ResolvedExercise, RobotSpec,
+    SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,
 };
+pub use study::{StudyAnswer, StudyRequest};

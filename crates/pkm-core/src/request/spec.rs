@@ -522,9 +522,27 @@ impl LimitsSpec {
     pub fn tolerance(&self) -> Result<Option<Tolerance>> {
         match self.tolerance {
             None => Ok(None),
-            Some([mm, deg]) => Tolerance::new(mm, deg).map(Some).map_err(|e| {
-                RequestError::from_error("limits.tolerance", format!("{mm},{deg}"), &e).into()
-            }),
+            Some([mm, deg]) => Tolerance::new(mm, deg)
+                .map(Some)
+                .map_err(|e| RequestError::from_error("limits.tolerance", "", &e).into()),
         }
     }
+}
+
+/// A hole catalogue: `built` (the holes bored for the robot's configurations), or the path of a
+/// catalogue file (TOML).
+pub fn catalogue_for(spec: &str, robot: &Robot, field: &str) -> Result<crate::holes::Catalogue> {
+    if spec.eq_ignore_ascii_case("built") {
+        return Ok(crate::holes::Catalogue::built_for(robot));
+    }
+    let path = std::path::Path::new(spec);
+    if !path.exists() {
+        return Err(RequestError::new(
+            field,
+            crate::error::quoted(spec),
+            "neither `built` nor an existing file",
+        )
+        .into());
+    }
+    crate::holes::Catalogue::from_toml_str(&crate::error::read_text(path)?, spec)
 }

@@ -3,14 +3,11 @@
 use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
-use pkm_core::design::{
-    self, DesignSpace, OptimizeOptions, OptimizeOutcome, SolverKind, SOLVER_NAMES,
-};
+use pkm_core::design::{OptimizeOutcome, SolverKind, SOLVER_NAMES};
 use pkm_core::error::{Error, Result};
-use pkm_core::feasibility::Profile;
-use pkm_core::robot::{parse_list, MobilePlatform};
-use pkm_core::statics::ExternalLoad;
-use pkm_core::workflow::{self, MobileRule};
+use pkm_core::request::{OptimizeRequest, StudyRequest};
+use pkm_core::robot::parse_list;
+use pkm_core::workflow::MobileRule;
 
 /// Arguments of `pkm optimize`.
 #[derive(Debug, Args)]
@@ -84,14 +81,8 @@ fn parse_vars(s: &str) -> std::result::Result<usize, String> {
     }
 }
 
-fn parse_bounds(spec: &str, n: usize) -> Result<Vec<(f64, f64)>> {
+fn parse_bounds(spec: &str) -> Result<Vec<[f64; 2]>> {
     let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
-    if parts.len() != n {
-        return Err(Error::input(format!(
-            "--bounds: expected {n} lo:hi pairs, got {}",
-            parts.len()
-        )));
-    }
     parts
         .iter()
         .enumerate()
@@ -107,43 +98,9 @@ fn parse_bounds(spec: &str, n: usize) -> Result<Vec<(f64, f64)>> {
                     ))
                 })
             };
-            Ok((parse(lo)?, parse(hi)?))
+            Ok([parse(lo)?, parse(hi)?])
         })
         .collect()
-}
-
-/// The design space from `--vars`, `--fixed-mobile` and `--bounds`.
-pub fn design_space(
-    robot: &pkm_core::robot::Robot,
-    vars: usize,
-    fixed_mobile: &Option<String>,
-    bounds: &Option<String>,
-) -> Result<DesignSpace> {
-    let mobile = match fixed_mobile {
-        Some(s) => {
-            let m = parse_list::<3>(s, "--fixed-mobile")?;
-            Some(MobilePlatform {
-                platform_radius: m[0],
-                beta_md: m[1],
-                beta_mi: m[2],
-            })
-        }
-        None => None,
-    };
-    if vars != 4 && mobile.is_some() {
-        return Err(Error::input("--fixed-mobile applies to --vars 4 only"));
-    }
-    let space =
-        DesignSpace::for_robot(vars, mobile, robot).map_err(|e| e.context("--fixed-mobile"))?;
-    match bounds {
-        Some(b) => {
-            let n = space.dim();
-            space
-                .with_bounds(parse_bounds(b, n)?)
-                .map_err(|e| e.context("--bounds"))
-        }
-        None => Ok(space),
-    }
 }
 
 /// A human-readable summary of an outcome.
@@ -259,108 +216,51 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
 }
 
 pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
-    let robot = model.robot()?;
-    let start_model = if model.any_layout() {
-        model.model()?
-    } else {
-        let name = robot.layouts.design_start.clone();
-        pkm_core::model::Model::new(robot.clone(), robot.design_start()?)?.with_label(name)
-    };
-    if a.via < 2 {
-        return Err(Error::input(format!(
-            "--via must be at least 2, got {}",
-            a.via
-        )));
-    }
-    if !(1..=design::MAX_STARTS).contains(&a.starts) {
-        return Err(Error::input(format!(
-            "--starts must be between 1 and {}, got {}",
-            design::MAX_STARTS,
-            a.starts
-        )));
-    }
-    if a.hops.unwrap_or(0) > 10_000 || a.polish.unwrap_or(0) > design::MAX_STARTS {
-        return Err(Error::input(
-            "--hops: at most 10000; --polish: at most the starts' limit",
-        ));
-    }
-    if a.via > design::MAX_VIA_POINTS {
-        return Err(Error::input(format!(
-            "--via: at most {}, got {}",
-            design::MAX_VIA_POINTS,
-            a.via
-        )));
-    }
-    // A lab recording (--qinde, --lab-dir) belongs to the layout it was made on: the one named,
-    // else the robot's default (the lab's), not the optimizer's start.
-    let traj = if model.any_layout() {
-        a.traj.load(&start_model)?
-    } else {
-        a.traj.load(&model.model()?)?
-    };
-    a.load.refuse_beside_force([&traj])?;
-    let space = design_space(&robot, a.vars, &a.fixed_mobile, &a.bounds)?;
-    let opts = OptimizeOptions {
+    let request = OptimizeRequest {
+        model: model.spec()?,
+        exercise: a.traj.spec(),
+        load: a.load.spec()?,
+        limits: a.limits.spec()?,
+        vars: a.vars,
+        fixed_mobile: a
+            .fixed_mobile
+            .as_deref()
+            .map(|s| parse_list::<3>(s, "--fixed-mobile"))
+            .transpose()?,
+        bounds: a.bounds.as_deref().map(parse_bounds).transpose()?,
         via: a.via,
-        starts: if a.paper { 1 } else { a.starts },
+        starts: a.starts,
         seed: a.seed,
+        seeds: a.seeds,
         paper: a.paper,
-        max_evals: a.max_evals,
-        max_dense_rounds: a.dense_rounds,
-        load: a.load.load_or(ExternalLoad::paper())?,
-        statics: a.load.statics(),
-        start: *start_model.geometry(),
         solver: a.solver.parse::<SolverKind>()?,
-        polish: a.polish.unwrap_or(OptimizeOptions::default().polish),
-        screen_evals: a
-            .screen_evals
-            .unwrap_or(OptimizeOptions::default().screen_evals),
-        limits: Some(a.limits.limits(model, &start_model, Profile::Paper)?),
-        tolerance: a.limits.tolerance()?,
+        max_evals: a.max_evals,
+        polish: a.polish,
+        screen_evals: a.screen_evals,
+        hops: a.hops,
+        dense_rounds: a.dense_rounds,
         certify: a.certify,
-        ..OptimizeOptions::default()
     };
-    let bar = super::progress::Progress::new(
-        (opts.starts * a.seeds.clamp(1, 1000)) as u64,
-        "starts",
-        a.json,
-    );
-    if a.seeds == 0 || a.seeds > 1000 {
-        return Err(Error::input(format!(
-            "--seeds must be between 1 and 1000, got {}",
-            a.seeds
-        )));
-    }
-    if a.seeds.saturating_mul(opts.starts) > design::MAX_STARTS {
-        return Err(Error::input(format!(
-            "--seeds × --starts: at most {} starts in all, got {} × {}",
-            design::MAX_STARTS,
-            a.seeds,
-            opts.starts
-        )));
-    }
-    let outcome = design::optimize_seeds(&robot, &traj, &space, &opts, a.seeds, &|| bar.inc())?;
+    request.validate()?;
+    let starts = if a.paper { 1 } else { a.starts };
+    let bar = super::progress::Progress::new((starts * a.seeds) as u64, "starts", a.json);
+    let outcome = request.run(&|| bar.inc())?;
     bar.finish();
     if a.json {
         print_json(&outcome)?;
     } else {
         outln!(
             "optimize {} ({} variables, {} via points)",
-            traj.name(),
-            space.dim(),
-            opts.via
+            outcome.exercise,
+            outcome.variables.len(),
+            a.via
         );
         print_text(&outcome_text(&outcome))?;
     }
     if let Some(why) = outcome.binding() {
         eprintln!("pkm: no usable layout: {why}");
     }
-    let ok = if a.paper {
-        outcome.feasible
-    } else {
-        outcome.usable()
-    };
-    Ok(if ok { 0 } else { 1 })
+    Ok(outcome.acceptance().exit_code())
 }
 
 /// Arguments of `pkm study`.
@@ -404,92 +304,38 @@ pub struct StudyArgs {
 }
 
 pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
+    let limits = a.limits.spec()?;
+    let request = StudyRequest {
+        robot: model.spec()?.robot,
+        file: a.file.clone(),
+        mobile: a.mobile.parse::<MobileRule>()?,
+        starts: a.starts,
+        seed: a.seed,
+        via: a.via,
+        solver: a.solver.parse()?,
+        limits,
+        no_buildable: a.no_buildable,
+        catalogue: a.catalogue.clone(),
+    };
     let robot = model.robot()?;
-    let text = match &a.file {
-        Some(f) => Some(pkm_core::error::read_text(f)?),
-        None => None,
-    };
-    let source = a.file.as_ref().map(|f| f.display().to_string());
-    let rule: MobileRule = a.mobile.parse()?;
-    let mut setup =
-        workflow::StudySetup::new_for(&robot, text.as_deref().zip(source.as_deref()), rule)?;
-    if let Some(s) = a.starts {
-        if !(1..=design::MAX_STARTS).contains(&s) {
-            return Err(Error::input(format!(
-                "--starts must be between 1 and {}, got {s}",
-                design::MAX_STARTS
-            )));
-        }
-        setup.options.starts = s;
-    }
-    if let Some(s) = a.seed {
-        setup.options.seed = s;
-    }
-    if let Some(v) = a.via {
-        if !(2..=design::MAX_VIA_POINTS).contains(&v) {
-            return Err(Error::input(format!(
-                "--via must be between 2 and {}, got {v}",
-                design::MAX_VIA_POINTS
-            )));
-        }
-        setup.options.via = v;
-    }
-    setup.options.solver = a.solver.parse()?;
-    setup.profile = a.limits.profile_or(setup.profile)?;
-    if a.limits.capacity {
-        pkm_core::feasibility::Limits::of(&robot)
-            .with_capacity(&robot)
-            .map_err(|e| e.context("--capacity"))?;
-        setup.capacity = true;
-    }
-    let l = &a.limits;
-    if l.stroke_margin_mm.is_some()
-        || l.angle_margin_deg.is_some()
-        || l.min_ots_deg.is_some()
-        || l.min_abs_det.is_some()
-        || l.max_force_n.is_some()
-    {
-        setup.margins = l.margins()?;
-    }
-    if let Some(t) = l.tolerance()? {
-        setup.tolerance = Some(t);
-    }
-    if a.no_buildable {
-        setup.buildable = None;
-    }
-    setup.catalogue = match a.catalogue.to_ascii_lowercase().as_str() {
-        "none" => None,
-        "built" => Some(pkm_core::holes::Catalogue::built_for(&robot)),
-        _ => {
-            let path = std::path::Path::new(&a.catalogue);
-            if !path.exists() {
-                return Err(Error::input(format!(
-                    "--catalogue: '{}' is neither `built`, `none` nor an existing file",
-                    a.catalogue
-                )));
-            }
-            Some(pkm_core::holes::Catalogue::from_toml_str(
-                &pkm_core::error::read_text(path)?,
-                &a.catalogue,
-            )?)
-        }
-    };
+    let setup = request.setup(&robot)?;
     let per_exercise = setup.options.starts as u64 * 2;
     let bar = super::progress::Progress::new(
         per_exercise * setup.exercises.len() as u64,
         "study",
         a.json,
     );
-    let results = workflow::run_study(&robot, &setup, &|| bar.inc())?;
+    let answer = StudyRequest::run_setup(&robot, &setup, &|| bar.inc())?;
     bar.finish();
+    let results = &answer.results;
     let t2 = results.table2_markdown();
     let t3 = results.table3_markdown();
     if let Some(dir) = &a.out {
-        let json = serde_json::to_string_pretty(&results)
+        let json = serde_json::to_string_pretty(&answer)
             .map_err(|e| Error::Output(format!("cannot write results.json: {e}")))?;
         let bar = super::progress::Progress::new(setup.exercises.len() as u64, "report", a.json);
         let report =
-            pkm_report::sections::study_report(&robot, &setup.exercises, &results, &|| bar.inc())?;
+            pkm_report::sections::study_report(&robot, &setup.exercises, results, &|| bar.inc())?;
         bar.finish();
         pkm_report::html::write_with(
             dir,
@@ -502,7 +348,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         )?;
     }
     if a.json {
-        print_json(&results)?;
+        print_json(&answer)?;
     } else {
         // Table 2 carries the notes; Table 3 is shown without repeating them.
         let mut t3_tables = results.table3();
@@ -523,9 +369,5 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             );
         }
     }
-    Ok(if results.every_exercise_served() {
-        0
-    } else {
-        1
-    })
+    Ok(if answer.usable { 0 } else { 1 })
 }

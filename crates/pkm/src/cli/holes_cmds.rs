@@ -84,17 +84,7 @@ pub struct PlanArgs {
 
 impl CatalogueArgs {
     fn catalogue(&self, robot: &Robot) -> Result<Catalogue> {
-        if self.catalogue.eq_ignore_ascii_case("built") {
-            return Ok(Catalogue::built_for(robot));
-        }
-        let path = PathBuf::from(&self.catalogue);
-        if !path.exists() {
-            return Err(Error::input(format!(
-                "--catalogue: '{}' is neither `built` nor an existing file",
-                self.catalogue
-            )));
-        }
-        Catalogue::from_toml_str(&read_text(&path)?, &self.catalogue)
+        pkm_core::request::catalogue_for(&self.catalogue, robot, "catalogue")
     }
 
     fn options(&self, model: &ModelArgs, robot: &Robot) -> Result<HoleOptions> {

@@ -113,14 +113,6 @@ impl ModelArgs {
         self.spec()?.model()
     }
 
-    /// True when any layout option is given.
-    pub fn any_layout(&self) -> bool {
-        self.geometry.is_some()
-            || self.geometry_file.is_some()
-            || self.geometry_values.is_some()
-            || self.set.is_some()
-    }
-
     /// The anchor layout and a label for it, presets resolved against the chosen robot.
     pub fn geometry(&self) -> Result<(Geometry, String)> {
         self.geometry_for(&self.robot()?)

@@ -4,7 +4,7 @@ use super::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
 use pkm_core::check::{self, CheckOptions, TrackOptions};
 use pkm_core::error::{Error, Result};
-use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
+use pkm_core::feasibility::{Limits, Profile, Tolerance};
 use pkm_core::model::Model;
 use pkm_core::request::{CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, SamplingSpec};
 use pkm_core::robot::parse_list;
@@ -221,16 +221,6 @@ impl LimitsArgs {
                 .map(|s| parse_list::<2>(s, "--tolerance"))
                 .transpose()?,
         })
-    }
-
-    /// The profile asked for, or `default`.
-    pub fn profile_or(&self, default: Profile) -> Result<Profile> {
-        Ok(self.spec()?.profile.unwrap_or(default))
-    }
-
-    /// The margins asked for (zero when absent).
-    pub fn margins(&self) -> Result<Margins> {
-        self.spec()?.margins()
     }
 
     /// The limits for `model`'s robot: the profile's (an explicit `--joint-limits` wins over the

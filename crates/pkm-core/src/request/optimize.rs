@@ -1,0 +1,231 @@
+//! `optimize`: the layout of least Σ F² for one exercise (the paper's section 4), with
+//! multistart, dense verification, and optionally builds and a certificate.
+
+use super::check::check_options;
+use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
+use crate::design::{
+    optimize_seeds, DesignSpace, OptimizeOptions, OptimizeOutcome, SolverKind, MAX_STARTS,
+    MAX_VIA_POINTS,
+};
+use crate::error::{RequestError, Result};
+use crate::feasibility::Profile;
+use crate::model::Model;
+use crate::robot::MobilePlatform;
+use serde::{Deserialize, Serialize};
+
+/// The most basin hops a request may ask for.
+pub const MAX_HOPS: usize = 10_000;
+/// The most consecutive seeds a request may ask for.
+pub const MAX_SEEDS: usize = 1000;
+/// The most evaluations a local solve may be given.
+pub const MAX_EVALS: usize = 1_000_000;
+/// The most rounds of dense verification.
+pub const MAX_DENSE_ROUNDS: usize = 100;
+
+/// One design problem and how to search it (`pkm optimize`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OptimizeRequest {
+    /// Robot, and the start layout (default the robot's design start, CF0 on the 3UPS-RPU).
+    pub model: ModelSpec,
+    /// The exercise (a lab recording is read on the layout named, else the robot's default).
+    pub exercise: ExerciseSpec,
+    /// The load (default the paper's) and the model switches.
+    pub load: LoadSpec,
+    /// The limits (default profile `paper`), the tolerance every build must keep.
+    pub limits: LimitsSpec,
+    /// Free variables: 7 (R, Rm, ds, βFD, βFI, βMD, βMI), 4 (R, ds, βFD, βFI) or 11 (every
+    /// anchor).
+    pub vars: usize,
+    /// With 4 variables: the fixed mobile platform Rm, βMD, βMI (m, rad); default the paper's
+    /// median 0.23 m, 90°, 100°.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fixed_mobile: Option<[f64; 3]>,
+    /// Bounds [lo, hi] per free variable (m, rad); default the robot's design bounds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<Vec<[f64; 2]>>,
+    /// Via points p (default 11).
+    pub via: usize,
+    /// Starts: the start layout plus Sobol points over the bounds (default 160).
+    pub starts: usize,
+    /// Seed of the Sobol starts (default 1).
+    pub seed: u32,
+    /// Consecutive seeds from `seed`; the best answer is kept, with the spread (default 1).
+    pub seeds: usize,
+    /// The paper's set-up: one start from the start layout, via-point constraints only.
+    pub paper: bool,
+    /// The local solver (default SLSQP).
+    pub solver: SolverKind,
+    /// Evaluations allowed per local solve (default 400).
+    pub max_evals: usize,
+    /// Screened starts solved to convergence (default the optimizer's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub polish: Option<usize>,
+    /// Evaluations of the screening solve of every start (0: every start solved to
+    /// convergence; default the optimizer's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub screen_evals: Option<usize>,
+    /// Basin hops from the best answer (default the optimizer's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hops: Option<usize>,
+    /// Rounds of dense verification (default 8).
+    pub dense_rounds: usize,
+    /// Accept the layout only with an interval certificate.
+    pub certify: bool,
+}
+
+impl Default for OptimizeRequest {
+    fn default() -> Self {
+        let o = OptimizeOptions::default();
+        OptimizeRequest {
+            model: ModelSpec::default(),
+            exercise: ExerciseSpec::default(),
+            load: LoadSpec::default(),
+            limits: LimitsSpec::default(),
+            vars: 7,
+            fixed_mobile: None,
+            bounds: None,
+            via: 11,
+            starts: 160,
+            seed: 1,
+            seeds: 1,
+            paper: false,
+            solver: SolverKind::Slsqp,
+            max_evals: 400,
+            polish: None,
+            screen_evals: None,
+            hops: None,
+            dense_rounds: o.max_dense_rounds,
+            certify: false,
+        }
+    }
+}
+
+fn range(field: &str, v: usize, lo: usize, hi: usize) -> Result<()> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(RequestError::new(field, v, format!("must be between {lo} and {hi}")).into())
+    }
+}
+
+impl OptimizeRequest {
+    /// The design space: the variables, the fixed mobile platform, the bounds.
+    pub fn space(&self, robot: &crate::robot::Robot) -> Result<DesignSpace> {
+        let mobile = self.fixed_mobile.map(|[rm, md, mi]| MobilePlatform {
+            platform_radius: rm,
+            beta_md: md,
+            beta_mi: mi,
+        });
+        let space = DesignSpace::for_robot(self.vars, mobile, robot)
+            .map_err(|e| RequestError::from_error("fixed_mobile", "", &e))?;
+        match &self.bounds {
+            Some(b) => Ok(space
+                .with_bounds(b.iter().map(|[lo, hi]| (*lo, *hi)).collect())
+                .map_err(|e| RequestError::from_error("bounds", "", &e))?),
+            None => Ok(space),
+        }
+    }
+
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        if ![4, 7, 11].contains(&self.vars) {
+            return Err(RequestError::new("vars", self.vars, "takes 7, 4 or 11").into());
+        }
+        if self.vars != 4 && self.fixed_mobile.is_some() {
+            return Err(
+                RequestError::new("fixed_mobile", "", "applies to 4 variables only").into(),
+            );
+        }
+        if let Some(b) = &self.bounds {
+            if b.len() != self.vars {
+                return Err(RequestError::new(
+                    "bounds",
+                    b.len(),
+                    format!("expected {} lo:hi pairs, one per variable", self.vars),
+                )
+                .into());
+            }
+        }
+        range("via", self.via, 2, MAX_VIA_POINTS)?;
+        range("starts", self.starts, 1, MAX_STARTS)?;
+        range("seeds", self.seeds, 1, MAX_SEEDS)?;
+        if self.seeds.saturating_mul(self.starts) > MAX_STARTS {
+            return Err(RequestError::new(
+                "seeds",
+                format!("{} × {} starts", self.seeds, self.starts),
+                format!("at most {MAX_STARTS} starts in all (seeds × starts)"),
+            )
+            .into());
+        }
+        range("max_evals", self.max_evals, 1, MAX_EVALS)?;
+        if let Some(p) = self.polish {
+            range("polish", p, 1, MAX_STARTS)?;
+        }
+        if let Some(e) = self.screen_evals {
+            range("screen_evals", e, 0, MAX_EVALS)?;
+        }
+        if let Some(h) = self.hops {
+            range("hops", h, 0, MAX_HOPS)?;
+        }
+        range("dense_rounds", self.dense_rounds, 0, MAX_DENSE_ROUNDS)?;
+        self.limits.margins()?;
+        self.limits.tolerance()?;
+        Ok(())
+    }
+
+    /// The start layout's model: the layout named, else the robot's design start.
+    pub fn start_model(&self) -> Result<Model> {
+        let robot = self.model.robot()?;
+        if self.model.any_layout() {
+            return self.model.model();
+        }
+        let name = robot.layouts.design_start.clone();
+        Ok(Model::new(robot.clone(), robot.design_start()?)?.with_label(name))
+    }
+
+    /// Run the search; `on_start()` is called after each start.
+    pub fn run(&self, on_start: &(dyn Fn() + Sync)) -> Result<OptimizeOutcome> {
+        self.validate()?;
+        let start = self.start_model()?;
+        let robot = start.robot().clone();
+        // A lab recording belongs to the layout it was made on: the one named, else the robot's
+        // default (the lab's), not the optimizer's start.
+        let exercise = if self.model.any_layout() {
+            self.exercise.resolve(&start)?
+        } else {
+            self.exercise.resolve(&self.model.model()?)?
+        };
+        let traj = &exercise.trajectory;
+        self.load.refuse_beside_force([traj])?;
+        let space = self.space(&robot)?;
+        let check = check_options(
+            &self.model,
+            &start,
+            &self.load,
+            &self.limits,
+            Profile::Paper,
+        )?;
+        let defaults = OptimizeOptions::default();
+        let opts = OptimizeOptions {
+            via: self.via,
+            starts: if self.paper { 1 } else { self.starts },
+            seed: self.seed,
+            paper: self.paper,
+            max_evals: self.max_evals,
+            max_dense_rounds: self.dense_rounds,
+            load: check.load,
+            statics: check.statics,
+            start: *start.geometry(),
+            solver: self.solver,
+            polish: self.polish.unwrap_or(defaults.polish),
+            screen_evals: self.screen_evals.unwrap_or(defaults.screen_evals),
+            hops: self.hops.unwrap_or(defaults.hops),
+            limits: Some(check.limits),
+            tolerance: self.limits.tolerance()?,
+            certify: self.certify,
+            ..defaults
+        };
+        optimize_seeds(&robot, traj, &space, &opts, self.seeds, on_start)
+    }
+}

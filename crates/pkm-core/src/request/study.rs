@@ -1,0 +1,176 @@
+//! `study`: the paper's two-stage study over a set of exercises (Tr1-Tr8 by default), with the
+//! buildable layouts and a catalogue's best beside it.
+
+use super::spec::{catalogue_for, LimitsSpec, RobotSpec};
+use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
+use crate::error::{RequestError, Result};
+use crate::feasibility::Limits;
+use crate::workflow::{run_study, MobileRule, StudyResults, StudySetup};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The study (`pkm study`); what is not given comes from the study file, else the defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StudyRequest {
+    /// The robot (default `upv-3ups-rpu`).
+    pub robot: RobotSpec,
+    /// A study file (TOML): exercises, via, starts, seed, load_N, [rounding], [bounds].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<PathBuf>,
+    /// The shared mobile platform of stage 2: `median` (the paper's) or `optimize`.
+    pub mobile: MobileRule,
+    /// Starts per optimization (over the file's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub starts: Option<usize>,
+    /// Sobol seed (over the file's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u32>,
+    /// Via points p (over the file's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub via: Option<usize>,
+    /// The local solver.
+    pub solver: SolverKind,
+    /// The limits: profile, margins, capacity, tolerance (over the file's).
+    pub limits: LimitsSpec,
+    /// Skip the buildable layouts (lab profile, ±1 mm / ±0.5° builds).
+    pub no_buildable: bool,
+    /// The catalogue whose exact best layout each exercise gets: `built`, a file, or `none`.
+    pub catalogue: String,
+}
+
+impl Default for StudyRequest {
+    fn default() -> Self {
+        StudyRequest {
+            robot: RobotSpec::default(),
+            file: None,
+            mobile: MobileRule::Median,
+            starts: None,
+            seed: None,
+            via: None,
+            solver: SolverKind::Slsqp,
+            limits: LimitsSpec::default(),
+            no_buildable: false,
+            catalogue: "built".into(),
+        }
+    }
+}
+
+/// The answer: `results.json`, with the gate's verdict (every exercise served by a usable
+/// layout).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyAnswer {
+    /// The study's results.
+    #[serde(flatten)]
+    pub results: StudyResults,
+    /// Every exercise has a usable layout (4-variable, or its 7-variable fallback).
+    pub usable: bool,
+}
+
+impl StudyRequest {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(s) = self.starts {
+            if !(1..=MAX_STARTS).contains(&s) {
+                return Err(RequestError::new(
+                    "starts",
+                    s,
+                    format!("must be between 1 and {MAX_STARTS}"),
+                )
+                .into());
+            }
+        }
+        if let Some(v) = self.via {
+            if !(2..=MAX_VIA_POINTS).contains(&v) {
+                return Err(RequestError::new(
+                    "via",
+                    v,
+                    format!("must be between 2 and {MAX_VIA_POINTS}"),
+                )
+                .into());
+            }
+        }
+        self.limits.margins()?;
+        self.limits.tolerance()?;
+        Ok(())
+    }
+
+    /// The study's set-up: the file's, with what the request gives over it.
+    pub fn setup(&self, robot: &crate::robot::Robot) -> Result<StudySetup> {
+        self.validate()?;
+        let text = match &self.file {
+            Some(f) => Some(crate::error::read_text(f)?),
+            None => None,
+        };
+        let source = self.file.as_ref().map(|f| f.display().to_string());
+        let mut setup =
+            StudySetup::new_for(robot, text.as_deref().zip(source.as_deref()), self.mobile)?;
+        if let Some(s) = self.starts {
+            setup.options.starts = s;
+        }
+        if let Some(s) = self.seed {
+            setup.options.seed = s;
+        }
+        if let Some(v) = self.via {
+            setup.options.via = v;
+        }
+        setup.options.solver = self.solver;
+        let l = &self.limits;
+        setup.profile = l.profile.unwrap_or(setup.profile);
+        if l.capacity {
+            Limits::of(robot)
+                .with_capacity(robot)
+                .map_err(|e| RequestError::from_error("limits.capacity", "", &e))?;
+            setup.capacity = true;
+        }
+        if l.stroke_margin_mm.is_some()
+            || l.angle_margin_deg.is_some()
+            || l.min_ots_deg.is_some()
+            || l.min_abs_det.is_some()
+            || l.max_force_n.is_some()
+        {
+            setup.margins = l.margins()?;
+        }
+        if let Some(t) = l.tolerance()? {
+            setup.tolerance = Some(t);
+        }
+        if self.no_buildable {
+            setup.buildable = None;
+        }
+        setup.catalogue = if self.catalogue.eq_ignore_ascii_case("none") {
+            None
+        } else {
+            Some(catalogue_for(&self.catalogue, robot, "catalogue")?)
+        };
+        Ok(setup)
+    }
+
+    /// The robot the study is of.
+    pub fn robot(&self) -> Result<crate::robot::Robot> {
+        super::spec::ModelSpec {
+            robot: self.robot.clone(),
+            ..super::spec::ModelSpec::default()
+        }
+        .robot()
+    }
+
+    /// Run the study on `setup` (from [`StudyRequest::setup`]); `on_step()` after each start.
+    pub fn run_setup(
+        robot: &crate::robot::Robot,
+        setup: &StudySetup,
+        on_step: &(dyn Fn() + Sync),
+    ) -> Result<StudyAnswer> {
+        let results = run_study(robot, setup, on_step)?;
+        Ok(StudyAnswer {
+            usable: results.every_exercise_served(),
+            results,
+        })
+    }
+
+    /// Run the study.
+    pub fn run(&self, on_step: &(dyn Fn() + Sync)) -> Result<StudyAnswer> {
+        let robot = self.robot()?;
+        let setup = self.setup(&robot)?;
+        StudyRequest::run_setup(&robot, &setup, on_step)
+    }
+}
