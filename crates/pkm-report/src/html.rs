@@ -245,14 +245,20 @@ mod tests {
             figures: vec![Figure {
                 file: "a.svg".into(),
                 caption: "cap".into(),
-                svg: "<?xml version=\"1.0\"?><svg></svg>".into(),
+                svg: "<?xml version=\"1.0\"?><svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"
+                    .into(),
             }],
             sections: vec![],
         };
         let h = render(&r);
         assert!(h.contains("<title>t &lt;1&gt;</title>"));
-        assert!(h.contains("<figure><svg></svg>"));
-        assert!(!h.contains("http://") || !h.contains("src=\"http"));
-        assert!(!h.contains("<script src"));
+        assert!(h.contains("<figure><svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"));
+        // Nothing is fetched: the only address left is the SVG namespace, which names, not loads.
+        let rest = h.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
+        assert!(
+            !rest.contains("http:") && !rest.contains("https:"),
+            "{rest}"
+        );
+        assert!(!h.contains("<script src") && !h.contains("<link"));
     }
 }

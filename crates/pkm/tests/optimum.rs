@@ -50,8 +50,14 @@ fn the_families_nest_and_alternatives_are_distinct_and_dense_feasible() {
         ],
         0,
     );
+    let mut improved = 0;
     for (name, e) in v["exercises"].as_object().unwrap() {
         let obj = |k: &str| e[k]["objective_N2"].as_f64().unwrap();
+        // 11v falls back to the 7v answer when its own search does worse, so ≤ holds by
+        // construction; what says something is that the freedom pays somewhere.
+        if obj("11v") < obj("7v") * (1.0 - 1e-3) {
+            improved += 1;
+        }
         let usable = |k: &str| e[k]["feasible"] == true && e[k]["dense_feasible"] == true;
         assert!(usable("7v") && usable("11v"), "{name}");
         assert!(
@@ -90,6 +96,10 @@ fn the_families_nest_and_alternatives_are_distinct_and_dense_feasible() {
         );
         assert!(conf["reached_best"].as_u64().unwrap() >= 1);
     }
+    assert!(
+        improved >= 1,
+        "no exercise gains from freeing every anchor (11v = 7v everywhere)"
+    );
     assert!(!v["exercises"]["tr1"]["7v"]["alternatives"]
         .as_array()
         .unwrap()

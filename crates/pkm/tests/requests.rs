@@ -383,3 +383,53 @@ fn optimize_and_study_caps_are_the_request_s() {
     );
     pkm_fails(&["study", "--catalogue", "no-such.toml"], 2, "--catalogue");
 }
+
+#[test]
+fn track_watches_the_forces_under_the_load_it_is_given() {
+    // Under the lab profile the controller stops the platform where an actuator passes its
+    // capacity: never under the paper's load on CF1's Tr1, at once under 3 kN.
+    let quiet = pkm_json(
+        &[
+            "track",
+            "tr1",
+            "--geometry",
+            "cf1",
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert!(
+        quiet["controller_stop"].is_null(),
+        "{}",
+        quiet["controller_stop"]
+    );
+    let heavy = pkm_json(
+        &[
+            "track",
+            "tr1",
+            "--geometry",
+            "cf1",
+            "--profile",
+            "lab",
+            "--load",
+            "0,0,-3000",
+            "--json",
+        ],
+        0,
+    );
+    let stop = &heavy["controller_stop"];
+    assert_eq!(stop["t"].as_f64(), Some(0.0));
+    assert!(stop["constraints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|c| c["kind"] == "force"));
+    // A load where no force is watched would be ignored: refused.
+    pkm_fails(
+        &["track", "tr1", "--load", "1,2,3"],
+        2,
+        "only with --profile",
+    );
+}

@@ -26,6 +26,13 @@ pub struct TrackOptions {
     /// them is where the controller would stop (none: not watched).
     #[serde(default)]
     pub limits: Option<Limits>,
+    /// The load the watched forces are computed under (a force file of the exercise replaces
+    /// it); default the paper's.
+    #[serde(default = "ExternalLoad::paper")]
+    pub load: ExternalLoad,
+    /// Payload and friction switches of those forces.
+    #[serde(default)]
+    pub statics: StaticsOptions,
 }
 
 impl Default for TrackOptions {
@@ -34,6 +41,8 @@ impl Default for TrackOptions {
             tolerance: 1e-4,
             extrapolate: false,
             limits: None,
+            load: ExternalLoad::paper(),
+            statics: StaticsOptions::default(),
         }
     }
 }
@@ -257,16 +266,15 @@ pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<Tr
     let mut controller_stop = None;
     if let Some(limits) = &opts.limits {
         for (k, x) in tracked.iter().enumerate() {
-            let e = model.evaluate(
-                x,
-                &samples.states[k].velocity,
-                &ExternalLoad::paper(),
-                &StaticsOptions::default(),
-            );
-            let violated = match e {
-                Ok(e) => e.violated(limits),
-                Err(_) => vec![Constraint::Singularity],
+            // The tracked pose with the reference's rate and the patient's wrench at that instant.
+            let state = crate::trajectory::MotionState {
+                pose: *x,
+                ..samples.states[k]
             };
+            let violated = model
+                .evaluate_state(&state, &opts.load, &opts.statics)
+                .map_err(|e| e.context(format!("tracked pose at t = {} s", samples.times[k])))?
+                .violated(limits);
             if !violated.is_empty() {
                 controller_stop = Some(ControllerStop {
                     t: samples.times[k],

@@ -282,9 +282,12 @@ pub struct TrackArgs {
     #[command(flatten)]
     pub sampling: SamplingArgs,
     /// Feasibility profile: with `lab`, also report where the lab controller would stop the
-    /// tracked platform (near singular, or a limb at a limit).
+    /// tracked platform (near singular, a limb at a limit, or an actuator past its capacity).
     #[arg(long, value_name = "paper|lab")]
     pub profile: Option<String>,
+    /// The load the watched forces are computed under (with --profile; default the paper's).
+    #[command(flatten)]
+    pub load: LoadArgs,
     /// Departure threshold on any pose coordinate (m or rad).
     #[arg(long, default_value_t = 1e-4, value_name = "TOL")]
     pub tolerance: f64,
@@ -395,11 +398,21 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
         )));
     }
     let t = a.traj.load(&m)?;
+    let load = a.load.spec()?;
+    if a.profile.is_none() && (load.given() || load.payload || load.no_friction) {
+        return Err(Error::input(
+            "--load/--torque/--force-point/--payload/--no-friction: the forces are watched only \
+             with --profile",
+        ));
+    }
+    load.refuse_beside_force([&t])?;
     let samples = a.sampling.sample(&t)?;
     let mut report = check::track(
         &m,
         &samples,
         &TrackOptions {
+            load: load.load_or(ExternalLoad::paper())?,
+            statics: load.statics(),
             tolerance: a.tolerance,
             extrapolate: a.extrapolate,
             limits: match &a.profile {
