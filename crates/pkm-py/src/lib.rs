@@ -12,18 +12,18 @@ use numpy::{
 use pkm_core::certify::DEFAULT_MAX_BOXES;
 use pkm_core::design::SolverKind;
 use pkm_core::evaluation::JudgedModes;
-use pkm_core::feasibility::{Limits, Margins, Profile, Tolerance};
+use pkm_core::feasibility::{Limits, Profile};
 use pkm_core::forward::{all_modes, DEFAULT_FK_BOXES};
-use pkm_core::holes::{self as hole_search, Catalogue, HoleOptions};
+
 use pkm_core::kinematics::Pose;
 use pkm_core::request::{
-    CertifyRequest, CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, OptimizeRequest,
-    RobotSpec, SamplingSpec, StudyRequest,
+    CertifyRequest, CheckRequest, ExerciseSpec, HolesRequest, LimitsSpec, LoadSpec, ModelSpec,
+    OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, StudyRequest,
 };
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{dense, Trajectory as CoreTrajectory};
-use pkm_core::workflow::{self, AnswerOptions};
+
 use pkm_core::{Error, Model};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -353,15 +353,6 @@ impl Exercise {
             Exercise::Name(n) => ExerciseSpec::named(n),
         }
     }
-
-    /// The exercise; a lab folder's length file is checked against the robot's hole
-    /// configurations.
-    fn resolve(self, robot: &Robot) -> PyResult<CoreTrajectory> {
-        match self {
-            Exercise::Object(t) => Ok(t.get().inner.clone()),
-            Exercise::Name(n) => ok(CoreTrajectory::resolve_for(&n, &robot.inner)),
-        }
-    }
 }
 
 /// One exercise or a list of them.
@@ -488,40 +479,6 @@ impl LimitsKw {
             Some(p) => ok(p.parse().map_err(|e: Error| e.context("profile"))),
             None => Ok(default),
         }
-    }
-
-    fn margins(&self) -> PyResult<Margins> {
-        let m = Margins {
-            stroke_mm: self.stroke_margin_mm.unwrap_or(0.0),
-            joint_angle_deg: self.angle_margin_deg.unwrap_or(0.0),
-            min_ots_deg: self.min_ots_deg.unwrap_or(0.0),
-            min_abs_det: self.min_abs_det.unwrap_or(0.0),
-            max_force_n: self.max_force_n,
-        };
-        ok(m.validate(&|f| {
-            match f {
-                "stroke_mm" => "stroke_margin_mm",
-                "joint_angle_deg" => "angle_margin_deg",
-                "max_force_N" => "max_force_n",
-                other => other,
-            }
-            .to_string()
-        }))?;
-        Ok(m)
-    }
-
-    fn limits(&self, robot: &pkm_core::robot::Robot, default: Profile) -> PyResult<Limits> {
-        let mut limits = Limits::profile(robot, self.profile(default)?);
-        if self.capacity {
-            limits = ok(limits.with_capacity(robot))?;
-        }
-        ok(limits.with_margins(self.margins()?))
-    }
-
-    fn tolerance(&self) -> PyResult<Option<Tolerance>> {
-        self.tolerance
-            .map(|(mm, deg)| ok(Tolerance::new(mm, deg)))
-            .transpose()
     }
 }
 
@@ -952,24 +909,6 @@ fn study(
     PkmResult::of("study", &answer, usable)
 }
 
-fn catalogue_of(name: &str, robot: &pkm_core::robot::Robot) -> PyResult<Catalogue> {
-    ok(pkm_core::request::catalogue_for(name, robot, "catalogue"))
-}
-
-fn hole_options(
-    robot: &Robot,
-    kw: &LimitsKw,
-    dt: f64,
-    load: Option<[f64; 3]>,
-) -> PyResult<HoleOptions> {
-    Ok(HoleOptions {
-        limits: kw.limits(&robot.inner, Profile::Paper)?,
-        load: load_of(load)?,
-        dt,
-        ..HoleOptions::of(&robot.inner)
-    })
-}
-
 /// `pkm holes`: the best layout on a hole catalogue for an exercise (exact search).
 /// `to_dict()` is `pkm holes --json`; `feasible` is False when no layout of the catalogue runs it.
 /// With `suggest=True` (`pkm holes --suggest [--grid FILE]`): the fewest new holes to bore for
@@ -978,7 +917,7 @@ fn hole_options(
 #[pyo3(signature = (robot, exercise, *, catalogue = "built", suggest = false, grid = None,
     dt = 0.01, ranking = 5, no_continuous = false, certify = false, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, tolerance = None, load = None, progress = None))]
+    max_force_n = None, capacity = false, tolerance = None, load = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn holes(
     py: Python<'_>,
@@ -997,74 +936,46 @@ fn holes(
     min_ots_deg: Option<f64>,
     min_abs_det: Option<f64>,
     max_force_n: Option<f64>,
+    capacity: bool,
     tolerance: Option<(f64, f64)>,
     load: Option<[f64; 3]>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
-    let kw = LimitsKw {
-        profile,
-        stroke_margin_mm,
-        angle_margin_deg,
-        min_ots_deg,
-        min_abs_det,
-        max_force_n,
-        tolerance,
-        capacity: false,
-    };
-    let cat = catalogue_of(catalogue, &robot.inner)?;
-    if suggest {
-        if certify || no_continuous {
-            return Err(PyValueError::new_err(
-                "certify and no_continuous are not used by suggest (certify a suggested layout \
-                 with `certify`)",
-            ));
-        }
-        if kw.tolerance.is_some() {
-            return Err(PyValueError::new_err(
-                "tolerance is not used by suggest (check the suggested layouts with `holes` on a \
-                 catalogue with the new holes)",
-            ));
-        }
-        let list: Vec<CoreTrajectory> = exercise
+    let request = HolesRequest {
+        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        catalogue: catalogue.to_string(),
+        exercises: exercise
             .into_vec()
             .into_iter()
-            .map(|e| e.resolve(robot))
-            .collect::<PyResult<_>>()?;
-        let grid = match grid {
-            Some(g) => catalogue_of(&g, &robot.inner)?,
-            None => hole_search::default_grid_for(&robot.inner),
-        };
-        let opts = hole_options(robot, &kw, dt, load)?;
-        let watch = Watch::new(progress);
-        let s = run_released(py, &watch, || {
-            workflow::suggest(&robot.inner, &cat, &grid, &list, &opts, &|_| watch.step())
-        })?;
-        let served = s.unserved.is_empty();
-        return PkmResult::of("holes", &s, served);
-    }
-    if grid.is_some() {
-        return Err(PyValueError::new_err("grid is used only with suggest=True"));
-    }
-    let [single] = <[Exercise; 1]>::try_from(exercise.into_vec()).map_err(|_| {
-        PyValueError::new_err("holes: one exercise (a list is for suggest=True, or `plan`)")
-    })?;
-    let traj = single.resolve(robot)?;
-    let opts = AnswerOptions {
-        search: HoleOptions {
-            ranking,
-            ..hole_options(robot, &kw, dt, load)?
+            .map(Exercise::spec)
+            .collect(),
+        dt,
+        load: LoadSpec {
+            force: load,
+            ..LoadSpec::default()
         },
-        tolerance: kw.tolerance()?,
-        continuous_starts: (!no_continuous).then_some(40),
+        limits: LimitsKw {
+            profile,
+            stroke_margin_mm,
+            angle_margin_deg,
+            min_ots_deg,
+            min_abs_det,
+            max_force_n,
+            tolerance,
+            capacity,
+        }
+        .spec()?,
+        ranking,
+        suggest,
+        grid,
+        no_continuous,
         certify,
-        ..AnswerOptions::of(&robot.inner)
     };
+    ok(request.validate())?;
     let watch = Watch::new(progress);
-    let ans = run_released(py, &watch, || {
-        workflow::answer(&robot.inner, &cat, &traj, &opts, &|_, _| watch.step())
-    })?;
-    let found = ans.best.is_some();
-    PkmResult::of("holes", &ans, found)
+    let reply = run_released(py, &watch, || request.run(&|_, _| watch.step()))?;
+    let usable = reply.usable();
+    PkmResult::of("holes", &reply, usable)
 }
 
 /// `pkm plan`: the fewest catalogue layouts serving several exercises. `to_dict()` is `pkm plan
@@ -1072,7 +983,7 @@ fn holes(
 #[pyfunction]
 #[pyo3(signature = (robot, exercises, *, catalogue = "built", dt = 0.01, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, load = None))]
+    max_force_n = None, capacity = false, load = None))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
     py: Python<'_>,
@@ -1086,30 +997,35 @@ fn plan(
     min_ots_deg: Option<f64>,
     min_abs_det: Option<f64>,
     max_force_n: Option<f64>,
+    capacity: bool,
     load: Option<[f64; 3]>,
 ) -> PyResult<PkmResult> {
-    let kw = LimitsKw {
-        profile,
-        stroke_margin_mm,
-        angle_margin_deg,
-        min_ots_deg,
-        min_abs_det,
-        max_force_n,
-        tolerance: None,
-        capacity: false,
+    let request = PlanRequest {
+        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        catalogue: catalogue.to_string(),
+        exercises: exercises.into_iter().map(Exercise::spec).collect(),
+        dt,
+        load: LoadSpec {
+            force: load,
+            ..LoadSpec::default()
+        },
+        limits: LimitsKw {
+            profile,
+            stroke_margin_mm,
+            angle_margin_deg,
+            min_ots_deg,
+            min_abs_det,
+            max_force_n,
+            tolerance: None,
+            capacity,
+        }
+        .spec()?,
     };
-    let list = exercises
-        .into_iter()
-        .map(|e| e.resolve(robot))
-        .collect::<PyResult<Vec<_>>>()?;
-    let cat = catalogue_of(catalogue, &robot.inner)?;
-    let opts = hole_options(robot, &kw, dt, load)?;
+    ok(request.validate())?;
     let watch = Watch::new(None);
-    let p = run_released(py, &watch, || {
-        workflow::plan(&robot.inner, &cat, &list, &opts, &|_| watch.step())
-    })?;
-    let served = p.unserved.is_empty();
-    PkmResult::of("plan", &p, served)
+    let answer = run_released(py, &watch, || request.run(&|_| watch.step()))?;
+    let usable = answer.usable;
+    PkmResult::of("plan", &answer, usable)
 }
 
 /// `pkm certify`: an interval proof that the layout runs the exercise at every instant (and

@@ -351,7 +351,7 @@ fn bad_catalogues_and_options_exit_2_naming_the_place() {
     pkm_fails(
         &["holes", "tr1", "--grid", &one],
         2,
-        "--grid is used only with --suggest",
+        "--grid: is used only with suggest",
     );
     pkm_fails(&["plan", "tr1,tr1"], 2, "given twice");
     pkm_fails(&["holes", "tr1", "--dt", "0"], 2, "--dt");
@@ -359,7 +359,7 @@ fn bad_catalogues_and_options_exit_2_naming_the_place() {
     pkm_fails(
         &["holes", "tr6", "--suggest", "--no-continuous"],
         2,
-        "--no-continuous is not used by --suggest",
+        "--no-continuous: is not used by suggest",
     );
     // An --out that is a file is refused before the search.
     pkm_fails(

@@ -568,7 +568,7 @@ fn a_lab_folder_runs_on_any_layout_of_its_robot_but_not_on_another_robot() {
     pkm_fails(
         &["holes", od, "--robot", "upv-5p"],
         2,
-        "on no hole configuration of upv-5p",
+        "matches no hole configuration of upv-5p",
     );
     pkm_fails(
         &[

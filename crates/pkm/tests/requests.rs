@@ -433,3 +433,73 @@ fn track_watches_the_forces_under_the_load_it_is_given() {
         "only with --profile",
     );
 }
+
+fn without_times(v: &mut Value) {
+    match v {
+        Value::Object(m) => {
+            m.remove("seconds");
+            m.remove("search_seconds");
+            m.values_mut().for_each(without_times);
+        }
+        Value::Array(a) => a.iter_mut().for_each(without_times),
+        _ => {}
+    }
+}
+
+#[test]
+fn holes_and_plan_through_the_library_equal_the_cli() {
+    use pkm_core::request::{HolesRequest, PlanRequest};
+    let mut cli = pkm_json(&["holes", "tr1", "--no-continuous", "--json"], 0);
+    let reply = HolesRequest {
+        exercises: vec![ExerciseSpec::named("tr1")],
+        no_continuous: true,
+        ..HolesRequest::default()
+    }
+    .run(&|_, _| {})
+    .unwrap();
+    assert!(reply.usable());
+    let mut lib = serde_json::to_value(&reply).unwrap();
+    without_times(&mut cli);
+    without_times(&mut lib);
+    assert_eq!(cli, lib);
+    assert_eq!(cli["usable"], Value::Bool(true));
+
+    let mut cli = pkm_json(&["plan", "tr1,tr2", "--json"], 0);
+    let answer = PlanRequest {
+        exercises: vec![ExerciseSpec::named("tr1"), ExerciseSpec::named("tr2")],
+        ..PlanRequest::default()
+    }
+    .run(&|_| {})
+    .unwrap();
+    let mut lib = serde_json::to_value(&answer).unwrap();
+    without_times(&mut cli);
+    without_times(&mut lib);
+    assert_eq!(cli, lib);
+    assert_eq!(lib["exercises"], serde_json::json!(["tr1", "tr2"]));
+
+    let field = |e: pkm_core::Error| match e {
+        pkm_core::Error::Request(r) => r.field,
+        e => panic!("{e}"),
+    };
+    let bad = |f: &dyn Fn(&mut HolesRequest)| {
+        let mut r = HolesRequest {
+            exercises: vec![ExerciseSpec::named("tr1")],
+            ..HolesRequest::default()
+        };
+        f(&mut r);
+        field(r.validate().unwrap_err())
+    };
+    assert_eq!(bad(&|r| r.ranking = 2000), "ranking");
+    assert_eq!(bad(&|r| r.dt = 0.0), "dt");
+    assert_eq!(bad(&|r| r.grid = Some("g.toml".into())), "grid");
+    assert_eq!(
+        bad(&|r| r.exercises.push(ExerciseSpec::named("tr2"))),
+        "exercises"
+    );
+    pkm_fails(
+        &["holes", "tr1", "--ranking", "2000"],
+        2,
+        "--ranking: at most 1000",
+    );
+    pkm_fails(&["plan", "tr1,tr1"], 2, "given twice");
+}

@@ -28,6 +28,7 @@
 
 pub mod certify;
 pub mod check;
+pub mod holes;
 pub mod optimize;
 pub mod pose;
 pub mod spec;
@@ -36,6 +37,10 @@ pub mod study;
 pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
+pub use holes::{
+    BestLayout, HolesReply, HolesRequest, NewHoles, PlanAnswer, PlanRequest, HOLES_DT_RANGE_S,
+    MAX_RANKING,
+};
 pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
 pub use pose::{check_rate, PoseRequest, MAX_RATE};
 pub use spec::{

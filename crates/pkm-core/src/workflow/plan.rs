@@ -35,6 +35,9 @@ pub struct PlanGroup {
 pub struct Plan {
     /// The catalogue.
     pub catalogue: String,
+    /// The session's exercises, in order.
+    #[serde(default)]
+    pub exercises: Vec<String>,
     /// The profile of the limits.
     pub profile: Profile,
     /// The groups, in the order of their first exercise.
@@ -125,6 +128,7 @@ pub fn plan(
         })
         .collect();
     Ok(Plan {
+        exercises: exercises.iter().map(|t| t.name().to_string()).collect(),
         catalogue: catalogue.name.clone(),
         profile: opts.limits.profile,
         groups,

@@ -75,6 +75,9 @@ pub struct Suggestion {
     pub catalogue: String,
     /// The grid of candidates.
     pub grid: String,
+    /// The exercises asked for, in order.
+    #[serde(default)]
+    pub exercises: Vec<String>,
     /// The profile of the limits.
     pub profile: Profile,
     /// The fewest new holes to bore.
@@ -374,6 +377,7 @@ pub fn suggest(
         }
     }
     Ok(Suggestion {
+        exercises: exercises.iter().map(|t| t.name().to_string()).collect(),
         catalogue: catalogue.name.clone(),
         grid: grid.name.clone(),
         profile: opts.limits.profile,

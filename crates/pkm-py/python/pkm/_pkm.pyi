@@ -162,6 +162,7 @@ def holes(
     min_ots_deg: Optional[float] = None,
     min_abs_det: Optional[float] = None,
     max_force_n: Optional[float] = None,
+    capacity: bool = False,
     tolerance: Optional[Tuple[float, float]] = None,
     load: Optional[Tuple[float, float, float]] = None,
     progress: Progress = None,
@@ -178,6 +179,7 @@ def plan(
     min_ots_deg: Optional[float] = None,
     min_abs_det: Optional[float] = None,
     max_force_n: Optional[float] = None,
+    capacity: bool = False,
     load: Optional[Tuple[float, float, float]] = None,
 ) -> PkmResult: ...
 def certify(

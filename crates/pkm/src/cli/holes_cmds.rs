@@ -3,14 +3,10 @@
 use super::traj_cmds::{LimitsArgs, LoadArgs};
 use super::{outln, print_json, ModelArgs};
 use clap::Args;
-use pkm_core::error::{read_text, Error, Result};
-use pkm_core::feasibility::Profile;
-use pkm_core::holes::{self, Catalogue, HoleLayout, HoleOptions, SLOTS};
-use pkm_core::model::Model;
+use pkm_core::error::{Error, Result};
+use pkm_core::holes::{self, Catalogue, HoleLayout, SLOTS};
+use pkm_core::request::{ExerciseSpec, HolesReply, HolesRequest, NewHoles, PlanRequest};
 use pkm_core::robot::{Geometry, Robot};
-use pkm_core::statics::ExternalLoad;
-use pkm_core::trajectory::Trajectory;
-use pkm_core::workflow::{self, AnswerOptions};
 use pkm_report::plot::{render_sheet, Format};
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -86,30 +82,10 @@ impl CatalogueArgs {
     fn catalogue(&self, robot: &Robot) -> Result<Catalogue> {
         pkm_core::request::catalogue_for(&self.catalogue, robot, "catalogue")
     }
-
-    fn options(&self, model: &ModelArgs, robot: &Robot) -> Result<HoleOptions> {
-        if !(self.dt.is_finite() && self.dt >= 1e-4 && self.dt <= 1.0) {
-            return Err(Error::input(format!(
-                "--dt: the sampling step must be between 1e-4 and 1 s, got {}",
-                self.dt
-            )));
-        }
-        let m = Model::new(robot.clone(), robot.default_layout()?.0)?;
-        Ok(HoleOptions {
-            limits: self.limits.limits(model, &m, Profile::Paper)?,
-            load: self.load.load_or(ExternalLoad::paper())?,
-            statics: self.load.statics(),
-            dt: self.dt,
-            ..HoleOptions::of(robot)
-        })
-    }
 }
 
-fn exercises(
-    list: &str,
-    force_file: Option<&std::path::Path>,
-    robot: &Robot,
-) -> Result<Vec<Trajectory>> {
+/// The exercises of a comma-separated list, the force file going with a single one.
+fn exercise_specs(list: &str, force_file: Option<&std::path::Path>) -> Result<Vec<ExerciseSpec>> {
     let names: Vec<&str> = list.split(',').map(str::trim).collect();
     if names.iter().all(|s| s.is_empty()) {
         return Err(Error::input("no exercise given"));
@@ -119,17 +95,7 @@ fn exercises(
             "an empty name in the list of exercises '{list}' (names separated by single commas)"
         )));
     }
-    let mut out: Vec<Trajectory> = Vec::new();
-    for n in names {
-        let t = Trajectory::resolve_for(n, robot)?;
-        if out.iter().any(|o| o.name() == t.name()) {
-            return Err(Error::input(format!(
-                "exercise '{}' is given twice",
-                t.name()
-            )));
-        }
-        out.push(t);
-    }
+    let mut out: Vec<ExerciseSpec> = names.into_iter().map(ExerciseSpec::named).collect();
     if let Some(f) = force_file {
         if out.len() != 1 {
             return Err(Error::input(format!(
@@ -138,13 +104,7 @@ fn exercises(
                 out.len()
             )));
         }
-        let series = pkm_core::trajectory::ForceSeries::from_file(f)
-            .map_err(|e| e.context("--force-file"))?;
-        let t = out.remove(0);
-        out.push(
-            t.with_force(series)
-                .map_err(|e| e.context("--force-file"))?,
-        );
+        out[0].force_file = Some(f.to_path_buf());
     }
     Ok(out)
 }
@@ -258,7 +218,7 @@ fn write_outputs(
 fn write_suggestion(
     dir: &PathBuf,
     catalogue: &Catalogue,
-    s: &workflow::Suggestion,
+    s: &pkm_core::workflow::Suggestion,
     json: String,
 ) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), "create", e))?;
@@ -295,21 +255,6 @@ fn write_suggestion(
 pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     let robot = Arc::new(model.robot()?);
     let catalogue = a.common.catalogue(&robot)?;
-    let opts = a.common.options(model, &robot)?;
-    if a.ranking > 1000 {
-        return Err(Error::input(format!(
-            "--ranking: at most 1000, got {}",
-            a.ranking
-        )));
-    }
-    if a.grid.is_some() && !a.suggest {
-        return Err(Error::input("--grid is used only with --suggest"));
-    }
-    if a.certify && a.suggest {
-        return Err(Error::input(
-            "--certify is not used with --suggest: certify the suggested layout with `pkm certify`",
-        ));
-    }
     if let Some(dir) = a.out.as_ref().filter(|d| d.exists() && !d.is_dir()) {
         // Said before the search, not after it.
         return Err(Error::input(format!(
@@ -317,44 +262,42 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
             dir.display()
         )));
     }
-    let list = exercises(&a.traj, a.common.force_file.as_deref(), &robot)?;
-    a.common.load.refuse_beside_force(&list)?;
-    if a.suggest {
-        return suggest_cmd(&robot, &catalogue, a, &list, &opts);
-    }
-    let [traj] = list.as_slice() else {
-        return Err(Error::input(
-            "one exercise at a time (several only with --suggest; a session: `pkm plan`)",
-        ));
-    };
-    let tolerance = a.common.limits.tolerance()?;
-    let answer_opts = AnswerOptions {
-        search: HoleOptions {
-            ranking: a.ranking,
-            ..opts
-        },
-        tolerance,
-        continuous_starts: (!a.no_continuous).then_some(40),
+    let request = HolesRequest {
+        robot: model.spec()?.robot,
+        catalogue: a.common.catalogue.clone(),
+        exercises: exercise_specs(&a.traj, a.common.force_file.as_deref())?,
+        dt: a.common.dt,
+        load: a.common.load.spec()?,
+        limits: a.common.limits.spec()?,
+        ranking: a.ranking,
+        suggest: a.suggest,
+        grid: a.grid.as_ref().map(|g| g.display().to_string()),
+        no_continuous: a.no_continuous,
         certify: a.certify,
-        ..AnswerOptions::of(&robot)
     };
+    request.validate()?;
     let bar = super::progress::Progress::delayed(
         1,
-        "layouts",
+        if a.suggest { "exercises" } else { "layouts" },
         a.common.json,
         std::time::Duration::from_millis(500),
     );
-    let ans = workflow::answer(&robot, &catalogue, traj, &answer_opts, &|d, t| {
-        bar.set_of(d as u64, t as u64);
-    })?;
+    let reply = request.run(&|d, t| bar.set_of(d as u64, t as u64))?;
     bar.finish();
-    let json = serde_json::to_string_pretty(&ans)
+    let ans = match reply {
+        HolesReply::Suggest(s) => return suggest_output(&catalogue, a, &s),
+        HolesReply::Best(b) => *b,
+    };
+    let usable = ans.usable;
+    let reply = &ans;
+    let ans = &ans.answer;
+    let json = serde_json::to_string_pretty(reply)
         .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
     if let (Some(dir), Some(best)) = (&a.out, &ans.best) {
         write_outputs(dir, &catalogue, best, format!("{json}\n"))?;
     }
     if a.common.json {
-        print_json(&ans)?;
+        print_json(reply)?;
     } else {
         outln!(
             "{} on catalogue {} ({} profile): {} layouts searched, {} pass the dense check ({} samples); search {:.2} s",
@@ -414,51 +357,23 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
             }
         }
     }
-    Ok(if ans.best.is_some() { 0 } else { 1 })
+    Ok(if usable { 0 } else { 1 })
 }
 
-fn suggest_cmd(
-    robot: &Arc<Robot>,
-    catalogue: &Catalogue,
-    a: &HolesArgs,
-    list: &[Trajectory],
-    opts: &HoleOptions,
-) -> Result<i32> {
-    if a.common.limits.tolerance.is_some() {
-        return Err(Error::input(
-            "--tolerance is not used by --suggest (check the suggested layouts with `pkm holes` on a catalogue with the new holes, or `pkm check --builds`)",
-        ));
-    }
-    if a.no_continuous {
-        return Err(Error::input(
-            "--no-continuous is not used by --suggest (it reports no continuous bound)",
-        ));
-    }
-    let grid = match &a.grid {
-        Some(p) => Catalogue::from_toml_str(&read_text(p)?, &p.display().to_string())?,
-        None => pkm_core::holes::default_grid_for(robot),
-    };
-    let bar = super::progress::Progress::spinner(
-        "new holes",
-        a.common.json,
-        std::time::Duration::from_millis(500),
-    );
-    let s = workflow::suggest(robot, catalogue, &grid, list, opts, &|name| {
-        bar.step(format!("new holes for {name}"));
-    })?;
-    bar.finish();
+fn suggest_output(catalogue: &Catalogue, a: &HolesArgs, answer: &NewHoles) -> Result<i32> {
+    let s = &answer.suggestion;
     if let Some(dir) = &a.out {
-        let json = serde_json::to_string_pretty(&s)
+        let json = serde_json::to_string_pretty(answer)
             .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
-        write_suggestion(dir, catalogue, &s, format!("{json}\n"))?;
+        write_suggestion(dir, catalogue, s, format!("{json}\n"))?;
     }
     if a.common.json {
-        print_json(&s)?;
+        print_json(answer)?;
     } else {
         outln!(
             "new holes from {} for {} (catalogue {}, {} profile)",
             s.grid,
-            list.iter().map(|t| t.name()).collect::<Vec<_>>().join(", "),
+            s.exercises.join(", "),
             s.catalogue,
             s.profile
         );
@@ -502,14 +417,14 @@ fn suggest_cmd(
         for e in &s.unserved {
             outln!(
                 "{e}: no layout with up to {} new holes from the grid (beyond those above) runs it",
-                workflow::MAX_NEW_HOLES
+                pkm_core::workflow::MAX_NEW_HOLES
             );
         }
         for (e, n) in &s.incomplete {
             outln!(
                 "{e}: {n} searches of new holes not run (each would examine more than {:.0e} \
                  layouts): its count and Σ F² are not proven",
-                workflow::MAX_SUGGEST_LAYOUTS
+                pkm_core::workflow::MAX_SUGGEST_LAYOUTS
             );
         }
         if s.unserved.is_empty() && !s.new_holes.is_empty() {
@@ -528,25 +443,26 @@ fn suggest_cmd(
             s.seconds
         );
     }
-    Ok(if s.unserved.is_empty() { 0 } else { 1 })
+    Ok(if answer.usable { 0 } else { 1 })
 }
 
 pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
-    let robot = Arc::new(model.robot()?);
-    let catalogue = a.common.catalogue(&robot)?;
-    let opts = a.common.options(model, &robot)?;
-    if a.common.limits.tolerance.is_some() {
-        return Err(Error::input("--tolerance is not used by `pkm plan`"));
-    }
-    let list = exercises(&a.exercises, a.common.force_file.as_deref(), &robot)?;
-    a.common.load.refuse_beside_force(&list)?;
-    let p = workflow::plan(&robot, &catalogue, &list, &opts, &|_| {})?;
+    let request = PlanRequest {
+        robot: model.spec()?.robot,
+        catalogue: a.common.catalogue.clone(),
+        exercises: exercise_specs(&a.exercises, a.common.force_file.as_deref())?,
+        dt: a.common.dt,
+        load: a.common.load.spec()?,
+        limits: a.common.limits.spec()?,
+    };
+    let answer = request.run(&|_| {})?;
+    let p = &answer.plan;
     if a.common.json {
-        print_json(&p)?;
+        print_json(&answer)?;
     } else {
         outln!(
             "{} exercises on catalogue {} ({} profile): {} layout(s){}; {:.2} s",
-            list.len(),
+            p.exercises.len(),
             p.catalogue,
             p.profile,
             p.groups.len(),
@@ -582,5 +498,5 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
             }
         }
     }
-    Ok(if p.unserved.is_empty() { 0 } else { 1 })
+    Ok(if answer.usable { 0 } else { 1 })
 }

@@ -73,29 +73,6 @@ impl Progress {
         }
     }
 
-    /// A spinner for work of unknown size (`what` and a count of steps), shown only when still
-    /// running after `delay`; hidden when `quiet` or stderr is not a terminal.
-    pub fn spinner(what: &str, quiet: bool, delay: Duration) -> Self {
-        let p = Progress::delayed(0, what, quiet, delay);
-        if let Some(b) = &p.bar {
-            b.set_style(
-                ProgressStyle::with_template("{spinner} {msg}: {pos} searches ({elapsed})")
-                    .expect("a valid template"),
-            );
-            b.enable_steady_tick(Duration::from_millis(120));
-        }
-        p
-    }
-
-    /// Say what is being done now, one more step of it.
-    pub fn step(&self, msg: String) {
-        if let Some(b) = &self.bar {
-            b.set_message(msg);
-            b.inc(1);
-            self.reveal();
-        }
-    }
-
     /// Remove the bar.
     pub fn finish(&self) {
         if let Some(b) = &self.bar {

@@ -4,7 +4,7 @@ use super::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
 use pkm_core::check::{self, CheckOptions, TrackOptions};
 use pkm_core::error::{Error, Result};
-use pkm_core::feasibility::{Limits, Profile, Tolerance};
+use pkm_core::feasibility::{Limits, Profile};
 use pkm_core::model::Model;
 use pkm_core::request::{CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, SamplingSpec};
 use pkm_core::robot::parse_list;
@@ -227,11 +227,6 @@ impl LimitsArgs {
     /// profile's joint limits), with the margins.
     pub fn limits(&self, model: &ModelArgs, m: &Model, default: Profile) -> Result<Limits> {
         self.spec()?.limits(&model.spec()?, m, default)
-    }
-
-    /// The build tolerance, when one was asked for.
-    pub fn tolerance(&self) -> Result<Option<Tolerance>> {
-        self.spec()?.tolerance()
     }
 }
 

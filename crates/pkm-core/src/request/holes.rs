@@ -1,0 +1,336 @@
+//! `holes` and `plan`: the exact best layout of a hole catalogue for an exercise (with its
+//! continuous bound, builds and certificate), the fewest new holes to bore, and the fewest
+//! layouts for a session.
+
+use super::spec::{catalogue_for, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, RobotSpec};
+use crate::error::{RequestError, Result};
+use crate::feasibility::Profile;
+use crate::holes::{default_grid_for, HoleOptions};
+use crate::model::Model;
+use crate::robot::Robot;
+use crate::statics::ExternalLoad;
+use crate::trajectory::Trajectory;
+use crate::workflow::{answer, plan, suggest, AnswerOptions, HolesAnswer, Plan, Suggestion};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// The most runners-up a hole search may list.
+pub const MAX_RANKING: usize = 1000;
+/// The sampling steps a hole search takes (s): the search evaluates every sample of every
+/// limb's hole pairs, so its step is bounded on both sides.
+pub const HOLES_DT_RANGE_S: [f64; 2] = [1e-4, 1.0];
+
+/// A catalogue search (`pkm holes`): the best layout for one exercise or, with `suggest`, the
+/// fewest new holes for one or several.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HolesRequest {
+    /// The robot (default `upv-3ups-rpu`).
+    pub robot: RobotSpec,
+    /// The catalogue: `built` (the holes bored for the robot's configurations) or a file.
+    pub catalogue: String,
+    /// The exercise (several only with `suggest`).
+    pub exercises: Vec<ExerciseSpec>,
+    /// Dense sampling step (s), in [1e-4, 1].
+    pub dt: f64,
+    /// The load (default the paper's) and the model switches.
+    pub load: LoadSpec,
+    /// The limits (default profile `paper`), the tolerance every build must keep.
+    pub limits: LimitsSpec,
+    /// Runners-up listed after the best (default 5, at most 1000).
+    pub ranking: usize,
+    /// The fewest new holes to bore when the catalogue cannot serve the exercises.
+    pub suggest: bool,
+    /// With `suggest`: the candidate new holes (a catalogue file; default the robot's grid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid: Option<String>,
+    /// Skip the continuous 11-number optimum beside the catalogue's best.
+    pub no_continuous: bool,
+    /// Accept a layout only with an interval certificate.
+    pub certify: bool,
+}
+
+impl Default for HolesRequest {
+    fn default() -> Self {
+        HolesRequest {
+            robot: RobotSpec::default(),
+            catalogue: "built".into(),
+            exercises: Vec::new(),
+            dt: 0.01,
+            load: LoadSpec::default(),
+            limits: LimitsSpec::default(),
+            ranking: 5,
+            suggest: false,
+            grid: None,
+            no_continuous: false,
+            certify: false,
+        }
+    }
+}
+
+/// The answer of a catalogue search: the best layout, or the new holes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum HolesReply {
+    /// `pkm holes --json`.
+    Best(Box<BestLayout>),
+    /// `pkm holes --suggest --json`.
+    Suggest(Box<NewHoles>),
+}
+
+/// The best layout of a catalogue, with the gate's verdict (a layout found that passes every
+/// test asked for).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BestLayout {
+    /// The search's answer.
+    #[serde(flatten)]
+    pub answer: HolesAnswer,
+    /// A layout passes the dense check, every build and the certificate asked for.
+    pub usable: bool,
+}
+
+/// The new holes, with the verdict (every exercise served).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NewHoles {
+    /// The suggestion.
+    #[serde(flatten)]
+    pub suggestion: Suggestion,
+    /// Every exercise is served.
+    pub usable: bool,
+}
+
+impl HolesReply {
+    /// The gate's verdict.
+    pub fn usable(&self) -> bool {
+        match self {
+            HolesReply::Best(b) => b.usable,
+            HolesReply::Suggest(s) => s.usable,
+        }
+    }
+}
+
+/// The fewest layouts of a catalogue for a session of exercises (`pkm plan`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlanRequest {
+    /// The robot (default `upv-3ups-rpu`).
+    pub robot: RobotSpec,
+    /// The catalogue: `built` or a file.
+    pub catalogue: String,
+    /// The session's exercises.
+    pub exercises: Vec<ExerciseSpec>,
+    /// Dense sampling step (s), in [1e-4, 1].
+    pub dt: f64,
+    /// The load (default the paper's) and the model switches.
+    pub load: LoadSpec,
+    /// The limits (default profile `paper`; no tolerance).
+    pub limits: LimitsSpec,
+}
+
+impl Default for PlanRequest {
+    fn default() -> Self {
+        PlanRequest {
+            robot: RobotSpec::default(),
+            catalogue: "built".into(),
+            exercises: Vec::new(),
+            dt: 0.01,
+            load: LoadSpec::default(),
+            limits: LimitsSpec::default(),
+        }
+    }
+}
+
+/// The plan, with the verdict (every exercise served).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanAnswer {
+    /// The plan.
+    #[serde(flatten)]
+    pub plan: Plan,
+    /// Every exercise is served by one of the layouts.
+    pub usable: bool,
+}
+
+fn check_dt(dt: f64) -> Result<()> {
+    let [lo, hi] = HOLES_DT_RANGE_S;
+    if dt.is_finite() && (lo..=hi).contains(&dt) {
+        Ok(())
+    } else {
+        Err(RequestError::new(
+            "dt",
+            crate::text::number(dt),
+            format!("the sampling step must be between {lo} and {hi} s"),
+        )
+        .into())
+    }
+}
+
+/// The robot, the exercises (read on the robot's default layout; each named once) and the
+/// search options shared by `holes` and `plan`.
+fn set_up(
+    robot: &RobotSpec,
+    exercises: &[ExerciseSpec],
+    dt: f64,
+    load: &LoadSpec,
+    limits: &LimitsSpec,
+) -> Result<(Arc<Robot>, Vec<Trajectory>, HoleOptions)> {
+    check_dt(dt)?;
+    if exercises.is_empty() {
+        return Err(RequestError::new("exercises", "", "no exercise given").into());
+    }
+    let spec = ModelSpec {
+        robot: robot.clone(),
+        ..ModelSpec::default()
+    };
+    let model = spec.model()?;
+    let robot = Arc::new(model.robot().clone());
+    let mut list: Vec<Trajectory> = Vec::new();
+    for (i, e) in exercises.iter().enumerate() {
+        let t = e
+            .resolve(&model)
+            .map_err(|err| err.context(format!("exercise {}", i + 1)))?
+            .trajectory;
+        if list.iter().any(|o| o.name() == t.name()) {
+            return Err(RequestError::new(
+                "exercises",
+                t.name(),
+                "the same exercise is given twice",
+            )
+            .into());
+        }
+        list.push(t);
+    }
+    load.refuse_beside_force(&list)?;
+    let m = Model::new(robot.clone(), robot.default_layout()?.0)?;
+    let opts = HoleOptions {
+        limits: limits.limits(&spec, &m, Profile::Paper)?,
+        load: load.load_or(ExternalLoad::paper())?,
+        statics: load.statics(),
+        dt,
+        ..HoleOptions::of(&robot)
+    };
+    Ok((robot, list, opts))
+}
+
+impl HolesRequest {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        check_dt(self.dt)?;
+        if self.ranking > MAX_RANKING {
+            return Err(RequestError::new(
+                "ranking",
+                self.ranking,
+                format!("at most {MAX_RANKING}"),
+            )
+            .into());
+        }
+        if self.grid.is_some() && !self.suggest {
+            return Err(RequestError::new("grid", "", "is used only with suggest").into());
+        }
+        if self.suggest {
+            for (on, field) in [
+                (self.certify, "certify"),
+                (self.no_continuous, "no_continuous"),
+                (self.limits.tolerance.is_some(), "limits.tolerance"),
+            ] {
+                if on {
+                    return Err(RequestError::new(
+                        field,
+                        "",
+                        "is not used by suggest (check or certify a suggested layout on a \
+                         catalogue with the new holes)",
+                    )
+                    .into());
+                }
+            }
+        } else if self.exercises.len() > 1 {
+            return Err(RequestError::new(
+                "exercises",
+                self.exercises.len(),
+                "one exercise at a time (several only with suggest; a session is a plan)",
+            )
+            .into());
+        }
+        self.limits.margins()?;
+        self.limits.tolerance()?;
+        Ok(())
+    }
+
+    /// Run the search; `on_progress(done, total)` follows the layouts (or the exercises).
+    pub fn run(&self, on_progress: &(dyn Fn(usize, usize) + Sync)) -> Result<HolesReply> {
+        self.validate()?;
+        let (robot, list, opts) = set_up(
+            &self.robot,
+            &self.exercises,
+            self.dt,
+            &self.load,
+            &self.limits,
+        )?;
+        let catalogue = catalogue_for(&self.catalogue, &robot, "catalogue")?;
+        if self.suggest {
+            let grid = match &self.grid {
+                Some(g) => catalogue_for(g, &robot, "grid")?,
+                None => default_grid_for(&robot),
+            };
+            let done = std::sync::atomic::AtomicUsize::new(0);
+            let n = list.len();
+            let s = suggest(&robot, &catalogue, &grid, &list, &opts, &|_| {
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                on_progress(k, n)
+            })?;
+            return Ok(HolesReply::Suggest(Box::new(NewHoles {
+                usable: s.unserved.is_empty(),
+                suggestion: s,
+            })));
+        }
+        let options = AnswerOptions {
+            search: HoleOptions {
+                ranking: self.ranking,
+                ..opts
+            },
+            tolerance: self.limits.tolerance()?,
+            continuous_starts: (!self.no_continuous).then_some(40),
+            certify: self.certify,
+            ..AnswerOptions::of(&robot)
+        };
+        let a = answer(&robot, &catalogue, &list[0], &options, on_progress)?;
+        Ok(HolesReply::Best(Box::new(BestLayout {
+            usable: a.best.is_some(),
+            answer: a,
+        })))
+    }
+}
+
+impl PlanRequest {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        check_dt(self.dt)?;
+        if self.limits.tolerance.is_some() {
+            return Err(RequestError::new(
+                "limits.tolerance",
+                "",
+                "is not used by a plan (check a planned layout's builds on its own)",
+            )
+            .into());
+        }
+        self.limits.margins()?;
+        Ok(())
+    }
+
+    /// Run the plan; `on_exercise(done)` after each exercise's search.
+    pub fn run(&self, on_exercise: &(dyn Fn(usize) + Sync)) -> Result<PlanAnswer> {
+        self.validate()?;
+        let (robot, list, opts) = set_up(
+            &self.robot,
+            &self.exercises,
+            self.dt,
+            &self.load,
+            &self.limits,
+        )?;
+        let catalogue = catalogue_for(&self.catalogue, &robot, "catalogue")?;
+        let p = plan(&robot, &catalogue, &list, &opts, on_exercise)?;
+        Ok(PlanAnswer {
+            usable: p.unserved.is_empty(),
+            plan: p,
+        })
+    }
+}
