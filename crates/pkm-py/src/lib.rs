@@ -5,20 +5,16 @@
 //! interpreter, report progress to an optional callback, and stop on Ctrl-C (the library's
 //! cooperative [`pkm_core::interrupt`]).
 
-use nalgebra::Vector4;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pkm_core::certify::DEFAULT_MAX_BOXES;
 use pkm_core::design::SolverKind;
-use pkm_core::evaluation::JudgedModes;
-use pkm_core::feasibility::{Limits, Profile};
-use pkm_core::forward::{all_modes, DEFAULT_FK_BOXES};
 
 use pkm_core::kinematics::Pose;
 use pkm_core::request::{
-    CertifyRequest, CheckRequest, ExerciseSpec, HolesRequest, LimitsSpec, LoadSpec, ModelSpec,
-    OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, StudyRequest,
+    CertifyRequest, CheckRequest, ExerciseSpec, FkRequest, HolesRequest, LimitsSpec, LoadSpec,
+    ModelSpec, OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, StudyRequest,
 };
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
@@ -472,13 +468,6 @@ impl LimitsKw {
             capacity: self.capacity,
             tolerance: self.tolerance.map(|(mm, deg)| [mm, deg]),
         })
-    }
-
-    fn profile(&self, default: Profile) -> PyResult<Profile> {
-        match &self.profile {
-            Some(p) => ok(p.parse().map_err(|e: Error| e.context("profile"))),
-            None => Ok(default),
-        }
     }
 }
 
@@ -1093,17 +1082,21 @@ fn fk_all(
     lengths: [f64; 4],
     profile: Option<String>,
 ) -> PyResult<PkmResult> {
-    let model = model_of(robot, geometry)?;
-    let kw = LimitsKw {
-        profile,
-        ..LimitsKw::default()
+    let request = FkRequest {
+        model: model_spec(robot, geometry),
+        lengths,
+        all: true,
+        profile: LimitsKw {
+            profile,
+            ..LimitsKw::default()
+        }
+        .spec()?
+        .profile,
+        ..FkRequest::default()
     };
-    let limits = Limits::profile(model.robot(), kw.profile(Profile::Paper)?);
-    let q = Vector4::from(lengths);
-    let all = ok(py.detach(|| all_modes(&model, &q, DEFAULT_FK_BOXES)))?;
-    let all = JudgedModes::of(&model, all, &limits);
-    let any = !all.solutions.is_empty();
-    PkmResult::of("fk_all", &all, any)
+    let answer = ok(py.detach(|| request.run()))?;
+    let any = answer.found();
+    PkmResult::of("fk_all", &answer, any)
 }
 
 /// The module `pkm._pkm`.

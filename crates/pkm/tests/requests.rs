@@ -503,3 +503,40 @@ fn holes_and_plan_through_the_library_equal_the_cli() {
     );
     pkm_fails(&["plan", "tr1,tr1"], 2, "given twice");
 }
+
+#[test]
+fn fk_through_the_library_equals_the_cli() {
+    use pkm_core::request::{FkAnswer, FkRequest};
+    let cf1 = pkm_core::Model::preset("cf1").unwrap();
+    let pose = pkm_core::kinematics::Pose::new(0.02, 0.70, 0.05, 0.1);
+    let lengths: [f64; 4] = cf1.kinematics(&pose).lengths.into();
+    let q = lengths.map(|v| format!("{v:?}")).join(",");
+    let q = q.as_str();
+    let cli = pkm_json(
+        &["fk", "--lengths", q, "--all", "--profile", "lab", "--json"],
+        0,
+    );
+    let all = FkRequest {
+        lengths,
+        all: true,
+        profile: Some(pkm_core::feasibility::Profile::Lab),
+        ..FkRequest::default()
+    }
+    .run()
+    .unwrap();
+    assert!(matches!(all, FkAnswer::All(_)) && all.found());
+    assert_eq!(cli, serde_json::to_value(&all).unwrap());
+    let cli = pkm_json(&["fk", "--lengths", q, "--json"], 0);
+    let one = FkRequest {
+        lengths,
+        ..FkRequest::default()
+    }
+    .run()
+    .unwrap();
+    assert_eq!(cli, serde_json::to_value(&one).unwrap());
+    let bad = FkRequest {
+        lengths: [0.7, -0.7, 0.7, 0.7],
+        ..FkRequest::default()
+    };
+    assert!(matches!(bad.validate(), Err(pkm_core::Error::Request(e)) if e.field == "lengths"));
+}

@@ -28,6 +28,7 @@
 
 pub mod certify;
 pub mod check;
+pub mod fk;
 pub mod holes;
 pub mod optimize;
 pub mod pose;
@@ -37,6 +38,7 @@ pub mod study;
 pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
+pub use fk::{FkAnswer, FkRequest};
 pub use holes::{
     BestLayout, HolesReply, HolesRequest, NewHoles, PlanAnswer, PlanRequest, HOLES_DT_RANGE_S,
     MAX_RANKING,

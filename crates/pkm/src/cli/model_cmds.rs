@@ -5,12 +5,10 @@ use clap::Args;
 use nalgebra::Vector4;
 use pkm_core::error::{Error, Result};
 use pkm_core::evaluation::JudgedModes;
-use pkm_core::feasibility::{Limits, Profile};
 use pkm_core::forward::fk::{self as fk_solver, ContinuationReport, Predictor, Start};
-use pkm_core::forward::{all_modes, FkOptions, DEFAULT_FK_BOXES};
+use pkm_core::forward::FkOptions;
 use pkm_core::kinematics::{describe_pose, Pose};
-use pkm_core::model::Model;
-use pkm_core::request::PoseRequest;
+use pkm_core::request::{FkAnswer, FkRequest, PoseRequest};
 use pkm_core::robot::{
     parse_list, Geometry, GeometryReport, PresetList, DESIGN7_NAMES, GEOMETRY_NAMES,
 };
@@ -317,15 +315,25 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
         .lengths
         .as_deref()
         .ok_or_else(|| Error::input("give --lengths Q1,Q2,Q3,Q4 or --qinde FILE"))?;
-    let q = Vector4::from(parse_list::<4>(spec, "--lengths")?);
-    if a.all {
-        return fk_all(&m, a, &q);
-    }
-    let guess = match &a.guess {
-        Some(s) => Some(Pose::from(parse_list::<4>(s, "--guess")?)),
-        None => None,
+    let request = FkRequest {
+        model: model.spec()?,
+        lengths: parse_list::<4>(spec, "--lengths")?,
+        guess: a
+            .guess
+            .as_deref()
+            .map(|s| parse_list::<4>(s, "--guess"))
+            .transpose()?,
+        all: a.all,
+        profile: a
+            .profile
+            .as_deref()
+            .map(|p| p.parse().map_err(|e: Error| e.context("--profile")))
+            .transpose()?,
     };
-    let r = fk_solver::report(&m, &q, guess, &FkOptions::default())?;
+    let r = match request.run()? {
+        FkAnswer::All(all) => return fk_all(&all, a.json),
+        FkAnswer::One(r) => r,
+    };
     if a.json {
         print_json(&r)?;
         return Ok(0);
@@ -353,16 +361,9 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
     Ok(0)
 }
 
-fn fk_all(m: &Model, a: &FkArgs, q: &Vector4<f64>) -> Result<i32> {
-    let profile: Profile = match &a.profile {
-        Some(p) => p.parse().map_err(|e: Error| e.context("--profile"))?,
-        None => Profile::Paper,
-    };
-    let limits = Limits::profile(m.robot(), profile);
-    let all = all_modes(m, q, DEFAULT_FK_BOXES).map_err(|e| e.context("--lengths"))?;
-    let all = JudgedModes::of(m, all, &limits);
-    if a.json {
-        print_json(&all)?;
+fn fk_all(all: &JudgedModes, json: bool) -> Result<i32> {
+    if json {
+        print_json(all)?;
     } else {
         outln!(
             "{} solution(s) with the platform above the base{} ({} boxes)",

@@ -1,0 +1,99 @@
+//! `fk`: the pose from four actuator lengths — one solution by Newton from a guess, or every
+//! assembly mode, each judged against the profile's joint limits.
+
+use super::spec::ModelSpec;
+use crate::error::{RequestError, Result};
+use crate::evaluation::JudgedModes;
+use crate::feasibility::{Limits, Profile};
+use crate::forward::{all_modes, fk, FkOptions, FkReport, DEFAULT_FK_BOXES};
+use crate::kinematics::Pose;
+use nalgebra::Vector4;
+use serde::{Deserialize, Serialize};
+
+/// Forward kinematics of four lengths (`pkm fk --lengths`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FkRequest {
+    /// Robot and layout.
+    pub model: ModelSpec,
+    /// The actuator lengths q13, q23, q33, q42 (m).
+    pub lengths: [f64; 4],
+    /// Newton's starting pose (m, rad; angles within ±2π); default above limb 4's base, level.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub guess: Option<[f64; 4]>,
+    /// Every assembly mode instead of one solution.
+    pub all: bool,
+    /// With `all`: the profile whose joint limits judge each mode (default `paper`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<Profile>,
+}
+
+/// The answer: one solution, or every assembly mode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum FkAnswer {
+    /// `pkm fk --json`.
+    One(Box<FkReport>),
+    /// `pkm fk --all --json`.
+    All(JudgedModes),
+}
+
+impl FkAnswer {
+    /// A solution was found (for `all`: at least one mode).
+    pub fn found(&self) -> bool {
+        match self {
+            FkAnswer::One(_) => true,
+            FkAnswer::All(m) => !m.solutions.is_empty(),
+        }
+    }
+}
+
+impl FkRequest {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(i) = self
+            .lengths
+            .iter()
+            .position(|q| !(q.is_finite() && *q > 0.0))
+        {
+            return Err(RequestError::new(
+                "lengths",
+                crate::text::number(self.lengths[i]),
+                format!("q{} must be a positive number of metres", i + 1),
+            )
+            .into());
+        }
+        if self.all && self.guess.is_some() {
+            return Err(RequestError::new(
+                "guess",
+                "",
+                "is not used when every assembly mode is asked for",
+            )
+            .into());
+        }
+        if !self.all && self.profile.is_some() {
+            return Err(RequestError::new("profile", "", "judges the modes of `all` only").into());
+        }
+        Ok(())
+    }
+
+    /// Solve.
+    pub fn run(&self) -> Result<FkAnswer> {
+        self.validate()?;
+        let model = self.model.model()?;
+        let q = Vector4::from(self.lengths);
+        if self.all {
+            let limits = Limits::profile(model.robot(), self.profile.unwrap_or(Profile::Paper));
+            let modes = all_modes(&model, &q, DEFAULT_FK_BOXES)
+                .map_err(|e| RequestError::from_error("lengths", "", &e))?;
+            return Ok(FkAnswer::All(JudgedModes::of(&model, modes, &limits)));
+        }
+        let guess = self.guess.map(Pose::from);
+        Ok(FkAnswer::One(Box::new(fk::report(
+            &model,
+            &q,
+            guess,
+            &FkOptions::default(),
+        )?)))
+    }
+}
