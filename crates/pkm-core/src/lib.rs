@@ -68,6 +68,7 @@
 //! radians unless a name says otherwise (`_deg`, `_mm`).
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod acceptance;
 pub mod certify;

@@ -1,5 +1,7 @@
 //! What people look at and what the controller runs: plots, the HTML report, lab-format export.
 
+#![forbid(unsafe_code)]
+
 pub mod export;
 pub mod figures;
 pub mod fs;

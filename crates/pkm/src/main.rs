@@ -1,5 +1,7 @@
 //! The `pkm` binary: see `pkm --help`.
 
+#![forbid(unsafe_code)]
+
 mod cli;
 
 fn main() {

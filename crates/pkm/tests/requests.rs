@@ -540,3 +540,65 @@ fn fk_through_the_library_equals_the_cli() {
     };
     assert!(matches!(bad.validate(), Err(pkm_core::Error::Request(e)) if e.field == "lengths"));
 }
+
+#[test]
+fn the_design_and_hole_requests_round_trip_through_json_and_refuse_unknown_keys() {
+    use pkm_core::request::{FkRequest, HolesRequest, OptimizeRequest, PlanRequest, StudyRequest};
+    fn round_trip<T>(v: &T)
+    where
+        T: serde::Serialize + serde::de::DeserializeOwned + PartialEq + std::fmt::Debug,
+    {
+        let text = serde_json::to_string(v).unwrap();
+        assert_eq!(&serde_json::from_str::<T>(&text).unwrap(), v, "{text}");
+    }
+    let optimize: OptimizeRequest = serde_json::from_str(
+        r#"{"model": {"robot": "upv-5p"}, "exercise": {"name": "tr2"}, "vars": 4,
+            "fixed_mobile": [0.2, 1.5, 1.7], "bounds": [[0.3, 0.5], [-0.1, 0.1], [0.5, 1.5], [0.5, 1.5]],
+            "via": 7, "starts": 12, "seed": 3, "seeds": 2, "solver": "cobyla", "max_evals": 100,
+            "polish": 2, "screen_evals": 0, "hops": 4, "dense_rounds": 3, "certify": true,
+            "limits": {"profile": "lab", "tolerance": [1, 0.5]}}"#,
+    )
+    .unwrap();
+    assert_eq!(
+        (optimize.vars, optimize.hops, optimize.seeds),
+        (4, Some(4), 2)
+    );
+    round_trip(&optimize);
+    round_trip(&OptimizeRequest::default());
+    let study: StudyRequest = serde_json::from_str(
+        r#"{"robot": "upv-3ups-rpu", "mobile": "optimize", "starts": 8, "seed": 2, "via": 5,
+            "solver": "slsqp", "no_buildable": true, "catalogue": "none",
+            "limits": {"stroke_margin_mm": 2}}"#,
+    )
+    .unwrap();
+    round_trip(&study);
+    let holes: HolesRequest = serde_json::from_str(
+        r#"{"catalogue": "built", "exercises": [{"name": "tr1"}, {"name": "tr6"}], "dt": 0.02,
+            "ranking": 3, "suggest": true, "grid": "grid.toml", "load": {"force": [0, 0, -45]}}"#,
+    )
+    .unwrap();
+    round_trip(&holes);
+    let plan: PlanRequest =
+        serde_json::from_str(r#"{"exercises": [{"name": "tr1"}, {"name": "tr2"}], "dt": 0.05}"#)
+            .unwrap();
+    round_trip(&plan);
+    let fk: FkRequest = serde_json::from_str(
+        r#"{"model": {"geometry": "cf2"}, "lengths": [0.7, 0.74, 0.75, 0.71], "all": true,
+            "profile": "lab"}"#,
+    )
+    .unwrap();
+    round_trip(&fk);
+    for bad in [
+        r#"{"exercise": {"name": "tr1"}, "start": 3}"#,
+        r#"{"exercise": {"name": "tr1"}, "solver": "newton"}"#,
+    ] {
+        assert!(
+            serde_json::from_str::<OptimizeRequest>(bad).is_err(),
+            "{bad}"
+        );
+    }
+    assert!(serde_json::from_str::<StudyRequest>(r#"{"mobile": "mean"}"#).is_err());
+    assert!(serde_json::from_str::<HolesRequest>(r#"{"exercise": "tr1"}"#).is_err());
+    assert!(serde_json::from_str::<PlanRequest>(r#"{"exercises": "tr1"}"#).is_err());
+    assert!(serde_json::from_str::<FkRequest>(r#"{"lengths": [0.7, 0.7, 0.7]}"#).is_err());
+}

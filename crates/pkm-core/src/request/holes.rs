@@ -294,7 +294,7 @@ impl HolesRequest {
         };
         let a = answer(&robot, &catalogue, &list[0], &options, on_progress)?;
         Ok(HolesReply::Best(Box::new(BestLayout {
-            usable: a.best.is_some(),
+            usable: a.acceptance().usable(),
             answer: a,
         })))
     }

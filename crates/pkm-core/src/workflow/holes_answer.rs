@@ -106,6 +106,18 @@ pub struct HolesAnswer {
     pub seconds: f64,
 }
 
+impl HolesAnswer {
+    /// The tests behind the answer: a layout that passes the dense check, its builds within the
+    /// tolerance and its certificate, when those were asked for.
+    pub fn acceptance(&self) -> crate::acceptance::Acceptance {
+        crate::acceptance::Acceptance {
+            nominal: Some(self.best.is_some()),
+            builds: self.tolerance.as_ref().map(|t| t.robust),
+            certified: self.certificate.as_ref().map(|c| c.certified),
+        }
+    }
+}
+
 /// Answer `pkm holes` for `traj` on `catalogue`.
 pub fn answer(
     robot: &Arc<Robot>,
