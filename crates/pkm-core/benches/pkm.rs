@@ -86,10 +86,7 @@ fn multistart(c: &mut Criterion) {
     let mut group = c.benchmark_group("optimize Tr5 (7 variables) vs starts");
     group.sample_size(10);
     for starts in [1, 8, 32, 64] {
-        let opts = OptimizeOptions {
-            starts,
-            ..OptimizeOptions::default()
-        };
+        let opts = OptimizeOptions::default().with_starts(starts);
         group.bench_with_input(BenchmarkId::from_parameter(starts), &opts, |b, opts| {
             b.iter(|| optimize(&robot, &traj, &DesignSpace::seven(), opts, &|| {}).unwrap())
         });
@@ -123,11 +120,9 @@ fn buildable(c: &mut Criterion) {
     let robot = Robot::upv_3ups_rpu();
     let mut group = c.benchmark_group("buildable");
     group.sample_size(10);
-    let opts = OptimizeOptions {
-        limits: Some(Limits::profile(&robot, Profile::Lab)),
-        tolerance: Some(Tolerance::new(1.0, 0.5).unwrap()),
-        ..OptimizeOptions::default()
-    };
+    let mut opts = OptimizeOptions::default();
+    opts.problem.limits = Some(Limits::profile(&robot, Profile::Lab));
+    opts.problem.tolerance = Some(Tolerance::new(1.0, 0.5).unwrap());
     for name in ["tr1", "tr5", "tr7"] {
         let traj = builtin(name).unwrap();
         group.bench_function(

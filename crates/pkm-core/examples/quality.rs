@@ -26,21 +26,17 @@ fn main() -> pkm_core::Result<()> {
         };
         let mut long = f64::INFINITY;
         for seed in 1..=3 {
-            let opts = OptimizeOptions {
-                starts: 4096,
-                polish: 64,
-                seed,
-                ..OptimizeOptions::default()
-            };
+            let mut opts = OptimizeOptions::default().with_starts(4096);
+            opts.multistart.polish = 64;
+            opts.multistart.seed = seed;
             long = long.min(objective(&opts)?);
         }
         let clock = Instant::now();
         let default: Vec<f64> = (1..=5)
             .map(|seed| {
-                objective(&OptimizeOptions {
-                    seed,
-                    ..OptimizeOptions::default()
-                })
+                let mut opts = OptimizeOptions::default();
+                opts.multistart.seed = seed;
+                objective(&opts)
             })
             .collect::<pkm_core::Result<_>>()?;
         let per_run = clock.elapsed().as_secs_f64() / 5.0;

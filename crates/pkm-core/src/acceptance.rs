@@ -44,6 +44,22 @@ pub struct Reason {
     pub text: String,
 }
 
+/// The gate's answer in one word, as a status enum (what `usable` and the exit code say, and
+/// which test stopped a layout that is not usable).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Every test asked for passed.
+    Usable,
+    /// The nominal build fails (via points or dense grid); also the verdict when no test ran.
+    #[default]
+    Infeasible,
+    /// The nominal build passes, a build within the tolerance does not.
+    NotRobust,
+    /// The sampled tests pass, the interval certificate does not hold.
+    NotCertified,
+}
+
 /// The tests a layout went through; `None` where a test was not asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Acceptance {
@@ -105,6 +121,16 @@ impl Acceptance {
             Some(Stage::Certificate)
         } else {
             None
+        }
+    }
+
+    /// The verdict in one word.
+    pub fn verdict(&self) -> Verdict {
+        match self.failed_stage() {
+            None if self.usable() => Verdict::Usable,
+            None | Some(Stage::Nominal) => Verdict::Infeasible,
+            Some(Stage::Build) => Verdict::NotRobust,
+            Some(Stage::Certificate) => Verdict::NotCertified,
         }
     }
 
@@ -243,6 +269,31 @@ pub fn check_with_builds_reason(report: &CheckReport) -> Option<Reason> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_verdict_names_the_first_failed_test() {
+        let pass = Some(true);
+        let fail = Some(false);
+        let gate = |nominal, builds, certified| Acceptance {
+            nominal,
+            builds,
+            certified,
+        };
+        assert_eq!(Acceptance::default().verdict(), Verdict::Infeasible);
+        assert_eq!(gate(pass, None, None).verdict(), Verdict::Usable);
+        assert_eq!(gate(pass, pass, pass).verdict(), Verdict::Usable);
+        assert_eq!(gate(fail, fail, fail).verdict(), Verdict::Infeasible);
+        assert_eq!(gate(pass, fail, fail).verdict(), Verdict::NotRobust);
+        assert_eq!(gate(pass, pass, fail).verdict(), Verdict::NotCertified);
+        assert_eq!(gate(None, None, fail).verdict(), Verdict::NotCertified);
+        for g in [gate(pass, fail, None), gate(pass, pass, pass)] {
+            assert_eq!(g.verdict() == Verdict::Usable, g.usable());
+        }
+        assert_eq!(
+            serde_json::to_value(Verdict::NotRobust).unwrap(),
+            "not_robust"
+        );
+    }
 
     #[test]
     fn the_gate_passes_only_when_every_test_asked_for_passes() {

@@ -42,7 +42,7 @@
 //! assert_eq!(report.difficulties, vec![Difficulty::Singularity]);
 //!
 //! // The layout of least Σ F² for Tr1 (the paper's 7 variables), verified every 10 ms.
-//! let options = OptimizeOptions { starts: 8, ..OptimizeOptions::default() };
+//! let options = OptimizeOptions::default().with_starts(8);
 //! let best = optimize(cf0.robot(), &tr1, &DesignSpace::seven(), &options, &|| {})?;
 //! assert!(best.usable() && best.check.feasible);
 //! let layout = cf0.with_geometry(best.geometry)?;

@@ -205,10 +205,7 @@ fn cf0_on_tr1_crosses_a_singularity_at_xm_zero() {
 fn optimized(name: &str) -> Model {
     let cf0 = Model::preset("cf0").unwrap();
     let traj = builtin(name).unwrap();
-    let opts = OptimizeOptions {
-        starts: 16,
-        ..OptimizeOptions::default()
-    };
+    let opts = OptimizeOptions::default().with_starts(16);
     let best = optimize(cf0.robot(), &traj, &DesignSpace::seven(), &opts, &|| {}).unwrap();
     assert!(best.usable() && best.check.feasible);
     cf0.with_geometry(best.geometry).unwrap()

@@ -404,10 +404,14 @@ pub fn study_report(
     on_exercise: &dyn Fn(),
 ) -> Result<Report> {
     let options = &results.settings.options;
-    let limits = options.limits.clone().unwrap_or_else(|| Limits::of(robot));
+    let limits = options
+        .problem
+        .limits
+        .clone()
+        .unwrap_or_else(|| Limits::of(robot));
     let opts = CheckOptions {
-        load: options.load,
-        statics: options.statics,
+        load: options.problem.load,
+        statics: options.problem.statics,
         limits,
     };
     // The paper compares with its original layout; another robot, with its design start.
@@ -440,7 +444,7 @@ pub fn study_report(
         if !e.seven.alternatives.is_empty() {
             section.verdict.push(format!(
                 "── alternatives to the 7-variable layout (within {} % of its Σ F²) ──",
-                results.settings.options.alternative_percent
+                results.settings.options.alternatives.within_percent
             ));
             for a in &e.seven.alternatives {
                 section.verdict.push(a.summary());
@@ -487,9 +491,9 @@ pub fn study_report(
                 "Robot {}; {} exercises; {} via points, {} starts, seed {}; {}.",
                 robot.name,
                 results.exercises.len(),
-                options.via,
-                options.starts,
-                options.seed,
+                options.problem.via,
+                options.multistart.starts,
+                options.multistart.seed,
                 describe_loads(&opts, exercises)
             ),
             format!(

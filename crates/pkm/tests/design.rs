@@ -167,11 +167,8 @@ fn paper_setup_converges_on_tr5_from_cf0() {
 fn same_seed_same_result() {
     let traj = builtin("tr3").unwrap();
     let robot = Robot::upv_3ups_rpu();
-    let opts = OptimizeOptions {
-        starts: 12,
-        seed: 7,
-        ..OptimizeOptions::default()
-    };
+    let mut opts = OptimizeOptions::default().with_starts(12);
+    opts.multistart.seed = 7;
     let a = optimize(&robot, &traj, &DesignSpace::seven(), &opts, &|| {}).unwrap();
     let b = optimize(&robot, &traj, &DesignSpace::seven(), &opts, &|| {}).unwrap();
     assert_eq!(a.x, b.x);

@@ -15,10 +15,8 @@ fn seeds_one_to_five_agree_within_half_a_percent_on_every_exercise() {
         let traj = builtin(name).unwrap();
         let objectives: Vec<f64> = (1..=5)
             .map(|seed| {
-                let opts = OptimizeOptions {
-                    seed,
-                    ..OptimizeOptions::default()
-                };
+                let mut opts = OptimizeOptions::default();
+                opts.multistart.seed = seed;
                 let o = optimize(&robot, &traj, &DesignSpace::seven(), &opts, &|| {}).unwrap();
                 assert!(o.usable(), "{name} seed {seed}");
                 o.objective_n2

@@ -4,8 +4,10 @@
 mod common;
 use common::{pkm, pkm_fails, pkm_json};
 use pkm_core::acceptance::Stage;
+use pkm_core::feasibility::Profile;
 use pkm_core::request::{
     CertifyRequest, CheckRequest, ExerciseSpec, LimitsSpec, ModelSpec, PoseRequest, SamplingSpec,
+    TrackRequest,
 };
 use serde_json::Value;
 
@@ -430,8 +432,63 @@ fn track_watches_the_forces_under_the_load_it_is_given() {
     pkm_fails(
         &["track", "tr1", "--load", "1,2,3"],
         2,
-        "only with --profile",
+        "--load/--torque/--force-point: the forces are watched only under a profile",
     );
+    pkm_fails(
+        &["track", "tr1", "--tolerance", "0"],
+        2,
+        "--tolerance: must be positive",
+    );
+}
+
+#[test]
+fn track_through_the_library_equals_the_cli() {
+    for (geometry, profile) in [("cf0", None), ("cf1", Some(Profile::Lab))] {
+        let request = TrackRequest {
+            model: ModelSpec {
+                geometry: Some(geometry.into()),
+                ..ModelSpec::default()
+            },
+            exercise: ExerciseSpec::named("tr1-experiment"),
+            profile,
+            ..TrackRequest::default()
+        };
+        let answer = request.run().unwrap();
+        let library = serde_json::to_value(&answer).unwrap();
+        let mut args = vec!["track", "tr1-experiment", "--geometry", geometry, "--json"];
+        if profile.is_some() {
+            args.extend(["--profile", "lab"]);
+        }
+        // CF0 leaves the reference (exit 1), CF1 follows it.
+        assert_eq!(answer.exit_code(), i32::from(geometry == "cf0"));
+        let cli = pkm_json(&args, answer.exit_code());
+        assert_eq!(library, cli, "{geometry}");
+        let back: TrackRequest =
+            serde_json::from_str(&serde_json::to_string(&request).unwrap()).unwrap();
+        assert_eq!(back, request);
+    }
+    // CF0 leaves the reference on the experiment (the paper's Figure 8); the series are kept
+    // only when asked for.
+    let request = TrackRequest {
+        model: ModelSpec {
+            geometry: Some("cf0".into()),
+            ..ModelSpec::default()
+        },
+        exercise: ExerciseSpec::named("tr1-experiment"),
+        series: true,
+        ..TrackRequest::default()
+    };
+    let r = request.run().unwrap();
+    assert!(r.departure.is_some());
+    assert_eq!(r.tracked.len(), r.times.len());
+    assert!(!r.times.is_empty());
+    let bare = TrackRequest {
+        series: false,
+        ..request
+    }
+    .run()
+    .unwrap();
+    assert!(bare.tracked.is_empty() && bare.departure == r.departure);
 }
 
 fn without_times(v: &mut Value) {
@@ -588,6 +645,15 @@ fn the_design_and_hole_requests_round_trip_through_json_and_refuse_unknown_keys(
     )
     .unwrap();
     round_trip(&fk);
+    let track: TrackRequest = serde_json::from_str(
+        r#"{"model": {"geometry": "cf0"}, "exercise": {"name": "tr1-experiment"},
+            "profile": "lab", "load": {"force": [0, 0, -90]}, "tolerance": 1e-3,
+            "extrapolate": true, "series": true, "sampling": {"dt": 0.02}}"#,
+    )
+    .unwrap();
+    assert_eq!((track.tolerance, track.extrapolate), (1e-3, true));
+    round_trip(&track);
+    assert!(serde_json::from_str::<TrackRequest>(r#"{"tol": 1}"#).is_err());
     for bad in [
         r#"{"exercise": {"name": "tr1"}, "start": 3}"#,
         r#"{"exercise": {"name": "tr1"}, "solver": "newton"}"#,

@@ -182,6 +182,16 @@ pub struct TrackReport {
 }
 
 impl TrackReport {
+    /// The exit code of a command answering with this report: 0 when the tracked pose follows
+    /// the reference throughout, 1 when it leaves it (another assembly mode, or lost).
+    pub fn exit_code(&self) -> i32 {
+        if self.follows_reference {
+            0
+        } else {
+            1
+        }
+    }
+
     /// The report without its sampled series (a short summary).
     pub fn without_series(mut self) -> Self {
         self.times.clear();

@@ -9,8 +9,9 @@ pub mod space;
 
 pub use crate::robot::NamedDesign;
 pub use optimize::{
-    optimize, optimize_seeds, Alternative, Confidence, OptimizeOptions, OptimizeOutcome,
-    SeedSpread, Violation, MAX_STARTS, MAX_VIA_POINTS,
+    optimize, optimize_seeds, Alternative, AlternativeSettings, Confidence, MultistartSettings,
+    OptimizeOptions, OptimizeOutcome, ProblemSettings, SeedSpread, VerificationSettings, Violation,
+    MAX_STARTS, MAX_VIA_POINTS,
 };
 pub use problem::{DesignProblem, ProblemValues};
 pub use solver::{

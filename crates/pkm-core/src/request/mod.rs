@@ -34,6 +34,7 @@ pub mod optimize;
 pub mod pose;
 pub mod spec;
 pub mod study;
+pub mod track;
 
 pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
@@ -50,3 +51,4 @@ pub use spec::{
     SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,
 };
 pub use study::{StudyAnswer, StudyRequest};
+pub use track::{TrackRequest, DEFAULT_TRACK_TOLERANCE};

@@ -4,8 +4,8 @@
 use super::check::check_options;
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::design::{
-    optimize_seeds, DesignSpace, OptimizeOptions, OptimizeOutcome, SolverKind, MAX_STARTS,
-    MAX_VIA_POINTS,
+    optimize_seeds, DesignSpace, MultistartSettings, OptimizeOptions, OptimizeOutcome,
+    ProblemSettings, SolverKind, VerificationSettings, MAX_STARTS, MAX_VIA_POINTS,
 };
 use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
@@ -95,7 +95,7 @@ impl Default for OptimizeRequest {
             polish: None,
             screen_evals: None,
             hops: None,
-            dense_rounds: o.max_dense_rounds,
+            dense_rounds: o.verification.max_dense_rounds,
             certify: false,
         }
     }
@@ -208,22 +208,32 @@ impl OptimizeRequest {
         )?;
         let defaults = OptimizeOptions::default();
         let opts = OptimizeOptions {
-            via: self.via,
-            starts: if self.paper { 1 } else { self.starts },
-            seed: self.seed,
+            problem: ProblemSettings {
+                via: self.via,
+                limits: Some(check.limits),
+                load: check.load,
+                statics: check.statics,
+                tolerance: self.limits.tolerance()?,
+            },
+            multistart: MultistartSettings {
+                start: *start.geometry(),
+                starts: if self.paper { 1 } else { self.starts },
+                seed: self.seed,
+                max_evals: self.max_evals,
+                solver: self.solver,
+                polish: self.polish.unwrap_or(defaults.multistart.polish),
+                screen_evals: self
+                    .screen_evals
+                    .unwrap_or(defaults.multistart.screen_evals),
+                hops: self.hops.unwrap_or(defaults.multistart.hops),
+                ..defaults.multistart
+            },
+            verification: VerificationSettings {
+                max_dense_rounds: self.dense_rounds,
+                certify: self.certify,
+                ..defaults.verification
+            },
             paper: self.paper,
-            max_evals: self.max_evals,
-            max_dense_rounds: self.dense_rounds,
-            load: check.load,
-            statics: check.statics,
-            start: *start.geometry(),
-            solver: self.solver,
-            polish: self.polish.unwrap_or(defaults.polish),
-            screen_evals: self.screen_evals.unwrap_or(defaults.screen_evals),
-            hops: self.hops.unwrap_or(defaults.hops),
-            limits: Some(check.limits),
-            tolerance: self.limits.tolerance()?,
-            certify: self.certify,
             ..defaults
         };
         optimize_seeds(&robot, traj, &space, &opts, self.seeds, on_start)

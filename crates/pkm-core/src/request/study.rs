@@ -106,15 +106,15 @@ impl StudyRequest {
         let mut setup =
             StudySetup::new_for(robot, text.as_deref().zip(source.as_deref()), self.mobile)?;
         if let Some(s) = self.starts {
-            setup.options.starts = s;
+            setup.options.multistart.starts = s;
         }
         if let Some(s) = self.seed {
-            setup.options.seed = s;
+            setup.options.multistart.seed = s;
         }
         if let Some(v) = self.via {
-            setup.options.via = v;
+            setup.options.problem.via = v;
         }
-        setup.options.solver = self.solver;
+        setup.options.multistart.solver = self.solver;
         let l = &self.limits;
         setup.profile = l.profile.unwrap_or(setup.profile);
         if l.capacity {

@@ -3,7 +3,9 @@
 
 use crate::certify::{certify, Certificate, CertifyOptions};
 use crate::check::{check, check_builds, MarginsAchieved, ToleranceReport};
-use crate::design::{optimize, DesignSpace, OptimizeOptions};
+use crate::design::{
+    optimize, DesignSpace, OptimizeOptions, ProblemSettings, VerificationSettings,
+};
 use crate::error::Result;
 use crate::feasibility::{Limits, Profile, Tolerance};
 use crate::holes::catalogue::Catalogue;
@@ -254,16 +256,20 @@ pub fn answer(
             traj,
             &DesignSpace::for_robot(11, None, robot)?,
             &OptimizeOptions {
-                starts: starts.max(1),
-                via: opts.search.via,
-                dense_dt: opts.search.dt,
-                limits: Some(opts.search.limits.clone()),
-                load: opts.search.load,
-                statics: opts.search.statics,
-                tolerance: opts.tolerance,
-                start: robot.design_start()?,
+                problem: ProblemSettings {
+                    via: opts.search.via,
+                    limits: Some(opts.search.limits.clone()),
+                    load: opts.search.load,
+                    statics: opts.search.statics,
+                    tolerance: opts.tolerance,
+                },
+                verification: VerificationSettings {
+                    dense_dt: opts.search.dt,
+                    ..VerificationSettings::default()
+                },
                 ..OptimizeOptions::default()
-            },
+            }
+            .started_from(robot.design_start()?, starts.max(1)),
             &|| {},
         )?;
         if o.usable() {

@@ -215,18 +215,16 @@ impl StudySetup {
             })
             .collect::<Result<Vec<_>>>()?;
         // The study accepts a layout only with its interval certificate.
-        let mut options = OptimizeOptions {
-            certify: true,
-            start: robot.design_start()?,
-            ..OptimizeOptions::default()
-        };
+        let mut options = OptimizeOptions::default();
+        options.verification.certify = true;
+        options.multistart.start = robot.design_start()?;
         if let Some(v) = parsed.via {
             if v < 2 {
                 return Err(Error::input(format!(
                     "{source}: via: must be at least 2, got {v}"
                 )));
             }
-            options.via = v;
+            options.problem.via = v;
         }
         if let Some(s) = parsed.starts {
             if !(1..=crate::design::MAX_STARTS).contains(&s) {
@@ -235,10 +233,10 @@ impl StudySetup {
                     crate::design::MAX_STARTS
                 )));
             }
-            options.starts = s;
+            options.multistart.starts = s;
         }
         if let Some(s) = parsed.seed {
-            options.seed = s;
+            options.multistart.seed = s;
         }
         if let Some(f) = parsed.load_n {
             if let Some(t) = exercises.iter().find(|t| t.force().is_some()) {
@@ -248,11 +246,12 @@ impl StudySetup {
                     t.name()
                 )));
             }
-            options.load = ExternalLoad {
+            options.problem.load = ExternalLoad {
                 force_n: f,
                 ..ExternalLoad::none()
             };
             options
+                .problem
                 .load
                 .validate()
                 .map_err(|e| e.context(format!("{source}: load_N")))?;
@@ -354,11 +353,10 @@ impl StudySetup {
         if self.capacity {
             limits.capacity_n = robot.actuators.as_ref().map(|a| a.capacity_n);
         }
-        Ok(OptimizeOptions {
-            limits: Some(limits),
-            tolerance: self.tolerance,
-            ..self.options.clone()
-        })
+        let mut options = self.options.clone();
+        options.problem.limits = Some(limits);
+        options.problem.tolerance = self.tolerance;
+        Ok(options)
     }
 
     /// The buildable rule, unless the study itself already runs under a tolerance.
@@ -625,10 +623,7 @@ pub fn run_study(
             .collect()
     };
     // Four variables need fewer starts than seven: half of them.
-    let options4 = OptimizeOptions {
-        starts: (options.starts / 2).max(1),
-        ..options.clone()
-    };
+    let options4 = options.with_starts((options.multistart.starts / 2).max(1));
     let mut four = stage2(&median_mobile, &options4)?;
     // The 4-variable family lies inside the 7-variable one: a 4-variable answer below the
     // 7-variable one means stage 1 missed it, so stage 1 is solved again from there.
@@ -637,11 +632,7 @@ pub fn run_study(
         if four[i].usable()
             && (!stage1[i].usable() || four[i].objective_n2 < stage1[i].objective_n2)
         {
-            let from4 = OptimizeOptions {
-                start: four[i].geometry,
-                starts: 1,
-                ..options.clone()
-            };
+            let from4 = options.started_from(four[i].geometry, 1);
             let again = optimize(robot, t, &seven, &from4, on_solve)?;
             if again.usable()
                 && (!stage1[i].usable() || again.objective_n2 < stage1[i].objective_n2)
@@ -658,11 +649,8 @@ pub fn run_study(
         .enumerate()
         .map(|(i, t)| {
             // Warm-started from the 7-variable answer: an eighth of the starts is enough.
-            let from7 = OptimizeOptions {
-                start: stage1[i].geometry,
-                starts: (options.starts / 8).max(1),
-                ..options.clone()
-            };
+            let from7 =
+                options.started_from(stage1[i].geometry, (options.multistart.starts / 8).max(1));
             let o = optimize(robot, t, &eleven_space, &from7, on_solve)?;
             Ok(
                 if stage1[i].usable() && !(o.usable() && o.objective_n2 <= stage1[i].objective_n2) {
@@ -688,12 +676,11 @@ pub fn run_study(
         Some(rule) => {
             // A quarter of the starts: the buildable column is a companion of the paper's, and
             // each robust answer is verified on its builds.
-            let opts = OptimizeOptions {
-                limits: Some(buildable_limits(robot, &rule)?),
-                tolerance: Some(rule.tolerance),
-                starts: (setup.options.starts / 4).max(1),
-                ..setup.options.clone()
-            };
+            let mut opts = setup
+                .options
+                .with_starts((setup.options.multistart.starts / 4).max(1));
+            opts.problem.limits = Some(buildable_limits(robot, &rule)?);
+            opts.problem.tolerance = Some(rule.tolerance);
             Some(
                 setup
                     .exercises
@@ -710,11 +697,15 @@ pub fn run_study(
                 let robot = std::sync::Arc::new(robot.clone());
                 let o = setup.options_for(&robot)?;
                 let opts = crate::holes::HoleOptions {
-                    limits: o.limits.clone().unwrap_or_else(|| Limits::of(&robot)),
-                    load: o.load,
-                    statics: o.statics,
-                    dt: o.dense_dt,
-                    via: o.via,
+                    limits: o
+                        .problem
+                        .limits
+                        .clone()
+                        .unwrap_or_else(|| Limits::of(&robot)),
+                    load: o.problem.load,
+                    statics: o.problem.statics,
+                    dt: o.verification.dense_dt,
+                    via: o.problem.via,
                     ranking: 0,
                 };
                 Some(
@@ -724,15 +715,15 @@ pub fn run_study(
                         .map(|t| {
                             let found = crate::holes::search(&robot, c, t, &opts, &|_, _| {})?;
                             let certificate = match &found.best {
-                                Some(b) if o.certify => {
+                                Some(b) if o.verification.certify => {
                                     let model = Model::new(robot.clone(), b.geometry)?;
                                     let check = CheckOptions {
-                                        load: o.load,
-                                        statics: o.statics,
+                                        load: o.problem.load,
+                                        statics: o.problem.statics,
                                         limits: opts.limits.clone(),
                                     };
                                     let mut c = CertifyOptions::new(check);
-                                    c.tolerance = o.tolerance;
+                                    c.tolerance = o.problem.tolerance;
                                     Some(certify(&model, t, &c)?)
                                 }
                                 _ => None,
@@ -783,7 +774,7 @@ fn search_mobile(
 ) -> Result<MobileChoice> {
     let r = setup.rounding;
     let mut inner = options.clone();
-    inner.starts = (options.starts / 4).max(4);
+    inner.multistart.starts = (options.multistart.starts / 4).max(4);
     let lattice = |rm_mm: f64, md: f64, mi: f64| -> MobileChoice {
         let b = &setup.bounds7;
         MobileChoice {
@@ -1066,7 +1057,7 @@ impl StudyResults {
     /// Why an exercise lacks a layout, one line each.
     pub fn notes(&self) -> Vec<String> {
         let mut notes = Vec::new();
-        if self.settings.options.certify {
+        if self.settings.options.verification.certify {
             notes.push(format!(
                 "{CERTIFIED_MARK}: interval-certified (`pkm certify`) over every instant of the \
                  exercise, the buildable row over every build within its tolerance too; a layout \

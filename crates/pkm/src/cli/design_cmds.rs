@@ -319,7 +319,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     };
     let robot = model.robot()?;
     let setup = request.setup(&robot)?;
-    let per_exercise = setup.options.starts as u64 * 2;
+    let per_exercise = setup.options.multistart.starts as u64 * 2;
     let bar = super::progress::Progress::new(
         per_exercise * setup.exercises.len() as u64,
         "study",

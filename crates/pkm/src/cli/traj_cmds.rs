@@ -2,11 +2,13 @@
 
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
-use pkm_core::check::{self, CheckOptions, TrackOptions};
+use pkm_core::check::CheckOptions;
 use pkm_core::error::{Error, Result};
 use pkm_core::feasibility::{Limits, Profile};
 use pkm_core::model::Model;
-use pkm_core::request::{CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, SamplingSpec};
+use pkm_core::request::{
+    CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, SamplingSpec, TrackRequest,
+};
 use pkm_core::robot::parse_list;
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{
@@ -385,41 +387,22 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
 }
 
 pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
-    let m = model.model()?;
-    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
-        return Err(Error::input(format!(
-            "--tolerance must be positive, got {}",
-            a.tolerance
-        )));
-    }
-    let t = a.traj.load(&m)?;
-    let load = a.load.spec()?;
-    if a.profile.is_none() && (load.given() || load.payload || load.no_friction) {
-        return Err(Error::input(
-            "--load/--torque/--force-point/--payload/--no-friction: the forces are watched only \
-             with --profile",
-        ));
-    }
-    load.refuse_beside_force([&t])?;
-    let samples = a.sampling.sample(&t)?;
-    let mut report = check::track(
-        &m,
-        &samples,
-        &TrackOptions {
-            load: load.load_or(ExternalLoad::paper())?,
-            statics: load.statics(),
-            tolerance: a.tolerance,
-            extrapolate: a.extrapolate,
-            limits: match &a.profile {
-                Some(p) => Some(Limits::profile(
-                    m.robot(),
-                    p.parse().map_err(|e: Error| e.context("--profile"))?,
-                )),
-                None => None,
-            },
+    let request = TrackRequest {
+        model: model.spec()?,
+        exercise: a.traj.spec(),
+        sampling: a.sampling.spec(),
+        profile: match &a.profile {
+            Some(p) => Some(p.parse().map_err(|e: Error| e.context("--profile"))?),
+            None => None,
         },
-    )?;
-    report.trajectory = t.name().to_string();
+        load: a.load.spec()?,
+        tolerance: a.tolerance,
+        extrapolate: a.extrapolate,
+        series: a.series,
+    };
+    let report = request.run_with_series()?;
+    let m = request.model.model()?;
+    let samples = report.times.len();
     if let Some(path) = &a.out {
         let mut text = String::new();
         for (k, x) in report.tracked.iter().enumerate() {
@@ -432,18 +415,12 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
         pkm_report::fs::write_atomic(path, text.as_bytes())?;
     }
     if a.json {
-        let shown = if a.series {
-            report.clone()
-        } else {
-            report.clone().without_series()
-        };
-        print_json(&shown)?;
+        print_json(&request.shown(report.clone()))?;
     } else {
         outln!(
-            "FK tracking of {} on geometry {} ({} samples)",
-            t.name(),
+            "FK tracking of {} on geometry {} ({samples} samples)",
+            report.trajectory,
             m.label(),
-            samples.len()
         );
         match &report.departure {
             None => outln!(
@@ -495,7 +472,7 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
             );
         }
     }
-    Ok(if report.follows_reference { 0 } else { 1 })
+    Ok(report.exit_code())
 }
 
 /// Arguments of `pkm export`.
