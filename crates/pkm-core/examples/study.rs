@@ -1,6 +1,6 @@
 //! The paper's two-stage study through the library alone: stage 1 optimizes the 7 variables for
 //! each exercise Tr1..Tr8, the mobile platform is set to the rounded median, stage 2 optimizes
-//! the 4 base variables; prints Table 2.
+//! the 4 base variables; prints each exercise's layout (`pkm study` also writes Tables 2 and 3).
 //!
 //! `cargo run --release -p pkm-core --example study`
 
@@ -11,7 +11,6 @@ fn main() -> pkm_core::Result<()> {
     let robot = Robot::upv_3ups_rpu();
     let setup = StudySetup::new(None, MobileRule::Median)?;
     let results = run_study(&robot, &setup, &|| {})?;
-    print!("{}", results.table2_markdown());
     for (name, e) in &results.exercises {
         match e.chosen() {
             Some((o, fallback)) => println!(

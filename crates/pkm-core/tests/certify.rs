@@ -153,10 +153,10 @@ fn knife_edge_strokes_between_two_dense_samples() {
         let (report, _) = check(&model, &traj, &samples, &opts).unwrap();
         assert!(report.feasible, "the 10 ms check passes both");
         let cert = certify(&model, &traj, &CertifyOptions::new(opts.clone())).unwrap();
-        assert_eq!(cert.certified, expect_certified, "{}", cert.to_text());
+        assert_eq!(cert.certified, expect_certified, "{}", cert.summary());
         if !expect_certified {
             let f = &cert.failures[0];
-            assert_eq!(cert.failures.len(), 1, "{}", cert.to_text());
+            assert_eq!(cert.failures.len(), 1, "{}", cert.summary());
             assert_eq!(
                 (f.kind, f.constraint),
                 (FailureKind::Stroke, Constraint::StrokeMax(limb + 1))
@@ -188,7 +188,7 @@ fn cf0_on_tr1_crosses_a_singularity_at_xm_zero() {
         .iter()
         .filter(|f| f.kind == FailureKind::Singularity)
         .collect();
-    assert_eq!(f.len(), 1, "{}", cert.to_text());
+    assert_eq!(f.len(), 1, "{}", cert.summary());
     // tr1 runs from xm = −0.048 at 0.02 m/s: xm = 0 at t = 2.4 s, where det Φx changes sign.
     let edge = if (f[0].t[0] - 2.4).abs() < (f[0].t[1] - 2.4).abs() {
         f[0].t[0]
@@ -218,7 +218,7 @@ fn optimized_layouts_of_tr1_and_tr5_are_certified_and_a_tolerance_agrees_with_bu
         let traj = builtin(name).unwrap();
         let check_opts = CheckOptions::of(&model);
         let cert = certify(&model, &traj, &CertifyOptions::new(check_opts.clone())).unwrap();
-        assert!(cert.certified, "{name}: {}", cert.to_text());
+        assert!(cert.certified, "{name}: {}", cert.summary());
         assert_sound(&model, &traj, &check_opts, &cert, 1e-3);
         // ±1 mm / ±0.5°: the certificate and 64 random builds checked densely agree.
         let tol = Tolerance::new(1.0, 0.5).unwrap();
@@ -253,7 +253,7 @@ fn a_tolerance_that_breaks_the_layout_has_a_violating_build_as_witness() {
     let mut opts = CertifyOptions::new(check_opts.clone());
     opts.tolerance = Some(Tolerance::new(1.0, 0.5).unwrap());
     let cert = certify(&model, &traj, &opts).unwrap();
-    assert!(cert.violated(), "{}", cert.to_text());
+    assert!(cert.violated(), "{}", cert.summary());
     let f = cert
         .failures
         .iter()
@@ -327,5 +327,5 @@ fn a_recording_is_enclosed_tightly_between_its_rows() {
     let mut opts = CertifyOptions::new(CheckOptions::of(&model));
     opts.tolerance = Some(Tolerance::new(1.0, 0.5).unwrap());
     let cert = certify(&model, &t, &opts).unwrap();
-    assert!(cert.certified && cert.boxes <= 4, "{}", cert.to_text());
+    assert!(cert.certified && cert.boxes <= 4, "{}", cert.summary());
 }

@@ -2,8 +2,8 @@
 //! beside the page), and an animated view of the robot along each exercise. No network access is
 //! needed to open it.
 
+use crate::table::{Cell, CellStatus, Table};
 use pkm_core::error::Result;
-use pkm_core::workflow::{Cell, CellStatus, Table};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};

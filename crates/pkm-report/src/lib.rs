@@ -8,3 +8,6 @@ pub mod fs;
 pub mod html;
 pub mod plot;
 pub mod sections;
+pub mod study_tables;
+pub mod table;
+pub mod text;

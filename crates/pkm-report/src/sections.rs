@@ -139,7 +139,11 @@ pub fn exercise_section(
     let mut verdict = Vec::new();
     for (_, r) in layouts {
         verdict.push(format!("── {} ──", r.label));
-        verdict.extend(r.report.to_text().lines().map(str::to_string));
+        verdict.extend(
+            crate::text::check_text(&r.report)
+                .lines()
+                .map(str::to_string),
+        );
     }
     let (w, h) = (900, 560);
     let ots_caption = match limits.lab_criterion.ots_label() {
@@ -447,7 +451,7 @@ pub fn study_report(
                 results.settings.options.alternatives.within_percent
             ));
             for a in &e.seven.alternatives {
-                section.verdict.push(a.summary());
+                section.verdict.push(crate::text::alternative_line(a));
             }
         }
         if let (Some(b), Some(rule)) = (&e.buildable, &results.settings.buildable) {
@@ -505,8 +509,8 @@ pub fn study_report(
             ),
         ],
         tables: {
-            let mut t = vec![results.table2()];
-            t.extend(results.table3());
+            let mut t = vec![crate::study_tables::table2(results)];
+            t.extend(crate::study_tables::table3(results));
             if let Some(last) = t.last_mut() {
                 last.notes.clear();
             }

@@ -442,7 +442,8 @@ fn the_labs_configuration_imports_and_runs() {
             "robot_7p",
         ],
         2,
-        "robot_3ups_rpu, robot_5p",
+        "--robot: not a robot of the lab's configuration (known: robot_3ups_rpu, robot_5p), got \
+         robot_7p",
     );
     std::fs::write(
         d.join("bad.yaml"),

@@ -75,10 +75,12 @@ impl CertifyOptions {
 
     fn validate(&self) -> Result<()> {
         if self.max_boxes == 0 || self.max_boxes > MAX_BOXES {
-            return Err(Error::input(format!(
-                "--boxes: the budget must be between 1 and {MAX_BOXES}, got {}",
-                self.max_boxes
-            )));
+            return Err(crate::error::RequestError::new(
+                "boxes",
+                self.max_boxes,
+                format!("the budget must be between 1 and {MAX_BOXES}"),
+            )
+            .into());
         }
         for (v, name) in [
             (self.time_resolution_s, "time resolution"),
@@ -271,63 +273,6 @@ impl Certificate {
                 let _ = write!(s, " (+{} more)", self.failures.len() - 1);
             }
         }
-        s
-    }
-
-    /// Text for a person.
-    pub fn to_text(&self) -> String {
-        let mut s = String::new();
-        let over = match &self.tolerance {
-            Some(t) => format!(
-                "every instant and every build within ±{} mm / ±{}°",
-                t.mm, t.deg
-            ),
-            None => "every instant".to_string(),
-        };
-        let _ = writeln!(
-            s,
-            "certify {}: profile {}, {} constraints, over {over}",
-            self.trajectory,
-            self.profile,
-            self.constraints.len()
-        );
-        match self.verdict() {
-            "certified" => {
-                let _ = writeln!(s, "verdict: CERTIFIED (every constraint proven)");
-            }
-            v => {
-                let _ = writeln!(
-                    s,
-                    "verdict: {} ({} interval{})",
-                    v.to_uppercase(),
-                    self.failures.len(),
-                    if self.failures.len() == 1 { "" } else { "s" }
-                );
-                for f in &self.failures {
-                    let _ = writeln!(s, "  {}", f.describe());
-                }
-            }
-        }
-        if self.budget_exhausted {
-            let _ = writeln!(
-                s,
-                "the box budget ran out: raise --boxes to decide what is left"
-            );
-        }
-        let _ = writeln!(
-            s,
-            "{}; margins on the 10 ms samples: {}",
-            match &self.force_file {
-                Some(f) => f.describe(),
-                None => self.load.describe(),
-            },
-            self.sampled_margins.summary()
-        );
-        let _ = writeln!(
-            s,
-            "{} boxes, {:.2} s; det_ref = {:.6} (10 ms samples)",
-            self.boxes, self.seconds, self.det_ref
-        );
         s
     }
 }

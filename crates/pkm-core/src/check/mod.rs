@@ -526,24 +526,6 @@ fn intervals(times: &[f64], at: &[usize]) -> Vec<[f64; 2]> {
     out
 }
 
-/// "from 1.00 to 2.00 s" for one stretch, or the stretches (at most 6 shown) for several.
-fn describe_intervals(first: f64, last: f64, iv: &[[f64; 2]]) -> String {
-    if iv.len() <= 1 {
-        return format!("from {first:.2} to {last:.2} s");
-    }
-    let shown: Vec<String> = iv
-        .iter()
-        .take(6)
-        .map(|[a, b]| format!("{a:.2}-{b:.2}"))
-        .collect();
-    let more = if iv.len() > 6 {
-        format!(" and {} more", iv.len() - 6)
-    } else {
-        String::new()
-    };
-    format!("in {} stretches: {} s{more}", iv.len(), shown.join(", "))
-}
-
 /// Build the report from evaluated samples (one per sample, at least one), evaluated under
 /// `opts`.
 pub fn summarize(
@@ -799,17 +781,6 @@ pub fn summarize(
     })
 }
 
-/// A number for a person: fixed-point, or scientific when huge (forces explode at a singularity).
-fn readable(v: f64) -> String {
-    if v.abs() >= 1e5 {
-        format!("{v:.2e}")
-    } else if v.abs() < 1.0 {
-        crate::text::fixed(v, 4)
-    } else {
-        crate::text::fixed(v, 2)
-    }
-}
-
 impl CheckReport {
     /// The load the forces were computed under, for a person.
     pub fn load_text(&self) -> String {
@@ -817,165 +788,6 @@ impl CheckReport {
             Some(f) => f.describe(),
             None => self.load.describe(),
         }
-    }
-
-    /// A human-readable report.
-    pub fn to_text(&self) -> String {
-        use std::fmt::Write;
-        let mut s = String::new();
-        let verdict = if self.feasible {
-            "FEASIBLE".to_string()
-        } else {
-            let names: Vec<&str> = self.difficulties.iter().map(|d| d.as_str()).collect();
-            format!("INFEASIBLE: {}", names.join(", "))
-        };
-        let _ = writeln!(
-            s,
-            "{}: {} samples over {:.2} s, profile {}, {}\nverdict: {verdict}",
-            self.trajectory,
-            self.samples,
-            self.duration_s,
-            self.profile,
-            self.load_text()
-        );
-        let _ = writeln!(s, "margins: {}", self.margins.summary());
-        if let (Some(h), None) = (self.margins.force_headroom_n, self.limits.capacity_n) {
-            for (i, v) in h.iter().enumerate().filter(|(_, v)| **v < 0.0) {
-                let _ = writeln!(
-                    s,
-                    "warning: limb {} exceeds its actuator capacity by {:.1} N, which profile {} \
-                     does not hold (--profile lab or --capacity does)",
-                    i + 1,
-                    -v,
-                    self.profile
-                );
-            }
-        }
-        if self.crossings.is_empty() {
-            let _ = writeln!(s, "Type-II crossings: none");
-        } else {
-            let _ = writeln!(s, "Type-II crossings: {}", self.crossings.len());
-            for c in &self.crossings {
-                let _ = writeln!(
-                    s,
-                    "  t = {:.4} s at {} (limbs {} and {})",
-                    c.t,
-                    crate::kinematics::describe_pose(&c.pose, 4),
-                    c.ots_pair[0],
-                    c.ots_pair[1]
-                );
-            }
-        }
-        let _ = writeln!(
-            s,
-            "min |det Φx| = {:.6} at t = {:.2} s (det from {:.6} to {:.6})",
-            self.min_abs_det, self.t_min_abs_det, self.det_range[0], self.det_range[1]
-        );
-        let _ = writeln!(
-            s,
-            "min OTS angle = {:.3}° at t = {:.2} s (limbs {} and {})",
-            self.min_ots_deg, self.t_min_ots, self.ots_pair[0], self.ots_pair[1]
-        );
-        if self.near_singular.is_empty() {
-            let _ = writeln!(
-                s,
-                "near-singular ({}): never",
-                self.limits.lab_criterion.describe()
-            );
-        } else {
-            let _ = writeln!(
-                s,
-                "near-singular ({}):",
-                self.limits.lab_criterion.describe()
-            );
-            for n in self.near_singular.iter().take(10) {
-                let _ = writeln!(
-                    s,
-                    "  {:.2} to {:.2} s: min OTS {:.3}° (limbs {} and {}), min |det| {:.6}",
-                    n.t_start, n.t_end, n.min_ots_deg, n.ots_pair[0], n.ots_pair[1], n.min_abs_det
-                );
-            }
-            if self.near_singular.len() > 10 {
-                let _ = writeln!(
-                    s,
-                    "  ... and {} more stretches",
-                    self.near_singular.len() - 10
-                );
-            }
-        }
-        if self.stroke_violations.is_empty() {
-            let _ = writeln!(s, "strokes: all limbs within");
-        }
-        for v in &self.stroke_violations {
-            let _ = writeln!(
-                s,
-                "stroke: limb {} {} ({:.4} m) {} ({} samples), worst {:.1} mm at t = {:.2} s",
-                v.limb,
-                v.side.describe(),
-                v.limit_m,
-                describe_intervals(v.first_t, v.last_t, &v.intervals),
-                v.samples,
-                v.worst_excess_mm,
-                v.worst_t
-            );
-        }
-        if self.angle_violations.is_empty() {
-            let _ = writeln!(s, "joint angles: all within their limits");
-        }
-        for v in &self.angle_violations {
-            let _ = writeln!(
-                s,
-                "joint angle: limb {} over {:.0}° {} ({} samples), worst {:.2}° at t = {:.2} s",
-                v.limb,
-                v.limit_deg,
-                describe_intervals(v.first_t, v.last_t, &v.intervals),
-                v.samples,
-                v.worst_angle_deg,
-                v.worst_t
-            );
-        }
-        for v in &self.limit_violations {
-            let _ = writeln!(
-                s,
-                "{}: {} ({} samples), worst {} at t = {:.2} s (limit {})",
-                v.constraint,
-                describe_intervals(v.first_t, v.last_t, &v.intervals),
-                v.samples,
-                readable(v.worst),
-                v.worst_t,
-                readable(v.limit)
-            );
-        }
-        let f = self.max_abs_force_n.map(readable);
-        let _ = writeln!(
-            s,
-            "max |force| (N):  {}, {}, {}, {} at t = {:.2}, {:.2}, {:.2}, {:.2} s",
-            f[0],
-            f[1],
-            f[2],
-            f[3],
-            self.t_max_abs_force[0],
-            self.t_max_abs_force[1],
-            self.t_max_abs_force[2],
-            self.t_max_abs_force[3]
-        );
-        let p = self.max_abs_power_w;
-        let _ = writeln!(
-            s,
-            "max |power| (W):  {:.2}, {:.2}, {:.2}, {:.2}",
-            p[0], p[1], p[2], p[3]
-        );
-        if let Some(t) = &self.tolerance {
-            let _ = writeln!(s, "{}", t.summary());
-        }
-        if self.samples_without_forces > 0 {
-            let _ = writeln!(
-                s,
-                "forces undefined at {} exactly singular sample(s)",
-                self.samples_without_forces
-            );
-        }
-        s
     }
 }
 
@@ -1014,14 +826,6 @@ mod tests {
         let t = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5];
         assert_eq!(intervals(&t, &[0, 1, 2, 4]), vec![[0.0, 0.2], [0.4, 0.4]]);
         assert_eq!(intervals(&t, &[]), Vec::<[f64; 2]>::new());
-        assert_eq!(
-            describe_intervals(0.0, 0.4, &[[0.0, 0.2], [0.4, 0.4]]),
-            "in 2 stretches: 0.00-0.20, 0.40-0.40 s"
-        );
-        assert_eq!(
-            describe_intervals(0.0, 0.2, &[[0.0, 0.2]]),
-            "from 0.00 to 0.20 s"
-        );
     }
 
     #[test]

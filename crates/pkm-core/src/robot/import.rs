@@ -71,14 +71,19 @@ pub fn import_lab_config(text: &str, source: &str, robot_key: &str) -> Result<Ro
         .iter()
         .find(|(k, p)| robot_key.eq_ignore_ascii_case(k) || robot_key.eq_ignore_ascii_case(p))
     else {
-        return Err(Error::input(format!(
-            "--robot: '{robot_key}' is not a robot of the lab's configuration (known: {})",
-            LAB_ROBOT_KEYS
-                .iter()
-                .map(|(k, _)| *k)
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
+        return Err(crate::error::RequestError::new(
+            "robot",
+            robot_key,
+            format!(
+                "not a robot of the lab's configuration (known: {})",
+                LAB_ROBOT_KEYS
+                    .iter()
+                    .map(|(k, _)| *k)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+        .into());
     };
     let mut robot = if *preset == "upv-5p" {
         upv_5p()

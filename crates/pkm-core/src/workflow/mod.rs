@@ -8,7 +8,6 @@ pub mod holes_answer;
 pub mod plan;
 pub mod study;
 pub mod suggest;
-pub mod table;
 
 pub use holes_answer::{answer, AnswerOptions, HolesAnswer};
 pub use plan::{plan, Plan, PlanGroup};
@@ -16,4 +15,3 @@ pub use study::{
     run_study, ExerciseResult, MobileChoice, MobileRule, StudyResults, StudySettings, StudySetup,
 };
 pub use suggest::{suggest, NewHole, Suggestion, MAX_NEW_HOLES, MAX_SUGGEST_LAYOUTS};
-pub use table::{Cell, CellStatus, Table};

@@ -42,7 +42,7 @@ pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
         print_json(&answer)?;
     } else {
         outln!("geometry {}, robot {}", answer.geometry_label, answer.robot);
-        super::print_text(&answer.certificate.to_text())?;
+        super::print_text(&pkm_report::text::certificate_text(&answer.certificate))?;
     }
     Ok(Acceptance::of_certificate(&answer.certificate).exit_code())
 }

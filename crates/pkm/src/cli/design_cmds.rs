@@ -3,7 +3,7 @@
 use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
-use pkm_core::design::{OptimizeOutcome, SolverKind, SOLVER_NAMES};
+use pkm_core::design::{SolverKind, SOLVER_NAMES};
 use pkm_core::error::{Error, Result};
 use pkm_core::request::{OptimizeRequest, StudyRequest};
 use pkm_core::robot::parse_list;
@@ -103,118 +103,6 @@ fn parse_bounds(spec: &str) -> Result<Vec<[f64; 2]>> {
         .collect()
 }
 
-/// A human-readable summary of an outcome.
-pub fn outcome_text(o: &OptimizeOutcome) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let verdict = match (o.feasible, o.dense_feasible) {
-        (true, true) => "feasible layout found (via points and dense grid)",
-        (true, false) => "feasible at the via points only: the dense check fails",
-        _ => "no feasible layout found",
-    };
-    let _ = writeln!(s, "{verdict}");
-    let _ = writeln!(
-        s,
-        "objective Σ F² = {:.4e} N² over the via points; {} starts (best from start {}, {}), {} evaluations, {:.2} s, solver {}",
-        o.objective_n2,
-        o.starts,
-        o.start_index,
-        serde_json::to_value(o.status).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
-        o.evaluations,
-        o.seconds,
-        o.solver.as_str()
-    );
-    match &o.design {
-        Some(d) => {
-            let _ = writeln!(
-                s,
-                "layout: R = {:.1} mm, Rm = {:.1} mm, ds = {:.1} mm, βFD = {:.1}°, βFI = {:.1}°, βMD = {:.1}°, βMI = {:.1}°",
-                d.r * 1e3,
-                d.rm * 1e3,
-                d.ds * 1e3,
-                d.beta_fd.to_degrees(),
-                d.beta_fi.to_degrees(),
-                d.beta_md.to_degrees(),
-                d.beta_mi.to_degrees()
-            );
-        }
-        None => {
-            let a = o.geometry.to_array();
-            let _ = writeln!(
-                s,
-                "layout: R1..R4 = {:.1}, {:.1}, {:.1}, {:.1} mm, β2 = {:.1}°, β3 = {:.1}°, r1..r3 = {:.1}, {:.1}, {:.1} mm, α2 = {:.1}°, α3 = {:.1}°",
-                a[0] * 1e3, a[1] * 1e3, a[2] * 1e3, a[3] * 1e3,
-                a[4].to_degrees(), a[5].to_degrees(),
-                a[6] * 1e3, a[7] * 1e3, a[8] * 1e3,
-                a[9].to_degrees(), a[10].to_degrees()
-            );
-        }
-    }
-    let g: Vec<String> = o
-        .geometry
-        .to_array()
-        .iter()
-        .map(|v| format!("{v:.6}"))
-        .collect();
-    let _ = writeln!(s, "--geometry-values {}", g.join(","));
-    let c = &o.confidence;
-    let _ = writeln!(
-        s,
-        "confidence: {} local answers, {} distinct, {} reached the best{}",
-        c.local_answers,
-        c.distinct_optima,
-        c.reached_best,
-        if c.active_bounds.is_empty() {
-            String::new()
-        } else {
-            format!("; at a bound: {}", c.active_bounds.join(", "))
-        }
-    );
-    if let Some(sp) = &o.seeds {
-        let objs: Vec<String> = sp
-            .objectives_n2
-            .iter()
-            .map(|v| format!("{v:.4e}"))
-            .collect();
-        let _ = writeln!(
-            s,
-            "seeds {:?}: Σ F² = {} N², spread {:.2} %",
-            sp.seeds,
-            objs.join(", "),
-            sp.spread_percent
-        );
-    }
-    for a in &o.alternatives {
-        let _ = writeln!(s, "alternative: {}", a.summary());
-    }
-    if o.dense_rounds > 0 {
-        let _ = writeln!(
-            s,
-            "dense verification: {} round(s), {} sample(s) added to the constraints",
-            o.dense_rounds,
-            o.added_times.len()
-        );
-    }
-    for v in o.violations.iter().take(12) {
-        let _ = writeln!(
-            s,
-            "violated: {} at t = {:.2} s (value {:.3e})",
-            v.constraint, v.t, v.value
-        );
-    }
-    if o.violations.len() > 12 {
-        let _ = writeln!(s, "... and {} more violations", o.violations.len() - 12);
-    }
-    if let Some(t) = &o.tolerance {
-        let _ = writeln!(s, "{}", t.summary());
-    }
-    if let Some(c) = &o.certificate {
-        let _ = writeln!(s, "certificate: {}", c.summary());
-    }
-    let _ = write!(s, "dense check: {}", o.check.to_text());
-    s
-}
-
 pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
     let request = OptimizeRequest {
         model: model.spec()?,
@@ -255,7 +143,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
             outcome.variables.len(),
             a.via
         );
-        print_text(&outcome_text(&outcome))?;
+        print_text(&pkm_report::text::outcome_text(&outcome))?;
     }
     if let Some(why) = outcome.binding() {
         eprintln!("pkm: no usable layout: {why}");
@@ -328,8 +216,8 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     let answer = StudyRequest::run_setup(&robot, &setup, &|| bar.inc())?;
     bar.finish();
     let results = &answer.results;
-    let t2 = results.table2_markdown();
-    let t3 = results.table3_markdown();
+    let t2 = pkm_report::study_tables::table2_markdown(results);
+    let t3 = pkm_report::study_tables::table3_markdown(results);
     if let Some(dir) = &a.out {
         let json = serde_json::to_string_pretty(&answer)
             .map_err(|e| Error::Output(format!("cannot write results.json: {e}")))?;
@@ -351,7 +239,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         print_json(&answer)?;
     } else {
         // Table 2 carries the notes; Table 3 is shown without repeating them.
-        let mut t3_tables = results.table3();
+        let mut t3_tables = pkm_report::study_tables::table3(results);
         if let Some(last) = t3_tables.last_mut() {
             last.notes.clear();
         }

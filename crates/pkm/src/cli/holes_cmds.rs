@@ -4,11 +4,11 @@ use super::traj_cmds::{LimitsArgs, LoadArgs};
 use super::{outln, print_json, ModelArgs};
 use clap::Args;
 use pkm_core::error::{Error, Result};
-use pkm_core::holes::{self, Catalogue, HoleLayout, SLOTS};
+use pkm_core::holes::{self, Catalogue, HoleLayout};
 use pkm_core::request::{ExerciseSpec, HolesReply, HolesRequest, NewHoles, PlanRequest};
-use pkm_core::robot::{Geometry, Robot};
+use pkm_core::robot::Robot;
 use pkm_report::plot::{render_sheet, Format};
-use std::fmt::Write;
+use pkm_report::text::{geometry_values, hole_csv, hole_table, hole_text, layout_line};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -107,89 +107,6 @@ fn exercise_specs(list: &str, force_file: Option<&std::path::Path>) -> Result<Ve
         out[0].force_file = Some(f.to_path_buf());
     }
     Ok(out)
-}
-
-/// `0.400 m` or `(0.400 m, 90.0°)`.
-fn hole_text(radius_m: f64, angle_deg: Option<f64>) -> String {
-    match angle_deg {
-        Some(a) => format!("{:.3} m, {:>5.1}°", radius_m, a),
-        None => format!("{radius_m:.3} m       "),
-    }
-}
-
-/// The hole table of a layout, one row per anchor: what a technician mounts.
-fn hole_table(layout: &HoleLayout) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "  anchor          hole  position           x (mm)   y (mm)  in"
-    );
-    for slot in SLOTS {
-        let Some(h) = layout.holes.get(&slot.key()) else {
-            continue;
-        };
-        let _ = writeln!(
-            s,
-            "  {:<14} {:>5}  {}  {:>7.1}  {:>7.1}  {}",
-            slot.key(),
-            if h.new {
-                "NEW".to_string()
-            } else {
-                h.hole.to_string()
-            },
-            hole_text(h.radius_m, h.angle_deg),
-            h.x_mm,
-            h.y_mm,
-            if h.new {
-                "to bore".to_string()
-            } else {
-                h.configurations.join(", ")
-            }
-        );
-    }
-    s
-}
-
-fn hole_csv(layout: &HoleLayout) -> String {
-    let mut s = String::from("anchor,platform,limb,hole,new,radius_m,angle_deg,x_mm,y_mm\n");
-    for slot in SLOTS {
-        if let Some(h) = layout.holes.get(&slot.key()) {
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{:.3},{:.3}",
-                slot.key(),
-                if slot.platform() == holes::Platform::Base {
-                    "base"
-                } else {
-                    "mobile"
-                },
-                h.limb,
-                h.hole,
-                h.new,
-                h.radius_m,
-                h.angle_deg.map_or(String::new(), |a| a.to_string()),
-                h.x_mm,
-                h.y_mm
-            );
-        }
-    }
-    s
-}
-
-fn geometry_values(g: &Geometry) -> String {
-    let v: Vec<String> = g.to_array().iter().map(|x| format!("{x:.6}")).collect();
-    v.join(",")
-}
-
-fn layout_line(l: &HoleLayout) -> String {
-    format!(
-        "Σ F² = {:.4e} N²{}",
-        l.objective_n2,
-        match &l.configuration {
-            Some(c) => format!(" ({})", c.to_uppercase()),
-            None => String::new(),
-        }
-    )
 }
 
 fn write_outputs(

@@ -381,7 +381,7 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
             answer.report.geometry_label,
             answer.robot
         );
-        print_text(&answer.report.to_text())?;
+        print_text(&pkm_report::text::check_text(&answer.report))?;
     }
     Ok(answer.acceptance().exit_code())
 }

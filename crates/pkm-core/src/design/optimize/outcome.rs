@@ -83,27 +83,6 @@ pub struct Alternative {
     pub margins: MarginsAchieved,
 }
 
-impl Alternative {
-    /// One line for a person, with the layout as `--geometry-values`.
-    pub fn summary(&self) -> String {
-        let g: Vec<String> = self
-            .geometry
-            .to_array()
-            .iter()
-            .map(|v| format!("{v:.6}"))
-            .collect();
-        format!(
-            "Σ F² = {:.4e} N² (+{:.2} %), differs by up to {:.0} mm / {:.0}°; {}; --geometry-values {}",
-            self.objective_n2,
-            self.above_best_percent,
-            self.differs_by[0],
-            self.differs_by[1],
-            self.margins.summary(),
-            g.join(",")
-        )
-    }
-}
-
 /// Answers over several seeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeedSpread {
