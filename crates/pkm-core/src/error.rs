@@ -157,7 +157,7 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 /// A value quoted for a message, with invisible characters (byte-order marks, NULs, control
 /// characters) shown as escapes so the user sees what is wrong.
-pub fn quoted(s: &str) -> String {
+pub(crate) fn quoted(s: &str) -> String {
     let mut out = String::from("'");
     for c in s.chars() {
         if c.is_control()
@@ -178,7 +178,7 @@ pub fn quoted(s: &str) -> String {
 /// Refuse arrays of the wrong length in a TOML text: `parsed` is what the text deserialized to;
 /// serde reads a fixed-size array from the first items and drops the rest, so every array of
 /// the text is compared with the same key of `parsed` written back.
-pub fn check_toml_array_lengths<T: serde::Serialize>(
+pub(crate) fn check_toml_array_lengths<T: serde::Serialize>(
     text: &str,
     source: &str,
     parsed: &T,
@@ -246,7 +246,7 @@ pub fn read_text(path: &std::path::Path) -> Result<String> {
 }
 
 /// The 1-based line and column of a byte offset of `text`.
-pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let mut cut = offset.min(text.len());
     while !text.is_char_boundary(cut) {
         cut -= 1;
@@ -259,7 +259,7 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
 
 /// One-line message from a TOML error: `source:line:column: [key: ]message`, naming the key of
 /// the offending line when the parser's message does not.
-pub fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
+pub(crate) fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
     let message = e.message().trim().replace('\n', " ");
     let Some(span) = e.span() else {
         return Error::input(format!("{source}: {message}"));

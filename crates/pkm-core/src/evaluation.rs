@@ -134,7 +134,7 @@ impl Model {
 /// The forces as the dense check reports them, from Φx, its det and adjugate and the demand
 /// ∇ₓV − Q_ext: `None` at a numerically singular pose (|det| tiny against Hadamard's bound, the
 /// product of the row norms) or where they are not finite.
-pub fn checked_forces(
+pub(crate) fn checked_forces(
     robot: &crate::robot::Robot,
     jacobian: &Matrix4<f64>,
     det: f64,

@@ -525,7 +525,7 @@ impl fmt::Display for Constraint {
 
 /// The constraint values of points considered together, point by point and in the order of
 /// `constraints`: det_ref is the det of largest magnitude among them (by value, sign kept).
-pub fn values_of<T: Scalar>(
+pub(crate) fn values_of<T: Scalar>(
     limits: &Limits,
     constraints: &[Constraint],
     points: &[PointValues<T>],
@@ -591,7 +591,7 @@ impl Tolerance {
 }
 
 /// The index of the det of largest magnitude (the paper's det_ref), by value; 0 when empty.
-pub fn reference_index(dets: impl IntoIterator<Item = f64>) -> usize {
+pub(crate) fn reference_index(dets: impl IntoIterator<Item = f64>) -> usize {
     let mut best = (0, f64::NEG_INFINITY);
     for (k, d) in dets.into_iter().enumerate() {
         if d.abs() > best.1 {

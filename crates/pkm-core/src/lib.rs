@@ -84,6 +84,7 @@ pub mod interval;
 pub mod kinematics;
 pub mod linalg;
 pub mod model;
+pub mod prelude;
 pub mod request;
 pub mod robot;
 pub mod scalar;

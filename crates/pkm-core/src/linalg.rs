@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 /// `m·v`, written out: nalgebra's generic product runs through its gemv kernel, which for dual
 /// numbers spends whole dual operations on the α = 1, β = 0 scalings.
 #[inline]
-pub fn mat3_vec<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+pub(crate) fn mat3_vec<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
     Vector3::new(
         m[(0, 0)] * v.x + m[(0, 1)] * v.y + m[(0, 2)] * v.z,
         m[(1, 0)] * v.x + m[(1, 1)] * v.y + m[(1, 2)] * v.z,
@@ -21,7 +21,7 @@ pub fn mat3_vec<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
 
 /// `m·v` for 4×4, written out (see [`mat3_vec`]).
 #[inline]
-pub fn mat4_vec<T: Scalar>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
+pub(crate) fn mat4_vec<T: Scalar>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
     Vector4::from_fn(|r, _| {
         m[(r, 0)] * v[0] + m[(r, 1)] * v[1] + m[(r, 2)] * v[2] + m[(r, 3)] * v[3]
     })
@@ -29,7 +29,7 @@ pub fn mat4_vec<T: Scalar>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
 
 /// `mᵀ·v` for 4×4, written out.
 #[inline]
-pub fn mat4_tr_vec<T: Scalar>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
+pub(crate) fn mat4_tr_vec<T: Scalar>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
     Vector4::from_fn(|c, _| {
         m[(0, c)] * v[0] + m[(1, c)] * v[1] + m[(2, c)] * v[2] + m[(3, c)] * v[3]
     })
@@ -37,14 +37,14 @@ pub fn mat4_tr_vec<T: Scalar>(m: &Matrix4<T>, v: &Vector4<T>) -> Vector4<T> {
 
 /// Euclidean norm of a 3-vector.
 #[inline]
-pub fn norm3<T: Scalar>(v: &Vector3<T>) -> T {
+pub(crate) fn norm3<T: Scalar>(v: &Vector3<T>) -> T {
     v.dot(v).sqrt()
 }
 
 /// The six 2×2 minors of two rows `x` (upper) and `y` (lower), columns in the order (0,1),
 /// (0,2), (0,3), (1,2), (1,3), (2,3).
 #[inline]
-pub fn row_minors<T: Scalar>(x: &[T; 4], y: &[T; 4]) -> [T; 6] {
+pub(crate) fn row_minors<T: Scalar>(x: &[T; 4], y: &[T; 4]) -> [T; 6] {
     const COLS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
     COLS.map(|(a, b)| x[a] * y[b] - y[a] * x[b])
 }
@@ -59,7 +59,7 @@ fn minors<T: Scalar>(m: &Matrix4<T>) -> ([T; 6], [T; 6]) {
 /// The determinant from the minors of rows (0, 1) and of rows (2, 3) (Laplace expansion): a
 /// search that pairs many upper with many lower row pairs computes each side's minors once.
 #[inline]
-pub fn det_from_minors<T: Scalar>(s: &[T; 6], c: &[T; 6]) -> T {
+pub(crate) fn det_from_minors<T: Scalar>(s: &[T; 6], c: &[T; 6]) -> T {
     s[0] * c[5] - s[1] * c[4] + s[2] * c[3] + s[3] * c[2] - s[4] * c[1] + s[5] * c[0]
 }
 
@@ -71,7 +71,7 @@ pub fn det4<T: Scalar>(m: &Matrix4<T>) -> T {
 }
 
 /// The determinant and the adjugate (det·m⁻¹, defined also when m is singular).
-pub fn det_adjugate4<T: Scalar>(m: &Matrix4<T>) -> (T, Matrix4<T>) {
+pub(crate) fn det_adjugate4<T: Scalar>(m: &Matrix4<T>) -> (T, Matrix4<T>) {
     let (s, c) = minors(m);
     let a = |i: usize, j: usize| m[(i, j)];
     let adj = Matrix4::new(
@@ -96,13 +96,13 @@ pub fn det_adjugate4<T: Scalar>(m: &Matrix4<T>) -> (T, Matrix4<T>) {
 }
 
 /// Solve `m·x = b` as `adj(m)·b / det`; `None` when det is zero or not finite.
-pub fn solve4<T: Scalar>(m: &Matrix4<T>, b: &Vector4<T>) -> Option<Vector4<T>> {
+pub(crate) fn solve4<T: Scalar>(m: &Matrix4<T>, b: &Vector4<T>) -> Option<Vector4<T>> {
     let (det, adj) = det_adjugate4(m);
     solve_with_adjugate(det, &adj, b)
 }
 
 /// `adj·b / det`, the solve of [`solve4`] from a determinant and adjugate already computed.
-pub fn solve_with_adjugate<T: Scalar>(
+pub(crate) fn solve_with_adjugate<T: Scalar>(
     det: T,
     adj: &Matrix4<T>,
     b: &Vector4<T>,

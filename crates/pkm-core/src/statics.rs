@@ -274,7 +274,7 @@ pub fn potential_gradient<T: Scalar>(
 
 /// Limb `limb`'s (0-based) part of ∇ₓV: it depends on the limb's own anchors only.
 #[inline(always)]
-pub fn limb_gravity_force<T: Scalar>(
+pub(crate) fn limb_gravity_force<T: Scalar>(
     robot: &Robot,
     limb: usize,
     kin: &LimbKinematics<T>,
@@ -298,7 +298,7 @@ pub fn limb_gravity_force<T: Scalar>(
 /// The platform's (and the boot's, when carried) part of ∇ₓV, which no anchor changes:
 /// `(∂c/∂x)ᵀ·m·g` of each body rigid with the platform.
 #[inline]
-pub fn platform_gravity_forces<T: Scalar>(
+pub(crate) fn platform_gravity_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     opts: &StaticsOptions,
@@ -314,7 +314,7 @@ pub fn platform_gravity_forces<T: Scalar>(
 /// ∇ₓV from its parts, summed in one fixed order (limbs 1-4, then the platform's bodies) so
 /// that every caller gets the same bits.
 #[inline]
-pub fn sum_gravity<T: Scalar>(
+pub(crate) fn sum_gravity<T: Scalar>(
     limbs: &[Vector4<T>; 4],
     platform: &[Option<Vector4<T>>; 2],
 ) -> Vector4<T> {
@@ -330,7 +330,10 @@ pub fn sum_gravity<T: Scalar>(
 
 /// Q_ext of a platform-frame wrench.
 #[inline]
-pub fn external_generalized<T: Scalar>(kin: &PoseKinematics<T>, load: &ExternalLoad) -> Vector4<T> {
+pub(crate) fn external_generalized<T: Scalar>(
+    kin: &PoseKinematics<T>,
+    load: &ExternalLoad,
+) -> Vector4<T> {
     let f_world = mat3_vec(&kin.rotation, &vec3::<T>(load.force_n));
     let t_world = mat3_vec(&kin.rotation, &vec3::<T>(load.torque_n_m));
     let n = kin.normal();
@@ -350,7 +353,7 @@ pub fn wrench_generalized<T: Scalar>(kin: &PoseKinematics<T>, w: &[T; 6]) -> Vec
 /// Q_ext at an instant: the exercise's own wrench when it carries one (see
 /// [`wrench_generalized`]), else the constant `load`.
 #[inline]
-pub fn external_at<T: Scalar>(
+pub(crate) fn external_at<T: Scalar>(
     kin: &PoseKinematics<T>,
     load: &ExternalLoad,
     wrench: Option<&[T; 6]>,
@@ -408,7 +411,7 @@ pub fn forces_and_det<T: Scalar>(
 /// `μc·sign(q̇) + μv·q̇` (sign(0) = 0), which an enclosure can evaluate without branching. The
 /// exercise's `wrench`, when given, replaces `load` (see [`generalized_forces`]).
 #[allow(clippy::too_many_arguments)]
-pub fn forces_with_adjugate<T: Scalar>(
+pub(crate) fn forces_with_adjugate<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     det: T,
@@ -435,7 +438,7 @@ pub fn forces_with_adjugate<T: Scalar>(
 
 /// The forces from Φx, its det and adjugate and the demand ∇ₓV − Q_ext (see
 /// [`forces_with_adjugate`]); `None` where det is zero or not finite.
-pub fn forces_from_demand<T: Scalar>(
+pub(crate) fn forces_from_demand<T: Scalar>(
     robot: &Robot,
     jacobian: &Matrix4<T>,
     det: T,

@@ -191,7 +191,7 @@ pub fn write(dir: &Path, report: &Report) -> Result<PathBuf> {
     write_with(dir, report, &[])
 }
 
-/// [`write`], with more files (name, bytes) written into `dir` together with the page: every
+/// [`write()`], with more files (name, bytes) written into `dir` together with the page: every
 /// file is staged first and then renamed, so a failure leaves the previous set in place.
 pub fn write_with(dir: &Path, report: &Report, extra: &[(&str, Vec<u8>)]) -> Result<PathBuf> {
     let page = dir.join("report.html");

@@ -1,5 +1,6 @@
 //! What people look at and what the controller runs: plots, the HTML report, lab-format export.
 
+#![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod export;

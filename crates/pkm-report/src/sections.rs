@@ -60,7 +60,7 @@ fn run_of(
     }
 }
 
-/// Animation frames of one layout along an exercise (at most [`FRAMES`]); each limb is coloured
+/// Animation frames of one layout along an exercise (at most `FRAMES`); each limb is coloured
 /// by the fraction of its nearest limit left, read from the feasibility constraints.
 pub fn animation(model: &Model, run: &Run, limits: &Limits) -> Animation {
     let base = model.base_anchors().map(|a| [a.x, a.y, a.z]);

@@ -504,7 +504,7 @@ pub fn check_with_progress(
 /// The constraint values of every sample, `g ≥ 0` feasible (see [`crate::feasibility`]): one row
 /// per sample, one column per constraint of `limits.constraints()`, with the det of largest
 /// magnitude over the samples as det_ref.
-pub fn constraint_values(evals: &[PoseEvaluation], limits: &Limits) -> Vec<Vec<f64>> {
+pub(crate) fn constraint_values(evals: &[PoseEvaluation], limits: &Limits) -> Vec<Vec<f64>> {
     let constraints = limits.constraints();
     let points: Vec<_> = evals.iter().map(|e| e.point_values()).collect();
     let mut out = vec![Vec::with_capacity(constraints.len()); evals.len()];

@@ -343,7 +343,7 @@ type SlsqpConstraint = fn(&[f64], Option<&mut [f64]>, &mut ()) -> f64;
 
 /// The feasibility phase: minimize `Σ max(0, τ − g_i)²` over the bounds (SLSQP, exact gradients)
 /// so that a local solve can start from a point that satisfies every constraint.
-pub fn restore_feasibility(
+pub(crate) fn restore_feasibility(
     problem: &DesignProblem,
     x0: &[f64],
     max_evals: usize,

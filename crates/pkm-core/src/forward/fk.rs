@@ -45,7 +45,7 @@ pub struct FkSolution {
 
 /// An angle wrapped into (−π, π] (rad): the platform's θ and ψ are periodic, and a controller
 /// that does not wrap would turn the platform a whole revolution for 2π.
-pub fn wrap_angle(a: f64) -> f64 {
+pub(crate) fn wrap_angle(a: f64) -> f64 {
     let w = a.rem_euclid(std::f64::consts::TAU);
     if w > std::f64::consts::PI {
         w - std::f64::consts::TAU
@@ -55,7 +55,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 /// The pose with θ and ψ wrapped into (−π, π].
-pub fn wrap_pose(x: &Pose) -> Pose {
+pub(crate) fn wrap_pose(x: &Pose) -> Pose {
     Pose::new(x[0], x[1], wrap_angle(x[2]), wrap_angle(x[3]))
 }
 
@@ -171,7 +171,7 @@ pub fn same_assembly_mode(model: &Model, a: &Pose, b: &Pose, samples: usize) -> 
 
 /// Starting poses for the robot's working assembly mode: a level platform above limb 4's base
 /// joint, then slightly tilted variants.
-pub fn level_guesses(model: &Model, lengths: &Vector4<f64>) -> Vec<Pose> {
+pub(crate) fn level_guesses(model: &Model, lengths: &Vector4<f64>) -> Vec<Pose> {
     let ds = model.geometry().strut_offset;
     let mut out = vec![Pose::new(ds, lengths[3], 0.0, 0.0)];
     for (dt, dp) in [
@@ -187,7 +187,7 @@ pub fn level_guesses(model: &Model, lengths: &Vector4<f64>) -> Vec<Pose> {
     out
 }
 
-/// The solution in the working assembly mode: Newton from [`level_guesses`], first that
+/// The solution in the working assembly mode: Newton from `level_guesses`, first that
 /// converges. Returns the solution and the guess that reached it.
 pub fn solve_working_mode(
     model: &Model,

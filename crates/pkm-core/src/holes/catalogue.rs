@@ -696,7 +696,7 @@ pub fn default_grid() -> Catalogue {
 /// The default grid of a robot, within its design bounds: radii every 10 mm, angles every 5°
 /// (from the first multiple of 5° at or above the lower bound, at least 10°, to 180°), ds every
 /// 10 mm. On the 3UPS-RPU this is [`default_grid`].
-pub fn default_grid_for(robot: &crate::robot::Robot) -> Catalogue {
+pub(crate) fn default_grid_for(robot: &crate::robot::Robot) -> Catalogue {
     let b = robot.layouts.design7_bounds();
     let angle_lo = ((b[3].0.to_degrees() - 1e-9) / 5.0).ceil().max(2.0) * 5.0;
     let angle_hi = ((b[3].1.to_degrees() + 1e-9) / 5.0).floor().min(36.0) * 5.0;

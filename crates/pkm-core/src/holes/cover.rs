@@ -19,7 +19,7 @@ pub struct Chosen {
 /// `costs[item][e]`: the cost of exercise `e` on `item` (`None`: the item cannot serve it), for
 /// `n ≤ MAX_COVER_EXERCISES` exercises. Returns the cover of every exercise some item serves,
 /// with the fewest items, then the least total cost, then the lowest item indices.
-pub fn fewest_cover(costs: &[Vec<Option<f64>>], n: usize) -> Vec<Chosen> {
+pub(crate) fn fewest_cover(costs: &[Vec<Option<f64>>], n: usize) -> Vec<Chosen> {
     assert!(
         n <= MAX_COVER_EXERCISES,
         "at most {MAX_COVER_EXERCISES} exercises"

@@ -6,10 +6,9 @@ pub mod catalogue;
 pub mod cover;
 pub mod search;
 
-pub use catalogue::{
-    default_grid, default_grid_for, Catalogue, Extent, Hole, Platform, Slot, SLOTS,
-};
+pub(crate) use catalogue::default_grid_for;
+pub use catalogue::{default_grid, Catalogue, Extent, Hole, Platform, Slot, SLOTS};
 pub use search::{
-    describe_layout, feasible_layouts, feasible_layouts_bounded, search, search_candidates, verify,
-    Candidates, CoupledCounts, HoleLayout, HoleOptions, HoleSearch, LimbPrune, UsedHole,
+    feasible_layouts, search, search_candidates, verify, Candidates, CoupledCounts, HoleLayout,
+    HoleOptions, HoleSearch, LimbPrune, UsedHole,
 };

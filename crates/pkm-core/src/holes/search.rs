@@ -925,7 +925,7 @@ pub fn feasible_layouts(
 
 /// [`feasible_layouts`], or `None` when more than `max_layouts` layouts (of limbs that each
 /// pass on their own) would be examined: the caller decides what such a search is worth.
-pub fn feasible_layouts_bounded(
+pub(crate) fn feasible_layouts_bounded(
     robot: &Arc<Robot>,
     cands: &Candidates,
     configurations: &[(String, [usize; 7])],
@@ -1149,7 +1149,7 @@ fn feasible_layouts_within(
 }
 
 /// The report of layout `idx` of the candidates.
-pub fn describe_layout(
+pub(crate) fn describe_layout(
     cands: &Candidates,
     configurations: &[(String, [usize; 7])],
     idx: &[usize; 7],

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 pub struct StudyRequest {
     /// The robot (default `upv-3ups-rpu`).
     pub robot: RobotSpec,
-    /// A study file (TOML): exercises, via, starts, seed, load_N, [rounding], [bounds].
+    /// A study file (TOML): exercises, via, starts, seed, load_N, `[rounding]`, `[bounds]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub file: Option<PathBuf>,
     /// The shared mobile platform of stage 2: `median` (the paper's) or `optimize`.

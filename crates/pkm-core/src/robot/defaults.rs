@@ -13,7 +13,7 @@ pub const LAB_COMMAND_CLAMP_V: f64 = 5.0;
 
 /// The actuator capacity the controller's clamp gives (N): 142.3 N on limbs 1-3, 1233.4 N on
 /// limb 4.
-pub fn lab_capacity_n() -> [f64; 4] {
+pub(crate) fn lab_capacity_n() -> [f64; 4] {
     LAB_NEWTON_PER_VOLT.map(|k| k * LAB_COMMAND_CLAMP_V)
 }
 
@@ -23,7 +23,7 @@ pub(crate) const SOURCE: &str =
 
 /// The 3UPS-RPU's hole configurations CF0-CF8 (default CF1, the lab's; the optimizer starts
 /// from CF0, the paper's original layout (25)).
-pub fn upv_3ups_rpu_layouts() -> Layouts {
+pub(crate) fn upv_3ups_rpu_layouts() -> Layouts {
     Layouts {
         default: "cf1".into(),
         design_start: "cf0".into(),
@@ -37,7 +37,7 @@ pub fn upv_3ups_rpu_layouts() -> Layouts {
 }
 
 /// The 3UPS-RPU's actuator capacity: the controller's force-to-voltage factors and its clamp.
-pub fn upv_3ups_rpu_actuators() -> Option<Actuators> {
+pub(crate) fn upv_3ups_rpu_actuators() -> Option<Actuators> {
     Some(Actuators {
         capacity_n: lab_capacity_n(),
         verified: true,

@@ -18,7 +18,7 @@ pub const ROBOT_PRESETS: &[&str] = &["upv-3ups-rpu", "upv-5p"];
 
 /// Limb 4's rod inertia from the lab's order (limb along y) to pkm's (limb along z): y and z
 /// swapped.
-pub fn rpu_rod_inertia_from_lab(i: [f64; 6]) -> [f64; 6] {
+pub(crate) fn rpu_rod_inertia_from_lab(i: [f64; 6]) -> [f64; 6] {
     let [xx, xy, xz, yy, yz, zz] = i;
     [xx, xz, xy, zz, yz, yy]
 }
@@ -97,7 +97,7 @@ pub fn upv_3ups_rpu() -> Robot {
 
 /// The 5p's hole configurations CF1-CF8 (it has no CF0): R1 = 0.5 m, R4 = 0.15 m,
 /// r1 = r2 = r3 = 0.3 m, α2 = α3 = 10° in all.
-pub fn upv_5p_layouts() -> Layouts {
+pub(crate) fn upv_5p_layouts() -> Layouts {
     let cf =
         |r2: f64, r3: f64, b2: f64, b3: f64| [0.5, r2, r3, 0.15, b2, b3, 0.3, 0.3, 0.3, 10.0, 10.0];
     Layouts {

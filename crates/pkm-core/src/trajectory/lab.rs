@@ -16,7 +16,7 @@ pub fn parse_rows(text: &str, source: &str) -> Result<Vec<[f64; 4]>> {
 }
 
 /// Parse rows of exactly `N` finite numbers; `source` names the file in error messages.
-pub fn parse_table<const N: usize>(text: &str, source: &str) -> Result<Vec<[f64; N]>> {
+pub(crate) fn parse_table<const N: usize>(text: &str, source: &str) -> Result<Vec<[f64; N]>> {
     let mut rows = Vec::new();
     for (index, line) in text.lines().enumerate() {
         let line_no = index + 1;
@@ -69,7 +69,7 @@ pub fn read_rows(path: &Path) -> Result<Vec<[f64; 4]>> {
 }
 
 /// Number of fields on the first non-empty line (0 for an empty text).
-pub fn column_count(text: &str) -> usize {
+pub(crate) fn column_count(text: &str) -> usize {
     text.lines()
         .map(str::trim)
         .find(|l| !l.is_empty())
@@ -77,7 +77,7 @@ pub fn column_count(text: &str) -> usize {
 }
 
 /// Format one row as the lab does: four numbers, 6 decimals, single spaces.
-pub fn format_row(row: &[f64; 4]) -> String {
+pub(crate) fn format_row(row: &[f64; 4]) -> String {
     format!("{:.6} {:.6} {:.6} {:.6}", row[0], row[1], row[2], row[3])
 }
 

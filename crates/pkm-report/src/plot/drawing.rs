@@ -586,6 +586,7 @@ pub fn sheet_height(drawings: &[Drawing], columns: usize, width: u32) -> u32 {
     (40.0 + rows * (plot_w * aspect + 110.0)).clamp(250.0, 2000.0) as u32
 }
 
+/// Render `drawings` on one sheet, `columns` per row, under `title`, at `width` × `height` px.
 pub fn render_sheet(
     title: &str,
     drawings: &[Drawing],

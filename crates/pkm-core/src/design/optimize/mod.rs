@@ -1,9 +1,9 @@
-//! The whole optimizer, phase by phase: the search ([`multistart`]: feasibility phase, seeded
-//! multistart in parallel, refinement, basin hops), verification ([`verify`]: dense rounds that
-//! add the worst violating samples to the constraint set and solve again, robust rounds over the
-//! builds within a tolerance), the evidence ([`alternatives`]: confidence, near-best layouts) and
-//! the answer ([`outcome`], judged by the one acceptance gate). Settings are split the same way
-//! ([`settings`]).
+//! The whole optimizer, phase by phase (one file each): the search (`multistart`: feasibility
+//! phase, seeded multistart in parallel, refinement, basin hops), verification (`verify`: dense
+//! rounds that add the worst violating samples to the constraint set and solve again, robust
+//! rounds over the builds within a tolerance), the evidence (`alternatives`: confidence,
+//! near-best layouts) and the answer ([`OptimizeOutcome`], judged by the one acceptance gate).
+//! The settings are split the same way ([`OptimizeOptions`]).
 
 mod alternatives;
 mod multistart;

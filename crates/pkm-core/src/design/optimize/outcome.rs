@@ -95,7 +95,7 @@ pub struct SeedSpread {
     pub spread_percent: f64,
 }
 
-/// The outcome of [`optimize`].
+/// The outcome of [`crate::design::optimize()`].
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct OptimizeOutcome {
     /// The exercise's name.
