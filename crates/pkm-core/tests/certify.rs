@@ -303,10 +303,13 @@ fn a_budget_too_small_is_undecided_never_certified() {
     // Together the undecided intervals cover what was not proven: here from the 4th piece on.
     assert!((cert.failures.last().unwrap().t[1] - 10.0).abs() < 1e-12);
     opts.max_boxes = 0;
-    assert!(certify(&model, &traj, &opts)
-        .unwrap_err()
-        .to_string()
-        .contains("--boxes"));
+    match certify(&model, &traj, &opts).unwrap_err() {
+        pkm_core::Error::Request(r) => {
+            assert_eq!((r.field.as_str(), r.value.as_str()), ("boxes", "0"));
+            assert!(r.reason.contains("between 1 and"), "{}", r.reason);
+        }
+        e => panic!("a request error naming the box budget, got {e}"),
+    }
 }
 
 #[test]

@@ -565,9 +565,6 @@ fn model_of(robot: &Robot, geometry: &Geometry) -> PyResult<Model> {
     Ok(ok(Model::new(robot.inner.clone(), geometry.inner))?.with_label(geometry.label.clone()))
 }
 
-/// Largest |velocity| component `evaluate` accepts (m/s, rad/s).
-const MAX_RATE: f64 = 100.0;
-
 /// Evaluate N poses (an (N, 4) array, m and rad) of a layout: a dict of arrays `q` (N, 4),
 /// `det` (N,), `ots_min_deg` (N,), `joint_angles_deg` (N, 4), `forces_N` (N, 4, NaN where Φx is
 /// singular). The load is the paper's patient load F = (45, 0, −45) N unless `load` is given
@@ -611,18 +608,12 @@ fn evaluate<'py>(
     let p = row_major(poses.as_array());
     let v = velocities.as_ref().map(|v| row_major(v.as_array()));
     if let Some(v) = &v {
-        // As the CLI's --velocity: finite, and within what any exercise of this robot reaches.
-        if let Some(i) = v
-            .iter()
-            .position(|x| !(x.is_finite() && x.abs() <= MAX_RATE))
-        {
-            return Err(PyValueError::new_err(format!(
-                "velocities row {} column {}: {} is not a plausible rate (finite, at most {MAX_RATE} \
-                 m/s or rad/s)",
-                i / 4,
-                i % 4,
-                v[i]
-            )));
+        // The core's rule for the CLI's --velocity, row by row.
+        for (i, row) in v.chunks(4).enumerate() {
+            ok(pkm_core::request::check_rate(
+                row,
+                &format!("velocities row {i}"),
+            ))?;
         }
     }
     let load = load_of(load)?;

@@ -111,6 +111,19 @@ def test_the_verdicts_and_the_caps_are_the_cores_in_python_and_the_cli(robot):
         pkm.optimize(robot, "tr1", starts=200000)
     with pytest.raises(ValueError, match=r"builds: at most 100000, got 3000000"):
         pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", tolerance=(1, 0.5), builds=3000000)
+    # The velocity cap and the seeds × starts cap, as `pkm pose --velocity 1e200,0,0,0` and
+    # `pkm optimize tr1 --seeds 200 --starts 1000` refuse them.
+    with pytest.raises(ValueError, match=r"velocities row 0: component 1 is not a plausible rate .*, got 1e200"):
+        pkm.evaluate(robot, pkm.Geometry.preset("cf1"), np.array([[0.0, 0.7, 0.0, 0.0]]),
+                     velocities=np.array([[1e200, 0.0, 0.0, 0.0]]))
+    cli_fails = subprocess.run([cli_binary(), "pose", "--pose", "0,0.7,0,0", "--velocity", "1e200,0,0,0"],
+                               capture_output=True, text=True)
+    assert cli_fails.returncode == 2 and "--velocity: component 1 is not a plausible rate" in cli_fails.stderr
+    with pytest.raises(ValueError, match=r"seeds"):
+        pkm.optimize(robot, "tr1", seeds=200, starts=1000)
+    cli_fails = subprocess.run([cli_binary(), "optimize", "tr1", "--seeds", "200", "--starts", "1000"],
+                               capture_output=True, text=True)
+    assert cli_fails.returncode == 2 and "--seeds" in cli_fails.stderr
     # A robust search that fails says why, here as at the shell.
     o = pkm.optimize(robot, "tr5", starts=4, profile="lab", tolerance=(8, 4))
     cli = cli_json("optimize", "tr5", "--starts", "4", "--profile", "lab", "--tolerance", "8,4", "--json", code=1)
@@ -280,7 +293,8 @@ def test_evaluation_reads_any_array_layout_and_the_velocities(robot):
     # Velocities are checked like the poses.
     bad = vel.copy()
     bad[3, 1] = np.nan
-    with pytest.raises(ValueError, match="velocities row 3 column 1"):
+    # (the core's rate rule, as for `pkm pose --velocity`: components count from 1)
+    with pytest.raises(ValueError, match="velocities row 3: component 2 is not a plausible rate"):
         pkm.evaluate(robot, g, poses, bad)
     # Friction follows q̇: the velocities change the forces, not the geometry.
     still = pkm.evaluate(robot, g, poses)
