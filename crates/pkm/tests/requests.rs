@@ -668,3 +668,44 @@ fn the_design_and_hole_requests_round_trip_through_json_and_refuse_unknown_keys(
     assert!(serde_json::from_str::<PlanRequest>(r#"{"exercises": "tr1"}"#).is_err());
     assert!(serde_json::from_str::<FkRequest>(r#"{"lengths": [0.7, 0.7, 0.7]}"#).is_err());
 }
+
+#[test]
+fn fk_along_a_joint_file_through_the_library_equals_the_cli() {
+    use pkm_core::request::FkFileRequest;
+    let Some(qinde) = common::lab_file("ref_qinde_TRR8_CF1_V1.txt") else {
+        return;
+    };
+    let request = FkFileRequest {
+        model: cf("cf1"),
+        qinde: qinde.clone(),
+        guess: None,
+    };
+    let library = serde_json::to_value(request.run().unwrap()).unwrap();
+    let cli = pkm_json(
+        &[
+            "fk",
+            "--geometry",
+            "cf1",
+            "--qinde",
+            qinde.to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(library, cli);
+    assert_eq!(cli["rows"], 8793);
+    let text = serde_json::to_string(&request).unwrap();
+    assert_eq!(
+        serde_json::from_str::<FkFileRequest>(&text).unwrap(),
+        request
+    );
+    let missing = FkFileRequest {
+        qinde: "no-such-qinde.txt".into(),
+        ..request
+    };
+    assert!(missing
+        .run()
+        .unwrap_err()
+        .to_string()
+        .contains("no-such-qinde.txt"));
+}

@@ -5,8 +5,10 @@ use super::spec::ModelSpec;
 use crate::error::{RequestError, Result};
 use crate::evaluation::JudgedModes;
 use crate::feasibility::{Limits, Profile};
+use crate::forward::fk::{ContinuationReport, Predictor, Start};
 use crate::forward::{all_modes, fk, FkOptions, FkReport, DEFAULT_FK_BOXES};
 use crate::kinematics::Pose;
+use crate::trajectory::lab;
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 
@@ -95,5 +97,51 @@ impl FkRequest {
             guess,
             &FkOptions::default(),
         )?)))
+    }
+}
+
+/// Forward kinematics with continuation along a lab joint file (`pkm fk --qinde FILE`): one
+/// Newton solve per 10 ms row from the previous pose, as the robot's controller does.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FkFileRequest {
+    /// Robot and layout.
+    pub model: ModelSpec,
+    /// The lab's `ref_qinde_*.txt` (rows of q13 q23 q33 q42, m, every 10 ms).
+    pub qinde: std::path::PathBuf,
+    /// The first row's starting pose (m, rad); default the working assembly mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub guess: Option<[f64; 4]>,
+}
+
+impl FkFileRequest {
+    /// Solve every row; a row Newton cannot follow is an error naming the file and the row.
+    pub fn run(&self) -> Result<ContinuationReport> {
+        if self.qinde.as_os_str().is_empty() {
+            return Err(RequestError::new("qinde", "", "give the joint file").into());
+        }
+        if let Some(g) = self.guess {
+            if g.iter().any(|v| !v.is_finite()) {
+                return Err(RequestError::new("guess", "", "must be four finite numbers").into());
+            }
+        }
+        let model = self.model.model()?;
+        let rows = lab::read_rows(&self.qinde)?;
+        let lengths: Vec<Vector4<f64>> = rows.iter().map(|r| Vector4::from(*r)).collect();
+        let start = match self.guess {
+            Some(g) => Start::Guess(Pose::from(g)),
+            None => Start::WorkingMode,
+        };
+        let run = fk::continuation(
+            &model,
+            &lengths,
+            start,
+            Predictor::Linear,
+            &FkOptions::default(),
+        );
+        if let Some((row, e)) = run.lost {
+            return Err(e.context(format!("{}:{}", self.qinde.display(), row + 1)));
+        }
+        Ok(ContinuationReport::new(&run.steps, lab::LAB_TICK_S))
     }
 }

@@ -39,7 +39,7 @@ pub mod track;
 pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
-pub use fk::{FkAnswer, FkRequest};
+pub use fk::{FkAnswer, FkFileRequest, FkRequest};
 pub use holes::{
     BestLayout, HolesReply, HolesRequest, NewHoles, PlanAnswer, PlanRequest, HOLES_DT_RANGE_S,
     MAX_RANKING,

@@ -2,13 +2,10 @@
 
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
-use nalgebra::Vector4;
 use pkm_core::error::{Error, Result};
 use pkm_core::evaluation::JudgedModes;
-use pkm_core::forward::fk::{self as fk_solver, ContinuationReport, Predictor, Start};
-use pkm_core::forward::FkOptions;
 use pkm_core::kinematics::{describe_pose, Pose};
-use pkm_core::request::{FkAnswer, FkRequest, PoseRequest};
+use pkm_core::request::{FkAnswer, FkFileRequest, FkRequest, PoseRequest};
 use pkm_core::robot::{
     parse_list, Geometry, GeometryReport, PresetList, DESIGN7_NAMES, GEOMETRY_NAMES,
 };
@@ -259,20 +256,18 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
 }
 
 /// `pkm fk --qinde FILE`: forward kinematics with continuation along a joint file.
-fn fk_continuation(m: &pkm_core::model::Model, a: &FkArgs, file: &std::path::Path) -> Result<i32> {
-    let rows = lab::read_rows(file)?;
-    let source = file.display().to_string();
-    let lengths: Vec<Vector4<f64>> = rows.iter().map(|r| Vector4::from(*r)).collect();
-    let start = match &a.guess {
-        Some(s) => Start::Guess(Pose::from(parse_list::<4>(s, "--guess")?)),
-        None => Start::WorkingMode,
+fn fk_continuation(model: &ModelArgs, a: &FkArgs, file: &std::path::Path) -> Result<i32> {
+    let request = FkFileRequest {
+        model: model.spec()?,
+        qinde: file.to_path_buf(),
+        guess: a
+            .guess
+            .as_deref()
+            .map(|s| parse_list::<4>(s, "--guess"))
+            .transpose()?,
     };
-    let run = fk_solver::continuation(m, &lengths, start, Predictor::Linear, &FkOptions::default());
-    if let Some((row, e)) = run.lost {
-        return Err(e.context(format!("{source}:{}", row + 1)));
-    }
-    let mut report = ContinuationReport::new(&run.steps, lab::LAB_TICK_S);
-    let poses: Vec<[f64; 4]> = run.steps.iter().map(|s| s.solution.pose.into()).collect();
+    let mut report = request.run()?;
+    let poses: Vec<[f64; 4]> = report.poses.iter().flatten().map(|p| (*p).into()).collect();
     let mut text = Vec::new();
     // Writing into memory cannot fail.
     let _ = lab::write_rows(&mut text, &poses);
@@ -307,9 +302,8 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
             "--out writes the poses of --qinde FILE; with --lengths the pose is printed",
         ));
     }
-    let m = model.model()?;
     if let Some(file) = &a.qinde {
-        return fk_continuation(&m, a, file);
+        return fk_continuation(model, a, file);
     }
     let spec = a
         .lengths
