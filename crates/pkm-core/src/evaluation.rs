@@ -14,6 +14,9 @@ use crate::statics::{
     StaticsOptions,
 };
 use crate::trajectory::MotionState;
+use crate::wrench::{
+    attaining_offset, force_sensitivities, worst_case_forces, WrenchBox, WrenchFrame,
+};
 use nalgebra::{Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +54,31 @@ pub struct PoseEvaluation {
     /// Actuator powers f·q̇ (W); `None` with the forces.
     #[serde(rename = "power_W")]
     pub powers: Option<Vector4<f64>>,
+    /// The worst forces over a wrench box, when one was given (and the forces are defined).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_case: Option<WorstCase>,
+}
+
+/// The worst actuator forces over a wrench box at one pose (see [`crate::wrench`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WorstCase {
+    /// The largest |f_i| over the box, per limb (N).
+    #[serde(rename = "forces_N")]
+    pub forces_n: [f64; 4],
+    /// Per limb, the offset from the nominal wrench that attains it (the box's frame:
+    /// Fx, Fy, Fz in N, Tx, Ty, Tz in N·m).
+    pub attaining_offsets: [[f64; 6]; 4],
+    /// ∂f_i/∂w_k: row i a limb, column k a wrench component (N per N, N per N·m).
+    pub sensitivities: [[f64; 6]; 4],
+}
+
+/// The point the box's forces act at: the load's point, or the platform origin where the
+/// exercise's own wrench (a force file's, about the origin) replaces the load.
+fn box_point(load: &ExternalLoad, frame: WrenchFrame, exercise_wrench: bool) -> [f64; 3] {
+    match frame {
+        WrenchFrame::Platform if !exercise_wrench => load.point_m,
+        _ => [0.0; 3],
+    }
 }
 
 impl Model {
@@ -127,7 +155,38 @@ impl Model {
             actuator_velocities: qdot,
             powers: forces.map(|f| actuator_powers(&f, &qdot)),
             forces,
+            worst_case: None,
         })
+    }
+
+    /// `eval` (of this model, under `load` or the exercise's wrench) with its worst forces over
+    /// the wrench box `b`; unchanged where its forces are undefined.
+    pub fn with_worst_case(
+        &self,
+        mut eval: PoseEvaluation,
+        load: &ExternalLoad,
+        exercise_wrench: bool,
+        b: &WrenchBox,
+    ) -> PoseEvaluation {
+        let Some(f0) = eval.forces else {
+            return eval;
+        };
+        let kin = self.kinematics(&eval.pose);
+        let (det, adj) = det_adjugate4(&kin.jacobian);
+        let s = force_sensitivities(
+            &kin,
+            det,
+            &adj,
+            b.frame,
+            box_point(load, b.frame, exercise_wrench),
+        );
+        let worst = worst_case_forces(&f0, &s, b);
+        eval.worst_case = Some(WorstCase {
+            forces_n: worst.into(),
+            attaining_offsets: std::array::from_fn(|i| attaining_offset(&f0, &s, b, i)),
+            sensitivities: s,
+        });
+        eval
     }
 }
 
@@ -183,6 +242,14 @@ pub fn point_values<T: Scalar>(
         )
         .filter(|f| f.iter().all(|v| v.is_finite()))
     });
+    let worst_forces = match (limits.wrench_box, forces) {
+        (Some(b), Some(Some(f0))) if limits.needs_forces() => {
+            let point = box_point(load, b.frame, state.wrench.is_some());
+            let s = force_sensitivities(&kin, det, &adj, b.frame, point);
+            Some(worst_case_forces(&f0, &s, &b))
+        }
+        _ => None,
+    };
     PointValues {
         det,
         lengths: kin.lengths,
@@ -193,6 +260,7 @@ pub fn point_values<T: Scalar>(
             None
         },
         forces,
+        worst_forces,
     }
 }
 
@@ -205,6 +273,7 @@ impl PoseEvaluation {
             cos_joint_angles: self.cos_joint_angles,
             ots_angle: Some(self.ots.min_deg.to_radians()),
             forces: Some(self.forces),
+            worst_forces: self.worst_case.map(|w| Vector4::from(w.forces_n)),
         }
     }
 
@@ -312,6 +381,20 @@ pub struct PoseReport {
     pub power_w: Option<Vector4<f64>>,
     /// What the forces are (or why they are missing).
     pub forces_note: String,
+    /// The wrench box the worst case is taken over, when one was given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrench_box: Option<WrenchBox>,
+    /// The worst forces over it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_case: Option<WorstCase>,
+    /// Per limb, the actuator's capacity minus |force| (N; the worst case over a box), when
+    /// the robot states a capacity.
+    #[serde(
+        rename = "force_headroom_N",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub force_headroom_n: Option<[f64; 4]>,
 }
 
 impl PoseReport {
@@ -341,6 +424,15 @@ impl PoseReport {
                 "undefined: Φx is singular at this pose".into()
             } else {
                 "quasi-static".into()
+            },
+            wrench_box: limits.wrench_box,
+            worst_case: eval.worst_case,
+            force_headroom_n: match (&model.robot().actuators, eval.forces) {
+                (Some(a), Some(f)) => {
+                    let judged = eval.worst_case.map_or(f.abs().into(), |w| w.forces_n);
+                    Some(std::array::from_fn(|i| a.capacity_n[i] - judged[i]))
+                }
+                _ => None,
             },
         }
     }

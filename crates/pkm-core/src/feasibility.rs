@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 use crate::robot::Robot;
 use crate::scalar::{Scalar, Sign};
 use crate::singularity::LabCriterion;
+use crate::wrench::WrenchBox;
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -157,6 +158,10 @@ pub struct Limits {
         skip_serializing_if = "Option::is_none"
     )]
     pub capacity_n: Option<[f64; 4]>,
+    /// The wrenches the force limits (cap and capacity) must hold for: every wrench within this
+    /// box around the nominal one (see [`crate::wrench`]); none: the nominal wrench only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrench_box: Option<WrenchBox>,
     /// The robot's lab near-singular criterion: the floors of the `lab` profile, and the flags
     /// reported under any profile.
     #[serde(default)]
@@ -182,6 +187,7 @@ impl Limits {
             min_abs_det: 0.0,
             min_ots_deg: 0.0,
             capacity_n: None,
+            wrench_box: None,
             lab_criterion: robot.near_singular,
             margins: Margins::default(),
             det_ratio_margin: DEFAULT_DET_RATIO_MARGIN,
@@ -337,6 +343,9 @@ pub struct PointValues<T: Scalar> {
     /// The actuator forces (N), when the constraints need them; `None` inside also when they
     /// are undefined.
     pub forces: Option<Option<Vector4<T>>>,
+    /// The largest |f_i| over the limits' wrench box (N), when there is one: what the force
+    /// limits judge instead of the nominal forces.
+    pub worst_forces: Option<Vector4<T>>,
 }
 
 /// A paper's difficulty: the kind of limit an exercise runs into.
@@ -465,7 +474,10 @@ impl Constraint {
                     None => T::from_f64(-1.0),
                 }
             }
-            Constraint::Force(l) => match (p.forces, limits.force_cap(l - 1)) {
+            Constraint::Force(l) => match (
+                p.worst_forces.map(Some).or(p.forces),
+                limits.force_cap(l - 1),
+            ) {
                 (Some(Some(f)), Some(cap)) => -(f[l - 1] / cap).sq() + 1.0,
                 (_, None) => T::one(),
                 _ => T::from_f64(-1.0),
@@ -610,6 +622,7 @@ mod tests {
             det,
             lengths: Vector4::from(q),
             cos_joint_angles: angles_deg.map(|a: f64| a.to_radians().cos()),
+            worst_forces: None,
             ots_angle: None,
             forces: None,
         }

@@ -93,6 +93,7 @@ pub mod statics;
 pub mod text;
 pub mod trajectory;
 pub mod workflow;
+pub mod wrench;
 
 pub use error::{Error, Result};
 pub use feasibility::{Constraint, Difficulty, Limits};

@@ -60,6 +60,28 @@ fn model_spec(robot: &Robot, geometry: &Geometry) -> ModelSpec {
     }
 }
 
+/// The load part of a request from the keyword arguments shared by check, certify and
+/// optimize: the constant force, payload, friction and the wrench box with its frame.
+fn load_spec(
+    force: Option<[f64; 3]>,
+    payload: bool,
+    no_friction: bool,
+    wrench_box: Option<[f64; 6]>,
+    wrench_frame: Option<String>,
+) -> PyResult<LoadSpec> {
+    Ok(LoadSpec {
+        force,
+        payload,
+        no_friction,
+        wrench_box,
+        wrench_frame: wrench_frame
+            .map(|f| f.parse().map_err(|e: Error| e.context("wrench_frame")))
+            .transpose()
+            .map_err(py_err)?,
+        ..LoadSpec::default()
+    })
+}
+
 fn ok<T>(r: pkm_core::Result<T>) -> PyResult<T> {
     r.map_err(py_err)
 }
@@ -689,7 +711,7 @@ fn evaluate<'py>(
 #[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
     angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
     capacity = false, tolerance = None, builds = None, load = None, payload = false,
-    no_friction = false))]
+    no_friction = false, wrench_box = None, wrench_frame = None))]
 #[allow(clippy::too_many_arguments)]
 fn check(
     py: Python<'_>,
@@ -709,6 +731,8 @@ fn check(
     load: Option<[f64; 3]>,
     payload: bool,
     no_friction: bool,
+    wrench_box: Option<[f64; 6]>,
+    wrench_frame: Option<String>,
 ) -> PyResult<PkmResult> {
     let request = CheckRequest {
         model: model_spec(robot, geometry),
@@ -717,12 +741,7 @@ fn check(
             dt: Some(dt),
             ..SamplingSpec::default()
         },
-        load: LoadSpec {
-            force: load,
-            payload,
-            no_friction,
-            ..LoadSpec::default()
-        },
+        load: load_spec(load, payload, no_friction, wrench_box, wrench_frame)?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,
@@ -751,7 +770,8 @@ fn check(
     profile = None, stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None,
     min_abs_det = None, max_force_n = None, capacity = false, tolerance = None, certify = false,
     load = None,
-    payload = false, no_friction = false, progress = None))]
+    payload = false, no_friction = false, wrench_box = None, wrench_frame = None,
+    progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn optimize(
     py: Python<'_>,
@@ -779,6 +799,8 @@ fn optimize(
     load: Option<[f64; 3]>,
     payload: bool,
     no_friction: bool,
+    wrench_box: Option<[f64; 6]>,
+    wrench_frame: Option<String>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = OptimizeRequest {
@@ -789,12 +811,7 @@ fn optimize(
             ..ModelSpec::default()
         },
         exercise: exercise.spec(),
-        load: LoadSpec {
-            force: load,
-            payload,
-            no_friction,
-            ..LoadSpec::default()
-        },
+        load: load_spec(load, payload, no_friction, wrench_box, wrench_frame)?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,
@@ -1014,7 +1031,7 @@ fn plan(
 #[pyo3(signature = (robot, geometry, exercise, *, boxes = DEFAULT_MAX_BOXES, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
     max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
-    no_friction = false))]
+    no_friction = false, wrench_box = None, wrench_frame = None))]
 #[allow(clippy::too_many_arguments)]
 fn certify(
     py: Python<'_>,
@@ -1033,16 +1050,13 @@ fn certify(
     load: Option<[f64; 3]>,
     payload: bool,
     no_friction: bool,
+    wrench_box: Option<[f64; 6]>,
+    wrench_frame: Option<String>,
 ) -> PyResult<PkmResult> {
     let request = CertifyRequest {
         model: model_spec(robot, geometry),
         exercise: exercise.spec(),
-        load: LoadSpec {
-            force: load,
-            payload,
-            no_friction,
-            ..LoadSpec::default()
-        },
+        load: load_spec(load, payload, no_friction, wrench_box, wrench_frame)?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,

@@ -330,3 +330,19 @@ def test_the_readmes_python_example_runs():
     namespace = {}
     exec(compile(code, "README.md", "exec"), namespace)
     assert namespace["r"].kind == "check" and namespace["best"].feasible
+
+
+def test_a_wrench_box_holds_the_capacity_for_every_wrench_as_at_the_shell(robot):
+    cf1 = pkm.Geometry.preset("cf1")
+    box = (134.0, 50.0, 134.0, 5.0, 5.0, 5.0)
+    r = pkm.check(robot, cf1, "tr1", capacity=True, wrench_box=box)
+    cli = cli_json("check", "tr1", "--capacity", "--wrench-box", "134,50,134,5,5,5", "--json", code=1)
+    assert not r.feasible and without_times(r.to_dict()) == without_times(cli)
+    worst = r["margins"]["worst_case"]["forces_N"]
+    assert all(w >= n for w, n in zip(worst, r["margins"]["limb_max_abs_force_N"]))
+    c = pkm.certify(robot, cf1, "tr1", capacity=True, wrench_box=tuple(0.05 * v for v in box))
+    assert c.feasible and c["certified"]
+    with pytest.raises(ValueError, match=r"wrench_frame: is the frame of a wrench box"):
+        pkm.check(robot, cf1, "tr1", wrench_frame="fixed")
+    with pytest.raises(ValueError, match=r"wrench_frame: .*neither platform nor fixed"):
+        pkm.check(robot, cf1, "tr1", wrench_box=box, wrench_frame="world")

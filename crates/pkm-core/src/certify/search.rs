@@ -10,6 +10,7 @@ use crate::robot::Geometry;
 use crate::scalar::Scalar;
 use crate::statics::forces_with_adjugate;
 use crate::trajectory::Trajectory;
+use crate::wrench::{force_sensitivities, worst_case_forces, WrenchFrame};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -77,12 +78,25 @@ fn item_values<T: Scalar>(ctx: &Context, t: T, geometry: [T; 11]) -> Result<Vec<
     } else {
         None
     };
+    // Over a wrench box the force limits read the worst case, enclosed like the nominal forces.
+    let worst_forces = match (limits.wrench_box, forces) {
+        (Some(b), Some(f0)) => {
+            let point = match b.frame {
+                WrenchFrame::Platform if state.wrench.is_none() => ctx.opts.check.load.point_m,
+                _ => [0.0; 3],
+            };
+            let s = force_sensitivities(&kin, det, &adj, b.frame, point);
+            Some(worst_case_forces(&f0, &s, &b))
+        }
+        _ => None,
+    };
     let p = PointValues {
         det,
         lengths: kin.lengths,
         cos_joint_angles: kin.cos_joint_angles(),
         ots_angle: None,
         forces: Some(forces),
+        worst_forces,
     };
     let det_ref = T::from_f64(ctx.det_ref);
     let floor = limits.ots_floor_deg().to_radians();

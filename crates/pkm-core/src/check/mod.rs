@@ -19,6 +19,7 @@ use crate::model::Model;
 use crate::robot::Geometry;
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{Samples, Trajectory};
+use crate::wrench::WrenchBox;
 use serde::{Deserialize, Serialize};
 
 pub use builds::{check_builds, ToleranceReport, WorstBuild};
@@ -208,8 +209,26 @@ pub struct MarginsAchieved {
         skip_serializing_if = "Option::is_none"
     )]
     pub force_headroom_n: Option<[f64; 4]>,
+    /// Over a wrench box, when one was given: the worst case per limb; the headroom above is
+    /// then the capacity minus the worst-case force.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_case: Option<WorstCaseMargins>,
     /// Which of the lab controller's near-singular criteria fire.
     pub lab_near_singular: LabFlags,
+}
+
+/// The worst case over a wrench box along an exercise, per limb.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorstCaseMargins {
+    /// The box.
+    pub wrench_box: WrenchBox,
+    /// The largest worst-case |f| over the exercise (N).
+    #[serde(rename = "forces_N")]
+    pub forces_n: [f64; 4],
+    /// When (s).
+    pub t: [f64; 4],
+    /// The wrench offset from the nominal that attains it there (the box's frame; N, N·m).
+    pub attaining_offsets: [[f64; 6]; 4],
 }
 
 impl MarginsAchieved {
@@ -248,12 +267,23 @@ impl MarginsAchieved {
             self.min_abs_det,
             self.max_abs_force_n
         );
+        if let Some(w) = &self.worst_case {
+            let worst = w.forces_n.iter().copied().fold(0.0, f64::max);
+            s.push_str(&format!(
+                ", worst case |F| ≤ {worst:.0} N over the wrench box"
+            ));
+        }
         if let Some(h) = self.force_headroom_n {
             let least = h.iter().copied().fold(f64::INFINITY, f64::min);
             let limb = h.iter().position(|v| *v == least).map_or(1, |i| i + 1);
             s.push_str(&format!(
-                ", capacity headroom {} N (limb {limb})",
-                crate::text::fixed(least, 1)
+                ", capacity headroom {} N (limb {limb}{})",
+                crate::text::fixed(least, 1),
+                if self.worst_case.is_some() {
+                    ", worst case"
+                } else {
+                    ""
+                }
             ));
         }
         if self.lab_flagged() {
@@ -294,6 +324,27 @@ fn margins_achieved(
             }
         }
     }
+    let worst_case = limits.wrench_box.map(|b| {
+        let mut w = WorstCaseMargins {
+            wrench_box: b,
+            forces_n: [0.0; 4],
+            t: [times[0]; 4],
+            attaining_offsets: [[0.0; 6]; 4],
+        };
+        for (k, e) in evals.iter().enumerate() {
+            if let Some(c) = &e.worst_case {
+                for i in 0..4 {
+                    if c.forces_n[i] > w.forces_n[i] {
+                        w.forces_n[i] = c.forces_n[i];
+                        w.t[i] = times[k];
+                        w.attaining_offsets[i] = c.attaining_offsets[i];
+                    }
+                }
+            }
+        }
+        w
+    });
+    let judged_force = worst_case.as_ref().map_or(limb_force, |w| w.forces_n);
     let min_ots = evals
         .iter()
         .map(|e| e.ots.min_deg)
@@ -317,7 +368,8 @@ fn margins_achieved(
         // headroom to speak of.
         force_headroom_n: capacity
             .filter(|_| !forceless)
-            .map(|c| std::array::from_fn(|i| c[i] - limb_force[i])),
+            .map(|c| std::array::from_fn(|i| c[i] - judged_force[i])),
+        worst_case,
         lab_near_singular: {
             let (ots, det) = limits.lab_criterion.flags(min_ots, min_det);
             LabFlags {
@@ -415,9 +467,13 @@ pub fn evaluate_samples(
             if k % 1024 == 1023 {
                 on_progress(k + 1);
             }
-            model
+            let e = model
                 .evaluate_state(s, &opts.load, &opts.statics)
-                .map_err(|e| e.context(format!("t = {t} s")))
+                .map_err(|e| e.context(format!("t = {t} s")))?;
+            Ok(match &opts.limits.wrench_box {
+                Some(b) => model.with_worst_case(e, &opts.load, s.wrench.is_some(), b),
+                None => e,
+            })
         })
         .collect()
 }
@@ -646,7 +702,11 @@ pub fn summarize(
                     _ => {
                         let i = c.limb().unwrap_or(1) - 1;
                         (
-                            &move |k: usize| evals[k].forces.map_or(f64::INFINITY, |f| f[i].abs()),
+                            // Over a wrench box the limit is judged on the worst case.
+                            &move |k: usize| match (&evals[k].worst_case, evals[k].forces) {
+                                (Some(w), _) => w.forces_n[i],
+                                (None, f) => f.map_or(f64::INFINITY, |f| f[i].abs()),
+                            },
                             limits.force_cap(i).unwrap_or(f64::INFINITY),
                             false,
                         )

@@ -697,6 +697,7 @@ impl Coupled<'_> {
                 cos_joint_angles: [0.0; 4],
                 ots_angle: None,
                 forces: None,
+                worst_forces: None,
             };
             for c in &self.det_constraints {
                 if c.value(limits, &point, det_ref) < 0.0 {
@@ -735,6 +736,7 @@ impl Coupled<'_> {
                     cos_joint_angles: [0.0; 4],
                     ots_angle: needs_ots.then(|| ots_from_adjugate(&adj).min_deg.to_radians()),
                     forces,
+                    worst_forces: None,
                 };
                 for c in &self.adjugate_constraints {
                     if c.value(limits, &point, det_ref) < 0.0 {

@@ -55,6 +55,7 @@ impl CertifyRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         self.limits.margins()?;
+        self.load.wrench_box()?;
         self.limits.tolerance()?;
         if let Some(b) = self.boxes {
             if !(1..=MAX_BOXES).contains(&b) {

@@ -68,10 +68,12 @@ pub(crate) fn check_options(
     limits: &LimitsSpec,
     default_profile: Profile,
 ) -> Result<CheckOptions> {
+    let mut limits = limits.limits(model_spec, model, default_profile)?;
+    limits.wrench_box = load.wrench_box()?;
     Ok(CheckOptions {
         load: load.load_or(ExternalLoad::paper())?,
         statics: load.statics(),
-        limits: limits.limits(model_spec, model, default_profile)?,
+        limits,
     })
 }
 
@@ -80,6 +82,7 @@ impl CheckRequest {
     pub fn validate(&self) -> Result<()> {
         self.sampling.validate()?;
         self.limits.margins()?;
+        self.load.wrench_box()?;
         let tolerance = self.limits.tolerance()?;
         if let Some(b) = self.builds {
             if tolerance.is_none() {

@@ -215,6 +215,7 @@ impl HolesRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
+        self.load.refuse_wrench_box("a hole search")?;
         if self.ranking > MAX_RANKING {
             return Err(RequestError::new(
                 "ranking",
@@ -304,6 +305,7 @@ impl PlanRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
+        self.load.refuse_wrench_box("a plan")?;
         if self.limits.tolerance.is_some() {
             return Err(RequestError::new(
                 "limits.tolerance",

@@ -129,6 +129,7 @@ impl OptimizeRequest {
 
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
+        self.load.wrench_box()?;
         if ![4, 7, 11].contains(&self.vars) {
             return Err(RequestError::new("vars", self.vars, "takes 7, 4 or 11").into());
         }

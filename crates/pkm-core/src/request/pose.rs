@@ -61,6 +61,7 @@ impl PoseRequest {
         if let Some(v) = &self.velocity {
             check_rate(v, "velocity")?;
         }
+        self.load.wrench_box()?;
         Ok(())
     }
 
@@ -71,7 +72,12 @@ impl PoseRequest {
         let x = Pose::from(self.pose);
         let v = self.velocity.map_or_else(Pose::zeros, Pose::from);
         let load = self.load.load_or(ExternalLoad::none())?;
-        let e = model.evaluate(&x, &v, &load, &self.load.statics())?;
-        Ok(PoseReport::new(&model, &e, &v, &Limits::of(model.robot())))
+        let mut e = model.evaluate(&x, &v, &load, &self.load.statics())?;
+        let mut limits = Limits::of(model.robot());
+        limits.wrench_box = self.load.wrench_box()?;
+        if let Some(b) = &limits.wrench_box {
+            e = model.with_worst_case(e, &load, false, b);
+        }
+        Ok(PoseReport::new(&model, &e, &v, &limits))
     }
 }

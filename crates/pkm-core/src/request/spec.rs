@@ -11,6 +11,7 @@ use crate::trajectory::{
     dense_window, read_triplet, sample_at, ForceSeries, Recorded, Samples, Trajectory,
     DENSE_STEP_S, MAX_SAMPLES,
 };
+use crate::wrench::{WrenchBox, WrenchFrame};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -391,9 +392,50 @@ pub struct LoadSpec {
     pub payload: bool,
     /// Leave out actuator friction.
     pub no_friction: bool,
+    /// Half-widths of a box of wrenches around the nominal one (the load, or the exercise's
+    /// force file): Fx, Fy, Fz (N), Tx, Ty, Tz (N·m). The force limits (a cap, the capacity)
+    /// must then hold for every wrench in it, and the margins report the worst case.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_box: Option<[f64; 6]>,
+    /// The frame of the box's components (default the platform's, as the load's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_frame: Option<WrenchFrame>,
 }
 
 impl LoadSpec {
+    /// The wrench box asked for, checked.
+    pub fn wrench_box(&self) -> Result<Option<WrenchBox>> {
+        match (self.wrench_box, self.wrench_frame) {
+            (None, None) => Ok(None),
+            (None, Some(_)) => Err(RequestError::new(
+                "load.wrench_frame",
+                "",
+                "is the frame of a wrench box: give the box",
+            )
+            .into()),
+            (Some(r), frame) => WrenchBox::new(r, frame.unwrap_or_default())
+                .map(Some)
+                .map_err(|e| RequestError::from_error("load.wrench_box", "", &e).into()),
+        }
+    }
+
+    /// Refuse a wrench box where `question` does not hold forces to one yet (it would be
+    /// silently ignored).
+    pub fn refuse_wrench_box(&self, question: &str) -> Result<()> {
+        if self.wrench_box.is_some() || self.wrench_frame.is_some() {
+            return Err(RequestError::new(
+                "load.wrench_box",
+                "",
+                format!(
+                    "{question} does not take a wrench box yet (pose, check, certify and optimize \
+                     do)"
+                ),
+            )
+            .into());
+        }
+        Ok(())
+    }
+
     /// True when any part of the wrench is given.
     pub fn given(&self) -> bool {
         self.force.is_some() || self.torque.is_some() || self.point.is_some()

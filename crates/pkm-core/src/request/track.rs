@@ -56,6 +56,7 @@ impl TrackRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         self.sampling.validate()?;
+        self.load.refuse_wrench_box("tracking")?;
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return Err(RequestError::new("tolerance", self.tolerance, "must be positive").into());
         }

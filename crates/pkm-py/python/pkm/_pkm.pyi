@@ -95,6 +95,8 @@ def check(
     load: Optional[Tuple[float, float, float]] = None,
     payload: bool = False,
     no_friction: bool = False,
+    wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
+    wrench_frame: Optional[str] = None,
 ) -> PkmResult: ...
 def optimize(
     robot: Robot,
@@ -122,6 +124,8 @@ def optimize(
     load: Optional[Tuple[float, float, float]] = None,
     payload: bool = False,
     no_friction: bool = False,
+    wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
+    wrench_frame: Optional[str] = None,
     progress: Progress = None,
 ) -> PkmResult: ...
 def study(
@@ -199,6 +203,8 @@ def certify(
     load: Optional[Tuple[float, float, float]] = None,
     payload: bool = False,
     no_friction: bool = False,
+    wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
+    wrench_frame: Optional[str] = None,
 ) -> PkmResult: ...
 def fk_all(
     robot: Robot,

@@ -241,6 +241,13 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
         }
         _ => outln!("force (N)        undefined: Φx is singular at this pose"),
     }
+    if let (Some(w), Some(b)) = (&r.worst_case, &r.wrench_box) {
+        row("worst |force| N", w.forces_n, 2)?;
+        outln!("  over the wrench box {}", b.describe());
+    }
+    if let Some(h) = r.force_headroom_n {
+        row("headroom (N)", h, 2)?;
+    }
     outln!("det Φx        {:.7}", r.det);
     outln!(
         "OTS angle     {:.3}° (limbs {} and {})",

@@ -126,6 +126,16 @@ pub struct LoadArgs {
     /// Leave out actuator friction.
     #[arg(long)]
     pub no_friction: bool,
+    /// The patient's wrench known within a box around the nominal one (the load, or the force
+    /// file's): half-widths Fx,Fy,Fz (N), Tx,Ty,Tz (N·m). The force limits must hold for every
+    /// wrench in it (exactly: the forces are affine in the wrench), and the margins report the
+    /// worst case per limb and the wrench that attains it.
+    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ")]
+    pub wrench_box: Option<String>,
+    /// The frame of the box's components: platform (default, as the load) or fixed (the
+    /// fixed frame's axes about the platform origin, as the lab's force files).
+    #[arg(long, value_name = "platform|fixed")]
+    pub wrench_frame: Option<String>,
 }
 
 fn vec3(spec: &Option<String>, what: &str) -> Result<Option<[f64; 3]>> {
@@ -143,6 +153,16 @@ impl LoadArgs {
             point: vec3(&self.force_point, "--force-point")?,
             payload: self.payload,
             no_friction: self.no_friction,
+            wrench_box: self
+                .wrench_box
+                .as_deref()
+                .map(|s| parse_list::<6>(s, "--wrench-box"))
+                .transpose()?,
+            wrench_frame: self
+                .wrench_frame
+                .as_deref()
+                .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
+                .transpose()?,
         })
     }
 
@@ -350,10 +370,12 @@ pub fn check_options(
     limits: &LimitsArgs,
     default_profile: Profile,
 ) -> Result<CheckOptions> {
+    let mut limits = limits.limits(model, m, default_profile)?;
+    limits.wrench_box = load.spec()?.wrench_box()?;
     Ok(CheckOptions {
         load: load.load_or(ExternalLoad::paper())?,
         statics: load.statics(),
-        limits: limits.limits(model, m, default_profile)?,
+        limits,
     })
 }
 

@@ -1,0 +1,305 @@
+//! Wrench sets: the patient's force known within a box, the worst actuator force over it, the
+//! capacity held for every wrench of the box — checked against brute force, dense sampling of
+//! wrenches, the certificate and the command line.
+
+mod common;
+use common::{pkm_fails, pkm_json};
+use pkm_core::certify::{certify, CertifyOptions};
+use pkm_core::check::{check, CheckOptions};
+use pkm_core::design::{optimize, DesignSpace, OptimizeOptions};
+use pkm_core::feasibility::Limits;
+use pkm_core::model::Model;
+use pkm_core::request::{CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
+use pkm_core::statics::{ExternalLoad, StaticsOptions};
+use pkm_core::trajectory::{builtin, dense, Trajectory};
+use pkm_core::wrench::{WrenchBox, WrenchFrame};
+
+const WIDE: [f64; 6] = [134.0, 50.0, 134.0, 5.0, 5.0, 5.0];
+
+fn capacity_limits(m: &Model, b: Option<WrenchBox>) -> Limits {
+    let mut l = Limits::of(m.robot()).with_capacity(m.robot()).unwrap();
+    l.wrench_box = b;
+    l
+}
+
+/// |f_i| under the nominal load moved by `offset` (platform frame), evaluated directly.
+fn forces_with_offset(m: &Model, traj: &Trajectory, t: f64, offset: [f64; 6]) -> [f64; 4] {
+    let state = traj.state(t).unwrap();
+    let mut load = ExternalLoad::paper();
+    for k in 0..3 {
+        load.force_n[k] += offset[k];
+        load.torque_n_m[k] += offset[3 + k];
+    }
+    let e = m
+        .evaluate(
+            &state.pose,
+            &state.velocity,
+            &load,
+            &StaticsOptions::default(),
+        )
+        .unwrap();
+    let f = e.forces.unwrap();
+    [f[0].abs(), f[1].abs(), f[2].abs(), f[3].abs()]
+}
+
+#[test]
+fn the_checks_worst_case_is_the_largest_corner_at_every_sample_and_holds_the_capacity() {
+    let m = Model::preset("cf1").unwrap();
+    let tr1 = builtin("tr1").unwrap();
+    let samples = dense(&tr1, 0.5).unwrap();
+    let b = WrenchBox::new(WIDE, WrenchFrame::Platform).unwrap();
+    let opts = CheckOptions {
+        load: ExternalLoad::paper(),
+        statics: StaticsOptions::default(),
+        limits: capacity_limits(&m, Some(b)),
+    };
+    let (r, evals) = check(&m, &tr1, &samples, &opts).unwrap();
+    // Brute force: every corner of the box at every sample.
+    let mut largest = [0.0f64; 4];
+    for (k, t) in samples.times.iter().enumerate() {
+        let mut corners = [0.0f64; 4];
+        for c in 0..64u32 {
+            let offset: [f64; 6] =
+                std::array::from_fn(|j| if c & (1 << j) != 0 { WIDE[j] } else { -WIDE[j] });
+            let f = forces_with_offset(&m, &tr1, *t, offset);
+            for i in 0..4 {
+                corners[i] = corners[i].max(f[i]);
+            }
+        }
+        let w = evals[k].worst_case.unwrap();
+        for i in 0..4 {
+            assert!(
+                (w.forces_n[i] - corners[i]).abs() < 1e-8 * corners[i],
+                "t {t} limb {}: {} against {}",
+                i + 1,
+                w.forces_n[i],
+                corners[i]
+            );
+            largest[i] = largest[i].max(corners[i]);
+        }
+    }
+    let worst = r.margins.worst_case.as_ref().unwrap();
+    let capacity = m.robot().actuators.as_ref().unwrap().capacity_n;
+    for i in 0..4 {
+        assert!((worst.forces_n[i] - largest[i]).abs() < 1e-8 * largest[i]);
+        // The attaining wrench reproduces it at its time.
+        let at = forces_with_offset(&m, &tr1, worst.t[i], worst.attaining_offsets[i]);
+        assert!((at[i] - worst.forces_n[i]).abs() < 1e-8 * worst.forces_n[i]);
+        // The headroom is the capacity minus the worst case.
+        let h = r.margins.force_headroom_n.unwrap()[i];
+        assert!((h - (capacity[i] - largest[i])).abs() < 1e-9);
+    }
+    // The nominal load keeps CF1 within capacity on Tr1; the patient who pushes does not.
+    assert!(!r.feasible);
+    assert!(r.violated.contains(&pkm_core::Constraint::Force(1)));
+    let nominal = CheckOptions {
+        limits: capacity_limits(&m, None),
+        ..opts.clone()
+    };
+    assert!(check(&m, &tr1, &samples, &nominal).unwrap().0.feasible);
+    // A box of zero widths is the nominal load.
+    let zero = CheckOptions {
+        limits: capacity_limits(
+            &m,
+            Some(WrenchBox::new([0.0; 6], WrenchFrame::Fixed).unwrap()),
+        ),
+        ..opts
+    };
+    let (z, _) = check(&m, &tr1, &samples, &zero).unwrap();
+    let (n, _) = check(&m, &tr1, &samples, &nominal).unwrap();
+    assert!(z.feasible);
+    assert_eq!(z.margins.force_headroom_n, n.margins.force_headroom_n);
+}
+
+/// Deterministic pseudo-random numbers in [0, 1).
+fn uniform(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*seed >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[test]
+fn the_certificate_over_a_box_agrees_with_sampled_wrenches() {
+    let m = Model::preset("cf1").unwrap();
+    let tr1 = builtin("tr1").unwrap();
+    let capacity = m.robot().actuators.as_ref().unwrap().capacity_n;
+    let mut seed = 11u64;
+    // Tr1 on CF1 keeps limb 3 about 38 N within its capacity under the nominal load: a box of
+    // 5 % of the wide one keeps it, 30 % does not (limb 3 reaches about 220 N at t = 10 s).
+    for (scale, expect_certified) in [(0.05, true), (0.3, false)] {
+        let half = WIDE.map(|r| r * scale);
+        let b = WrenchBox::new(half, WrenchFrame::Platform).unwrap();
+        let opts = CheckOptions {
+            load: ExternalLoad::paper(),
+            statics: StaticsOptions::default(),
+            limits: capacity_limits(&m, Some(b)),
+        };
+        let cert = certify(&m, &tr1, &CertifyOptions::new(opts)).unwrap();
+        // Sample wrenches at random instants: a saturating one is never certified.
+        let mut saturated = false;
+        for _ in 0..2000 {
+            let t = tr1.duration() * uniform(&mut seed);
+            // Three in four at a random corner (the worst case sits at one), the rest inside.
+            let corner = uniform(&mut seed) < 0.75;
+            let offset: [f64; 6] = std::array::from_fn(|j| {
+                let u = uniform(&mut seed);
+                if corner {
+                    half[j] * if u < 0.5 { -1.0 } else { 1.0 }
+                } else {
+                    half[j] * (2.0 * u - 1.0)
+                }
+            });
+            let f = forces_with_offset(&m, &tr1, t, offset);
+            saturated |= (0..4).any(|i| f[i] > capacity[i]);
+        }
+        assert_eq!(cert.certified, expect_certified, "{}", cert.summary());
+        if saturated {
+            assert!(!cert.certified);
+        }
+        if expect_certified {
+            assert!(!saturated);
+        } else {
+            assert!(
+                saturated,
+                "a sampled wrench of the larger box saturates an actuator"
+            );
+        }
+    }
+}
+
+#[test]
+fn optimize_under_a_box_finds_a_layout_whose_worst_case_keeps_the_capacity() {
+    let tr1 = builtin("tr1").unwrap();
+    let m = Model::preset("cf1").unwrap();
+    let b = WrenchBox::new([60.0, 0.0, 60.0, 2.0, 2.0, 2.0], WrenchFrame::Platform).unwrap();
+    let mut opts = OptimizeOptions::default().with_starts(16);
+    opts.problem.limits = Some(capacity_limits(&m, Some(b)));
+    let o = optimize(m.robot(), &tr1, &DesignSpace::seven(), &opts, &|| {}).unwrap();
+    assert!(o.usable, "{:?}", o.reason);
+    let w = o.check.margins.worst_case.as_ref().unwrap();
+    let capacity = m.robot().actuators.as_ref().unwrap().capacity_n;
+    for (i, (f, c)) in w.forces_n.iter().zip(capacity).enumerate() {
+        assert!(*f <= c, "limb {}: {f} N over {c} N", i + 1);
+    }
+    // The objective stays the paper's Σ F² at the nominal wrench: the same layout under no box
+    // has the same objective.
+    let again = pkm_core::design::DesignProblem::new(
+        std::sync::Arc::new(m.robot().clone()),
+        DesignSpace::seven(),
+        capacity_limits(&m, None),
+        &pkm_core::trajectory::via_points(&tr1, 11).unwrap(),
+        ExternalLoad::paper(),
+        StaticsOptions::default(),
+    )
+    .unwrap()
+    .values(&o.x);
+    assert!((again.objective_n2 - o.objective_n2).abs() < 1e-6 * o.objective_n2);
+}
+
+#[test]
+fn the_box_through_the_request_equals_the_cli_and_bad_boxes_are_refused() {
+    let request = CheckRequest {
+        model: ModelSpec {
+            geometry: Some("cf1".into()),
+            ..ModelSpec::default()
+        },
+        exercise: ExerciseSpec::named("tr1"),
+        load: LoadSpec {
+            wrench_box: Some(WIDE),
+            ..LoadSpec::default()
+        },
+        limits: LimitsSpec {
+            capacity: true,
+            ..LimitsSpec::default()
+        },
+        ..CheckRequest::default()
+    };
+    let library = serde_json::to_value(request.run(&|_, _| {}).unwrap()).unwrap();
+    let cli = pkm_json(
+        &[
+            "check",
+            "tr1",
+            "--capacity",
+            "--wrench-box",
+            "134,50,134,5,5,5",
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(library, cli);
+    assert_eq!(cli["usable"], false);
+    assert_eq!(
+        cli["reason"]["constraint"],
+        "limb 1 force over its cap or capacity"
+    );
+    assert_eq!(
+        cli["margins"]["worst_case"]["wrench_box"]["frame"],
+        "platform"
+    );
+    let round: CheckRequest =
+        serde_json::from_str(&serde_json::to_string(&request).unwrap()).unwrap();
+    assert_eq!(round, request);
+    // The pose reports its worst case and headroom.
+    let pose = pkm_json(
+        &[
+            "pose",
+            "--pose",
+            "0,0.7,0,0",
+            "--wrench-box",
+            "0,0,134,0,5,0",
+            "--wrench-frame",
+            "fixed",
+            "--json",
+        ],
+        0,
+    );
+    let worst: Vec<f64> = pose["worst_case"]["forces_N"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let nominal: Vec<f64> = pose["forces_N"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    for i in 0..4 {
+        assert!(worst[i] >= nominal[i].abs());
+    }
+    assert!(pose["force_headroom_N"].is_array());
+    pkm_fails(
+        &["check", "tr1", "--wrench-frame", "fixed"],
+        2,
+        "--wrench-frame: is the frame of a wrench box: give the box",
+    );
+    pkm_fails(
+        &["check", "tr1", "--wrench-box", "0,-1,0,0,0,0"],
+        2,
+        "--wrench-box: wrench box: half-width 2 (Fy) is -1",
+    );
+    pkm_fails(
+        &[
+            "check",
+            "tr1",
+            "--wrench-frame",
+            "world",
+            "--wrench-box",
+            "1,1,1,1,1,1",
+        ],
+        2,
+        "--wrench-frame",
+    );
+    pkm_fails(
+        &["holes", "tr1", "--wrench-box", "1,1,1,1,1,1"],
+        2,
+        "a hole search does not take a wrench box yet",
+    );
+    pkm_fails(
+        &["track", "tr1", "--wrench-box", "1,1,1,1,1,1"],
+        2,
+        "tracking does not take a wrench box yet",
+    );
+}
