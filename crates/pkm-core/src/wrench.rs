@@ -144,8 +144,18 @@ pub fn force_sensitivities<T: Scalar>(
     frame: WrenchFrame,
     point: [f64; 3],
 ) -> [[T; 6]; 4] {
+    sensitivities_from(det, adjugate, &unit_wrench_forces(kin, frame, point))
+}
+
+/// [`force_sensitivities`] from the unit wrenches' generalized forces already computed (they
+/// depend on the pose only, not on the anchors).
+pub fn sensitivities_from<T: Scalar>(
+    det: T,
+    adjugate: &Matrix4<T>,
+    unit: &[Vector4<T>; 6],
+) -> [[T; 6]; 4] {
     let minus_inv_det = -(T::one() / det);
-    let columns = unit_wrench_forces(kin, frame, point).map(|q| mat4_tr_vec(adjugate, &q));
+    let columns = unit.map(|q| mat4_tr_vec(adjugate, &q));
     std::array::from_fn(|i| std::array::from_fn(|k| columns[k][i] * minus_inv_det))
 }
 

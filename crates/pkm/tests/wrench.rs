@@ -293,13 +293,101 @@ fn the_box_through_the_request_equals_the_cli_and_bad_boxes_are_refused() {
         "--wrench-frame",
     );
     pkm_fails(
-        &["holes", "tr1", "--wrench-box", "1,1,1,1,1,1"],
-        2,
-        "a hole search does not take a wrench box yet",
-    );
-    pkm_fails(
         &["track", "tr1", "--wrench-box", "1,1,1,1,1,1"],
         2,
         "tracking does not take a wrench box yet",
     );
+}
+
+/// The layouts a `holes --json` answer names: its best, then its ranking (geometry, 11 numbers).
+fn named_layouts(v: &serde_json::Value) -> Vec<[f64; 11]> {
+    let as_geometry = |g: &serde_json::Value| -> [f64; 11] {
+        let a: Vec<f64> = g
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        a.try_into().unwrap()
+    };
+    let mut out: Vec<[f64; 11]> = Vec::new();
+    for g in std::iter::once(&v["best"]["geometry"]).chain(
+        v["ranking"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| &r["geometry"]),
+    ) {
+        let g = as_geometry(g);
+        if !out.contains(&g) {
+            out.push(g);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_hole_search_under_a_box_keeps_exactly_the_layouts_the_check_passes() {
+    let Some(mus12) = common::lab_file("bio/mus12") else {
+        return;
+    };
+    let dir = mus12.to_str().unwrap();
+    let holes = |extra: &[&str]| {
+        let mut args = vec![
+            "holes",
+            dir,
+            "--robot",
+            "upv-5p",
+            "--profile",
+            "lab",
+            "--no-continuous",
+            "--ranking",
+            "49",
+            "--json",
+        ];
+        args.extend(extra);
+        pkm_json(&args, 0)
+    };
+    let free = holes(&[]);
+    let pushed = holes(&["--wrench-box", "100,0,100,3,3,3"]);
+    // Without a box every one of the 5p's 49 bored layouts runs mus12; the box keeps a few.
+    assert_eq!(
+        (free["searched"].as_u64(), free["feasible"].as_u64()),
+        (Some(49), Some(49))
+    );
+    let all = named_layouts(&free);
+    assert_eq!(all.len(), 49);
+    let kept = named_layouts(&pushed);
+    assert_eq!(kept.len() as u64, pushed["feasible"].as_u64().unwrap());
+    assert!(kept.len() < 49 && !kept.is_empty());
+    // Brute force: the dense check of each layout under the same box and profile.
+    for g in &all {
+        let request = CheckRequest {
+            model: ModelSpec {
+                robot: pkm_core::request::RobotSpec::Named("upv-5p".into()),
+                geometry_values: Some(pkm_core::robot::Geometry::from_array(*g)),
+                ..ModelSpec::default()
+            },
+            exercise: ExerciseSpec {
+                lab_dir: Some(mus12.clone()),
+                ..ExerciseSpec::default()
+            },
+            load: LoadSpec {
+                wrench_box: Some([100.0, 0.0, 100.0, 3.0, 3.0, 3.0]),
+                ..LoadSpec::default()
+            },
+            limits: LimitsSpec {
+                profile: Some(pkm_core::feasibility::Profile::Lab),
+                ..LimitsSpec::default()
+            },
+            ..CheckRequest::default()
+        };
+        let answer = request.run(&|_, _| {}).unwrap();
+        assert_eq!(
+            answer.usable,
+            kept.contains(g),
+            "layout {g:?}: the check says {}",
+            answer.usable
+        );
+    }
 }

@@ -32,6 +32,7 @@ use crate::statics::{
     ExternalLoad, StaticsOptions,
 };
 use crate::trajectory::{dense, via_points, Samples, Trajectory};
+use crate::wrench::{sensitivities_from, unit_wrench_forces, worst_case_forces, WrenchFrame};
 use nalgebra::{Matrix4, Vector3, Vector4};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -285,6 +286,8 @@ struct Sampled {
     rates: Vec<Pose>,
     platform: Vec<[Option<Vector4<f64>>; 2]>,
     external: Vec<Vector4<f64>>,
+    /// The unit wrenches' generalized forces of the limits' wrench box (empty without one).
+    unit_wrenches: Vec<[Vector4<f64>; 6]>,
 }
 
 impl Sampled {
@@ -297,6 +300,7 @@ impl Sampled {
             rates: Vec::with_capacity(samples.len()),
             platform: Vec::with_capacity(samples.len()),
             external: Vec::with_capacity(samples.len()),
+            unit_wrenches: Vec::new(),
         };
         for (t, s) in samples.times.iter().zip(&samples.states) {
             let kin = reference
@@ -310,6 +314,14 @@ impl Sampled {
                 .push(platform_gravity_forces(robot, &kin, &opts.statics));
             out.external
                 .push(external_at(&kin, &opts.load, s.wrench.as_ref()));
+            if let Some(b) = &opts.limits.wrench_box {
+                let point = match b.frame {
+                    WrenchFrame::Platform if s.wrench.is_none() => opts.load.point_m,
+                    _ => [0.0; 3],
+                };
+                out.unit_wrenches
+                    .push(unit_wrench_forces(&kin, b.frame, point));
+            }
         }
         Ok(out)
     }
@@ -730,13 +742,21 @@ impl Coupled<'_> {
                         },
                     )
                 });
+                // Over a wrench box the force limits read the worst case (see `crate::wrench`).
+                let worst_forces = match (&limits.wrench_box, forces) {
+                    (Some(b), Some(Some(f0))) => {
+                        let s = sensitivities_from(det, &adj, &self.dense.unit_wrenches[k]);
+                        Some(worst_case_forces(&f0, &s, b))
+                    }
+                    _ => None,
+                };
                 let point = PointValues {
                     det,
                     lengths: Vector4::zeros(),
                     cos_joint_angles: [0.0; 4],
                     ots_angle: needs_ots.then(|| ots_from_adjugate(&adj).min_deg.to_radians()),
                     forces,
-                    worst_forces: None,
+                    worst_forces,
                 };
                 for c in &self.adjugate_constraints {
                     if c.value(limits, &point, det_ref) < 0.0 {

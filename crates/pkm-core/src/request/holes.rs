@@ -201,8 +201,10 @@ fn set_up(
     }
     load.refuse_beside_force(&list)?;
     let m = Model::new(robot.clone(), robot.default_layout()?.0)?;
+    let mut limits = limits.limits(&spec, &m, Profile::Paper)?;
+    limits.wrench_box = load.wrench_box()?;
     let opts = HoleOptions {
-        limits: limits.limits(&spec, &m, Profile::Paper)?,
+        limits,
         load: load.load_or(ExternalLoad::paper())?,
         statics: load.statics(),
         dt,
@@ -215,7 +217,7 @@ impl HolesRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
-        self.load.refuse_wrench_box("a hole search")?;
+        self.load.wrench_box()?;
         if self.ranking > MAX_RANKING {
             return Err(RequestError::new(
                 "ranking",
@@ -305,7 +307,7 @@ impl PlanRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
-        self.load.refuse_wrench_box("a plan")?;
+        self.load.wrench_box()?;
         if self.limits.tolerance.is_some() {
             return Err(RequestError::new(
                 "limits.tolerance",

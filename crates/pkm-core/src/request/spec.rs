@@ -427,8 +427,8 @@ impl LoadSpec {
                 "load.wrench_box",
                 "",
                 format!(
-                    "{question} does not take a wrench box yet (pose, check, certify and optimize \
-                     do)"
+                    "{question} does not take a wrench box yet (pose, check, certify, optimize, \
+                     holes and plan do)"
                 ),
             )
             .into());
