@@ -848,7 +848,8 @@ fn optimize(
 #[pyo3(signature = (robot = None, *, file = None, mobile = "median", starts = None, seed = None,
     via = None, solver = "slsqp", profile = None, stroke_margin_mm = None, angle_margin_deg = None,
     min_ots_deg = None, min_abs_det = None, max_force_n = None, capacity = false,
-    tolerance = None, no_buildable = false, catalogue = "built", progress = None))]
+    tolerance = None, no_buildable = false, catalogue = "built", wrench_box = None,
+    wrench_frame = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn study(
     py: Python<'_>,
@@ -869,8 +870,11 @@ fn study(
     tolerance: Option<(f64, f64)>,
     no_buildable: bool,
     catalogue: &str,
+    wrench_box: Option<[f64; 6]>,
+    wrench_frame: Option<String>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
+    let load = load_spec(None, false, false, wrench_box, wrench_frame)?;
     let robot = match robot {
         Some(r) => r,
         None => Robot::preset("upv-3ups-rpu")?,
@@ -896,6 +900,8 @@ fn study(
         .spec()?,
         no_buildable,
         catalogue: catalogue.to_string(),
+        wrench_box: load.wrench_box,
+        wrench_frame: load.wrench_frame,
     };
     let setup = ok(request.setup(&robot.inner))?;
     let watch = Watch::new(progress);

@@ -391,3 +391,87 @@ fn the_hole_search_under_a_box_keeps_exactly_the_layouts_the_check_passes() {
         );
     }
 }
+
+#[test]
+fn the_study_holds_every_layout_to_the_box_and_records_it() {
+    let dir = std::env::temp_dir().join(format!("pkm-wrench-study-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("study.toml");
+    std::fs::write(&file, "exercises = [\"tr1\", \"tr5\"]\nstarts = 8\n").unwrap();
+    let request = pkm_core::request::StudyRequest {
+        file: Some(file.clone()),
+        limits: LimitsSpec {
+            capacity: true,
+            ..LimitsSpec::default()
+        },
+        no_buildable: true,
+        catalogue: "built".into(),
+        wrench_box: Some([20.0, 0.0, 20.0, 1.0, 1.0, 1.0]),
+        ..Default::default()
+    };
+    let answer = request.run(&|| {}).unwrap();
+    let v = serde_json::to_value(&answer).unwrap();
+    assert_eq!(
+        v["settings"]["options"]["limits"]["wrench_box"]["half_widths_N_Nm"],
+        serde_json::json!([20.0, 0.0, 20.0, 1.0, 1.0, 1.0])
+    );
+    let robot = pkm_core::robot::Robot::upv_3ups_rpu();
+    let capacity = robot.actuators.as_ref().unwrap().capacity_n;
+    for (name, e) in &answer.results.exercises {
+        for o in [&e.seven, &e.four] {
+            if !o.usable() {
+                continue;
+            }
+            let w = o
+                .check
+                .margins
+                .worst_case
+                .as_ref()
+                .expect("margins over the box");
+            for (f, c) in w.forces_n.iter().zip(capacity) {
+                assert!(*f <= c, "{name}: {f} N over {c} N");
+            }
+        }
+        // The catalogue's best layout is searched under the box too.
+        if let Some(best) = e.catalogue.as_ref().and_then(|c| c.best.as_ref()) {
+            let m = Model::new(std::sync::Arc::new(robot.clone()), best.geometry).unwrap();
+            let t = builtin(name).unwrap();
+            let opts = CheckOptions {
+                load: ExternalLoad::paper(),
+                statics: StaticsOptions::default(),
+                limits: capacity_limits(
+                    &m,
+                    Some(
+                        WrenchBox::new([20.0, 0.0, 20.0, 1.0, 1.0, 1.0], WrenchFrame::Platform)
+                            .unwrap(),
+                    ),
+                ),
+            };
+            assert!(
+                check(&m, &t, &dense(&t, 0.01).unwrap(), &opts)
+                    .unwrap()
+                    .0
+                    .feasible
+            );
+        }
+    }
+    let cli = pkm_json(
+        &[
+            "study",
+            "--file",
+            file.to_str().unwrap(),
+            "--capacity",
+            "--no-buildable",
+            "--wrench-box",
+            "20,0,20,1,1,1",
+            "--json",
+        ],
+        if answer.usable { 0 } else { 1 },
+    );
+    assert_eq!(cli["usable"], v["usable"]);
+    assert_eq!(
+        cli["exercises"]["tr1"]["7v"]["objective_N2"],
+        v["exercises"]["tr1"]["7v"]["objective_N2"]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -6,6 +6,7 @@ use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Limits;
 use crate::workflow::{run_study, MobileRule, StudyResults, StudySetup};
+use crate::wrench::WrenchFrame;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -37,6 +38,13 @@ pub struct StudyRequest {
     pub no_buildable: bool,
     /// The catalogue whose exact best layout each exercise gets: `built`, a file, or `none`.
     pub catalogue: String,
+    /// A wrench box around each exercise's load (half-widths, N and N·m) that every layout's
+    /// force limits must hold for (see [`crate::wrench`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_box: Option<[f64; 6]>,
+    /// Its frame (default the platform's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_frame: Option<WrenchFrame>,
 }
 
 impl Default for StudyRequest {
@@ -52,6 +60,8 @@ impl Default for StudyRequest {
             limits: LimitsSpec::default(),
             no_buildable: false,
             catalogue: "built".into(),
+            wrench_box: None,
+            wrench_frame: None,
         }
     }
 }
@@ -92,6 +102,7 @@ impl StudyRequest {
         }
         self.limits.margins()?;
         self.limits.tolerance()?;
+        self.wrench()?;
         Ok(())
     }
 
@@ -137,12 +148,23 @@ impl StudyRequest {
         if self.no_buildable {
             setup.buildable = None;
         }
+        setup.wrench_box = self.wrench()?;
         setup.catalogue = if self.catalogue.eq_ignore_ascii_case("none") {
             None
         } else {
             Some(catalogue_for(&self.catalogue, robot, "catalogue")?)
         };
         Ok(setup)
+    }
+
+    /// The wrench box asked for, checked (as a load's).
+    fn wrench(&self) -> Result<Option<crate::wrench::WrenchBox>> {
+        super::spec::LoadSpec {
+            wrench_box: self.wrench_box,
+            wrench_frame: self.wrench_frame,
+            ..super::spec::LoadSpec::default()
+        }
+        .wrench_box()
     }
 
     /// The robot the study is of.

@@ -161,6 +161,8 @@ pub struct StudySetup {
     /// A hole catalogue whose exact best layout is reported per exercise beside the optimized
     /// ones (default the lab's built catalogue); none: no catalogue row.
     pub catalogue: Option<crate::holes::Catalogue>,
+    /// A wrench box every layout's force limits must hold for.
+    pub wrench_box: Option<crate::wrench::WrenchBox>,
 }
 
 fn tolerance_of(v: [f64; 2], source: &str, key: &str) -> Result<Tolerance> {
@@ -320,6 +322,7 @@ impl StudySetup {
             tolerance,
             buildable: Some(buildable),
             catalogue: Some(crate::holes::Catalogue::built_for(robot)),
+            wrench_box: None,
         })
     }
 
@@ -351,6 +354,7 @@ impl StudySetup {
         if self.capacity {
             limits.capacity_n = robot.actuators.as_ref().map(|a| a.capacity_n);
         }
+        limits.wrench_box = self.wrench_box;
         let mut options = self.options.clone();
         options.problem.limits = Some(limits);
         options.problem.tolerance = self.tolerance;
@@ -677,7 +681,9 @@ pub fn run_study(
             let mut opts = setup
                 .options
                 .with_starts((setup.options.multistart.starts / 4).max(1));
-            opts.problem.limits = Some(buildable_limits(robot, &rule)?);
+            let mut limits = buildable_limits(robot, &rule)?;
+            limits.wrench_box = setup.wrench_box;
+            opts.problem.limits = Some(limits);
             opts.problem.tolerance = Some(rule.tolerance);
             Some(
                 setup

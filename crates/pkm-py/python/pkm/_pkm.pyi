@@ -147,6 +147,8 @@ def study(
     tolerance: Optional[Tuple[float, float]] = None,
     no_buildable: bool = False,
     catalogue: str = "built",
+    wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
+    wrench_frame: Optional[str] = None,
     progress: Progress = None,
 ) -> PkmResult: ...
 def holes(

@@ -186,6 +186,13 @@ pub struct StudyArgs {
     /// file, or `none`.
     #[arg(long, default_value = "built", value_name = "built|FILE|none")]
     pub catalogue: String,
+    /// A wrench box around each exercise's load that every layout's force limits must hold
+    /// for: half-widths Fx,Fy,Fz (N), Tx,Ty,Tz (N·m) (see `pkm check --wrench-box`).
+    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ")]
+    pub wrench_box: Option<String>,
+    /// The box's frame: platform (default) or fixed.
+    #[arg(long, value_name = "platform|fixed")]
+    pub wrench_frame: Option<String>,
     /// Print results.json instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -204,6 +211,16 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         limits,
         no_buildable: a.no_buildable,
         catalogue: a.catalogue.clone(),
+        wrench_box: a
+            .wrench_box
+            .as_deref()
+            .map(|s| parse_list::<6>(s, "--wrench-box"))
+            .transpose()?,
+        wrench_frame: a
+            .wrench_frame
+            .as_deref()
+            .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
+            .transpose()?,
     };
     let robot = model.robot()?;
     let setup = request.setup(&robot)?;
