@@ -13,6 +13,7 @@ use pkm_core::singularity::ots_index;
 use pkm_core::statics::{actuator_forces, ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{builtin, dense, DENSE_STEP_S};
 use pkm_core::workflow::{run_study, MobileRule, StudySetup};
+use pkm_core::wrench::{WrenchBox, WrenchFrame};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -78,6 +79,22 @@ fn dense_check(c: &mut Criterion) {
             .unwrap()
         })
     });
+}
+
+/// The wrench box's cost: the dense check with the capacity held over a box (the worst case per
+/// limb and sample from the adjugate), against the target of 3 ms for a 20 s exercise.
+fn dense_check_over_a_wrench_box(c: &mut Criterion) {
+    let model = Model::preset("cf3").unwrap();
+    let traj = builtin("tr7").unwrap();
+    let samples = dense(&traj, DENSE_STEP_S).unwrap();
+    let mut opts = CheckOptions::of(&model);
+    opts.limits = opts.limits.with_capacity(model.robot()).unwrap();
+    opts.limits.wrench_box =
+        Some(WrenchBox::new([134.0, 0.0, 134.0, 5.0, 5.0, 5.0], WrenchFrame::Platform).unwrap());
+    c.bench_function(
+        "dense check over a wrench box, capacity held, 20 s at 100 Hz",
+        |b| b.iter(|| check(&model, &traj, black_box(&samples), &opts).unwrap()),
+    );
 }
 
 fn multistart(c: &mut Criterion) {
@@ -235,6 +252,7 @@ criterion_group!(
     pose_evaluation,
     local_solve,
     dense_check,
+    dense_check_over_a_wrench_box,
     multistart,
     study,
     buildable,

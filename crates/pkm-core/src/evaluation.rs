@@ -72,6 +72,23 @@ pub struct WorstCase {
     pub sensitivities: [[f64; 6]; 4],
 }
 
+/// The worst case of nominal forces `f0` at a pose over box `b`.
+fn worst_case_of(
+    kin: &crate::kinematics::PoseKinematics<f64>,
+    det: f64,
+    adj: &Matrix4<f64>,
+    f0: &Vector4<f64>,
+    b: &WrenchBox,
+    point: [f64; 3],
+) -> WorstCase {
+    let s = force_sensitivities(kin, det, adj, b.frame, point);
+    WorstCase {
+        forces_n: worst_case_forces(f0, &s, b).into(),
+        attaining_offsets: std::array::from_fn(|i| attaining_offset(f0, &s, b, i)),
+        sensitivities: s,
+    }
+}
+
 /// The point the box's forces act at: the load's point, or the platform origin where the
 /// exercise's own wrench (a force file's, about the origin) replaces the load.
 fn box_point(load: &ExternalLoad, frame: WrenchFrame, exercise_wrench: bool) -> [f64; 3] {
@@ -123,6 +140,39 @@ impl Model {
         wrench: Option<&[f64; 6]>,
         opts: &StaticsOptions,
     ) -> Result<PoseEvaluation> {
+        self.evaluate_over(pose, pose_rate, load, wrench, opts, None)
+    }
+
+    /// An exercise's state as [`Model::evaluate_state`], with the worst forces over the wrench
+    /// box `b` when one is given (from the same adjugate).
+    #[inline]
+    pub fn evaluate_state_over(
+        &self,
+        state: &MotionState,
+        load: &ExternalLoad,
+        opts: &StaticsOptions,
+        b: Option<&WrenchBox>,
+    ) -> Result<PoseEvaluation> {
+        self.evaluate_over(
+            &state.pose,
+            &state.velocity,
+            load,
+            state.wrench.as_ref(),
+            opts,
+            b,
+        )
+    }
+
+    #[inline]
+    fn evaluate_over(
+        &self,
+        pose: &Pose,
+        pose_rate: &Pose,
+        load: &ExternalLoad,
+        wrench: Option<&[f64; 6]>,
+        opts: &StaticsOptions,
+        b: Option<&WrenchBox>,
+    ) -> Result<PoseEvaluation> {
         let k = self.checked_kinematics(pose)?;
         let qdot = mat4_vec(&k.jacobian, pose_rate);
         let (det, adj) = det_adjugate4(&k.jacobian);
@@ -154,8 +204,14 @@ impl Model {
             axes: k.axes,
             actuator_velocities: qdot,
             powers: forces.map(|f| actuator_powers(&f, &qdot)),
+            worst_case: match (b, forces) {
+                (Some(b), Some(f0)) => {
+                    let point = box_point(load, b.frame, wrench.is_some());
+                    Some(worst_case_of(&k, det, &adj, &f0, b, point))
+                }
+                _ => None,
+            },
             forces,
-            worst_case: None,
         })
     }
 
@@ -173,19 +229,8 @@ impl Model {
         };
         let kin = self.kinematics(&eval.pose);
         let (det, adj) = det_adjugate4(&kin.jacobian);
-        let s = force_sensitivities(
-            &kin,
-            det,
-            &adj,
-            b.frame,
-            box_point(load, b.frame, exercise_wrench),
-        );
-        let worst = worst_case_forces(&f0, &s, b);
-        eval.worst_case = Some(WorstCase {
-            forces_n: worst.into(),
-            attaining_offsets: std::array::from_fn(|i| attaining_offset(&f0, &s, b, i)),
-            sensitivities: s,
-        });
+        let point = box_point(load, b.frame, exercise_wrench);
+        eval.worst_case = Some(worst_case_of(&kin, det, &adj, &f0, b, point));
         eval
     }
 }

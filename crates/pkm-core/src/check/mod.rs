@@ -467,13 +467,14 @@ pub fn evaluate_samples(
             if k % 1024 == 1023 {
                 on_progress(k + 1);
             }
-            let e = model
-                .evaluate_state(s, &opts.load, &opts.statics)
-                .map_err(|e| e.context(format!("t = {t} s")))?;
-            Ok(match &opts.limits.wrench_box {
-                Some(b) => model.with_worst_case(e, &opts.load, s.wrench.is_some(), b),
-                None => e,
-            })
+            model
+                .evaluate_state_over(
+                    s,
+                    &opts.load,
+                    &opts.statics,
+                    opts.limits.wrench_box.as_ref(),
+                )
+                .map_err(|e| e.context(format!("t = {t} s")))
         })
         .collect()
 }
