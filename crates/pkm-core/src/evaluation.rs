@@ -288,7 +288,7 @@ pub fn point_values<T: Scalar>(
         .filter(|f| f.iter().all(|v| v.is_finite()))
     });
     let worst_forces = match (limits.wrench_box, forces) {
-        (Some(b), Some(Some(f0))) if limits.needs_forces() => {
+        (Some(b), Some(Some(f0))) => {
             let point = box_point(load, b.frame, state.wrench.is_some());
             let s = force_sensitivities(&kin, det, &adj, b.frame, point);
             Some(worst_case_forces(&f0, &s, &b))

@@ -771,7 +771,7 @@ fn check(
     min_abs_det = None, max_force_n = None, capacity = false, tolerance = None, certify = false,
     load = None,
     payload = false, no_friction = false, wrench_box = None, wrench_frame = None,
-    progress = None))]
+    objective = "sum-squares", progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn optimize(
     py: Python<'_>,
@@ -801,6 +801,7 @@ fn optimize(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    objective: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = OptimizeRequest {
@@ -833,6 +834,7 @@ fn optimize(
         solver: ok(solver.parse::<SolverKind>())?,
         max_evals,
         certify,
+        objective: ok(objective.parse())?,
         ..OptimizeRequest::default()
     };
     ok(request.validate())?;
@@ -849,7 +851,7 @@ fn optimize(
     via = None, solver = "slsqp", profile = None, stroke_margin_mm = None, angle_margin_deg = None,
     min_ots_deg = None, min_abs_det = None, max_force_n = None, capacity = false,
     tolerance = None, no_buildable = false, catalogue = "built", wrench_box = None,
-    wrench_frame = None, progress = None))]
+    wrench_frame = None, objective = "sum-squares", progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn study(
     py: Python<'_>,
@@ -872,6 +874,7 @@ fn study(
     catalogue: &str,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    objective: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let load = load_spec(None, false, false, wrench_box, wrench_frame)?;
@@ -902,6 +905,7 @@ fn study(
         catalogue: catalogue.to_string(),
         wrench_box: load.wrench_box,
         wrench_frame: load.wrench_frame,
+        objective: ok(objective.parse())?,
     };
     let setup = ok(request.setup(&robot.inner))?;
     let watch = Watch::new(progress);

@@ -346,3 +346,12 @@ def test_a_wrench_box_holds_the_capacity_for_every_wrench_as_at_the_shell(robot)
         pkm.check(robot, cf1, "tr1", wrench_frame="fixed")
     with pytest.raises(ValueError, match=r"wrench_frame: .*neither platform nor fixed"):
         pkm.check(robot, cf1, "tr1", wrench_box=box, wrench_frame="world")
+
+
+def test_the_objective_is_chosen_as_at_the_shell(robot):
+    r = pkm.optimize(robot, "tr1", starts=8, capacity=True, objective="worst-case")
+    cli = cli_json("optimize", "tr1", "--starts", "8", "--capacity", "--objective", "worst-case", "--json")
+    assert r.feasible and r["objective"] == "worst-case"
+    assert without_times(r.to_dict()) == without_times(cli)
+    with pytest.raises(ValueError, match=r"objective: 'max' is not one of sum-squares, worst-case, headroom"):
+        pkm.optimize(robot, "tr1", objective="max")

@@ -3,7 +3,7 @@
 
 use pkm_core::certify::Certificate;
 use pkm_core::check::CheckReport;
-use pkm_core::design::{Alternative, OptimizeOutcome};
+use pkm_core::design::{Alternative, Objective, OptimizeOutcome};
 use pkm_core::holes::{HoleLayout, Platform, SLOTS};
 use pkm_core::kinematics::describe_pose;
 use pkm_core::robot::Geometry;
@@ -246,6 +246,28 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
         _ => "no feasible layout found",
     };
     let _ = writeln!(s, "{verdict}");
+    match o.objective {
+        Objective::SumSquares => {}
+        Objective::WorstCase => {
+            let _ = writeln!(
+                s,
+                "minimized: the largest actuator force{} over the via points, {:.1} N (smooth maximum)",
+                if o.check.margins.worst_case.is_some() {
+                    " (worst case over the wrench box)"
+                } else {
+                    ""
+                },
+                o.objective_value
+            );
+        }
+        Objective::Headroom => {
+            let _ = writeln!(
+                s,
+                "maximized: the smallest capacity headroom over the via points, {:.1} N (smooth minimum)",
+                -o.objective_value
+            );
+        }
+    }
     let _ = writeln!(
         s,
         "objective Σ F² = {:.4e} N² over the via points; {} starts (best from start {}, {}), {} evaluations, {:.2} s, solver {}",

@@ -475,3 +475,68 @@ fn the_study_holds_every_layout_to_the_box_and_records_it() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn each_objective_improves_what_it_names_over_the_papers() {
+    // Tr1 with the capacity held: the paper's Σ F², the largest force, the smallest headroom.
+    let run = |objective: &str| {
+        pkm_json(
+            &[
+                "optimize",
+                "tr1",
+                "--starts",
+                "16",
+                "--capacity",
+                "--objective",
+                objective,
+                "--json",
+            ],
+            0,
+        )
+    };
+    let numbers = |v: &serde_json::Value, key: &str| -> Vec<f64> {
+        v["margins"][key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let paper = run("sum-squares");
+    let worst = run("worst-case");
+    let headroom = run("headroom");
+    for (v, name) in [
+        (&paper, "sum-squares"),
+        (&worst, "worst-case"),
+        (&headroom, "headroom"),
+    ] {
+        assert_eq!(v["objective"], name);
+        assert_eq!(v["usable"], true);
+    }
+    assert_eq!(paper["objective_value"], paper["objective_N2"]);
+    let max_force = |v: &serde_json::Value| {
+        numbers(v, "limb_max_abs_force_N")
+            .into_iter()
+            .fold(0.0, f64::max)
+    };
+    let least_headroom = |v: &serde_json::Value| {
+        numbers(v, "force_headroom_N")
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    };
+    // Each is best at its own measure (dense grid; the via points are what was minimized, so a
+    // newton's worth of slack).
+    assert!(
+        max_force(&worst) < max_force(&paper) - 5.0,
+        "{} vs {}",
+        max_force(&worst),
+        max_force(&paper)
+    );
+    assert!(least_headroom(&headroom) > least_headroom(&paper) + 5.0);
+    let f2 = |v: &serde_json::Value| v["objective_N2"].as_f64().unwrap();
+    assert!(f2(&paper) < f2(&worst) && f2(&paper) < f2(&headroom));
+    // The smallest headroom is the objective's own, within the smooth minimum's width.
+    let h = -headroom["objective_value"].as_f64().unwrap();
+    assert!(h <= least_headroom(&headroom) + 1.0 && h >= least_headroom(&headroom) - 3.0);
+    pkm_fails(&["optimize", "tr1", "--objective", "max"], 2, "--objective");
+}

@@ -13,7 +13,7 @@ pub use optimize::{
     OptimizeOptions, OptimizeOutcome, ProblemSettings, SeedSpread, VerificationSettings, Violation,
     MAX_STARTS, MAX_VIA_POINTS,
 };
-pub use problem::{DesignProblem, ProblemValues};
+pub use problem::{DesignProblem, Objective, ProblemValues, SMOOTH_MAX_WIDTH_N};
 pub use solver::{
     Cobyla, LocalResult, LocalSolver, Slsqp, SolveStatus, SolverKind, SolverSettings, SOLVER_NAMES,
 };

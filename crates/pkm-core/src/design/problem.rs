@@ -18,6 +18,7 @@ use crate::robot::Robot;
 use crate::scalar::{seeded, Gradient};
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{MotionState, Samples};
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Objective scale: N² → solver units (the paper's optima are ~1e5 N²).
@@ -78,6 +79,79 @@ impl ProblemValues {
     }
 }
 
+/// What a design minimizes over the via points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Objective {
+    /// The paper's Σ F² (N²) at the nominal wrench, eq. (17)/(24).
+    #[default]
+    SumSquares,
+    /// The largest actuator force (N) over the via points and limbs — the worst case over the
+    /// limits' wrench box when there is one — as a smooth maximum ([`SMOOTH_MAX_WIDTH_N`]).
+    WorstCase,
+    /// The smallest capacity headroom (N), maximized: the smooth maximum of force − capacity
+    /// (the worst case over a wrench box), minimized. Needs the robot's actuator capacity.
+    Headroom,
+}
+
+impl Objective {
+    /// The names the command line and JSON use.
+    pub const NAMES: [&'static str; 3] = ["sum-squares", "worst-case", "headroom"];
+
+    /// The unit of the objective's value.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Objective::SumSquares => "N²",
+            Objective::WorstCase | Objective::Headroom => "N",
+        }
+    }
+}
+
+impl std::str::FromStr for Objective {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "sum-squares" => Ok(Objective::SumSquares),
+            "worst-case" => Ok(Objective::WorstCase),
+            "headroom" => Ok(Objective::Headroom),
+            other => Err(Error::input(format!(
+                "objective: '{other}' is not one of {}",
+                Objective::NAMES.join(", ")
+            ))),
+        }
+    }
+}
+
+/// Width of the smooth maximum `s·ln Σ exp(m_j / s)` (N): it lies between the largest term and
+/// that plus s·ln(count) (44 terms at 11 via points: at most 1.9 N above), and has exact
+/// gradients (the softmax weights).
+pub const SMOOTH_MAX_WIDTH_N: f64 = 0.5;
+
+/// The smooth maximum of `terms` with its exact derivatives: `Σ w_j·m_j` plus a constant, with
+/// w the softmax weights of the values.
+fn smooth_max<T: Gradient>(terms: &[T]) -> T {
+    let top = terms
+        .iter()
+        .map(|t| t.value())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !top.is_finite() {
+        return T::from_f64(top);
+    }
+    let weights: Vec<f64> = terms
+        .iter()
+        .map(|t| ((t.value() - top) / SMOOTH_MAX_WIDTH_N).exp())
+        .collect();
+    let z: f64 = weights.iter().sum();
+    let value = top + SMOOTH_MAX_WIDTH_N * z.ln();
+    let mut linear = T::zero();
+    let mut linear_value = 0.0;
+    for (t, w) in terms.iter().zip(&weights) {
+        linear += *t * (w / z);
+        linear_value += t.value() * (w / z);
+    }
+    linear + (value - linear_value)
+}
+
 /// The problem: robot, design space, limits, constraint points and load.
 #[derive(Debug, Clone)]
 pub struct DesignProblem {
@@ -92,6 +166,10 @@ pub struct DesignProblem {
     statics: StaticsOptions,
     /// Slack required of each constraint beyond 0 (robustness to build errors); empty: none.
     offsets: Vec<f64>,
+    /// What is minimized.
+    objective: Objective,
+    /// Per limb, the capacity the headroom objective measures from (N).
+    capacity_n: [f64; 4],
 }
 
 impl DesignProblem {
@@ -121,7 +199,41 @@ impl DesignProblem {
             load,
             statics,
             offsets: Vec::new(),
+            objective: Objective::SumSquares,
+            capacity_n: [f64::INFINITY; 4],
         })
+    }
+
+    /// The same problem minimizing `objective`; the headroom needs the robot's actuator
+    /// capacity (or the limits').
+    pub fn with_objective(mut self, objective: Objective) -> Result<DesignProblem> {
+        if objective == Objective::Headroom {
+            self.capacity_n = self
+                .limits
+                .capacity_n
+                .or_else(|| self.robot.actuators.as_ref().map(|a| a.capacity_n))
+                .ok_or_else(|| {
+                    Error::input(format!(
+                        "objective headroom: robot {} states no actuator capacity",
+                        self.robot.name
+                    ))
+                })?;
+        }
+        self.objective = objective;
+        Ok(self)
+    }
+
+    /// What is minimized.
+    pub fn objective(&self) -> Objective {
+        self.objective
+    }
+
+    /// The paper's Σ F² (N²) at the nominal wrench over the via points of design vector `x`,
+    /// whatever the objective (what `objective_N2` reports).
+    pub fn sum_squares(&self, x: &[f64]) -> f64 {
+        let mut p = self.via_only();
+        p.objective = Objective::SumSquares;
+        p.values(x).objective_n2
     }
 
     /// The paper's problem for an exercise: `p` via points, the robot's own limits, the
@@ -273,6 +385,7 @@ impl DesignProblem {
         let model = Model::derived(self.robot.clone(), geometry);
         let mut forces_defined = x.iter().all(|v| v.is_finite());
         let mut objective = T::zero();
+        let mut terms: Vec<T> = Vec::new();
         let points: Vec<PointValues<T>> = self
             .points
             .iter()
@@ -281,14 +394,26 @@ impl DesignProblem {
                 let via = k < self.via_points;
                 let p = point_values(&model, s, &self.load, &self.statics, &self.limits, via);
                 if via {
-                    match p.forces {
-                        Some(Some(f)) => objective += f.dot(&f),
+                    match (p.forces, self.objective) {
+                        (Some(Some(f)), Objective::SumSquares) => objective += f.dot(&f),
+                        (Some(Some(f)), o) => {
+                            let worst = p.worst_forces.unwrap_or_else(|| f.map(|v| v.abs()));
+                            for i in 0..4 {
+                                terms.push(match o {
+                                    Objective::Headroom => worst[i] - self.capacity_n[i],
+                                    _ => worst[i],
+                                });
+                            }
+                        }
                         _ => forces_defined = false,
                     }
                 }
                 p
             })
             .collect();
+        if self.objective != Objective::SumSquares && forces_defined {
+            objective = smooth_max(&terms);
+        }
         forces_defined &= objective.is_finite();
         let (objective_n2, objective_grad) = if forces_defined {
             let mut g = vec![0.0; n];
@@ -380,6 +505,99 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_smooth_maximum_lies_within_its_width_of_the_maximum_and_its_gradient_is_exact() {
+        let terms = [3.0, 7.5, 7.2, -1.0, 7.49];
+        let j = smooth_max(&terms);
+        assert!(j >= 7.5 && j <= 7.5 + SMOOTH_MAX_WIDTH_N * (terms.len() as f64).ln());
+        // The wide terms apart: the maximum itself, to e^{-2·(Δ/s)}.
+        let apart = smooth_max(&[100.0, 10.0, 0.0]);
+        assert!((apart - 100.0).abs() < 1e-12);
+        // Other objectives: values and exact gradients against central differences, with and
+        // without a wrench box (whose worst case enters the terms).
+        let cf1 = Geometry::preset("cf1").unwrap();
+        for b in [
+            None,
+            Some(
+                crate::wrench::WrenchBox::new(
+                    [40.0, 0.0, 40.0, 2.0, 2.0, 2.0],
+                    crate::wrench::WrenchFrame::Platform,
+                )
+                .unwrap(),
+            ),
+        ] {
+            for objective in [Objective::WorstCase, Objective::Headroom] {
+                let robot = Robot::upv_3ups_rpu();
+                let tr5 = builtin("tr5").unwrap();
+                let mut limits = Limits::of(&robot);
+                limits.wrench_box = b;
+                let pr = DesignProblem::new(
+                    robot.clone(),
+                    DesignSpace::seven(),
+                    limits,
+                    &crate::trajectory::via_points(&tr5, 11).unwrap(),
+                    ExternalLoad::paper(),
+                    StaticsOptions::default(),
+                )
+                .unwrap()
+                .with_objective(objective)
+                .unwrap();
+                let x = DesignSpace::seven().project(&cf1).unwrap();
+                let v = pr.values_and_gradients(&x);
+                assert!((pr.values(&x).objective_n2 - v.objective_n2).abs() < 1e-9);
+                for j in 0..x.len() {
+                    let h = 1e-6;
+                    let (mut xp, mut xm) = (x.clone(), x.clone());
+                    xp[j] += h;
+                    xm[j] -= h;
+                    let fd =
+                        (pr.values(&xp).objective_n2 - pr.values(&xm).objective_n2) / (2.0 * h);
+                    let g = v.objective_grad[j];
+                    assert!(
+                        (fd - g).abs() < 1e-4 * g.abs().max(1.0),
+                        "{objective:?} box {} var {j}: {fd} against {g}",
+                        b.is_some()
+                    );
+                }
+                // The value is the smooth maximum of what it says.
+                let direct = pr.via_only();
+                let mut top = f64::NEG_INFINITY;
+                let model = Model::derived(
+                    pr.robot().clone(),
+                    DesignSpace::seven().geometry(&x).unwrap(),
+                );
+                for s in &direct.points {
+                    let p = point_values(&model, s, &pr.load, &pr.statics, &pr.limits, true);
+                    let f = p.forces.unwrap().unwrap();
+                    let worst = p.worst_forces.unwrap_or_else(|| f.map(|v| v.abs()));
+                    for i in 0..4 {
+                        let cap = robot.actuators.as_ref().unwrap().capacity_n[i];
+                        top = top.max(match objective {
+                            Objective::Headroom => worst[i] - cap,
+                            _ => worst[i],
+                        });
+                    }
+                }
+                assert!(
+                    v.objective_n2 >= top
+                        && v.objective_n2 <= top + SMOOTH_MAX_WIDTH_N * 44f64.ln()
+                );
+            }
+        }
+        // The headroom needs a capacity.
+        let mut bare = Robot::upv_3ups_rpu();
+        bare.actuators = None;
+        let pr = DesignProblem::paper(&bare, DesignSpace::seven(), &builtin("tr1").unwrap(), 11)
+            .unwrap();
+        assert!(pr.clone().with_objective(Objective::Headroom).is_err());
+        assert!(pr.with_objective(Objective::WorstCase).is_ok());
+        assert_eq!(
+            "worst-case".parse::<Objective>().unwrap(),
+            Objective::WorstCase
+        );
+        assert!("max".parse::<Objective>().is_err());
     }
 
     #[test]

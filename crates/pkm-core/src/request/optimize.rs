@@ -4,7 +4,7 @@
 use super::check::check_options;
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::design::{
-    optimize_seeds, DesignSpace, MultistartSettings, OptimizeOptions, OptimizeOutcome,
+    optimize_seeds, DesignSpace, MultistartSettings, Objective, OptimizeOptions, OptimizeOutcome,
     ProblemSettings, SolverKind, VerificationSettings, MAX_STARTS, MAX_VIA_POINTS,
 };
 use crate::error::{RequestError, Result};
@@ -72,6 +72,9 @@ pub struct OptimizeRequest {
     pub dense_rounds: usize,
     /// Accept the layout only with an interval certificate.
     pub certify: bool,
+    /// What is minimized: the paper's Σ F² (default), the largest (worst-case) force, or the
+    /// smallest capacity headroom, maximized.
+    pub objective: Objective,
 }
 
 impl Default for OptimizeRequest {
@@ -97,6 +100,7 @@ impl Default for OptimizeRequest {
             hops: None,
             dense_rounds: o.verification.max_dense_rounds,
             certify: false,
+            objective: Objective::SumSquares,
         }
     }
 }
@@ -215,6 +219,7 @@ impl OptimizeRequest {
                 load: check.load,
                 statics: check.statics,
                 tolerance: self.limits.tolerance()?,
+                objective: self.objective,
             },
             multistart: MultistartSettings {
                 start: *start.geometry(),

@@ -2,6 +2,7 @@
 //! buildable layouts and a catalogue's best beside it.
 
 use super::spec::{catalogue_for, LimitsSpec, RobotSpec};
+use crate::design::Objective;
 use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Limits;
@@ -45,6 +46,8 @@ pub struct StudyRequest {
     /// Its frame (default the platform's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wrench_frame: Option<WrenchFrame>,
+    /// What every optimization minimizes (default the paper's Σ F²).
+    pub objective: Objective,
 }
 
 impl Default for StudyRequest {
@@ -62,6 +65,7 @@ impl Default for StudyRequest {
             catalogue: "built".into(),
             wrench_box: None,
             wrench_frame: None,
+            objective: Objective::SumSquares,
         }
     }
 }
@@ -149,6 +153,7 @@ impl StudyRequest {
             setup.buildable = None;
         }
         setup.wrench_box = self.wrench()?;
+        setup.options.problem.objective = self.objective;
         setup.catalogue = if self.catalogue.eq_ignore_ascii_case("none") {
             None
         } else {

@@ -262,6 +262,8 @@ pub fn answer(
                     load: opts.search.load,
                     statics: opts.search.statics,
                     tolerance: opts.tolerance,
+                    // The continuous bound of the catalogue's Σ F².
+                    objective: crate::design::Objective::SumSquares,
                 },
                 verification: VerificationSettings {
                     dense_dt: opts.search.dt,

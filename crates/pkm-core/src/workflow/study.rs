@@ -632,12 +632,12 @@ pub fn run_study(
     let mut stage1 = stage1;
     for (i, t) in setup.exercises.iter().enumerate() {
         if four[i].usable()
-            && (!stage1[i].usable() || four[i].objective_n2 < stage1[i].objective_n2)
+            && (!stage1[i].usable() || four[i].objective_value < stage1[i].objective_value)
         {
             let from4 = options.started_from(four[i].geometry, 1);
             let again = optimize(robot, t, &seven, &from4, on_solve)?;
             if again.usable()
-                && (!stage1[i].usable() || again.objective_n2 < stage1[i].objective_n2)
+                && (!stage1[i].usable() || again.objective_value < stage1[i].objective_value)
             {
                 stage1[i] = again;
             }
@@ -655,7 +655,9 @@ pub fn run_study(
                 options.started_from(stage1[i].geometry, (options.multistart.starts / 8).max(1));
             let o = optimize(robot, t, &eleven_space, &from7, on_solve)?;
             Ok(
-                if stage1[i].usable() && !(o.usable() && o.objective_n2 <= stage1[i].objective_n2) {
+                if stage1[i].usable()
+                    && !(o.usable() && o.objective_value <= stage1[i].objective_value)
+                {
                     // The 7-variable layout is an 11-number layout too.
                     as_eleven(&stage1[i], &eleven_space)?
                 } else {
@@ -810,7 +812,7 @@ fn search_mobile(
         let total: f64 = outcomes
             .iter()
             .filter(|o| o.usable())
-            .map(|o| o.objective_n2)
+            .map(|o| o.objective_value)
             .sum();
         let s = (infeasible, violation, total);
         scores.insert(key(m), s);

@@ -126,6 +126,7 @@ def optimize(
     no_friction: bool = False,
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    objective: str = "sum-squares",
     progress: Progress = None,
 ) -> PkmResult: ...
 def study(
@@ -149,6 +150,7 @@ def study(
     catalogue: str = "built",
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    objective: str = "sum-squares",
     progress: Progress = None,
 ) -> PkmResult: ...
 def holes(

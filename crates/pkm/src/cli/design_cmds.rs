@@ -3,7 +3,7 @@
 use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
 use super::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
-use pkm_core::design::{SolverKind, SOLVER_NAMES};
+use pkm_core::design::{Objective, SolverKind, SOLVER_NAMES};
 use pkm_core::error::{Error, Result};
 use pkm_core::request::{OptimizeRequest, StudyRequest};
 use pkm_core::robot::parse_list;
@@ -67,6 +67,11 @@ pub struct OptimizeArgs {
     /// every instant, and every build within --tolerance if given.
     #[arg(long)]
     pub certify: bool,
+    /// What to minimize over the via points: `sum-squares` (the paper's Σ F² at the nominal
+    /// wrench), `worst-case` (the largest actuator force, the worst case over --wrench-box
+    /// when given) or `headroom` (the smallest capacity headroom, maximized).
+    #[arg(long, default_value = "sum-squares", value_parser = clap::builder::PossibleValuesParser::new(Objective::NAMES))]
+    pub objective: String,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -128,6 +133,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         hops: a.hops,
         dense_rounds: a.dense_rounds,
         certify: a.certify,
+        objective: a.objective.parse()?,
     };
     request.validate()?;
     let starts = if a.paper { 1 } else { a.starts };
@@ -193,6 +199,9 @@ pub struct StudyArgs {
     /// The box's frame: platform (default) or fixed.
     #[arg(long, value_name = "platform|fixed")]
     pub wrench_frame: Option<String>,
+    /// What every optimization of the study minimizes (see `pkm optimize --objective`).
+    #[arg(long, default_value = "sum-squares", value_parser = clap::builder::PossibleValuesParser::new(Objective::NAMES))]
+    pub objective: String,
     /// Print results.json instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -221,6 +230,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             .as_deref()
             .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
             .transpose()?,
+        objective: a.objective.parse()?,
     };
     let robot = model.robot()?;
     let setup = request.setup(&robot)?;

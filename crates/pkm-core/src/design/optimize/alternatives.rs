@@ -32,7 +32,7 @@ pub(super) fn confidence_of(
     }
     let reached_best = feasible
         .iter()
-        .filter(|r| r.values.objective_n2 <= best_obj * 1.001)
+        .filter(|r| r.values.objective_n2 <= best_obj + 1e-3 * best_obj.abs())
         .count();
     let active_bounds = space
         .names()

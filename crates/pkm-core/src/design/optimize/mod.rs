@@ -56,7 +56,8 @@ pub fn optimize(
         &via_points(traj, asked.via)?,
         asked.load,
         asked.statics,
-    )?;
+    )?
+    .with_objective(asked.objective)?;
     let solver = opts
         .multistart
         .solver
@@ -97,7 +98,11 @@ pub fn optimize(
     let geometry = space.geometry(&x)?;
     let confidence =
         alternatives::confidence_of(space, &local_answers, &x, final_values.objective_n2);
-    let alternatives = if opts.alternatives.count == 0 || opts.paper {
+    // Alternatives are ranked by their Σ F² above the best: the paper's objective only.
+    let alternatives = if opts.alternatives.count == 0
+        || opts.paper
+        || asked.objective != super::problem::Objective::SumSquares
+    {
         Vec::new()
     } else {
         alternatives::alternatives_of(
@@ -123,7 +128,9 @@ pub fn optimize(
         exercise: traj.name().to_string(),
         feasible: via_feasible,
         dense_feasible: report.feasible,
-        objective_n2: final_values.objective_n2,
+        objective_n2: problem.sum_squares(&x),
+        objective: asked.objective,
+        objective_value: final_values.objective_n2,
         variables: space.names().iter().map(|s| s.to_string()).collect(),
         space: space.clone(),
         design: geometry.to_design7().map(NamedDesign::from),
@@ -179,7 +186,7 @@ pub fn optimize_seeds(
     }
     let objective = |o: &OptimizeOutcome| {
         if o.usable() {
-            o.objective_n2
+            o.objective_value
         } else {
             f64::INFINITY
         }

@@ -3,6 +3,7 @@
 use crate::acceptance::{build_reason, certificate_reason, Acceptance, Reason, Stage, Verdict};
 use crate::certify::Certificate;
 use crate::check::{CheckReport, MarginsAchieved, ToleranceReport};
+use crate::design::problem::Objective;
 use crate::design::solver::{SolveStatus, SolverKind};
 use crate::design::space::DesignSpace;
 use crate::feasibility::Constraint;
@@ -104,9 +105,17 @@ pub struct OptimizeOutcome {
     pub feasible: bool,
     /// Feasible on the dense grid too (`pkm check`'s verdict).
     pub dense_feasible: bool,
-    /// Objective Σ F² over the via points (N²).
+    /// Objective Σ F² over the via points (N²), at the nominal wrench, whatever was minimized.
     #[serde(rename = "objective_N2")]
     pub objective_n2: f64,
+    /// What was minimized.
+    #[serde(default)]
+    pub objective: Objective,
+    /// Its value at the answer, in its unit ([`Objective::unit`]): Σ F² (N²); the smooth
+    /// maximum of the (worst-case) forces (N); or that of force − capacity (N: the negative of
+    /// the smallest headroom).
+    #[serde(default)]
+    pub objective_value: f64,
     /// The free design vector (m, rad), in the order of `variables`.
     pub x: Vec<f64>,
     /// Names of the free variables.

@@ -4,6 +4,7 @@
 //! ([`AlternativeSettings`]). In JSON they read as one flat object (`settings.options` of
 //! `results.json`), with the keys they have always had.
 
+use crate::design::problem::Objective;
 use crate::design::solver::{SolverKind, SolverSettings};
 use crate::error::{Error, Result};
 use crate::feasibility::{Limits, Tolerance};
@@ -34,6 +35,9 @@ pub struct ProblemSettings {
     /// along the exercise); none: the nominal layout only.
     #[serde(default)]
     pub tolerance: Option<Tolerance>,
+    /// What is minimized (default the paper's Σ F²).
+    #[serde(default)]
+    pub objective: Objective,
 }
 
 impl Default for ProblemSettings {
@@ -44,6 +48,7 @@ impl Default for ProblemSettings {
             load: ExternalLoad::paper(),
             statics: StaticsOptions::default(),
             tolerance: None,
+            objective: Objective::SumSquares,
         }
     }
 }
@@ -306,6 +311,7 @@ mod tests {
             "load",
             "statics",
             "tolerance",
+            "objective",
             "start",
             "starts",
             "seed",
@@ -332,7 +338,7 @@ mod tests {
         ] {
             assert!(keys.contains(&k), "{k} missing from {keys:?}");
         }
-        assert_eq!(keys.len(), 28, "{keys:?}");
+        assert_eq!(keys.len(), 29, "{keys:?}");
         assert_eq!(v["starts"], 160);
         assert_eq!(v["via"], 11);
         assert_eq!(v["alternative_apart"], serde_json::json!([10.0, 5.0]));
