@@ -709,3 +709,49 @@ fn fk_along_a_joint_file_through_the_library_equals_the_cli() {
         .to_string()
         .contains("no-such-qinde.txt"));
 }
+
+#[test]
+fn options_are_validated_where_given_and_steps_never_skip_the_exercise() {
+    // A robot that does not exist is refused by every command, not only those that use it.
+    for args in [
+        vec!["--robot", "no-such-robot", "geometry", "list"],
+        vec!["--robot", "no-such-robot", "traj", "show", "tr1"],
+        vec!["--robot", "no-such-robot", "pose", "--pose", "0,0.7,0,0"],
+    ] {
+        pkm_fails(&args, 2, "--robot");
+    }
+    pkm_fails(
+        &["--robot", "upv-5p", "traj", "list"],
+        2,
+        "are not used by `pkm traj list`",
+    );
+    pkm_fails(
+        &["--joint-limits", "1,2,3", "plan", "tr1"],
+        2,
+        "--joint-limits",
+    );
+    // A step longer than the exercise would check its two ends only.
+    pkm_fails(
+        &["check", "tr1", "--dt", "1e308"],
+        2,
+        "--dt: must be at most the 10 s checked (a longer step checks its ends only), got 1e308",
+    );
+    pkm_fails(
+        &["check", "tr1", "--from", "2", "--to", "3", "--dt", "1.5"],
+        2,
+        "at most the 1 s checked",
+    );
+    assert_eq!(
+        pkm_json(
+            &["check", "tr1", "--geometry", "cf1", "--dt", "10", "--json"],
+            0
+        )["samples"],
+        2
+    );
+    // Huge numbers in messages read in scientific notation.
+    pkm_fails(
+        &["fk", "--lengths", "1e308,0.7,0.7,0.7", "--all"],
+        2,
+        "length of limb 1: 1e308 m is not a plausible actuator length",
+    );
+}

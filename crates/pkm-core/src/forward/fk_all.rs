@@ -135,8 +135,9 @@ pub fn all_modes(model: &Model, lengths: &Vector4<f64>, max_boxes: usize) -> Res
     for (i, l) in lengths.iter().enumerate() {
         if !(l.is_finite() && *l > 0.0 && *l < 10.0) {
             return Err(Error::input(format!(
-                "length of limb {}: {l} m is not a plausible actuator length",
-                i + 1
+                "length of limb {}: {} m is not a plausible actuator length",
+                i + 1,
+                crate::text::number(*l)
             )));
         }
     }

@@ -369,7 +369,23 @@ impl SamplingSpec {
                     .collect();
                 sample_at(traj, &times)
             }
-            None => dense_window(traj, self.dt.unwrap_or(DENSE_STEP_S), t0, t1.min(t_end)),
+            None => {
+                let dt = self.dt.unwrap_or(DENSE_STEP_S);
+                // A step past the window would check its two ends only, and call it checked.
+                if dt > t1 - t0 {
+                    return Err(RequestError::new(
+                        "sampling.dt",
+                        crate::text::number(dt),
+                        format!(
+                            "must be at most the {} s checked (a longer step checks its ends \
+                             only)",
+                            crate::text::number(t1 - t0)
+                        ),
+                    )
+                    .into());
+                }
+                dense_window(traj, dt, t0, t1.min(t_end))
+            }
         }
     }
 }

@@ -294,12 +294,30 @@ pub fn run(cli: &Cli) -> Result<i32> {
             refuse_layout_options(&cli.model, "geometry list")?
         }
         Command::Traj(traj_cmds::TrajCommand::List { .. }) => {
-            refuse_layout_options(&cli.model, "traj list")?
+            refuse_layout_options(&cli.model, "traj list")?;
+            // The built-in exercises are the same for every robot.
+            if cli.model.robot != pkm_core::request::DEFAULT_ROBOT
+                || cli.model.joint_limits.is_some()
+            {
+                return Err(Error::input(
+                    "--robot and --joint-limits are not used by `pkm traj list`: the built-in \
+                     exercises are the same for every robot",
+                ));
+            }
         }
         Command::Study(_) => refuse_layout_options(&cli.model, "study")?,
         Command::Holes(_) => refuse_layout_options(&cli.model, "holes")?,
         Command::Plan(_) => refuse_layout_options(&cli.model, "plan")?,
         _ => {}
+    }
+    // Every other command reads the robot: a bad --robot or --joint-limits is refused even where
+    // the command then uses little of it. (`robot import` reads --robot as the lab file's key.)
+    if !matches!(
+        &cli.command,
+        Command::Robot(RobotCommand::Import { .. })
+            | Command::Traj(traj_cmds::TrajCommand::List { .. })
+    ) {
+        cli.model.robot()?;
     }
     match &cli.command {
         Command::Robot(RobotCommand::Show { json }) => model_cmds::robot_show(&cli.model, *json),
