@@ -292,10 +292,34 @@ fn the_box_through_the_request_equals_the_cli_and_bad_boxes_are_refused() {
         2,
         "--wrench-frame",
     );
+    // Tracking watches the worst case under a profile: CF1 runs Tr1 under the lab's limits, but
+    // a patient who may push ±134 N stops the controller at once; without a profile no force is
+    // watched, and the box is refused rather than ignored.
+    let track = |extra: &[&str]| {
+        let mut args = vec![
+            "track",
+            "tr1",
+            "--geometry",
+            "cf1",
+            "--profile",
+            "lab",
+            "--json",
+        ];
+        args.extend(extra);
+        pkm_json(&args, 0)
+    };
+    assert!(track(&[])["controller_stop"].is_null());
+    let stop = track(&["--wrench-box", "134,50,134,5,5,5"]);
+    assert_eq!(stop["controller_stop"]["t"].as_f64(), Some(0.0));
+    assert!(stop["controller_stop"]["constraints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|c| c["kind"] == "force"));
     pkm_fails(
         &["track", "tr1", "--wrench-box", "1,1,1,1,1,1"],
         2,
-        "tracking does not take a wrench box yet",
+        "the forces are watched only under a profile",
     );
 }
 

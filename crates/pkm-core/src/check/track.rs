@@ -282,7 +282,12 @@ pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<Tr
                 ..samples.states[k]
             };
             let violated = model
-                .evaluate_state(&state, &opts.load, &opts.statics)
+                .evaluate_state_over(
+                    &state,
+                    &opts.load,
+                    &opts.statics,
+                    limits.wrench_box.as_ref(),
+                )
                 .map_err(|e| e.context(format!("tracked pose at t = {} s", samples.times[k])))?
                 .violated(limits);
             if !violated.is_empty() {

@@ -435,23 +435,6 @@ impl LoadSpec {
         }
     }
 
-    /// Refuse a wrench box where `question` does not hold forces to one yet (it would be
-    /// silently ignored).
-    pub fn refuse_wrench_box(&self, question: &str) -> Result<()> {
-        if self.wrench_box.is_some() || self.wrench_frame.is_some() {
-            return Err(RequestError::new(
-                "load.wrench_box",
-                "",
-                format!(
-                    "{question} does not take a wrench box yet (pose, check, certify, optimize, \
-                     holes and plan do)"
-                ),
-            )
-            .into());
-        }
-        Ok(())
-    }
-
     /// True when any part of the wrench is given.
     pub fn given(&self) -> bool {
         self.force.is_some() || self.torque.is_some() || self.point.is_some()

@@ -56,17 +56,23 @@ impl TrackRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         self.sampling.validate()?;
-        self.load.refuse_wrench_box("tracking")?;
+        self.load.wrench_box()?;
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return Err(RequestError::new("tolerance", self.tolerance, "must be positive").into());
         }
         let load = &self.load;
-        if self.profile.is_none() && (load.given() || load.payload || load.no_friction) {
+        if self.profile.is_none()
+            && (load.given()
+                || load.payload
+                || load.no_friction
+                || load.wrench_box.is_some()
+                || load.wrench_frame.is_some())
+        {
             return Err(RequestError::new(
                 "load",
                 "",
                 "the forces are watched only under a profile: give one, or leave out the load, \
-                 payload and friction",
+                 payload, friction and wrench box",
             )
             .into());
         }
@@ -91,7 +97,14 @@ impl TrackRequest {
                 statics: self.load.statics(),
                 tolerance: self.tolerance,
                 extrapolate: self.extrapolate,
-                limits: self.profile.map(|p| Limits::profile(model.robot(), p)),
+                limits: match self.profile {
+                    Some(p) => {
+                        let mut l = Limits::profile(model.robot(), p);
+                        l.wrench_box = self.load.wrench_box()?;
+                        Some(l)
+                    }
+                    None => None,
+                },
             },
         )?;
         report.trajectory = t.name().to_string();
