@@ -332,3 +332,52 @@ fn a_recording_is_enclosed_tightly_between_its_rows() {
     let cert = certify(&model, &t, &opts).unwrap();
     assert!(cert.certified && cert.boxes <= 4, "{}", cert.summary());
 }
+
+#[test]
+fn a_singularity_failure_is_located_at_each_crossing_within_a_millisecond() {
+    for (name, expect) in [("tr1", 2.4), ("tr6", 11.7979)] {
+        let m = Model::preset("cf0").unwrap();
+        let traj = builtin(name).unwrap();
+        let samples = dense(&traj, 0.01).unwrap();
+        let (report, _) = check(&m, &traj, &samples, &CheckOptions::of(&m)).unwrap();
+        let cert = certify(&m, &traj, &CertifyOptions::new(CheckOptions::of(&m))).unwrap();
+        assert_eq!(cert.det_crossings.len(), report.crossings.len(), "{name}");
+        let c = &cert.det_crossings[0];
+        // The interval holds the check's refined crossing and the zero near `expect`, proven.
+        assert!(c.proven && c.t[1] - c.t[0] <= 1.1e-3, "{name}: {:?}", c.t);
+        assert!(c.t[0] <= report.crossings[0].t && report.crossings[0].t <= c.t[1]);
+        assert!((0.5 * (c.t[0] + c.t[1]) - expect).abs() < 2e-3);
+        assert_eq!(c.sign_before, -c.sign_after);
+        let start = traj.state(0.0).unwrap();
+        let e = m
+            .evaluate(
+                &start.pose,
+                &start.velocity,
+                &pkm_core::statics::ExternalLoad::none(),
+                &pkm_core::statics::StaticsOptions::default(),
+            )
+            .unwrap();
+        assert_eq!(cert.starting_sign as f64, e.det.signum());
+        assert_eq!(c.sign_before, cert.starting_sign);
+        // The singularity failure is that interval, with a proven witness at its wrong end.
+        let f = cert
+            .failures
+            .iter()
+            .find(|f| f.constraint == Constraint::Singularity)
+            .unwrap();
+        assert_eq!(f.t, c.t);
+        let w = f.witness.as_ref().unwrap();
+        assert!(w.value_at_most < 0.0 && (w.t == c.t[0] || w.t == c.t[1]));
+        // The stretch of the wrong sign is kept apart, and reaches the crossing.
+        assert!(cert
+            .wrong_sign_stretches
+            .iter()
+            .any(|s| (s[0] - c.t[1]).abs() < 0.02 || (s[1] - c.t[0]).abs() < 0.02));
+    }
+    // A layout without a crossing has none.
+    let m = Model::preset("cf1").unwrap();
+    let traj = builtin("tr1").unwrap();
+    let cert = certify(&m, &traj, &CertifyOptions::new(CheckOptions::of(&m))).unwrap();
+    assert!(cert.det_crossings.is_empty() && cert.wrong_sign_stretches.is_empty());
+    assert_eq!(cert.starting_sign, 1);
+}

@@ -194,6 +194,21 @@ pub fn certificate_text(c: &Certificate) -> String {
             }
         }
     }
+    for x in &c.det_crossings {
+        let _ = writeln!(
+            s,
+            "det Φx changes sign ({} to {}) between {:.4} and {:.4} s{}",
+            if x.sign_before > 0 { "+" } else { "−" },
+            if x.sign_after > 0 { "+" } else { "−" },
+            x.t[0],
+            x.t[1],
+            if x.proven {
+                " (proven: opposite signs at both ends)"
+            } else {
+                " (sampled)"
+            }
+        );
+    }
     if c.budget_exhausted {
         let _ = writeln!(
             s,

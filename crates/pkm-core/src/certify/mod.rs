@@ -19,7 +19,10 @@
 //! - the pose between two rows of a recorded exercise is the linear interpolation of the rows
 //!   (what [`Trajectory::state_at`] evaluates), analytic exercises their closed form.
 
+mod crossings;
 mod search;
+
+pub use crossings::DetCrossing;
 
 use crate::check::{check, CheckOptions, MarginsAchieved};
 use crate::error::{Error, Result};
@@ -204,8 +207,20 @@ impl Failure {
 pub struct Certificate {
     /// True when every constraint is proven over every instant (and build).
     pub certified: bool,
-    /// Where it is not, merged per constraint into time intervals.
+    /// Where it is not, merged per constraint into time intervals; a loss of det Φx's sign is
+    /// reported at each crossing, as an interval that holds the zero.
     pub failures: Vec<Failure>,
+    /// The sign of det Φx at the start of the exercise (−1 or 1; 0 exactly singular).
+    #[serde(default)]
+    pub starting_sign: i8,
+    /// The sampled crossings of det Φx = 0, each narrowed to the failure resolution between
+    /// proven opposite signs.
+    #[serde(default)]
+    pub det_crossings: Vec<DetCrossing>,
+    /// The stretches (s) where det Φx has the sign opposite det_ref's (the singularity
+    /// constraint fails all along them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wrong_sign_stretches: Vec<[f64; 2]>,
     /// Boxes evaluated.
     pub boxes: usize,
     /// Wall time (s).
@@ -280,28 +295,97 @@ impl Certificate {
 /// The dense check every [`DET_REF_DT_S`] of the nominal layout: det_ref of the singularity
 /// constraint (the det of largest magnitude, sign kept, the check's own) and the margins kept
 /// on those samples.
-fn sampled(
+fn sampled(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Result<Sampled> {
+    let samples = dense(traj, DET_REF_DT_S)?;
+    let (report, evals) = check(model, traj, &samples, &opts.check)?;
+    let dets: Vec<f64> = evals.iter().map(|e| e.det).collect();
+    let det_ref = dets[reference_index(dets.iter().copied())];
+    Ok(Sampled {
+        det_ref,
+        margins: report.margins,
+        times: samples.times,
+        dets,
+    })
+}
+
+/// What the samples every [`DET_REF_DT_S`] give the certificate.
+struct Sampled {
+    det_ref: f64,
+    margins: MarginsAchieved,
+    times: Vec<f64>,
+    dets: Vec<f64>,
+}
+
+/// Split the sign-loss failures at the crossings: each crossing becomes a failure interval that
+/// holds the zero (its witness the first instant past it that has the wrong sign), and the
+/// stretches of the wrong sign are kept apart.
+fn at_crossings(
     model: &Model,
     traj: &Trajectory,
     opts: &CertifyOptions,
-) -> Result<(f64, MarginsAchieved)> {
-    let samples = dense(traj, DET_REF_DT_S)?;
-    let (report, evals) = check(model, traj, &samples, &opts.check)?;
-    let dets = evals.iter().map(|e| e.det);
-    let det_ref = evals[reference_index(dets)].det;
-    Ok((det_ref, report.margins))
+    failures: Vec<Failure>,
+    crossings: &[DetCrossing],
+    det_ref: f64,
+) -> Result<(Vec<Failure>, Vec<[f64; 2]>)> {
+    if crossings.is_empty() {
+        return Ok((failures, Vec::new()));
+    }
+    let mut out = Vec::with_capacity(failures.len());
+    let mut stretches = Vec::new();
+    let mut template = None;
+    for f in failures {
+        if f.constraint == Constraint::Singularity && f.kind == FailureKind::Singularity {
+            stretches.push(f.t);
+            template.get_or_insert(f);
+        } else {
+            out.push(f);
+        }
+    }
+    if let Some(t) = template {
+        for c in crossings {
+            // The end of the bracket whose sign differs from det_ref's is where the constraint
+            // fails: its witness, when interval arithmetic proves it there.
+            let wrong_end = if (c.sign_after as f64) * det_ref < 0.0 {
+                c.t[1]
+            } else {
+                c.t[0]
+            };
+            let bound =
+                crossings::singularity_bound(model, traj, &opts.check.limits, wrong_end, det_ref)?;
+            out.push(Failure {
+                t: c.t,
+                witness: (bound < 0.0).then_some(Witness {
+                    t: wrong_end,
+                    deviation: [0.0; 11],
+                    value_at_most: bound,
+                }),
+                ..t.clone()
+            });
+        }
+    }
+    out.sort_by(|a, b| a.t[0].total_cmp(&b.t[0]));
+    Ok((out, stretches))
 }
 
 /// Certify `model` on `traj` (see the module docs).
 pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Result<Certificate> {
     opts.validate()?;
     let start = std::time::Instant::now();
-    let (det_ref, sampled_margins) = sampled(model, traj, opts)?;
+    let s = sampled(model, traj, opts)?;
+    let det_ref = s.det_ref;
     let outcome = search::run(model, traj, opts, det_ref)?;
     let limits = &opts.check.limits;
+    let det_crossings =
+        crossings::locate(model, traj, &s.times, &s.dets, opts.failure_resolution_s)?;
+    let certified = outcome.failures.is_empty();
+    let (failures, wrong_sign_stretches) =
+        at_crossings(model, traj, opts, outcome.failures, &det_crossings, det_ref)?;
     Ok(Certificate {
-        certified: outcome.failures.is_empty(),
-        failures: outcome.failures,
+        certified,
+        failures,
+        starting_sign: s.dets.first().map_or(0, |d| d.signum() as i8),
+        det_crossings,
+        wrong_sign_stretches,
         boxes: outcome.boxes,
         seconds: start.elapsed().as_secs_f64(),
         trajectory: traj.name().to_string(),
@@ -313,6 +397,6 @@ pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Resul
         budget_exhausted: outcome.budget_exhausted,
         load: opts.check.load,
         force_file: traj.force().map(|f| f.info()),
-        sampled_margins,
+        sampled_margins: s.margins,
     })
 }
