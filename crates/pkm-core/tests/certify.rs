@@ -42,10 +42,18 @@ fn assert_sound(
             let v = c.value(&opts.limits, &p, cert.det_ref);
             if v < 0.0 {
                 violations += 1;
-                assert!(
-                    cert.failures
+                // A loss of sign is reported at its crossing, and the whole stretch of (20)'s
+                // failure beside it.
+                let in_stretch = *c == Constraint::Singularity
+                    && cert
+                        .singularity_stretches
                         .iter()
-                        .any(|f| f.constraint == *c && f.t[0] - 1e-9 <= *t && *t <= f.t[1] + 1e-9),
+                        .any(|s| s[0] - 1e-9 <= *t && *t <= s[1] + 1e-9);
+                assert!(
+                    in_stretch
+                        || cert.failures.iter().any(|f| {
+                            f.constraint == *c && f.t[0] - 1e-9 <= *t && *t <= f.t[1] + 1e-9
+                        }),
                     "{} on {:?}: {c} violated at t = {t} ({v:e}) outside every failure: {:#?}",
                     traj.name(),
                     model.geometry().to_array(),
@@ -370,7 +378,7 @@ fn a_singularity_failure_is_located_at_each_crossing_within_a_millisecond() {
         assert!(w.value_at_most < 0.0 && (w.t == c.t[0] || w.t == c.t[1]));
         // The stretch of the wrong sign is kept apart, and reaches the crossing.
         assert!(cert
-            .wrong_sign_stretches
+            .singularity_stretches
             .iter()
             .any(|s| (s[0] - c.t[1]).abs() < 0.02 || (s[1] - c.t[0]).abs() < 0.02));
     }
@@ -378,6 +386,6 @@ fn a_singularity_failure_is_located_at_each_crossing_within_a_millisecond() {
     let m = Model::preset("cf1").unwrap();
     let traj = builtin("tr1").unwrap();
     let cert = certify(&m, &traj, &CertifyOptions::new(CheckOptions::of(&m))).unwrap();
-    assert!(cert.det_crossings.is_empty() && cert.wrong_sign_stretches.is_empty());
+    assert!(cert.det_crossings.is_empty() && cert.singularity_stretches.is_empty());
     assert_eq!(cert.starting_sign, 1);
 }

@@ -492,13 +492,23 @@ pub fn study_report(
         title: "pkm study: reconfiguration of the 3UPS-RPU for the test exercises".into(),
         intro: vec![
             format!(
-                "Robot {}; {} exercises; {} via points, {} starts, seed {}; {}.",
+                "Robot {}; {} exercises; {} via points, {} starts, seed {}; {}; minimized: {}{}.",
                 robot.name,
                 results.exercises.len(),
                 options.problem.via,
                 options.multistart.starts,
                 options.multistart.seed,
-                describe_loads(&opts, exercises)
+                describe_loads(&opts, exercises),
+                match options.problem.objective {
+                    pkm_core::design::Objective::SumSquares => "Σ F² (the paper's)",
+                    pkm_core::design::Objective::WorstCase => "the largest actuator force",
+                    pkm_core::design::Objective::Headroom =>
+                        "the smallest capacity headroom, maximized",
+                },
+                match &opts.limits.wrench_box {
+                    Some(b) => format!("; force limits held over the wrench box {}", b.describe()),
+                    None => String::new(),
+                }
             ),
             format!(
                 "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°. Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",

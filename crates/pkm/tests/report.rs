@@ -246,6 +246,12 @@ fn study_report_renders_in_headless_chromium() {
     );
     let page = out.join("report.html");
     let html = std::fs::read_to_string(&page).unwrap();
+    // The page says what the study minimized.
+    assert!(
+        html.contains("minimized: Σ F² (the paper&#39;s)")
+            || html.contains("minimized: Σ F² (the paper's)"),
+        "objective not stated"
+    );
     // Self-contained: no external scripts, styles or images.
     assert!(
         !html.contains("<script src")

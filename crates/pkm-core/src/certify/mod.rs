@@ -217,10 +217,11 @@ pub struct Certificate {
     /// proven opposite signs.
     #[serde(default)]
     pub det_crossings: Vec<DetCrossing>,
-    /// The stretches (s) where det Φx has the sign opposite det_ref's (the singularity
-    /// constraint fails all along them).
+    /// Where det Φx crosses zero: the whole stretches (s) where the singularity constraint (20)
+    /// fails — det Φx of the sign opposite det_ref's, or within the margin of zero — of which
+    /// `failures` keeps the crossings. Every violating instant of (20) lies in one of them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub wrong_sign_stretches: Vec<[f64; 2]>,
+    pub singularity_stretches: Vec<[f64; 2]>,
     /// Boxes evaluated.
     pub boxes: usize,
     /// Wall time (s).
@@ -316,9 +317,9 @@ struct Sampled {
     dets: Vec<f64>,
 }
 
-/// Split the sign-loss failures at the crossings: each crossing becomes a failure interval that
-/// holds the zero (its witness the first instant past it that has the wrong sign), and the
-/// stretches of the wrong sign are kept apart.
+/// Report the sign-loss failures at the crossings: each crossing becomes a failure interval that
+/// holds the zero (its witness at the end with the wrong sign), and the whole stretches where
+/// (20) fails are kept apart.
 fn at_crossings(
     model: &Model,
     traj: &Trajectory,
@@ -378,14 +379,14 @@ pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Resul
     let det_crossings =
         crossings::locate(model, traj, &s.times, &s.dets, opts.failure_resolution_s)?;
     let certified = outcome.failures.is_empty();
-    let (failures, wrong_sign_stretches) =
+    let (failures, singularity_stretches) =
         at_crossings(model, traj, opts, outcome.failures, &det_crossings, det_ref)?;
     Ok(Certificate {
         certified,
         failures,
         starting_sign: s.dets.first().map_or(0, |d| d.signum() as i8),
         det_crossings,
-        wrong_sign_stretches,
+        singularity_stretches,
         boxes: outcome.boxes,
         seconds: start.elapsed().as_secs_f64(),
         trajectory: traj.name().to_string(),
