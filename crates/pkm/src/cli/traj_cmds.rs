@@ -79,10 +79,10 @@ pub struct SamplingArgs {
     #[arg(long, value_name = "N", conflicts_with = "dt")]
     pub samples: Option<usize>,
     /// Start of the time window (s).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub from: Option<f64>,
     /// End of the time window (s).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub to: Option<f64>,
 }
 
