@@ -120,13 +120,7 @@ impl Model {
         load: &ExternalLoad,
         opts: &StaticsOptions,
     ) -> Result<PoseEvaluation> {
-        self.evaluate_with(
-            &state.pose,
-            &state.velocity,
-            load,
-            state.wrench.as_ref(),
-            opts,
-        )
+        self.evaluate_state_over(state, load, opts, None)
     }
 
     /// [`Model::evaluate`] with the patient's wrench (fixed-frame axes, about the platform
@@ -213,25 +207,6 @@ impl Model {
             },
             forces,
         })
-    }
-
-    /// `eval` (of this model, under `load` or the exercise's wrench) with its worst forces over
-    /// the wrench box `b`; unchanged where its forces are undefined.
-    pub fn with_worst_case(
-        &self,
-        mut eval: PoseEvaluation,
-        load: &ExternalLoad,
-        exercise_wrench: bool,
-        b: &WrenchBox,
-    ) -> PoseEvaluation {
-        let Some(f0) = eval.forces else {
-            return eval;
-        };
-        let kin = self.kinematics(&eval.pose);
-        let (det, adj) = det_adjugate4(&kin.jacobian);
-        let point = box_point(load, b.frame, exercise_wrench);
-        eval.worst_case = Some(worst_case_of(&kin, det, &adj, &f0, b, point));
-        eval
     }
 }
 

@@ -76,9 +76,10 @@ impl WrenchBox {
             .find(|(_, r)| !(r.is_finite() && (0.0..=MAX_HALF_WIDTH).contains(*r)))
         {
             return Err(Error::input(format!(
-                "wrench box: half-width {} ({}) is {r}: it must lie in [0, {MAX_HALF_WIDTH:e}] {}",
+                "wrench box: half-width {} ({}) is {}: it must lie in [0, {MAX_HALF_WIDTH:e}] {}",
                 k + 1,
                 COMPONENTS[k],
+                crate::text::number(*r),
                 if k < 3 { "N" } else { "N·m" }
             )));
         }
@@ -329,6 +330,8 @@ mod tests {
         let e = WrenchBox::new([0.0, -1.0, 0.0, 0.0, 0.0, 0.0], WrenchFrame::Fixed).unwrap_err();
         assert!(e.to_string().contains("half-width 2 (Fy) is -1"), "{e}");
         assert!(WrenchBox::new([f64::NAN; 6], WrenchFrame::Fixed).is_err());
+        let e = WrenchBox::new([1e308, 0.0, 0.0, 0.0, 0.0, 0.0], WrenchFrame::Fixed).unwrap_err();
+        assert!(e.to_string().contains("half-width 1 (Fx) is 1e308:"), "{e}");
         assert_eq!("fixed".parse::<WrenchFrame>().unwrap(), WrenchFrame::Fixed);
         assert!("world".parse::<WrenchFrame>().is_err());
         let b = WrenchBox::new([0.0, 0.0, 134.0, 0.0, 5.0, 0.0], WrenchFrame::Platform).unwrap();

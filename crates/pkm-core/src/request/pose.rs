@@ -72,12 +72,20 @@ impl PoseRequest {
         let x = Pose::from(self.pose);
         let v = self.velocity.map_or_else(Pose::zeros, Pose::from);
         let load = self.load.load_or(ExternalLoad::none())?;
-        let mut e = model.evaluate(&x, &v, &load, &self.load.statics())?;
         let mut limits = Limits::of(model.robot());
         limits.wrench_box = self.load.wrench_box()?;
-        if let Some(b) = &limits.wrench_box {
-            e = model.with_worst_case(e, &load, false, b);
-        }
+        let state = crate::trajectory::MotionState {
+            pose: x,
+            velocity: v,
+            acceleration: Pose::zeros(),
+            wrench: None,
+        };
+        let e = model.evaluate_state_over(
+            &state,
+            &load,
+            &self.load.statics(),
+            limits.wrench_box.as_ref(),
+        )?;
         Ok(PoseReport::new(&model, &e, &v, &limits))
     }
 }

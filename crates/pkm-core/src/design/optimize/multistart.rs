@@ -107,7 +107,7 @@ impl<'a> Search<'a> {
     }
 
     /// The settings the search runs with.
-    pub(super) fn opts(&self) -> &OptimizeOptions {
+    pub(super) fn opts(&self) -> &'a OptimizeOptions {
         self.opts
     }
 

@@ -96,7 +96,7 @@ pub(super) fn dense_rounds(
     verifier: &Verifier,
     report: &mut CheckReport,
 ) -> Result<usize> {
-    let opts = search.opts().clone();
+    let opts = search.opts();
     let mut rounds = 0;
     while search.best_feasible() && !report.feasible && rounds < opts.verification.max_dense_rounds
     {
@@ -126,7 +126,7 @@ pub(super) fn robust_rounds(
     tolerance: &Tolerance,
     report: &mut CheckReport,
 ) -> Result<Option<ToleranceReport>> {
-    let opts = search.opts().clone();
+    let opts = search.opts();
     let mut kappa = opts.verification.robust_kappa;
     let mut out = None;
     for round in 0..=opts.verification.max_robust_rounds {
