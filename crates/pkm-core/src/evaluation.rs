@@ -65,8 +65,9 @@ pub struct WorstCase {
     /// The largest |f_i| over the box, per limb (N).
     #[serde(rename = "forces_N")]
     pub forces_n: [f64; 4],
-    /// Per limb, the offset from the nominal wrench that attains it (the box's frame:
-    /// Fx, Fy, Fz in N, Tx, Ty, Tz in N·m).
+    /// Per limb, the offset from the nominal wrench that attains it: the wrench by the patient
+    /// on the platform, in the box's frame (Fx, Fy, Fz in N at the load's point, Tx, Ty, Tz in
+    /// N·m).
     pub attaining_offsets: [[f64; 6]; 4],
     /// ∂f_i/∂w_k: row i a limb, column k a wrench component (N per N, N per N·m).
     pub sensitivities: [[f64; 6]; 4],

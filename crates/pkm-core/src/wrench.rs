@@ -47,8 +47,8 @@ impl std::str::FromStr for WrenchFrame {
 /// The most a half-width may be (N or N·m): far past any patient.
 pub const MAX_HALF_WIDTH: f64 = 1e5;
 
-/// A box of wrenches around the nominal one (the constant load, or the force file's wrench at
-/// each instant): `|F_k − F⁰_k| ≤ r_k` (N) and `|T_k − T⁰_k| ≤ r_{3+k}` (N·m).
+/// A box of wrenches by the patient on the platform around the nominal one (the constant load,
+/// or the force file's wrench at each instant): `|F_k − F⁰_k| ≤ r_k` (N) and `|T_k − T⁰_k| ≤ r_{3+k}` (N·m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WrenchBox {
     /// Half-widths `[Fx, Fy, Fz, Tx, Ty, Tz]` (N, N·m).
