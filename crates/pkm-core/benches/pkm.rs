@@ -4,13 +4,16 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use pkm_core::check::{check, CheckOptions};
 use pkm_core::design::{optimize, DesignProblem, DesignSpace, LocalSolver, OptimizeOptions, Slsqp};
+use pkm_core::dynamics::Dynamics;
 use pkm_core::feasibility::{Limits, Profile, Tolerance};
 use pkm_core::kinematics::{Pose, PoseKinematics};
 use pkm_core::linalg::det4;
 use pkm_core::model::Model;
 use pkm_core::robot::{Geometry, Robot};
 use pkm_core::singularity::ots_index;
-use pkm_core::statics::{actuator_forces, ExternalLoad, StaticsOptions};
+use pkm_core::statics::{
+    actuator_forces, forces_and_det, ExternalLoad, PoseMotion, StaticsOptions,
+};
 use pkm_core::trajectory::{builtin, dense, DENSE_STEP_S};
 use pkm_core::workflow::{run_study, MobileRule, StudySetup};
 use pkm_core::wrench::{WrenchBox, WrenchFrame};
@@ -42,6 +45,27 @@ fn pose_evaluation(c: &mut Criterion) {
     c.bench_function("pose evaluation, full report (PoseEvaluation)", |b| {
         b.iter(|| model.evaluate(black_box(&x), &v, &load, &opts).unwrap())
     });
+    // Full inverse dynamics: every body's inertia at a velocity and acceleration (target 2 µs).
+    let full = StaticsOptions {
+        dynamics: Dynamics::Full,
+        ..opts
+    };
+    let motion = PoseMotion {
+        rate: v,
+        acceleration: Pose::new(0.5, -0.3, 0.8, 0.4),
+    };
+    c.bench_function(
+        "pose evaluation with full dynamics: IK + Φx + det + OTS + forces",
+        |b| {
+            b.iter(|| {
+                let k = PoseKinematics::new(black_box(&g), black_box(&x));
+                let det = det4(&k.jacobian);
+                let ots = ots_index(&k.jacobian);
+                let f = forces_and_det(&robot, &k, black_box(&motion), &load, &full);
+                black_box((det, ots, f))
+            })
+        },
+    );
 }
 
 fn local_solve(c: &mut Criterion) {
@@ -93,6 +117,22 @@ fn dense_check_over_a_wrench_box(c: &mut Criterion) {
         Some(WrenchBox::new([134.0, 0.0, 134.0, 5.0, 5.0, 5.0], WrenchFrame::Platform).unwrap());
     c.bench_function(
         "dense check over a wrench box, capacity held, 20 s at 100 Hz",
+        |b| b.iter(|| check(&model, &traj, black_box(&samples), &opts).unwrap()),
+    );
+}
+
+/// The dense check over a wrench box with full dynamics (target 3 ms for a 20 s exercise).
+fn dense_check_with_full_dynamics(c: &mut Criterion) {
+    let model = Model::preset("cf3").unwrap();
+    let traj = builtin("tr7").unwrap();
+    let samples = dense(&traj, DENSE_STEP_S).unwrap();
+    let mut opts = CheckOptions::of(&model);
+    opts.limits = opts.limits.with_capacity(model.robot()).unwrap();
+    opts.limits.wrench_box =
+        Some(WrenchBox::new([134.0, 0.0, 134.0, 5.0, 5.0, 5.0], WrenchFrame::Platform).unwrap());
+    opts.statics.dynamics = Dynamics::Full;
+    c.bench_function(
+        "dense check over a wrench box with full dynamics, 20 s at 100 Hz",
         |b| b.iter(|| check(&model, &traj, black_box(&samples), &opts).unwrap()),
     );
 }
@@ -253,6 +293,7 @@ criterion_group!(
     local_solve,
     dense_check,
     dense_check_over_a_wrench_box,
+    dense_check_with_full_dynamics,
     multistart,
     study,
     buildable,

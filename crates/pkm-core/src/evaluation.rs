@@ -1,9 +1,11 @@
 //! Everything the tool reports about one pose of one layout: the shared evaluation that `pkm
 //! pose`, the trajectory check, the report and the optimizer's verification read.
 
+use crate::dynamics::{inertial_forces, Dynamics};
 use crate::error::Result;
 use crate::feasibility::{Constraint, Limits, PointValues};
 use crate::kinematics::Pose;
+use crate::linalg::mat4_tr_vec;
 use crate::linalg::{det_adjugate4, mat4_vec};
 use crate::model::Model;
 use crate::robot::Geometry;
@@ -11,7 +13,7 @@ use crate::scalar::Scalar;
 use crate::singularity::{ots_angle, ots_from_adjugate, OtsIndex};
 use crate::statics::{
     actuator_powers, forces_from_demand, forces_with_adjugate, generalized_forces, ExternalLoad,
-    StaticsOptions,
+    PoseMotion, StaticsOptions,
 };
 use crate::trajectory::MotionState;
 use crate::wrench::{
@@ -54,6 +56,15 @@ pub struct PoseEvaluation {
     /// Actuator powers f·q̇ (W); `None` with the forces.
     #[serde(rename = "power_W")]
     pub powers: Option<Vector4<f64>>,
+    /// The share of each actuator force that the bodies' inertia asks, Φx⁻ᵀ·Q_in (N): part of
+    /// `forces` under full dynamics, left out of them under the quasi-static model. `None` with
+    /// the forces.
+    #[serde(
+        rename = "inertial_forces_N",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub inertial_forces: Option<Vector4<f64>>,
     /// The worst forces over a wrench box, when one was given (and the forces are defined).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub worst_case: Option<WorstCase>,
@@ -135,7 +146,28 @@ impl Model {
         wrench: Option<&[f64; 6]>,
         opts: &StaticsOptions,
     ) -> Result<PoseEvaluation> {
-        self.evaluate_over(pose, pose_rate, load, wrench, opts, None)
+        self.evaluate_over(
+            pose,
+            &PoseMotion::steady(*pose_rate),
+            load,
+            wrench,
+            opts,
+            None,
+        )
+    }
+
+    /// [`Model::evaluate_with`] at a pose moving with rate and acceleration `motion`.
+    #[inline]
+    pub fn evaluate_motion(
+        &self,
+        pose: &Pose,
+        motion: &PoseMotion<f64>,
+        load: &ExternalLoad,
+        wrench: Option<&[f64; 6]>,
+        opts: &StaticsOptions,
+        b: Option<&WrenchBox>,
+    ) -> Result<PoseEvaluation> {
+        self.evaluate_over(pose, motion, load, wrench, opts, b)
     }
 
     /// An exercise's state as [`Model::evaluate_state`], with the worst forces over the wrench
@@ -148,37 +180,54 @@ impl Model {
         opts: &StaticsOptions,
         b: Option<&WrenchBox>,
     ) -> Result<PoseEvaluation> {
-        self.evaluate_over(
-            &state.pose,
-            &state.velocity,
-            load,
-            state.wrench.as_ref(),
-            opts,
-            b,
-        )
+        let motion = PoseMotion {
+            rate: state.velocity,
+            acceleration: state.acceleration,
+        };
+        self.evaluate_over(&state.pose, &motion, load, state.wrench.as_ref(), opts, b)
     }
 
     #[inline]
     fn evaluate_over(
         &self,
         pose: &Pose,
-        pose_rate: &Pose,
+        motion: &PoseMotion<f64>,
         load: &ExternalLoad,
         wrench: Option<&[f64; 6]>,
         opts: &StaticsOptions,
         b: Option<&WrenchBox>,
     ) -> Result<PoseEvaluation> {
         let k = self.checked_kinematics(pose)?;
-        let qdot = mat4_vec(&k.jacobian, pose_rate);
+        let qdot = mat4_vec(&k.jacobian, &motion.rate);
         let (det, adj) = det_adjugate4(&k.jacobian);
+        // Q_in is computed whatever the model, so that a quasi-static answer can say how much
+        // inertia it left out; at rest it is zero.
+        let at_rest = motion.rate == Pose::zeros() && motion.acceleration == Pose::zeros();
+        let q_in = if at_rest {
+            Vector4::zeros()
+        } else {
+            inertial_forces(self.robot(), &k, &motion.rate, &motion.acceleration, opts)
+        };
+        let quasi_static = StaticsOptions {
+            dynamics: Dynamics::QuasiStatic,
+            ..*opts
+        };
         let forces = checked_forces(
             self.robot(),
             &k.jacobian,
             det,
             &adj,
-            pose_rate,
+            &motion.rate,
             opts,
-            || generalized_forces(self.robot(), &k, load, wrench, opts).actuation_demand(),
+            || {
+                let demand =
+                    generalized_forces(self.robot(), &k, motion, load, wrench, &quasi_static)
+                        .actuation_demand();
+                match opts.dynamics {
+                    Dynamics::QuasiStatic => demand,
+                    Dynamics::Full => demand + q_in,
+                }
+            },
         );
         Ok(PoseEvaluation {
             pose: *pose,
@@ -199,6 +248,7 @@ impl Model {
             axes: k.axes,
             actuator_velocities: qdot,
             powers: forces.map(|f| actuator_powers(&f, &qdot)),
+            inertial_forces: forces.map(|_| mat4_tr_vec(&adj, &q_in) / det),
             worst_case: match (b, forces) {
                 (Some(b), Some(f0)) => {
                     let point = box_point(load, b.frame, wrench.is_some());
@@ -249,14 +299,17 @@ pub fn point_values<T: Scalar>(
     let kin = model.kinematics(&pose);
     let (det, adj) = det_adjugate4(&kin.jacobian);
     let forces = (forces || limits.needs_forces()).then(|| {
-        let rate = state.velocity.map(T::from_f64);
+        let motion = PoseMotion {
+            rate: state.velocity.map(T::from_f64),
+            acceleration: state.acceleration.map(T::from_f64),
+        };
         let wrench = state.wrench.map(|w| w.map(T::from_f64));
         forces_with_adjugate(
             model.robot(),
             &kin,
             det,
             &adj,
-            &rate,
+            &motion,
             load,
             wrench.as_ref(),
             statics,
@@ -402,6 +455,24 @@ pub struct PoseReport {
     pub power_w: Option<Vector4<f64>>,
     /// What the forces are (or why they are missing).
     pub forces_note: String,
+    /// The force model the forces come from.
+    pub dynamics: Dynamics,
+    /// Its acceleration (m/s², rad/s²).
+    pub acceleration: Pose,
+    /// Per limb, the force the bodies' inertia asks (N): included in `forces_N` under full
+    /// dynamics, left out under the quasi-static model. Null with the forces.
+    #[serde(rename = "inertial_forces_N")]
+    pub inertial_forces_n: Option<Vector4<f64>>,
+    /// Per limb, |inertial force| / |force| (the force under full dynamics); null with the
+    /// forces or where a force is zero.
+    pub inertial_share: Option<[Option<f64>; 4]>,
+    /// Kinetic energy of every moving body (J).
+    #[serde(rename = "kinetic_energy_J")]
+    pub kinetic_energy_j: f64,
+    /// Potential energy of every moving body in gravity (J, zero at the fixed frame's origin
+    /// height).
+    #[serde(rename = "potential_energy_J")]
+    pub potential_energy_j: f64,
     /// The wrench box the worst case is taken over, when one was given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wrench_box: Option<WrenchBox>,
@@ -419,8 +490,15 @@ pub struct PoseReport {
 }
 
 impl PoseReport {
-    /// The report of `eval` on `model` under `limits`.
-    pub fn new(model: &Model, eval: &PoseEvaluation, velocity: &Pose, limits: &Limits) -> Self {
+    /// The report of `eval` on `model` under `limits`, its forces from the force model
+    /// `dynamics` (the energies are added by [`PoseReport::add_energies`]).
+    pub fn new(
+        model: &Model,
+        eval: &PoseEvaluation,
+        velocity: &Pose,
+        limits: &Limits,
+        dynamics: Dynamics,
+    ) -> Self {
         let (ups, rpu_q41) = eval.base_joint_angles_deg();
         PoseReport {
             geometry_label: model.label().to_string(),
@@ -444,8 +522,26 @@ impl PoseReport {
             forces_note: if eval.forces.is_none() {
                 "undefined: Φx is singular at this pose".into()
             } else {
-                "quasi-static".into()
+                match dynamics {
+                    Dynamics::QuasiStatic => "quasi-static".into(),
+                    Dynamics::Full => "full inverse dynamics".into(),
+                }
             },
+            dynamics,
+            acceleration: Pose::zeros(),
+            inertial_forces_n: eval.inertial_forces,
+            inertial_share: match (eval.forces, eval.inertial_forces) {
+                (Some(f), Some(fi)) => Some(std::array::from_fn(|i| {
+                    let total = match dynamics {
+                        Dynamics::Full => f[i],
+                        Dynamics::QuasiStatic => f[i] + fi[i],
+                    };
+                    (total != 0.0).then(|| fi[i].abs() / total.abs())
+                })),
+                _ => None,
+            },
+            kinetic_energy_j: 0.0,
+            potential_energy_j: 0.0,
             wrench_box: limits.wrench_box,
             worst_case: eval.worst_case,
             force_headroom_n: match (&model.robot().actuators, eval.forces) {
@@ -456,6 +552,17 @@ impl PoseReport {
                 _ => None,
             },
         }
+    }
+}
+
+impl PoseReport {
+    /// Add the state's acceleration and the bodies' kinetic and potential energies.
+    pub fn add_energies(&mut self, model: &Model, state: &MotionState, opts: &StaticsOptions) {
+        let k = model.kinematics(&state.pose);
+        self.acceleration = state.acceleration;
+        self.kinetic_energy_j =
+            crate::dynamics::kinetic_energy(model.robot(), &k, &state.velocity, opts);
+        self.potential_energy_j = crate::statics::potential_energy(model.robot(), &k, opts);
     }
 }
 

@@ -74,6 +74,7 @@ pub mod acceptance;
 pub mod certify;
 pub mod check;
 pub mod design;
+pub mod dynamics;
 pub mod error;
 pub mod evaluation;
 pub mod feasibility;

@@ -6,9 +6,12 @@
 //! `f_i += sign(q̇_i)·(μc_i + μv_i·|q̇_i|)`, with sign(0) = 0. This is the paper's
 //! coordinate-partitioning form (eq. 15) written in the platform coordinates.
 //!
-//! The generalized forces are kept as separate terms ([`GeneralizedForces`]) so an inertial term
-//! (full inverse dynamics) can be added beside gravity without touching the rest.
+//! The generalized forces are kept as separate terms ([`GeneralizedForces`]); under full
+//! dynamics ([`Dynamics::Full`]) the bodies' inertia Q_in joins them:
+//! `Φxᵀ·f = ∇ₓV − Q_ext + Q_in` (see [`crate::dynamics`]).
 
+use crate::dynamics::inertial_forces;
+pub use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::kinematics::{LimbKinematics, PoseKinematics};
 use crate::linalg::{det_adjugate4, mat3_vec, mat4_tr_vec, mat4_vec};
@@ -93,13 +96,17 @@ impl ExternalLoad {
     }
 }
 
-/// What the quasi-static model includes.
+/// What the force model includes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StaticsOptions {
     /// Add the patient boot's weight to the platform.
     pub payload: bool,
     /// Add actuator friction along q̇.
     pub friction: bool,
+    /// Leave inertia out (the paper's quasi-static model, default) or add every body's
+    /// (full inverse dynamics, see [`crate::dynamics`]).
+    #[serde(default)]
+    pub dynamics: Dynamics,
 }
 
 impl Default for StaticsOptions {
@@ -107,6 +114,7 @@ impl Default for StaticsOptions {
         StaticsOptions {
             payload: false,
             friction: true,
+            dynamics: Dynamics::QuasiStatic,
         }
     }
 }
@@ -118,12 +126,14 @@ pub struct GeneralizedForces<T> {
     pub gravity: Vector4<T>,
     /// Q_ext = (∂D/∂x)ᵀ·F + (∂ω/∂ẋ)ᵀ·T, world-frame F and T.
     pub external: Vector4<T>,
+    /// Q_in, the bodies' inertia (zero under the quasi-static model).
+    pub inertial: Vector4<T>,
 }
 
 impl<T: Scalar> GeneralizedForces<T> {
-    /// The right-hand side of Φxᵀ·f = ∇ₓV − Q_ext.
+    /// The right-hand side of Φxᵀ·f = ∇ₓV − Q_ext + Q_in.
     pub fn actuation_demand(&self) -> Vector4<T> {
-        self.gravity - self.external
+        self.gravity - self.external + self.inertial
     }
 }
 
@@ -365,12 +375,33 @@ pub(crate) fn external_at<T: Scalar>(
     }
 }
 
-/// All generalized-force terms at a pose, under the constant `load` or, when given, the
-/// exercise's wrench at that instant (which replaces it).
+/// The motion of a pose: its rate ẋ and acceleration ẍ ((m/s, rad/s) and (m/s², rad/s²)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseMotion<T> {
+    /// ẋ.
+    pub rate: Vector4<T>,
+    /// ẍ.
+    pub acceleration: Vector4<T>,
+}
+
+impl<T: Scalar> PoseMotion<T> {
+    /// Moving at `rate` with no acceleration.
+    pub fn steady(rate: Vector4<T>) -> Self {
+        PoseMotion {
+            rate,
+            acceleration: Vector4::zeros(),
+        }
+    }
+}
+
+/// All generalized-force terms at a pose moving with `motion`, under the constant `load` or,
+/// when given, the exercise's wrench at that instant (which replaces it). The inertial term is
+/// computed under full dynamics only.
 #[inline]
 pub fn generalized_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
+    motion: &PoseMotion<T>,
     load: &ExternalLoad,
     wrench: Option<&[T; 6]>,
     opts: &StaticsOptions,
@@ -379,10 +410,15 @@ pub fn generalized_forces<T: Scalar>(
     GeneralizedForces {
         gravity: potential_gradient(robot, kin, opts),
         external,
+        inertial: match opts.dynamics {
+            Dynamics::QuasiStatic => Vector4::zeros(),
+            Dynamics::Full => inertial_forces(robot, kin, &motion.rate, &motion.acceleration, opts),
+        },
     }
 }
 
-/// Actuator forces (N) at a pose moving with ẋ = `pose_rate`; `None` where Φx is singular.
+/// Actuator forces (N) at a pose moving with ẋ = `pose_rate` (no acceleration); `None` where Φx
+/// is singular.
 pub fn actuator_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
@@ -390,19 +426,19 @@ pub fn actuator_forces<T: Scalar>(
     load: &ExternalLoad,
     opts: &StaticsOptions,
 ) -> Option<Vector4<T>> {
-    forces_and_det(robot, kin, pose_rate, load, opts).1
+    forces_and_det(robot, kin, &PoseMotion::steady(*pose_rate), load, opts).1
 }
 
 /// det Φx and the actuator forces, from one adjugate of Φx.
 pub fn forces_and_det<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
-    pose_rate: &Vector4<T>,
+    motion: &PoseMotion<T>,
     load: &ExternalLoad,
     opts: &StaticsOptions,
 ) -> (T, Option<Vector4<T>>) {
     let (det, adj) = det_adjugate4(&kin.jacobian);
-    let f = forces_with_adjugate(robot, kin, det, &adj, pose_rate, load, None, opts);
+    let f = forces_with_adjugate(robot, kin, det, &adj, motion, load, None, opts);
     (det, f)
 }
 
@@ -416,7 +452,7 @@ pub(crate) fn forces_with_adjugate<T: Scalar>(
     kin: &PoseKinematics<T>,
     det: T,
     adjugate: &Matrix4<T>,
-    pose_rate: &Vector4<T>,
+    motion: &PoseMotion<T>,
     load: &ExternalLoad,
     wrench: Option<&[T; 6]>,
     opts: &StaticsOptions,
@@ -424,14 +460,14 @@ pub(crate) fn forces_with_adjugate<T: Scalar>(
     if det.value() == 0.0 || !det.is_finite() {
         return None;
     }
-    let demand = generalized_forces(robot, kin, load, wrench, opts).actuation_demand();
+    let demand = generalized_forces(robot, kin, motion, load, wrench, opts).actuation_demand();
     forces_from_demand(
         robot,
         &kin.jacobian,
         det,
         adjugate,
         &demand,
-        pose_rate,
+        &motion.rate,
         opts,
     )
 }
@@ -523,7 +559,15 @@ mod tests {
         let rest0 = actuator_forces(m.robot(), &k, &Vector4::zeros(), &load, &without).unwrap();
         assert_eq!(rest, rest0);
         // Φxᵀ·f equals the demand ∇V − Q_ext without friction.
-        let demand = generalized_forces(m.robot(), &k, &load, None, &without).actuation_demand();
+        let demand = generalized_forces(
+            m.robot(),
+            &k,
+            &PoseMotion::steady(rate),
+            &load,
+            None,
+            &without,
+        )
+        .actuation_demand();
         assert!((k.jacobian.transpose() * f0 - demand).amax() < 1e-9);
     }
 }

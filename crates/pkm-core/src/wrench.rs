@@ -216,6 +216,7 @@ mod tests {
     ) -> Vector4<f64> {
         let (det, adj) = det_adjugate4(&kin.jacobian);
         let opts = StaticsOptions::default();
+        let rate = &crate::statics::PoseMotion::steady(*rate);
         match b.frame {
             WrenchFrame::Platform => {
                 let mut l = *load;

@@ -137,6 +137,7 @@ fn gravity_forces(model: &Model, x: &Pose) -> Vector4<f64> {
     let opts = StaticsOptions {
         payload: false,
         friction: false,
+        ..StaticsOptions::default()
     };
     model
         .evaluate(x, &Pose::zeros(), &ExternalLoad::none(), &opts)

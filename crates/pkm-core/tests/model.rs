@@ -149,7 +149,7 @@ proptest! {
         let mut robot = Robot::upv_3ups_rpu();
         robot.gravity_m_s2 = [tilt[0], tilt[1], -9.81];
         let v = Pose::from(v);
-        let opts = StaticsOptions { payload, friction: false };
+        let opts = StaticsOptions { payload, friction: false, ..StaticsOptions::default() };
         let load = ExternalLoad { force_n: f, torque_n_m: t, point_m: d };
         let k = PoseKinematics::new(&g, &x);
         prop_assume!(k.jacobian.determinant().abs() > 1e-3);
@@ -198,13 +198,13 @@ proptest! {
         // At the crossing and 10^-k m away from it.
         let xm = a + (b - a) * 0.5 + 10f64.powi(-(k as i32)) * if k % 2 == 0 { 1.0 } else { -1.0 };
         let pose = Pose::new(xm, x[1], x[2], x[3]);
-        let opts = StaticsOptions { payload: false, friction: false };
+        let opts = StaticsOptions { payload: false, friction: false, ..StaticsOptions::default() };
         let load = ExternalLoad::paper();
         let Ok(e) = m.evaluate(&pose, &Pose::zeros(), &load, &opts) else { return Ok(()); };
         if let Some(f) = e.forces {
             prop_assert!(f.iter().all(|v| v.is_finite()));
             let kin = PoseKinematics::new(&g, &pose);
-            let demand = pkm_core::statics::generalized_forces(m.robot(), &kin, &load, None, &opts)
+            let demand = pkm_core::statics::generalized_forces(m.robot(), &kin, &pkm_core::statics::PoseMotion::steady(Vector4::zeros()), &load, None, &opts)
                 .actuation_demand();
             let residual = (kin.jacobian.transpose() * f - demand).amax();
             let scale = kin.jacobian.amax() * f.amax() + demand.amax();

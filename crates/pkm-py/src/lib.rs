@@ -17,7 +17,7 @@ use pkm_core::request::{
     ModelSpec, OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, StudyRequest,
 };
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
-use pkm_core::statics::{ExternalLoad, StaticsOptions};
+use pkm_core::statics::{ExternalLoad, PoseMotion, StaticsOptions};
 use pkm_core::trajectory::{dense, Trajectory as CoreTrajectory};
 
 use pkm_core::{Error, Model};
@@ -68,6 +68,7 @@ fn load_spec(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    dynamics: Option<String>,
 ) -> PyResult<LoadSpec> {
     Ok(LoadSpec {
         force,
@@ -78,8 +79,16 @@ fn load_spec(
             .map(|f| f.parse().map_err(|e: Error| e.context("wrench_frame")))
             .transpose()
             .map_err(py_err)?,
+        dynamics: dynamics_of(dynamics)?,
         ..LoadSpec::default()
     })
+}
+
+/// The `dynamics` keyword: `"quasi-static"` (default) or `"full"`.
+fn dynamics_of(d: Option<String>) -> PyResult<Option<pkm_core::dynamics::Dynamics>> {
+    d.map(|d| d.parse().map_err(|e: Error| e.context("dynamics")))
+        .transpose()
+        .map_err(py_err)
 }
 
 fn ok<T>(r: pkm_core::Result<T>) -> PyResult<T> {
@@ -589,10 +598,13 @@ fn model_of(robot: &Robot, geometry: &Geometry) -> PyResult<Model> {
 
 /// Evaluate N poses (an (N, 4) array, m and rad) of a layout: a dict of arrays `q` (N, 4),
 /// `det` (N,), `ots_min_deg` (N,), `joint_angles_deg` (N, 4), `forces_N` (N, 4, NaN where Φx is
-/// singular). The load is the paper's patient load F = (45, 0, −45) N unless `load` is given
-/// (`pkm pose` has none by default); friction follows the velocities (zero when omitted).
+/// singular), `inertial_forces_N` (N, 4: the share of each force the bodies' inertia asks, part
+/// of `forces_N` when `dynamics="full"`, left out of them by default). The load is the paper's
+/// patient load F = (45, 0, −45) N unless `load` is given (`pkm pose` has none by default);
+/// friction follows the velocities, inertia the velocities and `accelerations` (zero when
+/// omitted); `dynamics` is `"quasi-static"` (default) or `"full"`.
 #[pyfunction]
-#[pyo3(signature = (robot, geometry, poses, velocities = None, load = None, payload = false, no_friction = false))]
+#[pyo3(signature = (robot, geometry, poses, velocities = None, load = None, payload = false, no_friction = false, accelerations = None, dynamics = None))]
 #[allow(clippy::too_many_arguments)]
 fn evaluate<'py>(
     py: Python<'py>,
@@ -603,6 +615,8 @@ fn evaluate<'py>(
     load: Option<[f64; 3]>,
     payload: bool,
     no_friction: bool,
+    accelerations: Option<PyReadonlyArray2<'py, f64>>,
+    dynamics: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let model = model_of(robot, geometry)?;
     let shape = poses.shape();
@@ -612,12 +626,17 @@ fn evaluate<'py>(
         )));
     }
     let n = shape[0];
-    if let Some(v) = &velocities {
-        if v.shape() != [n, 4] {
-            return Err(PyValueError::new_err(format!(
-                "velocities: expected shape ({n}, 4) like the poses, got {:?}",
-                v.shape()
-            )));
+    for (name, a) in [
+        ("velocities", &velocities),
+        ("accelerations", &accelerations),
+    ] {
+        if let Some(a) = a {
+            if a.shape() != [n, 4] {
+                return Err(PyValueError::new_err(format!(
+                    "{name}: expected shape ({n}, 4) like the poses, got {:?}",
+                    a.shape()
+                )));
+            }
         }
     }
     // Plain row-major slices index fastest: borrowed when the arrays already are, else copied.
@@ -638,15 +657,27 @@ fn evaluate<'py>(
             ))?;
         }
     }
+    let acc = accelerations.as_ref().map(|a| row_major(a.as_array()));
+    if let Some(a) = &acc {
+        // And for --acceleration.
+        for (i, row) in a.chunks(4).enumerate() {
+            ok(pkm_core::request::check_acceleration(
+                row,
+                &format!("accelerations row {i}"),
+            ))?;
+        }
+    }
     let load = load_of(load)?;
     let statics = StaticsOptions {
         payload,
         friction: !no_friction,
+        dynamics: dynamics_of(dynamics)?.unwrap_or_default(),
     };
-    let (mut q, mut det, mut ots, mut angles, mut forces) = (
+    let (mut q, mut det, mut ots, mut angles, mut forces, mut inertial) = (
         vec![0.0; 4 * n],
         vec![0.0; n],
         vec![0.0; n],
+        vec![0.0; 4 * n],
         vec![0.0; 4 * n],
         vec![0.0; 4 * n],
     );
@@ -657,16 +688,24 @@ fn evaluate<'py>(
                 det: &mut [f64],
                 ots: &mut [f64],
                 angles: &mut [f64],
-                forces: &mut [f64]| {
+                (forces, inertial): (&mut [f64], &mut [f64])| {
         for k in 0..det.len() {
             let i = start + k;
             let pose = Pose::from_column_slice(&p[4 * i..4 * i + 4]);
-            let rate = v.as_ref().map_or_else(Pose::zeros, |v| {
-                Pose::from_column_slice(&v[4 * i..4 * i + 4])
-            });
+            let row = |a: &Option<Cow<[f64]>>| {
+                a.as_ref().map_or_else(Pose::zeros, |a| {
+                    Pose::from_column_slice(&a[4 * i..4 * i + 4])
+                })
+            };
+            let motion = PoseMotion {
+                rate: row(&v),
+                acceleration: row(&acc),
+            };
             let e = model
-                .evaluate(&pose, &rate, &load, &statics)
+                .evaluate_motion(&pose, &motion, &load, None, &statics, None)
                 .map_err(|e| e.context(format!("poses row {i}")))?;
+            inertial[4 * k..4 * k + 4]
+                .copy_from_slice(&e.inertial_forces.map_or([f64::NAN; 4], |f| f.into()));
             q[4 * k..4 * k + 4].copy_from_slice(e.lengths.as_slice());
             det[k] = e.det;
             ots[k] = e.ots.min_deg;
@@ -681,7 +720,11 @@ fn evaluate<'py>(
             .zip(det.chunks_mut(BLOCK))
             .zip(ots.chunks_mut(BLOCK))
             .zip(angles.chunks_mut(4 * BLOCK))
-            .zip(forces.chunks_mut(4 * BLOCK))
+            .zip(
+                forces
+                    .chunks_mut(4 * BLOCK)
+                    .zip(inertial.chunks_mut(4 * BLOCK)),
+            )
             .enumerate()
             .map(|(b, ((((q, d), o), a), f))| (b * BLOCK, q, d, o, a, f));
         // Threads pay off only for many poses.
@@ -703,6 +746,10 @@ fn evaluate<'py>(
     d.set_item("ots_min_deg", ots.into_pyarray(py))?;
     d.set_item("joint_angles_deg", angles.into_pyarray(py).reshape([n, 4])?)?;
     d.set_item("forces_N", forces.into_pyarray(py).reshape([n, 4])?)?;
+    d.set_item(
+        "inertial_forces_N",
+        inertial.into_pyarray(py).reshape([n, 4])?,
+    )?;
     Ok(d)
 }
 
@@ -711,7 +758,7 @@ fn evaluate<'py>(
 #[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
     angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
     capacity = false, tolerance = None, builds = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None))]
+    no_friction = false, wrench_box = None, wrench_frame = None, dynamics = None))]
 #[allow(clippy::too_many_arguments)]
 fn check(
     py: Python<'_>,
@@ -733,6 +780,7 @@ fn check(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    dynamics: Option<String>,
 ) -> PyResult<PkmResult> {
     let request = CheckRequest {
         model: model_spec(robot, geometry),
@@ -741,7 +789,14 @@ fn check(
             dt: Some(dt),
             ..SamplingSpec::default()
         },
-        load: load_spec(load, payload, no_friction, wrench_box, wrench_frame)?,
+        load: load_spec(
+            load,
+            payload,
+            no_friction,
+            wrench_box,
+            wrench_frame,
+            dynamics,
+        )?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,
@@ -771,7 +826,7 @@ fn check(
     min_abs_det = None, max_force_n = None, capacity = false, tolerance = None, certify = false,
     load = None,
     payload = false, no_friction = false, wrench_box = None, wrench_frame = None,
-    objective = "sum-squares", progress = None))]
+    dynamics = None, objective = "sum-squares", progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn optimize(
     py: Python<'_>,
@@ -801,6 +856,7 @@ fn optimize(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    dynamics: Option<String>,
     objective: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
@@ -812,7 +868,14 @@ fn optimize(
             ..ModelSpec::default()
         },
         exercise: exercise.spec(),
-        load: load_spec(load, payload, no_friction, wrench_box, wrench_frame)?,
+        load: load_spec(
+            load,
+            payload,
+            no_friction,
+            wrench_box,
+            wrench_frame,
+            dynamics,
+        )?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,
@@ -851,7 +914,7 @@ fn optimize(
     via = None, solver = "slsqp", profile = None, stroke_margin_mm = None, angle_margin_deg = None,
     min_ots_deg = None, min_abs_det = None, max_force_n = None, capacity = false,
     tolerance = None, no_buildable = false, catalogue = "built", wrench_box = None,
-    wrench_frame = None, objective = "sum-squares", progress = None))]
+    wrench_frame = None, dynamics = None, objective = "sum-squares", progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn study(
     py: Python<'_>,
@@ -874,10 +937,11 @@ fn study(
     catalogue: &str,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    dynamics: Option<String>,
     objective: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
-    let load = load_spec(None, false, false, wrench_box, wrench_frame)?;
+    let load = load_spec(None, false, false, wrench_box, wrench_frame, dynamics)?;
     let robot = match robot {
         Some(r) => r,
         None => Robot::preset("upv-3ups-rpu")?,
@@ -906,6 +970,7 @@ fn study(
         wrench_box: load.wrench_box,
         wrench_frame: load.wrench_frame,
         objective: ok(objective.parse())?,
+        dynamics: load.dynamics.unwrap_or_default(),
     };
     let setup = ok(request.setup(&robot.inner))?;
     let watch = Watch::new(progress);
@@ -1041,7 +1106,7 @@ fn plan(
 #[pyo3(signature = (robot, geometry, exercise, *, boxes = DEFAULT_MAX_BOXES, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
     max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None))]
+    no_friction = false, wrench_box = None, wrench_frame = None, dynamics = None))]
 #[allow(clippy::too_many_arguments)]
 fn certify(
     py: Python<'_>,
@@ -1062,11 +1127,19 @@ fn certify(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    dynamics: Option<String>,
 ) -> PyResult<PkmResult> {
     let request = CertifyRequest {
         model: model_spec(robot, geometry),
         exercise: exercise.spec(),
-        load: load_spec(load, payload, no_friction, wrench_box, wrench_frame)?,
+        load: load_spec(
+            load,
+            payload,
+            no_friction,
+            wrench_box,
+            wrench_frame,
+            dynamics,
+        )?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,

@@ -60,7 +60,7 @@ def test_shapes_dtypes_and_nan_where_singular(robot):
     assert times.shape == (1001,) and poses.shape == (1001, 4)
     assert times.dtype == np.float64 and poses.dtype == np.float64
     out = pkm.evaluate(robot, pkm.Geometry.preset("cf0"), poses, velocities=np.zeros_like(poses))
-    assert set(out) == {"q", "det", "ots_min_deg", "joint_angles_deg", "forces_N"}
+    assert set(out) == {"q", "det", "ots_min_deg", "joint_angles_deg", "forces_N", "inertial_forces_N"}
     for key, shape in [("q", (1001, 4)), ("det", (1001,)), ("ots_min_deg", (1001,)),
                        ("joint_angles_deg", (1001, 4)), ("forces_N", (1001, 4))]:
         assert out[key].shape == shape and out[key].dtype == np.float64, key
@@ -355,3 +355,37 @@ def test_the_objective_is_chosen_as_at_the_shell(robot):
     assert without_times(r.to_dict()) == without_times(cli)
     with pytest.raises(ValueError, match=r"objective: 'max' is not one of sum-squares, worst-case, headroom"):
         pkm.optimize(robot, "tr1", objective="max")
+
+
+def test_evaluate_takes_accelerations_and_the_force_model_as_at_the_shell(robot):
+    cf1 = pkm.Geometry.preset("cf1")
+    poses = np.array([[0.01, 0.71, 0.05, -0.03], [0.0, 0.70, 0.0, 0.0]])
+    rates = np.array([[0.05, 0.02, 0.1, 0.1], [0.0, 0.0, 0.0, 0.0]])
+    accels = np.array([[0.8, 0.5, 1.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
+    quasi = pkm.evaluate(robot, cf1, poses, velocities=rates, accelerations=accels, load=(0, 0, 0))
+    full = pkm.evaluate(robot, cf1, poses, velocities=rates, accelerations=accels, load=(0, 0, 0),
+                        dynamics="full")
+    cli = cli_json("--geometry", "cf1", "pose", "--pose", "0.01,0.71,0.05,-0.03", "--velocity",
+                   "0.05,0.02,0.1,0.1", "--acceleration", "0.8,0.5,1,1", "--dynamics", "full", "--json")
+    assert np.allclose(full["forces_N"][0], cli["forces_N"], rtol=0, atol=1e-9)
+    assert np.allclose(full["inertial_forces_N"][0], cli["inertial_forces_N"], rtol=0, atol=1e-9)
+    # Full = quasi-static + the inertial share; at rest (row 2) inertia asks nothing.
+    assert np.allclose(full["forces_N"], quasi["forces_N"] + quasi["inertial_forces_N"], rtol=0, atol=1e-9)
+    assert np.all(full["inertial_forces_N"][1] == 0.0)
+    assert np.abs(full["inertial_forces_N"][0]).max() > 5.0
+    with pytest.raises(ValueError, match=r"accelerations: expected shape \(2, 4\)"):
+        pkm.evaluate(robot, cf1, poses, accelerations=np.zeros((3, 4)))
+    with pytest.raises(ValueError, match=r"accelerations row 0"):
+        pkm.evaluate(robot, cf1, poses, accelerations=np.full((2, 4), 1e9))
+    with pytest.raises(ValueError, match=r"dynamics: 'fast' is not a force model"):
+        pkm.evaluate(robot, cf1, poses, dynamics="fast")
+
+
+def test_check_and_certify_take_the_force_model_as_at_the_shell(robot):
+    cf1 = pkm.Geometry.preset("cf1")
+    r = pkm.check(robot, cf1, "tr8", capacity=True, dynamics="full")
+    cli = cli_json("--geometry", "cf1", "check", "tr8", "--capacity", "--dynamics", "full", "--json", code=1)
+    assert without_times(r.to_dict()) == without_times(cli)
+    assert r["inertia"]["dynamics"] == "full" and r["statics"]["dynamics"] == "full"
+    c = pkm.certify(robot, cf1, "tr8", capacity=True, dynamics="full")
+    assert c["statics"]["dynamics"] == "full"

@@ -492,13 +492,17 @@ pub fn study_report(
         title: "pkm study: reconfiguration of the 3UPS-RPU for the test exercises".into(),
         intro: vec![
             format!(
-                "Robot {}; {} exercises; {} via points, {} starts, seed {}; {}; minimized: {}{}.",
+                "Robot {}; {} exercises; {} via points, {} starts, seed {}; {}; forces {}; minimized: {}{}.",
                 robot.name,
                 results.exercises.len(),
                 options.problem.via,
                 options.multistart.starts,
                 options.multistart.seed,
                 describe_loads(&opts, exercises),
+                match options.problem.statics.dynamics {
+                    pkm_core::dynamics::Dynamics::QuasiStatic => "quasi-static (inertia left out)",
+                    pkm_core::dynamics::Dynamics::Full => "by full inverse dynamics",
+                },
                 match options.problem.objective {
                     pkm_core::design::Objective::SumSquares => "Σ F² (the paper's)",
                     pkm_core::design::Objective::WorstCase => "the largest actuator force",
@@ -511,7 +515,7 @@ pub fn study_report(
                 }
             ),
             format!(
-                "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}°. Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",
+                "Median mobile platform: Rm = {:.0} mm, βMD = {:.0}°, βMI = {:.0}° (the paper's own: Rm = 230 mm, βMD = 90°, βMI = 100°). Each section compares the original layout CF0 with the chosen one; study time {:.1} s.",
                 m.rm_m * 1e3,
                 m.beta_md_deg,
                 m.beta_mi_deg,

@@ -10,6 +10,36 @@ use pkm_core::robot::Geometry;
 use pkm_core::text::fixed;
 use std::fmt::Write;
 
+/// The inertia line of a check: how much of the forces inertia asks, and whether leaving it
+/// out was safe.
+fn inertia_lines(s: &mut String, i: &pkm_core::check::InertiaSummary) {
+    use pkm_core::dynamics::Dynamics;
+    let l = i.limb - 1;
+    let pct = 100.0 * i.largest_share;
+    let _ = writeln!(
+        s,
+        "inertia: at most {pct:.1} % of a limb's largest force (limb {}, {:.2} N at t = {:.2} s); \
+         {}",
+        i.limb,
+        i.max_abs_inertial_force_n[l],
+        i.t_max_abs_inertial_force[l],
+        match (i.dynamics, i.quasi_static_valid) {
+            (Dynamics::Full, _) => "included (full dynamics)".to_string(),
+            (Dynamics::QuasiStatic, true) => format!("quasi-static valid to {pct:.1} %"),
+            (Dynamics::QuasiStatic, false) => "left out (quasi-static)".to_string(),
+        }
+    );
+    if i.dynamics == Dynamics::QuasiStatic && !i.quasi_static_valid {
+        let _ = writeln!(
+            s,
+            "warning: inertia asks {pct:.1} % of limb {}'s largest force, above the {:.0} % \
+             the quasi-static model is trusted to: check with --dynamics full",
+            i.limb,
+            100.0 * i.threshold
+        );
+    }
+}
+
 /// The check as people read it (`pkm check`).
 pub fn check_text(r: &CheckReport) -> String {
     let mut s = String::new();
@@ -40,6 +70,9 @@ pub fn check_text(r: &CheckReport) -> String {
                 r.profile
             );
         }
+    }
+    if let Some(i) = &r.inertia {
+        inertia_lines(&mut s, i);
     }
     if r.crossings.is_empty() {
         let _ = writeln!(s, "Type-II crossings: none");
@@ -217,10 +250,14 @@ pub fn certificate_text(c: &Certificate) -> String {
     }
     let _ = writeln!(
         s,
-        "{}; margins on the 10 ms samples: {}",
+        "{}{}; margins on the 10 ms samples: {}",
         match &c.force_file {
             Some(f) => f.describe(),
             None => c.load.describe(),
+        },
+        match c.statics.dynamics {
+            pkm_core::dynamics::Dynamics::QuasiStatic => "",
+            pkm_core::dynamics::Dynamics::Full => ", full inverse dynamics",
         },
         c.sampled_margins.summary()
     );
@@ -261,6 +298,13 @@ pub fn outcome_text(o: &OptimizeOutcome) -> String {
         _ => "no feasible layout found",
     };
     let _ = writeln!(s, "{verdict}");
+    if o.check.statics.dynamics == pkm_core::dynamics::Dynamics::Full {
+        let _ = writeln!(
+            s,
+            "forces by full inverse dynamics (every body's inertia at the exercise's velocity and \
+             acceleration)"
+        );
+    }
     match o.objective {
         Objective::SumSquares => {}
         Objective::WorstCase => {

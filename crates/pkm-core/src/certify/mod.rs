@@ -250,6 +250,9 @@ pub struct Certificate {
     /// The margins the nominal layout keeps on the samples every [`DET_REF_DT_S`] (what is
     /// proven is the limits; these say how far from them the layout runs).
     pub sampled_margins: MarginsAchieved,
+    /// The force model the force limits were proven under (and payload, friction).
+    #[serde(default)]
+    pub statics: crate::statics::StaticsOptions,
 }
 
 impl Certificate {
@@ -399,5 +402,6 @@ pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Resul
         load: opts.check.load,
         force_file: traj.force().map(|f| f.info()),
         sampled_margins: s.margins,
+        statics: opts.check.statics,
     })
 }

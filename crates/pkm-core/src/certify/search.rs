@@ -69,7 +69,10 @@ fn item_values<T: Scalar>(ctx: &Context, t: T, geometry: [T; 11]) -> Result<Vec<
             &kin,
             det,
             &adj,
-            &state.velocity,
+            &crate::statics::PoseMotion {
+                rate: state.velocity,
+                acceleration: state.acceleration,
+            },
             &ctx.opts.check.load,
             state.wrench.as_ref(),
             &ctx.opts.check.statics,

@@ -406,6 +406,9 @@ pub struct CheckReport {
     pub load: ExternalLoad,
     /// The limits checked against (the profile's, with the margins required).
     pub limits: Limits,
+    /// The force model (and payload, friction) the forces come from.
+    #[serde(default)]
+    pub statics: StaticsOptions,
     /// The margins kept (always reported, whatever the verdict).
     pub margins: MarginsAchieved,
     /// The difficulties found: `singularity`, `stroke`, `joint_angle`, `near_singular`,
@@ -449,6 +452,88 @@ pub struct CheckReport {
     /// The builds within a tolerance, when asked for (see [`check_builds`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<ToleranceReport>,
+    /// How much of the forces the bodies' inertia asks along the exercise, under either force
+    /// model (absent when no sample has defined forces).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<InertiaSummary>,
+}
+
+/// The inertial share of the forces along an exercise: per limb, the largest |inertial force|
+/// over the samples against the largest |force| (the force under full dynamics). Below
+/// [`crate::dynamics::INERTIA_WARNING_SHARE`] the quasi-static model is valid for the exercise.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct InertiaSummary {
+    /// The force model the check's forces come from.
+    pub dynamics: crate::dynamics::Dynamics,
+    /// Per limb, max |inertial force| / max |force| over the samples (0 where a limb carries
+    /// no force).
+    pub share: [f64; 4],
+    /// The largest of them.
+    pub largest_share: f64,
+    /// Its limb (1-4).
+    pub limb: usize,
+    /// Per limb, the largest |inertial force| (N).
+    #[serde(rename = "max_abs_inertial_force_N")]
+    pub max_abs_inertial_force_n: [f64; 4],
+    /// Time of each (s).
+    pub t_max_abs_inertial_force: [f64; 4],
+    /// The share above which the quasi-static model is not valid.
+    pub threshold: f64,
+    /// `largest_share` ≤ `threshold`: leaving inertia out is safe for this exercise.
+    pub quasi_static_valid: bool,
+}
+
+impl InertiaSummary {
+    /// The summary of the evaluations at `times` (`None` when no forces are defined).
+    pub fn of(
+        times: &[f64],
+        evals: &[PoseEvaluation],
+        dynamics: crate::dynamics::Dynamics,
+    ) -> Option<InertiaSummary> {
+        let mut max_force = [0.0f64; 4];
+        let mut max_inertial = [0.0f64; 4];
+        let mut t_max = [0.0; 4];
+        let mut any = false;
+        for (t, e) in times.iter().zip(evals) {
+            let (Some(f), Some(fi)) = (e.forces, e.inertial_forces) else {
+                continue;
+            };
+            any = true;
+            for i in 0..4 {
+                let total = match dynamics {
+                    crate::dynamics::Dynamics::Full => f[i],
+                    crate::dynamics::Dynamics::QuasiStatic => f[i] + fi[i],
+                };
+                max_force[i] = max_force[i].max(total.abs());
+                if fi[i].abs() > max_inertial[i] {
+                    max_inertial[i] = fi[i].abs();
+                    t_max[i] = *t;
+                }
+            }
+        }
+        if !any {
+            return None;
+        }
+        let share: [f64; 4] = std::array::from_fn(|i| {
+            if max_force[i] > 0.0 {
+                max_inertial[i] / max_force[i]
+            } else {
+                0.0
+            }
+        });
+        let limb = (0..4).fold(0, |b, i| if share[i] > share[b] { i } else { b });
+        let threshold = crate::dynamics::INERTIA_WARNING_SHARE;
+        Some(InertiaSummary {
+            dynamics,
+            share,
+            largest_share: share[limb],
+            limb: limb + 1,
+            max_abs_inertial_force_n: max_inertial,
+            t_max_abs_inertial_force: t_max,
+            threshold,
+            quasi_static_valid: share[limb] <= threshold,
+        })
+    }
 }
 
 /// Evaluate every sample; `on_progress(done)` is called every 1024 samples.
@@ -810,6 +895,7 @@ pub fn summarize(
         geometry: *model.geometry(),
         profile: limits.profile,
         load: opts.load,
+        statics: opts.statics,
         force_file: traj.force().map(|f| f.info()),
         limits: limits.clone(),
         margins: margins_achieved(
@@ -839,15 +925,21 @@ pub fn summarize(
         max_abs_power_w,
         samples_without_forces,
         tolerance: None,
+        inertia: InertiaSummary::of(times, evals, opts.statics.dynamics),
     })
 }
 
 impl CheckReport {
-    /// The load the forces were computed under, for a person.
+    /// The load the forces were computed under, for a person (and the force model when it is
+    /// full dynamics).
     pub fn load_text(&self) -> String {
-        match &self.force_file {
+        let load = match &self.force_file {
             Some(f) => f.describe(),
             None => self.load.describe(),
+        };
+        match self.statics.dynamics {
+            crate::dynamics::Dynamics::QuasiStatic => load,
+            crate::dynamics::Dynamics::Full => format!("{load}, full inverse dynamics"),
         }
     }
 }

@@ -19,6 +19,7 @@
 
 use super::catalogue::{Catalogue, Hole, Platform, SLOTS};
 use crate::check::{check, CheckOptions, CheckReport};
+use crate::dynamics::{limb_inertial_force, platform_inertial_force, Dynamics, PlatformMotion};
 use crate::error::{Error, Result};
 use crate::evaluation::checked_forces;
 use crate::feasibility::{reference_index, Constraint, Limits, PointValues, Profile};
@@ -285,7 +286,11 @@ struct Sampled {
     normals: Vec<Vector3<f64>>,
     rates: Vec<Pose>,
     platform: Vec<[Option<Vector4<f64>>; 2]>,
+    /// Q_ext, less the platform's Q_in under full dynamics (both independent of the anchors).
     external: Vec<Vector4<f64>>,
+    /// The platform's motion at each sample under full dynamics (empty otherwise), from which
+    /// each limb's Q_in follows.
+    motions: Vec<PlatformMotion<f64>>,
     /// The unit wrenches' generalized forces of the limits' wrench box (empty without one).
     unit_wrenches: Vec<[Vector4<f64>; 6]>,
 }
@@ -300,8 +305,10 @@ impl Sampled {
             rates: Vec::with_capacity(samples.len()),
             platform: Vec::with_capacity(samples.len()),
             external: Vec::with_capacity(samples.len()),
+            motions: Vec::new(),
             unit_wrenches: Vec::new(),
         };
+        let full = opts.statics.dynamics == Dynamics::Full;
         for (t, s) in samples.times.iter().zip(&samples.states) {
             let kin = reference
                 .checked_kinematics(&s.pose)
@@ -312,8 +319,13 @@ impl Sampled {
             out.rates.push(s.velocity);
             out.platform
                 .push(platform_gravity_forces(robot, &kin, &opts.statics));
-            out.external
-                .push(external_at(&kin, &opts.load, s.wrench.as_ref()));
+            let mut external = external_at(&kin, &opts.load, s.wrench.as_ref());
+            if full {
+                let motion = PlatformMotion::new(&kin, &s.velocity, &s.acceleration);
+                external -= platform_inertial_force(robot, &kin, &motion, &opts.statics);
+                out.motions.push(motion);
+            }
+            out.external.push(external);
             if let Some(b) = &opts.limits.wrench_box {
                 let point = match b.frame {
                     WrenchFrame::Platform if s.wrench.is_none() => opts.load.point_m,
@@ -427,20 +439,28 @@ fn limb_pair(
     (base, mobile, new): (usize, usize, usize),
     (a, p): (&Vector3<f64>, &Vector3<f64>),
 ) -> Pair {
+    // The limb's part of ∇V − Q_in (what sum_gravity subtracts): Q_in under full dynamics.
+    let demand = |sampled: &Sampled, k: usize, lk: &LimbKinematics| {
+        let g = limb_gravity_force(cx.robot, li, lk);
+        match sampled.motions.get(k) {
+            Some(m) => g - limb_inertial_force(cx.robot, li, a, lk, m),
+            None => g,
+        }
+    };
     let mut rows = Vec::with_capacity(cx.dense.len());
     let mut gravity = Vec::new();
-    for f in &cx.dense.frames {
+    for (k, f) in cx.dense.frames.iter().enumerate() {
         let lk = f.limb(a, p);
         rows.push(lk.row);
         if cx.keep_gravity {
-            gravity.push(limb_gravity_force(cx.robot, li, &lk));
+            gravity.push(demand(cx.dense, k, &lk));
         }
     }
     let (mut via_rows, mut via_gravity) = (Vec::new(), Vec::new());
-    for f in &cx.via.frames {
+    for (k, f) in cx.via.frames.iter().enumerate() {
         let lk = f.limb(a, p);
         via_rows.push(lk.row);
-        via_gravity.push(limb_gravity_force(cx.robot, li, &lk));
+        via_gravity.push(demand(cx.via, k, &lk));
     }
     Pair {
         base,

@@ -45,7 +45,7 @@ pub use holes::{
     MAX_RANKING,
 };
 pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
-pub use pose::{check_rate, PoseRequest, MAX_RATE};
+pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MAX_RATE};
 pub use spec::{
     catalogue_for, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, ResolvedExercise, RobotSpec,
     SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,

@@ -24,8 +24,36 @@ pub struct PoseRequest {
     /// The pose rate ẋm, żm, θ̇, ψ̇ (m/s, rad/s); default at rest.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub velocity: Option<[f64; 4]>,
+    /// The pose acceleration ẍm, z̈m, θ̈, ψ̈ (m/s², rad/s²); default none. Inertia asks a force
+    /// of it (reported under either force model, included under full dynamics).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<[f64; 4]>,
     /// The load (default none: gravity only) and the model switches.
     pub load: LoadSpec,
+}
+
+/// The largest |pose acceleration| component a request may give (m/s², rad/s²): a hundred
+/// times what a therapist's demonstration reaches, small enough that forces stay finite.
+pub const MAX_ACCELERATION: f64 = 100.0;
+
+/// Check a pose acceleration: finite and within [`MAX_ACCELERATION`]; `field` names it.
+pub fn check_acceleration(a: &[f64], field: &str) -> Result<()> {
+    match a
+        .iter()
+        .position(|x| !(x.is_finite() && x.abs() <= MAX_ACCELERATION))
+    {
+        None => Ok(()),
+        Some(i) => Err(RequestError::new(
+            field,
+            crate::text::number(a[i]),
+            format!(
+                "component {} is not a plausible acceleration (finite, at most \
+                 {MAX_ACCELERATION} m/s² or rad/s²)",
+                i + 1
+            ),
+        )
+        .into()),
+    }
 }
 
 /// Check a pose rate: finite and within [`MAX_RATE`]; `field` names it.
@@ -61,6 +89,9 @@ impl PoseRequest {
         if let Some(v) = &self.velocity {
             check_rate(v, "velocity")?;
         }
+        if let Some(a) = &self.acceleration {
+            check_acceleration(a, "acceleration")?;
+        }
         self.load.wrench_box()?;
         Ok(())
     }
@@ -77,15 +108,13 @@ impl PoseRequest {
         let state = crate::trajectory::MotionState {
             pose: x,
             velocity: v,
-            acceleration: Pose::zeros(),
+            acceleration: self.acceleration.map_or_else(Pose::zeros, Pose::from),
             wrench: None,
         };
-        let e = model.evaluate_state_over(
-            &state,
-            &load,
-            &self.load.statics(),
-            limits.wrench_box.as_ref(),
-        )?;
-        Ok(PoseReport::new(&model, &e, &v, &limits))
+        let statics = self.load.statics();
+        let e = model.evaluate_state_over(&state, &load, &statics, limits.wrench_box.as_ref())?;
+        let mut report = PoseReport::new(&model, &e, &v, &limits, statics.dynamics);
+        report.add_energies(&model, &state, &statics);
+        Ok(report)
     }
 }

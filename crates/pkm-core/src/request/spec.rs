@@ -416,6 +416,9 @@ pub struct LoadSpec {
     /// The frame of the box's components (default the platform's, as the load's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wrench_frame: Option<WrenchFrame>,
+    /// The force model: quasi-static (default, the paper's) or full inverse dynamics.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<crate::dynamics::Dynamics>,
 }
 
 impl LoadSpec {
@@ -455,11 +458,12 @@ impl LoadSpec {
         Ok(load)
     }
 
-    /// Payload and friction switches.
+    /// Payload, friction and dynamics switches.
     pub fn statics(&self) -> StaticsOptions {
         StaticsOptions {
             payload: self.payload,
             friction: !self.no_friction,
+            dynamics: self.dynamics.unwrap_or_default(),
         }
     }
 

@@ -48,6 +48,8 @@ pub struct StudyRequest {
     pub wrench_frame: Option<WrenchFrame>,
     /// What every optimization minimizes (default the paper's Σ F²).
     pub objective: Objective,
+    /// The force model of every layout's forces (default quasi-static, the paper's).
+    pub dynamics: crate::dynamics::Dynamics,
 }
 
 impl Default for StudyRequest {
@@ -66,6 +68,7 @@ impl Default for StudyRequest {
             wrench_box: None,
             wrench_frame: None,
             objective: Objective::SumSquares,
+            dynamics: crate::dynamics::Dynamics::QuasiStatic,
         }
     }
 }
@@ -154,6 +157,7 @@ impl StudyRequest {
         }
         setup.wrench_box = self.wrench()?;
         setup.options.problem.objective = self.objective;
+        setup.options.problem.statics.dynamics = self.dynamics;
         setup.catalogue = if self.catalogue.eq_ignore_ascii_case("none") {
             None
         } else {

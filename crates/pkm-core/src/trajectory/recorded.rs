@@ -2,8 +2,12 @@
 //! file gives its own increasing times).
 //!
 //! Between samples the pose is interpolated linearly. Velocities at the samples come from the poses
-//! by central differences (one-sided at the two ends), accelerations likewise from those
-//! velocities; both are interpolated linearly between samples too.
+//! by central differences (one-sided at the two ends). Accelerations, which a second difference
+//! would amplify the recording's rounding into, come from a smoothing filter: at each sample, the
+//! second derivative of the quadratic fitted by least squares to the
+//! [`ACCELERATION_WINDOW`] samples around it (a Savitzky–Golay filter at a fixed step; near the
+//! ends the window keeps its length and shifts inwards). Both are interpolated linearly between
+//! samples too.
 
 use super::{check_time, lab, ForceSeries, MotionState, Pose};
 use crate::error::{Error, Result};
@@ -70,6 +74,44 @@ fn differentiate(values: &[Pose], times: &[f64]) -> Vec<Pose> {
         .collect()
 }
 
+/// The samples the acceleration filter fits a quadratic to: 11, ±50 ms at the lab's 100 Hz. A
+/// quadratic is reproduced exactly; rounding to 6 decimals (1 µm) leaves about 1e-4 m/s² of
+/// noise, against 2e-3 m/s² for a plain second difference; motions faster than about 5 Hz are
+/// attenuated.
+pub const ACCELERATION_WINDOW: usize = 11;
+
+/// Second derivative at each sample from a local quadratic least-squares fit over
+/// [`ACCELERATION_WINDOW`] samples (all of them when fewer; zero with fewer than 3).
+fn smoothed_second_derivative(values: &[Pose], times: &[f64]) -> Vec<Pose> {
+    let n = values.len();
+    if n < 3 {
+        return vec![Pose::zeros(); n];
+    }
+    let w = ACCELERATION_WINDOW.min(n);
+    let half = w / 2;
+    (0..n)
+        .map(|k| {
+            let lo = k.saturating_sub(half).min(n - w);
+            let window = lo..lo + w;
+            // Normal equations of p(τ) = c0 + c1·τ + c2·τ², τ = (t − t_k)/s scaled for
+            // conditioning.
+            let scale = (times[lo + w - 1] - times[lo]).max(f64::MIN_POSITIVE);
+            let mut m = nalgebra::Matrix3::<f64>::zeros();
+            let mut rhs = nalgebra::Matrix3x4::<f64>::zeros();
+            for j in window {
+                let tau = (times[j] - times[k]) / scale;
+                let basis = nalgebra::Vector3::new(1.0, tau, tau * tau);
+                m += basis * basis.transpose();
+                rhs += basis * values[j].transpose();
+            }
+            match m.lu().solve(&rhs) {
+                Some(c) => c.row(2).transpose() * (2.0 / (scale * scale)),
+                None => Pose::zeros(),
+            }
+        })
+        .collect()
+}
+
 impl Recorded {
     /// Build from poses `(xm, zm, θ, ψ)` (m, m, rad, rad) sampled every `dt` seconds. Needs at
     /// least 2 finite poses and a finite `dt > 0`.
@@ -129,7 +171,7 @@ impl Recorded {
         }
         let duration = *times.last().expect("at least 2");
         let velocities = differentiate(&poses, &times);
-        let accelerations = differentiate(&velocities, &times);
+        let accelerations = smoothed_second_derivative(&poses, &times);
         let description = format!("recorded: {} poses over {} s", poses.len(), duration);
         Ok(Recorded {
             name,
@@ -339,6 +381,33 @@ mod tests {
         let e = Recorded::from_cart_file(&f).unwrap_err().to_string();
         assert!(e.contains("timed.txt:2: expected 5"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The acceleration filter reproduces a quadratic exactly and keeps 1 µm rounding (the lab's
+    /// 6 decimals) below 1e-3 m/s², where a plain second difference at 100 Hz makes up to 1e-2.
+    #[test]
+    fn acceleration_filter_tames_rounding() {
+        let (c, dt) = (0.3, 0.01);
+        let exact = |t: f64| 0.1 * (2.0 * t).sin() + c * t * t;
+        let poses: Vec<Pose> = (0..400)
+            .map(|k| {
+                let x = exact(k as f64 * dt);
+                Pose::new((x * 1e6).round() / 1e6, 0.7, 0.0, 0.0)
+            })
+            .collect();
+        let r = Recorded::from_poses("rounded", dt, poses.clone()).unwrap();
+        let mut worst: f64 = 0.0;
+        let mut worst_plain: f64 = 0.0;
+        for k in 20..380 {
+            let t = k as f64 * dt;
+            let truth = -0.4 * (2.0 * t).sin() + 2.0 * c;
+            let a = r.state(t).unwrap().acceleration[0];
+            worst = worst.max((a - truth).abs());
+            let plain = (poses[k + 1][0] - 2.0 * poses[k][0] + poses[k - 1][0]) / (dt * dt);
+            worst_plain = worst_plain.max((plain - truth).abs());
+        }
+        assert!(worst < 1e-3, "filtered {worst}, plain {worst_plain}");
+        assert!(worst_plain > 5e-3, "plain {worst_plain}");
     }
 
     #[test]

@@ -58,16 +58,23 @@ def evaluate(
     load: Optional[Tuple[float, float, float]] = None,
     payload: bool = False,
     no_friction: bool = False,
+    accelerations: "Optional[_np.typing.ArrayLike]" = None,
+    dynamics: Optional[str] = None,
 ) -> Dict[str, "_np.ndarray"]:
     """Evaluate N poses of a layout (see ``pkm._pkm.evaluate``).
 
-    ``poses`` (and ``velocities``) may be any array-like of shape (N, 4): a list of lists, an
-    integer or non-contiguous array; they are converted to contiguous float64 arrays.
+    ``poses`` (and ``velocities``, ``accelerations``) may be any array-like of shape (N, 4): a
+    list of lists, an integer or non-contiguous array; they are converted to contiguous float64
+    arrays. ``dynamics`` is ``"quasi-static"`` (default) or ``"full"``.
     """
     poses = _as_rows("poses", poses)
     if velocities is not None:
         velocities = _as_rows("velocities", velocities)
-    return _pkm.evaluate(robot, geometry, poses, velocities, load, payload, no_friction)
+    if accelerations is not None:
+        accelerations = _as_rows("accelerations", accelerations)
+    return _pkm.evaluate(
+        robot, geometry, poses, velocities, load, payload, no_friction, accelerations, dynamics
+    )
 
 
 __all__ = [

@@ -76,6 +76,8 @@ def evaluate(
     load: Optional[Tuple[float, float, float]] = None,
     payload: bool = False,
     no_friction: bool = False,
+    accelerations: Optional[npt.ArrayLike] = None,
+    dynamics: Optional[str] = None,
 ) -> Dict[str, npt.NDArray[np.float64]]: ...
 def check(
     robot: Robot,
@@ -97,6 +99,7 @@ def check(
     no_friction: bool = False,
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    dynamics: Optional[str] = None,
 ) -> PkmResult: ...
 def optimize(
     robot: Robot,
@@ -126,6 +129,7 @@ def optimize(
     no_friction: bool = False,
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    dynamics: Optional[str] = None,
     objective: str = "sum-squares",
     progress: Progress = None,
 ) -> PkmResult: ...
@@ -150,6 +154,7 @@ def study(
     catalogue: str = "built",
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    dynamics: Optional[str] = None,
     objective: str = "sum-squares",
     progress: Progress = None,
 ) -> PkmResult: ...
@@ -209,6 +214,7 @@ def certify(
     no_friction: bool = False,
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    dynamics: Optional[str] = None,
 ) -> PkmResult: ...
 def fk_all(
     robot: Robot,

@@ -202,6 +202,10 @@ pub struct StudyArgs {
     /// What every optimization of the study minimizes (see `pkm optimize --objective`).
     #[arg(long, default_value = "sum-squares", value_parser = clap::builder::PossibleValuesParser::new(Objective::NAMES))]
     pub objective: String,
+    /// The force model of every layout's forces: quasi-static (default) or full (see
+    /// `pkm check --dynamics`).
+    #[arg(long, default_value = "quasi-static", value_name = "quasi-static|full")]
+    pub dynamics: String,
     /// Print results.json instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -231,6 +235,10 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
             .transpose()?,
         objective: a.objective.parse()?,
+        dynamics: a
+            .dynamics
+            .parse()
+            .map_err(|e: Error| e.context("--dynamics"))?,
     };
     let robot = model.robot()?;
     let setup = request.setup(&robot)?;

@@ -21,6 +21,10 @@ pub struct PoseArgs {
     /// Pose rate ẋm,żm,θ̇,ψ̇ (m/s, rad/s): gives actuator velocities, friction and power.
     #[arg(long, allow_hyphen_values = true, value_name = "4 NUMBERS")]
     pub velocity: Option<String>,
+    /// Pose acceleration ẍm,z̈m,θ̈,ψ̈ (m/s², rad/s²): gives the inertial share of each force
+    /// (included in the forces with --dynamics full).
+    #[arg(long, allow_hyphen_values = true, value_name = "4 NUMBERS")]
+    pub acceleration: Option<String>,
     #[command(flatten)]
     pub load: super::traj_cmds::LoadArgs,
     /// JSON output.
@@ -208,6 +212,11 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
             .as_deref()
             .map(|s| parse_list::<4>(s, "--velocity"))
             .transpose()?,
+        acceleration: a
+            .acceleration
+            .as_deref()
+            .map(|s| parse_list::<4>(s, "--acceleration"))
+            .transpose()?,
         load: a.load.spec()?,
     };
     let r = request.run()?;
@@ -232,11 +241,15 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
     if a.velocity.is_some() {
         row("q̇ (m/s)", r.qdot.into(), 6)?;
     }
+    let moving = a.velocity.is_some() || a.acceleration.is_some();
     match (r.forces_n, r.power_w) {
         (Some(f), Some(p)) => {
             row("force (N)", f.into(), 2)?;
             if a.velocity.is_some() {
                 row("power (W)", p.into(), 3)?;
+            }
+            if let (true, Some(fi)) = (moving, r.inertial_forces_n) {
+                row("inertial (N)", fi.into(), 3)?;
             }
         }
         _ => outln!("force (N)        undefined: Φx is singular at this pose"),
@@ -247,6 +260,22 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
     }
     if let Some(h) = r.force_headroom_n {
         row("headroom (N)", h, 2)?;
+    }
+    if moving {
+        outln!(
+            "forces: {}{}",
+            r.forces_note,
+            match r.dynamics {
+                pkm_core::dynamics::Dynamics::QuasiStatic =>
+                    " (the inertial share is left out of them; --dynamics full adds it)",
+                pkm_core::dynamics::Dynamics::Full => " (the inertial share is included)",
+            }
+        );
+        outln!(
+            "energy        kinetic {:.6} J, potential {:.4} J",
+            r.kinetic_energy_j,
+            r.potential_energy_j
+        );
     }
     outln!("det Φx        {:.7}", r.det);
     outln!(

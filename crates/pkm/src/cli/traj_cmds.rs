@@ -136,6 +136,11 @@ pub struct LoadArgs {
     /// fixed frame's axes about the platform origin, as the lab's force files).
     #[arg(long, value_name = "platform|fixed")]
     pub wrench_frame: Option<String>,
+    /// The force model: quasi-static (default, the paper's: inertia left out) or full
+    /// (inverse dynamics with every body's mass and inertia, at the exercise's velocity and
+    /// acceleration).
+    #[arg(long, value_name = "quasi-static|full")]
+    pub dynamics: Option<String>,
 }
 
 fn vec3(spec: &Option<String>, what: &str) -> Result<Option<[f64; 3]>> {
@@ -163,6 +168,11 @@ impl LoadArgs {
                 .as_deref()
                 .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
                 .transpose()?,
+            dynamics: self
+                .dynamics
+                .as_deref()
+                .map(|s| s.parse().map_err(|e: Error| e.context("--dynamics")))
+                .transpose()?,
         })
     }
 
@@ -180,12 +190,9 @@ impl LoadArgs {
         self.spec()?.refuse_beside_force(exercises)
     }
 
-    /// Payload and friction switches.
-    pub fn statics(&self) -> StaticsOptions {
-        StaticsOptions {
-            payload: self.payload,
-            friction: !self.no_friction,
-        }
+    /// Payload, friction and dynamics switches.
+    pub fn statics(&self) -> Result<StaticsOptions> {
+        Ok(self.spec()?.statics())
     }
 }
 
@@ -374,7 +381,7 @@ pub fn check_options(
     limits.wrench_box = load.spec()?.wrench_box()?;
     Ok(CheckOptions {
         load: load.load_or(ExternalLoad::paper())?,
-        statics: load.statics(),
+        statics: load.statics()?,
         limits,
     })
 }
