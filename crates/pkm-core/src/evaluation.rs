@@ -316,11 +316,11 @@ pub fn point_values<T: Scalar>(
         )
         .filter(|f| f.iter().all(|v| v.is_finite()))
     });
-    let worst_forces = match (limits.wrench_box, forces) {
+    let worst_forces = match (&limits.wrench_box, forces) {
         (Some(b), Some(Some(f0))) => {
             let point = box_point(load, b.frame, state.wrench.is_some());
             let s = force_sensitivities(&kin, det, &adj, b.frame, point);
-            Some(worst_case_forces(&f0, &s, &b))
+            Some(worst_case_forces(&f0, &s, b))
         }
         _ => None,
     };
@@ -542,7 +542,7 @@ impl PoseReport {
             },
             kinetic_energy_j: 0.0,
             potential_energy_j: 0.0,
-            wrench_box: limits.wrench_box,
+            wrench_box: limits.wrench_box.clone(),
             worst_case: eval.worst_case,
             force_headroom_n: match (&model.robot().actuators, eval.forces) {
                 (Some(a), Some(f)) => {

@@ -49,7 +49,7 @@ pub const MAX_HALF_WIDTH: f64 = 1e5;
 
 /// A box of wrenches by the patient on the platform around the nominal one (the constant load,
 /// or the force file's wrench at each instant): `|F_k − F⁰_k| ≤ r_k` (N) and `|T_k − T⁰_k| ≤ r_{3+k}` (N·m).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WrenchBox {
     /// Half-widths `[Fx, Fy, Fz, Tx, Ty, Tz]` (N, N·m).
     #[serde(rename = "half_widths_N_Nm")]
@@ -57,18 +57,121 @@ pub struct WrenchBox {
     /// The frame of the components.
     #[serde(default)]
     pub frame: WrenchFrame,
+    /// When not empty, the set is a **polytope**: the convex hull of these offsets from the
+    /// nominal wrench (`[Fx, Fy, Fz, Tx, Ty, Tz]`, N and N·m, in `frame`), and `half_widths` is
+    /// its bounding box. The forces are affine in the wrench, so their largest |f_i| over the
+    /// hull is reached at a vertex: the worst case is the largest over the vertices, exactly.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub vertices: Vec<[f64; 6]>,
+}
+
+/// The most vertices a wrench polytope may have.
+pub const MAX_VERTICES: usize = 1024;
+
+/// A wrench polytope file: `frame` and the vertices.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolytopeFile {
+    #[serde(default)]
+    frame: WrenchFrame,
+    vertices: Vec<Vec<f64>>,
 }
 
 impl WrenchBox {
     /// A box, checked: every half-width finite, ≥ 0 and at most [`MAX_HALF_WIDTH`].
     pub fn new(half_widths: [f64; 6], frame: WrenchFrame) -> Result<WrenchBox> {
-        let b = WrenchBox { half_widths, frame };
+        let b = WrenchBox {
+            half_widths,
+            frame,
+            vertices: Vec::new(),
+        };
         b.validate()?;
         Ok(b)
     }
 
-    /// Check the half-widths.
+    /// A polytope, the convex hull of `vertices` (offsets from the nominal wrench), checked: 1
+    /// to [`MAX_VERTICES`] vertices of finite components of at most [`MAX_HALF_WIDTH`].
+    pub fn polytope(vertices: Vec<[f64; 6]>, frame: WrenchFrame) -> Result<WrenchBox> {
+        if vertices.is_empty() {
+            return Err(Error::input(format!(
+                "wrench polytope: no vertices: it needs 1 to {MAX_VERTICES}"
+            )));
+        }
+        let mut half_widths = [0.0f64; 6];
+        for v in &vertices {
+            for k in 0..6 {
+                half_widths[k] = half_widths[k].max(v[k].abs());
+            }
+        }
+        let b = WrenchBox {
+            half_widths: half_widths.map(|r| if r.is_finite() { r } else { f64::NAN }),
+            frame,
+            vertices,
+        };
+        b.validate()?;
+        Ok(b)
+    }
+
+    /// Read a wrench polytope (TOML): `frame = "platform" | "fixed"` (default platform) and
+    /// `vertices = [[Fx, Fy, Fz, Tx, Ty, Tz], …]`, offsets (N, N·m) from the nominal wrench by
+    /// the patient on the platform. `source` names the text in messages.
+    pub fn from_toml_str(text: &str, source: &str) -> Result<WrenchBox> {
+        let file: PolytopeFile =
+            toml::from_str(text).map_err(|e| crate::error::toml_error(text, source, &e))?;
+        let mut vertices = Vec::with_capacity(file.vertices.len());
+        for (i, v) in file.vertices.iter().enumerate() {
+            let v: [f64; 6] = v.as_slice().try_into().map_err(|_| {
+                Error::input(format!(
+                    "{source}: vertices[{i}]: {} numbers, expected 6 (Fx, Fy, Fz in N, Tx, Ty, \
+                     Tz in N·m)",
+                    v.len()
+                ))
+            })?;
+            vertices.push(v);
+        }
+        WrenchBox::polytope(vertices, file.frame).map_err(|e| e.context(source))
+    }
+
+    /// Read a wrench polytope file (see [`WrenchBox::from_toml_str`]).
+    pub fn from_toml_file(path: &std::path::Path) -> Result<WrenchBox> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::input(format!(
+                "{}: cannot read the wrench polytope: {e}",
+                path.display()
+            ))
+        })?;
+        WrenchBox::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// True for a polytope (a vertex list), false for a box.
+    pub fn is_polytope(&self) -> bool {
+        !self.vertices.is_empty()
+    }
+
+    /// Check the half-widths and the vertices.
     pub fn validate(&self) -> Result<()> {
+        if self.is_polytope() {
+            if self.vertices.len() > MAX_VERTICES {
+                return Err(Error::input(format!(
+                    "wrench polytope: {} vertices: at most {MAX_VERTICES}",
+                    self.vertices.len()
+                )));
+            }
+            for (i, v) in self.vertices.iter().enumerate() {
+                if let Some(k) =
+                    (0..6).find(|&k| !(v[k].is_finite() && v[k].abs() <= MAX_HALF_WIDTH))
+                {
+                    return Err(Error::input(format!(
+                        "wrench polytope: vertices[{i}] component {} ({}) is {}: it must be \
+                         finite and at most {MAX_HALF_WIDTH:e} {} in size",
+                        k + 1,
+                        COMPONENTS[k],
+                        crate::text::number(v[k]),
+                        if k < 3 { "N" } else { "N·m" }
+                    )));
+                }
+            }
+        }
         if let Some((k, r)) = self
             .half_widths
             .iter()
@@ -86,11 +189,17 @@ impl WrenchBox {
         Ok(())
     }
 
-    /// The box for a person: `±(0, 0, 134) N, ±(0, 5, 0) N·m in the platform frame`.
+    /// The box for a person: `±(0, 0, 134) N, ±(0, 5, 0) N·m in the platform frame`; a
+    /// polytope: `the polytope of 6 vertices within ±(…) N, ±(…) N·m in the platform frame`.
     pub fn describe(&self) -> String {
         let r = self.half_widths;
         format!(
-            "±({}, {}, {}) N, ±({}, {}, {}) N·m in the {} frame",
+            "{}±({}, {}, {}) N, ±({}, {}, {}) N·m in the {} frame",
+            if self.is_polytope() {
+                format!("the polytope of {} vertices within ", self.vertices.len())
+            } else {
+                String::new()
+            },
             r[0],
             r[1],
             r[2],
@@ -160,13 +269,33 @@ pub fn sensitivities_from<T: Scalar>(
     std::array::from_fn(|i| std::array::from_fn(|k| columns[k][i] * minus_inv_det))
 }
 
-/// The largest |f_i| over the box, per limb: `|f_i⁰| + Σ_k |S_ik|·r_k` (exact: f is affine in
-/// the wrench).
+/// The largest |f_i| over the set, per limb (exact: f is affine in the wrench): over a box
+/// `|f_i⁰| + Σ_k |S_ik|·r_k`; over a polytope the largest `|f_i⁰ + Σ_k S_ik·v_k|` over its
+/// vertices v (the maximum of two enclosures taken as `(a + b + |a − b|)/2`, sound on intervals).
 pub fn worst_case_forces<T: Scalar>(
     nominal: &Vector4<T>,
     sensitivities: &[[T; 6]; 4],
     b: &WrenchBox,
 ) -> Vector4<T> {
+    if b.is_polytope() {
+        return Vector4::from_fn(|i, _| {
+            let at = |v: &[f64; 6]| {
+                let mut f = nominal[i];
+                for (s, w) in sensitivities[i].iter().zip(v) {
+                    if *w != 0.0 {
+                        f += *s * *w;
+                    }
+                }
+                f.abs()
+            };
+            let mut m = at(&b.vertices[0]);
+            for v in &b.vertices[1..] {
+                let a = at(v);
+                m = (m + a + (m - a).abs()) * 0.5;
+            }
+            m
+        });
+    }
     Vector4::from_fn(|i, _| {
         let mut m = nominal[i].abs();
         for (s, r) in sensitivities[i].iter().zip(b.half_widths) {
@@ -186,6 +315,25 @@ pub fn attaining_offset(
     b: &WrenchBox,
     limb: usize,
 ) -> [f64; 6] {
+    if b.is_polytope() {
+        let size = |v: &[f64; 6]| {
+            let f: f64 = nominal[limb] + (0..6).map(|k| sensitivities[limb][k] * v[k]).sum::<f64>();
+            f.abs()
+        };
+        return b
+            .vertices
+            .iter()
+            .copied()
+            .fold((f64::NEG_INFINITY, [0.0; 6]), |(best, bv), v| {
+                let s = size(&v);
+                if s > best {
+                    (s, v)
+                } else {
+                    (best, bv)
+                }
+            })
+            .1;
+    }
     let side = if nominal[limb] < 0.0 { -1.0 } else { 1.0 };
     std::array::from_fn(|k| {
         let s = sensitivities[limb][k];
@@ -340,7 +488,7 @@ mod tests {
             b.describe(),
             "±(0, 0, 134) N, ±(0, 5, 0) N·m in the platform frame"
         );
-        let json = serde_json::to_value(b).unwrap();
+        let json = serde_json::to_value(&b).unwrap();
         assert_eq!(json["frame"], "platform");
         assert_eq!(serde_json::from_value::<WrenchBox>(json).unwrap(), b);
     }

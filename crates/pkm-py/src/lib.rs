@@ -68,17 +68,34 @@ fn load_spec(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
 ) -> PyResult<LoadSpec> {
+    let frame = wrench_frame
+        .map(|f| f.parse().map_err(|e: Error| e.context("wrench_frame")))
+        .transpose()
+        .map_err(py_err)?;
+    let polytope = match wrench_polytope {
+        None => None,
+        Some(_) if wrench_box.is_some() || frame.is_some() => {
+            return Err(PyValueError::new_err(
+                "wrench_polytope: the polytope file states its frame, and a wrench set is a box \
+                 or a polytope: give wrench_box (and wrench_frame) or wrench_polytope",
+            ))
+        }
+        Some(path) => Some(
+            pkm_core::wrench::WrenchBox::from_toml_file(&path)
+                .map_err(|e| e.context("wrench_polytope"))
+                .map_err(py_err)?,
+        ),
+    };
     Ok(LoadSpec {
         force,
         payload,
         no_friction,
         wrench_box,
-        wrench_frame: wrench_frame
-            .map(|f| f.parse().map_err(|e: Error| e.context("wrench_frame")))
-            .transpose()
-            .map_err(py_err)?,
+        wrench_frame: polytope.as_ref().map(|p| p.frame).or(frame),
+        wrench_vertices: polytope.map(|p| p.vertices),
         dynamics: dynamics_of(dynamics)?,
         ..LoadSpec::default()
     })
@@ -758,7 +775,7 @@ fn evaluate<'py>(
 #[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
     angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
     capacity = false, tolerance = None, builds = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None, dynamics = None))]
+    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None))]
 #[allow(clippy::too_many_arguments)]
 fn check(
     py: Python<'_>,
@@ -780,6 +797,7 @@ fn check(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
 ) -> PyResult<PkmResult> {
     let request = CheckRequest {
@@ -795,6 +813,7 @@ fn check(
             no_friction,
             wrench_box,
             wrench_frame,
+            wrench_polytope,
             dynamics,
         )?,
         limits: LimitsKw {
@@ -826,7 +845,7 @@ fn check(
     min_abs_det = None, max_force_n = None, capacity = false, tolerance = None, certify = false,
     load = None,
     payload = false, no_friction = false, wrench_box = None, wrench_frame = None,
-    dynamics = None, objective = "sum-squares", progress = None))]
+    wrench_polytope = None, dynamics = None, objective = "sum-squares", progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn optimize(
     py: Python<'_>,
@@ -856,6 +875,7 @@ fn optimize(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
     objective: &str,
     progress: Option<Py<PyAny>>,
@@ -874,6 +894,7 @@ fn optimize(
             no_friction,
             wrench_box,
             wrench_frame,
+            wrench_polytope,
             dynamics,
         )?,
         limits: LimitsKw {
@@ -914,7 +935,7 @@ fn optimize(
     via = None, solver = "slsqp", profile = None, stroke_margin_mm = None, angle_margin_deg = None,
     min_ots_deg = None, min_abs_det = None, max_force_n = None, capacity = false,
     tolerance = None, no_buildable = false, catalogue = "built", wrench_box = None,
-    wrench_frame = None, dynamics = None, objective = "sum-squares", progress = None))]
+    wrench_frame = None, wrench_polytope = None, dynamics = None, objective = "sum-squares", progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn study(
     py: Python<'_>,
@@ -937,11 +958,20 @@ fn study(
     catalogue: &str,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
     objective: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
-    let load = load_spec(None, false, false, wrench_box, wrench_frame, dynamics)?;
+    let load = load_spec(
+        None,
+        false,
+        false,
+        wrench_box,
+        wrench_frame,
+        wrench_polytope,
+        dynamics,
+    )?;
     let robot = match robot {
         Some(r) => r,
         None => Robot::preset("upv-3ups-rpu")?,
@@ -968,6 +998,7 @@ fn study(
         no_buildable,
         catalogue: catalogue.to_string(),
         wrench_box: load.wrench_box,
+        wrench_vertices: load.wrench_vertices.clone(),
         wrench_frame: load.wrench_frame,
         objective: ok(objective.parse())?,
         dynamics: load.dynamics.unwrap_or_default(),
@@ -1106,7 +1137,7 @@ fn plan(
 #[pyo3(signature = (robot, geometry, exercise, *, boxes = DEFAULT_MAX_BOXES, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
     max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None, dynamics = None))]
+    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None))]
 #[allow(clippy::too_many_arguments)]
 fn certify(
     py: Python<'_>,
@@ -1127,6 +1158,7 @@ fn certify(
     no_friction: bool,
     wrench_box: Option<[f64; 6]>,
     wrench_frame: Option<String>,
+    wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
 ) -> PyResult<PkmResult> {
     let request = CertifyRequest {
@@ -1138,6 +1170,7 @@ fn certify(
             no_friction,
             wrench_box,
             wrench_frame,
+            wrench_polytope,
             dynamics,
         )?,
         limits: LimitsKw {

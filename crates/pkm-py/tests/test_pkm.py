@@ -389,3 +389,16 @@ def test_check_and_certify_take_the_force_model_as_at_the_shell(robot):
     assert r["inertia"]["dynamics"] == "full" and r["statics"]["dynamics"] == "full"
     c = pkm.certify(robot, cf1, "tr8", capacity=True, dynamics="full")
     assert c["statics"]["dynamics"] == "full"
+
+
+def test_a_wrench_polytope_file_as_at_the_shell(robot, tmp_path):
+    f = tmp_path / "drawer.toml"
+    f.write_text('frame = "platform"\nvertices = [[0, 0, 0, 0, 0, 5], [134, 0, 0, 0, 0, -5]]\n')
+    cf1 = pkm.Geometry.preset("cf1")
+    r = pkm.check(robot, cf1, "tr1", capacity=True, wrench_polytope=str(f))
+    cli = cli_json("--geometry", "cf1", "check", "tr1", "--capacity", "--wrench-polytope", str(f), "--json",
+                   code=0 if r.feasible else 1)
+    assert without_times(r.to_dict()) == without_times(cli)
+    assert len(r["limits"]["wrench_box"]["vertices"]) == 2
+    with pytest.raises(ValueError, match=r"wrench_polytope: .*box or a polytope"):
+        pkm.check(robot, cf1, "tr1", wrench_polytope=str(f), wrench_box=(1, 1, 1, 1, 1, 1))

@@ -564,3 +564,237 @@ fn each_objective_improves_what_it_names_over_the_papers() {
     assert!(h <= least_headroom(&headroom) + 1.0 && h >= least_headroom(&headroom) - 3.0);
     pkm_fails(&["optimize", "tr1", "--objective", "max"], 2, "--objective");
 }
+
+/// A drawer test's wrenches as a polytope: the anterior force anywhere from 0 to 134 N, with a
+/// rotational torque of ±5 N·m (platform frame), offsets from the paper's load.
+const DRAWER: [[f64; 6]; 4] = [
+    [0.0, 0.0, 0.0, 0.0, 0.0, 5.0],
+    [0.0, 0.0, 0.0, 0.0, 0.0, -5.0],
+    [134.0, 0.0, 0.0, 0.0, 0.0, 5.0],
+    [134.0, 0.0, 0.0, 0.0, 0.0, -5.0],
+];
+
+fn polytope_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("pkm-polytope-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("wrenches.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_polytope_holds_its_vertices_and_the_box_is_the_polytope_of_its_corners() {
+    let m = Model::preset("cf1").unwrap();
+    let tr1 = builtin("tr1").unwrap();
+    let samples = dense(&tr1, 0.5).unwrap();
+    let run = |b: WrenchBox| {
+        let opts = CheckOptions {
+            load: ExternalLoad::paper(),
+            statics: StaticsOptions::default(),
+            limits: capacity_limits(&m, Some(b)),
+        };
+        check(&m, &tr1, &samples, &opts).unwrap()
+    };
+    // The drawer polytope: the worst case is the largest |force| over the vertices, evaluated
+    // one by one, and no convex combination of them asks more.
+    let p = WrenchBox::polytope(DRAWER.to_vec(), WrenchFrame::Platform).unwrap();
+    assert_eq!(p.half_widths, [134.0, 0.0, 0.0, 0.0, 0.0, 5.0]);
+    let (r, evals) = run(p.clone());
+    let mut seed = 7u64;
+    for (k, t) in samples.times.iter().enumerate() {
+        let w = evals[k].worst_case.unwrap();
+        for i in 0..4 {
+            let by_vertex = DRAWER
+                .iter()
+                .map(|v| forces_with_offset(&m, &tr1, *t, *v)[i])
+                .fold(0.0f64, f64::max);
+            assert!((w.forces_n[i] - by_vertex).abs() < 1e-8 * by_vertex.max(1.0));
+            // The attaining offset is a vertex that reaches it.
+            assert!(DRAWER.contains(&w.attaining_offsets[i]));
+            let at = forces_with_offset(&m, &tr1, *t, w.attaining_offsets[i])[i];
+            assert!((at - w.forces_n[i]).abs() < 1e-8 * at.max(1.0));
+            for _ in 0..8 {
+                let mut weights: Vec<f64> = (0..4).map(|_| uniform(&mut seed)).collect();
+                let total: f64 = weights.iter().sum();
+                weights.iter_mut().for_each(|x| *x /= total);
+                let inside: [f64; 6] =
+                    std::array::from_fn(|j| (0..4).map(|v| weights[v] * DRAWER[v][j]).sum::<f64>());
+                let f = forces_with_offset(&m, &tr1, *t, inside)[i];
+                assert!(
+                    f <= w.forces_n[i] + 1e-9,
+                    "t {t} limb {}: {f} inside",
+                    i + 1
+                );
+            }
+        }
+    }
+    // It differs from its bounding box, which also holds the wrenches opposite the drawer's.
+    let (bounding, _) = run(WrenchBox::new(p.half_widths, WrenchFrame::Platform).unwrap());
+    let (pw, bw) = (
+        r.margins.worst_case.as_ref().unwrap().forces_n,
+        bounding.margins.worst_case.as_ref().unwrap().forces_n,
+    );
+    assert!((0..4).all(|i| pw[i] <= bw[i] + 1e-9) && (0..4).any(|i| pw[i] < bw[i] - 1.0));
+    // The box as the polytope of its 64 corners gives the same worst case.
+    let corners: Vec<[f64; 6]> = (0..64u32)
+        .map(|c| std::array::from_fn(|j| if c & (1 << j) != 0 { WIDE[j] } else { -WIDE[j] }))
+        .collect();
+    let (a, _) = run(WrenchBox::polytope(corners, WrenchFrame::Platform).unwrap());
+    let (b, _) = run(WrenchBox::new(WIDE, WrenchFrame::Platform).unwrap());
+    let (wa, wb) = (
+        a.margins.worst_case.as_ref().unwrap().forces_n,
+        b.margins.worst_case.as_ref().unwrap().forces_n,
+    );
+    for i in 0..4 {
+        assert!(
+            (wa[i] - wb[i]).abs() < 1e-8 * wb[i],
+            "{wa:?} against {wb:?}"
+        );
+    }
+}
+
+#[test]
+fn a_polytope_file_at_the_command_line_certifies_and_bad_files_are_refused() {
+    let text = "# a drawer test\nframe = \"platform\"\nvertices = [\n  [0, 0, 0, 0, 0, 5],\n  [0, 0, 0, 0, 0, -5],\n  [134, 0, 0, 0, 0, 5],\n  [134, 0, 0, 0, 0, -5],\n]\n";
+    let file = polytope_file("good", text);
+    let f = file.to_str().unwrap();
+    let lib = WrenchBox::from_toml_file(&file).unwrap();
+    assert_eq!(lib.vertices, DRAWER.to_vec());
+    let v = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "check",
+            "tr1",
+            "--capacity",
+            "--wrench-polytope",
+            f,
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(
+        v["limits"]["wrench_box"]["vertices"]
+            .as_array()
+            .unwrap()
+            .len(),
+        4
+    );
+    // CLI = request: the file's vertices travel inline in the request JSON.
+    let request = CheckRequest {
+        model: ModelSpec {
+            geometry: Some("cf1".into()),
+            ..ModelSpec::default()
+        },
+        exercise: ExerciseSpec {
+            name: Some("tr1".into()),
+            ..ExerciseSpec::default()
+        },
+        load: LoadSpec {
+            wrench_vertices: Some(DRAWER.to_vec()),
+            ..LoadSpec::default()
+        },
+        limits: LimitsSpec {
+            capacity: true,
+            ..LimitsSpec::default()
+        },
+        ..CheckRequest::default()
+    };
+    let answer = serde_json::to_value(request.run(&|_, _| {}).unwrap()).unwrap();
+    assert_eq!(
+        answer["margins"]["worst_case"]["forces_N"],
+        v["margins"]["worst_case"]["forces_N"]
+    );
+    // A tenth of it is certified; the whole is not (its check fails too).
+    let small = polytope_file(
+        "small",
+        "vertices = [[0, 0, 0, 0, 0, 0.5], [13.4, 0, 0, 0, 0, -0.5]]\n",
+    );
+    let c = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "certify",
+            "tr1",
+            "--capacity",
+            "--wrench-polytope",
+            small.to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(c["certified"], true);
+    let c = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "certify",
+            "tr1",
+            "--capacity",
+            "--wrench-polytope",
+            f,
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(c["certified"], false);
+    // Bad files name the file and the field.
+    let short = polytope_file("short", "vertices = [[1, 2, 3]]\n");
+    pkm_fails(
+        &["check", "tr1", "--wrench-polytope", short.to_str().unwrap()],
+        2,
+        "vertices[0]: 3 numbers, expected 6",
+    );
+    let empty = polytope_file("empty", "vertices = []\n");
+    pkm_fails(
+        &["check", "tr1", "--wrench-polytope", empty.to_str().unwrap()],
+        2,
+        "no vertices",
+    );
+    let typo = polytope_file(
+        "typo",
+        "frame = \"platform\"\nvertex = [[0, 0, 0, 0, 0, 0]]\n",
+    );
+    pkm_fails(
+        &["check", "tr1", "--wrench-polytope", typo.to_str().unwrap()],
+        2,
+        "wrenches.toml:2:1",
+    );
+    let huge = polytope_file("huge", "vertices = [[1e9, 0, 0, 0, 0, 0]]\n");
+    pkm_fails(
+        &["check", "tr1", "--wrench-polytope", huge.to_str().unwrap()],
+        2,
+        "vertices[0] component 1 (Fx)",
+    );
+    pkm_fails(
+        &[
+            "check",
+            "tr1",
+            "--wrench-polytope",
+            f,
+            "--wrench-box",
+            "1,1,1,1,1,1",
+        ],
+        2,
+        "cannot be used with",
+    );
+    pkm_fails(
+        &["check", "tr1", "--wrench-polytope", "/no/such/file.toml"],
+        2,
+        "--wrench-polytope",
+    );
+    let both = LoadSpec {
+        wrench_box: Some([1.0; 6]),
+        wrench_vertices: Some(DRAWER.to_vec()),
+        ..LoadSpec::default()
+    };
+    assert!(both
+        .wrench_box()
+        .unwrap_err()
+        .to_string()
+        .contains("a box or a polytope, not both"));
+    for d in ["good", "small", "short", "empty", "typo", "huge"] {
+        let dir = std::env::temp_dir().join(format!("pkm-polytope-{}-{d}", std::process::id()));
+        std::fs::remove_dir_all(dir).ok();
+    }
+}

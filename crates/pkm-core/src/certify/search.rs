@@ -82,14 +82,14 @@ fn item_values<T: Scalar>(ctx: &Context, t: T, geometry: [T; 11]) -> Result<Vec<
         None
     };
     // Over a wrench box the force limits read the worst case, enclosed like the nominal forces.
-    let worst_forces = match (limits.wrench_box, forces) {
+    let worst_forces = match (&limits.wrench_box, forces) {
         (Some(b), Some(f0)) => {
             let point = match b.frame {
                 WrenchFrame::Platform if state.wrench.is_none() => ctx.opts.check.load.point_m,
                 _ => [0.0; 3],
             };
             let s = force_sensitivities(&kin, det, &adj, b.frame, point);
-            Some(worst_case_forces(&f0, &s, &b))
+            Some(worst_case_forces(&f0, &s, b))
         }
         _ => None,
     };

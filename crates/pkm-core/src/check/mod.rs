@@ -324,9 +324,9 @@ fn margins_achieved(
             }
         }
     }
-    let worst_case = limits.wrench_box.map(|b| {
+    let worst_case = limits.wrench_box.as_ref().map(|b| {
         let mut w = WorstCaseMargins {
-            wrench_box: b,
+            wrench_box: b.clone(),
             forces_n: [0.0; 4],
             t: [times[0]; 4],
             attaining_offsets: [[0.0; 6]; 4],

@@ -532,7 +532,7 @@ mod tests {
                 let robot = Robot::upv_3ups_rpu();
                 let tr5 = builtin("tr5").unwrap();
                 let mut limits = Limits::of(&robot);
-                limits.wrench_box = b;
+                limits.wrench_box = b.clone();
                 let pr = DesignProblem::new(
                     robot.clone(),
                     DesignSpace::seven(),

@@ -392,7 +392,7 @@ impl SamplingSpec {
 
 /// The external wrench on the platform (platform frame) and the model switches. Without force,
 /// torque or point, a request gets its question's default load.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LoadSpec {
     /// Force Fx, Fy, Fz (N, platform frame).
@@ -413,7 +413,13 @@ pub struct LoadSpec {
     /// must then hold for every wrench in it, and the margins report the worst case.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wrench_box: Option<[f64; 6]>,
-    /// The frame of the box's components (default the platform's, as the load's).
+    /// Instead of a box, a polytope: the convex hull of these offsets from the nominal wrench
+    /// (`[Fx, Fy, Fz, Tx, Ty, Tz]`, N and N·m); the force limits hold at every vertex, hence
+    /// over the hull.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_vertices: Option<Vec<[f64; 6]>>,
+    /// The frame of the box's (or the polytope's) components (default the platform's, as the
+    /// load's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wrench_frame: Option<WrenchFrame>,
     /// The force model: quasi-static (default, the paper's) or full inverse dynamics.
@@ -424,17 +430,26 @@ pub struct LoadSpec {
 impl LoadSpec {
     /// The wrench box asked for, checked.
     pub fn wrench_box(&self) -> Result<Option<WrenchBox>> {
-        match (self.wrench_box, self.wrench_frame) {
-            (None, None) => Ok(None),
-            (None, Some(_)) => Err(RequestError::new(
+        match (self.wrench_box, &self.wrench_vertices, self.wrench_frame) {
+            (None, None, None) => Ok(None),
+            (None, None, Some(_)) => Err(RequestError::new(
                 "load.wrench_frame",
                 "",
                 "is the frame of a wrench box: give the box",
             )
             .into()),
-            (Some(r), frame) => WrenchBox::new(r, frame.unwrap_or_default())
+            (Some(_), Some(_), _) => Err(RequestError::new(
+                "load.wrench_vertices",
+                "",
+                "a wrench set is a box or a polytope, not both",
+            )
+            .into()),
+            (Some(r), None, frame) => WrenchBox::new(r, frame.unwrap_or_default())
                 .map(Some)
                 .map_err(|e| RequestError::from_error("load.wrench_box", "", &e).into()),
+            (None, Some(v), frame) => WrenchBox::polytope(v.clone(), frame.unwrap_or_default())
+                .map(Some)
+                .map_err(|e| RequestError::from_error("load.wrench_vertices", "", &e).into()),
         }
     }
 

@@ -43,6 +43,10 @@ pub struct StudyRequest {
     /// force limits must hold for (see [`crate::wrench`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wrench_box: Option<[f64; 6]>,
+    /// Instead of a box, a polytope: its vertices, offsets from each exercise's load (see
+    /// [`super::LoadSpec::wrench_vertices`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_vertices: Option<Vec<[f64; 6]>>,
     /// Its frame (default the platform's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wrench_frame: Option<WrenchFrame>,
@@ -66,6 +70,7 @@ impl Default for StudyRequest {
             no_buildable: false,
             catalogue: "built".into(),
             wrench_box: None,
+            wrench_vertices: None,
             wrench_frame: None,
             objective: Objective::SumSquares,
             dynamics: crate::dynamics::Dynamics::QuasiStatic,
@@ -170,6 +175,7 @@ impl StudyRequest {
     fn wrench(&self) -> Result<Option<crate::wrench::WrenchBox>> {
         super::spec::LoadSpec {
             wrench_box: self.wrench_box,
+            wrench_vertices: self.wrench_vertices.clone(),
             wrench_frame: self.wrench_frame,
             ..super::spec::LoadSpec::default()
         }

@@ -354,7 +354,7 @@ impl StudySetup {
         if self.capacity {
             limits.capacity_n = robot.actuators.as_ref().map(|a| a.capacity_n);
         }
-        limits.wrench_box = self.wrench_box;
+        limits.wrench_box = self.wrench_box.clone();
         let mut options = self.options.clone();
         options.problem.limits = Some(limits);
         options.problem.tolerance = self.tolerance;
@@ -684,7 +684,7 @@ pub fn run_study(
                 .options
                 .with_starts((setup.options.multistart.starts / 4).max(1));
             let mut limits = buildable_limits(robot, &rule)?;
-            limits.wrench_box = setup.wrench_box;
+            limits.wrench_box = setup.wrench_box.clone();
             opts.problem.limits = Some(limits);
             opts.problem.tolerance = Some(rule.tolerance);
             Some(

@@ -99,6 +99,7 @@ def check(
     no_friction: bool = False,
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
 ) -> PkmResult: ...
 def optimize(
@@ -129,6 +130,7 @@ def optimize(
     no_friction: bool = False,
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
     objective: str = "sum-squares",
     progress: Progress = None,
@@ -154,6 +156,7 @@ def study(
     catalogue: str = "built",
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
     objective: str = "sum-squares",
     progress: Progress = None,
@@ -214,6 +217,7 @@ def certify(
     no_friction: bool = False,
     wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
     wrench_frame: Optional[str] = None,
+    wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
 ) -> PkmResult: ...
 def fk_all(

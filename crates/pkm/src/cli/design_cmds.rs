@@ -199,6 +199,10 @@ pub struct StudyArgs {
     /// The box's frame: platform (default) or fixed.
     #[arg(long, value_name = "platform|fixed")]
     pub wrench_frame: Option<String>,
+    /// Instead of a box, a polytope of wrenches from a TOML file (see `pkm check
+    /// --wrench-polytope`).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["wrench_box", "wrench_frame"])]
+    pub wrench_polytope: Option<std::path::PathBuf>,
     /// What every optimization of the study minimizes (see `pkm optimize --objective`).
     #[arg(long, default_value = "sum-squares", value_parser = clap::builder::PossibleValuesParser::new(Objective::NAMES))]
     pub objective: String,
@@ -213,6 +217,12 @@ pub struct StudyArgs {
 
 pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     let limits = a.limits.spec()?;
+    let polytope = a
+        .wrench_polytope
+        .as_deref()
+        .map(pkm_core::wrench::WrenchBox::from_toml_file)
+        .transpose()
+        .map_err(|e| e.context("--wrench-polytope"))?;
     let request = StudyRequest {
         robot: model.spec()?.robot,
         file: a.file.clone(),
@@ -229,11 +239,15 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             .as_deref()
             .map(|s| parse_list::<6>(s, "--wrench-box"))
             .transpose()?,
-        wrench_frame: a
-            .wrench_frame
-            .as_deref()
-            .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
-            .transpose()?,
+        wrench_frame: match &polytope {
+            Some(p) => Some(p.frame),
+            None => a
+                .wrench_frame
+                .as_deref()
+                .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
+                .transpose()?,
+        },
+        wrench_vertices: polytope.map(|p| p.vertices),
         objective: a.objective.parse()?,
         dynamics: a
             .dynamics

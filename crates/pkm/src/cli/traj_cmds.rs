@@ -136,6 +136,11 @@ pub struct LoadArgs {
     /// fixed frame's axes about the platform origin, as the lab's force files).
     #[arg(long, value_name = "platform|fixed")]
     pub wrench_frame: Option<String>,
+    /// Instead of a box, a polytope of wrenches: a TOML file with `frame = "platform"|"fixed"`
+    /// and `vertices = [[Fx, Fy, Fz, Tx, Ty, Tz], …]`, offsets (N, N·m) from the nominal
+    /// wrench; the force limits hold over its convex hull (exactly, at its vertices).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["wrench_box", "wrench_frame"])]
+    pub wrench_polytope: Option<std::path::PathBuf>,
     /// The force model: quasi-static (default, the paper's: inertia left out) or full
     /// (inverse dynamics with every body's mass and inertia, at the exercise's velocity and
     /// acceleration).
@@ -152,6 +157,12 @@ fn vec3(spec: &Option<String>, what: &str) -> Result<Option<[f64; 3]>> {
 impl LoadArgs {
     /// The load part of a request.
     pub fn spec(&self) -> Result<LoadSpec> {
+        let polytope = self
+            .wrench_polytope
+            .as_deref()
+            .map(pkm_core::wrench::WrenchBox::from_toml_file)
+            .transpose()
+            .map_err(|e| e.context("--wrench-polytope"))?;
         Ok(LoadSpec {
             force: vec3(&self.load, "--load")?,
             torque: vec3(&self.torque, "--torque")?,
@@ -163,11 +174,15 @@ impl LoadArgs {
                 .as_deref()
                 .map(|s| parse_list::<6>(s, "--wrench-box"))
                 .transpose()?,
-            wrench_frame: self
-                .wrench_frame
-                .as_deref()
-                .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
-                .transpose()?,
+            wrench_frame: match &polytope {
+                Some(p) => Some(p.frame),
+                None => self
+                    .wrench_frame
+                    .as_deref()
+                    .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
+                    .transpose()?,
+            },
+            wrench_vertices: polytope.map(|p| p.vertices),
             dynamics: self
                 .dynamics
                 .as_deref()
