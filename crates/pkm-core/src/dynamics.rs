@@ -10,14 +10,16 @@
 //! `Φxᵀ·f = ∇ₓV − Q_ext + Q_in`, and then friction along q̇ as in [`crate::statics`].
 //!
 //! Q_in is exact for the trajectory's ẋ and ẍ (an analytic exercise gives both exactly; a
-//! recording's come from its filter, see [`crate::trajectory::recorded`]):
+//! recording's come from its filter, see [`crate::trajectory::recorded`]), in closed form:
 //! - the platform: ω = θ̇·e_y + ψ̇·n, α = θ̈·e_y + ψ̈·n + ψ̇·θ̇·(e_y × n) (R = Ry(θ)·Rz(ψ),
 //!   n = R·e_z); a platform point r from the origin O moves with `a = a_O + α×r + ω×(ω×r)`;
-//! - a limb: its frame (the paper's DH table, z along the unit axis u; the universal joint fixes
-//!   the spin about u) is a function of u = (p − A)/|p − A| alone, p the platform anchor; its
-//!   first two time derivatives are carried exactly by Taylor jets in time, and with f_k the
-//!   frame's three axes `ω = ½·Σ f_k × ḟ_k`, `α = ½·Σ f_k × f̈_k`. A limb moves with p only:
-//!   u̇ = (I − u·uᵀ)·ṗ/q, and its bodies' wrenches reduce to one force at p, as gravity does.
+//! - a limb: its frame (the paper's DH table, z along the unit axis u) is a function of
+//!   u = (p − A)/|p − A| alone, p the platform anchor: u̇ = (ṗ − u·q̇)/q,
+//!   ü = (p̈ − 2·u̇·q̇ − u·q̈)/q, and ω = u × u̇ + σ·u with the spin σ about u that the universal
+//!   joint imposes (σ = −u_y·φ̇ on a UPS limb, φ = atan2(u_z, u_x); 0 on the RPU limb),
+//!   α = u × ü + σ̇·u + σ·u̇. A limb moves with p only, so its bodies' wrenches reduce to one
+//!   force at p, as gravity does: a force f at r from a body's origin does power f·ṗ (the rod's
+//!   origin is p) + (r × f)·ω, and a torque τ does (τ × u + (τ·u)·∂σ/∂u̇)·u̇.
 //!
 //! A body without inertia data is a point mass at its centre of mass (the boot: the lab gives
 //! its mass and centre only). Zero velocity and acceleration give Q_in = 0 exactly, so full
@@ -31,7 +33,6 @@ use crate::scalar::Scalar;
 use crate::statics::StaticsOptions;
 use nalgebra::{Matrix3, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
-use std::ops::{Add, Mul, Sub};
 
 /// Which force model the actuator forces come from.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -78,111 +79,6 @@ impl std::str::FromStr for Dynamics {
 /// the quasi-static model is not valid for the exercise (5 %, the order of the CAD masses'
 /// and the friction model's own uncertainty).
 pub const INERTIA_WARNING_SHARE: f64 = 0.05;
-
-/// A value and its first two derivatives in time (a second-order Taylor jet). num-dual's
-/// `Dual2` asks its number type for `DualNum`, which an enclosure cannot implement soundly; this
-/// needs the four operations and `sqrt` only, so it runs over every [`Scalar`] (f64, dual numbers
-/// in the design variables, intervals).
-#[derive(Debug, Clone, Copy)]
-struct Jet<T> {
-    v: T,
-    d: T,
-    dd: T,
-}
-
-impl<T: Scalar> Jet<T> {
-    fn constant(v: T) -> Self {
-        Jet {
-            v,
-            d: T::zero(),
-            dd: T::zero(),
-        }
-    }
-
-    fn recip(self) -> Self {
-        let r = T::one() / self.v;
-        let r2 = r * r;
-        Jet {
-            v: r,
-            d: -(self.d * r2),
-            dd: (self.d * self.d * r * 2.0 - self.dd) * r2,
-        }
-    }
-
-    fn sqrt(self) -> Self {
-        let s = self.v.sqrt();
-        let is = T::one() / s;
-        let d = self.d * is * 0.5;
-        Jet {
-            v: s,
-            d,
-            dd: (self.dd - d * d * 2.0) * is * 0.5,
-        }
-    }
-}
-
-impl<T: Scalar> Add for Jet<T> {
-    type Output = Jet<T>;
-    fn add(self, o: Jet<T>) -> Jet<T> {
-        Jet {
-            v: self.v + o.v,
-            d: self.d + o.d,
-            dd: self.dd + o.dd,
-        }
-    }
-}
-
-impl<T: Scalar> Sub for Jet<T> {
-    type Output = Jet<T>;
-    fn sub(self, o: Jet<T>) -> Jet<T> {
-        Jet {
-            v: self.v - o.v,
-            d: self.d - o.d,
-            dd: self.dd - o.dd,
-        }
-    }
-}
-
-impl<T: Scalar> Mul for Jet<T> {
-    type Output = Jet<T>;
-    fn mul(self, o: Jet<T>) -> Jet<T> {
-        Jet {
-            v: self.v * o.v,
-            d: self.d * o.v + self.v * o.d,
-            dd: self.dd * o.v + self.d * o.d * 2.0 + self.v * o.dd,
-        }
-    }
-}
-
-impl<T: Scalar> Mul<T> for Jet<T> {
-    type Output = Jet<T>;
-    fn mul(self, k: T) -> Jet<T> {
-        Jet {
-            v: self.v * k,
-            d: self.d * k,
-            dd: self.dd * k,
-        }
-    }
-}
-
-/// A vector of jets.
-type Jet3<T> = [Jet<T>; 3];
-
-fn jet3<T: Scalar>(v: &Vector3<T>, d: &Vector3<T>, dd: &Vector3<T>) -> Jet3<T> {
-    std::array::from_fn(|k| Jet {
-        v: v[k],
-        d: d[k],
-        dd: dd[k],
-    })
-}
-
-fn parts<T: Scalar>(j: &Jet3<T>) -> [Vector3<T>; 3] {
-    [
-        Vector3::new(j[0].v, j[1].v, j[2].v),
-        Vector3::new(j[0].d, j[1].d, j[2].d),
-        Vector3::new(j[0].dd, j[1].dd, j[2].dd),
-    ]
-}
 
 fn cross<T: Scalar>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
     Vector3::new(
@@ -235,73 +131,78 @@ impl<T: Scalar> PlatformMotion<T> {
     }
 }
 
-/// The frame axes (x, y) of limb `limb`'s bodies as jets of the unit axis u (see
-/// [`crate::statics`] for the frames: UPS x = (−u_y·u_x/s, s, −u_y·u_z/s),
-/// y = (−u_z/s, 0, u_x/s) with s = √(u_x² + u_z²); RPU x = (u_z, 0, −u_x), y = e_y).
-fn frame_jets<T: Scalar>(limb: usize, u: &Jet3<T>) -> (Jet3<T>, Jet3<T>) {
-    let zero = Jet::constant(T::zero());
-    if limb < 3 {
-        let s = (u[0] * u[0] + u[2] * u[2]).sqrt();
-        let is = s.recip();
-        let (xs, zs) = (u[0] * is, u[2] * is);
-        let neg = |j: Jet<T>| j * T::from_f64(-1.0);
-        ([neg(u[1] * xs), s, neg(u[1] * zs)], [neg(zs), zero, xs])
-    } else {
-        (
-            [u[2], zero, u[0] * T::from_f64(-1.0)],
-            [zero, Jet::constant(T::one()), zero],
-        )
-    }
-}
-
-/// (∂x/∂u)ᵀ·vx and (∂y/∂u)ᵀ·vy of limb `limb`'s frame axes at u (written as functions of u off
-/// the unit sphere too; only their action on tangent directions is used).
-fn frame_gradients<T: Scalar>(
-    limb: usize,
-    u: &Vector3<T>,
-    vx: &Vector3<T>,
-    vy: &Vector3<T>,
-) -> (Vector3<T>, Vector3<T>) {
+/// The frame axes (x, y) of limb `limb`'s bodies at the unit axis u (the paper's DH table: UPS
+/// x = (−u_y·u_x/s, s, −u_y·u_z/s), y = (−u_z/s, 0, u_x/s) with s = √(u_x² + u_z²); RPU
+/// x = (u_z, 0, −u_x), y = e_y).
+fn frame_axes<T: Scalar>(limb: usize, u: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
     let z = T::zero();
     if limb < 3 {
-        let (ux, uy, uz) = (u.x, u.y, u.z);
-        let s = (ux * ux + uz * uz).sqrt();
+        let s = (u.x * u.x + u.z * u.z).sqrt();
         let is = T::one() / s;
-        let is3 = is * is * is;
-        let dex = Vector3::new(-uy * uz * uz * is3, -ux * is, uy * ux * uz * is3) * vx.x
-            + Vector3::new(ux * is, z, uz * is) * vx.y
-            + Vector3::new(uy * ux * uz * is3, -uz * is, -uy * ux * ux * is3) * vx.z;
-        let dey = Vector3::new(uz * ux * is3, z, -ux * ux * is3) * vy.x
-            + Vector3::new(uz * uz * is3, z, -ux * uz * is3) * vy.z;
-        (dex, dey)
+        let (xs, zs) = (u.x * is, u.z * is);
+        (
+            Vector3::new(-u.y * xs, s, -u.y * zs),
+            Vector3::new(-zs, z, xs),
+        )
     } else {
-        (Vector3::new(-vx.z, z, vx.x), Vector3::zeros())
+        (Vector3::new(u.z, z, -u.x), Vector3::new(z, T::one(), z))
     }
 }
 
-/// The two bodies of limb `limb` (0-based): body, origin at the platform anchor (else at the
-/// base anchor), and inertia about the centre of mass in the body frame.
-fn limb_bodies(robot: &Robot, limb: usize) -> [(Body, bool); 2] {
+/// One limb body as the dynamics reads it: mass, centre of mass in the body frame, inertia
+/// entries about it (lab order), and whether its origin is the platform anchor (else the base
+/// anchor). Borrowed, so a pose's evaluation copies no body data.
+#[derive(Clone, Copy)]
+struct LimbBody<'a> {
+    mass_kg: f64,
+    com_m: [f64; 3],
+    inertia: Option<&'a [f64; 6]>,
+    at_platform: bool,
+}
+
+/// The two bodies of limb `limb` (0-based): its cylinder, then its rod.
+#[inline(always)]
+fn limb_bodies(robot: &Robot, limb: usize) -> [LimbBody<'_>; 2] {
     let m = &robot.mass;
+    let of = |b: &'_ Body, at_platform| LimbBody {
+        mass_kg: b.mass_kg,
+        com_m: b.com_m,
+        inertia: None,
+        at_platform,
+    };
     if limb < 3 {
-        [(m.ups_cylinders[limb], false), (m.ups_rod, true)]
+        let (c, r) = (&m.ups_cylinders[limb], &m.ups_rod);
+        [
+            LimbBody {
+                inertia: c.inertia_kg_m2.as_ref(),
+                ..of(c, false)
+            },
+            LimbBody {
+                inertia: r.inertia_kg_m2.as_ref(),
+                ..of(r, true)
+            },
+        ]
     } else {
         [
-            (m.rpu_cylinder, false),
-            (
-                Body {
-                    mass_kg: m.rpu_rod_mass_kg,
-                    com_m: [0.0, 0.0, -m.rpu_rod_offset_m],
-                    inertia_kg_m2: m.rpu_rod_inertia_kg_m2,
-                },
-                true,
-            ),
+            LimbBody {
+                inertia: m.rpu_cylinder.inertia_kg_m2.as_ref(),
+                ..of(&m.rpu_cylinder, false)
+            },
+            LimbBody {
+                mass_kg: m.rpu_rod_mass_kg,
+                com_m: [0.0, 0.0, -m.rpu_rod_offset_m],
+                inertia: m.rpu_rod_inertia_kg_m2.as_ref(),
+                at_platform: true,
+            },
         ]
     }
 }
 
-fn mat3<T: Scalar>(m: &Matrix3<f64>) -> Matrix3<T> {
-    m.map(T::from_f64)
+/// The symmetric inertia tensor of the lab's six entries Ixx, Ixy, Ixz, Iyy, Iyz, Izz.
+#[inline(always)]
+fn inertia_tensor<T: Scalar>(i: &[f64; 6]) -> Matrix3<T> {
+    let [xx, xy, xz, yy, yz, zz] = i.map(T::from_f64);
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 fn vec3<T: Scalar>(v: [f64; 3]) -> Vector3<T> {
@@ -326,15 +227,17 @@ impl<T: Scalar> Rotor<T> {
         }
     }
 
-    /// I·α + ω × I·ω in the body frame (Euler's equations), for the body-frame inertia `i`.
-    fn euler_torque(&self, i: &Matrix3<f64>) -> Vector3<T> {
-        let i: Matrix3<T> = mat3(i);
+    /// I·α + ω × I·ω in the body frame (Euler's equations), for the body-frame inertia entries
+    /// `i` (Ixx, Ixy, Ixz, Iyy, Iyz, Izz).
+    #[inline(always)]
+    fn euler_torque(&self, i: &[f64; 6]) -> Vector3<T> {
+        let i: Matrix3<T> = inertia_tensor(i);
         mat3_vec(&i, &self.alpha_b) + cross(&self.omega_b, &mat3_vec(&i, &self.omega_b))
     }
 
     /// ω·I·ω (J, twice the rotational kinetic energy).
-    fn omega_i_omega(&self, i: &Matrix3<f64>) -> T {
-        let i: Matrix3<T> = mat3(i);
+    fn omega_i_omega(&self, i: &[f64; 6]) -> T {
+        let i: Matrix3<T> = inertia_tensor(i);
         self.omega_b.dot(&mat3_vec(&i, &self.omega_b))
     }
 
@@ -344,82 +247,103 @@ impl<T: Scalar> Rotor<T> {
     }
 }
 
-/// A limb's motion: its frame (x, y, u), its rotation, and per body the centre of mass's
-/// velocity and acceleration.
-struct LimbMotion<T> {
+/// A limb's motion: its frame and rotation, the direction g with spin = g·u̇ (the rotation
+/// about u the universal joint imposes), and per body its centre of mass's offset r from the
+/// body origin (fixed frame), velocity and acceleration.
+struct LimbMotion<'a, T> {
     rotor: Rotor<T>,
-    bodies: [(Body, bool, Vector3<T>, Vector3<T>); 2],
+    spin_direction: Vector3<T>,
+    bodies: [MovingBody<'a, T>; 2],
 }
 
-fn limb_motion<T: Scalar>(
-    robot: &Robot,
+/// A limb body with its centre of mass's offset r from the body origin, velocity and
+/// acceleration (fixed frame).
+type MovingBody<'a, T> = (LimbBody<'a>, Vector3<T>, Vector3<T>, Vector3<T>);
+
+/// The limb's rigid-body kinematics, closed form. With d = p − A, q = |d|, u = d/q:
+/// u̇ = (ḋ − u·q̇)/q, ü = (d̈ − 2·u̇·q̇ − u·q̈)/q; ω = u × u̇ + σ·u, where the spin σ = ω·u is
+/// −u_y·φ̇ for a UPS limb (φ = atan2(u_z, u_x), the frame's x·y-rotation: σ = ẋ·y) and 0 for the
+/// RPU limb; α = u × ü + σ̇·u + σ·u̇. A body point r from the body origin moves with
+/// v = v_origin + ω × r, a = a_origin + α × r + ω × (ω × r).
+#[inline(always)]
+fn limb_motion<'a, T: Scalar>(
+    robot: &'a Robot,
     limb: usize,
-    base: &Vector3<T>,
     kin: &LimbKinematics<T>,
     platform: &PlatformMotion<T>,
-) -> LimbMotion<T> {
+) -> LimbMotion<'a, T> {
     let (pd, pdd) = platform.point(&kin.point);
-    let z = Vector3::zeros();
-    let d = jet3(&(kin.point - base), &pd, &pdd);
-    let il = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().recip();
-    let u = [d[0] * il, d[1] * il, d[2] * il];
-    let (ex, ey) = frame_jets(limb, &u);
-    let [exv, exd, exdd] = parts(&ex);
-    let [eyv, eyd, eydd] = parts(&ey);
-    let [uv, ud, udd] = parts(&u);
-    let half = T::from_f64(0.5);
-    let omega = (cross(&exv, &exd) + cross(&eyv, &eyd) + cross(&uv, &ud)) * half;
-    let alpha = (cross(&exv, &exdd) + cross(&eyv, &eydd) + cross(&uv, &udd)) * half;
-    let origin_p = jet3(&kin.point, &pd, &pdd);
-    let origin_a = jet3(base, &z, &z);
-    let bodies = limb_bodies(robot, limb).map(|(b, at_platform)| {
-        let o = if at_platform { &origin_p } else { &origin_a };
+    let u = kin.axis;
+    let iq = T::one() / kin.length;
+    let qd = u.dot(&pd);
+    let ud = (pd - u * qd) * iq;
+    let qdd = ud.dot(&pd) + u.dot(&pdd);
+    let udd = (pdd - ud * (qd * 2.0) - u * qdd) * iq;
+    let z = T::zero();
+    let (spin, spin_rate, spin_direction) = if limb < 3 {
+        let is2 = T::one() / (u.x * u.x + u.z * u.z);
+        let phid = (u.x * ud.z - u.z * ud.x) * is2;
+        let phidd = ((u.x * udd.z - u.z * udd.x) - phid * (u.x * ud.x + u.z * ud.z) * 2.0) * is2;
+        (
+            -(u.y * phid),
+            -(ud.y * phid + u.y * phidd),
+            Vector3::new(u.y * u.z * is2, z, -(u.y * u.x * is2)),
+        )
+    } else {
+        (z, z, Vector3::zeros())
+    };
+    let omega = cross(&u, &ud) + u * spin;
+    let alpha = cross(&u, &udd) + u * spin_rate + ud * spin;
+    let (ex, ey) = frame_axes(limb, &u);
+    let bodies = limb_bodies(robot, limb).map(|b| {
         let [cx, cy, cz] = b.com_m.map(T::from_f64);
-        let c: Jet3<T> = std::array::from_fn(|k| o[k] + ex[k] * cx + ey[k] * cy + u[k] * cz);
-        let [_, v, a] = parts(&c);
-        (b, at_platform, v, a)
+        let r = ex * cx + ey * cy + u * cz;
+        let w_r = cross(&omega, &r);
+        let (v, a) = (w_r, cross(&alpha, &r) + cross(&omega, &w_r));
+        let (v, a) = if b.at_platform {
+            (pd + v, pdd + a)
+        } else {
+            (v, a)
+        };
+        (b, r, v, a)
     });
     LimbMotion {
-        rotor: Rotor::new(Matrix3::from_columns(&[exv, eyv, uv]), &omega, &alpha),
+        rotor: Rotor::new(Matrix3::from_columns(&[ex, ey, u]), &omega, &alpha),
+        spin_direction,
         bodies,
     }
 }
 
-/// Limb `limb`'s part of Q_in: it depends on the limb's own anchors (`base`, and the platform
-/// anchor in `kin`) and the platform's motion only.
+/// Limb `limb`'s part of Q_in: it depends on the limb's own kinematics `kin` (its anchors) and
+/// the platform's motion only.
 pub(crate) fn limb_inertial_force<T: Scalar>(
     robot: &Robot,
     limb: usize,
-    base: &Vector3<T>,
     kin: &LimbKinematics<T>,
     platform: &PlatformMotion<T>,
 ) -> Vector4<T> {
-    let m = limb_motion(robot, limb, base, kin, platform);
+    let m = limb_motion(robot, limb, kin, platform);
     let u = kin.axis;
-    let ey: Vector3<T> = m.rotor.frame.column(1).into_owned();
-    // Both bodies turn with the limb's frame: their Euler torques add in it.
+    // Both bodies turn with the limb's frame: their Euler torques add in it. A force f at a
+    // centre of mass r from its body's origin does power f·ṗ (the rod's origin is p) plus
+    // (r × f)·ω.
     let mut torque_b = Vector3::zeros();
+    let mut torque = Vector3::zeros();
     let mut at_anchor = Vector3::zeros();
-    // Σ c_x·f, Σ c_y·f, Σ c_z·f over the bodies: (∂x/∂u)ᵀ and (∂y/∂u)ᵀ are linear.
-    let (mut sx, mut sy, mut sz) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-    for (b, at_platform, _, a) in &m.bodies {
+    for (b, r, _, a) in &m.bodies {
         let f = a * T::from_f64(b.mass_kg);
-        if *at_platform {
+        if b.at_platform {
             at_anchor += f;
         }
-        sx += f * T::from_f64(b.com_m[0]);
-        sy += f * T::from_f64(b.com_m[1]);
-        sz += f * T::from_f64(b.com_m[2]);
-        if let Some(i) = b.inertia_matrix() {
-            torque_b += m.rotor.euler_torque(&i);
+        torque += cross(r, &f);
+        if let Some(i) = b.inertia {
+            torque_b += m.rotor.euler_torque(i);
         }
     }
-    let torque = m.rotor.to_fixed(&torque_b);
-    // ω = u × u̇ + (ẋ_axis·y)·u: a torque τ does power (τ × u + (τ·u)·(∂x/∂u)ᵀ·y)·u̇.
-    let (dex, dey) = frame_gradients(limb, &u, &(sx + ey * torque.dot(&u)), &sy);
-    let w = dex + dey + sz + cross(&torque, &u);
-    let tangential = (w - u * u.dot(&w)) / kin.length;
-    kin.anchor_force(&(tangential + at_anchor))
+    torque += m.rotor.to_fixed(&torque_b);
+    // τ·ω = (τ × u + (τ·u)·g)·u̇ with u̇ = (I − u·uᵀ)·ṗ/q; both terms are normal to u.
+    let w = cross(&torque, &u) + m.spin_direction * torque.dot(&u);
+    kin.anchor_force(&(w / kin.length + at_anchor))
 }
 
 fn platform_bodies(robot: &Robot, opts: &StaticsOptions) -> impl Iterator<Item = Body> {
@@ -440,8 +364,8 @@ pub(crate) fn platform_inertial_force<T: Scalar>(
         let c = vec3(b.com_m);
         let (_, a) = platform.point(&(platform.origin + mat3_vec(&kin.rotation, &c)));
         q += kin.point_force(&c, &(a * T::from_f64(b.mass_kg)));
-        if let Some(i) = b.inertia_matrix() {
-            torque_b += rotor.euler_torque(&i);
+        if let Some(i) = &b.inertia_kg_m2 {
+            torque_b += rotor.euler_torque(i);
         }
     }
     let tau = rotor.to_fixed(&torque_b);
@@ -460,7 +384,7 @@ pub fn inertial_forces<T: Scalar>(
     let platform = PlatformMotion::new(kin, rate, accel);
     let mut q = platform_inertial_force(robot, kin, &platform, opts);
     for i in 0..4 {
-        q += limb_inertial_force(robot, i, &kin.base_anchors[i], &kin.limb(i), &platform);
+        q += limb_inertial_force(robot, i, &kin.limb(i), &platform);
     }
     q
 }
@@ -474,22 +398,25 @@ pub fn kinetic_energy<T: Scalar>(
     opts: &StaticsOptions,
 ) -> T {
     let platform = PlatformMotion::new(kin, rate, &Vector4::zeros());
-    let body = |b: &Body, v: &Vector3<T>, rotor: &Rotor<T>| {
-        let spin = b
-            .inertia_matrix()
-            .map_or(T::zero(), |i| rotor.omega_i_omega(&i));
-        (v.dot(v) * T::from_f64(b.mass_kg) + spin) * T::from_f64(0.5)
+    let body = |mass: f64, inertia: Option<&[f64; 6]>, v: &Vector3<T>, rotor: &Rotor<T>| {
+        let spin = inertia.map_or(T::zero(), |i| rotor.omega_i_omega(i));
+        (v.dot(v) * T::from_f64(mass) + spin) * T::from_f64(0.5)
     };
     let rotor = Rotor::new(kin.rotation, &platform.omega, &platform.alpha);
     let mut e = T::zero();
     for b in platform_bodies(robot, opts) {
         let c = platform.origin + mat3_vec(&kin.rotation, &vec3(b.com_m));
-        e += body(&b, &platform.point(&c).0, &rotor);
+        e += body(
+            b.mass_kg,
+            b.inertia_kg_m2.as_ref(),
+            &platform.point(&c).0,
+            &rotor,
+        );
     }
     for i in 0..4 {
-        let m = limb_motion(robot, i, &kin.base_anchors[i], &kin.limb(i), &platform);
+        let m = limb_motion(robot, i, &kin.limb(i), &platform);
         for (b, _, v, _) in &m.bodies {
-            e += body(b, v, &m.rotor);
+            e += body(b.mass_kg, b.inertia, v, &m.rotor);
         }
     }
     e
@@ -698,6 +625,69 @@ mod tests {
         assert!(q.amax() < 1e-15, "{q:?}");
         let real = inertial_forces(m.robot(), &k, &rate, &accel, &opts);
         assert!(real.amax() > 1e-3, "the limbs swing: {real:?}");
+    }
+
+    /// Each limb's ω, α and its bodies' velocities against central differences of its frame
+    /// F(t) = [x y u] and centres of mass c(t) along an exercise: the closed form's spin is the
+    /// universal joint's (the power balance alone would not see a consistent but wrong spin).
+    #[test]
+    fn limb_rotation_matches_the_frame_differentiated_in_time() {
+        let m = Model::preset("cf1").unwrap();
+        let traj = builtin("tr6").unwrap();
+        let frame_at = |limb: usize, t: f64| {
+            let k = m.kinematics(&traj.state(t).unwrap().pose);
+            let u = k.axes[limb];
+            let (ex, ey) = frame_axes(limb, &u);
+            (Matrix3::from_columns(&[ex, ey, u]), k)
+        };
+        let vee = |w: Matrix3<f64>| {
+            let s = (w - w.transpose()) * 0.5;
+            Vector3::new(s[(2, 1)], s[(0, 2)], s[(1, 0)])
+        };
+        let h = 1e-4;
+        let omega_fd = |limb: usize, t: f64| {
+            let (fp, _) = frame_at(limb, t + h);
+            let (fm, _) = frame_at(limb, t - h);
+            let (f0, _) = frame_at(limb, t);
+            vee((fp - fm) / (2.0 * h) * f0.transpose())
+        };
+        for t in instants(&traj, 6) {
+            let s = traj.state(t).unwrap();
+            let k = m.kinematics(&s.pose);
+            let platform = PlatformMotion::new(&k, &s.velocity, &s.acceleration);
+            for limb in 0..4 {
+                let lm = limb_motion(m.robot(), limb, &k.limb(limb), &platform);
+                let omega = lm.rotor.to_fixed(&lm.rotor.omega_b);
+                let alpha = lm.rotor.to_fixed(&lm.rotor.alpha_b);
+                let w_fd = omega_fd(limb, t);
+                let a_fd = (omega_fd(limb, t + h) - omega_fd(limb, t - h)) / (2.0 * h);
+                let scale = w_fd.amax().max(1e-3);
+                assert!(
+                    (omega - w_fd).amax() < 1e-6 * scale,
+                    "t {t} limb {limb}: ω {omega:?} against {w_fd:?}"
+                );
+                assert!(
+                    (alpha - a_fd).amax() < 1e-4 * a_fd.amax().max(1e-2),
+                    "t {t} limb {limb}: α {alpha:?} against {a_fd:?}"
+                );
+                for (b, _, v, _) in &lm.bodies {
+                    let c_at = |t: f64| {
+                        let (f, k) = frame_at(limb, t);
+                        let origin = if b.at_platform {
+                            k.platform_points[limb]
+                        } else {
+                            k.base_anchors[limb]
+                        };
+                        origin + f * Vector3::from(b.com_m)
+                    };
+                    let v_fd = (c_at(t + h) - c_at(t - h)) / (2.0 * h);
+                    assert!(
+                        (v - v_fd).amax() < 1e-6 * v_fd.amax().max(1e-3),
+                        "t {t} limb {limb}: v {v:?} against {v_fd:?}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -443,7 +443,7 @@ fn limb_pair(
     let demand = |sampled: &Sampled, k: usize, lk: &LimbKinematics| {
         let g = limb_gravity_force(cx.robot, li, lk);
         match sampled.motions.get(k) {
-            Some(m) => g - limb_inertial_force(cx.robot, li, a, lk, m),
+            Some(m) => g - limb_inertial_force(cx.robot, li, lk, m),
             None => g,
         }
     };
