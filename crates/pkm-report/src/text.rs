@@ -29,6 +29,13 @@ fn inertia_lines(s: &mut String, i: &pkm_core::check::InertiaSummary) {
             (Dynamics::QuasiStatic, false) => "left out (quasi-static)".to_string(),
         }
     );
+    if !i.point_masses.is_empty() {
+        let _ = writeln!(
+            s,
+            "  (taken as point masses, without inertia data: {})",
+            i.point_masses.join(", ")
+        );
+    }
     if i.dynamics == Dynamics::QuasiStatic && !i.quasi_static_valid {
         let _ = writeln!(
             s,

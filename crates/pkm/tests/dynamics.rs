@@ -319,3 +319,49 @@ fn optimize_and_certify_use_full_dynamics_when_asked() {
         "the dense check finds the force over the capacity too"
     );
 }
+
+/// The study under full dynamics records it, and each layout's check (and the catalogue's best)
+/// is the check under full dynamics.
+#[test]
+fn the_study_runs_under_full_dynamics_and_records_it() {
+    let dir = std::env::temp_dir().join(format!("pkm-dynamics-study-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("study.toml");
+    std::fs::write(&file, "exercises = [\"tr1\", \"tr8\"]\nstarts = 8\n").unwrap();
+    let request = pkm_core::request::StudyRequest {
+        file: Some(file.clone()),
+        no_buildable: true,
+        dynamics: Dynamics::Full,
+        ..Default::default()
+    };
+    let answer = request.run(&|| {}).unwrap();
+    let v = serde_json::to_value(&answer).unwrap();
+    assert_eq!(v["settings"]["options"]["statics"]["dynamics"], "full");
+    for (name, e) in &answer.results.exercises {
+        for o in [&e.seven, &e.four] {
+            assert_eq!(o.check.statics.dynamics, Dynamics::Full, "{name}");
+            assert_eq!(
+                o.check.inertia.as_ref().map(|i| i.dynamics),
+                Some(Dynamics::Full),
+                "{name}"
+            );
+        }
+    }
+    let cli = pkm_json(
+        &[
+            "study",
+            "--file",
+            file.to_str().unwrap(),
+            "--no-buildable",
+            "--dynamics",
+            "full",
+            "--json",
+        ],
+        if answer.usable { 0 } else { 1 },
+    );
+    assert_eq!(
+        cli["exercises"]["tr8"]["7v"]["objective_N2"],
+        v["exercises"]["tr8"]["7v"]["objective_N2"]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -461,7 +461,7 @@ pub struct CheckReport {
 /// The inertial share of the forces along an exercise: per limb, the largest |inertial force|
 /// over the samples against the largest |force| (the force under full dynamics). Below
 /// [`crate::dynamics::INERTIA_WARNING_SHARE`] the quasi-static model is valid for the exercise.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct InertiaSummary {
     /// The force model the check's forces come from.
     pub dynamics: crate::dynamics::Dynamics,
@@ -481,6 +481,9 @@ pub struct InertiaSummary {
     pub threshold: f64,
     /// `largest_share` ≤ `threshold`: leaving inertia out is safe for this exercise.
     pub quasi_static_valid: bool,
+    /// The bodies taken as point masses (no inertia tensor in the robot file).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub point_masses: Vec<String>,
 }
 
 impl InertiaSummary {
@@ -532,6 +535,7 @@ impl InertiaSummary {
             t_max_abs_inertial_force: t_max,
             threshold,
             quasi_static_valid: share[limb] <= threshold,
+            point_masses: Vec::new(),
         })
     }
 }
@@ -925,7 +929,13 @@ pub fn summarize(
         max_abs_power_w,
         samples_without_forces,
         tolerance: None,
-        inertia: InertiaSummary::of(times, evals, opts.statics.dynamics),
+        inertia: InertiaSummary::of(times, evals, opts.statics.dynamics).map(|mut i| {
+            i.point_masses = crate::dynamics::point_mass_bodies(model.robot(), &opts.statics)
+                .into_iter()
+                .map(String::from)
+                .collect();
+            i
+        }),
     })
 }
 
