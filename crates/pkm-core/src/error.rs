@@ -175,6 +175,19 @@ pub(crate) fn quoted(s: &str) -> String {
     out
 }
 
+/// Refuse control characters (NUL, ANSI escapes, …) in a text read from a file that is printed
+/// later (a name, a description): they would reach the terminal raw.
+pub(crate) fn refuse_control_chars(field: &str, s: &str) -> Result<()> {
+    match s.char_indices().find(|(_, c)| c.is_control()) {
+        None => Ok(()),
+        Some((i, c)) => Err(Error::input(format!(
+            "{field}: holds the control character U+{:04X} at byte {i}: names and descriptions \
+             are printed, so only printable text is taken",
+            c as u32
+        ))),
+    }
+}
+
 /// Refuse arrays of the wrong length in a TOML text: `parsed` is what the text deserialized to;
 /// serde reads a fixed-size array from the first items and drops the rest, so every array of
 /// the text is compared with the same key of `parsed` written back.

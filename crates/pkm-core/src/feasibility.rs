@@ -586,7 +586,11 @@ impl Tolerance {
                  or none",
             ));
         }
-        Ok(Tolerance { mm, deg })
+        // −0 prints as "±-0 mm".
+        Ok(Tolerance {
+            mm: mm + 0.0,
+            deg: deg + 0.0,
+        })
     }
 
     /// The half-width of the box for each of the 11 numbers, in the order of

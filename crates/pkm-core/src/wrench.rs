@@ -81,7 +81,8 @@ impl WrenchBox {
     /// A box, checked: every half-width finite, ≥ 0 and at most [`MAX_HALF_WIDTH`].
     pub fn new(half_widths: [f64; 6], frame: WrenchFrame) -> Result<WrenchBox> {
         let b = WrenchBox {
-            half_widths,
+            // −0 prints as "±(-0, …)".
+            half_widths: half_widths.map(|r| r + 0.0),
             frame,
             vertices: Vec::new(),
         };

@@ -48,6 +48,29 @@ pub fn commit(staged: &[(PathBuf, PathBuf)]) -> Result<()> {
     Ok(())
 }
 
+/// Make sure `dir` can take the outputs before any work: create it (the user asked for it) and
+/// write and remove a probe file, so a long search does not end on a failed write. `option`
+/// names the option in the message.
+pub fn ensure_output_dir(dir: &Path, option: &str) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::input(format!(
+            "{option}: '{}' is a file, not a directory",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::input(format!("{option}: cannot create '{}': {e}", dir.display())))?;
+    let probe = dir.join(format!(".pkm-write-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| {
+        Error::input(format!(
+            "{option}: cannot write into '{}': {e}",
+            dir.display()
+        ))
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// Write `bytes` to `path` atomically (temporary file and rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = stage(path, bytes)?;

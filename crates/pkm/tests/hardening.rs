@@ -136,3 +136,183 @@ fn options_that_would_be_silently_ignored_are_refused() {
     assert_eq!(j["geometry"][3], 0.1);
     assert_eq!(j["geometry"][7], 0.25);
 }
+
+fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("pkm-hardening-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn negative_zeros_never_reach_a_message() {
+    let out = pkm(&[
+        "--geometry",
+        "cf1",
+        "check",
+        "tr1",
+        "--tolerance",
+        "-0,0.5",
+        "--stroke-margin-mm",
+        "-0",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("±0 mm / ±0.5°"), "{text}");
+    assert!(!text.contains("-0 mm") && !text.contains("±-0"), "{text}");
+    let out = pkm(&[
+        "--geometry",
+        "cf1",
+        "pose",
+        "--pose",
+        "0,0.7,0,0",
+        "--wrench-box",
+        "-0,0,1,0,0,0",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("±(0, 0, 1) N"), "{text}");
+}
+
+#[test]
+fn an_unwritable_output_directory_is_refused_before_the_work() {
+    let start = std::time::Instant::now();
+    pkm_fails(
+        &["holes", "tr1", "--out", "/proc/nonexist/holes"],
+        2,
+        "--out: cannot create",
+    );
+    pkm_fails(
+        &["study", "--out", "/proc/nonexist/study"],
+        2,
+        "--out: cannot create",
+    );
+    // Both before any search: a study takes seconds, this a fraction of one.
+    assert!(start.elapsed().as_secs_f64() < 5.0);
+    let file = temp_file("a-file", "x");
+    pkm_fails(
+        &["holes", "tr1", "--out", file.to_str().unwrap()],
+        2,
+        "is a file, not a directory",
+    );
+}
+
+#[test]
+fn a_recording_with_implausible_speeds_is_refused() {
+    // Rows 1 µs apart moving 1 mm each: 1000 m/s, friction in kilonewtons.
+    let rows: String = (0..50)
+        .map(|k| format!("{} {} 0.7 0 0\n", k as f64 * 1e-6, k as f64 * 1e-3))
+        .collect();
+    let file = temp_file("fast.txt", &rows);
+    pkm_fails(
+        &["--geometry", "cf1", "check", file.to_str().unwrap()],
+        2,
+        "not a plausible exercise (at most 10)",
+    );
+    // The same rows 10 ms apart are an exercise (0.1 m/s).
+    let rows: String = (0..50)
+        .map(|k| format!("{} {} 0.7 0 0\n", k as f64 * 1e-2, k as f64 * 1e-3))
+        .collect();
+    let file = temp_file("slow.txt", &rows);
+    let out = pkm(&["--geometry", "cf1", "check", file.to_str().unwrap()]);
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn control_characters_in_names_are_refused() {
+    let catalogue = temp_file(
+        "catalogue.toml",
+        "name = \"holes\\u001b[31m red\"\n[base]\nlimb1 = [0.40]\nlimb2 = [[0.40, 50]]\nlimb3 = [[0.40, 40]]\n\
+         limb4 = [0.0]\n[mobile]\nlimb1 = [0.20]\nlimb2 = [[0.20, 30]]\nlimb3 = [[0.20, 40]]\n",
+    );
+    pkm_fails(
+        &["holes", "tr1", "--catalogue", catalogue.to_str().unwrap()],
+        2,
+        "name: holds the control character U+001B",
+    );
+    let mut toml = pkm_core::trajectory::builtin_toml("tr1").unwrap();
+    toml = toml.replacen("name = \"tr1\"", "name = \"tr1\\u0000\"", 1);
+    assert!(toml.contains("\\u0000"), "{toml}");
+    let traj = temp_file("traj.toml", &toml);
+    pkm_fails(
+        &["check", traj.to_str().unwrap()],
+        2,
+        "name: holds the control character U+0000",
+    );
+}
+
+#[test]
+fn radians_typed_for_degrees_are_refused() {
+    pkm_fails(
+        &[
+            "plot",
+            "map",
+            "tr1",
+            "--orientation",
+            "20,10",
+            "--out",
+            "/tmp/never.svg",
+        ],
+        2,
+        "--orientation: 20 rad is outside ±2π",
+    );
+    pkm_fails(
+        &[
+            "plot",
+            "map",
+            "tr1",
+            "--orientation",
+            "1e300,0",
+            "--out",
+            "/tmp/never.svg",
+        ],
+        2,
+        "1e300 rad",
+    );
+    pkm_fails(
+        &["--joint-limits", "0.785,0.785,0.785,1.571", "check", "tr1"],
+        2,
+        "look like radians (45.0, 45.0, 45.0, 90.0 in degrees)",
+    );
+    // Degrees are taken.
+    let v = pkm_json(
+        &[
+            "--joint-limits",
+            "38,38,38,90",
+            "--geometry",
+            "cf1",
+            "check",
+            "tr1",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(
+        v["limits"]["max_joint_angle_deg"],
+        serde_json::json!([38.0, 38.0, 38.0, 90.0])
+    );
+}
+
+#[test]
+fn a_study_file_with_degrees_for_radians_names_the_file_and_the_key_at_once() {
+    let file = temp_file(
+        "study.toml",
+        "exercises = [\"tr1\"]\nstarts = 4\n[bounds]\nbeta_FD = [60, 120]\n",
+    );
+    let start = std::time::Instant::now();
+    pkm_fails(
+        &[
+            "study",
+            "--file",
+            file.to_str().unwrap(),
+            "--catalogue",
+            "none",
+        ],
+        2,
+        "study.toml: bounds of beta_FD: 60 rad is outside ±2π",
+    );
+    assert!(start.elapsed().as_secs_f64() < 1.0);
+}

@@ -158,6 +158,18 @@ impl DesignSpace {
                     "bounds of {name}: lower bound {lo} is above upper bound {hi}"
                 )));
             }
+            if self.is_angle(i) {
+                if let Some(v) = [lo, hi]
+                    .into_iter()
+                    .find(|v| v.abs() > std::f64::consts::TAU)
+                {
+                    return Err(Error::input(format!(
+                        "bounds of {name}: {} rad is outside ±2π: angles are in radians \
+                         (degrees typed as radians?)",
+                        crate::text::number(*v)
+                    )));
+                }
+            }
             if self.is_radius(i) && *lo <= 0.0 {
                 return Err(Error::input(format!(
                     "bounds of {name}: a radius must stay positive, lower bound {lo}"
@@ -166,6 +178,14 @@ impl DesignSpace {
         }
         self.bounds = bounds;
         Ok(self)
+    }
+
+    fn is_angle(&self, i: usize) -> bool {
+        match self.variables {
+            Variables::Seven => i >= 3,
+            Variables::Four(_) => i >= 2,
+            Variables::Eleven => matches!(i, 4 | 5 | 9 | 10),
+        }
     }
 
     fn is_radius(&self, i: usize) -> bool {

@@ -392,6 +392,9 @@ impl Catalogue {
                  no holes"
             )));
         }
+        if let Some(n) = &file.name {
+            crate::error::refuse_control_chars(&format!("{source}: name"), n)?;
+        }
         let mut catalogue = Catalogue {
             name: file.name.unwrap_or_else(|| source.to_string()),
             holes,

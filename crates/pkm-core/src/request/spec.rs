@@ -541,12 +541,13 @@ pub struct LimitsSpec {
 impl LimitsSpec {
     /// The margins asked for (zero when absent).
     pub fn margins(&self) -> Result<Margins> {
+        // + 0.0 turns −0 into 0, which prints as "0 mm" rather than "-0 mm".
         let m = Margins {
-            stroke_mm: self.stroke_margin_mm.unwrap_or(0.0),
-            joint_angle_deg: self.angle_margin_deg.unwrap_or(0.0),
-            min_ots_deg: self.min_ots_deg.unwrap_or(0.0),
-            min_abs_det: self.min_abs_det.unwrap_or(0.0),
-            max_force_n: self.max_force_n,
+            stroke_mm: self.stroke_margin_mm.unwrap_or(0.0) + 0.0,
+            joint_angle_deg: self.angle_margin_deg.unwrap_or(0.0) + 0.0,
+            min_ots_deg: self.min_ots_deg.unwrap_or(0.0) + 0.0,
+            min_abs_det: self.min_abs_det.unwrap_or(0.0) + 0.0,
+            max_force_n: self.max_force_n.map(|f| f + 0.0),
         };
         m.validate(&|field| {
             match field {

@@ -344,6 +344,7 @@ impl Robot {
 
     /// Check every number's domain; the message names the field.
     pub fn validate(&self) -> Result<()> {
+        crate::error::refuse_control_chars("field name", &self.name)?;
         let finite = |v: f64, f: &str| -> Result<()> {
             if v.is_finite() {
                 Ok(())
@@ -486,6 +487,16 @@ impl Robot {
             "lab" => self.joint_limits.lab_deg,
             _ => {
                 let v = crate::robot::parse_list::<4>(spec, "joint limits")?;
+                // No joint of this robot moves only a few degrees: four numbers under π are
+                // radians typed for degrees (0.785 is 45°, not 0.785°).
+                if v.iter().all(|a| a.abs() <= std::f64::consts::PI) {
+                    return Err(Error::input(format!(
+                        "joint limits: {} look like radians ({} in degrees); the limits are in \
+                         degrees",
+                        v.map(crate::text::number).join(", "),
+                        v.map(|a| crate::text::fixed(a.to_degrees(), 1)).join(", ")
+                    )));
+                }
                 for (i, a) in v.iter().enumerate() {
                     if !(*a > 0.0 && *a <= 180.0) {
                         return Err(Error::input(format!(

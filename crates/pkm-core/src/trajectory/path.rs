@@ -647,6 +647,11 @@ impl Path {
         source_name: &str,
         folder: Option<&std::path::Path>,
     ) -> Result<Path> {
+        for (field, text) in [("name", &spec.name), ("description", &spec.description)] {
+            if let Some(t) = text {
+                crate::error::refuse_control_chars(&format!("{source_name}: {field}"), t)?;
+            }
+        }
         let force = match &spec.force_file {
             None => None,
             Some(f) if f.trim().is_empty() => {

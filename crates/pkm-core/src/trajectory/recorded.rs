@@ -74,6 +74,11 @@ fn differentiate(values: &[Pose], times: &[f64]) -> Vec<Pose> {
         .collect()
 }
 
+/// The fastest a recorded exercise may move (m/s, rad/s): a knee exercise stays well under 1 m/s
+/// and 2 rad/s; a recording past 10 has its times wrong (µs for s, rows out of order), and its
+/// friction would come out in kilonewtons.
+pub const MAX_RECORDED_RATE: f64 = 10.0;
+
 /// The samples the acceleration filter fits a quadratic to: 11, ±50 ms at the lab's 100 Hz. A
 /// quadratic is reproduced exactly; rounding to 6 decimals (1 µm) leaves about 1e-4 m/s² of
 /// noise, against 2e-3 m/s² for a plain second difference; motions faster than about 5 Hz are
@@ -171,6 +176,19 @@ impl Recorded {
         }
         let duration = *times.last().expect("at least 2");
         let velocities = differentiate(&poses, &times);
+        if let Some((k, v)) = velocities
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.amax() > MAX_RECORDED_RATE)
+        {
+            return Err(Error::input(format!(
+                "{name}: pose {} (t = {} s) moves at {} m/s or rad/s, not a plausible exercise \
+                 (at most {MAX_RECORDED_RATE}): are the times in seconds, and the rows in order?",
+                k + 1,
+                crate::text::number(times[k]),
+                crate::text::number(v.amax())
+            )));
+        }
         let accelerations = smoothed_second_derivative(&poses, &times);
         let description = format!("recorded: {} poses over {} s", poses.len(), duration);
         Ok(Recorded {

@@ -194,7 +194,7 @@ pub struct StudyArgs {
     pub catalogue: String,
     /// A wrench box around each exercise's load that every layout's force limits must hold
     /// for: half-widths Fx,Fy,Fz (N), Tx,Ty,Tz (N·m) (see `pkm check --wrench-box`).
-    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ")]
+    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ", allow_hyphen_values = true)]
     pub wrench_box: Option<String>,
     /// The box's frame: platform (default) or fixed.
     #[arg(long, value_name = "platform|fixed")]
@@ -216,6 +216,10 @@ pub struct StudyArgs {
 }
 
 pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
+    if let Some(dir) = &a.out {
+        // Before the study's seconds of work, not after them.
+        pkm_report::fs::ensure_output_dir(dir, "--out")?;
+    }
     let limits = a.limits.spec()?;
     let polytope = a
         .wrench_polytope

@@ -172,12 +172,9 @@ fn write_suggestion(
 pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     let robot = Arc::new(model.robot()?);
     let catalogue = a.common.catalogue(&robot)?;
-    if let Some(dir) = a.out.as_ref().filter(|d| d.exists() && !d.is_dir()) {
+    if let Some(dir) = &a.out {
         // Said before the search, not after it.
-        return Err(Error::input(format!(
-            "--out: '{}' is a file, not a directory",
-            dir.display()
-        )));
+        pkm_report::fs::ensure_output_dir(dir, "--out")?;
     }
     let request = HolesRequest {
         robot: model.spec()?.robot,

@@ -316,6 +316,13 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
     let orientation = match &a.orientation {
         Some(s) => {
             let v = pkm_core::robot::parse_list::<2>(s, "--orientation")?;
+            if let Some(x) = v.iter().find(|x| x.abs() > std::f64::consts::TAU) {
+                return Err(Error::input(format!(
+                    "--orientation: {} rad is outside ±2π: θ,ψ are in radians (degrees typed as \
+                     radians?)",
+                    pkm_core::text::number(*x)
+                )));
+            }
             Some((v[0], v[1]))
         }
         None => None,

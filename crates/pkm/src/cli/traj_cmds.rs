@@ -130,7 +130,7 @@ pub struct LoadArgs {
     /// file's): half-widths Fx,Fy,Fz (N), Tx,Ty,Tz (N·m). The force limits must hold for every
     /// wrench in it (exactly: the forces are affine in the wrench), and the margins report the
     /// worst case per limb and the wrench that attains it.
-    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ")]
+    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ", allow_hyphen_values = true)]
     pub wrench_box: Option<String>,
     /// The frame of the box's components: platform (default, as the load) or fixed (the
     /// fixed frame's axes about the platform origin, as the lab's force files).
