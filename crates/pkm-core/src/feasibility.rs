@@ -171,6 +171,11 @@ pub struct Limits {
     pub margins: Margins,
     /// Required value of the normalized singularity constraint `2r − r²`.
     pub det_ratio_margin: f64,
+    /// det_ref taken from outside the points judged: a window of an exercise is judged against
+    /// the whole exercise's reference (its sign says which side of det Φx = 0 the exercise runs
+    /// on), not its own. None: the points' own det of largest magnitude.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_det: Option<f64>,
 }
 
 impl Limits {
@@ -191,6 +196,7 @@ impl Limits {
             lab_criterion: robot.near_singular,
             margins: Margins::default(),
             det_ratio_margin: DEFAULT_DET_RATIO_MARGIN,
+            reference_det: None,
         }
     }
 
@@ -545,7 +551,7 @@ pub(crate) fn values_of<T: Scalar>(
 ) {
     let Some(det_ref) = points
         .get(reference_index(points.iter().map(|p| p.det.value())))
-        .map(|p| p.det)
+        .map(|p| limits.reference_det.map_or(p.det, T::from_f64))
     else {
         return;
     };

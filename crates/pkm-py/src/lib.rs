@@ -1020,7 +1020,9 @@ fn study(
 #[pyo3(signature = (robot, exercise, *, catalogue = "built", suggest = false, grid = None,
     dt = 0.01, ranking = 5, no_continuous = false, certify = false, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, capacity = false, tolerance = None, load = None, progress = None))]
+    max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
+    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None,
+    dynamics = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn holes(
     py: Python<'_>,
@@ -1042,6 +1044,12 @@ fn holes(
     capacity: bool,
     tolerance: Option<(f64, f64)>,
     load: Option<[f64; 3]>,
+    payload: bool,
+    no_friction: bool,
+    wrench_box: Option<[f64; 6]>,
+    wrench_frame: Option<String>,
+    wrench_polytope: Option<std::path::PathBuf>,
+    dynamics: Option<String>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = HolesRequest {
@@ -1053,10 +1061,15 @@ fn holes(
             .map(Exercise::spec)
             .collect(),
         dt,
-        load: LoadSpec {
-            force: load,
-            ..LoadSpec::default()
-        },
+        load: load_spec(
+            load,
+            payload,
+            no_friction,
+            wrench_box,
+            wrench_frame,
+            wrench_polytope,
+            dynamics,
+        )?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,
@@ -1086,7 +1099,8 @@ fn holes(
 #[pyfunction]
 #[pyo3(signature = (robot, exercises, *, catalogue = "built", dt = 0.01, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, capacity = false, load = None))]
+    max_force_n = None, capacity = false, load = None, payload = false, no_friction = false,
+    wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
     py: Python<'_>,
@@ -1102,16 +1116,27 @@ fn plan(
     max_force_n: Option<f64>,
     capacity: bool,
     load: Option<[f64; 3]>,
+    payload: bool,
+    no_friction: bool,
+    wrench_box: Option<[f64; 6]>,
+    wrench_frame: Option<String>,
+    wrench_polytope: Option<std::path::PathBuf>,
+    dynamics: Option<String>,
 ) -> PyResult<PkmResult> {
     let request = PlanRequest {
         robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
         catalogue: catalogue.to_string(),
         exercises: exercises.into_iter().map(Exercise::spec).collect(),
         dt,
-        load: LoadSpec {
-            force: load,
-            ..LoadSpec::default()
-        },
+        load: load_spec(
+            load,
+            payload,
+            no_friction,
+            wrench_box,
+            wrench_frame,
+            wrench_polytope,
+            dynamics,
+        )?,
         limits: LimitsKw {
             profile,
             stroke_margin_mm,

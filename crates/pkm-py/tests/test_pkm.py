@@ -402,3 +402,17 @@ def test_a_wrench_polytope_file_as_at_the_shell(robot, tmp_path):
     assert len(r["limits"]["wrench_box"]["vertices"]) == 2
     with pytest.raises(ValueError, match=r"wrench_polytope: .*box or a polytope"):
         pkm.check(robot, cf1, "tr1", wrench_polytope=str(f), wrench_box=(1, 1, 1, 1, 1, 1))
+
+
+def test_holes_and_plan_take_the_wrench_set_and_the_force_model_as_at_the_shell(robot):
+    box = (20.0, 0.0, 20.0, 1.0, 1.0, 1.0)
+    h = pkm.holes(robot, "tr1", no_continuous=True, capacity=True, wrench_box=box, dynamics="full")
+    cli = cli_json("holes", "tr1", "--no-continuous", "--capacity", "--wrench-box", "20,0,20,1,1,1",
+                   "--dynamics", "full", "--json", code=0 if h.feasible else 1)
+    assert without_times(h.to_dict()) == without_times(cli)
+    quasi = pkm.holes(robot, "tr1", no_continuous=True, capacity=True, wrench_box=box)
+    assert h.feasible and h["best"]["objective_N2"] != quasi["best"]["objective_N2"]
+    p = pkm.plan(robot, ["tr1", "tr8"], capacity=True, dynamics="full", payload=True)
+    cli = cli_json("plan", "tr1,tr8", "--capacity", "--dynamics", "full", "--payload", "--json",
+                   code=0 if p.feasible else 1)
+    assert without_times(p.to_dict()) == without_times(cli)

@@ -316,3 +316,71 @@ fn a_study_file_with_degrees_for_radians_names_the_file_and_the_key_at_once() {
     );
     assert!(start.elapsed().as_secs_f64() < 1.0);
 }
+
+/// A window of an exercise is judged against the whole exercise's det_ref: CF0 crosses
+/// det Φx = 0 on Tr1 at t = 2.4 s, so exactly one side of the crossing runs opposite the
+/// exercise's reference sign — before, each window took its own reference and both passed.
+#[test]
+fn a_window_is_judged_against_the_whole_exercises_reference_sign() {
+    let window = |from: &str, to: &str| {
+        let out = pkm(&[
+            "--geometry",
+            "cf0",
+            "check",
+            "tr1",
+            "--from",
+            from,
+            "--to",
+            to,
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let singular = v["violated"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c["kind"] == "singularity");
+        (
+            out.status.code(),
+            singular,
+            v["limits"]["reference_det"].as_f64(),
+        )
+    };
+    let (before, after) = (window("0", "2.3"), window("2.5", "10"));
+    assert!(
+        before.2.is_some() && before.2 == after.2,
+        "{before:?} {after:?}"
+    );
+    assert_ne!(before.1, after.1, "exactly one side: {before:?} {after:?}");
+    for (code, singular, _) in [before, after] {
+        assert_eq!(code, Some(if singular { 1 } else { 0 }));
+    }
+}
+
+/// A segment shorter than the step between samples gets a warning (the samples may step over
+/// it); the certificate, which checks every instant, is the way to see it.
+#[test]
+fn a_segment_shorter_than_the_step_is_warned_about() {
+    let toml = "name = \"jerk\"\n[start]\nx_m = 0.0\nz_m = 0.72\n\
+                [[segment]]\nkind = \"line\"\nto_x_m = 0.02\nto_z_m = 0.72\nduration_s = 1.0\n\
+                [[segment]]\nkind = \"line\"\nto_x_m = 0.25\nto_z_m = 0.72\nduration_s = 0.002\n\
+                [[segment]]\nkind = \"line\"\nto_x_m = 0.02\nto_z_m = 0.72\nduration_s = 0.002\n\
+                [[segment]]\nkind = \"line\"\nto_x_m = 0.04\nto_z_m = 0.72\nduration_s = 1.0\n";
+    let file = temp_file("jerk.toml", toml);
+    let out = pkm(&["--geometry", "cf1", "check", file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("note: jerk: the segment from 1 to 1.002 s lasts 2.0 ms, less than the 10.0 ms between samples"),
+        "{err}"
+    );
+    // A finer grid has no such note.
+    let out = pkm(&[
+        "--geometry",
+        "cf1",
+        "check",
+        file.to_str().unwrap(),
+        "--dt",
+        "0.001",
+    ]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("lasts"));
+}

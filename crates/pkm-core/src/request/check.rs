@@ -77,6 +77,50 @@ pub(crate) fn check_options(
     })
 }
 
+/// A warning per segment of an analytic exercise shorter than the step between samples: the
+/// samples may step over what it does (an interval certificate checks every instant).
+fn short_segments(
+    t: &crate::trajectory::Trajectory,
+    samples: &crate::trajectory::Samples,
+) -> Vec<String> {
+    let step = samples
+        .times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(0.0f64, f64::max);
+    let mut ends = vec![0.0];
+    ends.extend(t.junction_times());
+    ends.push(t.duration());
+    ends.windows(2)
+        .filter(|w| w[1] - w[0] < step && w[1] > w[0])
+        .map(|w| {
+            format!(
+                "{}: the segment from {} to {} s lasts {:.1} ms, less than the {:.1} ms between \
+                 samples: they may step over what it does (an interval certificate checks every \
+                 instant)",
+                t.name(),
+                crate::text::number(w[0]),
+                crate::text::number(w[1]),
+                (w[1] - w[0]) * 1e3,
+                step * 1e3
+            )
+        })
+        .collect()
+}
+
+/// det_ref of a whole exercise: the det Φx of largest magnitude on its dense samples.
+fn whole_exercise_det_ref(model: &Model, t: &crate::trajectory::Trajectory) -> Result<f64> {
+    let samples = crate::trajectory::dense(t, crate::trajectory::DENSE_STEP_S)?;
+    let mut best = 0.0f64;
+    for s in &samples.states {
+        let det = crate::linalg::det4(&model.checked_kinematics(&s.pose)?.jacobian);
+        if det.abs() > best.abs() {
+            best = det;
+        }
+    }
+    Ok(best)
+}
+
 impl CheckRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
@@ -108,13 +152,20 @@ impl CheckRequest {
         let t = &exercise.trajectory;
         self.load.refuse_beside_force([t])?;
         let samples = self.sampling.sample(t)?;
-        let opts = check_options(
+        let mut opts = check_options(
             &self.model,
             &model,
             &self.load,
             &self.limits,
             Profile::Paper,
         )?;
+        if self.sampling.from.is_some() || self.sampling.to.is_some() {
+            // A window is judged against the whole exercise's det_ref: otherwise a window on the
+            // far side of a crossing would take that side for the exercise's own.
+            opts.limits.reference_det = Some(whole_exercise_det_ref(&model, t)?);
+        }
+        let mut notes = exercise.notes;
+        notes.extend(short_segments(t, &samples));
         let n = samples.len();
         let (mut report, _) =
             check_with_progress(&model, t, &samples, &opts, &|k| on_progress(k, n))?;
@@ -127,7 +178,7 @@ impl CheckRequest {
             usable: acceptance.usable(),
             reason: check_with_builds_reason(&report),
             report,
-            notes: exercise.notes,
+            notes,
             robot: model.robot().name.clone(),
         })
     }

@@ -181,6 +181,12 @@ def holes(
     capacity: bool = False,
     tolerance: Optional[Tuple[float, float]] = None,
     load: Optional[Tuple[float, float, float]] = None,
+    payload: bool = False,
+    no_friction: bool = False,
+    wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
+    wrench_frame: Optional[str] = None,
+    wrench_polytope: Optional[str] = None,
+    dynamics: Optional[str] = None,
     progress: Progress = None,
 ) -> PkmResult: ...
 def plan(
@@ -197,6 +203,12 @@ def plan(
     max_force_n: Optional[float] = None,
     capacity: bool = False,
     load: Optional[Tuple[float, float, float]] = None,
+    payload: bool = False,
+    no_friction: bool = False,
+    wrench_box: Optional[Tuple[float, float, float, float, float, float]] = None,
+    wrench_frame: Optional[str] = None,
+    wrench_polytope: Optional[str] = None,
+    dynamics: Optional[str] = None,
 ) -> PkmResult: ...
 def certify(
     robot: Robot,
