@@ -529,6 +529,23 @@ struct Watch {
     error: std::sync::Mutex<Option<PyErr>>,
 }
 
+/// The `progress` keyword checked before any work: a callable or None.
+fn callable(py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<Option<Py<PyAny>>> {
+    match &progress {
+        Some(p) if !p.bind(py).is_callable() => {
+            Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "progress: expected a callable taking the number of steps done, got {}",
+                p.bind(py)
+                    .get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_else(|_| "an object".into())
+            )))
+        }
+        _ => Ok(progress),
+    }
+}
+
 impl Watch {
     fn new(callback: Option<Py<PyAny>>) -> Self {
         pkm_core::interrupt::clear();
@@ -922,7 +939,7 @@ fn optimize(
         ..OptimizeRequest::default()
     };
     ok(request.validate())?;
-    let watch = Watch::new(progress);
+    let watch = Watch::new(callable(py, progress)?);
     let outcome = run_released(py, &watch, || request.run(&|| watch.step()))?;
     let usable = outcome.usable;
     PkmResult::of("optimize", &outcome, usable)
@@ -1004,7 +1021,7 @@ fn study(
         dynamics: load.dynamics.unwrap_or_default(),
     };
     let setup = ok(request.setup(&robot.inner))?;
-    let watch = Watch::new(progress);
+    let watch = Watch::new(callable(py, progress)?);
     let answer = run_released(py, &watch, || {
         StudyRequest::run_setup(&robot.inner, &setup, &|| watch.step())
     })?;
@@ -1088,7 +1105,7 @@ fn holes(
         certify,
     };
     ok(request.validate())?;
-    let watch = Watch::new(progress);
+    let watch = Watch::new(callable(py, progress)?);
     let reply = run_released(py, &watch, || request.run(&|_, _| watch.step()))?;
     let usable = reply.usable();
     PkmResult::of("holes", &reply, usable)
@@ -1100,7 +1117,8 @@ fn holes(
 #[pyo3(signature = (robot, exercises, *, catalogue = "built", dt = 0.01, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
     max_force_n = None, capacity = false, load = None, payload = false, no_friction = false,
-    wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None))]
+    wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None,
+    progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
     py: Python<'_>,
@@ -1122,6 +1140,7 @@ fn plan(
     wrench_frame: Option<String>,
     wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = PlanRequest {
         robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
@@ -1150,7 +1169,7 @@ fn plan(
         .spec()?,
     };
     ok(request.validate())?;
-    let watch = Watch::new(None);
+    let watch = Watch::new(callable(py, progress)?);
     let answer = run_released(py, &watch, || request.run(&|_| watch.step()))?;
     let usable = answer.usable;
     PkmResult::of("plan", &answer, usable)

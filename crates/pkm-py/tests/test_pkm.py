@@ -416,3 +416,21 @@ def test_holes_and_plan_take_the_wrench_set_and_the_force_model_as_at_the_shell(
     cli = cli_json("plan", "tr1,tr8", "--capacity", "--dynamics", "full", "--payload", "--json",
                    code=0 if p.feasible else 1)
     assert without_times(p.to_dict()) == without_times(cli)
+
+
+def test_plan_reports_progress_per_exercise(robot):
+    seen = []
+    p = pkm.plan(robot, ["tr1", "tr2"], progress=seen.append)
+    assert p.feasible and len(seen) >= 2 and seen == sorted(seen)
+    with pytest.raises(ZeroDivisionError):
+        pkm.plan(robot, ["tr1", "tr2"], progress=lambda n: 1 / 0)
+
+
+def test_a_progress_that_is_not_callable_is_refused_before_any_work(robot):
+    for call in (lambda: pkm.optimize(robot, "tr1", starts=4, progress=5),
+                 lambda: pkm.plan(robot, ["tr1"], progress="yes"),
+                 lambda: pkm.holes(robot, "tr1", progress=5)):
+        t0 = time.perf_counter()
+        with pytest.raises(TypeError, match=r"progress: expected a callable .*got (int|str)"):
+            call()
+        assert time.perf_counter() - t0 < 0.5

@@ -209,6 +209,7 @@ def plan(
     wrench_frame: Optional[str] = None,
     wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
+    progress: Progress = None,
 ) -> PkmResult: ...
 def certify(
     robot: Robot,
