@@ -384,3 +384,27 @@ fn a_segment_shorter_than_the_step_is_warned_about() {
     ]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("lasts"));
 }
+
+#[test]
+fn a_mirrored_limb_angle_is_refused_as_catalogues_refuse_it() {
+    pkm_fails(
+        &[
+            "--geometry-values",
+            "0.4,0.4,0.4,0.15,-0.5,0.78,0.3,0.3,0.3,0.87,1.57",
+            "check",
+            "tr1",
+        ],
+        2,
+        "geometry beta2: -0.5 rad (-28.6°) is outside [0, π]",
+    );
+    pkm_fails(
+        &[
+            "--geometry-values",
+            "0.4,0.4,0.4,0.15,1.57,0.78,0.3,0.3,0.3,0.87,3.5",
+            "check",
+            "tr1",
+        ],
+        2,
+        "geometry alpha3: 3.5 rad",
+    );
+}

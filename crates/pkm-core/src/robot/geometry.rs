@@ -224,6 +224,16 @@ impl Geometry<f64> {
                     "geometry {name}: {v} rad is outside ±2π: angles are in radians (degrees typed as radians?)"
                 )));
             }
+            // Limbs 2 and 3 are anchored on their own halves of each platform (as the hole
+            // catalogues are): a negative angle would mirror limb 2 onto limb 3's side.
+            if angle && !(0.0..=std::f64::consts::PI).contains(v) {
+                return Err(Error::input(format!(
+                    "geometry {name}: {} rad ({}°) is outside [0, π]: each of limbs 2 and 3 is \
+                     anchored on its own half of the platform, at an angle from 0 to 180°",
+                    crate::text::number(*v),
+                    crate::text::fixed(v.to_degrees(), 1)
+                )));
+            }
             if !angle && v.abs() > 10.0 {
                 return Err(Error::input(format!(
                     "geometry {name}: {v} m is not plausible for this robot (|{name}| ≤ 10 m)"
