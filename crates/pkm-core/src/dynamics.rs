@@ -30,7 +30,6 @@ use crate::kinematics::{LimbKinematics, PoseKinematics};
 use crate::linalg::mat3_vec;
 use crate::robot::{Body, Robot};
 use crate::scalar::Scalar;
-use crate::statics::StaticsOptions;
 use nalgebra::{Matrix3, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
@@ -346,8 +345,9 @@ pub(crate) fn limb_inertial_force<T: Scalar>(
     kin.anchor_force(&(w / kin.length + at_anchor))
 }
 
-fn platform_bodies(robot: &Robot, opts: &StaticsOptions) -> impl Iterator<Item = Body> {
-    std::iter::once(robot.mass.platform).chain(opts.payload.then_some(robot.mass.boot))
+/// The bodies rigid with the platform: the platform, and the boot when `payload` is carried.
+fn platform_bodies(robot: &Robot, payload: bool) -> impl Iterator<Item = Body> {
+    std::iter::once(robot.mass.platform).chain(payload.then_some(robot.mass.boot))
 }
 
 /// The platform's (and the boot's, when carried) part of Q_in, which no anchor changes.
@@ -355,12 +355,12 @@ pub(crate) fn platform_inertial_force<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     platform: &PlatformMotion<T>,
-    opts: &StaticsOptions,
+    payload: bool,
 ) -> Vector4<T> {
     let rotor = Rotor::new(kin.rotation, &platform.omega, &platform.alpha);
     let mut q = Vector4::zeros();
     let mut torque_b = Vector3::zeros();
-    for b in platform_bodies(robot, opts) {
+    for b in platform_bodies(robot, payload) {
         let c = vec3(b.com_m);
         let (_, a) = platform.point(&(platform.origin + mat3_vec(&kin.rotation, &c)));
         q += kin.point_force(&c, &(a * T::from_f64(b.mass_kg)));
@@ -373,16 +373,16 @@ pub(crate) fn platform_inertial_force<T: Scalar>(
 }
 
 /// Q_in, the generalized inertial force (N, N, N·m, N·m), at `kin`'s pose moving with ẋ =
-/// `rate` and ẍ = `accel`.
+/// `rate` and ẍ = `accel`, with the boot on the platform when `payload`.
 pub fn inertial_forces<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     rate: &Vector4<T>,
     accel: &Vector4<T>,
-    opts: &StaticsOptions,
+    payload: bool,
 ) -> Vector4<T> {
     let platform = PlatformMotion::new(kin, rate, accel);
-    let mut q = platform_inertial_force(robot, kin, &platform, opts);
+    let mut q = platform_inertial_force(robot, kin, &platform, payload);
     for i in 0..4 {
         q += limb_inertial_force(robot, i, &kin.limb(i), &platform);
     }
@@ -395,7 +395,7 @@ pub fn kinetic_energy<T: Scalar>(
     robot: &Robot,
     kin: &PoseKinematics<T>,
     rate: &Vector4<T>,
-    opts: &StaticsOptions,
+    payload: bool,
 ) -> T {
     let platform = PlatformMotion::new(kin, rate, &Vector4::zeros());
     let body = |mass: f64, inertia: Option<&[f64; 6]>, v: &Vector3<T>, rotor: &Rotor<T>| {
@@ -404,7 +404,7 @@ pub fn kinetic_energy<T: Scalar>(
     };
     let rotor = Rotor::new(kin.rotation, &platform.omega, &platform.alpha);
     let mut e = T::zero();
-    for b in platform_bodies(robot, opts) {
+    for b in platform_bodies(robot, payload) {
         let c = platform.origin + mat3_vec(&kin.rotation, &vec3(b.com_m));
         e += body(
             b.mass_kg,
@@ -423,7 +423,7 @@ pub fn kinetic_energy<T: Scalar>(
 }
 
 /// The bodies that are point masses under full dynamics (no inertia data), by name.
-pub fn point_mass_bodies(robot: &Robot, opts: &StaticsOptions) -> Vec<&'static str> {
+pub fn point_mass_bodies(robot: &Robot, payload: bool) -> Vec<&'static str> {
     let m = &robot.mass;
     let mut out = Vec::new();
     let names = ["limb 1 cylinder", "limb 2 cylinder", "limb 3 cylinder"];
@@ -437,7 +437,7 @@ pub fn point_mass_bodies(robot: &Robot, opts: &StaticsOptions) -> Vec<&'static s
         (m.rpu_cylinder.inertia_kg_m2.is_none(), "limb 4 cylinder"),
         (m.rpu_rod_inertia_kg_m2.is_none(), "limb 4 rod"),
         (m.platform.inertia_kg_m2.is_none(), "platform"),
-        (opts.payload && m.boot.inertia_kg_m2.is_none(), "boot"),
+        (payload && m.boot.inertia_kg_m2.is_none(), "boot"),
     ] {
         if missing {
             out.push(name);
@@ -450,19 +450,8 @@ pub fn point_mass_bodies(robot: &Robot, opts: &StaticsOptions) -> Vec<&'static s
 mod tests {
     use super::*;
     use crate::model::Model;
-    use crate::statics::{
-        forces_and_det, generalized_forces, potential_energy, ExternalLoad, PoseMotion,
-    };
     use crate::trajectory::{builtin, Trajectory};
     use nalgebra::Vector4;
-
-    fn full() -> StaticsOptions {
-        StaticsOptions {
-            friction: false,
-            dynamics: Dynamics::Full,
-            ..StaticsOptions::default()
-        }
-    }
 
     /// Interior instants of an exercise, away from its segment junctions (where ẍ jumps).
     fn instants(traj: &Trajectory, n: usize) -> Vec<f64> {
@@ -472,88 +461,6 @@ mod tests {
             .filter(|t| *t < traj.duration() - 1e-3)
             .filter(|t| junctions.iter().all(|j| (j - t).abs() > 1e-2))
             .collect()
-    }
-
-    #[test]
-    fn at_rest_full_dynamics_is_the_quasi_static_model_to_the_bit() {
-        let m = Model::preset("cf1").unwrap();
-        let k = m.kinematics(&Vector4::new(0.02, 0.71, 0.1, -0.05));
-        let rest = PoseMotion::steady(Vector4::zeros());
-        let q = inertial_forces(m.robot(), &k, &rest.rate, &rest.acceleration, &full());
-        assert_eq!(q, Vector4::zeros());
-        let load = ExternalLoad::paper();
-        let quasi = StaticsOptions::default();
-        let with = StaticsOptions {
-            dynamics: Dynamics::Full,
-            ..quasi
-        };
-        let a = forces_and_det(m.robot(), &k, &rest, &load, &quasi)
-            .1
-            .unwrap();
-        let b = forces_and_det(m.robot(), &k, &rest, &load, &with)
-            .1
-            .unwrap();
-        assert_eq!(a, b);
-        assert_eq!(kinetic_energy(m.robot(), &k, &rest.rate, &quasi), 0.0);
-    }
-
-    /// Σ f_i·q̇_i = d/dt(T + V) − P_ext with friction off, and Q_in·ẋ = dT/dt, along several
-    /// exercises (T + V differentiated by central differences in time).
-    #[test]
-    fn power_balance_along_exercises() {
-        for (layout, name, payload) in [
-            ("cf1", "tr1", false),
-            ("cf1", "tr3", true),
-            ("cf3", "tr5", false),
-            ("cf1", "tr8", false),
-        ] {
-            let m = Model::preset(layout).unwrap();
-            let traj = builtin(name).unwrap();
-            let opts = StaticsOptions { payload, ..full() };
-            let load = ExternalLoad::paper();
-            let energy = |t: f64| {
-                let s = traj.state(t).unwrap();
-                let k = m.kinematics(&s.pose);
-                (
-                    kinetic_energy(m.robot(), &k, &s.velocity, &opts),
-                    potential_energy(m.robot(), &k, &opts),
-                )
-            };
-            let mut checked = 0;
-            for t in instants(&traj, 9) {
-                let s = traj.state(t).unwrap();
-                let k = m.kinematics(&s.pose);
-                let motion = PoseMotion {
-                    rate: s.velocity,
-                    acceleration: s.acceleration,
-                };
-                let h = 1e-4;
-                let (tp, vp) = energy(t + h);
-                let (tm, vm) = energy(t - h);
-                let dt_kin = (tp - tm) / (2.0 * h);
-                let dv = (vp - vm) / (2.0 * h);
-                let g = generalized_forces(m.robot(), &k, &motion, &load, None, &opts);
-                let p_in = g.inertial.dot(&s.velocity);
-                let scale = dt_kin.abs().max(1e-3);
-                assert!(
-                    (p_in - dt_kin).abs() < 1e-6 * scale,
-                    "{layout} {name} t = {t}: Q_in·ẋ = {p_in}, dT/dt = {dt_kin}"
-                );
-                let f = forces_and_det(m.robot(), &k, &motion, &load, &opts)
-                    .1
-                    .unwrap();
-                let p_act = f.dot(&k.actuator_velocities(&s.velocity));
-                let p_ext = g.external.dot(&s.velocity);
-                let expect = dt_kin + dv - p_ext;
-                let scale = dt_kin.abs() + dv.abs() + p_ext.abs();
-                assert!(
-                    (p_act - expect).abs() < 1e-6 * scale,
-                    "{layout} {name} t = {t}: Σ f·q̇ = {p_act}, d(T+V)/dt − P_ext = {expect}"
-                );
-                checked += 1;
-            }
-            assert!(checked >= 5, "{name}: {checked} instants");
-        }
     }
 
     /// The platform alone against a hand-written Newton–Euler of one rigid body, its motion
@@ -566,12 +473,11 @@ mod tests {
         let inertia = body.inertia_matrix().unwrap();
         let c_local = Vector3::from(body.com_m);
         let traj = builtin("tr6").unwrap();
-        let opts = full();
         for t in instants(&traj, 7) {
             let s = traj.state(t).unwrap();
             let k = m.kinematics(&s.pose);
             let motion = PlatformMotion::new(&k, &s.velocity, &s.acceleration);
-            let q = platform_inertial_force(robot, &k, &motion, &opts);
+            let q = platform_inertial_force(robot, &k, &motion, false);
             // c(t) and R(t) along the exercise.
             let at = |t: f64| {
                 let k = m.kinematics(&traj.state(t).unwrap().pose);
@@ -609,7 +515,6 @@ mod tests {
         let k = m.kinematics(&Vector4::new(0.01, 0.70, 0.05, 0.02));
         let rate = Vector4::new(0.03, -0.02, 0.0, 0.0);
         let accel = Vector4::zeros();
-        let opts = full();
         let mut robot = m.robot().clone();
         for b in robot.mass.ups_cylinders.iter_mut() {
             b.mass_kg = 0.0;
@@ -621,9 +526,9 @@ mod tests {
         robot.mass.rpu_cylinder.inertia_kg_m2 = None;
         robot.mass.rpu_rod_mass_kg = 0.0;
         robot.mass.rpu_rod_inertia_kg_m2 = None;
-        let q = inertial_forces(&robot, &k, &rate, &accel, &opts);
+        let q = inertial_forces(&robot, &k, &rate, &accel, false);
         assert!(q.amax() < 1e-15, "{q:?}");
-        let real = inertial_forces(m.robot(), &k, &rate, &accel, &opts);
+        let real = inertial_forces(m.robot(), &k, &rate, &accel, false);
         assert!(real.amax() > 1e-3, "the limbs swing: {real:?}");
     }
 

@@ -206,7 +206,13 @@ impl Model {
         let q_in = if at_rest {
             Vector4::zeros()
         } else {
-            inertial_forces(self.robot(), &k, &motion.rate, &motion.acceleration, opts)
+            inertial_forces(
+                self.robot(),
+                &k,
+                &motion.rate,
+                &motion.acceleration,
+                opts.payload,
+            )
         };
         let quasi_static = StaticsOptions {
             dynamics: Dynamics::QuasiStatic,
@@ -561,7 +567,7 @@ impl PoseReport {
         let k = model.kinematics(&state.pose);
         self.acceleration = state.acceleration;
         self.kinetic_energy_j =
-            crate::dynamics::kinetic_energy(model.robot(), &k, &state.velocity, opts);
+            crate::dynamics::kinetic_energy(model.robot(), &k, &state.velocity, opts.payload);
         self.potential_energy_j = crate::statics::potential_energy(model.robot(), &k, opts);
     }
 }

@@ -412,7 +412,9 @@ pub fn generalized_forces<T: Scalar>(
         external,
         inertial: match opts.dynamics {
             Dynamics::QuasiStatic => Vector4::zeros(),
-            Dynamics::Full => inertial_forces(robot, kin, &motion.rate, &motion.acceleration, opts),
+            Dynamics::Full => {
+                inertial_forces(robot, kin, &motion.rate, &motion.acceleration, opts.payload)
+            }
         },
     }
 }
@@ -569,5 +571,109 @@ mod tests {
         )
         .actuation_demand();
         assert!((k.jacobian.transpose() * f0 - demand).amax() < 1e-9);
+    }
+
+    // Full dynamics joins the statics here: the demand and the power balance of the whole model.
+    use crate::dynamics::kinetic_energy;
+    use crate::trajectory::{builtin, Trajectory};
+
+    fn full() -> StaticsOptions {
+        StaticsOptions {
+            friction: false,
+            dynamics: Dynamics::Full,
+            ..StaticsOptions::default()
+        }
+    }
+
+    /// Interior instants of an exercise, away from its segment junctions (where ẍ jumps).
+    fn instants(traj: &Trajectory, n: usize) -> Vec<f64> {
+        let junctions = traj.junction_times();
+        (1..n)
+            .map(|k| traj.duration() * k as f64 / n as f64 + 0.0137)
+            .filter(|t| *t < traj.duration() - 1e-3)
+            .filter(|t| junctions.iter().all(|j| (j - t).abs() > 1e-2))
+            .collect()
+    }
+
+    #[test]
+    fn at_rest_full_dynamics_is_the_quasi_static_model_to_the_bit() {
+        let m = Model::preset("cf1").unwrap();
+        let k = m.kinematics(&Vector4::new(0.02, 0.71, 0.1, -0.05));
+        let rest = PoseMotion::steady(Vector4::zeros());
+        let q = inertial_forces(m.robot(), &k, &rest.rate, &rest.acceleration, false);
+        assert_eq!(q, Vector4::zeros());
+        let load = ExternalLoad::paper();
+        let quasi = StaticsOptions::default();
+        let with = StaticsOptions {
+            dynamics: Dynamics::Full,
+            ..quasi
+        };
+        let a = forces_and_det(m.robot(), &k, &rest, &load, &quasi)
+            .1
+            .unwrap();
+        let b = forces_and_det(m.robot(), &k, &rest, &load, &with)
+            .1
+            .unwrap();
+        assert_eq!(a, b);
+        assert_eq!(kinetic_energy(m.robot(), &k, &rest.rate, false), 0.0);
+    }
+
+    /// Σ f_i·q̇_i = d/dt(T + V) − P_ext with friction off, and Q_in·ẋ = dT/dt, along several
+    /// exercises (T + V differentiated by central differences in time).
+    #[test]
+    fn power_balance_along_exercises() {
+        for (layout, name, payload) in [
+            ("cf1", "tr1", false),
+            ("cf1", "tr3", true),
+            ("cf3", "tr5", false),
+            ("cf1", "tr8", false),
+        ] {
+            let m = Model::preset(layout).unwrap();
+            let traj = builtin(name).unwrap();
+            let opts = StaticsOptions { payload, ..full() };
+            let load = ExternalLoad::paper();
+            let energy = |t: f64| {
+                let s = traj.state(t).unwrap();
+                let k = m.kinematics(&s.pose);
+                (
+                    kinetic_energy(m.robot(), &k, &s.velocity, opts.payload),
+                    potential_energy(m.robot(), &k, &opts),
+                )
+            };
+            let mut checked = 0;
+            for t in instants(&traj, 9) {
+                let s = traj.state(t).unwrap();
+                let k = m.kinematics(&s.pose);
+                let motion = PoseMotion {
+                    rate: s.velocity,
+                    acceleration: s.acceleration,
+                };
+                let h = 1e-4;
+                let (tp, vp) = energy(t + h);
+                let (tm, vm) = energy(t - h);
+                let dt_kin = (tp - tm) / (2.0 * h);
+                let dv = (vp - vm) / (2.0 * h);
+                let g = generalized_forces(m.robot(), &k, &motion, &load, None, &opts);
+                let p_in = g.inertial.dot(&s.velocity);
+                let scale = dt_kin.abs().max(1e-3);
+                assert!(
+                    (p_in - dt_kin).abs() < 1e-6 * scale,
+                    "{layout} {name} t = {t}: Q_in·ẋ = {p_in}, dT/dt = {dt_kin}"
+                );
+                let f = forces_and_det(m.robot(), &k, &motion, &load, &opts)
+                    .1
+                    .unwrap();
+                let p_act = f.dot(&k.actuator_velocities(&s.velocity));
+                let p_ext = g.external.dot(&s.velocity);
+                let expect = dt_kin + dv - p_ext;
+                let scale = dt_kin.abs() + dv.abs() + p_ext.abs();
+                assert!(
+                    (p_act - expect).abs() < 1e-6 * scale,
+                    "{layout} {name} t = {t}: Σ f·q̇ = {p_act}, d(T+V)/dt − P_ext = {expect}"
+                );
+                checked += 1;
+            }
+            assert!(checked >= 5, "{name}: {checked} instants");
+        }
     }
 }

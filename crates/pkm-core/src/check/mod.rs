@@ -930,10 +930,11 @@ pub fn summarize(
         samples_without_forces,
         tolerance: None,
         inertia: InertiaSummary::of(times, evals, opts.statics.dynamics).map(|mut i| {
-            i.point_masses = crate::dynamics::point_mass_bodies(model.robot(), &opts.statics)
-                .into_iter()
-                .map(String::from)
-                .collect();
+            i.point_masses =
+                crate::dynamics::point_mass_bodies(model.robot(), opts.statics.payload)
+                    .into_iter()
+                    .map(String::from)
+                    .collect();
             i
         }),
     })

@@ -322,7 +322,7 @@ impl Sampled {
             let mut external = external_at(&kin, &opts.load, s.wrench.as_ref());
             if full {
                 let motion = PlatformMotion::new(&kin, &s.velocity, &s.acceleration);
-                external -= platform_inertial_force(robot, &kin, &motion, &opts.statics);
+                external -= platform_inertial_force(robot, &kin, &motion, opts.statics.payload);
                 out.motions.push(motion);
             }
             out.external.push(external);
