@@ -450,18 +450,8 @@ pub fn point_mass_bodies(robot: &Robot, payload: bool) -> Vec<&'static str> {
 mod tests {
     use super::*;
     use crate::model::Model;
-    use crate::trajectory::{builtin, Trajectory};
+    use crate::trajectory::{builtin, interior_instants as instants};
     use nalgebra::Vector4;
-
-    /// Interior instants of an exercise, away from its segment junctions (where ẍ jumps).
-    fn instants(traj: &Trajectory, n: usize) -> Vec<f64> {
-        let junctions = traj.junction_times();
-        (1..n)
-            .map(|k| traj.duration() * k as f64 / n as f64 + 0.0137)
-            .filter(|t| *t < traj.duration() - 1e-3)
-            .filter(|t| junctions.iter().all(|j| (j - t).abs() > 1e-2))
-            .collect()
-    }
 
     /// The platform alone against a hand-written Newton–Euler of one rigid body, its motion
     /// differentiated numerically from R(t) and c(t).

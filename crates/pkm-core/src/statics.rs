@@ -575,7 +575,7 @@ mod tests {
 
     // Full dynamics joins the statics here: the demand and the power balance of the whole model.
     use crate::dynamics::kinetic_energy;
-    use crate::trajectory::{builtin, Trajectory};
+    use crate::trajectory::{builtin, interior_instants as instants};
 
     fn full() -> StaticsOptions {
         StaticsOptions {
@@ -583,16 +583,6 @@ mod tests {
             dynamics: Dynamics::Full,
             ..StaticsOptions::default()
         }
-    }
-
-    /// Interior instants of an exercise, away from its segment junctions (where ẍ jumps).
-    fn instants(traj: &Trajectory, n: usize) -> Vec<f64> {
-        let junctions = traj.junction_times();
-        (1..n)
-            .map(|k| traj.duration() * k as f64 / n as f64 + 0.0137)
-            .filter(|t| *t < traj.duration() - 1e-3)
-            .filter(|t| junctions.iter().all(|j| (j - t).abs() > 1e-2))
-            .collect()
     }
 
     #[test]

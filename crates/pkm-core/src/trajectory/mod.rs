@@ -216,6 +216,18 @@ pub(crate) fn check_time(name: &str, t: f64, duration: f64) -> Result<f64> {
     }
 }
 
+/// Interior instants of an exercise for tests that differentiate along it: `n − 1` times away
+/// from its ends and its segment junctions (where ẍ jumps).
+#[cfg(test)]
+pub(crate) fn interior_instants(traj: &Trajectory, n: usize) -> Vec<f64> {
+    let junctions = traj.junction_times();
+    (1..n)
+        .map(|k| traj.duration() * k as f64 / n as f64 + 0.0137)
+        .filter(|t| *t < traj.duration() - 1e-3)
+        .filter(|t| junctions.iter().all(|j| (j - t).abs() > 1e-2))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
