@@ -77,6 +77,7 @@ pub mod design;
 pub mod dynamics;
 pub mod error;
 pub mod evaluation;
+pub mod exercise;
 pub mod feasibility;
 pub mod forward;
 pub mod holes;

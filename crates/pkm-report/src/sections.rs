@@ -535,6 +535,90 @@ pub fn study_report(
     })
 }
 
+/// The knee and hip angles of a generated exercise, as a figure.
+pub fn knee_figure(ex: &pkm_core::exercise::Exercise, stem: &str) -> Result<Figure> {
+    let step = ex.samples.t.len().div_ceil(DRAWN_SAMPLES * 2).max(1);
+    let pick = |v: &[f64]| v.iter().step_by(step).copied().collect::<Vec<f64>>();
+    let t = pick(&ex.samples.t);
+    let mut series = vec![
+        plot::Series {
+            label: "knee flexion".into(),
+            x: t.clone(),
+            y: pick(&ex.samples.knee_deg),
+            color: 0,
+            dashed: false,
+        },
+        plot::Series {
+            label: "hip flexion".into(),
+            x: t.clone(),
+            y: pick(&ex.samples.hip_deg),
+            color: 1,
+            dashed: true,
+        },
+    ];
+    if ex.samples.pose.iter().any(|p| p[3] != 0.0) {
+        let psi: Vec<f64> = ex.samples.pose.iter().map(|p| p[3].to_degrees()).collect();
+        series.push(plot::Series {
+            label: "ψ (platform)".into(),
+            x: t,
+            y: pick(&psi),
+            color: 2,
+            dashed: false,
+        });
+    }
+    let p = plot::LinePlot {
+        title: format!("{}: the leg's angles", ex.name),
+        x_label: "t (s)".into(),
+        y_label: "angle (°)".into(),
+        series,
+        min_span: 1.0,
+        ..Default::default()
+    };
+    let bytes = plot::render_line_plot(&p, Format::Svg, 900, 360)?;
+    Ok(Figure {
+        file: format!("{stem}_knee.svg"),
+        caption: format!(
+            "knee and hip flexion along {} as prescribed ({})",
+            ex.name,
+            ex.prescription.summary()
+        ),
+        svg: svg(bytes)?,
+    })
+}
+
+/// The report of a generated exercise on one layout (`pkm exercise --report`): the leg's angles
+/// first, then the check's section as for any exercise.
+pub fn exercise_report(
+    model: &Model,
+    ex: &pkm_core::exercise::Exercise,
+    traj: &Trajectory,
+    opts: &CheckOptions,
+) -> Result<Report> {
+    let mut report = exercises_report(
+        std::slice::from_ref(model),
+        std::slice::from_ref(traj),
+        opts,
+        &|| {},
+    )?;
+    let stem = file_stem(traj.name());
+    if let Some(section) = report.sections.first_mut() {
+        section.figures.insert(0, knee_figure(ex, &stem)?);
+    }
+    let patient = ex.patient().and_then(|p| p.name.clone());
+    report.title = format!("pkm exercise: {} on {}", ex.name, model.label());
+    report.intro.insert(
+        0,
+        format!(
+            "{} for {}: {} s at {} Hz.",
+            ex.prescription.summary(),
+            patient.as_deref().unwrap_or("the patient"),
+            pkm_core::text::fixed(ex.derived.duration_s, 2),
+            pkm_core::text::number(ex.derived.rate_hz)
+        ),
+    );
+    Ok(report)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -551,6 +551,118 @@ fn readable(v: f64) -> String {
     }
 }
 
+/// A generated exercise as people read it (`pkm exercise`): the prescription, its duration and
+/// peaks, the leg's ranges and the platform's.
+pub fn exercise_text(ex: &pkm_core::exercise::Exercise) -> String {
+    let d = &ex.derived;
+    let mut s = String::new();
+    let _ = writeln!(s, "{}: {}", ex.name, ex.description);
+    let unit = if d.driven == "drawer_shift_mm" {
+        "mm"
+    } else {
+        "°"
+    };
+    let _ = writeln!(
+        s,
+        "duration {} s, {} samples at {} Hz; {} sweep(s) of up to {} s, peak {} {unit}/s and {} \
+         {unit}/s²",
+        fixed(d.duration_s, 2),
+        d.samples,
+        pkm_core::text::number(d.rate_hz),
+        d.sweeps,
+        fixed(d.sweep_s, 3),
+        fixed(d.peak_speed, 3),
+        fixed(d.peak_acceleration, 3)
+    );
+    let _ = writeln!(
+        s,
+        "knee flexion {}..{}°, hip flexion {}..{}°; the leg reaches every pose (|K − H| − Lf ≤ \
+         {:.1e} m)",
+        fixed(d.knee_deg[0], 2),
+        fixed(d.knee_deg[1], 2),
+        fixed(d.hip_deg[0], 2),
+        fixed(d.hip_deg[1], 2),
+        d.max_thigh_residual_m.max(1e-16)
+    );
+    let span = |i: usize, scale: f64| {
+        let v = ex.samples.pose.iter().map(|p| p[i] * scale);
+        let lo = v.clone().fold(f64::INFINITY, f64::min);
+        let hi = v.fold(f64::NEG_INFINITY, f64::max);
+        format!("{}..{}", fixed(lo, 3), fixed(hi, 3))
+    };
+    let deg = 180.0 / std::f64::consts::PI;
+    let _ = writeln!(
+        s,
+        "platform: xm {} m, zm {} m, θ {}°, ψ {}°; peak speed {} m/s, {} °/s",
+        span(0, 1.0),
+        span(1, 1.0),
+        span(2, deg),
+        span(3, deg),
+        fixed(d.peak_platform_speed_m_s, 3),
+        fixed(d.peak_platform_rate_deg_s, 2)
+    );
+    if let Some(f) = &ex.samples.force {
+        let peak = f.iter().map(|r| r[0].hypot(r[1])).fold(0.0, f64::max);
+        let _ = writeln!(
+            s,
+            "the patient's force on the platform: up to {} N (replaces the constant load)",
+            fixed(peak, 1)
+        );
+    }
+    s
+}
+
+/// The leg along an exercise as people read it (`pkm exercise inspect`).
+pub fn inspection_text(
+    i: &pkm_core::exercise::Inspection,
+    patient: &pkm_core::exercise::Patient,
+) -> String {
+    let mut s = String::new();
+    let who = patient.name.as_deref().unwrap_or("the patient");
+    let _ = writeln!(
+        s,
+        "{} ({} samples) for {who} ({} leg):",
+        i.exercise,
+        i.samples,
+        patient.side.as_str()
+    );
+    let r = |r: &pkm_core::trajectory::Range| format!("{}..{}", fixed(r.min, 2), fixed(r.max, 2));
+    let _ = writeln!(
+        s,
+        "knee flexion {}°, hip flexion {}°, tibial rotation {}° (internal +)",
+        r(&i.knee_deg),
+        r(&i.hip_deg),
+        r(&i.tibial_rotation_deg)
+    );
+    let _ = writeln!(
+        s,
+        "|K − H| − Lf: max {} mm, rms {} mm",
+        fixed(1e3 * i.max_abs_thigh_residual_m, 3),
+        fixed(1e3 * i.rms_thigh_residual_m, 3)
+    );
+    match i.first_unreachable_t {
+        None => {
+            let _ = writeln!(
+                s,
+                "the leg reaches every pose (within {} mm)",
+                fixed(1e3 * i.reach_tolerance_m, 1)
+            );
+        }
+        Some(t) => {
+            let _ = writeln!(
+                s,
+                "unreachable by this leg: {} of {} samples beyond {} mm, the first at t = {} s \
+                 (the patient file does not fit this exercise there)",
+                i.unreachable_samples,
+                i.samples,
+                fixed(1e3 * i.reach_tolerance_m, 1),
+                fixed(t, 2)
+            );
+        }
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -28,6 +28,7 @@
 
 pub mod certify;
 pub mod check;
+pub mod exercise;
 pub mod fk;
 pub mod holes;
 pub mod optimize;
@@ -39,6 +40,7 @@ pub mod track;
 pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
+pub use exercise::{ExerciseAnswer, ExerciseRequest};
 pub use fk::{FkAnswer, FkFileRequest, FkRequest};
 pub use holes::{
     BestLayout, HolesReply, HolesRequest, NewHoles, PlanAnswer, PlanRequest, HOLES_DT_RANGE_S,

@@ -154,14 +154,19 @@ impl Trajectory {
         }
     }
 
-    /// Load a file: `*.toml` as an analytic [`Path`], anything else as a lab pose file
-    /// (`x z θ ψ` rows at 100 Hz, see [`Recorded::from_cart_file`]).
+    /// Load a file: `*.toml` as an analytic [`Path`] or, when it has a top-level `kind`, as a
+    /// knee prescription generated for its patient ([`crate::exercise`]); anything else as a lab
+    /// pose file (`x z θ ψ` rows at 100 Hz, see [`Recorded::from_cart_file`]).
     pub fn from_file(file: &std::path::Path) -> Result<Trajectory> {
         let is_toml = file
             .extension()
             .and_then(|e| e.to_str())
             .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
         if is_toml {
+            let text = crate::error::read_text(file)?;
+            if crate::exercise::Prescription::is_prescription_toml(&text) {
+                return crate::exercise::generate::from_file(file)?.trajectory();
+            }
             Ok(Trajectory::Analytic(Path::from_toml_file(file)?))
         } else {
             Ok(Trajectory::Recorded(Recorded::from_cart_file(file)?))

@@ -7,7 +7,7 @@ use serde::Serialize;
 use std::fmt;
 
 /// The smallest and largest value of one coordinate.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Range {
     /// Smallest value.
     pub min: f64,
@@ -16,7 +16,8 @@ pub struct Range {
 }
 
 impl Range {
-    fn of(values: impl Iterator<Item = f64>) -> Range {
+    /// The range of `values` (min +∞, max −∞ when empty).
+    pub fn of(values: impl Iterator<Item = f64>) -> Range {
         values.fold(
             Range {
                 min: f64::INFINITY,

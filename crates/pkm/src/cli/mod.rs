@@ -5,6 +5,7 @@
 
 mod certify_cmds;
 mod design_cmds;
+mod exercise_cmds;
 mod holes_cmds;
 mod model_cmds;
 mod progress;
@@ -142,6 +143,10 @@ pub enum Command {
     /// Exercises: the built-in library and trajectory files.
     #[command(subcommand)]
     Traj(traj_cmds::TrajCommand),
+    /// Exercises as clinicians prescribe them: knee angles, speeds, holds and repetitions for a
+    /// patient's leg, turned into a checked trajectory and the lab's files.
+    #[command(subcommand)]
+    Exercise(exercise_cmds::ExerciseCommand),
     /// Can this layout run this exercise? Singularity crossings, strokes, joint angles, forces.
     /// Exit 0 feasible, 1 infeasible, 2 bad input.
     Check(traj_cmds::CheckArgs),
@@ -261,7 +266,7 @@ fn flag_of(field: &str) -> String {
 }
 
 /// Refuse layout options a command does not read (they would be silently ignored).
-fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<()> {
+pub(crate) fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<()> {
     let given = [
         ("--geometry", model.geometry.is_some()),
         ("--geometry-file", model.geometry_file.is_some()),
@@ -334,6 +339,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Fk(a) => model_cmds::fk(&cli.model, a),
         Command::Ik(a) => model_cmds::ik(&cli.model, a),
         Command::Traj(c) => traj_cmds::traj(&cli.model, c),
+        Command::Exercise(c) => exercise_cmds::exercise_cmd(&cli.model, c),
         Command::Check(a) => traj_cmds::check_cmd(&cli.model, a),
         Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
         Command::Certify(a) => certify_cmds::certify_cmd(&cli.model, a),
