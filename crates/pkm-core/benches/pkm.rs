@@ -285,8 +285,38 @@ fn certification(c: &mut Criterion) {
     group.finish();
 }
 
+/// A 10-minute session at 100 Hz (60,001 samples): knee extension 90° → 80° at 10 °/s with 2 s
+/// holds, repeated; every sample solved on the leg model, then turned into a trajectory.
+fn exercise_generation(c: &mut Criterion) {
+    use pkm_core::exercise::{generate, Kind, Patient, Prescription};
+    let patient = Patient::example();
+    let mut p = Prescription::new(Kind::KneeExtension);
+    p.from_deg = Some(90.0);
+    p.to_deg = Some(80.0);
+    p.speed_deg_s = Some(10.0);
+    p.hold_s = Some(2.0);
+    // 2 s + reps × (2 × 1.875 s + 2 × 2 s) = 600 s.
+    p.reps = Some(77);
+    p.rest_s = Some(0.0);
+    let ex = generate(&p, &patient).unwrap();
+    assert!((ex.derived.duration_s - 598.75).abs() < 1e-9);
+    let mut group = c.benchmark_group("exercise");
+    group.sample_size(20);
+    group.bench_function(
+        "10-minute knee-extension session at 100 Hz, with its trajectory",
+        |b| {
+            b.iter(|| {
+                let ex = generate(black_box(&p), &patient).unwrap();
+                black_box(ex.trajectory().unwrap())
+            })
+        },
+    );
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    exercise_generation,
     certification,
     holes,
     pose_evaluation,

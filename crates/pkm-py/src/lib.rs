@@ -1265,6 +1265,149 @@ fn fk_all(
 }
 
 /// The module `pkm._pkm`.
+/// A patient: a patient file's path, or a dict of its keys.
+fn patient_of(py: Python<'_>, patient: &Bound<'_, PyAny>) -> PyResult<pkm_core::exercise::Patient> {
+    if patient.is_instance_of::<PyDict>() {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (patient,))?
+            .extract()?;
+        let p: pkm_core::exercise::Patient = serde_json::from_str(&text)
+            .map_err(|e| PyValueError::new_err(format!("patient: {e}")))?;
+        return ok(p.validated().map_err(|e| e.context("patient")));
+    }
+    match patient.extract::<std::path::PathBuf>() {
+        Ok(path) => ok(pkm_core::exercise::Patient::from_file(&path)),
+        Err(_) => Err(pyo3::exceptions::PyTypeError::new_err(
+            "patient: a patient file's path or a dict of its keys (hip_m, thigh_m, tibia_m, \
+             ankle_m, ...)",
+        )),
+    }
+}
+
+/// Rows as an (N, 4) array.
+fn rows4<'py>(py: Python<'py>, rows: &[[f64; 4]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = rows.len();
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    flat.into_pyarray(py).reshape([n, 4])
+}
+
+/// Generate a knee prescription for a patient (`pkm exercise KIND ... --json`): a dict with
+/// the samples as numpy arrays (`t` (N,), `pose` (N, 4), `knee_deg`, `hip_deg`, `force` (N, 4)
+/// or None), `derived` (duration, peaks, ranges), `prescription` (the TOML text with its
+/// defaults and the patient, a file every command reads) and `trajectory` (a `Trajectory` for
+/// check, holes, optimize ...). Keywords are the prescription file's keys.
+#[pyfunction]
+#[pyo3(signature = (kind, patient, *, from_deg = None, to_deg = None, angles_deg = None, start_deg = None, return_to_start = None, knee_deg = None, hip_deg = None, speed_deg_s = None, duration_s = None, motion = None, accel_deg_s2 = None, hold_s = None, reps = None, rest_s = None, shift_mm = None, force_n = None, ramp_s = None, rate_hz = None, name = None))]
+#[allow(clippy::too_many_arguments)]
+fn exercise<'py>(
+    py: Python<'py>,
+    kind: &str,
+    patient: &Bound<'py, PyAny>,
+    from_deg: Option<f64>,
+    to_deg: Option<f64>,
+    angles_deg: Option<Vec<f64>>,
+    start_deg: Option<f64>,
+    return_to_start: Option<bool>,
+    knee_deg: Option<f64>,
+    hip_deg: Option<f64>,
+    speed_deg_s: Option<f64>,
+    duration_s: Option<f64>,
+    motion: Option<String>,
+    accel_deg_s2: Option<f64>,
+    hold_s: Option<f64>,
+    reps: Option<u32>,
+    rest_s: Option<f64>,
+    shift_mm: Option<f64>,
+    force_n: Option<f64>,
+    ramp_s: Option<f64>,
+    rate_hz: Option<f64>,
+    name: Option<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use pkm_core::exercise::{PatientSource, Prescription};
+    let leg = patient_of(py, patient)?;
+    let mut p = Prescription::new(ok(kind.parse())?);
+    p.from_deg = from_deg;
+    p.to_deg = to_deg;
+    p.angles_deg = angles_deg;
+    p.start_deg = start_deg;
+    p.return_to_start = return_to_start;
+    p.knee_deg = knee_deg;
+    p.hip_deg = hip_deg;
+    p.speed_deg_s = speed_deg_s;
+    p.duration_s = duration_s;
+    p.motion = motion
+        .as_deref()
+        .map(|m| ok(m.parse().map_err(|e: Error| e.context("motion"))))
+        .transpose()?;
+    p.accel_deg_s2 = accel_deg_s2;
+    p.hold_s = hold_s;
+    p.reps = reps;
+    p.rest_s = rest_s;
+    p.shift_mm = shift_mm;
+    p.force_n = force_n;
+    p.ramp_s = ramp_s;
+    p.rate_hz = rate_hz;
+    p.name = name;
+    p.patient = Some(PatientSource::Inline(Box::new(leg.clone())));
+    let ex = py.detach(|| ok(pkm_core::exercise::generate(&p, &leg)))?;
+    let traj = ok(ex.trajectory())?;
+    let d = PyDict::new(py);
+    d.set_item("name", &ex.name)?;
+    d.set_item("description", &ex.description)?;
+    d.set_item("t", ex.samples.t.clone().into_pyarray(py))?;
+    d.set_item("pose", rows4(py, &ex.samples.pose)?)?;
+    d.set_item("knee_deg", ex.samples.knee_deg.clone().into_pyarray(py))?;
+    d.set_item("hip_deg", ex.samples.hip_deg.clone().into_pyarray(py))?;
+    match &ex.samples.force {
+        Some(f) => d.set_item("force", rows4(py, f)?)?,
+        None => d.set_item("force", py.None())?,
+    }
+    let derived = serde_json::to_string(&ex.derived)
+        .map_err(|e| PyValueError::new_err(format!("cannot serialize: {e}")))?;
+    d.set_item(
+        "derived",
+        py.import("json")?.call_method1("loads", (derived,))?,
+    )?;
+    d.set_item("prescription", ok(ex.prescription.to_toml_string())?)?;
+    d.set_item("trajectory", Trajectory { inner: traj })?;
+    Ok(d)
+}
+
+/// The patient's knee and hip angles and the thigh-length residual along an exercise
+/// (`pkm exercise inspect --json --series`): the summary's keys, with the series as arrays.
+#[pyfunction]
+fn inspect<'py>(
+    py: Python<'py>,
+    exercise: Exercise,
+    patient: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let leg = patient_of(py, patient)?;
+    let traj = match exercise {
+        Exercise::Object(t) => t.get().inner.clone(),
+        Exercise::Name(n) => ok(CoreTrajectory::resolve(&n))?,
+    };
+    let mut i = py.detach(|| ok(pkm_core::exercise::inspect(&traj, &leg, true)))?;
+    let series = i.series.take();
+    let json = serde_json::to_string(&i)
+        .map_err(|e| PyValueError::new_err(format!("cannot serialize: {e}")))?;
+    let d: Bound<'py, PyDict> = py
+        .import("json")?
+        .call_method1("loads", (json,))?
+        .cast_into()?;
+    if let Some(s) = series {
+        d.set_item("t", s.t.into_pyarray(py))?;
+        d.set_item("knee_deg_series", s.knee_deg.into_pyarray(py))?;
+        d.set_item("hip_deg_series", s.hip_deg.into_pyarray(py))?;
+        d.set_item(
+            "tibial_rotation_deg_series",
+            s.tibial_rotation_deg.into_pyarray(py),
+        )?;
+        d.set_item("thigh_residual_m", s.thigh_residual_m.into_pyarray(py))?;
+    }
+    Ok(d)
+}
+
 #[pymodule]
 fn _pkm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
@@ -1279,6 +1422,8 @@ fn _pkm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(certify, m)?)?;
     m.add_function(wrap_pyfunction!(fk_all, m)?)?;
+    m.add_function(wrap_pyfunction!(exercise, m)?)?;
+    m.add_function(wrap_pyfunction!(inspect, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

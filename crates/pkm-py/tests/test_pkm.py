@@ -434,3 +434,34 @@ def test_a_progress_that_is_not_callable_is_refused_before_any_work(robot):
         with pytest.raises(TypeError, match=r"progress: expected a callable .*got (int|str)"):
             call()
         assert time.perf_counter() - t0 < 0.5
+
+
+def test_exercise_generates_the_prescription_as_at_the_shell(robot, tmp_path):
+    patient = tmp_path / "patient.toml"
+    patient.write_text(subprocess.run([cli_binary(), "exercise", "patient"], capture_output=True, text=True, check=True).stdout)
+    ex = pkm.exercise("knee-extension", str(patient), from_deg=90, to_deg=80, speed_deg_s=10, hold_s=2, reps=3)
+    cli = cli_json("exercise", "knee-extension", "--from", "90", "--to", "80", "--speed", "10", "--hold", "2", "--reps", "3", "--patient", str(patient), "--json")
+    assert ex["pose"].shape == (cli["derived"]["samples"], 4)
+    assert np.array_equal(ex["pose"], np.array(cli["samples"]["pose"]))
+    assert np.array_equal(ex["knee_deg"], np.array(cli["samples"]["knee_deg"]))
+    assert ex["derived"] == cli["derived"]
+    assert ex["force"] is None
+    assert abs(ex["derived"]["peak_speed"] - 10.0) < 1e-6
+    # The exercise is a trajectory every call takes, and its text a file pkm reads.
+    r = pkm.check(robot, pkm.Geometry.preset("cf1"), ex["trajectory"])
+    assert r["samples"] == len(ex["t"])
+    assert "kind = \"knee-extension\"" in ex["prescription"]
+    # A dict is a patient too; a drawer carries its force.
+    leg = {"hip_m": [0.19, 1.622], "thigh_m": 0.45, "tibia_m": 0.396, "ankle_m": [0.0, 0.0, 0.118], "side": "left"}
+    d = pkm.exercise("drawer", leg, knee_deg=25, shift_mm=6, force_n=134)
+    assert d["force"].shape == (len(d["t"]), 4)
+    assert abs(np.hypot(d["force"][250, 0], d["force"][250, 1]) - 134.0) < 1e-9
+    i = pkm.inspect(ex["trajectory"], str(patient))
+    assert i["reachable"] and abs(i["knee_deg"]["min"] - 80.0) < 1e-9
+    assert i["knee_deg_series"].shape == (len(ex["t"]),)
+    with pytest.raises(ValueError, match="2T2R"):
+        pkm.exercise("varus", str(patient))
+    with pytest.raises(ValueError, match="shift_mm does not apply"):
+        pkm.exercise("knee-extension", str(patient), from_deg=90, to_deg=80, speed_deg_s=10, shift_mm=3)
+    with pytest.raises(TypeError):
+        pkm.exercise("knee-extension", 5, from_deg=90, to_deg=80, speed_deg_s=10)

@@ -27,7 +27,7 @@
 //!   force F along n is ramped and held.
 //!
 //! Each sweep follows a [`Motion`] shape (minimum jerk, trapezoidal or sinusoidal) given by its
-//! peak speed or its duration. [`generate`] turns a prescription for a patient into 100 Hz
+//! peak speed or its duration. [`generate()`] turns a prescription for a patient into 100 Hz
 //! samples satisfying the identities above exactly (to rounding) and a recorded
 //! [`Trajectory`](crate::trajectory::Trajectory) every command can check; [`inspect()`] reads the
 //! knee and hip angles and the thigh-length residual of any exercise.

@@ -96,7 +96,8 @@ pub const EXAMPLE_PATIENT_TOML: &str = r#"# pkm patient file: the leg in the boo
 name = "example"
 side = "right"            # right | left (tibial rotation is internal-positive for the right leg)
 # Hip centre H = (hx, hz) in the fixed frame: seated, the thigh horizontal at the knee's height
-# when the platform is at (0, 0.70 m, 0, 0); the hip lies behind the foot along X.
+# when the platform is at (0, 0.70 m, 0, 0); the hip lies behind the foot along X. For a drawer
+# at 25° of knee flexion with the knee above the platform origin: hip_m = [0.19, 1.622].
 hip_m = [0.45, 1.214]
 thigh_m = 0.45            # hip to knee centre (typical adult)
 tibia_m = 0.396           # knee to ankle centre (the lab's typical value)

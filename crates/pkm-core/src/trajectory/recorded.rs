@@ -94,23 +94,58 @@ fn smoothed_second_derivative(values: &[Pose], times: &[f64]) -> Vec<Pose> {
     }
     let w = ACCELERATION_WINDOW.min(n);
     let half = w / 2;
+    // The fit's weights depend on the sample times relative to the window only: on a uniform
+    // grid (every lab file) each of the w positions in the window has one set of weights.
+    let dt = times[1] - times[0];
+    let uniform = times
+        .iter()
+        .enumerate()
+        .all(|(k, t)| (t - times[0] - k as f64 * dt).abs() <= 1e-9 * dt.max(1e-300));
+    // Weights of the values in the window around a sample at position `at` of it, the window's
+    // times given relative to its first.
+    let weights = |ts: &dyn Fn(usize) -> f64, at: usize| -> Option<Vec<f64>> {
+        // Normal equations of p(τ) = c0 + c1·τ + c2·τ², τ = (t − t_k)/s scaled for conditioning;
+        // the second derivative 2·c2/s² is linear in the values.
+        let scale = (ts(w - 1) - ts(0)).max(f64::MIN_POSITIVE);
+        let basis: Vec<_> = (0..w)
+            .map(|j| {
+                let tau = (ts(j) - ts(at)) / scale;
+                nalgebra::Vector3::new(1.0, tau, tau * tau)
+            })
+            .collect();
+        let m = basis
+            .iter()
+            .fold(nalgebra::Matrix3::<f64>::zeros(), |m, b| {
+                m + b * b.transpose()
+            });
+        let e2 = m.lu().solve(&nalgebra::Vector3::new(0.0, 0.0, 1.0))?;
+        Some(
+            basis
+                .iter()
+                .map(|b| 2.0 * e2.dot(b) / (scale * scale))
+                .collect(),
+        )
+    };
+    let on_grid: Vec<Option<Vec<f64>>> = if uniform {
+        (0..w).map(|at| weights(&|j| j as f64 * dt, at)).collect()
+    } else {
+        Vec::new()
+    };
     (0..n)
         .map(|k| {
             let lo = k.saturating_sub(half).min(n - w);
-            let window = lo..lo + w;
-            // Normal equations of p(τ) = c0 + c1·τ + c2·τ², τ = (t − t_k)/s scaled for
-            // conditioning.
-            let scale = (times[lo + w - 1] - times[lo]).max(f64::MIN_POSITIVE);
-            let mut m = nalgebra::Matrix3::<f64>::zeros();
-            let mut rhs = nalgebra::Matrix3x4::<f64>::zeros();
-            for j in window {
-                let tau = (times[j] - times[k]) / scale;
-                let basis = nalgebra::Vector3::new(1.0, tau, tau * tau);
-                m += basis * basis.transpose();
-                rhs += basis * values[j].transpose();
-            }
-            match m.lu().solve(&rhs) {
-                Some(c) => c.row(2).transpose() * (2.0 / (scale * scale)),
+            let own;
+            let wts = if uniform {
+                on_grid[k - lo].as_deref()
+            } else {
+                own = weights(&|j| times[lo + j] - times[lo], k - lo);
+                own.as_deref()
+            };
+            match wts {
+                Some(wts) => wts
+                    .iter()
+                    .zip(&values[lo..lo + w])
+                    .fold(Pose::zeros(), |acc, (c, v)| acc + *c * v),
                 None => Pose::zeros(),
             }
         })

@@ -9,6 +9,8 @@ the keyword arguments are the CLI's option names:
     r = pkm.check(robot, cf1, "tr1", profile="lab")  # r.to_dict() == `pkm check tr1 --json ...`
     best = pkm.optimize(robot, "tr5", vars=7)        # best.feasible, best["geometry"]
     out = pkm.evaluate(robot, cf1, poses)            # poses: (N, 4) array -> dict of arrays
+    ex = pkm.exercise("knee-extension", "patient.toml", from_deg=90, to_deg=80, speed_deg_s=10)
+    pkm.check(robot, cf1, ex["trajectory"])          # ex["pose"]: (N, 4), ex["knee_deg"]: (N,)
 
 Bad input raises ValueError with the library's message; an infeasible answer is a result with
 ``feasible == False``. Long calls release the interpreter, accept ``progress=callable(n)`` and
@@ -28,7 +30,9 @@ from ._pkm import (
     __version__,
     certify,
     check,
+    exercise,
     fk_all,
+    inspect,
     holes,
     optimize,
     plan,
@@ -86,7 +90,9 @@ __all__ = [
     "certify",
     "check",
     "evaluate",
+    "exercise",
     "fk_all",
+    "inspect",
     "holes",
     "optimize",
     "plan",

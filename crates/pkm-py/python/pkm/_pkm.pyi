@@ -240,3 +240,31 @@ def fk_all(
     *,
     profile: Optional[str] = None,
 ) -> PkmResult: ...
+def exercise(
+    kind: str,
+    patient: Union[str, "PathLike[str]", Dict[str, Any]],
+    *,
+    from_deg: Optional[float] = None,
+    to_deg: Optional[float] = None,
+    angles_deg: Optional[Sequence[float]] = None,
+    start_deg: Optional[float] = None,
+    return_to_start: Optional[bool] = None,
+    knee_deg: Optional[float] = None,
+    hip_deg: Optional[float] = None,
+    speed_deg_s: Optional[float] = None,
+    duration_s: Optional[float] = None,
+    motion: Optional[str] = None,
+    accel_deg_s2: Optional[float] = None,
+    hold_s: Optional[float] = None,
+    reps: Optional[int] = None,
+    rest_s: Optional[float] = None,
+    shift_mm: Optional[float] = None,
+    force_n: Optional[float] = None,
+    ramp_s: Optional[float] = None,
+    rate_hz: Optional[float] = None,
+    name: Optional[str] = None,
+) -> Dict[str, Any]: ...
+def inspect(
+    exercise: Exercise,
+    patient: Union[str, "PathLike[str]", Dict[str, Any]],
+) -> Dict[str, Any]: ...

@@ -1,0 +1,535 @@
+//! `pkm exercise`: prescriptions at the command line keep the leg model exactly, become files
+//! every command reads and the lab's controller files, and are checked; the refusals.
+
+mod common;
+use common::{lab_file, pkm, pkm_fails, pkm_json};
+use pkm_core::exercise::{Patient, EXAMPLE_PATIENT_TOML};
+use pkm_core::trajectory::Pose;
+use std::path::PathBuf;
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pkm-exercise-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The example patient, and the same leg placed for a drawer at 25° (knee above the platform
+/// origin at the home pose), left leg.
+fn patient_files(d: &std::path::Path) -> (String, String) {
+    let seated = d.join("seated.toml");
+    std::fs::write(&seated, EXAMPLE_PATIENT_TOML).unwrap();
+    let supine = d.join("supine.toml");
+    std::fs::write(
+        &supine,
+        EXAMPLE_PATIENT_TOML
+            .replace("hip_m = [0.45, 1.214]", "hip_m = [0.19, 1.622]")
+            .replace("side = \"right\"", "side = \"left\""),
+    )
+    .unwrap();
+    (seated.display().to_string(), supine.display().to_string())
+}
+
+fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap_or_else(|| panic!("not a number: {x}")))
+        .collect()
+}
+
+#[test]
+fn every_prescription_at_the_command_line_keeps_the_leg_model() {
+    let d = dir("kinds");
+    let (seated, supine) = patient_files(&d);
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "knee-extension",
+                "--from",
+                "90",
+                "--to",
+                "80",
+                "--speed",
+                "10",
+                "--hold",
+                "2",
+                "--reps",
+                "3",
+            ],
+            seated.as_str(),
+        ),
+        (
+            vec![
+                "heel-slide",
+                "--from",
+                "90",
+                "--to",
+                "100",
+                "--duration",
+                "3",
+                "--motion",
+                "sinusoidal",
+            ],
+            seated.as_str(),
+        ),
+        (
+            vec![
+                "targets",
+                "--angles",
+                "85,80",
+                "--hold",
+                "5",
+                "--speed",
+                "10",
+                "--motion",
+                "trapezoidal",
+                "--accel",
+                "30",
+            ],
+            seated.as_str(),
+        ),
+        (
+            vec![
+                "tibial-rotation",
+                "--knee",
+                "25",
+                "--from",
+                "-15",
+                "--to",
+                "15",
+                "--speed",
+                "10",
+            ],
+            supine.as_str(),
+        ),
+        (
+            vec![
+                "drawer",
+                "--knee",
+                "25",
+                "--shift-mm",
+                "6",
+                "--force",
+                "134",
+            ],
+            supine.as_str(),
+        ),
+    ];
+    for (args, patient_file) in cases {
+        let patient = Patient::from_file(std::path::Path::new(patient_file)).unwrap();
+        let mut a = vec!["exercise"];
+        a.extend(&args);
+        a.extend(["--patient", patient_file, "--json"]);
+        let j = pkm_json(&a, 0);
+        let s = &j["samples"];
+        let t = numbers(&s["t"]);
+        let knee = numbers(&s["knee_deg"]);
+        let poses = s["pose"].as_array().unwrap();
+        assert_eq!(t.len(), j["derived"]["samples"].as_u64().unwrap() as usize);
+        assert_eq!(poses.len(), t.len());
+        for (k, w) in t.windows(2).enumerate() {
+            assert!((w[1] - w[0] - 0.01).abs() < 1e-12, "{args:?} step at {k}");
+        }
+        let drawer = args[0] == "drawer";
+        for (k, x) in poses.iter().enumerate() {
+            let x = numbers(x);
+            let leg = patient.measure(&Pose::new(x[0], x[1], x[2], x[3]));
+            if !drawer {
+                assert!(leg.thigh_residual_m.abs() < 1e-9, "{args:?} at {}", t[k]);
+                assert!((leg.knee_flexion.to_degrees() - knee[k]).abs() < 1e-9);
+            }
+        }
+        let derived = &j["derived"];
+        let peak = derived["peak_speed"].as_f64().unwrap();
+        match args[0] {
+            "drawer" => {
+                // 6 mm over a 2 s minimum-jerk ramp: 1.875·6/2 mm/s.
+                assert!((peak - 5.625).abs() < 1e-9, "{peak}");
+                let f = s["force"].as_array().unwrap();
+                assert_eq!(f.len(), t.len());
+                let last_ramp = numbers(&f[250]);
+                // Full force at the hold (t = 2..3 s): 134 N, posterior on the platform.
+                assert!((last_ramp[0].hypot(last_ramp[1]) - 134.0).abs() < 1e-9);
+                assert!(knee.iter().all(|k| (k - 25.0).abs() < 1e-12));
+            }
+            "heel-slide" => {
+                // By duration: a 10° half-cosine in 3 s peaks at (π/2)·10/3 °/s.
+                assert!((peak - std::f64::consts::FRAC_PI_2 * 10.0 / 3.0).abs() < 1e-9);
+                assert!(s.get("force").is_none());
+            }
+            _ => assert!((peak - 10.0).abs() < 1e-6, "{args:?}: {peak}"),
+        }
+        if args[0] == "tibial-rotation" {
+            // The left leg: ψ = −(internal rotation); it starts at 15° external.
+            let psi0 = numbers(&poses[0])[3].to_degrees();
+            assert!((psi0 - 15.0).abs() < 1e-9, "{psi0}");
+        }
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_five_line_prescription_becomes_a_file_every_command_reads() {
+    let d = dir("file");
+    let _ = patient_files(&d);
+    let file = d.join("ke.toml");
+    std::fs::write(
+        &file,
+        "kind = \"knee-extension\"\nfrom_deg = 90\nto_deg = 80\nspeed_deg_s = 10\n\
+         patient = \"seated.toml\"\n",
+    )
+    .unwrap();
+    let f = file.display().to_string();
+    let out = d.join("ke_full.toml").display().to_string();
+    let j = pkm_json(&["exercise", "run", &f, "--out", &out, "--json"], 0);
+    assert_eq!(j["name"], "ke_full");
+    // hold 1 s, sweep 1.875 s, hold, sweep, hold.
+    assert!((j["derived"]["duration_s"].as_f64().unwrap() - 6.75).abs() < 1e-9);
+    // The written file is self-contained (the patient inline) and is a trajectory file.
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        written.contains("[patient]") && written.contains("hip_deg = 90.0"),
+        "{written}"
+    );
+    let seated = d.join("seated.toml").display().to_string();
+    let i = pkm_json(
+        &["exercise", "inspect", &out, "--patient", &seated, "--json"],
+        0,
+    );
+    assert_eq!(i["reachable"], true);
+    assert!((i["knee_deg"]["min"].as_f64().unwrap() - 80.0).abs() < 1e-9);
+    assert!((i["knee_deg"]["max"].as_f64().unwrap() - 90.0).abs() < 1e-9);
+    assert!(i["max_abs_thigh_residual_m"].as_f64().unwrap() < 1e-9);
+    for file in [&f, &out] {
+        let c = pkm_json(&["check", file, "--geometry", "cf1", "--json"], 0);
+        assert_eq!(c["samples"], 676);
+        assert_eq!(c["feasible"], true);
+    }
+    let h = pkm_json(&["holes", &out, "--json"], 0);
+    assert!(h["best"].is_object(), "{h}");
+    let o = pkm(&["optimize", &out, "--json"]);
+    assert!(matches!(o.status.code(), Some(0 | 1)), "{o:?}");
+    let o: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(o["geometry"].is_array(), "{o}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_layout_that_cannot_run_it_gets_a_verdict_and_the_way_out() {
+    let d = dir("verdict");
+    let (seated, _) = patient_files(&d);
+    let out = d.join("wide.toml").display().to_string();
+    let o = pkm(&[
+        "--geometry",
+        "cf1",
+        "exercise",
+        "knee-extension",
+        "--from",
+        "90",
+        "--to",
+        "70",
+        "--speed",
+        "10",
+        "--patient",
+        &seated,
+        "--check",
+        "--out",
+        &out,
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("INFEASIBLE: joint_angle"), "{text}");
+    assert!(
+        text.contains(&format!("pkm holes {out}")) && text.contains(&format!("pkm optimize {out}")),
+        "{text}"
+    );
+    let j = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "exercise",
+            "run",
+            &out,
+            "--check",
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(j["check"]["usable"], false);
+    let reason = &j["check"]["reason"];
+    assert_eq!(reason["constraint"], "limb 3 joint angle", "{reason}");
+    assert_eq!(reason["kind"], "nominal");
+    // The same crossing as with a 2 s first hold (4.40 s), one second earlier.
+    assert!(
+        (reason["t"].as_f64().unwrap() - 3.40).abs() < 0.011,
+        "{reason}"
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn lab_files_and_a_report_for_the_controller() {
+    let d = dir("lab");
+    let (_, supine) = patient_files(&d);
+    let lab = d.join("lab").display().to_string();
+    let report = d.join("report").display().to_string();
+    let o = pkm(&[
+        "--geometry",
+        "cf1",
+        "exercise",
+        "drawer",
+        "--knee",
+        "25",
+        "--shift-mm",
+        "6",
+        "--force",
+        "134",
+        "--patient",
+        &supine,
+        "--lab",
+        &lab,
+        "--report",
+        &report,
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{text} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let read = |f: &str| std::fs::read_to_string(d.join("lab").join(f)).unwrap();
+    let cart = read("ref_cart_drawer_cf1.txt");
+    let qinde = read("ref_qinde_drawer_cf1.txt");
+    let force = read("ref_Fent_drawer_cf1.txt");
+    assert_eq!(cart.lines().count(), 501);
+    assert_eq!(qinde.lines().count(), 501);
+    assert_eq!(force.lines().count(), 501);
+    // At the hold the patient pushes the boot back with 134 N (Fx, Fz columns).
+    let row: Vec<f64> = force
+        .lines()
+        .nth(250)
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!((row[0].hypot(row[1]) - 134.0).abs() < 1e-5, "{row:?}");
+    // The joint file is the inverse kinematics of the pose file.
+    let m = pkm_core::request::ModelSpec {
+        geometry: Some("cf1".into()),
+        ..Default::default()
+    }
+    .model()
+    .unwrap();
+    for (c, q) in cart.lines().zip(qinde.lines()).step_by(50) {
+        let x: Vec<f64> = c.split_whitespace().map(|v| v.parse().unwrap()).collect();
+        let l: Vec<f64> = q.split_whitespace().map(|v| v.parse().unwrap()).collect();
+        let k = m.kinematics(&Pose::new(x[0], x[1], x[2], x[3]));
+        for (i, li) in l.iter().enumerate() {
+            assert!((k.lengths[i] - li).abs() < 1e-6);
+        }
+    }
+    let page = std::fs::read_to_string(d.join("report").join("report.html")).unwrap();
+    assert!(page.contains("drawer_knee.svg") && page.contains("knee and hip flexion"));
+    assert!(d.join("report").join("drawer_knee.svg").exists());
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn refusals_name_the_reason() {
+    let d = dir("refusals");
+    let (seated, _) = patient_files(&d);
+    pkm_fails(&["exercise", "varus-valgus", "--angle", "5"], 2, "2T2R");
+    pkm_fails(&["exercise", "axial-translation"], 2, "|K - H| = Lf");
+    // The knee flexes past what the leg can reach with the foot's height held.
+    pkm_fails(
+        &[
+            "exercise",
+            "heel-slide",
+            "--from",
+            "90",
+            "--to",
+            "150",
+            "--speed",
+            "10",
+            "--patient",
+            &seated,
+        ],
+        2,
+        "the leg cannot reach the prescription at t = 7.09 s",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "80",
+            "--speed",
+            "10",
+        ],
+        2,
+        "--patient FILE is required",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "170",
+            "--speed",
+            "10",
+            "--patient",
+            &seated,
+        ],
+        2,
+        "--to must be in [0, 160]",
+    );
+    pkm_fails(
+        &[
+            "--geometry",
+            "cf2",
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "80",
+            "--speed",
+            "10",
+            "--patient",
+            &seated,
+        ],
+        2,
+        "--geometry names the layout of --check",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "80",
+            "--speed",
+            "10",
+            "--patient",
+            &seated,
+            "--profile",
+            "lab",
+        ],
+        2,
+        "used by --check, --lab and --report only",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "targets",
+            "--angles",
+            "85,80",
+            "--speed",
+            "10",
+            "--motion",
+            "trapezoidal",
+            "--accel",
+            "2",
+            "--patient",
+            &seated,
+        ],
+        2,
+        "never reaches",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "targets",
+            "--angles",
+            "85,x",
+            "--speed",
+            "10",
+            "--patient",
+            &seated,
+        ],
+        2,
+        "--angles: 'x' is not a number",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "drawer",
+            "--knee",
+            "25",
+            "--shift-mm",
+            "6",
+            "--force",
+            "134",
+            "--patient",
+            &seated,
+            "--check",
+            "--load",
+            "10,0,0",
+        ],
+        2,
+        "force",
+    );
+    let bad = d.join("bad.toml");
+    std::fs::write(&bad, "kind = \"knee-extension\"\nfrom_deg = 90\nto_deg = 80\nspeed_deg_s = 10\nshift_mm = 3\npatient = \"seated.toml\"\n").unwrap();
+    pkm_fails(
+        &["check", &bad.display().to_string()],
+        2,
+        "shift_mm does not apply to a knee-extension",
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn inspect_reads_the_lab_recordings_without_nan() {
+    let d = dir("inspect");
+    let (seated, _) = patient_files(&d);
+    for (name, robot) in [
+        ("bio/mus12", "upv-5p"),
+        ("bio/ramp", "upv-5p"),
+        ("ref_cart_TRR8_CF1_V1.txt", "upv-3ups-rpu"),
+        ("ref_cart_TRR15_CF1_VS1.txt", "upv-3ups-rpu"),
+        ("ref_cart_TRR6_CF3_VS1.txt", "upv-3ups-rpu"),
+    ] {
+        let Some(path) = lab_file(name) else { continue };
+        let p = path.display().to_string();
+        let mut args = vec![
+            "--robot",
+            robot,
+            "exercise",
+            "inspect",
+            "--patient",
+            &seated,
+            "--json",
+            "--series",
+        ];
+        if path.is_dir() {
+            args.extend(["--lab-dir", &p]);
+        } else {
+            args.push(&p);
+        }
+        let i = pkm_json(&args, 0);
+        let n = i["samples"].as_u64().unwrap() as usize;
+        for key in [
+            "knee_deg",
+            "hip_deg",
+            "tibial_rotation_deg",
+            "thigh_residual_m",
+        ] {
+            let v = numbers(&i["series"][key]);
+            assert_eq!(v.len(), n);
+            assert!(v.iter().all(|x| x.is_finite()), "{name} {key}");
+        }
+        assert!(i["max_abs_thigh_residual_m"].as_f64().unwrap().is_finite());
+        // The example leg does not fit the lab's recordings: reported, not hidden.
+        assert_eq!(i["reachable"], false, "{name}");
+        assert!(i["unreachable_samples"].as_u64().unwrap() > 0);
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
