@@ -845,6 +845,7 @@ fn check(
         }
         .spec()?,
         builds,
+        series: None,
     };
     ok(request.validate())?;
     let watch = Watch::new(None);

@@ -32,6 +32,77 @@ pub struct CheckRequest {
     /// Builds within `limits.tolerance` (default 256, at most 100,000).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub builds: Option<usize>,
+    /// Return the per-sample values too, thinned to at most this many samples (2..=100,000):
+    /// what an interactive page draws.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<usize>,
+}
+
+/// The most samples a check's series may return.
+pub const MAX_SERIES: usize = 100_000;
+
+/// A check's per-sample values (thinned to `series` samples, both ends kept): lengths, det Φx,
+/// OTS, joint angles, forces and the platform's anchor points for drawing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckSeries {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// Poses `[xm, zm, θ, ψ]` (m, rad).
+    pub pose: Vec<[f64; 4]>,
+    /// Actuator lengths q13 q23 q33 q42 (m).
+    pub lengths_m: Vec<[f64; 4]>,
+    /// det Φx.
+    pub det: Vec<f64>,
+    /// Smallest OTS angle (deg).
+    pub ots_deg: Vec<f64>,
+    /// Joint angles of the four limbs (deg).
+    pub joint_angles_deg: Vec<[f64; 4]>,
+    /// Actuator forces (N); null where det Φx = 0.
+    pub forces_n: Vec<Option<[f64; 4]>>,
+    /// The platform anchor points P1..P4 in the fixed frame (m).
+    pub platform_points: Vec<[[f64; 3]; 4]>,
+    /// The base anchors A1..A4 in the fixed frame (m).
+    pub base_anchors: [[f64; 3]; 4],
+}
+
+impl CheckSeries {
+    /// The series of `evals` at `times`, every `stride`-th sample and the last.
+    fn of(
+        model: &Model,
+        times: &[f64],
+        evals: &[crate::evaluation::PoseEvaluation],
+        max: usize,
+    ) -> CheckSeries {
+        let n = evals.len();
+        let stride = n.div_ceil(max.max(2) - 1).max(1);
+        let mut picks: Vec<usize> = (0..n).step_by(stride).collect();
+        if picks.last() != Some(&(n - 1)) {
+            picks.push(n - 1);
+        }
+        let v3 = |v: &nalgebra::Vector3<f64>| [v.x, v.y, v.z];
+        CheckSeries {
+            t: picks.iter().map(|&k| times[k]).collect(),
+            pose: picks.iter().map(|&k| evals[k].pose.into()).collect(),
+            lengths_m: picks.iter().map(|&k| evals[k].lengths.into()).collect(),
+            det: picks.iter().map(|&k| evals[k].det).collect(),
+            ots_deg: picks.iter().map(|&k| evals[k].ots.min_deg).collect(),
+            joint_angles_deg: picks.iter().map(|&k| evals[k].joint_angles_deg).collect(),
+            forces_n: picks
+                .iter()
+                .map(|&k| evals[k].forces.map(|f| f.into()))
+                .collect(),
+            platform_points: picks
+                .iter()
+                .map(|&k| {
+                    model
+                        .kinematics(&evals[k].pose)
+                        .platform_points
+                        .map(|p| v3(&p))
+                })
+                .collect(),
+            base_anchors: model.base_anchors().map(|a| v3(&a)),
+        }
+    }
 }
 
 /// The answer: the check's report (`pkm check --json`), the gate's verdict and its reason.
@@ -45,6 +116,9 @@ pub struct CheckAnswer {
     /// Why not usable.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<Reason>,
+    /// The per-sample values, when asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub series: Option<CheckSeries>,
     /// Notes on reading the exercise, for the user.
     #[serde(skip)]
     pub notes: Vec<String>,
@@ -141,6 +215,16 @@ impl CheckRequest {
                 return Err(RequestError::new("builds", b, format!("at most {MAX_BUILDS}")).into());
             }
         }
+        if let Some(s) = self.series {
+            if !(2..=MAX_SERIES).contains(&s) {
+                return Err(RequestError::new(
+                    "series",
+                    s,
+                    format!("the series keeps 2 to {MAX_SERIES} samples"),
+                )
+                .into());
+            }
+        }
         Ok(())
     }
 
@@ -167,8 +251,11 @@ impl CheckRequest {
         let mut notes = exercise.notes;
         notes.extend(short_segments(t, &samples));
         let n = samples.len();
-        let (mut report, _) =
+        let (mut report, evals) =
             check_with_progress(&model, t, &samples, &opts, &|k| on_progress(k, n))?;
+        let series = self
+            .series
+            .map(|max| CheckSeries::of(&model, &samples.times, &evals, max));
         if let Some(tol) = self.limits.tolerance()? {
             let builds = self.builds.unwrap_or(DEFAULT_BUILDS);
             report.tolerance = Some(check_builds(&model, t, &samples, &opts, &tol, builds, 1)?);
@@ -178,6 +265,7 @@ impl CheckRequest {
             usable: acceptance.usable(),
             reason: check_with_builds_reason(&report),
             report,
+            series,
             notes,
             robot: model.robot().name.clone(),
         })

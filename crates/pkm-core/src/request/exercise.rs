@@ -104,6 +104,7 @@ impl ExerciseRequest {
                 load: self.load.clone(),
                 limits: self.limits,
                 builds: None,
+                series: None,
             };
             Some(request.run(on_progress)?)
         } else {

@@ -308,6 +308,10 @@ pub struct CheckArgs {
     /// (default 256; needs --tolerance).
     #[arg(long, value_name = "N")]
     pub builds: Option<usize>,
+    /// Add the per-sample values (lengths, det Φx, OTS, joint angles, forces, platform points)
+    /// to the JSON output, thinned to at most N samples.
+    #[arg(long, value_name = "N", requires = "json")]
+    pub series: Option<usize>,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -409,6 +413,7 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
         load: a.load.spec()?,
         limits: a.limits.spec()?,
         builds: a.builds,
+        series: a.series,
     };
     let bar =
         super::progress::Progress::delayed(0, "check", a.json, std::time::Duration::from_secs(1));
