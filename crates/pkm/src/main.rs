@@ -3,6 +3,7 @@
 #![forbid(unsafe_code)]
 
 mod cli;
+mod serve;
 
 fn main() {
     std::process::exit(cli::main_with_args(std::env::args_os()));

@@ -34,6 +34,9 @@ pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
         limits: a.limits.spec()?,
         boxes: Some(a.boxes),
     };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let answer = request.run()?;
     for n in &answer.notes {
         eprintln!("note: {n}");

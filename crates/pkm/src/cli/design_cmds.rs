@@ -136,6 +136,9 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         objective: a.objective.parse()?,
     };
     request.validate()?;
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let starts = if a.paper { 1 } else { a.starts };
     let bar = super::progress::Progress::new((starts * a.seeds) as u64, "starts", a.json);
     let outcome = request.run(&|| bar.inc())?;
@@ -258,6 +261,9 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             .parse()
             .map_err(|e: Error| e.context("--dynamics"))?,
     };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let robot = model.robot()?;
     let setup = request.setup(&robot)?;
     let per_exercise = setup.options.multistart.starts as u64 * 2;

@@ -362,6 +362,17 @@ fn angle_list(spec: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// True for the subcommands that generate (and state an exercise request).
+pub(super) fn states_a_request(c: &ExerciseCommand) -> bool {
+    !matches!(
+        c,
+        ExerciseCommand::Patient { .. }
+            | ExerciseCommand::Inspect(_)
+            | ExerciseCommand::VarusValgus(_)
+            | ExerciseCommand::AxialTranslation(_)
+    )
+}
+
 fn kind_refusal(kind: &str) -> Error {
     match kind.parse::<Kind>() {
         Err(e) => e,
@@ -466,6 +477,9 @@ fn run_prescription(
         load: o.load.spec()?,
         limits: o.limits.spec()?,
     };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let answer = request
         .run(&|_, _| {})
         .map_err(|e| if from_file { e } else { flag_message(e) })?;

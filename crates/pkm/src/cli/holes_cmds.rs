@@ -190,6 +190,9 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         certify: a.certify,
     };
     request.validate()?;
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let bar = super::progress::Progress::delayed(
         1,
         if a.suggest { "exercises" } else { "layouts" },
@@ -369,6 +372,9 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
         load: a.common.load.spec()?,
         limits: a.common.limits.spec()?,
     };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let answer = request.run(&|_| {})?;
     let p = &answer.plan;
     if a.common.json {

@@ -30,6 +30,10 @@ pub struct Cli {
     /// Robot and layout options, shared by every command.
     #[command(flatten)]
     pub model: ModelArgs,
+    /// Print the request JSON this command line states (the body `pkm serve` answers at
+    /// `POST /api/<question>`) instead of answering it.
+    #[arg(long, global = true)]
+    pub print_request: bool,
     /// The command to run.
     #[command(subcommand)]
     pub command: Command,
@@ -178,6 +182,9 @@ pub enum Command {
     Plan(holes_cmds::PlanArgs),
     /// Write a self-contained HTML report (with its SVG figures) for exercises on a layout.
     Report(report_cmds::ReportArgs),
+    /// A local web server: the interactive designer page and a JSON API over the same
+    /// questions (`POST /api/<question>` with a request JSON, see --print-request).
+    Serve(crate::serve::ServeArgs),
 }
 
 /// `pkm robot ...`
@@ -281,8 +288,47 @@ pub(crate) fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<
     }
 }
 
+/// Set by `--print-request`: commands print their request instead of running it.
+static PRINT_REQUEST: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// With `--print-request`, print `request` as JSON and return true (the command then stops).
+pub(crate) fn print_request<T: serde::Serialize>(request: &T) -> Result<bool> {
+    if PRINT_REQUEST.load(std::sync::atomic::Ordering::Relaxed) {
+        print_json(request)?;
+        return Ok(true);
+    }
+    Ok(false)
+}
+
 /// Run a parsed command line; `Ok(code)` is 0 (success) or 1 (an honest negative answer).
 pub fn run(cli: &Cli) -> Result<i32> {
+    if cli.print_request {
+        let asks = matches!(
+            &cli.command,
+            Command::Pose(_)
+                | Command::Fk(_)
+                | Command::Check(_)
+                | Command::Certify(_)
+                | Command::Optimize(_)
+                | Command::Study(_)
+                | Command::Holes(_)
+                | Command::Plan(_)
+        ) || matches!(
+            &cli.command,
+            Command::Exercise(c) if exercise_cmds::states_a_request(c)
+        );
+        if !asks {
+            return Err(Error::input(
+                "--print-request: this command is not a question the server answers (pose, fk, \
+                 check, certify, optimize, study, holes, plan, exercise)",
+            ));
+        }
+        PRINT_REQUEST.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+    if let Command::Serve(a) = &cli.command {
+        refuse_layout_options(&cli.model, "serve")?;
+        return crate::serve::serve_cmd(a);
+    }
     match &cli.command {
         Command::Robot(RobotCommand::Show { .. }) => {
             refuse_layout_options(&cli.model, "robot show")?
@@ -350,6 +396,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Report(a) => report_cmds::report_cmd(&cli.model, a),
         Command::Holes(a) => holes_cmds::holes_cmd(&cli.model, a),
         Command::Plan(a) => holes_cmds::plan_cmd(&cli.model, a),
+        Command::Serve(a) => crate::serve::serve_cmd(a),
     }
 }
 

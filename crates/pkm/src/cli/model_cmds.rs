@@ -219,6 +219,9 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
             .transpose()?,
         load: a.load.spec()?,
     };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let r = request.run()?;
     if a.json {
         print_json(&r)?;
@@ -339,6 +342,12 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
         ));
     }
     if let Some(file) = &a.qinde {
+        if super::print_request(&())? {
+            return Err(Error::input(
+                "--print-request: a joint file's continuation is not a question the server \
+                 answers; give --lengths",
+            ));
+        }
         return fk_continuation(model, a, file);
     }
     let spec = a
@@ -360,6 +369,9 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
             .map(|p| p.parse().map_err(|e: Error| e.context("--profile")))
             .transpose()?,
     };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let r = match request.run()? {
         FkAnswer::All(all) => return fk_all(&all, a.json),
         FkAnswer::One(r) => r,

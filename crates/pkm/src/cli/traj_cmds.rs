@@ -415,6 +415,9 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
         builds: a.builds,
         series: a.series,
     };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
     let bar =
         super::progress::Progress::delayed(0, "check", a.json, std::time::Duration::from_secs(1));
     let answer = request.run(&|k, n| bar.set_of(k as u64, n as u64))?;

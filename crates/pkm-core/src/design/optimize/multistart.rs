@@ -161,6 +161,17 @@ pub(super) fn multistart(
         .collect()
 }
 
+/// A start not solved (the search was asked to stop).
+fn skipped(problem: &DesignProblem, x0: &[f64]) -> LocalResult {
+    LocalResult {
+        x: x0.to_vec(),
+        values: problem.values(x0),
+        feasible: false,
+        evaluations: 0,
+        status: crate::design::solver::SolveStatus::Failed,
+    }
+}
+
 /// Local solves from `starts`: every start screened with a short budget, the best few then
 /// continued to convergence (or, with `screen_evals = 0`, all solved to convergence).
 fn multistart_results(
@@ -180,12 +191,20 @@ fn multistart_results(
         .par_iter()
         .enumerate()
         .map(|(i, x0)| {
+            // Asked to stop: the remaining starts are skipped (each takes milliseconds, so
+            // the search ends within a fraction of a second); the caller returns the error.
+            if crate::interrupt::requested() {
+                return (i, skipped(problem, x0));
+            }
             let r = solve_from(problem, solver, x0, opts, budget);
             on_start_done();
             (i, r)
         })
         .collect();
     let mut evaluations: usize = screened.iter().map(|r| r.1.evaluations).sum();
+    if crate::interrupt::requested() {
+        return (screened, evaluations, Vec::new());
+    }
     if !screening {
         let all = (0..screened.len()).collect();
         let mut results = screened;

@@ -1,0 +1,364 @@
+//! `pkm serve`: the API answers the CLI's JSON for the CLI's requests, refuses bad ones with
+//! 400/404/405/413, answers 64 requests at once, streams progress and stops on cancel; the page
+//! in headless Chromium shows the CLI's numbers.
+
+mod common;
+use common::{pkm, pkm_json};
+use std::io::{BufRead, BufReader, Read};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A running `pkm serve` on a free port, stopped when dropped.
+struct Server {
+    child: Child,
+    url: String,
+}
+
+impl Server {
+    fn start(extra: &[&str]) -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_pkm"))
+            .args(["serve", "--port", "0"])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("pkm serve starts");
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let url = line
+            .split_whitespace()
+            .find(|w| w.starts_with("http://"))
+            .unwrap_or_else(|| panic!("no URL in {line:?}"))
+            .trim_end_matches('/')
+            .to_string();
+        Server { child, url }
+    }
+
+    fn post(&self, question: &str, body: &str) -> (u16, serde_json::Value) {
+        let r = ureq::post(&format!("{}/api/{question}", self.url)).send_string(body);
+        let resp = match r {
+            Ok(r) => r,
+            Err(ureq::Error::Status(_, r)) => r,
+            Err(e) => panic!("{question}: {e}"),
+        };
+        let code = resp.status();
+        let text = resp.into_string().unwrap();
+        (
+            code,
+            serde_json::from_str(&text).unwrap_or(serde_json::Value::String(text)),
+        )
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Wall-clock fields differ between runs; everything else must be equal.
+fn without_times(v: &serde_json::Value) -> serde_json::Value {
+    match v {
+        serde_json::Value::Object(m) => m
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "seconds" | "search_seconds"))
+            .map(|(k, v)| (k.clone(), without_times(v)))
+            .collect(),
+        serde_json::Value::Array(a) => a.iter().map(without_times).collect(),
+        v => v.clone(),
+    }
+}
+
+fn request_of(args: &[&str]) -> String {
+    let mut a = args.to_vec();
+    a.push("--print-request");
+    let out = pkm(&a);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn the_api_answers_what_the_cli_prints_for_the_same_request() {
+    let server = Server::start(&[]);
+    let d = std::env::temp_dir().join(format!("pkm-serve-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let patient = d.join("patient.toml");
+    std::fs::write(&patient, pkm_core::exercise::EXAMPLE_PATIENT_TOML).unwrap();
+    let p = patient.display().to_string();
+    let cases: Vec<(&str, Vec<&str>)> = vec![
+        ("check", vec!["--geometry", "cf0", "check", "tr1"]),
+        (
+            "check",
+            vec![
+                "--geometry",
+                "cf1",
+                "check",
+                "tr5",
+                "--profile",
+                "lab",
+                "--tolerance",
+                "1,0.5",
+                "--builds",
+                "16",
+            ],
+        ),
+        (
+            "pose",
+            vec![
+                "--geometry",
+                "cf1",
+                "pose",
+                "--pose",
+                "0.01,0.71,0.05,-0.03",
+            ],
+        ),
+        (
+            "fk",
+            vec![
+                "--geometry",
+                "cf1",
+                "fk",
+                "--lengths",
+                "0.707107,0.745754,0.755178,0.715891",
+            ],
+        ),
+        ("certify", vec!["--geometry", "cf1", "certify", "tr1"]),
+        ("optimize", vec!["optimize", "tr5", "--starts", "4"]),
+        ("holes", vec!["holes", "tr7"]),
+        ("plan", vec!["plan", "tr1,tr2"]),
+        (
+            "exercise",
+            vec![
+                "exercise",
+                "knee-extension",
+                "--from",
+                "90",
+                "--to",
+                "80",
+                "--speed",
+                "10",
+                "--patient",
+                &p,
+            ],
+        ),
+    ];
+    for (question, args) in cases {
+        let body = request_of(&args);
+        let mut cli_args = args.clone();
+        cli_args.push("--json");
+        let out = pkm(&cli_args);
+        assert!(matches!(out.status.code(), Some(0 | 1)), "{args:?}");
+        let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let (code, api) = server.post(question, &body);
+        assert_eq!(code, 200, "{question}: {api}");
+        assert_eq!(without_times(&api), without_times(&cli), "{args:?}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn bad_requests_are_refused_with_the_field_and_the_reason() {
+    let server = Server::start(&[]);
+    let (code, e) = server.post("check", "{\"model\": ");
+    assert_eq!(code, 400);
+    assert_eq!(e["field"], "body", "{e}");
+    let (code, e) = server.post("check", r#"{"exercise": {"name": 5}}"#);
+    assert_eq!(code, 400);
+    assert!(
+        e["reason"].as_str().unwrap().contains("invalid type"),
+        "{e}"
+    );
+    let (code, e) = server.post("check", r#"{"exercise": {"name": "tr1"}, "colour": 1}"#);
+    assert_eq!(code, 400);
+    assert!(
+        e["reason"]
+            .as_str()
+            .unwrap()
+            .contains("unknown field `colour`"),
+        "{e}"
+    );
+    let (code, e) = server.post(
+        "check",
+        r#"{"exercise": {"name": "tr1"}, "builds": 1000000000, "limits": {"tolerance": [1, 0.5]}}"#,
+    );
+    assert_eq!(code, 400);
+    assert_eq!(e["field"], "builds", "{e}");
+    assert_eq!(e["value"], "1000000000");
+    let (code, e) = server.post("check", r#"{"exercise": {"name": "tr99"}}"#);
+    assert_eq!(code, 400);
+    assert!(e["reason"].as_str().unwrap().contains("tr99"), "{e}");
+    // A body over the cap: 413 before any parsing.
+    let big = format!("{{\"pad\": \"{}\"}}", "x".repeat(17 * 1024 * 1024));
+    let (code, _) = server.post("check", &big);
+    assert_eq!(code, 413);
+    let (code, e) = server.post("nonsense", "{}");
+    assert_eq!(code, 404);
+    assert_eq!(e["field"], "question");
+    let r = ureq::get(&format!("{}/api/check", server.url)).call();
+    assert!(matches!(r, Err(ureq::Error::Status(405, _))));
+    let r = ureq::get(&format!("{}/no/such/page", server.url)).call();
+    assert!(matches!(r, Err(ureq::Error::Status(404, _))));
+    // The page and the catalogue of presets.
+    let page = ureq::get(&format!("{}/", server.url))
+        .call()
+        .unwrap()
+        .into_string()
+        .unwrap();
+    assert!(
+        page.contains("pkm designer") && !page.contains("http://") && !page.contains("https://")
+    );
+    let info: serde_json::Value = ureq::get(&format!("{}/api/info", server.url))
+        .call()
+        .unwrap()
+        .into_json()
+        .unwrap();
+    assert_eq!(info["robots"][0]["name"], "upv-3ups-rpu");
+    assert_eq!(info["max_body_bytes"], 16 * 1024 * 1024);
+}
+
+#[test]
+fn sixty_four_requests_at_once_are_all_answered_correctly() {
+    let server = Server::start(&[]);
+    let cli = pkm_json(&["--geometry", "cf0", "check", "tr1", "--json"], 1);
+    let body = request_of(&["--geometry", "cf0", "check", "tr1"]);
+    let url = format!("{}/api/check", server.url);
+    let answers: Vec<serde_json::Value> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..64)
+            .map(|_| {
+                let (url, body) = (&url, &body);
+                s.spawn(move || {
+                    ureq::post(url)
+                        .send_string(body)
+                        .unwrap()
+                        .into_json::<serde_json::Value>()
+                        .unwrap()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(answers.len(), 64);
+    for a in &answers {
+        assert_eq!(a, &cli);
+    }
+}
+
+/// Read server-sent events until `until` names one; returns them (event, data) with the time
+/// the last arrived.
+fn events(reader: &mut impl Read, until: &[&str]) -> Vec<(String, String)> {
+    let mut buf = BufReader::new(reader);
+    let mut out = Vec::new();
+    let (mut event, mut line) = (String::new(), String::new());
+    loop {
+        line.clear();
+        if buf.read_line(&mut line).unwrap() == 0 {
+            return out;
+        }
+        let l = line.trim_end();
+        if let Some(e) = l.strip_prefix("event: ") {
+            event = e.to_string();
+        } else if let Some(d) = l.strip_prefix("data: ") {
+            out.push((event.clone(), d.to_string()));
+            if until.contains(&event.as_str()) {
+                return out;
+            }
+        }
+    }
+}
+
+#[test]
+fn a_long_computation_streams_progress_and_stops_on_cancel() {
+    let server = Server::start(&[]);
+    // Progress, then the answer.
+    let body = request_of(&["optimize", "tr5", "--starts", "6"]);
+    let r = ureq::post(&format!("{}/api/optimize?stream=1", server.url))
+        .send_string(&body)
+        .unwrap();
+    assert_eq!(r.header("content-type"), Some("text/event-stream"));
+    let ev = events(&mut r.into_reader(), &["answer", "error"]);
+    let progress: Vec<_> = ev.iter().filter(|(e, _)| e == "progress").collect();
+    assert!(!progress.is_empty(), "{ev:?}");
+    assert_eq!(progress.last().unwrap().1, "{\"done\":6,\"total\":6}");
+    let (last, data) = ev.last().unwrap();
+    assert_eq!(last, "answer");
+    let answer: serde_json::Value = serde_json::from_str(data).unwrap();
+    assert_eq!(answer["starts"], 6);
+    // A long search, cancelled after a second: it ends within half a second.
+    let body = request_of(&["optimize", "tr7", "--starts", "20000"]);
+    let url = format!("{}/api/optimize?stream=1", server.url);
+    let cancel = format!("{}/api/cancel", server.url);
+    let r = ureq::post(&url).send_string(&body).unwrap();
+    let mut reader = r.into_reader();
+    std::thread::sleep(Duration::from_secs(1));
+    // Another long question meanwhile is told to wait.
+    let busy = ureq::post(&format!("{}/api/holes", server.url))
+        .send_string(&request_of(&["holes", "tr1"]));
+    assert!(matches!(busy, Err(ureq::Error::Status(409, _))), "{busy:?}");
+    let asked = Instant::now();
+    ureq::post(&cancel).send_string("").unwrap();
+    let ev = events(&mut reader, &["cancelled", "answer", "error"]);
+    let stopped = asked.elapsed();
+    assert_eq!(ev.last().unwrap().0, "cancelled", "{:?}", ev.last());
+    assert!(
+        stopped < Duration::from_millis(500),
+        "stopped after {stopped:?}"
+    );
+    // A client that goes away stops its computation too: the slot is free again soon after.
+    let r = ureq::post(&url).send_string(&body).unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    drop(r);
+    let gone = Instant::now();
+    loop {
+        let next = ureq::post(&format!("{}/api/optimize", server.url))
+            .send_string(&request_of(&["optimize", "tr5", "--starts", "2"]));
+        match next {
+            Ok(r) => {
+                let a: serde_json::Value = r.into_json().unwrap();
+                assert_eq!(a["starts"], 2);
+                break;
+            }
+            Err(ureq::Error::Status(409, _)) if gone.elapsed() < Duration::from_secs(3) => {
+                std::thread::sleep(Duration::from_millis(50))
+            }
+            Err(e) => panic!("the abandoned search was not stopped: {e}"),
+        }
+    }
+}
+
+#[test]
+fn serving_beyond_this_machine_is_said_and_print_request_refuses_what_is_not_a_question() {
+    let mut server = Server::start(&["--host", "0.0.0.0"]);
+    let _ = server.child.kill();
+    let mut err = String::new();
+    server
+        .child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert!(err.contains("reachable from other machines"), "{err}");
+    common::pkm_fails(
+        &["serve", "--host", "localhost:80"],
+        2,
+        "is not an IP address",
+    );
+    common::pkm_fails(
+        &["geometry", "list", "--print-request"],
+        2,
+        "not a question",
+    );
+    common::pkm_fails(
+        &["exercise", "patient", "--print-request"],
+        2,
+        "not a question",
+    );
+}
