@@ -314,8 +314,30 @@ fn exercise_generation(c: &mut Criterion) {
     group.finish();
 }
 
+/// What `pkm serve` does for one slider move of its page: parse the check request (a layout's 11
+/// numbers, a 20 s exercise at 100 Hz, the series for drawing), check, write the answer's JSON.
+fn slider_move(c: &mut Criterion) {
+    use pkm_core::request::CheckRequest;
+    let body = r#"{"model": {"robot": "upv-3ups-rpu", "geometry_values": [0.4, 0.4, 0.4, 0.1,
+        1.5707963, 0.7853982, 0.3, 0.3, 0.3, 0.8726646, 1.5707963]}, "exercise": {"name": "tr7"},
+        "load": {"force": [45, 0, -45]}, "limits": {"profile": "paper"}, "series": 800}"#;
+    let mut group = c.benchmark_group("serve");
+    group.bench_function(
+        "slider move: check request on a 20 s exercise at 100 Hz, with series, as JSON",
+        |b| {
+            b.iter(|| {
+                let r: CheckRequest = serde_json::from_str(black_box(body)).unwrap();
+                let a = r.run(&|_, _| {}).unwrap();
+                black_box(serde_json::to_string(&a).unwrap())
+            })
+        },
+    );
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    slider_move,
     exercise_generation,
     certification,
     holes,

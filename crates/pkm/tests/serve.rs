@@ -195,10 +195,24 @@ fn bad_requests_are_refused_with_the_field_and_the_reason() {
     let (code, e) = server.post("check", r#"{"exercise": {"name": "tr99"}}"#);
     assert_eq!(code, 400);
     assert!(e["reason"].as_str().unwrap().contains("tr99"), "{e}");
-    // A body over the cap: 413 before any parsing.
-    let big = format!("{{\"pad\": \"{}\"}}", "x".repeat(17 * 1024 * 1024));
-    let (code, _) = server.post("check", &big);
-    assert_eq!(code, 413);
+    // A body over the cap: 413 on its announced length, before it is read (a client still
+    // sending would see the connection closed, so the request is written by hand).
+    {
+        use std::io::Write;
+        let addr = server.url.trim_start_matches("http://");
+        let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+        write!(
+            tcp,
+            "POST /api/check HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n\
+             Content-Length: {}\r\n\r\n{{\"pad\": \"",
+            17 * 1024 * 1024
+        )
+        .unwrap();
+        tcp.write_all(&[b'x'; 65536]).unwrap();
+        let mut status = String::new();
+        BufReader::new(tcp).read_line(&mut status).unwrap();
+        assert!(status.starts_with("HTTP/1.1 413"), "{status}");
+    }
     let (code, e) = server.post("nonsense", "{}");
     assert_eq!(code, 404);
     assert_eq!(e["field"], "question");

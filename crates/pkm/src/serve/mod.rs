@@ -14,9 +14,9 @@
 //! 400 with `{field, value, reason}`, bodies over [`MAX_BODY_BYTES`] 413, unknown routes 404.
 //! The server writes no file.
 
-use axum::body::Bytes;
+use axum::body::{Body, Bytes};
 use axum::extract::{DefaultBodyLimit, Path, Query, State};
-use axum::http::{header, StatusCode};
+use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
@@ -272,12 +272,37 @@ impl Drop for CancelOnDrop {
     }
 }
 
+/// 413 with the cap.
+fn too_large() -> Response {
+    error_response(
+        StatusCode::PAYLOAD_TOO_LARGE,
+        RequestError::new(
+            "body",
+            "",
+            format!("the request body is larger than {MAX_BODY_BYTES} bytes"),
+        ),
+    )
+}
+
 async fn question(
     State(state): State<AppState>,
     Path(q): Path<String>,
     Query(params): Query<StreamParam>,
-    body: Bytes,
+    headers: HeaderMap,
+    body: Body,
 ) -> Response {
+    // Refused on its announced length, before a byte of it is read.
+    let announced = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if announced.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
+        return too_large();
+    }
+    let body: Bytes = match axum::body::to_bytes(body, MAX_BODY_BYTES).await {
+        Ok(b) => b,
+        Err(_) => return too_large(),
+    };
     if !QUESTIONS.contains(&q.as_str()) {
         return error_response(
             StatusCode::NOT_FOUND,
