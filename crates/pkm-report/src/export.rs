@@ -190,6 +190,27 @@ pub fn export(
     dir: &Path,
     name: &str,
 ) -> Result<ExportOutcome> {
+    let (mut outcome, files) = export_contents(model, traj, rate_hz, opts, dir, name)?;
+    if outcome.reason.is_none() {
+        crate::fs::write_all_atomic(&files)?;
+        outcome.exported = true;
+    }
+    Ok(outcome)
+}
+
+/// A file to write: its path and its bytes.
+pub type FileContents = (std::path::PathBuf, Vec<u8>);
+
+/// [`export`] without writing: the outcome (with the files' paths under `dir`, `exported`
+/// false) and the files' contents, none when the layout cannot run the rows (for a download).
+pub fn export_contents(
+    model: &Model,
+    traj: &Trajectory,
+    rate_hz: f64,
+    opts: &CheckOptions,
+    dir: &Path,
+    name: &str,
+) -> Result<(ExportOutcome, Vec<FileContents>)> {
     let rows = controller_rows(model, traj, rate_hz)?;
     let replay = Trajectory::Recorded(rows.as_recorded(name)?);
     let times: Vec<f64> = (0..rows.cart.len())
@@ -221,7 +242,7 @@ pub fn export(
             model.label(),
             names.join(", ")
         ));
-        return Ok(outcome);
+        return Ok((outcome, Vec::new()));
     }
     let cart = dir.join(format!("ref_cart_{name}.txt"));
     let qinde = dir.join(format!("ref_qinde_{name}.txt"));
@@ -257,11 +278,9 @@ pub fn export(
     if let (Some(p), Some(f)) = (&force_path, &rows.force) {
         written.push((p.clone(), lab_text(f)));
     }
-    crate::fs::write_all_atomic(&written)?;
-    outcome.exported = true;
     outcome.force = force_path.map(|p| p.display().to_string());
     outcome.cart = Some(cart.display().to_string());
     outcome.qinde = Some(qinde.display().to_string());
     outcome.metadata = Some(meta_path.display().to_string());
-    Ok(outcome)
+    Ok((outcome, written))
 }

@@ -165,6 +165,72 @@ fn the_api_answers_what_the_cli_prints_for_the_same_request() {
 }
 
 #[test]
+fn the_controller_files_and_dropped_files_come_back_in_the_answer() {
+    let server = Server::start(&[]);
+    let d = std::env::temp_dir().join(format!("pkm-serve-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    let out = d.display().to_string();
+    let args = ["--geometry", "cf1", "export", "tr1", "--out", &out];
+    let cli = pkm_json(&[&args[..], &["--json"]].concat(), 0);
+    let (code, api) = server.post("export", &request_of(&args));
+    assert_eq!(code, 200, "{api}");
+    assert_eq!(api["check"], cli["check"]);
+    assert_eq!(api["rows"], cli["rows"]);
+    assert_eq!(api["cart"], "ref_cart_tr1_cf1.txt");
+    for f in ["ref_cart_tr1_cf1.txt", "ref_qinde_tr1_cf1.txt"] {
+        let written = std::fs::read_to_string(d.join(f)).unwrap();
+        assert_eq!(api["files"][f].as_str().unwrap(), written, "{f}");
+    }
+    // CF0 cannot run Tr1: the reason, and no file.
+    let (code, api) = server.post(
+        "export",
+        &request_of(&["--geometry", "cf0", "export", "tr1", "--out", &out]),
+    );
+    assert_eq!(code, 200);
+    assert!(
+        api["reason"].as_str().unwrap().contains("cannot run it"),
+        "{api}"
+    );
+    assert!(api["files"].as_object().unwrap().is_empty());
+    // A trajectory file's text and a lab pose file's text become inline exercises.
+    let toml = pkm_core::trajectory::builtin_toml("tr2").unwrap();
+    let body = serde_json::json!({"kind": "trajectory", "name": "mine.toml", "text": toml});
+    let (code, read) = server.post("read", &body.to_string());
+    assert_eq!(code, 200, "{read}");
+    let request = serde_json::json!({"model": {"geometry": "cf1"}, "exercise": {"inline": read["trajectory"]}});
+    let (_, inline) = server.post("check", &request.to_string());
+    let named = pkm_json(&["--geometry", "cf1", "check", "tr2", "--json"], 0);
+    assert_eq!(inline["margins"], named["margins"]);
+    // The file names itself (`name = "tr2"`), as a file read from disk would.
+    assert_eq!(inline["trajectory"], "tr2");
+    let body = serde_json::json!({"kind": "trajectory", "name": "ref_cart_x.txt", "text": "0 0.7 0 0\n0.001 0.7 0 0\n"});
+    let (code, read) = server.post("read", &body.to_string());
+    assert_eq!(code, 200, "{read}");
+    assert!((read["duration_s"].as_f64().unwrap() - 0.01).abs() < 1e-12);
+    let body = serde_json::json!({"kind": "trajectory", "name": "bad.toml", "text": "[start]\nx_m = \"a\"\n"});
+    let (code, e) = server.post("read", &body.to_string());
+    assert_eq!(code, 400);
+    assert!(e["reason"].as_str().unwrap().contains("bad.toml:2"), "{e}");
+    // The HTML report, figures inline, for a download.
+    let (code, r) = server.post(
+        "report",
+        r#"{"model": {"geometry": "cf1"}, "exercises": [{"name": "tr1"}]}"#,
+    );
+    assert_eq!(code, 200);
+    let html = r["html"].as_str().unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.contains("<svg") && html.contains("tr1"));
+    let (code, e) = server.post("report", r#"{"exercises": []}"#);
+    assert_eq!(code, 400);
+    assert_eq!(e["field"], "exercises");
+    let robot = pkm(&["robot", "show"]);
+    let body = serde_json::json!({"kind": "robot", "name": "r.toml", "text": String::from_utf8(robot.stdout).unwrap()});
+    let (code, read) = server.post("read", &body.to_string());
+    assert_eq!(code, 200, "{read}");
+    assert_eq!(read["info"]["layouts"].as_array().unwrap().len(), 9);
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
 fn bad_requests_are_refused_with_the_field_and_the_reason() {
     let server = Server::start(&[]);
     let (code, e) = server.post("check", "{\"model\": ");

@@ -29,6 +29,7 @@
 pub mod certify;
 pub mod check;
 pub mod exercise;
+pub mod export;
 pub mod fk;
 pub mod holes;
 pub mod optimize;
@@ -41,6 +42,9 @@ pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
 pub use exercise::{ExerciseAnswer, ExerciseRequest};
+pub use export::{
+    ExportRequest, PreparedExport, ReportRequest, DEFAULT_EXPORT_RATE_HZ, MAX_REPORT_EXERCISES,
+};
 pub use fk::{FkAnswer, FkFileRequest, FkRequest};
 pub use holes::{
     BestLayout, HolesReply, HolesRequest, NewHoles, PlanAnswer, PlanRequest, HOLES_DT_RANGE_S,

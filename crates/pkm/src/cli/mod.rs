@@ -267,6 +267,7 @@ fn flag_of(field: &str) -> String {
         "load.point" => "--force-point".into(),
         "limits" => "--stroke-margin-mm/--angle-margin-deg".into(),
         "sampling.from" => "--from/--to".into(),
+        "rate_hz" => "--rate".into(),
         f if f.starts_with('-') => f.into(),
         f => format!("--{}", f.rsplit('.').next().unwrap_or(f).replace('_', "-")),
     }
@@ -313,6 +314,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
                 | Command::Study(_)
                 | Command::Holes(_)
                 | Command::Plan(_)
+                | Command::Export(_)
         ) || matches!(
             &cli.command,
             Command::Exercise(c) if exercise_cmds::states_a_request(c)
@@ -320,7 +322,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         if !asks {
             return Err(Error::input(
                 "--print-request: this command is not a question the server answers (pose, fk, \
-                 check, certify, optimize, study, holes, plan, exercise)",
+                 check, certify, optimize, study, holes, plan, export, exercise)",
             ));
         }
         PRINT_REQUEST.store(true, std::sync::atomic::Ordering::Relaxed);

@@ -551,24 +551,36 @@ pub struct ExportArgs {
 }
 
 pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
-    use pkm_report::export::{check_rate, export, file_stem};
-    check_rate(a.rate).map_err(|e| e.context("--rate"))?;
-    let m = model.model()?;
-    let t = a.traj.load(&m)?;
+    use pkm_report::export::{export, file_stem};
+    let request = pkm_core::request::ExportRequest {
+        model: model.spec()?,
+        exercise: a.traj.spec(),
+        load: a.load.spec()?,
+        limits: a.limits.spec()?,
+        rate_hz: Some(a.rate),
+        name: a.name.clone(),
+    };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
+    let prepared = request.prepare()?;
+    for n in &prepared.notes {
+        eprintln!("note: {n}");
+    }
+    let (m, t, opts) = (&prepared.model, &prepared.trajectory, &prepared.options);
     let name = file_stem(
-        &a.name
+        &prepared
+            .name
             .clone()
             .unwrap_or_else(|| format!("{}_{}", t.name(), m.label())),
     );
-    a.load.refuse_beside_force([&t])?;
-    let opts = check_options(model, &m, &a.load, &a.limits, Profile::Lab)?;
     if opts.limits.profile == Profile::Paper {
         eprintln!(
             "pkm: warning: exporting under the paper's profile: the lab's 38° joints and its \
              controller's near-singular criterion are not checked"
         );
     }
-    let outcome = export(&m, &t, a.rate, &opts, &a.out, &name)?;
+    let outcome = export(m, t, prepared.rate_hz, opts, &a.out, &name)?;
     if a.json {
         print_json(&outcome)?;
     }
@@ -600,7 +612,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
             outcome.rows,
             outcome.period_s,
             opts.limits.profile,
-            pkm_report::sections::describe_load(&opts, t.force())
+            pkm_report::sections::describe_load(opts, t.force())
         );
         outln!("margins: {}", report.margins.summary());
     }

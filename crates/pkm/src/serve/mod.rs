@@ -9,6 +9,11 @@
 //!   (`cancelled` when stopped);
 //! - `POST /api/cancel` stops the running long computation.
 //!
+//! `POST /api/report` answers `{"html": …}`: the page `pkm report` writes, its figures inline.
+//!
+//! `export` answers `pkm export --json`'s outcome (file names without a folder) with the files'
+//! contents in `files` (`{name: text}`), for the page to download: the server writes nothing.
+//!
 //! Long questions (optimize, holes, plan, certify, study) run one at a time and stop when the
 //! client goes away; quick ones (pose, fk, check, exercise) run side by side. Bad requests get
 //! 400 with `{field, value, reason}`, bodies over [`MAX_BODY_BYTES`] 413, unknown routes 404.
@@ -23,8 +28,8 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use pkm_core::error::{Error, RequestError, Result};
 use pkm_core::request::{
-    CertifyRequest, CheckRequest, ExerciseRequest, FkAnswer, FkRequest, HolesReply, HolesRequest,
-    OptimizeRequest, PlanRequest, PoseRequest, StudyRequest,
+    CertifyRequest, CheckRequest, ExerciseRequest, ExportRequest, FkAnswer, FkRequest, HolesReply,
+    HolesRequest, OptimizeRequest, PlanRequest, PoseRequest, StudyRequest,
 };
 use serde::{Deserialize, Serialize};
 use std::net::{IpAddr, SocketAddr};
@@ -57,8 +62,8 @@ pub struct ServeArgs {
 }
 
 /// The questions the API answers.
-const QUESTIONS: [&str; 9] = [
-    "pose", "fk", "check", "exercise", "certify", "optimize", "holes", "plan", "study",
+const QUESTIONS: [&str; 10] = [
+    "pose", "fk", "check", "exercise", "export", "certify", "optimize", "holes", "plan", "study",
 ];
 
 fn is_long(question: &str) -> bool {
@@ -86,6 +91,8 @@ pub fn router() -> Router {
         .route("/", get(|| async { Html(PAGE) }))
         .route("/api/info", get(info))
         .route("/api/cancel", post(cancel))
+        .route("/api/read", post(read_file))
+        .route("/api/report", post(report_page))
         .route("/api/{question}", post(question).get(not_posted))
         .fallback(|| async {
             error_response(
@@ -125,30 +132,37 @@ struct RobotInfo {
     name: String,
     layouts: Vec<(String, [f64; 11])>,
     capacity_n: Option<[f64; 4]>,
+    /// The bored holes of its `built` catalogue, per anchor (base 1-4, mobile 1-3).
+    holes: [Vec<pkm_core::holes::Hole>; 7],
 }
 
 #[derive(Serialize)]
 struct Info {
     version: &'static str,
-    questions: [&'static str; 9],
+    questions: [&'static str; 10],
     max_body_bytes: usize,
     robots: Vec<RobotInfo>,
     exercises: Vec<(String, String, f64)>,
+}
+
+fn robot_info(r: &pkm_core::robot::Robot) -> RobotInfo {
+    RobotInfo {
+        layouts: pkm_core::robot::PresetList::of(r)
+            .0
+            .into_iter()
+            .map(|(n, g)| (n, g.to_array()))
+            .collect(),
+        capacity_n: r.actuators.as_ref().map(|a| a.capacity_n),
+        holes: pkm_core::holes::Catalogue::built_for(r).holes,
+        name: r.name.clone(),
+    }
 }
 
 async fn info() -> Response {
     let robots = pkm_core::robot::ROBOT_PRESETS
         .iter()
         .filter_map(|n| pkm_core::robot::Robot::preset(n).ok())
-        .map(|r| RobotInfo {
-            layouts: pkm_core::robot::PresetList::of(&r)
-                .0
-                .into_iter()
-                .map(|(n, g)| (n, g.to_array()))
-                .collect(),
-            capacity_n: r.actuators.as_ref().map(|a| a.capacity_n),
-            name: r.name.clone(),
-        })
+        .map(|r| robot_info(&r))
         .collect();
     let exercises = pkm_core::trajectory::builtin_names()
         .iter()
@@ -179,6 +193,111 @@ async fn not_posted(Path(q): Path<String>) -> Response {
             StatusCode::NOT_FOUND,
             RequestError::new("route", &q, "no such route: see GET /api/info"),
         )
+    }
+}
+
+/// A file the page was given (dropped or chosen): its name and text.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileRequest {
+    /// `trajectory` (a trajectory or prescription TOML, or a lab 100 Hz pose file) or `robot`
+    /// (a robot TOML).
+    kind: String,
+    /// The file's name (its stem names the exercise).
+    name: String,
+    /// Its text.
+    text: String,
+}
+
+/// Read a file's text into what requests carry inline: `{"trajectory": …}` (an exercise's
+/// `inline`) or `{"robot": …, "info": …}` (a model's `robot`, with its layouts and holes).
+fn read_text(body: &[u8]) -> Result<serde_json::Value> {
+    let f: FileRequest = parse(body)?;
+    let path = std::path::Path::new(&f.name);
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "file".into());
+    let is_toml = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    match f.kind.as_str() {
+        "trajectory" => {
+            use pkm_core::trajectory::{Path as TPath, Recorded, Trajectory};
+            let t = if is_toml && pkm_core::exercise::Prescription::is_prescription_toml(&f.text) {
+                let mut p = pkm_core::exercise::Prescription::from_toml_str(&f.text, &f.name)?;
+                p.name.get_or_insert(stem);
+                let patient = p.patient_in(None).map_err(|e| e.context(&f.name))?;
+                pkm_core::exercise::generate(&p, &patient)?.trajectory()?
+            } else if is_toml {
+                Trajectory::Analytic(TPath::from_toml_str(&f.text, &f.name)?)
+            } else {
+                Trajectory::Recorded(Recorded::from_cart_text(&f.text, &f.name, stem)?)
+            };
+            Ok(serde_json::json!({ "trajectory": t, "duration_s": t.duration() }))
+        }
+        "robot" => {
+            let r = pkm_core::robot::Robot::from_toml_str(&f.text, &f.name)?;
+            Ok(serde_json::json!({ "robot": r, "info": robot_info(&r) }))
+        }
+        k => Err(Error::Request(RequestError::new(
+            "kind",
+            k,
+            "a file is a `trajectory` or a `robot`",
+        ))),
+    }
+}
+
+async fn read_file(body: Bytes) -> Response {
+    match tokio::task::spawn_blocking(move || read_text(&body)).await {
+        Ok(Ok(v)) => Json(v).into_response(),
+        Ok(Err(e)) => {
+            let (status, r) = error_of(&e);
+            error_response(status, r)
+        }
+        Err(e) => error_response(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            RequestError::new("", "", e.to_string()),
+        ),
+    }
+}
+
+/// The HTML report of exercises on a layout (`pkm report`'s page, its figures inline), for a
+/// download: `{"html": …}`.
+fn report_html(body: &[u8]) -> Result<serde_json::Value> {
+    let (model, exercises, options) = parse::<pkm_core::request::ReportRequest>(body)?.prepare()?;
+    let report = pkm_report::sections::exercises_report(
+        std::slice::from_ref(&model),
+        &exercises,
+        &options,
+        &|| {},
+    )?;
+    Ok(serde_json::json!({ "html": pkm_report::html::render(&report) }))
+}
+
+async fn report_page(State(state): State<AppState>, body: Bytes) -> Response {
+    let Ok(permit) = state.quick.clone().acquire_owned().await else {
+        return error_response(
+            StatusCode::SERVICE_UNAVAILABLE,
+            RequestError::new("", "", "the server is shutting down"),
+        );
+    };
+    match tokio::task::spawn_blocking(move || {
+        let r = report_html(&body);
+        drop(permit);
+        r
+    })
+    .await
+    {
+        Ok(Ok(v)) => Json(v).into_response(),
+        Ok(Err(e)) => {
+            let (status, r) = error_of(&e);
+            error_response(status, r)
+        }
+        Err(e) => error_response(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            RequestError::new("", "", e.to_string()),
+        ),
     }
 }
 
@@ -225,6 +344,35 @@ pub fn answer(question: &str, body: &[u8], progress: &Progress) -> Result<serde_
         "check" => json_of(&parse::<CheckRequest>(body)?.run(&tick)?),
         "exercise" => json_of(&parse::<ExerciseRequest>(body)?.run(&tick)?),
         "certify" => json_of(&parse::<CertifyRequest>(body)?.run()?),
+        "export" => {
+            // The files come back in the answer (for a download); nothing is written here.
+            let p = parse::<ExportRequest>(body)?.prepare()?;
+            let name = pkm_report::export::file_stem(
+                &p.name
+                    .clone()
+                    .unwrap_or_else(|| format!("{}_{}", p.trajectory.name(), p.model.label())),
+            );
+            let (outcome, files) = pkm_report::export::export_contents(
+                &p.model,
+                &p.trajectory,
+                p.rate_hz,
+                &p.options,
+                std::path::Path::new(""),
+                &name,
+            )?;
+            let mut v = json_of(&outcome)?;
+            let files: serde_json::Map<String, serde_json::Value> = files
+                .into_iter()
+                .map(|(path, bytes)| {
+                    (
+                        path.display().to_string(),
+                        serde_json::Value::String(String::from_utf8_lossy(&bytes).into_owned()),
+                    )
+                })
+                .collect();
+            v["files"] = serde_json::Value::Object(files);
+            Ok(v)
+        }
         "optimize" => {
             let r: OptimizeRequest = parse(body)?;
             r.validate()?;

@@ -58,6 +58,8 @@ def test_moving_an_anchor_and_scrubbing_shows_the_clis_numbers(server, browser):
     d = browser
     d.get(server)
     WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    # Every id once (a button and a panel sharing one wired the button to the panel).
+    assert d.execute_script("const ids = [...document.querySelectorAll('[id]')].map((e) => e.id); return ids.length - new Set(ids).size") == 0
     # CF0 on Tr1: the paper's Type-II crossing at 2.4 s.
     n = checks_done(d)
     Select(d.find_element(By.ID, "preset")).select_by_value("cf0")
@@ -93,3 +95,77 @@ def test_moving_an_anchor_and_scrubbing_shows_the_clis_numbers(server, browser):
     out = ROOT / "target" / "serve_page.png"
     d.save_screenshot(str(out))
     assert out.stat().st_size > 10_000
+
+
+def test_snapping_anchors_to_the_bored_holes_checks_the_hole_layout(server, browser):
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    n = checks_done(d)
+    d.find_element(By.ID, "snap").click()
+    wait_for_check(d, n)
+    selects = d.find_elements(By.CSS_SELECTOR, "#hole-choices select")
+    assert len(selects) == 7
+    # CF1 is a catalogue layout: snapping keeps it.
+    values = d.execute_script("return window.pkmValues()")
+    cf1 = [0.4, 0.4, 0.4, 0.15, 90, 45, 0.3, 0.3, 0.3, 50, 90]
+    for k, want in enumerate(cf1):
+        got = values[k] if k not in (4, 5, 9, 10) else values[k] * 180 / 3.141592653589793
+        assert abs(got - want) < 1e-9, (k, got, want)
+    # Move base anchor 1 to another bored hole: the page checks that layout.
+    n = checks_done(d)
+    sel = Select(selects[0])
+    choice = next(o for o in sel.options if o.get_attribute("value") != sel.first_selected_option.get_attribute("value"))
+    sel.select_by_value(choice.get_attribute("value"))
+    wait_for_check(d, n)
+    values = d.execute_script("return window.pkmValues()")
+    assert abs(values[0] * 1000 - float(choice.text.split()[0])) < 0.5
+    c = cli("--geometry-values", ",".join(repr(v) for v in values), "check", "tr1", "--json")
+    assert d.find_element(By.ID, "verdict").text in ("FEASIBLE", "NEAR SINGULAR") if c["feasible"] else "INFEASIBLE"
+    assert all(e.get_attribute("disabled") for e in d.find_elements(By.CSS_SELECTOR, "#vars input"))
+
+
+def test_the_walk_through_cf0_on_tr1_to_certified_controller_files(server, tmp_path):
+    """The issue's "done when": CF0 on Tr1 crosses a singularity at 2.4 s; moving an anchor
+    removes the crossing; the best layout on the bored holes loads; it is certified; its
+    controller files download."""
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = "/usr/bin/chromium"
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1150"):
+        opts.add_argument(a)
+    opts.add_experimental_option("prefs", {
+        "download.default_directory": str(tmp_path),
+        "download.prompt_for_download": False,
+        "profile.default_content_setting_values.automatic_downloads": 1,
+    })
+    d = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
+    try:
+        d.execute_cdp_cmd("Browser.setDownloadBehavior", {"behavior": "allow", "downloadPath": str(tmp_path)})
+        d.get(server)
+        WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+        n = checks_done(d)
+        Select(d.find_element(By.ID, "preset")).select_by_value("cf0")
+        wait_for_check(d, n)
+        assert "Type-II crossing at t = 2.40" in d.find_element(By.ID, "violations").text
+        n = checks_done(d)
+        box = d.find_element(By.CSS_SELECTOR, '#vars input[type=number][data-k="3"]')
+        d.execute_script("arguments[0].value = '100'; arguments[0].dispatchEvent(new Event('input'));", box)
+        wait_for_check(d, n)
+        assert "crossing" not in d.find_element(By.ID, "violations").text
+        # The best layout on the bored holes, then its certificate.
+        n = checks_done(d)
+        d.find_element(By.ID, "holes").click()
+        WebDriverWait(d, 60).until(lambda d: "loaded" in d.find_element(By.ID, "job").text)
+        wait_for_check(d, n)
+        assert d.find_element(By.ID, "verdict").text in ("FEASIBLE", "NEAR SINGULAR")
+        d.find_element(By.ID, "certify").click()
+        WebDriverWait(d, 60).until(lambda d: "certified" in d.find_element(By.ID, "job").text)
+        assert d.find_element(By.ID, "job").text.startswith("certified")
+        d.find_element(By.ID, "dl-export").click()
+        WebDriverWait(d, 30).until(lambda d: any(p.name.startswith("ref_qinde_") for p in tmp_path.iterdir()))
+        WebDriverWait(d, 30).until(lambda d: not any(p.suffix == ".crdownload" for p in tmp_path.iterdir()))
+        cart = next(p for p in tmp_path.iterdir() if p.name.startswith("ref_cart_"))
+        rows = cart.read_text().splitlines()
+        assert len(rows) == 1001 and len(rows[0].split()) == 4
+    finally:
+        d.quit()
