@@ -91,6 +91,7 @@ pub mod request;
 pub mod robot;
 pub mod scalar;
 pub mod singularity;
+pub mod sources;
 pub mod statics;
 pub mod text;
 pub mod trajectory;

@@ -153,59 +153,6 @@ impl Trajectory {
             Trajectory::Recorded(_) => Vec::new(),
         }
     }
-
-    /// Load a file: `*.toml` as an analytic [`Path`] or, when it has a top-level `kind`, as a
-    /// knee prescription generated for its patient ([`crate::exercise`]); anything else as a lab
-    /// pose file (`x z θ ψ` rows at 100 Hz, see [`Recorded::from_cart_file`]).
-    pub fn from_file(file: &std::path::Path) -> Result<Trajectory> {
-        let is_toml = file
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        if is_toml {
-            let text = crate::error::read_text(file)?;
-            if crate::exercise::Prescription::is_prescription_toml(&text) {
-                return crate::exercise::generate::from_file(file)?.trajectory();
-            }
-            Ok(Trajectory::Analytic(Path::from_toml_file(file)?))
-        } else {
-            Ok(Trajectory::Recorded(Recorded::from_cart_file(file)?))
-        }
-    }
-
-    /// [`Trajectory::resolve`] with a lab folder's length file checked against the robot's hole
-    /// configurations (see [`triplet::read_triplet`]).
-    pub fn resolve_for(name_or_file: &str, robot: &crate::robot::Robot) -> Result<Trajectory> {
-        let file = std::path::Path::new(name_or_file);
-        if file.is_dir()
-            && !builtin_names().contains(&name_or_file.trim().to_ascii_lowercase().as_str())
-        {
-            return Ok(triplet::read_triplet(file, Some(robot), None)?.0);
-        }
-        Trajectory::resolve(name_or_file)
-    }
-
-    /// A built-in name (case-insensitive, see [`builtin_names`]), a file path (see
-    /// [`Trajectory::from_file`]) or a lab triplet folder (poses with the patient's force, see
-    /// [`triplet::read_triplet`]; its lengths are counted, not checked against a layout).
-    pub fn resolve(name_or_file: &str) -> Result<Trajectory> {
-        let key = name_or_file.trim().to_ascii_lowercase();
-        if builtin_names().contains(&key.as_str()) {
-            return builtin(&key);
-        }
-        let file = std::path::Path::new(name_or_file);
-        if file.is_file() {
-            return Trajectory::from_file(file);
-        }
-        if file.is_dir() {
-            return Ok(triplet::read_triplet(file, None, None)?.0);
-        }
-        Err(Error::input(format!(
-            "'{name_or_file}' is neither a built-in trajectory ({}) nor an existing file or lab \
-             folder",
-            builtin_names().join(", ")
-        )))
-    }
 }
 
 /// Check `t` against `[0, duration]`, allowing a rounding slack of 1e-12·max(1, T) s (the returned
@@ -269,15 +216,6 @@ mod tests {
     }
 
     #[test]
-    fn resolve_builtin_and_unknown() {
-        let t = Trajectory::resolve("TR7").unwrap();
-        assert_eq!(t.name(), "tr7");
-        assert!((t.duration() - 20.0).abs() < 1e-12);
-        let e = Trajectory::resolve("/nonexistent/tr99").unwrap_err();
-        assert!(e.to_string().contains("tr1-experiment"), "{e}");
-    }
-
-    #[test]
     fn time_outside_range_is_an_error() {
         let t = builtin("tr1").unwrap();
         for bad in [-0.1, 10.5, f64::NAN, f64::INFINITY] {
@@ -289,33 +227,5 @@ mod tests {
             );
         }
         assert!(t.state(10.0 + 1e-13).is_ok());
-    }
-
-    #[test]
-    fn from_file_reads_toml_and_lab_files() {
-        let dir = std::env::temp_dir().join(format!("trajdev-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let toml_file = dir.join("my_line.toml");
-        std::fs::write(
-            &toml_file,
-            "[start]\nx_m = 0.0\nz_m = 0.7\n[[segment]]\nkind = \"line\"\nto_x_m = 0.1\nspeed_m_s = 0.02\n",
-        )
-        .unwrap();
-        let t = Trajectory::from_file(&toml_file).unwrap();
-        assert_eq!(t.name(), "my_line");
-        assert!((t.duration() - 5.0).abs() < 1e-12);
-        let lab_file = dir.join("ref_cart_x.txt");
-        std::fs::write(&lab_file, "0 0.7 0 0\n0.001 0.7 0 0\n0.002 0.7 0 0\n").unwrap();
-        let r = Trajectory::from_file(&lab_file).unwrap();
-        assert_eq!(r.name(), "ref_cart_x");
-        assert!((r.duration() - 0.02).abs() < 1e-15);
-        let v = r.state(0.01).unwrap().velocity;
-        assert!((v[0] - 0.1).abs() < 1e-9);
-        let e = Trajectory::from_file(&dir.join("missing.toml")).unwrap_err();
-        assert!(
-            matches!(e, Error::Io { .. }) && e.to_string().contains("missing.toml"),
-            "{e}"
-        );
-        std::fs::remove_dir_all(&dir).ok();
     }
 }
