@@ -476,6 +476,55 @@ fn refusals_name_the_reason() {
         2,
         "force",
     );
+    // Degrees typed as radians: generated, with a warning naming the flags.
+    let o = pkm(&[
+        "exercise",
+        "knee-extension",
+        "--from",
+        "1.57",
+        "--to",
+        "0.5",
+        "--speed",
+        "10",
+        "--patient",
+        &seated,
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("--from = 1.57") && err.contains("typed in radians"),
+        "{err}"
+    );
+    // A huge duration is said in scientific notation, not 300 digits.
+    pkm_fails(
+        &[
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "80",
+            "--speed",
+            "1e-300",
+            "--patient",
+            &seated,
+        ],
+        2,
+        "more than the 720000 allowed",
+    );
+    let o = pkm(&[
+        "exercise",
+        "knee-extension",
+        "--from",
+        "90",
+        "--to",
+        "80",
+        "--speed",
+        "1e-300",
+        "--patient",
+        &seated,
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).len() < 200);
     let bad = d.join("bad.toml");
     std::fs::write(&bad, "kind = \"knee-extension\"\nfrom_deg = 90\nto_deg = 80\nspeed_deg_s = 10\nshift_mm = 3\npatient = \"seated.toml\"\n").unwrap();
     pkm_fails(

@@ -70,6 +70,9 @@ pub struct Exercise {
     pub derived: Derived,
     /// The samples.
     pub samples: ExerciseSamples,
+    /// Warnings for the user (angles that look like radians).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// The full wrench rows `[Fx, Fy, Fz, Mx, My, Mz]` behind `samples.force`.
     #[serde(skip)]
     wrenches: Option<Vec<[f64; 6]>>,
@@ -207,6 +210,44 @@ impl Patient {
     }
 }
 
+/// Notes on prescribed angles that all look like radians (every one within ±π and none above
+/// 3.2°): the prescription takes degrees.
+fn radian_notes(p: &Prescription) -> Vec<String> {
+    let mut given: Vec<(&str, f64)> = Vec::new();
+    for (k, v) in [
+        ("from_deg", p.from_deg),
+        ("to_deg", p.to_deg),
+        ("knee_deg", p.knee_deg),
+        ("start_deg", p.start_deg),
+    ] {
+        if let Some(v) = v {
+            given.push((k, v));
+        }
+    }
+    for v in p.angles_deg.iter().flatten() {
+        given.push(("angles_deg", *v));
+    }
+    let mut notes = Vec::new();
+    if !given.is_empty() && given.iter().all(|(_, v)| v.abs() <= 3.2) {
+        notes.push(format!(
+            "the angles ({}) are in degrees, and all of them are under 3.2°: were they typed in \
+             radians?",
+            given
+                .iter()
+                .map(|(k, v)| format!("{k} = {}", crate::text::number(*v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    if let Some(h) = p.hip_deg.filter(|h| *h > 0.0 && *h <= 3.2) {
+        notes.push(format!(
+            "hip_deg = {} is in degrees (90 = thigh horizontal): was it typed in radians?",
+            crate::text::number(h)
+        ));
+    }
+    notes
+}
+
 fn span(v: impl Iterator<Item = f64>) -> [f64; 2] {
     v.fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], x| {
         [lo.min(x), hi.max(x)]
@@ -233,7 +274,7 @@ pub fn generate(prescription: &Prescription, patient: &Patient) -> Result<Exerci
     if ticks.is_nan() || ticks >= MAX_EXERCISE_SAMPLES as f64 {
         return Err(Error::input(format!(
             "the prescription lasts {} s: {} samples at {} Hz, more than the {} allowed",
-            crate::text::fixed(total, 1),
+            crate::text::number(total),
             crate::text::number(ticks + 1.0),
             crate::text::number(rate),
             MAX_EXERCISE_SAMPLES
@@ -251,8 +292,13 @@ pub fn generate(prescription: &Prescription, patient: &Patient) -> Result<Exerci
     };
     let hip = match p.hip_deg {
         Some(h) => h.to_radians(),
-        None => patient.level_hip(knee_start.to_radians(), psi_start)?,
+        // Rounded to 1e-9°, so the file written shows the angle, not its last bits.
+        None => {
+            let h = patient.level_hip(knee_start.to_radians(), psi_start)?;
+            ((h.to_degrees() * 1e9).round() / 1e9).to_radians()
+        }
     };
+    let notes = radian_notes(&p);
     let mut p = p;
     p.hip_deg = Some(hip.to_degrees());
     let held = Posture::ThighHeld(patient.thigh_direction(hip));
@@ -399,6 +445,7 @@ pub fn generate(prescription: &Prescription, patient: &Patient) -> Result<Exerci
             hip_deg,
             force,
         },
+        notes,
         wrenches,
     })
 }

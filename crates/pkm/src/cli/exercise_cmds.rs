@@ -484,6 +484,16 @@ fn run_prescription(
         .run(&|_, _| {})
         .map_err(|e| if from_file { e } else { flag_message(e) })?;
     let ex = &answer.exercise;
+    for n in &ex.notes {
+        eprintln!(
+            "pkm: warning: {}",
+            if from_file {
+                n.clone()
+            } else {
+                flag_message(Error::Input(n.clone())).to_string()
+            }
+        );
+    }
     let traj = ex.trajectory()?;
     let mut code = if answer.usable() { 0 } else { 1 };
     let out = match &o.out {
