@@ -48,8 +48,10 @@ pub struct Animation {
 pub struct Section {
     /// Heading.
     pub title: String,
-    /// Verdict lines (plain text, one per line).
+    /// Verdict lines (plain text, one per layout).
     pub verdict: Vec<String>,
+    /// Tables under the verdict (margins, crossings and violations, alternatives).
+    pub tables: Vec<Table>,
     /// Figures.
     pub figures: Vec<Figure>,
     /// Robot animations with a caption each.
@@ -85,7 +87,7 @@ pub fn table_html(t: &Table) -> String {
     let class = |c: &Cell| match c.status {
         CellStatus::Infeasible => " class=\"bad\"",
         CellStatus::Fallback => " class=\"fallback\"",
-        CellStatus::Feasible | CellStatus::Plain => "",
+        CellStatus::Feasible | CellStatus::Plain | CellStatus::Copy => "",
     };
     let mut out = format!("<h2>{}</h2>\n<table>\n<tr><th></th>", escape(&t.title));
     for c in &t.header {
@@ -95,7 +97,15 @@ pub fn table_html(t: &Table) -> String {
     for (label, cells) in &t.rows {
         let _ = write!(out, "<tr><th>{}</th>", escape(label));
         for c in cells {
-            let _ = write!(out, "<td{}>{}</td>", class(c), escape(&c.text));
+            if c.status == CellStatus::Copy {
+                let _ = write!(
+                    out,
+                    "<td class=\"copy\"><code>{0}</code> <button type=\"button\" class=\"pkm-copy\" data-copy=\"{0}\">copy</button></td>",
+                    escape(&c.text)
+                );
+            } else {
+                let _ = write!(out, "<td{}>{}</td>", class(c), escape(&c.text));
+            }
         }
         out.push_str("</tr>\n");
     }
@@ -113,10 +123,18 @@ pub fn table_html(t: &Table) -> String {
 const STYLE: &str = "body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;color:#222}\
 table{border-collapse:collapse;margin:1em 0;font-size:90%}th,td{border:1px solid #bbb;padding:3px 8px;text-align:right}\
 th{background:#eef}td.bad{color:#b00;font-weight:bold}.fallback{color:#a60}figure{display:inline-block;margin:0.5em;vertical-align:top}\
-figcaption{font-size:85%;color:#444;max-width:640px}.verdict{font-family:monospace;white-space:pre-wrap;background:#f6f6f6;padding:0.5em}\
+figcaption{font-size:85%;color:#444;max-width:640px}.verdict p{margin:0.2em 0;font-weight:600}td.copy{text-align:left}td.copy code{font-size:85%}h3{font-size:100%;margin:0.8em 0 0}\
 .anim{display:inline-block;border:1px solid #ccc;padding:0.5em;margin:0.5em}section{border-top:2px solid #ccd;margin-top:1.5em}\
 figure{max-width:100%}figure svg,.anim canvas{max-width:100%;height:auto}table{display:block;overflow-x:auto;max-width:100%}\
 .anim{max-width:calc(100% - 2em)}";
+
+/// The copy buttons: the clipboard where the browser allows it (a page opened from a file may
+/// not), else the value selected for Ctrl-C.
+const COPY_JS: &str = "document.querySelectorAll('button.pkm-copy').forEach(function(b){b.addEventListener('click',function(){\
+var v=b.getAttribute('data-copy');var done=function(){b.textContent='copied';setTimeout(function(){b.textContent='copy';},1500);};\
+var pick=function(){var r=document.createRange();r.selectNodeContents(b.previousElementSibling);var s=window.getSelection();s.removeAllRanges();s.addRange(r);\
+try{if(document.execCommand('copy')){done();}}catch(e){}};\
+if(navigator.clipboard&&window.isSecureContext){navigator.clipboard.writeText(v).then(done,pick);}else{pick();}});});";
 
 fn figure_html(f: &Figure) -> String {
     // Inline SVG: strip any XML prolog so it nests in HTML.
@@ -153,10 +171,17 @@ pub fn render(report: &Report) -> String {
     for s in &report.sections {
         let _ = writeln!(h, "<section><h2>{}</h2>", escape(&s.title));
         if !s.verdict.is_empty() {
-            let _ = writeln!(
-                h,
-                "<div class=\"verdict\">{}</div>",
-                escape(&s.verdict.join("\n"))
+            h.push_str("<div class=\"verdict\">");
+            for l in &s.verdict {
+                let _ = write!(h, "<p>{}</p>", escape(l));
+            }
+            h.push_str("</div>\n");
+        }
+        for t in &s.tables {
+            h.push_str(
+                &table_html(t)
+                    .replacen("<h2>", "<h3>", 1)
+                    .replacen("</h2>", "</h3>", 1),
             );
         }
         for (caption, a) in &s.animations {
@@ -180,7 +205,7 @@ pub fn render(report: &Report) -> String {
     }
     let _ = write!(
         h,
-        "<script>{}</script>\n</body></html>\n",
+        "<script>{}</script>\n<script>{COPY_JS}</script>\n</body></html>\n",
         include_str!("assets/robot_view.js")
     );
     h

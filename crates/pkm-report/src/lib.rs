@@ -3,6 +3,7 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod check_tables;
 pub mod export;
 pub mod figures;
 pub mod fs;

@@ -3,6 +3,7 @@
 //! drawn from thinned copies of the dense evaluations, and layouts the study already verified
 //! keep the study's own verdict.
 
+use crate::check_tables;
 use crate::export::file_stem;
 use crate::figures::{self, Run};
 use crate::html::{Animation, Figure, Frame, Report, Section};
@@ -137,13 +138,11 @@ pub fn exercise_section(
         .map(|(_, r)| r.thinned(DRAWN_SAMPLES))
         .collect();
     let mut verdict = Vec::new();
+    let mut tables = Vec::new();
     for (_, r) in layouts {
-        verdict.push(format!("── {} ──", r.label));
-        verdict.extend(
-            crate::text::check_text(&r.report)
-                .lines()
-                .map(str::to_string),
-        );
+        verdict.push(check_tables::verdict_line(&r.label, &r.report));
+        tables.push(check_tables::margins_table(&r.label, &r.report.margins));
+        tables.extend(check_tables::events_table(&r.label, &r.report));
     }
     let (w, h) = (900, 560);
     let ots_caption = match limits.lab_criterion.ots_label() {
@@ -275,6 +274,7 @@ pub fn exercise_section(
     Ok(Section {
         title: format!("{name}: {}", traj.description()),
         verdict,
+        tables,
         figures,
         animations,
     })
@@ -446,43 +446,39 @@ pub fn study_report(
                 .insert(0, format!("{name}: no feasible layout was found"));
         }
         if !e.seven.alternatives.is_empty() {
-            section.verdict.push(format!(
-                "── alternatives to the 7-variable layout (within {} % of its Σ F²) ──",
-                results.settings.options.alternatives.within_percent
+            section.tables.push(check_tables::alternatives_table(
+                &e.seven.alternatives,
+                results.settings.options.alternatives.within_percent,
             ));
-            for a in &e.seven.alternatives {
-                section.verdict.push(crate::text::alternative_line(a));
-            }
         }
         if let (Some(b), Some(rule)) = (&e.buildable, &results.settings.buildable) {
-            let head = format!(
-                "── buildable layout ({} profile, builds within ±{} mm / ±{}°) ──",
+            let what = format!(
+                "buildable layout ({} profile, builds within ±{} mm / ±{}°)",
                 rule.profile, rule.tolerance.mm, rule.tolerance.deg
             );
-            let mut lines = vec![head];
-            match (b.usable(), e.robustness_cost_percent()) {
-                (true, cost) => {
-                    lines.push(format!(
-                        "Σ F² = {:.4e} N²{}",
-                        b.objective_n2,
-                        cost.map(|c| format!(", {c:+.1} % against the 7-variable optimum"))
-                            .unwrap_or_default()
-                    ));
-                    lines.push(format!("margins: {}", b.margins.summary()));
-                    let g: Vec<String> = b
-                        .geometry
-                        .to_array()
-                        .iter()
-                        .map(|v| format!("{v:.6}"))
-                        .collect();
-                    lines.push(format!("--geometry-values {}", g.join(",")));
-                }
-                (false, _) => lines.push(format!(
-                    "none: {}",
+            if b.usable() {
+                section.verdict.push(format!(
+                    "{what}: Σ F² = {:.4e} N²{}",
+                    b.objective_n2,
+                    e.robustness_cost_percent()
+                        .map(|c| format!(", {c:+.1} % against the 7-variable optimum"))
+                        .unwrap_or_default()
+                ));
+                let mut t = check_tables::margins_table("the buildable layout", &b.margins);
+                t.rows.push((
+                    "--geometry-values".into(),
+                    vec![crate::table::Cell::new(
+                        check_tables::geometry_values(&b.geometry),
+                        crate::table::CellStatus::Copy,
+                    )],
+                ));
+                section.tables.push(t);
+            } else {
+                section.verdict.push(format!(
+                    "{what}: none: {}",
                     b.binding().unwrap_or_else(|| "no feasible layout".into())
-                )),
+                ));
             }
-            section.verdict.extend(lines);
         }
         sections.push(section);
         on_exercise();

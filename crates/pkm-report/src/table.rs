@@ -16,6 +16,8 @@ pub enum CellStatus {
     Infeasible,
     /// A fallback (e.g. the 7-variable layout where no 4-variable one exists).
     Fallback,
+    /// A value to copy (a command line's argument): a page gives it a copy button.
+    Copy,
 }
 
 /// One cell.

@@ -541,7 +541,7 @@ fn describe_intervals(first: f64, last: f64, iv: &[[f64; 2]]) -> String {
 }
 
 /// A number for a person: fixed-point, or scientific when huge (forces explode at a singularity).
-fn readable(v: f64) -> String {
+pub(crate) fn readable(v: f64) -> String {
     if v.abs() >= 1e5 {
         format!("{v:.2e}")
     } else if v.abs() < 1.0 {

@@ -225,6 +225,22 @@ fn chromium_dom(page: &Path, profile: &Path) -> Option<(String, Vec<String>)> {
     Some((String::from_utf8_lossy(&out.stdout).to_string(), console))
 }
 
+/// The longest block of text lines on a page: a verdict's lines, or a preformatted block's.
+fn longest_text_block(html: &str) -> usize {
+    let blocks = |open: &str, close: &str, count: &dyn Fn(&str) -> usize| -> usize {
+        html.split(open)
+            .skip(1)
+            .map(|b| count(b.split(close).next().unwrap_or("")))
+            .max()
+            .unwrap_or(0)
+    };
+    let verdicts = blocks("<div class=\"verdict\">", "</div>", &|b| {
+        b.matches("<p>").count()
+    });
+    let pre = blocks("<pre", "</pre>", &|b| b.lines().count());
+    verdicts.max(pre)
+}
+
 #[test]
 fn study_report_renders_in_headless_chromium() {
     let dir = temp_dir("study-report");
@@ -275,6 +291,31 @@ fn study_report_renders_in_headless_chromium() {
         "no buildable section"
     );
     assert!(html.contains("margins 7v"), "no margins row");
+    // Each exercise reads as a verdict line per layout and tables, not terminal output.
+    assert!(longest_text_block(&html) <= 8, "a text block over 8 lines");
+    assert!(!html.contains("white-space:pre"));
+    for t in [
+        "margins on cf0 (original)",
+        "margins on 4v layout",
+        "margins on the buildable layout",
+    ] {
+        assert!(html.contains(&format!("<h3>{t}</h3>")), "no table {t}");
+    }
+    // CF0 on Tr1: the crossing at 2.4 s as a row with its time.
+    let cf0 = html
+        .split("<h3>crossings and violations on cf0 (original)</h3>")
+        .nth(1)
+        .expect("CF0's crossings table");
+    let row = cf0.split("<tr><th>Type-II crossing</th>").nth(1).unwrap();
+    assert!(
+        row.split("</tr>")
+            .next()
+            .unwrap()
+            .contains("<td>2.400</td>"),
+        "{row}"
+    );
+    // The buildable layout's 11 numbers come with a copy button.
+    assert!(html.contains("class=\"pkm-copy\" data-copy=\""));
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     let alts = results["exercises"]["tr1"]["7v"]["alternatives"]
@@ -325,9 +366,33 @@ fn report_command_writes_a_page() {
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(
         html.contains("tr5")
-            && html.contains("verdict: FEASIBLE")
-            && html.contains("INFEASIBLE: stroke")
+            && html.contains("<p>cf3: FEASIBLE: stroke margin")
+            && html.contains("<p>cf0: INFEASIBLE (stroke): limb"),
+        "verdict lines"
     );
+    assert!(longest_text_block(&html) <= 8);
+    // Per limb: stroke margin, joint angle, force (and headroom where a capacity is known).
+    let margins = html.split("<h3>margins on cf3</h3>").nth(1).unwrap();
+    let margins = margins.split("</table>").next().unwrap();
+    assert_eq!(margins.matches("<tr><th>limb ").count(), 4);
+    assert!(margins.contains("stroke margin (mm)") && margins.contains("max |F| (N)"));
+    let cf3 = pkm_json(&["--geometry", "cf3", "check", "tr5", "--json"], 0);
+    let m = &cf3["margins"];
+    let stroke = format!("<td>{:.1}</td>", m["stroke_mm"][0].as_f64().unwrap());
+    assert!(margins.contains(&stroke), "{stroke} not in {margins}");
+    assert!(html.contains("<h3>crossings and violations on cf0</h3>"));
+    // CF3 runs it: its table, if any, lists only near-singular stretches.
+    if let Some(t) = html
+        .split("<h3>crossings and violations on cf3</h3>")
+        .nth(1)
+    {
+        let t = t.split("</table>").next().unwrap();
+        assert_eq!(
+            t.matches("<tr><th>").count() - 1,
+            t.matches("<tr><th>near singular</th>").count(),
+            "{t}"
+        );
+    }
     if let Some((dom, console)) = chromium_dom(&dir.join("report.html"), &dir.join("profile")) {
         assert!(console.is_empty(), "console output: {console:?}");
         assert!(dom.contains("data-ready=\"2\""));
