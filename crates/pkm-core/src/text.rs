@@ -20,9 +20,31 @@ pub fn number(v: f64) -> String {
     }
 }
 
+/// A time for people: `40 s`, `12 min`, `3.5 h`, `2.1 days`, `987 years`.
+pub fn duration(seconds: f64) -> String {
+    match seconds {
+        s if !s.is_finite() => "an unbounded time".to_string(),
+        s if s < 90.0 => format!("{s:.0} s"),
+        s if s < 5400.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s if s < 365.0 * 86_400.0 => format!("{:.1} days", s / 86_400.0),
+        s => format!("{} years", number((s / (365.25 * 86_400.0)).round())),
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{fixed, number};
+    use super::{duration, fixed, number};
+
+    #[test]
+    fn durations_for_people() {
+        assert_eq!(duration(42.4), "42 s");
+        assert_eq!(duration(720.0), "12 min");
+        assert_eq!(duration(12_600.0), "3.5 h");
+        assert_eq!(duration(181_440.0), "2.1 days");
+        assert_eq!(duration(3.1536e10), "999 years");
+        assert_eq!(duration(3.1557600e16), "1e9 years");
+    }
 
     #[test]
     fn numbers_for_messages() {

@@ -237,17 +237,29 @@ fn a_search_too_large_for_memory_is_refused() {
     // Every grid position of every anchor: 607,600 pairs for limb 2 alone.
     let grid = default_grid();
     let cands = Candidates::of(&grid);
-    let e = search_candidates(
-        &robot,
-        &cands,
-        &[],
-        &builtin("tr1").unwrap(),
-        &HoleOptions::of(&robot),
-        &|_, _| {},
-    )
-    .unwrap_err();
+    let search = |opts: &HoleOptions| {
+        search_candidates(
+            &robot,
+            &cands,
+            &[],
+            &builtin("tr1").unwrap(),
+            opts,
+            &|_, _| {},
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    // Under the default layout cap it is refused up front, with its count and time.
+    let e = search(&HoleOptions::of(&robot));
     assert!(
-        e.to_string().contains("more than the hole search's limit"),
+        e.contains("max_layouts") && e.contains("4.257e15 layouts") && e.contains("years"),
         "{e}"
     );
+    // With the cap lifted, the pairs' memory refuses it.
+    let lifted = HoleOptions {
+        max_examined: f64::INFINITY,
+        ..HoleOptions::of(&robot)
+    };
+    let e = search(&lifted);
+    assert!(e.contains("more than the hole search's limit"), "{e}");
 }

@@ -1040,7 +1040,7 @@ fn study(
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
     max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
     no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None,
-    dynamics = None, progress = None))]
+    dynamics = None, max_layouts = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn holes(
     py: Python<'_>,
@@ -1068,11 +1068,12 @@ fn holes(
     wrench_frame: Option<String>,
     wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
+    max_layouts: Option<f64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = HolesRequest {
         robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-        catalogue: catalogue.to_string(),
+        catalogue: catalogue.into(),
         exercises: exercise
             .into_vec()
             .into_iter()
@@ -1104,6 +1105,7 @@ fn holes(
         grid,
         no_continuous,
         certify,
+        max_layouts,
     };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);
@@ -1119,7 +1121,7 @@ fn holes(
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
     max_force_n = None, capacity = false, load = None, payload = false, no_friction = false,
     wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None,
-    progress = None))]
+    max_layouts = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
     py: Python<'_>,
@@ -1141,11 +1143,12 @@ fn plan(
     wrench_frame: Option<String>,
     wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
+    max_layouts: Option<f64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = PlanRequest {
         robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-        catalogue: catalogue.to_string(),
+        catalogue: catalogue.into(),
         exercises: exercises.into_iter().map(Exercise::spec).collect(),
         dt,
         load: load_spec(
@@ -1168,6 +1171,7 @@ fn plan(
             capacity,
         }
         .spec()?,
+        max_layouts,
     };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);
@@ -1182,7 +1186,8 @@ fn plan(
 #[pyo3(signature = (robot, geometry, exercise, *, boxes = DEFAULT_MAX_BOXES, profile = None,
     stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
     max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None))]
+    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None,
+    progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn certify(
     py: Python<'_>,
@@ -1205,6 +1210,7 @@ fn certify(
     wrench_frame: Option<String>,
     wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = CertifyRequest {
         model: model_spec(robot, geometry),
@@ -1232,8 +1238,8 @@ fn certify(
         boxes: Some(boxes),
     };
     ok(request.validate())?;
-    let watch = Watch::new(None);
-    let answer = run_released(py, &watch, || request.run())?;
+    let watch = Watch::new(callable(py, progress)?);
+    let answer = run_released(py, &watch, || request.run_with(&|_| watch.step()))?;
     let usable = answer.usable;
     PkmResult::of("certify", &answer, usable)
 }

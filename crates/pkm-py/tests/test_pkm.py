@@ -321,6 +321,19 @@ def test_ctrl_c_stops_a_long_call(robot):
     assert pkm.optimize(robot, "tr1", starts=4).feasible
 
 
+def test_ctrl_c_stops_a_check_of_many_builds(robot):
+    import signal
+    import threading
+
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        # 100,000 builds of Tr1: minutes when left to run.
+        pkm.check(robot, pkm.Geometry.preset("cf1"), "tr1", tolerance=(1, 0.5), builds=100000)
+    assert time.perf_counter() - start < 3.0
+
+
 def test_the_readmes_python_example_runs():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     section = text[text.index("## Python: `import pkm`"):]
@@ -426,8 +439,21 @@ def test_plan_reports_progress_per_exercise(robot):
         pkm.plan(robot, ["tr1", "tr2"], progress=lambda n: 1 / 0)
 
 
+def test_certify_reports_progress_per_piece_of_the_exercise(robot):
+    seen = []
+    c = pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", progress=seen.append)
+    cli = cli_json("--geometry", "cf1", "certify", "tr1", "--json", code=0)
+    assert c.feasible and c.to_dict()["certified"] == cli["certified"]
+    # Tr1 lasts 10 s, proven in pieces of at most 0.5 s: one step each (pieces are proven on
+    # both cores, so two steps may arrive out of order).
+    assert len(seen) >= 20 and sorted(seen) == list(range(1, len(seen) + 1))
+    with pytest.raises(ZeroDivisionError):
+        pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", progress=lambda n: 1 / 0)
+
+
 def test_a_progress_that_is_not_callable_is_refused_before_any_work(robot):
-    for call in (lambda: pkm.optimize(robot, "tr1", starts=4, progress=5),
+    for call in (lambda: pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", progress=5),
+                 lambda: pkm.optimize(robot, "tr1", starts=4, progress=5),
                  lambda: pkm.plan(robot, ["tr1"], progress="yes"),
                  lambda: pkm.holes(robot, "tr1", progress=5)):
         t0 = time.perf_counter()

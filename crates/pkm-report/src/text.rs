@@ -735,6 +735,7 @@ mod answer_text {
             dt: 0.05,
             via: 11,
             ranking: 0,
+            max_examined: pkm_core::holes::DEFAULT_MAX_EXAMINED,
         };
         let found = pkm_core::holes::search(&robot, &catalogue, &tr1, &opts, &|_, _| {}).unwrap();
         let layout = found.best.expect("Tr1 has a layout on the built holes");

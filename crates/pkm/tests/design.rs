@@ -252,12 +252,15 @@ fn study_finds_dense_feasible_layouts_and_check_agrees() {
     );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("Table 2") && text.contains("Table 3"));
-    // Not on a terminal: no progress bar.
-    assert!(
-        out.stderr.is_empty(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    // Not on a terminal: no progress bar, at most a plain line every 10 s with the time left.
+    let err = String::from_utf8_lossy(&out.stderr);
+    for line in err.lines() {
+        assert!(
+            line.starts_with("progress: study: ") && line.contains(" after "),
+            "{err}"
+        );
+    }
+    assert!(!err.contains('\r') && !err.contains('\u{1b}'), "{err}");
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let t2 = std::fs::read_to_string(dir.join("table2.md")).unwrap();
@@ -274,7 +277,12 @@ fn study_finds_dense_feasible_layouts_and_check_agrees() {
         assert_eq!(seven["dense_feasible"], true, "{name}");
         // Accepted only with its interval certificate, marked in Table 2.
         assert_eq!(seven["certificate"]["certified"], true, "{name}");
-        assert!(e["4v"]["certificate"].is_object(), "{name}");
+        // A layout the dense check refutes is not certified again; every other one is.
+        assert_eq!(
+            e["4v"]["certificate"].is_object(),
+            e["4v"]["dense_feasible"] == true,
+            "{name}"
+        );
         // Wherever CF0 is feasible at the via points, the optimum is below CF0's objective.
         let traj = builtin(&name).unwrap();
         let pr = problem(&traj, DesignSpace::seven(), 11);

@@ -408,3 +408,80 @@ fn a_mirrored_limb_angle_is_refused_as_catalogues_refuse_it() {
         "geometry alpha3: 3.5 rad",
     );
 }
+
+/// Nineteen holes per anchor: 8.9e8 layouts, under the catalogues' 1e9 limit.
+const NINETEEN_HOLES: &str = r#"name = "nineteen holes per anchor"
+[base]
+limb1 = { radii_m = [0.22, 0.235, 0.25, 0.265, 0.28, 0.295, 0.31, 0.325, 0.34, 0.355, 0.37, 0.385, 0.40, 0.415, 0.43, 0.445, 0.46, 0.475, 0.49] }
+limb2 = { radii_m = [0.40], angles_deg = { from = 45, to = 135, step = 5 } }
+limb3 = { radii_m = [0.40], angles_deg = { from = 0, to = 90, step = 5 } }
+limb4 = { ds_m = [0.0, 0.0075, 0.015, 0.0225, 0.03, 0.0375, 0.045, 0.0525, 0.06, 0.0675, 0.075, 0.0825, 0.09, 0.0975, 0.105, 0.1125, 0.12, 0.1275, 0.135] }
+[mobile]
+limb1 = { radii_m = [0.15, 0.158, 0.166, 0.174, 0.182, 0.19, 0.198, 0.206, 0.214, 0.222, 0.23, 0.238, 0.246, 0.254, 0.262, 0.27, 0.278, 0.286, 0.294] }
+limb2 = { radii_m = [0.30], angles_deg = { from = 0, to = 90, step = 5 } }
+limb3 = { radii_m = [0.30], angles_deg = { from = 45, to = 135, step = 5 } }
+"#;
+
+#[test]
+fn a_search_beyond_the_default_cap_is_refused_up_front_with_its_estimate() {
+    let d = std::env::temp_dir().join(format!("pkm-cap-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("nineteen.toml");
+    std::fs::write(&file, NINETEEN_HOLES).unwrap();
+    let f = file.to_str().unwrap();
+    let start = std::time::Instant::now();
+    let out = pkm(&["holes", "tr1", "--catalogue", f]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    // Said before the work (the per-limb pruning only): the count, the samples, the time.
+    assert!(start.elapsed() < std::time::Duration::from_secs(5));
+    assert!(
+        err.contains("--max-layouts") && err.contains("6.578e8 layouts") && err.contains("8.939e8"),
+        "{err}"
+    );
+    assert!(
+        err.contains("over 1001 samples") && err.contains(" min on 2 cores"),
+        "{err}"
+    );
+    // Plan searches each exercise under the same cap.
+    pkm_fails(
+        &["plan", "tr1,tr2", "--catalogue", f],
+        2,
+        "more than the cap of 2e7 layouts",
+    );
+    // The cap's own domain, and suggest (which bounds its own searches) refuses it.
+    pkm_fails(
+        &["holes", "tr1", "--max-layouts", "0"],
+        2,
+        "--max-layouts: the layout cap must be between 1 and 1e9",
+    );
+    pkm_fails(
+        &["holes", "tr1", "--max-layouts", "2e9"],
+        2,
+        "between 1 and 1e9",
+    );
+    pkm_fails(
+        &["holes", "tr1", "--suggest", "--max-layouts", "1e8"],
+        2,
+        "max-layouts",
+    );
+    // Under the cap the built catalogue runs as before.
+    let j = pkm_json(
+        &[
+            "holes",
+            "tr1",
+            "--max-layouts",
+            "112896",
+            "--no-continuous",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(j["feasible"], 81282);
+    pkm_fails(
+        &["holes", "tr1", "--max-layouts", "1000"],
+        2,
+        "would examine",
+    );
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -231,6 +231,117 @@ fn the_controller_files_and_dropped_files_come_back_in_the_answer() {
 }
 
 #[test]
+fn a_lab_folders_files_and_a_catalogue_file_handed_over_as_text_answer_what_the_cli_answers() {
+    let server = Server::start(&[]);
+    if let Some(mus12) = common::lab_file("bio/mus12") {
+        let dir = mus12.to_str().unwrap();
+        let files: Vec<serde_json::Value> = ["TrayCart.txt", "TrayPatas.txt", "TrayFuerza.txt"]
+            .iter()
+            .map(|f| serde_json::json!({"name": f, "text": std::fs::read_to_string(mus12.join(f)).unwrap()}))
+            .collect();
+        let body =
+            serde_json::json!({"kind": "lab", "name": "mus12", "files": files, "robot": "upv-5p"});
+        let (code, read) = server.post("read", &body.to_string());
+        assert_eq!(code, 200, "{read}");
+        assert_eq!(read["triplet"]["rows"], 1531);
+        assert_eq!(read["triplet"]["made_for"], "cf1");
+        assert!(
+            read["summary"].as_str().unwrap().contains("28.5 N"),
+            "{read}"
+        );
+        let request = serde_json::json!({
+            "model": {"robot": "upv-5p", "geometry": "cf1"},
+            "exercise": {"inline": read["trajectory"]},
+            "limits": {"profile": "lab"}});
+        let (code, api) = server.post("check", &request.to_string());
+        assert_eq!(code, 200, "{api}");
+        let cli = pkm_json(
+            &[
+                "check",
+                "--robot",
+                "upv-5p",
+                "--geometry",
+                "cf1",
+                "--lab-dir",
+                dir,
+                "--profile",
+                "lab",
+                "--json",
+            ],
+            0,
+        );
+        for key in [
+            "feasible",
+            "samples",
+            "margins",
+            "crossings",
+            "near_singular",
+        ] {
+            assert_eq!(api[key], cli[key], "{key}");
+        }
+        // The patient's force travels with the poses.
+        assert_eq!(
+            api["force_file"]["peak_force_N"],
+            cli["force_file"]["peak_force_N"]
+        );
+        // Two of the three files: the missing one named.
+        let body = serde_json::json!({"kind": "lab", "name": "mus12", "files": &files[..2], "robot": "upv-5p"});
+        let (code, e) = server.post("read", &body.to_string());
+        assert_eq!(code, 400);
+        assert!(
+            e["reason"].as_str().unwrap().contains("no force file"),
+            "{e}"
+        );
+    }
+    // A catalogue file's text: the holes request answers what `pkm holes --catalogue FILE` does.
+    let d = std::env::temp_dir().join(format!("pkm-serve-cat-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("two-new.toml");
+    let text = CATALOGUE;
+    std::fs::write(&file, text).unwrap();
+    let path = file.display().to_string();
+    let body = serde_json::json!({"kind": "catalogue", "name": path, "text": text});
+    let (code, read) = server.post("read", &body.to_string());
+    assert_eq!(code, 200, "{read}");
+    assert_eq!(read["layouts"], 4.0 * 3.0 * 18.0 * 2.0 * 4.0 * 3.0 * 2.0);
+    assert_eq!(read["holes"][1][2]["angle_deg"], 35.0);
+    let request =
+        serde_json::json!({"catalogue": read["catalogue"], "exercises": [{"name": "tr2"}]});
+    let (code, api) = server.post("holes", &request.to_string());
+    assert_eq!(code, 200, "{api}");
+    let out = pkm(&["holes", "tr2", "--catalogue", &path, "--json"]);
+    let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(without_times(&api), without_times(&cli));
+    let (code, plan) = server.post(
+        "plan",
+        &serde_json::json!({"catalogue": read["catalogue"], "exercises": [{"name": "tr1"}, {"name": "tr2"}]}).to_string(),
+    );
+    assert_eq!(code, 200, "{plan}");
+    let out = pkm(&["plan", "tr1,tr2", "--catalogue", &path, "--json"]);
+    let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(without_times(&plan), without_times(&cli));
+    // A bad catalogue text names its file and line.
+    let body = serde_json::json!({"kind": "catalogue", "name": "bad.toml", "text": "[base]\nlimb1 = \"x\"\n"});
+    let (code, e) = server.post("read", &body.to_string());
+    assert_eq!(code, 400);
+    assert!(e["reason"].as_str().unwrap().contains("bad.toml:2"), "{e}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// A catalogue with two holes the lab has not bored.
+const CATALOGUE: &str = r#"name = "lab, with two new holes"
+[base]
+limb1 = [0.40, 0.35, 0.30, 0.25]
+limb2 = [[0.40, 50], [0.40, 90], [0.35, 35]]
+limb3 = { radii_m = [0.35, 0.40], angles_deg = { from = 5, to = 45, step = 5 } }
+limb4 = { ds_m = [0.0, 0.15] }
+[mobile]
+limb1 = [0.15, 0.20, 0.25, 0.30]
+limb2 = [[0.15, 90], [0.20, 30], [0.30, 50]]
+limb3 = [[0.15, 75], [0.30, 90]]
+"#;
+
+#[test]
 fn bad_requests_are_refused_with_the_field_and_the_reason() {
     let server = Server::start(&[]);
     let (code, e) = server.post("check", "{\"model\": ");

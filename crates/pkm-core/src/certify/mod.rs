@@ -23,6 +23,7 @@ mod crossings;
 mod search;
 
 pub use crossings::DetCrossing;
+pub use search::Progress;
 
 use crate::check::{check, CheckOptions, MarginsAchieved};
 use crate::error::{Error, Result};
@@ -373,11 +374,21 @@ fn at_crossings(
 
 /// Certify `model` on `traj` (see the module docs).
 pub fn certify(model: &Model, traj: &Trajectory, opts: &CertifyOptions) -> Result<Certificate> {
+    certify_with_progress(model, traj, opts, &|_| {})
+}
+
+/// [`certify`], calling `on_progress` as each piece of the exercise is proven.
+pub fn certify_with_progress(
+    model: &Model,
+    traj: &Trajectory,
+    opts: &CertifyOptions,
+    on_progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Certificate> {
     opts.validate()?;
     let start = std::time::Instant::now();
     let s = sampled(model, traj, opts)?;
     let det_ref = s.det_ref;
-    let outcome = search::run(model, traj, opts, det_ref)?;
+    let outcome = search::run(model, traj, opts, det_ref, on_progress)?;
     let limits = &opts.check.limits;
     let det_crossings =
         crossings::locate(model, traj, &s.times, &s.dets, opts.failure_resolution_s)?;

@@ -414,6 +414,20 @@ fn run_piece(ctx: &Context, t: Interval) -> Result<Piece> {
     Ok(piece)
 }
 
+/// How far a proof has got: the exercise is proven piece by piece (at most half a second of
+/// it each, cut at its breakpoints), each piece with its share of the box budget.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// Pieces proven (or given up at their budget).
+    pub pieces_done: usize,
+    /// Pieces in all.
+    pub pieces: usize,
+    /// Boxes spent so far.
+    pub boxes: usize,
+    /// The box budget.
+    pub budget: usize,
+}
+
 /// The search's outcome.
 pub(super) struct Outcome {
     pub failures: Vec<Failure>,
@@ -428,6 +442,7 @@ pub(super) fn run(
     traj: &Trajectory,
     opts: &CertifyOptions,
     det_ref: f64,
+    on_progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Outcome> {
     let limits = &opts.check.limits;
     let mut items = Vec::new();
@@ -477,9 +492,19 @@ pub(super) fn run(
         }
     }
     ctx.share = (opts.max_boxes / pieces.len().max(1)).max(1);
+    let done = AtomicUsize::new(0);
     let results: Vec<Piece> = pieces
         .par_iter()
-        .map(|t| run_piece(&ctx, *t))
+        .map(|t| {
+            let p = run_piece(&ctx, *t)?;
+            on_progress(Progress {
+                pieces_done: done.fetch_add(1, Ordering::Relaxed) + 1,
+                pieces: pieces.len(),
+                boxes: ctx.budget.load(Ordering::Relaxed).min(opts.max_boxes),
+                budget: opts.max_boxes,
+            });
+            Ok(p)
+        })
         .collect::<Result<_>>()?;
     let boxes = results.iter().map(|p| p.boxes).sum();
     let budget_exhausted = results.iter().any(|p| p.exhausted);

@@ -148,6 +148,9 @@ pub fn check_builds(
     let results: Vec<Result<(bool, WorstBuild)>> = deviations
         .par_iter()
         .map(|d| {
+            // Up to 100,000 builds of a long exercise take minutes: Ctrl-C (or a server's
+            // cancel) ends them within one build's check.
+            crate::interrupt::check()?;
             let g = Geometry::from_array(std::array::from_fn(|i| nominal[i] + d[i]));
             let build = model.with_geometry(g)?;
             let (report, evals) = check(&build, traj, samples, opts)?;

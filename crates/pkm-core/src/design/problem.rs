@@ -63,7 +63,7 @@ impl ProblemValues {
     }
 
     /// Values of a point that cannot be evaluated: never feasible, never better than any other.
-    fn undefined(n: usize, m: usize, gradients: bool) -> Self {
+    pub(crate) fn undefined(n: usize, m: usize, gradients: bool) -> Self {
         ProblemValues {
             objective_n2: UNDEFINED_OBJECTIVE,
             objective_grad: vec![0.0; n],

@@ -386,6 +386,15 @@ impl Catalogue {
                 .map_err(|e| Error::input(format!("{at}: {e}")))?;
             holes[s] = h;
         }
+        // Degrees typed as radians (1.5708 for 90°) would pass the range checks as angles of a
+        // few degrees: refuse a catalogue whose every hole angle is that small.
+        let angles: Vec<f64> = holes.iter().flatten().filter_map(|h| h.angle_deg).collect();
+        if !angles.is_empty() && angles.iter().all(|a| a.abs() <= std::f64::consts::PI) {
+            return Err(Error::input(format!(
+                "{source}: every hole angle is at most {:.2}°: these look like radians, and a                  catalogue gives its angles in degrees (90, not 1.5708)",
+                std::f64::consts::PI
+            )));
+        }
         if file.mobile.as_ref().is_some_and(|m| m.limb4.is_some()) {
             return Err(Error::input(format!(
                 "{source}: mobile.limb4: limb 4's platform joint is the platform origin; it has \
@@ -775,6 +784,26 @@ mod tests {
             c.configurations_using(s, cf1),
             vec!["cf1".to_string(), "cf2".into(), "cf4".into()]
         );
+    }
+
+    #[test]
+    fn hole_angles_that_look_like_radians_are_refused() {
+        let text = |a2: &str, a3: &str| {
+            format!(
+                "[base]\nlimb1 = [0.40]\nlimb2 = [[0.40, {a2}]]\nlimb3 = [[0.40, {a3}]]\n\
+                 limb4 = [0.15]\n[mobile]\nlimb1 = [0.30]\nlimb2 = [[0.30, {a2}]]\n\
+                 limb3 = [[0.30, {a3}]]\n"
+            )
+        };
+        let e = Catalogue::from_toml_str(&text("1.5708", "0.87"), "rad.toml").unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("rad.toml") && msg.contains("look like radians"),
+            "{msg}"
+        );
+        // One angle in degrees is enough to read them all as degrees.
+        let c = Catalogue::from_toml_str(&text("90", "0.87"), "deg.toml").unwrap();
+        assert_eq!(c.holes[2][0].angle_deg, Some(0.87));
     }
 
     #[test]

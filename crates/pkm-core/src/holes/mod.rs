@@ -10,5 +10,6 @@ pub(crate) use catalogue::default_grid_for;
 pub use catalogue::{default_grid, Catalogue, Extent, Hole, Platform, Slot, SLOTS};
 pub use search::{
     feasible_layouts, search, search_candidates, verify, Candidates, CoupledCounts, HoleLayout,
-    HoleOptions, HoleSearch, LimbPrune, UsedHole,
+    HoleOptions, HoleSearch, LimbPrune, UsedHole, DEFAULT_MAX_EXAMINED,
+    EXAMINED_LAYOUT_OVERHEAD_SAMPLES, EXAMINED_SAMPLES_PER_S,
 };

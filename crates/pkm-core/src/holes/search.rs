@@ -57,6 +57,29 @@ pub struct HoleOptions {
     pub via: usize,
     /// How many layouts to rank after the best.
     pub ranking: usize,
+    /// The most layouts the search examines along the exercise (those whose limbs each keep
+    /// their own limits); a larger search is refused with its estimate up front.
+    #[serde(default = "default_max_examined")]
+    pub max_examined: f64,
+}
+
+/// The layouts a hole search examines at most unless asked for more: about 2.5 min for a 10 s
+/// exercise at 100 Hz on 2 cores (see [`EXAMINED_SAMPLES_PER_S`]).
+pub const DEFAULT_MAX_EXAMINED: f64 = 2e7;
+
+/// The rate of the search's coupled stage, layouts × samples per second, measured on the
+/// project's 2-core machine: what the estimate of a refused search assumes, with
+/// [`EXAMINED_LAYOUT_OVERHEAD_SAMPLES`]. The built catalogue on Tr1 (112,896 layouts × 1,001
+/// samples) takes 0.8 s; a 19-hole catalogue on Tr1 every 0.5 s (6.6e8 layouts × 21 samples)
+/// takes about 15 min.
+pub const EXAMINED_SAMPLES_PER_S: f64 = 1.6e8;
+
+/// What a layout costs beyond its samples (its objective at the via points, the bookkeeping),
+/// in samples.
+pub const EXAMINED_LAYOUT_OVERHEAD_SAMPLES: f64 = 170.0;
+
+fn default_max_examined() -> f64 {
+    DEFAULT_MAX_EXAMINED
 }
 
 impl HoleOptions {
@@ -70,6 +93,7 @@ impl HoleOptions {
             dt: 0.01,
             via: 11,
             ranking: 5,
+            max_examined: DEFAULT_MAX_EXAMINED,
         }
     }
 
@@ -705,7 +729,11 @@ impl Coupled<'_> {
         let limits = &self.opts.limits;
         let floor = limits.abs_det_floor();
         let mut sign = 0.0;
-        for &k in self.order {
+        let mut least = (f64::INFINITY, 0usize);
+        // A few samples spread over the exercise find most infeasible layouts; the rest are
+        // visited in time order, which streams the minors from memory instead of jumping.
+        let probe = &self.order[..self.order.len().min(SPREAD_PROBE)];
+        for k in probe.iter().copied().chain(0..upper.len().min(lower.len())) {
             let d = det_from_minors(&upper[k], &lower[k]);
             if d == 0.0 || d.is_nan() {
                 return Verdict::Fails(|c| c.singularity += 1);
@@ -718,11 +746,16 @@ impl Coupled<'_> {
             if d.abs() < floor {
                 return Verdict::Fails(|c| c.near_singular_det += 1);
             }
+            if d.abs() < least.0 {
+                least = (d.abs(), k);
+            }
             dets[k] = d;
         }
-        // The verdict of the check's own constraint values, det_ref as the check takes it.
+        // The verdict of the check's own constraint values, det_ref as the check takes it. With
+        // every det of det_ref's sign, both det constraints grow with |det| (the ratio r = det /
+        // det_ref is in (0, 1], where 2r − r² rises), so the sample of least |det| decides them.
         let det_ref = dets[reference_index(dets.iter().copied())];
-        for &d in dets.iter() {
+        if let Some(&d) = dets.get(least.1) {
             let point = PointValues {
                 det: d,
                 lengths: Vector4::zeros(),
@@ -816,6 +849,9 @@ impl Coupled<'_> {
         Verdict::Feasible(objective)
     }
 }
+
+/// Samples of the spread order a layout's dets are first checked at.
+const SPREAD_PROBE: usize = 48;
 
 /// Largest memory for the limb pairs' per-sample rows (bytes, an upper bound before pruning).
 const MAX_PAIR_BYTES: f64 = 4e9;
@@ -1090,10 +1126,31 @@ fn feasible_layouts_within(
     }
     let prunes: Vec<LimbPrune> = prunes.into_iter().flatten().collect();
     crate::interrupt::check()?;
-    if max_layouts.is_some_and(|max| layouts_to_examine(&survivors, cands.new_holes) > max) {
+    let examined = layouts_to_examine(&survivors, cands.new_holes);
+    if max_layouts.is_some_and(|max| examined > max) {
         return Ok(None);
     }
     let n = dense_s.len();
+    if max_layouts.is_none() && examined > opts.max_examined {
+        let layouts: f64 = cands.holes.iter().map(|h| h.len() as f64).product();
+        return Err(crate::error::RequestError::new(
+            "max_layouts",
+            "",
+            format!(
+                "{}: the hole search would examine {examined:.3e} layouts (of the catalogue's \
+                 {layouts:.3e}, those whose limbs each keep their own limits) over {n} samples, \
+                 about {} on 2 cores: more than the cap of {:e} layouts; raise the cap, or use \
+                 fewer holes or a larger sampling step",
+                traj.name(),
+                crate::text::duration(
+                    examined * (n as f64 + EXAMINED_LAYOUT_OVERHEAD_SAMPLES)
+                        / EXAMINED_SAMPLES_PER_S
+                ),
+                opts.max_examined
+            ),
+        )
+        .into());
+    }
     let constraints = limits.constraints();
     let coupled = Coupled {
         robot,

@@ -4,7 +4,7 @@
 use super::check::check_options;
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::acceptance::{certificate_reason, Acceptance, Reason};
-use crate::certify::{certify, Certificate, CertifyOptions, DEFAULT_MAX_BOXES};
+use crate::certify::{certify_with_progress, Certificate, CertifyOptions, DEFAULT_MAX_BOXES};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
 use serde::{Deserialize, Serialize};
@@ -72,6 +72,14 @@ impl CertifyRequest {
 
     /// Run the proof.
     pub fn run(&self) -> Result<CertifyAnswer> {
+        self.run_with(&|_| {})
+    }
+
+    /// Run the proof, calling `on_progress` as each piece of the exercise is proven.
+    pub fn run_with(
+        &self,
+        on_progress: &(dyn Fn(crate::certify::Progress) + Sync),
+    ) -> Result<CertifyAnswer> {
         self.validate()?;
         let model = self.model.model()?;
         let exercise = self.exercise.resolve(&model)?;
@@ -86,7 +94,7 @@ impl CertifyRequest {
         )?);
         opts.tolerance = self.limits.tolerance()?;
         opts.max_boxes = self.boxes.unwrap_or(DEFAULT_MAX_BOXES);
-        let c = certify(&model, t, &opts)?;
+        let c = certify_with_progress(&model, t, &opts, on_progress)?;
         let usable = Acceptance::of_certificate(&c).usable();
         Ok(CertifyAnswer {
             reason: (!usable).then(|| certificate_reason(&c)),

@@ -2,7 +2,9 @@
 //! continuous bound, builds and certificate), the fewest new holes to bore, and the fewest
 //! layouts for a session.
 
-use super::spec::{catalogue_for, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, RobotSpec};
+use super::spec::{
+    catalogue_for, CatalogueSpec, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, RobotSpec,
+};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
 use crate::holes::{default_grid_for, HoleOptions};
@@ -27,8 +29,9 @@ pub const HOLES_DT_RANGE_S: [f64; 2] = [1e-4, 1.0];
 pub struct HolesRequest {
     /// The robot (default `upv-3ups-rpu`).
     pub robot: RobotSpec,
-    /// The catalogue: `built` (the holes bored for the robot's configurations) or a file.
-    pub catalogue: String,
+    /// The catalogue: `built` (the holes bored for the robot's configurations), a file, or a
+    /// file's text.
+    pub catalogue: CatalogueSpec,
     /// The exercise (several only with `suggest`).
     pub exercises: Vec<ExerciseSpec>,
     /// Dense sampling step (s), in [1e-4, 1].
@@ -48,13 +51,17 @@ pub struct HolesRequest {
     pub no_continuous: bool,
     /// Accept a layout only with an interval certificate.
     pub certify: bool,
+    /// The most layouts the search examines (default 2e7, at most 1e9); a larger search is
+    /// refused with its estimate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_layouts: Option<f64>,
 }
 
 impl Default for HolesRequest {
     fn default() -> Self {
         HolesRequest {
             robot: RobotSpec::default(),
-            catalogue: "built".into(),
+            catalogue: CatalogueSpec::default(),
             exercises: Vec::new(),
             dt: 0.01,
             load: LoadSpec::default(),
@@ -64,6 +71,7 @@ impl Default for HolesRequest {
             grid: None,
             no_continuous: false,
             certify: false,
+            max_layouts: None,
         }
     }
 }
@@ -115,8 +123,8 @@ impl HolesReply {
 pub struct PlanRequest {
     /// The robot (default `upv-3ups-rpu`).
     pub robot: RobotSpec,
-    /// The catalogue: `built` or a file.
-    pub catalogue: String,
+    /// The catalogue: `built`, a file, or a file's text.
+    pub catalogue: CatalogueSpec,
     /// The session's exercises.
     pub exercises: Vec<ExerciseSpec>,
     /// Dense sampling step (s), in [1e-4, 1].
@@ -125,17 +133,21 @@ pub struct PlanRequest {
     pub load: LoadSpec,
     /// The limits (default profile `paper`; no tolerance).
     pub limits: LimitsSpec,
+    /// The most layouts each exercise's search examines (default 2e7, at most 1e9).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_layouts: Option<f64>,
 }
 
 impl Default for PlanRequest {
     fn default() -> Self {
         PlanRequest {
             robot: RobotSpec::default(),
-            catalogue: "built".into(),
+            catalogue: CatalogueSpec::default(),
             exercises: Vec::new(),
             dt: 0.01,
             load: LoadSpec::default(),
             limits: LimitsSpec::default(),
+            max_layouts: None,
         }
     }
 }
@@ -148,6 +160,22 @@ pub struct PlanAnswer {
     pub plan: Plan,
     /// Every exercise is served by one of the layouts.
     pub usable: bool,
+}
+
+/// The largest layout cap a search may be given: the catalogues' own limit.
+pub const MAX_LAYOUT_CAP: f64 = crate::holes::catalogue::MAX_LAYOUTS;
+
+fn check_max_layouts(cap: Option<f64>) -> Result<f64> {
+    match cap {
+        None => Ok(crate::holes::DEFAULT_MAX_EXAMINED),
+        Some(c) if c.is_finite() && (1.0..=MAX_LAYOUT_CAP).contains(&c) => Ok(c.floor()),
+        Some(c) => Err(RequestError::new(
+            "max_layouts",
+            crate::text::number(c),
+            format!("the layout cap must be between 1 and {MAX_LAYOUT_CAP:e}"),
+        )
+        .into()),
+    }
 }
 
 fn check_dt(dt: f64) -> Result<()> {
@@ -217,6 +245,7 @@ impl HolesRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
+        check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
         if self.ranking > MAX_RANKING {
             return Err(RequestError::new(
@@ -233,6 +262,7 @@ impl HolesRequest {
             for (on, field) in [
                 (self.certify, "certify"),
                 (self.no_continuous, "no_continuous"),
+                (self.max_layouts.is_some(), "max_layouts"),
                 (self.limits.tolerance.is_some(), "limits.tolerance"),
             ] {
                 if on {
@@ -261,14 +291,15 @@ impl HolesRequest {
     /// Run the search; `on_progress(done, total)` follows the layouts (or the exercises).
     pub fn run(&self, on_progress: &(dyn Fn(usize, usize) + Sync)) -> Result<HolesReply> {
         self.validate()?;
-        let (robot, list, opts) = set_up(
+        let (robot, list, mut opts) = set_up(
             &self.robot,
             &self.exercises,
             self.dt,
             &self.load,
             &self.limits,
         )?;
-        let catalogue = catalogue_for(&self.catalogue, &robot, "catalogue")?;
+        opts.max_examined = check_max_layouts(self.max_layouts)?;
+        let catalogue = self.catalogue.catalogue(&robot, "catalogue")?;
         if self.suggest {
             let grid = match &self.grid {
                 Some(g) => catalogue_for(g, &robot, "grid")?,
@@ -307,6 +338,7 @@ impl PlanRequest {
     /// Check every field that can be checked before any work.
     pub fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
+        check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
         if self.limits.tolerance.is_some() {
             return Err(RequestError::new(
@@ -323,14 +355,15 @@ impl PlanRequest {
     /// Run the plan; `on_exercise(done)` after each exercise's search.
     pub fn run(&self, on_exercise: &(dyn Fn(usize) + Sync)) -> Result<PlanAnswer> {
         self.validate()?;
-        let (robot, list, opts) = set_up(
+        let (robot, list, mut opts) = set_up(
             &self.robot,
             &self.exercises,
             self.dt,
             &self.load,
             &self.limits,
         )?;
-        let catalogue = catalogue_for(&self.catalogue, &robot, "catalogue")?;
+        opts.max_examined = check_max_layouts(self.max_layouts)?;
+        let catalogue = self.catalogue.catalogue(&robot, "catalogue")?;
         let p = plan(&robot, &catalogue, &list, &opts, on_exercise)?;
         Ok(PlanAnswer {
             usable: p.unserved.is_empty(),

@@ -53,8 +53,8 @@ pub use holes::{
 pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
 pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MAX_RATE};
 pub use spec::{
-    catalogue_for, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, ResolvedExercise, RobotSpec,
-    SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,
+    catalogue_for, CatalogueSpec, CatalogueText, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec,
+    ResolvedExercise, RobotSpec, SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,
 };
 pub use study::{StudyAnswer, StudyRequest};
 pub use track::{TrackRequest, DEFAULT_TRACK_TOLERANCE};

@@ -590,6 +590,54 @@ impl LimitsSpec {
     }
 }
 
+/// A hole catalogue in a request: `built` (the holes bored for the robot's configurations) or
+/// a catalogue file's path as a string, or a catalogue file's text (a page that was handed the
+/// file has no path to give).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CatalogueSpec {
+    /// `built` or the path of a catalogue file (TOML).
+    Named(String),
+    /// A catalogue file's text.
+    Text(CatalogueText),
+}
+
+/// A catalogue file handed over as text.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CatalogueText {
+    /// The name its messages cite (the file's name).
+    pub source: String,
+    /// The TOML text.
+    pub toml: String,
+}
+
+impl Default for CatalogueSpec {
+    fn default() -> Self {
+        CatalogueSpec::Named("built".into())
+    }
+}
+
+impl From<&str> for CatalogueSpec {
+    fn from(s: &str) -> Self {
+        CatalogueSpec::Named(s.to_string())
+    }
+}
+
+impl CatalogueSpec {
+    /// The catalogue, validated as a file is (errors cite the file, line and key); `field`
+    /// names the request's field in other errors.
+    pub fn catalogue(&self, robot: &Robot, field: &str) -> Result<crate::holes::Catalogue> {
+        match self {
+            CatalogueSpec::Named(s) => catalogue_for(s, robot, field),
+            CatalogueSpec::Text(t) => {
+                crate::error::refuse_control_chars(&format!("{field}.source"), &t.source)?;
+                crate::holes::Catalogue::from_toml_str(&t.toml, &t.source)
+            }
+        }
+    }
+}
+
 /// A hole catalogue: `built` (the holes bored for the robot's configurations), or the path of a
 /// catalogue file (TOML).
 pub fn catalogue_for(spec: &str, robot: &Robot, field: &str) -> Result<crate::holes::Catalogue> {

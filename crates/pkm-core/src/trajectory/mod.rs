@@ -26,7 +26,7 @@ pub use sampling::{
     dense, dense_window, sample_at, via_points, Samples, DENSE_STEP_S, MAX_SAMPLES,
 };
 pub use summary::{summarize, BuiltinEntry, BuiltinList, PoseReport, Range, Summary};
-pub use triplet::{read_triplet, TripletReport, TRIPLET_LENGTH_TOLERANCE_M};
+pub use triplet::{read_triplet, read_triplet_texts, TripletReport, TRIPLET_LENGTH_TOLERANCE_M};
 
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;

@@ -8,7 +8,7 @@
 use super::{lab, ForceSeries, Recorded, Trajectory};
 use crate::error::{Error, Result};
 use crate::model::Model;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The largest difference (m) allowed between a triplet's length file and the inverse
 /// kinematics of its poses on the chosen layout: the lab writes lengths to 6 or 8 decimals
@@ -57,32 +57,34 @@ impl TripletReport {
     }
 }
 
-fn find(folder: &Path, what: &str, prefixes: &[&str]) -> Result<PathBuf> {
-    let entries = std::fs::read_dir(folder).map_err(|e| Error::io(folder.display(), "read", e))?;
-    let mut found: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| prefixes.iter().any(|pre| n.starts_with(pre)))
-        })
+/// The prefixes of a triplet's pose, length and force files, and what each holds.
+const KINDS: [(&str, &[&str]); 3] = [
+    ("pose", &["TrayCart", "ref_cart_"]),
+    ("length", &["TrayPatas", "ref_qinde_"]),
+    (
+        "force",
+        &["TrayFuerza", "EstaticoFuerzas", "ref_Fent_", "med_Fent_"],
+    ),
+];
+
+/// The one file of `names` whose name starts with one of `prefixes`.
+fn find(folder: &str, names: &[&str], what: &str, prefixes: &[&str]) -> Result<usize> {
+    let mut found: Vec<usize> = (0..names.len())
+        .filter(|&k| prefixes.iter().any(|pre| names[k].starts_with(pre)))
         .collect();
-    found.sort();
+    found.sort_by_key(|&k| names[k]);
     match found.len() {
-        1 => Ok(found.remove(0)),
+        1 => Ok(found[0]),
         0 => Err(Error::input(format!(
-            "{}: no {what} file ({}*)",
-            folder.display(),
+            "{folder}: no {what} file ({}*)",
             prefixes.join("*, ")
         ))),
         _ => Err(Error::input(format!(
-            "{}: {} {what} files ({}): keep one per folder",
-            folder.display(),
+            "{folder}: {} {what} files ({}): keep one per folder",
             found.len(),
             found
                 .iter()
-                .filter_map(|p| p.file_name().and_then(|n| n.to_str()))
+                .map(|&k| names[k])
                 .collect::<Vec<_>>()
                 .join(", ")
         ))),
@@ -95,13 +97,13 @@ fn mismatch(
     model: &Model,
     rec: &Recorded,
     lengths: &[[f64; 4]],
-    cart: &Path,
+    cart: &str,
 ) -> Result<(f64, [usize; 2])> {
     let mut worst = (0.0, [1, 1]);
     for (k, (pose, q)) in rec.poses().iter().zip(lengths).enumerate() {
         let kin = model
             .checked_kinematics(pose)
-            .map_err(|e| e.context(format!("{}:{}", cart.display(), k + 1)))?;
+            .map_err(|e| e.context(format!("{cart}:{}", k + 1)))?;
         for (i, qi) in q.iter().enumerate() {
             let d = (kin.lengths[i] - qi).abs();
             if d > worst.0 {
@@ -125,34 +127,64 @@ pub fn read_triplet(
     robot: Option<&crate::robot::Robot>,
     model: Option<&Model>,
 ) -> Result<(Trajectory, TripletReport)> {
-    let cart = find(folder, "pose", &["TrayCart", "ref_cart_"])?;
-    let patas = find(folder, "length", &["TrayPatas", "ref_qinde_"])?;
-    let force = find(
-        folder,
-        "force",
-        &["TrayFuerza", "EstaticoFuerzas", "ref_Fent_", "med_Fent_"],
-    )?;
-    let name = folder
+    let entries = std::fs::read_dir(folder).map_err(|e| Error::io(folder.display(), "read", e))?;
+    let mut files = Vec::new();
+    for p in entries.filter_map(|e| e.ok().map(|e| e.path())) {
+        let Some(name) = p.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        let wanted = KINDS
+            .iter()
+            .any(|(_, pre)| pre.iter().any(|x| name.starts_with(x)));
+        if wanted && p.is_file() {
+            files.push((name.to_string(), crate::error::read_text(&p)?));
+        }
+    }
+    read_triplet_texts(&folder.display().to_string(), &files, robot, model)
+}
+
+/// [`read_triplet`] on files already read: `(file name, text)` pairs of the folder `folder`
+/// (as a page hands them over); the three are picked by name as in a folder, and messages cite
+/// `folder/name`.
+pub fn read_triplet_texts(
+    folder: &str,
+    files: &[(String, String)],
+    robot: Option<&crate::robot::Robot>,
+    model: Option<&Model>,
+) -> Result<(Trajectory, TripletReport)> {
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    let mut picked = [0usize; 3];
+    for (k, (what, prefixes)) in KINDS.iter().enumerate() {
+        picked[k] = find(folder, &names, what, prefixes)?;
+    }
+    let shown = |k: usize| {
+        Path::new(folder)
+            .join(names[picked[k]])
+            .display()
+            .to_string()
+    };
+    let (cart, patas, force) = (shown(0), shown(1), shown(2));
+    let text = |k: usize| files[picked[k]].1.as_str();
+    let name = Path::new(folder)
         .file_name()
         .and_then(|n| n.to_str())
         .filter(|n| !n.is_empty())
         .unwrap_or("lab-exercise")
         .to_string();
-    let cart_text = crate::error::read_text(&cart)?;
-    let rec = Recorded::from_cart_text(&cart_text, &cart.display().to_string(), name)?;
-    let lengths = lab::read_rows(&patas)?;
-    let forces = ForceSeries::from_file(&force)?;
+    let rec = Recorded::from_cart_text(text(0), &cart, name)?;
+    let lengths = lab::parse_rows(text(1), &patas)?;
+    let forces = ForceSeries::from_text(text(2), &force)?;
     let counts = [rec.len(), lengths.len(), forces.len()];
     if counts[0] != counts[1] || counts[0] != counts[2] {
         return Err(Error::input(format!(
             "{}: unequal row counts: {} poses ({}), {} lengths ({}), {} forces ({})",
-            folder.display(),
+            folder,
             counts[0],
-            file_name(&cart),
+            names[picked[0]],
             counts[1],
-            file_name(&patas),
+            names[picked[1]],
             counts[2],
-            file_name(&force)
+            names[picked[2]]
         )));
     }
     let robot = robot.or(model.map(|m| m.robot()));
@@ -184,8 +216,8 @@ pub fn read_triplet(
                     "{}:{row}: limb {limb}'s length differs from the inverse kinematics of {} \
                      on layout {label} by {:.3} mm (more than {} mm), and matches no hole \
                      configuration of {} either: the triplet was made for another robot",
-                    patas.display(),
-                    file_name(&cart),
+                    patas,
+                    names[picked[0]],
                     d * 1e3,
                     TRIPLET_LENGTH_TOLERANCE_M * 1e3,
                     r.name
@@ -193,8 +225,8 @@ pub fn read_triplet(
                 None => Error::input(format!(
                     "{}: the lengths are the inverse kinematics of {} on no hole configuration \
                      of {} (within {} mm): the triplet was made for another robot",
-                    patas.display(),
-                    file_name(&cart),
+                    patas,
+                    names[picked[0]],
                     r.name,
                     TRIPLET_LENGTH_TOLERANCE_M * 1e3
                 )),
@@ -203,8 +235,8 @@ pub fn read_triplet(
     }
     let (peak_force_n, peak_moment_n_m) = forces.peaks();
     let report = TripletReport {
-        folder: folder.display().to_string(),
-        files: [&cart, &patas, &force].map(|p| file_name(p)),
+        folder: folder.to_string(),
+        files: picked.map(|k| names[k].to_string()),
         rows: counts[0],
         max_length_mismatch_m: found.as_ref().map(|w| w.0),
         mismatch_at: found.as_ref().map(|w| w.1),
@@ -214,21 +246,15 @@ pub fn read_triplet(
     };
     let description = format!(
         "lab exercise {} ({} rows over {:.2} s{}) with the patient's force from {}",
-        folder.display(),
+        folder,
         counts[0],
         rec.duration(),
         report
             .made_for
             .as_ref()
             .map_or(String::new(), |l| format!(", made on {l}")),
-        file_name(&force)
+        names[picked[2]]
     );
     let traj = Trajectory::Recorded(rec.with_description(description).with_force(forces)?);
     Ok((traj, report))
-}
-
-fn file_name(p: &Path) -> String {
-    p.file_name()
-        .and_then(|n| n.to_str())
-        .map_or_else(|| p.display().to_string(), str::to_string)
 }

@@ -14,6 +14,7 @@ use crate::model::Model;
 use crate::robot::{Geometry, MobilePlatform, Robot, DESIGN7_NAMES};
 use crate::statics::ExternalLoad;
 use crate::trajectory::Trajectory;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -568,6 +569,10 @@ fn buildable_limits(robot: &Robot, rule: &BuildableRule) -> Result<Limits> {
     Ok(limits)
 }
 
+/// The box budget of the certificate over builds of a catalogue layout in the study (see
+/// [`run_study`]): seconds of proof; the default of `pkm certify` is 40 times more.
+pub const STUDY_BUILD_CERTIFICATE_BOXES: usize = 50_000;
+
 /// Run the study; `on_solve` is called after every local solve (for a progress bar).
 pub fn run_study(
     robot: &Robot,
@@ -580,9 +585,12 @@ pub fn run_study(
     }
     let seven = DesignSpace::seven().with_bounds(setup.bounds7.clone())?;
     let options = setup.options_for(robot)?;
+    // Exercises are solved side by side: each search is parallel inside, but its serial
+    // stretches (polishing the last basins, dense verification, the certificate) would leave
+    // a core idle.
     let stage1: Vec<OptimizeOutcome> = setup
         .exercises
-        .iter()
+        .par_iter()
         .map(|t| optimize(robot, t, &seven, &options, on_solve))
         .collect::<Result<_>>()?;
     // The median over the exercises whose 7-variable layout is usable (all of them, if none).
@@ -620,7 +628,7 @@ pub fn run_study(
         let space = setup.space4(m.platform())?;
         setup
             .exercises
-            .iter()
+            .par_iter()
             .map(|t| optimize(robot, t, &space, opts, on_solve))
             .collect()
     };
@@ -647,7 +655,7 @@ pub fn run_study(
     let eleven_space = DesignSpace::eleven().with_bounds7(&setup.bounds7)?;
     let eleven: Vec<OptimizeOutcome> = setup
         .exercises
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, t)| {
             // Warm-started from the 7-variable answer: an eighth of the starts is enough.
@@ -690,7 +698,7 @@ pub fn run_study(
             Some(
                 setup
                     .exercises
-                    .iter()
+                    .par_iter()
                     .map(|t| optimize(robot, t, &seven, &opts, on_solve))
                     .collect::<Result<_>>()?,
             )
@@ -713,11 +721,12 @@ pub fn run_study(
                     dt: o.verification.dense_dt,
                     via: o.problem.via,
                     ranking: 0,
+                    max_examined: crate::holes::DEFAULT_MAX_EXAMINED,
                 };
                 Some(
                     setup
                         .exercises
-                        .iter()
+                        .par_iter()
                         .map(|t| {
                             let found = crate::holes::search(&robot, c, t, &opts, &|_, _| {})?;
                             let certificate = match &found.best {
@@ -730,6 +739,12 @@ pub fn run_study(
                                     };
                                     let mut c = CertifyOptions::new(check);
                                     c.tolerance = o.problem.tolerance;
+                                    // The catalogue's best was chosen on the nominal layout:
+                                    // over builds its proof gets the study's budget, beyond
+                                    // which it is undecided (`pkm certify --boxes` goes on).
+                                    if c.tolerance.is_some() {
+                                        c.max_boxes = STUDY_BUILD_CERTIFICATE_BOXES;
+                                    }
                                     Some(certify(&model, t, &c)?)
                                 }
                                 _ => None,

@@ -187,6 +187,7 @@ def holes(
     wrench_frame: Optional[str] = None,
     wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
+    max_layouts: Optional[float] = None,
     progress: Progress = None,
 ) -> PkmResult: ...
 def plan(
@@ -209,6 +210,7 @@ def plan(
     wrench_frame: Optional[str] = None,
     wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
+    max_layouts: Optional[float] = None,
     progress: Progress = None,
 ) -> PkmResult: ...
 def certify(
@@ -232,6 +234,7 @@ def certify(
     wrench_frame: Optional[str] = None,
     wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
+    progress: Progress = None,
 ) -> PkmResult: ...
 def fk_all(
     robot: Robot,

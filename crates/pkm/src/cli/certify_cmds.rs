@@ -37,7 +37,14 @@ pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
     if super::print_request(&request)? {
         return Ok(0);
     }
-    let answer = request.run()?;
+    let bar = super::progress::Progress::delayed(
+        1,
+        "pieces proven",
+        a.json,
+        std::time::Duration::from_millis(500),
+    );
+    let answer = request.run_with(&|p| bar.set_of(p.pieces_done as u64, p.pieces as u64))?;
+    bar.finish();
     for n in &answer.notes {
         eprintln!("note: {n}");
     }

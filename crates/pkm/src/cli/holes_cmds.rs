@@ -26,6 +26,11 @@ pub struct CatalogueArgs {
     /// Dense sampling step (s).
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub dt: f64,
+    /// The most layouts a search examines (those whose limbs each keep their own limits;
+    /// default 2e7, a few minutes for 10 s at 100 Hz on 2 cores): a larger one is refused with
+    /// its estimate. Not with --suggest.
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub max_layouts: Option<f64>,
     #[command(flatten)]
     pub load: LoadArgs,
     #[command(flatten)]
@@ -178,7 +183,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     }
     let request = HolesRequest {
         robot: model.spec()?.robot,
-        catalogue: a.common.catalogue.clone(),
+        catalogue: a.common.catalogue.as_str().into(),
         exercises: exercise_specs(&a.traj, a.common.force_file.as_deref())?,
         dt: a.common.dt,
         load: a.common.load.spec()?,
@@ -188,6 +193,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         grid: a.grid.as_ref().map(|g| g.display().to_string()),
         no_continuous: a.no_continuous,
         certify: a.certify,
+        max_layouts: a.common.max_layouts,
     };
     request.validate()?;
     if super::print_request(&request)? {
@@ -366,16 +372,24 @@ fn suggest_output(catalogue: &Catalogue, a: &HolesArgs, answer: &NewHoles) -> Re
 pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
     let request = PlanRequest {
         robot: model.spec()?.robot,
-        catalogue: a.common.catalogue.clone(),
+        catalogue: a.common.catalogue.as_str().into(),
         exercises: exercise_specs(&a.exercises, a.common.force_file.as_deref())?,
         dt: a.common.dt,
         load: a.common.load.spec()?,
         limits: a.common.limits.spec()?,
+        max_layouts: a.common.max_layouts,
     };
     if super::print_request(&request)? {
         return Ok(0);
     }
-    let answer = request.run(&|_| {})?;
+    let bar = super::progress::Progress::delayed(
+        request.exercises.len() as u64,
+        "exercises searched",
+        a.common.json,
+        std::time::Duration::from_millis(500),
+    );
+    let answer = request.run(&|_| bar.inc())?;
+    bar.finish();
     let p = &answer.plan;
     if a.common.json {
         print_json(&answer)?;

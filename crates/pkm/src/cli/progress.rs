@@ -1,27 +1,137 @@
-//! Progress bars on a terminal (indicatif), quiet with `--json` or when stderr is not a terminal.
+//! Progress on stderr: a bar on a terminal (indicatif, hidden with `--json`); when stderr is
+//! not a terminal (a log file, a pipe), a plain line every [`LOG_EVERY`] once the work has run
+//! that long, with the share done and an estimate of the time left — with or without `--json`,
+//! whose answer is on stdout.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// A progress bar that draws only on an interactive stderr, optionally only once the work has
-/// run for a while (so quick runs stay silent).
+/// How often a long run writes its progress line when stderr is not a terminal.
+pub const LOG_EVERY: Duration = Duration::from_secs(10);
+
+/// A progress indicator: a bar on an interactive stderr (optionally only once the work has run
+/// for a while, so quick runs stay silent), progress lines otherwise.
 pub struct Progress {
     bar: Option<ProgressBar>,
     shown_after: Option<(Instant, Duration)>,
+    log: Option<LogLines>,
+}
+
+/// Progress lines for a stderr that is not a terminal, written by a timer thread (a stage may
+/// run long between two steps).
+struct LogLines {
+    state: Arc<LogState>,
+    timer: Option<std::thread::JoinHandle<()>>,
+}
+
+struct LogState {
+    what: String,
+    start: Instant,
+    last: Mutex<Instant>,
+    done: AtomicU64,
+    total: AtomicU64,
+    finished: AtomicBool,
+}
+
+impl LogLines {
+    fn new(what: &str, total: u64) -> LogLines {
+        let now = Instant::now();
+        let state = Arc::new(LogState {
+            what: what.to_string(),
+            start: now,
+            last: Mutex::new(now),
+            done: AtomicU64::new(0),
+            total: AtomicU64::new(total),
+            finished: AtomicBool::new(false),
+        });
+        let s = state.clone();
+        let timer = std::thread::Builder::new()
+            .name("progress".into())
+            .spawn(move || {
+                while !s.finished.load(Ordering::Relaxed) {
+                    std::thread::park_timeout(Duration::from_millis(250));
+                    if !s.finished.load(Ordering::Relaxed) {
+                        s.tick();
+                    }
+                }
+            })
+            .ok();
+        LogLines { state, timer }
+    }
+
+    fn finish(&mut self) {
+        self.state.finished.store(true, Ordering::Relaxed);
+        if let Some(t) = self.timer.take() {
+            t.thread().unpark();
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for LogLines {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}
+
+impl LogState {
+    fn tick(&self) {
+        let now = Instant::now();
+        let Ok(mut last) = self.last.lock() else {
+            return;
+        };
+        if now.duration_since(*last) < LOG_EVERY {
+            return;
+        }
+        *last = now;
+        let (done, total) = (
+            self.done.load(Ordering::Relaxed),
+            self.total.load(Ordering::Relaxed),
+        );
+        let elapsed = now.duration_since(self.start).as_secs_f64();
+        eprintln!("{}", log_line(&self.what, done, total, elapsed));
+    }
+}
+
+/// `what: 12/40 (30 %) after 21 s, about 49 s left` (no estimate before any step is done).
+fn log_line(what: &str, done: u64, total: u64, elapsed_s: f64) -> String {
+    let mut s = format!("progress: {what}: {done}");
+    if total > 0 {
+        let share = done as f64 / total as f64;
+        s.push_str(&format!("/{total} ({:.0} %)", 100.0 * share));
+        s.push_str(&format!(" after {elapsed_s:.0} s"));
+        if done > 0 && done < total {
+            let left = elapsed_s * (total - done) as f64 / done as f64;
+            s.push_str(&format!(", about {left:.0} s left"));
+        }
+    } else {
+        s.push_str(&format!(" after {elapsed_s:.0} s"));
+    }
+    s
 }
 
 impl Progress {
-    /// A bar of `total` steps labelled `what`; hidden when `quiet` or stderr is not a terminal.
+    /// A bar of `total` steps labelled `what`; on a terminal hidden when `quiet`.
     pub fn new(total: u64, what: &str, quiet: bool) -> Self {
         Progress::drawn(total, what, quiet, ProgressDrawTarget::stderr())
     }
 
     fn drawn(total: u64, what: &str, quiet: bool, target: ProgressDrawTarget) -> Self {
-        if quiet || !std::io::stderr().is_terminal() {
+        if !std::io::stderr().is_terminal() {
             return Progress {
                 bar: None,
                 shown_after: None,
+                log: Some(LogLines::new(what, total)),
+            };
+        }
+        if quiet {
+            return Progress {
+                bar: None,
+                shown_after: None,
+                log: None,
             };
         }
         let bar = ProgressBar::with_draw_target(Some(total), target);
@@ -34,6 +144,7 @@ impl Progress {
         Progress {
             bar: Some(bar),
             shown_after: None,
+            log: None,
         }
     }
 
@@ -62,6 +173,9 @@ impl Progress {
             b.inc(1);
             self.reveal();
         }
+        if let Some(l) = &self.log {
+            l.state.done.fetch_add(1, Ordering::Relaxed);
+        }
     }
 
     /// Set the position and the total (for work whose size is known only once it runs).
@@ -71,12 +185,40 @@ impl Progress {
             b.set_position(done);
             self.reveal();
         }
+        if let Some(l) = &self.log {
+            l.state.done.store(done, Ordering::Relaxed);
+            l.state.total.store(total, Ordering::Relaxed);
+        }
     }
 
-    /// Remove the bar.
+    /// Remove the bar (or stop the lines).
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
+        if let Some(l) = &self.log {
+            l.state.finished.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::log_line;
+
+    #[test]
+    fn a_progress_line_says_the_share_done_and_the_time_left() {
+        assert_eq!(
+            log_line("layouts", 30, 120, 20.0),
+            "progress: layouts: 30/120 (25 %) after 20 s, about 60 s left"
+        );
+        assert_eq!(
+            log_line("pieces proven", 0, 40, 12.0),
+            "progress: pieces proven: 0/40 (0 %) after 12 s"
+        );
+        assert_eq!(
+            log_line("check", 3, 0, 11.0),
+            "progress: check: 3 after 11 s"
+        );
     }
 }

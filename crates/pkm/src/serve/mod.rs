@@ -200,17 +200,35 @@ async fn not_posted(Path(q): Path<String>) -> Response {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileRequest {
-    /// `trajectory` (a trajectory or prescription TOML, or a lab 100 Hz pose file) or `robot`
-    /// (a robot TOML).
+    /// `trajectory` (a trajectory or prescription TOML, or a lab 100 Hz pose file), `lab` (a
+    /// lab folder's pose, length and force files, in `files`), `robot` (a robot TOML) or
+    /// `catalogue` (a hole catalogue TOML).
     kind: String,
-    /// The file's name (its stem names the exercise).
+    /// The file's name (its stem names the exercise), or the lab folder's.
     name: String,
-    /// Its text.
+    /// Its text (not with `lab`).
+    #[serde(default)]
+    text: String,
+    /// With `lab`: the folder's files.
+    #[serde(default)]
+    files: Vec<NamedText>,
+    /// With `lab`: the robot whose configurations the length file is matched against (default
+    /// the 3UPS-RPU); with `catalogue`, the robot whose holes the page lists.
+    #[serde(default)]
+    robot: Option<pkm_core::request::RobotSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NamedText {
+    name: String,
     text: String,
 }
 
 /// Read a file's text into what requests carry inline: `{"trajectory": …}` (an exercise's
-/// `inline`) or `{"robot": …, "info": …}` (a model's `robot`, with its layouts and holes).
+/// `inline`; a lab folder's also with its `triplet` report), `{"robot": …, "info": …}` (a
+/// model's `robot`, with its layouts and holes) or `{"catalogue": …, "holes": …}` (a holes
+/// request's `catalogue`, with the holes of each anchor).
 fn read_text(body: &[u8]) -> Result<serde_json::Value> {
     let f: FileRequest = parse(body)?;
     let path = std::path::Path::new(&f.name);
@@ -221,6 +239,13 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
     let is_toml = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if f.kind != "lab" && !f.files.is_empty() {
+        return Err(Error::Request(RequestError::new(
+            "files",
+            "",
+            "only a `lab` folder is given as several files",
+        )));
+    }
     match f.kind.as_str() {
         "trajectory" => {
             use pkm_core::trajectory::{Path as TPath, Recorded, Trajectory};
@@ -236,14 +261,46 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
             };
             Ok(serde_json::json!({ "trajectory": t, "duration_s": t.duration() }))
         }
+        "lab" => {
+            let robot = pkm_core::request::ModelSpec {
+                robot: f.robot.clone().unwrap_or_default(),
+                ..Default::default()
+            }
+            .robot()?;
+            let files: Vec<(String, String)> =
+                f.files.into_iter().map(|n| (n.name, n.text)).collect();
+            let (t, report) =
+                pkm_core::trajectory::read_triplet_texts(&f.name, &files, Some(&robot), None)?;
+            Ok(serde_json::json!({
+                "trajectory": t, "duration_s": t.duration(), "triplet": report,
+                "summary": report.summary(),
+            }))
+        }
         "robot" => {
             let r = pkm_core::robot::Robot::from_toml_str(&f.text, &f.name)?;
             Ok(serde_json::json!({ "robot": r, "info": robot_info(&r) }))
         }
+        "catalogue" => {
+            let robot = pkm_core::request::ModelSpec {
+                robot: f.robot.clone().unwrap_or_default(),
+                ..Default::default()
+            }
+            .robot()?;
+            let spec = pkm_core::request::CatalogueSpec::Text(pkm_core::request::CatalogueText {
+                source: f.name.clone(),
+                toml: f.text,
+            });
+            let c = spec.catalogue(&robot, "text")?;
+            let layouts: f64 = c.holes.iter().map(|h| h.len() as f64).product();
+            Ok(serde_json::json!({
+                "catalogue": spec, "name": c.name, "holes": c.holes, "layouts": layouts,
+                "configurations": c.configurations,
+            }))
+        }
         k => Err(Error::Request(RequestError::new(
             "kind",
             k,
-            "a file is a `trajectory` or a `robot`",
+            "a file is a `trajectory`, a `lab` folder, a `robot` or a `catalogue`",
         ))),
     }
 }
@@ -343,7 +400,9 @@ pub fn answer(question: &str, body: &[u8], progress: &Progress) -> Result<serde_
         },
         "check" => json_of(&parse::<CheckRequest>(body)?.run(&tick)?),
         "exercise" => json_of(&parse::<ExerciseRequest>(body)?.run(&tick)?),
-        "certify" => json_of(&parse::<CertifyRequest>(body)?.run()?),
+        "certify" => {
+            json_of(&parse::<CertifyRequest>(body)?.run_with(&|p| tick(p.pieces_done, p.pieces))?)
+        }
         "export" => {
             // The files come back in the answer (for a download); nothing is written here.
             let p = parse::<ExportRequest>(body)?.prepare()?;

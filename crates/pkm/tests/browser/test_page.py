@@ -7,6 +7,8 @@ import os
 import pathlib
 import subprocess
 import time
+import urllib.error
+import urllib.request
 
 import pytest
 from selenium import webdriver
@@ -169,3 +171,101 @@ def test_the_walk_through_cf0_on_tr1_to_certified_controller_files(server, tmp_p
         assert len(rows) == 1001 and len(rows[0].split()) == 4
     finally:
         d.quit()
+
+
+CATALOGUE = """name = "lab, with two new holes"
+[base]
+limb1 = [0.40, 0.35, 0.30, 0.25]
+limb2 = [[0.40, 50], [0.40, 90], [0.35, 35]]
+limb3 = { radii_m = [0.35, 0.40], angles_deg = { from = 5, to = 45, step = 5 } }
+limb4 = { ds_m = [0.0, 0.15] }
+[mobile]
+limb1 = [0.15, 0.20, 0.25, 0.30]
+limb2 = [[0.15, 90], [0.20, 30], [0.30, 50]]
+limb3 = [[0.15, 75], [0.30, 90]]
+"""
+
+
+def test_a_catalogue_file_snaps_the_anchors_and_plan_groups_a_session(server, browser, tmp_path):
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    cat = tmp_path / "two-new.toml"
+    cat.write_text(CATALOGUE)
+    d.find_element(By.ID, "cat-file").send_keys(str(cat))
+    WebDriverWait(d, 30).until(lambda d: "10368 layouts" in d.find_element(By.ID, "job").text)
+    n = checks_done(d)
+    d.find_element(By.ID, "snap").click()
+    wait_for_check(d, n)
+    selects = d.find_elements(By.CSS_SELECTOR, "#hole-choices select")
+    # Base limb 3 offers the file's 18 holes (2 radii × 9 angles), not the built catalogue's.
+    assert len(Select(selects[2]).options) == 18
+    values = d.execute_script("return window.pkmValues()")
+    assert any(abs(values[5] * 180 / 3.141592653589793 - a) < 1e-9 for a in range(5, 50, 5))
+    # Plan tr1 and tr2 on the file's holes: the page's groups are the CLI's.
+    sess = Select(d.find_element(By.ID, "session"))
+    sess.select_by_value("tr1")
+    sess.select_by_value("tr2")
+    d.find_element(By.ID, "plan").click()
+    WebDriverWait(d, 120).until(lambda d: d.find_element(By.ID, "job").text.startswith("plan:"))
+    groups = [b.text for b in d.find_elements(By.CSS_SELECTOR, "#plan-groups button")]
+    p = cli("plan", "tr1,tr2", "--catalogue", str(cat), "--json")
+    assert len(groups) == len(p["groups"]) >= 1
+    for text, g in zip(groups, p["groups"]):
+        assert text.endswith(", ".join(g["exercises"]))
+
+
+def test_a_lab_folder_chosen_as_its_three_files_is_checked_with_its_force(server, browser):
+    lab = ROOT.parent / "shared" / "data" / "upv-lab" / "bio" / "mus12"
+    if not lab.exists():
+        if os.environ.get("CI"):
+            raise AssertionError(f"{lab} is missing in CI")
+        pytest.skip("the lab's files are absent")
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    n = checks_done(d)
+    Select(d.find_element(By.ID, "robot")).select_by_value("upv-5p")
+    wait_for_check(d, n)
+    n = checks_done(d)
+    files = "\n".join(str(lab / f) for f in ("TrayCart.txt", "TrayPatas.txt", "TrayFuerza.txt"))
+    d.find_element(By.ID, "ex-file").send_keys(files)
+    wait_for_check(d, n)
+    assert "1531 rows" in d.find_element(By.ID, "job").text
+    assert "28.5 N" in d.find_element(By.ID, "job").text
+    rows = [[c.text for c in r.find_elements(By.TAG_NAME, "td")] for r in d.find_elements(By.CSS_SELECTOR, "#margins tr")[1:]]
+    c = cli("--robot", "upv-5p", "--geometry", "cf1", "check", "--lab-dir", str(lab), "--json")
+    for i, row in enumerate(rows):
+        assert row[4] == f"{c['margins']['limb_max_abs_force_N'][i]:.1f}"
+
+
+def test_cancel_stops_an_optimize_started_from_the_page(server, browser):
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    Select(d.find_element(By.ID, "exercise")).select_by_value("tr7")
+    starts = d.find_element(By.ID, "starts")
+    starts.clear()
+    starts.send_keys("20000")
+    d.find_element(By.ID, "optimize").click()
+    WebDriverWait(d, 30).until(lambda d: not d.find_element(By.ID, "cancel").get_attribute("disabled"))
+    time.sleep(0.3)
+    t0 = time.monotonic()
+    d.find_element(By.ID, "cancel").click()
+    WebDriverWait(d, 10).until(lambda d: "cancelled" in d.find_element(By.ID, "job").text)
+    assert d.find_element(By.ID, "cancel").get_attribute("disabled")
+    # The server is free again at once: another long job is accepted (not 409 busy).
+    def free():
+        req = urllib.request.Request(server.rstrip("/") + "/api/optimize", method="POST",
+                                     data=b'{"exercise": {"name": "tr1"}, "starts": 1}')
+        try:
+            with urllib.request.urlopen(req, timeout=30) as r:
+                return r.status == 200
+        except urllib.error.HTTPError as e:
+            assert e.code == 409, e.read()
+            return False
+    deadline = time.monotonic() + 5
+    while not free():
+        assert time.monotonic() < deadline, "the cancelled optimize still holds the server"
+        time.sleep(0.1)
+    assert time.monotonic() - t0 < 5

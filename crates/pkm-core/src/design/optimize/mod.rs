@@ -114,7 +114,11 @@ pub fn optimize(
             &|x: &[f64]| verifier.dense_check(x),
         )?
     };
-    let certificate = if opts.verification.certify {
+    // A layout the samples already refute (the dense check, or a build) gets no certificate:
+    // the failing sample is the proof, and a box search on it would spend its whole budget
+    // (minutes over builds) to say so again.
+    let refuted = !report.feasible || tolerance_report.as_ref().is_some_and(|t| !t.robust);
+    let certificate = if opts.verification.certify && !refuted {
         let mut c = CertifyOptions::new(verifier.check_options().clone());
         c.tolerance = asked.tolerance;
         Some(certify(&verifier.model(geometry)?, traj, &c)?)

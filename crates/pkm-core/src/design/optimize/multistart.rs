@@ -2,7 +2,7 @@
 //! the re-solves verification asks for.
 
 use super::settings::OptimizeOptions;
-use crate::design::problem::DesignProblem;
+use crate::design::problem::{DesignProblem, ProblemValues};
 use crate::design::solver::{restore_feasibility, LocalResult, LocalSolver, SolverSettings};
 use crate::design::space::DesignSpace;
 use crate::error::{Error, Result};
@@ -161,11 +161,12 @@ pub(super) fn multistart(
         .collect()
 }
 
-/// A start not solved (the search was asked to stop).
+/// A start not solved (the search was asked to stop). Not evaluated either: thousands of
+/// starts may remain, and the caller discards them.
 fn skipped(problem: &DesignProblem, x0: &[f64]) -> LocalResult {
     LocalResult {
         x: x0.to_vec(),
-        values: problem.values(x0),
+        values: ProblemValues::undefined(problem.space().dim(), problem.constraint_count(), false),
         feasible: false,
         evaluations: 0,
         status: crate::design::solver::SolveStatus::Failed,
