@@ -320,6 +320,25 @@ fn a_lab_folders_files_and_a_catalogue_file_handed_over_as_text_answer_what_the_
     let out = pkm(&["plan", "tr1,tr2", "--catalogue", &path, "--json"]);
     let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(without_times(&plan), without_times(&cli));
+    // A catalogue of another shape, and fields a kind does not read, are refused by name.
+    let (code, e) = server.post(
+        "holes",
+        r#"{"catalogue": {"path": "x.toml"}, "exercises": [{"name": "tr1"}]}"#,
+    );
+    assert_eq!(code, 400);
+    assert!(
+        e["reason"]
+            .as_str()
+            .unwrap()
+            .contains("a file's text as {\"source\""),
+        "{e}"
+    );
+    let body = serde_json::json!({"kind": "catalogue", "name": "c.toml", "text": CATALOGUE, "robot": "upv-5p"});
+    let (code, e) = server.post("read", &body.to_string());
+    assert_eq!((code, e["field"].as_str()), (400, Some("robot")), "{e}");
+    let body = serde_json::json!({"kind": "lab", "name": "x", "text": "0 0.7 0 0"});
+    let (code, e) = server.post("read", &body.to_string());
+    assert_eq!((code, e["field"].as_str()), (400, Some("text")), "{e}");
     // A bad catalogue text names its file and line.
     let body = serde_json::json!({"kind": "catalogue", "name": "bad.toml", "text": "[base]\nlimb1 = \"x\"\n"});
     let (code, e) = server.post("read", &body.to_string());

@@ -391,7 +391,7 @@ impl Catalogue {
         let angles: Vec<f64> = holes.iter().flatten().filter_map(|h| h.angle_deg).collect();
         if !angles.is_empty() && angles.iter().all(|a| a.abs() <= std::f64::consts::PI) {
             return Err(Error::input(format!(
-                "{source}: every hole angle is at most {:.2}°: these look like radians, and a                  catalogue gives its angles in degrees (90, not 1.5708)",
+                "{source}: every hole angle is at most {:.2}°: these look like radians, and a catalogue gives its angles in degrees (90, not 1.5708)",
                 std::f64::consts::PI
             )));
         }

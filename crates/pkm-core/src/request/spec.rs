@@ -593,7 +593,7 @@ impl LimitsSpec {
 /// A hole catalogue in a request: `built` (the holes bored for the robot's configurations) or
 /// a catalogue file's path as a string, or a catalogue file's text (a page that was handed the
 /// file has no path to give).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum CatalogueSpec {
     /// `built` or the path of a catalogue file (TOML).
@@ -610,6 +610,26 @@ pub struct CatalogueText {
     pub source: String,
     /// The TOML text.
     pub toml: String,
+}
+
+impl<'de> Deserialize<'de> for CatalogueSpec {
+    /// One message for any other shape (serde's own says only "did not match any variant").
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Given {
+            Named(String),
+            Text(CatalogueText),
+        }
+        match Given::deserialize(d) {
+            Ok(Given::Named(s)) => Ok(CatalogueSpec::Named(s)),
+            Ok(Given::Text(t)) => Ok(CatalogueSpec::Text(t)),
+            Err(_) => Err(serde::de::Error::custom(
+                "catalogue: `built`, a catalogue file's path, or a file's text as \
+                 {\"source\": NAME, \"toml\": TEXT}",
+            )),
+        }
+    }
 }
 
 impl Default for CatalogueSpec {

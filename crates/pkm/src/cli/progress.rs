@@ -107,6 +107,9 @@ fn log_line(what: &str, done: u64, total: u64, elapsed_s: f64) -> String {
             let left = elapsed_s * (total - done) as f64 / done as f64;
             s.push_str(&format!(", about {left:.0} s left"));
         }
+    } else if done == 0 {
+        // Work that counts no steps yet (a stage without progress of its own).
+        s = format!("progress: {what}: still running after {elapsed_s:.0} s");
     } else {
         s.push_str(&format!(" after {elapsed_s:.0} s"));
     }
@@ -219,6 +222,10 @@ mod tests {
         assert_eq!(
             log_line("check", 3, 0, 11.0),
             "progress: check: 3 after 11 s"
+        );
+        assert_eq!(
+            log_line("check", 0, 0, 20.0),
+            "progress: check: still running after 20 s"
         );
     }
 }

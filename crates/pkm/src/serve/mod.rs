@@ -213,7 +213,7 @@ struct FileRequest {
     #[serde(default)]
     files: Vec<NamedText>,
     /// With `lab`: the robot whose configurations the length file is matched against (default
-    /// the 3UPS-RPU); with `catalogue`, the robot whose holes the page lists.
+    /// the 3UPS-RPU).
     #[serde(default)]
     robot: Option<pkm_core::request::RobotSpec>,
 }
@@ -239,11 +239,29 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
     let is_toml = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-    if f.kind != "lab" && !f.files.is_empty() {
+    if f.kind != "lab" {
+        // A field another kind reads would be ignored here: refused instead.
+        for (given, field, what) in [
+            (
+                !f.files.is_empty(),
+                "files",
+                "only a `lab` folder is given as several files",
+            ),
+            (
+                f.robot.is_some(),
+                "robot",
+                "only a `lab` folder is matched against a robot",
+            ),
+        ] {
+            if given {
+                return Err(Error::Request(RequestError::new(field, "", what)));
+            }
+        }
+    } else if !f.text.is_empty() {
         return Err(Error::Request(RequestError::new(
-            "files",
+            "text",
             "",
-            "only a `lab` folder is given as several files",
+            "a `lab` folder comes as `files`, each with its name and text",
         )));
     }
     match f.kind.as_str() {
@@ -281,11 +299,8 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
             Ok(serde_json::json!({ "robot": r, "info": robot_info(&r) }))
         }
         "catalogue" => {
-            let robot = pkm_core::request::ModelSpec {
-                robot: f.robot.clone().unwrap_or_default(),
-                ..Default::default()
-            }
-            .robot()?;
+            // A catalogue file does not depend on the robot (only `built` does).
+            let robot = pkm_core::robot::Robot::upv_3ups_rpu();
             let spec = pkm_core::request::CatalogueSpec::Text(pkm_core::request::CatalogueText {
                 source: f.name.clone(),
                 toml: f.text,
