@@ -485,3 +485,41 @@ fn a_search_beyond_the_default_cap_is_refused_up_front_with_its_estimate() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn certify_says_what_its_box_budget_allows_before_it_runs() {
+    // Over builds the default budget allows minutes: said up front, with the rate's figure
+    // (CF1 on Tr1 is then proven in 20 boxes).
+    let out = pkm(&["certify", "tr1", "--tolerance", "1,0.5", "--json"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let bound = pkm_core::certify::budget_seconds(2_000_000, true);
+    assert!((bound - 2e6 / 6000.0).abs() < 1e-9);
+    let said = format!(
+        "allows up to about {} on 2 cores over the builds",
+        pkm_core::text::duration(bound)
+    );
+    assert!(
+        err.lines().next().is_some_and(|l| l.contains(&said)),
+        "{err}"
+    );
+    // A small budget, or one layout alone under the default, runs without the line.
+    for args in [
+        &[
+            "certify",
+            "tr1",
+            "--profile",
+            "lab",
+            "--tolerance",
+            "1,0.5",
+            "--boxes",
+            "1000",
+            "--json",
+        ][..],
+        &["certify", "tr1", "--json"][..],
+    ] {
+        let out = pkm(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("box budget"), "{args:?}: {err}");
+    }
+}

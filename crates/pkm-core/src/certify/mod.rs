@@ -44,6 +44,26 @@ pub const DEFAULT_MAX_BOXES: usize = 2_000_000;
 /// Most boxes a certification may be asked to evaluate.
 pub const MAX_BOXES: usize = 100_000_000;
 
+/// Boxes a certification of one layout evaluates per second on the build machine (2 cores;
+/// the lab recording TRR8 on CF1: 8,792 boxes in 0.25 s).
+pub const BOXES_PER_S: f64 = 30_000.0;
+
+/// The same over every build within a tolerance, whose boxes carry the 11 numbers' widths
+/// (Tr1's 2.6 s under the lab profile within ±2 mm / ±1°: 354,440 boxes in 53 s).
+pub const BUILD_BOXES_PER_S: f64 = 6_000.0;
+
+/// The longest a certification with a budget of `max_boxes` can run (s, on the build
+/// machine), over every build within a tolerance when `builds`: the work a budget allows,
+/// said before it runs. A layout far from its limits needs a small part of it.
+pub fn budget_seconds(max_boxes: usize, builds: bool) -> f64 {
+    max_boxes as f64
+        / if builds {
+            BUILD_BOXES_PER_S
+        } else {
+            BOXES_PER_S
+        }
+}
+
 /// Options of a certification.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CertifyOptions {

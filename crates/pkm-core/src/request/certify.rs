@@ -70,6 +70,16 @@ impl CertifyRequest {
         Ok(())
     }
 
+    /// The longest the proof can run under its box budget (s, on the build machine; see
+    /// [`crate::certify::budget_seconds`]), and whether it is over builds.
+    pub fn budget_seconds(&self) -> Result<(f64, bool)> {
+        let builds = self.limits.tolerance()?.is_some();
+        Ok((
+            crate::certify::budget_seconds(self.boxes.unwrap_or(DEFAULT_MAX_BOXES), builds),
+            builds,
+        ))
+    }
+
     /// Run the proof.
     pub fn run(&self) -> Result<CertifyAnswer> {
         self.run_with(&|_| {})
