@@ -199,16 +199,23 @@ fn buildable(c: &mut Criterion) {
 
 fn study(c: &mut Criterion) {
     let robot = Robot::upv_3ups_rpu();
-    let mut setup = StudySetup::new(None, MobileRule::Median).unwrap();
-    // The paper's study: 7, 4 and 11 variables (the buildable column is benchmarked apart).
-    setup.buildable = None;
+    let full = StudySetup::new(None, MobileRule::Median).unwrap();
+    // The paper's study: 7, 4 and 11 variables, without the buildable and catalogue columns.
+    let mut paper = full.clone();
+    paper.buildable = None;
+    paper.catalogue = None;
     let mut group = c.benchmark_group("study");
     group
         .sample_size(10)
-        .measurement_time(Duration::from_secs(30));
+        .measurement_time(Duration::from_secs(40));
     group.bench_function(
-        "two-stage study, 8 exercises x (7v + 4v + 11v), 160 starts, dense verification",
-        |b| b.iter(|| run_study(&robot, &setup, &|| {}).unwrap()),
+        "two-stage study, 8 exercises x (7v + 4v + 11v), 64 starts, dense verification",
+        |b| b.iter(|| run_study(&robot, &paper, &|| {}).unwrap()),
+    );
+    // `pkm study` as it runs by default: every column, every certificate.
+    group.bench_function(
+        "the default study: 7v, 4v, 11v, buildable, catalogue row, certificates",
+        |b| b.iter(|| run_study(&robot, &full, &|| {}).unwrap()),
     );
     group.finish();
 }

@@ -162,17 +162,21 @@ fn ups_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
     let mut dex_g = Vector3::zeros();
     let mut dey_g = Vector3::zeros();
     if g[0] != 0.0 {
-        let gx = cast::<T>(g[0]);
-        dex_g += Vector3::new(-uy * uz * uz * is3, -xs, uy * ux * uz * is3) * gx;
-        dey_g += Vector3::new(uz * ux * is3, z, -ux * ux * is3) * gx;
+        dex_g += scaled(
+            &Vector3::new(-uy * uz * uz * is3, -xs, uy * ux * uz * is3),
+            g[0],
+        );
+        dey_g += scaled(&Vector3::new(uz * ux * is3, z, -ux * ux * is3), g[0]);
     }
     if g[1] != 0.0 {
-        dex_g += Vector3::new(xs, z, zs) * cast::<T>(g[1]);
+        dex_g += scaled(&Vector3::new(xs, z, zs), g[1]);
     }
     if g[2] != 0.0 {
-        let gz = cast::<T>(g[2]);
-        dex_g += Vector3::new(uy * uz * ux * is3, -zs, -uy * ux * ux * is3) * gz;
-        dey_g += Vector3::new(uz * uz * is3, z, -ux * uz * is3) * gz;
+        dex_g += scaled(
+            &Vector3::new(uy * uz * ux * is3, -zs, -uy * ux * ux * is3),
+            g[2],
+        );
+        dey_g += scaled(&Vector3::new(uz * uz * is3, z, -ux * uz * is3), g[2]);
     }
     LimbFrame {
         ex: Vector3::new(-uy * xs, s, -uy * zs),
@@ -198,28 +202,26 @@ fn rpu_frame<T: Scalar>(u: &Vector3<T>, g: &[f64; 3]) -> LimbFrame<T> {
 
 /// The bodies of limb i: (mass, com in the body frame, origin at the platform point?).
 #[inline]
-fn limb_bodies<T: Scalar>(robot: &Robot, limb: usize) -> [(T, Vector3<T>, bool); 2] {
+fn limb_bodies(robot: &Robot, limb: usize) -> [(f64, [f64; 3], bool); 2] {
     let m = &robot.mass;
     if limb < 3 {
         let c = m.ups_cylinders[limb];
         [
-            (cast(c.mass_kg), vec3(c.com_m), false),
-            (cast(m.ups_rod.mass_kg), vec3(m.ups_rod.com_m), true),
+            (c.mass_kg, c.com_m, false),
+            (m.ups_rod.mass_kg, m.ups_rod.com_m, true),
         ]
     } else {
         [
-            (
-                cast(m.rpu_cylinder.mass_kg),
-                vec3(m.rpu_cylinder.com_m),
-                false,
-            ),
-            (
-                cast(m.rpu_rod_mass_kg),
-                vec3([0.0, 0.0, -m.rpu_rod_offset_m]),
-                true,
-            ),
+            (m.rpu_cylinder.mass_kg, m.rpu_cylinder.com_m, false),
+            (m.rpu_rod_mass_kg, [0.0, 0.0, -m.rpu_rod_offset_m], true),
         ]
     }
+}
+
+/// `v·k` for a constant `k`.
+#[inline(always)]
+fn scaled<T: Scalar>(v: &Vector3<T>, k: f64) -> Vector3<T> {
+    Vector3::new(v.x * k, v.y * k, v.z * k)
 }
 
 #[inline(always)]
@@ -247,14 +249,14 @@ pub fn potential_energy<T: Scalar>(
     for limb in 0..4 {
         let u = kin.axes[limb];
         let f = frame_of(limb, &u, &robot.gravity_m_s2);
-        for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
+        for (mass, c, at_platform) in limb_bodies(robot, limb) {
             let origin = if at_platform {
                 kin.platform_points[limb]
             } else {
                 kin.base_anchors[limb]
             };
-            let pos = origin + f.ex * c.x + f.ey * c.y + u * c.z;
-            v -= mass * g.dot(&pos);
+            let pos = origin + scaled(&f.ex, c[0]) + scaled(&f.ey, c[1]) + scaled(&u, c[2]);
+            v -= g.dot(&pos) * mass;
         }
     }
     let origin = Vector3::new(kin.pose[0], T::zero(), kin.pose[1]);
@@ -289,20 +291,24 @@ pub(crate) fn limb_gravity_force<T: Scalar>(
     limb: usize,
     kin: &LimbKinematics<T>,
 ) -> Vector4<T> {
-    let g: Vector3<T> = vec3(robot.gravity_m_s2);
+    let g = robot.gravity_m_s2;
     let u = kin.axis;
-    let f = frame_of(limb, &u, &robot.gravity_m_s2);
-    // Σ over the limb's bodies of m·(∂c/∂u)ᵀ·g, and m·g for bodies riding on the anchor.
-    let mut w = Vector3::zeros();
-    let mut at_anchor = Vector3::zeros();
-    for (mass, c, at_platform) in limb_bodies::<T>(robot, limb) {
-        w += (f.dex_g * c.x + f.dey_g * c.y + g * c.z) * mass;
+    let f = frame_of(limb, &u, &g);
+    // Σ over the limb's bodies of m·(∂c/∂u)ᵀ·g, and m·g for bodies riding on the anchor. The
+    // bodies' masses and centres are constants: they scale the frame's terms as plain numbers
+    // (a product of two dual numbers costs a whole gradient).
+    let (mut kx, mut ky, mut kz, mut at_anchor) = (0.0, 0.0, 0.0, 0.0);
+    for (mass, c, at_platform) in limb_bodies(robot, limb) {
+        kx += mass * c[0];
+        ky += mass * c[1];
+        kz += mass * c[2];
         if at_platform {
-            at_anchor += g * mass;
+            at_anchor += mass;
         }
     }
+    let w = scaled(&f.dex_g, kx) + scaled(&f.dey_g, ky) + vec3::<T>(g.map(|v| v * kz));
     let tangential = (w - u * u.dot(&w)) / kin.length;
-    kin.anchor_force(&(tangential + at_anchor))
+    kin.anchor_force(&(tangential + vec3::<T>(g.map(|v| v * at_anchor))))
 }
 
 /// The platform's (and the boot's, when carried) part of ∇ₓV, which no anchor changes:

@@ -21,6 +21,20 @@ fn small(keep: [&[usize]; 7]) -> Catalogue {
     }
 }
 
+/// 2 × 3 × 3 × 2 × 2 × 3 × 3 = 648 layouts of the built catalogue, some crossing a singularity
+/// on tr1.
+fn tr1_648() -> Catalogue {
+    small([
+        &[0, 1],
+        &[0, 1, 3],
+        &[0, 1, 4],
+        &[0, 1],
+        &[0, 1],
+        &[0, 1, 5],
+        &[0, 2, 4],
+    ])
+}
+
 fn all_layouts(c: &Catalogue) -> Vec<[usize; 7]> {
     let mut out = vec![[0usize; 7]];
     for s in 0..7 {
@@ -98,15 +112,7 @@ fn agree(c: &Catalogue, exercise: &str, opts: &HoleOptions) -> (usize, CoupledCo
 fn the_search_equals_brute_force_on_small_catalogues() {
     let robot = Robot::upv_3ups_rpu();
     // 2 × 3 × 3 × 2 × 2 × 3 × 3 = 648 layouts, some crossing a singularity on tr1.
-    let c = small([
-        &[0, 1],
-        &[0, 1, 3],
-        &[0, 1, 4],
-        &[0, 1],
-        &[0, 1],
-        &[0, 1, 5],
-        &[0, 2, 4],
-    ]);
+    let c = tr1_648();
     let paper = HoleOptions::of(&robot);
     let (n, _) = agree(&c, "tr1", &paper);
     assert!(n > 0 && n < 648, "{n} feasible: the test must discriminate");
@@ -262,4 +268,56 @@ fn a_search_too_large_for_memory_is_refused() {
     };
     let e = search(&lifted);
     assert!(e.contains("more than the hole search's limit"), "{e}");
+}
+
+#[test]
+fn a_search_for_the_best_alone_finds_the_brute_forces_best_and_follows_fewer_layouts() {
+    let robot = Arc::new(Robot::upv_3ups_rpu());
+    // Brute force on a small catalogue: the best alone is the first of the full ranking.
+    let c = tr1_648();
+    let paper = HoleOptions::of(&robot);
+    let best_only = HoleOptions {
+        ranking: 0,
+        best_only: true,
+        ..paper.clone()
+    };
+    let expect = brute_force(&c, "tr1", &paper);
+    let found = search(&robot, &c, &builtin("tr1").unwrap(), &best_only, &|_, _| {}).unwrap();
+    let best = found.best.as_ref().unwrap();
+    assert_eq!(best.indices, expect[0].0);
+    assert!((best.objective_n2 - expect[0].1).abs() <= 1e-9 * expect[0].1);
+    assert!(found.ranking.is_empty());
+    // The built catalogue (112,896 layouts) on three exercises and two profiles: the same best
+    // as the full search, the same layouts examined, most of them not followed.
+    let mut lab = paper.clone();
+    lab.limits = Limits::profile(&robot, Profile::Lab);
+    for (exercise, opts) in [("tr1", &paper), ("tr7", &paper), ("tr5", &lab)] {
+        let traj = builtin(exercise).unwrap();
+        let full = search(&robot, &Catalogue::built(), &traj, opts, &|_, _| {}).unwrap();
+        let alone = HoleOptions {
+            ranking: 0,
+            best_only: true,
+            ..opts.clone()
+        };
+        let quick = search(&robot, &Catalogue::built(), &traj, &alone, &|_, _| {}).unwrap();
+        let (a, b) = (full.best.as_ref().unwrap(), quick.best.as_ref().unwrap());
+        assert_eq!(a.indices, b.indices, "{exercise}");
+        assert_eq!(a.objective_n2, b.objective_n2, "{exercise}");
+        assert_eq!(full.coupled.layouts, quick.coupled.layouts, "{exercise}");
+        assert_eq!(full.coupled.above_best, 0);
+        assert!(quick.feasible < full.feasible, "{exercise}");
+        assert!(
+            quick.coupled.above_best > quick.coupled.layouts / 2,
+            "{exercise}: {:?}",
+            quick.coupled
+        );
+    }
+    // Runners-up cannot be ranked without following every layout.
+    let both = HoleOptions {
+        ranking: 3,
+        best_only: true,
+        ..paper
+    };
+    let e = search(&robot, &c, &builtin("tr1").unwrap(), &both, &|_, _| {}).unwrap_err();
+    assert!(e.to_string().contains("ranks no runners-up"), "{e}");
 }

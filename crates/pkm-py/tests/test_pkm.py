@@ -125,8 +125,8 @@ def test_the_verdicts_and_the_caps_are_the_cores_in_python_and_the_cli(robot):
                                capture_output=True, text=True)
     assert cli_fails.returncode == 2 and "--seeds" in cli_fails.stderr
     # A robust search that fails says why, here as at the shell.
-    o = pkm.optimize(robot, "tr5", starts=4, profile="lab", tolerance=(8, 4))
-    cli = cli_json("optimize", "tr5", "--starts", "4", "--profile", "lab", "--tolerance", "8,4", "--json", code=1)
+    o = pkm.optimize(robot, "tr5", starts=8, profile="lab", tolerance=(8, 4))
+    cli = cli_json("optimize", "tr5", "--starts", "8", "--profile", "lab", "--tolerance", "8,4", "--json", code=1)
     assert o["feasible"] and not o.feasible and o["reason"]["kind"] == "build"
     assert without_times(o.to_dict()) == without_times(cli)
     # The capacity is held when asked for, as --capacity does.

@@ -17,6 +17,7 @@ use pkm_core::model::Model;
 use pkm_core::robot::Robot;
 use pkm_core::trajectory::{dense, Samples, Trajectory, DENSE_STEP_S};
 use pkm_core::workflow::StudyResults;
+use rayon::prelude::*;
 
 /// Samples drawn per figure.
 const DRAWN_SAMPLES: usize = 1200;
@@ -405,7 +406,7 @@ pub fn study_report(
     robot: &Robot,
     exercises: &[Trajectory],
     results: &StudyResults,
-    on_exercise: &dyn Fn(),
+    on_exercise: &(dyn Fn() + Sync),
 ) -> Result<Report> {
     let options = &results.settings.options;
     let limits = options
@@ -427,62 +428,71 @@ pub fn study_report(
             format!("{start_name} (start)")
         });
     let stems = unique_stems(results.exercises.iter().map(|(n, _)| n.as_str()));
-    let mut sections = Vec::new();
-    for (((name, e), traj), stem) in results.exercises.iter().zip(exercises).zip(&stems) {
-        let samples = dense(traj, DENSE_STEP_S)?;
-        let mut layouts = vec![(cf0.clone(), check_run(&cf0, traj, &samples, &opts)?)];
-        let chosen: Option<(&OptimizeOutcome, &str)> = e
-            .chosen()
-            .map(|(o, fallback)| (o, if fallback { "7v fallback" } else { "4v layout" }));
-        if let Some((o, label)) = chosen {
-            let m = cf0.with_geometry(o.geometry)?.with_label(label);
-            let run = verified_run(&m, &samples, &opts, o.check.clone())?;
-            layouts.push((m, run));
-        }
-        let mut section = exercise_section(traj, &layouts, &samples, &opts, stem)?;
-        if chosen.is_none() {
-            section
-                .verdict
-                .insert(0, format!("{name}: no feasible layout was found"));
-        }
-        if !e.seven.alternatives.is_empty() {
-            section.tables.push(check_tables::alternatives_table(
-                &e.seven.alternatives,
-                results.settings.options.alternatives.within_percent,
-            ));
-        }
-        if let (Some(b), Some(rule)) = (&e.buildable, &results.settings.buildable) {
-            let what = format!(
-                "buildable layout ({} profile, builds within ±{} mm / ±{}°)",
-                rule.profile, rule.tolerance.mm, rule.tolerance.deg
-            );
-            if b.usable() {
-                section.verdict.push(format!(
-                    "{what}: Σ F² = {:.4e} N²{}",
-                    b.objective_n2,
-                    e.robustness_cost_percent()
-                        .map(|c| format!(", {c:+.1} % against the 7-variable optimum"))
-                        .unwrap_or_default()
-                ));
-                let mut t = check_tables::margins_table("the buildable layout", &b.margins);
-                t.rows.push((
-                    "--geometry-values".into(),
-                    vec![crate::table::Cell::new(
-                        check_tables::geometry_values(&b.geometry),
-                        crate::table::CellStatus::Copy,
-                    )],
-                ));
-                section.tables.push(t);
-            } else {
-                section.verdict.push(format!(
-                    "{what}: none: {}",
-                    b.binding().unwrap_or_else(|| "no feasible layout".into())
+    // Each exercise's checks and figures stand alone: drawn side by side, in order.
+    let jobs: Vec<_> = results
+        .exercises
+        .iter()
+        .zip(exercises)
+        .zip(&stems)
+        .collect();
+    let sections: Vec<Section> = jobs
+        .par_iter()
+        .map(|&(((name, e), traj), stem)| -> Result<Section> {
+            let samples = dense(traj, DENSE_STEP_S)?;
+            let mut layouts = vec![(cf0.clone(), check_run(&cf0, traj, &samples, &opts)?)];
+            let chosen: Option<(&OptimizeOutcome, &str)> = e
+                .chosen()
+                .map(|(o, fallback)| (o, if fallback { "7v fallback" } else { "4v layout" }));
+            if let Some((o, label)) = chosen {
+                let m = cf0.with_geometry(o.geometry)?.with_label(label);
+                let run = verified_run(&m, &samples, &opts, o.check.clone())?;
+                layouts.push((m, run));
+            }
+            let mut section = exercise_section(traj, &layouts, &samples, &opts, stem)?;
+            if chosen.is_none() {
+                section
+                    .verdict
+                    .insert(0, format!("{name}: no feasible layout was found"));
+            }
+            if !e.seven.alternatives.is_empty() {
+                section.tables.push(check_tables::alternatives_table(
+                    &e.seven.alternatives,
+                    results.settings.options.alternatives.within_percent,
                 ));
             }
-        }
-        sections.push(section);
-        on_exercise();
-    }
+            if let (Some(b), Some(rule)) = (&e.buildable, &results.settings.buildable) {
+                let what = format!(
+                    "buildable layout ({} profile, builds within ±{} mm / ±{}°)",
+                    rule.profile, rule.tolerance.mm, rule.tolerance.deg
+                );
+                if b.usable() {
+                    section.verdict.push(format!(
+                        "{what}: Σ F² = {:.4e} N²{}",
+                        b.objective_n2,
+                        e.robustness_cost_percent()
+                            .map(|c| format!(", {c:+.1} % against the 7-variable optimum"))
+                            .unwrap_or_default()
+                    ));
+                    let mut t = check_tables::margins_table("the buildable layout", &b.margins);
+                    t.rows.push((
+                        "--geometry-values".into(),
+                        vec![crate::table::Cell::new(
+                            check_tables::geometry_values(&b.geometry),
+                            crate::table::CellStatus::Copy,
+                        )],
+                    ));
+                    section.tables.push(t);
+                } else {
+                    section.verdict.push(format!(
+                        "{what}: none: {}",
+                        b.binding().unwrap_or_else(|| "no feasible layout".into())
+                    ));
+                }
+            }
+            on_exercise();
+            Ok(section)
+        })
+        .collect::<Result<_>>()?;
     let m = &results.median_mobile;
     Ok(Report {
         title: "pkm study: reconfiguration of the 3UPS-RPU for the test exercises".into(),

@@ -148,7 +148,17 @@ pub fn table2(results: &StudyResults) -> Table {
                 .map(|(_, e)| {
                     let best = e.catalogue.as_ref().and_then(|c| c.best.as_ref());
                     let cert = e.catalogue_certificate.as_ref();
+                    let refuted = e.catalogue_builds.as_ref().filter(|b| !b.robust);
                     match best {
+                        Some(b) if refuted.is_some() => Cell::new(
+                            format!(
+                                "{:.3e} (not robust: {} of {} sampled builds fail)",
+                                b.objective_n2,
+                                refuted.map_or(0, |r| r.builds_checked - r.builds_feasible),
+                                refuted.map_or(0, |r| r.builds_checked)
+                            ),
+                            CellStatus::Infeasible,
+                        ),
                         Some(b) if cert.is_none_or(|c| c.certified) => Cell::new(
                             match &b.configuration {
                                 Some(cf) => format!(

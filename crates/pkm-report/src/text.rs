@@ -736,6 +736,7 @@ mod answer_text {
             via: 11,
             ranking: 0,
             max_examined: pkm_core::holes::DEFAULT_MAX_EXAMINED,
+            best_only: false,
         };
         let found = pkm_core::holes::search(&robot, &catalogue, &tr1, &opts, &|_, _| {}).unwrap();
         let layout = found.best.expect("Tr1 has a layout on the built holes");

@@ -104,7 +104,8 @@ fn the_families_nest_and_alternatives_are_distinct_and_dense_feasible() {
         .is_empty());
     // The run's settings are in the file: starts, seed, load, solver and its tolerances.
     let s = &v["settings"]["options"];
-    assert_eq!(s["starts"], 160);
+    assert_eq!(s["starts"], 64);
+    assert_eq!(pkm_core::workflow::DEFAULT_STUDY_STARTS, 64);
     assert_eq!(s["load"]["force_N"], serde_json::json!([45.0, 0.0, -45.0]));
     assert!(s["solver_settings"]["ftol_rel"].is_number());
     std::fs::remove_dir_all(&dir).ok();

@@ -281,12 +281,13 @@ fn the_cli_exit_code_is_the_gate_s_for_check_and_certify() {
 #[test]
 fn a_robust_search_that_fails_says_why_in_its_json_as_the_library_does() {
     // Tr5 has a nominal layout under the lab profile, but none whose every build within
-    // ±8 mm / ±4° keeps its limits from 4 starts.
+    // ±8 mm / ±4° keeps its limits from 8 starts (the search is chaotic there: 12 starts
+    // find one).
     let args = [
         "optimize",
         "tr5",
         "--starts",
-        "4",
+        "8",
         "--profile",
         "lab",
         "--tolerance",
@@ -313,7 +314,7 @@ fn a_robust_search_that_fails_says_why_in_its_json_as_the_library_does() {
     );
     let request = pkm_core::request::OptimizeRequest {
         exercise: ExerciseSpec::named("tr5"),
-        starts: 4,
+        starts: 8,
         limits: LimitsSpec {
             profile: Some(pkm_core::feasibility::Profile::Lab),
             tolerance: Some([8.0, 4.0]),

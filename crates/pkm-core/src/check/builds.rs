@@ -132,6 +132,36 @@ fn build_deviations(
     Ok(out)
 }
 
+/// The least constraint value a build may have for its verdict to be read from its constraint
+/// values alone (normalized units): far above the rounding between the two ways of evaluating a
+/// pose, so that a build within it of a limit, or past it, gets the full check.
+const LEAN_VERDICT_SLACK: f64 = 1e-6;
+
+/// The least constraint value over every sample of `build`, with its sample and constraint
+/// indices, from the constraints' own per-point values (no per-sample report: a dense check of
+/// a build costs several times more). None when a value is not a number.
+fn least_value(
+    build: &Model,
+    samples: &Samples,
+    opts: &CheckOptions,
+    constraints: &[Constraint],
+) -> Option<(f64, usize, usize)> {
+    let points: Vec<PointValues<f64>> = samples
+        .states
+        .iter()
+        .map(|s| point_values(build, s, &opts.load, &opts.statics, &opts.limits, false))
+        .collect();
+    let mut least = (f64::INFINITY, 0usize, 0usize);
+    let mut defined = true;
+    values_of(&opts.limits, constraints, &points, |k, j, v| {
+        defined &= !v.is_nan();
+        if v < least.0 {
+            least = (v, k, j);
+        }
+    });
+    (defined && least.0.is_finite()).then_some(least)
+}
+
 /// Check every build of `model` within `tolerance` along `samples` (see the module docs).
 pub fn check_builds(
     model: &Model,
@@ -153,25 +183,34 @@ pub fn check_builds(
             crate::interrupt::check()?;
             let g = Geometry::from_array(std::array::from_fn(|i| nominal[i] + d[i]));
             let build = model.with_geometry(g)?;
-            let (report, evals) = check(&build, traj, samples, opts)?;
-            let values = constraint_values(&evals, &opts.limits);
-            let mut least = (f64::INFINITY, 0usize, 0usize);
-            for (k, row) in values.iter().enumerate() {
-                for (j, v) in row.iter().enumerate() {
-                    if *v < least.0 {
-                        least = (*v, k, j);
+            let (feasible, least) = match least_value(&build, samples, opts, &constraints) {
+                // Clear of every limit: the check's verdict is certain (it reads the same
+                // values), and the full report is not needed.
+                Some(least) if least.0 >= LEAN_VERDICT_SLACK => (true, least),
+                // Near a limit, past it or not evaluable: the full check decides.
+                _ => {
+                    let (report, evals) = check(&build, traj, samples, opts)?;
+                    let values = constraint_values(&evals, &opts.limits);
+                    let mut least = (f64::INFINITY, 0usize, 0usize);
+                    for (k, row) in values.iter().enumerate() {
+                        for (j, v) in row.iter().enumerate() {
+                            if *v < least.0 {
+                                least = (*v, k, j);
+                            }
+                        }
                     }
+                    (report.feasible, least)
                 }
-            }
+            };
             Ok((
-                report.feasible,
+                feasible,
                 WorstBuild {
                     deviation: *d,
                     geometry: g,
                     constraint: constraints[least.2],
                     t: samples.times[least.1],
                     value: least.0,
-                    feasible: report.feasible,
+                    feasible,
                 },
             ))
         })
@@ -194,4 +233,90 @@ pub fn check_builds(
         robust: feasible == deviations.len(),
         worst,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::feasibility::{Limits, Profile};
+    use crate::trajectory::{builtin, dense};
+
+    /// Brute force: every build checked in full, as before the lean verdict.
+    fn full_verdicts(
+        model: &Model,
+        traj: &Trajectory,
+        samples: &Samples,
+        opts: &CheckOptions,
+        deviations: &[[f64; 11]],
+    ) -> (usize, f64, f64, Constraint) {
+        let nominal = model.geometry().to_array();
+        let mut feasible = 0;
+        let mut worst = (f64::INFINITY, 0.0, Constraint::Singularity);
+        for d in deviations {
+            let g = Geometry::from_array(std::array::from_fn(|i| nominal[i] + d[i]));
+            let (report, evals) =
+                check(&model.with_geometry(g).unwrap(), traj, samples, opts).unwrap();
+            feasible += usize::from(report.feasible);
+            let constraints = opts.limits.constraints();
+            for (k, row) in constraint_values(&evals, &opts.limits).iter().enumerate() {
+                for (j, v) in row.iter().enumerate() {
+                    if *v < worst.0 {
+                        worst = (*v, samples.times[k], constraints[j]);
+                    }
+                }
+            }
+        }
+        (feasible, worst.0, worst.1, worst.2)
+    }
+
+    #[test]
+    fn lean_verdicts_of_builds_equal_a_full_check_of_each() {
+        // CF1 on Tr1 (paper profile) within ±1 mm / ±0.5°, on Tr5 under the lab profile within
+        // ±3 mm / ±1.5°, and on Tr1 with limb lengths capped 0.4 mm above their peak (so that
+        // some builds pass and some do not): the verdicts and the worst build must be those
+        // of a full check of every build.
+        let model = Model::preset("cf1").unwrap();
+        let paper = CheckOptions::of(&model);
+        let mut lab = paper.clone();
+        lab.limits = Limits::profile(model.robot(), Profile::Lab);
+        let mut knife = paper.clone();
+        let tr1 = builtin("tr1").unwrap();
+        let samples1 = dense(&tr1, 0.01).unwrap();
+        let (_, evals) = check(&model, &tr1, &samples1, &paper).unwrap();
+        for i in 0..4 {
+            let peak = evals.iter().map(|e| e.lengths[i]).fold(0.0, f64::max);
+            knife.limits.max_length_m[i] = peak + 0.4e-3;
+        }
+        let cases = [
+            ("tr1", paper, 1.0, 0.5),
+            ("tr5", lab, 3.0, 1.5),
+            ("tr1", knife, 1.0, 0.5),
+        ];
+        let mut mixed = 0;
+        for (name, opts, mm, deg) in cases {
+            let traj = builtin(name).unwrap();
+            let samples = dense(&traj, 0.01).unwrap();
+            let tol = Tolerance::new(mm, deg).unwrap();
+            let report = check_builds(&model, &traj, &samples, &opts, &tol, 48, 7).unwrap();
+            let deviations = build_deviations(&model, &samples, &opts, &tol, 48, 7).unwrap();
+            let (feasible, value, t, constraint) =
+                full_verdicts(&model, &traj, &samples, &opts, &deviations);
+            assert_eq!(report.builds_checked, deviations.len(), "{name}");
+            assert_eq!(report.builds_feasible, feasible, "{name}");
+            assert!(
+                (report.worst.value - value).abs() <= 1e-12,
+                "{name}: {report:?}"
+            );
+            assert_eq!(
+                (report.worst.t, report.worst.constraint),
+                (t, constraint),
+                "{name}"
+            );
+            if feasible > 0 && feasible < deviations.len() {
+                mixed += 1;
+            }
+        }
+        // A case must mix passing and failing builds for the test to mean something.
+        assert!(mixed >= 1);
+    }
 }

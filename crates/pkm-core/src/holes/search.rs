@@ -38,7 +38,7 @@ use nalgebra::{Matrix4, Vector3, Vector4};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -61,6 +61,13 @@ pub struct HoleOptions {
     /// their own limits); a larger search is refused with its estimate up front.
     #[serde(default = "default_max_examined")]
     pub max_examined: f64,
+    /// Look for the best layout alone (`ranking` 0): a layout whose Σ F² at the via points is
+    /// above a feasible layout's found before is not followed along the exercise, so the
+    /// search's `feasible` counts only the layouts it followed (the rest are
+    /// `coupled.above_best`). The best is the same (every layout of Σ F² at or below the best's
+    /// is followed, and ties go to the hole indices).
+    #[serde(default)]
+    pub best_only: bool,
 }
 
 /// The layouts a hole search examines at most unless asked for more: about 2.5 min for a 10 s
@@ -94,6 +101,7 @@ impl HoleOptions {
             via: 11,
             ranking: 5,
             max_examined: DEFAULT_MAX_EXAMINED,
+            best_only: false,
         }
     }
 
@@ -173,6 +181,10 @@ pub struct CoupledCounts {
     pub force: u64,
     /// Forces undefined at a via point (the objective cannot be computed).
     pub forces_undefined: u64,
+    /// Not followed along the exercise: Σ F² above a feasible layout's (a search for the best
+    /// alone).
+    #[serde(default)]
+    pub above_best: u64,
 }
 
 impl CoupledCounts {
@@ -183,6 +195,7 @@ impl CoupledCounts {
         self.ots += o.ots;
         self.force += o.force;
         self.forces_undefined += o.forces_undefined;
+        self.above_best += o.above_best;
         self
     }
 }
@@ -244,7 +257,8 @@ pub struct HoleSearch {
     pub ranking: Vec<HoleLayout>,
     /// Layouts the search covered (all of the candidates').
     pub searched: u64,
-    /// Layouts that pass the dense check.
+    /// Layouts that pass the dense check (in a search for the best alone, of those it
+    /// followed: see [`HoleOptions::best_only`]).
     pub feasible: u64,
     /// Per limb: pairs and why they were ruled out.
     pub limbs: Vec<LimbPrune>,
@@ -714,9 +728,36 @@ struct Coupled<'a> {
     order: &'a [usize],
     det_constraints: Vec<Constraint>,
     adjugate_constraints: Vec<Constraint>,
+    /// The least Σ F² of a feasible layout so far (its f64 bits: for numbers ≥ 0 their order),
+    /// in a search for the best alone.
+    best_so_far: Option<&'a AtomicU64>,
 }
 
 impl Coupled<'_> {
+    /// Σ F² at the via points of the layout of pairs `p`, as the design problem computes it;
+    /// none where the forces are undefined.
+    fn objective(&self, p: [&Pair; 4]) -> Option<f64> {
+        let mut objective = 0.0;
+        for v in 0..self.via.len() {
+            let j = Matrix4::from_fn(|i, c| p[i].via_rows[v][c]);
+            let (det, adj) = det_adjugate4(&j);
+            let g = [0, 1, 2, 3].map(|i| p[i].via_gravity[v]);
+            let demand = sum_gravity(&g, &self.via.platform[v]) - self.via.external[v];
+            let f = forces_from_demand(
+                self.robot,
+                &j,
+                det,
+                &adj,
+                &demand,
+                &self.via.rates[v],
+                &self.opts.statics,
+            )
+            .filter(|f| f.iter().all(|x| x.is_finite()))?;
+            objective += f.dot(&f);
+        }
+        objective.is_finite().then_some(objective)
+    }
+
     /// The coupled verdict of the layout of pairs `p` (limbs 1-4), with its dets at the samples
     /// computed from the minors `upper` (rows 1, 2) and `lower` (rows 3, 4).
     fn verdict(
@@ -728,6 +769,18 @@ impl Coupled<'_> {
     ) -> Verdict {
         let limits = &self.opts.limits;
         let floor = limits.abs_det_floor();
+        // Looking for the best alone, the objective (11 samples) comes first: most layouts
+        // are then above the best found so far and need no dense check.
+        let early = match self.best_so_far {
+            Some(best) => match self.objective(p) {
+                None => return Verdict::Fails(|c| c.forces_undefined += 1),
+                Some(f) if f > f64::from_bits(best.load(Ordering::Relaxed)) => {
+                    return Verdict::Fails(|c| c.above_best += 1)
+                }
+                Some(f) => Some(f),
+            },
+            None => None,
+        };
         let mut sign = 0.0;
         let mut least = (f64::INFINITY, 0usize);
         // A few samples spread over the exercise find most infeasible layouts; the rest are
@@ -822,29 +875,11 @@ impl Coupled<'_> {
             }
         }
         // The objective at the via points, as the design problem computes it.
-        let mut objective = 0.0;
-        for v in 0..self.via.len() {
-            let j = Matrix4::from_fn(|i, c| p[i].via_rows[v][c]);
-            let (det, adj) = det_adjugate4(&j);
-            let g = [0, 1, 2, 3].map(|i| p[i].via_gravity[v]);
-            let demand = sum_gravity(&g, &self.via.platform[v]) - self.via.external[v];
-            let f = forces_from_demand(
-                self.robot,
-                &j,
-                det,
-                &adj,
-                &demand,
-                &self.via.rates[v],
-                &self.opts.statics,
-            )
-            .filter(|f| f.iter().all(|x| x.is_finite()));
-            match f {
-                Some(f) => objective += f.dot(&f),
-                None => return Verdict::Fails(|c| c.forces_undefined += 1),
-            }
-        }
-        if !objective.is_finite() {
+        let Some(objective) = early.or_else(|| self.objective(p)) else {
             return Verdict::Fails(|c| c.forces_undefined += 1);
+        };
+        if let Some(best) = self.best_so_far {
+            best.fetch_min(objective.to_bits(), Ordering::Relaxed);
         }
         Verdict::Feasible(objective)
     }
@@ -1152,6 +1187,12 @@ fn feasible_layouts_within(
         .into());
     }
     let constraints = limits.constraints();
+    if opts.best_only && opts.ranking > 0 {
+        return Err(Error::input(
+            "hole search: a search for the best layout alone ranks no runners-up",
+        ));
+    }
+    let best_so_far = AtomicU64::new(f64::INFINITY.to_bits());
     let coupled = Coupled {
         robot,
         opts,
@@ -1168,6 +1209,7 @@ fn feasible_layouts_within(
             .copied()
             .filter(|c| matches!(c, Constraint::Ots | Constraint::Force(_)))
             .collect(),
+        best_so_far: opts.best_only.then_some(&best_so_far),
     };
     // Each surviving pair keeps its rows of Φx (and, with a force cap, its part of ∇V) per
     // sample. When they do not all fit, the limb with the most survivors is taken in chunks

@@ -13,5 +13,6 @@ pub use holes_answer::{answer, AnswerOptions, HolesAnswer};
 pub use plan::{plan, Plan, PlanGroup};
 pub use study::{
     run_study, ExerciseResult, MobileChoice, MobileRule, StudyResults, StudySettings, StudySetup,
+    DEFAULT_STUDY_STARTS,
 };
 pub use suggest::{suggest, NewHole, Suggestion, MAX_NEW_HOLES, MAX_SUGGEST_LAYOUTS};

@@ -134,6 +134,13 @@ impl std::str::FromStr for MobileRule {
     }
 }
 
+/// The starts of the study's 7-variable stage (the 4-variable stage gets half, the 11-number
+/// stage 3/8, the buildable layouts a quarter, from the 7-variable answer). On Tr1-Tr8 the
+/// 7-variable, 4-variable and buildable optima lie within 0.5 % of the best of long runs
+/// (`examples/study_quality.rs`; the 7- and 4-variable ones equal those of 160 starts, which
+/// took twice as long).
+pub const DEFAULT_STUDY_STARTS: usize = 64;
+
 /// The study's settings.
 #[derive(Debug, Clone)]
 pub struct StudySetup {
@@ -216,7 +223,7 @@ impl StudySetup {
             })
             .collect::<Result<Vec<_>>>()?;
         // The study accepts a layout only with its interval certificate.
-        let mut options = OptimizeOptions::default();
+        let mut options = OptimizeOptions::default().with_starts(DEFAULT_STUDY_STARTS);
         options.verification.certify = true;
         options.multistart.start = robot.design_start()?;
         if let Some(v) = parsed.via {
@@ -327,9 +334,34 @@ impl StudySetup {
         })
     }
 
-    /// The 4-variable space for a mobile platform, with this study's base bounds.
-    fn space4(&self, m: MobilePlatform) -> Result<DesignSpace> {
+    /// The 4-variable space of stage 2 for a mobile platform, with this study's base bounds.
+    pub fn space4(&self, m: MobilePlatform) -> Result<DesignSpace> {
         DesignSpace::four(m).with_bounds7(&self.bounds7)
+    }
+
+    /// The 7-variable space of stage 1 (and of the buildable layouts), with this study's bounds.
+    pub fn space7(&self) -> Result<DesignSpace> {
+        DesignSpace::seven().with_bounds(self.bounds7.clone())
+    }
+
+    /// The 11-number space, with this study's bounds on the 7 variables.
+    pub fn space11(&self) -> Result<DesignSpace> {
+        DesignSpace::eleven().with_bounds7(&self.bounds7)
+    }
+
+    /// The optimizer options of the buildable layouts (7 variables): the buildable rule's
+    /// profile, margins and tolerance with the study's load and wrench box; none when the study
+    /// adds no buildable layouts. The starts are the study's.
+    pub fn buildable_options(&self, robot: &Robot) -> Result<Option<OptimizeOptions>> {
+        let Some(rule) = self.buildable_rule() else {
+            return Ok(None);
+        };
+        let mut opts = self.options.clone();
+        let mut limits = buildable_limits(robot, &rule)?;
+        limits.wrench_box = self.wrench_box.clone();
+        opts.problem.limits = Some(limits);
+        opts.problem.tolerance = Some(rule.tolerance);
+        Ok(Some(opts))
     }
 
     /// The settings as recorded in `results.json`.
@@ -416,9 +448,15 @@ pub struct ExerciseResult {
     /// builds), when the study searches one (`pkm holes`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub catalogue: Option<crate::holes::HoleSearch>,
-    /// The interval certificate of the catalogue's best layout, when there is one.
+    /// The interval certificate of the catalogue's best layout, when there is one; none for a
+    /// layout a sampled build already refutes (see `catalogue_builds`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub catalogue_certificate: Option<Certificate>,
+    /// The sampled builds of the catalogue's best layout within the study's tolerance (the
+    /// sensitivity corners and the quasi-random builds the optimizer verifies its answers on),
+    /// when the study runs under one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub catalogue_builds: Option<crate::check::ToleranceReport>,
 }
 
 impl ExerciseResult {
@@ -583,7 +621,7 @@ pub fn run_study(
     if setup.exercises.is_empty() {
         return Err(Error::input("study: no exercises"));
     }
-    let seven = DesignSpace::seven().with_bounds(setup.bounds7.clone())?;
+    let seven = setup.space7()?;
     let options = setup.options_for(robot)?;
     // Exercises are solved side by side: each search is parallel inside, but its serial
     // stretches (polishing the last basins, dense verification, the certificate) would leave
@@ -652,15 +690,22 @@ pub fn run_study(
         }
     }
     // All 11 numbers, from each 7-variable answer: never above it.
-    let eleven_space = DesignSpace::eleven().with_bounds7(&setup.bounds7)?;
+    let eleven_space = setup.space11()?;
     let eleven: Vec<OptimizeOutcome> = setup
         .exercises
         .par_iter()
         .enumerate()
         .map(|(i, t)| {
-            // Warm-started from the 7-variable answer: an eighth of the starts is enough.
-            let from7 =
-                options.started_from(stage1[i].geometry, (options.multistart.starts / 8).max(1));
+            // Warm-started from the 7-variable answer with 3/8 of the starts, 8 polished and 8
+            // hops. Tr1's best 11-number layout lies in a narrow basin far from the 7-variable
+            // answer (seven of its numbers at their bounds) that 24 to 64 starts reach only by
+            // luck: the column is what new holes could gain at least (BENCHMARKS.md).
+            let mut from7 = options.started_from(
+                stage1[i].geometry,
+                (options.multistart.starts * 3 / 8).max(1),
+            );
+            from7.multistart.polish = from7.multistart.polish.min(8);
+            from7.multistart.hops = from7.multistart.hops.min(8);
             let o = optimize(robot, t, &eleven_space, &from7, on_solve)?;
             Ok(
                 if stage1[i].usable()
@@ -683,78 +728,103 @@ pub fn run_study(
             (Some(best), Some(outcomes))
         }
     };
-    let buildable: Option<Vec<OptimizeOutcome>> = match setup.buildable_rule() {
+    let buildable: Option<Vec<OptimizeOutcome>> = match setup.buildable_options(robot)? {
         None => None,
-        Some(rule) => {
-            // A quarter of the starts: the buildable column is a companion of the paper's, and
-            // each robust answer is verified on its builds.
-            let mut opts = setup
-                .options
-                .with_starts((setup.options.multistart.starts / 4).max(1));
-            let mut limits = buildable_limits(robot, &rule)?;
-            limits.wrench_box = setup.wrench_box.clone();
-            opts.problem.limits = Some(limits);
-            opts.problem.tolerance = Some(rule.tolerance);
+        Some(opts) => {
+            // A quarter of the starts, from the exercise's 7-variable answer: the buildable
+            // column is a companion of the paper's, and each robust answer is verified on its
+            // builds (from the design start instead, Tr1's ended 6.7 % above its best).
+            let starts = (setup.options.multistart.starts / 4).max(1);
             Some(
                 setup
                     .exercises
                     .par_iter()
-                    .map(|t| optimize(robot, t, &seven, &opts, on_solve))
+                    .zip(&stage1)
+                    .map(|(t, s1)| {
+                        let from7 = opts.started_from(s1.geometry, starts);
+                        optimize(robot, t, &seven, &from7, on_solve)
+                    })
                     .collect::<Result<_>>()?,
             )
         }
     };
-    let catalogue: Option<Vec<(crate::holes::HoleSearch, Option<Certificate>)>> =
-        match &setup.catalogue {
-            None => None,
-            Some(c) => {
-                let robot = std::sync::Arc::new(robot.clone());
-                let o = setup.options_for(&robot)?;
-                let opts = crate::holes::HoleOptions {
-                    limits: o
-                        .problem
-                        .limits
-                        .clone()
-                        .unwrap_or_else(|| Limits::of(&robot)),
-                    load: o.problem.load,
-                    statics: o.problem.statics,
-                    dt: o.verification.dense_dt,
-                    via: o.problem.via,
-                    ranking: 0,
-                    max_examined: crate::holes::DEFAULT_MAX_EXAMINED,
-                };
-                Some(
-                    setup
-                        .exercises
-                        .par_iter()
-                        .map(|t| {
-                            let found = crate::holes::search(&robot, c, t, &opts, &|_, _| {})?;
-                            let certificate = match &found.best {
-                                Some(b) if o.verification.certify => {
-                                    let model = Model::new(robot.clone(), b.geometry)?;
-                                    let check = CheckOptions {
-                                        load: o.problem.load,
-                                        statics: o.problem.statics,
-                                        limits: opts.limits.clone(),
-                                    };
-                                    let mut c = CertifyOptions::new(check);
-                                    c.tolerance = o.problem.tolerance;
-                                    // The catalogue's best was chosen on the nominal layout:
-                                    // over builds its proof gets the study's budget, beyond
-                                    // which it is undecided (`pkm certify --boxes` goes on).
-                                    if c.tolerance.is_some() {
-                                        c.max_boxes = STUDY_BUILD_CERTIFICATE_BOXES;
-                                    }
-                                    Some(certify(&model, t, &c)?)
+    type CatalogueRow = (
+        crate::holes::HoleSearch,
+        Option<Certificate>,
+        Option<crate::check::ToleranceReport>,
+    );
+    let catalogue: Option<Vec<CatalogueRow>> = match &setup.catalogue {
+        None => None,
+        Some(c) => {
+            let robot = std::sync::Arc::new(robot.clone());
+            let o = setup.options_for(&robot)?;
+            let opts = crate::holes::HoleOptions {
+                limits: o
+                    .problem
+                    .limits
+                    .clone()
+                    .unwrap_or_else(|| Limits::of(&robot)),
+                load: o.problem.load,
+                statics: o.problem.statics,
+                dt: o.verification.dense_dt,
+                via: o.problem.via,
+                ranking: 0,
+                max_examined: crate::holes::DEFAULT_MAX_EXAMINED,
+                // The row reports the best layout alone.
+                best_only: true,
+            };
+            Some(
+                setup
+                    .exercises
+                    .par_iter()
+                    .map(|t| {
+                        let found = crate::holes::search(&robot, c, t, &opts, &|_, _| {})?;
+                        let best = found
+                            .best
+                            .as_ref()
+                            .map(|b| Model::new(robot.clone(), b.geometry))
+                            .transpose()?;
+                        let check = CheckOptions {
+                            load: o.problem.load,
+                            statics: o.problem.statics,
+                            limits: opts.limits.clone(),
+                        };
+                        // Under a tolerance the builds are sampled first, as for the
+                        // optimized layouts: a failing build is the refutation, and a box
+                        // search would spend its whole budget to say so again.
+                        let builds = match (&best, o.problem.tolerance) {
+                            (Some(model), Some(tol)) => Some(crate::check::check_builds(
+                                model,
+                                t,
+                                &crate::trajectory::dense(t, o.verification.dense_dt)?,
+                                &check,
+                                &tol,
+                                o.verification.robust_builds,
+                                o.multistart.seed,
+                            )?),
+                            _ => None,
+                        };
+                        let refuted = builds.as_ref().is_some_and(|b| !b.robust);
+                        let certificate = match best {
+                            Some(model) if o.verification.certify && !refuted => {
+                                let mut c = CertifyOptions::new(check);
+                                c.tolerance = o.problem.tolerance;
+                                // The catalogue's best was chosen on the nominal layout:
+                                // over builds its proof gets the study's budget, beyond
+                                // which it is undecided (`pkm certify --boxes` goes on).
+                                if c.tolerance.is_some() {
+                                    c.max_boxes = STUDY_BUILD_CERTIFICATE_BOXES;
                                 }
-                                _ => None,
-                            };
-                            Ok((found, certificate))
-                        })
-                        .collect::<Result<Vec<_>>>()?,
-                )
-            }
-        };
+                                Some(certify(&model, t, &c)?)
+                            }
+                            _ => None,
+                        };
+                        Ok((found, certificate, builds))
+                    })
+                    .collect::<Result<Vec<_>>>()?,
+            )
+        }
+    };
     let exercises = setup
         .exercises
         .iter()
@@ -770,6 +840,7 @@ pub fn run_study(
                     buildable: buildable.as_ref().map(|b| b[i].clone()),
                     catalogue: catalogue.as_ref().map(|c| c[i].0.clone()),
                     catalogue_certificate: catalogue.as_ref().and_then(|c| c[i].1.clone()),
+                    catalogue_builds: catalogue.as_ref().and_then(|c| c[i].2.clone()),
                 },
             )
         })

@@ -247,8 +247,8 @@ mod tests {
         assert_eq!(o.verdict == Verdict::Usable, o.usable);
         assert_eq!(o.reason.is_none(), o.usable);
 
-        // Actuators that can push 1 N: nothing is feasible, and the reason says which limb and
-        // when.
+        // Actuators that can push 1 N: nothing is feasible, and the reason says when, and which
+        // limb when it is about one (where the search ends, a force or the singularity binds).
         let mut weak = paper.clone();
         let mut limits = Limits::of(&robot);
         limits.capacity_n = Some([1.0; 4]);
@@ -258,7 +258,12 @@ mod tests {
         assert_eq!(o.verdict, Verdict::Infeasible);
         let reason = o.reason.expect("a negative answer carries its reason");
         assert_eq!(reason.kind, Stage::Nominal);
-        assert!(reason.limb.is_some() && reason.t.is_some(), "{reason:?}");
+        assert!(reason.t.is_some(), "{reason:?}");
+        assert_eq!(
+            reason.limb.is_some(),
+            reason.constraint.starts_with("limb "),
+            "{reason:?}"
+        );
         assert!(reason.text.contains(" at t = "), "{}", reason.text);
         let json = serde_json::to_value(OptimizeOutcome {
             reason: Some(reason),
