@@ -503,6 +503,23 @@ fn certify_says_what_its_box_budget_allows_before_it_runs() {
         err.lines().next().is_some_and(|l| l.contains(&said)),
         "{err}"
     );
+    // A budget over the certification's own cap is refused as the request's, before a word of
+    // what it would allow.
+    let out = pkm(&[
+        "certify",
+        "tr1",
+        "--tolerance",
+        "1,0.5",
+        "--boxes",
+        "1000000000",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--boxes: must be between 1 and 100000000, got 1000000000")
+            && !err.contains("box budget"),
+        "{err}"
+    );
     // A small budget, or one layout alone under the default, runs without the line.
     for args in [
         &[

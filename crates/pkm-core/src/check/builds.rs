@@ -137,9 +137,27 @@ fn build_deviations(
 /// pose, so that a build within it of a limit, or past it, gets the full check.
 const LEAN_VERDICT_SLACK: f64 = 1e-6;
 
-/// The least constraint value over every sample of `build`, with its sample and constraint
-/// indices, from the constraints' own per-point values (no per-sample report: a dense check of
-/// a build costs several times more). None when a value is not a number.
+/// The least constraint value over `points` (one per sample), with its sample and constraint
+/// indices, and whether every value is a number (a NaN is never the least).
+fn least_of(
+    limits: &crate::feasibility::Limits,
+    constraints: &[Constraint],
+    points: &[PointValues<f64>],
+) -> ((f64, usize, usize), bool) {
+    let mut least = (f64::INFINITY, 0usize, 0usize);
+    let mut defined = true;
+    values_of(limits, constraints, points, |k, j, v| {
+        defined &= !v.is_nan();
+        if v < least.0 {
+            least = (v, k, j);
+        }
+    });
+    (least, defined)
+}
+
+/// [`least_of`] the constraints' own per-point values of `build` at every sample (none when a
+/// value is not a number): no per-sample report (a dense check of a build costs several times
+/// more).
 fn least_value(
     build: &Model,
     samples: &Samples,
@@ -151,15 +169,8 @@ fn least_value(
         .iter()
         .map(|s| point_values(build, s, &opts.load, &opts.statics, &opts.limits, false))
         .collect();
-    let mut least = (f64::INFINITY, 0usize, 0usize);
-    let mut defined = true;
-    values_of(&opts.limits, constraints, &points, |k, j, v| {
-        defined &= !v.is_nan();
-        if v < least.0 {
-            least = (v, k, j);
-        }
-    });
-    (defined && least.0.is_finite()).then_some(least)
+    let (least, defined) = least_of(&opts.limits, constraints, &points);
+    defined.then_some(least)
 }
 
 /// Check every build of `model` within `tolerance` along `samples` (see the module docs).
@@ -186,20 +197,17 @@ pub fn check_builds(
             let (feasible, least) = match least_value(&build, samples, opts, &constraints) {
                 // Clear of every limit: the check's verdict is certain (it reads the same
                 // values), and the full report is not needed.
-                Some(least) if least.0 >= LEAN_VERDICT_SLACK => (true, least),
+                Some(least) if least.0 >= LEAN_VERDICT_SLACK && least.0.is_finite() => {
+                    (true, least)
+                }
                 // Near a limit, past it or not evaluable: the full check decides.
                 _ => {
                     let (report, evals) = check(&build, traj, samples, opts)?;
-                    let values = constraint_values(&evals, &opts.limits);
-                    let mut least = (f64::INFINITY, 0usize, 0usize);
-                    for (k, row) in values.iter().enumerate() {
-                        for (j, v) in row.iter().enumerate() {
-                            if *v < least.0 {
-                                least = (*v, k, j);
-                            }
-                        }
-                    }
-                    (report.feasible, least)
+                    let points: Vec<_> = evals.iter().map(|e| e.point_values()).collect();
+                    (
+                        report.feasible,
+                        least_of(&opts.limits, &constraints, &points).0,
+                    )
                 }
             };
             Ok((

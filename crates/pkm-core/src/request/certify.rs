@@ -9,8 +9,9 @@ use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
 use serde::{Deserialize, Serialize};
 
-/// The largest box budget a request may ask for.
-pub const MAX_BOXES: usize = 1_000_000_000;
+/// The largest box budget a request may ask for: the certification's own cap (a request above
+/// it passed validation and failed only when the proof started).
+pub const MAX_BOXES: usize = crate::certify::MAX_BOXES;
 
 /// A certificate of one exercise on one layout (`pkm certify`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
