@@ -566,11 +566,14 @@ impl Watch {
     }
 
     fn step(&self) {
-        let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         if self.interrupted.load(Ordering::Relaxed) {
+            self.done.fetch_add(1, Ordering::Relaxed);
             return;
         }
         Python::attach(|py| {
+            // Counted under the interpreter's lock, so that steps of several threads reach the
+            // callback in order (counted before it, two threads could deliver 12 before 11).
+            let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(cb) = &self.callback {
                 // A failing callback stops the computation; its error is re-raised.
                 if let Err(e) = cb.call1(py, (n,)) {
