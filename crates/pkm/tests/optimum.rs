@@ -126,3 +126,28 @@ fn seeds_flag_reports_the_spread() {
     let out = pkm(&["optimize", "tr5", "--seeds", "0"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn angle_corners_add_sixteen_starts_each_and_reach_tr1s_eleven_number_optimum() {
+    // Tr1's best 11-number layout: 106,057.7 N² in long runs (README, BENCHMARKS.md).
+    let v: Value = pkm_json(
+        &[
+            "optimize",
+            "tr1",
+            "--vars",
+            "11",
+            "--starts",
+            "1",
+            "--angle-corners",
+            "2",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["starts"], 33);
+    let f = v["objective_N2"].as_f64().unwrap();
+    assert!(f <= 106_057.7 * 1.005, "{f}");
+    let request = pkm(&["optimize", "tr1", "--angle-corners", "3", "--print-request"]);
+    let r: Value = serde_json::from_slice(&request.stdout).unwrap();
+    assert_eq!(r["angle_corners"], 3);
+}

@@ -347,6 +347,14 @@ fn optimize_and_study_caps_are_the_request_s() {
     assert_eq!(request(&|r| r.starts = 200_000), "starts");
     assert_eq!(request(&|r| r.via = 1), "via");
     assert_eq!(request(&|r| r.hops = Some(20_000)), "hops");
+    assert_eq!(request(&|r| r.angle_corners = Some(65)), "angle_corners");
+    assert_eq!(
+        request(&|r| {
+            r.paper = true;
+            r.angle_corners = Some(1)
+        }),
+        "angle_corners"
+    );
     assert_eq!(
         request(&|r| {
             r.seeds = 200;
@@ -373,6 +381,11 @@ fn optimize_and_study_caps_are_the_request_s() {
         &["optimize", "tr1", "--hops", "20000"],
         2,
         "--hops: must be between 0 and 10000",
+    );
+    pkm_fails(
+        &["optimize", "tr1", "--paper", "--angle-corners", "2"],
+        2,
+        "--angle-corners: not with the paper's set-up",
     );
     let study = pkm_core::request::StudyRequest {
         starts: Some(0),
@@ -613,13 +626,18 @@ fn the_design_and_hole_requests_round_trip_through_json_and_refuse_unknown_keys(
         r#"{"model": {"robot": "upv-5p"}, "exercise": {"name": "tr2"}, "vars": 4,
             "fixed_mobile": [0.2, 1.5, 1.7], "bounds": [[0.3, 0.5], [-0.1, 0.1], [0.5, 1.5], [0.5, 1.5]],
             "via": 7, "starts": 12, "seed": 3, "seeds": 2, "solver": "cobyla", "max_evals": 100,
-            "polish": 2, "screen_evals": 0, "hops": 4, "dense_rounds": 3, "certify": true,
-            "limits": {"profile": "lab", "tolerance": [1, 0.5]}}"#,
+            "polish": 2, "screen_evals": 0, "hops": 4, "angle_corners": 1, "dense_rounds": 3,
+            "certify": true, "limits": {"profile": "lab", "tolerance": [1, 0.5]}}"#,
     )
     .unwrap();
     assert_eq!(
-        (optimize.vars, optimize.hops, optimize.seeds),
-        (4, Some(4), 2)
+        (
+            optimize.vars,
+            optimize.hops,
+            optimize.angle_corners,
+            optimize.seeds
+        ),
+        (4, Some(4), Some(1), 2)
     );
     round_trip(&optimize);
     round_trip(&OptimizeRequest::default());

@@ -11,7 +11,7 @@ pub use crate::robot::NamedDesign;
 pub use optimize::{
     optimize, optimize_seeds, Alternative, AlternativeSettings, Confidence, MultistartSettings,
     OptimizeOptions, OptimizeOutcome, ProblemSettings, SeedSpread, VerificationSettings, Violation,
-    MAX_STARTS, MAX_VIA_POINTS,
+    MAX_ANGLE_CORNERS, MAX_STARTS, MAX_VIA_POINTS,
 };
 pub use problem::{DesignProblem, Objective, ProblemValues, SMOOTH_MAX_WIDTH_N};
 pub use solver::{

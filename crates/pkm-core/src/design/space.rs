@@ -180,7 +180,8 @@ impl DesignSpace {
         Ok(self)
     }
 
-    fn is_angle(&self, i: usize) -> bool {
+    /// Whether free variable `i` is an anchor angle (a β or an α).
+    pub(crate) fn is_angle(&self, i: usize) -> bool {
         match self.variables {
             Variables::Seven => i >= 3,
             Variables::Four(_) => i >= 2,

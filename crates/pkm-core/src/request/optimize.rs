@@ -5,7 +5,8 @@ use super::check::check_options;
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::design::{
     optimize_seeds, DesignSpace, MultistartSettings, Objective, OptimizeOptions, OptimizeOutcome,
-    ProblemSettings, SolverKind, VerificationSettings, MAX_STARTS, MAX_VIA_POINTS,
+    ProblemSettings, SolverKind, VerificationSettings, MAX_ANGLE_CORNERS, MAX_STARTS,
+    MAX_VIA_POINTS,
 };
 use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
@@ -68,6 +69,10 @@ pub struct OptimizeRequest {
     /// Basin hops from the best answer (default the optimizer's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hops: Option<usize>,
+    /// Starts at each corner of the anchor angles' box, beyond `starts` (default none; the
+    /// study's 11-number stage takes 2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle_corners: Option<usize>,
     /// Rounds of dense verification (default 8).
     pub dense_rounds: usize,
     /// Accept the layout only with an interval certificate.
@@ -98,6 +103,7 @@ impl Default for OptimizeRequest {
             polish: None,
             screen_evals: None,
             hops: None,
+            angle_corners: None,
             dense_rounds: o.verification.max_dense_rounds,
             certify: false,
             objective: Objective::SumSquares,
@@ -173,6 +179,17 @@ impl OptimizeRequest {
         if let Some(h) = self.hops {
             range("hops", h, 0, MAX_HOPS)?;
         }
+        if let Some(c) = self.angle_corners {
+            range("angle_corners", c, 0, MAX_ANGLE_CORNERS)?;
+            if c > 0 && self.paper {
+                return Err(RequestError::new(
+                    "angle_corners",
+                    c.to_string(),
+                    "not with the paper's set-up (a single start)",
+                )
+                .into());
+            }
+        }
         range("dense_rounds", self.dense_rounds, 0, MAX_DENSE_ROUNDS)?;
         self.limits.margins()?;
         self.limits.tolerance()?;
@@ -232,6 +249,9 @@ impl OptimizeRequest {
                     .screen_evals
                     .unwrap_or(defaults.multistart.screen_evals),
                 hops: self.hops.unwrap_or(defaults.multistart.hops),
+                angle_corners: self
+                    .angle_corners
+                    .unwrap_or(defaults.multistart.angle_corners),
                 ..defaults.multistart
             },
             verification: VerificationSettings {

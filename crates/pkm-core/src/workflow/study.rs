@@ -607,6 +607,10 @@ fn buildable_limits(robot: &Robot, rule: &BuildableRule) -> Result<Limits> {
     Ok(limits)
 }
 
+/// Starts at each corner of the anchor angles' box in the study's 11-number stage
+/// ([`crate::design::MultistartSettings::angle_corners`]).
+pub const ELEVEN_ANGLE_CORNER_STARTS: usize = 2;
+
 /// The box budget of the certificate over builds of a catalogue layout in the study (see
 /// [`run_study`]): seconds of proof; the default of `pkm certify` is 40 times more.
 pub const STUDY_BUILD_CERTIFICATE_BOXES: usize = 50_000;
@@ -696,14 +700,18 @@ pub fn run_study(
         .par_iter()
         .enumerate()
         .map(|(i, t)| {
-            // Warm-started from the 7-variable answer with 3/8 of the starts, 8 polished and 8
-            // hops. Tr1's best 11-number layout lies in a narrow basin far from the 7-variable
-            // answer (seven of its numbers at their bounds) that 24 to 64 starts reach only by
-            // luck: the column is what new holes could gain at least (BENCHMARKS.md).
+            // Warm-started from the 7-variable answer with 3/16 of the starts and two starts at
+            // each corner of the anchor angles' box, screened with 40 evaluations; 8 polished,
+            // 8 hops. The best 11-number layouts of Tr1 and Tr2 lie in narrow basins (most
+            // numbers at their bounds) that uniform starts reach rarely (3 of 512 each); the
+            // corners reach Tr1's in 7 seeds of 10 where 24 uniform starts did in 2, for a
+            // fifth more evaluations (BENCHMARKS.md).
             let mut from7 = options.started_from(
                 stage1[i].geometry,
-                (options.multistart.starts * 3 / 8).max(1),
+                (options.multistart.starts * 3 / 16).max(1),
             );
+            from7.multistart.angle_corners = ELEVEN_ANGLE_CORNER_STARTS;
+            from7.multistart.screen_evals = from7.multistart.screen_evals.min(40);
             from7.multistart.polish = from7.multistart.polish.min(8);
             from7.multistart.hops = from7.multistart.hops.min(8);
             let o = optimize(robot, t, &eleven_space, &from7, on_solve)?;

@@ -53,6 +53,9 @@ pub struct OptimizeArgs {
     /// Basin hops from the best answer.
     #[arg(long, value_name = "N")]
     pub hops: Option<usize>,
+    /// Starts at each corner of the anchor angles' box (every β and α at one of its bounds, the other variables quasi-random), beyond --starts: N × 16 more starts with 7 or 11 variables, N × 4 with 4.
+    #[arg(long, value_name = "N")]
+    pub angle_corners: Option<usize>,
     /// Rounds of dense verification.
     #[arg(long, default_value_t = 8)]
     pub dense_rounds: usize,
@@ -131,6 +134,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         polish: a.polish,
         screen_evals: a.screen_evals,
         hops: a.hops,
+        angle_corners: a.angle_corners,
         dense_rounds: a.dense_rounds,
         certify: a.certify,
         objective: a.objective.parse()?,

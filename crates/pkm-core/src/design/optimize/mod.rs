@@ -14,7 +14,7 @@ mod verify;
 pub use outcome::{Alternative, Confidence, OptimizeOutcome, SeedSpread, Violation};
 pub use settings::{
     AlternativeSettings, MultistartSettings, OptimizeOptions, ProblemSettings,
-    VerificationSettings, MAX_STARTS, MAX_VIA_POINTS,
+    VerificationSettings, MAX_ANGLE_CORNERS, MAX_STARTS, MAX_VIA_POINTS,
 };
 
 use super::problem::DesignProblem;
@@ -272,6 +272,34 @@ mod tests {
         .unwrap();
         assert_eq!(json["verdict"], "infeasible");
         assert_eq!(json["usable"], false);
+    }
+
+    #[test]
+    fn angle_corner_starts_reach_tr1s_narrow_eleven_number_basin() {
+        // Tr1's best 11-number layout (Σ F² = 106,057.7 N² in long runs: 2,048 starts × 2
+        // seeds) has its four angles and five other numbers at their bounds; 3 of 512 uniform
+        // starts solved to convergence reach its basin, and CF0 alone ends at 187,271 N².
+        let robot = Robot::upv_3ups_rpu();
+        let tr1 = builtin("tr1").unwrap();
+        let mut opts = OptimizeOptions::default().with_starts(1);
+        let alone = optimize(&robot, &tr1, &DesignSpace::eleven(), &opts, &|| {}).unwrap();
+        assert!(
+            alone.usable() && alone.objective_n2 > 1.5e5,
+            "{}",
+            alone.objective_n2
+        );
+        opts.multistart.angle_corners = 2;
+        let o = optimize(&robot, &tr1, &DesignSpace::eleven(), &opts, &|| {}).unwrap();
+        assert_eq!(o.starts, 33);
+        assert!(o.usable(), "{:?}", o.verdict);
+        let best_known = 106_057.7;
+        assert!(
+            o.objective_n2 <= best_known * 1.005,
+            "{} is more than 0.5 % above {best_known}",
+            o.objective_n2
+        );
+        let g = o.geometry.to_array();
+        assert!((g[9] - 0.1).abs() < 1e-6 && (g[10] - std::f64::consts::PI).abs() < 1e-6);
     }
 
     #[test]

@@ -24,7 +24,39 @@ pub(super) fn start_points(space: &DesignSpace, opts: &OptimizeOptions) -> Resul
             .collect();
         out.push(space.from_unit(&u));
     }
+    if opts.multistart.angle_corners > 0 {
+        out.extend(angle_corner_starts(
+            space,
+            opts.multistart.angle_corners,
+            opts.multistart.seed,
+        ));
+    }
     Ok(out)
+}
+
+/// `per_corner` starts at each corner of the anchor angles' box (each β and α of the space at
+/// its lower or upper bound: the anchors on the sagittal line), the other variables at
+/// quasi-random values of a second scramble of the seed. `per_corner`·2^k starts for k angles.
+fn angle_corner_starts(space: &DesignSpace, per_corner: usize, seed: u32) -> Vec<Vec<f64>> {
+    let angles: Vec<usize> = (0..space.dim()).filter(|&i| space.is_angle(i)).collect();
+    let d = space.dim() as u32;
+    let scramble = seed.wrapping_mul(0x2545_f491) ^ 0x6c07_8965;
+    let corners = 1usize << angles.len();
+    (0..corners * per_corner)
+        .map(|k| {
+            let corner = k % corners;
+            let index = u32::try_from(k).unwrap_or(u32::MAX);
+            let u: Vec<f64> = (0..d)
+                .map(|j| f64::from(sobol_burley::sample(index, j, scramble)))
+                .collect();
+            let mut x = space.from_unit(&u);
+            for (bit, &i) in angles.iter().enumerate() {
+                let (lo, hi) = space.bounds()[i];
+                x[i] = if corner >> bit & 1 == 1 { hi } else { lo };
+            }
+            x
+        })
+        .collect()
 }
 
 fn solve_from(
@@ -462,6 +494,49 @@ mod tests {
         assert_eq!(
             start_points(&space, &paper.with_starts(40)).unwrap().len(),
             1
+        );
+    }
+
+    #[test]
+    fn angle_corner_starts_put_every_angle_at_each_of_its_bounds_the_rest_inside() {
+        let space = DesignSpace::eleven();
+        let mut opts = OptimizeOptions::default().with_starts(5);
+        opts.multistart.angle_corners = 2;
+        let starts = start_points(&space, &opts).unwrap();
+        assert_eq!(starts.len(), 5 + 2 * 16);
+        let angles = [4, 5, 9, 10];
+        let mut seen = std::collections::BTreeMap::new();
+        for x in &starts[5..] {
+            let mut corner = 0;
+            for (bit, &i) in angles.iter().enumerate() {
+                let (lo, hi) = space.bounds()[i];
+                assert!(
+                    x[i] == lo || x[i] == hi,
+                    "angle {i} = {} not at a bound",
+                    x[i]
+                );
+                corner |= usize::from(x[i] == hi) << bit;
+            }
+            for (i, (v, (lo, hi))) in x.iter().zip(space.bounds()).enumerate() {
+                assert!(lo <= v && v <= hi, "variable {i} = {v} outside its bounds");
+            }
+            *seen.entry(corner).or_insert(0) += 1;
+        }
+        // Each of the 16 corners twice, with different other numbers.
+        assert_eq!(seen.len(), 16);
+        assert!(seen.values().all(|&n| n == 2));
+        let first: Vec<_> = starts[5..]
+            .iter()
+            .filter(|x| x[4] == 0.1 && x[5] == 0.1 && x[9] == 0.1 && x[10] == 0.1)
+            .collect();
+        assert_eq!(first.len(), 2);
+        assert_ne!(first[0][0], first[1][0]);
+        // The same seed gives the same starts; four variables have 2 angles, 4 corners.
+        assert_eq!(starts, start_points(&space, &opts).unwrap());
+        let four = DesignSpace::four(crate::robot::MobilePlatform::paper_median());
+        assert_eq!(
+            start_points(&four, &opts.with_starts(1)).unwrap().len(),
+            1 + 2 * 4
         );
     }
 

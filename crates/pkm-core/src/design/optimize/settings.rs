@@ -15,6 +15,9 @@ use serde::{Deserialize, Serialize};
 
 /// Most starts an optimization may be asked for (about 15 minutes on 2 cores).
 pub const MAX_STARTS: usize = 100_000;
+/// The most starts per corner of the anchor angles' box
+/// ([`MultistartSettings::angle_corners`]; 1,024 starts with 16 corners).
+pub const MAX_ANGLE_CORNERS: usize = 64;
 
 /// Most via points (each costs a constraint block in every local solve).
 pub const MAX_VIA_POINTS: usize = 10_000;
@@ -88,6 +91,13 @@ pub struct MultistartSettings {
     /// Hops solved in parallel before the centre moves.
     #[serde(default = "default_hop_batch")]
     pub hop_batch: usize,
+    /// Starts at each corner of the anchor angles' box, beyond [`MultistartSettings::starts`]:
+    /// every β and α at one of its bounds (2^k corners for k angles, 16 for 7 or 11
+    /// variables), the other variables quasi-random. 0: none. The 11-number problem's best
+    /// layouts often lie in narrow basins with their angles at the bounds, which uniform starts
+    /// reach rarely (Tr1: 3 of 512).
+    #[serde(default)]
+    pub angle_corners: usize,
     /// The local solver.
     pub solver: SolverKind,
     /// Its tolerances.
@@ -108,6 +118,7 @@ impl Default for MultistartSettings {
             hops: default_hops(),
             hop_radius: default_hop_radius(),
             hop_batch: default_hop_batch(),
+            angle_corners: 0,
             solver: SolverKind::Slsqp,
             solver_settings: SolverSettings::default(),
         }
@@ -248,6 +259,17 @@ impl OptimizeOptions {
                 "starts: between 1 and {MAX_STARTS}, got {starts}"
             )));
         }
+        let corners = self.multistart.angle_corners;
+        if corners > MAX_ANGLE_CORNERS {
+            return Err(Error::input(format!(
+                "angle corners: at most {MAX_ANGLE_CORNERS} starts per corner, got {corners}"
+            )));
+        }
+        if corners > 0 && self.paper {
+            return Err(Error::input(
+                "angle corners: the paper's set-up has a single start",
+            ));
+        }
         self.problem.load.validate()
     }
 }
@@ -323,6 +345,7 @@ mod tests {
             "hops",
             "hop_radius",
             "hop_batch",
+            "angle_corners",
             "solver",
             "solver_settings",
             "dense_dt",
@@ -338,7 +361,7 @@ mod tests {
         ] {
             assert!(keys.contains(&k), "{k} missing from {keys:?}");
         }
-        assert_eq!(keys.len(), 29, "{keys:?}");
+        assert_eq!(keys.len(), 30, "{keys:?}");
         assert_eq!(v["starts"], 160);
         assert_eq!(v["via"], 11);
         assert_eq!(v["alternative_apart"], serde_json::json!([10.0, 5.0]));
@@ -352,6 +375,7 @@ mod tests {
         let m = v.as_object_mut().unwrap();
         for k in [
             "hops",
+            "angle_corners",
             "robust_kappa",
             "alternatives",
             "certify",
@@ -363,6 +387,7 @@ mod tests {
         let o: OptimizeOptions = serde_json::from_value(v).unwrap();
         assert_eq!(o.multistart.starts, 7);
         assert_eq!(o.multistart.hops, 24);
+        assert_eq!(o.multistart.angle_corners, 0);
         assert_eq!(o.verification.robust_kappa, 1.5);
         assert_eq!(o.alternatives.count, 5);
         assert!(!o.verification.certify && o.problem.tolerance.is_none());
@@ -383,6 +408,18 @@ mod tests {
         let mut o = OptimizeOptions::default();
         o.problem.load.force_n[2] = f64::NAN;
         assert!(o.validate().is_err());
+        let mut o = OptimizeOptions::default();
+        o.multistart.angle_corners = MAX_ANGLE_CORNERS;
+        assert!(o.validate().is_ok());
+        o.multistart.angle_corners = MAX_ANGLE_CORNERS + 1;
+        assert!(o.validate().unwrap_err().to_string().contains("at most 64"));
+        let mut o = OptimizeOptions::papers_setup(Geometry::preset("cf1").unwrap());
+        o.multistart.angle_corners = 1;
+        assert!(o
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("single start"));
     }
 
     #[test]
