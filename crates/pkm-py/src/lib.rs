@@ -790,12 +790,14 @@ fn evaluate<'py>(
     Ok(d)
 }
 
-/// `pkm check`: can this layout run this exercise? `to_dict()` is `pkm check --json`.
+/// `pkm check`: can this layout run this exercise? `to_dict()` is `pkm check --json`;
+/// `progress(n)` is called after each sample, then each build within the tolerance.
 #[pyfunction]
 #[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
     angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
     capacity = false, tolerance = None, builds = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None))]
+    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None,
+    progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn check(
     py: Python<'_>,
@@ -819,6 +821,7 @@ fn check(
     wrench_frame: Option<String>,
     wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = CheckRequest {
         model: model_spec(robot, geometry),
@@ -851,8 +854,8 @@ fn check(
         series: None,
     };
     ok(request.validate())?;
-    let watch = Watch::new(None);
-    let answer = run_released(py, &watch, || request.run(&|_, _| {}))?;
+    let watch = Watch::new(callable(py, progress)?);
+    let answer = run_released(py, &watch, || request.run(&|_, _| watch.step()))?;
     let usable = answer.usable;
     PkmResult::of("check", &answer, usable)
 }
@@ -1241,6 +1244,17 @@ fn certify(
         boxes: Some(boxes),
     };
     ok(request.validate())?;
+    if let Some(note) = ok(request.budget_note())? {
+        // Said before a proof that may run for minutes, as the CLI does on stderr.
+        let text = std::ffi::CString::new(format!("certify: {note} (boxes= sets the budget)"))
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &text,
+            1,
+        )?;
+    }
     let watch = Watch::new(callable(py, progress)?);
     let answer = run_released(py, &watch, || request.run_with(&|_| watch.step()))?;
     let usable = answer.usable;

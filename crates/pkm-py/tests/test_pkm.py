@@ -451,6 +451,30 @@ def test_certify_reports_progress_per_piece_of_the_exercise(robot):
         pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", progress=lambda n: 1 / 0)
 
 
+def test_check_reports_progress_per_block_of_samples_and_per_build(robot):
+    seen = []
+    cf1 = pkm.Geometry.preset("cf1")
+    c = pkm.check(robot, cf1, "tr1", tolerance=(1, 0.5), builds=40, progress=seen.append)
+    builds = c.to_dict()["tolerance"]["builds_checked"]
+    # Tr1's 1001 samples are less than one block of 1024: the steps are the builds.
+    assert builds > 40 and seen == list(range(1, builds + 1))
+    with pytest.raises(TypeError):
+        pkm.check(robot, cf1, "tr1", progress=5)
+
+
+def test_certify_says_what_a_large_box_budget_allows_before_it_runs(robot):
+    import warnings
+
+    # 5,000,000 boxes of one layout: about 3 min at most, said as a warning (the CLI's
+    # stderr line); the default budget's 67 s is not.
+    with pytest.warns(UserWarning, match=r"5000000 boxes allows up to about 3 min on 2 cores"):
+        c = pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", boxes=5_000_000)
+    assert c.feasible
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1")
+
+
 def test_a_progress_that_is_not_callable_is_refused_before_any_work(robot):
     for call in (lambda: pkm.certify(robot, pkm.Geometry.preset("cf1"), "tr1", progress=5),
                  lambda: pkm.optimize(robot, "tr1", starts=4, progress=5),

@@ -501,6 +501,23 @@ fn a_long_computation_streams_progress_and_stops_on_cancel() {
     assert_eq!(last, "answer");
     let answer: serde_json::Value = serde_json::from_str(data).unwrap();
     assert_eq!(answer["starts"], 6);
+    // A certification with a large box budget says what it allows before it runs, as the CLI
+    // does on stderr.
+    let body = request_of(&["--geometry", "cf1", "certify", "tr1", "--boxes", "5000000"]);
+    let r = ureq::post(&format!("{}/api/certify?stream=1", server.url))
+        .send_string(&body)
+        .unwrap();
+    let ev = events(&mut r.into_reader(), &["answer", "error"]);
+    assert_eq!(ev[0].0, "note", "{ev:?}");
+    let note: serde_json::Value = serde_json::from_str(&ev[0].1).unwrap();
+    assert!(
+        note["note"]
+            .as_str()
+            .unwrap()
+            .starts_with("the box budget of 5000000 boxes allows up to about 3 min on 2 cores"),
+        "{note}"
+    );
+    assert_eq!(ev.last().unwrap().0, "answer");
     // A long search, cancelled after a second: it ends within half a second.
     let body = request_of(&["optimize", "tr7", "--starts", "20000"]);
     let url = format!("{}/api/optimize?stream=1", server.url);

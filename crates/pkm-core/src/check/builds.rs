@@ -183,15 +183,47 @@ pub fn check_builds(
     random: usize,
     seed: u32,
 ) -> Result<ToleranceReport> {
+    check_builds_with_progress(
+        model,
+        traj,
+        samples,
+        opts,
+        tolerance,
+        random,
+        seed,
+        &|_, _| {},
+    )
+}
+
+/// [`check_builds`], calling `on_build(done, total)` as each build is checked (builds are
+/// checked on every core, so calls may come from any thread).
+#[allow(clippy::too_many_arguments)]
+pub fn check_builds_with_progress(
+    model: &Model,
+    traj: &Trajectory,
+    samples: &Samples,
+    opts: &CheckOptions,
+    tolerance: &Tolerance,
+    random: usize,
+    seed: u32,
+    on_build: &(dyn Fn(usize, usize) + Sync),
+) -> Result<ToleranceReport> {
     let deviations = build_deviations(model, samples, opts, tolerance, random, seed)?;
     let constraints = opts.limits.constraints();
     let nominal = model.geometry().to_array();
+    let total = deviations.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<Result<(bool, WorstBuild)>> = deviations
         .par_iter()
         .map(|d| {
             // Up to 100,000 builds of a long exercise take minutes: Ctrl-C (or a server's
             // cancel) ends them within one build's check.
             crate::interrupt::check()?;
+            let _counted = ProgressOnDrop {
+                done: &done,
+                total,
+                on_build,
+            };
             let g = Geometry::from_array(std::array::from_fn(|i| nominal[i] + d[i]));
             let build = model.with_geometry(g)?;
             let (feasible, least) = match least_value(&build, samples, opts, &constraints) {
@@ -243,6 +275,20 @@ pub fn check_builds(
     })
 }
 
+/// Counts a checked build when dropped (on every path out of its check).
+struct ProgressOnDrop<'a> {
+    done: &'a std::sync::atomic::AtomicUsize,
+    total: usize,
+    on_build: &'a (dyn Fn(usize, usize) + Sync),
+}
+
+impl Drop for ProgressOnDrop<'_> {
+    fn drop(&mut self) {
+        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        (self.on_build)(k, self.total);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,6 +321,32 @@ mod tests {
             }
         }
         (feasible, worst.0, worst.1, worst.2)
+    }
+
+    #[test]
+    fn the_builds_check_counts_every_build_once_up_to_its_total() {
+        let model = Model::preset("cf1").unwrap();
+        let opts = CheckOptions::of(&model);
+        let tr1 = builtin("tr1").unwrap();
+        let samples = dense(&tr1, 0.05).unwrap();
+        let tol = Tolerance::new(1.0, 0.5).unwrap();
+        let seen = std::sync::Mutex::new(Vec::new());
+        let report =
+            check_builds_with_progress(&model, &tr1, &samples, &opts, &tol, 40, 1, &|k, total| {
+                seen.lock().unwrap().push((k, total))
+            })
+            .unwrap();
+        let seen = seen.into_inner().unwrap();
+        let total = report.builds_checked;
+        assert!(total > 40, "{total}");
+        assert!(seen.iter().all(|&(_, t)| t == total));
+        let mut done: Vec<usize> = seen.iter().map(|&(k, _)| k).collect();
+        done.sort_unstable();
+        assert_eq!(done, (1..=total).collect::<Vec<_>>());
+        assert_eq!(
+            report,
+            check_builds(&model, &tr1, &samples, &opts, &tol, 40, 1).unwrap()
+        );
     }
 
     #[test]

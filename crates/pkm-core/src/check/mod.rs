@@ -22,7 +22,7 @@ use crate::trajectory::{Samples, Trajectory};
 use crate::wrench::WrenchBox;
 use serde::{Deserialize, Serialize};
 
-pub use builds::{check_builds, ToleranceReport, WorstBuild};
+pub use builds::{check_builds, check_builds_with_progress, ToleranceReport, WorstBuild};
 pub use track::{track, TrackOptions, TrackReport};
 
 /// Load, model options and limits of a check.

@@ -13,6 +13,10 @@ use serde::{Deserialize, Serialize};
 /// it passed validation and failed only when the proof started).
 pub const MAX_BOXES: usize = crate::certify::MAX_BOXES;
 
+/// A certification whose box budget allows more than this (s) is said before it runs
+/// ([`CertifyRequest::budget_note`]).
+pub const SAY_BUDGET_ABOVE_S: f64 = 120.0;
+
 /// A certificate of one exercise on one layout (`pkm certify`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -79,6 +83,22 @@ impl CertifyRequest {
             crate::certify::budget_seconds(self.boxes.unwrap_or(DEFAULT_MAX_BOXES), builds),
             builds,
         ))
+    }
+
+    /// What the box budget allows, to say before the proof runs, when that is more than
+    /// [`SAY_BUDGET_ABOVE_S`]: e.g. "the box budget of 2000000 boxes allows up to about 6 min on
+    /// 2 cores over the builds; a layout far from its limits needs a small part of it".
+    pub fn budget_note(&self) -> Result<Option<String>> {
+        let (bound, builds) = self.budget_seconds()?;
+        Ok((bound > SAY_BUDGET_ABOVE_S).then(|| {
+            format!(
+                "the box budget of {} boxes allows up to about {} on 2 cores{}; a layout far \
+                 from its limits needs a small part of it",
+                self.boxes.unwrap_or(DEFAULT_MAX_BOXES),
+                crate::text::duration(bound),
+                if builds { " over the builds" } else { "" }
+            )
+        }))
     }
 
     /// Run the proof.

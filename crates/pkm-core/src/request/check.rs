@@ -2,7 +2,7 @@
 
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, SamplingSpec};
 use crate::acceptance::{check_with_builds_reason, Acceptance, Reason};
-use crate::check::{check_builds, check_with_progress, CheckOptions, CheckReport};
+use crate::check::{check_builds_with_progress, check_with_progress, CheckOptions, CheckReport};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
 use crate::model::Model;
@@ -228,8 +228,9 @@ impl CheckRequest {
         Ok(())
     }
 
-    /// Run the check; `on_progress(done, total)` follows the samples.
-    pub fn run(&self, on_progress: &dyn Fn(usize, usize)) -> Result<CheckAnswer> {
+    /// Run the check; `on_progress(done, total)` follows the samples, then the builds within
+    /// the tolerance (total: the samples and the builds; builds are checked on every core).
+    pub fn run(&self, on_progress: &(dyn Fn(usize, usize) + Sync)) -> Result<CheckAnswer> {
         self.validate()?;
         let model = self.model.model()?;
         let exercise = self.exercise.resolve(&model)?;
@@ -258,7 +259,16 @@ impl CheckRequest {
             .map(|max| CheckSeries::of(&model, &samples.times, &evals, max));
         if let Some(tol) = self.limits.tolerance()? {
             let builds = self.builds.unwrap_or(DEFAULT_BUILDS);
-            report.tolerance = Some(check_builds(&model, t, &samples, &opts, &tol, builds, 1)?);
+            report.tolerance = Some(check_builds_with_progress(
+                &model,
+                t,
+                &samples,
+                &opts,
+                &tol,
+                builds,
+                1,
+                &|k, total| on_progress(n + k, n + total),
+            )?);
         }
         let acceptance = Acceptance::of_check(&report);
         Ok(CheckAnswer {

@@ -89,7 +89,7 @@ impl ExerciseRequest {
     }
 
     /// Generate and, with `check`, check.
-    pub fn run(&self, on_progress: &dyn Fn(usize, usize)) -> Result<ExerciseAnswer> {
+    pub fn run(&self, on_progress: &(dyn Fn(usize, usize) + Sync)) -> Result<ExerciseAnswer> {
         self.validate()?;
         let patient = self.patient()?;
         let exercise = generate(&self.prescription, &patient)?;

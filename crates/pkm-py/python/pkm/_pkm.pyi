@@ -101,6 +101,7 @@ def check(
     wrench_frame: Optional[str] = None,
     wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
+    progress: Progress = None,
 ) -> PkmResult: ...
 def optimize(
     robot: Robot,

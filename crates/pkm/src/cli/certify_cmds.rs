@@ -26,9 +26,6 @@ pub struct CertifyArgs {
     pub json: bool,
 }
 
-/// A certification whose budget allows more than this (s) says so before it runs.
-const CERTIFY_SAY_BUDGET_S: f64 = 120.0;
-
 pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
     let request = CertifyRequest {
         model: model.spec()?,
@@ -41,15 +38,8 @@ pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
         return Ok(0);
     }
     request.validate()?;
-    let (bound, builds) = request.budget_seconds()?;
-    if bound > CERTIFY_SAY_BUDGET_S {
-        eprintln!(
-            "certify: the box budget of {} boxes allows up to about {} on 2 cores{}; a layout \
-             far from its limits needs a small part of it (--boxes sets the budget)",
-            a.boxes,
-            pkm_core::text::duration(bound),
-            if builds { " over the builds" } else { "" }
-        );
+    if let Some(note) = request.budget_note()? {
+        eprintln!("certify: {note} (--boxes sets the budget)");
     }
     let bar = super::progress::Progress::delayed(
         1,

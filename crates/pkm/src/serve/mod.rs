@@ -5,8 +5,9 @@
 //! - `GET /api/info` the robots, their layouts and the built-in exercises;
 //! - `POST /api/<question>` with the core's request JSON (`pkm <command> … --print-request`)
 //!   answers exactly the JSON `pkm <command> … --json` prints; with `?stream=1` the answer comes
-//!   as server-sent events: `progress` (`{"done", "total"}`), then `answer` or `error`
-//!   (`cancelled` when stopped);
+//!   as server-sent events: `progress` (`{"done", "total"}`), `note` (`{"note"}`: e.g. what
+//!   certify's box budget allows, before it runs), then `answer` or `error` (`cancelled` when
+//!   stopped);
 //! - `POST /api/cancel` stops the running long computation.
 //!
 //! `POST /api/report` answers `{"html": …}`: the page `pkm report` writes, its figures inline.
@@ -384,8 +385,17 @@ struct StreamParam {
     stream: Option<String>,
 }
 
-/// Progress of a computation: `(done, total)` (total 0 when unknown).
-type Progress = mpsc::UnboundedSender<(usize, usize)>;
+/// What a computation says while it runs.
+#[derive(Debug)]
+pub enum Update {
+    /// `(done, total)` (total 0 when unknown).
+    Progress(usize, usize),
+    /// A line to show before the answer (e.g. what certify's box budget allows).
+    Note(String),
+}
+
+/// Where a computation's updates go.
+type Progress = mpsc::UnboundedSender<Update>;
 
 /// Parse a request body, naming what is wrong.
 fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T> {
@@ -405,7 +415,7 @@ fn json_of<T: Serialize>(v: &T) -> Result<serde_json::Value> {
 /// Answer `question` for `body`, reporting progress: the JSON the CLI prints.
 pub fn answer(question: &str, body: &[u8], progress: &Progress) -> Result<serde_json::Value> {
     let tick = |d: usize, t: usize| {
-        let _ = progress.send((d, t));
+        let _ = progress.send(Update::Progress(d, t));
     };
     match question {
         "pose" => json_of(&parse::<PoseRequest>(body)?.run()?),
@@ -416,7 +426,12 @@ pub fn answer(question: &str, body: &[u8], progress: &Progress) -> Result<serde_
         "check" => json_of(&parse::<CheckRequest>(body)?.run(&tick)?),
         "exercise" => json_of(&parse::<ExerciseRequest>(body)?.run(&tick)?),
         "certify" => {
-            json_of(&parse::<CertifyRequest>(body)?.run_with(&|p| tick(p.pieces_done, p.pieces))?)
+            let request = parse::<CertifyRequest>(body)?;
+            request.validate()?;
+            if let Some(note) = request.budget_note()? {
+                let _ = progress.send(Update::Note(note));
+            }
+            json_of(&request.run_with(&|p| tick(p.pieces_done, p.pieces))?)
         }
         "export" => {
             // The files come back in the answer (for a download); nothing is written here.
@@ -600,10 +615,15 @@ async fn question(
             let mut work = work?;
             tokio::select! {
                 biased;
-                Some((d, t)) = rx.recv() => {
-                    let ev = Event::default()
-                        .event("progress")
-                        .data(format!("{{\"done\":{d},\"total\":{t}}}"));
+                Some(update) = rx.recv() => {
+                    let ev = match update {
+                        Update::Progress(d, t) => Event::default()
+                            .event("progress")
+                            .data(format!("{{\"done\":{d},\"total\":{t}}}")),
+                        Update::Note(n) => Event::default()
+                            .event("note")
+                            .data(serde_json::json!({ "note": n }).to_string()),
+                    };
                     Some((Ok::<_, std::convert::Infallible>(ev), (rx, Some(work), guard, false)))
                 }
                 r = &mut work => {
