@@ -633,7 +633,10 @@ fn model_of(robot: &Robot, geometry: &Geometry) -> PyResult<Model> {
     Ok(ok(Model::new(robot.inner.clone(), geometry.inner))?.with_label(geometry.label.clone()))
 }
 
-/// Evaluate N poses (an (N, 4) array, m and rad) of a layout: a dict of arrays `q` (N, 4),
+/// The most poses one `evaluate` call takes (about 1.4 GB of outputs, a second or two).
+const MAX_EVALUATE_POSES: usize = 10_000_000;
+
+/// Evaluate N poses (an (N, 4) array, m and rad; at most 10,000,000 rows) of a layout: a dict of arrays `q` (N, 4),
 /// `det` (N,), `ots_min_deg` (N,), `joint_angles_deg` (N, 4), `forces_N` (N, 4, NaN where Φx is
 /// singular), `inertial_forces_N` (N, 4: the share of each force the bodies' inertia asks, part
 /// of `forces_N` when `dynamics="full"`, left out of them by default). The load is the paper's
@@ -663,6 +666,13 @@ fn evaluate<'py>(
         )));
     }
     let n = shape[0];
+    if n > MAX_EVALUATE_POSES {
+        // Bounded like every other call (the outputs alone take 144 bytes a pose), before any
+        // copy of the input.
+        return Err(PyValueError::new_err(format!(
+            "poses: at most {MAX_EVALUATE_POSES} rows per call (split the array), got {n}"
+        )));
+    }
     for (name, a) in [
         ("velocities", &velocities),
         ("accelerations", &accelerations),

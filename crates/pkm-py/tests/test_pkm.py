@@ -462,6 +462,17 @@ def test_check_reports_progress_per_block_of_samples_and_per_build(robot):
         pkm.check(robot, cf1, "tr1", progress=5)
 
 
+def test_evaluate_takes_at_most_ten_million_poses_a_call(robot):
+    cf1 = pkm.Geometry.preset("cf1")
+    # A broadcast view: no memory behind its 10,000,001 rows, and none is allocated before
+    # the refusal.
+    rows = np.broadcast_to(np.array([0.0, 0.7, 0.0, 0.0]), (10_000_001, 4))
+    with pytest.raises(ValueError, match="at most 10000000 rows per call"):
+        pkm.evaluate(robot, cf1, rows)
+    r = pkm.evaluate(robot, cf1, rows[:3])
+    assert r["q"].shape == (3, 4)
+
+
 def test_certify_says_what_a_large_box_budget_allows_before_it_runs(robot):
     import warnings
 
