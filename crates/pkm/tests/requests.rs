@@ -350,6 +350,14 @@ fn optimize_and_study_caps_are_the_request_s() {
     assert_eq!(request(&|r| r.angle_corners = Some(65)), "angle_corners");
     assert_eq!(
         request(&|r| {
+            r.seeds = 1000;
+            r.starts = 50;
+            r.angle_corners = Some(64)
+        }),
+        "angle_corners"
+    );
+    assert_eq!(
+        request(&|r| {
             r.paper = true;
             r.angle_corners = Some(1)
         }),

@@ -169,6 +169,25 @@ impl OptimizeRequest {
             )
             .into());
         }
+        if let Some(c) = self.angle_corners.filter(|&c| c > 0) {
+            // Each corner start is a start: 16 corners of 4 angles (7 or 11 variables), 4 of 2.
+            let corners = if self.vars == 4 { 4 } else { 16 };
+            let per_seed = self.starts.saturating_add(c.saturating_mul(corners));
+            if self.seeds.saturating_mul(per_seed) > MAX_STARTS {
+                return Err(RequestError::new(
+                    "angle_corners",
+                    format!(
+                        "{} × ({} + {c} × {corners}) starts",
+                        self.seeds, self.starts
+                    ),
+                    format!(
+                        "at most {MAX_STARTS} starts in all (seeds × (starts + angle corners × \
+                         {corners}))"
+                    ),
+                )
+                .into());
+            }
+        }
         range("max_evals", self.max_evals, 1, MAX_EVALS)?;
         if let Some(p) = self.polish {
             range("polish", p, 1, MAX_STARTS)?;
