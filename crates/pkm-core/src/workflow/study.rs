@@ -135,10 +135,10 @@ impl std::str::FromStr for MobileRule {
 }
 
 /// The starts of the study's 7-variable stage (the 4-variable stage gets half, the 11-number
-/// stage 3/8, the buildable layouts a quarter, from the 7-variable answer). On Tr1-Tr8 the
-/// 7-variable, 4-variable and buildable optima lie within 0.5 % of the best of long runs
-/// (`examples/study_quality.rs`; the 7- and 4-variable ones equal those of 160 starts, which
-/// took twice as long).
+/// stage 3/16 and two at each corner of the anchor angles' box, the buildable layouts a
+/// quarter, from the 7-variable answer). On Tr1-Tr8 every optimum of the study lies within
+/// 0.5 % of the best of long runs (`examples/study_quality.rs`; the 7- and 4-variable ones
+/// equal those of 160 starts, which took twice as long).
 pub const DEFAULT_STUDY_STARTS: usize = 64;
 
 /// The study's settings.
