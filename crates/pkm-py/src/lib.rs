@@ -801,7 +801,8 @@ fn evaluate<'py>(
 }
 
 /// `pkm check`: can this layout run this exercise? `to_dict()` is `pkm check --json`;
-/// `progress(n)` is called after each sample, then each build within the tolerance.
+/// `progress(n)` is called after each block of 1,024 samples, then each build within the
+/// tolerance.
 #[pyfunction]
 #[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
     angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,

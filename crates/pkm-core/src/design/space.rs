@@ -180,6 +180,12 @@ impl DesignSpace {
         Ok(self)
     }
 
+    /// The corners of the box of this space's anchor angles: 2^k for k angles (16 with 7 or 11
+    /// variables, 4 with 4).
+    pub fn angle_corner_count(&self) -> usize {
+        1 << (0..self.dim()).filter(|&i| self.is_angle(i)).count()
+    }
+
     /// Whether free variable `i` is an anchor angle (a β or an α).
     pub(crate) fn is_angle(&self, i: usize) -> bool {
         match self.variables {

@@ -170,8 +170,8 @@ impl OptimizeRequest {
             .into());
         }
         if let Some(c) = self.angle_corners.filter(|&c| c > 0) {
-            // Each corner start is a start: 16 corners of 4 angles (7 or 11 variables), 4 of 2.
-            let corners = if self.vars == 4 { 4 } else { 16 };
+            // Each corner start is a start.
+            let corners = DesignSpace::for_vars(self.vars, None)?.angle_corner_count();
             let per_seed = self.starts.saturating_add(c.saturating_mul(corners));
             if self.seeds.saturating_mul(per_seed) > MAX_STARTS {
                 return Err(RequestError::new(

@@ -41,7 +41,7 @@ fn angle_corner_starts(space: &DesignSpace, per_corner: usize, seed: u32) -> Vec
     let angles: Vec<usize> = (0..space.dim()).filter(|&i| space.is_angle(i)).collect();
     let d = space.dim() as u32;
     let scramble = seed.wrapping_mul(0x2545_f491) ^ 0x6c07_8965;
-    let corners = 1usize << angles.len();
+    let corners = space.angle_corner_count();
     (0..corners * per_corner)
         .map(|k| {
             let corner = k % corners;
@@ -504,6 +504,8 @@ mod tests {
         opts.multistart.angle_corners = 2;
         let starts = start_points(&space, &opts).unwrap();
         assert_eq!(starts.len(), 5 + 2 * 16);
+        assert_eq!(space.angle_corner_count(), 16);
+        assert_eq!(DesignSpace::seven().angle_corner_count(), 16);
         let angles = [4, 5, 9, 10];
         let mut seen = std::collections::BTreeMap::new();
         for x in &starts[5..] {
