@@ -516,7 +516,8 @@ impl PoseReport {
             det: eval.det,
             ots_min_deg: eval.ots.min_deg,
             ots_pair: eval.ots.pair,
-            near_singular: eval.near_singular_by(&model.robot().near_singular),
+            near_singular: eval
+                .near_singular_by(&model.robot().near_singular_for(model.geometry())),
             joint_angles_deg: eval.joint_angles_deg,
             joint_angle_limits_deg: std::array::from_fn(|i| limits.max_joint_angle(i)),
             base_joint_angles_deg: BaseJointAngles { ups, rpu_q41 },

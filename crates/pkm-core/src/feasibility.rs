@@ -182,6 +182,16 @@ impl Limits {
     /// The robot's strokes as built and its active joint-angle limits: the paper's profile
     /// (unless the robot's active limits were changed).
     pub fn of(robot: &Robot) -> Limits {
+        Limits::of_criterion(robot, robot.near_singular)
+    }
+
+    /// [`Limits::of`] for one layout: the near-singular flags of its hole configuration (see
+    /// [`Robot::near_singular_for`]).
+    pub fn of_layout(robot: &Robot, geometry: &crate::robot::Geometry) -> Limits {
+        Limits::of_criterion(robot, robot.near_singular_for(geometry))
+    }
+
+    fn of_criterion(robot: &Robot, lab_criterion: crate::singularity::LabCriterion) -> Limits {
         let s = &robot.strokes;
         Limits {
             profile: Profile::Paper,
@@ -193,7 +203,7 @@ impl Limits {
             min_ots_deg: 0.0,
             capacity_n: None,
             wrench_box: None,
-            lab_criterion: robot.near_singular,
+            lab_criterion,
             margins: Margins::default(),
             det_ratio_margin: DEFAULT_DET_RATIO_MARGIN,
             reference_det: None,
@@ -204,14 +214,27 @@ impl Limits {
     /// paper's 45° unless changed); `lab` takes the lab's joint limits, the lab controller's
     /// near-singular criterion and the actuators' capacity (when the robot states one).
     pub fn profile(robot: &Robot, profile: Profile) -> Limits {
-        let base = Limits::of(robot);
+        Limits::profile_of(Limits::of(robot), robot, profile)
+    }
+
+    /// [`Limits::profile`] for one layout: under `lab`, the near-singular floors of its hole
+    /// configuration (CF3 of the 3UPS-RPU: |det Φx| ≥ 0.005), see [`Robot::near_singular_for`].
+    pub fn profile_of_layout(
+        robot: &Robot,
+        geometry: &crate::robot::Geometry,
+        profile: Profile,
+    ) -> Limits {
+        Limits::profile_of(Limits::of_layout(robot, geometry), robot, profile)
+    }
+
+    fn profile_of(base: Limits, robot: &Robot, profile: Profile) -> Limits {
         match profile {
             Profile::Paper => base,
             Profile::Lab => Limits {
                 profile,
                 max_joint_angle_deg: robot.joint_limits.lab_deg,
-                min_abs_det: robot.near_singular.min_abs_det,
-                min_ots_deg: robot.near_singular.min_ots_deg,
+                min_abs_det: base.lab_criterion.min_abs_det,
+                min_ots_deg: base.lab_criterion.min_ots_deg,
                 capacity_n: robot.actuators.as_ref().map(|a| a.capacity_n),
                 ..base
             },

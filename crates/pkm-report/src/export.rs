@@ -6,12 +6,16 @@
 //! pose rows exactly as written (after rounding), so the two files agree to the last digit. An
 //! exercise with the patient's force also gets `ref_Fent_<name>.txt`: the lab's 4 columns
 //! `Fx Fz My Mz` (N, N·m; by the patient on the platform, fixed-frame axes, about the platform
-//! origin), one row per pose row (Fy and Mx, which do no work on the platform, are not written).
+//! origin), one row per pose row. Fy does no work on the platform and is not written; Mx does work
+//! when θ ≠ 0 (the platform's ω_x = ψ̇·sin θ), but the lab's format has no column for it: the
+//! replay checked is the rows as written, so its forces are the controller's, without Mx.
 //! [`export`] checks exactly the rows the controller would replay and refuses an exercise the
 //! layout cannot run.
 
-use pkm_core::check::{check, CheckOptions, CheckReport};
+use pkm_core::acceptance::check_with_builds_reason;
+use pkm_core::check::{check, check_builds, CheckOptions, CheckReport};
 use pkm_core::error::{Error, Result};
+use pkm_core::feasibility::Tolerance;
 use pkm_core::kinematics::Pose;
 use pkm_core::model::Model;
 use pkm_core::trajectory::{lab, sample_at, ForceSeries, Recorded, Trajectory};
@@ -29,6 +33,10 @@ pub struct ControllerRows {
     pub period_s: f64,
     /// The patient's force at each row (`Fx Fz My Mz`), when the exercise carries one.
     pub force: Option<Vec<[f64; 4]>>,
+    /// The exercise's own velocity and acceleration at each row, when its source gives them
+    /// exactly (an analytic path, a prescription): the replay is checked with them, not with
+    /// differences of the rounded rows.
+    pub derivatives: Option<(Vec<Pose>, Vec<Pose>)>,
 }
 
 fn round6(v: f64) -> f64 {
@@ -45,9 +53,18 @@ pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result
     let mut cart = Vec::with_capacity(n);
     let mut qinde = Vec::with_capacity(n);
     let mut force = traj.force().map(|_| Vec::with_capacity(n));
+    let exact = match traj {
+        Trajectory::Analytic(_) => true,
+        Trajectory::Recorded(r) => r.has_exact_derivatives(),
+    };
+    let mut derivatives = exact.then(|| (Vec::with_capacity(n), Vec::with_capacity(n)));
     for k in 0..n {
         let t = (k as f64 * period).min(traj.duration());
         let state = traj.state(t)?;
+        if let Some((v, a)) = derivatives.as_mut() {
+            v.push(state.velocity);
+            a.push(state.acceleration);
+        }
         if let (Some(rows), Some(w)) = (force.as_mut(), state.wrench) {
             rows.push([w[0], w[2], w[4], w[5]].map(round6));
         }
@@ -65,6 +82,7 @@ pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result
         qinde,
         period_s: period,
         force,
+        derivatives,
     })
 }
 
@@ -85,6 +103,10 @@ impl ControllerRows {
     pub fn as_recorded(&self, name: &str) -> Result<Recorded> {
         let poses = self.cart.iter().map(|r| Pose::from(*r)).collect();
         let r = Recorded::from_poses(name, self.period_s, poses)?;
+        let r = match &self.derivatives {
+            Some((v, a)) => r.with_derivatives(v.clone(), a.clone())?,
+            None => r,
+        };
         match &self.force {
             None => Ok(r),
             Some(rows) => r.with_force(ForceSeries {
@@ -137,8 +159,9 @@ pub struct ExportMetadata {
     pub limits: pkm_core::feasibility::Limits,
     /// The margins the replayed rows keep.
     pub margins: pkm_core::check::MarginsAchieved,
-    /// The load the forces were computed under (unless a force file replaces it).
-    pub load: pkm_core::statics::ExternalLoad,
+    /// The load the forces were computed under; absent when a force file replaces it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<pkm_core::statics::ExternalLoad>,
     /// The patient's force along the exercise, when it carries one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force_file: Option<pkm_core::trajectory::ForceFileInfo>,
@@ -180,17 +203,19 @@ pub struct ExportOutcome {
     pub check: CheckReport,
 }
 
-/// Check the rows the controller would replay and, when the layout can run them, write both
-/// files into `dir` as `ref_cart_<name>.txt` and `ref_qinde_<name>.txt`.
+/// Check the rows the controller would replay (and, with a tolerance, the builds within it)
+/// and, when the layout can run them, write both files into `dir` as `ref_cart_<name>.txt` and
+/// `ref_qinde_<name>.txt`.
 pub fn export(
     model: &Model,
     traj: &Trajectory,
     rate_hz: f64,
     opts: &CheckOptions,
+    tolerance: Option<&Tolerance>,
     dir: &Path,
     name: &str,
 ) -> Result<ExportOutcome> {
-    let (mut outcome, files) = export_contents(model, traj, rate_hz, opts, dir, name)?;
+    let (mut outcome, files) = export_contents(model, traj, rate_hz, opts, tolerance, dir, name)?;
     if outcome.reason.is_none() {
         crate::fs::write_all_atomic(&files)?;
         outcome.exported = true;
@@ -202,12 +227,14 @@ pub fn export(
 pub type FileContents = (std::path::PathBuf, Vec<u8>);
 
 /// [`export`] without writing: the outcome (with the files' paths under `dir`, `exported`
-/// false) and the files' contents, none when the layout cannot run the rows (for a download).
+/// false) and the files' contents, none when the layout cannot run the rows, or a build within
+/// the tolerance cannot (for a download).
 pub fn export_contents(
     model: &Model,
     traj: &Trajectory,
     rate_hz: f64,
     opts: &CheckOptions,
+    tolerance: Option<&Tolerance>,
     dir: &Path,
     name: &str,
 ) -> Result<(ExportOutcome, Vec<FileContents>)> {
@@ -244,6 +271,33 @@ pub fn export_contents(
         ));
         return Ok((outcome, Vec::new()));
     }
+    if let Some(tol) = tolerance {
+        let builds = check_builds(
+            model,
+            &replay,
+            &samples,
+            opts,
+            tol,
+            pkm_core::request::DEFAULT_BUILDS,
+            1,
+        )?;
+        outcome.check.tolerance = Some(builds);
+        if let Some(why) = check_with_builds_reason(&outcome.check) {
+            let t = outcome.check.tolerance.as_ref().expect("just set");
+            outcome.reason = Some(format!(
+                "refusing to export {}: {} of {} builds of geometry {} within ±{} mm / ±{}° cannot \
+                 run it ({})",
+                traj.name(),
+                t.builds_checked - t.builds_feasible,
+                t.builds_checked,
+                model.label(),
+                t.mm,
+                t.deg,
+                why.text
+            ));
+            return Ok((outcome, Vec::new()));
+        }
+    }
     let cart = dir.join(format!("ref_cart_{name}.txt"));
     let qinde = dir.join(format!("ref_qinde_{name}.txt"));
     let meta_path = dir.join(format!("pkm_{name}.json"));
@@ -261,7 +315,7 @@ pub fn export_contents(
         profile: opts.limits.profile,
         limits: opts.limits.clone(),
         margins: outcome.check.margins.clone(),
-        load: opts.load,
+        load: outcome.check.load,
         force_file: outcome.check.force_file.clone(),
         statics: opts.statics,
         rate_hz,

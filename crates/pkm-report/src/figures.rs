@@ -523,7 +523,7 @@ pub fn singularity_map(
     n: usize,
     path: Option<(&str, &Samples)>,
 ) -> HeatMap {
-    let criterion = model.robot().near_singular;
+    let criterion = model.robot().near_singular_for(model.geometry());
     let n = n.clamp(2, 400);
     let xs: Vec<f64> = (0..n)
         .map(|i| x_range.0 + (x_range.1 - x_range.0) * i as f64 / (n - 1) as f64)

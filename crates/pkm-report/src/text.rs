@@ -18,8 +18,12 @@ fn inertia_lines(s: &mut String, i: &pkm_core::check::InertiaSummary) {
     let pct = 100.0 * i.largest_share;
     let _ = writeln!(
         s,
-        "inertia: at most {pct:.1} % of a limb's largest force (limb {}, {:.2} N at t = {:.2} s); \
-         {}",
+        "inertia: at most {pct:.1} % of a limb's largest {} force (limb {}, {:.2} N at t = {:.2} \
+         s); {}",
+        match i.dynamics {
+            Dynamics::Full => "full-dynamics",
+            Dynamics::QuasiStatic => "quasi-static",
+        },
         i.limb,
         i.max_abs_inertial_force_n[l],
         i.t_max_abs_inertial_force[l],
@@ -258,9 +262,10 @@ pub fn certificate_text(c: &Certificate) -> String {
     let _ = writeln!(
         s,
         "{}{}; margins on the 10 ms samples: {}",
-        match &c.force_file {
-            Some(f) => f.describe(),
-            None => c.load.describe(),
+        match (&c.force_file, &c.load) {
+            (Some(f), _) => f.describe(),
+            (None, Some(l)) => l.describe(),
+            (None, None) => "no load stated".to_string(),
         },
         match c.statics.dynamics {
             pkm_core::dynamics::Dynamics::QuasiStatic => "",

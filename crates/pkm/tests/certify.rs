@@ -209,3 +209,31 @@ fn fk_all_lists_every_assembly_mode_and_track_names_the_one_it_jumps_to() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("the platform is in mode"), "{text}");
 }
+
+/// CF0 crosses det Φx = 0 at t = 10 s of Tr7 and Tr8 (xm = 0, a sample exactly on the
+/// singularity): the certificate lists that crossing as the check does, bracketing the zero.
+#[test]
+fn a_crossing_that_lands_on_a_sample_is_listed() {
+    for tr in ["tr7", "tr8"] {
+        let check = pkm_json(&["--geometry", "cf0", "check", tr, "--json"], 1);
+        let sampled: Vec<f64> = check["crossings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["t"].as_f64().unwrap())
+            .collect();
+        assert!(sampled.contains(&10.0), "{tr}: {sampled:?}");
+        let cert = pkm_json(&["--geometry", "cf0", "certify", tr, "--json"], 1);
+        let crossings = cert["det_crossings"].as_array().unwrap();
+        assert_eq!(crossings.len(), sampled.len(), "{tr}: {crossings:?}");
+        let at10 = crossings
+            .iter()
+            .find(|c| {
+                let (a, b) = (c["t"][0].as_f64().unwrap(), c["t"][1].as_f64().unwrap());
+                a < 10.0 && 10.0 < b && b - a < 0.01
+            })
+            .unwrap_or_else(|| panic!("{tr}: no crossing bracketing t = 10 s: {crossings:?}"));
+        assert_eq!(at10["proven"], true);
+        assert_eq!(at10["sign_before"], -at10["sign_after"].as_i64().unwrap());
+    }
+}

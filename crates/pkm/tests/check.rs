@@ -356,3 +356,114 @@ fn bad_trajectory_input() {
     pkm_fails(&["check", "tr1", "--load", "1,2"], 2, "--load");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The lab controller's near-singular thresholds per hole configuration: CF3 of the 3UPS-RPU is
+/// flagged below |det Φx| = 0.005, every other layout below 0.015. Tr2 on CF3 reaches 0.0089:
+/// within the controller's CF3 floor, and refused on a layout 1 mm off CF3.
+#[test]
+fn the_lab_profile_holds_each_configuration_to_its_own_near_singular_floor() {
+    let cf3 = pkm_json(
+        &[
+            "--geometry",
+            "cf3",
+            "check",
+            "tr2",
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(cf3["limits"]["min_abs_det"], 0.005);
+    assert_eq!(cf3["limits"]["lab_criterion"]["min_abs_det"], 0.005);
+    let d = cf3["min_abs_det"].as_f64().unwrap();
+    assert!((0.005..0.015).contains(&d), "{d}");
+    // The same 11 numbers typed out are CF3; 1 mm off R1 is another layout.
+    let values = |r1: &str| {
+        format!("{r1},0.3,0.3,0,0.0872664626,1.5707963268,0.2,0.2,0.2,1.2217304764,0.5235987756")
+    };
+    let typed = pkm_json(
+        &[
+            "--geometry-values",
+            &values("0.3"),
+            "check",
+            "tr2",
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(typed["limits"]["min_abs_det"], 0.005);
+    let off = pkm_json(
+        &[
+            "--geometry-values",
+            &values("0.301"),
+            "check",
+            "tr2",
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(off["limits"]["min_abs_det"], 0.015);
+    assert!(difficulties(&off).contains(&"near_singular".to_string()));
+    let cf1 = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "check",
+            "tr1",
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(cf1["limits"]["min_abs_det"], 0.015);
+    // The robot file states them and where they come from; read back, it keeps them.
+    let shown = String::from_utf8(pkm(&["robot", "show"]).stdout).unwrap();
+    assert!(
+        shown.contains("[near_singular_by_layout.cf3]\nmin_abs_det = 0.005")
+            && shown.contains("sing.yaml"),
+        "{shown}"
+    );
+    let d = std::env::temp_dir().join(format!("pkm-sing-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("robot.toml");
+    std::fs::write(&file, &shown).unwrap();
+    let again = pkm_json(
+        &[
+            "--robot",
+            file.to_str().unwrap(),
+            "--geometry",
+            "cf3",
+            "check",
+            "tr2",
+            "--profile",
+            "lab",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(again["limits"]["min_abs_det"], 0.005);
+    // A criterion for a configuration the robot does not have is refused, naming the field.
+    std::fs::write(
+        &file,
+        shown.replace("near_singular_by_layout.cf3", "near_singular_by_layout.cf9"),
+    )
+    .unwrap();
+    pkm_fails(
+        &["--robot", file.to_str().unwrap(), "robot", "show"],
+        2,
+        "near_singular_by_layout.cf9: no hole configuration of that name",
+    );
+    // The 5p's det floor is pkm's own: its controller flags no pose.
+    let five = String::from_utf8(pkm(&["--robot", "upv-5p", "robot", "show"]).stdout).unwrap();
+    assert!(
+        five.contains("near_singular_source = \"pkm's own"),
+        "{five}"
+    );
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -116,9 +116,9 @@ fn bad_force_models_and_accelerations_are_refused_naming_the_option() {
 }
 
 /// The lab's TRR8 recording on CF1: its accelerations (up to about 1 m/s² in the reference)
-/// make inertia reach 8-9 % of limb 1's largest force: the quasi-static check warns and says by
-/// how much; under full dynamics the forces include it. The share is the same under either
-/// model (it is taken against the full force).
+/// make inertia reach about 9 % of limb 1's largest force: the quasi-static check warns and says
+/// by how much; under full dynamics the forces include it. The share is taken against the force
+/// each check reports (its `max_abs_force_N`): 6.426 N of 68.74 N quasi-static on limb 1.
 #[test]
 fn check_says_whether_ignoring_inertia_is_safe() {
     let Some(trr8) = common::lab_file("ref_cart_TRR8_CF1_V1.txt") else {
@@ -143,11 +143,20 @@ fn check_says_whether_ignoring_inertia_is_safe() {
     let (iq, iff) = (&quasi["inertia"], &full["inertia"]);
     assert_eq!(iq["dynamics"], "quasi-static");
     assert_eq!(iff["dynamics"], "full");
-    for (a, b) in numbers(&iq["share"]).iter().zip(numbers(&iff["share"])) {
-        assert!((a - b).abs() < 1e-12, "{a} against {b}");
+    for (answer, i) in [(&quasi, iq), (&full, iff)] {
+        let (share, inertial, force) = (
+            numbers(&i["share"]),
+            numbers(&i["max_abs_inertial_force_N"]),
+            numbers(&answer["max_abs_force_N"]),
+        );
+        for l in 0..4 {
+            let want = inertial[l] / force[l];
+            assert!((share[l] - want).abs() < 1e-12, "limb {}: {share:?}", l + 1);
+        }
     }
     let share = iq["largest_share"].as_f64().unwrap();
-    assert!((0.05..0.2).contains(&share), "{share}");
+    assert_eq!(iq["limb"], 1);
+    assert!((0.090..0.097).contains(&share), "{share}");
     assert_eq!(iq["quasi_static_valid"], false);
     assert_eq!(iq["threshold"].as_f64(), Some(0.05));
     // Inertia adds to the forces under full dynamics: the largest |force| moves.

@@ -582,3 +582,98 @@ fn inspect_reads_the_lab_recordings_without_nan() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// A fast sweep under full dynamics: the exercise carries the prescription's exact
+/// accelerations, not a filter's, so the capacity test does not depend on the rate. A 10°
+/// minimum-jerk knee extension at 55 °/s needs 144.6 N on limb 2 of CF1 (capacity 142.31 N);
+/// the smoothed accelerations of a 100 Hz recording made it 139.2 N and CERTIFIED.
+#[test]
+fn a_fast_sweep_is_judged_on_its_exact_accelerations_at_any_rate() {
+    let d = dir("fast-sweep");
+    let (seated, _) = patient_files(&d);
+    let mut peaks = Vec::new();
+    for rate in ["100", "1000"] {
+        let file = d.join(format!("f55-{rate}.toml")).display().to_string();
+        let out = pkm(&[
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "80",
+            "--speed",
+            "55",
+            "--patient",
+            &seated,
+            "--rate",
+            rate,
+            "--out",
+            &file,
+        ]);
+        assert!(out.status.success(), "{out:?}");
+        let check = pkm_json(
+            &[
+                "--geometry",
+                "cf1",
+                "check",
+                &file,
+                "--capacity",
+                "--dynamics",
+                "full",
+                "--json",
+            ],
+            1,
+        );
+        let limb2 = numbers(&check["max_abs_force_N"])[1];
+        assert!((limb2 - 144.6).abs() < 0.5, "{rate} Hz: limb 2 {limb2} N");
+        peaks.push(limb2);
+        let cert = pkm_json(
+            &[
+                "--geometry",
+                "cf1",
+                "certify",
+                &file,
+                "--capacity",
+                "--dynamics",
+                "full",
+                "--json",
+            ],
+            1,
+        );
+        assert_eq!(cert["certified"], false, "{rate} Hz: {cert}");
+        let failure = &cert["failures"][0];
+        assert_eq!(failure["kind"], "force", "{cert}");
+        assert_eq!(failure["limb"], 2, "{cert}");
+    }
+    assert!((peaks[0] - peaks[1]).abs() < 0.3, "{peaks:?}");
+}
+
+/// A sweep given by its duration is held to the same speed cap as one given by its speed.
+#[test]
+fn a_duration_cannot_buy_a_speed_over_the_cap() {
+    let d = dir("duration-cap");
+    let (seated, _) = patient_files(&d);
+    let out = pkm(&[
+        "exercise",
+        "knee-extension",
+        "--from",
+        "90",
+        "--to",
+        "80",
+        "--duration",
+        "0.001",
+        "--patient",
+        &seated,
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    // 1.875 · 10° / 0.001 s = 18,750 °/s; 1.875 · 10° / 360 °/s = 0.052 s is the shortest.
+    for needle in [
+        "--duration = 0.001 s",
+        "18750.0 °/s",
+        "360 °/s",
+        "at least 0.052 s",
+    ] {
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
+}

@@ -320,6 +320,17 @@ fn bad_force_and_triplet_files_exit_2_naming_file_and_line() {
         2,
         "unequal row counts: 2 poses (TrayCart.txt), 1 lengths (TrayPatas.txt), 2 forces",
     );
+    // The refusal says how to run the poses and the force anyway, and that way runs.
+    let (cart, force) = (t.join("TrayCart.txt"), t.join("TrayFuerza.txt"));
+    let (cart, force) = (cart.to_str().unwrap(), force.to_str().unwrap());
+    let anyway = format!("give {cart} as the exercise with {force} as its force file");
+    pkm_fails(&["check", "--robot", "upv-5p", "--lab-dir", td], 2, &anyway);
+    let out = pkm(&["check", "--robot", "upv-5p", cart, "--force-file", force]);
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     std::fs::write(
         t.join("TrayPatas.txt"),
         "0.9 0.9 0.9 0.9\n0.9 0.9 0.9 0.9\n",
@@ -330,6 +341,7 @@ fn bad_force_and_triplet_files_exit_2_naming_file_and_line() {
         2,
         "TrayPatas.txt:1: limb 2's length differs",
     );
+    pkm_fails(&["check", "--robot", "upv-5p", "--lab-dir", td], 2, &anyway);
     std::fs::remove_file(t.join("TrayFuerza.txt")).unwrap();
     pkm_fails(
         &["check", "--robot", "upv-5p", "--lab-dir", td],
@@ -543,6 +555,40 @@ fn a_lab_folder_runs_on_any_layout_of_its_robot_but_not_on_another_robot() {
         "{err}"
     );
     assert!(err.contains("inverse kinematics on cf1 within"), "{err}");
+    // The note says which layout is checked and what of the folder it uses there.
+    assert!(
+        err.contains(
+            "the layout the exercise was made on; on cf4, the layout checked here, its \
+                      poses and the patient's force are used and its lengths are not"
+        ),
+        "{err}"
+    );
+    // The check's JSON names the force file in place of the constant load.
+    let v = pkm_json(
+        &[
+            "check",
+            "--robot",
+            "upv-5p",
+            "--geometry",
+            "cf1",
+            "--lab-dir",
+            dir,
+            "--json",
+        ],
+        0,
+    );
+    assert!(v.get("load").is_none(), "{}", v["load"]);
+    assert!(
+        v["force_file"]["source"]
+            .as_str()
+            .unwrap()
+            .ends_with("TrayFuerza.txt"),
+        "{}",
+        v["force_file"]
+    );
+    let tr1 = pkm_json(&["check", "tr1", "--json"], 0);
+    assert_eq!(tr1["load"]["force_N"][0], 45.0);
+    assert!(tr1.get("force_file").is_none());
     // Lengths off by 1 mm everywhere match no configuration of the 5p: refused everywhere a
     // folder is an exercise.
     let d = temp_dir("off");

@@ -527,3 +527,64 @@ fn a_map_draws_one_layout_and_says_so_when_asked_for_two() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `export --tolerance` checks the builds within it: ±50 mm / ±20° around CF1 holds builds that
+/// cannot run Tr1, so nothing is written (exit 1, the reason names the builds); a tolerance the
+/// builds survive exports as before. Printing a request makes no directory.
+#[test]
+fn export_with_a_tolerance_refuses_when_a_build_fails_and_print_request_writes_nothing() {
+    let dir = temp_dir("export-tolerance");
+    let d = dir.join("wide");
+    let ds = d.to_str().unwrap();
+    let v = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "export",
+            "tr1",
+            "--out",
+            ds,
+            "--tolerance",
+            "50,20",
+            "--json",
+        ],
+        1,
+    );
+    let reason = v["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("builds of geometry cf1 within ±50 mm / ±20° cannot run it"),
+        "{reason}"
+    );
+    assert_eq!(v["exported"], false);
+    assert_eq!(v["check"]["tolerance"]["robust"], false);
+    assert!(std::fs::read_dir(&d).map_or(true, |mut e| e.next().is_none()));
+    let narrow = dir.join("narrow");
+    let v = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "export",
+            "tr1",
+            "--out",
+            narrow.to_str().unwrap(),
+            "--tolerance",
+            "0.5,0.2",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["check"]["tolerance"]["robust"], true, "{v}");
+    assert!(narrow.join("ref_cart_tr1_cf1.txt").is_file());
+    for args in [
+        vec!["holes", "tr1", "--print-request", "--out"],
+        vec!["study", "--print-request", "--out"],
+    ] {
+        let out_dir = dir.join(format!("never-{}", args[0]));
+        let mut a = args.clone();
+        a.push(out_dir.to_str().unwrap());
+        let out = pkm(&a);
+        assert!(out.status.success(), "{a:?}");
+        assert!(!out_dir.exists(), "{a:?} made {}", out_dir.display());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

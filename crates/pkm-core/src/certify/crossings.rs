@@ -75,16 +75,25 @@ pub fn locate(
     resolution: f64,
 ) -> Result<Vec<DetCrossing>> {
     let mut out = Vec::new();
-    for k in 1..times.len().min(dets.len()) {
-        let (da, db) = (dets[k - 1], dets[k]);
-        if da == 0.0 || db == 0.0 || da.signum() == db.signum() {
+    // The last sample with a non-zero det: a sign change may pass through samples where det Φx
+    // is exactly 0 (a pose on the singularity, t = 10 s of CF0 on Tr7), which bracket it then.
+    let mut previous: Option<usize> = None;
+    for k in 0..times.len().min(dets.len()) {
+        if dets[k] == 0.0 || dets[k].is_nan() {
+            continue;
+        }
+        let Some(p) = previous.replace(k) else {
+            continue;
+        };
+        let (da, db) = (dets[p], dets[k]);
+        if da.signum() == db.signum() {
             continue;
         }
         // A sample on the zero itself (xm = 0 exactly, say) has no provable sign: step outward
         // over a few samples until both ends have one.
-        let (mut i, mut j) = (k - 1, k);
+        let (mut i, mut j) = (p, k);
         let mut sa = sign_of(&det_at(model, traj, times[i])?);
-        while sa.is_none() && i > 0 && k - 1 - i < 4 {
+        while sa.is_none() && i > 0 && p - i < 4 {
             i -= 1;
             sa = sign_of(&det_at(model, traj, times[i])?);
         }
@@ -96,7 +105,7 @@ pub fn locate(
         let (mut a, mut b) = (times[i], times[j]);
         let proven = matches!((sa, sb), (Some(x), Some(y)) if x != y);
         if !proven {
-            (a, b) = (times[k - 1], times[k]);
+            (a, b) = (times[p], times[k]);
         }
         if proven {
             let sa = sa.unwrap_or(1);

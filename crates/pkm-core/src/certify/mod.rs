@@ -262,9 +262,10 @@ pub struct Certificate {
     pub tolerance: Option<Tolerance>,
     /// True when the box budget ran out (what was left is undecided).
     pub budget_exhausted: bool,
-    /// The external load on the platform (it enters the force caps), unless a force file
-    /// replaces it.
-    pub load: ExternalLoad,
+    /// The external load on the platform (it enters the force caps); absent when a force file
+    /// replaces it (`force_file` then says which).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<ExternalLoad>,
     /// The patient's force along the exercise, when it carries a force file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force_file: Option<crate::trajectory::ForceFileInfo>,
@@ -430,7 +431,7 @@ pub fn certify_with_progress(
         det_ref,
         tolerance: opts.tolerance,
         budget_exhausted: outcome.budget_exhausted,
-        load: opts.check.load,
+        load: traj.force().is_none().then_some(opts.check.load),
         force_file: traj.force().map(|f| f.info()),
         sampled_margins: s.margins,
         statics: opts.check.statics,

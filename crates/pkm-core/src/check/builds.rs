@@ -358,7 +358,7 @@ mod tests {
         let model = Model::preset("cf1").unwrap();
         let paper = CheckOptions::of(&model);
         let mut lab = paper.clone();
-        lab.limits = Limits::profile(model.robot(), Profile::Lab);
+        lab.limits = Limits::profile_of_layout(model.robot(), model.geometry(), Profile::Lab);
         let mut knife = paper.clone();
         let tr1 = builtin("tr1").unwrap();
         let samples1 = dense(&tr1, 0.01).unwrap();

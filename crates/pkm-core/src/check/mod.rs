@@ -43,7 +43,7 @@ impl CheckOptions {
         CheckOptions {
             load: ExternalLoad::paper(),
             statics: StaticsOptions::default(),
-            limits: Limits::of(model.robot()),
+            limits: Limits::of_layout(model.robot(), model.geometry()),
         }
     }
 }
@@ -401,9 +401,10 @@ pub struct CheckReport {
     /// The patient's force along the exercise, when it carries a force file (it replaces `load`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force_file: Option<crate::trajectory::ForceFileInfo>,
-    /// The external load the forces were computed under (unless a force file replaces it).
-    #[serde(default = "ExternalLoad::paper")]
-    pub load: ExternalLoad,
+    /// The external load the forces were computed under; absent when a force file replaces it
+    /// (`force_file` then says which).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<ExternalLoad>,
     /// The limits checked against (the profile's, with the margins required).
     pub limits: Limits,
     /// The force model (and payload, friction) the forces come from.
@@ -459,14 +460,15 @@ pub struct CheckReport {
 }
 
 /// The inertial share of the forces along an exercise: per limb, the largest |inertial force|
-/// over the samples against the largest |force| (the force under full dynamics). Below
+/// over the samples against the largest |force| the check reports (under its own force model:
+/// the quasi-static force under quasi-static, the full-dynamics force under full dynamics). Below
 /// [`crate::dynamics::INERTIA_WARNING_SHARE`] the quasi-static model is valid for the exercise.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct InertiaSummary {
     /// The force model the check's forces come from.
     pub dynamics: crate::dynamics::Dynamics,
-    /// Per limb, max |inertial force| / max |force| over the samples (0 where a limb carries
-    /// no force).
+    /// Per limb, max |inertial force| / max |force| over the samples, the force being the one
+    /// the check reports under `dynamics` (0 where a limb carries no force).
     pub share: [f64; 4],
     /// The largest of them.
     pub largest_share: f64,
@@ -493,6 +495,7 @@ impl InertiaSummary {
         evals: &[PoseEvaluation],
         dynamics: crate::dynamics::Dynamics,
     ) -> Option<InertiaSummary> {
+        // `dynamics` only labels the summary: the check's forces `f` are under it already.
         let mut max_force = [0.0f64; 4];
         let mut max_inertial = [0.0f64; 4];
         let mut t_max = [0.0; 4];
@@ -503,11 +506,8 @@ impl InertiaSummary {
             };
             any = true;
             for i in 0..4 {
-                let total = match dynamics {
-                    crate::dynamics::Dynamics::Full => f[i],
-                    crate::dynamics::Dynamics::QuasiStatic => f[i] + fi[i],
-                };
-                max_force[i] = max_force[i].max(total.abs());
+                // The share of the force printed beside it: the check's own.
+                max_force[i] = max_force[i].max(f[i].abs());
                 if fi[i].abs() > max_inertial[i] {
                     max_inertial[i] = fi[i].abs();
                     t_max[i] = *t;
@@ -898,7 +898,7 @@ pub fn summarize(
         geometry_label: model.label().to_string(),
         geometry: *model.geometry(),
         profile: limits.profile,
-        load: opts.load,
+        load: traj.force().is_none().then_some(opts.load),
         statics: opts.statics,
         force_file: traj.force().map(|f| f.info()),
         limits: limits.clone(),
@@ -944,9 +944,10 @@ impl CheckReport {
     /// The load the forces were computed under, for a person (and the force model when it is
     /// full dynamics).
     pub fn load_text(&self) -> String {
-        let load = match &self.force_file {
-            Some(f) => f.describe(),
-            None => self.load.describe(),
+        let load = match (&self.force_file, &self.load) {
+            (Some(f), _) => f.describe(),
+            (None, Some(l)) => l.describe(),
+            (None, None) => "no load stated".to_string(),
         };
         match self.statics.dynamics {
             crate::dynamics::Dynamics::QuasiStatic => load,

@@ -257,7 +257,7 @@ pub fn track(model: &Model, samples: &Samples, opts: &TrackOptions) -> Result<Tr
             let limits = opts
                 .limits
                 .clone()
-                .unwrap_or_else(|| Limits::of(model.robot()));
+                .unwrap_or_else(|| Limits::of_layout(model.robot(), model.geometry()));
             let modes = JudgedModes::of(
                 model,
                 all_modes(model, &lengths[k], DEFAULT_FK_BOXES)?,

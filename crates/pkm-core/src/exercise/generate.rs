@@ -76,6 +76,39 @@ pub struct Exercise {
     /// The full wrench rows `[Fx, Fy, Fz, Mx, My, Mz]` behind `samples.force`.
     #[serde(skip)]
     wrenches: Option<Vec<[f64; 6]>>,
+    /// The exact platform velocity and acceleration at every sample, from the prescription's
+    /// analytic schedule (empty when the exercise was read back from JSON without them).
+    #[serde(skip)]
+    derivatives: Option<(Vec<Pose>, Vec<Pose>)>,
+}
+
+/// The step (in the driven coordinate: degrees, or the drawer's fraction) of the central
+/// differences that give the leg model's first and second derivatives with respect to the driven
+/// coordinate. The map is analytic: at 0.01° the truncation error is about 1e-9 of the
+/// derivatives and the rounding error about 1e-8 of them.
+const DRIVEN_STEP: f64 = 1e-2;
+
+/// The difference `a − b` of two poses, angles taken the short way round (θ is wrapped into
+/// (−π, π], so two neighbouring poses may straddle the cut).
+fn pose_difference(a: &Pose, b: &Pose) -> Pose {
+    let d = a - b;
+    Pose::new(d[0], d[1], wrap(d[2]), wrap(d[3]))
+}
+
+/// First and second derivatives of the pose with respect to the driven coordinate at `q`, from
+/// the leg model at `q` and two neighbours: central differences, or one-sided (second order) when
+/// the leg cannot reach one side (an end of its range).
+fn pose_derivatives(pose_of: &dyn Fn(f64) -> Result<Pose>, q: f64, h: f64) -> Result<(Pose, Pose)> {
+    let p0 = pose_of(q)?;
+    if let (Ok(pp), Ok(pm)) = (pose_of(q + h), pose_of(q - h)) {
+        let (dp, dm) = (pose_difference(&pp, &p0), pose_difference(&pm, &p0));
+        return Ok(((dp - dm) / (2.0 * h), (dp + dm) / (h * h)));
+    }
+    let s = if pose_of(q + h).is_ok() { 1.0 } else { -1.0 };
+    let (p1, p2) = (pose_of(q + s * h)?, pose_of(q + 2.0 * s * h)?);
+    let (d1, d2) = (pose_difference(&p1, &p0), pose_difference(&p2, &p0));
+    // f' ≈ (4·Δ1 − Δ2)/(2h), f'' ≈ (Δ2 − 2·Δ1)/h² on the side that exists.
+    Ok((s * (4.0 * d1 - d2) / (2.0 * h), (d2 - 2.0 * d1) / (h * h)))
 }
 
 /// How the leg is held besides the knee angle.
@@ -318,6 +351,28 @@ pub fn generate(prescription: &Prescription, patient: &Patient) -> Result<Exerci
     let mut knee_deg = Vec::with_capacity(n);
     let mut hip_deg = Vec::with_capacity(n);
     let mut wrenches = has_force.then(|| Vec::with_capacity(n));
+    let mut velocities = Vec::with_capacity(n);
+    let mut accelerations = Vec::with_capacity(n);
+    // The leg's configuration for a value of the driven coordinate.
+    let driven = |q: f64| -> (f64, f64, f64, f64) {
+        match p.kind {
+            Kind::KneeExtension | Kind::HeelSlide | Kind::Targets => {
+                (q.to_radians(), 0.0, 0.0, 0.0)
+            }
+            Kind::TibialRotation => (knee_fixed, patient.side.sign() * q.to_radians(), 0.0, 0.0),
+            Kind::Drawer => (knee_fixed, 0.0, q * shift_m, q * force_n),
+        }
+    };
+    let pose_of = |q: f64| -> Result<Pose> {
+        let (knee, psi, shift, _) = driven(q);
+        Ok(patient.solve(knee, psi, posture, shift)?.pose)
+    };
+    let step = if p.kind == Kind::Drawer {
+        // The drawer's fraction runs over [0, 1]; the pose is linear in it.
+        1e-3
+    } else {
+        DRIVEN_STEP
+    };
     let mut max_residual: f64 = 0.0;
     let mut phase = 0;
     for k in 0..n {
@@ -325,21 +380,28 @@ pub fn generate(prescription: &Prescription, patient: &Patient) -> Result<Exerci
         while phase + 1 < phases.len() && tk >= starts[phase + 1] {
             phase += 1;
         }
-        let (q, _, _) = phases[phase].at(tk - starts[phase]);
-        let (knee, psi, shift, force) = match p.kind {
-            Kind::KneeExtension | Kind::HeelSlide | Kind::Targets => {
-                (q.to_radians(), 0.0, 0.0, 0.0)
-            }
-            Kind::TibialRotation => (knee_fixed, patient.side.sign() * q.to_radians(), 0.0, 0.0),
-            Kind::Drawer => (knee_fixed, 0.0, q * shift_m, q * force_n),
-        };
-        let solved = patient.solve(knee, psi, posture, shift).map_err(|e| {
+        let (q, q_rate, q_accel) = phases[phase].at(tk - starts[phase]);
+        let (knee, psi, shift, force) = driven(q);
+        let unreachable = |e: Error| {
             e.context(format!(
                 "the leg cannot reach the prescription at t = {} s (sample {})",
                 crate::text::fixed(tk, 2),
                 k + 1
             ))
-        })?;
+        };
+        let solved = patient
+            .solve(knee, psi, posture, shift)
+            .map_err(unreachable)?;
+        // The chain rule through the leg model: ẋ = x'(q)·q̇, ẍ = x''(q)·q̇² + x'(q)·q̈, exact
+        // where the schedule is (a hold is at rest).
+        if q_rate == 0.0 && q_accel == 0.0 {
+            velocities.push(Pose::zeros());
+            accelerations.push(Pose::zeros());
+        } else {
+            let (d1, d2) = pose_derivatives(&pose_of, q, step).map_err(unreachable)?;
+            velocities.push(d1 * q_rate);
+            accelerations.push(d2 * (q_rate * q_rate) + d1 * q_accel);
+        }
         let leg = patient.measure(&solved.pose);
         // The femur's knee point is the tibia's less the drawer's shift.
         let femur_residual = (Vector3::from(leg.knee) - shift * solved.anterior - patient.hip())
@@ -447,17 +509,43 @@ pub fn generate(prescription: &Prescription, patient: &Patient) -> Result<Exerci
         },
         notes,
         wrenches,
+        derivatives: Some((velocities, accelerations)),
     })
 }
 
 impl Exercise {
-    /// The exercise as a recorded trajectory at its rate, with the patient's force when it has
-    /// one (every command checks it as any other exercise).
+    /// The exercise as a sampled trajectory at its rate, with the patient's force when it has
+    /// one (every command checks it as any other exercise). Its velocities and accelerations at
+    /// the samples are the prescription's exact ones (not a recording's filtered differences), so
+    /// inertial forces do not depend on the rate; an exercise read back from JSON without them is
+    /// generated again from its prescription.
     pub fn trajectory(&self) -> Result<Trajectory> {
+        let (velocities, accelerations) = match &self.derivatives {
+            Some(d) => d.clone(),
+            None => {
+                let again = match self.patient() {
+                    Some(patient) => generate(&self.prescription, patient)?,
+                    None => {
+                        return Err(Error::input(format!(
+                            "{}: the exercise's prescription has no inline patient to generate \
+                             its velocities and accelerations from",
+                            self.name
+                        )))
+                    }
+                };
+                again.derivatives.expect("generate fills them")
+            }
+        };
         let dt = 1.0 / self.derived.rate_hz;
         let poses = self.samples.pose.iter().map(|x| Pose::from(*x)).collect();
-        let r = Recorded::from_poses(self.name.clone(), dt, poses)?
-            .with_description(self.description.clone());
+        let r = Recorded::from_poses_with_derivatives(
+            self.name.clone(),
+            dt,
+            poses,
+            velocities,
+            accelerations,
+        )?
+        .with_description(self.description.clone());
         Ok(Trajectory::Recorded(match &self.wrenches {
             None => r,
             Some(rows) => r.with_force(ForceSeries {
@@ -683,6 +771,119 @@ mod tests {
         tilted.tibia_dir = [0.6, 0.0, 0.8];
         let e = generate(&rot, &tilted).unwrap_err().to_string();
         assert!(e.contains("out of the sagittal plane"), "{e}");
+    }
+
+    /// The exercise's velocities and accelerations are the prescription's, to 1e-6: against
+    /// the minimum-jerk law typed out here, φ(t) = φ0 + Δ·(10τ³ − 15τ⁴ + 6τ⁵), τ = t/T, and the
+    /// leg model's poses at t ± h differentiated in time, for every kind of leg posture.
+    #[test]
+    fn sampled_prescriptions_carry_the_exact_derivatives_of_their_schedule() {
+        let patient = Patient::example();
+        let mut p = Prescription::new(Kind::KneeExtension);
+        p.from_deg = Some(90.0);
+        p.to_deg = Some(80.0);
+        p.speed_deg_s = Some(55.0);
+        p.hold_s = Some(1.0);
+        let ex = generate(&p, &patient).unwrap();
+        let traj = ex.trajectory().unwrap();
+        let Trajectory::Recorded(r) = &traj else {
+            panic!("a sampled exercise")
+        };
+        assert!(r.has_exact_derivatives());
+        let (hold, big_t) = (1.0, 1.875 * 10.0 / 55.0);
+        let hip = ex.prescription.hip_deg.unwrap().to_radians();
+        let held = Posture::ThighHeld(patient.thigh_direction(hip));
+        let knee = |t: f64| -> f64 {
+            let tau = ((t - hold) / big_t).clamp(0.0, 1.0);
+            90.0 - 10.0 * (10.0 * tau.powi(3) - 15.0 * tau.powi(4) + 6.0 * tau.powi(5))
+        };
+        let pose = |t: f64| {
+            patient
+                .solve(knee(t).to_radians(), 0.0, held, 0.0)
+                .unwrap()
+                .pose
+        };
+        let h = 1e-4;
+        let mut peak: f64 = 0.0;
+        for k in 101..(100.0 * (hold + big_t)) as usize {
+            let t = k as f64 / 100.0;
+            let s = traj.state(t).unwrap();
+            let (pp, p0, pm) = (pose(t + h), pose(t), pose(t - h));
+            let v = (pp - pm) / (2.0 * h);
+            let a = (pp - 2.0 * p0 + pm) / (h * h);
+            assert!((s.pose - p0).amax() < 1e-12, "{t}");
+            assert!((s.velocity - v).amax() < 1e-6, "{t}: {} vs {v}", s.velocity);
+            assert!(
+                (s.acceleration - a).amax() < 1e-4 * (1.0 + a.amax()),
+                "{t}: {} vs {a}",
+                s.acceleration
+            );
+            peak = peak.max(a[2].abs());
+        }
+        // The sweep's θ̈ peaks near 10/√3·Δ/T² = 8.7 rad/s²: the filter's ±50 ms window
+        // would have taken a tenth off it.
+        assert!(peak > 7.0, "{peak}");
+        // Every rate samples the same motion: 1 kHz gives the same states at the 100 Hz
+        // instants.
+        let mut fast = p.clone();
+        fast.rate_hz = Some(1000.0);
+        let fast = generate(&fast, &patient).unwrap().trajectory().unwrap();
+        for k in 0..r.len() {
+            // The last hold ends on each rate's own grid.
+            let t = (k as f64 / 100.0).min(fast.duration());
+            let (a, b) = (traj.state(t).unwrap(), fast.state(t).unwrap());
+            assert!((a.acceleration - b.acceleration).amax() < 1e-6, "{t}");
+        }
+        // A drawer, a tibial rotation and a heel slide hold their derivatives too: checked by
+        // differences of the samples themselves at 1 kHz (smooth there, off the holds).
+        for mut q in all_kinds().into_iter().skip(1) {
+            q.rate_hz = Some(1000.0);
+            let ex = generate(&q, &patient).unwrap();
+            let traj = ex.trajectory().unwrap();
+            let poses = &ex.samples.pose;
+            let moving = |k: usize| traj.state(ex.samples.t[k]).unwrap().velocity.amax() > 0.0;
+            for k in (2..poses.len() - 2).step_by(97) {
+                // Differences across a hold's end straddle the jump of a sine's acceleration.
+                if !(moving(k - 1) && moving(k + 1)) {
+                    continue;
+                }
+                let s = traj.state(ex.samples.t[k]).unwrap();
+                let [a, b, c] = [k - 1, k, k + 1].map(|i| Pose::from(poses[i]));
+                let v = (c - a) / 2e-3;
+                assert!(
+                    (s.velocity - v).amax() < 1e-4 * (1.0 + v.amax()),
+                    "{:?} sample {k}: {} vs {v}",
+                    q.kind,
+                    s.velocity
+                );
+                let acc = (c - 2.0 * b + a) / 1e-6;
+                assert!(
+                    (s.acceleration - acc).amax() < 2e-2 * (1.0 + acc.amax()),
+                    "{:?} sample {k}: {} vs {acc}",
+                    q.kind,
+                    s.acceleration
+                );
+            }
+        }
+        // Read back from JSON, the sampled exercise keeps them.
+        let back: Trajectory =
+            serde_json::from_str(&serde_json::to_string(&traj).unwrap()).unwrap();
+        assert_eq!(back, traj);
+    }
+
+    #[test]
+    fn a_leg_out_of_the_sagittal_plane_or_upside_down_is_refused() {
+        let mut off = Patient::example();
+        off.ankle_m = [0.0, 0.01, 0.118];
+        let e = off.validated().unwrap_err().to_string();
+        assert!(e.contains("ankle_m[1]") && e.contains("sagittal"), "{e}");
+        let mut upside_down = Patient::example();
+        upside_down.tibia_dir = [0.0, 0.0, -1.0];
+        let e = upside_down.validated().unwrap_err().to_string();
+        assert!(e.contains("tibia_dir") && e.contains("180"), "{e}");
+        let mut tilted = Patient::example();
+        tilted.tibia_dir = [0.6, 0.0, 0.8];
+        assert!(tilted.validated().is_ok());
     }
 
     #[test]

@@ -162,6 +162,8 @@ impl Patient {
 
     /// Check every field's domain; the tibia direction is normalized.
     pub fn validated(mut self) -> Result<Patient> {
+        /// cos 60°: the largest angle between the tibia and the platform's normal.
+        const TIBIA_MIN_COS: f64 = 0.5;
         if let Some(n) = &self.name {
             crate::error::refuse_control_chars("name", n)?;
         }
@@ -188,7 +190,29 @@ impl Patient {
                 e.y
             )));
         }
+        // The boot holds the shank up from the platform: a tibia pointing into it (the
+        // platform upside down, θ near ±180°) is a typing error.
+        if e.z < TIBIA_MIN_COS {
+            return Err(Error::input(format!(
+                "tibia_dir = [{}, {}, {}] points {}° from the platform's normal: the tibia rises \
+                 from the boot along it (within 60°, e.g. [0, 0, 1])",
+                crate::text::number(e.x),
+                crate::text::number(e.y),
+                crate::text::number(e.z),
+                crate::text::fixed(e.z.clamp(-1.0, 1.0).acos().to_degrees(), 1)
+            )));
+        }
         self.tibia_dir = [e.x, 0.0, e.z];
+        // An ankle off the platform's XZ plane puts the leg out of the sagittal plane, which
+        // the leg model does not follow (a tibial rotation would swing the knee sideways and
+        // move the held hip).
+        if self.ankle_m[1].abs() > 1e-6 {
+            return Err(Error::input(format!(
+                "ankle_m[1] (y) = {} m: the ankle must lie in the platform's XZ plane (y = 0), \
+                 the leg in the sagittal plane",
+                crate::text::number(self.ankle_m[1])
+            )));
+        }
         if (self.hip_m[0] - self.ankle_m[0]).abs() < 1e-3 {
             return Err(Error::input(
                 "hip_m: the hip must lie behind the foot along X (hx differs from the ankle's x)",

@@ -247,6 +247,9 @@ pub struct Prescription {
 /// The most samples one prescription may generate (two hours at 100 Hz).
 pub const MAX_EXERCISE_SAMPLES: usize = 720_000;
 
+/// The fastest a prescribed sweep may move (°/s), whether given by its speed or its duration.
+pub const MAX_SPEED_DEG_S: f64 = 360.0;
+
 /// One piece of the driven coordinate's schedule.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Phase {
@@ -425,7 +428,7 @@ impl Prescription {
         range("start_deg", self.start_deg, klo, khi, "°")?;
         range("knee_deg", self.knee_deg, klo, khi, "°")?;
         range("hip_deg", self.hip_deg, 0.0, 180.0, "°")?;
-        positive("speed_deg_s", self.speed_deg_s, 360.0, "°/s")?;
+        positive("speed_deg_s", self.speed_deg_s, MAX_SPEED_DEG_S, "°/s")?;
         positive("duration_s", self.duration_s, 3600.0, "s")?;
         positive("accel_deg_s2", self.accel_deg_s2, 10_000.0, "°/s²")?;
         range("hold_s", self.hold_s, 0.0, 3600.0, "s")?;
@@ -554,7 +557,24 @@ impl Prescription {
         let sweep = |from: f64, to: f64| -> Result<Sweep> {
             match (self.speed_deg_s, self.duration_s) {
                 (Some(v), _) => Sweep::by_speed(from, to, motion, v, accel),
-                (None, Some(d)) => Sweep::by_duration(from, to, motion, d, accel),
+                (None, Some(d)) => {
+                    let s = Sweep::by_duration(from, to, motion, d, accel)?;
+                    // A duration must not buy the speed that speed_deg_s refuses.
+                    if s.peak_speed() > MAX_SPEED_DEG_S * (1.0 + 1e-12) {
+                        return Err(Error::input(format!(
+                            "duration_s = {} s makes the sweep from {}° to {}° peak at {} °/s \
+                             ({}), more than the {MAX_SPEED_DEG_S} °/s a sweep may reach: give at \
+                             least {} s",
+                            crate::text::number(d),
+                            crate::text::number(from),
+                            crate::text::number(to),
+                            crate::text::fixed(s.peak_speed(), 1),
+                            motion.as_str(),
+                            crate::text::fixed(d * s.peak_speed() / MAX_SPEED_DEG_S, 3)
+                        )));
+                    }
+                    Ok(s)
+                }
                 (None, None) => Err(Error::input("speed_deg_s or duration_s is required")),
             }
         };

@@ -5,7 +5,7 @@ use super::check::check_options;
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::check::CheckOptions;
 use crate::error::{RequestError, Result};
-use crate::feasibility::Profile;
+use crate::feasibility::{Profile, Tolerance};
 use crate::model::Model;
 use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
@@ -49,6 +49,8 @@ pub struct PreparedExport {
     pub name: Option<String>,
     /// Notes on reading the exercise.
     pub notes: Vec<String>,
+    /// The builds that must run the rows too (`limits.tolerance`).
+    pub tolerance: Option<Tolerance>,
 }
 
 impl ExportRequest {
@@ -69,6 +71,7 @@ impl ExportRequest {
             }
         }
         self.limits.margins()?;
+        self.limits.tolerance()?;
         self.load.wrench_box()?;
         Ok(())
     }
@@ -87,6 +90,7 @@ impl ExportRequest {
             rate_hz: self.rate_hz.unwrap_or(DEFAULT_EXPORT_RATE_HZ),
             name: self.name.clone(),
             notes: exercise.notes,
+            tolerance: self.limits.tolerance()?,
         })
     }
 }

@@ -85,7 +85,11 @@ impl FkRequest {
         let model = self.model.model()?;
         let q = Vector4::from(self.lengths);
         if self.all {
-            let limits = Limits::profile(model.robot(), self.profile.unwrap_or(Profile::Paper));
+            let limits = Limits::profile_of_layout(
+                model.robot(),
+                model.geometry(),
+                self.profile.unwrap_or(Profile::Paper),
+            );
             let modes = all_modes(&model, &q, DEFAULT_FK_BOXES)
                 .map_err(|e| RequestError::from_error("lengths", "", &e))?;
             return Ok(FkAnswer::All(JudgedModes::of(&model, modes, &limits)));

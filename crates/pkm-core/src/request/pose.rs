@@ -103,7 +103,7 @@ impl PoseRequest {
         let x = Pose::from(self.pose);
         let v = self.velocity.map_or_else(Pose::zeros, Pose::from);
         let load = self.load.load_or(ExternalLoad::none())?;
-        let mut limits = Limits::of(model.robot());
+        let mut limits = Limits::of_layout(model.robot(), model.geometry());
         limits.wrench_box = self.load.wrench_box()?;
         let state = crate::trajectory::MotionState {
             pose: x,

@@ -565,7 +565,11 @@ impl LimitsSpec {
     /// The limits for `model`'s robot under the profile asked for (or `default`): an explicit
     /// joint-limit choice of the model wins over the profile's joint limits.
     pub fn limits(&self, spec: &ModelSpec, model: &Model, default: Profile) -> Result<Limits> {
-        let mut limits = Limits::profile(model.robot(), self.profile.unwrap_or(default));
+        let mut limits = Limits::profile_of_layout(
+            model.robot(),
+            model.geometry(),
+            self.profile.unwrap_or(default),
+        );
         if spec.joint_limits.is_some() {
             limits.max_joint_angle_deg = model.robot().joint_limits.max_angle_deg;
         }

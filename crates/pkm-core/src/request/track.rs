@@ -99,7 +99,7 @@ impl TrackRequest {
                 extrapolate: self.extrapolate,
                 limits: match self.profile {
                     Some(p) => {
-                        let mut l = Limits::profile(model.robot(), p);
+                        let mut l = Limits::profile_of_layout(model.robot(), model.geometry(), p);
                         l.wrench_box = self.load.wrench_box()?;
                         Some(l)
                     }

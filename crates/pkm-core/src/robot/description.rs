@@ -260,7 +260,8 @@ impl Default for ProfileNotes {
                   joints of limbs 1-3, 90° for limb 4's universal joint), strokes as built, the \
                   actuator capacity (actuators.capacity_N), and the lab controller's \
                   near-singular criterion as a hard limit at every instant: OTS angle ≥ 2° and \
-                  |det Φx| ≥ 0.015"
+                  |det Φx| ≥ 0.015 (a configuration of near_singular_by_layout its own: CF3 \
+                  0.005)"
                 .into(),
         }
     }
@@ -295,6 +296,18 @@ pub struct Robot {
     /// and the flags every report shows); the 3UPS-RPU's when absent.
     #[serde(default)]
     pub near_singular: crate::singularity::LabCriterion,
+    /// The criterion of the hole configurations whose controller settings differ from
+    /// `near_singular`, by configuration name (the 3UPS-RPU controller's `sing.yaml` holds CF3
+    /// to |det Φx| ≥ 0.005): a layout equal to one of them is judged by its own. Searches over
+    /// layouts (optimize, holes, study) hold every layout to `near_singular`. None in a file
+    /// without the table.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub near_singular_by_layout:
+        std::collections::BTreeMap<String, crate::singularity::LabCriterion>,
+    /// Where the near-singular criterion comes from, for a person (the controller's settings,
+    /// or pkm's own choice where it departs from them).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub near_singular_source: String,
     /// Actuator capacity (a file without it gets the 3UPS-RPU's, as for the layouts).
     #[serde(
         default = "crate::robot::defaults::upv_3ups_rpu_actuators",
@@ -304,6 +317,23 @@ pub struct Robot {
 }
 
 impl Robot {
+    /// The near-singular criterion of a layout: its hole configuration's own when it equals
+    /// one listed in `near_singular_by_layout` (to 1e-9 in every number), else the robot's.
+    pub fn near_singular_for(&self, geometry: &Geometry) -> crate::singularity::LabCriterion {
+        let g = geometry.to_array();
+        self.near_singular_by_layout
+            .iter()
+            .find(|(name, _)| {
+                self.layouts.geometry(name).is_some_and(|l| {
+                    l.to_array()
+                        .iter()
+                        .zip(&g)
+                        .all(|(a, b)| (a - b).abs() <= 1e-9)
+                })
+            })
+            .map_or(self.near_singular, |(_, c)| *c)
+    }
+
     /// A hole configuration of this robot by name (see [`Layouts::geometry`]).
     pub fn layout(&self, name: &str) -> Result<Geometry> {
         self.layouts.geometry(name).ok_or_else(|| {
@@ -441,6 +471,17 @@ impl Robot {
             }
         }
         self.near_singular.validate("near_singular")?;
+        for (name, c) in &self.near_singular_by_layout {
+            if self.layouts.geometry(name).is_none() {
+                return Err(Error::input(format!(
+                    "field near_singular_by_layout.{name}: no hole configuration of that name \
+                     (the robot has {})",
+                    self.layouts.names().join(", ")
+                )));
+            }
+            c.validate(&format!("near_singular_by_layout.{name}"))?;
+        }
+        crate::error::refuse_control_chars("near_singular_source", &self.near_singular_source)?;
         let l = &self.layouts;
         if l.hole_configs_deg.is_empty() {
             return Err(Error::input(

@@ -91,8 +91,25 @@ pub fn upv_3ups_rpu() -> Robot {
         profiles: ProfileNotes::default(),
         layouts: upv_3ups_rpu_layouts(),
         near_singular: crate::singularity::LabCriterion::default(),
+        near_singular_by_layout: upv_3ups_rpu_near_singular_by_layout(),
+        near_singular_source: "the lab controller's sing.yaml (robot_3ups_rpu): lmin_FJac 0.015 \
+                               for every configuration but CF3 (0.005), lmin_Ang_OTS 2°"
+            .into(),
         actuators: upv_3ups_rpu_actuators(),
     }
+}
+
+/// The 3UPS-RPU controller's per-configuration near-singular settings where they differ from
+/// its 0.015 / 2°: CF3's `lmin_FJac` is 0.005 (`sing.yaml`).
+pub(crate) fn upv_3ups_rpu_near_singular_by_layout(
+) -> std::collections::BTreeMap<String, crate::singularity::LabCriterion> {
+    std::collections::BTreeMap::from([(
+        "cf3".to_string(),
+        crate::singularity::LabCriterion {
+            min_abs_det: 0.005,
+            ..crate::singularity::LabCriterion::default()
+        },
+    )])
 }
 
 /// The 5p's hole configurations CF1-CF8 (it has no CF0): R1 = 0.5 m, R4 = 0.15 m,
@@ -206,6 +223,12 @@ pub fn upv_5p() -> Robot {
             min_abs_det: crate::singularity::NEAR_SINGULAR_DET,
             min_ots_deg: 0.0,
         },
+        near_singular_by_layout: Default::default(),
+        near_singular_source: "pkm's own: the lab controller's sing.yaml sets lmin_FJac and \
+                               lmin_Ang_OTS to 0 for robot_5p (it flags no pose); pkm keeps the \
+                               3UPS-RPU's |det Φx| ≥ 0.015 and drops the OTS floor (0 at every \
+                               pose of the mirror-symmetric configurations)"
+            .into(),
         actuators: Some(Actuators {
             capacity_n: lab_capacity_n(),
             verified: false,

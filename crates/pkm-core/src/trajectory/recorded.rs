@@ -6,8 +6,10 @@
 //! would amplify the recording's rounding into, come from a smoothing filter: at each sample, the
 //! second derivative of the quadratic fitted by least squares to the
 //! [`ACCELERATION_WINDOW`] samples around it (a Savitzky–Golay filter at a fixed step; near the
-//! ends the window keeps its length and shifts inwards). Both are interpolated linearly between
-//! samples too.
+//! ends the window keeps its length and shifts inwards; its error bound is stated there). Both are
+//! interpolated linearly between samples too. A sampled exercise whose source is analytic (a
+//! generated prescription) carries its exact velocities and accelerations instead
+//! ([`Recorded::with_derivatives`]): only recordings are differentiated and filtered.
 
 use super::{check_time, lab, ForceSeries, MotionState, Pose};
 use crate::error::{Error, Result};
@@ -24,10 +26,14 @@ pub struct Recorded {
     poses: Vec<Pose>,
     velocities: Vec<Pose>,
     accelerations: Vec<Pose>,
+    /// The velocities and accelerations were given by the exercise's source (a prescription's
+    /// analytic schedule), not computed from the poses.
+    exact: bool,
     force: Option<ForceSeries>,
 }
 
-/// The stored form of a recording (the derivatives are recomputed).
+/// The stored form of a recording: the derivatives are recomputed from the poses unless the
+/// source gave them (`velocities` and `accelerations`, one row per pose).
 #[derive(serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RecordedData {
@@ -36,14 +42,21 @@ struct RecordedData {
     times: Vec<f64>,
     poses: Vec<[f64; 4]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    velocities: Option<Vec<[f64; 4]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    accelerations: Option<Vec<[f64; 4]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     force: Option<ForceSeries>,
 }
 
 impl From<Recorded> for RecordedData {
     fn from(r: Recorded) -> Self {
+        let rows = |v: &[Pose]| v.iter().map(|p| (*p).into()).collect::<Vec<[f64; 4]>>();
         RecordedData {
             force: r.force,
-            poses: r.poses.iter().map(|p| (*p).into()).collect(),
+            poses: rows(&r.poses),
+            velocities: r.exact.then(|| rows(&r.velocities)),
+            accelerations: r.exact.then(|| rows(&r.accelerations)),
             name: r.name,
             description: r.description,
             times: r.times,
@@ -56,6 +69,19 @@ impl TryFrom<RecordedData> for Recorded {
     fn try_from(d: RecordedData) -> Result<Recorded> {
         let poses = d.poses.into_iter().map(Pose::from).collect();
         let r = Recorded::from_timed_poses(d.name, d.times, poses)?.with_description(d.description);
+        let r = match (d.velocities, d.accelerations) {
+            (None, None) => r,
+            (Some(v), Some(a)) => r.with_derivatives(
+                v.into_iter().map(Pose::from).collect(),
+                a.into_iter().map(Pose::from).collect(),
+            )?,
+            _ => {
+                return Err(Error::input(format!(
+                    "{}: velocities and accelerations are given together or not at all",
+                    r.name
+                )))
+            }
+        };
         match d.force {
             Some(f) => r.with_force(f),
             None => Ok(r),
@@ -83,6 +109,13 @@ pub const MAX_RECORDED_RATE: f64 = 10.0;
 /// quadratic is reproduced exactly; rounding to 6 decimals (1 µm) leaves about 1e-4 m/s² of
 /// noise, against 2e-3 m/s² for a plain second difference; motions faster than about 5 Hz are
 /// attenuated.
+///
+/// The filter's error bound: at a sample with the whole window around it, the filtered
+/// acceleration differs from the motion's by at most `(Σ|w_j|·j⁴/24)·Δt²·J4 ≈ 2.16·Δt²·J4`
+/// (`J4` the largest |fourth derivative| over the window; 2.2e-4 s²·J4 at 100 Hz), plus the
+/// rounding noise above; near the ends, where the window shifts inwards, more. A 10° minimum-jerk
+/// sweep at 55 °/s has J4 = 360·Δ/T⁴ and loses about 11 % of its peak acceleration: analytic
+/// sources (the built-in exercises, prescriptions) carry their exact derivatives instead.
 pub const ACCELERATION_WINDOW: usize = 11;
 
 /// Second derivative at each sample from a local quadratic least-squares fit over
@@ -166,6 +199,75 @@ impl Recorded {
         Recorded::from_timed_poses(name, times, poses)
     }
 
+    /// [`Recorded::from_poses`] with the velocities and accelerations at the samples given by
+    /// the exercise's source (an analytic schedule), used as they are instead of the recording's
+    /// differences and filter (see [`Recorded::with_derivatives`]).
+    pub fn from_poses_with_derivatives(
+        name: impl Into<String>,
+        dt: f64,
+        poses: Vec<Pose>,
+        velocities: Vec<Pose>,
+        accelerations: Vec<Pose>,
+    ) -> Result<Recorded> {
+        Recorded::from_poses(name, dt, poses)?.with_derivatives(velocities, accelerations)
+    }
+
+    /// The same samples with their exact velocities and accelerations (one row each per pose,
+    /// finite): between samples they are interpolated linearly, as the poses are, so the state
+    /// between two samples is off the source's by at most Δt²/8 of its next-higher derivative's
+    /// bound (at 100 Hz and a 10° min-jerk sweep at 55 °/s, under 1 % of the peak acceleration).
+    pub fn with_derivatives(
+        mut self,
+        velocities: Vec<Pose>,
+        accelerations: Vec<Pose>,
+    ) -> Result<Recorded> {
+        for (what, rows) in [
+            ("velocities", &velocities),
+            ("accelerations", &accelerations),
+        ] {
+            if rows.len() != self.poses.len() {
+                return Err(Error::input(format!(
+                    "{}: {} rows of {what} for {} poses",
+                    self.name,
+                    rows.len(),
+                    self.poses.len()
+                )));
+            }
+            if let Some(k) = rows.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+                return Err(Error::input(format!(
+                    "{}: {what} row {} (t = {} s) is not finite",
+                    self.name,
+                    k + 1,
+                    self.times[k]
+                )));
+            }
+        }
+        if let Some((k, v)) = velocities
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.amax() > MAX_RECORDED_RATE)
+        {
+            return Err(Error::input(format!(
+                "{}: velocity row {} (t = {} s) is {} m/s or rad/s, more than the {MAX_RECORDED_RATE} \
+                 an exercise may move at",
+                self.name,
+                k + 1,
+                crate::text::number(self.times[k]),
+                crate::text::number(v.amax())
+            )));
+        }
+        self.velocities = velocities;
+        self.accelerations = accelerations;
+        self.exact = true;
+        Ok(self)
+    }
+
+    /// Whether the velocities and accelerations were given by the source (true) or computed
+    /// from the poses by differences and the acceleration filter (false).
+    pub fn has_exact_derivatives(&self) -> bool {
+        self.exact
+    }
+
     /// Build from poses at the given strictly increasing times (s); the first time becomes 0.
     pub fn from_timed_poses(
         name: impl Into<String>,
@@ -233,6 +335,7 @@ impl Recorded {
             poses,
             velocities,
             accelerations,
+            exact: false,
             force: None,
         })
     }

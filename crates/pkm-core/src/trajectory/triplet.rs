@@ -34,6 +34,11 @@ pub struct TripletReport {
     /// The layout whose inverse kinematics the length file matches: the chosen one, or else
     /// the robot's configuration it was made for.
     pub made_for: Option<String>,
+    /// The layout the command checks the exercise on, when one was given: it may differ from
+    /// `made_for` (a lab exercise tried on another layout uses the poses and the force; the
+    /// lengths belong to the layout they were made on).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checked_on: Option<String>,
     /// The largest |F| (N) and |M| (N·m) of the force file.
     pub peak_force_n: f64,
     /// See [`TripletReport::peak_force_n`].
@@ -44,10 +49,19 @@ impl TripletReport {
     /// One line for a person.
     pub fn summary(&self) -> String {
         let lengths = match (self.max_length_mismatch_m, self.mismatch_at, &self.made_for) {
-            (Some(m), Some([row, limb]), Some(layout)) => format!(
-                "lengths agree with the inverse kinematics on {layout} within {m:.2e} m (row \
-                 {row}, limb {limb})"
-            ),
+            (Some(m), Some([row, limb]), Some(layout)) => {
+                let mut l = format!(
+                    "lengths agree with the inverse kinematics on {layout} within {m:.2e} m (row \
+                     {row}, limb {limb})"
+                );
+                if let Some(on) = self.checked_on.as_ref().filter(|on| *on != layout) {
+                    l.push_str(&format!(
+                        ", the layout the exercise was made on; on {on}, the layout checked \
+                         here, its poses and the patient's force are used and its lengths are not"
+                    ));
+                }
+                l
+            }
             _ => "lengths counted, not checked against a layout".into(),
         };
         format!(
@@ -175,9 +189,18 @@ pub fn read_triplet_texts(
     let lengths = lab::parse_rows(text(1), &patas)?;
     let forces = ForceSeries::from_text(text(2), &force)?;
     let counts = [rec.len(), lengths.len(), forces.len()];
+    // How to run the poses and the force without the lengths, when their rows pair up.
+    let anyway = if counts[0] == counts[2] {
+        format!(
+            "; to run its poses with the patient's force without the lengths, give {cart} as \
+             the exercise with {force} as its force file"
+        )
+    } else {
+        String::new()
+    };
     if counts[0] != counts[1] || counts[0] != counts[2] {
         return Err(Error::input(format!(
-            "{}: unequal row counts: {} poses ({}), {} lengths ({}), {} forces ({})",
+            "{}: unequal row counts: {} poses ({}), {} lengths ({}), {} forces ({}){anyway}",
             folder,
             counts[0],
             names[picked[0]],
@@ -215,7 +238,8 @@ pub fn read_triplet_texts(
                 Some((d, [row, limb], label)) => Error::input(format!(
                     "{}:{row}: limb {limb}'s length differs from the inverse kinematics of {} \
                      on layout {label} by {:.3} mm (more than {} mm), and matches no hole \
-                     configuration of {} either: the triplet was made for another robot",
+                     configuration of {} either: the triplet was made for another robot or \
+                     layout{anyway}",
                     patas,
                     names[picked[0]],
                     d * 1e3,
@@ -224,7 +248,8 @@ pub fn read_triplet_texts(
                 )),
                 None => Error::input(format!(
                     "{}: the lengths are the inverse kinematics of {} on no hole configuration \
-                     of {} (within {} mm): the triplet was made for another robot",
+                     of {} (within {} mm): the triplet was made for another robot or \
+                     layout{anyway}",
                     patas,
                     names[picked[0]],
                     r.name,
@@ -241,6 +266,7 @@ pub fn read_triplet_texts(
         max_length_mismatch_m: found.as_ref().map(|w| w.0),
         mismatch_at: found.as_ref().map(|w| w.1),
         made_for: found.map(|w| w.2),
+        checked_on: model.map(|m| m.label().to_string()),
         peak_force_n,
         peak_moment_n_m,
     };

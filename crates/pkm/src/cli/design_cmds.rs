@@ -223,10 +223,6 @@ pub struct StudyArgs {
 }
 
 pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
-    if let Some(dir) = &a.out {
-        // Before the study's seconds of work, not after them.
-        pkm_report::fs::ensure_output_dir(dir, "--out")?;
-    }
     let limits = a.limits.spec()?;
     let polytope = a
         .wrench_polytope
@@ -266,7 +262,12 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             .map_err(|e: Error| e.context("--dynamics"))?,
     };
     if super::print_request(&request)? {
+        // Printing the request writes nothing: the directory is not made.
         return Ok(0);
+    }
+    if let Some(dir) = &a.out {
+        // Before the study's seconds of work, not after them.
+        pkm_report::fs::ensure_output_dir(dir, "--out")?;
     }
     let robot = model.robot()?;
     let setup = request.setup(&robot)?;

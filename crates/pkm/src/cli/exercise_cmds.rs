@@ -83,8 +83,9 @@ pub struct PaceArgs {
     /// start angle.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub rest: Option<f64>,
-    /// Hip flexion (thigh from the downward vertical, °): held, or at the start of a heel slide
-    /// (default 90, thigh horizontal).
+    /// Hip flexion (thigh from the downward vertical, °; 90 = thigh horizontal): held, or at the
+    /// start of a heel slide (default: the angle that puts the platform level, θ = 0, at the
+    /// start angle).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub hip: Option<f64>,
 }
@@ -187,7 +188,8 @@ pub struct DrawerArgs {
     /// Rest between repetitions (s, default the hold).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub rest: Option<f64>,
-    /// Hip flexion held (°, default 90).
+    /// Hip flexion held (°; default: the angle that puts the platform level, θ = 0, at the
+    /// start angle).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub hip: Option<f64>,
     #[command(flatten)]
@@ -464,12 +466,6 @@ fn run_prescription(
             )));
         }
     }
-    if let Some(dir) = &o.lab {
-        pkm_report::fs::ensure_output_dir(dir, "--lab")?;
-    }
-    if let Some(dir) = &o.report {
-        pkm_report::fs::ensure_output_dir(dir, "--report")?;
-    }
     let request = ExerciseRequest {
         prescription: p,
         check: o.check,
@@ -478,7 +474,14 @@ fn run_prescription(
         limits: o.limits.spec()?,
     };
     if super::print_request(&request)? {
+        // Printing the request writes nothing: no directory is made.
         return Ok(0);
+    }
+    if let Some(dir) = &o.lab {
+        pkm_report::fs::ensure_output_dir(dir, "--lab")?;
+    }
+    if let Some(dir) = &o.report {
+        pkm_report::fs::ensure_output_dir(dir, "--report")?;
     }
     let answer = request
         .run(&|_, _| {})
@@ -516,8 +519,16 @@ fn run_prescription(
         if let Some(dir) = &o.lab {
             let opts = check_options(model, &m, &o.load, &o.limits, Profile::Lab)?;
             let name = pkm_report::export::file_stem(&format!("{}_{}", ex.name, m.label()));
-            let outcome =
-                pkm_report::export::export(&m, &traj, ex.derived.rate_hz, &opts, dir, &name)?;
+            let tolerance = o.limits.spec()?.tolerance()?;
+            let outcome = pkm_report::export::export(
+                &m,
+                &traj,
+                ex.derived.rate_hz,
+                &opts,
+                tolerance.as_ref(),
+                dir,
+                &name,
+            )?;
             if outcome.reason.is_some() {
                 code = 1;
             }

@@ -177,10 +177,6 @@ fn write_suggestion(
 pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     let robot = Arc::new(model.robot()?);
     let catalogue = a.common.catalogue(&robot)?;
-    if let Some(dir) = &a.out {
-        // Said before the search, not after it.
-        pkm_report::fs::ensure_output_dir(dir, "--out")?;
-    }
     let request = HolesRequest {
         robot: model.spec()?.robot,
         catalogue: a.common.catalogue.as_str().into(),
@@ -197,7 +193,12 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     };
     request.validate()?;
     if super::print_request(&request)? {
+        // Printing the request writes nothing: the directory is not made.
         return Ok(0);
+    }
+    if let Some(dir) = &a.out {
+        // Said before the search, not after it.
+        pkm_report::fs::ensure_output_dir(dir, "--out")?;
     }
     let bar = super::progress::Progress::delayed(
         1,

@@ -287,7 +287,7 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
         r.ots_pair[0],
         r.ots_pair[1]
     );
-    let lab = &m.robot().near_singular;
+    let lab = &m.robot().near_singular_for(m.geometry());
     if r.near_singular {
         outln!("warning: near singular (lab thresholds {})", lab.describe());
     }

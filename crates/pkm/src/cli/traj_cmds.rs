@@ -580,7 +580,15 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
              controller's near-singular criterion are not checked"
         );
     }
-    let outcome = export(m, t, prepared.rate_hz, opts, &a.out, &name)?;
+    let outcome = export(
+        m,
+        t,
+        prepared.rate_hz,
+        opts,
+        prepared.tolerance.as_ref(),
+        &a.out,
+        &name,
+    )?;
     if a.json {
         print_json(&outcome)?;
     }

@@ -446,6 +446,7 @@ pub fn answer(question: &str, body: &[u8], progress: &Progress) -> Result<serde_
                 &p.trajectory,
                 p.rate_hz,
                 &p.options,
+                p.tolerance.as_ref(),
                 std::path::Path::new(""),
                 &name,
             )?;
