@@ -9,7 +9,7 @@ seconds="${1:-600}"
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(robot_toml geometry_toml trajectory_toml study_toml catalogue_toml lab_text value_lists force_and_lab_yaml)
+  targets=(robot_toml geometry_toml trajectory_toml study_toml catalogue_toml lab_text value_lists force_and_lab_yaml request_json)
 fi
 for t in "${targets[@]}"; do
   work="../target/fuzz-corpus/$t"

@@ -98,6 +98,18 @@ impl Error {
         Error::Input(msg.into())
     }
 
+    /// A path refused by the file confinement ([`crate::files`]) as the request field that
+    /// named it (e.g. `exercise`); any other error unchanged.
+    pub fn in_field(self, field: &str) -> Self {
+        match self {
+            Error::Request(mut r) if r.field == crate::files::REFUSED_FIELD => {
+                r.field = field.to_string();
+                Error::Request(r)
+            }
+            e => e,
+        }
+    }
+
     /// A file error on `path`.
     pub fn io(path: impl fmt::Display, action: &'static str, source: std::io::Error) -> Self {
         Error::Io {
@@ -235,18 +247,21 @@ pub const MAX_INPUT_BYTES: u64 = 512 * 1024 * 1024;
 
 /// Read a whole text file (at most [`MAX_INPUT_BYTES`]), as an [`Error::Io`] naming it on
 /// failure; a file that is not UTF-8 text is an input error naming the byte offset.
+///
+/// Under a root ([`crate::files::confine_to`], `pkm serve`) only regular files inside it are
+/// read, at most [`crate::files::MAX_CONFINED_BYTES`].
 pub fn read_text(path: &std::path::Path) -> Result<String> {
     use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path.display(), "read", e))?;
+    let (file, cap) = crate::files::open(path)?;
     let mut bytes = Vec::new();
-    file.take(MAX_INPUT_BYTES + 1)
+    file.take(cap + 1)
         .read_to_end(&mut bytes)
         .map_err(|e| Error::io(path.display(), "read", e))?;
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
+    if bytes.len() as u64 > cap {
         return Err(Error::input(format!(
             "{}: larger than the limit of {} MiB",
             path.display(),
-            MAX_INPUT_BYTES / (1024 * 1024)
+            cap / (1024 * 1024)
         )));
     }
     String::from_utf8(bytes).map_err(|e| {

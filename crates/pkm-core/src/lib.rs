@@ -79,6 +79,7 @@ pub mod error;
 pub mod evaluation;
 pub mod exercise;
 pub mod feasibility;
+pub mod files;
 pub mod forward;
 pub mod holes;
 pub mod interrupt;

@@ -29,7 +29,7 @@ impl Trajectory {
     /// configurations (see [`triplet::read_triplet`]).
     pub fn resolve_for(name_or_file: &str, robot: &crate::robot::Robot) -> Result<Trajectory> {
         let file = std::path::Path::new(name_or_file);
-        if file.is_dir()
+        if crate::files::is_dir(file)
             && !builtin_names().contains(&name_or_file.trim().to_ascii_lowercase().as_str())
         {
             return Ok(triplet::read_triplet(file, Some(robot), None)?.0);
@@ -46,10 +46,10 @@ impl Trajectory {
             return builtin(&key);
         }
         let file = std::path::Path::new(name_or_file);
-        if file.is_file() {
+        if crate::files::is_file(file) {
             return Trajectory::from_file(file);
         }
-        if file.is_dir() {
+        if crate::files::is_dir(file) {
             return Ok(triplet::read_triplet(file, None, None)?.0);
         }
         Err(Error::input(format!(

@@ -135,11 +135,10 @@ impl WrenchBox {
 
     /// Read a wrench polytope file (see [`WrenchBox::from_toml_str`]).
     pub fn from_toml_file(path: &std::path::Path) -> Result<WrenchBox> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::input(format!(
-                "{}: cannot read the wrench polytope: {e}",
-                path.display()
-            ))
+        let text = crate::error::read_text(path).map_err(|e| match e {
+            // An input error, so that the option that named the file can say so.
+            Error::Io { .. } => Error::input(format!("cannot read the wrench polytope: {e}")),
+            e => e,
         })?;
         WrenchBox::from_toml_str(&text, &path.display().to_string())
     }

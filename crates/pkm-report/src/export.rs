@@ -49,7 +49,19 @@ fn round6(v: f64) -> f64 {
 pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result<ControllerRows> {
     check_rate(rate_hz)?;
     let period = 1.0 / rate_hz;
-    let n = (traj.duration() / period - 1e-9).ceil().max(0.0) as usize + 1;
+    // Counted before anything is allocated: an exercise of 2e8 s at 10 kHz is refused here.
+    let rows = (traj.duration() / period - 1e-9).ceil().max(0.0) + 1.0;
+    let limit = pkm_core::trajectory::sampling::sample_limit();
+    if rows.is_nan() || rows > limit as f64 {
+        return Err(Error::input(format!(
+            "{}: {} s at {} Hz is {} rows, more than the {limit} an export may hold",
+            traj.name(),
+            pkm_core::text::number(traj.duration()),
+            pkm_core::text::number(rate_hz),
+            pkm_core::text::number(rows)
+        )));
+    }
+    let n = rows as usize;
     let mut cart = Vec::with_capacity(n);
     let mut qinde = Vec::with_capacity(n);
     let mut force = traj.force().map(|_| Vec::with_capacity(n));

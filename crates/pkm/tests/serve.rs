@@ -12,12 +12,19 @@ use std::time::{Duration, Instant};
 struct Server {
     child: Child,
     url: String,
+    token: String,
 }
 
 impl Server {
+    /// A server whose root is the whole file system (the tests read temporary and lab files),
+    /// unless `extra` names one.
     fn start(extra: &[&str]) -> Server {
+        let mut args = vec!["serve", "--port", "0"];
+        if !extra.contains(&"--root") {
+            args.extend(["--root", "/"]);
+        }
         let mut child = Command::new(env!("CARGO_BIN_EXE_pkm"))
-            .args(["serve", "--port", "0"])
+            .args(&args)
             .args(extra)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -27,29 +34,51 @@ impl Server {
         BufReader::new(child.stdout.take().unwrap())
             .read_line(&mut line)
             .unwrap();
-        let url = line
+        let link = line
             .split_whitespace()
             .find(|w| w.starts_with("http://"))
-            .unwrap_or_else(|| panic!("no URL in {line:?}"))
-            .trim_end_matches('/')
-            .to_string();
-        Server { child, url }
+            .unwrap_or_else(|| panic!("no URL in {line:?}"));
+        let (url, token) = link
+            .split_once("/?token=")
+            .unwrap_or_else(|| panic!("no token in {link:?}"));
+        Server {
+            child,
+            url: url.to_string(),
+            token: token.to_string(),
+        }
+    }
+
+    /// A request with the token and a JSON body type, as scripts send them.
+    fn authed(&self, r: ureq::Request) -> ureq::Request {
+        r.set("Authorization", &format!("Bearer {}", self.token))
+            .set("Content-Type", "application/json")
+    }
+
+    fn api(&self, method: &str, path: &str) -> ureq::Request {
+        self.authed(ureq::request(method, &format!("{}{path}", self.url)))
     }
 
     fn post(&self, question: &str, body: &str) -> (u16, serde_json::Value) {
-        let r = ureq::post(&format!("{}/api/{question}", self.url)).send_string(body);
-        let resp = match r {
-            Ok(r) => r,
-            Err(ureq::Error::Status(_, r)) => r,
-            Err(e) => panic!("{question}: {e}"),
-        };
-        let code = resp.status();
-        let text = resp.into_string().unwrap();
-        (
-            code,
-            serde_json::from_str(&text).unwrap_or(serde_json::Value::String(text)),
-        )
+        let r = self
+            .api("POST", &format!("/api/{question}"))
+            .send_string(body);
+        answer_of(r, question)
     }
+}
+
+/// The status and JSON (or text) of an answer, errors included.
+fn answer_of(r: Result<ureq::Response, ureq::Error>, what: &str) -> (u16, serde_json::Value) {
+    let resp = match r {
+        Ok(r) => r,
+        Err(ureq::Error::Status(_, r)) => r,
+        Err(e) => panic!("{what}: {e}"),
+    };
+    let code = resp.status();
+    let text = resp.into_string().unwrap();
+    (
+        code,
+        serde_json::from_str(&text).unwrap_or(serde_json::Value::String(text)),
+    )
 }
 
 impl Drop for Server {
@@ -400,7 +429,8 @@ fn bad_requests_are_refused_with_the_field_and_the_reason() {
         write!(
             tcp,
             "POST /api/check HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n\
-             Content-Length: {}\r\n\r\n{{\"pad\": \"",
+             Authorization: Bearer {}\r\nContent-Length: {}\r\n\r\n{{\"pad\": \"",
+            server.token,
             17 * 1024 * 1024
         )
         .unwrap();
@@ -412,12 +442,13 @@ fn bad_requests_are_refused_with_the_field_and_the_reason() {
     let (code, e) = server.post("nonsense", "{}");
     assert_eq!(code, 404);
     assert_eq!(e["field"], "question");
-    let r = ureq::get(&format!("{}/api/check", server.url)).call();
+    let r = server.api("GET", "/api/check").call();
     assert!(matches!(r, Err(ureq::Error::Status(405, _))));
-    let r = ureq::get(&format!("{}/no/such/page", server.url)).call();
+    let r = server.api("GET", "/no/such/page").call();
     assert!(matches!(r, Err(ureq::Error::Status(404, _))));
     // The page and the catalogue of presets.
-    let page = ureq::get(&format!("{}/", server.url))
+    let page = server
+        .api("GET", "/")
         .call()
         .unwrap()
         .into_string()
@@ -425,7 +456,8 @@ fn bad_requests_are_refused_with_the_field_and_the_reason() {
     assert!(
         page.contains("pkm designer") && !page.contains("http://") && !page.contains("https://")
     );
-    let info: serde_json::Value = ureq::get(&format!("{}/api/info", server.url))
+    let info: serde_json::Value = server
+        .api("GET", "/api/info")
         .call()
         .unwrap()
         .into_json()
@@ -444,8 +476,10 @@ fn sixty_four_requests_at_once_are_all_answered_correctly() {
         let handles: Vec<_> = (0..64)
             .map(|_| {
                 let (url, body) = (&url, &body);
+                let server = &server;
                 s.spawn(move || {
-                    ureq::post(url)
+                    server
+                        .authed(ureq::post(url))
                         .send_string(body)
                         .unwrap()
                         .into_json::<serde_json::Value>()
@@ -489,7 +523,8 @@ fn a_long_computation_streams_progress_and_stops_on_cancel() {
     let server = Server::start(&[]);
     // Progress, then the answer.
     let body = request_of(&["optimize", "tr5", "--starts", "6"]);
-    let r = ureq::post(&format!("{}/api/optimize?stream=1", server.url))
+    let r = server
+        .api("POST", "/api/optimize?stream=1")
         .send_string(&body)
         .unwrap();
     assert_eq!(r.header("content-type"), Some("text/event-stream"));
@@ -504,7 +539,8 @@ fn a_long_computation_streams_progress_and_stops_on_cancel() {
     // A certification with a large box budget says what it allows before it runs, as the CLI
     // does on stderr.
     let body = request_of(&["--geometry", "cf1", "certify", "tr1", "--boxes", "5000000"]);
-    let r = ureq::post(&format!("{}/api/certify?stream=1", server.url))
+    let r = server
+        .api("POST", "/api/certify?stream=1")
         .send_string(&body)
         .unwrap();
     let ev = events(&mut r.into_reader(), &["answer", "error"]);
@@ -522,15 +558,16 @@ fn a_long_computation_streams_progress_and_stops_on_cancel() {
     let body = request_of(&["optimize", "tr7", "--starts", "20000"]);
     let url = format!("{}/api/optimize?stream=1", server.url);
     let cancel = format!("{}/api/cancel", server.url);
-    let r = ureq::post(&url).send_string(&body).unwrap();
+    let r = server.authed(ureq::post(&url)).send_string(&body).unwrap();
     let mut reader = r.into_reader();
     std::thread::sleep(Duration::from_secs(1));
     // Another long question meanwhile is told to wait.
-    let busy = ureq::post(&format!("{}/api/holes", server.url))
+    let busy = server
+        .api("POST", "/api/holes")
         .send_string(&request_of(&["holes", "tr1"]));
     assert!(matches!(busy, Err(ureq::Error::Status(409, _))), "{busy:?}");
     let asked = Instant::now();
-    ureq::post(&cancel).send_string("").unwrap();
+    server.authed(ureq::post(&cancel)).send_string("").unwrap();
     let ev = events(&mut reader, &["cancelled", "answer", "error"]);
     let stopped = asked.elapsed();
     assert_eq!(ev.last().unwrap().0, "cancelled", "{:?}", ev.last());
@@ -539,12 +576,13 @@ fn a_long_computation_streams_progress_and_stops_on_cancel() {
         "stopped after {stopped:?}"
     );
     // A client that goes away stops its computation too: the slot is free again soon after.
-    let r = ureq::post(&url).send_string(&body).unwrap();
+    let r = server.authed(ureq::post(&url)).send_string(&body).unwrap();
     std::thread::sleep(Duration::from_millis(500));
     drop(r);
     let gone = Instant::now();
     loop {
-        let next = ureq::post(&format!("{}/api/optimize", server.url))
+        let next = server
+            .api("POST", "/api/optimize")
             .send_string(&request_of(&["optimize", "tr5", "--starts", "2"]));
         match next {
             Ok(r) => {
@@ -588,4 +626,341 @@ fn serving_beyond_this_machine_is_said_and_print_request_refuses_what_is_not_a_q
         2,
         "not a question",
     );
+}
+
+/// A raw HTTP/1.1 exchange (headers chosen by the test, as a hostile page or script would send
+/// them): the status line and the whole answer.
+fn raw(server: &Server, request: &str) -> (String, String) {
+    use std::io::Write;
+    let addr = server.url.trim_start_matches("http://");
+    let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+    tcp.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    tcp.write_all(request.replace("{addr}", addr).as_bytes())
+        .unwrap();
+    let mut text = String::new();
+    let _ = tcp.read_to_string(&mut text);
+    let status = text.lines().next().unwrap_or("").to_string();
+    (status, text)
+}
+
+#[test]
+fn only_the_token_holder_on_this_server_s_own_origin_gets_in() {
+    let server = Server::start(&["--token", "T0ken-of-this-launch"]);
+    assert_eq!(server.token, "T0ken-of-this-launch");
+    let url = |p: &str| format!("{}{p}", server.url);
+    // No token, a wrong one, the right one.
+    let (code, e) = answer_of(ureq::get(&url("/api/info")).call(), "info");
+    assert_eq!((code, e["field"].as_str()), (401, Some("token")), "{e}");
+    let (code, _) = answer_of(
+        ureq::get(&url("/api/info"))
+            .set("Authorization", "Bearer nope")
+            .call(),
+        "info",
+    );
+    assert_eq!(code, 403);
+    let (code, info) = answer_of(server.api("GET", "/api/info").call(), "info");
+    assert_eq!(code, 200, "{info}");
+    // The page without the token says how to get in; the launch link sets the cookie and
+    // drops the token from the address.
+    let (code, page) = answer_of(ureq::get(&url("/")).call(), "page");
+    assert_eq!(code, 401);
+    assert!(page.as_str().unwrap().contains("?token="), "{page}");
+    let (status, text) = raw(
+        &server,
+        "GET /?token=T0ken-of-this-launch HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n",
+    );
+    assert!(status.starts_with("HTTP/1.1 303"), "{text}");
+    let lower = text.to_ascii_lowercase();
+    assert!(
+        lower.contains("set-cookie: pkm_token=t0ken-of-this-launch; httponly; samesite=strict")
+            && lower.contains("location: /\r\n"),
+        "{text}"
+    );
+    let cookie = ureq::get(&url("/api/info"))
+        .set("Cookie", "pkm_token=T0ken-of-this-launch")
+        .call()
+        .unwrap();
+    assert_eq!(cookie.status(), 200);
+    let page = ureq::get(&url("/"))
+        .set("Cookie", "other=1; pkm_token=T0ken-of-this-launch")
+        .call()
+        .unwrap();
+    let csp = page.header("content-security-policy").unwrap().to_string();
+    assert!(
+        csp.contains("frame-ancestors 'none'") && csp.contains("script-src 'self'"),
+        "{csp}"
+    );
+    assert_eq!(page.header("x-content-type-options"), Some("nosniff"));
+    let html = page.into_string().unwrap();
+    assert!(html.contains("<script src=\"/page.js\"></script>") && !html.contains("<script>"));
+    // A DNS-rebinding page (another Host), a page of another origin, a form's text body.
+    let auth = format!("Authorization: Bearer {}\r\n", server.token);
+    for (req, status, field) in [
+        (
+            format!("GET /api/info HTTP/1.1\r\nHost: evil.example:80\r\n{auth}Connection: close\r\n\r\n"),
+            "403",
+            "Host",
+        ),
+        (
+            format!("GET /api/info HTTP/1.1\r\nHost: {{addr}}\r\nOrigin: http://localhost:3000\r\n{auth}Connection: close\r\n\r\n"),
+            "403",
+            "Origin",
+        ),
+        (
+            format!("POST /api/cancel HTTP/1.1\r\nHost: {{addr}}\r\nContent-Type: text/plain\r\nContent-Length: 2\r\n{auth}Connection: close\r\n\r\n{{}}"),
+            "415",
+            "Content-Type",
+        ),
+        (
+            format!("POST /api/check HTTP/1.1\r\nHost: {{addr}}\r\nContent-Type: application/json\r\nContent-Length: 2\r\n{auth}Connection: close\r\n\r\n[]"),
+            "400",
+            "body",
+        ),
+        (
+            format!("DELETE /api/check HTTP/1.1\r\nHost: {{addr}}\r\n{auth}Connection: close\r\n\r\n"),
+            "405",
+            "method",
+        ),
+    ] {
+        let (s, text) = raw(&server, &req);
+        assert!(s.contains(status), "{req}: {text}");
+        let body = text.split("\r\n\r\n").nth(1).unwrap_or("");
+        let j: serde_json::Value = serde_json::from_str(body).unwrap_or_else(|_| panic!("{text}"));
+        assert_eq!(j["field"], field, "{text}");
+    }
+    // The server's own origin is welcome.
+    let own = server
+        .api("GET", "/api/info")
+        .set("Origin", &server.url)
+        .call()
+        .unwrap();
+    assert_eq!(own.status(), 200);
+    assert_eq!(own.header("cache-control"), Some("no-store"));
+    // `stream` takes 0, 1, true or false; false is not a stream.
+    let body = r#"{"exercise": {"name": "tr1"}}"#;
+    let r = server
+        .api("POST", "/api/check?stream=false")
+        .send_string(body)
+        .unwrap();
+    assert_eq!(r.header("content-type"), Some("application/json"));
+    let (code, e) = answer_of(
+        server
+            .api("POST", "/api/check?stream=yes")
+            .send_string(body),
+        "check",
+    );
+    assert_eq!((code, e["field"].as_str()), (400, Some("stream")));
+    // A field's path, not `request`.
+    let (code, e) = server.post(
+        "check",
+        r#"{"exercise": {"name": "tr1"}, "limits": {"tolerance": "x"}}"#,
+    );
+    assert_eq!(
+        (code, e["field"].as_str()),
+        (400, Some("limits.tolerance")),
+        "{e}"
+    );
+    // /api/read's body cap answers JSON too (on the announced length, before the body).
+    let (s, text) = raw(
+        &server,
+        &format!(
+            "POST /api/read HTTP/1.1\r\nHost: {{addr}}\r\nContent-Type: application/json\r\n\
+             {auth}Content-Length: {}\r\n\r\n{{\"kind\": \"",
+            17 << 20
+        ),
+    );
+    assert!(s.contains("413"), "{text}");
+    assert!(text.contains("\"field\":\"body\""), "{text}");
+    // The token from the environment.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pkm"))
+        .args(["serve", "--port", "0"])
+        .env("PKM_TOKEN", "from-the-environment")
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(line.contains("/?token=from-the-environment "), "{line}");
+    common::pkm_fails(
+        &["serve", "--token", "a b"],
+        2,
+        "--token: a token is printable ASCII",
+    );
+}
+
+#[test]
+fn paths_outside_the_root_are_refused_without_a_byte_of_the_file() {
+    let root = std::env::temp_dir().join(format!("pkm-root-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(root.join("lab")).unwrap();
+    let inside = "0 0.70 0 0\n0.001 0.70 0 0\n0.002 0.70 0 0\n";
+    std::fs::write(root.join("lab/ref_cart_mine.txt"), inside).unwrap();
+    std::os::unix::fs::symlink("/etc/os-release", root.join("out.txt")).unwrap();
+    let fifo = root.join("fifo.txt");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let server = Server::start(&["--root", root.to_str().unwrap()]);
+    let check = |name: &str| {
+        let body = serde_json::json!({"model": {"geometry": "cf1"}, "exercise": {"name": name}});
+        let t0 = Instant::now();
+        let r = server.post("check", &body.to_string());
+        (r, t0.elapsed())
+    };
+    // Inside the root, by a relative or an absolute path.
+    for name in [
+        "lab/ref_cart_mine.txt".to_string(),
+        root.join("lab/ref_cart_mine.txt").display().to_string(),
+    ] {
+        let ((code, a), _) = check(&name);
+        assert_eq!(code, 200, "{name}: {a}");
+        assert_eq!(a["trajectory"], "ref_cart_mine");
+    }
+    let secret = std::fs::read_to_string("/etc/os-release").unwrap_or_default();
+    let first_line = secret.lines().next().unwrap_or("PRETTY_NAME").to_string();
+    for (name, why) in [
+        ("/etc/os-release", "outside the server's root"),
+        ("lab/../../../etc/os-release", "outside the server's root"),
+        ("out.txt", "outside the server's root"),
+        ("/proc/self/environ", "outside the server's root"),
+        ("/dev/zero", "outside the server's root"),
+        ("fifo.txt", "not a regular file"),
+    ] {
+        let ((code, e), took) = check(name);
+        assert_eq!(code, 400, "{name}: {e}");
+        assert_eq!(e["field"], "exercise", "{name}: {e}");
+        let text = e.to_string();
+        assert!(text.contains(why), "{name}: {e}");
+        assert!(
+            !text.contains(&first_line) && !text.contains("PATH="),
+            "{name}: {e}"
+        );
+        assert!(took < Duration::from_secs(1), "{name}: {took:?}");
+    }
+    // A patient file (inside a prescription) and a catalogue are confined alike.
+    let (code, e) = server.post(
+        "holes",
+        r#"{"exercises": [{"name": "tr1"}], "catalogue": "/etc/os-release"}"#,
+    );
+    assert_eq!(code, 400, "{e}");
+    assert!(e.to_string().contains("outside the server's root"), "{e}");
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+fn work_is_bounded_before_it_is_allocated_and_stops_when_its_client_leaves() {
+    let server = Server::start(&[]);
+    // 2e8 s at 10 kHz: refused on its row count at once, and the server lives.
+    let body = r#"{"model": {"geometry": "cf1"}, "rate_hz": 10000, "exercise": {"inline": {"analytic":
+        {"start": {"x_m": 0.0, "z_m": 0.7}, "segment": [{"kind": "hold", "duration_s": 2e8}]}}}}"#;
+    let t0 = Instant::now();
+    let (code, e) = server.post("export", body);
+    assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
+    assert_eq!(code, 400, "{e}");
+    assert!(
+        e["reason"]
+            .as_str()
+            .unwrap()
+            .contains("rows, more than the 300000"),
+        "{e}"
+    );
+    let (code, _) = server.post("check", r#"{"exercise": {"name": "tr1"}}"#);
+    assert_eq!(code, 200);
+    // A check of 100,000 builds stops when its client leaves: the server's CPU time stops
+    // growing (Linux: /proc/PID/stat, utime + stime in clock ticks).
+    let cpu = || -> u64 {
+        let stat = std::fs::read_to_string(format!("/proc/{}/stat", server.child.id())).unwrap();
+        let after = stat.rsplit(')').next().unwrap();
+        let f: Vec<&str> = after.split_whitespace().collect();
+        f[11].parse::<u64>().unwrap() + f[12].parse::<u64>().unwrap()
+    };
+    let body =
+        r#"{"exercise": {"name": "tr1"}, "builds": 100000, "limits": {"tolerance": [1, 0.5]}}"#;
+    let r = server
+        .api("POST", "/api/check?stream=1")
+        .send_string(body)
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    let busy = cpu();
+    drop(r);
+    std::thread::sleep(Duration::from_millis(1500));
+    let (a, _) = (cpu(), std::thread::sleep(Duration::from_secs(1)));
+    let b = cpu();
+    assert!(busy > 0);
+    // Less than a tenth of a core over that second (ticks are 10 ms).
+    assert!(b - a <= 10, "still working: {} ticks in 1 s", b - a);
+}
+
+#[test]
+fn a_job_is_a_resource_cancelled_alone_and_an_idle_connection_is_closed() {
+    let server = Server::start(&["--timeout", "2"]);
+    let body = request_of(&["optimize", "tr7", "--starts", "20000"]);
+    let (code, job) = answer_of(
+        server.api("POST", "/api/jobs/optimize").send_string(&body),
+        "job",
+    );
+    assert_eq!(code, 202, "{job}");
+    let id = job["id"].as_str().unwrap().to_string();
+    let events_at = job["events"].as_str().unwrap().to_string();
+    assert_eq!(events_at, format!("/api/jobs/{id}/events"));
+    let reader = server.api("GET", &events_at).call().unwrap();
+    assert_eq!(reader.header("content-type"), Some("text/event-stream"));
+    let mut reader = reader.into_reader();
+    // A second reader is refused; a check meanwhile is answered; a cancel of nothing long
+    // leaves nothing behind.
+    let (code, _) = answer_of(server.api("GET", &events_at).call(), "events");
+    assert_eq!(code, 409);
+    std::thread::sleep(Duration::from_millis(500));
+    // A check of 256 builds beside the optimize runs on threads of its own: it does not wait
+    // for the optimize's (it took 52 s when both shared one pool; about 0.1 s here).
+    let t0 = Instant::now();
+    let (code, e) = server.post(
+        "check",
+        r#"{"exercise": {"name": "tr1"}, "limits": {"tolerance": [1, 0.5]}}"#,
+    );
+    assert_eq!(code, 200, "{e}");
+    assert!(
+        e["tolerance"]["builds_checked"].as_u64().unwrap() > 256,
+        "{e}"
+    );
+    assert!(t0.elapsed() < Duration::from_secs(10), "{:?}", t0.elapsed());
+    let (code, gone) = answer_of(
+        server.api("DELETE", &format!("/api/jobs/{id}")).call(),
+        "delete",
+    );
+    assert_eq!(
+        (code, gone["cancelled"].as_bool()),
+        (200, Some(true)),
+        "{gone}"
+    );
+    let ev = events(&mut reader, &["cancelled", "answer", "error"]);
+    assert_eq!(ev.last().unwrap().0, "cancelled", "{ev:?}");
+    assert!(t0.elapsed() < Duration::from_secs(10));
+    let (code, _) = answer_of(
+        server.api("DELETE", &format!("/api/jobs/{id}")).call(),
+        "delete",
+    );
+    assert_eq!(code, 404);
+    let (_, c) = server.post("cancel", "");
+    assert_eq!(c["cancelled"], false, "{c}");
+    let (code, e) = server.post("check", r#"{"exercise": {"name": "tr1"}}"#);
+    assert_eq!(code, 200, "a cancel left behind: {e}");
+    // An idle keep-alive connection is closed once the timeout (2 s here) passes.
+    use std::io::Write;
+    let addr = server.url.trim_start_matches("http://");
+    let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+    tcp.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let t0 = Instant::now();
+    let mut buf = [0u8; 64];
+    let n = tcp.read(&mut buf).unwrap_or(0);
+    assert_eq!(n, 0, "the idle connection got data");
+    let idle = t0.elapsed();
+    assert!(idle < Duration::from_secs(10), "closed after {idle:?}");
+    let _ = tcp.write_all(b"GET");
 }

@@ -226,8 +226,13 @@ impl ExerciseSpec {
     }
 
     /// Read the exercise for `model` (a length file is solved on its layout; a lab folder's
-    /// lengths are checked against it, or else against the robot's configurations).
+    /// lengths are checked against it, or else against the robot's configurations). A path the
+    /// file confinement refuses is named as `exercise`.
     pub fn resolve(&self, model: &Model) -> Result<ResolvedExercise> {
+        self.read(model).map_err(|e| e.in_field("exercise"))
+    }
+
+    fn read(&self, model: &Model) -> Result<ResolvedExercise> {
         let mut notes = Vec::new();
         let field = "exercise";
         let traj = match self.sources() {
@@ -244,7 +249,7 @@ impl ExerciseSpec {
                     .as_deref()
                     .map(std::path::Path::new)
                     .filter(|p| {
-                        p.is_dir()
+                        crate::files::is_dir(p)
                             && !crate::trajectory::builtin_names()
                                 .contains(&p.to_string_lossy().to_ascii_lowercase().as_str())
                     }));
@@ -665,11 +670,15 @@ impl CatalogueSpec {
 /// A hole catalogue: `built` (the holes bored for the robot's configurations), or the path of a
 /// catalogue file (TOML).
 pub fn catalogue_for(spec: &str, robot: &Robot, field: &str) -> Result<crate::holes::Catalogue> {
+    catalogue_file(spec, robot, field).map_err(|e| e.in_field(field))
+}
+
+fn catalogue_file(spec: &str, robot: &Robot, field: &str) -> Result<crate::holes::Catalogue> {
     if spec.eq_ignore_ascii_case("built") {
         return Ok(crate::holes::Catalogue::built_for(robot));
     }
     let path = std::path::Path::new(spec);
-    if !path.exists() {
+    if !crate::files::exists(path) {
         return Err(RequestError::new(
             field,
             crate::error::quoted(spec),

@@ -271,7 +271,7 @@ impl Robot {
             return Robot::preset(spec);
         }
         let path = std::path::Path::new(spec);
-        if path.exists() {
+        if crate::files::exists(path) {
             let text = crate::error::read_text(path)?;
             return Robot::from_toml_str(&text, spec);
         }

@@ -664,7 +664,7 @@ impl Path {
                     Some(d) if std::path::Path::new(f).is_relative() => d.join(f),
                     _ => std::path::PathBuf::from(f),
                 };
-                if !file.is_file() {
+                if !crate::files::is_file(&file) {
                     return Err(Error::input(format!(
                         "{source_name}: force_file: {} is not a file",
                         file.display()

@@ -10,6 +10,24 @@ pub const DENSE_STEP_S: f64 = 0.01;
 /// a million samples is 2.8 hours at the controller's 100 Hz and about 0.5 GB of evaluations.
 pub const MAX_SAMPLES: usize = 1_000_000;
 
+static SAMPLE_LIMIT: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(MAX_SAMPLES);
+
+/// The most samples one grid (or one export) may hold in this process: [`MAX_SAMPLES`], unless
+/// lowered with [`limit_samples`].
+pub fn sample_limit() -> usize {
+    SAMPLE_LIMIT.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Lower the samples one grid may hold (a server bounding each request's memory: 300,000
+/// samples of a check keep it under about 0.4 GB); never above [`MAX_SAMPLES`].
+pub fn limit_samples(n: usize) {
+    SAMPLE_LIMIT.store(
+        n.clamp(2, MAX_SAMPLES),
+        std::sync::atomic::Ordering::Relaxed,
+    );
+}
+
 /// Two grid times closer than this (s) count as the same.
 const SAME_TIME_S: f64 = 1e-9;
 
@@ -51,11 +69,12 @@ impl Samples {
     }
 }
 
-/// States at the given times (s), each within `[0, T]`; at most [`MAX_SAMPLES`].
+/// States at the given times (s), each within `[0, T]`; at most [`sample_limit`].
 pub fn sample_at(traj: &Trajectory, times: &[f64]) -> Result<Samples> {
-    if times.len() > MAX_SAMPLES {
+    let limit = sample_limit();
+    if times.len() > limit {
         return Err(Error::input(format!(
-            "{}: {} samples is more than the limit of {MAX_SAMPLES}",
+            "{}: {} samples is more than the limit of {limit}",
             traj.name(),
             times.len()
         )));
@@ -122,9 +141,10 @@ pub fn dense_window(traj: &Trajectory, dt: f64, t0: f64, t1: f64) -> Result<Samp
         )));
     }
     let steps = ((t1 - t0) / dt).ceil();
-    if steps.is_nan() || steps >= (MAX_SAMPLES - 1) as f64 {
+    let limit = sample_limit();
+    if steps.is_nan() || steps >= (limit - 1) as f64 {
         return Err(Error::input(format!(
-            "{name}: a step of {dt} s over [{t0}, {t1}] s gives more than {MAX_SAMPLES} samples"
+            "{name}: a step of {dt} s over [{t0}, {t1}] s gives more than {limit} samples"
         )));
     }
     let mut times = Vec::with_capacity(steps as usize + 2);

@@ -141,7 +141,7 @@ pub fn read_triplet(
     robot: Option<&crate::robot::Robot>,
     model: Option<&Model>,
 ) -> Result<(Trajectory, TripletReport)> {
-    let entries = std::fs::read_dir(folder).map_err(|e| Error::io(folder.display(), "read", e))?;
+    let entries = crate::files::read_dir(folder)?;
     let mut files = Vec::new();
     for p in entries.filter_map(|e| e.ok().map(|e| e.path())) {
         let Some(name) = p.file_name().and_then(|n| n.to_str()) else {

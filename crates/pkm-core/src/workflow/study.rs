@@ -212,7 +212,9 @@ impl StudySetup {
         let exercises = names
             .iter()
             .map(|n| {
-                let relative = base_dir.map(|d| d.join(n)).filter(|p| p.exists());
+                let relative = base_dir
+                    .map(|d| d.join(n))
+                    .filter(|p| crate::files::exists(p));
                 match relative {
                     Some(p) if std::path::Path::new(n).is_relative() => {
                         Trajectory::resolve_for(&p.display().to_string(), robot)

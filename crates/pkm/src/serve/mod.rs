@@ -1,32 +1,43 @@
 //! `pkm serve`: a local HTTP server with one embedded page and a JSON API over the core's
 //! requests.
 //!
-//! - `GET /` the page (HTML, JS and CSS embedded in the binary; nothing fetched);
+//! - `GET /` the page (HTML, JS and CSS embedded in the binary; nothing fetched), once the launch
+//!   link `/?token=…` has set the page's cookie;
 //! - `GET /api/info` the robots, their layouts and the built-in exercises;
 //! - `POST /api/<question>` with the core's request JSON (`pkm <command> … --print-request`)
 //!   answers exactly the JSON `pkm <command> … --json` prints; with `?stream=1` the answer comes
 //!   as server-sent events: `progress` (`{"done", "total"}`), `note` (`{"note"}`: e.g. what
 //!   certify's box budget allows, before it runs), then `answer` or `error` (`cancelled` when
 //!   stopped);
-//! - `POST /api/cancel` stops the running long computation.
+//! - jobs as resources: `POST /api/jobs/<question>` starts one and answers `{"id"}`,
+//!   `GET /api/jobs/{id}/events` streams its events (as above), `DELETE /api/jobs/{id}` cancels
+//!   that job alone;
+//! - `POST /api/cancel` stops the running long computation (nothing else, and nothing later).
 //!
 //! `POST /api/report` answers `{"html": …}`: the page `pkm report` writes, its figures inline.
 //!
 //! `export` answers `pkm export --json`'s outcome (file names without a folder) with the files'
 //! contents in `files` (`{name: text}`), for the page to download: the server writes nothing.
 //!
-//! Long questions (optimize, holes, plan, certify, study) run one at a time and stop when the
-//! client goes away; quick ones (pose, fk, check, exercise) run side by side. Bad requests get
-//! 400 with `{field, value, reason}`, bodies over [`MAX_BODY_BYTES`] 413, unknown routes 404.
-//! The server writes no file.
+//! Every `/api/` request needs the launch token, and a request from another origin or for
+//! another host is refused (see [`guard`]); paths in requests name files inside the server's
+//! root folder only (`--root`, see [`pkm_core::files`]). Each job runs on threads of its own
+//! and stops when its client goes away (see [`jobs`]). Bad requests get 400 with
+//! `{field, value, reason}`, bodies over [`MAX_BODY_BYTES`] 413, unknown routes 404; every error
+//! is JSON. The server writes no file.
+
+pub mod guard;
+pub mod jobs;
 
 use axum::body::{Body, Bytes};
-use axum::extract::{DefaultBodyLimit, Path, Query, State};
+use axum::extract::{Path, Query, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
+use guard::error;
+use jobs::{error_of, CancelOnDrop, Runner, Update, Updates};
 use pkm_core::error::{Error, RequestError, Result};
 use pkm_core::request::{
     CertifyRequest, CheckRequest, ExerciseRequest, ExportRequest, FkAnswer, FkRequest, HolesReply,
@@ -34,18 +45,24 @@ use pkm_core::request::{
 };
 use serde::{Deserialize, Serialize};
 use std::net::{IpAddr, SocketAddr};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
-use tokio::sync::{mpsc, Semaphore};
+use std::time::Duration;
 
 /// The largest request body accepted (bytes): 16 MiB, room for a recorded exercise inline.
 pub const MAX_BODY_BYTES: usize = 16 * 1024 * 1024;
 
-/// Quick questions answered at once (each on a blocking thread).
-const QUICK_AT_ONCE: usize = 8;
+/// The most samples a request's grid or export may hold (a check keeps about 1.4 kB a
+/// sample: about 0.4 GB; 50 minutes at the controller's 100 Hz).
+pub const SERVER_SAMPLE_LIMIT: usize = 300_000;
 
-/// The page, embedded.
+/// Connections open at once; more wait to be accepted.
+pub const MAX_CONNECTIONS: usize = 256;
+
+/// The page, embedded; its script is served apart so that the page's policy admits scripts
+/// from the server only.
 const PAGE: &str = include_str!("page.html");
+const PAGE_JS: &str = include_str!("page.js");
 
 /// Arguments of `pkm serve`.
 #[derive(Debug, clap::Args)]
@@ -57,9 +74,21 @@ pub struct ServeArgs {
     /// robot's designer to the network: a warning is printed.
     #[arg(long, default_value = "127.0.0.1", value_name = "ADDR")]
     pub host: String,
-    /// Open the page in the default browser once listening.
+    /// Open the page (the launch link, with its token) in the default browser once listening.
     #[arg(long)]
     pub open: bool,
+    /// The token every request must present (default: the PKM_TOKEN environment variable, else a
+    /// random one per launch, printed in the launch link).
+    #[arg(long, value_name = "TOKEN")]
+    pub token: Option<String>,
+    /// The only folder whose files requests may name (default: the working directory); paths are
+    /// resolved, links included, and must stay inside it.
+    #[arg(long, value_name = "DIR")]
+    pub root: Option<std::path::PathBuf>,
+    /// Seconds a client may take to send a request's headers or its body, and an idle
+    /// connection stays open.
+    #[arg(long, default_value_t = 30, value_name = "S")]
+    pub timeout: u64,
 }
 
 /// The questions the API answers.
@@ -67,65 +96,61 @@ const QUESTIONS: [&str; 10] = [
     "pose", "fk", "check", "exercise", "export", "certify", "optimize", "holes", "plan", "study",
 ];
 
-fn is_long(question: &str) -> bool {
-    matches!(
-        question,
-        "certify" | "optimize" | "holes" | "plan" | "study"
-    )
-}
-
-/// Shared state: the long-job slot and the quick-job limit.
+/// Shared state: the jobs and how long a body may take.
 struct Shared {
-    long: Arc<Semaphore>,
-    quick: Arc<Semaphore>,
+    runner: Arc<Runner>,
+    body_timeout: Duration,
 }
 
 type AppState = Arc<Shared>;
 
-/// The router (also used by the tests and the benchmark).
-pub fn router() -> Router {
+/// The router behind `guard`.
+fn router(guard: guard::Guard, body_timeout: Duration) -> Router {
     let state = Arc::new(Shared {
-        long: Arc::new(Semaphore::new(1)),
-        quick: Arc::new(Semaphore::new(QUICK_AT_ONCE)),
+        runner: Arc::new(Runner::default()),
+        body_timeout,
     });
     Router::new()
         .route("/", get(|| async { Html(PAGE) }))
+        .route(
+            "/page.js",
+            get(|| async {
+                (
+                    [(header::CONTENT_TYPE, "text/javascript; charset=utf-8")],
+                    PAGE_JS,
+                )
+            }),
+        )
         .route("/api/info", get(info))
         .route("/api/cancel", post(cancel))
         .route("/api/read", post(read_file))
         .route("/api/report", post(report_page))
+        // POST names a question, DELETE a job's id.
+        .route("/api/jobs/{name}", post(start_job).delete(delete_job))
+        .route("/api/jobs/{id}/events", get(job_events))
         .route("/api/{question}", post(question).get(not_posted))
         .fallback(|| async {
-            error_response(
+            error(
                 StatusCode::NOT_FOUND,
-                RequestError::new("route", "", "no such route: see GET /api/info"),
+                "route",
+                "",
+                "no such route: see GET /api/info",
             )
         })
-        .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
         .with_state(state)
+        .layer(axum::middleware::from_fn_with_state(
+            Arc::new(guard),
+            guard::layer,
+        ))
 }
 
 fn error_response(status: StatusCode, e: RequestError) -> Response {
     (status, Json(e)).into_response()
 }
 
-/// A library error as an HTTP answer: bad input 400 with `{field, value, reason}`.
-fn error_of(e: &Error) -> (StatusCode, RequestError) {
-    match e {
-        Error::Request(r) => (StatusCode::BAD_REQUEST, r.clone()),
-        Error::Interrupted => (
-            StatusCode::SERVICE_UNAVAILABLE,
-            RequestError::new("", "", "cancelled"),
-        ),
-        Error::Output(m) => (
-            StatusCode::INTERNAL_SERVER_ERROR,
-            RequestError::new("", "", m.clone()),
-        ),
-        e => (
-            StatusCode::BAD_REQUEST,
-            RequestError::new("", "", e.to_string()),
-        ),
-    }
+fn failure(e: &Error) -> Response {
+    let (status, r) = error_of(e);
+    error_response(status, r)
 }
 
 #[derive(Serialize)]
@@ -141,6 +166,8 @@ struct RobotInfo {
 struct Info {
     version: &'static str,
     questions: [&'static str; 10],
+    /// The questions that run one at a time.
+    long_questions: Vec<&'static str>,
     max_body_bytes: usize,
     robots: Vec<RobotInfo>,
     exercises: Vec<(String, String, f64)>,
@@ -175,6 +202,7 @@ async fn info() -> Response {
     Json(Info {
         version: env!("CARGO_PKG_VERSION"),
         questions: QUESTIONS,
+        long_questions: QUESTIONS.into_iter().filter(|q| jobs::is_long(q)).collect(),
         max_body_bytes: MAX_BODY_BYTES,
         robots,
         exercises,
@@ -185,15 +213,60 @@ async fn info() -> Response {
 /// A question asked with GET: 405 for a question (it takes a POSTed request), 404 otherwise.
 async fn not_posted(Path(q): Path<String>) -> Response {
     if QUESTIONS.contains(&q.as_str()) {
-        error_response(
+        error(
             StatusCode::METHOD_NOT_ALLOWED,
-            RequestError::new("method", "GET", "POST the request JSON to this question"),
+            "method",
+            "GET",
+            "POST the request JSON to this question",
         )
     } else {
-        error_response(
+        error(
             StatusCode::NOT_FOUND,
-            RequestError::new("route", &q, "no such route: see GET /api/info"),
+            "route",
+            &q,
+            "no such route: see GET /api/info",
         )
+    }
+}
+
+/// The body of a request: refused on its announced length before a byte of it is read, read
+/// within the time allowed and the cap, and a JSON object (an array or a scalar would be taken
+/// as a struct's fields in order).
+async fn read_body(
+    headers: &HeaderMap,
+    body: Body,
+    timeout: Duration,
+    empty_ok: bool,
+) -> std::result::Result<Bytes, Response> {
+    let announced = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if announced.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
+        return Err(too_large());
+    }
+    let bytes =
+        match tokio::time::timeout(timeout, axum::body::to_bytes(body, MAX_BODY_BYTES)).await {
+            Err(_) => {
+                return Err(error(
+                    StatusCode::REQUEST_TIMEOUT,
+                    "body",
+                    "",
+                    format!("the body did not arrive within {} s", timeout.as_secs()),
+                ))
+            }
+            Ok(Err(_)) => return Err(too_large()),
+            Ok(Ok(b)) => b,
+        };
+    match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(b'{') => Ok(bytes),
+        None if empty_ok => Ok(bytes),
+        _ => Err(error(
+            StatusCode::BAD_REQUEST,
+            "body",
+            "",
+            "a request is a JSON object ({…})",
+        )),
     }
 }
 
@@ -321,17 +394,15 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
     }
 }
 
-async fn read_file(body: Bytes) -> Response {
+async fn read_file(State(state): State<AppState>, headers: HeaderMap, body: Body) -> Response {
+    let body = match read_body(&headers, body, state.body_timeout, false).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
     match tokio::task::spawn_blocking(move || read_text(&body)).await {
         Ok(Ok(v)) => Json(v).into_response(),
-        Ok(Err(e)) => {
-            let (status, r) = error_of(&e);
-            error_response(status, r)
-        }
-        Err(e) => error_response(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            RequestError::new("", "", e.to_string()),
-        ),
+        Ok(Err(e)) => failure(&e),
+        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, "", "", e.to_string()),
     }
 }
 
@@ -348,63 +419,60 @@ fn report_html(body: &[u8]) -> Result<serde_json::Value> {
     Ok(serde_json::json!({ "html": pkm_report::html::render(&report) }))
 }
 
-async fn report_page(State(state): State<AppState>, body: Bytes) -> Response {
-    let Ok(permit) = state.quick.clone().acquire_owned().await else {
-        return error_response(
-            StatusCode::SERVICE_UNAVAILABLE,
-            RequestError::new("", "", "the server is shutting down"),
-        );
+async fn report_page(State(state): State<AppState>, headers: HeaderMap, body: Body) -> Response {
+    let body = match read_body(&headers, body, state.body_timeout, false).await {
+        Ok(b) => b,
+        Err(r) => return r,
     };
-    match tokio::task::spawn_blocking(move || {
-        let r = report_html(&body);
-        drop(permit);
-        r
-    })
-    .await
-    {
+    match tokio::task::spawn_blocking(move || report_html(&body)).await {
         Ok(Ok(v)) => Json(v).into_response(),
-        Ok(Err(e)) => {
-            let (status, r) = error_of(&e);
-            error_response(status, r)
-        }
-        Err(e) => error_response(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            RequestError::new("", "", e.to_string()),
-        ),
+        Ok(Err(e)) => failure(&e),
+        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, "", "", e.to_string()),
     }
 }
 
-async fn cancel() -> Response {
-    pkm_core::interrupt::request();
-    Json(serde_json::json!({"cancelled": true})).into_response()
+/// `POST /api/cancel`: stop the long computations running now (none later).
+async fn cancel(State(state): State<AppState>, headers: HeaderMap, body: Body) -> Response {
+    if let Err(r) = read_body(&headers, body, state.body_timeout, true).await {
+        return r;
+    }
+    let stopped = state.runner.cancel_long();
+    Json(serde_json::json!({ "cancelled": stopped > 0, "jobs": stopped })).into_response()
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct StreamParam {
     #[serde(default)]
     stream: Option<String>,
 }
 
-/// What a computation says while it runs.
-#[derive(Debug)]
-pub enum Update {
-    /// `(done, total)` (total 0 when unknown).
-    Progress(usize, usize),
-    /// A line to show before the answer (e.g. what certify's box budget allows).
-    Note(String),
+/// `stream` is `0|1|true|false`; anything else is refused.
+fn wants_stream(p: &StreamParam) -> std::result::Result<bool, Response> {
+    match p.stream.as_deref() {
+        None | Some("0") | Some("false") => Ok(false),
+        Some("1") | Some("true") => Ok(true),
+        Some(v) => Err(error(
+            StatusCode::BAD_REQUEST,
+            "stream",
+            v,
+            "stream is 0, 1, true or false",
+        )),
+    }
 }
 
-/// Where a computation's updates go.
-type Progress = mpsc::UnboundedSender<Update>;
-
-/// Parse a request body, naming what is wrong.
+/// Parse a request body, naming the field that is wrong by its path (`limits.tolerance`).
 fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T> {
-    serde_json::from_slice(body).map_err(|e| {
-        let field = match e.classify() {
-            serde_json::error::Category::Data => "request",
-            _ => "body",
+    let mut de = serde_json::Deserializer::from_slice(body);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let field = match inner.classify() {
+            serde_json::error::Category::Data if path != "." => path,
+            serde_json::error::Category::Data => "request".to_string(),
+            _ => "body".to_string(),
         };
-        Error::Request(RequestError::new(field, "", e.to_string()))
+        Error::Request(RequestError::new(&field, "", inner.to_string()))
     })
 }
 
@@ -413,7 +481,7 @@ fn json_of<T: Serialize>(v: &T) -> Result<serde_json::Value> {
 }
 
 /// Answer `question` for `body`, reporting progress: the JSON the CLI prints.
-pub fn answer(question: &str, body: &[u8], progress: &Progress) -> Result<serde_json::Value> {
+pub fn answer(question: &str, body: &[u8], progress: &Updates) -> Result<serde_json::Value> {
     let tick = |d: usize, t: usize| {
         let _ = progress.send(Update::Progress(d, t));
     };
@@ -497,28 +565,22 @@ pub fn answer(question: &str, body: &[u8], progress: &Progress) -> Result<serde_
     }
 }
 
-/// Stops the long computation when the client goes away before it ends.
-struct CancelOnDrop {
-    done: Arc<AtomicBool>,
-}
-
-impl Drop for CancelOnDrop {
-    fn drop(&mut self) {
-        if !self.done.load(Ordering::SeqCst) {
-            pkm_core::interrupt::request();
-        }
-    }
-}
-
 /// 413 with the cap.
 fn too_large() -> Response {
-    error_response(
+    error(
         StatusCode::PAYLOAD_TOO_LARGE,
-        RequestError::new(
-            "body",
-            "",
-            format!("the request body is larger than {MAX_BODY_BYTES} bytes"),
-        ),
+        "body",
+        "",
+        format!("the request body is larger than {MAX_BODY_BYTES} bytes"),
+    )
+}
+
+fn not_a_question(q: &str) -> Response {
+    error(
+        StatusCode::NOT_FOUND,
+        "question",
+        q,
+        format!("not a question: expected one of {}", QUESTIONS.join(", ")),
     )
 }
 
@@ -529,130 +591,170 @@ async fn question(
     headers: HeaderMap,
     body: Body,
 ) -> Response {
-    // Refused on its announced length, before a byte of it is read.
-    let announced = headers
-        .get(header::CONTENT_LENGTH)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.parse::<u64>().ok());
-    if announced.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
-        return too_large();
-    }
-    let body: Bytes = match axum::body::to_bytes(body, MAX_BODY_BYTES).await {
-        Ok(b) => b,
-        Err(_) => return too_large(),
-    };
     if !QUESTIONS.contains(&q.as_str()) {
-        return error_response(
-            StatusCode::NOT_FOUND,
-            RequestError::new(
-                "question",
-                &q,
-                format!("not a question: expected one of {}", QUESTIONS.join(", ")),
-            ),
-        );
+        return not_a_question(&q);
     }
-    let stream = params.stream.as_deref().is_some_and(|s| s != "0");
-    let long = is_long(&q);
-    let permit = if long {
-        match state.long.clone().try_acquire_owned() {
-            Ok(p) => p,
-            Err(_) => {
-                return error_response(
-                    StatusCode::CONFLICT,
-                    RequestError::new(
-                        "question",
-                        &q,
-                        "another long computation is running: wait for it or POST /api/cancel",
-                    ),
-                )
-            }
-        }
-    } else {
-        match state.quick.clone().acquire_owned().await {
-            Ok(p) => p,
-            Err(_) => {
-                return error_response(
-                    StatusCode::SERVICE_UNAVAILABLE,
-                    RequestError::new("", "", "the server is shutting down"),
-                )
-            }
-        }
+    let stream = match wants_stream(&params) {
+        Ok(s) => s,
+        Err(r) => return r,
     };
-    if long {
-        pkm_core::interrupt::clear();
-    }
-    let (tx, rx) = mpsc::unbounded_channel();
-    let done = Arc::new(AtomicBool::new(false));
-    let guard = long.then(|| CancelOnDrop { done: done.clone() });
-    let finished = done.clone();
-    let work = tokio::task::spawn_blocking(move || {
-        let r = answer(&q, &body, &tx);
-        finished.store(true, Ordering::SeqCst);
-        drop(permit);
-        r
-    });
+    let body = match read_body(&headers, body, state.body_timeout, false).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
+    let started = match state.runner.start(&q, body).await {
+        Ok(s) => s,
+        Err(r) => return r,
+    };
+    // The client going away (this future or the stream dropped) stops the job.
+    let guard = CancelOnDrop(started.token.clone());
     if !stream {
-        let _guard = guard;
-        return match work.await {
-            Ok(Ok(v)) => Json(v).into_response(),
-            Ok(Err(e)) => {
-                let (status, r) = error_of(&e);
-                error_response(status, r)
-            }
-            Err(e) => error_response(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                RequestError::new("", "", format!("the computation failed: {e}")),
-            ),
+        let r = jobs::outcome(started.updates).await;
+        drop(guard);
+        return match r {
+            Ok(v) => Json(v).into_response(),
+            Err(e) => failure(&e),
         };
     }
-    // Progress events until the work ends, then its answer; dropping the stream (the client
-    // went away) drops the guard, which stops a long computation.
+    event_stream(started.updates, guard, || {})
+}
+
+/// Server-sent events of a job's updates: `progress`, `note`, then `answer`, `error` or
+/// `cancelled`; dropping the stream (the client went away) drops `guard`, which stops the job.
+fn event_stream(
+    updates: tokio::sync::mpsc::UnboundedReceiver<Update>,
+    guard: CancelOnDrop,
+    on_end: impl FnOnce() + Send + 'static,
+) -> Response {
     let events = futures_util::stream::unfold(
-        (rx, Some(work), guard, false),
-        |(mut rx, work, guard, ended)| async move {
-            if ended {
-                return None;
-            }
-            let mut work = work?;
-            tokio::select! {
-                biased;
-                Some(update) = rx.recv() => {
-                    let ev = match update {
-                        Update::Progress(d, t) => Event::default()
-                            .event("progress")
-                            .data(format!("{{\"done\":{d},\"total\":{t}}}")),
-                        Update::Note(n) => Event::default()
-                            .event("note")
-                            .data(serde_json::json!({ "note": n }).to_string()),
-                    };
-                    Some((Ok::<_, std::convert::Infallible>(ev), (rx, Some(work), guard, false)))
+        (updates, Some(guard), Some(on_end)),
+        |(mut rx, guard, on_end)| async move {
+            guard.as_ref()?;
+            let update = rx.recv().await;
+            let (ev, last) = match update {
+                Some(Update::Progress(d, t)) => (
+                    Event::default()
+                        .event("progress")
+                        .data(format!("{{\"done\":{d},\"total\":{t}}}")),
+                    false,
+                ),
+                Some(Update::Note(n)) => (
+                    Event::default()
+                        .event("note")
+                        .data(serde_json::json!({ "note": n }).to_string()),
+                    false,
+                ),
+                Some(Update::Answer(v)) => {
+                    (Event::default().event("answer").data(v.to_string()), true)
                 }
-                r = &mut work => {
-                    let ev = match r {
-                        Ok(Ok(v)) => Event::default().event("answer").data(v.to_string()),
-                        Ok(Err(Error::Interrupted)) => {
-                            Event::default().event("cancelled").data("{}")
-                        }
-                        Ok(Err(e)) => Event::default()
-                            .event("error")
-                            .data(serde_json::to_string(&error_of(&e).1).unwrap_or_default()),
-                        Err(e) => Event::default().event("error").data(
-                            serde_json::to_string(&RequestError::new("", "", e.to_string()))
-                                .unwrap_or_default(),
-                        ),
-                    };
-                    Some((Ok(ev), (rx, None, guard, true)))
+                Some(Update::Failed(Error::Interrupted)) => {
+                    (Event::default().event("cancelled").data("{}"), true)
                 }
+                Some(Update::Failed(e)) => (
+                    Event::default()
+                        .event("error")
+                        .data(serde_json::to_string(&error_of(&e).1).unwrap_or_default()),
+                    true,
+                ),
+                None => (
+                    Event::default().event("error").data(
+                        serde_json::to_string(&RequestError::new(
+                            "",
+                            "",
+                            "the computation ended without an answer",
+                        ))
+                        .unwrap_or_default(),
+                    ),
+                    true,
+                ),
+            };
+            if last {
+                // Ended: nothing to stop any more.
+                if let Some(g) = guard {
+                    std::mem::forget(g);
+                }
+                if let Some(f) = on_end {
+                    f();
+                }
+                return Some((Ok::<_, std::convert::Infallible>(ev), (rx, None, None)));
             }
+            Some((Ok(ev), (rx, guard, on_end)))
         },
     );
-    let mut response = Sse::new(events)
+    Sse::new(events)
         .keep_alive(KeepAlive::default())
-        .into_response();
-    response
-        .headers_mut()
-        .insert(header::CACHE_CONTROL, "no-store".parse().expect("a header"));
-    response
+        .into_response()
+}
+
+/// `POST /api/jobs/{question}`: start a job, answer its id.
+async fn start_job(
+    State(state): State<AppState>,
+    Path(q): Path<String>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    if !QUESTIONS.contains(&q.as_str()) {
+        return not_a_question(&q);
+    }
+    let body = match read_body(&headers, body, state.body_timeout, false).await {
+        Ok(b) => b,
+        Err(r) => return r,
+    };
+    match state.runner.start_job(&q, body).await {
+        Ok(id) => (
+            StatusCode::ACCEPTED,
+            Json(serde_json::json!({
+                "id": id, "question": q, "events": format!("/api/jobs/{id}/events"),
+            })),
+        )
+            .into_response(),
+        Err(r) => r,
+    }
+}
+
+/// `GET /api/jobs/{id}/events`: the job's events (one reader); it is forgotten when they end,
+/// and stopped when the reader leaves first.
+async fn job_events(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+    let (updates, token) = match state.runner.take_events(&id) {
+        Ok(x) => x,
+        Err(r) => return r,
+    };
+    let runner = state.runner.clone();
+    event_stream(updates, CancelOnDrop(token), move || runner.forget(&id))
+}
+
+/// `DELETE /api/jobs/{id}`: cancel that job alone.
+async fn delete_job(State(state): State<AppState>, Path(id): Path<String>) -> Response {
+    state.runner.delete(&id)
+}
+
+/// The launch token: `--token`, else `PKM_TOKEN`, else 24 random bytes in hex.
+fn launch_token(a: &ServeArgs) -> Result<String> {
+    let given = a
+        .token
+        .clone()
+        .map(|t| ("--token", t))
+        .or_else(|| std::env::var("PKM_TOKEN").ok().map(|t| ("PKM_TOKEN", t)));
+    match given {
+        Some((from, t)) => {
+            if t.is_empty()
+                || !t
+                    .bytes()
+                    .all(|b| b.is_ascii_graphic() && !b";,\"\\%&+=?#".contains(&b))
+            {
+                return Err(Error::input(format!(
+                    "{from}: a token is printable ASCII without spaces or ; , \" \\ % & + = ? #"
+                )));
+            }
+            Ok(t)
+        }
+        None => {
+            let mut bytes = [0u8; 24];
+            getrandom::fill(&mut bytes)
+                .map_err(|e| Error::Output(format!("cannot draw a random token: {e}")))?;
+            Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
+        }
+    }
 }
 
 /// `pkm serve`.
@@ -663,17 +765,33 @@ pub fn serve_cmd(a: &ServeArgs) -> Result<i32> {
             a.host
         ))
     })?;
+    if !(1..=3600).contains(&a.timeout) {
+        return Err(Error::input(format!(
+            "--timeout: {} s is not in 1..=3600",
+            a.timeout
+        )));
+    }
+    let token = launch_token(a)?;
+    let root = match &a.root {
+        Some(r) => r.clone(),
+        None => std::env::current_dir().map_err(|e| Error::io(".", "resolve", e))?,
+    };
+    pkm_core::files::confine_to(&root).map_err(|e| e.context("--root"))?;
+    // Each request's memory bounded: a check keeps about 1.4 kB per sample.
+    pkm_core::trajectory::sampling::limit_samples(SERVER_SAMPLE_LIMIT);
     if !ip.is_loopback() {
         eprintln!(
             "pkm: warning: serving on {ip}, reachable from other machines: anyone who can reach \
-             it can run computations on this one"
+             it and has the token can run computations on this one, and the token travels \
+             unencrypted"
         );
     }
+    let timeout = Duration::from_secs(a.timeout);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .map_err(|e| Error::Output(format!("cannot start the server's runtime: {e}")))?;
-    runtime.block_on(async move {
+    let served = runtime.block_on(async move {
         let addr = SocketAddr::new(ip, a.port);
         let listener = tokio::net::TcpListener::bind(addr)
             .await
@@ -681,21 +799,70 @@ pub fn serve_cmd(a: &ServeArgs) -> Result<i32> {
         let local = listener
             .local_addr()
             .map_err(|e| Error::io(addr, "bind", e))?;
-        let url = format!("http://{local}/");
-        println!("pkm serve: {url} (Ctrl-C stops it)");
+        let shown = if ip.is_unspecified() {
+            SocketAddr::new(IpAddr::from([127, 0, 0, 1]), local.port())
+        } else {
+            local
+        };
+        let url = format!("http://{shown}/?token={token}");
+        println!(
+            "pkm serve: {url} (Ctrl-C stops it; files readable under {})",
+            pkm_core::files::root().map_or(root.display(), |r| r.display())
+        );
         if a.open {
             open_browser(&url);
         }
-        axum::serve(listener, router())
-            .with_graceful_shutdown(async {
-                let _ = tokio::signal::ctrl_c().await;
-                pkm_core::interrupt::request();
-                eprintln!("pkm serve: stopping");
-            })
-            .await
-            .map_err(|e| Error::Output(format!("the server stopped: {e}")))
-    })?;
+        let app = router(guard::Guard::new(token, ip, local.port()), timeout);
+        accept_loop(listener, app, timeout).await
+    });
+    // Stop what still runs, and do not wait long for it.
+    pkm_core::interrupt::request();
+    runtime.shutdown_timeout(Duration::from_secs(1));
+    served?;
     Ok(0)
+}
+
+/// Accept connections (at most [`MAX_CONNECTIONS`] open) and serve each over HTTP/1.1 with a
+/// time limit on its request headers, which also closes idle keep-alive connections.
+async fn accept_loop(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    timeout: Duration,
+) -> Result<()> {
+    let slots = Arc::new(tokio::sync::Semaphore::new(MAX_CONNECTIONS));
+    let stop = tokio::signal::ctrl_c();
+    tokio::pin!(stop);
+    loop {
+        let slot = tokio::select! {
+            _ = &mut stop => break,
+            s = slots.clone().acquire_owned() => s,
+        };
+        let Ok(slot) = slot else { break };
+        let (stream, _) = tokio::select! {
+            _ = &mut stop => break,
+            accepted = listener.accept() => match accepted {
+                Ok(c) => c,
+                // A failed accept (out of descriptors, a reset) ends that connection only.
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    continue;
+                }
+            },
+        };
+        let service = hyper_util::service::TowerToHyperService::new(app.clone());
+        tokio::spawn(async move {
+            let io = hyper_util::rt::TokioIo::new(stream);
+            let _ = hyper::server::conn::http1::Builder::new()
+                .timer(hyper_util::rt::TokioTimer::new())
+                .header_read_timeout(timeout)
+                .keep_alive(true)
+                .serve_connection(io, service)
+                .await;
+            drop(slot);
+        });
+    }
+    eprintln!("pkm serve: stopping");
+    Ok(())
 }
 
 fn open_browser(url: &str) {
@@ -708,5 +875,217 @@ fn open_browser(url: &str) {
     };
     if let Err(e) = std::process::Command::new(opener).arg(url).spawn() {
         eprintln!("pkm: warning: cannot open a browser ({opener}: {e}); open {url} yourself");
+    }
+}
+
+/// The router in-process (`tower::ServiceExt::oneshot`, no socket): the guard, the errors and a
+/// quick question.
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axum::http::Request;
+    use tower::ServiceExt;
+
+    const HOST: &str = "127.0.0.1:8754";
+
+    fn app() -> Router {
+        router(
+            guard::Guard::new("t0k".into(), IpAddr::from([127, 0, 0, 1]), 8754),
+            Duration::from_secs(5),
+        )
+    }
+
+    async fn send(
+        method: &str,
+        uri: &str,
+        headers: &[(&str, &str)],
+        body: &str,
+    ) -> (StatusCode, HeaderMap, serde_json::Value) {
+        let mut r = Request::builder().method(method).uri(uri);
+        for (k, v) in headers {
+            r = r.header(*k, *v);
+        }
+        let response = app()
+            .oneshot(r.body(Body::from(body.to_string())).unwrap())
+            .await
+            .unwrap();
+        let (parts, body) = response.into_parts();
+        let bytes = axum::body::to_bytes(body, usize::MAX).await.unwrap();
+        let v = serde_json::from_slice(&bytes)
+            .unwrap_or_else(|_| serde_json::Value::String(String::from_utf8_lossy(&bytes).into()));
+        (parts.status, parts.headers, v)
+    }
+
+    const AUTH: (&str, &str) = ("authorization", "Bearer t0k");
+    const JSON: (&str, &str) = ("content-type", "application/json");
+
+    #[tokio::test]
+    async fn the_guard_refuses_before_any_work() {
+        // Method, route, headers, body; the status and the field refused.
+        type Case<'a> = (
+            &'a str,
+            &'a str,
+            Vec<(&'a str, &'a str)>,
+            &'a str,
+            u16,
+            &'a str,
+        );
+        let cases: [Case; 7] = [
+            ("GET", "/api/info", vec![("host", HOST)], "", 401, "token"),
+            (
+                "GET",
+                "/api/info",
+                vec![("host", HOST), ("authorization", "Bearer x")],
+                "",
+                403,
+                "token",
+            ),
+            (
+                "GET",
+                "/api/info",
+                vec![("host", "evil.example"), AUTH],
+                "",
+                403,
+                "Host",
+            ),
+            (
+                "GET",
+                "/api/info",
+                vec![("host", "127.0.0.1:9999"), AUTH],
+                "",
+                403,
+                "Host",
+            ),
+            (
+                "GET",
+                "/api/info",
+                vec![("host", HOST), ("origin", "http://localhost:3000"), AUTH],
+                "",
+                403,
+                "Origin",
+            ),
+            (
+                "POST",
+                "/api/check",
+                vec![("host", HOST), AUTH, ("content-type", "text/plain")],
+                "{}",
+                415,
+                "Content-Type",
+            ),
+            (
+                "POST",
+                "/api/check",
+                vec![("host", HOST), AUTH, JSON],
+                "[]",
+                400,
+                "body",
+            ),
+        ];
+        for (method, uri, headers, body, status, field) in cases {
+            let (s, h, v) = send(method, uri, &headers, body).await;
+            assert_eq!(s.as_u16(), status, "{method} {uri} {headers:?}: {v}");
+            assert_eq!(v["field"], field, "{v}");
+            assert_eq!(h["x-content-type-options"], "nosniff");
+            assert!(h["content-security-policy"]
+                .to_str()
+                .unwrap()
+                .contains("frame-ancestors 'none'"));
+        }
+    }
+
+    #[tokio::test]
+    async fn errors_are_json_and_a_quick_question_is_answered() {
+        let ok = [("host", HOST), AUTH, JSON];
+        let (s, _, v) = send("DELETE", "/api/check", &ok, "").await;
+        assert_eq!(
+            (s.as_u16(), v["field"].as_str()),
+            (405, Some("method")),
+            "{v}"
+        );
+        let (s, _, v) = send("GET", "/api/nothing/here", &ok, "").await;
+        assert_eq!(
+            (s.as_u16(), v["field"].as_str()),
+            (404, Some("route")),
+            "{v}"
+        );
+        let (s, _, v) = send("POST", "/api/check?stream=2", &ok, "{}").await;
+        assert_eq!(
+            (s.as_u16(), v["field"].as_str()),
+            (400, Some("stream")),
+            "{v}"
+        );
+        let (s, _, v) = send("POST", "/api/check?verbose=1", &ok, "{}").await;
+        assert_eq!(s.as_u16(), 400, "{v}");
+        let (s, _, v) = send(
+            "POST",
+            "/api/check",
+            &ok,
+            r#"{"exercise": {"name": "tr1"}, "limits": {"tolerance": "x"}}"#,
+        )
+        .await;
+        assert_eq!(
+            (s.as_u16(), v["field"].as_str()),
+            (400, Some("limits.tolerance")),
+            "{v}"
+        );
+        let (s, h, v) = send(
+            "POST",
+            "/api/pose",
+            &ok,
+            r#"{"model": {"geometry": "cf1"}, "pose": [0, 0.7, 0, 0]}"#,
+        )
+        .await;
+        assert_eq!(s, StatusCode::OK, "{v}");
+        assert_eq!(h["cache-control"], "no-store");
+        // MODEL.md's check value for CF1 at (0, 0.70, 0, 0).
+        assert!((v["det"].as_f64().unwrap() - 0.0273146).abs() < 1e-6, "{v}");
+        // The launch link sets the cookie; the cookie opens the page.
+        let (s, h, _) = send("GET", "/?token=t0k", &[("host", HOST)], "").await;
+        assert_eq!(s, StatusCode::SEE_OTHER);
+        assert!(h["set-cookie"]
+            .to_str()
+            .unwrap()
+            .contains("HttpOnly; SameSite=Strict"));
+        let (s, _, page) = send(
+            "GET",
+            "/",
+            &[("host", HOST), ("cookie", "pkm_token=t0k")],
+            "",
+        )
+        .await;
+        assert_eq!(s, StatusCode::OK);
+        assert!(page.as_str().unwrap().contains("pkm designer"));
+        let (s, _, _) = send("GET", "/", &[("host", HOST)], "").await;
+        assert_eq!(s, StatusCode::UNAUTHORIZED);
+    }
+
+    #[tokio::test]
+    async fn a_cancel_with_nothing_running_leaves_nothing_behind() {
+        let app = app();
+        let request = |method: &str, uri: &str, body: &str| {
+            Request::builder()
+                .method(method)
+                .uri(uri)
+                .header("host", HOST)
+                .header(AUTH.0, AUTH.1)
+                .header(JSON.0, JSON.1)
+                .body(Body::from(body.to_string()))
+                .unwrap()
+        };
+        let r = app
+            .clone()
+            .oneshot(request("POST", "/api/cancel", ""))
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::OK);
+        let r = app
+            .oneshot(request(
+                "POST",
+                "/api/check",
+                r#"{"exercise": {"name": "tr1"}}"#,
+            ))
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::OK);
     }
 }

@@ -22,12 +22,21 @@ PKM = os.environ.get("PKM_BIN") or str(ROOT / "target" / "release" / "pkm")
 
 @pytest.fixture(scope="module")
 def server():
+    """The launch link `http://127.0.0.1:PORT/?token=…` that `pkm serve` prints: opening it
+    gives the browser the page's cookie."""
     proc = subprocess.Popen([PKM, "serve", "--port", "0"], stdout=subprocess.PIPE, text=True)
     line = proc.stdout.readline()
     url = next(w for w in line.split() if w.startswith("http://"))
     yield url
     proc.terminate()
     proc.wait(timeout=10)
+
+
+def api(link, path, data=None, method=None):
+    """A request to the server as a script sends it: the token as a bearer, a JSON body."""
+    base, token = link.split("/?token=")
+    return urllib.request.Request(base + path, data=data, method=method or ("POST" if data is not None else "GET"),
+                                  headers={"Authorization": f"Bearer {token}", "Content-Type": "application/json"})
 
 
 @pytest.fixture(scope="module")
@@ -256,8 +265,7 @@ def test_cancel_stops_an_optimize_started_from_the_page(server, browser):
     assert d.find_element(By.ID, "cancel").get_attribute("disabled")
     # The server is free again at once: another long job is accepted (not 409 busy).
     def free():
-        req = urllib.request.Request(server.rstrip("/") + "/api/optimize", method="POST",
-                                     data=b'{"exercise": {"name": "tr1"}, "starts": 1}')
+        req = api(server, "/api/optimize", b'{"exercise": {"name": "tr1"}, "starts": 1}')
         try:
             with urllib.request.urlopen(req, timeout=30) as r:
                 return r.status == 200
@@ -269,3 +277,52 @@ def test_cancel_stops_an_optimize_started_from_the_page(server, browser):
         assert time.monotonic() < deadline, "the cancelled optimize still holds the server"
         time.sleep(0.1)
     assert time.monotonic() - t0 < 5
+
+
+def test_a_page_of_another_origin_cannot_use_the_server(server, browser, tmp_path):
+    """A page served from another port of this machine (same site, so the browser even sends the
+    page's cookie) tries to read an answer and to cancel the user's long job: the server refuses
+    both (its Origin is foreign), and the job runs on."""
+    import sys
+    d = browser
+    d.get(server)  # the browser holds the page's cookie
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    (tmp_path / "index.html").write_text("<!doctype html><title>another page</title><p>hello</p>")
+    other = subprocess.Popen([sys.executable, "-u", "-m", "http.server", "0", "--bind", "127.0.0.1",
+                              "--directory", str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    try:
+        line = other.stdout.readline()
+        port = int(line.split(" port ")[1].split()[0])
+        job = json.load(urllib.request.urlopen(api(server, "/api/jobs/optimize",
+                                                   b'{"exercise": {"name": "tr7"}, "starts": 20000}')))
+        d.get(f"http://127.0.0.1:{port}/")
+        base = server.split("/?token=")[0]
+        out = d.execute_async_script("""
+            const [base, done] = [arguments[0], arguments[arguments.length - 1]];
+            const out = {};
+            (async () => {
+              try { const r = await fetch(base + "/api/info", { credentials: "include" });
+                    out.read = "read " + r.status + " " + (await r.text()).slice(0, 40); }
+              catch (e) { out.read = "blocked"; }
+              for (const type of ["text/plain", "application/json"]) {
+                try { await fetch(base + "/api/cancel", { method: "POST", mode: "no-cors", credentials: "include",
+                                                          headers: { "Content-Type": type }, body: "{}" });
+                      out[type] = "sent"; }
+                catch (e) { out[type] = "blocked"; }
+              }
+              done(out);
+            })();
+        """, base)
+        assert out["read"] == "blocked", out
+        time.sleep(0.5)
+        # The optimize still holds the long slot: it was not cancelled.
+        try:
+            urllib.request.urlopen(api(server, "/api/holes", b'{"exercises": [{"name": "tr1"}]}'), timeout=30)
+            raise AssertionError("the job was cancelled by the other page")
+        except urllib.error.HTTPError as e:
+            assert e.code == 409, e.read()
+        gone = json.load(urllib.request.urlopen(api(server, f"/api/jobs/{job['id']}", method="DELETE")))
+        assert gone["cancelled"] is True
+    finally:
+        other.terminate()
+        other.wait(timeout=10)

@@ -1,0 +1,396 @@
+"use strict";
+const $ = (id) => document.getElementById(id);
+const DEG = 180 / Math.PI;
+// The server takes JSON bodies only (a cross-origin form cannot send this type); the page's
+// cookie (set when the launch link was opened) authenticates every request.
+const JSON_HEADERS = { "Content-Type": "application/json" };
+// The 11 numbers: lengths in mm, angles in degrees on the page; m and rad in requests.
+const VARS = [
+  ["R1", "mm", 100, 700], ["R2", "mm", 100, 700], ["R3", "mm", 100, 700], ["R4", "mm", -200, 200],
+  ["β2", "°", 0, 180], ["β3", "°", 0, 180], ["r1", "mm", 50, 450], ["r2", "mm", 50, 450],
+  ["r3", "mm", 50, 450], ["α2", "°", 0, 180], ["α3", "°", 0, 180]];
+const COLORS = ["#0072b2", "#d55e00", "#009e73", "#cc79a7"];
+let info = null, answer = null, inFlight = false, pending = false, job = null, checks = 0;
+// For scripts driving the page (the browser test): the layout in m and rad, and whether a check
+// is still to come.
+window.pkmValues = () => values();
+window.pkmBusy = () => inFlight || pending;
+
+function values() {
+  return VARS.map((v, k) => {
+    const x = parseFloat(document.querySelector(`#vars input[type=number][data-k="${k}"]`).value);
+    return v[1] === "mm" ? x / 1000 : x / DEG;
+  });
+}
+function setValues(g) {
+  g.forEach((x, k) => {
+    const shown = VARS[k][1] === "mm" ? x * 1000 : x * DEG;
+    for (const el of document.querySelectorAll(`#vars input[data-k="${k}"]`)) el.value = +shown.toFixed(3);
+  });
+}
+let inlineExercise = null;
+const inlineRobots = {};
+function robotName() { return $("robot").value; }
+// A preset by name; a dropped robot file as the description itself.
+function robotSpec() { return inlineRobots[robotName()] || robotName(); }
+function model() { return { robot: robotSpec(), geometry_values: values() }; }
+function limits() {
+  const l = { profile: $("profile").value };
+  const s = parseFloat($("stroke").value), a = parseFloat($("angle").value);
+  if (s > 0) l.stroke_margin_mm = s;
+  if (a > 0) l.angle_margin_deg = a;
+  const tm = parseFloat($("tol_mm").value), td = parseFloat($("tol_deg").value);
+  if (tm > 0 || td > 0) l.tolerance = [tm || 0, td || 0];
+  return l;
+}
+// An exercise with the patient's force (a lab folder, a force file) brings its own load: a
+// constant one is then not sent (the core refuses both).
+function ownForce() {
+  if ($("exercise").value !== "__file" || !inlineExercise) return false;
+  const v = Object.values(inlineExercise)[0] || {};
+  return !!(v.force || v.force_file);
+}
+function load() { return ownForce() ? undefined : { force: [parseFloat($("fx").value) || 0, 0, parseFloat($("fz").value) || 0] }; }
+function showLoad() {
+  const own = ownForce();
+  for (const id of ["fx", "fz"]) { $(id).disabled = own; $(id).title = own ? "the exercise carries the patient's force" : "N"; }
+  $("own-force").hidden = !own;
+}
+function exerciseOf(v) { return v === "__file" ? { inline: inlineExercise } : { name: v }; }
+function exercise() { return exerciseOf($("exercise").value); }
+// The holes: the robot's bored ones, or a catalogue file's (sent as its text).
+let fileCatalogue = null;
+function catalogueSpec() { return $("catalogue").value === "__file" ? fileCatalogue.catalogue : "built"; }
+async function readFile(input, kind) {
+  const f = input.files[0]; if (!f) return null;
+  const text = await f.text();
+  try { return await post("read", { kind, name: f.name, text }); }
+  catch (e) { $("job").textContent = `${f.name}: ${e.message}`; return null; }
+}
+// A lab folder's files chosen together: the server picks the pose, length and force files.
+async function readLab(input) {
+  const fs = [...input.files], rel = fs[0].webkitRelativePath || "";
+  const name = rel.includes("/") ? rel.split("/")[0] : "lab-folder";
+  const files = await Promise.all(fs.map(async (f) => ({ name: f.name, text: await f.text() })));
+  try { return await post("read", { kind: "lab", name, files, robot: robotSpec() }); }
+  catch (e) { $("job").textContent = `${name}: ${e.message}`; return null; }
+}
+function checkRequest() {
+  return { model: model(), exercise: exercise(), load: load(), limits: limits(), series: 800 };
+}
+
+async function post(question, body) {
+  const r = await fetch(`/api/${question}`, { method: "POST", headers: JSON_HEADERS, body: JSON.stringify(body) });
+  const j = await r.json();
+  if (!r.ok) throw new Error(`${j.field ? j.field + ": " : ""}${j.reason}${j.value ? " (" + j.value + ")" : ""}`);
+  return j;
+}
+
+// Coalesced: one check in flight; a change during it asks for one more with the latest values.
+function recheck() {
+  showLoad();
+  if (inFlight) { pending = true; return; }
+  inFlight = true; pending = false;
+  post("check", checkRequest()).then((a) => { answer = a; show(); })
+    .catch((e) => { answer = null; $("verdict").className = "infeasible"; $("verdict").textContent = "error"; $("why").textContent = e.message; })
+    .finally(() => { inFlight = false; if (pending) recheck(); });
+}
+
+function verdictOf(a) {
+  if (!a.feasible) return ["infeasible", "INFEASIBLE"];
+  if (a.near_singular && a.near_singular.length) return ["near", "NEAR SINGULAR"];
+  return ["feasible", "FEASIBLE"];
+}
+function show() {
+  const a = answer; if (!a) return;
+  const [cls, text] = verdictOf(a);
+  $("verdict").className = cls; $("verdict").textContent = text; $("verdict").dataset.n = ++checks;
+  let why = a.reason ? a.reason.text : "";
+  if (!why && a.near_singular && a.near_singular.length) {
+    const s = a.near_singular[0];
+    why = `near singular from t = ${s.t_start.toFixed(2)} s (${a.limits.lab_criterion ? "lab criterion" : ""})`;
+  }
+  if (!why) why = `margins: stroke ${Math.min(...a.margins.stroke_mm).toFixed(1)} mm, OTS ≥ ${a.margins.min_ots_deg.toFixed(2)}°, |det| ≥ ${a.margins.min_abs_det.toFixed(4)}`;
+  $("why").textContent = why;
+  marginsTable(a);
+  const s = a.series, n = s.t.length;
+  $("t").max = n - 1;
+  if (+$("t").value > n - 1) $("t").value = n - 1;
+  plots(a); scrub();
+}
+function marginsTable(a) {
+  const m = a.margins, L = a.limits;
+  const cell = (v, bad) => `<td class="${bad ? "bad" : ""}">${v}</td>`;
+  let h = "<tr><th>limb</th><th>stroke margin (mm)</th><th>max joint angle (°)</th><th>angle margin (°)</th><th>max |F| (N)</th><th>headroom (N)</th></tr>";
+  for (let i = 0; i < 4; i++) {
+    h += `<tr><td>${i + 1}</td>${cell(m.stroke_mm[i].toFixed(1), m.stroke_mm[i] < 0)}${cell(m.max_joint_angle_deg[i].toFixed(1), false)}` +
+      `${cell(m.joint_angle_margin_deg[i].toFixed(1), m.joint_angle_margin_deg[i] < 0)}${cell(m.limb_max_abs_force_N[i].toFixed(1), false)}` +
+      `${cell(m.force_headroom_N ? m.force_headroom_N[i].toFixed(1) : "–", m.force_headroom_N && m.force_headroom_N[i] < 0)}</tr>`;
+  }
+  $("margins").innerHTML = h;
+  const lines = [];
+  for (const c of a.crossings || []) lines.push(`Type-II crossing at t = ${c.t.toFixed(3)} s`);
+  for (const v of a.stroke_violations || []) lines.push(`limb ${v.limb} stroke ${v.t_start.toFixed(2)}–${v.t_end.toFixed(2)} s`);
+  for (const v of a.angle_violations || []) lines.push(`limb ${v.limb} joint angle ${v.t_start.toFixed(2)}–${v.t_end.toFixed(2)} s`);
+  $("violations").innerHTML = lines.join("<br>");
+}
+
+function plot(id, title, t, ys, opts) {
+  const c = $(id), g = c.getContext("2d"), W = c.width, H = c.height, L = 48, R = 8, T = 18, B = 22;
+  g.clearRect(0, 0, W, H);
+  let lo = Infinity, hi = -Infinity;
+  for (const y of ys) for (const v of y.v) if (v !== null && isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  for (const h of opts.lines || []) { lo = Math.min(lo, h.y); hi = Math.max(hi, h.y); }
+  if (!(hi > lo)) { hi = lo + 1; lo -= 1; }
+  const pad = (hi - lo) * 0.06; lo -= pad; hi += pad;
+  const t0 = t[0], t1 = t[t.length - 1] || 1;
+  const X = (x) => L + (x - t0) / (t1 - t0 || 1) * (W - L - R), Y = (y) => T + (hi - y) / (hi - lo) * (H - T - B);
+  g.strokeStyle = "#999"; g.strokeRect(L, T, W - L - R, H - T - B);
+  g.fillStyle = "#222"; g.font = "12px sans-serif"; g.fillText(title, L, 13);
+  g.fillStyle = "#666"; g.font = "10px sans-serif";
+  const tick = (v) => (Math.abs(v) < 1e-9 * (hi - lo) ? 0 : +v.toPrecision(3));
+  for (const v of [lo + pad, (lo + hi) / 2, hi - pad]) g.fillText(tick(v), 2, Y(v) + 3);
+  g.fillText(`${t0.toFixed(0)} s`, L, H - 6); g.fillText(`${t1.toFixed(1)} s`, W - R - 30, H - 6);
+  for (const s of opts.spans || []) { g.fillStyle = "rgba(213,94,0,.15)"; g.fillRect(X(s[0]), T, Math.max(1, X(s[1]) - X(s[0])), H - T - B); }
+  for (const h of opts.lines || []) {
+    g.strokeStyle = h.color || "#c00"; g.setLineDash([4, 3]); g.beginPath(); g.moveTo(L, Y(h.y)); g.lineTo(W - R, Y(h.y)); g.stroke(); g.setLineDash([]);
+  }
+  ys.forEach((y, k) => {
+    g.strokeStyle = y.color || COLORS[k % 4]; g.lineWidth = 1.4; g.beginPath(); let on = false;
+    y.v.forEach((v, i) => { if (v === null || !isFinite(v)) { on = false; return; } if (on) g.lineTo(X(t[i]), Y(v)); else { g.moveTo(X(t[i]), Y(v)); on = true; } });
+    g.stroke(); g.lineWidth = 1;
+  });
+  const k = +$("t").value; if (t[k] !== undefined) { g.strokeStyle = "#000"; g.beginPath(); g.moveTo(X(t[k]), T); g.lineTo(X(t[k]), H - B); g.stroke(); }
+}
+function plots(a) {
+  const s = a.series, L = a.limits, t = s.t;
+  const limb = (arr, i) => arr.map((r) => (r === null ? null : r[i]));
+  const spans = (a.near_singular || []).map((n) => [n.t_start, n.t_end]);
+  plot("p-det", "det Φx (lab floor ±0.015 dashed)", t, [{ v: s.det, color: "#0072b2" }],
+    { lines: [{ y: 0, color: "#000" }, { y: 0.015, color: "#b26a00" }, { y: -0.015, color: "#b26a00" }], spans });
+  plot("p-ots", "smallest OTS angle (°), lab floor 2°", t, [{ v: s.ots_deg }], { lines: [{ y: 2, color: "#b26a00" }], spans });
+  plot("p-q", "actuator lengths (m) and strokes", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.lengths_m, i) })),
+    { lines: L.min_length_m.map((y, i) => ({ y, color: COLORS[i] })).concat(L.max_length_m.map((y, i) => ({ y, color: COLORS[i] }))) });
+  plot("p-ang", "joint angles (°) and limits", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.joint_angles_deg, i) })),
+    { lines: L.max_joint_angle_deg.map((y, i) => ({ y, color: COLORS[i] })) });
+  const cap = info.robots.find((r) => r.name === robotName()).capacity_n;
+  plot("p-f", "actuator forces (N)" + (cap ? " and capacity" : ""), t, [0, 1, 2, 3].map((i) => ({ v: limb(s.forces_n, i) })),
+    { lines: cap ? cap.slice(0, 3).map((y, i) => ({ y, color: COLORS[i] })).concat(cap.slice(0, 3).map((y, i) => ({ y: -y, color: COLORS[i] }))) : [] });
+}
+function view(id, s, k, ax) {
+  const c = $(id), g = c.getContext("2d"), W = c.width, H = c.height;
+  g.clearRect(0, 0, W, H);
+  const A = s.base_anchors, P = s.platform_points[k];
+  const pts = A.concat(P), xs = pts.map((p) => p[0]), ys = pts.map((p) => p[ax]);
+  const span = Math.max(Math.max(...xs) - Math.min(...xs), Math.max(...ys) - Math.min(...ys), 0.3) * 1.25;
+  const cx = (Math.max(...xs) + Math.min(...xs)) / 2, cy = (Math.max(...ys) + Math.min(...ys)) / 2;
+  const X = (p) => W / 2 + (p[0] - cx) / span * W, Y = (p) => H / 2 - (p[ax] - cy) / span * H;
+  g.strokeStyle = "#bbb"; g.beginPath(); [0, 1, 3, 2].forEach((i, j) => { j ? g.lineTo(X(A[i]), Y(A[i])) : g.moveTo(X(A[i]), Y(A[i])); }); g.closePath(); g.stroke();
+  g.fillStyle = "rgba(0,114,178,.12)"; g.strokeStyle = "#0072b2"; g.beginPath();
+  [0, 1, 2].forEach((i, j) => { j ? g.lineTo(X(P[i]), Y(P[i])) : g.moveTo(X(P[i]), Y(P[i])); }); g.closePath(); g.fill(); g.stroke();
+  for (let i = 0; i < 4; i++) {
+    g.strokeStyle = COLORS[i]; g.lineWidth = 3; g.beginPath(); g.moveTo(X(A[i]), Y(A[i])); g.lineTo(X(P[i]), Y(P[i])); g.stroke(); g.lineWidth = 1;
+    g.fillStyle = "#222"; g.fillRect(X(A[i]) - 2, Y(A[i]) - 2, 4, 4); g.fillText(String(i + 1), X(A[i]) + 4, Y(A[i]) - 4);
+  }
+}
+function scrub() {
+  const a = answer; if (!a) return;
+  const s = a.series, k = Math.min(+$("t").value, s.t.length - 1);
+  $("now").textContent = `t = ${s.t[k].toFixed(2)} s`;
+  $("det-now").textContent = s.det[k].toFixed(6);
+  $("ots-now").textContent = s.ots_deg[k].toFixed(3);
+  $("q-now").textContent = s.lengths_m[k].map((v) => v.toFixed(4)).join(", ");
+  $("f-now").textContent = s.forces_n[k] ? s.forces_n[k].map((v) => v.toFixed(1)).join(", ") : "none (singular)";
+  view("top", s, k, 1); view("side", s, k, 2);
+  plots(a);
+}
+
+// Long jobs: server-sent events over a streamed POST; aborting the fetch stops the work.
+async function runJob(question, body, onAnswer) {
+  if (job) return;
+  const ctl = new AbortController(); job = ctl;
+  $("cancel").disabled = false; $("job").textContent = `${question}…`; $("job-note").textContent = ""; $("progress").value = 0;
+  try {
+    const r = await fetch(`/api/${question}?stream=1`, { method: "POST", headers: JSON_HEADERS, body: JSON.stringify(body), signal: ctl.signal });
+    if (!r.ok) { const j = await r.json(); throw new Error(j.reason); }
+    const reader = r.body.getReader(), dec = new TextDecoder(); let buf = "";
+    for (;;) {
+      const { value, done } = await reader.read(); if (done) break;
+      buf += dec.decode(value, { stream: true });
+      let cut;
+      while ((cut = buf.indexOf("\n\n")) >= 0) {
+        const block = buf.slice(0, cut); buf = buf.slice(cut + 2);
+        const ev = (block.match(/^event: (.*)$/m) || [])[1], data = (block.match(/^data: (.*)$/m) || [])[1];
+        if (ev === "progress") { const p = JSON.parse(data); if (p.total) { $("progress").max = p.total; $("progress").value = p.done; } $("job").textContent = `${question}: ${p.done}${p.total ? "/" + p.total : ""}`; }
+        else if (ev === "note") { $("job-note").textContent = JSON.parse(data).note; }
+        else if (ev === "answer") { onAnswer(JSON.parse(data)); }
+        else if (ev === "error") { $("job").textContent = `${question}: ${JSON.parse(data).reason}`; }
+        else if (ev === "cancelled") { $("job").textContent = `${question}: cancelled`; }
+      }
+    }
+  } catch (e) {
+    $("job").textContent = ctl.signal.aborted ? `${question}: cancelled` : `${question}: ${e.message}`;
+  } finally { job = null; $("cancel").disabled = true; }
+}
+function useLayout(g, label) { setValues(g); $("preset").value = ""; recheck(); $("job").textContent += ` → ${label}`; }
+
+async function init() {
+  info = await (await fetch("/api/info")).json();
+  for (const r of info.robots) $("robot").add(new Option(r.name, r.name));
+  for (const [n, d, T] of info.exercises) { $("exercise").add(new Option(`${n} (${T.toFixed(0)} s)`, n)); $("session").add(new Option(n, n)); }
+  const vars = $("vars");
+  VARS.forEach(([name, unit, lo, hi], k) => {
+    const row = document.createElement("div"); row.className = "var";
+    row.innerHTML = `<span>${name}</span><input type="range" data-k="${k}" min="${lo}" max="${hi}" step="${unit === "mm" ? 1 : 0.5}">` +
+      `<input type="number" data-k="${k}" step="${unit === "mm" ? 1 : 0.5}" title="${unit}">`;
+    vars.appendChild(row);
+  });
+  for (const el of vars.querySelectorAll("input")) el.addEventListener("input", () => {
+    for (const other of vars.querySelectorAll(`input[data-k="${el.dataset.k}"]`)) if (other !== el) other.value = el.value;
+    $("preset").value = ""; recheck();
+  });
+  const presets = () => {
+    const r = info.robots.find((x) => x.name === robotName()); $("preset").innerHTML = "";
+    $("preset").add(new Option("(custom)", ""));
+    for (const [n] of r.layouts) $("preset").add(new Option(n, n));
+    const start = r.layouts.find(([n]) => n === "cf1") || r.layouts[0];
+    if (start) { $("preset").value = start[0]; setValues(start[1]); }
+  };
+  presets();
+  $("ex-file").addEventListener("change", async () => {
+    const several = $("ex-file").files.length > 1;
+    const r = several ? await readLab($("ex-file")) : await readFile($("ex-file"), "trajectory"); if (!r) return;
+    inlineExercise = r.trajectory;
+    const label = `${several ? r.trajectory.name : $("ex-file").files[0].name} (${r.duration_s.toFixed(0)} s)`;
+    for (const sel of [$("exercise"), $("session")]) {
+      let opt = [...sel.options].find((o) => o.value === "__file");
+      if (!opt) { opt = new Option("", "__file"); sel.add(opt); }
+      opt.text = label;
+    }
+    if (r.summary) $("job").textContent = r.summary;
+    $("exercise").value = "__file"; recheck();
+  });
+  $("cat-file").addEventListener("change", async () => {
+    const r = await readFile($("cat-file"), "catalogue"); if (!r) return;
+    fileCatalogue = r;
+    let opt = [...$("catalogue").options].find((o) => o.value === "__file");
+    if (!opt) { opt = new Option("", "__file"); $("catalogue").add(opt); }
+    opt.text = `${r.name} (${r.layouts.toExponential(2)} layouts)`;
+    $("catalogue").value = "__file"; $("job").textContent = `holes: ${$("cat-file").files[0].name}, ${r.layouts} layouts`;
+    if ($("snap").checked) setupHoles();
+  });
+  $("catalogue").addEventListener("change", () => { if ($("snap").checked) setupHoles(); });
+  $("robot-file").addEventListener("change", async () => {
+    const r = await readFile($("robot-file"), "robot"); if (!r) return;
+    const name = `${r.info.name} (file)`; r.info.name = name;
+    inlineRobots[name] = r.robot;
+    info.robots = info.robots.filter((x) => x.name !== name).concat([r.info]);
+    if (![...$("robot").options].some((o) => o.value === name)) $("robot").add(new Option(name, name));
+    $("robot").value = name; $("robot").dispatchEvent(new Event("change"));
+  });
+  $("robot").addEventListener("change", () => { presets(); if ($("snap").checked) setupHoles(); else recheck(); });
+  $("preset").addEventListener("change", () => {
+    const r = info.robots.find((x) => x.name === robotName()); const p = r.layouts.find(([n]) => n === $("preset").value);
+    if (p) { setValues(p[1]); recheck(); }
+  });
+  for (const id of ["exercise", "profile", "stroke", "angle", "fx", "fz", "tol_mm", "tol_deg"]) $(id).addEventListener("input", recheck);
+  $("t").addEventListener("input", scrub);
+  $("cancel").addEventListener("click", () => { if (job) job.abort(); });
+  $("optimize").addEventListener("click", () => runJob("optimize",
+    { model: { robot: robotSpec() }, exercise: exercise(), load: load(), limits: limits(), starts: Math.max(1, parseInt($("starts").value, 10) || 40) },
+    (o) => { $("job").textContent = `optimize: ${o.verdict}, Σ F² = ${o.objective_N2.toExponential(3)} N²`; if (o.usable || o.feasible) useLayout(o.geometry, "loaded"); }));
+  $("holes").addEventListener("click", () => runJob("holes",
+    { robot: robotSpec(), catalogue: catalogueSpec(), exercises: [exercise()], load: load(), limits: limits() },
+    (h) => { if (h.best) { $("job").textContent = `holes: ${h.best.configuration || "best layout"}, Σ F² = ${h.best.objective_N2.toExponential(3)} N²`; useLayout(h.best.geometry, "loaded"); } else $("job").textContent = "holes: no layout of the catalogue runs it"; }));
+  $("suggest").addEventListener("click", () => runJob("holes",
+    { robot: robotSpec(), catalogue: catalogueSpec(), exercises: [exercise()], load: load(), limits: limits(), suggest: true },
+    (s) => {
+      const name = exercise().name || "file", lay = s.layouts && Object.values(s.layouts)[0];
+      const holes = (s.new_holes || []).map((h) => `${h.slot || ""} ${(h.radius_m * 1000).toFixed(0)} mm${h.angle_deg != null ? " " + h.angle_deg.toFixed(0) + "°" : ""}`);
+      $("job").textContent = s.unserved && s.unserved.length ? "new holes: none within the grid serve it"
+        : holes.length ? `new holes to bore: ${holes.join(", ")}` : "new holes: none needed (the bored holes serve it)";
+      if (lay) useLayout(lay.geometry, "loaded");
+    }));
+  $("plan").addEventListener("click", () => {
+    const chosen = [...$("session").selectedOptions].map((o) => o.value);
+    const names = chosen.length ? chosen : [$("exercise").value];
+    runJob("plan", { robot: robotSpec(), catalogue: catalogueSpec(), exercises: names.map(exerciseOf), load: load(), limits: limits() },
+      (p) => {
+        const box = $("plan-groups"); box.innerHTML = "";
+        p.groups.forEach((g, i) => {
+          const b = document.createElement("button"); b.className = "plan-group";
+          b.textContent = `layout ${i + 1}${g.layout.configuration ? " (" + g.layout.configuration + ")" : ""}: ${g.exercises.join(", ")}`;
+          b.title = "load this layout"; b.addEventListener("click", () => useLayout(g.geometry, `plan layout ${i + 1}`));
+          box.appendChild(b);
+        });
+        $("job").textContent = `plan: ${p.groups.length} layout${p.groups.length === 1 ? "" : "s"} for ${p.exercises.length} exercise${p.exercises.length === 1 ? "" : "s"}` +
+          (p.unserved.length ? `; no layout of the holes runs ${p.unserved.join(", ")}` : "");
+        if (p.groups.length) useLayout(p.groups[0].geometry, "plan layout 1");
+      });
+  });
+  $("certify").addEventListener("click", () => runJob("certify",
+    { model: model(), exercise: exercise(), load: load(), limits: limits() },
+    (c) => { $("job").textContent = c.certified ? `certified (${c.boxes} boxes)` : `not certified: ${(c.failures[0] || {}).constraint || "undecided"}`; }));
+  $("snap").addEventListener("change", () => {
+    const on = $("snap").checked; $("hole-choices").hidden = !on;
+    for (const el of document.querySelectorAll("#vars input")) el.disabled = on;
+    if (on) setupHoles();
+  });
+  $("dl-export").addEventListener("click", async () => {
+    try {
+      const e = await post("export", { model: model(), exercise: exercise(), load: load(), limits: limits() });
+      if (e.reason) { $("job").textContent = e.reason; return; }
+      for (const [name, text] of Object.entries(e.files)) download(name, text);
+      $("job").textContent = `controller files: ${Object.keys(e.files).join(", ")} (${e.rows} rows)`;
+    } catch (err) { $("job").textContent = `export: ${err.message}`; }
+  });
+  $("dl-report").addEventListener("click", async () => {
+    try {
+      const r = await post("report", { model: model(), exercises: [exercise()], load: load(), limits: limits() });
+      download("report.html", r.html); $("job").textContent = "report.html";
+    } catch (err) { $("job").textContent = `report: ${err.message}`; }
+  });
+  $("dl-request").addEventListener("click", () => download("check_request.json", JSON.stringify(checkRequest(), null, 2)));
+  $("dl-geometry").addEventListener("click", () => {
+    const g = values(), names = ["R1_m", "R2_m", "R3_m", "R4_m", "beta2_deg", "beta3_deg", "r1_m", "r2_m", "r3_m", "alpha2_deg", "alpha3_deg"];
+    const text = "# pkm layout: pkm --geometry-file geometry.toml …\n[anchors]\n" + g.map((v, k) => `${names[k]} = ${VARS[k][1] === "mm" ? +v.toFixed(6) : +(v * DEG).toFixed(6)}`).join("\n") + "\n";
+    download("geometry.toml", text);
+  });
+  recheck();
+}
+// The seven anchors of a hole catalogue and the numbers each sets: [radius index, angle index].
+const SLOTS = [["base 1", 0, null], ["base 2", 1, 4], ["base 3", 2, 5], ["base 4", 3, null],
+  ["mobile 1", 6, null], ["mobile 2", 7, 9], ["mobile 3", 8, 10]];
+function holesOf() { return $("catalogue").value === "__file" ? fileCatalogue.holes : info.robots.find((r) => r.name === robotName()).holes; }
+function setupHoles() {
+  const box = $("hole-choices"); box.innerHTML = "";
+  const g = values();
+  holesOf().forEach((holes, s) => {
+    const [name, ri, ai] = SLOTS[s];
+    const row = document.createElement("div"); row.className = "row";
+    const sel = document.createElement("select"); sel.dataset.slot = s;
+    let best = 0, bestD = Infinity;
+    holes.forEach((h, i) => {
+      const label = `${(h.radius_m * 1000).toFixed(0)} mm` + (h.angle_deg != null ? `, ${h.angle_deg.toFixed(0)}°` : "");
+      sel.add(new Option(label, i));
+      const d = Math.abs(h.radius_m - g[ri]) + (ai != null ? Math.abs(h.angle_deg / DEG - g[ai]) : 0);
+      if (d < bestD) { bestD = d; best = i; }
+    });
+    sel.value = best;
+    sel.addEventListener("change", applyHoles);
+    row.append(`${name} `, sel); box.appendChild(row);
+  });
+  applyHoles();
+}
+function applyHoles() {
+  const g = values();
+  for (const sel of document.querySelectorAll("#hole-choices select")) {
+    const [, ri, ai] = SLOTS[+sel.dataset.slot], h = holesOf()[+sel.dataset.slot][+sel.value];
+    g[ri] = h.radius_m; if (ai != null) g[ai] = h.angle_deg / DEG;
+  }
+  setValues(g); recheck();
+}
+function download(name, text) {
+  const a = document.createElement("a"); a.href = URL.createObjectURL(new Blob([text], { type: "text/plain" })); a.download = name; a.click();
+}
+init();
