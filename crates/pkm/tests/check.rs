@@ -467,3 +467,47 @@ fn the_lab_profile_holds_each_configuration_to_its_own_near_singular_floor() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// The check states the gate's verdict in words, as the page shows it: FEASIBLE, NEAR SINGULAR
+/// (usable, with the lab's near-singular stretches), INFEASIBLE (the nominal layout fails) and
+/// NOT USABLE (it passes, a build within the tolerance does not: CF1 on Tr2 under lab within
+/// ±8 mm / ±4°, whose nominal check is feasible).
+#[test]
+fn the_check_states_the_gates_verdict() {
+    let cases: [(&[&str], i32, &str); 4] = [
+        (&["--geometry", "cf1", "check", "tr1"], 0, "FEASIBLE"),
+        (&["--geometry", "cf2", "check", "tr1"], 0, "NEAR SINGULAR"),
+        (
+            &["--geometry", "cf1", "check", "tr5", "--profile", "lab"],
+            1,
+            "INFEASIBLE",
+        ),
+        (
+            &[
+                "--geometry",
+                "cf1",
+                "check",
+                "tr2",
+                "--profile",
+                "lab",
+                "--tolerance",
+                "8,4",
+            ],
+            1,
+            "NOT USABLE",
+        ),
+    ];
+    for (args, code, verdict) in cases {
+        let v = pkm_json(&[args, &["--json"]].concat(), code);
+        assert_eq!(v["verdict"], verdict, "{args:?}");
+        match verdict {
+            "NEAR SINGULAR" => assert!(!v["near_singular"].as_array().unwrap().is_empty()),
+            "NOT USABLE" => {
+                assert_eq!(v["feasible"], true);
+                assert_eq!(v["reason"]["kind"], "build");
+            }
+            "INFEASIBLE" => assert_eq!(v["feasible"], false),
+            _ => assert_eq!(v["usable"], true),
+        }
+    }
+}

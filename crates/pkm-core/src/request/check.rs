@@ -105,12 +105,46 @@ impl CheckSeries {
     }
 }
 
+/// What a check answers, for a person: the acceptance gate's verdict, with the lab's
+/// near-singular warning on a usable layout. Serialized as the words a page shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CheckVerdict {
+    /// The gate passes (nominal and every build asked for), no near-singular stretch.
+    #[serde(rename = "FEASIBLE")]
+    Feasible,
+    /// The gate passes, but the robot passes stretches the lab's criterion calls near
+    /// singular (a warning: its controller's evader would act there).
+    #[serde(rename = "NEAR SINGULAR")]
+    NearSingular,
+    /// The nominal layout fails the check.
+    #[serde(rename = "INFEASIBLE")]
+    Infeasible,
+    /// The nominal layout passes, a build within the tolerance does not.
+    #[serde(rename = "NOT USABLE")]
+    NotUsable,
+}
+
+impl CheckVerdict {
+    /// The verdict of a check's report (with its builds, when checked), from the gate.
+    pub fn of(report: &CheckReport) -> CheckVerdict {
+        use crate::acceptance::Verdict;
+        match Acceptance::of_check(report).verdict() {
+            Verdict::Infeasible => CheckVerdict::Infeasible,
+            Verdict::NotRobust | Verdict::NotCertified => CheckVerdict::NotUsable,
+            Verdict::Usable if !report.near_singular.is_empty() => CheckVerdict::NearSingular,
+            Verdict::Usable => CheckVerdict::Feasible,
+        }
+    }
+}
+
 /// The answer: the check's report (`pkm check --json`), the gate's verdict and its reason.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckAnswer {
     /// The dense check, with its builds.
     #[serde(flatten)]
     pub report: CheckReport,
+    /// The verdict to show: the gate's, with the near-singular warning.
+    pub verdict: CheckVerdict,
     /// The acceptance gate's verdict: nominal check and every build.
     pub usable: bool,
     /// Why not usable.
@@ -272,6 +306,7 @@ impl CheckRequest {
         }
         let acceptance = Acceptance::of_check(&report);
         Ok(CheckAnswer {
+            verdict: CheckVerdict::of(&report),
             usable: acceptance.usable(),
             reason: check_with_builds_reason(&report),
             report,

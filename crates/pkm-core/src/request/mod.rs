@@ -40,7 +40,7 @@ pub mod track;
 
 pub use crate::error::RequestError;
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
-pub use check::{CheckAnswer, CheckRequest, DEFAULT_BUILDS, MAX_BUILDS};
+pub use check::{CheckAnswer, CheckRequest, CheckVerdict, DEFAULT_BUILDS, MAX_BUILDS};
 pub use exercise::{ExerciseAnswer, ExerciseRequest};
 pub use export::{
     ExportRequest, PreparedExport, ReportRequest, DEFAULT_EXPORT_RATE_HZ, MAX_REPORT_EXERCISES,

@@ -82,9 +82,17 @@ function checkRequest() {
 async function post(question, body) {
   const r = await fetch(`/api/${question}`, { method: "POST", headers: JSON_HEADERS, body: JSON.stringify(body) });
   const j = await r.json();
-  if (!r.ok) throw new Error(`${j.field ? j.field + ": " : ""}${j.reason}${j.value ? " (" + j.value + ")" : ""}`);
+  if (!r.ok) throw new Error(errorText(j));
   return j;
 }
+// A certificate's first failure in words: the constraint, its limb and where it fails.
+function certFailure(f) {
+  if (!f) return "undecided (raise the box budget)";
+  const c = f.constraint || {};
+  return `${c.kind || f.kind}${c.limb ? " of limb " + c.limb : ""} from ${fix(f.t[0], 3)} to ${fix(f.t[1], 3)} s`;
+}
+// The server's `{field, value, reason}` for a person, the field named.
+function errorText(j) { return `${j.field ? j.field + ": " : ""}${j.reason}${j.value ? " (" + j.value + ")" : ""}`; }
 
 // Coalesced: one check in flight; a change during it asks for one more with the latest values.
 function recheck() {
@@ -96,11 +104,15 @@ function recheck() {
     .finally(() => { inFlight = false; if (pending) recheck(); });
 }
 
+// The badge is the core's verdict (the acceptance gate, with the lab's near-singular warning),
+// never a rule of the page's own.
+const BADGES = { "FEASIBLE": "feasible", "NEAR SINGULAR": "near", "INFEASIBLE": "infeasible", "NOT USABLE": "infeasible" };
 function verdictOf(a) {
-  if (!a.feasible) return ["infeasible", "INFEASIBLE"];
-  if (a.near_singular && a.near_singular.length) return ["near", "NEAR SINGULAR"];
-  return ["feasible", "FEASIBLE"];
+  const v = a.verdict || (a.usable ? "FEASIBLE" : "INFEASIBLE");
+  return [BADGES[v] || "infeasible", v];
 }
+// A number for a person; never a script error on a field that is absent.
+function fix(x, digits) { return typeof x === "number" && isFinite(x) ? x.toFixed(digits) : "?"; }
 function show() {
   const a = answer; if (!a) return;
   const [cls, text] = verdictOf(a);
@@ -108,7 +120,7 @@ function show() {
   let why = a.reason ? a.reason.text : "";
   if (!why && a.near_singular && a.near_singular.length) {
     const s = a.near_singular[0];
-    why = `near singular from t = ${s.t_start.toFixed(2)} s (${a.limits.lab_criterion ? "lab criterion" : ""})`;
+    why = `near singular from t = ${fix(s.t_start, 2)} to ${fix(s.t_end, 2)} s (min OTS ${fix(s.min_ots_deg, 2)}°, |det Φx| ≥ ${fix(s.min_abs_det, 4)}; the lab's criterion)`;
   }
   if (!why) why = `margins: stroke ${Math.min(...a.margins.stroke_mm).toFixed(1)} mm, OTS ≥ ${a.margins.min_ots_deg.toFixed(2)}°, |det| ≥ ${a.margins.min_abs_det.toFixed(4)}`;
   $("why").textContent = why;
@@ -129,10 +141,13 @@ function marginsTable(a) {
   }
   $("margins").innerHTML = h;
   const lines = [];
-  for (const c of a.crossings || []) lines.push(`Type-II crossing at t = ${c.t.toFixed(3)} s`);
-  for (const v of a.stroke_violations || []) lines.push(`limb ${v.limb} stroke ${v.t_start.toFixed(2)}–${v.t_end.toFixed(2)} s`);
-  for (const v of a.angle_violations || []) lines.push(`limb ${v.limb} joint angle ${v.t_start.toFixed(2)}–${v.t_end.toFixed(2)} s`);
-  $("violations").innerHTML = lines.join("<br>");
+  for (const c of a.crossings || []) lines.push(`Type-II crossing at t = ${fix(c.t, 3)} s (det Φx = 0)`);
+  for (const v of a.stroke_violations || []) lines.push(`limb ${v.limb} leaves its stroke from ${fix(v.first_t, 2)} to ${fix(v.last_t, 2)} s, by up to ${fix(v.worst_excess_mm, 2)} mm at t = ${fix(v.worst_t, 2)} s`);
+  for (const v of a.angle_violations || []) lines.push(`limb ${v.limb} joint angle up to ${fix(v.worst_angle_deg, 1)}° (limit ${fix(v.limit_deg, 1)}°) from ${fix(v.first_t, 2)} to ${fix(v.last_t, 2)} s`);
+  for (const v of a.limit_violations || []) lines.push(`${(v.constraint && v.constraint.kind) || "limit"}${v.constraint && v.constraint.limb ? " of limb " + v.constraint.limb : ""} past its limit ${fix(v.limit, 3)} from ${fix(v.first_t, 2)} to ${fix(v.last_t, 2)} s (worst ${fix(v.worst, 3)} at t = ${fix(v.worst_t, 2)} s)`);
+  // Text, not markup: the lines hold numbers and field names only, but stay text anyway.
+  $("violations").textContent = "";
+  lines.forEach((l, k) => { if (k) $("violations").appendChild(document.createElement("br")); $("violations").appendChild(document.createTextNode(l)); });
 }
 
 function plot(id, title, t, ys, opts) {
@@ -212,7 +227,7 @@ async function runJob(question, body, onAnswer) {
   $("cancel").disabled = false; $("job").textContent = `${question}…`; $("job-note").textContent = ""; $("progress").value = 0;
   try {
     const r = await fetch(`/api/${question}?stream=1`, { method: "POST", headers: JSON_HEADERS, body: JSON.stringify(body), signal: ctl.signal });
-    if (!r.ok) { const j = await r.json(); throw new Error(j.reason); }
+    if (!r.ok) { const j = await r.json(); throw new Error(errorText(j)); }
     const reader = r.body.getReader(), dec = new TextDecoder(); let buf = "";
     for (;;) {
       const { value, done } = await reader.read(); if (done) break;
@@ -224,7 +239,7 @@ async function runJob(question, body, onAnswer) {
         if (ev === "progress") { const p = JSON.parse(data); if (p.total) { $("progress").max = p.total; $("progress").value = p.done; } $("job").textContent = `${question}: ${p.done}${p.total ? "/" + p.total : ""}`; }
         else if (ev === "note") { $("job-note").textContent = JSON.parse(data).note; }
         else if (ev === "answer") { onAnswer(JSON.parse(data)); }
-        else if (ev === "error") { $("job").textContent = `${question}: ${JSON.parse(data).reason}`; }
+        else if (ev === "error") { $("job").textContent = `${question}: ${errorText(JSON.parse(data))}`; }
         else if (ev === "cancelled") { $("job").textContent = `${question}: cancelled`; }
       }
     }
@@ -330,7 +345,7 @@ async function init() {
   });
   $("certify").addEventListener("click", () => runJob("certify",
     { model: model(), exercise: exercise(), load: load(), limits: limits() },
-    (c) => { $("job").textContent = c.certified ? `certified (${c.boxes} boxes)` : `not certified: ${(c.failures[0] || {}).constraint || "undecided"}`; }));
+    (c) => { $("job").textContent = c.certified ? `certified (${c.boxes} boxes)` : `not certified: ${certFailure(c.failures[0])}`; }));
   $("snap").addEventListener("change", () => {
     const on = $("snap").checked; $("hole-choices").hidden = !on;
     for (const el of document.querySelectorAll("#vars input")) el.disabled = on;

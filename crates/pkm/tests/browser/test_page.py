@@ -45,6 +45,8 @@ def browser():
     opts.binary_location = "/usr/bin/chromium"
     for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1150"):
         opts.add_argument(a)
+    # The page's console, read back: a script error is a failed test.
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
     yield driver
     driver.quit()
@@ -99,10 +101,8 @@ def test_moving_an_anchor_and_scrubbing_shows_the_clis_numbers(server, browser):
         assert row[1] == f"{m['stroke_mm'][i]:.1f}"
         assert row[2] == f"{m['max_joint_angle_deg'][i]:.1f}"
         assert row[4] == f"{m['limb_max_abs_force_N'][i]:.1f}"
-    verdict = "FEASIBLE" if c["feasible"] else "INFEASIBLE"
-    if c["feasible"] and c["near_singular"]:
-        verdict = "NEAR SINGULAR"
-    assert d.find_element(By.ID, "verdict").text == verdict
+    # The badge is the core's verdict, as the CLI's JSON states it.
+    assert d.find_element(By.ID, "verdict").text == c["verdict"]
     out = ROOT / "target" / "serve_page.png"
     d.save_screenshot(str(out))
     assert out.stat().st_size > 10_000
@@ -144,6 +144,8 @@ def test_the_walk_through_cf0_on_tr1_to_certified_controller_files(server, tmp_p
     opts.binary_location = "/usr/bin/chromium"
     for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1150"):
         opts.add_argument(a)
+    # The page's console, read back: a script error is a failed test.
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     opts.add_experimental_option("prefs", {
         "download.default_directory": str(tmp_path),
         "download.prompt_for_download": False,
@@ -326,3 +328,50 @@ def test_a_page_of_another_origin_cannot_use_the_server(server, browser, tmp_pat
     finally:
         other.terminate()
         other.wait(timeout=10)
+
+
+def script_errors(d):
+    return [e for e in d.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def set_number(d, id_, value):
+    """Set an input's or a menu's value as a user's edit does (input and change events)."""
+    box = d.find_element(By.ID, id_)
+    d.execute_script("arguments[0].value = arguments[1]; arguments[0].dispatchEvent(new Event('input')); "
+                     "arguments[0].dispatchEvent(new Event('change'));", box, value)
+
+
+def test_every_kind_of_negative_verdict_is_the_cores_with_its_reason_and_no_script_error(server, browser):
+    """INFEASIBLE with a stroke and a joint-angle violation (CF1 on Tr5 and Tr8 under lab), NOT
+    USABLE for a build that fails (CF1 on Tr2 under lab within ±8 mm / ±4°: every nominal test
+    passes), each with the core's reason; the page's console stays clean."""
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    script_errors(d)  # drop what came before
+    preset = Select(d.find_element(By.ID, "preset"))
+    if preset.first_selected_option.get_attribute("value") != "cf1":
+        n = checks_done(d)
+        preset.select_by_value("cf1")
+        wait_for_check(d, n)
+    for exercise, tol, verdict in [("tr5", ("", ""), "INFEASIBLE"), ("tr8", ("", ""), "INFEASIBLE"),
+                                   ("tr2", ("8", "4"), "NOT USABLE")]:
+        n = checks_done(d)
+        set_number(d, "profile", "lab")
+        set_number(d, "tol_mm", tol[0])
+        set_number(d, "tol_deg", tol[1])
+        set_number(d, "exercise", exercise)
+        wait_for_check(d, n)
+        args = ["--geometry", "cf1", "check", exercise, "--profile", "lab", "--json"]
+        if tol[0]:
+            args += ["--tolerance", f"{tol[0]},{tol[1]}"]
+        c = cli(*args)
+        assert c["verdict"] == verdict, c["verdict"]
+        assert d.find_element(By.ID, "verdict").text == verdict
+        assert d.find_element(By.ID, "why").text == c["reason"]["text"]
+        violations = d.find_element(By.ID, "violations").text
+        for v in c["stroke_violations"]:
+            assert f"limb {v['limb']} leaves its stroke from {v['first_t']:.2f}" in violations, violations
+        for v in c["angle_violations"]:
+            assert f"limb {v['limb']} joint angle up to {v['worst_angle_deg']:.1f}°" in violations, violations
+        assert script_errors(d) == [], exercise
