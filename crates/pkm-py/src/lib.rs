@@ -871,8 +871,10 @@ fn check(
     PkmResult::of("check", &answer, usable)
 }
 
-/// `pkm optimize`: the layout of least Σ F² for an exercise. `to_dict()` is `pkm optimize
-/// --json`; `progress(n)` is called after each start.
+/// `pkm optimize`: the layout of least Σ F² for an exercise, with every option of the command
+/// (the search's `bounds`, `polish`, `screen_evals`, `hops`, `angle_corners`, `dense_rounds`
+/// too). `to_dict()` is `pkm optimize --json`; `progress(n)` is called after each start, up to
+/// every start the search solves (angle corners included).
 #[pyfunction]
 #[pyo3(signature = (robot, exercise, *, vars = 7, fixed_mobile = None, via = 11, starts = 160,
     seed = 1, seeds = 1, paper = false, solver = "slsqp", max_evals = 400, start = None,
@@ -880,7 +882,9 @@ fn check(
     min_abs_det = None, max_force_n = None, capacity = false, tolerance = None, certify = false,
     load = None,
     payload = false, no_friction = false, wrench_box = None, wrench_frame = None,
-    wrench_polytope = None, dynamics = None, objective = "sum-squares", progress = None))]
+    wrench_polytope = None, dynamics = None, objective = "sum-squares", bounds = None,
+    polish = None, screen_evals = None, hops = None, angle_corners = None, dense_rounds = 8,
+    progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn optimize(
     py: Python<'_>,
@@ -913,8 +917,16 @@ fn optimize(
     wrench_polytope: Option<std::path::PathBuf>,
     dynamics: Option<String>,
     objective: &str,
+    bounds: Option<Vec<[f64; 2]>>,
+    polish: Option<usize>,
+    screen_evals: Option<usize>,
+    hops: Option<usize>,
+    angle_corners: Option<usize>,
+    dense_rounds: usize,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
+    // Every field given (no `..default()`): a field added to the request does not compile until
+    // it is a keyword here.
     let request = OptimizeRequest {
         model: ModelSpec {
             robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
@@ -952,9 +964,14 @@ fn optimize(
         paper,
         solver: ok(solver.parse::<SolverKind>())?,
         max_evals,
+        bounds,
+        polish,
+        screen_evals,
+        hops,
+        angle_corners,
+        dense_rounds,
         certify,
         objective: ok(objective.parse())?,
-        ..OptimizeRequest::default()
     };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);

@@ -149,6 +149,24 @@ def test_optimize_equals_the_cli_json_and_reports_progress(robot):
     assert without_times(c.to_dict()) == without_times(cli)
 
 
+def test_optimize_takes_every_option_of_the_command(robot):
+    # The search's own settings, as `pkm optimize` takes them; progress counts every start the
+    # search solves (160 + 16 angle corners) and ends at that total.
+    seen = []
+    r = pkm.optimize(robot, "tr1", angle_corners=1, hops=1, polish=1, screen_evals=20, dense_rounds=1,
+                     progress=seen.append)
+    assert r["starts"] == 176
+    assert seen == list(range(1, 177))
+    cli = cli_json("optimize", "tr1", "--angle-corners", "1", "--hops", "1", "--polish", "1",
+                   "--screen-evals", "20", "--dense-rounds", "1", "--json")
+    assert without_times(r.to_dict()) == without_times(cli)
+    b = pkm.optimize(robot, "tr1", starts=4, bounds=[(0.3, 0.5), (0.15, 0.3), (-0.15, 0.15), (0.1, 3.0),
+                                                     (0.1, 3.0), (0.1, 3.0), (0.1, 3.0)])
+    cli = cli_json("optimize", "tr1", "--starts", "4", "--bounds",
+                   "0.3:0.5,0.15:0.3,-0.15:0.15,0.1:3,0.1:3,0.1:3,0.1:3", "--json")
+    assert without_times(b.to_dict()) == without_times(cli)
+
+
 def test_study_equals_the_cli_results_json(robot):
     r = pkm.study(robot, starts=16, catalogue="none")
     assert r.feasible

@@ -536,6 +536,23 @@ fn a_long_computation_streams_progress_and_stops_on_cancel() {
     assert_eq!(last, "answer");
     let answer: serde_json::Value = serde_json::from_str(data).unwrap();
     assert_eq!(answer["starts"], 6);
+    // With angle corners the total counts them: 8 starts + 16 corners of the 7-variable space's
+    // four angles, and the stream ends there.
+    let body = request_of(&["optimize", "tr5", "--starts", "8", "--angle-corners", "1"]);
+    let r = server
+        .api("POST", "/api/optimize?stream=1")
+        .send_string(&body)
+        .unwrap();
+    let ev = events(&mut r.into_reader(), &["answer", "error"]);
+    let progress: Vec<&(String, String)> = ev.iter().filter(|(e, _)| e == "progress").collect();
+    assert_eq!(
+        progress.last().unwrap().1,
+        "{\"done\":24,\"total\":24}",
+        "{ev:?}"
+    );
+    assert!(progress.iter().all(|(_, d)| d.ends_with(",\"total\":24}")));
+    let answer: serde_json::Value = serde_json::from_str(&ev.last().unwrap().1).unwrap();
+    assert_eq!(answer["starts"], 24);
     // A certification with a large box budget says what it allows before it runs, as the CLI
     // does on stderr.
     let body = request_of(&["--geometry", "cf1", "certify", "tr1", "--boxes", "5000000"]);

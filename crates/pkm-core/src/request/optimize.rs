@@ -225,6 +225,25 @@ impl OptimizeRequest {
         Ok(Model::new(robot.clone(), robot.design_start()?)?.with_label(name))
     }
 
+    /// The starts the search solves, every seed's and every angle corner's: the total its
+    /// progress counts up to, known before it runs (`on_start` of [`OptimizeRequest::run`] is
+    /// called exactly this many times).
+    pub fn total(&self) -> Result<usize> {
+        self.validate()?;
+        let seeds = self.seeds.max(1);
+        if self.paper {
+            return Ok(seeds);
+        }
+        let robot = self.model.robot()?;
+        let corners = self.space(&robot)?.angle_corner_count();
+        let per_corner = self
+            .angle_corners
+            .unwrap_or(OptimizeOptions::default().multistart.angle_corners);
+        // The start layout, starts − 1 Sobol points, and the corners' starts (see the
+        // multistart's start points).
+        Ok(seeds * (self.starts.max(1) + corners * per_corner))
+    }
+
     /// Run the search; `on_start()` is called after each start.
     pub fn run(&self, on_start: &(dyn Fn() + Sync)) -> Result<OptimizeOutcome> {
         self.validate()?;

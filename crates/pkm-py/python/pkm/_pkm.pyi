@@ -134,6 +134,12 @@ def optimize(
     wrench_polytope: Optional[str] = None,
     dynamics: Optional[str] = None,
     objective: str = "sum-squares",
+    bounds: Optional[List[Tuple[float, float]]] = None,
+    polish: Optional[int] = None,
+    screen_evals: Optional[int] = None,
+    hops: Optional[int] = None,
+    angle_corners: Optional[int] = None,
+    dense_rounds: int = 8,
     progress: Progress = None,
 ) -> PkmResult: ...
 def study(

@@ -143,8 +143,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
     if super::print_request(&request)? {
         return Ok(0);
     }
-    let starts = if a.paper { 1 } else { a.starts };
-    let bar = super::progress::Progress::new((starts * a.seeds) as u64, "starts", a.json);
+    let bar = super::progress::Progress::new(request.total()? as u64, "starts", a.json);
     let outcome = request.run(&|| bar.inc())?;
     bar.finish();
     if a.json {

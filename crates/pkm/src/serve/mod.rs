@@ -533,8 +533,7 @@ pub fn answer(question: &str, body: &[u8], progress: &Updates) -> Result<serde_j
         }
         "optimize" => {
             let r: OptimizeRequest = parse(body)?;
-            r.validate()?;
-            let total = r.starts * r.seeds;
+            let total = r.total()?;
             let done = std::sync::atomic::AtomicUsize::new(0);
             json_of(&r.run(&|| {
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
