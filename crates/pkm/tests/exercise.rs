@@ -677,3 +677,98 @@ fn a_duration_cannot_buy_a_speed_over_the_cap() {
         assert!(err.contains(needle), "{needle}: {err}");
     }
 }
+
+/// A patient from height and mass: Winter's segment lengths (thigh 0.245 H, tibia 0.246 H),
+/// Dempster's masses (shank 0.0465 M, foot 0.0145 M), the source named, seated for each robot
+/// at its home pose, where the leg sits with the knee at 90° and the thigh horizontal; a knee
+/// extension for that patient runs on each robot's default layout.
+#[test]
+fn a_patient_made_from_height_fits_each_robot_at_its_home_pose() {
+    let d = dir("from-height");
+    for robot in ["upv-3ups-rpu", "upv-5p"] {
+        let file = d.join(format!("{robot}.toml"));
+        let f = file.to_str().unwrap();
+        let out = pkm(&[
+            "--robot", robot, "exercise", "patient", "--height", "1.75", "--mass", "80", "--side",
+            "left", "--out", f,
+        ]);
+        assert!(out.status.success(), "{out:?}");
+        let text = std::fs::read_to_string(&file).unwrap();
+        let p = Patient::from_toml_str(&text, f).unwrap();
+        assert!((p.thigh_m - 0.245 * 1.75).abs() < 1e-6, "{}", p.thigh_m);
+        assert!((p.tibia_m - 0.246 * 1.75).abs() < 1e-6, "{}", p.tibia_m);
+        let m = p.mass.unwrap();
+        assert!((m.shank_kg - 3.72).abs() < 1e-9 && (m.foot_kg - 1.16).abs() < 1e-9);
+        assert_eq!(p.side.as_str(), "left");
+        let source = p.source.as_deref().unwrap();
+        assert!(
+            source.contains("Winter") && source.contains("Dempster"),
+            "{source}"
+        );
+        // The home pose the file states; the leg there: knee 90°, hip 90°, |K − H| = Lf.
+        let z: f64 = text
+            .split("home pose (0, ")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        let leg = p.measure(&Pose::new(0.0, z, 0.0, 0.0));
+        assert!(
+            (leg.knee_flexion.to_degrees() - 90.0).abs() < 1e-3,
+            "{robot}: {leg:?}"
+        );
+        assert!(
+            (leg.hip_flexion.to_degrees() - 90.0).abs() < 1e-3,
+            "{robot}: {leg:?}"
+        );
+        assert!(leg.thigh_residual_m.abs() < 1e-5, "{robot}: {leg:?}");
+        // Every limb within its stroke there, by the robot's own inverse kinematics.
+        let pose = pkm_json(
+            &[
+                "--robot",
+                robot,
+                "pose",
+                "--pose",
+                &format!("0,{z},0,0"),
+                "--json",
+            ],
+            0,
+        );
+        assert_eq!(
+            numbers(&pose["stroke_excess_m"]),
+            vec![0.0; 4],
+            "{robot}: {pose}"
+        );
+        assert_eq!(pose["violated"], serde_json::json!([]), "{robot}: {pose}");
+        // A knee extension for this patient runs on the robot's default layout.
+        let out = pkm(&[
+            "--robot",
+            robot,
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "80",
+            "--speed",
+            "10",
+            "--patient",
+            f,
+            "--check",
+        ]);
+        let said = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(0), "{robot}: {said}");
+        assert!(said.contains("verdict: FEASIBLE"), "{said}");
+    }
+    pkm_fails(
+        &["exercise", "patient", "--mass", "80"],
+        2,
+        "--mass and --side describe",
+    );
+    pkm_fails(
+        &["exercise", "patient", "--height", "3"],
+        2,
+        "height must be in [1, 2.3] m",
+    );
+}

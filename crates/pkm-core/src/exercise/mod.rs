@@ -41,5 +41,5 @@ pub mod prescription;
 pub use generate::{generate, Derived, Exercise, ExerciseSamples};
 pub use inspect::{inspect, Inspection, REACH_TOLERANCE_M};
 pub use motion::{Motion, Sweep};
-pub use patient::{LegState, Masses, Patient, Side, EXAMPLE_PATIENT_TOML};
+pub use patient::{LegState, Masses, Patient, Seating, Side, EXAMPLE_PATIENT_TOML};
 pub use prescription::{Kind, PatientSource, Prescription};

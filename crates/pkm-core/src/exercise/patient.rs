@@ -82,6 +82,140 @@ pub struct Patient {
     /// Shank and foot masses, when their weight on the platform is to be counted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<Masses>,
+    /// Where the dimensions come from (e.g. the anthropometric table and the height), for the
+    /// record; optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+}
+
+/// Segment lengths as fractions of body height H (Winter, *Biomechanics and Motor Control of
+/// Human Movement*, 4th ed., 2009, figure 4.1, after Drillis and Contini): thigh (hip to knee
+/// centre) 0.245 H, leg (knee to ankle centre) 0.246 H, ankle height above the sole 0.039 H.
+pub const WINTER_THIGH_OF_HEIGHT: f64 = 0.245;
+/// See [`WINTER_THIGH_OF_HEIGHT`].
+pub const WINTER_LEG_OF_HEIGHT: f64 = 0.246;
+/// See [`WINTER_THIGH_OF_HEIGHT`].
+pub const WINTER_ANKLE_HEIGHT_OF_HEIGHT: f64 = 0.039;
+/// Segment masses as fractions of body mass M (Dempster, 1955, as tabulated by Winter 2009,
+/// table 4.1): leg (shank) 0.0465 M, foot 0.0145 M.
+pub const DEMPSTER_SHANK_OF_MASS: f64 = 0.0465;
+/// See [`DEMPSTER_SHANK_OF_MASS`].
+pub const DEMPSTER_FOOT_OF_MASS: f64 = 0.0145;
+/// The boot's sole under the foot (m): the ankle centre lies this much higher above the
+/// platform than above the ground (the lab's boot: 0.118 m for a 1.75 m patient).
+pub const BOOT_SOLE_M: f64 = 0.05;
+
+/// Where a patient made from height was seated: the robot's home pose and how it was chosen.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Seating {
+    /// The level home pose `(0, z, 0, 0)` (m, rad) the hip is placed for.
+    pub home_pose: [f64; 4],
+    /// Its smallest stroke margin over the limbs (mm) on the robot's default layout.
+    pub home_stroke_margin_mm: f64,
+    /// The robot and layout.
+    pub robot: String,
+    /// The layout.
+    pub layout: String,
+}
+
+impl Patient {
+    /// A patient from what a clinic measures: height `height_m` (and body mass `mass_kg`, for
+    /// the shank's and foot's weight on the platform), the segment lengths from Winter's table
+    /// and the masses from Dempster's ([`WINTER_THIGH_OF_HEIGHT`], [`DEMPSTER_SHANK_OF_MASS`]),
+    /// seated for `robot`: at the robot's home pose — the level pose `(0, z, 0, 0)` of its
+    /// default layout with the largest smallest stroke margin — the knee at 90° of flexion, the
+    /// thigh horizontal and the tibia along the platform normal, the hip behind the foot along
+    /// +X (as the example patient).
+    pub fn from_height(
+        height_m: f64,
+        mass_kg: Option<f64>,
+        side: Side,
+        robot: &crate::robot::Robot,
+    ) -> Result<(Patient, Seating)> {
+        finite_in("height", height_m, 1.0, 2.3, "m")?;
+        if let Some(m) = mass_kg {
+            finite_in("mass", m, 20.0, 250.0, "kg")?;
+        }
+        let (layout, label) = robot.default_layout()?;
+        let model = crate::model::Model::new(robot.clone(), layout)?;
+        let strokes = &robot.strokes;
+        let margin = |z: f64| -> Option<f64> {
+            let q = model
+                .checked_kinematics(&Pose::new(0.0, z, 0.0, 0.0))
+                .ok()?
+                .lengths;
+            (0..4)
+                .map(|i| (q[i] - strokes.min_length_m[i]).min(strokes.max_length(i) - q[i]))
+                .reduce(f64::min)
+        };
+        // Millimetre steps over every height the strokes could allow.
+        let (mut best_z, mut best) = (f64::NAN, f64::NEG_INFINITY);
+        for k in 0..=2000 {
+            let z = 0.2 + k as f64 * 1e-3;
+            if let Some(m) = margin(z).filter(|m| *m > best) {
+                (best_z, best) = (z, m);
+            }
+        }
+        if best <= 0.0 {
+            return Err(Error::input(format!(
+                "{}: no level pose (0, z, 0, 0) keeps every limb within its stroke on layout \
+                 {label}: the patient cannot be seated for it",
+                robot.name
+            )));
+        }
+        let thigh = WINTER_THIGH_OF_HEIGHT * height_m;
+        let tibia = WINTER_LEG_OF_HEIGHT * height_m;
+        let ankle_z = WINTER_ANKLE_HEIGHT_OF_HEIGHT * height_m + BOOT_SOLE_M;
+        let knee_z = best_z + ankle_z + tibia;
+        let mut source = format!(
+            "height {} m: segment lengths from Winter (2009, fig. 4.1: thigh {} H, leg {} H, ankle \
+             height {} H + a {} m boot sole)",
+            crate::text::number(height_m),
+            WINTER_THIGH_OF_HEIGHT,
+            WINTER_LEG_OF_HEIGHT,
+            WINTER_ANKLE_HEIGHT_OF_HEIGHT,
+            BOOT_SOLE_M
+        );
+        if let Some(m) = mass_kg {
+            source.push_str(&format!(
+                "; mass {} kg: shank {} M, foot {} M (Dempster 1955, in Winter 2009, table 4.1)",
+                crate::text::number(m),
+                DEMPSTER_SHANK_OF_MASS,
+                DEMPSTER_FOOT_OF_MASS
+            ));
+        }
+        source.push_str(&format!(
+            "; seated for {} at its home pose (0, {} m, 0, 0) on {label}: knee at 90°, thigh \
+             horizontal",
+            robot.name,
+            crate::text::fixed(best_z, 3)
+        ));
+        let round = |v: f64| (v * 1e6).round() / 1e6;
+        let patient = Patient {
+            name: None,
+            side,
+            hip_m: [round(thigh), round(knee_z)],
+            thigh_m: round(thigh),
+            tibia_m: round(tibia),
+            ankle_m: [0.0, 0.0, round(ankle_z)],
+            tibia_dir: default_tibia_dir(),
+            mass: mass_kg.map(|m| Masses {
+                shank_kg: round(DEMPSTER_SHANK_OF_MASS * m),
+                foot_kg: round(DEMPSTER_FOOT_OF_MASS * m),
+            }),
+            source: Some(source),
+        }
+        .validated()?;
+        Ok((
+            patient,
+            Seating {
+                home_pose: [0.0, best_z, 0.0, 0.0],
+                home_stroke_margin_mm: best * 1e3,
+                robot: robot.name.clone(),
+                layout: label,
+            },
+        ))
+    }
 }
 
 fn default_tibia_dir() -> [f64; 3] {
@@ -166,6 +300,9 @@ impl Patient {
         const TIBIA_MIN_COS: f64 = 0.5;
         if let Some(n) = &self.name {
             crate::error::refuse_control_chars("name", n)?;
+        }
+        if let Some(n) = &self.source {
+            crate::error::refuse_control_chars("source", n)?;
         }
         finite_in("hip_m[0] (hx)", self.hip_m[0], -3.0, 3.0, "m")?;
         finite_in("hip_m[1] (hz)", self.hip_m[1], -3.0, 3.0, "m")?;

@@ -5,7 +5,7 @@ use super::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
 use pkm_core::error::{Error, Result};
 use pkm_core::exercise::{
-    inspect, Kind, Motion, Patient, PatientSource, Prescription, EXAMPLE_PATIENT_TOML,
+    inspect, Kind, Motion, Patient, PatientSource, Prescription, Side, EXAMPLE_PATIENT_TOML,
 };
 use pkm_core::feasibility::Profile;
 use pkm_core::request::{ExerciseAnswer, ExerciseRequest};
@@ -16,8 +16,20 @@ use std::path::{Path, PathBuf};
 /// `pkm exercise ...`
 #[derive(Debug, Subcommand)]
 pub enum ExerciseCommand {
-    /// Print a commented example patient file (the lab's typical leg), or write it with --out.
+    /// A patient file: from the patient's height (Winter's segment lengths, Dempster's masses,
+    /// seated for the robot's home pose), or without --height the commented example (the lab's
+    /// typical leg). Printed, or written with --out.
     Patient {
+        /// Body height (m): thigh 0.245 H, tibia 0.246 H (Winter 2009).
+        #[arg(long, value_name = "M")]
+        height: Option<f64>,
+        /// Body mass (kg): the shank (0.0465 M) and foot (0.0145 M) weigh on the platform
+        /// (Dempster 1955). Needs --height.
+        #[arg(long, value_name = "KG")]
+        mass: Option<f64>,
+        /// The leg in the boot. Needs --height.
+        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["right", "left"]))]
+        side: Option<String>,
         /// Write the file here instead of printing it.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
@@ -283,14 +295,49 @@ struct Generated<'a> {
 
 pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32> {
     match c {
-        ExerciseCommand::Patient { out } => {
+        ExerciseCommand::Patient {
+            height,
+            mass,
+            side,
+            out,
+        } => {
             super::refuse_layout_options(model, "exercise patient")?;
+            let text = match height {
+                None => {
+                    if mass.is_some() || side.is_some() {
+                        return Err(Error::input(
+                            "--mass and --side describe a patient made from --height: give it \
+                             (or edit the example patient file)",
+                        ));
+                    }
+                    EXAMPLE_PATIENT_TOML.to_string()
+                }
+                Some(h) => {
+                    let side = match side.as_deref() {
+                        Some("left") => Side::Left,
+                        _ => Side::Right,
+                    };
+                    let (p, seat) = Patient::from_height(*h, *mass, side, &model.robot()?)
+                        .map_err(|e| e.context("--height/--mass"))?;
+                    format!(
+                        "# pkm patient file made from the patient's height (metres; fixed frame Z up,\n\
+                         # platform frame of the robot); see `pkm exercise patient` for the model.\n\
+                         # Seated for {} on {}: home pose (0, {:.3} m, 0, 0), {:.1} mm of stroke\n\
+                         # left there; move hip_m to seat the patient elsewhere.\n{}",
+                        seat.robot,
+                        seat.layout,
+                        seat.home_pose[1],
+                        seat.home_stroke_margin_mm,
+                        p.to_toml_string()?
+                    )
+                }
+            };
             match out {
                 Some(path) => {
-                    pkm_report::fs::write_atomic(path, EXAMPLE_PATIENT_TOML.as_bytes())?;
+                    pkm_report::fs::write_atomic(path, text.as_bytes())?;
                     outln!("wrote {}", path.display());
                 }
-                None => print_text(EXAMPLE_PATIENT_TOML)?,
+                None => print_text(&text)?,
             }
             Ok(0)
         }

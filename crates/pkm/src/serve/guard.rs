@@ -117,6 +117,15 @@ const LOCKED_PAGE: &str = "<!doctype html><meta charset=utf-8><title>pkm serve</
 <p>This designer needs the link <code>pkm serve</code> printed when it started \
 (<code>http://…/?token=…</code>): open that link.</p>";
 
+/// A header's text as the client sent it (empty when absent or not text), for an error's value.
+fn text_of(headers: &HeaderMap, name: header::HeaderName) -> String {
+    headers
+        .get(name)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+        .to_string()
+}
+
 fn is_json(headers: &HeaderMap) -> bool {
     headers
         .get(header::CONTENT_TYPE)
@@ -145,29 +154,19 @@ pub async fn layer(State(guard): State<Arc<Guard>>, request: Request, next: Next
 async fn check(guard: &Guard, request: Request, next: Next) -> Response {
     let headers = request.headers();
     if !guard.host_ok(headers) {
-        let host = headers
-            .get(header::HOST)
-            .and_then(|h| h.to_str().ok())
-            .unwrap_or("")
-            .to_string();
         return error(
             StatusCode::FORBIDDEN,
             "Host",
-            &host,
+            &text_of(headers, header::HOST),
             "this server answers only requests addressed to itself (127.0.0.1, localhost, \
              [::1] or its --host, with its port)",
         );
     }
     if !guard.origin_ok(headers) {
-        let origin = headers
-            .get(header::ORIGIN)
-            .and_then(|h| h.to_str().ok())
-            .unwrap_or("")
-            .to_string();
         return error(
             StatusCode::FORBIDDEN,
             "Origin",
-            &origin,
+            &text_of(headers, header::ORIGIN),
             "a page of another origin may not use this server",
         );
     }
@@ -216,15 +215,10 @@ async fn check(guard: &Guard, request: Request, next: Next) -> Response {
             Some(true) => {}
         }
         if request.method() == Method::POST && !is_json(headers) {
-            let given = headers
-                .get(header::CONTENT_TYPE)
-                .and_then(|v| v.to_str().ok())
-                .unwrap_or("")
-                .to_string();
             return error(
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
                 "Content-Type",
-                &given,
+                &text_of(headers, header::CONTENT_TYPE),
                 "a request body is JSON: send Content-Type: application/json",
             );
         }
