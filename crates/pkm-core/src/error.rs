@@ -98,11 +98,12 @@ impl Error {
         Error::Input(msg.into())
     }
 
-    /// A path refused by the file confinement ([`crate::files`]) as the request field that
-    /// named it (e.g. `exercise`); any other error unchanged.
+    /// A path refused by the file confinement ([`crate::files`], field
+    /// [`REFUSED_PATH_FIELD`]) as the request field that named it (e.g. `exercise`); any other
+    /// error unchanged.
     pub fn in_field(self, field: &str) -> Self {
         match self {
-            Error::Request(mut r) if r.field == crate::files::REFUSED_FIELD => {
+            Error::Request(mut r) if r.field == REFUSED_PATH_FIELD => {
                 r.field = field.to_string();
                 Error::Request(r)
             }
@@ -242,36 +243,12 @@ pub(crate) fn check_toml_array_lengths<T: serde::Serialize>(
     walk(&given, &back, "", source)
 }
 
+/// The field of a path the file confinement refused, until the request part that named it
+/// relabels it ([`Error::in_field`]).
+pub const REFUSED_PATH_FIELD: &str = "path";
+
 /// Largest input file read (bytes): a lab recording of a whole day at 100 Hz is under 300 MB.
 pub const MAX_INPUT_BYTES: u64 = 512 * 1024 * 1024;
-
-/// Read a whole text file (at most [`MAX_INPUT_BYTES`]), as an [`Error::Io`] naming it on
-/// failure; a file that is not UTF-8 text is an input error naming the byte offset.
-///
-/// Under a root ([`crate::files::confine_to`], `pkm serve`) only regular files inside it are
-/// read, at most [`crate::files::MAX_CONFINED_BYTES`].
-pub fn read_text(path: &std::path::Path) -> Result<String> {
-    use std::io::Read;
-    let (file, cap) = crate::files::open(path)?;
-    let mut bytes = Vec::new();
-    file.take(cap + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| Error::io(path.display(), "read", e))?;
-    if bytes.len() as u64 > cap {
-        return Err(Error::input(format!(
-            "{}: larger than the limit of {} MiB",
-            path.display(),
-            cap / (1024 * 1024)
-        )));
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        Error::input(format!(
-            "{}: not UTF-8 text (invalid byte at offset {})",
-            path.display(),
-            e.utf8_error().valid_up_to()
-        ))
-    })
-}
 
 /// The 1-based line and column of a byte offset of `text`.
 pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
@@ -313,7 +290,11 @@ mod tests {
 
     #[test]
     fn io_errors_keep_their_source_and_name_the_file() {
-        let e = read_text(std::path::Path::new("/no/such/file.toml")).unwrap_err();
+        let e = Error::io(
+            "/no/such/file.toml",
+            "read",
+            std::io::Error::from(std::io::ErrorKind::NotFound),
+        );
         assert!(
             e.to_string()
                 .starts_with("/no/such/file.toml: cannot read:"),

@@ -44,13 +44,9 @@ pub fn root() -> Option<&'static Path> {
     ROOT.get().map(PathBuf::as_path)
 }
 
-/// The field of a refused path until the request part that named it relabels it (see
-/// [`Error::in_field`]).
-pub const REFUSED_FIELD: &str = "path";
-
 fn refused(path: &Path, why: &str) -> Error {
     Error::Request(crate::error::RequestError::new(
-        REFUSED_FIELD,
+        crate::error::REFUSED_PATH_FIELD,
         path.display(),
         format!("refused: {why}"),
     ))
@@ -172,4 +168,32 @@ pub fn open(path: &Path) -> Result<(std::fs::File, u64)> {
 pub fn read_dir(path: &Path) -> Result<std::fs::ReadDir> {
     let target = resolve(path, true)?;
     std::fs::read_dir(target).map_err(|e| Error::io(path.display(), "read", e))
+}
+
+/// Read a whole text file (at most [`crate::error::MAX_INPUT_BYTES`]), as an [`Error::Io`] naming it on
+/// failure; a file that is not UTF-8 text is an input error naming the byte offset.
+///
+/// Under a root ([`confine_to`], `pkm serve`) only regular files inside it are
+/// read, at most [`MAX_CONFINED_BYTES`].
+pub fn read_text(path: &std::path::Path) -> Result<String> {
+    use std::io::Read;
+    let (file, cap) = open(path)?;
+    let mut bytes = Vec::new();
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path.display(), "read", e))?;
+    if bytes.len() as u64 > cap {
+        return Err(Error::input(format!(
+            "{}: larger than the limit of {} MiB",
+            path.display(),
+            cap / (1024 * 1024)
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        Error::input(format!(
+            "{}: not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+    })
 }

@@ -15,7 +15,7 @@ impl Trajectory {
             .and_then(|e| e.to_str())
             .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
         if is_toml {
-            let text = crate::error::read_text(file)?;
+            let text = crate::files::read_text(file)?;
             if crate::exercise::Prescription::is_prescription_toml(&text) {
                 return crate::exercise::generate::from_file(file)?.trajectory();
             }

@@ -135,7 +135,7 @@ impl WrenchBox {
 
     /// Read a wrench polytope file (see [`WrenchBox::from_toml_str`]).
     pub fn from_toml_file(path: &std::path::Path) -> Result<WrenchBox> {
-        let text = crate::error::read_text(path).map_err(|e| match e {
+        let text = crate::files::read_text(path).map_err(|e| match e {
             // An input error, so that the option that named the file can say so.
             Error::Io { .. } => Error::input(format!("cannot read the wrench polytope: {e}")),
             e => e,

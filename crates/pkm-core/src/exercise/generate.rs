@@ -568,7 +568,7 @@ impl Exercise {
 /// Read a prescription file and generate it (its patient file is found relative to it); the
 /// name defaults to the file's stem.
 pub fn from_file(path: &std::path::Path) -> Result<Exercise> {
-    let text = crate::error::read_text(path)?;
+    let text = crate::files::read_text(path)?;
     let source = path.display().to_string();
     let mut p = Prescription::from_toml_str(&text, &source)?;
     let patient = p

@@ -290,7 +290,7 @@ impl Patient {
 
     /// Read a patient file.
     pub fn from_file(path: &std::path::Path) -> Result<Patient> {
-        let text = crate::error::read_text(path)?;
+        let text = crate::files::read_text(path)?;
         Patient::from_toml_str(&text, &path.display().to_string())
     }
 

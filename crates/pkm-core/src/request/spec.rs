@@ -118,7 +118,7 @@ impl ModelSpec {
                 p.to_ascii_lowercase(),
             )
         } else if let Some(f) = &self.geometry_file {
-            let text = crate::error::read_text(f)?;
+            let text = crate::files::read_text(f)?;
             (
                 Geometry::from_toml_str_with(&text, &f.display().to_string(), &|n| {
                     robot.layout(n)
@@ -686,5 +686,5 @@ fn catalogue_file(spec: &str, robot: &Robot, field: &str) -> Result<crate::holes
         )
         .into());
     }
-    crate::holes::Catalogue::from_toml_str(&crate::error::read_text(path)?, spec)
+    crate::holes::Catalogue::from_toml_str(&crate::files::read_text(path)?, spec)
 }

@@ -122,7 +122,7 @@ impl StudyRequest {
     pub fn setup(&self, robot: &crate::robot::Robot) -> Result<StudySetup> {
         self.validate()?;
         let text = match &self.file {
-            Some(f) => Some(crate::error::read_text(f)?),
+            Some(f) => Some(crate::files::read_text(f)?),
             None => None,
         };
         let source = self.file.as_ref().map(|f| f.display().to_string());

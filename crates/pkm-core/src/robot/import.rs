@@ -202,6 +202,6 @@ pub fn import_lab_config_file(file: &std::path::Path, robot_key: &str) -> Result
             )));
         }
     }
-    let text = crate::error::read_text(file)?;
+    let text = crate::files::read_text(file)?;
     import_lab_config(&text, &file.display().to_string(), robot_key)
 }

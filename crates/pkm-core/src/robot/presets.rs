@@ -272,7 +272,7 @@ impl Robot {
         }
         let path = std::path::Path::new(spec);
         if crate::files::exists(path) {
-            let text = crate::error::read_text(path)?;
+            let text = crate::files::read_text(path)?;
             return Robot::from_toml_str(&text, spec);
         }
         Err(Error::input(format!(

@@ -95,7 +95,7 @@ impl ForceSeries {
 
     /// Read a force file (see [`ForceSeries::from_text`]).
     pub fn from_file(file: &std::path::Path) -> Result<ForceSeries> {
-        let text = crate::error::read_text(file)?;
+        let text = crate::files::read_text(file)?;
         ForceSeries::from_text(&text, &file.display().to_string())
     }
 

@@ -64,7 +64,7 @@ pub(crate) fn parse_table<const N: usize>(text: &str, source: &str) -> Result<Ve
 
 /// Read a lab file of four columns.
 pub fn read_rows(path: &Path) -> Result<Vec<[f64; 4]>> {
-    let text = crate::error::read_text(path)?;
+    let text = crate::files::read_text(path)?;
     parse_rows(&text, &path.display().to_string())
 }
 

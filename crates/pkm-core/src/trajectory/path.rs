@@ -628,7 +628,7 @@ impl Path {
 
     /// Read and parse a TOML file (see [`Path::from_toml_str`]).
     pub fn from_toml_file(file: &std::path::Path) -> Result<Path> {
-        let text = crate::error::read_text(file)?;
+        let text = crate::files::read_text(file)?;
         let source = file.display().to_string();
         let spec: PathSpec =
             toml::from_str(&text).map_err(|e| crate::error::toml_error(&text, &source, &e))?;

@@ -346,7 +346,7 @@ impl Recorded {
     /// A file whose rows have five numbers is a timed pose file: `t x z θ ψ` (s, m, m, rad, rad)
     /// with strictly increasing t.
     pub fn from_cart_file(file: &std::path::Path) -> Result<Recorded> {
-        let text = crate::error::read_text(file)?;
+        let text = crate::files::read_text(file)?;
         let name = file
             .file_stem()
             .and_then(|s| s.to_str())

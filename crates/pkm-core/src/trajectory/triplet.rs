@@ -151,7 +151,7 @@ pub fn read_triplet(
             .iter()
             .any(|(_, pre)| pre.iter().any(|x| name.starts_with(x)));
         if wanted && p.is_file() {
-            files.push((name.to_string(), crate::error::read_text(&p)?));
+            files.push((name.to_string(), crate::files::read_text(&p)?));
         }
     }
     read_triplet_texts(&folder.display().to_string(), &files, robot, model)

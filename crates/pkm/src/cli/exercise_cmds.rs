@@ -383,7 +383,7 @@ pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32
             run_prescription(model, p, None, &a.output)
         }
         ExerciseCommand::Run(a) => {
-            let text = pkm_core::error::read_text(&a.file)?;
+            let text = pkm_core::files::read_text(&a.file)?;
             let source = a.file.display().to_string();
             let mut p = Prescription::from_toml_str(&text, &source)?;
             if p.name.is_none() && a.output.name.is_none() && a.output.out.is_none() {

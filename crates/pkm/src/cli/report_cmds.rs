@@ -25,7 +25,7 @@ pub fn parse_layout(robot: &pkm_core::robot::Robot, spec: &str) -> Result<(Geome
     }
     let p = std::path::Path::new(spec);
     if p.is_file() {
-        let text = pkm_core::error::read_text(p)?;
+        let text = pkm_core::files::read_text(p)?;
         return Ok((
             Geometry::from_toml_str_with(&text, spec, &|n| robot.layout(n))?,
             spec.to_string(),
