@@ -766,9 +766,19 @@ fn a_patient_made_from_height_fits_each_robot_at_its_home_pose() {
         2,
         "--mass and --side describe",
     );
+    for (args, said) in [
+        (["--height", "3"], "height must be in [1, 2.3] m"),
+        (["--height", "NaN"], "height must be in [1, 2.3] m, got NaN"),
+        (
+            ["--height", "-1.7"],
+            "height must be in [1, 2.3] m, got -1.7",
+        ),
+    ] {
+        pkm_fails(&[&["exercise", "patient"][..], &args].concat(), 2, said);
+    }
     pkm_fails(
-        &["exercise", "patient", "--height", "3"],
+        &["exercise", "patient", "--height", "1.75", "--mass", "-5"],
         2,
-        "height must be in [1, 2.3] m",
+        "mass must be in [20, 250] kg, got -5",
     );
 }

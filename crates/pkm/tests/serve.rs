@@ -807,6 +807,21 @@ fn only_the_token_holder_on_this_server_s_own_origin_gets_in() {
         2,
         "--token: a token is printable ASCII",
     );
+    common::pkm_fails(
+        &["serve", "--root", "/no/such/folder"],
+        2,
+        "--root: /no/such/folder: cannot resolve",
+    );
+    common::pkm_fails(
+        &["serve", "--root", "/etc/hostname"],
+        2,
+        "the root must be a folder",
+    );
+    common::pkm_fails(
+        &["serve", "--timeout", "0"],
+        2,
+        "--timeout: 0 s is not in 1..=3600",
+    );
 }
 
 #[test]

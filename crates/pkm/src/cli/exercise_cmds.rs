@@ -21,11 +21,11 @@ pub enum ExerciseCommand {
     /// typical leg). Printed, or written with --out.
     Patient {
         /// Body height (m): thigh 0.245 H, tibia 0.246 H (Winter 2009).
-        #[arg(long, value_name = "M")]
+        #[arg(long, value_name = "M", allow_hyphen_values = true)]
         height: Option<f64>,
         /// Body mass (kg): the shank (0.0465 M) and foot (0.0145 M) weigh on the platform
         /// (Dempster 1955). Needs --height.
-        #[arg(long, value_name = "KG")]
+        #[arg(long, value_name = "KG", allow_hyphen_values = true)]
         mass: Option<f64>,
         /// The leg in the boot. Needs --height.
         #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["right", "left"]))]

@@ -775,7 +775,10 @@ pub fn serve_cmd(a: &ServeArgs) -> Result<i32> {
         Some(r) => r.clone(),
         None => std::env::current_dir().map_err(|e| Error::io(".", "resolve", e))?,
     };
-    pkm_core::files::confine_to(&root).map_err(|e| e.context("--root"))?;
+    pkm_core::files::confine_to(&root).map_err(|e| match e {
+        Error::Io { .. } => Error::input(format!("--root: {e}")),
+        e => e.context("--root"),
+    })?;
     // Each request's memory bounded: a check keeps about 1.4 kB per sample.
     pkm_core::trajectory::sampling::limit_samples(SERVER_SAMPLE_LIMIT);
     if !ip.is_loopback() {
