@@ -8,39 +8,16 @@ use pkm_core::request::{
     OptimizeRequest, PlanRequest, PoseRequest, StudyRequest,
 };
 
-fn parsed<T: serde::de::DeserializeOwned>(data: &[u8]) -> Option<T> {
-    serde_json::from_slice::<T>(data).ok()
+/// Parse `data` as each request type and validate what parses.
+macro_rules! each_request {
+    ($data:expr; $($t:ty),+) => {
+        $(if let Ok(r) = serde_json::from_slice::<$t>($data) {
+            let _ = r.validate();
+        })+
+    };
 }
 
 fuzz_target!(|data: &[u8]| {
-    if let Some(r) = parsed::<PoseRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<FkRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<CheckRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<ExerciseRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<ExportRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<CertifyRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<OptimizeRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<HolesRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<PlanRequest>(data) {
-        let _ = r.validate();
-    }
-    if let Some(r) = parsed::<StudyRequest>(data) {
-        let _ = r.validate();
-    }
+    each_request!(data; PoseRequest, FkRequest, CheckRequest, ExerciseRequest, ExportRequest,
+        CertifyRequest, OptimizeRequest, HolesRequest, PlanRequest, StudyRequest);
 });

@@ -278,11 +278,25 @@ pub fn error_of(e: &Error) -> (StatusCode, RequestError) {
 }
 
 /// Stops a job when the client waiting for it goes away before it ends.
-pub struct CancelOnDrop(pub CancelToken);
+pub struct CancelOnDrop(Option<CancelToken>);
+
+impl CancelOnDrop {
+    /// Watch `token`.
+    pub fn new(token: CancelToken) -> CancelOnDrop {
+        CancelOnDrop(Some(token))
+    }
+
+    /// The job ended: dropping the guard stops nothing.
+    pub fn disarm(mut self) {
+        self.0 = None;
+    }
+}
 
 impl Drop for CancelOnDrop {
     fn drop(&mut self) {
-        self.0.cancel();
+        if let Some(t) = &self.0 {
+            t.cancel();
+        }
     }
 }
 

@@ -606,10 +606,10 @@ async fn question(
         Err(r) => return r,
     };
     // The client going away (this future or the stream dropped) stops the job.
-    let guard = CancelOnDrop(started.token.clone());
+    let guard = CancelOnDrop::new(started.token.clone());
     if !stream {
         let r = jobs::outcome(started.updates).await;
-        drop(guard);
+        guard.disarm();
         return match r {
             Ok(v) => Json(v).into_response(),
             Err(e) => failure(&e),
@@ -670,7 +670,7 @@ fn event_stream(
             if last {
                 // Ended: nothing to stop any more.
                 if let Some(g) = guard {
-                    std::mem::forget(g);
+                    g.disarm();
                 }
                 if let Some(f) = on_end {
                     f();
@@ -719,7 +719,9 @@ async fn job_events(State(state): State<AppState>, Path(id): Path<String>) -> Re
         Err(r) => return r,
     };
     let runner = state.runner.clone();
-    event_stream(updates, CancelOnDrop(token), move || runner.forget(&id))
+    event_stream(updates, CancelOnDrop::new(token), move || {
+        runner.forget(&id)
+    })
 }
 
 /// `DELETE /api/jobs/{id}`: cancel that job alone.
