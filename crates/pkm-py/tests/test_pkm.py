@@ -353,13 +353,13 @@ def test_ctrl_c_stops_a_check_of_many_builds(robot):
 
 
 def test_the_readmes_python_example_runs():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = (ROOT / "crates" / "pkm-py" / "README.md").read_text(encoding="utf-8")
     section = text[text.index("## Python: `import pkm`"):]
     code = section[section.index("```python") + len("```python"):]
     code = code[: code.index("```")]
     code = code.replace("progress=print", "progress=lambda n: None")
     namespace = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+    exec(compile(code, "crates/pkm-py/README.md", "exec"), namespace)
     assert namespace["r"].kind == "check" and namespace["best"].feasible
 
 

@@ -410,7 +410,7 @@ fn a_tolerance_keeps_only_layouts_whose_every_build_passes() {
 #[test]
 fn the_readmes_catalogue_example_is_a_valid_catalogue() {
     let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../GUIDE.md")).unwrap();
     let at = readme.find("**Catalogue files**").expect("the section");
     let start = readme[at..].find("```toml").unwrap() + at + 8;
     let end = readme[start..].find("```").unwrap() + start;

@@ -251,12 +251,12 @@ fn a_closed_or_full_standard_output_ends_quietly() {
 #[test]
 fn the_readmes_trajectory_example_is_a_valid_file() {
     let readme = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../GUIDE.md"),
     )
     .unwrap();
     let at = readme
         .find("name = \"my-exercise\"")
-        .expect("the example is in the README");
+        .expect("the example is in GUIDE.md");
     let start = readme[..at].rfind("```toml").unwrap() + "```toml".len();
     let end = start + readme[start..].find("```").unwrap();
     let text: String = readme[start..end]

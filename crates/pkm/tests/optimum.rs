@@ -129,7 +129,7 @@ fn seeds_flag_reports_the_spread() {
 
 #[test]
 fn angle_corners_add_sixteen_starts_each_and_reach_tr1s_eleven_number_optimum() {
-    // Tr1's best 11-number layout: 106,057.7 N² in long runs (README, BENCHMARKS.md).
+    // Tr1's best 11-number layout: 106,057.7 N² in long runs (GUIDE.md, BENCHMARKS.md).
     let v: Value = pkm_json(
         &[
             "optimize",

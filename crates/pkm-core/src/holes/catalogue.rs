@@ -341,7 +341,7 @@ impl Catalogue {
         Ok(())
     }
 
-    /// Parse a catalogue file (see the README): `[base]` and `[mobile]` tables with `limb1`,
+    /// Parse a catalogue file (see GUIDE.md): `[base]` and `[mobile]` tables with `limb1`,
     /// `limb2`, `limb3` (and `limb4` on the base), each a list of holes or a grid, an optional
     /// `[configurations]` table of 11-number layouts (m and deg, in the order of
     /// [`crate::robot::GEOMETRY_NAMES`]) and an optional `[extent]`. Errors name the file, the
