@@ -91,6 +91,7 @@ pub mod prelude;
 pub mod request;
 pub mod robot;
 pub mod scalar;
+pub mod session;
 pub mod singularity;
 pub mod sources;
 pub mod statics;

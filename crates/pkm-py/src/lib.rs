@@ -14,7 +14,7 @@ use pkm_core::design::SolverKind;
 use pkm_core::kinematics::Pose;
 use pkm_core::request::{
     CertifyRequest, CheckRequest, ExerciseSpec, FkRequest, HolesRequest, LimitsSpec, LoadSpec,
-    ModelSpec, OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, StudyRequest,
+    ModelSpec, OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, SessionRequest, StudyRequest,
 };
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
 use pkm_core::statics::{ExternalLoad, PoseMotion, StaticsOptions};
@@ -1316,6 +1316,36 @@ fn fk_all(
     PkmResult::of("fk_all", &answer, any)
 }
 
+/// `pkm session DIR --json`: a session the lab controller recorded (its recorder folder), read
+/// back against the model: forward kinematics against the controller's, singularity margins
+/// reached, tracking, the motion capture, the evader, the commanded forces. `feasible` is True
+/// when no command reached the clamp.
+#[pyfunction]
+#[pyo3(signature = (robot, geometry, dir, *, from_s = None, to_s = None, newton_per_volt = None, traces = false))]
+#[allow(clippy::too_many_arguments)]
+fn session(
+    py: Python<'_>,
+    robot: &Robot,
+    geometry: &Geometry,
+    dir: std::path::PathBuf,
+    from_s: Option<f64>,
+    to_s: Option<f64>,
+    newton_per_volt: Option<[f64; 4]>,
+    traces: bool,
+) -> PyResult<PkmResult> {
+    let request = SessionRequest {
+        model: model_spec(robot, geometry),
+        dir,
+        from_s,
+        to_s,
+        newton_per_volt,
+        traces,
+    };
+    let answer = ok(py.detach(|| request.run()))?;
+    let clear = !answer.forces.as_ref().is_some_and(|f| f.saturated);
+    PkmResult::of("session", &answer, clear)
+}
+
 /// The module `pkm._pkm`.
 /// A patient: a patient file's path, or a dict of its keys.
 fn patient_of(py: Python<'_>, patient: &Bound<'_, PyAny>) -> PyResult<pkm_core::exercise::Patient> {
@@ -1474,6 +1504,7 @@ fn _pkm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(certify, m)?)?;
     m.add_function(wrap_pyfunction!(fk_all, m)?)?;
+    m.add_function(wrap_pyfunction!(session, m)?)?;
     m.add_function(wrap_pyfunction!(exercise, m)?)?;
     m.add_function(wrap_pyfunction!(inspect, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -544,3 +544,23 @@ def test_exercise_generates_the_prescription_as_at_the_shell(robot, tmp_path):
         pkm.exercise("knee-extension", str(patient), from_deg=90, to_deg=80, speed_deg_s=10, shift_mm=3)
     with pytest.raises(TypeError):
         pkm.exercise("knee-extension", 5, from_deg=90, to_deg=80, speed_deg_s=10)
+
+
+def test_session_equals_the_cli_and_refuses_a_bad_window(robot):
+    folder = SHARED / "data" / "upv-lab" / "sessions" / "exp_16_03_2021-13_22_25"
+    if not folder.is_dir():
+        if os.environ.get("CI"):
+            raise AssertionError(f"{folder} is missing in CI")
+        pytest.skip("the lab's sessions are absent")
+    cf1 = pkm.Geometry.preset("cf1")
+    s = pkm.session(robot, cf1, str(folder))
+    assert s.kind == "session" and s.feasible
+    assert s.to_dict() == cli_json("session", str(folder), "--geometry", "cf1", "--json")
+    assert s["fk"]["max_residual_m"] <= 1e-4
+    assert s["evader"]["max_change_m"][2] > 0.005
+    w = pkm.session(robot, cf1, str(folder), from_s=10.0, to_s=20.0, traces=True)
+    assert w["window_s"] == [10.0, 20.0] and len(w["traces"]["fk_t"]) > 900
+    with pytest.raises(ValueError, match="to_s"):
+        pkm.session(robot, cf1, str(folder), from_s=20.0, to_s=10.0)
+    with pytest.raises(ValueError, match="newton_per_volt"):
+        pkm.session(robot, cf1, str(folder), newton_per_volt=[1, 1, 1, -1])

@@ -10,6 +10,7 @@ pub mod fs;
 pub mod html;
 pub mod plot;
 pub mod sections;
+pub mod session;
 pub mod study_tables;
 pub mod table;
 pub mod text;

@@ -882,6 +882,23 @@ fn paths_outside_the_root_are_refused_without_a_byte_of_the_file() {
     );
     assert_eq!(code, 400, "{e}");
     assert!(e.to_string().contains("outside the server's root"), "{e}");
+    // A session folder: inside the root it is read, outside refused as the field `dir`.
+    std::fs::create_dir_all(root.join("sess")).unwrap();
+    std::fs::write(
+        root.join("sess/joint_position.txt"),
+        "time_sec\ttime_nanosec\tjoint_position_0\tjoint_position_1\tjoint_position_2\t\
+         joint_position_3\n1\t0\t0.706355\t0.696049\t0.673035\t0.658239\n\
+         1\t10000000\t0.706355\t0.696049\t0.673035\t0.658239\n",
+    )
+    .unwrap();
+    let (code, a) = server.post("session", r#"{"dir": "sess"}"#);
+    assert_eq!(code, 200, "{a}");
+    assert_eq!(a["fk"]["rows"], 2, "{a}");
+    for dir in ["/etc", "sess/../..", "fifo.txt"] {
+        let (code, e) = server.post("session", &serde_json::json!({"dir": dir}).to_string());
+        assert_eq!(code, 400, "{dir}: {e}");
+        assert_eq!(e["field"], "dir", "{dir}: {e}");
+    }
     std::fs::remove_dir_all(&root).ok();
 }
 

@@ -34,6 +34,7 @@ pub mod fk;
 pub mod holes;
 pub mod optimize;
 pub mod pose;
+pub mod session;
 pub mod spec;
 pub mod study;
 pub mod track;
@@ -52,6 +53,7 @@ pub use holes::{
 };
 pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
 pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MAX_RATE};
+pub use session::SessionRequest;
 pub use spec::{
     catalogue_for, CatalogueSpec, CatalogueText, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec,
     ResolvedExercise, RobotSpec, SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,

@@ -250,6 +250,18 @@ def fk_all(
     *,
     profile: Optional[str] = None,
 ) -> PkmResult: ...
+def session(
+    robot: Robot,
+    geometry: Geometry,
+    dir: Union[str, "PathLike[str]"],
+    *,
+    from_s: Optional[float] = None,
+    to_s: Optional[float] = None,
+    newton_per_volt: Optional[Sequence[float]] = None,
+    traces: bool = False,
+) -> PkmResult:
+    """A recorded session read back against the model (``pkm session DIR --json``)."""
+    ...
 def exercise(
     kind: str,
     patient: Union[str, "PathLike[str]", Dict[str, Any]],

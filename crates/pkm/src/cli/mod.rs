@@ -10,6 +10,7 @@ mod holes_cmds;
 mod model_cmds;
 mod progress;
 mod report_cmds;
+mod session_cmds;
 mod traj_cmds;
 
 use clap::{Args, Parser, Subcommand};
@@ -182,6 +183,10 @@ pub enum Command {
     Plan(holes_cmds::PlanArgs),
     /// Write a self-contained HTML report (with its SVG figures) for exercises on a layout.
     Report(report_cmds::ReportArgs),
+    /// Read a session the lab controller recorded back against the model: forward kinematics
+    /// of the measured lengths against the controller's, the singularity margins reached,
+    /// tracking, the motion capture, the singularity evader, the forces commanded.
+    Session(session_cmds::SessionArgs),
     /// A local web server: the interactive designer page and a JSON API over the same
     /// questions (`POST /api/<question>` with a request JSON, see --print-request).
     Serve(crate::serve::ServeArgs),
@@ -268,6 +273,9 @@ fn flag_of(field: &str) -> String {
         "limits" => "--stroke-margin-mm/--angle-margin-deg".into(),
         "sampling.from" => "--from/--to".into(),
         "rate_hz" => "--rate".into(),
+        "from_s" => "--from".into(),
+        "to_s" => "--to".into(),
+        "dir" => "DIR".into(),
         f if f.starts_with('-') => f.into(),
         f => format!("--{}", f.rsplit('.').next().unwrap_or(f).replace('_', "-")),
     }
@@ -315,6 +323,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
                 | Command::Holes(_)
                 | Command::Plan(_)
                 | Command::Export(_)
+                | Command::Session(_)
         ) || matches!(
             &cli.command,
             Command::Exercise(c) if exercise_cmds::states_a_request(c)
@@ -322,7 +331,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         if !asks {
             return Err(Error::input(
                 "--print-request: this command is not a question the server answers (pose, fk, \
-                 check, certify, optimize, study, holes, plan, export, exercise)",
+                 check, certify, optimize, study, holes, plan, export, exercise, session)",
             ));
         }
         PRINT_REQUEST.store(true, std::sync::atomic::Ordering::Relaxed);
@@ -396,6 +405,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Export(a) => traj_cmds::export_cmd(&cli.model, a),
         Command::Plot(a) => report_cmds::plot_cmd(&cli.model, a),
         Command::Report(a) => report_cmds::report_cmd(&cli.model, a),
+        Command::Session(a) => session_cmds::session_cmd(&cli.model, a),
         Command::Holes(a) => holes_cmds::holes_cmd(&cli.model, a),
         Command::Plan(a) => holes_cmds::plan_cmd(&cli.model, a),
         Command::Serve(a) => crate::serve::serve_cmd(a),

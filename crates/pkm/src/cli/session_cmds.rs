@@ -1,0 +1,251 @@
+//! `pkm session`: a session the lab controller recorded, read back against the model.
+
+use super::{print_json, print_request, print_text, ModelArgs};
+use clap::Args;
+use pkm_core::error::Result;
+use pkm_core::request::SessionRequest;
+use pkm_core::session::SessionAnswer;
+use std::fmt::Write;
+use std::path::PathBuf;
+
+/// Arguments of `pkm session`.
+#[derive(Debug, Args)]
+pub struct SessionArgs {
+    /// The recorder folder: `joint_position.txt`, `x_coord.txt`, `x_mocap.txt`, `ref_pose.txt`,
+    /// `ref_pose_mod.txt`, `vc_des.txt`, `control_action.txt`, `ang_ots.txt`, `jac_det.txt`, …
+    /// (tab-separated, a header, the ROS clock's `time_sec time_nanosec` then the values); a
+    /// missing file leaves its section out.
+    pub dir: PathBuf,
+    /// Analyse from this time on (s from the session's first stamp).
+    #[arg(long, value_name = "S")]
+    pub from: Option<f64>,
+    /// Up to this time (s from the session's first stamp).
+    #[arg(long, value_name = "S")]
+    pub to: Option<f64>,
+    /// The controller's force per command volt, limbs 1-4 (N/V).
+    #[arg(
+        long,
+        value_name = "K1,K2,K3,K4",
+        default_value = "28.4628,28.4628,28.4628,246.6779"
+    )]
+    pub newton_per_volt: String,
+    /// Write an HTML report (`report.html` and its SVG figures) into this folder: the session's
+    /// margins, tracking, motion capture, evader and forces against time (the paper's Figure 17
+    /// is its OTS plot).
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(super) fn session_cmd(model: &ModelArgs, a: &SessionArgs) -> Result<i32> {
+    let request = SessionRequest {
+        model: model.spec()?,
+        dir: a.dir.clone(),
+        from_s: a.from,
+        to_s: a.to,
+        newton_per_volt: Some(pkm_core::robot::parse_list::<4>(
+            &a.newton_per_volt,
+            "--newton-per-volt",
+        )?),
+        traces: a.report.is_some(),
+    };
+    if print_request(&request)? {
+        return Ok(0);
+    }
+    let mut answer = request.run()?;
+    if let Some(path) = &a.report {
+        pkm_report::session::write_report(&answer, path)?;
+        answer.traces = None;
+    }
+    if a.json {
+        print_json(&answer)?;
+    } else {
+        print_text(&describe(&answer))?;
+        if let Some(path) = &a.report {
+            eprintln!("pkm: wrote {}", path.display());
+        }
+    }
+    Ok(0)
+}
+
+fn mm4(v: &[f64; 4]) -> String {
+    v.iter()
+        .map(|x| format!("{:.2}", x * 1000.0))
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+fn n4(v: &[f64; 4]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.1}"))
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+/// The text answer: one paragraph per section, limbs 1-4 separated by slashes.
+pub(crate) fn describe(s: &SessionAnswer) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "session {}: {:.2} s (analysed {:.2}..{:.2} s), robot {}, layout {}",
+        s.dir, s.duration_s, s.window_s[0], s.window_s[1], s.robot, s.layout
+    );
+    let sig: Vec<String> = s
+        .signals
+        .iter()
+        .map(|g| format!("{} {} rows ({:.0} Hz)", g.name, g.rows, g.rate_hz))
+        .collect();
+    let _ = writeln!(o, "signals: {}", sig.join(", "));
+    if !s.missing.is_empty() {
+        let _ = writeln!(o, "not recorded: {}", s.missing.join(", "));
+    }
+    if let Some(f) = &s.fk {
+        let _ = write!(
+            o,
+            "forward kinematics: {} rows solved from the previous pose, det Φx changes sign {} time(s)",
+            f.rows, f.mode_changes
+        );
+        if let (Some(n), Some(p), Some(a)) = (f.compared_rows, f.max_residual_m, f.max_residual_deg)
+        {
+            let _ = write!(
+                o,
+                "; against the controller's x_coord ({n} rows): ≤ {:.4} mm in x, z and ≤ {:.5}° in θ, ψ",
+                p * 1000.0,
+                a
+            );
+        }
+        let _ = writeln!(o);
+    }
+    if let Some(g) = &s.singularity {
+        let _ = write!(
+            o,
+            "singularity: min |det Φx| {:.4} at t = {:.2} s, min OTS {:.2}° at t = {:.2} s",
+            g.min_abs_det, g.t_min_abs_det, g.min_ots_deg, g.t_min_ots
+        );
+        if let (Some(d), Some(ot)) = (g.controller_min_abs_det, g.controller_min_ots_deg) {
+            let _ = write!(o, " (the controller logged {d:.4} and {ot:.2}°)");
+        }
+        let _ = write!(
+            o,
+            "; near singular ({}) for {:.2} s",
+            g.criterion.describe(),
+            g.near_singular_s
+        );
+        if let Some(c) = g.controller_near_singular_s {
+            let _ = write!(o, " ({c:.2} s by the controller's own values)");
+        }
+        let _ = writeln!(o);
+        if let Some(m) = &g.at_mocap {
+            let _ = write!(
+                o,
+                "at the motion-capture poses: min |det Φx| {:.4} at t = {:.2} s, min OTS {:.2}° at \
+                 t = {:.2} s, det Φx changes sign {} time(s), near singular for {:.2} s",
+                m.min_abs_det, m.t_min_abs_det, m.min_ots_deg, m.t_min_ots, m.det_sign_changes,
+                m.near_singular_s
+            );
+            if let (Some(d), Some(a)) = (
+                m.controller_det_max_difference,
+                m.controller_ots_max_difference_deg,
+            ) {
+                let _ = write!(
+                    o,
+                    " (the controller's jac_det and ang_ots are these within {d:.1e} and {a:.1e}°: \
+                     it computes them at the mocap pose)"
+                );
+            }
+            let _ = writeln!(o);
+        }
+    }
+    if let Some(t) = &s.tracking {
+        for e in std::iter::once(&t.planned).chain(&t.modified) {
+            let _ = writeln!(
+                o,
+                "tracking ({} − measured, mm, limbs 1-4): max {}, rms {}; measured {:.3} s behind \
+                 at best (rms {})",
+                e.reference,
+                mm4(&e.max_error_m),
+                mm4(&e.rms_error_m),
+                e.lag_s,
+                mm4(&e.rms_error_at_lag_m)
+            );
+        }
+    }
+    if let Some(m) = &s.mocap {
+        let _ = writeln!(
+            o,
+            "motion capture ({} rows): IK(mocap) − measured rms {} mm, max {} mm, mean {} mm; \
+             FK(measured) − mocap rms x {:.2} mm, z {:.2} mm, θ {:.3}°, ψ {:.3}°; best lag {:.3} s \
+             (rms {} mm)",
+            m.rows,
+            mm4(&m.ik_rms_m),
+            mm4(&m.ik_max_m),
+            mm4(&m.ik_mean_m),
+            m.pose_rms[0] * 1000.0,
+            m.pose_rms[1] * 1000.0,
+            m.pose_rms[2].to_degrees(),
+            m.pose_rms[3].to_degrees(),
+            m.lag_s,
+            mm4(&m.ik_rms_at_lag_m)
+        );
+    }
+    if let Some(e) = &s.evader {
+        let spans: Vec<String> = e
+            .intervals
+            .iter()
+            .take(6)
+            .map(|[a, b]| format!("{a:.2}-{b:.2} s"))
+            .collect();
+        let _ = writeln!(
+            o,
+            "evader: changed the reference on {} of {} rows, {:.2} s{}{}; largest change {} mm{}",
+            e.modified_rows,
+            e.rows,
+            e.modified_s,
+            if spans.is_empty() { "" } else { " in " },
+            spans.join(", "),
+            mm4(&e.max_change_m),
+            e.vc_des_nonzero_s
+                .map(|v| format!("; vc_des non-zero {v:.2} s"))
+                .unwrap_or_default()
+        );
+    }
+    if let Some(f) = &s.forces {
+        let _ = write!(o, "forces (command × N/V): max |F| {} N", n4(&f.max_abs_n));
+        if let (Some(c), Some(h)) = (&f.capacity_n, &f.headroom_n) {
+            let _ = write!(o, ", capacity {} N, headroom {} N", n4(c), n4(h));
+        }
+        if f.saturated {
+            let limbs: Vec<String> = f
+                .saturated_limb_s
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| **s > 0.0)
+                .map(|(i, s)| format!("limb {} {s:.2} s", i + 1))
+                .collect();
+            let _ = write!(
+                o,
+                "; at the ±{} V clamp for {:.2} s ({})",
+                f.clamp_v,
+                f.saturated_s,
+                limbs.join(", ")
+            );
+        } else {
+            let _ = write!(o, "; never at the ±{} V clamp", f.clamp_v);
+        }
+        if let (Some(g), Some(d)) = (&f.predicted_gravity_max_abs_n, &f.mean_minus_gravity_n) {
+            let _ = write!(
+                o,
+                "; the model's gravity force ≤ {} N, commanded − gravity on average {} N",
+                n4(g),
+                n4(d)
+            );
+        }
+        let _ = writeln!(o);
+    }
+    for n in &s.notes {
+        let _ = writeln!(o, "note: {n}");
+    }
+    o
+}

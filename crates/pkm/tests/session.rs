@@ -1,0 +1,466 @@
+//! `pkm session`: the lab's two recorded sessions of the 3UPS-RPU on CF1, each figure checked
+//! against a computation written here from the raw files (its own parser, alignment and
+//! sums), and hostile folders refused with file, line and column.
+
+mod common;
+use common::{lab_file, pkm, pkm_fails, pkm_json};
+use pkm_core::kinematics::Pose;
+use pkm_core::linalg::det4;
+use pkm_core::model::Model;
+use pkm_core::singularity::ots_index;
+use std::path::{Path, PathBuf};
+
+const SESSIONS: [&str; 2] = ["exp_16_03_2021-13_22_25", "exp_24_03_2021-14_23_09"];
+
+/// A recorder file: (absolute time in ns, values).
+fn table(dir: &Path, name: &str) -> Vec<(i128, Vec<f64>)> {
+    let text = std::fs::read_to_string(dir.join(format!("{name}.txt"))).unwrap();
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let f: Vec<&str> = l.split('\t').collect();
+            let t = f[0].parse::<i128>().unwrap() * 1_000_000_000 + f[1].parse::<i128>().unwrap();
+            (t, f[2..].iter().map(|v| v.parse().unwrap()).collect())
+        })
+        .collect()
+}
+
+/// The session's time zero: the earliest stamp of any file.
+fn start(dir: &Path) -> i128 {
+    [
+        "joint_position",
+        "joint_velocity",
+        "x_coord",
+        "x_mocap",
+        "ref_pose",
+        "ref_pose_mod",
+        "vc_des",
+        "control_action",
+        "ang_ots",
+        "jac_det",
+    ]
+    .iter()
+    .map(|n| table(dir, n)[0].0)
+    .min()
+    .unwrap()
+}
+
+/// `rows` linearly interpolated at `t` (None outside).
+fn interp(rows: &[(i128, Vec<f64>)], t: i128) -> Option<Vec<f64>> {
+    let k = rows.iter().position(|r| r.0 >= t)?;
+    if rows[k].0 == t || k == 0 {
+        return (rows[k].0 == t).then(|| rows[k].1.clone());
+    }
+    let (a, b) = (&rows[k - 1], &rows[k]);
+    let w = (t - a.0) as f64 / (b.0 - a.0) as f64;
+    Some(a.1.iter().zip(&b.1).map(|(x, y)| x + w * (y - x)).collect())
+}
+
+fn latest(rows: &[(i128, Vec<f64>)], t: i128) -> Option<&Vec<f64>> {
+    rows.iter().rev().find(|r| r.0 <= t).map(|r| &r.1)
+}
+
+fn session(name: &str) -> Option<(PathBuf, serde_json::Value)> {
+    let dir = lab_file(&format!("sessions/{name}"))?;
+    let v = pkm_json(
+        &[
+            "session",
+            dir.to_str().unwrap(),
+            "--geometry",
+            "cf1",
+            "--json",
+        ],
+        0,
+    );
+    Some((dir, v))
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn forward_kinematics_of_the_encoders_meets_the_controllers_poses() {
+    for name in SESSIONS {
+        let Some((_, v)) = session(name) else { return };
+        let fk = &v["fk"];
+        assert!(f(&fk["max_residual_m"]) <= 1e-4, "{name}: {fk}");
+        assert!(f(&fk["max_residual_deg"]) <= 0.01, "{name}: {fk}");
+        assert_eq!(fk["mode_changes"], 0, "{name}");
+        assert!(fk["compared_rows"].as_u64().unwrap() > 4000);
+        assert!(fk.get("lost_at_s").is_none());
+    }
+}
+
+#[test]
+fn singularity_margins_match_the_model_on_the_controllers_poses_and_its_own_log() {
+    let model = Model::preset("cf1").unwrap();
+    for name in SESSIONS {
+        let Some((dir, v)) = session(name) else {
+            return;
+        };
+        let s = &v["singularity"];
+        // Every fifth x_coord row, the model's indices computed here.
+        let rows = table(&dir, "x_coord");
+        let (mut det, mut ots) = (f64::INFINITY, f64::INFINITY);
+        for (_, p) in rows.iter().step_by(5) {
+            let j = model
+                .kinematics(&Pose::new(p[0], p[1], p[2], p[3]))
+                .jacobian;
+            det = det.min(det4(&j).abs());
+            ots = ots.min(ots_index(&j).min_deg);
+        }
+        let got = f(&s["min_abs_det"]);
+        assert!((got - det).abs() <= 0.03 * det, "{name}: {got} vs {det}");
+        assert!(
+            got <= det * (1.0 + 1e-4),
+            "the full sampling finds no larger minimum"
+        );
+        let got = f(&s["min_ots_deg"]);
+        assert!(
+            (got - ots).abs() <= 0.3 && got <= ots + 1e-12,
+            "{name}: {got} vs {ots}"
+        );
+        // MODEL.md: the robot passes |det Φx| ≈ 0.013.
+        assert!(
+            (0.012..0.014).contains(&f(&s["min_abs_det"])),
+            "{name}: {s}"
+        );
+        // The controller's own minima, read exactly.
+        let ang = table(&dir, "ang_ots");
+        let min_ots = ang
+            .iter()
+            .flat_map(|r| r.1.iter().copied())
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(f(&s["controller_min_ots_deg"]), min_ots, "{name}");
+        let jac = table(&dir, "jac_det");
+        let min_det = jac
+            .iter()
+            .map(|r| r.1[0].abs())
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(f(&s["controller_min_abs_det"]), min_det, "{name}");
+        // The controller computes both at the motion-capture pose: the model there agrees with
+        // its log to the files' rounding.
+        let m = &s["at_mocap"];
+        assert!(f(&m["controller_det_max_difference"]) < 1e-6, "{name}: {m}");
+        assert!(
+            f(&m["controller_ots_max_difference_deg"]) < 1e-3,
+            "{name}: {m}"
+        );
+        assert!((f(&m["min_abs_det"]) - min_det).abs() < 1e-6, "{name}: {m}");
+        let near = f(&s["near_singular_s"]);
+        assert!(near > 10.0 && near < f(&v["duration_s"]), "{name}: {near}");
+    }
+}
+
+#[test]
+fn tracking_mocap_evader_and_forces_match_an_independent_computation() {
+    let model = Model::preset("cf1").unwrap();
+    for name in SESSIONS {
+        let Some((dir, v)) = session(name) else {
+            return;
+        };
+        let t0 = start(&dir);
+        assert!((f(&v["start_epoch_s"]) - t0 as f64 * 1e-9).abs() < 1e-6);
+        let q = table(&dir, "joint_position");
+        // Tracking: ref_pose − the encoders interpolated at each reference stamp.
+        let r = table(&dir, "ref_pose");
+        let (mut sq, mut max, mut n) = ([0.0; 4], [0.0f64; 4], 0.0);
+        for (t, row) in &r {
+            let Some(m) = interp(&q, *t) else { continue };
+            n += 1.0;
+            for i in 0..4 {
+                let d = row[i] - m[i];
+                sq[i] += d * d;
+                max[i] = max[i].max(d.abs());
+            }
+        }
+        let tr = &v["tracking"];
+        assert_eq!(tr["reference"], "ref_pose");
+        for i in 0..4 {
+            assert!(
+                (f(&tr["max_error_m"][i]) - max[i]).abs() < 1e-9,
+                "{name} limb {i}"
+            );
+            assert!((f(&tr["rms_error_m"][i]) - (sq[i] / n).sqrt()).abs() < 1e-9);
+        }
+        // The measured lengths lag the reference by a few control ticks.
+        let lag = f(&tr["lag_s"]);
+        assert!((0.02..=0.1).contains(&lag), "{name}: lag {lag}");
+        assert_eq!(tr["modified"]["reference"], "ref_pose_mod");
+
+        // Motion capture: IK of the mocap pose − the encoders at its stamp.
+        let x = table(&dir, "x_mocap");
+        let (mut sq, mut n) = ([0.0; 4], 0.0);
+        for (t, p) in &x {
+            let Some(m) = interp(&q, *t) else { continue };
+            let l = model.kinematics(&Pose::new(p[0], p[1], p[2], p[3])).lengths;
+            n += 1.0;
+            for i in 0..4 {
+                sq[i] += (l[i] - m[i]).powi(2);
+            }
+        }
+        let mc = &v["mocap"];
+        let rms: Vec<f64> = sq.iter().map(|s| (s / n).sqrt()).collect();
+        for i in 0..4 {
+            assert!(
+                (f(&mc["ik_rms_m"][i]) - rms[i]).abs() < 1e-9,
+                "{name} limb {i}"
+            );
+        }
+        // MODEL.md: the model and the mocap disagree by about 1-2 mm per limb.
+        let mean = rms.iter().sum::<f64>() / 4.0;
+        assert!((0.0008..0.003).contains(&mean), "{name}: {rms:?}");
+
+        // The evader: each modified row against the latest planned row at or before it.
+        let md = table(&dir, "ref_pose_mod");
+        let (mut rows, mut secs, mut change) = (0, 0.0, [0.0f64; 4]);
+        for (k, (t, row)) in md.iter().enumerate() {
+            let Some(p) = latest(&r, *t) else { continue };
+            let d: Vec<f64> = (0..4).map(|i| row[i] - p[i]).collect();
+            if d.iter().any(|x| x.abs() > 5e-7) {
+                rows += 1;
+                if let Some(next) = md.get(k + 1) {
+                    secs += (next.0 - t) as f64 * 1e-9;
+                }
+                for i in 0..4 {
+                    change[i] = change[i].max(d[i].abs());
+                }
+            }
+        }
+        let e = &v["evader"];
+        assert_eq!(e["modified_rows"], rows, "{name}");
+        assert!((f(&e["modified_s"]) - secs).abs() < 1e-9, "{name}");
+        // MODEL.md: about 15 s, up to 6 mm on limbs 3 and 4 only.
+        assert!((14.0..16.0).contains(&secs), "{name}: {secs}");
+        for i in 0..4 {
+            assert!((f(&e["max_change_m"][i]) - change[i]).abs() < 1e-12);
+        }
+        assert!(change[0] < 1e-6 && change[1] < 1e-6);
+        assert!(change[2] > 0.005 && change[2] <= 0.0061 && change[3] > 0.005);
+        assert!(
+            (f(&e["vc_des_nonzero_s"]) - secs).abs() < 0.1,
+            "{name}: {e}"
+        );
+
+        // Forces: the command times the controller's factors.
+        let c = table(&dir, "control_action");
+        let k = [28.4628, 28.4628, 28.4628, 246.6779];
+        let fo = &v["forces"];
+        let mut clamp = false;
+        for i in 0..4 {
+            let m = c.iter().map(|r| (r.1[i] * k[i]).abs()).fold(0.0, f64::max);
+            assert!((f(&fo["max_abs_N"][i]) - m).abs() < 1e-9, "{name} limb {i}");
+            assert!((f(&fo["headroom_N"][i]) - (5.0 * k[i] - m)).abs() < 1e-6);
+            clamp |= c.iter().any(|r| r.1[i].abs() >= 5.0 - 1e-9);
+        }
+        assert_eq!(fo["saturated"], clamp, "{name}");
+        assert_eq!(fo["saturated_s"], 0.0);
+        assert!(fo["predicted_gravity_max_abs_N"][3].as_f64().unwrap() > 100.0);
+    }
+}
+
+fn copy_session(name: &str, files: &[&str]) -> Option<PathBuf> {
+    let src = lab_file(&format!("sessions/{}", SESSIONS[0]))?;
+    let dir = std::env::temp_dir().join(format!("pkm_session_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in files {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    Some(dir)
+}
+
+#[test]
+fn missing_files_leave_their_sections_out_and_say_so() {
+    let Some(dir) = copy_session("partial", &["joint_position.txt", "control_action.txt"]) else {
+        return;
+    };
+    let v = pkm_json(&["session", dir.to_str().unwrap(), "--json"], 0);
+    assert!(v["fk"]["rows"].as_u64().unwrap() > 4000);
+    assert!(v["fk"].get("max_residual_m").is_none());
+    assert!(v["singularity"].get("controller_min_ots_deg").is_none());
+    for absent in ["tracking", "mocap", "evader"] {
+        assert!(v.get(absent).is_none(), "{absent}: {v}");
+    }
+    assert!(v["forces"]["max_abs_N"][0].as_f64().unwrap() > 0.0);
+    let notes = v["notes"].to_string();
+    assert!(
+        notes.contains("tracking: left out, ref_pose and ref_pose_mod not recorded"),
+        "{notes}"
+    );
+    assert!(notes.contains("x_mocap not recorded"), "{notes}");
+    assert_eq!(v["missing"].as_array().unwrap().len(), 9);
+    let text = String::from_utf8(pkm(&["session", dir.to_str().unwrap()]).stdout).unwrap();
+    assert!(text.contains("note: the evader: left out"), "{text}");
+}
+
+#[test]
+fn a_window_analyses_only_its_rows() {
+    let Some((dir, _)) = session(SESSIONS[0]) else {
+        return;
+    };
+    let v = pkm_json(
+        &[
+            "session",
+            dir.to_str().unwrap(),
+            "--from",
+            "10",
+            "--to",
+            "20",
+            "--json",
+        ],
+        0,
+    );
+    for s in v["signals"].as_array().unwrap() {
+        assert!(f(&s["first_s"]) >= 10.0 && f(&s["last_s"]) <= 20.0, "{s}");
+        assert!((990..=1010).contains(&s["rows"].as_u64().unwrap()), "{s}");
+    }
+    // The evader acts only after 30 s in this session.
+    assert_eq!(v["evader"]["modified_rows"], 0);
+    pkm_fails(
+        &[
+            "session",
+            dir.to_str().unwrap(),
+            "--from",
+            "20",
+            "--to",
+            "10",
+        ],
+        2,
+        "--to: must not be before the window's start, 20 s, got 10",
+    );
+    pkm_fails(
+        &["session", dir.to_str().unwrap(), "--from", "100"],
+        2,
+        "the window from 100 s to 44.9",
+    );
+}
+
+#[test]
+fn a_command_at_the_clamp_is_reported_as_saturation() {
+    let Some(dir) = copy_session("clamp", &["joint_position.txt"]) else {
+        return;
+    };
+    let mut text = String::from("time_sec\ttime_nanosec\tcontrol_action_0\tcontrol_action_1\tcontrol_action_2\tcontrol_action_3\n");
+    for k in 0..100 {
+        let v2 = if (40..60).contains(&k) { -5.0 } else { 1.0 };
+        text.push_str(&format!(
+            "1615897356\t{}\t0.5\t{v2}\t0\t0.1\n",
+            k * 10_000_000
+        ));
+    }
+    std::fs::write(dir.join("control_action.txt"), text).unwrap();
+    let v = pkm_json(&["session", dir.to_str().unwrap(), "--json"], 0);
+    let fo = &v["forces"];
+    assert_eq!(fo["saturated"], true);
+    assert!((f(&fo["saturated_s"]) - 0.2).abs() < 1e-9, "{fo}");
+    assert!((f(&fo["saturated_limb_s"][1]) - 0.2).abs() < 1e-9);
+    assert_eq!(fo["saturated_limb_s"][0], 0.0);
+    assert!((f(&fo["max_abs_N"][1]) - 5.0 * 28.4628).abs() < 1e-9);
+    assert!(f(&fo["headroom_N"][1]).abs() < 1e-9);
+}
+
+#[test]
+fn hostile_recordings_are_refused_naming_file_line_and_column() {
+    let Some(dir) = copy_session("hostile", &["joint_position.txt", "x_coord.txt"]) else {
+        return;
+    };
+    let file = dir.join("x_coord.txt");
+    let good = std::fs::read_to_string(&file).unwrap();
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let shown = format!("{}:", file.display());
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            {
+                let mut l = lines.clone();
+                l[3] = "1615897356\t338752427\tnan\t0.653756\t0.0978822\t0.121931".into();
+                l
+            },
+            format!("{shown}4: column 3 (x_coord_0): 'nan' is not a finite number"),
+        ),
+        (
+            {
+                let mut l = lines.clone();
+                l[5] = "1615897356\t358752427\t0.07".into();
+                l
+            },
+            format!("{shown}6: expected 6 tab-separated fields"),
+        ),
+        (
+            {
+                let mut l = lines.clone();
+                l[0] = "time_sec\ttime_nanosec\tx\tz\ttheta\tpsi".into();
+                l
+            },
+            format!("{shown}1: the header reads"),
+        ),
+        (
+            {
+                let mut l = lines.clone();
+                l.swap(10, 20);
+                l
+            },
+            format!("{shown}12: the stamp"),
+        ),
+    ];
+    for (text, want) in cases {
+        std::fs::write(&file, text.join("\n")).unwrap();
+        pkm_fails(&["session", dir.to_str().unwrap()], 2, &want);
+    }
+    lines.truncate(1);
+    std::fs::write(&file, lines.join("\n")).unwrap();
+    let v = pkm_json(&["session", dir.to_str().unwrap(), "--json"], 0);
+    assert!(v["missing"].to_string().contains("x_coord"), "{v}");
+    pkm_fails(
+        &["session", "/nonexistent/session"],
+        2,
+        "/nonexistent/session",
+    );
+    let empty = std::env::temp_dir().join(format!("pkm_session_empty_{}", std::process::id()));
+    std::fs::create_dir_all(&empty).unwrap();
+    pkm_fails(
+        &["session", empty.to_str().unwrap()],
+        2,
+        "no recorder file with rows",
+    );
+}
+
+#[test]
+fn the_report_draws_each_section() {
+    let Some((dir, _)) = session(SESSIONS[1]) else {
+        return;
+    };
+    let out = std::env::temp_dir().join(format!("pkm_session_report_{}", std::process::id()));
+    let o = pkm(&[
+        "session",
+        dir.to_str().unwrap(),
+        "--report",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for f in [
+        "session_det.svg",
+        "session_ots.svg",
+        "session_tracking.svg",
+        "session_mocap.svg",
+        "session_evader.svg",
+        "session_forces.svg",
+    ] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.contains("<svg"), "{f}");
+        assert!(
+            page.contains(&svg[..200.min(svg.len())]) || page.contains(f),
+            "{f}"
+        );
+    }
+    assert!(page.contains("Singularity margins reached"));
+    assert!(page.contains("capacity"));
+}
