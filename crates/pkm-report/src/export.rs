@@ -211,6 +211,13 @@ pub struct ExportOutcome {
     /// The force file, when written (the exercise carries the patient's force).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub force: Option<String>,
+    /// The controller's configuration entries, when asked for and written
+    /// (`config_params_<name>.yaml`).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub controller_config: Option<String>,
+    /// The configuration number the layout is written under there.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub controller_config_number: Option<u32>,
     /// The check of the rows as the controller replays them.
     pub check: CheckReport,
 }
@@ -218,6 +225,7 @@ pub struct ExportOutcome {
 /// Check the rows the controller would replay (and, with a tolerance, the builds within it)
 /// and, when the layout can run them, write both files into `dir` as `ref_cart_<name>.txt` and
 /// `ref_qinde_<name>.txt`.
+#[allow(clippy::too_many_arguments)]
 pub fn export(
     model: &Model,
     traj: &Trajectory,
@@ -226,9 +234,14 @@ pub fn export(
     tolerance: Option<&Tolerance>,
     dir: &Path,
     name: &str,
+    controller_config: bool,
 ) -> Result<ExportOutcome> {
-    let (mut outcome, files) = export_contents(model, traj, rate_hz, opts, tolerance, dir, name)?;
+    let (mut outcome, mut files) =
+        export_contents(model, traj, rate_hz, opts, tolerance, dir, name)?;
     if outcome.reason.is_none() {
+        if controller_config {
+            add_controller_config(&mut outcome, &mut files, model, dir, name)?;
+        }
         crate::fs::write_all_atomic(&files)?;
         outcome.exported = true;
     }
@@ -237,6 +250,35 @@ pub fn export(
 
 /// A file to write: its path and its bytes.
 pub type FileContents = (std::path::PathBuf, Vec<u8>);
+
+/// Add the controller's configuration file to an export that will be written.
+pub fn add_controller_config(
+    outcome: &mut ExportOutcome,
+    files: &mut Vec<FileContents>,
+    model: &Model,
+    dir: &Path,
+    name: &str,
+) -> Result<()> {
+    let ((path, bytes), c) = controller_config_file(model, dir, name)?;
+    outcome.controller_config = Some(path.display().to_string());
+    outcome.controller_config_number = Some(c.number);
+    files.push((path, bytes));
+    Ok(())
+}
+
+/// The lab controller's `config_params.yaml` entries for the model's layout, as
+/// `config_params_<name>.yaml` in `dir` (see [`pkm_core::robot::import::controller_config`]),
+/// with what was written.
+pub fn controller_config_file(
+    model: &Model,
+    dir: &Path,
+    name: &str,
+) -> Result<(FileContents, pkm_core::robot::import::ControllerConfig)> {
+    let c =
+        pkm_core::robot::import::controller_config(model.robot(), model.geometry(), model.label())?;
+    let path = dir.join(format!("config_params_{name}.yaml"));
+    Ok(((path, c.text.clone().into_bytes()), c))
+}
 
 /// [`export`] without writing: the outcome (with the files' paths under `dir`, `exported`
 /// false) and the files' contents, none when the layout cannot run the rows, or a build within
@@ -266,6 +308,8 @@ pub fn export_contents(
         qinde: None,
         metadata: None,
         force: None,
+        controller_config: None,
+        controller_config_number: None,
         check: report,
     };
     if !outcome.check.feasible {

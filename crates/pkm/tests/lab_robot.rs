@@ -755,3 +755,184 @@ fn a_trajectory_file_names_its_force_file() {
     pkm_fails(&["check", "--robot", "upv-5p", f], 2, "force_file: ");
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// `pkm export --controller-config` → `pkm robot import`: the layout, the bodies and the
+/// strokes come back.
+#[test]
+fn the_controller_config_written_by_export_round_trips_through_robot_import() {
+    let dir = std::env::temp_dir().join(format!("pkm_ctrl_cfg_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.to_str().unwrap();
+    let geometry = |robot: &str, name: &str| -> Vec<f64> {
+        let v = common::pkm_json(
+            &[
+                "--robot",
+                robot,
+                "--geometry",
+                name,
+                "geometry",
+                "show",
+                "--json",
+            ],
+            0,
+        );
+        v["geometry"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    // A hole configuration keeps its number; another layout gets the first free one (9).
+    for (args, number, name) in [
+        (vec!["--geometry", "cf1"], 1, "tr1_cf1"),
+        (
+            vec!["--geometry", "cf1", "--set", "R1=0.401,betaFD=88deg"],
+            9,
+            "mine",
+        ),
+    ] {
+        let mut a = args.clone();
+        a.extend([
+            "export",
+            "tr1",
+            "--profile",
+            "paper",
+            "--out",
+            out,
+            "--name",
+            name,
+            "--controller-config",
+            "--json",
+        ]);
+        let v = common::pkm_json(&a, 0);
+        assert_eq!(v["controller_config_number"], number, "{v}");
+        let file = dir.join(format!("config_params_{name}.yaml"));
+        assert_eq!(v["controller_config"], file.display().to_string());
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(
+            text.starts_with("# The lab controller's configuration"),
+            "{text}"
+        );
+        assert!(
+            text.contains(&format!("robot_3ups_rpu:\n  geometry:\n    {number}: [")),
+            "{text}"
+        );
+        let robot = dir.join(format!("{name}.toml"));
+        let o = common::pkm(&[
+            "robot",
+            "import",
+            file.to_str().unwrap(),
+            "--out",
+            robot.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let mut want_args = args.clone();
+        want_args.extend(["geometry", "show", "--json"]);
+        let want: Vec<f64> = common::pkm_json(&want_args, 0)["geometry"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let back = geometry(robot.to_str().unwrap(), &format!("cf{number}"));
+        for (w, b) in want.iter().zip(&back) {
+            assert!((w - b).abs() <= 1e-4, "{want:?} vs {back:?}");
+        }
+        // The bodies and strokes are the robot's: a check on the imported robot answers the
+        // same forces as on the preset.
+        let mut check = args.clone();
+        check.extend(["check", "tr1", "--json"]);
+        let a = common::pkm_json(&check, 0);
+        let b = common::pkm_json(
+            &[
+                "--robot",
+                robot.to_str().unwrap(),
+                "--geometry",
+                &format!("cf{number}"),
+                "check",
+                "tr1",
+                "--json",
+            ],
+            0,
+        );
+        let f = |v: &serde_json::Value| v["margins"]["max_abs_force_N"].as_f64().unwrap();
+        assert!((f(&a) - f(&b)).abs() < 0.01, "{} vs {}", f(&a), f(&b));
+    }
+    // The lab's second robot keeps its own key.
+    if let Some(mus12) = common::lab_file("bio/mus12") {
+        let v = common::pkm_json(
+            &[
+                "--robot",
+                "upv-5p",
+                "--geometry",
+                "cf1",
+                "export",
+                "--lab-dir",
+                mus12.to_str().unwrap(),
+                "--out",
+                out,
+                "--name",
+                "p5",
+                "--controller-config",
+                "--json",
+            ],
+            0,
+        );
+        assert_eq!(v["controller_config_number"], 1);
+        let text = std::fs::read_to_string(dir.join("config_params_p5.yaml")).unwrap();
+        assert!(text.contains("\nrobot_5p:\n"), "{text}");
+        assert!(
+            text.contains("min: [0.791000000, 0.787000000, 0.789000000, 0.717000000]"),
+            "{text}"
+        );
+    }
+    // An export refused writes no configuration either.
+    let o = common::pkm(&[
+        "--geometry",
+        "cf0",
+        "export",
+        "tr1",
+        "--out",
+        out,
+        "--name",
+        "bad",
+        "--controller-config",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!dir.join("config_params_bad.yaml").exists());
+    // A robot the controller does not know is refused by name.
+    let robot = dir.join("other.toml");
+    let shown = common::pkm(&["robot", "show"]);
+    let text = String::from_utf8(shown.stdout).unwrap().replacen(
+        "name = \"upv-3ups-rpu\"",
+        "name = \"my-robot\"",
+        1,
+    );
+    std::fs::write(&robot, text).unwrap();
+    common::pkm_fails(
+        &[
+            "--robot",
+            robot.to_str().unwrap(),
+            "--geometry",
+            "cf1",
+            "export",
+            "tr1",
+            "--profile",
+            "paper",
+            "--out",
+            out,
+            "--name",
+            "other",
+            "--controller-config",
+        ],
+        2,
+        "robot my-robot: the lab's controller knows robot_3ups_rpu and robot_5p",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

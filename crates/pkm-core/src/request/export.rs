@@ -32,6 +32,10 @@ pub struct ExportRequest {
     /// The files' name part (default `<exercise>_<layout>`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// Also the lab controller's `config_params.yaml` entries for the layout
+    /// (`config_params_<name>.yaml`): the robot's key, the layout as a numbered configuration,
+    /// the bodies and the strokes.
+    pub controller_config: bool,
 }
 
 /// What an export works on: the layout, the exercise, the check's options, the rate and the
@@ -47,6 +51,8 @@ pub struct PreparedExport {
     pub rate_hz: f64,
     /// The name asked for, if any.
     pub name: Option<String>,
+    /// Write the controller's configuration entries too.
+    pub controller_config: bool,
     /// Notes on reading the exercise.
     pub notes: Vec<String>,
     /// The builds that must run the rows too (`limits.tolerance`).
@@ -89,6 +95,7 @@ impl ExportRequest {
             options,
             rate_hz: self.rate_hz.unwrap_or(DEFAULT_EXPORT_RATE_HZ),
             name: self.name.clone(),
+            controller_config: self.controller_config,
             notes: exercise.notes,
             tolerance: self.limits.tolerance()?,
         })

@@ -129,6 +129,10 @@ pub fn import_lab_config(text: &str, source: &str, robot_key: &str) -> Result<Ro
     if !configs.contains_key(&robot.layouts.design_start) {
         robot.layouts.design_start = robot.layouts.default.clone();
     }
+    // The controller's per-configuration criteria follow the configurations the file holds.
+    robot
+        .near_singular_by_layout
+        .retain(|name, _| configs.contains_key(name));
     robot.layouts.hole_configs_deg = configs;
     robot.layouts.note = format!("imported from {source} ({key}.geometry)");
     // Bodies.
@@ -204,4 +208,135 @@ pub fn import_lab_config_file(file: &std::path::Path, robot_key: &str) -> Result
     }
     let text = crate::files::read_text(file)?;
     import_lab_config(&text, &file.display().to_string(), robot_key)
+}
+
+/// The entries of the lab controller's `config_params.yaml` for one layout of a robot: what
+/// [`controller_config`] writes.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ControllerConfig {
+    /// The controller's robot key (`robot_3ups_rpu`, `robot_5p`).
+    pub robot_key: String,
+    /// The configuration number the layout is written under: its hole configuration's (CF<N>)
+    /// when it equals one of the robot's, else the first number the robot does not use.
+    pub number: u32,
+    /// True when the layout is one of the robot's hole configurations.
+    pub is_hole_configuration: bool,
+    /// The YAML text.
+    #[serde(skip)]
+    pub text: String,
+}
+
+fn lab_numbers(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| format!("{x:.9}")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn lab_body(b: &Body) -> [f64; 10] {
+    let i = b.inertia_kg_m2.unwrap_or([0.0; 6]);
+    [
+        b.mass_kg, b.com_m[0], b.com_m[1], b.com_m[2], i[0], i[1], i[2], i[3], i[4], i[5],
+    ]
+}
+
+/// The lab controller's `config_params.yaml` entries for `geometry` (named `label`) on `robot`: the robot's
+/// key, the layout as a numbered configuration (the 11 numbers in m and rad, as the controller
+/// reads them), the bodies' physical properties and the stroke limits, such that
+/// [`import_lab_config`] of the text gives the layout back (as `cf<N>`) with the same bodies
+/// and strokes.
+pub fn controller_config(
+    robot: &Robot,
+    geometry: &super::Geometry,
+    label: &str,
+) -> Result<ControllerConfig> {
+    let base = robot.name.trim_end_matches("-imported");
+    let Some((key, _)) = LAB_ROBOT_KEYS
+        .iter()
+        .find(|(_, preset)| base == *preset || base.starts_with(&format!("{preset}-")))
+    else {
+        return Err(Error::input(format!(
+            "robot {}: the lab's controller knows {} (pkm's {}); a robot file for it keeps its \
+             preset's name, optionally with a suffix after '-'",
+            robot.name,
+            LAB_ROBOT_KEYS
+                .iter()
+                .map(|(k, _)| *k)
+                .collect::<Vec<_>>()
+                .join(" and "),
+            LAB_ROBOT_KEYS
+                .iter()
+                .map(|(_, p)| *p)
+                .collect::<Vec<_>>()
+                .join(" and ")
+        )));
+    };
+    let g = geometry.to_array();
+    let numbered = |name: &str| -> Option<u32> { name.strip_prefix("cf")?.parse().ok() };
+    let same = robot.layouts.hole_configs_deg.iter().find_map(|(name, _)| {
+        let l = robot.layouts.geometry(name)?;
+        let equal = l
+            .to_array()
+            .iter()
+            .zip(&g)
+            .all(|(a, b)| (a - b).abs() <= 1e-9);
+        equal.then(|| numbered(name)).flatten()
+    });
+    let used: Vec<u32> = robot
+        .layouts
+        .hole_configs_deg
+        .keys()
+        .filter_map(|n| numbered(n))
+        .collect();
+    let number = same.unwrap_or_else(|| (0..).find(|n| !used.contains(n)).unwrap_or(99));
+    let m = &robot.mass;
+    let rod4 = Body {
+        mass_kg: m.rpu_rod_mass_kg,
+        com_m: [0.0, m.rpu_rod_offset_m, 0.0],
+        // The lab's axes for limb 4's rod: the permutation is its own inverse.
+        inertia_kg_m2: m
+            .rpu_rod_inertia_kg_m2
+            .map(super::presets::rpu_rod_inertia_from_lab),
+    };
+    let bodies: [(&str, &Body); 9] = [
+        ("p11", &m.ups_cylinders[0]),
+        ("p12", &m.ups_rod),
+        ("p21", &m.ups_cylinders[1]),
+        ("p22", &m.ups_rod),
+        ("p31", &m.ups_cylinders[2]),
+        ("p32", &m.ups_rod),
+        ("p41", &m.rpu_cylinder),
+        ("p42", &rod4),
+        ("pm", &m.platform),
+    ];
+    let s = &robot.strokes;
+    let max: Vec<f64> = (0..4).map(|i| s.max_length(i)).collect();
+    let mut text = format!(
+        "# The lab controller's configuration for layout {} of {} (pkm {}), as configuration {}{}.\n\
+         # Geometry: R1 R2 R3 R4 (m), beta2 beta3 (rad), r1 r2 r3 (m), alpha2 alpha3 (rad).\n\
+         {key}:\n  geometry:\n    {number}: {}\n  physical_properties:\n",
+        label,
+        robot.name,
+        env!("CARGO_PKG_VERSION"),
+        number,
+        if same.is_some() {
+            format!(" (its hole configuration CF{number})")
+        } else {
+            " (a layout of no hole configuration: the first number the robot does not use)"
+                .to_string()
+        },
+        lab_numbers(&g)
+    );
+    for (name, b) in bodies {
+        text.push_str(&format!("    {name}: {}\n", lab_numbers(&lab_body(b))));
+    }
+    text.push_str(&format!(
+        "  q_lim:\n    min: {}\n    max: {}\n",
+        lab_numbers(&s.min_length_m),
+        lab_numbers(&max)
+    ));
+    Ok(ControllerConfig {
+        robot_key: key.to_string(),
+        number,
+        is_hole_configuration: same.is_some(),
+        text,
+    })
 }

@@ -575,6 +575,7 @@ fn run_prescription(
                 tolerance.as_ref(),
                 dir,
                 &name,
+                false,
             )?;
             if outcome.reason.is_some() {
                 code = 1;

@@ -541,6 +541,12 @@ pub struct ExportArgs {
     /// File name part (default: the exercise's name and the geometry's).
     #[arg(long)]
     pub name: Option<String>,
+    /// Also write `config_params_<name>.yaml`: the lab controller's configuration entries for
+    /// the layout (robot key, the layout as a numbered configuration in m and rad, bodies,
+    /// strokes), which `pkm robot import` reads back. A layout of no hole configuration gets the
+    /// first number the robot does not use.
+    #[arg(long)]
+    pub controller_config: bool,
     #[command(flatten)]
     pub load: LoadArgs,
     #[command(flatten)]
@@ -559,6 +565,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
         limits: a.limits.spec()?,
         rate_hz: Some(a.rate),
         name: a.name.clone(),
+        controller_config: a.controller_config,
     };
     if super::print_request(&request)? {
         return Ok(0);
@@ -588,6 +595,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
         prepared.tolerance.as_ref(),
         &a.out,
         &name,
+        prepared.controller_config,
     )?;
     if a.json {
         print_json(&outcome)?;
@@ -623,6 +631,9 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
             pkm_report::sections::describe_load(opts, t.force())
         );
         outln!("margins: {}", report.margins.summary());
+        if let (Some(f), Some(n)) = (&outcome.controller_config, outcome.controller_config_number) {
+            outln!("wrote {f}: the controller's configuration {n} for this layout");
+        }
     }
     Ok(0)
 }

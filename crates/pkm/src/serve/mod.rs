@@ -511,7 +511,7 @@ pub fn answer(question: &str, body: &[u8], progress: &Updates) -> Result<serde_j
                     .clone()
                     .unwrap_or_else(|| format!("{}_{}", p.trajectory.name(), p.model.label())),
             );
-            let (outcome, files) = pkm_report::export::export_contents(
+            let (mut outcome, mut files) = pkm_report::export::export_contents(
                 &p.model,
                 &p.trajectory,
                 p.rate_hz,
@@ -520,6 +520,15 @@ pub fn answer(question: &str, body: &[u8], progress: &Updates) -> Result<serde_j
                 std::path::Path::new(""),
                 &name,
             )?;
+            if p.controller_config && outcome.reason.is_none() {
+                pkm_report::export::add_controller_config(
+                    &mut outcome,
+                    &mut files,
+                    &p.model,
+                    std::path::Path::new(""),
+                    &name,
+                )?;
+            }
             let mut v = json_of(&outcome)?;
             let files: serde_json::Map<String, serde_json::Value> = files
                 .into_iter()
