@@ -342,8 +342,88 @@ fn slider_move(c: &mut Criterion) {
     group.finish();
 }
 
+/// `pkm session` on a one-hour recording at 100 Hz (every signal, 360,000 rows each): a slow
+/// sway of the platform on CF1, written as the recorder writes it, read and analysed.
+fn session_analysis(c: &mut Criterion) {
+    use pkm_core::kinematics::Pose;
+    use pkm_core::model::Model;
+    use pkm_core::request::SessionRequest;
+    use pkm_core::singularity::ots_index;
+    use std::fmt::Write;
+    let dir = std::env::temp_dir().join(format!("pkm_bench_session_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = Model::preset("cf1").unwrap();
+    let rows = 360_000;
+    let mut files: Vec<(&str, usize, String)> = [
+        ("joint_position", 4),
+        ("joint_velocity", 4),
+        ("x_coord", 4),
+        ("x_mocap", 4),
+        ("ref_pose", 4),
+        ("ref_pose_mod", 4),
+        ("vc_des", 4),
+        ("control_action", 4),
+        ("ang_ots", 6),
+        ("jac_det", 1),
+    ]
+    .into_iter()
+    .map(|(n, w)| {
+        let mut h = String::from("time_sec\ttime_nanosec");
+        if w == 1 {
+            h.push_str(&format!("\t{n}"));
+        } else {
+            for i in 0..w {
+                h.push_str(&format!("\t{n}_{i}"));
+            }
+        }
+        h.push('\n');
+        (n, w, h)
+    })
+    .collect();
+    for k in 0..rows {
+        let t = k as f64 * 0.01;
+        let pose = Pose::new(0.03 * (0.2 * t).sin(), 0.72, 0.2 * (0.13 * t).sin(), 0.05);
+        let kin = m.kinematics(&pose);
+        let q = kin.lengths;
+        let det = pkm_core::linalg::det4(&kin.jacobian);
+        let ots = ots_index(&kin.jacobian).min_deg;
+        let (s, ns) = (1_600_000_000 + k / 100, (k % 100) * 10_000_000 + 1234);
+        for (name, _, text) in files.iter_mut() {
+            let _ = write!(text, "{s}\t{ns}");
+            let vals: Vec<f64> = match *name {
+                "x_coord" => pose.iter().copied().collect(),
+                "x_mocap" => pose.iter().map(|v| v + 1e-4).collect(),
+                "ang_ots" => vec![ots, 40.0, 50.0, 60.0, 70.0, 80.0],
+                "jac_det" => vec![det],
+                "vc_des" | "joint_velocity" => vec![0.0; 4],
+                "control_action" => vec![0.5, 0.6, 0.7, 0.1],
+                _ => q.iter().copied().collect(),
+            };
+            for v in vals {
+                let _ = write!(text, "\t{v:.6}");
+            }
+            text.push('\n');
+        }
+    }
+    for (name, _, text) in &files {
+        std::fs::write(dir.join(format!("{name}.txt")), text).unwrap();
+    }
+    let request = SessionRequest {
+        dir: dir.clone(),
+        ..SessionRequest::default()
+    };
+    let mut group = c.benchmark_group("session");
+    group.sample_size(10);
+    group.bench_function("one hour at 100 Hz, every signal: read and analyse", |b| {
+        b.iter(|| black_box(request.run().unwrap()))
+    });
+    group.finish();
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 criterion_group!(
     benches,
+    session_analysis,
     slider_move,
     exercise_generation,
     certification,

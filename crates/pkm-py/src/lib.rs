@@ -12,6 +12,7 @@ use pkm_core::certify::DEFAULT_MAX_BOXES;
 use pkm_core::design::SolverKind;
 
 use pkm_core::kinematics::Pose;
+use pkm_core::request::CalibrateRequest;
 use pkm_core::request::{
     CertifyRequest, CheckRequest, ExerciseSpec, FkRequest, HolesRequest, LimitsSpec, LoadSpec,
     ModelSpec, OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, SessionRequest, StudyRequest,
@@ -136,6 +137,18 @@ impl Robot {
     fn from_toml(text: &str, source: &str) -> PyResult<Self> {
         Ok(Robot {
             inner: Arc::new(ok(pkm_core::robot::Robot::from_toml_str(text, source))?),
+        })
+    }
+
+    /// A robot from a dict of a robot file's keys (e.g. `calibrate(...)["calibrated_robot"]`).
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
+        let robot: pkm_core::robot::Robot = serde_json::from_str(&text)
+            .map_err(|e| PyValueError::new_err(format!("robot: {e}")))?;
+        ok(robot.validate())?;
+        Ok(Robot {
+            inner: Arc::new(robot),
         })
     }
 
@@ -1346,6 +1359,36 @@ fn session(
     PkmResult::of("session", &answer, clear)
 }
 
+/// `pkm calibrate DIR… --json`: the layout's 11 numbers and the encoders' offsets from
+/// recorded sessions, judged on sessions the fit did not see (`validate`, or each session
+/// left out in turn). `feasible` is True when the calibration was accepted; its robot is
+/// `Robot.from_dict(result["calibrated_robot"])` (the CLI's `--out` writes it as TOML).
+#[pyfunction]
+#[pyo3(signature = (robot, geometry, sessions, *, validate = None, stride = None, registration = None, correlated_rows = None))]
+#[allow(clippy::too_many_arguments)]
+fn calibrate(
+    py: Python<'_>,
+    robot: &Robot,
+    geometry: &Geometry,
+    sessions: Vec<std::path::PathBuf>,
+    validate: Option<Vec<std::path::PathBuf>>,
+    stride: Option<usize>,
+    registration: Option<bool>,
+    correlated_rows: Option<f64>,
+) -> PyResult<PkmResult> {
+    let request = CalibrateRequest {
+        model: model_spec(robot, geometry),
+        sessions,
+        validate: validate.unwrap_or_default(),
+        stride,
+        registration,
+        correlated_rows,
+    };
+    let answer = ok(py.detach(|| request.run()))?;
+    let accepted = answer.accepted;
+    PkmResult::of("calibrate", &answer, accepted)
+}
+
 /// The module `pkm._pkm`.
 /// A patient: a patient file's path, or a dict of its keys.
 fn patient_of(py: Python<'_>, patient: &Bound<'_, PyAny>) -> PyResult<pkm_core::exercise::Patient> {
@@ -1505,6 +1548,7 @@ fn _pkm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(certify, m)?)?;
     m.add_function(wrap_pyfunction!(fk_all, m)?)?;
     m.add_function(wrap_pyfunction!(session, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(exercise, m)?)?;
     m.add_function(wrap_pyfunction!(inspect, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

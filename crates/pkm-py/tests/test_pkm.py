@@ -564,3 +564,22 @@ def test_session_equals_the_cli_and_refuses_a_bad_window(robot):
         pkm.session(robot, cf1, str(folder), from_s=20.0, to_s=10.0)
     with pytest.raises(ValueError, match="newton_per_volt"):
         pkm.session(robot, cf1, str(folder), newton_per_volt=[1, 1, 1, -1])
+
+
+def test_calibrate_equals_the_cli_and_its_robot_loads(robot):
+    base = SHARED / "data" / "upv-lab" / "sessions"
+    a, b = base / "exp_16_03_2021-13_22_25", base / "exp_24_03_2021-14_23_09"
+    if not a.is_dir():
+        if os.environ.get("CI"):
+            raise AssertionError(f"{a} is missing in CI")
+        pytest.skip("the lab's sessions are absent")
+    cf1 = pkm.Geometry.preset("cf1")
+    c = pkm.calibrate(robot, cf1, [str(a), str(b)])
+    assert c.kind == "calibrate" and c.feasible == c["accepted"]
+    assert c.to_dict() == cli_json("calibrate", str(a), str(b), "--geometry", "cf1", "--json")
+    calibrated = pkm.Robot.from_dict(c["calibrated_robot"])
+    assert calibrated.name == "upv-3ups-rpu-calibrated"
+    naive = pkm.calibrate(robot, cf1, [str(a)], validate=[str(b)], registration=False, correlated_rows=1)
+    assert not naive.feasible and "worse than the nominal" in naive["reason"]
+    with pytest.raises(ValueError, match="one session cannot judge its own fit"):
+        pkm.calibrate(robot, cf1, [str(a)])

@@ -464,3 +464,231 @@ fn the_report_draws_each_section() {
     assert!(page.contains("Singularity margins reached"));
     assert!(page.contains("capacity"));
 }
+
+/// A synthetic session: session A's mocap poses (every 10th row, 10 ms apart on a clean clock)
+/// and the encoders a robot of layout `g` and offsets `o` would read there.
+fn synthetic(
+    name: &str,
+    source: &str,
+    g: &pkm_core::robot::Geometry,
+    o: [f64; 4],
+) -> Option<PathBuf> {
+    let src = lab_file(&format!("sessions/{source}"))?;
+    let dir = std::env::temp_dir().join(format!("pkm_synth_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mocap = table(&src, "x_mocap");
+    let mut x =
+        String::from("time_sec\ttime_nanosec\tx_mocap_0\tx_mocap_1\tx_mocap_2\tx_mocap_3\n");
+    let mut q = String::from(
+        "time_sec\ttime_nanosec\tjoint_position_0\tjoint_position_1\tjoint_position_2\tjoint_position_3\n",
+    );
+    for (k, (_, p)) in mocap.iter().enumerate() {
+        let (s, ns) = (1000 + k / 100, (k % 100) * 10_000_000);
+        x.push_str(&format!(
+            "{s}\t{ns}\t{}\t{}\t{}\t{}\n",
+            p[0], p[1], p[2], p[3]
+        ));
+        let l = pkm_core::kinematics::lengths(g, &Pose::new(p[0], p[1], p[2], p[3]));
+        q.push_str(&format!(
+            "{s}\t{ns}\t{:.9}\t{:.9}\t{:.9}\t{:.9}\n",
+            l[0] - o[0],
+            l[1] - o[1],
+            l[2] - o[2],
+            l[3] - o[3]
+        ));
+    }
+    std::fs::write(dir.join("x_mocap.txt"), x).unwrap();
+    std::fs::write(dir.join("joint_position.txt"), q).unwrap();
+    Some(dir)
+}
+
+#[test]
+fn calibration_recovers_a_known_layout_and_offsets_from_synthetic_sessions() {
+    let mut g = pkm_core::robot::Geometry::preset("cf1").unwrap().to_array();
+    g[1] += 0.003; // R2 +3 mm
+    g[10] += 0.5f64.to_radians(); // α3 +0.5°
+    let g = pkm_core::robot::Geometry::from_array(g);
+    let o = [0.002, -0.001, 0.0015, 0.0];
+    let (Some(a), Some(b)) = (
+        synthetic("a", SESSIONS[0], &g, o),
+        synthetic("b", SESSIONS[1], &g, o),
+    ) else {
+        return;
+    };
+    let out = a.join("robot.toml");
+    let v = pkm_json(
+        &[
+            "calibrate",
+            a.to_str().unwrap(),
+            "--validate",
+            b.to_str().unwrap(),
+            "--no-registration",
+            "--correlated-rows",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(v["accepted"], true, "{v}");
+    let val = &v["sessions"][1];
+    assert_eq!(val["role"], "validation");
+    // The synthetic encoders disagree with the nominal by millimetres; the fit explains them,
+    // on the session it never saw too.
+    assert!(f(&val["before_mean_m"]) > 1e-3, "{val}");
+    assert!(
+        f(&val["after_mean_m"]) < 0.05 * f(&val["before_mean_m"]),
+        "{val}"
+    );
+    assert!(f(&v["unseen_improvement_percent"]) > 95.0, "{v}");
+    // The lag found on a clean clock is none.
+    assert_eq!(f(&val["lag_s"]), 0.0);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("[calibration]") && text.contains("name = \"upv-3ups-rpu-calibrated\""));
+    // The robot file reads back, and a session analysed with it uses its layout and offsets:
+    // IK(mocap) − (measured + offset) is the fit's residual.
+    let s = pkm_json(
+        &[
+            "--robot",
+            out.to_str().unwrap(),
+            "session",
+            b.to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(s["layout"], "cf1");
+    let rms: f64 = (0..4).map(|i| f(&s["mocap"]["ik_rms_m"][i])).sum::<f64>() / 4.0;
+    assert!(
+        rms < 0.05 * f(&val["before_mean_m"]),
+        "{rms}: {}",
+        s["mocap"]
+    );
+    assert!(
+        s["notes"].to_string().contains("calibrated offsets"),
+        "{}",
+        s["notes"]
+    );
+}
+
+#[test]
+fn calibration_on_the_lab_sessions_is_judged_on_what_it_did_not_see() {
+    let (Some(a), Some(b)) = (
+        lab_file(&format!("sessions/{}", SESSIONS[0])),
+        lab_file(&format!("sessions/{}", SESSIONS[1])),
+    ) else {
+        return;
+    };
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let dir = std::env::temp_dir().join(format!("pkm_calib_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A naive fit of all 15 parameters to one session (no registration, every row counted as
+    // independent) explains it better and the other session worse: refused, nothing written.
+    let naive = dir.join("naive.toml");
+    let v = pkm_json(
+        &[
+            "calibrate",
+            a,
+            "--validate",
+            b,
+            "--no-registration",
+            "--correlated-rows",
+            "1",
+            "--out",
+            naive.to_str().unwrap(),
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(v["accepted"], false);
+    assert!(
+        f(&v["sessions"][0]["after_mean_m"]) < 0.6 * f(&v["sessions"][0]["before_mean_m"]),
+        "{v}"
+    );
+    assert!(
+        f(&v["unseen_after_m"]) > 1.3 * f(&v["unseen_before_m"]),
+        "{v}"
+    );
+    assert!(
+        v["reason"]
+            .as_str()
+            .unwrap()
+            .contains("worse than the nominal"),
+        "{v}"
+    );
+    assert!(!naive.exists());
+    // The default: each session's mocap registration fitted, the data weighed by the
+    // residuals' autocorrelation, both sessions cross-validated: no worse on either held-out
+    // session's mean, better on average.
+    let out = dir.join("cal.toml");
+    let v = pkm_json(
+        &["calibrate", a, b, "--out", out.to_str().unwrap(), "--json"],
+        0,
+    );
+    assert_eq!(v["accepted"], true, "{v}");
+    assert_eq!(v["cross_validation"].as_array().unwrap().len(), 2);
+    assert!(f(&v["unseen_after_m"]) < f(&v["unseen_before_m"]), "{v}");
+    assert!(f(&v["correlated_rows"]) > 10.0, "{v}");
+    assert_eq!(v["fit"]["shrinkage"].as_array().unwrap().len(), 15);
+    let offsets = &v["calibrated_robot"]["calibration"]["length_offsets_m"];
+    for i in 0..4 {
+        assert_eq!(offsets[i], v["fit"]["parameters"][11 + i]);
+    }
+    assert!(out.exists());
+    // The residual before, computed here: IK of every 5th mocap pose on CF1 minus the
+    // encoders interpolated at the mocap stamp plus the session's lag (no registration).
+    // (Refused or not, the answer states both residuals.)
+    let o = pkm(&[
+        "calibrate",
+        a,
+        "--validate",
+        b,
+        "--no-registration",
+        "--json",
+    ]);
+    assert!(matches!(o.status.code(), Some(0 | 1)));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let model = Model::preset("cf1").unwrap();
+    let dir_a = PathBuf::from(a);
+    let lag = f(&v["sessions"][0]["lag_before_s"]);
+    let q = table(&dir_a, "joint_position");
+    let (mut sq, mut n) = ([0.0; 4], 0.0);
+    for (t, p) in table(&dir_a, "x_mocap").iter().step_by(5) {
+        let Some(m) = interp(&q, t + (lag * 1e9).round() as i128) else {
+            continue;
+        };
+        let l = model.kinematics(&Pose::new(p[0], p[1], p[2], p[3])).lengths;
+        n += 1.0;
+        for i in 0..4 {
+            sq[i] += (l[i] - m[i]).powi(2);
+        }
+    }
+    for i in 0..4 {
+        let want = (sq[i] / n).sqrt();
+        let got = f(&v["sessions"][0]["before_rms_m"][i]);
+        assert!(
+            (got - want).abs() < 1e-3 * want,
+            "limb {i}: {got} vs {want}"
+        );
+    }
+    // Bad input.
+    pkm_fails(
+        &["calibrate", a],
+        2,
+        "--validate: one session cannot judge its own fit",
+    );
+    pkm_fails(
+        &["calibrate", a, "--validate", a],
+        2,
+        "is also a training session",
+    );
+    let partial = copy_session("nomocap", &["joint_position.txt"]).unwrap();
+    pkm_fails(
+        &["calibrate", partial.to_str().unwrap(), "--validate", b],
+        2,
+        "calibration needs x_mocap.txt",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -26,6 +26,7 @@
 //! # }
 //! ```
 
+pub mod calibrate;
 pub mod certify;
 pub mod check;
 pub mod exercise;
@@ -40,6 +41,7 @@ pub mod study;
 pub mod track;
 
 pub use crate::error::RequestError;
+pub use calibrate::{CalibrateAnswer, CalibrateRequest, SessionResidual, MAX_CALIBRATION_SESSIONS};
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, CheckVerdict, DEFAULT_BUILDS, MAX_BUILDS};
 pub use exercise::{ExerciseAnswer, ExerciseRequest};

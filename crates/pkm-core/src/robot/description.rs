@@ -314,6 +314,23 @@ pub struct Robot {
         skip_serializing_if = "Option::is_none"
     )]
     pub actuators: Option<Actuators>,
+    /// What a calibration from recorded sessions found (`pkm calibrate`); none for a preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<Calibration>,
+}
+
+/// A calibration of the robot from recorded sessions: the encoders' length offsets, and where
+/// they come from. The calibrated layout itself is one of the robot's layouts (its default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    /// Added to each encoder's length to give the model's length, limbs 1-4 (m): a session's
+    /// measured lengths are read as `measured + offset`.
+    pub length_offsets_m: [f64; 4],
+    /// The layout calibrated, by name in `layouts`.
+    pub layout: String,
+    /// How it was found (sessions, residuals, what was identifiable).
+    pub note: String,
 }
 
 impl Robot {
@@ -482,6 +499,23 @@ impl Robot {
             c.validate(&format!("near_singular_by_layout.{name}"))?;
         }
         crate::error::refuse_control_chars("near_singular_source", &self.near_singular_source)?;
+        if let Some(c) = &self.calibration {
+            for (i, o) in c.length_offsets_m.iter().enumerate() {
+                if !(o.is_finite() && o.abs() <= 0.05) {
+                    return Err(Error::input(format!(
+                        "field calibration.length_offsets_m[{i}]: {o} m is not an encoder offset \
+                         (finite, at most 50 mm)"
+                    )));
+                }
+            }
+            if self.layouts.geometry(&c.layout).is_none() {
+                return Err(Error::input(format!(
+                    "field calibration.layout: no layout named {} in [layouts]",
+                    c.layout
+                )));
+            }
+            crate::error::refuse_control_chars("calibration.note", &c.note)?;
+        }
         let l = &self.layouts;
         if l.hole_configs_deg.is_empty() {
             return Err(Error::input(

@@ -7,7 +7,8 @@ pub mod import;
 pub mod presets;
 
 pub use description::{
-    Actuators, Body, Friction, JointLimits, Layouts, MassModel, ProfileNotes, Robot, Strokes,
+    Actuators, Body, Calibration, Friction, JointLimits, Layouts, MassModel, ProfileNotes, Robot,
+    Strokes,
 };
 pub use geometry::{
     Design4, Design7, Geometry, GeometryReport, MobilePlatform, NamedDesign, PresetList,

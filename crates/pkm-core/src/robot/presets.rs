@@ -96,6 +96,7 @@ pub fn upv_3ups_rpu() -> Robot {
                                for every configuration but CF3 (0.005), lmin_Ang_OTS 2°"
             .into(),
         actuators: upv_3ups_rpu_actuators(),
+        calibration: None,
     }
 }
 
@@ -237,6 +238,7 @@ pub fn upv_5p() -> Robot {
                    robot_5p"
                 .into(),
         }),
+        calibration: None,
     }
 }
 

@@ -67,8 +67,13 @@ pub fn difference_stats(
     (rms, max, n)
 }
 
+/// Most target rows a lag search compares: a longer recording is searched on every k-th row
+/// (a lag is a property of the whole recording; 20,000 rows are over three minutes at 100 Hz).
+pub const LAG_SEARCH_ROWS: usize = 20_000;
+
 /// The lag in `[-max_lag_s, max_lag_s]` (to 1 ms) that minimizes the mean square of
-/// `target(t) − source(t + lag)` over the four columns: a 10 ms scan, then 1 ms around the best.
+/// `target(t) − source(t + lag)` over the four columns: a 10 ms scan, then 1 ms around the best,
+/// on at most [`LAG_SEARCH_ROWS`] evenly spread target rows.
 pub fn best_lag(
     target_t: &[f64],
     target: &[[f64; 4]],
@@ -76,6 +81,14 @@ pub fn best_lag(
     source: &[[f64; 4]],
     max_lag_s: f64,
 ) -> f64 {
+    let stride = target_t.len().div_ceil(LAG_SEARCH_ROWS).max(1);
+    let (target_t, target): (Vec<f64>, Vec<[f64; 4]>) = target_t
+        .iter()
+        .zip(target)
+        .step_by(stride)
+        .map(|(t, r)| (*t, *r))
+        .unzip();
+    let (target_t, target) = (&target_t[..], &target[..]);
     let cost = |lag: f64| {
         let (rms, _, n) = difference_stats(target_t, target, source_t, source, lag);
         if n == 0 {

@@ -6,6 +6,7 @@
 //! angles in reports deg, forces N.
 
 pub mod align;
+pub mod calibrate;
 pub mod recording;
 
 use crate::error::{Error, Result};
@@ -347,13 +348,14 @@ pub struct SessionAnswer {
 }
 
 /// A four-column signal inside the window: times (s) and rows.
+#[derive(Debug, Clone)]
 pub(crate) struct Series {
     pub t: Vec<f64>,
     pub rows: Vec<[f64; 4]>,
 }
 
 /// The rows of `s` inside `[from, to]`.
-fn series(rec: &Recording, s: &Signal, window: [f64; 2]) -> Series {
+pub(crate) fn series(rec: &Recording, s: &Signal, window: [f64; 2]) -> Series {
     let mut t = Vec::new();
     let mut rows = Vec::new();
     for (i, &st) in s.stamps.iter().enumerate() {
@@ -493,9 +495,32 @@ pub fn analyse(model: &Model, rec: &Recording, opts: &SessionOptions) -> Result<
     let mut traces = SessionTraces::default();
 
     // Forward kinematics and the margins reached.
-    let track = measured
+    // A calibrated robot reads the encoders with its offsets (model length = measured +
+    // offset); tracking compares the reference with the raw encoders, both the controller's.
+    let offsets = model
+        .robot()
+        .calibration
         .as_ref()
-        .map(|m| track_lengths(model, m, &[0.0; 4]));
+        .map_or([0.0; 4], |c| c.length_offsets_m);
+    let corrected = measured.as_ref().map(|m| Series {
+        t: m.t.clone(),
+        rows: m
+            .rows
+            .iter()
+            .map(|r| std::array::from_fn(|i| r[i] + offsets[i]))
+            .collect(),
+    });
+    if offsets != [0.0; 4] {
+        notes.push(format!(
+            "the encoders are read with the robot's calibrated offsets {} mm",
+            offsets
+                .iter()
+                .map(|o| format!("{:+.3}", o * 1000.0))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        ));
+    }
+    let track = measured.as_ref().map(|m| track_lengths(model, m, &offsets));
     let mut fk = None;
     let mut singularity = None;
     if let (Some(m), Some((tr, changes, lost))) = (&measured, &track) {
@@ -734,7 +759,7 @@ pub fn analyse(model: &Model, rec: &Recording, opts: &SessionOptions) -> Result<
     }
 
     // The model against the motion capture.
-    let mocap = match (&measured, &track, four(SignalKind::XMocap)) {
+    let mocap = match (&corrected, &track, four(SignalKind::XMocap)) {
         (Some(m), Some((tr, _, _)), Some(x)) => {
             let ik: Vec<[f64; 4]> = x
                 .rows

@@ -166,15 +166,24 @@ pub fn parse_signal(kind: SignalKind, text: &str, source: &Path) -> Result<Signa
         if trimmed.is_empty() {
             continue;
         }
-        let fields: Vec<&str> = trimmed.split_whitespace().collect();
-        if fields.len() != width + 2 {
+        // At most 8 fields are kept (the widest signal has 6 values); more only count.
+        let mut kept = [""; 9];
+        let mut count = 0;
+        for f in trimmed.split_ascii_whitespace() {
+            if count < kept.len() {
+                kept[count] = f;
+            }
+            count += 1;
+        }
+        let fields = &kept[..count.min(kept.len())];
+        if count != width + 2 {
             return Err(Error::input(format!(
                 "{name}:{line_no}: expected {} tab-separated fields (time_sec, time_nanosec and {} \
                  value(s)), found {}{}",
                 width + 2,
                 width,
-                fields.len(),
-                if fields.len() < width + 2 {
+                count,
+                if count < width + 2 {
                     " (a truncated row?)"
                 } else {
                     ""
@@ -254,21 +263,27 @@ impl Recording {
     /// root confines it).
     pub fn read(dir: &Path) -> Result<Recording> {
         let resolved = crate::files::resolve(dir, true)?;
+        // The files are read and parsed in parallel: a one-hour session is 11 files of
+        // 360,000 rows.
+        use rayon::prelude::*;
+        let read: Vec<Result<Option<Signal>>> = SignalKind::ALL
+            .par_iter()
+            .map(|&kind| {
+                let file = resolved.join(format!("{}.txt", kind.name()));
+                if !crate::files::is_file(&file) {
+                    return Ok(None);
+                }
+                let text = crate::files::read_text(&file)?;
+                let shown = dir.join(format!("{}.txt", kind.name()));
+                parse_signal(kind, &text, &shown).map(Some)
+            })
+            .collect();
         let mut signals = Vec::new();
         let mut missing = Vec::new();
-        for kind in SignalKind::ALL {
-            let file = resolved.join(format!("{}.txt", kind.name()));
-            if !crate::files::is_file(&file) {
-                missing.push(kind);
-                continue;
-            }
-            let text = crate::files::read_text(&file)?;
-            let shown = dir.join(format!("{}.txt", kind.name()));
-            let s = parse_signal(kind, &text, &shown)?;
-            if s.is_empty() {
-                missing.push(kind);
-            } else {
-                signals.push(s);
+        for (kind, r) in SignalKind::ALL.iter().zip(read) {
+            match r? {
+                Some(s) if !s.is_empty() => signals.push(s),
+                _ => missing.push(*kind),
             }
         }
         let Some(start) = signals.iter().map(|s| s.stamps[0]).min() else {

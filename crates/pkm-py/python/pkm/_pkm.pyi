@@ -13,6 +13,8 @@ class Robot:
     def preset(name: str = "upv-3ups-rpu") -> "Robot": ...
     @staticmethod
     def from_toml(text: str, source: str = "robot.toml") -> "Robot": ...
+    @staticmethod
+    def from_dict(d: Dict[str, Any]) -> "Robot": ...
     def to_toml(self) -> str: ...
     @property
     def name(self) -> str: ...
@@ -261,6 +263,18 @@ def session(
     traces: bool = False,
 ) -> PkmResult:
     """A recorded session read back against the model (``pkm session DIR --json``)."""
+    ...
+def calibrate(
+    robot: Robot,
+    geometry: Geometry,
+    sessions: Sequence[Union[str, "PathLike[str]"]],
+    *,
+    validate: Optional[Sequence[Union[str, "PathLike[str]"]]] = None,
+    stride: Optional[int] = None,
+    registration: Optional[bool] = None,
+    correlated_rows: Optional[float] = None,
+) -> PkmResult:
+    """The layout and the encoders' offsets from recorded sessions (``pkm calibrate --json``)."""
     ...
 def exercise(
     kind: str,

@@ -187,6 +187,11 @@ pub enum Command {
     /// of the measured lengths against the controller's, the singularity margins reached,
     /// tracking, the motion capture, the singularity evader, the forces commanded.
     Session(session_cmds::SessionArgs),
+    /// Identify the layout's 11 numbers and the encoders' four length offsets from recorded
+    /// sessions (motion capture against the encoders), regularized towards the nominal, and
+    /// write the calibrated robot only when it does no worse on sessions it did not see. Exit
+    /// 0 accepted, 1 refused, 2 bad input.
+    Calibrate(session_cmds::CalibrateArgs),
     /// A local web server: the interactive designer page and a JSON API over the same
     /// questions (`POST /api/<question>` with a request JSON, see --print-request).
     Serve(crate::serve::ServeArgs),
@@ -324,6 +329,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
                 | Command::Plan(_)
                 | Command::Export(_)
                 | Command::Session(_)
+                | Command::Calibrate(_)
         ) || matches!(
             &cli.command,
             Command::Exercise(c) if exercise_cmds::states_a_request(c)
@@ -331,7 +337,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         if !asks {
             return Err(Error::input(
                 "--print-request: this command is not a question the server answers (pose, fk, \
-                 check, certify, optimize, study, holes, plan, export, exercise, session)",
+                 check, certify, optimize, study, holes, plan, export, exercise, session, calibrate)",
             ));
         }
         PRINT_REQUEST.store(true, std::sync::atomic::Ordering::Relaxed);
@@ -406,6 +412,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Plot(a) => report_cmds::plot_cmd(&cli.model, a),
         Command::Report(a) => report_cmds::report_cmd(&cli.model, a),
         Command::Session(a) => session_cmds::session_cmd(&cli.model, a),
+        Command::Calibrate(a) => session_cmds::calibrate_cmd(&cli.model, a),
         Command::Holes(a) => holes_cmds::holes_cmd(&cli.model, a),
         Command::Plan(a) => holes_cmds::plan_cmd(&cli.model, a),
         Command::Serve(a) => crate::serve::serve_cmd(a),

@@ -1,9 +1,10 @@
-//! `pkm session`: a session the lab controller recorded, read back against the model.
+//! `pkm session`: a session the lab controller recorded, read back against the model;
+//! `pkm calibrate`: the layout and the encoders' offsets from such sessions.
 
 use super::{print_json, print_request, print_text, ModelArgs};
 use clap::Args;
 use pkm_core::error::Result;
-use pkm_core::request::SessionRequest;
+use pkm_core::request::{CalibrateAnswer, CalibrateRequest, SessionRequest};
 use pkm_core::session::SessionAnswer;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -37,6 +38,127 @@ pub struct SessionArgs {
     /// JSON output.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Arguments of `pkm calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Recorder folders to fit (each with `x_mocap.txt` and `joint_position.txt`).
+    #[arg(required = true, value_name = "DIR")]
+    pub sessions: Vec<PathBuf>,
+    /// Recorder folders to judge the fit on, never fitted (repeat or comma-separate). Without
+    /// them, two or more sessions are cross-validated, each left out of a fit in turn.
+    #[arg(long, value_name = "DIR", value_delimiter = ',')]
+    pub validate: Vec<PathBuf>,
+    /// Every how many motion-capture rows one is fitted.
+    #[arg(long, default_value_t = pkm_core::session::calibrate::DEFAULT_STRIDE)]
+    pub stride: usize,
+    /// Do not fit each session's motion-capture registration (an offset of its poses in x,
+    /// z, θ, ψ): read the mocap poses as they are.
+    #[arg(long)]
+    pub no_registration: bool,
+    /// Fitted rows that count as one independent observation (the data's weight against the
+    /// prior is divided by it); default the residuals' autocorrelation time under the nominal.
+    #[arg(long, value_name = "ROWS")]
+    pub correlated_rows: Option<f64>,
+    /// Write the calibrated robot here (TOML: the calibrated layout as its default, the
+    /// encoders' offsets in `[calibration]`), only when it does no worse than the nominal on
+    /// the sessions it did not see.
+    #[arg(long, value_name = "ROBOT.toml")]
+    pub out: Option<PathBuf>,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(super) fn calibrate_cmd(model: &ModelArgs, a: &CalibrateArgs) -> Result<i32> {
+    let request = CalibrateRequest {
+        model: model.spec()?,
+        sessions: a.sessions.clone(),
+        validate: a.validate.clone(),
+        stride: Some(a.stride),
+        registration: Some(!a.no_registration),
+        correlated_rows: a.correlated_rows,
+    };
+    if print_request(&request)? {
+        return Ok(0);
+    }
+    let answer = request.run()?;
+    if let (Some(path), Some(robot)) = (&a.out, &answer.calibrated_robot) {
+        pkm_report::fs::write_atomic(path, robot.to_toml_string().as_bytes())?;
+    }
+    if a.json {
+        print_json(&answer)?;
+    } else {
+        print_text(&describe_calibration(&answer))?;
+        match (&a.out, answer.accepted) {
+            (Some(path), true) => eprintln!("pkm: wrote {}", path.display()),
+            (Some(path), false) => eprintln!("pkm: {} not written", path.display()),
+            _ => {}
+        }
+    }
+    Ok(if answer.accepted { 0 } else { 1 })
+}
+
+/// The text answer of `pkm calibrate`.
+pub(crate) fn describe_calibration(c: &CalibrateAnswer) -> String {
+    let mut o = String::new();
+    let f = &c.fit;
+    let _ = writeln!(
+        o,
+        "calibration of {} ({}) on {} residual rows ({:.1} rows per independent observation): \
+         {} Gauss-Newton iteration(s), condition number {:.3e} (columns scaled by their prior)",
+        c.layout, c.robot, f.residuals, c.correlated_rows, f.iterations, f.condition_number
+    );
+    let _ = writeln!(
+        o,
+        "identifiable (uncertainty below half the prior's): {}",
+        if f.identifiable.is_empty() {
+            "none".to_string()
+        } else {
+            f.identifiable.join(", ")
+        }
+    );
+    for (j, name) in c.parameter_names.iter().enumerate() {
+        let angle = matches!(j, 4 | 5 | 9 | 10);
+        let (scale, unit) = if angle {
+            (180.0 / std::f64::consts::PI, "°")
+        } else {
+            (1000.0, " mm")
+        };
+        let _ = writeln!(
+            o,
+            "  {name:>8}: {:+.3}{unit} ± {:.3}{unit} ({:.0} % of the prior's uncertainty left)",
+            f.change[j] * scale,
+            f.standard_errors[j] * scale,
+            100.0 * f.shrinkage[j]
+        );
+    }
+    for s in c.sessions.iter().chain(&c.cross_validation) {
+        let _ = writeln!(
+            o,
+            "{} {}: mocap residual per limb {} → {} mm (mean {:.3} → {:.3} mm, lag {:.3} s)",
+            s.role,
+            s.dir,
+            mm4(&s.before_rms_m),
+            mm4(&s.after_rms_m),
+            s.before_mean_m * 1000.0,
+            s.after_mean_m * 1000.0,
+            s.lag_s
+        );
+    }
+    let _ = writeln!(
+        o,
+        "on sessions it did not see: {:.3} → {:.3} mm ({:+.1} %): {}",
+        c.unseen_before_m * 1000.0,
+        c.unseen_after_m * 1000.0,
+        -c.unseen_improvement_percent,
+        if c.accepted { "accepted" } else { "refused" }
+    );
+    if let Some(r) = &c.reason {
+        let _ = writeln!(o, "{r}");
+    }
+    o
 }
 
 pub(super) fn session_cmd(model: &ModelArgs, a: &SessionArgs) -> Result<i32> {

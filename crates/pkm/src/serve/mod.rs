@@ -40,8 +40,9 @@ use guard::error;
 use jobs::{error_of, CancelOnDrop, Runner, Update, Updates};
 use pkm_core::error::{Error, RequestError, Result};
 use pkm_core::request::{
-    CertifyRequest, CheckRequest, ExerciseRequest, ExportRequest, FkAnswer, FkRequest, HolesReply,
-    HolesRequest, OptimizeRequest, PlanRequest, PoseRequest, SessionRequest, StudyRequest,
+    CalibrateRequest, CertifyRequest, CheckRequest, ExerciseRequest, ExportRequest, FkAnswer,
+    FkRequest, HolesReply, HolesRequest, OptimizeRequest, PlanRequest, PoseRequest, SessionRequest,
+    StudyRequest,
 };
 use serde::{Deserialize, Serialize};
 use std::net::{IpAddr, SocketAddr};
@@ -92,9 +93,19 @@ pub struct ServeArgs {
 }
 
 /// The questions the API answers.
-const QUESTIONS: [&str; 11] = [
-    "pose", "fk", "check", "exercise", "export", "certify", "optimize", "holes", "plan", "study",
+const QUESTIONS: [&str; 12] = [
+    "pose",
+    "fk",
+    "check",
+    "exercise",
+    "export",
+    "certify",
+    "optimize",
+    "holes",
+    "plan",
+    "study",
     "session",
+    "calibrate",
 ];
 
 /// Shared state: the jobs and how long a body may take.
@@ -166,7 +177,7 @@ struct RobotInfo {
 #[derive(Serialize)]
 struct Info {
     version: &'static str,
-    questions: [&'static str; 11],
+    questions: [&'static str; 12],
     /// The questions that run one at a time.
     long_questions: Vec<&'static str>,
     max_body_bytes: usize,
@@ -489,6 +500,7 @@ pub fn answer(question: &str, body: &[u8], progress: &Updates) -> Result<serde_j
     match question {
         "pose" => json_of(&parse::<PoseRequest>(body)?.run()?),
         "session" => json_of(&parse::<SessionRequest>(body)?.run()?),
+        "calibrate" => json_of(&parse::<CalibrateRequest>(body)?.run()?),
         "fk" => match parse::<FkRequest>(body)?.run()? {
             FkAnswer::One(r) => json_of(&r),
             FkAnswer::All(all) => json_of(&all),
