@@ -27,7 +27,8 @@ use std::path::Path;
 pub struct ControllerRows {
     /// Poses as written (rounded to 6 decimals).
     pub cart: Vec<[f64; 4]>,
-    /// Actuator lengths of those poses (m), before rounding.
+    /// Actuator lengths of those poses as the encoders read them (m), before rounding: the
+    /// model's lengths, minus the robot's calibrated offsets when it has them.
     pub qinde: Vec<[f64; 4]>,
     /// Row period (s).
     pub period_s: f64,
@@ -70,6 +71,13 @@ pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result
         Trajectory::Recorded(r) => r.has_exact_derivatives(),
     };
     let mut derivatives = exact.then(|| (Vec::with_capacity(n), Vec::with_capacity(n)));
+    // A calibrated robot's encoders read the model's length minus their offset: the joint
+    // file is what the encoders must read.
+    let offsets = model
+        .robot()
+        .calibration
+        .as_ref()
+        .map_or([0.0; 4], |c| c.length_offsets_m);
     for k in 0..n {
         let t = (k as f64 * period).min(traj.duration());
         let state = traj.state(t)?;
@@ -87,7 +95,7 @@ pub fn controller_rows(model: &Model, traj: &Trajectory, rate_hz: f64) -> Result
             .map_err(|e| e.context(format!("t = {t} s")))?
             .lengths;
         cart.push(row);
-        qinde.push(q.into());
+        qinde.push(std::array::from_fn(|i| q[i] - offsets[i]));
     }
     Ok(ControllerRows {
         cart,

@@ -571,6 +571,64 @@ fn calibration_recovers_a_known_layout_and_offsets_from_synthetic_sessions() {
         "{}",
         s["notes"]
     );
+    // Its exports: the joint file is what the encoders must read (the model's lengths minus
+    // the offsets), the controller's q_lim the encoders' strokes.
+    let robot = pkm_core::robot::Robot::from_toml_str(&text, "robot.toml").unwrap();
+    let off = robot.calibration.as_ref().unwrap().length_offsets_m;
+    let (cal, _) = robot.default_layout().unwrap();
+    let ex = a.join("export");
+    let o = pkm(&[
+        "--robot",
+        out.to_str().unwrap(),
+        "export",
+        "tr1",
+        "--profile",
+        "paper",
+        "--out",
+        ex.to_str().unwrap(),
+        "--name",
+        "c",
+        "--controller-config",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows = |f: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(ex.join(f))
+            .unwrap()
+            .lines()
+            .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    for (c, q) in rows("ref_cart_c.txt")
+        .iter()
+        .zip(rows("ref_qinde_c.txt"))
+        .step_by(50)
+    {
+        let l = pkm_core::kinematics::lengths(&cal, &Pose::new(c[0], c[1], c[2], c[3]));
+        for i in 0..4 {
+            assert!(
+                (l[i] - off[i] - q[i]).abs() < 1e-6,
+                "limb {i}: {} vs {}",
+                l[i] - off[i],
+                q[i]
+            );
+        }
+    }
+    let cfg = std::fs::read_to_string(ex.join("config_params_c.yaml")).unwrap();
+    assert!(
+        cfg.contains("min: [0.653700000, 0.647400000, 0.650200000, 0.549000000]"),
+        "{cfg}"
+    );
+    assert!(cfg.contains("# The robot is calibrated"), "{cfg}");
+    let preset = pkm_core::robot::Robot::preset("upv-3ups-rpu").unwrap();
+    for (i, o) in off.iter().enumerate() {
+        let shift = robot.strokes.min_length_m[i] - preset.strokes.min_length_m[i];
+        assert!((shift - o).abs() < 1e-12, "limb {i}: {shift} vs {o}");
+    }
 }
 
 #[test]

@@ -251,6 +251,15 @@ impl CalibrateRequest {
                 .hole_configs_deg
                 .insert(name.clone(), g.to_degrees());
             r.layouts.default = name.clone();
+            // The strokes are the encoders' (the controller's q_lim); the model's lengths are
+            // the encoders' plus the offsets, and so are their limits.
+            for i in 0..4 {
+                r.strokes.min_length_m[i] += p[11 + i] - offsets0[i];
+            }
+            r.strokes.note = format!(
+                "{} (in the model's lengths: the encoders' limits plus the calibrated offsets)",
+                r.strokes.note
+            );
             let base = r.name.trim_end_matches("-calibrated").to_string();
             r.name = format!("{base}-calibrated");
             r.calibration = Some(Calibration {

@@ -308,7 +308,13 @@ pub fn controller_config(
         ("pm", &m.platform),
     ];
     let s = &robot.strokes;
-    let max: Vec<f64> = (0..4).map(|i| s.max_length(i)).collect();
+    // q_lim is the encoders': a calibrated robot's strokes are in the model's lengths.
+    let offsets = robot
+        .calibration
+        .as_ref()
+        .map_or([0.0; 4], |c| c.length_offsets_m);
+    let min: Vec<f64> = (0..4).map(|i| s.min_length_m[i] - offsets[i]).collect();
+    let max: Vec<f64> = (0..4).map(|i| s.max_length(i) - offsets[i]).collect();
     let mut text = format!(
         "# The lab controller's configuration for layout {} of {} (pkm {}), as configuration {}{}.\n\
          # Geometry: R1 R2 R3 R4 (m), beta2 beta3 (rad), r1 r2 r3 (m), alpha2 alpha3 (rad).\n\
@@ -330,9 +336,18 @@ pub fn controller_config(
     }
     text.push_str(&format!(
         "  q_lim:\n    min: {}\n    max: {}\n",
-        lab_numbers(&s.min_length_m),
+        lab_numbers(&min),
         lab_numbers(&max)
     ));
+    if let Some(c) = &robot.calibration {
+        text.push_str(&format!(
+            "# The robot is calibrated: its encoders read the model's lengths minus {} m (limbs \
+             1-4). The controller's file has no place for them: apply them to the encoders' \
+             zero, or the controller's own kinematics will disagree with the calibrated model by \
+             that much.\n",
+            lab_numbers(&c.length_offsets_m)
+        ));
+    }
     Ok(ControllerConfig {
         robot_key: key.to_string(),
         number,
