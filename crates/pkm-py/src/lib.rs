@@ -1349,6 +1349,8 @@ fn session(
     let request = SessionRequest {
         model: model_spec(robot, geometry),
         dir,
+        files: Vec::new(),
+        name: None,
         from_s,
         to_s,
         newton_per_volt,

@@ -55,7 +55,7 @@ pub use holes::{
 };
 pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
 pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MAX_RATE};
-pub use session::SessionRequest;
+pub use session::{SessionFile, SessionRequest};
 pub use spec::{
     catalogue_for, CatalogueSpec, CatalogueText, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec,
     ResolvedExercise, RobotSpec, SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,

@@ -6,6 +6,16 @@ use crate::session::{analyse, Recording, SessionAnswer, SessionOptions};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
+/// One recorder file sent inline.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SessionFile {
+    /// Its file name (`joint_position.txt`, …).
+    pub name: String,
+    /// Its text.
+    pub text: String,
+}
+
 /// What the robot did in a recorded session (`pkm session DIR`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -14,6 +24,13 @@ pub struct SessionRequest {
     pub model: ModelSpec,
     /// The recorder folder (`joint_position.txt`, `x_coord.txt`, …).
     pub dir: PathBuf,
+    /// Instead of `dir`: the folder's files themselves (as a page sends a chosen folder), each
+    /// `{name, text}`; `name` names the session.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub files: Vec<SessionFile>,
+    /// The session's name in answers when `files` are given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
     /// Analyse from this time on (s from the session's first stamp).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub from_s: Option<f64>,
@@ -31,8 +48,27 @@ pub struct SessionRequest {
 impl SessionRequest {
     /// Check every field that can be checked before reading.
     pub fn validate(&self) -> Result<()> {
-        if self.dir.as_os_str().is_empty() {
-            return Err(RequestError::new("dir", "", "give the session's recorder folder").into());
+        match (self.dir.as_os_str().is_empty(), self.files.is_empty()) {
+            (true, true) => {
+                return Err(RequestError::new(
+                    "dir",
+                    "",
+                    "give the session's recorder folder (or its files)",
+                )
+                .into())
+            }
+            (false, false) => {
+                return Err(RequestError::new(
+                    "files",
+                    "",
+                    "give the folder or its files, not both",
+                )
+                .into())
+            }
+            _ => {}
+        }
+        if self.name.is_some() && self.files.is_empty() {
+            return Err(RequestError::new("name", "", "names a session given by its files").into());
         }
         for (field, v) in [("from_s", self.from_s), ("to_s", self.to_s)] {
             if let Some(v) = v {
@@ -76,9 +112,21 @@ impl SessionRequest {
     pub fn run(&self) -> Result<SessionAnswer> {
         self.validate()?;
         let model = self.model.model()?;
-        let rec = Recording::read(&self.dir).map_err(|e| e.in_field("dir"))?;
+        let (rec, others) = if self.files.is_empty() {
+            (
+                Recording::read(&self.dir).map_err(|e| e.in_field("dir"))?,
+                Vec::new(),
+            )
+        } else {
+            let files: Vec<(String, String)> = self
+                .files
+                .iter()
+                .map(|f| (f.name.clone(), f.text.clone()))
+                .collect();
+            Recording::from_texts(self.name.as_deref().unwrap_or("session"), &files)?
+        };
         let defaults = SessionOptions::default();
-        analyse(
+        let mut answer = analyse(
             &model,
             &rec,
             &SessionOptions {
@@ -88,6 +136,13 @@ impl SessionRequest {
                 clamp_v: defaults.clamp_v,
                 traces: self.traces,
             },
-        )
+        )?;
+        if !others.is_empty() {
+            answer.notes.push(format!(
+                "not recorder signals, left out: {}",
+                others.join(", ")
+            ));
+        }
+        Ok(answer)
     }
 }

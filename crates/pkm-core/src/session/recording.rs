@@ -305,6 +305,59 @@ impl Recording {
         })
     }
 
+    /// A recording from files' texts (name → text), as a page sends a chosen folder; `name`
+    /// names the session in messages. Files of other names are left out (their names are
+    /// returned).
+    pub fn from_texts(name: &str, files: &[(String, String)]) -> Result<(Recording, Vec<String>)> {
+        let mut signals = Vec::new();
+        let mut missing = Vec::new();
+        for kind in SignalKind::ALL {
+            let file = format!("{}.txt", kind.name());
+            let found: Vec<&(String, String)> = files.iter().filter(|(n, _)| *n == file).collect();
+            if found.len() > 1 {
+                return Err(Error::input(format!(
+                    "{name}: {file} is given {} times",
+                    found.len()
+                )));
+            }
+            match found.first() {
+                None => missing.push(kind),
+                Some((_, text)) => {
+                    let s = parse_signal(kind, text, &Path::new(name).join(&file))?;
+                    if s.is_empty() {
+                        missing.push(kind);
+                    } else {
+                        signals.push(s);
+                    }
+                }
+            }
+        }
+        let known: Vec<String> = SignalKind::ALL
+            .iter()
+            .map(|k| format!("{}.txt", k.name()))
+            .collect();
+        let others = files
+            .iter()
+            .filter(|(n, _)| !known.contains(n))
+            .map(|(n, _)| n.clone())
+            .collect();
+        let Some(start) = signals.iter().map(|s| s.stamps[0]).min() else {
+            return Err(Error::input(format!(
+                "{name}: no recorder file with rows among the files given (looked for {})",
+                known.join(", ")
+            )));
+        };
+        Ok((
+            Recording {
+                dir: PathBuf::from(name),
+                signals,
+                missing,
+                start,
+            },
+            others,
+        ))
+    }
+
     /// A signal, when recorded.
     pub fn get(&self, kind: SignalKind) -> Option<&Signal> {
         self.signals.iter().find(|s| s.kind == kind)

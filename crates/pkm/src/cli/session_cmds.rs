@@ -165,6 +165,8 @@ pub(super) fn session_cmd(model: &ModelArgs, a: &SessionArgs) -> Result<i32> {
     let request = SessionRequest {
         model: model.spec()?,
         dir: a.dir.clone(),
+        files: Vec::new(),
+        name: None,
         from_s: a.from,
         to_s: a.to,
         newton_per_volt: Some(pkm_core::robot::parse_list::<4>(

@@ -33,7 +33,7 @@ const inlineRobots = {};
 function robotName() { return $("robot").value; }
 // A preset by name; a dropped robot file as the description itself.
 function robotSpec() { return inlineRobots[robotName()] || robotName(); }
-function model() { return { robot: robotSpec(), geometry_values: values() }; }
+function model() { return { robot: robotSpec(), geometry_values: values(), label: $("preset").value || undefined }; }
 function limits() {
   const l = { profile: $("profile").value };
   const s = parseFloat($("stroke").value), a = parseFloat($("angle").value);
@@ -175,7 +175,7 @@ function plot(id, title, t, ys, opts) {
     y.v.forEach((v, i) => { if (v === null || !isFinite(v)) { on = false; return; } if (on) g.lineTo(X(t[i]), Y(v)); else { g.moveTo(X(t[i]), Y(v)); on = true; } });
     g.stroke(); g.lineWidth = 1;
   });
-  const k = +$("t").value; if (t[k] !== undefined) { g.strokeStyle = "#000"; g.beginPath(); g.moveTo(X(t[k]), T); g.lineTo(X(t[k]), H - B); g.stroke(); }
+  const k = +$("t").value; if (!opts.noCursor && t[k] !== undefined) { g.strokeStyle = "#000"; g.beginPath(); g.moveTo(X(t[k]), T); g.lineTo(X(t[k]), H - B); g.stroke(); }
 }
 function plots(a) {
   const s = a.series, L = a.limits, t = s.t;
@@ -191,6 +191,59 @@ function plots(a) {
   const cap = info.robots.find((r) => r.name === robotName()).capacity_n;
   plot("p-f", "actuator forces (N)" + (cap ? " and capacity" : ""), t, [0, 1, 2, 3].map((i) => ({ v: limb(s.forces_n, i) })),
     { lines: cap ? cap.slice(0, 3).map((y, i) => ({ y, color: COLORS[i] })).concat(cap.slice(0, 3).map((y, i) => ({ y: -y, color: COLORS[i] }))) : [] });
+}
+// A recorded session (`POST /api/session`): the core's figures as text, four plots against time.
+async function readSession(body, label) {
+  $("session-summary").textContent = `${label}: reading…`;
+  try { showSession(await post("session", Object.assign({ model: model(), traces: true }, body))); }
+  catch (e) { $("session-summary").textContent = `session ${label}: ${e.message}`; $("session-plots").hidden = true; }
+}
+// The values of [t, v] pairs at each of `t` (the latest at or before it).
+function onto(t, pairs) {
+  const out = []; let k = 0;
+  for (const x of t) { while (k + 1 < pairs.length && pairs[k + 1][0] <= x) k++; out.push(pairs.length && pairs[k][0] <= x ? pairs[k][1] : null); }
+  return out;
+}
+function showSession(a) {
+  const mm = (v) => v.map((x) => fix(x * 1000, 2)).join(" / ");
+  const lines = [`${a.dir}: ${fix(a.duration_s, 2)} s, robot ${a.robot}, layout ${a.layout}`];
+  if (a.fk) lines.push(`forward kinematics of the encoders: det Φx changes sign ${a.fk.mode_changes} time(s)` +
+    (a.fk.max_residual_m !== undefined ? `; against the controller's poses ≤ ${fix(a.fk.max_residual_m * 1000, 4)} mm` : ""));
+  const g = a.singularity;
+  if (g) {
+    lines.push(`singularity: min |det Φx| ${fix(g.min_abs_det, 4)} at ${fix(g.t_min_abs_det, 2)} s, min OTS ${fix(g.min_ots_deg, 2)}° at ${fix(g.t_min_ots, 2)} s; near singular for ${fix(g.near_singular_s, 2)} s`);
+    if (g.at_mocap) lines.push(`at the motion-capture poses (where the controller computes its own): min |det Φx| ${fix(g.at_mocap.min_abs_det, 4)}, min OTS ${fix(g.at_mocap.min_ots_deg, 2)}°, det Φx changes sign ${g.at_mocap.det_sign_changes} time(s)`);
+  }
+  if (a.tracking) lines.push(`tracking (${a.tracking.reference} − measured), rms per limb: ${mm(a.tracking.rms_error_m)} mm; measured ${fix(a.tracking.lag_s, 3)} s behind`);
+  if (a.mocap) lines.push(`IK(mocap pose) − measured, rms per limb: ${mm(a.mocap.ik_rms_m)} mm`);
+  if (a.evader) lines.push(`evader: the reference modified for ${fix(a.evader.modified_s, 2)} s, by up to ${mm(a.evader.max_change_m)} mm`);
+  const f = a.forces;
+  if (f) lines.push(`forces: max |F| ${f.max_abs_N.map((v) => fix(v, 1)).join(" / ")} N` +
+    (f.headroom_N ? `, headroom ${f.headroom_N.map((v) => fix(v, 1)).join(" / ")} N` : "") +
+    (f.saturated ? `; at the ±${f.clamp_v} V clamp for ${fix(f.saturated_s, 2)} s` : `; never at the ±${f.clamp_v} V clamp`));
+  for (const n of a.notes) lines.push(`note: ${n}`);
+  const box = $("session-summary"); box.textContent = "";
+  lines.forEach((l, k) => { if (k) box.appendChild(document.createElement("br")); box.appendChild(document.createTextNode(l)); });
+  const tr = a.traces; $("session-plots").hidden = !tr;
+  if (!tr) return;
+  const spans = a.evader ? a.evader.intervals : [];
+  if (g && tr.fk_t.length) {
+    const c = g.criterion;
+    plot("s-det", "det Φx: encoders' FK (blue), controller's log (orange); floor dashed", tr.fk_t,
+      [{ v: tr.det, color: COLORS[0] }, { v: onto(tr.fk_t, tr.controller_det), color: COLORS[1] }],
+      { lines: [{ y: 0, color: "#000" }, { y: c.min_abs_det, color: "#b26a00" }, { y: -c.min_abs_det, color: "#b26a00" }], spans, noCursor: true });
+    plot("s-ots", `smallest OTS angle (°): encoders' FK (blue), controller's (orange)${c.min_ots_deg > 0 ? `; floor ${fix(c.min_ots_deg, 2)}°` : ""}`, tr.fk_t,
+      [{ v: tr.ots_deg, color: COLORS[0] }, { v: onto(tr.fk_t, tr.controller_ots_deg), color: COLORS[1] }],
+      { lines: c.min_ots_deg > 0 ? [{ y: c.min_ots_deg, color: "#b26a00" }] : [], spans, noCursor: true });
+  }
+  const limbs = (rows, scale) => [1, 2, 3, 4].map((i) => ({ v: rows.map((r) => r[i] * scale) }));
+  if (tr.tracking_error.length) plot("s-track", "reference − measured lengths (mm), limbs 1-4", tr.tracking_error.map((r) => r[0]),
+    limbs(tr.tracking_error, 1000), { spans, noCursor: true });
+  if (tr.force.length) {
+    const cap = f && f.capacity_N ? f.capacity_N.slice(0, 3) : [];
+    plot("s-force", "commanded forces (N), limbs 1-4" + (cap.length ? "; capacity of limbs 1-3 dashed" : ""), tr.force.map((r) => r[0]),
+      limbs(tr.force, 1), { lines: cap.map((y, i) => ({ y, color: COLORS[i] })).concat(cap.map((y, i) => ({ y: -y, color: COLORS[i] }))), noCursor: true });
+  }
 }
 function view(id, s, k, ax) {
   const c = $(id), g = c.getContext("2d"), W = c.width, H = c.height;
@@ -295,6 +348,19 @@ async function init() {
     if ($("snap").checked) setupHoles();
   });
   $("catalogue").addEventListener("change", () => { if ($("snap").checked) setupHoles(); });
+  $("session-files").addEventListener("change", async () => {
+    const fs = [...$("session-files").files]; if (!fs.length) return;
+    const rel = fs[0].webkitRelativePath || "";
+    const name = rel.includes("/") ? rel.split("/")[0] : "session";
+    const size = fs.reduce((n, f) => n + f.size, 0);
+    if (size > info.max_body_bytes * 0.9) {
+      $("session-summary").textContent = `session ${name}: ${(size / 1e6).toFixed(1)} MB of files is more than the server takes from a page (${(info.max_body_bytes / 1e6).toFixed(0)} MB): give its folder under the server's root, or use pkm session`;
+      return;
+    }
+    const files = await Promise.all(fs.map(async (f) => ({ name: f.name, text: await f.text() })));
+    readSession({ files, name }, name);
+  });
+  $("session-read").addEventListener("click", () => { const d = $("session-dir").value.trim(); if (d) readSession({ dir: d }, d); });
   $("robot-file").addEventListener("change", async () => {
     const r = await readFile($("robot-file"), "robot"); if (!r) return;
     const name = `${r.info.name} (file)`; r.info.name = name;

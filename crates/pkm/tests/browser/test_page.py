@@ -375,3 +375,51 @@ def test_every_kind_of_negative_verdict_is_the_cores_with_its_reason_and_no_scri
         for v in c["angle_violations"]:
             assert f"limb {v['limb']} joint angle up to {v['worst_angle_deg']:.1f}°" in violations, violations
         assert script_errors(d) == [], exercise
+
+
+def test_a_recorded_session_folder_chosen_on_the_page_shows_the_clis_figures(server, browser):
+    """The controller's recorder folder chosen in the page's folder picker: the core's session
+    answer, its figures as the CLI gives them, four plots; a folder outside the server's root
+    is refused by name, with no script error."""
+    folder = ROOT.parent / "shared" / "data" / "upv-lab" / "sessions" / "exp_24_03_2021-14_23_09"
+    if not folder.exists():
+        if os.environ.get("CI"):
+            raise AssertionError(f"{folder} is missing in CI")
+        pytest.skip("the lab's sessions are absent")
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    script_errors(d)
+    preset = Select(d.find_element(By.ID, "preset"))
+    if preset.first_selected_option.get_attribute("value") != "cf1":
+        n = checks_done(d)
+        preset.select_by_value("cf1")
+        wait_for_check(d, n)
+    assert d.find_element(By.ID, "session-plots").get_attribute("hidden") is not None
+    d.find_element(By.ID, "session-files").send_keys(str(folder))
+    WebDriverWait(d, 30).until(lambda d: "singularity:" in d.find_element(By.ID, "session-summary").text)
+    text = d.find_element(By.ID, "session-summary").text
+    c = cli("session", str(folder), "--geometry", "cf1", "--json")
+    g = c["singularity"]
+    assert f"min |det Φx| {g['min_abs_det']:.4f} at {g['t_min_abs_det']:.2f} s" in text, text
+    assert f"min |det Φx| {g['at_mocap']['min_abs_det']:.4f}" in text, text
+    rms = " / ".join(f"{v * 1000:.2f}" for v in c["mocap"]["ik_rms_m"])
+    assert f"IK(mocap pose) − measured, rms per limb: {rms} mm" in text, text
+    assert f"evader: the reference modified for {c['evader']['modified_s']:.2f} s" in text, text
+    assert text.startswith("exp_24_03_2021-14_23_09: ")
+    assert d.find_element(By.ID, "session-plots").get_attribute("hidden") is None
+    # Each plot has drawn something: its canvas is not blank.
+    for cid in ("s-det", "s-ots", "s-track", "s-force"):
+        inked = d.execute_script(
+            "const c = document.getElementById(arguments[0]), g = c.getContext('2d');"
+            "const px = g.getImageData(0, 0, c.width, c.height).data; let n = 0;"
+            "for (let i = 3; i < px.length; i += 4) if (px[i] > 0) n++; return n;", cid)
+        assert inked > 2000, (cid, inked)
+    assert script_errors(d) == []
+    # A folder outside the root is refused, named by its field.
+    set_number(d, "session-dir", "/etc")
+    d.find_element(By.ID, "session-read").click()
+    WebDriverWait(d, 30).until(lambda d: "session /etc: dir:" in d.find_element(By.ID, "session-summary").text)
+    assert d.find_element(By.ID, "session-plots").get_attribute("hidden") is not None
+    # The browser logs the 400 itself as a failed load; no script error beside it.
+    assert [e for e in script_errors(d) if e["source"] != "network"] == []
