@@ -192,7 +192,7 @@ fn buildable(c: &mut Criterion) {
     setup.tolerance = Some(Tolerance::new(1.0, 0.5).unwrap());
     group.measurement_time(Duration::from_secs(60));
     group.bench_function("study, lab profile, builds within 1 mm / 0.5 deg", |b| {
-        b.iter(|| run_study(&robot, &setup, &|| {}).unwrap())
+        b.iter(|| run_study(&robot, &setup, &|_| {}).unwrap())
     });
     group.finish();
 }
@@ -210,12 +210,12 @@ fn study(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(40));
     group.bench_function(
         "two-stage study, 8 exercises x (7v + 4v + 11v), 64 starts, dense verification",
-        |b| b.iter(|| run_study(&robot, &paper, &|| {}).unwrap()),
+        |b| b.iter(|| run_study(&robot, &paper, &|_| {}).unwrap()),
     );
     // `pkm study` as it runs by default: every column, every certificate.
     group.bench_function(
         "the default study: 7v, 4v, 11v, buildable, catalogue row, certificates",
-        |b| b.iter(|| run_study(&robot, &full, &|| {}).unwrap()),
+        |b| b.iter(|| run_study(&robot, &full, &|_| {}).unwrap()),
     );
     group.finish();
 }

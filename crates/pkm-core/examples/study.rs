@@ -10,7 +10,7 @@ use pkm_core::workflow::{run_study, MobileRule, StudySetup};
 fn main() -> pkm_core::Result<()> {
     let robot = Robot::upv_3ups_rpu();
     let setup = StudySetup::new(None, MobileRule::Median)?;
-    let results = run_study(&robot, &setup, &|| {})?;
+    let results = run_study(&robot, &setup, &|_| {})?;
     for (name, e) in &results.exercises {
         match e.chosen() {
             Some((o, fallback)) => println!(

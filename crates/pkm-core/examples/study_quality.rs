@@ -69,7 +69,7 @@ fn main() -> pkm_core::Result<()> {
     let robot = Robot::upv_3ups_rpu();
     let setup = StudySetup::new(None, MobileRule::Median)?;
     let clock = Instant::now();
-    let results = run_study(&robot, &setup, &|| {})?;
+    let results = run_study(&robot, &setup, &|_| {})?;
     let study_s = clock.elapsed().as_secs_f64();
 
     let options = setup.options_for(&robot)?;

@@ -1071,7 +1071,11 @@ fn study(
     let setup = ok(request.setup(&robot.inner))?;
     let watch = Watch::new(callable(py, progress)?);
     let answer = run_released(py, &watch, || {
-        StudyRequest::run_setup(&robot.inner, &setup, &|| watch.step())
+        StudyRequest::run_setup(&robot.inner, &setup, &|p| {
+            if p.done > 0 {
+                watch.step()
+            }
+        })
     })?;
     let usable = answer.usable;
     PkmResult::of("study", &answer, usable)

@@ -410,7 +410,7 @@ mod tests {
     fn tables_2_and_3_of_a_small_study() {
         let text = "exercises = [\"tr1\", \"tr3\"]\nstarts = 8\n";
         let setup = StudySetup::new(Some((text, "small.toml")), MobileRule::Median).unwrap();
-        let r = run_study(&Robot::upv_3ups_rpu(), &setup, &|| {}).unwrap();
+        let r = run_study(&Robot::upv_3ups_rpu(), &setup, &|_| {}).unwrap();
         assert!(r.every_exercise_served());
         let md = table2_markdown(&r);
         assert!(

@@ -343,7 +343,7 @@ fn the_study_runs_under_full_dynamics_and_records_it() {
         dynamics: Dynamics::Full,
         ..Default::default()
     };
-    let answer = request.run(&|| {}).unwrap();
+    let answer = request.run(&|_| {}).unwrap();
     let v = serde_json::to_value(&answer).unwrap();
     assert_eq!(v["settings"]["options"]["statics"]["dynamics"], "full");
     for (name, e) in &answer.results.exercises {

@@ -519,6 +519,54 @@ fn events(reader: &mut impl Read, until: &[&str]) -> Vec<(String, String)> {
 }
 
 #[test]
+fn the_studys_stream_follows_its_stages_each_to_its_total() {
+    let server = Server::start(&[]);
+    let body = request_of(&[
+        "study",
+        "--starts",
+        "8",
+        "--catalogue",
+        "none",
+        "--no-buildable",
+    ]);
+    let r = server
+        .api("POST", "/api/study?stream=1")
+        .send_string(&body)
+        .unwrap();
+    let ev = events(&mut r.into_reader(), &["answer", "error"]);
+    assert_eq!(ev.last().unwrap().0, "answer", "{:?}", ev.last());
+    let progress: Vec<serde_json::Value> = ev
+        .iter()
+        .filter(|(e, _)| e == "progress")
+        .map(|(_, d)| serde_json::from_str(d).unwrap())
+        .collect();
+    let mut stages: Vec<String> = Vec::new();
+    for p in &progress {
+        let stage = p["stage"].as_str().unwrap().to_string();
+        assert!(p["done"].as_u64() <= p["total"].as_u64(), "{p}");
+        if stages.last() != Some(&stage) {
+            stages.push(stage);
+        }
+    }
+    assert_eq!(stages[..2], ["7 variables", "4 variables"]);
+    assert!(stages.contains(&"11 numbers".to_string()), "{stages:?}");
+    for stage in &stages {
+        let last = progress
+            .iter()
+            .rev()
+            .find(|p| p["stage"] == stage.as_str())
+            .unwrap();
+        assert_eq!(last["done"], last["total"], "{stage}: {last}");
+    }
+    // The eight exercises, 8 starts each.
+    let first = progress
+        .iter()
+        .find(|p| p["stage"] == "7 variables")
+        .unwrap();
+    assert_eq!(first["total"], 64);
+}
+
+#[test]
 fn a_long_computation_streams_progress_and_stops_on_cancel() {
     let server = Server::start(&[]);
     // Progress, then the answer.

@@ -433,7 +433,7 @@ fn the_study_holds_every_layout_to_the_box_and_records_it() {
         wrench_box: Some([20.0, 0.0, 20.0, 1.0, 1.0, 1.0]),
         ..Default::default()
     };
-    let answer = request.run(&|| {}).unwrap();
+    let answer = request.run(&|_| {}).unwrap();
     let v = serde_json::to_value(&answer).unwrap();
     assert_eq!(
         v["settings"]["options"]["limits"]["wrench_box"]["half_widths_N_Nm"],

@@ -6,7 +6,7 @@ use crate::design::Objective;
 use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Limits;
-use crate::workflow::{run_study, MobileRule, StudyResults, StudySetup};
+use crate::workflow::{run_study, MobileRule, StudyProgress, StudyResults, StudySetup};
 use crate::wrench::WrenchFrame;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -195,19 +195,19 @@ impl StudyRequest {
     pub fn run_setup(
         robot: &crate::robot::Robot,
         setup: &StudySetup,
-        on_step: &(dyn Fn() + Sync),
+        progress: &(dyn Fn(StudyProgress) + Sync),
     ) -> Result<StudyAnswer> {
-        let results = run_study(robot, setup, on_step)?;
+        let results = run_study(robot, setup, progress)?;
         Ok(StudyAnswer {
             usable: results.every_exercise_served(),
             results,
         })
     }
 
-    /// Run the study.
-    pub fn run(&self, on_step: &(dyn Fn() + Sync)) -> Result<StudyAnswer> {
+    /// Run the study; `progress` is told each stage's work as it goes.
+    pub fn run(&self, progress: &(dyn Fn(StudyProgress) + Sync)) -> Result<StudyAnswer> {
         let robot = self.robot()?;
         let setup = self.setup(&robot)?;
-        StudyRequest::run_setup(&robot, &setup, on_step)
+        StudyRequest::run_setup(&robot, &setup, progress)
     }
 }

@@ -12,7 +12,7 @@ pub mod suggest;
 pub use holes_answer::{answer, AnswerOptions, HolesAnswer};
 pub use plan::{plan, Plan, PlanGroup};
 pub use study::{
-    run_study, ExerciseResult, MobileChoice, MobileRule, StudyResults, StudySettings, StudySetup,
-    DEFAULT_STUDY_STARTS,
+    run_study, ExerciseResult, MobileChoice, MobileRule, StudyProgress, StudyResults,
+    StudySettings, StudySetup, DEFAULT_STUDY_STARTS,
 };
 pub use suggest::{suggest, NewHole, Suggestion, MAX_NEW_HOLES, MAX_SUGGEST_LAYOUTS};

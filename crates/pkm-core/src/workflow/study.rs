@@ -617,26 +617,99 @@ pub const ELEVEN_ANGLE_CORNER_STARTS: usize = 2;
 /// [`run_study`]): seconds of proof; the default of `pkm certify` is 40 times more.
 pub const STUDY_BUILD_CERTIFICATE_BOXES: usize = 50_000;
 
-/// Run the study; `on_solve` is called after every local solve (for a progress bar).
+/// Where a study is: the stage it runs and how much of that stage's work is done. Each
+/// stage's `total` is known when the stage begins (the starts its searches solve, or the
+/// searches themselves) and `done` never exceeds it; a stage ends at `done == total`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StudyProgress {
+    /// The stage: `7 variables`, `4 variables`, `7 variables again`, `11 numbers`, `mobile
+    /// platform`, `4 variables on the optimized platform`, `buildable`, `catalogue`.
+    pub stage: &'static str,
+    /// Work done in this stage.
+    pub done: usize,
+    /// The stage's whole work.
+    pub total: usize,
+}
+
+/// A stage's counter: reported at its start, at each step, and completed at its end.
+struct Stage<'a> {
+    name: &'static str,
+    total: usize,
+    done: std::sync::atomic::AtomicUsize,
+    report: &'a (dyn Fn(StudyProgress) + Sync),
+}
+
+impl<'a> Stage<'a> {
+    fn begin(
+        name: &'static str,
+        total: usize,
+        report: &'a (dyn Fn(StudyProgress) + Sync),
+    ) -> Stage<'a> {
+        report(StudyProgress {
+            stage: name,
+            done: 0,
+            total,
+        });
+        Stage {
+            name,
+            total,
+            done: std::sync::atomic::AtomicUsize::new(0),
+            report,
+        }
+    }
+
+    fn step(&self) {
+        let d = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if d <= self.total {
+            (self.report)(StudyProgress {
+                stage: self.name,
+                done: d,
+                total: self.total,
+            });
+        }
+    }
+
+    /// The stage is over: its bar ends full even when a search stopped early.
+    fn end(self) {
+        if self.done.load(std::sync::atomic::Ordering::Relaxed) < self.total {
+            (self.report)(StudyProgress {
+                stage: self.name,
+                done: self.total,
+                total: self.total,
+            });
+        }
+    }
+}
+
+/// The starts one search solves (each calls its progress once): the start layout and the
+/// Sobol points, and the starts at the anchor angles' corners.
+fn starts_of(space: &DesignSpace, o: &OptimizeOptions) -> usize {
+    o.multistart.starts.max(1) + space.angle_corner_count() * o.multistart.angle_corners
+}
+
+/// Run the study; `progress` is told each stage's work as it goes (for a progress bar).
 pub fn run_study(
     robot: &Robot,
     setup: &StudySetup,
-    on_solve: &(dyn Fn() + Sync),
+    progress: &(dyn Fn(StudyProgress) + Sync),
 ) -> Result<StudyResults> {
     let clock = std::time::Instant::now();
     if setup.exercises.is_empty() {
         return Err(Error::input("study: no exercises"));
     }
+    let n = setup.exercises.len();
     let seven = setup.space7()?;
     let options = setup.options_for(robot)?;
     // Exercises are solved side by side: each search is parallel inside, but its serial
     // stretches (polishing the last basins, dense verification, the certificate) would leave
     // a core idle.
+    let stage = Stage::begin("7 variables", n * starts_of(&seven, &options), progress);
     let stage1: Vec<OptimizeOutcome> = setup
         .exercises
         .par_iter()
-        .map(|t| optimize(robot, t, &seven, &options, on_solve))
+        .map(|t| optimize(robot, t, &seven, &options, &|| stage.step()))
         .collect::<Result<_>>()?;
+    stage.end();
     // The median over the exercises whose 7-variable layout is usable (all of them, if none).
     let usable: Vec<&OptimizeOutcome> = {
         let ok: Vec<&OptimizeOutcome> = stage1.iter().filter(|o| o.usable()).collect();
@@ -668,26 +741,42 @@ pub fn run_study(
         beta_mi_deg: clamp_to(round_to(raw[2], r.angle_deg), 6, true),
         unrounded: raw,
     };
-    let stage2 = |m: &MobileChoice, opts: &OptimizeOptions| -> Result<Vec<OptimizeOutcome>> {
+    let stage2 = |m: &MobileChoice,
+                  opts: &OptimizeOptions,
+                  step: &(dyn Fn() + Sync)|
+     -> Result<Vec<OptimizeOutcome>> {
         let space = setup.space4(m.platform())?;
         setup
             .exercises
             .par_iter()
-            .map(|t| optimize(robot, t, &space, opts, on_solve))
+            .map(|t| optimize(robot, t, &space, opts, step))
             .collect()
     };
     // Four variables need fewer starts than seven: half of them.
     let options4 = options.with_starts((options.multistart.starts / 2).max(1));
-    let mut four = stage2(&median_mobile, &options4)?;
+    let space4 = setup.space4(median_mobile.platform())?;
+    let stage = Stage::begin("4 variables", n * starts_of(&space4, &options4), progress);
+    let mut four = stage2(&median_mobile, &options4, &|| stage.step())?;
+    stage.end();
     // The 4-variable family lies inside the 7-variable one: a 4-variable answer below the
     // 7-variable one means stage 1 missed it, so stage 1 is solved again from there.
     let mut stage1 = stage1;
+    let again_for: Vec<usize> = (0..n)
+        .filter(|&i| {
+            four[i].usable()
+                && (!stage1[i].usable() || four[i].objective_value < stage1[i].objective_value)
+        })
+        .collect();
+    let one_start = options.with_starts(1);
+    let stage = Stage::begin(
+        "7 variables again",
+        again_for.len() * starts_of(&seven, &one_start),
+        progress,
+    );
     for (i, t) in setup.exercises.iter().enumerate() {
-        if four[i].usable()
-            && (!stage1[i].usable() || four[i].objective_value < stage1[i].objective_value)
-        {
+        if again_for.contains(&i) {
             let from4 = options.started_from(four[i].geometry, 1);
-            let again = optimize(robot, t, &seven, &from4, on_solve)?;
+            let again = optimize(robot, t, &seven, &from4, &|| stage.step())?;
             if again.usable()
                 && (!stage1[i].usable() || again.objective_value < stage1[i].objective_value)
             {
@@ -695,28 +784,35 @@ pub fn run_study(
             }
         }
     }
+    stage.end();
     // All 11 numbers, from each 7-variable answer: never above it.
     let eleven_space = setup.space11()?;
+    let eleven_options = |start: Geometry| {
+        // Warm-started from the 7-variable answer with 3/16 of the starts and two starts at
+        // each corner of the anchor angles' box, screened with 40 evaluations; 8 polished,
+        // 8 hops. The best 11-number layouts of Tr1 and Tr2 lie in narrow basins (most
+        // numbers at their bounds) that uniform starts reach rarely (3 of 512 each); the
+        // corners reach Tr1's in 7 seeds of 10 where 24 uniform starts did in 2, for a
+        // fifth more evaluations (BENCHMARKS.md).
+        let mut from7 = options.started_from(start, (options.multistart.starts * 3 / 16).max(1));
+        from7.multistart.angle_corners = ELEVEN_ANGLE_CORNER_STARTS;
+        from7.multistart.screen_evals = from7.multistart.screen_evals.min(40);
+        from7.multistart.polish = from7.multistart.polish.min(8);
+        from7.multistart.hops = from7.multistart.hops.min(8);
+        from7
+    };
+    let stage = Stage::begin(
+        "11 numbers",
+        n * starts_of(&eleven_space, &eleven_options(stage1[0].geometry)),
+        progress,
+    );
     let eleven: Vec<OptimizeOutcome> = setup
         .exercises
         .par_iter()
         .enumerate()
         .map(|(i, t)| {
-            // Warm-started from the 7-variable answer with 3/16 of the starts and two starts at
-            // each corner of the anchor angles' box, screened with 40 evaluations; 8 polished,
-            // 8 hops. The best 11-number layouts of Tr1 and Tr2 lie in narrow basins (most
-            // numbers at their bounds) that uniform starts reach rarely (3 of 512 each); the
-            // corners reach Tr1's in 7 seeds of 10 where 24 uniform starts did in 2, for a
-            // fifth more evaluations (BENCHMARKS.md).
-            let mut from7 = options.started_from(
-                stage1[i].geometry,
-                (options.multistart.starts * 3 / 16).max(1),
-            );
-            from7.multistart.angle_corners = ELEVEN_ANGLE_CORNER_STARTS;
-            from7.multistart.screen_evals = from7.multistart.screen_evals.min(40);
-            from7.multistart.polish = from7.multistart.polish.min(8);
-            from7.multistart.hops = from7.multistart.hops.min(8);
-            let o = optimize(robot, t, &eleven_space, &from7, on_solve)?;
+            let from7 = eleven_options(stage1[i].geometry);
+            let o = optimize(robot, t, &eleven_space, &from7, &|| stage.step())?;
             Ok(
                 if stage1[i].usable()
                     && !(o.usable() && o.objective_value <= stage1[i].objective_value)
@@ -729,12 +825,20 @@ pub fn run_study(
             )
         })
         .collect::<Result<_>>()?;
+    stage.end();
     four.shrink_to_fit();
     let (optimized_mobile, four_optimized) = match setup.mobile {
         MobileRule::Median => (None, None),
         MobileRule::Optimize => {
-            let best = search_mobile(setup, &options, &stage1, &median_mobile, &stage2)?;
-            let outcomes = stage2(&best, &options4)?;
+            let best = search_mobile(setup, &options, &stage1, &median_mobile, &stage2, progress)?;
+            let space = setup.space4(best.platform())?;
+            let stage = Stage::begin(
+                "4 variables on the optimized platform",
+                n * starts_of(&space, &options4),
+                progress,
+            );
+            let outcomes = stage2(&best, &options4, &|| stage.step())?;
+            stage.end();
             (Some(best), Some(outcomes))
         }
     };
@@ -745,17 +849,22 @@ pub fn run_study(
             // column is a companion of the paper's, and each robust answer is verified on its
             // builds (from the design start instead, Tr1's ended 6.7 % above its best).
             let starts = (setup.options.multistart.starts / 4).max(1);
-            Some(
-                setup
-                    .exercises
-                    .par_iter()
-                    .zip(&stage1)
-                    .map(|(t, s1)| {
-                        let from7 = opts.started_from(s1.geometry, starts);
-                        optimize(robot, t, &seven, &from7, on_solve)
-                    })
-                    .collect::<Result<_>>()?,
-            )
+            let stage = Stage::begin(
+                "buildable",
+                n * starts_of(&seven, &opts.with_starts(starts)),
+                progress,
+            );
+            let outcomes = setup
+                .exercises
+                .par_iter()
+                .zip(&stage1)
+                .map(|(t, s1)| {
+                    let from7 = opts.started_from(s1.geometry, starts);
+                    optimize(robot, t, &seven, &from7, &|| stage.step())
+                })
+                .collect::<Result<_>>()?;
+            stage.end();
+            Some(outcomes)
         }
     };
     type CatalogueRow = (
@@ -783,56 +892,58 @@ pub fn run_study(
                 // The row reports the best layout alone.
                 best_only: true,
             };
-            Some(
-                setup
-                    .exercises
-                    .par_iter()
-                    .map(|t| {
-                        let found = crate::holes::search(&robot, c, t, &opts, &|_, _| {})?;
-                        let best = found
-                            .best
-                            .as_ref()
-                            .map(|b| Model::new(robot.clone(), b.geometry))
-                            .transpose()?;
-                        let check = CheckOptions {
-                            load: o.problem.load,
-                            statics: o.problem.statics,
-                            limits: opts.limits.clone(),
-                        };
-                        // Under a tolerance the builds are sampled first, as for the
-                        // optimized layouts: a failing build is the refutation, and a box
-                        // search would spend its whole budget to say so again.
-                        let builds = match (&best, o.problem.tolerance) {
-                            (Some(model), Some(tol)) => Some(crate::check::check_builds(
-                                model,
-                                t,
-                                &crate::trajectory::dense(t, o.verification.dense_dt)?,
-                                &check,
-                                &tol,
-                                o.verification.robust_builds,
-                                o.multistart.seed,
-                            )?),
-                            _ => None,
-                        };
-                        let refuted = builds.as_ref().is_some_and(|b| !b.robust);
-                        let certificate = match best {
-                            Some(model) if o.verification.certify && !refuted => {
-                                let mut c = CertifyOptions::new(check);
-                                c.tolerance = o.problem.tolerance;
-                                // The catalogue's best was chosen on the nominal layout:
-                                // over builds its proof gets the study's budget, beyond
-                                // which it is undecided (`pkm certify --boxes` goes on).
-                                if c.tolerance.is_some() {
-                                    c.max_boxes = STUDY_BUILD_CERTIFICATE_BOXES;
-                                }
-                                Some(certify(&model, t, &c)?)
+            let stage = Stage::begin("catalogue", n, progress);
+            let rows = setup
+                .exercises
+                .par_iter()
+                .map(|t| {
+                    let found = crate::holes::search(&robot, c, t, &opts, &|_, _| {})?;
+                    let best = found
+                        .best
+                        .as_ref()
+                        .map(|b| Model::new(robot.clone(), b.geometry))
+                        .transpose()?;
+                    let check = CheckOptions {
+                        load: o.problem.load,
+                        statics: o.problem.statics,
+                        limits: opts.limits.clone(),
+                    };
+                    // Under a tolerance the builds are sampled first, as for the
+                    // optimized layouts: a failing build is the refutation, and a box
+                    // search would spend its whole budget to say so again.
+                    let builds = match (&best, o.problem.tolerance) {
+                        (Some(model), Some(tol)) => Some(crate::check::check_builds(
+                            model,
+                            t,
+                            &crate::trajectory::dense(t, o.verification.dense_dt)?,
+                            &check,
+                            &tol,
+                            o.verification.robust_builds,
+                            o.multistart.seed,
+                        )?),
+                        _ => None,
+                    };
+                    let refuted = builds.as_ref().is_some_and(|b| !b.robust);
+                    let certificate = match best {
+                        Some(model) if o.verification.certify && !refuted => {
+                            let mut c = CertifyOptions::new(check);
+                            c.tolerance = o.problem.tolerance;
+                            // The catalogue's best was chosen on the nominal layout:
+                            // over builds its proof gets the study's budget, beyond
+                            // which it is undecided (`pkm certify --boxes` goes on).
+                            if c.tolerance.is_some() {
+                                c.max_boxes = STUDY_BUILD_CERTIFICATE_BOXES;
                             }
-                            _ => None,
-                        };
-                        Ok((found, certificate, builds))
-                    })
-                    .collect::<Result<Vec<_>>>()?,
-            )
+                            Some(certify(&model, t, &c)?)
+                        }
+                        _ => None,
+                    };
+                    stage.step();
+                    Ok((found, certificate, builds))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            stage.end();
+            Some(rows)
         }
     };
     let exercises = setup
@@ -864,6 +975,10 @@ pub fn run_study(
     })
 }
 
+/// The 4-variable stage on a mobile platform, with the options and the progress step given.
+type Stage2<'a> = dyn Fn(&MobileChoice, &OptimizeOptions, &(dyn Fn() + Sync)) -> Result<Vec<OptimizeOutcome>>
+    + 'a;
+
 /// Pattern search over the rounded lattice of (Rm, β_MD, β_MI), from the median and from every
 /// exercise's own stage-1 platform, minimizing (infeasible exercises, Σ objective) with cheaper
 /// inner solves (a quarter of the starts).
@@ -872,7 +987,8 @@ fn search_mobile(
     options: &OptimizeOptions,
     stage1: &[OptimizeOutcome],
     median_mobile: &MobileChoice,
-    stage2: &dyn Fn(&MobileChoice, &OptimizeOptions) -> Result<Vec<OptimizeOutcome>>,
+    stage2: &Stage2,
+    progress: &(dyn Fn(StudyProgress) + Sync),
 ) -> Result<MobileChoice> {
     let r = setup.rounding;
     let mut inner = options.clone();
@@ -898,7 +1014,7 @@ fn search_mobile(
         if let Some(s) = scores.get(&key(m)) {
             return Ok(*s);
         }
-        let outcomes = stage2(m, &inner)?;
+        let outcomes = stage2(m, &inner, &|| {})?;
         let infeasible = outcomes.iter().filter(|o| !o.usable()).count();
         let violation: f64 = outcomes
             .iter()
@@ -928,17 +1044,31 @@ fn search_mobile(
         let (rm, md, mi) = mobile_of(&o.geometry);
         candidates.push(lattice(rm * 1e3, md.to_degrees(), mi.to_degrees()));
     }
+    // Progress in platforms scored: the candidates, then each round's six moves.
+    let stage = Stage::begin("mobile platform", candidates.len(), progress);
     let mut best = candidates[0];
     let mut best_score = score(&best)?;
+    stage.step();
     for c in &candidates[1..] {
         let s = score(c)?;
+        stage.step();
         if better(s, best_score) {
             best = *c;
             best_score = s;
         }
     }
+    stage.end();
     // Coordinate moves of one lattice step until none improves.
-    for _ in 0..40 {
+    for round in 0..40 {
+        let stage = Stage::begin(
+            if round == 0 {
+                "mobile platform, moves"
+            } else {
+                "mobile platform, more moves"
+            },
+            6,
+            progress,
+        );
         let mut improved = false;
         let base = best;
         let rm = base.rm_m * 1e3;
@@ -954,12 +1084,14 @@ fn search_mobile(
         for (a, b, c) in moves {
             let m = lattice(rm + a, md + b, mi + c);
             let s = score(&m)?;
+            stage.step();
             if better(s, best_score) {
                 best = m;
                 best_score = s;
                 improved = true;
             }
         }
+        stage.end();
         if !improved {
             break;
         }
@@ -979,11 +1111,57 @@ mod tests {
     use super::*;
 
     #[test]
+    fn each_stage_of_the_study_counts_to_its_total_exactly() {
+        // Two exercises, the buildable column and the catalogue: every search's starts are
+        // counted before it runs, and its progress calls reach that count, never beyond.
+        let text = "exercises = [\"tr1\", \"tr3\"]\nstarts = 8\n";
+        let setup = StudySetup::new(Some((text, "small.toml")), MobileRule::Median).unwrap();
+        let robot = Robot::upv_3ups_rpu();
+        let events = std::sync::Mutex::new(Vec::new());
+        run_study(&robot, &setup, &|p| events.lock().unwrap().push(p)).unwrap();
+        let events = events.into_inner().unwrap();
+        let mut stages: Vec<&str> = Vec::new();
+        for e in &events {
+            if stages.last() != Some(&e.stage) {
+                stages.push(e.stage);
+            }
+        }
+        assert_eq!(
+            stages[..4],
+            [
+                "7 variables",
+                "4 variables",
+                "7 variables again",
+                "11 numbers"
+            ]
+        );
+        for stage in &stages {
+            let of: Vec<&StudyProgress> = events.iter().filter(|e| e.stage == *stage).collect();
+            let total = of[0].total;
+            assert!(
+                of.iter().all(|e| e.total == total && e.done <= total),
+                "{stage}"
+            );
+            assert_eq!(of[0].done, 0, "{stage} begins at 0");
+            // Every step reported once, 1..=total: the count made beforehand was exact.
+            let mut done: Vec<usize> = of[1..].iter().map(|e| e.done).collect();
+            done.sort_unstable();
+            assert_eq!(done, (1..=total).collect::<Vec<_>>(), "{stage}");
+        }
+        // 7 variables: 8 starts per exercise (no corners); 4 variables: half; 11 numbers:
+        // 3/16 of them and 2 at each of the 16 angle corners.
+        let total = |stage: &str| events.iter().find(|e| e.stage == stage).unwrap().total;
+        assert_eq!(total("7 variables"), 16);
+        assert_eq!(total("4 variables"), 8);
+        assert_eq!(total("11 numbers"), 2 * (1 + 16 * 2));
+    }
+
+    #[test]
     fn a_small_study_round_trips_and_reads_layouts_by_name() {
         let text = "exercises = [\"tr1\", \"tr3\"]\nstarts = 8\n";
         let setup = StudySetup::new(Some((text, "small.toml")), MobileRule::Median).unwrap();
         let robot = Robot::upv_3ups_rpu();
-        let r = run_study(&robot, &setup, &|| {}).unwrap();
+        let r = run_study(&robot, &setup, &|_| {}).unwrap();
         assert_eq!(r.exercises.len(), 2);
         assert!(r.every_exercise_served());
         for (_, e) in &r.exercises {
@@ -1030,7 +1208,7 @@ mod tests {
         assert!(e.to_string().contains("empty"), "{e}");
         let mut setup = StudySetup::new(None, MobileRule::Median).unwrap();
         setup.exercises.clear();
-        let e = run_study(&Robot::upv_3ups_rpu(), &setup, &|| {}).unwrap_err();
+        let e = run_study(&Robot::upv_3ups_rpu(), &setup, &|_| {}).unwrap_err();
         assert!(e.to_string().contains("no exercises"), "{e}");
         assert_eq!(
             "optimize".parse::<MobileRule>().unwrap(),

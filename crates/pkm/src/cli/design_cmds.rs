@@ -270,13 +270,16 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     }
     let robot = model.robot()?;
     let setup = request.setup(&robot)?;
-    let per_exercise = setup.options.multistart.starts as u64 * 2;
-    let bar = super::progress::Progress::new(
-        per_exercise * setup.exercises.len() as u64,
-        "study",
-        a.json,
-    );
-    let answer = StudyRequest::run_setup(&robot, &setup, &|| bar.inc())?;
+    // Each stage's work is known when it begins (its searches' starts): the bar follows the
+    // stages, each ending full.
+    let bar = super::progress::Progress::new(0, "study", a.json);
+    let answer = StudyRequest::run_setup(&robot, &setup, &|p| {
+        bar.set_stage(
+            &format!("study: {}", p.stage),
+            p.done as u64,
+            p.total as u64,
+        )
+    })?;
     bar.finish();
     let results = &answer.results;
     let t2 = pkm_report::study_tables::table2_markdown(results);

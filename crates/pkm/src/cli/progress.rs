@@ -29,6 +29,8 @@ struct LogLines {
 
 struct LogState {
     what: String,
+    /// The stage of a staged run (the study's), shown after `what`.
+    stage: Mutex<String>,
     start: Instant,
     last: Mutex<Instant>,
     done: AtomicU64,
@@ -41,6 +43,7 @@ impl LogLines {
         let now = Instant::now();
         let state = Arc::new(LogState {
             what: what.to_string(),
+            stage: Mutex::new(String::new()),
             start: now,
             last: Mutex::new(now),
             done: AtomicU64::new(0),
@@ -92,7 +95,12 @@ impl LogState {
             self.total.load(Ordering::Relaxed),
         );
         let elapsed = now.duration_since(self.start).as_secs_f64();
-        eprintln!("{}", log_line(&self.what, done, total, elapsed));
+        let what = match self.stage.lock().map(|s| s.clone()) {
+            Ok(s) if !s.is_empty() => format!("{}, {s}", self.what),
+            _ => self.what.clone(),
+        };
+        // Within a stage: the estimate is the stage's.
+        eprintln!("{}", log_line(&what, done, total, elapsed));
     }
 }
 
@@ -192,6 +200,21 @@ impl Progress {
             l.state.done.store(done, Ordering::Relaxed);
             l.state.total.store(total, Ordering::Relaxed);
         }
+    }
+
+    /// A new stage of the work: its name, position and total.
+    pub fn set_stage(&self, stage: &str, done: u64, total: u64) {
+        if let Some(b) = &self.bar {
+            b.set_message(stage.to_string());
+        }
+        if let Some(l) = &self.log {
+            if let Ok(mut s) = l.state.stage.lock() {
+                if *s != stage {
+                    *s = stage.to_string();
+                }
+            }
+        }
+        self.set_of(done, total);
     }
 
     /// Remove the bar (or stop the lines).

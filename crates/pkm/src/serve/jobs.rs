@@ -27,6 +27,8 @@ pub const MAX_JOBS: usize = 16;
 pub enum Update {
     /// `(done, total)` (total 0 when unknown).
     Progress(usize, usize),
+    /// A stage's `(stage, done, total)`: its total known when it begins (the study's).
+    Stage(&'static str, usize, usize),
     /// A line to show before the answer (e.g. what certify's box budget allows).
     Note(String),
     /// The answer.
@@ -306,7 +308,7 @@ pub async fn outcome(mut updates: mpsc::UnboundedReceiver<Update>) -> Result<ser
         match u {
             Update::Answer(v) => return Ok(v),
             Update::Failed(e) => return Err(e),
-            Update::Progress(..) | Update::Note(_) => {}
+            Update::Progress(..) | Update::Stage(..) | Update::Note(_) => {}
         }
     }
     Err(Error::Output(

@@ -573,10 +573,8 @@ pub fn answer(question: &str, body: &[u8], progress: &Updates) -> Result<serde_j
         }
         "study" => {
             let r: StudyRequest = parse(body)?;
-            let done = std::sync::atomic::AtomicUsize::new(0);
-            json_of(&r.run(&|| {
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                tick(d, 0);
+            json_of(&r.run(&|p| {
+                let _ = progress.send(Update::Stage(p.stage, p.done, p.total));
             })?)
         }
         q => Err(Error::Request(RequestError::new(
@@ -658,6 +656,12 @@ fn event_stream(
                     Event::default()
                         .event("progress")
                         .data(format!("{{\"done\":{d},\"total\":{t}}}")),
+                    false,
+                ),
+                Some(Update::Stage(stage, d, t)) => (
+                    Event::default().event("progress").data(
+                        serde_json::json!({ "stage": stage, "done": d, "total": t }).to_string(),
+                    ),
                     false,
                 ),
                 Some(Update::Note(n)) => (

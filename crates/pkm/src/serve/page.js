@@ -289,7 +289,7 @@ async function runJob(question, body, onAnswer) {
       while ((cut = buf.indexOf("\n\n")) >= 0) {
         const block = buf.slice(0, cut); buf = buf.slice(cut + 2);
         const ev = (block.match(/^event: (.*)$/m) || [])[1], data = (block.match(/^data: (.*)$/m) || [])[1];
-        if (ev === "progress") { const p = JSON.parse(data); if (p.total) { $("progress").max = p.total; $("progress").value = p.done; } $("job").textContent = `${question}: ${p.done}${p.total ? "/" + p.total : ""}`; }
+        if (ev === "progress") { const p = JSON.parse(data); if (p.total) { $("progress").max = p.total; $("progress").value = p.done; } $("job").textContent = `${question}${p.stage ? " (" + p.stage + ")" : ""}: ${p.done}${p.total ? "/" + p.total : ""}`; }
         else if (ev === "note") { $("job-note").textContent = JSON.parse(data).note; }
         else if (ev === "answer") { onAnswer(JSON.parse(data)); }
         else if (ev === "error") { $("job").textContent = `${question}: ${errorText(JSON.parse(data))}`; }
