@@ -588,3 +588,59 @@ fn export_with_a_tolerance_refuses_when_a_build_fails_and_print_request_writes_n
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn report_goes_through_its_request_and_prints_it() {
+    let out = temp_dir("report-request");
+    let _ = std::fs::remove_dir_all(&out);
+    let v = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "report",
+            "tr1",
+            "tr7",
+            "--compare",
+            "cf0",
+            "--out",
+            out.to_str().unwrap(),
+            "--print-request",
+        ],
+        0,
+    );
+    assert_eq!(v["model"]["geometry"], "cf1");
+    assert_eq!(v["compare_label"], "cf0");
+    assert_eq!(v["compare"].as_array().unwrap().len(), 11);
+    assert_eq!(v["exercises"][1]["name"], "tr7");
+    assert!(!out.exists(), "printing the request writes nothing");
+    // The request's cap holds at the command line too.
+    let many: Vec<String> = (0..17).map(|k| format!("tr{}", 1 + k % 8)).collect();
+    let mut args = vec!["report".to_string()];
+    args.extend(many);
+    args.extend(["--out".into(), out.display().to_string()]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    pkm_fails(
+        &args,
+        2,
+        "TRAJ...: a report holds 1 to 16 exercises, got 17",
+    );
+    // And the page it writes draws both layouts.
+    let o = pkm(&[
+        "--geometry",
+        "cf1",
+        "report",
+        "tr1",
+        "--compare",
+        "cf0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(page.contains("cf0") && page.contains("cf1"));
+}

@@ -109,6 +109,12 @@ impl ExportRequest {
 pub struct ReportRequest {
     /// Robot and layout.
     pub model: ModelSpec,
+    /// A second layout drawn beside the first: its 11 numbers (m and rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compare: Option<crate::robot::Geometry>,
+    /// The second layout's name (default `compared`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compare_label: Option<String>,
     /// The exercises (at least one, at most 16).
     pub exercises: Vec<ExerciseSpec>,
     /// The load (default the paper's) and the model switches.
@@ -121,6 +127,23 @@ pub struct ReportRequest {
 pub const MAX_REPORT_EXERCISES: usize = 16;
 
 impl ReportRequest {
+    /// The layouts the report draws: the model's, and the compared one when given.
+    pub fn layouts(&self, model: &Model) -> Result<Vec<Model>> {
+        let mut v = vec![model.clone()];
+        if let Some(g) = self.compare {
+            g.validate()
+                .map_err(|e| RequestError::from_error("compare", "", &e))?;
+            let label = self
+                .compare_label
+                .clone()
+                .unwrap_or_else(|| "compared".into());
+            v.push(model.with_geometry(g)?.with_label(label));
+        } else if self.compare_label.is_some() {
+            return Err(RequestError::new("compare_label", "", "names the compared layout").into());
+        }
+        Ok(v)
+    }
+
     /// Resolve the layout, the exercises and the check's options.
     pub fn prepare(&self) -> Result<(Model, Vec<Trajectory>, CheckOptions)> {
         if self.exercises.is_empty() || self.exercises.len() > MAX_REPORT_EXERCISES {

@@ -272,6 +272,7 @@ fn message(e: &Error) -> String {
 fn flag_of(field: &str) -> String {
     match field {
         "exercise" | "exercise.name" => "TRAJ".into(),
+        "exercises" => "TRAJ...".into(),
         "load" => "--load/--torque/--force-point".into(),
         "load.force" => "--load".into(),
         "load.point" => "--force-point".into(),
@@ -330,6 +331,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
                 | Command::Export(_)
                 | Command::Session(_)
                 | Command::Calibrate(_)
+                | Command::Report(_)
         ) || matches!(
             &cli.command,
             Command::Exercise(c) if exercise_cmds::states_a_request(c)
@@ -337,7 +339,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
         if !asks {
             return Err(Error::input(
                 "--print-request: this command is not a question the server answers (pose, fk, \
-                 check, certify, optimize, study, holes, plan, export, exercise, session, calibrate)",
+                 check, certify, optimize, study, holes, plan, export, exercise, session, calibrate, report)",
             ));
         }
         PRINT_REQUEST.store(true, std::sync::atomic::Ordering::Relaxed);

@@ -365,18 +365,31 @@ pub struct ReportArgs {
 }
 
 pub(super) fn report_cmd(model: &ModelArgs, a: &ReportArgs) -> Result<i32> {
-    let ls = layouts(model, &a.compare)?;
     let names: Vec<String> = if a.exercises.is_empty() {
         (1..=8).map(|i| format!("tr{i}")).collect()
     } else {
         a.exercises.clone()
     };
-    let exercises = names
-        .iter()
-        .map(|n| Trajectory::resolve_for(n, ls[0].robot()))
-        .collect::<Result<Vec<_>>>()?;
-    a.load.refuse_beside_force(&exercises)?;
-    let opts = check_options(model, &ls[0], &a.load, &a.limits, Profile::Paper)?;
+    let compare = match &a.compare {
+        Some(c) => Some(parse_layout(&model.robot()?, c)?),
+        None => None,
+    };
+    let request = pkm_core::request::ReportRequest {
+        model: model.spec()?,
+        compare: compare.as_ref().map(|(g, _)| *g),
+        compare_label: compare.map(|(_, l)| l),
+        exercises: names
+            .iter()
+            .map(pkm_core::request::ExerciseSpec::named)
+            .collect(),
+        load: a.load.spec()?,
+        limits: a.limits.spec()?,
+    };
+    if super::print_request(&request)? {
+        return Ok(0);
+    }
+    let (first, exercises, opts) = request.prepare()?;
+    let ls = request.layouts(&first)?;
     let bar = super::progress::Progress::new(names.len() as u64, "report", false);
     let report = exercises_report(&ls, &exercises, &opts, &|| bar.inc())?;
     bar.finish();

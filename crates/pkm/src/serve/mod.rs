@@ -421,9 +421,10 @@ async fn read_file(State(state): State<AppState>, headers: HeaderMap, body: Body
 /// The HTML report of exercises on a layout (`pkm report`'s page, its figures inline), for a
 /// download: `{"html": …}`.
 fn report_html(body: &[u8]) -> Result<serde_json::Value> {
-    let (model, exercises, options) = parse::<pkm_core::request::ReportRequest>(body)?.prepare()?;
+    let request = parse::<pkm_core::request::ReportRequest>(body)?;
+    let (model, exercises, options) = request.prepare()?;
     let report = pkm_report::sections::exercises_report(
-        std::slice::from_ref(&model),
+        &request.layouts(&model)?,
         &exercises,
         &options,
         &|| {},
