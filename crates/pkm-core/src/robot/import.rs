@@ -216,7 +216,7 @@ pub fn import_lab_config_file(file: &std::path::Path, robot_key: &str) -> Result
 pub struct ControllerConfig {
     /// The controller's robot key (`robot_3ups_rpu`, `robot_5p`).
     pub robot_key: String,
-    /// The configuration number the layout is written under: its hole configuration's (CF<N>)
+    /// The configuration number the layout is written under: its hole configuration's (`CF<N>`)
     /// when it equals one of the robot's, else the first number the robot does not use.
     pub number: u32,
     /// True when the layout is one of the robot's hole configurations.

@@ -55,7 +55,7 @@ pub struct SessionData {
     /// The folder.
     pub dir: String,
     /// The mocap's delay behind the encoders (s), the one that best aligns them under the
-    /// parameters last given to [`SessionData::align`].
+    /// parameters it was last aligned under ([`SessionData::aligned`]).
     pub lag_s: f64,
     /// Mocap poses.
     pub poses: Vec<Pose>,
