@@ -25,9 +25,13 @@ impl Trajectory {
         }
     }
 
-    /// [`Trajectory::resolve`] with a lab folder's length file checked against the robot's hole
-    /// configurations (see [`triplet::read_triplet`]).
+    /// [`Trajectory::resolve`] with the robot's own exercises (see
+    /// [`crate::exercise::robot_exercises`]) and a lab folder's length file checked against the
+    /// robot's hole configurations (see [`triplet::read_triplet`]).
     pub fn resolve_for(name_or_file: &str, robot: &crate::robot::Robot) -> Result<Trajectory> {
+        if let Some(made) = crate::exercise::robot_exercise(robot, name_or_file)? {
+            return Ok(made);
+        }
         let file = std::path::Path::new(name_or_file);
         if crate::files::is_dir(file)
             && !builtin_names().contains(&name_or_file.trim().to_ascii_lowercase().as_str())
@@ -52,9 +56,14 @@ impl Trajectory {
         if crate::files::is_dir(file) {
             return Ok(triplet::read_triplet(file, None, None)?.0);
         }
+        let made_for = if key.starts_with("5p-") {
+            " (exercises named 5p-… are made for the robot upv-5p)"
+        } else {
+            ""
+        };
         Err(Error::input(format!(
             "'{name_or_file}' is neither a built-in trajectory ({}) nor an existing file or lab \
-             folder",
+             folder{made_for}",
             builtin_names().join(", ")
         )))
     }

@@ -936,3 +936,97 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `pkm traj list --robot upv-5p`: exercises made for the lab's robot (the paper's fit none of its
+/// layouts), each running on its CF1 under both profiles, each what it says it is.
+#[test]
+fn the_lab_robot_lists_exercises_of_its_own_that_run_on_its_cf1() {
+    let v = pkm_json(&["--robot", "upv-5p", "traj", "list", "--json"], 0);
+    assert_eq!(v["robot"], "upv-5p");
+    let list = v["exercises"].as_array().unwrap();
+    assert!(list.len() >= 3, "{v}");
+    let kinds: Vec<&str> = list.iter().map(|e| e["kind"].as_str().unwrap()).collect();
+    for k in [
+        "knee-extension",
+        "heel-slide",
+        "targets",
+        "tibial-rotation",
+        "drawer",
+    ] {
+        assert!(kinds.contains(&k), "{kinds:?}");
+    }
+    for e in list {
+        let name = e["name"].as_str().unwrap();
+        for profile in ["paper", "lab"] {
+            let c = pkm_json(
+                &[
+                    "--robot",
+                    "upv-5p",
+                    "--geometry",
+                    "cf1",
+                    "check",
+                    name,
+                    "--profile",
+                    profile,
+                    "--json",
+                ],
+                0,
+            );
+            assert_eq!(
+                c["verdict"], "FEASIBLE",
+                "{name} under {profile}: {}",
+                c["reason"]
+            );
+        }
+    }
+    // The knee extension moves the standard patient's knee from 90° to 75° and back, read back
+    // from the poses with the patient's leg model (not from the prescription).
+    let dir = std::env::temp_dir().join(format!("pkm_5p_list_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let patient = dir.join("p.toml");
+    let o = pkm(&[
+        "--robot",
+        "upv-5p",
+        "exercise",
+        "patient",
+        "--height",
+        "1.75",
+        "--mass",
+        "75",
+        "--out",
+        patient.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let i = pkm_json(
+        &[
+            "--robot",
+            "upv-5p",
+            "exercise",
+            "inspect",
+            "5p-knee-extension",
+            "--patient",
+            patient.to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    let knee = &i["knee_deg"];
+    let (lo, hi) = (knee["min"].as_f64().unwrap(), knee["max"].as_f64().unwrap());
+    assert_eq!(i["reachable"], true, "{i}");
+    assert!((lo - 75.0).abs() < 0.01 && (hi - 90.0).abs() < 0.01, "{i}");
+    // On the 3UPS-RPU the names are unknown, and the message says whose they are.
+    pkm_fails(
+        &["check", "5p-knee-extension"],
+        2,
+        "made for the robot upv-5p",
+    );
+    // The paper's list is the 3UPS-RPU's.
+    let v = pkm_json(&["traj", "list", "--json"], 0);
+    assert!(v.to_string().contains("tr1") && !v.to_string().contains("5p-"));
+    std::fs::remove_dir_all(&dir).ok();
+}

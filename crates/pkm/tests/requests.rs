@@ -747,11 +747,13 @@ fn options_are_validated_where_given_and_steps_never_skip_the_exercise() {
     ] {
         pkm_fails(&args, 2, "--robot");
     }
+    // `traj list` reads --robot (it lists that robot's exercises), not the joint limits.
     pkm_fails(
-        &["--robot", "upv-5p", "traj", "list"],
+        &["--joint-limits", "lab", "traj", "list"],
         2,
-        "are not used by `pkm traj list`",
+        "--joint-limits is not used by `pkm traj list`",
     );
+    pkm_fails(&["--robot", "no-such-robot", "traj", "list"], 2, "--robot");
     pkm_fails(
         &["--joint-limits", "1,2,3", "plan", "tr1"],
         2,

@@ -34,12 +34,14 @@
 
 pub mod generate;
 pub mod inspect;
+pub mod library;
 pub mod motion;
 pub mod patient;
 pub mod prescription;
 
 pub use generate::{generate, Derived, Exercise, ExerciseSamples};
 pub use inspect::{inspect, Inspection, REACH_TOLERANCE_M};
+pub use library::{robot_exercise, robot_exercises, RobotExercise};
 pub use motion::{Motion, Sweep};
 pub use patient::{LegState, Masses, Patient, Seating, Side, EXAMPLE_PATIENT_TOML};
 pub use prescription::{Kind, PatientSource, Prescription};

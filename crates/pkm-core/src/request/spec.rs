@@ -267,7 +267,10 @@ impl ExerciseSpec {
                     notes.push(report.summary());
                     Ok(t)
                 } else if let Some(t) = &self.name {
-                    Trajectory::resolve(t)
+                    match crate::exercise::robot_exercise(model.robot(), t)? {
+                        Some(made) => Ok(made),
+                        None => Trajectory::resolve(t),
+                    }
                 } else if let Some(c) = &self.cart {
                     Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
                 } else if let Some(q) = &self.qinde {

@@ -365,13 +365,10 @@ pub fn run(cli: &Cli) -> Result<i32> {
         }
         Command::Traj(traj_cmds::TrajCommand::List { .. }) => {
             refuse_layout_options(&cli.model, "traj list")?;
-            // The built-in exercises are the same for every robot.
-            if cli.model.robot != pkm_core::request::DEFAULT_ROBOT
-                || cli.model.joint_limits.is_some()
-            {
+            // --robot chooses the list (a robot with its own exercises lists those).
+            if cli.model.joint_limits.is_some() {
                 return Err(Error::input(
-                    "--robot and --joint-limits are not used by `pkm traj list`: the built-in \
-                     exercises are the same for every robot",
+                    "--joint-limits is not used by `pkm traj list`: it lists exercises, not limits",
                 ));
             }
         }
@@ -382,11 +379,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
     }
     // Every other command reads the robot: a bad --robot or --joint-limits is refused even where
     // the command then uses little of it. (`robot import` reads --robot as the lab file's key.)
-    if !matches!(
-        &cli.command,
-        Command::Robot(RobotCommand::Import { .. })
-            | Command::Traj(traj_cmds::TrajCommand::List { .. })
-    ) {
+    if !matches!(&cli.command, Command::Robot(RobotCommand::Import { .. })) {
         cli.model.robot()?;
     }
     match &cli.command {

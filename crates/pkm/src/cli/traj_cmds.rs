@@ -352,6 +352,49 @@ pub struct TrackArgs {
 pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
     match cmd {
         TrajCommand::List { json: as_json } => {
+            let robot = model.robot()?;
+            let made = pkm_core::exercise::robot_exercises(&robot)?;
+            if !made.is_empty() {
+                // The robot's own exercises, each generated to state its duration.
+                let mut rows = Vec::new();
+                for e in &made {
+                    let ex = pkm_core::exercise::generate(&e.prescription, &e.patient)?;
+                    rows.push(serde_json::json!({
+                        "name": e.name,
+                        "duration_s": ex.derived.duration_s,
+                        "description": e.description,
+                        "kind": e.prescription.kind.as_str(),
+                    }));
+                }
+                if *as_json {
+                    print_json(&serde_json::json!({
+                        "robot": robot.name,
+                        "patient": format!(
+                            "standard: {} m, {} kg, right leg, seated for the robot's home pose",
+                            pkm_core::exercise::library::STANDARD_HEIGHT_M,
+                            pkm_core::exercise::library::STANDARD_MASS_KG
+                        ),
+                        "exercises": rows,
+                    }))?;
+                } else {
+                    outln!(
+                        "exercises made for {} (a standard patient: {} m, {} kg, right leg, seated \
+                         for its home pose; the paper's tr1..tr8 are the 3UPS-RPU's):",
+                        robot.name,
+                        pkm_core::exercise::library::STANDARD_HEIGHT_M,
+                        pkm_core::exercise::library::STANDARD_MASS_KG
+                    );
+                    for r in &rows {
+                        outln!(
+                            "{:<20} {:>6.2} s  {}",
+                            r["name"].as_str().unwrap_or(""),
+                            r["duration_s"].as_f64().unwrap_or(0.0),
+                            r["description"].as_str().unwrap_or("")
+                        );
+                    }
+                }
+                return Ok(0);
+            }
             let list = BuiltinList::all()?;
             if *as_json {
                 print_json(&list)?;

@@ -172,6 +172,9 @@ struct RobotInfo {
     capacity_n: Option<[f64; 4]>,
     /// The bored holes of its `built` catalogue, per anchor (base 1-4, mobile 1-3).
     holes: [Vec<pkm_core::holes::Hole>; 7],
+    /// The exercises made for it (name, description, duration in s, whether it carries the
+    /// patient's force), when it has its own: the page offers these instead of the paper's.
+    exercises: Vec<(String, String, f64, bool)>,
 }
 
 #[derive(Serialize)]
@@ -194,6 +197,20 @@ fn robot_info(r: &pkm_core::robot::Robot) -> RobotInfo {
             .collect(),
         capacity_n: r.actuators.as_ref().map(|a| a.capacity_n),
         holes: pkm_core::holes::Catalogue::built_for(r).holes,
+        exercises: pkm_core::exercise::robot_exercises(r)
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|e| {
+                let t = pkm_core::exercise::generate(&e.prescription, &e.patient).ok()?;
+                let force = t.trajectory().ok()?.force().is_some();
+                Some((
+                    e.name.to_string(),
+                    e.description.to_string(),
+                    t.derived.duration_s,
+                    force,
+                ))
+            })
+            .collect(),
         name: r.name.clone(),
     }
 }

@@ -46,6 +46,9 @@ function limits() {
 // An exercise with the patient's force (a lab folder, a force file) brings its own load: a
 // constant one is then not sent (the core refuses both).
 function ownForce() {
+  const r = info && info.robots.find((x) => x.name === robotName());
+  const made = r && r.exercises ? r.exercises.find((e) => e[0] === $("exercise").value) : null;
+  if (made) return !!made[3];
   if ($("exercise").value !== "__file" || !inlineExercise) return false;
   const v = Object.values(inlineExercise)[0] || {};
   return !!(v.force || v.force_file);
@@ -305,7 +308,19 @@ function useLayout(g, label) { setValues(g); $("preset").value = ""; recheck(); 
 async function init() {
   info = await (await fetch("/api/info")).json();
   for (const r of info.robots) $("robot").add(new Option(r.name, r.name));
-  for (const [n, d, T] of info.exercises) { $("exercise").add(new Option(`${n} (${T.toFixed(0)} s)`, n)); $("session").add(new Option(n, n)); }
+  // A robot with exercises of its own (the lab's upv-5p) offers those; the others the paper's.
+  const exercises = () => {
+    const r = info.robots.find((x) => x.name === robotName());
+    const list = r && r.exercises && r.exercises.length ? r.exercises : info.exercises;
+    const keep = $("exercise").value;
+    for (const sel of [$("exercise"), $("session")]) for (const o of [...sel.options]) if (o.value !== "__file") o.remove();
+    for (const [n, d, T] of list) {
+      const o = new Option(`${n} (${T.toFixed(0)} s)`, n); o.title = d; $("exercise").add(o);
+      $("session").add(new Option(n, n));
+    }
+    if ([...$("exercise").options].some((o) => o.value === keep)) $("exercise").value = keep;
+  };
+  exercises();
   const vars = $("vars");
   VARS.forEach(([name, unit, lo, hi], k) => {
     const row = document.createElement("div"); row.className = "var";
@@ -369,7 +384,7 @@ async function init() {
     if (![...$("robot").options].some((o) => o.value === name)) $("robot").add(new Option(name, name));
     $("robot").value = name; $("robot").dispatchEvent(new Event("change"));
   });
-  $("robot").addEventListener("change", () => { presets(); if ($("snap").checked) setupHoles(); else recheck(); });
+  $("robot").addEventListener("change", () => { presets(); exercises(); if ($("snap").checked) setupHoles(); else recheck(); });
   $("preset").addEventListener("change", () => {
     const r = info.robots.find((x) => x.name === robotName()); const p = r.layouts.find(([n]) => n === $("preset").value);
     if (p) { setValues(p[1]); recheck(); }

@@ -423,3 +423,23 @@ def test_a_recorded_session_folder_chosen_on_the_page_shows_the_clis_figures(ser
     assert d.find_element(By.ID, "session-plots").get_attribute("hidden") is not None
     # The browser logs the 400 itself as a failed load; no script error beside it.
     assert [e for e in script_errors(d) if e["source"] != "network"] == []
+
+
+def test_the_lab_robot_offers_its_own_exercises_and_each_runs_on_cf1(server, browser):
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    script_errors(d)
+    n = checks_done(d)
+    Select(d.find_element(By.ID, "robot")).select_by_value("upv-5p")
+    wait_for_check(d, n)
+    names = [o.get_attribute("value") for o in Select(d.find_element(By.ID, "exercise")).options]
+    listed = [e["name"] for e in cli("--robot", "upv-5p", "traj", "list", "--json")["exercises"]]
+    assert names == listed, names
+    assert Select(d.find_element(By.ID, "preset")).first_selected_option.get_attribute("value") == "cf1"
+    for name in listed[:3]:
+        n = checks_done(d)
+        set_number(d, "exercise", name)
+        wait_for_check(d, n)
+        assert d.find_element(By.ID, "verdict").text == "FEASIBLE", name
+    assert script_errors(d) == []
