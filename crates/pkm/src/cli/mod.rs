@@ -9,6 +9,8 @@ mod exercise_cmds;
 mod holes_cmds;
 mod model_cmds;
 mod progress;
+#[cfg(test)]
+mod reference;
 mod report_cmds;
 mod session_cmds;
 mod traj_cmds;
