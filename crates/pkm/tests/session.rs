@@ -740,7 +740,7 @@ fn calibration_on_the_lab_sessions_is_judged_on_what_it_did_not_see() {
     pkm_fails(
         &["calibrate", a, "--validate", a],
         2,
-        "is also a training session",
+        "--validate: is the same folder as",
     );
     let partial = copy_session("nomocap", &["joint_position.txt"]).unwrap();
     pkm_fails(
@@ -749,4 +749,95 @@ fn calibration_on_the_lab_sessions_is_judged_on_what_it_did_not_see() {
         "calibration needs x_mocap.txt",
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn what_a_recording_cannot_give_is_left_out_and_said_never_a_nan() {
+    let Some(dir) = copy_session(
+        "unreachable",
+        &[
+            "joint_position.txt",
+            "x_mocap.txt",
+            "control_action.txt",
+            "ref_pose.txt",
+        ],
+    ) else {
+        return;
+    };
+    // The encoders' first row out of reach: no pose, so no FK, margins, mocap or gravity.
+    let file = dir.join("joint_position.txt");
+    let mut lines: Vec<String> = std::fs::read_to_string(&file)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    let mut f: Vec<String> = lines[1].split('\t').map(String::from).collect();
+    f.splice(2..6, ["5", "0.01", "9", "0.001"].map(String::from));
+    lines[1] = f.join("\t");
+    std::fs::write(&file, lines.join("\n")).unwrap();
+    let o = pkm(&["session", dir.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(!text.contains("null") && !text.contains("NaN"), "{text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for absent in ["fk", "singularity", "mocap"] {
+        assert!(v.get(absent).is_none(), "{absent}");
+    }
+    assert!(v["forces"].get("predicted_gravity_max_abs_N").is_none());
+    assert!(v["tracking"]["rows"].as_u64().unwrap() > 4000);
+    assert!(v["notes"]
+        .to_string()
+        .contains("found no pose for the encoders' first row"));
+    // Options that would be ignored, windows with nothing in them, paths that are no folders.
+    let d = dir.to_str().unwrap();
+    pkm_fails(
+        &["session", d, "--joint-limits", "lab"],
+        2,
+        "--joint-limits is not used",
+    );
+    pkm_fails(
+        &["session", d, "--from", "10", "--to", "10"],
+        2,
+        "holds fewer than two rows",
+    );
+    pkm_fails(
+        &["session", file.to_str().unwrap()],
+        2,
+        "is a file, not a recorder folder",
+    );
+    pkm_fails(
+        &["session", "/no/such/session"],
+        2,
+        "/no/such/session: no such folder",
+    );
+    pkm_fails(
+        &["session", d, "--newton-per-volt", "1e308,1,1,1"],
+        2,
+        "--newton-per-volt: must be four numbers in (0, 100000] N/V",
+    );
+    std::fs::create_dir_all(dir.join("jac_det.txt")).unwrap();
+    pkm_fails(&["session", d], 2, "jac_det.txt: is not a readable file");
+    // Calibration: the same recording twice, by another path, is not a second session.
+    let Some(a) = lab_file(&format!("sessions/{}", SESSIONS[0])) else {
+        return;
+    };
+    let link = std::env::temp_dir().join(format!("pkm_session_link_{}", std::process::id()));
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink(&a, &link).unwrap();
+    pkm_fails(
+        &["calibrate", a.to_str().unwrap(), a.to_str().unwrap()],
+        2,
+        "DIR...: is the same folder as",
+    );
+    pkm_fails(
+        &[
+            "calibrate",
+            a.to_str().unwrap(),
+            "--validate",
+            link.to_str().unwrap(),
+        ],
+        2,
+        "--validate: is the same folder as",
+    );
+    std::fs::remove_file(&link).ok();
 }

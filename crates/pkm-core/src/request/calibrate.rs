@@ -123,13 +123,26 @@ impl CalibrateRequest {
             )
             .into());
         }
-        if let Some(d) = self.sessions.iter().find(|d| self.validate.contains(d)) {
-            return Err(RequestError::new(
-                "validate",
-                d.display(),
-                "is also a training session; a validation session must be unseen",
-            )
-            .into());
+        // The same folder twice (by another path, a link) is not an independent session.
+        let mut seen: Vec<(PathBuf, &PathBuf)> = Vec::new();
+        for d in self.sessions.iter().chain(&self.validate) {
+            let real = std::fs::canonicalize(crate::files::locate(d)).unwrap_or_else(|_| d.clone());
+            if let Some((_, first)) = seen.iter().find(|(r, _)| *r == real) {
+                return Err(RequestError::new(
+                    if self.validate.contains(d) {
+                        "validate"
+                    } else {
+                        "sessions"
+                    },
+                    d.display(),
+                    format!(
+                        "is the same folder as {}: each session must be another recording",
+                        first.display()
+                    ),
+                )
+                .into());
+            }
+            seen.push((real, d));
         }
         if let Some(c) = self.correlated_rows {
             if !(c.is_finite() && (1.0..=1e6).contains(&c)) {
@@ -229,15 +242,34 @@ impl CalibrateRequest {
         let before = unseen.iter().map(|s| s.before_mean_m).sum::<f64>() / n;
         let after = unseen.iter().map(|s| s.after_mean_m).sum::<f64>() / n;
         let improvement = 100.0 * (before - after) / before;
-        let accepted = after <= before;
-        let reason = (!accepted).then(|| {
-            format!(
+        let calibrated_layout = crate::robot::Geometry::from_array(std::array::from_fn(|j| p[j]));
+        let offsets_ok = (11..15).all(|j| p[j].abs() <= 0.05);
+        let reason = if !all_fit.converged {
+            Some(format!(
+                "the fit did not converge in {} Gauss-Newton iterations: no robot written",
+                crate::session::calibrate::MAX_ITERATIONS
+            ))
+        } else if let Err(e) = calibrated_layout.validate() {
+            Some(format!(
+                "the fitted layout is not a layout the robot can have ({e}): no robot written"
+            ))
+        } else if !offsets_ok {
+            Some(
+                "a fitted length offset exceeds 50 mm, which no encoder zero explains: no robot \
+                 written"
+                    .to_string(),
+            )
+        } else if after > before {
+            Some(format!(
                 "the calibration is worse than the nominal on the sessions it did not see \
                  ({:.3} mm against {:.3} mm mean residual per limb): no robot written",
                 after * 1000.0,
                 before * 1000.0
-            )
-        });
+            ))
+        } else {
+            None
+        };
+        let accepted = reason.is_none();
         let calibrated_robot = accepted.then(|| {
             let mut r = robot.clone();
             let label = model.label().to_string();

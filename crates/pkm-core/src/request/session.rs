@@ -96,11 +96,11 @@ impl SessionRequest {
             }
         }
         if let Some(k) = self.newton_per_volt {
-            if k.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            if k.iter().any(|v| !(v.is_finite() && *v > 0.0 && *v <= 1e5)) {
                 return Err(RequestError::new(
                     "newton_per_volt",
                     format!("{k:?}"),
-                    "must be four positive numbers (N/V)",
+                    "must be four numbers in (0, 100000] N/V",
                 )
                 .into());
             }

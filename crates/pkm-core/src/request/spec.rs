@@ -269,7 +269,23 @@ impl ExerciseSpec {
                 } else if let Some(t) = &self.name {
                     match crate::exercise::robot_exercise(model.robot(), t)? {
                         Some(made) => Ok(made),
-                        None => Trajectory::resolve(t),
+                        None => Trajectory::resolve(t).map_err(|e| {
+                            // A robot with exercises of its own names them too.
+                            let own: Vec<&str> = crate::exercise::robot_exercises(model.robot())
+                                .unwrap_or_default()
+                                .iter()
+                                .map(|x| x.name)
+                                .collect();
+                            if own.is_empty() {
+                                e
+                            } else {
+                                e.context(format!(
+                                    "{} has exercises of its own: {}",
+                                    model.robot().name,
+                                    own.join(", ")
+                                ))
+                            }
+                        }),
                     }
                 } else if let Some(c) = &self.cart {
                     Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))

@@ -93,10 +93,11 @@ impl SessionData {
         d.align(p);
         if d.poses.len() < 20 {
             return Err(Error::input(format!(
-                "{}: {} motion-capture rows overlap the encoders' recording; calibration needs \
-                 at least 20",
+                "{}: {} motion-capture rows (every {}th) overlap the encoders' recording; \
+                 calibration needs at least 20 (a smaller stride takes more)",
                 dir.display(),
-                d.poses.len()
+                d.poses.len(),
+                d.stride
             )));
         }
         Ok(d)
@@ -223,6 +224,8 @@ pub struct Fit {
     pub condition_number: f64,
     /// Gauss-Newton iterations.
     pub iterations: usize,
+    /// False when the fit stopped at [`MAX_ITERATIONS`] still improving.
+    pub converged: bool,
     /// Residual rows fitted (4 per mocap row).
     pub residuals: usize,
     /// Each training session's mocap registration, when fitted: the pose offset (x, z in m,
@@ -325,7 +328,7 @@ fn minimize(
     sigma: &[f64],
     free: &[bool],
     w: f64,
-) -> Result<(Vec<f64>, usize)> {
+) -> Result<(Vec<f64>, usize, bool)> {
     let np = p0.len();
     let cost = |p: &[f64]| -> f64 {
         let (_, r) = jacobian_rows(data, p);
@@ -335,7 +338,8 @@ fn minimize(
     let mut p = p0.to_vec();
     let mut current = cost(&p);
     let mut iterations = 0;
-    for _ in 0..30 {
+    let mut converged = false;
+    for _ in 0..MAX_ITERATIONS {
         iterations += 1;
         let (mut jac, r) = jacobian_rows(data, &p);
         for (j, f) in free.iter().enumerate() {
@@ -380,14 +384,22 @@ fn minimize(
             Some((trial, gain)) => {
                 p = trial;
                 if gain <= 1e-12 * current.max(1.0) {
+                    converged = true;
                     break;
                 }
             }
-            None => break,
+            // No step along Gauss-Newton's direction lowers the cost: a minimum.
+            None => {
+                converged = true;
+                break;
+            }
         }
     }
-    Ok((p, iterations))
+    Ok((p, iterations, converged))
 }
+
+/// Most Gauss-Newton iterations of one fit; a fit that needs more is reported as not converged.
+pub const MAX_ITERATIONS: usize = 30;
 
 /// All parameters' nominal values, priors and free flags for `data` under `opts`.
 fn layout(
@@ -423,7 +435,7 @@ pub fn judge(data: &[SessionData], p: &[f64; 15], opts: &FitOptions) -> Result<V
                 ..*opts
             };
             let (p_all, sigma, free) = layout(one, p, &held);
-            let (fitted, _) = minimize(one, &p_all, &sigma, &free, weight(one, opts))?;
+            let (fitted, _, _) = minimize(one, &p_all, &sigma, &free, weight(one, opts))?;
             Ok(d.rms_registered(p, &fitted[15..15 + REGISTRATION_PARAMETERS]))
         })
         .collect()
@@ -438,7 +450,7 @@ fn weight(data: &[SessionData], opts: &FitOptions) -> f64 {
 pub fn fit(data: &[SessionData], p0: &[f64; 15], opts: &FitOptions) -> Result<Fit> {
     let (p_all, sigma, free) = layout(data, p0, opts);
     let w = weight(data, opts);
-    let (p, iterations) = minimize(data, &p_all, &sigma, &free, w)?;
+    let (p, iterations, converged) = minimize(data, &p_all, &sigma, &free, w)?;
     let (mut jac, r) = jacobian_rows(data, &p);
     for (j, f) in free.iter().enumerate() {
         if !f {
@@ -499,6 +511,7 @@ pub fn fit(data: &[SessionData], p0: &[f64; 15], opts: &FitOptions) -> Result<Fi
         identifiable,
         condition_number,
         iterations,
+        converged,
         residuals: n,
         registrations: p[15..]
             .chunks(REGISTRATION_PARAMETERS)

@@ -440,7 +440,10 @@ pub fn analyse(model: &Model, rec: &Recording, opts: &SessionOptions) -> Result<
         .iter()
         .map(|s| rec.seconds(*s.stamps.last().expect("signals have rows")))
         .fold(0.0, f64::max);
-    let window = [opts.from_s.unwrap_or(0.0), opts.to_s.unwrap_or(end)];
+    let window = [
+        opts.from_s.unwrap_or(0.0),
+        opts.to_s.unwrap_or(end).min(end),
+    ];
     if window[0] > window[1] {
         return Err(Error::input(format!(
             "the window from {} s to {} s is empty (the session lasts {} s)",
@@ -470,6 +473,20 @@ pub fn analyse(model: &Model, rec: &Recording, opts: &SessionOptions) -> Result<
                 },
             });
         }
+    }
+    if signals.iter().all(|g| g.rows < 2) {
+        return Err(Error::input(format!(
+            "the window from {} s to {} s holds fewer than two rows of any signal: nothing to \
+             analyse",
+            crate::text::number(window[0]),
+            crate::text::number(window[1])
+        )));
+    }
+    if opts.to_s.is_some_and(|t| t > end) {
+        notes.push(format!(
+            "the window ends at the session's last stamp, {} s",
+            crate::text::number(end)
+        ));
     }
     let get = |k: SignalKind| -> Option<&Signal> { rec.get(k) };
     let four = |k: SignalKind| -> Option<Series> {
@@ -520,14 +537,29 @@ pub fn analyse(model: &Model, rec: &Recording, opts: &SessionOptions) -> Result<
                 .join(" / ")
         ));
     }
-    let track = measured.as_ref().map(|m| track_lengths(model, m, &offsets));
+    let track = measured
+        .as_ref()
+        .map(|m| track_lengths(model, m, &offsets))
+        .filter(|(tr, _, _)| !tr.t.is_empty());
+    if let (Some(m), None) = (&measured, &track) {
+        notes.push(format!(
+            "forward kinematics found no pose for the encoders' first row (t = {:.3} s: its \
+             lengths are out of the robot's reach in the working assembly mode); forward \
+             kinematics, the singularity margins, the motion-capture comparison and the gravity \
+             forces are left out",
+            m.t[0]
+        ));
+    }
     let mut fk = None;
     let mut singularity = None;
     if let (Some(m), Some((tr, changes, lost))) = (&measured, &track) {
         if let Some(t) = lost {
             notes.push(format!(
-                "forward kinematics lost the measured lengths at t = {t:.3} s ({}); the analysis \
-                 stops there",
+                "forward kinematics lost the encoders at t = {t:.3} s (that row is out of reach \
+                 from the pose before it): forward kinematics, the singularity margins, the \
+                 motion-capture comparison and the gravity forces use the {} rows before it, of \
+                 {}",
+                tr.t.len(),
                 m.t.len()
             ));
         }
@@ -543,7 +575,12 @@ pub fn analyse(model: &Model, rec: &Recording, opts: &SessionOptions) -> Result<
         };
         if let Some(xc) = four(SignalKind::XCoord) {
             let (mut n, mut pos, mut ang, mut worst, mut t_worst) = (0, 0.0f64, 0.0f64, -1.0, 0.0);
+            // Only while the track holds: after a loss the last pose is not the robot's.
+            let last = tr.t[tr.t.len() - 1] + if lost.is_some() { 0.0 } else { f64::INFINITY };
             for (t, x) in xc.t.iter().zip(&xc.rows) {
+                if *t > last {
+                    continue;
+                }
                 let Some(j) = at_or_before(&tr.t, *t) else {
                     continue;
                 };
@@ -963,6 +1000,53 @@ pub fn analyse(model: &Model, rec: &Recording, opts: &SessionOptions) -> Result<
         }
     };
 
+    let mut forces = forces;
+    if let Some(f) = &mut forces {
+        if let Some(cap) = f.capacity_n {
+            let clamp: [f64; 4] = std::array::from_fn(|i| f.clamp_v * f.newton_per_volt[i]);
+            if (0..4).any(|i| (clamp[i] - cap[i]).abs() > 1e-3 * cap[i]) {
+                notes.push(format!(
+                    "the robot's capacity ({} N) is not the ±{} V clamp times the factors given \
+                     ({} N): the headroom is against the robot's capacity",
+                    cap.map(|c| format!("{c:.1}")).join(" / "),
+                    f.clamp_v,
+                    clamp.map(|c| format!("{c:.1}")).join(" / ")
+                ));
+            }
+        }
+        f.saturated_s += 0.0;
+        f.saturated_limb_s = f.saturated_limb_s.map(|v| v + 0.0);
+    }
+    let at_bound = |lag: f64| lag.abs() >= MAX_LAG_S - 1e-9;
+    if let Some(t) = &tracking {
+        if at_bound(t.planned.lag_s) {
+            notes.push(format!(
+                "tracking: the best lag sits at the search bound (±{MAX_LAG_S} s): the \
+                 reference and the encoders do not align, or move too little to say"
+            ));
+        }
+    }
+    if let Some(m) = &mocap {
+        if at_bound(m.lag_s) {
+            notes.push(format!(
+                "motion capture: the best lag sits at the search bound (±{MAX_LAG_S} s): the \
+                 mocap and the encoders do not align, or move too little to say"
+            ));
+        }
+    }
+    // An empty sum of f64 is −0: shown as 0.
+    if let Some(g) = &mut singularity {
+        g.near_singular_s += 0.0;
+        g.controller_near_singular_s = g.controller_near_singular_s.map(|v| v + 0.0);
+        if let Some(m) = &mut g.at_mocap {
+            m.near_singular_s += 0.0;
+        }
+    }
+    let mut evader = evader;
+    if let Some(e) = &mut evader {
+        e.modified_s += 0.0;
+        e.vc_des_nonzero_s = e.vc_des_nonzero_s.map(|v| v + 0.0);
+    }
     Ok(SessionAnswer {
         dir: rec.dir.display().to_string(),
         robot: model.robot().name.clone(),

@@ -148,10 +148,18 @@ pub fn parse_signal(kind: SignalKind, text: &str, source: &Path) -> Result<Signa
     };
     let expected = kind.header();
     if header != expected {
+        let mut shown = header.join(" ");
+        if shown.chars().count() > 120 {
+            shown = format!(
+                "{}… ({} fields)",
+                shown.chars().take(120).collect::<String>(),
+                header.len()
+            );
+        }
         return Err(Error::input(format!(
             "{name}:1: the header reads `{}`, expected `{}` ({} columns: the ROS clock's seconds \
              and nanoseconds, then {} value(s))",
-            header.join(" "),
+            shown,
             expected.join(" "),
             expected.len(),
             kind.width()
@@ -262,6 +270,15 @@ impl Recording {
     /// Read every known signal's `<name>.txt` in `dir` (through [`crate::files`], so a server's
     /// root confines it).
     pub fn read(dir: &Path) -> Result<Recording> {
+        if !crate::files::exists(dir) {
+            return Err(Error::input(format!("{}: no such folder", dir.display())));
+        }
+        if !crate::files::is_dir(dir) {
+            return Err(Error::input(format!(
+                "{}: is a file, not a recorder folder",
+                dir.display()
+            )));
+        }
         let resolved = crate::files::resolve(dir, true)?;
         // The files are read and parsed in parallel: a one-hour session is 11 files of
         // 360,000 rows.
@@ -270,8 +287,16 @@ impl Recording {
             .par_iter()
             .map(|&kind| {
                 let file = resolved.join(format!("{}.txt", kind.name()));
-                if !crate::files::is_file(&file) {
+                if !crate::files::exists(&file) {
                     return Ok(None);
+                }
+                // There but not a file to read (a folder, a link to nowhere): an error, not a
+                // signal left out.
+                if !crate::files::is_file(&file) || std::fs::metadata(&file).is_err() {
+                    return Err(Error::input(format!(
+                        "{}: is not a readable file",
+                        dir.join(format!("{}.txt", kind.name())).display()
+                    )));
                 }
                 let text = crate::files::read_text(&file)?;
                 let shown = dir.join(format!("{}.txt", kind.name()));

@@ -275,6 +275,7 @@ fn flag_of(field: &str) -> String {
     match field {
         "exercise" | "exercise.name" => "TRAJ".into(),
         "exercises" => "TRAJ...".into(),
+        "sessions" => "DIR...".into(),
         "load" => "--load/--torque/--force-point".into(),
         "load.force" => "--load".into(),
         "load.point" => "--force-point".into(),
@@ -373,6 +374,12 @@ pub fn run(cli: &Cli) -> Result<i32> {
                     "--joint-limits is not used by `pkm traj list`: it lists exercises, not limits",
                 ));
             }
+        }
+        Command::Session(_) | Command::Calibrate(_) if cli.model.joint_limits.is_some() => {
+            return Err(Error::input(
+                "--joint-limits is not used by `pkm session` or `pkm calibrate`: a recording is \
+                 read as it is",
+            ));
         }
         Command::Study(_) => refuse_layout_options(&cli.model, "study")?,
         Command::Holes(_) => refuse_layout_options(&cli.model, "holes")?,

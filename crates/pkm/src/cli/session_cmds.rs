@@ -107,8 +107,14 @@ pub(crate) fn describe_calibration(c: &CalibrateAnswer) -> String {
     let _ = writeln!(
         o,
         "calibration of {} ({}) on {} residual rows ({:.1} rows per independent observation): \
-         {} Gauss-Newton iteration(s), condition number {:.3e} (columns scaled by their prior)",
-        c.layout, c.robot, f.residuals, c.correlated_rows, f.iterations, f.condition_number
+         {} Gauss-Newton iteration(s){}, condition number {:.3e} (columns scaled by their prior)",
+        c.layout,
+        c.robot,
+        f.residuals,
+        c.correlated_rows,
+        f.iterations,
+        if f.converged { "" } else { " (not converged)" },
+        f.condition_number
     );
     let _ = writeln!(
         o,
