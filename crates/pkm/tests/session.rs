@@ -808,7 +808,7 @@ fn what_a_recording_cannot_give_is_left_out_and_said_never_a_nan() {
     pkm_fails(
         &["session", "/no/such/session"],
         2,
-        "/no/such/session: no such folder",
+        "DIR: no such folder, got /no/such/session",
     );
     pkm_fails(
         &["session", d, "--newton-per-volt", "1e308,1,1,1"],

@@ -270,14 +270,20 @@ impl Recording {
     /// Read every known signal's `<name>.txt` in `dir` (through [`crate::files`], so a server's
     /// root confines it).
     pub fn read(dir: &Path) -> Result<Recording> {
+        // Refused as the path the request named (its front end shows the field).
+        let refuse = |why: &str| -> Error {
+            crate::error::RequestError::new(
+                crate::error::REFUSED_PATH_FIELD,
+                dir.display(),
+                why.to_string(),
+            )
+            .into()
+        };
         if !crate::files::exists(dir) {
-            return Err(Error::input(format!("{}: no such folder", dir.display())));
+            return Err(refuse("no such folder"));
         }
         if !crate::files::is_dir(dir) {
-            return Err(Error::input(format!(
-                "{}: is a file, not a recorder folder",
-                dir.display()
-            )));
+            return Err(refuse("is a file, not a recorder folder"));
         }
         let resolved = crate::files::resolve(dir, true)?;
         // The files are read and parsed in parallel: a one-hour session is 11 files of
