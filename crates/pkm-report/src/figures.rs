@@ -53,7 +53,8 @@ impl Run {
     }
 }
 
-fn line_plot(title: String, x_label: &str, y_label: &str) -> LinePlot {
+/// An empty line plot with its title and axis labels.
+pub(crate) fn line_plot(title: String, x_label: &str, y_label: &str) -> LinePlot {
     LinePlot {
         title,
         x_label: x_label.to_string(),

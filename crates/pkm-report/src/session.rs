@@ -10,18 +10,7 @@ use pkm_core::session::SessionAnswer;
 use std::path::{Path, PathBuf};
 
 fn plot_of(title: String, y_label: &str) -> LinePlot {
-    LinePlot {
-        title,
-        x_label: "time from the session's start (s)".into(),
-        y_label: y_label.into(),
-        series: Vec::new(),
-        bands: Vec::new(),
-        hlines: Vec::new(),
-        vmarks: Vec::new(),
-        spans: Vec::new(),
-        y_clip: None,
-        min_span: 0.0,
-    }
+    crate::figures::line_plot(title, "time from the session's start (s)", y_label)
 }
 
 fn line(label: &str, x: Vec<f64>, y: Vec<f64>, color: usize, dashed: bool) -> Series {
