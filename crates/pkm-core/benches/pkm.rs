@@ -9,6 +9,7 @@ use pkm_core::feasibility::{Limits, Profile, Tolerance};
 use pkm_core::kinematics::{Pose, PoseKinematics};
 use pkm_core::linalg::det4;
 use pkm_core::model::Model;
+use pkm_core::request::{Question, RunContext};
 use pkm_core::robot::{Geometry, Robot};
 use pkm_core::singularity::ots_index;
 use pkm_core::statics::{
@@ -334,7 +335,7 @@ fn slider_move(c: &mut Criterion) {
         |b| {
             b.iter(|| {
                 let r: CheckRequest = serde_json::from_str(black_box(body)).unwrap();
-                let a = r.run(&|_, _| {}).unwrap();
+                let a = r.run(&RunContext::new()).unwrap();
                 black_box(serde_json::to_string(&a).unwrap())
             })
         },
@@ -415,7 +416,7 @@ fn session_analysis(c: &mut Criterion) {
     let mut group = c.benchmark_group("session");
     group.sample_size(10);
     group.bench_function("one hour at 100 Hz, every signal: read and analyse", |b| {
-        b.iter(|| black_box(request.run().unwrap()))
+        b.iter(|| black_box(request.run(&pkm_core::request::RunContext::new()).unwrap()))
     });
     group.finish();
     std::fs::remove_dir_all(&dir).ok();

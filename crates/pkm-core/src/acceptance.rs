@@ -12,7 +12,7 @@ use crate::check::{CheckReport, ToleranceReport};
 use serde::{Deserialize, Serialize};
 
 /// Which test a layout failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     /// The nominal build: its via points or its dense check.
@@ -25,7 +25,7 @@ pub enum Stage {
 
 /// Why a layout is not usable: the test, the binding constraint, its limb and time, the build
 /// (for a build failure), and the same in words.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Reason {
     /// The test that failed.
     pub kind: Stage,
@@ -46,7 +46,9 @@ pub struct Reason {
 
 /// The gate's answer in one word, as a status enum (what `usable` and the exit code say, and
 /// which test stopped a layout that is not usable).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// Every test asked for passed.
@@ -61,7 +63,9 @@ pub enum Verdict {
 }
 
 /// The tests a layout went through; `None` where a test was not asked for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 pub struct Acceptance {
     /// The nominal build passes (via points and dense check).
     pub nominal: Option<bool>,

@@ -34,7 +34,9 @@ pub enum Error {
 /// What is wrong with one field of a request: its path in the request's JSON (`limits.tolerance`,
 /// `builds`), the value given, and why it cannot be used. Front ends show the field under their
 /// own name for it (a command-line flag, a keyword argument); a server answers it as JSON.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 pub struct RequestError {
     /// The field's path in the request.
     pub field: String,

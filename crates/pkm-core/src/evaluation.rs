@@ -28,14 +28,17 @@ pub const SINGULAR_RATIO: f64 = 1e-12;
 
 /// The evaluation of one pose (f64). Vectors serialize as arrays; `jacobian` as its 16 entries
 /// column by column.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PoseEvaluation {
     /// The pose (m, rad).
+    #[schemars(with = "[f64; 4]")]
     pub pose: Pose,
     /// Actuator lengths q (m).
     #[serde(rename = "q")]
+    #[schemars(with = "[f64; 4]")]
     pub lengths: Vector4<f64>,
     /// Forward Jacobian Φx.
+    #[schemars(with = "[f64; 16]")]
     pub jacobian: Matrix4<f64>,
     /// det Φx.
     pub det: f64,
@@ -46,15 +49,19 @@ pub struct PoseEvaluation {
     /// cos of each joint angle (u·n), what the joint-angle constraint reads.
     pub cos_joint_angles: [f64; 4],
     /// Unit limb axes u_i (fixed frame).
+    #[schemars(with = "[[f64; 3]; 4]")]
     pub axes: [Vector3<f64>; 4],
     /// Actuator velocities q̇ (m/s).
     #[serde(rename = "qdot")]
+    #[schemars(with = "[f64; 4]")]
     pub actuator_velocities: Vector4<f64>,
     /// Quasi-static actuator forces (N); `None` at a numerically singular pose.
     #[serde(rename = "forces_N")]
+    #[schemars(with = "Option<[f64; 4]>")]
     pub forces: Option<Vector4<f64>>,
     /// Actuator powers f·q̇ (W); `None` with the forces.
     #[serde(rename = "power_W")]
+    #[schemars(with = "Option<[f64; 4]>")]
     pub powers: Option<Vector4<f64>>,
     /// The share of each actuator force that the bodies' inertia asks, Φx⁻ᵀ·Q_in (N): part of
     /// `forces` under full dynamics, left out of them under the quasi-static model. `None` with
@@ -64,6 +71,7 @@ pub struct PoseEvaluation {
         default,
         skip_serializing_if = "Option::is_none"
     )]
+    #[schemars(with = "Option<[f64; 4]>")]
     pub inertial_forces: Option<Vector4<f64>>,
     /// The worst forces over a wrench box, when one was given (and the forces are defined).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -71,7 +79,7 @@ pub struct PoseEvaluation {
 }
 
 /// The worst actuator forces over a wrench box at one pose (see [`crate::wrench`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WorstCase {
     /// The largest |f_i| over the box, per limb (N).
     #[serde(rename = "forces_N")]
@@ -410,7 +418,7 @@ impl PoseEvaluation {
 }
 
 /// Base universal-joint angles, as `pkm pose` reports them (deg).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BaseJointAngles {
     /// (q_i1, q_i2) of the UPS limbs 1-3.
     pub ups: [[f64; 2]; 3],
@@ -419,19 +427,23 @@ pub struct BaseJointAngles {
 }
 
 /// The report of one pose (`pkm pose --json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PoseReport {
     /// The layout's name.
     pub geometry_label: String,
     /// The layout's 11 numbers (m, rad).
     pub geometry: Geometry,
     /// The pose (m, rad).
+    #[schemars(with = "[f64; 4]")]
     pub pose: Pose,
     /// Its rate (m/s, rad/s).
+    #[schemars(with = "[f64; 4]")]
     pub velocity: Pose,
     /// Actuator lengths (m).
+    #[schemars(with = "[f64; 4]")]
     pub q: Vector4<f64>,
     /// Actuator velocities (m/s).
+    #[schemars(with = "[f64; 4]")]
     pub qdot: Vector4<f64>,
     /// det Φx.
     pub det: f64,
@@ -455,19 +467,23 @@ pub struct PoseReport {
     pub violated: Vec<Constraint>,
     /// Quasi-static actuator forces (N), null at a singular pose.
     #[serde(rename = "forces_N")]
+    #[schemars(with = "Option<[f64; 4]>")]
     pub forces_n: Option<Vector4<f64>>,
     /// Actuator powers (W), null with the forces.
     #[serde(rename = "power_W")]
+    #[schemars(with = "Option<[f64; 4]>")]
     pub power_w: Option<Vector4<f64>>,
     /// What the forces are (or why they are missing).
     pub forces_note: String,
     /// The force model the forces come from.
     pub dynamics: Dynamics,
     /// Its acceleration (m/s², rad/s²).
+    #[schemars(with = "[f64; 4]")]
     pub acceleration: Pose,
     /// Per limb, the force the bodies' inertia asks (N): included in `forces_N` under full
     /// dynamics, left out under the quasi-static model. Null with the forces.
     #[serde(rename = "inertial_forces_N")]
+    #[schemars(with = "Option<[f64; 4]>")]
     pub inertial_forces_n: Option<Vector4<f64>>,
     /// Per limb, |inertial force| / |force| (the force under full dynamics); null with the
     /// forces or where a force is zero.
@@ -575,7 +591,7 @@ impl PoseReport {
 
 /// One assembly mode of [`crate::forward::all_modes`] with feasibility's verdict on its joint
 /// angles.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct JudgedMode {
     /// The solution.
     #[serde(flatten)]
@@ -585,7 +601,7 @@ pub struct JudgedMode {
 }
 
 /// Every assembly mode for four lengths (`pkm fk --all --json`), each judged against the limits.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct JudgedModes {
     /// The solutions, by decreasing zm.
     pub solutions: Vec<JudgedMode>,

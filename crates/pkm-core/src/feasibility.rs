@@ -24,7 +24,9 @@ use std::fmt;
 pub const DEFAULT_DET_RATIO_MARGIN: f64 = 1e-6;
 
 /// Which set of limits an exercise must respect.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Profile {
     /// The paper's constraints: joint angles within 45°, det Φx keeps its sign.
@@ -65,7 +67,7 @@ impl fmt::Display for Profile {
 }
 
 /// Margins required on top of a profile's limits (all zero by default).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Margins {
     /// Distance kept from both ends of every stroke (mm).
@@ -131,7 +133,7 @@ impl Margins {
 }
 
 /// The limits an exercise must respect along its whole length: a profile's, with margins.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Limits {
     /// The profile the limits come from.
     #[serde(default)]
@@ -378,7 +380,19 @@ pub struct PointValues<T: Scalar> {
 }
 
 /// A paper's difficulty: the kind of limit an exercise runs into.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Difficulty {
     /// (1) A Type-II singularity: det Φx changes sign or vanishes.
@@ -413,7 +427,7 @@ impl fmt::Display for Difficulty {
 }
 
 /// One constraint at a point; limbs are numbered 1-4.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", content = "limb", rename_all = "snake_case")]
 pub enum Constraint {
     /// The paper's (20): det Φx keeps det_ref's sign.
@@ -587,7 +601,7 @@ pub(crate) fn values_of<T: Scalar>(
 
 /// A build tolerance: each of the 11 numbers of a layout may be off independently, the 7
 /// lengths by ±`mm` and the 4 angles by ±`deg` (an ordinary boring and assembly error).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Tolerance {
     /// Length tolerance (mm).

@@ -1,41 +1,26 @@
-//! Cooperative interruption of the computations (optimize, the study, the hole search,
+//! Cooperative cancellation of the computations (optimize, the study, the hole search,
 //! certification, a check's builds): a caller that cannot kill the process — the Python module
-//! on Ctrl-C, a server cancelling one job — asks them to stop, and they return
-//! [`Error::Interrupted`] at their next check (within a fraction of a second).
+//! on Ctrl-C, a server cancelling one job — cancels that job's [`CancelToken`], and its
+//! computation returns [`Error::Interrupted`] at its next check (within a fraction of a second).
 //!
-//! Two ways to ask:
-//! - [`request`]: process-wide, it stops every computation running at the time (the Python
-//!   module's Ctrl-C); [`clear`] withdraws it;
-//! - a [`CancelToken`] per job: [`run_cancellable`] runs a computation on a thread pool of its
-//!   own whose threads watch that token, so cancelling it stops that job alone, and nothing is
-//!   left set for the next one.
+//! A job runs on a thread pool of its own whose threads watch its token
+//! ([`run_cancellable`], or [`crate::request::RunContext::cancelled_by`] for a question), so
+//! cancelling it stops that job alone, and nothing is left set for the next one. There is no
+//! process-wide switch.
 
 use crate::error::{Error, Result};
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-static REQUESTED: AtomicBool = AtomicBool::new(false);
-
 thread_local! {
     /// The token of the job this thread works for (the threads of its pool).
     static JOB: RefCell<Option<CancelToken>> = const { RefCell::new(None) };
 }
 
-/// Ask the running computations to stop.
-pub fn request() {
-    REQUESTED.store(true, Ordering::SeqCst);
-}
-
-/// Withdraw the request (before starting a new computation).
-pub fn clear() {
-    REQUESTED.store(false, Ordering::SeqCst);
-}
-
-/// True when a stop was requested: process-wide, or for the job this thread works for.
+/// True when the job this thread works for was cancelled.
 pub fn requested() -> bool {
-    REQUESTED.load(Ordering::Relaxed)
-        || JOB.with(|j| j.borrow().as_ref().is_some_and(CancelToken::is_cancelled))
+    JOB.with(|j| j.borrow().as_ref().is_some_and(CancelToken::is_cancelled))
 }
 
 /// `Err(Error::Interrupted)` when a stop was requested.

@@ -10,7 +10,7 @@
 //!     exercise: ExerciseSpec::named("tr1"),
 //!     ..CheckRequest::default()
 //! };
-//! let answer = request.run(&|_, _| {})?;
+//! let answer = request.run(&RunContext::new())?;
 //! assert!(answer.usable);
 //! assert_eq!(answer.acceptance().verdict(), Verdict::Usable);
 //! # Ok(())
@@ -32,7 +32,8 @@ pub use crate::model::Model;
 pub use crate::request::{
     CertifyAnswer, CertifyRequest, CheckAnswer, CheckRequest, ExerciseSpec, FkAnswer, FkRequest,
     HolesReply, HolesRequest, LimitsSpec, LoadSpec, ModelSpec, OptimizeRequest, PlanAnswer,
-    PlanRequest, PoseRequest, RobotSpec, SamplingSpec, StudyAnswer, StudyRequest, TrackRequest,
+    PlanRequest, PoseRequest, Progress as QuestionProgress, Question, RobotSpec, RunContext,
+    SamplingSpec, StudyAnswer, StudyRequest, TrackRequest,
 };
 pub use crate::robot::{Geometry, Robot};
 pub use crate::statics::{ExternalLoad, StaticsOptions};

@@ -27,7 +27,7 @@ pub const LAB_OTS_FLOOR_DEG: f64 = NEAR_SINGULAR_OTS_DEG - NEAR_SINGULAR_OTS_RES
 /// A robot's near-singular criterion as its lab controller applies it: a pose is near singular
 /// when |det Φx| is below `min_abs_det` or the OTS angle below `min_ots_deg` (0: that test is
 /// not applied).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LabCriterion {
     /// The |det Φx| floor.
@@ -114,7 +114,7 @@ impl LabCriterion {
 }
 
 /// The OTS-angle index of one pose.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct OtsIndex {
     /// Smallest pairwise angle (deg), in [0, 90].
     pub min_deg: f64,

@@ -29,7 +29,7 @@ fn vec3<T: Scalar>(v: [f64; 3]) -> Vector3<T> {
 }
 
 /// An external wrench on the platform, given in the platform frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ExternalLoad {
     /// Force (N), platform frame.
     #[serde(rename = "force_N")]
@@ -97,7 +97,7 @@ impl ExternalLoad {
 }
 
 /// What the force model includes.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StaticsOptions {
     /// Add the patient boot's weight to the platform.
     pub payload: bool,

@@ -21,7 +21,9 @@ use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 /// The frame a wrench box's components are given in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum WrenchFrame {
     /// The platform's (mobile) frame, as the paper's load: the force acts at the load's point.
@@ -49,7 +51,7 @@ pub const MAX_HALF_WIDTH: f64 = 1e5;
 
 /// A box of wrenches by the patient on the platform around the nominal one (the constant load,
 /// or the force file's wrench at each instant): `|F_k − F⁰_k| ≤ r_k` (N) and `|T_k − T⁰_k| ≤ r_{3+k}` (N·m).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WrenchBox {
     /// Half-widths `[Fx, Fy, Fz, Tx, Ty, Tz]` (N, N·m).
     #[serde(rename = "half_widths_N_Nm")]

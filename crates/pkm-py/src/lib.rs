@@ -10,6 +10,7 @@ use numpy::{
 };
 use pkm_core::certify::DEFAULT_MAX_BOXES;
 use pkm_core::design::SolverKind;
+use pkm_core::request::{Question, RunContext};
 
 use pkm_core::kinematics::Pose;
 use pkm_core::request::CalibrateRequest;
@@ -533,11 +534,13 @@ impl LimitsKw {
 }
 
 /// Progress and Ctrl-C while the interpreter is released: the callback (if any) gets the
-/// number of steps done; a pending KeyboardInterrupt asks the library to stop.
+/// number of steps done; a pending KeyboardInterrupt cancels this call's job (its own token:
+/// nothing else running in the process is stopped).
 struct Watch {
     callback: Option<Py<PyAny>>,
     done: std::sync::atomic::AtomicUsize,
     interrupted: AtomicBool,
+    token: pkm_core::interrupt::CancelToken,
     /// The callback's exception (raised on a worker thread, re-raised by the caller).
     error: std::sync::Mutex<Option<PyErr>>,
 }
@@ -561,11 +564,11 @@ fn callable(py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<Option<Py<P
 
 impl Watch {
     fn new(callback: Option<Py<PyAny>>) -> Self {
-        pkm_core::interrupt::clear();
         Watch {
             callback,
             done: Default::default(),
             interrupted: AtomicBool::new(false),
+            token: Default::default(),
             error: std::sync::Mutex::new(None),
         }
     }
@@ -575,7 +578,7 @@ impl Watch {
             slot.get_or_insert(e);
         }
         self.interrupted.store(true, Ordering::SeqCst);
-        pkm_core::interrupt::request();
+        self.token.cancel();
     }
 
     fn step(&self) {
@@ -597,7 +600,6 @@ impl Watch {
     }
 
     fn finish<T>(&self, r: pkm_core::Result<T>) -> PyResult<T> {
-        pkm_core::interrupt::clear();
         if self.interrupted.load(Ordering::SeqCst) {
             if let Some(e) = self.error.lock().ok().and_then(|mut e| e.take()) {
                 return Err(e);
@@ -620,7 +622,8 @@ fn run_released<T: Send>(
             let (tx, rx) = std::sync::mpsc::channel();
             let worker = scope.spawn(move || {
                 let _ = tx.send(());
-                f()
+                // On threads of its own that watch this call's token.
+                pkm_core::interrupt::run_cancellable(&watch.token, 0, f).and_then(|r| r)
             });
             let _ = rx.recv();
             while !worker.is_finished() {
@@ -879,7 +882,9 @@ fn check(
     };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);
-    let answer = run_released(py, &watch, || request.run(&|_, _| watch.step()))?;
+    let answer = run_released(py, &watch, || {
+        request.run(&RunContext::new().on_progress(&|_| watch.step()))
+    })?;
     let usable = answer.usable;
     PkmResult::of("check", &answer, usable)
 }
@@ -988,7 +993,9 @@ fn optimize(
     };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);
-    let outcome = run_released(py, &watch, || request.run(&|| watch.step()))?;
+    let outcome = run_released(py, &watch, || {
+        request.run(&RunContext::new().on_progress(&|_| watch.step()))
+    })?;
     let usable = outcome.usable;
     PkmResult::of("optimize", &outcome, usable)
 }
@@ -1160,7 +1167,9 @@ fn holes(
     };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);
-    let reply = run_released(py, &watch, || request.run(&|_, _| watch.step()))?;
+    let reply = run_released(py, &watch, || {
+        request.run(&RunContext::new().on_progress(&|_| watch.step()))
+    })?;
     let usable = reply.usable();
     PkmResult::of("holes", &reply, usable)
 }
@@ -1226,7 +1235,9 @@ fn plan(
     };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);
-    let answer = run_released(py, &watch, || request.run(&|_| watch.step()))?;
+    let answer = run_released(py, &watch, || {
+        request.run(&RunContext::new().on_progress(&|_| watch.step()))
+    })?;
     let usable = answer.usable;
     PkmResult::of("plan", &answer, usable)
 }
@@ -1301,7 +1312,9 @@ fn certify(
         )?;
     }
     let watch = Watch::new(callable(py, progress)?);
-    let answer = run_released(py, &watch, || request.run_with(&|_| watch.step()))?;
+    let answer = run_released(py, &watch, || {
+        request.run(&RunContext::new().on_progress(&|_| watch.step()))
+    })?;
     let usable = answer.usable;
     PkmResult::of("certify", &answer, usable)
 }
@@ -1328,7 +1341,7 @@ fn fk_all(
         .profile,
         ..FkRequest::default()
     };
-    let answer = ok(py.detach(|| request.run()))?;
+    let answer = ok(py.detach(|| request.run(&RunContext::new())))?;
     let any = answer.found();
     PkmResult::of("fk_all", &answer, any)
 }
@@ -1360,7 +1373,7 @@ fn session(
         newton_per_volt,
         traces,
     };
-    let answer = ok(py.detach(|| request.run()))?;
+    let answer = ok(py.detach(|| request.run(&RunContext::new())))?;
     let clear = !answer.forces.as_ref().is_some_and(|f| f.saturated);
     PkmResult::of("session", &answer, clear)
 }
@@ -1390,7 +1403,7 @@ fn calibrate(
         registration,
         correlated_rows,
     };
-    let answer = ok(py.detach(|| request.run()))?;
+    let answer = ok(py.detach(|| request.run(&RunContext::new())))?;
     let accepted = answer.accepted;
     PkmResult::of("calibrate", &answer, accepted)
 }
@@ -1539,6 +1552,92 @@ fn inspect<'py>(
     Ok(d)
 }
 
+/// Ask any question by name with its request's fields as keyword arguments (the JSON the CLI's
+/// `--print-request` prints: `model={"geometry": "cf1"}, exercise={"name": "tr1"}`); returns the
+/// answer as Python objects, equal to `pkm <question> … --json`. The request's schema is
+/// `pkm.schema(question)["request"]`. Long questions release the interpreter, accept
+/// `progress=callable(n)` and stop on Ctrl-C (their own job alone).
+#[pyfunction]
+#[pyo3(signature = (question, /, *, progress = None, **fields))]
+fn ask<'py>(
+    py: Python<'py>,
+    question: &str,
+    progress: Option<Py<PyAny>>,
+    fields: Option<&Bound<'py, pyo3::types::PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let q = question_named(question)?;
+    let json = py.import("json")?;
+    let body: String = match fields {
+        Some(f) => json.call_method1("dumps", (f,))?.extract()?,
+        None => "{}".into(),
+    };
+    let watch = Watch::new(callable(py, progress)?);
+    let answer = run_released(py, &watch, || {
+        // A bad field is named by its path (`limits.tolerance`), as the server's 400 does.
+        Ok(q.answer_json(
+            body.as_bytes(),
+            &RunContext::new().on_progress(&|_| watch.step()),
+        ))
+    })?
+    .map_err(|e| match e {
+        Error::Request(r) => PyValueError::new_err(r.message_as(&r.field)),
+        e => py_err(e),
+    })?;
+    json.call_method1("loads", (answer.to_string(),))
+}
+
+/// The request `ask(question, **fields)` would run, parsed, its defaults filled in (what the
+/// CLI's `--print-request` prints), neither validated nor run.
+#[pyfunction]
+#[pyo3(signature = (question, /, **fields))]
+fn request<'py>(
+    py: Python<'py>,
+    question: &str,
+    fields: Option<&Bound<'py, pyo3::types::PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let q = question_named(question)?;
+    let json = py.import("json")?;
+    let body: String = match fields {
+        Some(f) => json.call_method1("dumps", (f,))?.extract()?,
+        None => "{}".into(),
+    };
+    let r = q.request_json(body.as_bytes()).map_err(|e| match e {
+        Error::Request(r) => PyValueError::new_err(r.message_as(&r.field)),
+        e => py_err(e),
+    })?;
+    json.call_method1("loads", (r.to_string(),))
+}
+
+fn question_named(question: &str) -> PyResult<&'static dyn pkm_core::request::AnyQuestion> {
+    pkm_report::questions::question(question).ok_or_else(|| {
+        let names: Vec<_> = pkm_report::questions::ALL_QUESTIONS
+            .iter()
+            .map(|q| q.name())
+            .collect();
+        PyValueError::new_err(format!(
+            "question: not a question: expected one of {}, got {question}",
+            names.join(", ")
+        ))
+    })
+}
+
+/// The JSON Schema of every question's request and answer, keyed by name (`pkm schema`, `GET
+/// /api/schema`), or of the one named.
+#[pyfunction]
+#[pyo3(signature = (question = None))]
+fn schema<'py>(py: Python<'py>, question: Option<&str>) -> PyResult<Bound<'py, PyAny>> {
+    let doc = pkm_report::questions::schema_document();
+    let v = match question {
+        None => &doc,
+        Some(q) => doc.get(q).ok_or_else(|| {
+            question_named(q)
+                .err()
+                .unwrap_or_else(|| PyValueError::new_err(q.to_string()))
+        })?,
+    };
+    py.import("json")?.call_method1("loads", (v.to_string(),))
+}
+
 #[pymodule]
 fn _pkm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
@@ -1557,6 +1656,9 @@ fn _pkm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(exercise, m)?)?;
     m.add_function(wrap_pyfunction!(inspect, m)?)?;
+    m.add_function(wrap_pyfunction!(ask, m)?)?;
+    m.add_function(wrap_pyfunction!(schema, m)?)?;
+    m.add_function(wrap_pyfunction!(request, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

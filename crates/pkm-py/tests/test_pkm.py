@@ -474,8 +474,9 @@ def test_check_reports_progress_per_block_of_samples_and_per_build(robot):
     cf1 = pkm.Geometry.preset("cf1")
     c = pkm.check(robot, cf1, "tr1", tolerance=(1, 0.5), builds=40, progress=seen.append)
     builds = c.to_dict()["tolerance"]["builds_checked"]
-    # Tr1's 1001 samples are less than one block of 1024: the steps are the builds.
-    assert builds > 40 and seen == list(range(1, builds + 1))
+    # Tr1's 1001 samples are less than one block of 1024: one step for them (the progress ends
+    # at its total), then one per build.
+    assert builds > 40 and seen == list(range(1, builds + 2))
     with pytest.raises(TypeError):
         pkm.check(robot, cf1, "tr1", progress=5)
 
@@ -583,3 +584,70 @@ def test_calibrate_equals_the_cli_and_its_robot_loads(robot):
     assert not naive.feasible and "worse than the nominal" in naive["reason"]
     with pytest.raises(ValueError, match="one session cannot judge its own fit"):
         pkm.calibrate(robot, cf1, [str(a)])
+
+
+QUESTIONS = {"pose", "fk", "check", "track", "exercise", "export", "certify", "optimize",
+             "holes", "plan", "study", "session", "calibrate", "report"}
+
+
+def test_every_request_field_of_every_question_is_a_keyword():
+    doc = pkm.schema()
+    assert set(doc) == QUESTIONS
+    # The one required field (an exercise's prescription), given as the CLI gives it.
+    leg = {"hip_m": [0.45, 1.214], "thigh_m": 0.45, "tibia_m": 0.396, "ankle_m": [0, 0, 0.118]}
+    base = {"exercise": {"prescription": {"kind": "knee-extension", "from_deg": 90, "to_deg": 80,
+                                          "patient": leg}}}
+    given = 0
+    for q, entry in doc.items():
+        props = entry["request"]["properties"]
+        assert props, q
+        assert set(entry["request"].get("required", [])) == set(base.get(q, {})), q
+        for field, p in props.items():
+            if "default" not in p:
+                continue
+            # The field given as a keyword is the request's: nothing restated, nothing dropped.
+            r = pkm.request(q, **{**base.get(q, {}), field: p["default"]})
+            assert r.get(field) == p["default"] or (p["default"] is None and field not in r), (q, field)
+            given += 1
+        with pytest.raises(ValueError, match="no_such_field"):
+            pkm.request(q, **base.get(q, {}), no_such_field=1)
+    assert given >= 75  # of the 14 questions, every field with a default
+
+
+def test_ask_answers_what_the_cli_prints_and_names_a_bad_field_by_its_path():
+    answer = pkm.ask("check", model={"geometry": "cf1"}, exercise={"name": "tr1"})
+    cli = cli_json("check", "tr1", "--geometry", "cf1", "--json")
+    assert without_times(answer) == without_times(cli)
+    assert answer["usable"] is True and answer["verdict"] == cli["verdict"]
+    with pytest.raises(ValueError, match=r"limits\.tolerance"):
+        pkm.ask("check", exercise={"name": "tr1"}, limits={"tolerance": "x"})
+    with pytest.raises(ValueError, match="not a question"):
+        pkm.ask("nope")
+    # The same request, the CLI's --print-request.
+    printed = cli_json("check", "tr1", "--geometry", "cf1", "--print-request")
+    assert pkm.request("check", **printed) == printed
+
+
+def test_ctrl_c_stops_its_own_call_and_not_another_threads(robot):
+    import signal
+    import threading
+
+    other = {}
+
+    def check_beside():
+        time.sleep(0.2)
+        other["answer"] = pkm.ask("check", model={"geometry": "cf1"}, exercise={"name": "tr1"},
+                                  builds=400, limits={"tolerance": [1, 0.5]})
+
+    beside = threading.Thread(target=check_beside)
+    timer = threading.Timer(0.6, lambda: os.kill(os.getpid(), signal.SIGINT))
+    beside.start()
+    timer.start()
+    start = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        pkm.ask("study")  # about 10 s when left to run
+    assert time.perf_counter() - start < 4.0
+    beside.join()
+    # The check running beside the cancelled study was not stopped with it.
+    assert other["answer"]["usable"] in (True, False)
+    assert other["answer"]["tolerance"]["builds_checked"] >= 400

@@ -196,7 +196,7 @@ pub struct ExportMetadata {
 }
 
 /// What [`export`] did (`pkm export --json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ExportOutcome {
     /// True when the files were written.
     pub exported: bool,

@@ -9,6 +9,7 @@ pub mod figures;
 pub mod fs;
 pub mod html;
 pub mod plot;
+pub mod questions;
 pub mod sections;
 pub mod session;
 pub mod study_tables;

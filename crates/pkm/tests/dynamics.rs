@@ -7,6 +7,7 @@ mod common;
 use common::{pkm, pkm_fails, pkm_json};
 use pkm_core::dynamics::Dynamics;
 use pkm_core::model::Model;
+use pkm_core::request::{Question, RunContext};
 use pkm_core::statics::StaticsOptions;
 use pkm_core::trajectory::{via_points, Trajectory};
 
@@ -343,7 +344,7 @@ fn the_study_runs_under_full_dynamics_and_records_it() {
         dynamics: Dynamics::Full,
         ..Default::default()
     };
-    let answer = request.run(&|_| {}).unwrap();
+    let answer = request.run(&RunContext::new()).unwrap();
     let v = serde_json::to_value(&answer).unwrap();
     assert_eq!(v["settings"]["options"]["statics"]["dynamics"], "full");
     for (name, e) in &answer.results.exercises {

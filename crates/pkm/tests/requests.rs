@@ -9,6 +9,7 @@ use pkm_core::request::{
     CertifyRequest, CheckRequest, ExerciseSpec, LimitsSpec, ModelSpec, PoseRequest, SamplingSpec,
     TrackRequest,
 };
+use pkm_core::request::{Question, RunContext};
 use serde_json::Value;
 
 fn cf(name: &str) -> ModelSpec {
@@ -27,7 +28,7 @@ fn check_through_the_library_equals_the_cli_on_a_crossing_and_on_a_feasible_layo
             exercise: ExerciseSpec::named("tr1"),
             ..CheckRequest::default()
         };
-        let answer = request.run(&|_, _| {}).unwrap();
+        let answer = request.run(&RunContext::new()).unwrap();
         let lib: Value = serde_json::to_value(&answer).unwrap();
         assert_eq!(cli, lib, "{geometry}");
         assert_eq!(answer.acceptance().exit_code(), code);
@@ -79,7 +80,7 @@ fn a_check_whose_builds_fail_is_not_usable_and_names_the_build() {
         builds: Some(16),
         ..CheckRequest::default()
     };
-    let answer = request.run(&|_, _| {}).unwrap();
+    let answer = request.run(&RunContext::new()).unwrap();
     assert_eq!(answer.reason.as_ref().map(|r| r.kind), Some(Stage::Build));
     assert_eq!(serde_json::to_value(&answer).unwrap(), cli);
 }
@@ -92,7 +93,7 @@ fn certify_and_pose_through_the_library_equal_the_cli() {
         exercise: ExerciseSpec::named("tr1"),
         ..CertifyRequest::default()
     }
-    .run()
+    .run(&RunContext::new())
     .unwrap();
     let mut lib = serde_json::to_value(&answer).unwrap();
     let mut cli = cli;
@@ -119,7 +120,7 @@ fn certify_and_pose_through_the_library_equal_the_cli() {
         velocity: Some([0.01, 0.0, 0.0, 0.1]),
         ..PoseRequest::default()
     }
-    .run()
+    .run(&RunContext::new())
     .unwrap();
     assert_eq!(cli, serde_json::to_value(&lib).unwrap());
 }
@@ -211,7 +212,7 @@ fn every_cap_is_refused_by_the_request_with_its_field_and_by_the_cli_with_its_fl
         exercise: ExerciseSpec::named("tr1"),
         ..CheckRequest::default()
     };
-    refused(bad.run(&|_, _| {}).unwrap_err(), "model.geometry");
+    refused(bad.run(&RunContext::new()).unwrap_err(), "model.geometry");
     pkm_fails(&["check", "tr1", "--geometry", "cf42"], 2, "--geometry:");
 }
 
@@ -322,7 +323,7 @@ fn a_robust_search_that_fails_says_why_in_its_json_as_the_library_does() {
         },
         ..pkm_core::request::OptimizeRequest::default()
     };
-    let o = request.run(&|| {}).unwrap();
+    let o = request.run(&RunContext::new()).unwrap();
     assert!(!o.usable && o.acceptance().exit_code() == 1);
     let mut lib = serde_json::to_value(&o).unwrap();
     for v in [&mut lib, &mut cli] {
@@ -475,7 +476,7 @@ fn track_through_the_library_equals_the_cli() {
             profile,
             ..TrackRequest::default()
         };
-        let answer = request.run().unwrap();
+        let answer = request.run(&RunContext::new()).unwrap();
         let library = serde_json::to_value(&answer).unwrap();
         let mut args = vec!["track", "tr1-experiment", "--geometry", geometry, "--json"];
         if profile.is_some() {
@@ -500,7 +501,7 @@ fn track_through_the_library_equals_the_cli() {
         series: true,
         ..TrackRequest::default()
     };
-    let r = request.run().unwrap();
+    let r = request.run(&RunContext::new()).unwrap();
     assert!(r.departure.is_some());
     assert_eq!(r.tracked.len(), r.times.len());
     assert!(!r.times.is_empty());
@@ -508,7 +509,7 @@ fn track_through_the_library_equals_the_cli() {
         series: false,
         ..request
     }
-    .run()
+    .run(&RunContext::new())
     .unwrap();
     assert!(bare.tracked.is_empty() && bare.departure == r.departure);
 }
@@ -534,7 +535,7 @@ fn holes_and_plan_through_the_library_equal_the_cli() {
         no_continuous: true,
         ..HolesRequest::default()
     }
-    .run(&|_, _| {})
+    .run(&RunContext::new())
     .unwrap();
     assert!(reply.usable());
     let mut lib = serde_json::to_value(&reply).unwrap();
@@ -548,7 +549,7 @@ fn holes_and_plan_through_the_library_equal_the_cli() {
         exercises: vec![ExerciseSpec::named("tr1"), ExerciseSpec::named("tr2")],
         ..PlanRequest::default()
     }
-    .run(&|_| {})
+    .run(&RunContext::new())
     .unwrap();
     let mut lib = serde_json::to_value(&answer).unwrap();
     without_times(&mut cli);
@@ -601,7 +602,7 @@ fn fk_through_the_library_equals_the_cli() {
         profile: Some(pkm_core::feasibility::Profile::Lab),
         ..FkRequest::default()
     }
-    .run()
+    .run(&RunContext::new())
     .unwrap();
     assert!(matches!(all, FkAnswer::All(_)) && all.found());
     assert_eq!(cli, serde_json::to_value(&all).unwrap());
@@ -610,7 +611,7 @@ fn fk_through_the_library_equals_the_cli() {
         lengths,
         ..FkRequest::default()
     }
-    .run()
+    .run(&RunContext::new())
     .unwrap();
     assert_eq!(cli, serde_json::to_value(&one).unwrap());
     let bad = FkRequest {

@@ -10,6 +10,7 @@ use pkm_core::design::{optimize, DesignSpace, OptimizeOptions};
 use pkm_core::feasibility::Limits;
 use pkm_core::model::Model;
 use pkm_core::request::{CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
+use pkm_core::request::{Question, RunContext};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::{builtin, dense, Trajectory};
 use pkm_core::wrench::{WrenchBox, WrenchFrame};
@@ -215,7 +216,7 @@ fn the_box_through_the_request_equals_the_cli_and_bad_boxes_are_refused() {
         },
         ..CheckRequest::default()
     };
-    let library = serde_json::to_value(request.run(&|_, _| {}).unwrap()).unwrap();
+    let library = serde_json::to_value(request.run(&RunContext::new()).unwrap()).unwrap();
     let cli = pkm_json(
         &[
             "check",
@@ -406,7 +407,7 @@ fn the_hole_search_under_a_box_keeps_exactly_the_layouts_the_check_passes() {
             },
             ..CheckRequest::default()
         };
-        let answer = request.run(&|_, _| {}).unwrap();
+        let answer = request.run(&RunContext::new()).unwrap();
         assert_eq!(
             answer.usable,
             kept.contains(g),
@@ -433,7 +434,7 @@ fn the_study_holds_every_layout_to_the_box_and_records_it() {
         wrench_box: Some([20.0, 0.0, 20.0, 1.0, 1.0, 1.0]),
         ..Default::default()
     };
-    let answer = request.run(&|_| {}).unwrap();
+    let answer = request.run(&RunContext::new()).unwrap();
     let v = serde_json::to_value(&answer).unwrap();
     assert_eq!(
         v["settings"]["options"]["limits"]["wrench_box"]["half_widths_N_Nm"],
@@ -700,7 +701,7 @@ fn a_polytope_file_at_the_command_line_certifies_and_bad_files_are_refused() {
         },
         ..CheckRequest::default()
     };
-    let answer = serde_json::to_value(request.run(&|_, _| {}).unwrap()).unwrap();
+    let answer = serde_json::to_value(request.run(&RunContext::new()).unwrap()).unwrap();
     assert_eq!(
         answer["margins"]["worst_case"]["forces_N"],
         v["margins"]["worst_case"]["forces_N"]

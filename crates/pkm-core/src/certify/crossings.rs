@@ -12,7 +12,7 @@ use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 
 /// A crossing of det Φx = 0 (a Type-II singularity) of the nominal layout.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DetCrossing {
     /// An interval (s) that holds the zero: proven when `proven`.
     pub t: [f64; 2],

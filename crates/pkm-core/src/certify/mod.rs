@@ -127,7 +127,7 @@ impl CertifyOptions {
 }
 
 /// What went wrong in a failure's interval.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureKind {
     /// det Φx loses its sign or comes within the margin (the paper's (20), or the near-singular
@@ -171,7 +171,7 @@ impl FailureKind {
 }
 
 /// A point where a constraint is provably violated.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Witness {
     /// When (s).
     pub t: f64,
@@ -184,7 +184,7 @@ pub struct Witness {
 }
 
 /// A time interval where a constraint is not proven.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Failure {
     /// From and to (s).
     pub t: [f64; 2],
@@ -224,7 +224,7 @@ impl Failure {
 }
 
 /// The answer of a certification (`pkm certify --json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Certificate {
     /// True when every constraint is proven over every instant (and build).
     pub certified: bool,

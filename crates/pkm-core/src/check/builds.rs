@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The build of least slack.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WorstBuild {
     /// Its deviation from the nominal layout, each of the 11 numbers (m, rad).
     pub deviation: [f64; 11],
@@ -34,7 +34,7 @@ pub struct WorstBuild {
 }
 
 /// The verdict over a tolerance box (`"tolerance"` in JSON).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ToleranceReport {
     /// Length tolerance (mm).
     pub mm: f64,

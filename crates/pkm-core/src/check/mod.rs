@@ -26,7 +26,7 @@ pub use builds::{check_builds, check_builds_with_progress, ToleranceReport, Wors
 pub use track::{track, TrackOptions, TrackReport};
 
 /// Load, model options and limits of a check.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CheckOptions {
     /// External wrench on the platform.
     pub load: ExternalLoad,
@@ -49,7 +49,7 @@ impl CheckOptions {
 }
 
 /// Which end of its stroke a limb leaves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum StrokeSide {
     /// Shorter than its shortest length.
@@ -69,7 +69,7 @@ impl StrokeSide {
 }
 
 /// A Type-II crossing: det Φx changes sign.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct Crossing {
     /// Time of the zero (s), refined between the bracketing samples.
     pub t: f64,
@@ -80,7 +80,7 @@ pub struct Crossing {
 }
 
 /// Samples of one limb outside its stroke on one side.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct StrokeViolation {
     /// Limb 1-4.
     pub limb: usize,
@@ -104,7 +104,7 @@ pub struct StrokeViolation {
 }
 
 /// Samples of one limb over its joint-angle limit.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct AngleViolation {
     /// Limb 1-4.
     pub limb: usize,
@@ -126,7 +126,7 @@ pub struct AngleViolation {
 }
 
 /// Samples where a near-singular floor or a force cap is violated.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct LimitViolation {
     /// The constraint.
     pub constraint: Constraint,
@@ -152,7 +152,7 @@ pub const NEAR_SINGULAR_MERGE_GAP_S: f64 = 0.5;
 
 /// A stretch of near-singular samples (lab thresholds), gaps under
 /// [`NEAR_SINGULAR_MERGE_GAP_S`] included.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct NearSingularStretch {
     /// First sample time (s).
     pub t_start: f64,
@@ -167,7 +167,7 @@ pub struct NearSingularStretch {
 }
 
 /// Which of the lab controller's near-singular criteria fire somewhere (whatever the profile).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct LabFlags {
     /// The OTS angle falls below the criterion's floor (2° on the 3UPS-RPU).
     pub ots: bool,
@@ -180,7 +180,7 @@ pub struct LabFlags {
 
 /// The margins a layout keeps along an exercise, against the strokes as built and the profile's
 /// joint-angle limits (before any required margin): how far from each limit the exercise stays.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MarginsAchieved {
     /// Per limb, the least distance to either end of the stroke (mm; negative: outside).
     pub stroke_mm: [f64; 4],
@@ -218,7 +218,7 @@ pub struct MarginsAchieved {
 }
 
 /// The worst case over a wrench box along an exercise, per limb.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WorstCaseMargins {
     /// The box.
     pub wrench_box: WrenchBox,
@@ -382,7 +382,7 @@ fn margins_achieved(
 }
 
 /// The verdict and everything behind it.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct CheckReport {
     /// Trajectory name.
     pub trajectory: String,
@@ -463,7 +463,7 @@ pub struct CheckReport {
 /// over the samples against the largest |force| the check reports (under its own force model:
 /// the quasi-static force under quasi-static, the full-dynamics force under full dynamics). Below
 /// [`crate::dynamics::INERTIA_WARNING_SHARE`] the quasi-static model is valid for the exercise.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct InertiaSummary {
     /// The force model the check's forces come from.
     pub dynamics: crate::dynamics::Dynamics,
@@ -565,7 +565,13 @@ pub fn evaluate_samples(
                 )
                 .map_err(|e| e.context(format!("t = {t} s")))
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()
+        .inspect(|e| {
+            // The progress ends at its total.
+            if e.len() % 1024 != 0 {
+                on_progress(e.len())
+            }
+        })
 }
 
 fn det_at(model: &Model, traj: &Trajectory, t: f64) -> Result<(f64, Pose)> {

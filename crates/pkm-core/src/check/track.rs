@@ -14,7 +14,7 @@ use crate::trajectory::Samples;
 use serde::{Deserialize, Serialize};
 
 /// Tracking settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackOptions {
     /// The tracked pose has left the reference when any coordinate differs by more than this
     /// (m or rad).
@@ -48,7 +48,7 @@ impl Default for TrackOptions {
 }
 
 /// Where the tracked platform first violates the watched limits.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct ControllerStop {
     /// Sample time (s).
     pub t: f64,
@@ -57,7 +57,7 @@ pub struct ControllerStop {
 }
 
 /// Where and how the tracked pose left the reference.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct Departure {
     /// First sample time off the reference (s).
     pub t: f64,
@@ -72,7 +72,7 @@ pub struct Departure {
 }
 
 /// The assembly mode the tracked platform jumps to.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct ModeJump {
     /// Sample time (s) where it is named: the first where the tracked pose is at least
     /// [`MODE_JUMP_DEVIATION`] from the reference (or the departure itself).
@@ -149,7 +149,7 @@ fn nearest_mode(modes: &JudgedModes, pose: &Pose) -> Option<usize> {
 }
 
 /// The tracking result.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct TrackReport {
     /// The exercise's name (set by the caller; empty when unknown).
     #[serde(default)]

@@ -80,7 +80,9 @@ impl ProblemValues {
 }
 
 /// What a design minimizes over the via points.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Objective {
     /// The paper's Σ F² (N²) at the nominal wrench, eq. (17)/(24).

@@ -16,7 +16,7 @@ use std::cell::RefCell;
 pub const FEASIBILITY_TOLERANCE: f64 = 0.0;
 
 /// Tolerances of the local solvers.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SolverSettings {
     /// Slack the solvers are asked to keep on every constraint, so that their tiny violations
     /// stay on the safe side (normalized constraint units).
@@ -50,7 +50,7 @@ impl Default for SolverSettings {
 }
 
 /// How a local solve ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SolveStatus {
     /// The solver's own stopping test was met (objective or step tolerance).
@@ -90,7 +90,7 @@ pub trait LocalSolver: Sync {
 }
 
 /// The local solvers there are.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverKind {
     /// SLSQP with exact gradients (default).

@@ -18,7 +18,7 @@ use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
 /// Which variables are free.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Variables {
     /// All 7 of the paper's variables.
@@ -30,7 +30,7 @@ pub enum Variables {
 }
 
 /// The design space: free variables and their bounds (m, rad).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DesignSpace {
     variables: Variables,
     bounds: Vec<(f64, f64)>,

@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// The prescription's derived values.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Derived {
     /// Total duration (s), the last hold lengthened by less than a tick to end on the grid.
     pub duration_s: f64,
@@ -40,7 +40,7 @@ pub struct Derived {
 }
 
 /// The samples at the control rate (JSON `samples`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ExerciseSamples {
     /// Times (s), k / rate.
     pub t: Vec<f64>,
@@ -58,7 +58,7 @@ pub struct ExerciseSamples {
 }
 
 /// A generated exercise.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Exercise {
     /// Name.
     pub name: String,

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 pub const REACH_TOLERANCE_M: f64 = 0.005;
 
 /// The leg's angles along an exercise (`pkm exercise inspect`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Inspection {
     /// The exercise.
     pub exercise: String,
@@ -44,7 +44,7 @@ pub struct Inspection {
 }
 
 /// The leg's angles at each sample.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct InspectionSeries {
     /// Times (s).
     pub t: Vec<f64>,

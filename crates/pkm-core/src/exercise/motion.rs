@@ -4,7 +4,9 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// How a sweep moves between its ends.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Motion {
     /// Minimum jerk, s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: zero speed and acceleration at both ends; peak

@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 
 /// Which leg is in the boot. Tibial rotation is internal-positive for the right leg: ψ = +r on
 /// the right, ψ = −r on the left.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Side {
     /// The right leg (ψ = tibial rotation).
@@ -39,7 +41,7 @@ impl Side {
 /// Masses of the segments the boot carries. The thigh rests on the seat or the bed and is not
 /// carried by the platform; shank and foot hang from the knee and rest in the boot. pkm counts
 /// their whole weight on the platform (the knee carrying none of it), the conservative bound.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Masses {
     /// Shank (lower leg) mass (kg), its centre of mass at [`SHANK_COM_FROM_KNEE`] of the tibia
@@ -58,7 +60,7 @@ pub const SHANK_COM_FROM_KNEE: f64 = 0.433;
 
 /// A patient file: the leg's dimensions and where it lies (metres, fixed and platform frames;
 /// see the [module](super) for the model).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Patient {
     /// A name or code for the patient (shown in reports; optional).
@@ -106,7 +108,7 @@ pub const DEMPSTER_FOOT_OF_MASS: f64 = 0.0145;
 pub const BOOT_SOLE_M: f64 = 0.05;
 
 /// Where a patient made from height was seated: the robot's home pose and how it was chosen.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Seating {
     /// The level home pose `(0, z, 0, 0)` (m, rad) the hip is placed for.
     pub home_pose: [f64; 4],
@@ -245,7 +247,7 @@ tibia_dir = [0.0, 0.0, 1.0]   # ankle to knee in the platform frame (the platfor
 "#;
 
 /// The leg at one platform pose (fixed frame, metres and radians).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct LegState {
     /// Ankle centre A.
     pub ankle: [f64; 3],

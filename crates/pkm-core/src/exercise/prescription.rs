@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// What the knee does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case", try_from = "String")]
 pub enum Kind {
     /// Seated, thigh held (hip angle fixed): knee flexion from φ1 to φ2 and back.
@@ -147,6 +147,18 @@ impl Serialize for PatientSource {
     }
 }
 
+impl schemars::JsonSchema for PatientSource {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "PatientSource".into()
+    }
+    fn json_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "A patient file's path (relative to the prescription) or the patient",
+            "anyOf": [{ "type": "string" }, g.subschema_for::<Patient>()],
+        })
+    }
+}
+
 impl<'de> Deserialize<'de> for PatientSource {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
         use serde::de::Error as _;
@@ -170,7 +182,7 @@ impl<'de> Deserialize<'de> for PatientSource {
 /// 90° of knee flexion, the thigh horizontal), `motion` min-jerk, `accel_deg_s2` 20 (trapezoidal), `hold_s` 1, `reps` 1,
 /// `rest_s` 0, `rate_hz` 100, `start_deg` 90 and `return_to_start` true (targets), `ramp_s` 2
 /// (drawer).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Prescription {
     /// What the knee does.

@@ -31,9 +31,10 @@ impl Default for FkOptions {
 }
 
 /// A converged forward-kinematics solution.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FkSolution {
     /// The pose (xm, zm, θ, ψ).
+    #[schemars(with = "[f64; 4]")]
     pub pose: Pose,
     /// Newton iterations used.
     pub iterations: usize,
@@ -205,7 +206,7 @@ pub fn solve_working_mode(
 }
 
 /// One step of a continuation run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackedStep {
     /// The solution at this step.
     pub solution: FkSolution,
@@ -215,7 +216,7 @@ pub struct TrackedStep {
 }
 
 /// Where each Newton solve of a continuation starts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Predictor {
     /// The previous pose, as the paper's (and the lab controller's) Newton-Raphson does.
@@ -305,9 +306,10 @@ pub fn continuation(
 
 /// Forward kinematics of one set of lengths, with the assembly-mode facts a user needs
 /// (`pkm fk --json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FkReport {
     /// The pose found (m, rad).
+    #[schemars(with = "[f64; 4]")]
     pub pose: Pose,
     /// Newton iterations.
     pub iterations: usize,
@@ -318,6 +320,7 @@ pub struct FkReport {
     /// Smallest OTS angle there (deg).
     pub ots_min_deg: f64,
     /// The start pose of Newton.
+    #[schemars(with = "[f64; 4]")]
     pub guess: Pose,
     /// False when det Φx changes sign between guess and solution: a Type-II singularity
     /// separates them.
@@ -326,6 +329,7 @@ pub struct FkReport {
     /// null when no level start converges.
     pub working_assembly_mode: Option<bool>,
     /// The working mode's pose, when a level start converges.
+    #[schemars(with = "Option<[f64; 4]>")]
     pub working_mode_pose: Option<Pose>,
 }
 
@@ -364,7 +368,7 @@ pub fn report(
 }
 
 /// Continuation along a lab joint file (`pkm fk --qinde --json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ContinuationReport {
     /// Rows solved.
     pub rows: usize,
@@ -373,6 +377,7 @@ pub struct ContinuationReport {
     /// Largest Newton residual (m).
     pub max_residual: f64,
     /// The poses, one per row (absent when they were written to a file).
+    #[schemars(with = "Option<Vec<[f64; 4]>>")]
     pub poses: Option<Vec<Pose>>,
 }
 

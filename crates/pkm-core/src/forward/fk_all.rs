@@ -29,9 +29,10 @@ use std::f64::consts::PI;
 pub const DEFAULT_FK_BOXES: usize = 2_000_000;
 
 /// One solution.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ModeSolution {
     /// The pose (m, m, rad, rad).
+    #[schemars(with = "[f64; 4]")]
     pub pose: Pose,
     /// det Φx there: its sign labels the assembly mode.
     pub det: f64,
@@ -43,7 +44,7 @@ pub struct ModeSolution {
 }
 
 /// Every forward-kinematics solution (`pkm fk --all --json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct AllModes {
     /// The solutions, by decreasing zm.
     pub solutions: Vec<ModeSolution>,

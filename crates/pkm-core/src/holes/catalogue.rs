@@ -33,7 +33,19 @@ pub const MAX_LAYOUTS: f64 = 1e9;
 const SAME_HOLE: f64 = 1e-9;
 
 /// One of the seven anchors whose hole can be chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Slot {
     /// Limb 1's base joint, on the −x axis.
@@ -64,7 +76,7 @@ pub const SLOTS: [Slot; 7] = [
 ];
 
 /// Which platform a hole is bored in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Platform {
     /// The fixed base.
@@ -150,7 +162,7 @@ impl Slot {
 
 /// A bored (or candidate) hole: its radius (limb 4's base: the signed offset ds along x) and,
 /// for limbs 2 and 3, its angle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Hole {
     /// Radius from the platform's centre (m); for limb 4's base hinge, the offset ds along x.
     pub radius_m: f64,
@@ -191,7 +203,7 @@ impl Hole {
 }
 
 /// How far holes may lie from a platform's centre: the platforms' size.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Extent {
     /// Largest radius of a base hole of limbs 1-3 (m).
@@ -230,7 +242,7 @@ impl Default for Extent {
 }
 
 /// A hole catalogue: the holes of each of the seven anchors and the named configurations.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Catalogue {
     /// Its name (`built` for the lab's).
     pub name: String,

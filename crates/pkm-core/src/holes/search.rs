@@ -43,7 +43,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// What a hole search respects and how it samples the exercise.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct HoleOptions {
     /// The limits (profile and margins) every sample must keep.
     pub limits: Limits,
@@ -154,7 +154,7 @@ impl Candidates {
 }
 
 /// Why the pairs of one limb were ruled out, and how many are left.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct LimbPrune {
     /// The limb (1-4).
     pub limb: usize,
@@ -167,7 +167,7 @@ pub struct LimbPrune {
 }
 
 /// Layouts (of limbs that each pass on their own) ruled out by what couples the limbs.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CoupledCounts {
     /// Layouts examined (every survivor pair of every limb combined).
     pub layouts: u64,
@@ -201,7 +201,7 @@ impl CoupledCounts {
 }
 
 /// The hole one anchor of a layout uses.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct UsedHole {
     /// The platform it is bored in.
     pub platform: Platform,
@@ -225,7 +225,7 @@ pub struct UsedHole {
 }
 
 /// One layout of a catalogue that runs the exercise.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct HoleLayout {
     /// Its 11 numbers.
     pub geometry: Geometry,
@@ -243,7 +243,7 @@ pub struct HoleLayout {
 }
 
 /// What a search found.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct HoleSearch {
     /// The exercise.
     pub trajectory: String,

@@ -1,6 +1,7 @@
 //! `calibrate`: the layout's 11 numbers and the encoders' offsets from recorded sessions, kept
 //! only when they do better than the nominal on sessions the fit did not see.
 
+use super::question::{Question, RunContext};
 use super::spec::ModelSpec;
 use crate::error::{RequestError, Result};
 use crate::robot::{Calibration, Robot};
@@ -15,7 +16,7 @@ use std::path::PathBuf;
 pub const MAX_CALIBRATION_SESSIONS: usize = 32;
 
 /// Calibrate a robot's layout from recorded sessions (`pkm calibrate DIR…`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CalibrateRequest {
     /// Robot and the nominal layout the sessions ran on.
@@ -38,7 +39,7 @@ pub struct CalibrateRequest {
 }
 
 /// One session's residual, IK(mocap pose) − (measured + offset), before and after.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SessionResidual {
     /// The folder.
     pub dir: String,
@@ -62,7 +63,7 @@ pub struct SessionResidual {
 }
 
 /// The answer of `pkm calibrate`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CalibrateAnswer {
     /// The robot calibrated.
     pub robot: String,
@@ -98,9 +99,16 @@ pub struct CalibrateAnswer {
     pub calibrated_robot: Option<Robot>,
 }
 
-impl CalibrateRequest {
+impl CalibrateRequest {}
+
+impl Question for CalibrateRequest {
+    const NAME: &'static str = "calibrate";
+    const SUMMARY: &'static str =
+        "The 11 numbers and 4 length offsets fitted to recorded sessions, validated on others";
+    type Answer = CalibrateAnswer;
+
     /// Check every field that can be checked before reading.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         if self.sessions.is_empty() {
             return Err(
                 RequestError::new("sessions", "", "give at least one recorder folder").into(),
@@ -163,8 +171,7 @@ impl CalibrateRequest {
     }
 
     /// Read, fit, validate.
-    pub fn run(&self) -> Result<CalibrateAnswer> {
-        self.validate()?;
+    fn compute(&self, _cx: &RunContext) -> Result<CalibrateAnswer> {
         let model = self.model.model()?;
         let robot = model.robot().clone();
         let offsets0 = robot

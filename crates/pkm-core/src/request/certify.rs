@@ -2,6 +2,7 @@
 //! within a tolerance).
 
 use super::check::check_options;
+use super::question::{Question, RunContext};
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::acceptance::{certificate_reason, Acceptance, Reason};
 use crate::certify::{certify_with_progress, Certificate, CertifyOptions, DEFAULT_MAX_BOXES};
@@ -18,7 +19,7 @@ pub const MAX_BOXES: usize = crate::certify::MAX_BOXES;
 pub const SAY_BUDGET_ABOVE_S: f64 = 120.0;
 
 /// A certificate of one exercise on one layout (`pkm certify`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CertifyRequest {
     /// Robot and layout.
@@ -35,7 +36,7 @@ pub struct CertifyRequest {
 }
 
 /// The answer: the certificate (`pkm certify --json`), the gate's verdict and its reason.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CertifyAnswer {
     /// The certificate.
     #[serde(flatten)]
@@ -57,24 +58,6 @@ pub struct CertifyAnswer {
 }
 
 impl CertifyRequest {
-    /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
-        self.limits.margins()?;
-        self.load.wrench_box()?;
-        self.limits.tolerance()?;
-        if let Some(b) = self.boxes {
-            if !(1..=MAX_BOXES).contains(&b) {
-                return Err(RequestError::new(
-                    "boxes",
-                    b,
-                    format!("must be between 1 and {MAX_BOXES}"),
-                )
-                .into());
-            }
-        }
-        Ok(())
-    }
-
     /// The longest the proof can run under its box budget (s, on the build machine; see
     /// [`crate::certify::budget_seconds`]), and whether it is over builds.
     pub fn budget_seconds(&self) -> Result<(f64, bool)> {
@@ -100,18 +83,38 @@ impl CertifyRequest {
             )
         }))
     }
+}
 
-    /// Run the proof.
-    pub fn run(&self) -> Result<CertifyAnswer> {
-        self.run_with(&|_| {})
+impl Question for CertifyRequest {
+    const NAME: &'static str = "certify";
+    const SUMMARY: &'static str = "A proof over every instant of an exercise (interval arithmetic) that the layout keeps its margins";
+    const LONG: bool = true;
+    type Answer = CertifyAnswer;
+
+    /// Check every field that can be checked before any work.
+    fn validate(&self) -> Result<()> {
+        self.limits.margins()?;
+        self.load.wrench_box()?;
+        self.limits.tolerance()?;
+        if let Some(b) = self.boxes {
+            if !(1..=MAX_BOXES).contains(&b) {
+                return Err(RequestError::new(
+                    "boxes",
+                    b,
+                    format!("must be between 1 and {MAX_BOXES}"),
+                )
+                .into());
+            }
+        }
+        Ok(())
     }
 
     /// Run the proof, calling `on_progress` as each piece of the exercise is proven.
-    pub fn run_with(
-        &self,
-        on_progress: &(dyn Fn(crate::certify::Progress) + Sync),
-    ) -> Result<CertifyAnswer> {
-        self.validate()?;
+    fn compute(&self, cx: &RunContext) -> Result<CertifyAnswer> {
+        if let Some(note) = self.budget_note()? {
+            cx.note(&note);
+        }
+        let on_progress = &|p: crate::certify::Progress| cx.progress(p.pieces_done, p.pieces);
         let model = self.model.model()?;
         let exercise = self.exercise.resolve(&model)?;
         let t = &exercise.trajectory;

@@ -1,5 +1,6 @@
 //! `check`: can this layout run this exercise? The dense check, and with a tolerance its builds.
 
+use super::question::{Question, RunContext};
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, SamplingSpec};
 use crate::acceptance::{check_with_builds_reason, Acceptance, Reason};
 use crate::check::{check_builds_with_progress, check_with_progress, CheckOptions, CheckReport};
@@ -16,7 +17,7 @@ pub const DEFAULT_BUILDS: usize = 256;
 pub const MAX_BUILDS: usize = 100_000;
 
 /// A dense check of one exercise on one layout (`pkm check`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CheckRequest {
     /// Robot and layout.
@@ -43,7 +44,7 @@ pub const MAX_SERIES: usize = 100_000;
 
 /// A check's per-sample values (thinned to `series` samples, both ends kept): lengths, det Φx,
 /// OTS, joint angles, forces and the platform's anchor points for drawing.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CheckSeries {
     /// Times (s).
     pub t: Vec<f64>,
@@ -107,7 +108,7 @@ impl CheckSeries {
 
 /// What a check answers, for a person: the acceptance gate's verdict, with the lab's
 /// near-singular warning on a usable layout. Serialized as the words a page shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum CheckVerdict {
     /// The gate passes (nominal and every build asked for), no near-singular stretch.
     #[serde(rename = "FEASIBLE")]
@@ -138,7 +139,7 @@ impl CheckVerdict {
 }
 
 /// The answer: the check's report (`pkm check --json`), the gate's verdict and its reason.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CheckAnswer {
     /// The dense check, with its builds.
     #[serde(flatten)]
@@ -229,9 +230,16 @@ fn whole_exercise_det_ref(model: &Model, t: &crate::trajectory::Trajectory) -> R
     Ok(best)
 }
 
-impl CheckRequest {
+impl CheckRequest {}
+
+impl Question for CheckRequest {
+    const NAME: &'static str = "check";
+    const SUMMARY: &'static str =
+        "Is this layout safe for this exercise: singularity, strokes, joint angles, forces, builds";
+    type Answer = CheckAnswer;
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         self.sampling.validate()?;
         self.limits.margins()?;
         self.load.wrench_box()?;
@@ -264,8 +272,8 @@ impl CheckRequest {
 
     /// Run the check; `on_progress(done, total)` follows the samples, then the builds within
     /// the tolerance (total: the samples and the builds; builds are checked on every core).
-    pub fn run(&self, on_progress: &(dyn Fn(usize, usize) + Sync)) -> Result<CheckAnswer> {
-        self.validate()?;
+    fn compute(&self, cx: &RunContext) -> Result<CheckAnswer> {
+        let on_progress = &|done: usize, total: usize| cx.progress(done, total);
         let model = self.model.model()?;
         let exercise = self.exercise.resolve(&model)?;
         let t = &exercise.trajectory;

@@ -1,6 +1,7 @@
 //! `exercise`: a knee prescription generated for a patient and, when asked, checked on a layout.
 
 use super::check::{CheckAnswer, CheckRequest};
+use super::question::{Question, RunContext};
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, SamplingSpec};
 use crate::acceptance::Acceptance;
 use crate::error::{RequestError, Result};
@@ -9,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 /// Generate a prescription (`pkm exercise`); with `check`, run the exercise through the same
 /// check as any other on the layout `model` names.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExerciseRequest {
     /// The prescription, its patient included (a patient file's path or the patient itself).
@@ -29,7 +30,7 @@ pub struct ExerciseRequest {
 }
 
 /// The answer: the exercise (prescription, derived values, samples) and its check.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ExerciseAnswer {
     /// The generated exercise.
     #[serde(flatten)]
@@ -63,8 +64,20 @@ impl ExerciseRequest {
         }
     }
 
+    /// The patient (read from its file when the prescription names one).
+    pub fn patient(&self) -> Result<Patient> {
+        self.prescription.patient_in(None)
+    }
+}
+
+impl Question for ExerciseRequest {
+    const NAME: &'static str = "exercise";
+    const SUMMARY: &'static str =
+        "A patient's prescription made into an exercise, checked on a layout";
+    type Answer = ExerciseAnswer;
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         self.prescription
             .validate()
             .map_err(|e| RequestError::new("prescription", "", e.to_string()))?;
@@ -83,14 +96,8 @@ impl ExerciseRequest {
         Ok(())
     }
 
-    /// The patient (read from its file when the prescription names one).
-    pub fn patient(&self) -> Result<Patient> {
-        self.prescription.patient_in(None)
-    }
-
     /// Generate and, with `check`, check.
-    pub fn run(&self, on_progress: &(dyn Fn(usize, usize) + Sync)) -> Result<ExerciseAnswer> {
-        self.validate()?;
+    fn compute(&self, cx: &RunContext) -> Result<ExerciseAnswer> {
         let patient = self.patient()?;
         let exercise = generate(&self.prescription, &patient)?;
         let check = if self.check {
@@ -106,7 +113,9 @@ impl ExerciseRequest {
                 builds: None,
                 series: None,
             };
-            Some(request.run(on_progress)?)
+            // On this job's threads already: validated, then computed here.
+            request.validate()?;
+            Some(request.compute(cx)?)
         } else {
             None
         };
@@ -136,7 +145,7 @@ mod tests {
         let json = serde_json::to_string(&r).unwrap();
         let back: ExerciseRequest = serde_json::from_str(&json).unwrap();
         assert_eq!(back, r);
-        let answer = back.run(&|_, _| {}).unwrap();
+        let answer = back.run(&RunContext::new()).unwrap();
         let check = answer.check.as_ref().unwrap();
         assert_eq!(check.report.samples, answer.exercise.derived.samples);
         assert_eq!(answer.usable(), check.usable);
@@ -146,7 +155,7 @@ mod tests {
     fn a_request_without_patient_names_the_field() {
         let mut r = request();
         r.prescription.patient = None;
-        let e = r.run(&|_, _| {}).unwrap_err();
+        let e = r.run(&RunContext::new()).unwrap_err();
         let crate::error::Error::Request(e) = e else {
             panic!("{e}")
         };

@@ -15,7 +15,7 @@ pub const DEFAULT_EXPORT_RATE_HZ: f64 = 100.0;
 
 /// The lab controller's files of one exercise on one layout (`pkm export`), checked under the
 /// lab profile unless another is given.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExportRequest {
     /// Robot and layout.
@@ -104,7 +104,7 @@ impl ExportRequest {
 
 /// A report of exercises on one layout (`pkm report`; the page's HTML download): the layout, the
 /// exercises and the load and limits they are checked under (default profile `paper`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReportRequest {
     /// Robot and layout.
@@ -144,8 +144,8 @@ impl ReportRequest {
         Ok(v)
     }
 
-    /// Resolve the layout, the exercises and the check's options.
-    pub fn prepare(&self) -> Result<(Model, Vec<Trajectory>, CheckOptions)> {
+    /// Check every field that can be checked before any work.
+    pub fn validate(&self) -> Result<()> {
         if self.exercises.is_empty() || self.exercises.len() > MAX_REPORT_EXERCISES {
             return Err(RequestError::new(
                 "exercises",
@@ -156,6 +156,12 @@ impl ReportRequest {
         }
         self.limits.margins()?;
         self.load.wrench_box()?;
+        Ok(())
+    }
+
+    /// Resolve the layout, the exercises and the check's options.
+    pub fn prepare(&self) -> Result<(Model, Vec<Trajectory>, CheckOptions)> {
+        self.validate()?;
         let model = self.model.model()?;
         let exercises = self
             .exercises

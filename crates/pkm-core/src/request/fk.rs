@@ -1,6 +1,7 @@
 //! `fk`: the pose from four actuator lengths — one solution by Newton from a guess, or every
 //! assembly mode, each judged against the profile's joint limits.
 
+use super::question::{Question, RunContext};
 use super::spec::ModelSpec;
 use crate::error::{RequestError, Result};
 use crate::evaluation::JudgedModes;
@@ -13,7 +14,7 @@ use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 
 /// Forward kinematics of four lengths (`pkm fk --lengths`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FkRequest {
     /// Robot and layout.
@@ -31,7 +32,7 @@ pub struct FkRequest {
 }
 
 /// The answer: one solution, or every assembly mode.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum FkAnswer {
     /// `pkm fk --json`.
@@ -50,9 +51,16 @@ impl FkAnswer {
     }
 }
 
-impl FkRequest {
+impl FkRequest {}
+
+impl Question for FkRequest {
+    const NAME: &'static str = "fk";
+    const SUMMARY: &'static str =
+        "Forward kinematics: the pose of four actuator lengths, or every assembly mode";
+    type Answer = FkAnswer;
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         if let Some(i) = self
             .lengths
             .iter()
@@ -80,8 +88,7 @@ impl FkRequest {
     }
 
     /// Solve.
-    pub fn run(&self) -> Result<FkAnswer> {
-        self.validate()?;
+    fn compute(&self, _cx: &RunContext) -> Result<FkAnswer> {
         let model = self.model.model()?;
         let q = Vector4::from(self.lengths);
         if self.all {
@@ -106,7 +113,7 @@ impl FkRequest {
 
 /// Forward kinematics with continuation along a lab joint file (`pkm fk --qinde FILE`): one
 /// Newton solve per 10 ms row from the previous pose, as the robot's controller does.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FkFileRequest {
     /// Robot and layout.

@@ -2,6 +2,7 @@
 //! continuous bound, builds and certificate), the fewest new holes to bore, and the fewest
 //! layouts for a session.
 
+use super::question::{Question, RunContext};
 use super::spec::{
     catalogue_for, CatalogueSpec, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, RobotSpec,
 };
@@ -24,7 +25,7 @@ pub const HOLES_DT_RANGE_S: [f64; 2] = [1e-4, 1.0];
 
 /// A catalogue search (`pkm holes`): the best layout for one exercise or, with `suggest`, the
 /// fewest new holes for one or several.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct HolesRequest {
     /// The robot (default `upv-3ups-rpu`).
@@ -77,7 +78,7 @@ impl Default for HolesRequest {
 }
 
 /// The answer of a catalogue search: the best layout, or the new holes.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum HolesReply {
     /// `pkm holes --json`.
@@ -88,7 +89,7 @@ pub enum HolesReply {
 
 /// The best layout of a catalogue, with the gate's verdict (a layout found that passes every
 /// test asked for).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BestLayout {
     /// The search's answer.
     #[serde(flatten)]
@@ -98,7 +99,7 @@ pub struct BestLayout {
 }
 
 /// The new holes, with the verdict (every exercise served).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct NewHoles {
     /// The suggestion.
     #[serde(flatten)]
@@ -118,7 +119,7 @@ impl HolesReply {
 }
 
 /// The fewest layouts of a catalogue for a session of exercises (`pkm plan`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanRequest {
     /// The robot (default `upv-3ups-rpu`).
@@ -153,7 +154,7 @@ impl Default for PlanRequest {
 }
 
 /// The plan, with the verdict (every exercise served).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PlanAnswer {
     /// The plan.
     #[serde(flatten)]
@@ -241,9 +242,17 @@ fn set_up(
     Ok((robot, list, opts))
 }
 
-impl HolesRequest {
+impl HolesRequest {}
+
+impl Question for HolesRequest {
+    const NAME: &'static str = "holes";
+    const SUMMARY: &'static str =
+        "The best layout of bored holes for exercises, or new holes to bore";
+    const LONG: bool = true;
+    type Answer = HolesReply;
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
         check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
@@ -289,8 +298,8 @@ impl HolesRequest {
     }
 
     /// Run the search; `on_progress(done, total)` follows the layouts (or the exercises).
-    pub fn run(&self, on_progress: &(dyn Fn(usize, usize) + Sync)) -> Result<HolesReply> {
-        self.validate()?;
+    fn compute(&self, cx: &RunContext) -> Result<HolesReply> {
+        let on_progress = &|done: usize, total: usize| cx.progress(done, total);
         let (robot, list, mut opts) = set_up(
             &self.robot,
             &self.exercises,
@@ -334,9 +343,17 @@ impl HolesRequest {
     }
 }
 
-impl PlanRequest {
+impl PlanRequest {}
+
+impl Question for PlanRequest {
+    const NAME: &'static str = "plan";
+    const SUMMARY: &'static str =
+        "A plan: the fewest layouts of bored holes that serve a list of exercises";
+    const LONG: bool = true;
+    type Answer = PlanAnswer;
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         check_dt(self.dt)?;
         check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
@@ -353,8 +370,8 @@ impl PlanRequest {
     }
 
     /// Run the plan; `on_exercise(done)` after each exercise's search.
-    pub fn run(&self, on_exercise: &(dyn Fn(usize) + Sync)) -> Result<PlanAnswer> {
-        self.validate()?;
+    fn compute(&self, cx: &RunContext) -> Result<PlanAnswer> {
+        let on_exercise = &|done: usize| cx.progress(done, self.exercises.len());
         let (robot, list, mut opts) = set_up(
             &self.robot,
             &self.exercises,

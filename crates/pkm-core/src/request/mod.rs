@@ -1,18 +1,20 @@
 //! Requests: each question the library answers, stated once as a serde type that holds every
-//! input, default and cap; `validate()` refuses a bad field with a [`RequestError`] naming it
-//! (`{field, value, reason}`), `run()` answers with the type the JSON output serializes, judged by
-//! the one [`crate::acceptance`] gate. Front ends (the command line, Python, a server) only map
-//! their arguments into a request; a request round-trips through JSON.
+//! input, default and cap, and answered through the one [`Question`] trait: `validate()` refuses
+//! a bad field with a [`RequestError`] naming it (`{field, value, reason}`), `run(&RunContext)`
+//! validates, then answers with the type the JSON output serializes, judged by the one
+//! [`crate::acceptance`] gate, reporting its progress and stopped by its job's cancel token.
+//! Front ends (the command line, Python, a server) only map their arguments into a request; a
+//! request round-trips through JSON, and its JSON Schema comes from the same type.
 //!
 //! ```
-//! use pkm_core::request::{CheckRequest, ExerciseSpec, ModelSpec};
+//! use pkm_core::request::{CheckRequest, ExerciseSpec, ModelSpec, Question, RunContext};
 //!
 //! # fn main() -> pkm_core::Result<()> {
 //! let request: CheckRequest = serde_json::from_str(
 //!     r#"{"model": {"geometry": "cf0"}, "exercise": {"name": "tr1"}}"#,
 //! )?;
 //! request.validate()?;
-//! let answer = request.run(&|_, _| {})?;
+//! let answer = request.run(&RunContext::new())?;
 //! assert!(!answer.usable);
 //! assert_eq!(answer.reason.unwrap().t.map(|t| (t * 100.0).round() / 100.0), Some(2.4));
 //!
@@ -21,7 +23,7 @@
 //!     exercise: ExerciseSpec::named("tr1"),
 //!     ..CheckRequest::default()
 //! };
-//! assert!(again.run(&|_, _| {})?.usable);
+//! assert!(again.run(&RunContext::new())?.usable);
 //! # Ok(())
 //! # }
 //! ```
@@ -35,6 +37,7 @@ pub mod fk;
 pub mod holes;
 pub mod optimize;
 pub mod pose;
+pub mod question;
 pub mod session;
 pub mod spec;
 pub mod study;
@@ -55,6 +58,9 @@ pub use holes::{
 };
 pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
 pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MAX_RATE};
+pub use question::{
+    from_json, listed, AnyQuestion, Listed, Progress, Question, RunContext, CORE_QUESTIONS,
+};
 pub use session::{SessionFile, SessionRequest};
 pub use spec::{
     catalogue_for, CatalogueSpec, CatalogueText, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec,

@@ -2,6 +2,7 @@
 //! multistart, dense verification, and optionally builds and a certificate.
 
 use super::check::check_options;
+use super::question::{Question, RunContext};
 use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::design::{
     optimize_seeds, DesignSpace, MultistartSettings, Objective, OptimizeOptions, OptimizeOutcome,
@@ -24,7 +25,7 @@ pub const MAX_EVALS: usize = 1_000_000;
 pub const MAX_DENSE_ROUNDS: usize = 100;
 
 /// One design problem and how to search it (`pkm optimize`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct OptimizeRequest {
     /// Robot, and the start layout (default the robot's design start, CF0 on the 3UPS-RPU).
@@ -137,8 +138,43 @@ impl OptimizeRequest {
         }
     }
 
+    /// The start layout's model: the layout named, else the robot's design start.
+    pub fn start_model(&self) -> Result<Model> {
+        let robot = self.model.robot()?;
+        if self.model.any_layout() {
+            return self.model.model();
+        }
+        let name = robot.layouts.design_start.clone();
+        Ok(Model::new(robot.clone(), robot.design_start()?)?.with_label(name))
+    }
+}
+
+impl Question for OptimizeRequest {
+    const NAME: &'static str = "optimize";
+    const SUMMARY: &'static str =
+        "The layout with the smallest actuator forces that keeps an exercise feasible";
+    const LONG: bool = true;
+    type Answer = OptimizeOutcome;
+
+    /// The starts the search solves, every seed's and every angle corner's: the total its
+    /// progress counts up to, known before it runs (its progress reaches exactly this).
+    fn total(&self) -> Result<Option<usize>> {
+        let seeds = self.seeds.max(1);
+        if self.paper {
+            return Ok(Some(seeds));
+        }
+        let robot = self.model.robot()?;
+        let corners = self.space(&robot)?.angle_corner_count();
+        let per_corner = self
+            .angle_corners
+            .unwrap_or(OptimizeOptions::default().multistart.angle_corners);
+        // The start layout, starts − 1 Sobol points, and the corners' starts (see the
+        // multistart's start points).
+        Ok(Some(seeds * (self.starts.max(1) + corners * per_corner)))
+    }
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         self.load.wrench_box()?;
         if ![4, 7, 11].contains(&self.vars) {
             return Err(RequestError::new("vars", self.vars, "takes 7, 4 or 11").into());
@@ -215,38 +251,14 @@ impl OptimizeRequest {
         Ok(())
     }
 
-    /// The start layout's model: the layout named, else the robot's design start.
-    pub fn start_model(&self) -> Result<Model> {
-        let robot = self.model.robot()?;
-        if self.model.any_layout() {
-            return self.model.model();
-        }
-        let name = robot.layouts.design_start.clone();
-        Ok(Model::new(robot.clone(), robot.design_start()?)?.with_label(name))
-    }
-
-    /// The starts the search solves, every seed's and every angle corner's: the total its
-    /// progress counts up to, known before it runs (`on_start` of [`OptimizeRequest::run`] is
-    /// called exactly this many times).
-    pub fn total(&self) -> Result<usize> {
-        self.validate()?;
-        let seeds = self.seeds.max(1);
-        if self.paper {
-            return Ok(seeds);
-        }
-        let robot = self.model.robot()?;
-        let corners = self.space(&robot)?.angle_corner_count();
-        let per_corner = self
-            .angle_corners
-            .unwrap_or(OptimizeOptions::default().multistart.angle_corners);
-        // The start layout, starts − 1 Sobol points, and the corners' starts (see the
-        // multistart's start points).
-        Ok(seeds * (self.starts.max(1) + corners * per_corner))
-    }
-
     /// Run the search; `on_start()` is called after each start.
-    pub fn run(&self, on_start: &(dyn Fn() + Sync)) -> Result<OptimizeOutcome> {
-        self.validate()?;
+    fn compute(&self, cx: &RunContext) -> Result<OptimizeOutcome> {
+        let total = self.total()?.unwrap_or(0);
+        let started = std::sync::atomic::AtomicUsize::new(0);
+        let on_start = &|| {
+            let done = started.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            cx.progress(done, total)
+        };
         let start = self.start_model()?;
         let robot = start.robot().clone();
         // A lab recording belongs to the layout it was made on: the one named, else the robot's

@@ -1,5 +1,6 @@
 //! `pose`: everything about one pose of one layout.
 
+use super::question::{Question, RunContext};
 use super::spec::{LoadSpec, ModelSpec};
 use crate::error::{RequestError, Result};
 use crate::evaluation::PoseReport;
@@ -14,7 +15,7 @@ pub const MAX_RATE: f64 = 100.0;
 
 /// One pose (`pkm pose`): lengths, det Φx, OTS angle, joint angles, forces, and with a rate the
 /// actuator velocities, friction and powers.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PoseRequest {
     /// Robot and layout.
@@ -75,9 +76,16 @@ pub fn check_rate(rate: &[f64], field: &str) -> Result<()> {
     }
 }
 
-impl PoseRequest {
+impl PoseRequest {}
+
+impl Question for PoseRequest {
+    const NAME: &'static str = "pose";
+    const SUMMARY: &'static str =
+        "One pose: lengths, the determinant of Φx, the transmission angle, forces and limits";
+    type Answer = PoseReport;
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         if let Some(i) = self.pose.iter().position(|x| !x.is_finite()) {
             return Err(RequestError::new(
                 "pose",
@@ -97,8 +105,7 @@ impl PoseRequest {
     }
 
     /// Evaluate the pose.
-    pub fn run(&self) -> Result<PoseReport> {
-        self.validate()?;
+    fn compute(&self, _cx: &RunContext) -> Result<PoseReport> {
         let model = self.model.model()?;
         let x = Pose::from(self.pose);
         let v = self.velocity.map_or_else(Pose::zeros, Pose::from);

@@ -1,5 +1,6 @@
 //! `session`: a recorder folder of the lab controller read back against the model.
 
+use super::question::{Question, RunContext};
 use super::spec::ModelSpec;
 use crate::error::{RequestError, Result};
 use crate::session::{analyse, Recording, SessionAnswer, SessionOptions};
@@ -7,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// One recorder file sent inline.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SessionFile {
     /// Its file name (`joint_position.txt`, …).
@@ -17,7 +18,7 @@ pub struct SessionFile {
 }
 
 /// What the robot did in a recorded session (`pkm session DIR`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SessionRequest {
     /// Robot and layout the session ran on (default: the robot's default layout).
@@ -45,9 +46,15 @@ pub struct SessionRequest {
     pub traces: bool,
 }
 
-impl SessionRequest {
+impl SessionRequest {}
+
+impl Question for SessionRequest {
+    const NAME: &'static str = "session";
+    const SUMMARY: &'static str = "A recorded session read back: FK of the encoders, singularity, tracking, motion capture, evader, forces";
+    type Answer = SessionAnswer;
+
     /// Check every field that can be checked before reading.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         match (self.dir.as_os_str().is_empty(), self.files.is_empty()) {
             (true, true) => {
                 return Err(RequestError::new(
@@ -109,8 +116,7 @@ impl SessionRequest {
     }
 
     /// Read the folder and analyse it.
-    pub fn run(&self) -> Result<SessionAnswer> {
-        self.validate()?;
+    fn compute(&self, _cx: &RunContext) -> Result<SessionAnswer> {
         let model = self.model.model()?;
         let (rec, others) = if self.files.is_empty() {
             (

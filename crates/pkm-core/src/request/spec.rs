@@ -19,7 +19,7 @@ use std::path::PathBuf;
 pub const DEFAULT_ROBOT: &str = "upv-3ups-rpu";
 
 /// A robot: a preset name or a robot file (TOML), or the description itself.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum RobotSpec {
     /// A preset (`upv-3ups-rpu`, `upv-5p`) or the path of a robot file.
@@ -35,7 +35,7 @@ impl Default for RobotSpec {
 }
 
 /// Which robot, with which joint limits, on which anchor layout.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelSpec {
     /// The robot (default `upv-3ups-rpu`).
@@ -155,7 +155,7 @@ impl ModelSpec {
 /// Which exercise: exactly one of a name (a built-in, a trajectory or lab pose file, or a lab
 /// folder), a lab pose or length file, a lab folder, or the trajectory itself; optionally the
 /// patient's force along it.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExerciseSpec {
     /// A built-in exercise, a trajectory file (`.toml`, or a lab pose file) or a lab folder.
@@ -320,7 +320,7 @@ impl ExerciseSpec {
 
 /// The time grid: a step (default the controller's 10 ms) or a number of samples, over a
 /// window of the exercise (default all of it).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SamplingSpec {
     /// Step (s); default 0.01.
@@ -416,7 +416,7 @@ impl SamplingSpec {
 
 /// The external wrench on the platform (platform frame) and the model switches. Without force,
 /// torque or point, a request gets its question's default load.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LoadSpec {
     /// Force Fx, Fy, Fz (N, platform frame).
@@ -534,7 +534,7 @@ impl LoadSpec {
 
 /// The limits an exercise must respect: a profile, margins on top, the actuator capacity, a
 /// build tolerance.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LimitsSpec {
     /// `paper` or `lab` (default: the question's, `paper` for most).
@@ -621,7 +621,7 @@ impl LimitsSpec {
 /// A hole catalogue in a request: `built` (the holes bored for the robot's configurations) or
 /// a catalogue file's path as a string, or a catalogue file's text (a page that was handed the
 /// file has no path to give).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum CatalogueSpec {
     /// `built` or the path of a catalogue file (TOML).
@@ -631,7 +631,7 @@ pub enum CatalogueSpec {
 }
 
 /// A catalogue file handed over as text.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CatalogueText {
     /// The name its messages cite (the file's name).

@@ -1,6 +1,7 @@
 //! `study`: the paper's two-stage study over a set of exercises (Tr1-Tr8 by default), with the
 //! buildable layouts and a catalogue's best beside it.
 
+use super::question::{Question, RunContext};
 use super::spec::{catalogue_for, LimitsSpec, RobotSpec};
 use crate::design::Objective;
 use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
@@ -12,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// The study (`pkm study`); what is not given comes from the study file, else the defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct StudyRequest {
     /// The robot (default `upv-3ups-rpu`).
@@ -80,7 +81,7 @@ impl Default for StudyRequest {
 
 /// The answer: `results.json`, with the gate's verdict (every exercise served by a usable
 /// layout).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StudyAnswer {
     /// The study's results.
     #[serde(flatten)]
@@ -90,34 +91,6 @@ pub struct StudyAnswer {
 }
 
 impl StudyRequest {
-    /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
-        if let Some(s) = self.starts {
-            if !(1..=MAX_STARTS).contains(&s) {
-                return Err(RequestError::new(
-                    "starts",
-                    s,
-                    format!("must be between 1 and {MAX_STARTS}"),
-                )
-                .into());
-            }
-        }
-        if let Some(v) = self.via {
-            if !(2..=MAX_VIA_POINTS).contains(&v) {
-                return Err(RequestError::new(
-                    "via",
-                    v,
-                    format!("must be between 2 and {MAX_VIA_POINTS}"),
-                )
-                .into());
-            }
-        }
-        self.limits.margins()?;
-        self.limits.tolerance()?;
-        self.wrench()?;
-        Ok(())
-    }
-
     /// The study's set-up: the file's, with what the request gives over it.
     pub fn setup(&self, robot: &crate::robot::Robot) -> Result<StudySetup> {
         self.validate()?;
@@ -203,9 +176,46 @@ impl StudyRequest {
             results,
         })
     }
+}
+
+impl Question for StudyRequest {
+    const NAME: &'static str = "study";
+    const SUMMARY: &'static str =
+        "The paper's study: optimized layouts for its exercises, their median, holes and results";
+    const LONG: bool = true;
+    type Answer = StudyAnswer;
+
+    /// Check every field that can be checked before any work.
+    fn validate(&self) -> Result<()> {
+        if let Some(s) = self.starts {
+            if !(1..=MAX_STARTS).contains(&s) {
+                return Err(RequestError::new(
+                    "starts",
+                    s,
+                    format!("must be between 1 and {MAX_STARTS}"),
+                )
+                .into());
+            }
+        }
+        if let Some(v) = self.via {
+            if !(2..=MAX_VIA_POINTS).contains(&v) {
+                return Err(RequestError::new(
+                    "via",
+                    v,
+                    format!("must be between 2 and {MAX_VIA_POINTS}"),
+                )
+                .into());
+            }
+        }
+        self.limits.margins()?;
+        self.limits.tolerance()?;
+        self.wrench()?;
+        Ok(())
+    }
 
     /// Run the study; `progress` is told each stage's work as it goes.
-    pub fn run(&self, progress: &(dyn Fn(StudyProgress) + Sync)) -> Result<StudyAnswer> {
+    fn compute(&self, cx: &RunContext) -> Result<StudyAnswer> {
+        let progress = &|p: StudyProgress| cx.stage(p.stage, p.done, p.total);
         let robot = self.robot()?;
         let setup = self.setup(&robot)?;
         StudyRequest::run_setup(&robot, &setup, progress)

@@ -2,6 +2,7 @@
 //! controller would, and find where the tracked pose leaves the reference (another assembly
 //! mode) or, under a profile, where the controller would stop it.
 
+use super::question::{Question, RunContext};
 use super::spec::{ExerciseSpec, LoadSpec, ModelSpec, SamplingSpec};
 use crate::check::{track, TrackOptions, TrackReport};
 use crate::error::{RequestError, Result};
@@ -13,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_TRACK_TOLERANCE: f64 = 1e-4;
 
 /// FK tracking of one exercise on one layout (`pkm track`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackRequest {
     /// Robot and layout.
@@ -53,8 +54,23 @@ impl Default for TrackRequest {
 }
 
 impl TrackRequest {
+    /// The report as this request answers it: its series only when asked for.
+    pub fn shown(&self, report: TrackReport) -> TrackReport {
+        if self.series {
+            report
+        } else {
+            report.without_series()
+        }
+    }
+}
+
+impl Question for TrackRequest {
+    const NAME: &'static str = "track";
+    const SUMMARY: &'static str = "Follow an exercise by Newton steps from pose to pose, as the controller does: where it leaves the reference";
+    type Answer = TrackReport;
+
     /// Check every field that can be checked before any work.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         self.sampling.validate()?;
         self.load.wrench_box()?;
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
@@ -82,8 +98,7 @@ impl TrackRequest {
 
     /// Track the exercise; the report keeps its series (for a file of them), whatever
     /// [`TrackRequest::series`] says.
-    pub fn run_with_series(&self) -> Result<TrackReport> {
-        self.validate()?;
+    fn compute(&self, _cx: &RunContext) -> Result<TrackReport> {
         let model = self.model.model()?;
         let exercise = self.exercise.resolve(&model)?;
         let t = &exercise.trajectory;
@@ -108,22 +123,6 @@ impl TrackRequest {
             },
         )?;
         report.trajectory = t.name().to_string();
-        Ok(report)
-    }
-
-    /// Track the exercise: the report, without its series unless asked for (`pkm track
-    /// --json`).
-    pub fn run(&self) -> Result<TrackReport> {
-        let report = self.run_with_series()?;
         Ok(self.shown(report))
-    }
-
-    /// The report as this request answers it: its series only when asked for.
-    pub fn shown(&self, report: TrackReport) -> TrackReport {
-        if self.series {
-            report
-        } else {
-            report.without_series()
-        }
     }
 }

@@ -8,7 +8,7 @@ use crate::robot::Geometry;
 use serde::{Deserialize, Serialize};
 
 /// A rigid body's mass, centre of mass and (optionally) inertia, in its own frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
     /// Mass (kg).
@@ -103,7 +103,7 @@ const INERTIA_TOL_KG_M2: f64 = 1e-6;
 /// axes with its origin at the moving end, so its centre of mass lies at `q_i + rod_com_m[2]`
 /// along u; the RPU rod's centre of mass lies on the axis, `rpu_rod_offset_m` behind the
 /// platform joint.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MassModel {
     /// Cylinders of the UPS limbs 1-3 (on the base universal joints).
@@ -127,7 +127,7 @@ pub struct MassModel {
 }
 
 /// Actuator stroke limits.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Strokes {
     /// Shortest length of each actuator, limbs 1-4 (m).
@@ -150,7 +150,7 @@ impl Strokes {
 }
 
 /// Joint-angle limits: the angle between each limb and the platform normal.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointLimits {
     /// Active limit per limb (deg).
@@ -162,7 +162,7 @@ pub struct JointLimits {
 }
 
 /// Actuator friction (the paper's eq. 9): `f += sign(q̇)·(coulomb + viscous·|q̇|)`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Friction {
     /// Coulomb term per actuator (N).
@@ -176,7 +176,7 @@ pub struct Friction {
 }
 
 /// What the actuators can give: the largest force each can exert in either direction.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Actuators {
     /// Capacity per actuator, limbs 1-4 (N): `|f_i| ≤ capacity_n[i]` at every instant.
@@ -189,7 +189,7 @@ pub struct Actuators {
 }
 
 /// The hole configurations built on this robot, and the layouts its commands start from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Layouts {
     /// The layout used when none is named (`--geometry`).
@@ -241,7 +241,7 @@ impl Layouts {
 
 /// What the feasibility profiles mean for this robot (text for people; the numbers are the
 /// joint limits above and the lab controller's near-singular criterion).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileNotes {
     /// The `paper` profile.
@@ -268,7 +268,7 @@ impl Default for ProfileNotes {
 }
 
 /// The whole robot.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Robot {
     /// Name (e.g. the preset's).
@@ -321,7 +321,7 @@ pub struct Robot {
 
 /// A calibration of the robot from recorded sessions: the encoders' length offsets, and where
 /// they come from. The calibrated layout itself is one of the robot's layouts (its default).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Calibration {
     /// Added to each encoder's length to give the model's length, limbs 1-4 (m): a session's

@@ -462,6 +462,24 @@ impl Serialize for Geometry<f64> {
     }
 }
 
+impl schemars::JsonSchema for Geometry<f64> {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Geometry".into()
+    }
+    fn json_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let mut s = <[f64; 11]>::json_schema(g);
+        s.insert(
+            "description".into(),
+            format!(
+                "A layout: the 11 numbers {} (m and rad)",
+                GEOMETRY_NAMES.join(", ")
+            )
+            .into(),
+        );
+        s
+    }
+}
+
 impl<'de> Deserialize<'de> for Geometry<f64> {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
         let a = <[f64; 11]>::deserialize(d)?;
@@ -482,7 +500,7 @@ struct GeometryFile {
     design: Option<DesignTable>,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct AnchorsTable {
     #[serde(rename = "R1_m")]
@@ -505,7 +523,7 @@ struct AnchorsTable {
     alpha3_deg: f64,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct DesignTable {
     #[serde(rename = "R_m")]
@@ -524,7 +542,7 @@ struct DesignTable {
 }
 
 /// The paper's 7 design variables (R, Rm, ds, β_FD, β_FI, β_MD, β_MI), m and rad.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Design7<T = f64> {
     /// R: radius of the base circle carrying limbs 1-3 (m).
     #[serde(rename = "R_m")]
@@ -622,7 +640,7 @@ impl<T: Scalar> Design7<T> {
 }
 
 /// The paper's 4-variable stage: the base variables (R, ds, β_FD, β_FI), m and rad.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Design4<T = f64> {
     /// R (m).
     #[serde(rename = "R_m")]
@@ -642,7 +660,7 @@ pub struct Design4<T = f64> {
 pub const DESIGN4_NAMES: [&str; 4] = ["R", "ds", "beta_FD", "beta_FI"];
 
 /// The mobile-platform variables (Rm, β_MD, β_MI) held fixed in the 4-variable stage.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MobilePlatform<T = f64> {
     /// Rm (m).
     #[serde(rename = "Rm_m")]
@@ -703,7 +721,7 @@ impl<T: Scalar> Design4<T> {
 }
 
 /// The paper's 7 variables by name (m, rad), as JSON output calls `design`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct NamedDesign {
     /// R (m).
     #[serde(rename = "R")]
@@ -742,7 +760,7 @@ impl From<Design7> for NamedDesign {
 }
 
 /// The active layout for `pkm geometry show --json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct GeometryReport {
     /// The layout's name.
     pub label: String,

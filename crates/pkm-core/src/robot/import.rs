@@ -212,7 +212,7 @@ pub fn import_lab_config_file(file: &std::path::Path, robot_key: &str) -> Result
 
 /// The entries of the lab controller's `config_params.yaml` for one layout of a robot: what
 /// [`controller_config`] writes.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ControllerConfig {
     /// The controller's robot key (`robot_3ups_rpu`, `robot_5p`).
     pub robot_key: String,

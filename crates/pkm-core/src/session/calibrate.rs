@@ -206,7 +206,7 @@ pub fn mean_rms(r: &[f64; 4]) -> f64 {
 }
 
 /// A fit: the parameters, their standard errors and what the data could identify.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Fit {
     /// The 15 parameters (m and rad), in the order of [`PARAMETER_NAMES`].
     pub parameters: Vec<f64>,

@@ -67,7 +67,7 @@ impl Default for SessionOptions {
 }
 
 /// One signal's rows in the analysed window.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SignalSummary {
     /// The signal (file stem).
     pub name: String,
@@ -83,7 +83,7 @@ pub struct SignalSummary {
 
 /// Forward kinematics of the measured lengths, row by row from the previous pose, against the
 /// controller's own `x_coord`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FkSection {
     /// `joint_position` rows solved.
     pub rows: usize,
@@ -111,7 +111,7 @@ pub struct FkSection {
 }
 
 /// The singularity margins the robot actually reached.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SingularitySection {
     /// The near-singular criterion applied (the robot's lab criterion for this layout).
     pub criterion: LabCriterion,
@@ -148,7 +148,7 @@ pub struct SingularitySection {
 }
 
 /// The singularity indices of the model at the motion-capture poses.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MocapSingularity {
     /// Smallest |det Φx|.
     pub min_abs_det: f64,
@@ -172,7 +172,7 @@ pub struct MocapSingularity {
 }
 
 /// Reference minus measured lengths, per limb.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackingErrors {
     /// The reference signal (`ref_pose` or `ref_pose_mod`).
     pub reference: String,
@@ -189,7 +189,7 @@ pub struct TrackingErrors {
 }
 
 /// Tracking: against the reference, and against the reference the evader modified.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackingSection {
     /// Against `ref_pose` (the planned reference) when recorded, else `ref_pose_mod`.
     #[serde(flatten)]
@@ -200,7 +200,7 @@ pub struct TrackingSection {
 }
 
 /// The model against the motion capture.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MocapSection {
     /// `x_mocap` rows compared.
     pub rows: usize,
@@ -219,7 +219,7 @@ pub struct MocapSection {
 }
 
 /// The controller's singularity evader.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct EvaderSection {
     /// `ref_pose_mod` rows compared, each with the latest `ref_pose` row at or before its stamp.
     pub rows: usize,
@@ -237,7 +237,7 @@ pub struct EvaderSection {
 }
 
 /// Actuator forces from the command.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ForcesSection {
     /// `control_action` rows.
     pub rows: usize,
@@ -279,7 +279,7 @@ pub struct ForcesSection {
 }
 
 /// Time series for plots (decimated to [`MAX_TRACE_POINTS`]).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SessionTraces {
     /// Times of pkm's poses (s).
     pub fk_t: Vec<f64>,
@@ -304,7 +304,7 @@ pub struct SessionTraces {
 }
 
 /// The answer of `pkm session`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SessionAnswer {
     /// The folder read.
     pub dir: String,

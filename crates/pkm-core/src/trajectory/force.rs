@@ -22,7 +22,7 @@ pub const MAX_PATIENT_FORCE_N: f64 = 5_000.0;
 pub const MAX_PATIENT_MOMENT_N_M: f64 = 1_000.0;
 
 /// What a report says of a force file: where it comes from and its peaks.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ForceFileInfo {
     /// The file.
     pub source: String,
@@ -55,7 +55,7 @@ impl ForceFileInfo {
 /// A wrench per sample: `[Fx, Fy, Fz, Mx, My, Mz]` (N, N·m), fixed-frame axes, about the platform
 /// origin, applied by the patient on the platform; row k at time `k·dt` unless the exercise's own
 /// sample times are used (a recording).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ForceSeries {
     /// Where the rows come from (a file name), for messages and reports.

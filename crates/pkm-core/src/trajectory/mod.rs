@@ -37,13 +37,18 @@ pub type Pose<T = f64> = nalgebra::Vector4<T>;
 
 /// Pose and its first two time derivatives at one instant (over any [`Scalar`]: a dual number
 /// in time gives the derivatives exactly, an interval of times encloses the states over it).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 pub struct MotionState<T: Scalar = f64> {
     /// `(xm, zm, θ, ψ)` in (m, m, rad, rad).
+    #[schemars(with = "[f64; 4]")]
     pub pose: Pose<T>,
     /// Time derivative of the pose, (m/s, m/s, rad/s, rad/s).
+    #[schemars(with = "[f64; 4]")]
     pub velocity: Pose<T>,
     /// Second time derivative of the pose, (m/s², m/s², rad/s², rad/s²).
+    #[schemars(with = "[f64; 4]")]
     pub acceleration: Pose<T>,
     /// The patient's wrench at this instant when the exercise carries a force file:
     /// `[Fx, Fy, Fz, Mx, My, Mz]` (N, N·m) by the patient on the platform, fixed-frame axes,
@@ -55,7 +60,7 @@ pub struct MotionState<T: Scalar = f64> {
 /// Any exercise: analytic or recorded. Serialized as `{"analytic": <the TOML description as
 /// data>}` or `{"recorded": {"name", "description", "times", "poses"}}`; deserializing
 /// validates it as reading a file does.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Trajectory {
     /// An analytic path (built-in or from a TOML file).

@@ -46,7 +46,7 @@ const MIN_LENGTH_M: f64 = 1e-12;
 const MIN_ELLIPSE_MARGIN: f64 = 1e-12;
 
 /// The TOML description of an analytic trajectory (field names carry the units).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PathSpec {
     /// Exercise name; defaults to the source's file stem.
@@ -67,7 +67,7 @@ pub struct PathSpec {
 }
 
 /// The start pose (TOML `[start]`); each angle in degrees or radians (not both), default 0.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StartSpec {
     /// Platform origin x (m).
@@ -89,7 +89,7 @@ pub struct StartSpec {
 }
 
 /// The kind of a segment (TOML `kind = "line" | "ellipse" | "hold"`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum SegmentKind {
     /// Straight line at constant speed.
@@ -113,7 +113,7 @@ impl SegmentKind {
 
 /// One segment (TOML `[[segment]]`). Which fields apply depends on `kind` (see the module docs);
 /// a field that does not apply is an error.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentSpec {
     /// Segment kind.
@@ -287,7 +287,7 @@ impl Segment {
 
 /// An analytic trajectory: a start pose plus segments joined end to end. Serialized as its
 /// [`PathSpec`]; deserializing validates the spec.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(into = "PathSpec", try_from = "PathSpec")]
 pub struct Path {
     name: String,

@@ -17,7 +17,7 @@ use crate::scalar::Scalar;
 
 /// A recorded exercise: `n ≥ 2` poses at strictly increasing times starting at 0. Serialized as
 /// its name, description, times and poses; deserializing validates them.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(into = "RecordedData", try_from = "RecordedData")]
 pub struct Recorded {
     name: String,
@@ -34,7 +34,7 @@ pub struct Recorded {
 
 /// The stored form of a recording: the derivatives are recomputed from the poses unless the
 /// source gave them (`velocities` and `accelerations`, one row per pose).
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RecordedData {
     name: String,

@@ -7,7 +7,7 @@ use serde::Serialize;
 use std::fmt;
 
 /// The smallest and largest value of one coordinate.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Range {
     /// Smallest value.
     pub min: f64,
@@ -32,7 +32,7 @@ impl Range {
 }
 
 /// A pose in display units: metres and degrees.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct PoseReport {
     /// xm (m).
     pub x_m: f64,
@@ -56,7 +56,7 @@ impl From<Pose> for PoseReport {
 }
 
 /// What `pkm traj show` prints (and writes as JSON).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Summary {
     /// Exercise name.
     pub name: String,
@@ -91,7 +91,7 @@ pub struct Summary {
 }
 
 /// One built-in exercise in `pkm traj list --json`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct BuiltinEntry {
     /// One-line description.
     pub description: String,

@@ -17,7 +17,7 @@ use std::path::Path;
 pub const TRIPLET_LENGTH_TOLERANCE_M: f64 = 1e-4;
 
 /// What reading a triplet found.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct TripletReport {
     /// The folder.
     pub folder: String,

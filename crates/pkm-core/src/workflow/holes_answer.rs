@@ -21,7 +21,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// What to add to the search.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct AnswerOptions {
     /// The search's set-up.
     pub search: HoleOptions,
@@ -56,7 +56,7 @@ impl AnswerOptions {
 }
 
 /// The answer (`pkm holes --json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct HolesAnswer {
     /// The catalogue.
     pub catalogue: String,

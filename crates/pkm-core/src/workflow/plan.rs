@@ -17,7 +17,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// One layout of a plan and the exercises it runs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PlanGroup {
     /// The exercises run on this layout, in the session's order.
     pub exercises: Vec<String>,
@@ -31,7 +31,7 @@ pub struct PlanGroup {
 }
 
 /// A session's plan.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Plan {
     /// The catalogue.
     pub catalogue: String,

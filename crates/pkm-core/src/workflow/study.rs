@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 /// How the shared mobile platform of stage 2 is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum MobileRule {
     /// The paper's: median of the stage-1 values, rounded.
@@ -30,7 +30,7 @@ pub enum MobileRule {
 }
 
 /// A study file (TOML). Every key is optional.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StudyFile {
     /// Exercises: built-in names or trajectory files (default tr1..tr8).
@@ -59,7 +59,7 @@ pub struct StudyFile {
 }
 
 /// The rules of the buildable layouts in a study file.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BuildableFile {
     /// Profile (default `lab`).
@@ -71,7 +71,7 @@ pub struct BuildableFile {
 }
 
 /// The rules a buildable layout is found under: a profile, margins and a build tolerance.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BuildableRule {
     /// The profile (default `lab`).
     pub profile: Profile,
@@ -92,7 +92,7 @@ impl Default for BuildableRule {
 }
 
 /// Rounding steps of the median mobile platform.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RoundingFile {
     /// Step of Rm (mm); the paper's 10.
@@ -404,7 +404,7 @@ impl StudySetup {
 
 /// What a study ran with, recorded beside its results so the file alone says how to reproduce
 /// them.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StudySettings {
     /// The exercises, by name.
     pub exercises: Vec<String>,
@@ -425,7 +425,7 @@ pub struct StudySettings {
 }
 
 /// One exercise's results.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ExerciseResult {
     /// Stage 1.
     #[serde(rename = "7v")]
@@ -484,7 +484,7 @@ impl ExerciseResult {
 }
 
 /// A shared mobile platform and how it was found.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MobileChoice {
     /// Rm (m).
     #[serde(rename = "Rm_m")]
@@ -512,9 +512,10 @@ impl MobileChoice {
 
 /// The whole study; serialized as `results.json`:
 /// `{"exercises": {"tr1": {"7v": .., "4v": ..}, ..}, "median_mobile": .., ...}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StudyResults {
     /// Per exercise, in order (a JSON object keyed by exercise name, in this order).
+    #[schemars(with = "std::collections::HashMap<String, ExerciseResult>")]
     #[serde(with = "ordered_map")]
     pub exercises: Vec<(String, ExerciseResult)>,
     /// The median rule's mobile platform.
@@ -620,7 +621,7 @@ pub const STUDY_BUILD_CERTIFICATE_BOXES: usize = 50_000;
 /// Where a study is: the stage it runs and how much of that stage's work is done. Each
 /// stage's `total` is known when the stage begins (the starts its searches solve, or the
 /// searches themselves) and `done` never exceeds it; a stage ends at `done == total`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StudyProgress {
     /// The stage: `7 variables`, `4 variables`, `7 variables again`, `11 numbers`, `mobile
     /// platform`, `4 variables on the optimized platform`, `buildable`, `catalogue`.

@@ -32,7 +32,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// A hole to bore.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct NewHole {
     /// The platform to bore it in.
     pub platform: Platform,
@@ -69,7 +69,7 @@ impl NewHole {
 }
 
 /// The answer of a suggestion.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Suggestion {
     /// The catalogue.
     pub catalogue: String,

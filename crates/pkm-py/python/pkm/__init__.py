@@ -28,6 +28,7 @@ from ._pkm import (
     Robot,
     Trajectory,
     __version__,
+    ask,
     certify,
     check,
     exercise,
@@ -38,6 +39,8 @@ from ._pkm import (
     holes,
     optimize,
     plan,
+    request,
+    schema,
     study,
 )
 
@@ -89,6 +92,7 @@ __all__ = [
     "Robot",
     "Trajectory",
     "__version__",
+    "ask",
     "certify",
     "check",
     "evaluate",
@@ -100,5 +104,7 @@ __all__ = [
     "holes",
     "optimize",
     "plan",
+    "request",
+    "schema",
     "study",
 ]

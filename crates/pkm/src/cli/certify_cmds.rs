@@ -1,12 +1,13 @@
 //! `pkm certify`: an interval proof of a layout's feasibility over every instant of an
 //! exercise (and every build within a tolerance).
 
-use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
-use super::{outln, print_json, ModelArgs};
+use super::args::{outln, print_json, ModelArgs};
+use super::args::{LimitsArgs, LoadArgs, TrajArgs};
 use clap::Args;
 use pkm_core::acceptance::Acceptance;
 use pkm_core::certify::DEFAULT_MAX_BOXES;
 use pkm_core::request::CertifyRequest;
+use pkm_core::request::{Question, RunContext};
 use pkm_core::Result;
 
 /// Arguments of `pkm certify`.
@@ -34,12 +35,8 @@ pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
         limits: a.limits.spec()?,
         boxes: Some(a.boxes),
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
-    }
-    request.validate()?;
-    if let Some(note) = request.budget_note()? {
-        eprintln!("certify: {note} (--boxes sets the budget)");
     }
     let bar = super::progress::Progress::delayed(
         1,
@@ -47,8 +44,15 @@ pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
         a.json,
         std::time::Duration::from_millis(500),
     );
-    let answer = request.run_with(&|p| bar.set_of(p.pieces_done as u64, p.pieces as u64))?;
+    let on_progress = |p| bar.show(p);
+    let on_note = |note: &str| eprintln!("certify: {note} (--boxes sets the budget)");
+    let answer = request.run(
+        &RunContext::new()
+            .on_progress(&on_progress)
+            .on_note(&on_note),
+    );
     bar.finish();
+    let answer = answer?;
     for n in &answer.notes {
         eprintln!("note: {n}");
     }
@@ -56,7 +60,7 @@ pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
         print_json(&answer)?;
     } else {
         outln!("geometry {}, robot {}", answer.geometry_label, answer.robot);
-        super::print_text(&pkm_report::text::certificate_text(&answer.certificate))?;
+        super::args::print_text(&pkm_report::text::certificate_text(&answer.certificate))?;
     }
     Ok(Acceptance::of_certificate(&answer.certificate).exit_code())
 }

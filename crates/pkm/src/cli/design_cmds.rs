@@ -1,10 +1,11 @@
 //! `pkm optimize` and `pkm study`.
 
-use super::traj_cmds::{LimitsArgs, LoadArgs, TrajArgs};
-use super::{outln, print_json, print_text, ModelArgs};
+use super::args::{outln, print_json, print_text, ModelArgs};
+use super::args::{LimitsArgs, LoadArgs, TrajArgs};
 use clap::Args;
 use pkm_core::design::{Objective, SolverKind, SOLVER_NAMES};
 use pkm_core::error::{Error, Result};
+use pkm_core::request::Question;
 use pkm_core::request::{OptimizeRequest, StudyRequest};
 use pkm_core::robot::parse_list;
 use pkm_core::workflow::MobileRule;
@@ -140,12 +141,11 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         objective: a.objective.parse()?,
     };
     request.validate()?;
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
     }
-    let bar = super::progress::Progress::new(request.total()? as u64, "starts", a.json);
-    let outcome = request.run(&|| bar.inc())?;
-    bar.finish();
+    let total = request.total()?.unwrap_or(0);
+    let outcome = super::progress::Progress::new(total as u64, "starts", a.json).run(&request)?;
     if a.json {
         print_json(&outcome)?;
     } else {
@@ -260,7 +260,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
             .parse()
             .map_err(|e: Error| e.context("--dynamics"))?,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         // Printing the request writes nothing: the directory is not made.
         return Ok(0);
     }

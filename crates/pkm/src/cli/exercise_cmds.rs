@@ -1,7 +1,7 @@
 //! `pkm exercise`: knee prescriptions turned into checked platform trajectories.
 
-use super::traj_cmds::{check_options, LimitsArgs, LoadArgs, TrajArgs};
-use super::{outln, print_json, print_text, ModelArgs};
+use super::args::{check_options, LimitsArgs, LoadArgs, TrajArgs};
+use super::args::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
 use pkm_core::error::{Error, Result};
 use pkm_core::exercise::{
@@ -9,6 +9,7 @@ use pkm_core::exercise::{
 };
 use pkm_core::feasibility::Profile;
 use pkm_core::request::{ExerciseAnswer, ExerciseRequest};
+use pkm_core::request::{Question, RunContext};
 use pkm_report::export::ExportOutcome;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -301,7 +302,7 @@ pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32
             side,
             out,
         } => {
-            super::refuse_layout_options(model, "exercise patient")?;
+            super::args::refuse_layout_options(model, "exercise patient")?;
             let text = match height {
                 None => {
                     if mass.is_some() || side.is_some() {
@@ -520,7 +521,7 @@ fn run_prescription(
         load: o.load.spec()?,
         limits: o.limits.spec()?,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         // Printing the request writes nothing: no directory is made.
         return Ok(0);
     }
@@ -530,9 +531,10 @@ fn run_prescription(
     if let Some(dir) = &o.report {
         pkm_report::fs::ensure_output_dir(dir, "--report")?;
     }
-    let answer = request
-        .run(&|_, _| {})
-        .map_err(|e| if from_file { e } else { flag_message(e) })?;
+    let answer =
+        request
+            .run(&RunContext::new())
+            .map_err(|e| if from_file { e } else { flag_message(e) })?;
     let ex = &answer.exercise;
     for n in &ex.notes {
         eprintln!(

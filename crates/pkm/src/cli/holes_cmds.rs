@@ -1,10 +1,11 @@
 //! `pkm holes` and `pkm plan`: layouts on the holes bored in the platforms.
 
-use super::traj_cmds::{LimitsArgs, LoadArgs};
-use super::{outln, print_json, ModelArgs};
+use super::args::{outln, print_json, ModelArgs};
+use super::args::{LimitsArgs, LoadArgs};
 use clap::Args;
 use pkm_core::error::{Error, Result};
 use pkm_core::holes::{self, Catalogue, HoleLayout};
+use pkm_core::request::Question;
 use pkm_core::request::{ExerciseSpec, HolesReply, HolesRequest, NewHoles, PlanRequest};
 use pkm_core::robot::Robot;
 use pkm_report::plot::{render_sheet, Format};
@@ -192,7 +193,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         max_layouts: a.common.max_layouts,
     };
     request.validate()?;
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         // Printing the request writes nothing: the directory is not made.
         return Ok(0);
     }
@@ -206,8 +207,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         a.common.json,
         std::time::Duration::from_millis(500),
     );
-    let reply = request.run(&|d, t| bar.set_of(d as u64, t as u64))?;
-    bar.finish();
+    let reply = bar.run(&request)?;
     let ans = match reply {
         HolesReply::Suggest(s) => return suggest_output(&catalogue, a, &s),
         HolesReply::Best(b) => *b,
@@ -236,7 +236,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         match &ans.best {
             Some(b) => {
                 outln!("best: {}", layout_line(b));
-                super::print_text(&hole_table(b))?;
+                super::args::print_text(&hole_table(b))?;
                 outln!("--geometry-values {}", geometry_values(&b.geometry));
                 if let Some(m) = &ans.margins {
                     outln!("margins: {}", m.summary());
@@ -332,7 +332,7 @@ fn suggest_output(catalogue: &Catalogue, a: &HolesArgs, answer: &NewHoles) -> Re
                 continue;
             }
             outln!("{e}: {}", layout_line(l));
-            super::print_text(&hole_table(l))?;
+            super::args::print_text(&hole_table(l))?;
             if let Some(m) = s.margins.get(e) {
                 outln!("margins: {}", m.summary());
             }
@@ -380,7 +380,7 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
         limits: a.common.limits.spec()?,
         max_layouts: a.common.max_layouts,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
     }
     let bar = super::progress::Progress::delayed(
@@ -389,8 +389,7 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
         a.common.json,
         std::time::Duration::from_millis(500),
     );
-    let answer = request.run(&|_| bar.inc())?;
-    bar.finish();
+    let answer = bar.run(&request)?;
     let p = &answer.plan;
     if a.common.json {
         print_json(&answer)?;
@@ -423,7 +422,7 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
                     .map_or(String::new(), |c| format!(" ({})", c.to_uppercase())),
                 objs.join(", ")
             );
-            super::print_text(&hole_table(&g.layout))?;
+            super::args::print_text(&hole_table(&g.layout))?;
             outln!("--geometry-values {}", geometry_values(&g.geometry));
         }
         for e in &p.unserved {

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 an honest negative answer (infeasible), 2 bad input or a numerical
 //! failure the user must act on.
 
+mod args;
 mod certify_cmds;
 mod design_cmds;
 mod exercise_cmds;
@@ -10,17 +11,16 @@ mod holes_cmds;
 mod model_cmds;
 mod progress;
 #[cfg(test)]
+mod reach;
+#[cfg(test)]
 mod reference;
 mod report_cmds;
 mod session_cmds;
 mod traj_cmds;
 
-use clap::{Args, Parser, Subcommand};
-use pkm_core::error::{Error, Result};
-use pkm_core::model::Model;
-use pkm_core::request::spec::one_layout;
-use pkm_core::request::{ModelSpec, RobotSpec};
-use pkm_core::robot::{Geometry, Robot};
+use args::{print_json, refuse_layout_options, ModelArgs};
+use clap::{Parser, Subcommand};
+use pkm_core::error::{Error, RequestError, Result};
 use std::path::PathBuf;
 
 /// Reconfiguration design of the 3UPS-RPU knee-rehabilitation parallel robot.
@@ -40,96 +40,6 @@ pub struct Cli {
     /// The command to run.
     #[command(subcommand)]
     pub command: Command,
-}
-
-/// Options that select the robot and its anchor layout; every command takes them.
-#[derive(Debug, Args, Clone)]
-pub struct ModelArgs {
-    /// Robot description: a preset (upv-3ups-rpu, the paper's; upv-5p, the lab's second
-    /// prototype) or a TOML file.
-    #[arg(
-        long,
-        global = true,
-        default_value = "upv-3ups-rpu",
-        value_name = "PRESET|FILE"
-    )]
-    pub robot: String,
-    /// Joint-angle limits: `paper` (45°, default), `lab` (38° limbs 1-3, 90° limb 4) or four
-    /// numbers in degrees.
-    #[arg(
-        long,
-        global = true,
-        value_name = "paper|lab|A,B,C,D",
-        allow_hyphen_values = true
-    )]
-    pub joint_limits: Option<String>,
-    /// Anchor layout preset of the robot: cf0..cf8 on the 3UPS-RPU (`original` = cf0), cf1..cf8
-    /// on upv-5p. Default cf1, the lab's.
-    #[arg(long, global = true, value_name = "PRESET")]
-    pub geometry: Option<String>,
-    /// Anchor layout from a TOML file (`preset = ...`, `[anchors]` or `[design]`).
-    #[arg(long, global = true, value_name = "FILE")]
-    pub geometry_file: Option<PathBuf>,
-    /// Anchor layout as the 11 numbers R1,R2,R3,R4,β2,β3,r1,r2,r3,α2,α3 (m and rad).
-    #[arg(
-        long,
-        global = true,
-        allow_hyphen_values = true,
-        value_name = "11 NUMBERS"
-    )]
-    pub geometry_values: Option<String>,
-    /// Change layout variables: e.g. `R=0.3,ds=0.1,betaFD=90deg` (m, rad, or deg with suffix).
-    #[arg(
-        long,
-        global = true,
-        allow_hyphen_values = true,
-        value_name = "NAME=VALUE,..."
-    )]
-    pub set: Option<String>,
-}
-
-impl ModelArgs {
-    /// The robot-and-layout part of a request.
-    pub fn spec(&self) -> Result<ModelSpec> {
-        one_layout([
-            self.geometry.is_some(),
-            self.geometry_file.is_some(),
-            self.geometry_values.is_some(),
-        ])?;
-        Ok(ModelSpec {
-            robot: RobotSpec::Named(self.robot.clone()),
-            joint_limits: self.joint_limits.clone(),
-            geometry: self.geometry.clone(),
-            geometry_file: self.geometry_file.clone(),
-            geometry_values: self
-                .geometry_values
-                .as_deref()
-                .map(|v| Geometry::from_values(v).map_err(|e| e.context("--geometry-values")))
-                .transpose()?,
-            set: self.set.clone(),
-            label: None,
-        })
-    }
-
-    /// The robot, with the chosen joint limits.
-    pub fn robot(&self) -> Result<Robot> {
-        self.spec()?.robot()
-    }
-
-    /// The robot with the chosen layout, labelled.
-    pub fn model(&self) -> Result<Model> {
-        self.spec()?.model()
-    }
-
-    /// The anchor layout and a label for it, presets resolved against the chosen robot.
-    pub fn geometry(&self) -> Result<(Geometry, String)> {
-        self.geometry_for(&self.robot()?)
-    }
-
-    /// The anchor layout of `robot` the options name (its default layout when none), labelled.
-    pub fn geometry_for(&self, robot: &Robot) -> Result<(Geometry, String)> {
-        self.spec()?.geometry_for(robot)
-    }
 }
 
 /// The commands.
@@ -197,6 +107,13 @@ pub enum Command {
     /// A local web server: the interactive designer page and a JSON API over the same
     /// questions (`POST /api/<question>` with a request JSON, see --print-request).
     Serve(crate::serve::ServeArgs),
+    /// Print the JSON Schema of the questions' requests and answers (what `GET /api/schema`
+    /// serves): every question keyed by name, or the one named.
+    Schema {
+        /// Only this question (pose, check, optimize, …).
+        #[arg(value_name = "QUESTION")]
+        question: Option<String>,
+    },
 }
 
 /// `pkm robot ...`
@@ -272,9 +189,27 @@ fn message(e: &Error) -> String {
 
 /// The flag (or argument) that sets a request's field.
 fn flag_of(field: &str) -> String {
+    // A prescription's fields are its generator's flags.
+    let field = field.strip_prefix("prescription.").unwrap_or(field);
     match field {
+        "from_deg" => "--from".into(),
+        "to_deg" => "--to".into(),
+        "angles_deg" => "--angles".into(),
+        "start_deg" => "--start".into(),
+        "return_to_start" => "--no-return".into(),
+        "knee_deg" => "--knee".into(),
+        "hip_deg" => "--hip".into(),
+        "speed_deg_s" => "--speed".into(),
+        "duration_s" => "--duration".into(),
+        "accel_deg_s2" => "--accel".into(),
+        "hold_s" => "--hold".into(),
+        "rest_s" => "--rest".into(),
+        "ramp_s" => "--ramp".into(),
+        "force_n" => "--force".into(),
+        "load.wrench_vertices" | "wrench_vertices" => "--wrench-polytope".into(),
+        "registration" => "--no-registration".into(),
         "exercise" | "exercise.name" => "TRAJ".into(),
-        "exercises" => "TRAJ...".into(),
+        "exercises" => "TRAJ.../EX1,EX2,...".into(),
         "sessions" => "DIR...".into(),
         "load" => "--load/--torque/--force-point".into(),
         "load.force" => "--load".into(),
@@ -285,37 +220,10 @@ fn flag_of(field: &str) -> String {
         "from_s" => "--from".into(),
         "to_s" => "--to".into(),
         "dir" => "DIR".into(),
+        "question" => "QUESTION".into(),
         f if f.starts_with('-') => f.into(),
         f => format!("--{}", f.rsplit('.').next().unwrap_or(f).replace('_', "-")),
     }
-}
-
-/// Refuse layout options a command does not read (they would be silently ignored).
-pub(crate) fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<()> {
-    let given = [
-        ("--geometry", model.geometry.is_some()),
-        ("--geometry-file", model.geometry_file.is_some()),
-        ("--geometry-values", model.geometry_values.is_some()),
-        ("--set", model.set.is_some()),
-    ];
-    match given.iter().find(|(_, g)| *g) {
-        Some((flag, _)) => Err(Error::input(format!(
-            "{flag} is not used by `pkm {command}`: it works on its own layouts"
-        ))),
-        None => Ok(()),
-    }
-}
-
-/// Set by `--print-request`: commands print their request instead of running it.
-static PRINT_REQUEST: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// With `--print-request`, print `request` as JSON and return true (the command then stops).
-pub(crate) fn print_request<T: serde::Serialize>(request: &T) -> Result<bool> {
-    if PRINT_REQUEST.load(std::sync::atomic::Ordering::Relaxed) {
-        print_json(request)?;
-        return Ok(true);
-    }
-    Ok(false)
 }
 
 /// Run a parsed command line; `Ok(code)` is 0 (success) or 1 (an honest negative answer).
@@ -345,11 +253,15 @@ pub fn run(cli: &Cli) -> Result<i32> {
                  check, certify, optimize, study, holes, plan, export, exercise, session, calibrate, report)",
             ));
         }
-        PRINT_REQUEST.store(true, std::sync::atomic::Ordering::Relaxed);
+        args::ask_to_print_requests();
     }
     if let Command::Serve(a) = &cli.command {
         refuse_layout_options(&cli.model, "serve")?;
         return crate::serve::serve_cmd(a);
+    }
+    if let Command::Schema { question } = &cli.command {
+        refuse_layout_options(&cli.model, "schema")?;
+        return schema_cmd(question.as_deref());
     }
     match &cli.command {
         Command::Robot(RobotCommand::Show { .. }) => {
@@ -420,31 +332,29 @@ pub fn run(cli: &Cli) -> Result<i32> {
         Command::Holes(a) => holes_cmds::holes_cmd(&cli.model, a),
         Command::Plan(a) => holes_cmds::plan_cmd(&cli.model, a),
         Command::Serve(a) => crate::serve::serve_cmd(a),
+        Command::Schema { question } => schema_cmd(question.as_deref()),
     }
 }
 
-/// Print a library result as JSON to stdout.
-pub(crate) fn print_json<T: serde::Serialize>(v: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(v)
-        .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
-    print_text(&format!("{text}\n"))
-}
-
-/// Print to stdout; a closed pipe (`| head`) or a full device ends the output quietly, as Unix
-/// tools do, never with a panic.
-pub(crate) fn print_text(text: &str) -> Result<()> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => r.map_err(|e| Error::io("stdout", "write", e)),
+/// `pkm schema [QUESTION]`.
+fn schema_cmd(question: Option<&str>) -> Result<i32> {
+    let doc = pkm_report::questions::schema_document();
+    match question {
+        None => print_json(&doc)?,
+        Some(q) => match doc.get(q) {
+            Some(entry) => print_json(entry)?,
+            None => {
+                let names: Vec<&str> = pkm_report::questions::ALL_QUESTIONS
+                    .iter()
+                    .map(|q| q.name())
+                    .collect();
+                return Err(Error::Request(RequestError::new(
+                    "question",
+                    q,
+                    format!("not a question: expected one of {}", names.join(", ")),
+                )));
+            }
+        },
     }
+    Ok(0)
 }
-
-/// `println!` through [`print_text`].
-macro_rules! outln {
-    ($($arg:tt)*) => {
-        $crate::cli::print_text(&format!("{}\n", format!($($arg)*)))?
-    };
-}
-pub(crate) use outln;

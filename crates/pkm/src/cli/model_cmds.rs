@@ -1,11 +1,12 @@
 //! `pkm robot`, `pkm geometry`, `pkm pose`, `pkm fk`, `pkm ik`.
 
-use super::{outln, print_json, print_text, ModelArgs};
+use super::args::{outln, print_json, print_text, ModelArgs};
 use clap::Args;
 use pkm_core::error::{Error, Result};
 use pkm_core::evaluation::JudgedModes;
 use pkm_core::kinematics::{describe_pose, Pose};
 use pkm_core::request::{FkAnswer, FkFileRequest, FkRequest, PoseRequest};
+use pkm_core::request::{Question, RunContext};
 use pkm_core::robot::{
     parse_list, Geometry, GeometryReport, PresetList, DESIGN7_NAMES, GEOMETRY_NAMES,
 };
@@ -26,7 +27,7 @@ pub struct PoseArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "4 NUMBERS")]
     pub acceleration: Option<String>,
     #[command(flatten)]
-    pub load: super::traj_cmds::LoadArgs,
+    pub load: super::args::LoadArgs,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -219,10 +220,10 @@ pub(super) fn pose(model: &ModelArgs, a: &PoseArgs) -> Result<i32> {
             .transpose()?,
         load: a.load.spec()?,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
     }
-    let r = request.run()?;
+    let r = request.run(&RunContext::new())?;
     if a.json {
         print_json(&r)?;
         return Ok(0);
@@ -342,7 +343,7 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
         ));
     }
     if let Some(file) = &a.qinde {
-        if super::print_request(&())? {
+        if super::args::print_request(&())? {
             return Err(Error::input(
                 "--print-request: a joint file's continuation is not a question the server \
                  answers; give --lengths",
@@ -369,10 +370,10 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
             .map(|p| p.parse().map_err(|e: Error| e.context("--profile")))
             .transpose()?,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
     }
-    let r = match request.run()? {
+    let r = match request.run(&RunContext::new())? {
         FkAnswer::All(all) => return fk_all(&all, a.json),
         FkAnswer::One(r) => r,
     };

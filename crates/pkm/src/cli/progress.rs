@@ -217,6 +217,22 @@ impl Progress {
         self.set_of(done, total);
     }
 
+    /// Show a question's progress: its stage, position and total.
+    pub fn show(&self, p: pkm_core::request::Progress) {
+        match p.stage {
+            Some(stage) => self.set_stage(stage, p.done as u64, p.total as u64),
+            None => self.set_of(p.done as u64, p.total as u64),
+        }
+    }
+
+    /// Run `question`, this indicator following its progress; finished when it ends.
+    pub fn run<Q: pkm_core::request::Question>(&self, question: &Q) -> pkm_core::Result<Q::Answer> {
+        let on_progress = |p| self.show(p);
+        let answer = question.run(&pkm_core::request::RunContext::new().on_progress(&on_progress));
+        self.finish();
+        answer
+    }
+
     /// Remove the bar (or stop the lines).
     pub fn finish(&self) {
         if let Some(b) = &self.bar {

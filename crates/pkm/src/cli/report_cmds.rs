@@ -1,7 +1,7 @@
 //! `pkm plot` and `pkm report`: figures and the HTML report.
 
-use super::traj_cmds::{check_options, LimitsArgs, LoadArgs, SamplingArgs, TrajArgs};
-use super::{outln, ModelArgs};
+use super::args::{check_options, LimitsArgs, LoadArgs, SamplingArgs, TrajArgs};
+use super::args::{outln, ModelArgs};
 use clap::Args;
 use pkm_core::check::{CheckOptions, TrackOptions};
 use pkm_core::error::{Error, Result};
@@ -385,7 +385,7 @@ pub(super) fn report_cmd(model: &ModelArgs, a: &ReportArgs) -> Result<i32> {
         load: a.load.spec()?,
         limits: a.limits.spec()?,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
     }
     let (first, exercises, opts) = request.prepare()?;

@@ -1,10 +1,11 @@
 //! `pkm session`: a session the lab controller recorded, read back against the model;
 //! `pkm calibrate`: the layout and the encoders' offsets from such sessions.
 
-use super::{print_json, print_request, print_text, ModelArgs};
+use super::args::{print_json, print_request, print_text, ModelArgs};
 use clap::Args;
 use pkm_core::error::Result;
 use pkm_core::request::{CalibrateAnswer, CalibrateRequest, SessionRequest};
+use pkm_core::request::{Question, RunContext};
 use pkm_core::session::SessionAnswer;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -83,7 +84,7 @@ pub(super) fn calibrate_cmd(model: &ModelArgs, a: &CalibrateArgs) -> Result<i32>
     if print_request(&request)? {
         return Ok(0);
     }
-    let answer = request.run()?;
+    let answer = request.run(&RunContext::new())?;
     if let (Some(path), Some(robot)) = (&a.out, &answer.calibrated_robot) {
         pkm_report::fs::write_atomic(path, robot.to_toml_string().as_bytes())?;
     }
@@ -184,7 +185,7 @@ pub(super) fn session_cmd(model: &ModelArgs, a: &SessionArgs) -> Result<i32> {
     if print_request(&request)? {
         return Ok(0);
     }
-    let mut answer = request.run()?;
+    let mut answer = request.run(&RunContext::new())?;
     if let Some(path) = &a.report {
         pkm_report::session::write_report(&answer, path)?;
         answer.traces = None;

@@ -1,278 +1,17 @@
 //! `pkm traj`, `pkm check`, `pkm track`: exercises and the feasibility answer.
 
-use super::{outln, print_json, print_text, ModelArgs};
-use clap::{Args, Subcommand};
-use pkm_core::check::CheckOptions;
-use pkm_core::error::{Error, Result};
-use pkm_core::feasibility::{Limits, Profile};
-use pkm_core::model::Model;
-use pkm_core::request::{
-    CheckRequest, ExerciseSpec, LimitsSpec, LoadSpec, SamplingSpec, TrackRequest,
+use super::args::{
+    outln, print_json, print_text, LimitsArgs, LoadArgs, ModelArgs, SamplingArgs, TrajArgs,
 };
-use pkm_core::robot::parse_list;
-use pkm_core::statics::{ExternalLoad, StaticsOptions};
+use clap::{Args, Subcommand};
+use pkm_core::error::{Error, Result};
+use pkm_core::feasibility::Profile;
+use pkm_core::request::{CheckRequest, TrackRequest};
+use pkm_core::request::{Question, RunContext};
 use pkm_core::trajectory::{
-    builtin_description, builtin_names, summarize, BuiltinList, Samples, Trajectory, DENSE_STEP_S,
+    builtin_description, builtin_names, summarize, BuiltinList, DENSE_STEP_S,
 };
 use std::path::PathBuf;
-
-/// Which exercise: a built-in name or a file, or a lab recording.
-#[derive(Debug, Args, Clone)]
-pub struct TrajArgs {
-    /// Built-in exercise (see `pkm traj list`) or a trajectory file (`.toml`, or a lab pose file).
-    #[arg(value_name = "TRAJ")]
-    pub traj: Option<String>,
-    /// A lab `ref_cart` file (rows x z θ ψ at 100 Hz, m and rad) instead of TRAJ.
-    #[arg(long, value_name = "FILE")]
-    pub cart: Option<PathBuf>,
-    /// A lab `ref_qinde` file (rows q13 q23 q33 q42 at 100 Hz, m), turned into poses by forward
-    /// kinematics with continuation on the chosen geometry, instead of TRAJ.
-    #[arg(long, value_name = "FILE")]
-    pub qinde: Option<PathBuf>,
-    /// A lab exercise folder instead of TRAJ: pose, length and force files of equal row counts
-    /// (TrayCart/TrayPatas/TrayFuerza or ref_cart_/ref_qinde_/ref_Fent_); the lengths are checked
-    /// against the inverse kinematics on the chosen layout (within 0.1 mm).
-    #[arg(long, value_name = "DIR")]
-    pub lab_dir: Option<PathBuf>,
-    /// The patient's force along the exercise, replacing the constant load: the lab's 4 columns
-    /// Fx Fz My Mz or 6 columns Fx Fy Fz Mx My Mz (N, N·m) by the patient on the platform,
-    /// fixed-frame axes, about the platform origin; one row per pose row (100 Hz).
-    #[arg(long, value_name = "FILE")]
-    pub force_file: Option<PathBuf>,
-}
-
-impl TrajArgs {
-    /// True when an exercise is named (TRAJ, --cart, --qinde or --lab-dir).
-    pub fn given(&self) -> bool {
-        self.spec().given()
-    }
-
-    /// The exercise part of a request.
-    pub fn spec(&self) -> ExerciseSpec {
-        ExerciseSpec {
-            name: self.traj.clone(),
-            cart: self.cart.clone(),
-            qinde: self.qinde.clone(),
-            lab_dir: self.lab_dir.clone(),
-            inline: None,
-            force_file: self.force_file.clone(),
-        }
-    }
-
-    /// Resolve to a trajectory; the model is needed for `--qinde` and lab folders.
-    pub fn load(&self, model: &Model) -> Result<Trajectory> {
-        let r = self.spec().resolve(model)?;
-        for n in &r.notes {
-            eprintln!("note: {n}");
-        }
-        Ok(r.trajectory)
-    }
-}
-
-/// The time grid.
-#[derive(Debug, Args, Clone)]
-pub struct SamplingArgs {
-    /// Dense grid step (s); default 0.01, the controller's tick.
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    pub dt: Option<f64>,
-    /// Instead of a step, this many samples evenly in time (both ends included).
-    #[arg(long, value_name = "N", conflicts_with = "dt")]
-    pub samples: Option<usize>,
-    /// Start of the time window (s).
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    pub from: Option<f64>,
-    /// End of the time window (s).
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    pub to: Option<f64>,
-}
-
-impl SamplingArgs {
-    /// The time-grid part of a request.
-    pub fn spec(&self) -> SamplingSpec {
-        SamplingSpec {
-            dt: self.dt,
-            samples: self.samples,
-            from: self.from,
-            to: self.to,
-        }
-    }
-
-    /// Sample `traj` on the requested grid.
-    pub fn sample(&self, traj: &Trajectory) -> Result<Samples> {
-        self.spec().sample(traj)
-    }
-}
-
-/// The external load and model switches.
-#[derive(Debug, Args, Clone)]
-pub struct LoadArgs {
-    /// External force on the platform Fx,Fy,Fz (N, platform frame); the paper's is 45,0,-45.
-    #[arg(
-        long,
-        visible_alias = "force",
-        allow_hyphen_values = true,
-        value_name = "FX,FY,FZ"
-    )]
-    pub load: Option<String>,
-    /// External torque on the platform (N·m, platform frame).
-    #[arg(long, allow_hyphen_values = true, value_name = "TX,TY,TZ")]
-    pub torque: Option<String>,
-    /// Point of application of the force (m, platform frame); default the platform origin.
-    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
-    pub force_point: Option<String>,
-    /// Add the patient boot to the platform.
-    #[arg(long)]
-    pub payload: bool,
-    /// Leave out actuator friction.
-    #[arg(long)]
-    pub no_friction: bool,
-    /// The patient's wrench known within a box around the nominal one (the load, or the force
-    /// file's): half-widths Fx,Fy,Fz (N), Tx,Ty,Tz (N·m). The force limits must hold for every
-    /// wrench in it (exactly: the forces are affine in the wrench), and the margins report the
-    /// worst case per limb and the wrench that attains it.
-    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ", allow_hyphen_values = true)]
-    pub wrench_box: Option<String>,
-    /// The frame of the box's components: platform (default, as the load) or fixed (the
-    /// fixed frame's axes about the platform origin, as the lab's force files).
-    #[arg(long, value_name = "platform|fixed")]
-    pub wrench_frame: Option<String>,
-    /// Instead of a box, a polytope of wrenches: a TOML file with `frame = "platform"|"fixed"`
-    /// and `vertices = [[Fx, Fy, Fz, Tx, Ty, Tz], …]`, offsets (N, N·m) from the nominal
-    /// wrench; the force limits hold over its convex hull (exactly, at its vertices).
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["wrench_box", "wrench_frame"])]
-    pub wrench_polytope: Option<std::path::PathBuf>,
-    /// The force model: quasi-static (default, the paper's: inertia left out) or full
-    /// (inverse dynamics with every body's mass and inertia, at the exercise's velocity and
-    /// acceleration).
-    #[arg(long, value_name = "quasi-static|full")]
-    pub dynamics: Option<String>,
-}
-
-fn vec3(spec: &Option<String>, what: &str) -> Result<Option<[f64; 3]>> {
-    spec.as_deref()
-        .map(|s| parse_list::<3>(s, what))
-        .transpose()
-}
-
-impl LoadArgs {
-    /// The load part of a request.
-    pub fn spec(&self) -> Result<LoadSpec> {
-        let polytope = self
-            .wrench_polytope
-            .as_deref()
-            .map(pkm_core::wrench::WrenchBox::from_toml_file)
-            .transpose()
-            .map_err(|e| e.context("--wrench-polytope"))?;
-        Ok(LoadSpec {
-            force: vec3(&self.load, "--load")?,
-            torque: vec3(&self.torque, "--torque")?,
-            point: vec3(&self.force_point, "--force-point")?,
-            payload: self.payload,
-            no_friction: self.no_friction,
-            wrench_box: self
-                .wrench_box
-                .as_deref()
-                .map(|s| parse_list::<6>(s, "--wrench-box"))
-                .transpose()?,
-            wrench_frame: match &polytope {
-                Some(p) => Some(p.frame),
-                None => self
-                    .wrench_frame
-                    .as_deref()
-                    .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
-                    .transpose()?,
-            },
-            wrench_vertices: polytope.map(|p| p.vertices),
-            dynamics: self
-                .dynamics
-                .as_deref()
-                .map(|s| s.parse().map_err(|e: Error| e.context("--dynamics")))
-                .transpose()?,
-        })
-    }
-
-    /// The external wrench, or `default` when neither --load nor --torque is given.
-    pub fn load_or(&self, default: ExternalLoad) -> Result<ExternalLoad> {
-        self.spec()?.load_or(default)
-    }
-
-    /// Refuse --load, --torque or --force-point beside an exercise that carries the patient's
-    /// force: its force file replaces the constant load, which would be silently ignored.
-    pub fn refuse_beside_force<'a>(
-        &self,
-        exercises: impl IntoIterator<Item = &'a Trajectory>,
-    ) -> Result<()> {
-        self.spec()?.refuse_beside_force(exercises)
-    }
-
-    /// Payload, friction and dynamics switches.
-    pub fn statics(&self) -> Result<StaticsOptions> {
-        Ok(self.spec()?.statics())
-    }
-}
-
-/// The limits an exercise must respect: a profile, margins on top, a build tolerance.
-#[derive(Debug, Args, Clone)]
-pub struct LimitsArgs {
-    /// Feasibility profile: `paper` (45° joint angles, det Φx keeps its sign) or `lab` (the
-    /// robot's lab joint limits, 38°/90° on the 3UPS-RPU, its actuator capacity, and its
-    /// controller's near-singular criterion, OTS ≥ 2° and |det Φx| ≥ 0.015 on the 3UPS-RPU, at
-    /// every instant). Default `paper` (`lab` for export).
-    #[arg(long, value_name = "paper|lab")]
-    pub profile: Option<String>,
-    /// Keep every actuator this far from both ends of its stroke (mm).
-    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
-    pub stroke_margin_mm: Option<f64>,
-    /// Keep every joint angle this far below its limit (deg).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-    pub angle_margin_deg: Option<f64>,
-    /// Smallest OTS angle allowed at any instant (deg).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-    pub min_ots_deg: Option<f64>,
-    /// Smallest |det Φx| allowed at any instant.
-    #[arg(long, value_name = "DET", allow_hyphen_values = true)]
-    pub min_abs_det: Option<f64>,
-    /// Largest |actuator force| allowed at any instant (N).
-    #[arg(long = "max-force-n", value_name = "N", allow_hyphen_values = true)]
-    pub max_force_n: Option<f64>,
-    /// Hold every actuator within the robot's capacity (`pkm robot show`: ±142.3 N on limbs
-    /// 1-3, ±1233.4 N on limb 4 of the 3UPS-RPU) under any profile; `lab` always does.
-    #[arg(long)]
-    pub capacity: bool,
-    /// Build tolerance: each of the 11 numbers off by up to ±MM (lengths) or ±DEG (angles).
-    #[arg(long, value_name = "MM,DEG", allow_hyphen_values = true)]
-    pub tolerance: Option<String>,
-}
-
-impl LimitsArgs {
-    /// The limits part of a request.
-    pub fn spec(&self) -> Result<LimitsSpec> {
-        Ok(LimitsSpec {
-            profile: self
-                .profile
-                .as_deref()
-                .map(|p| p.parse().map_err(|e: Error| e.context("--profile")))
-                .transpose()?,
-            stroke_margin_mm: self.stroke_margin_mm,
-            angle_margin_deg: self.angle_margin_deg,
-            min_ots_deg: self.min_ots_deg,
-            min_abs_det: self.min_abs_det,
-            max_force_n: self.max_force_n,
-            capacity: self.capacity,
-            tolerance: self
-                .tolerance
-                .as_deref()
-                .map(|s| parse_list::<2>(s, "--tolerance"))
-                .transpose()?,
-        })
-    }
-
-    /// The limits for `model`'s robot: the profile's (an explicit `--joint-limits` wins over the
-    /// profile's joint limits), with the margins.
-    pub fn limits(&self, model: &ModelArgs, m: &Model, default: Profile) -> Result<Limits> {
-        self.spec()?.limits(&model.spec()?, m, default)
-    }
-}
 
 /// `pkm traj ...`
 #[derive(Debug, Subcommand)]
@@ -430,24 +169,6 @@ pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
     }
 }
 
-/// The check options of a command: its load (the paper's F = (45, 0, −45) N unless given) and
-/// the limits of its profile and margins.
-pub fn check_options(
-    model: &ModelArgs,
-    m: &Model,
-    load: &LoadArgs,
-    limits: &LimitsArgs,
-    default_profile: Profile,
-) -> Result<CheckOptions> {
-    let mut limits = limits.limits(model, m, default_profile)?;
-    limits.wrench_box = load.spec()?.wrench_box()?;
-    Ok(CheckOptions {
-        load: load.load_or(ExternalLoad::paper())?,
-        statics: load.statics()?,
-        limits,
-    })
-}
-
 pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
     let request = CheckRequest {
         model: model.spec()?,
@@ -458,13 +179,12 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
         builds: a.builds,
         series: a.series,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
     }
     let bar =
         super::progress::Progress::delayed(0, "check", a.json, std::time::Duration::from_secs(1));
-    let answer = request.run(&|k, n| bar.set_of(k as u64, n as u64))?;
-    bar.finish();
+    let answer = bar.run(&request)?;
     for n in &answer.notes {
         eprintln!("note: {n}");
     }
@@ -495,7 +215,12 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
         extrapolate: a.extrapolate,
         series: a.series,
     };
-    let report = request.run_with_series()?;
+    // The series are kept for the files; the JSON shows them only when asked for.
+    let report = TrackRequest {
+        series: true,
+        ..request.clone()
+    }
+    .run(&RunContext::new())?;
     let m = request.model.model()?;
     let samples = report.times.len();
     if let Some(path) = &a.out {
@@ -610,7 +335,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
         name: a.name.clone(),
         controller_config: a.controller_config,
     };
-    if super::print_request(&request)? {
+    if super::args::print_request(&request)? {
         return Ok(0);
     }
     let prepared = request.prepare()?;

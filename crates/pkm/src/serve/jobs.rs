@@ -10,6 +10,7 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use pkm_core::error::{Error, RequestError, Result};
 use pkm_core::interrupt::CancelToken;
+use pkm_core::request::{AnyQuestion, Progress, RunContext};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -25,10 +26,8 @@ pub const MAX_JOBS: usize = 16;
 /// What a computation says while it runs, and how it ends.
 #[derive(Debug)]
 pub enum Update {
-    /// `(done, total)` (total 0 when unknown).
-    Progress(usize, usize),
-    /// A stage's `(stage, done, total)`: its total known when it begins (the study's).
-    Stage(&'static str, usize, usize),
+    /// How far it has come (a stage's total known when the stage begins).
+    Progress(Progress),
     /// A line to show before the answer (e.g. what certify's box budget allows).
     Note(String),
     /// The answer.
@@ -36,9 +35,6 @@ pub enum Update {
     /// The error that ended it ([`Error::Interrupted`] when cancelled).
     Failed(Error),
 }
-
-/// Where a computation's updates go.
-pub type Updates = mpsc::UnboundedSender<Update>;
 
 /// A job started through the jobs API.
 struct JobEntry {
@@ -51,8 +47,9 @@ pub struct Runner {
     long: Arc<Semaphore>,
     quick: Arc<Semaphore>,
     waiting: AtomicUsize,
-    /// The tokens of the long jobs running (what `POST /api/cancel` stops).
-    running_long: Mutex<HashMap<u64, CancelToken>>,
+    /// The tokens of the jobs running, and whether each is long (what `POST /api/cancel`
+    /// stops).
+    running: Mutex<HashMap<u64, (CancelToken, bool)>>,
     jobs: Mutex<HashMap<String, JobEntry>>,
     next: AtomicUsize,
 }
@@ -65,21 +62,13 @@ pub struct Started {
     pub token: CancelToken,
 }
 
-/// Whether a question is long (one at a time).
-pub fn is_long(question: &str) -> bool {
-    matches!(
-        question,
-        "certify" | "optimize" | "holes" | "plan" | "study"
-    )
-}
-
 impl Default for Runner {
     fn default() -> Self {
         Runner {
             long: Arc::new(Semaphore::new(1)),
             quick: Arc::new(Semaphore::new(QUICK_AT_ONCE)),
             waiting: AtomicUsize::new(0),
-            running_long: Mutex::new(HashMap::new()),
+            running: Mutex::new(HashMap::new()),
             jobs: Mutex::new(HashMap::new()),
             next: AtomicUsize::new(1),
         }
@@ -87,13 +76,17 @@ impl Default for Runner {
 }
 
 impl Runner {
-    async fn place(&self, question: &str) -> std::result::Result<OwnedSemaphorePermit, Response> {
-        if is_long(question) {
+    async fn place(
+        &self,
+        question: &dyn AnyQuestion,
+    ) -> std::result::Result<OwnedSemaphorePermit, Response> {
+        let name = question.name();
+        if question.long() {
             return self.long.clone().try_acquire_owned().map_err(|_| {
                 error(
                     StatusCode::CONFLICT,
                     "question",
-                    question,
+                    name,
                     "another long computation is running: wait for it, or cancel it (DELETE \
                      /api/jobs/{id}, or POST /api/cancel)",
                 )
@@ -107,7 +100,7 @@ impl Runner {
             let mut r = error(
                 StatusCode::SERVICE_UNAVAILABLE,
                 "question",
-                question,
+                name,
                 format!(
                     "{QUICK_AT_ONCE} questions are being answered and {QUICK_WAITING} wait: try \
                      again in a second"
@@ -132,30 +125,33 @@ impl Runner {
     /// Start `question` on `body`: refused (409/503) when it has no place.
     pub async fn start(
         self: &Arc<Self>,
-        question: &str,
+        question: &'static dyn AnyQuestion,
         body: axum::body::Bytes,
     ) -> std::result::Result<Started, Response> {
         let permit = self.place(question).await?;
         let token = CancelToken::new();
-        let long = is_long(question);
+        let long = question.long();
         let key = self.next.fetch_add(1, Ordering::Relaxed) as u64;
-        if long {
-            lock(&self.running_long).insert(key, token.clone());
-        }
+        lock(&self.running).insert(key, (token.clone(), long));
         let (tx, rx) = mpsc::unbounded_channel();
-        let (q, watched, runner) = (question.to_string(), token.clone(), self.clone());
+        let (watched, runner) = (token.clone(), self.clone());
         tokio::task::spawn_blocking(move || {
             // Long jobs use every core; quick ones two threads, so that a check stays quick
             // beside a long job.
             let threads = if long { 0 } else { 2 };
-            let result = pkm_core::interrupt::run_cancellable(&watched, threads, || {
-                super::answer(&q, &body, &tx)
-            })
-            .and_then(|r| r);
+            let on_progress = |p: Progress| {
+                let _ = tx.send(Update::Progress(p));
+            };
+            let on_note = |n: &str| {
+                let _ = tx.send(Update::Note(n.to_string()));
+            };
+            let cx = RunContext::new()
+                .on_progress(&on_progress)
+                .on_note(&on_note)
+                .cancelled_by(watched, threads);
+            let result = question.answer_json(&body, &cx);
             // The place is free before the client hears the end: it may ask again at once.
-            if long {
-                lock(&runner.running_long).remove(&key);
-            }
+            lock(&runner.running).remove(&key);
             drop(permit);
             let _ = tx.send(match result {
                 Ok(v) => Update::Answer(v),
@@ -165,19 +161,27 @@ impl Runner {
         Ok(Started { updates: rx, token })
     }
 
-    /// Stop every long job running; how many there were.
-    pub fn cancel_long(&self) -> usize {
-        let running = lock(&self.running_long);
-        for t in running.values() {
+    /// Stop every job running (the server is shutting down).
+    pub fn cancel_all(&self) {
+        for (t, _) in lock(&self.running).values() {
             t.cancel();
         }
-        running.len()
+    }
+
+    /// Stop every long job running; how many there were.
+    pub fn cancel_long(&self) -> usize {
+        let running = lock(&self.running);
+        let long: Vec<_> = running.values().filter(|(_, long)| *long).collect();
+        for (t, _) in &long {
+            t.cancel();
+        }
+        long.len()
     }
 
     /// Start a job kept under an id for `GET /api/jobs/{id}/events`.
     pub async fn start_job(
         self: &Arc<Self>,
-        question: &str,
+        question: &'static dyn AnyQuestion,
         body: axum::body::Bytes,
     ) -> std::result::Result<String, Response> {
         if lock(&self.jobs).len() >= MAX_JOBS {
@@ -308,7 +312,7 @@ pub async fn outcome(mut updates: mpsc::UnboundedReceiver<Update>) -> Result<ser
         match u {
             Update::Answer(v) => return Ok(v),
             Update::Failed(e) => return Err(e),
-            Update::Progress(..) | Update::Stage(..) | Update::Note(_) => {}
+            Update::Progress(_) | Update::Note(_) => {}
         }
     }
     Err(Error::Output(

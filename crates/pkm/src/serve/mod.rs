@@ -3,7 +3,8 @@
 //!
 //! - `GET /` the page (HTML, JS and CSS embedded in the binary; nothing fetched), once the launch
 //!   link `/?token=…` has set the page's cookie;
-//! - `GET /api/info` the robots, their layouts and the built-in exercises;
+//! - `GET /api/info` the robots, their layouts, the built-in exercises and the questions;
+//! - `GET /api/schema` the JSON Schema of every question's request and answer, keyed by name;
 //! - `POST /api/<question>` with the core's request JSON (`pkm <command> … --print-request`)
 //!   answers exactly the JSON `pkm <command> … --json` prints; with `?stream=1` the answer comes
 //!   as server-sent events: `progress` (`{"done", "total"}`), `note` (`{"note"}`: e.g. what
@@ -37,16 +38,12 @@ use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use guard::error;
-use jobs::{error_of, CancelOnDrop, Runner, Update, Updates};
+use jobs::{error_of, CancelOnDrop, Runner, Update};
 use pkm_core::error::{Error, RequestError, Result};
-use pkm_core::request::{
-    CalibrateRequest, CertifyRequest, CheckRequest, ExerciseRequest, ExportRequest, FkAnswer,
-    FkRequest, HolesReply, HolesRequest, OptimizeRequest, PlanRequest, PoseRequest, SessionRequest,
-    StudyRequest,
-};
+use pkm_core::request::{from_json as parse, AnyQuestion};
+use pkm_report::questions::ALL_QUESTIONS;
 use serde::{Deserialize, Serialize};
 use std::net::{IpAddr, SocketAddr};
-use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -92,22 +89,6 @@ pub struct ServeArgs {
     pub timeout: u64,
 }
 
-/// The questions the API answers.
-const QUESTIONS: [&str; 12] = [
-    "pose",
-    "fk",
-    "check",
-    "exercise",
-    "export",
-    "certify",
-    "optimize",
-    "holes",
-    "plan",
-    "study",
-    "session",
-    "calibrate",
-];
-
 /// Shared state: the jobs and how long a body may take.
 struct Shared {
     runner: Arc<Runner>,
@@ -117,9 +98,9 @@ struct Shared {
 type AppState = Arc<Shared>;
 
 /// The router behind `guard`.
-fn router(guard: guard::Guard, body_timeout: Duration) -> Router {
+fn router(guard: guard::Guard, body_timeout: Duration, runner: Arc<Runner>) -> Router {
     let state = Arc::new(Shared {
-        runner: Arc::new(Runner::default()),
+        runner,
         body_timeout,
     });
     Router::new()
@@ -134,9 +115,12 @@ fn router(guard: guard::Guard, body_timeout: Duration) -> Router {
             }),
         )
         .route("/api/info", get(info))
+        .route(
+            "/api/schema",
+            get(|| async { Json(pkm_report::questions::schema_document()) }),
+        )
         .route("/api/cancel", post(cancel))
         .route("/api/read", post(read_file))
-        .route("/api/report", post(report_page))
         // POST names a question, DELETE a job's id.
         .route("/api/jobs/{name}", post(start_job).delete(delete_job))
         .route("/api/jobs/{id}/events", get(job_events))
@@ -178,11 +162,21 @@ struct RobotInfo {
 }
 
 #[derive(Serialize)]
+struct QuestionInfo {
+    name: &'static str,
+    summary: &'static str,
+    long: bool,
+}
+
+#[derive(Serialize)]
 struct Info {
     version: &'static str,
-    questions: [&'static str; 12],
+    /// The questions' names, in order.
+    questions: Vec<&'static str>,
     /// The questions that run one at a time.
     long_questions: Vec<&'static str>,
+    /// Each question: its name, what it answers, whether it is long.
+    question_list: Vec<QuestionInfo>,
     max_body_bytes: usize,
     robots: Vec<RobotInfo>,
     exercises: Vec<(String, String, f64)>,
@@ -230,8 +224,20 @@ async fn info() -> Response {
         .collect();
     Json(Info {
         version: env!("CARGO_PKG_VERSION"),
-        questions: QUESTIONS,
-        long_questions: QUESTIONS.into_iter().filter(|q| jobs::is_long(q)).collect(),
+        questions: ALL_QUESTIONS.iter().map(|q| q.name()).collect(),
+        long_questions: ALL_QUESTIONS
+            .iter()
+            .filter(|q| q.long())
+            .map(|q| q.name())
+            .collect(),
+        question_list: ALL_QUESTIONS
+            .iter()
+            .map(|q| QuestionInfo {
+                name: q.name(),
+                summary: q.summary(),
+                long: q.long(),
+            })
+            .collect(),
         max_body_bytes: MAX_BODY_BYTES,
         robots,
         exercises,
@@ -241,7 +247,7 @@ async fn info() -> Response {
 
 /// A question asked with GET: 405 for a question (it takes a POSTed request), 404 otherwise.
 async fn not_posted(Path(q): Path<String>) -> Response {
-    if QUESTIONS.contains(&q.as_str()) {
+    if pkm_report::questions::question(&q).is_some() {
         error(
             StatusCode::METHOD_NOT_ALLOWED,
             "method",
@@ -435,32 +441,6 @@ async fn read_file(State(state): State<AppState>, headers: HeaderMap, body: Body
     }
 }
 
-/// The HTML report of exercises on a layout (`pkm report`'s page, its figures inline), for a
-/// download: `{"html": …}`.
-fn report_html(body: &[u8]) -> Result<serde_json::Value> {
-    let request = parse::<pkm_core::request::ReportRequest>(body)?;
-    let (model, exercises, options) = request.prepare()?;
-    let report = pkm_report::sections::exercises_report(
-        &request.layouts(&model)?,
-        &exercises,
-        &options,
-        &|| {},
-    )?;
-    Ok(serde_json::json!({ "html": pkm_report::html::render(&report) }))
-}
-
-async fn report_page(State(state): State<AppState>, headers: HeaderMap, body: Body) -> Response {
-    let body = match read_body(&headers, body, state.body_timeout, false).await {
-        Ok(b) => b,
-        Err(r) => return r,
-    };
-    match tokio::task::spawn_blocking(move || report_html(&body)).await {
-        Ok(Ok(v)) => Json(v).into_response(),
-        Ok(Err(e)) => failure(&e),
-        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, "", "", e.to_string()),
-    }
-}
-
 /// `POST /api/cancel`: stop the long computations running now (none later).
 async fn cancel(State(state): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     if let Err(r) = read_body(&headers, body, state.body_timeout, true).await {
@@ -491,118 +471,6 @@ fn wants_stream(p: &StreamParam) -> std::result::Result<bool, Response> {
     }
 }
 
-/// Parse a request body, naming the field that is wrong by its path (`limits.tolerance`).
-fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T> {
-    let mut de = serde_json::Deserializer::from_slice(body);
-    serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        let field = match inner.classify() {
-            serde_json::error::Category::Data if path != "." => path,
-            serde_json::error::Category::Data => "request".to_string(),
-            _ => "body".to_string(),
-        };
-        Error::Request(RequestError::new(&field, "", inner.to_string()))
-    })
-}
-
-fn json_of<T: Serialize>(v: &T) -> Result<serde_json::Value> {
-    serde_json::to_value(v).map_err(|e| Error::Output(format!("cannot write JSON: {e}")))
-}
-
-/// Answer `question` for `body`, reporting progress: the JSON the CLI prints.
-pub fn answer(question: &str, body: &[u8], progress: &Updates) -> Result<serde_json::Value> {
-    let tick = |d: usize, t: usize| {
-        let _ = progress.send(Update::Progress(d, t));
-    };
-    match question {
-        "pose" => json_of(&parse::<PoseRequest>(body)?.run()?),
-        "session" => json_of(&parse::<SessionRequest>(body)?.run()?),
-        "calibrate" => json_of(&parse::<CalibrateRequest>(body)?.run()?),
-        "fk" => match parse::<FkRequest>(body)?.run()? {
-            FkAnswer::One(r) => json_of(&r),
-            FkAnswer::All(all) => json_of(&all),
-        },
-        "check" => json_of(&parse::<CheckRequest>(body)?.run(&tick)?),
-        "exercise" => json_of(&parse::<ExerciseRequest>(body)?.run(&tick)?),
-        "certify" => {
-            let request = parse::<CertifyRequest>(body)?;
-            request.validate()?;
-            if let Some(note) = request.budget_note()? {
-                let _ = progress.send(Update::Note(note));
-            }
-            json_of(&request.run_with(&|p| tick(p.pieces_done, p.pieces))?)
-        }
-        "export" => {
-            // The files come back in the answer (for a download); nothing is written here.
-            let p = parse::<ExportRequest>(body)?.prepare()?;
-            let name = pkm_report::export::file_stem(
-                &p.name
-                    .clone()
-                    .unwrap_or_else(|| format!("{}_{}", p.trajectory.name(), p.model.label())),
-            );
-            let (mut outcome, mut files) = pkm_report::export::export_contents(
-                &p.model,
-                &p.trajectory,
-                p.rate_hz,
-                &p.options,
-                p.tolerance.as_ref(),
-                std::path::Path::new(""),
-                &name,
-            )?;
-            if p.controller_config && outcome.reason.is_none() {
-                pkm_report::export::add_controller_config(
-                    &mut outcome,
-                    &mut files,
-                    &p.model,
-                    std::path::Path::new(""),
-                    &name,
-                )?;
-            }
-            let mut v = json_of(&outcome)?;
-            let files: serde_json::Map<String, serde_json::Value> = files
-                .into_iter()
-                .map(|(path, bytes)| {
-                    (
-                        path.display().to_string(),
-                        serde_json::Value::String(String::from_utf8_lossy(&bytes).into_owned()),
-                    )
-                })
-                .collect();
-            v["files"] = serde_json::Value::Object(files);
-            Ok(v)
-        }
-        "optimize" => {
-            let r: OptimizeRequest = parse(body)?;
-            let total = r.total()?;
-            let done = std::sync::atomic::AtomicUsize::new(0);
-            json_of(&r.run(&|| {
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                tick(d, total);
-            })?)
-        }
-        "holes" => match parse::<HolesRequest>(body)?.run(&|d, t| tick(d, t))? {
-            HolesReply::Best(b) => json_of(&b),
-            HolesReply::Suggest(s) => json_of(&s),
-        },
-        "plan" => {
-            let r: PlanRequest = parse(body)?;
-            json_of(&r.run(&|k| tick(k, 0))?)
-        }
-        "study" => {
-            let r: StudyRequest = parse(body)?;
-            json_of(&r.run(&|p| {
-                let _ = progress.send(Update::Stage(p.stage, p.done, p.total));
-            })?)
-        }
-        q => Err(Error::Request(RequestError::new(
-            "question",
-            q,
-            format!("not a question: expected one of {}", QUESTIONS.join(", ")),
-        ))),
-    }
-}
-
 /// 413 with the cap.
 fn too_large() -> Response {
     error(
@@ -614,12 +482,18 @@ fn too_large() -> Response {
 }
 
 fn not_a_question(q: &str) -> Response {
+    let names: Vec<_> = ALL_QUESTIONS.iter().map(|q| q.name()).collect();
     error(
         StatusCode::NOT_FOUND,
         "question",
         q,
-        format!("not a question: expected one of {}", QUESTIONS.join(", ")),
+        format!("not a question: expected one of {}", names.join(", ")),
     )
+}
+
+/// The question named `q`, or the 404 naming those there are.
+fn question_named(q: &str) -> std::result::Result<&'static dyn AnyQuestion, Response> {
+    pkm_report::questions::question(q).ok_or_else(|| not_a_question(q))
 }
 
 async fn question(
@@ -629,9 +503,10 @@ async fn question(
     headers: HeaderMap,
     body: Body,
 ) -> Response {
-    if !QUESTIONS.contains(&q.as_str()) {
-        return not_a_question(&q);
-    }
+    let q = match question_named(&q) {
+        Ok(q) => q,
+        Err(r) => return r,
+    };
     let stream = match wants_stream(&params) {
         Ok(s) => s,
         Err(r) => return r,
@@ -640,7 +515,7 @@ async fn question(
         Ok(b) => b,
         Err(r) => return r,
     };
-    let started = match state.runner.start(&q, body).await {
+    let started = match state.runner.start(q, body).await {
         Ok(s) => s,
         Err(r) => return r,
     };
@@ -670,16 +545,10 @@ fn event_stream(
             guard.as_ref()?;
             let update = rx.recv().await;
             let (ev, last) = match update {
-                Some(Update::Progress(d, t)) => (
+                Some(Update::Progress(p)) => (
                     Event::default()
                         .event("progress")
-                        .data(format!("{{\"done\":{d},\"total\":{t}}}")),
-                    false,
-                ),
-                Some(Update::Stage(stage, d, t)) => (
-                    Event::default().event("progress").data(
-                        serde_json::json!({ "stage": stage, "done": d, "total": t }).to_string(),
-                    ),
+                        .data(serde_json::to_string(&p).unwrap_or_default()),
                     false,
                 ),
                 Some(Update::Note(n)) => (
@@ -737,14 +606,15 @@ async fn start_job(
     headers: HeaderMap,
     body: Body,
 ) -> Response {
-    if !QUESTIONS.contains(&q.as_str()) {
-        return not_a_question(&q);
-    }
+    let question = match question_named(&q) {
+        Ok(q) => q,
+        Err(r) => return r,
+    };
     let body = match read_body(&headers, body, state.body_timeout, false).await {
         Ok(b) => b,
         Err(r) => return r,
     };
-    match state.runner.start_job(&q, body).await {
+    match state.runner.start_job(question, body).await {
         Ok(id) => (
             StatusCode::ACCEPTED,
             Json(serde_json::json!({
@@ -840,6 +710,8 @@ pub fn serve_cmd(a: &ServeArgs) -> Result<i32> {
         .enable_all()
         .build()
         .map_err(|e| Error::Output(format!("cannot start the server's runtime: {e}")))?;
+    let runner = Arc::new(Runner::default());
+    let jobs = runner.clone();
     let served = runtime.block_on(async move {
         let addr = SocketAddr::new(ip, a.port);
         let listener = tokio::net::TcpListener::bind(addr)
@@ -861,11 +733,11 @@ pub fn serve_cmd(a: &ServeArgs) -> Result<i32> {
         if a.open {
             open_browser(&url);
         }
-        let app = router(guard::Guard::new(token, ip, local.port()), timeout);
+        let app = router(guard::Guard::new(token, ip, local.port()), timeout, jobs);
         accept_loop(listener, app, timeout).await
     });
     // Stop what still runs, and do not wait long for it.
-    pkm_core::interrupt::request();
+    runner.cancel_all();
     runtime.shutdown_timeout(Duration::from_secs(1));
     served?;
     Ok(0)
@@ -941,6 +813,7 @@ mod tests {
         router(
             guard::Guard::new("t0k".into(), IpAddr::from([127, 0, 0, 1]), 8754),
             Duration::from_secs(5),
+            Arc::new(Runner::default()),
         )
     }
 
@@ -1106,6 +979,56 @@ mod tests {
         assert!(page.as_str().unwrap().contains("pkm designer"));
         let (s, _, _) = send("GET", "/", &[("host", HOST)], "").await;
         assert_eq!(s, StatusCode::UNAUTHORIZED);
+    }
+
+    #[tokio::test]
+    async fn the_schema_lists_every_question_and_info_derives_from_the_same_list() {
+        let ok = [("host", HOST), AUTH];
+        let (s, _, schema) = send("GET", "/api/schema", &ok, "").await;
+        assert_eq!(s, StatusCode::OK);
+        let (_, _, info) = send("GET", "/api/info", &ok, "").await;
+        let names: Vec<&str> = info["questions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|q| q.as_str().unwrap())
+            .collect();
+        assert_eq!(names.len(), 14);
+        for q in &names {
+            let props = schema[q]["request"]["properties"].as_object();
+            assert!(props.is_some_and(|p| !p.is_empty()), "{q}");
+            // Every question listed is answered: a field it does not have is refused by name.
+            let (s, _, v) = send(
+                "POST",
+                &format!("/api/{q}"),
+                &[("host", HOST), AUTH, JSON],
+                r#"{"no_such_field": 1}"#,
+            )
+            .await;
+            assert_eq!(s.as_u16(), 400, "{q}: {v}");
+            assert!(
+                v["reason"].as_str().unwrap().contains("no_such_field"),
+                "{q}: {v}"
+            );
+        }
+        let long: Vec<&str> = info["long_questions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|q| q.as_str().unwrap())
+            .collect();
+        assert_eq!(long, ["certify", "optimize", "holes", "plan", "study"]);
+        for q in info["question_list"].as_array().unwrap() {
+            let name = q["name"].as_str().unwrap();
+            assert_eq!(
+                q["long"].as_bool(),
+                schema[name]["long"].as_bool(),
+                "{name}"
+            );
+            assert_eq!(q["summary"], schema[name]["summary"], "{name}");
+        }
+        let (s, _, v) = send("POST", "/api/schema", &[("host", HOST), AUTH, JSON], "{}").await;
+        assert_eq!(s.as_u16(), 405, "{v}");
     }
 
     #[tokio::test]

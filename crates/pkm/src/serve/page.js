@@ -78,6 +78,45 @@ async function readLab(input) {
   try { return await post("read", { kind: "lab", name, files, robot: robotSpec() }); }
   catch (e) { $("job").textContent = `${name}: ${e.message}`; return null; }
 }
+// Any question, its request edited as JSON: its fields and their descriptions come from the
+// question's schema, so every field of every request is reachable from the page.
+let schemas = null;
+async function schemaOf(q) {
+  if (!schemas) schemas = await (await fetch("/api/schema")).json();
+  return schemas[q];
+}
+async function askFields() {
+  const q = $("ask-q").value, s = await schemaOf(q);
+  const props = s.request.properties || {};
+  $("ask-fields").replaceChildren(...Object.entries(props).map(([name, p]) => {
+    const d = document.createElement("div");
+    d.textContent = `${name}: ${(p.description || "").split("\n")[0]}`;
+    return d;
+  }));
+  $("ask-q").title = s.summary;
+}
+// The form's parts, by the request field they fill.
+function fromForm(props) {
+  const parts = { model: model, exercise: exercise, load: load, limits: limits, robot: robotSpec, exercises: () => [exercise()] };
+  const r = {};
+  for (const name of Object.keys(props)) if (parts[name]) { const v = parts[name](); if (v !== undefined) r[name] = v; }
+  return r;
+}
+async function askRun() {
+  const q = $("ask-q").value;
+  let body;
+  try { body = JSON.parse($("ask-body").value || "{}"); }
+  catch (e) { $("ask-verdict").textContent = `request: not JSON (${e.message})`; $("ask-out").textContent = ""; return; }
+  $("ask-verdict").textContent = `${q}: asking…`; $("ask-out").textContent = "";
+  try {
+    const a = await post(q, body);
+    const verdict = a.verdict ? (typeof a.verdict === "string" ? a.verdict : JSON.stringify(a.verdict)) : ("usable" in a ? (a.usable ? "usable" : "not usable") : "answered");
+    const why = a.reason ? ` — ${a.reason.text || a.reason}` : "";
+    $("ask-verdict").textContent = `${q}: ${verdict}${why}`;
+    const text = JSON.stringify(a, null, 1);
+    $("ask-out").textContent = text.length > 20000 ? text.slice(0, 20000) + "\n… (" + text.length + " characters)" : text;
+  } catch (e) { $("ask-verdict").textContent = `${q}: ${e.message}`; }
+}
 function checkRequest() {
   return { model: model(), exercise: exercise(), load: load(), limits: limits(), series: 800 };
 }
@@ -446,6 +485,14 @@ async function init() {
       download("report.html", r.html); $("job").textContent = "report.html";
     } catch (err) { $("job").textContent = `report: ${err.message}`; }
   });
+  for (const q of info.questions) $("ask-q").add(new Option(q, q));
+  $("ask-q").value = "check";
+  $("ask-q").addEventListener("change", () => askFields().catch((e) => { $("ask-verdict").textContent = e.message; }));
+  $("ask-fill").addEventListener("click", async () => {
+    const s = await schemaOf($("ask-q").value);
+    $("ask-body").value = JSON.stringify(fromForm(s.request.properties || {}), null, 1);
+  });
+  $("ask-run").addEventListener("click", askRun);
   $("dl-request").addEventListener("click", () => download("check_request.json", JSON.stringify(checkRequest(), null, 2)));
   $("dl-geometry").addEventListener("click", () => {
     const g = values(), names = ["R1_m", "R2_m", "R3_m", "R4_m", "beta2_deg", "beta3_deg", "r1_m", "r2_m", "r3_m", "alpha2_deg", "alpha3_deg"];

@@ -443,3 +443,49 @@ def test_the_lab_robot_offers_its_own_exercises_and_each_runs_on_cf1(server, bro
         wait_for_check(d, n)
         assert d.find_element(By.ID, "verdict").text == "FEASIBLE", name
     assert script_errors(d) == []
+
+
+def test_any_question_reaches_every_request_field_and_answers_as_the_cli(server, browser):
+    """The page's "Any question" lists every question of `GET /api/schema` and, for each, every
+    field of its request (from the schema, not restated); a bad field is named by its path, an
+    infeasible layout answers the CLI's verdict and reason; the console stays clean."""
+    d = browser
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    script_errors(d)
+    schema = json.load(urllib.request.urlopen(api(server, "/api/schema")))
+    menu = Select(d.find_element(By.ID, "ask-q"))
+    info = json.load(urllib.request.urlopen(api(server, "/api/info")))
+    assert [o.get_attribute("value") for o in menu.options] == info["questions"]
+    assert sorted(info["questions"]) == sorted(schema)
+    d.find_element(By.CSS_SELECTOR, "#ask-fields").find_element(By.XPATH, "..").find_element(By.TAG_NAME, "summary").click()
+    for q, entry in schema.items():
+        set_number(d, "ask-q", q)
+        fields = list(entry["request"]["properties"])
+        WebDriverWait(d, 10).until(
+            lambda d: [t.split(":")[0] for t in d.find_element(By.ID, "ask-fields").text.split("\n")] == fields)
+    # From the form: the check request the page's own form makes.
+    set_number(d, "ask-q", "check")
+    d.find_element(By.ID, "ask-fill").click()
+    WebDriverWait(d, 10).until(lambda d: d.find_element(By.ID, "ask-body").get_attribute("value").startswith("{"))
+    filled = json.loads(d.find_element(By.ID, "ask-body").get_attribute("value"))
+    assert {"model", "exercise", "limits"} <= set(filled)
+
+    def ask(body):
+        box = d.find_element(By.ID, "ask-body")
+        d.execute_script("arguments[0].value = arguments[1];", box, body)
+        d.find_element(By.ID, "ask-run").click()
+        WebDriverWait(d, 60).until(lambda d: "asking" not in d.find_element(By.ID, "ask-verdict").text
+                                   and d.find_element(By.ID, "ask-verdict").text)
+        return d.find_element(By.ID, "ask-verdict").text
+
+    assert "limits.tolerance" in ask('{"exercise": {"name": "tr1"}, "limits": {"tolerance": "x"}}')
+    assert "not JSON" in ask('{"exercise": ')
+    c = cli("--geometry", "cf0", "check", "tr1", "--json", code=1)
+    shown = ask('{"model": {"geometry": "cf0"}, "exercise": {"name": "tr1"}}')
+    assert shown == f"check: {c['verdict']} — {c['reason']['text']}", shown
+    assert json.loads(d.find_element(By.ID, "ask-out").text)["reason"] == c["reason"]
+    errors = script_errors(d)
+    # The one 400 asked for (the bad tolerance) is the browser's network log, not a script error.
+    assert [e for e in errors if e["source"] != "network"] == []
+    assert [e["message"].split(" - ")[0].rsplit("/", 1)[-1] for e in errors] == ["check"], errors

@@ -11,7 +11,7 @@ use crate::robot::{Geometry, NamedDesign};
 use serde::{Deserialize, Serialize};
 
 /// A violated constraint of the best attempt.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(into = "ViolationJson", from = "ViolationJson")]
 pub struct Violation {
     /// Time of the constraint point (s).
@@ -24,7 +24,7 @@ pub struct Violation {
 
 /// JSON shape of a violation: `constraint` is the description people read, `constraint_kind`
 /// the typed kind programs read.
-#[derive(Serialize, Deserialize)]
+#[derive(Serialize, Deserialize, schemars::JsonSchema)]
 struct ViolationJson {
     t: f64,
     constraint: String,
@@ -54,7 +54,7 @@ impl From<ViolationJson> for Violation {
 }
 
 /// How sure an answer is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Confidence {
     /// Local solves run to convergence that ended feasible.
     pub local_answers: usize,
@@ -67,7 +67,7 @@ pub struct Confidence {
 }
 
 /// A distinct layout near the best.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Alternative {
     /// The layout (its 11 numbers).
     pub geometry: Geometry,
@@ -85,7 +85,7 @@ pub struct Alternative {
 }
 
 /// Answers over several seeds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SeedSpread {
     /// The seeds run.
     pub seeds: Vec<u32>,
@@ -97,7 +97,7 @@ pub struct SeedSpread {
 }
 
 /// The outcome of [`crate::design::optimize()`].
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct OptimizeOutcome {
     /// The exercise's name.
     pub exercise: String,

@@ -24,7 +24,7 @@ pub const MAX_VIA_POINTS: usize = 10_000;
 
 /// What is asked, beside the exercise and the design space: the via points p, the limits, the
 /// load and the build tolerance the layout must keep them under.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ProblemSettings {
     /// Number of via points p (the paper's 11).
     pub via: usize,
@@ -58,7 +58,7 @@ impl Default for ProblemSettings {
 
 /// How the search runs: starts, screening and polishing, refinement, basin hops, the local
 /// solver.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MultistartSettings {
     /// The start layout (the paper's: CF0), always the first start.
     pub start: Geometry,
@@ -127,7 +127,7 @@ impl Default for MultistartSettings {
 
 /// How an answer is verified: rounds on the dense grid, rounds over the builds within the
 /// tolerance, the interval certificate.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct VerificationSettings {
     /// Dense verification step (s).
     pub dense_dt: f64,
@@ -162,7 +162,7 @@ impl Default for VerificationSettings {
 }
 
 /// Which near-best layouts are reported beside the answer.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct AlternativeSettings {
     /// Alternatives reported, at most.
     #[serde(rename = "alternatives", default = "default_alternatives")]
@@ -190,7 +190,7 @@ impl Default for AlternativeSettings {
 }
 
 /// Settings of one optimization.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct OptimizeOptions {
     /// What is asked.
     #[serde(flatten)]
