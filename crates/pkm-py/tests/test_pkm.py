@@ -586,17 +586,17 @@ def test_calibrate_equals_the_cli_and_its_robot_loads(robot):
         pkm.calibrate(robot, cf1, [str(a)])
 
 
-QUESTIONS = {"pose", "fk", "check", "track", "exercise", "export", "certify", "optimize",
+QUESTIONS = {"pose", "fk", "check", "track", "exercise", "reach", "export", "certify", "optimize",
              "holes", "plan", "study", "session", "calibrate", "report"}
 
 
 def test_every_request_field_of_every_question_is_a_keyword():
     doc = pkm.schema()
     assert set(doc) == QUESTIONS
-    # The one required field (an exercise's prescription), given as the CLI gives it.
+    # The one required field (an exercise's or a reach's prescription), as the CLI gives it.
     leg = {"hip_m": [0.45, 1.214], "thigh_m": 0.45, "tibia_m": 0.396, "ankle_m": [0, 0, 0.118]}
-    base = {"exercise": {"prescription": {"kind": "knee-extension", "from_deg": 90, "to_deg": 80,
-                                          "patient": leg}}}
+    sweep = {"prescription": {"kind": "knee-extension", "from_deg": 90, "to_deg": 80, "patient": leg}}
+    base = {"exercise": sweep, "reach": sweep}
     given = 0
     for q, entry in doc.items():
         props = entry["request"]["properties"]

@@ -782,3 +782,163 @@ fn a_patient_made_from_height_fits_each_robot_at_its_home_pose() {
         "mass must be in [20, 250] kg, got -5",
     );
 }
+
+/// `pkm exercise reach` on the 5p's bored holes for a 1.75 m patient: the reach it answers is
+/// checked independently — the exercise to 0.5° short of it, written as a file, runs on a layout
+/// of the holes by `pkm holes`; 2° beyond it, none does (exit 1).
+#[test]
+fn the_reach_on_the_bored_holes_runs_short_of_it_and_not_beyond() {
+    let d = dir("reach");
+    let patient = d.join("p175.toml");
+    let pf = patient.to_str().unwrap();
+    let out = pkm(&[
+        "--robot", "upv-5p", "exercise", "patient", "--height", "1.75", "--out", pf,
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let base = ["--robot", "upv-5p", "exercise"];
+    let sweep = ["--from", "90", "--speed", "10", "--patient", pf];
+    let reach = pkm_json(
+        &[
+            &base[..],
+            &["reach", "knee-extension"],
+            &sweep,
+            &["--catalogue", "built", "--json"],
+        ]
+        .concat(),
+        0,
+    );
+    let r = reach["reach_deg"].as_f64().unwrap();
+    // Knee extension from 90° goes down: short of the reach is above it.
+    assert!(r < 90.0 && r > 0.0, "{reach}");
+    assert!(
+        reach["layout"].is_string() && reach["reason"].is_string(),
+        "{reach}"
+    );
+    assert_eq!(numbers(&reach["hip_m"]).len(), 2);
+    let fails = reach["fails_at_deg"].as_f64().unwrap();
+    assert!(fails < r && r - fails <= 0.25 + 1e-9, "{reach}");
+    let holes_exit = |to: f64| {
+        let file = d.join(format!("ke_{to}.toml"));
+        let f = file.to_str().unwrap();
+        let out = pkm(&[
+            &base[..],
+            &["knee-extension", "--to", &to.to_string()],
+            &sweep[..2],
+            &sweep[2..],
+            &["--out", f],
+        ]
+        .concat());
+        assert!(out.status.success(), "{out:?}");
+        pkm(&["--robot", "upv-5p", "holes", f, "--json"])
+            .status
+            .code()
+    };
+    assert_eq!(holes_exit(r + 0.5), Some(0), "{reach}");
+    assert_eq!(holes_exit(r - 2.0), Some(1), "{reach}");
+}
+
+/// Reach refuses what it cannot search, by flag, and answers "not even a step" with exit 1.
+#[test]
+fn reach_refuses_by_flag_and_answers_nothing_reachable_with_exit_1() {
+    let d = dir("reach-bad");
+    let patient = d.join("p.toml");
+    let pf = patient.to_str().unwrap();
+    assert!(
+        pkm(&["exercise", "patient", "--height", "1.75", "--out", pf])
+            .status
+            .success()
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "reach",
+            "targets",
+            "--from",
+            "90",
+            "--patient",
+            pf,
+        ],
+        2,
+        "knee-extension",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "reach",
+            "knee-extension",
+            "--from",
+            "90",
+            "--patient",
+            pf,
+            "--step",
+            "9",
+        ],
+        2,
+        "--step",
+    );
+    pkm_fails(
+        &[
+            "--geometry",
+            "cf1",
+            "exercise",
+            "reach",
+            "knee-extension",
+            "--from",
+            "90",
+            "--patient",
+            pf,
+            "--catalogue",
+            "built",
+        ],
+        2,
+        "--geometry",
+    );
+    pkm_fails(
+        &[
+            "exercise",
+            "reach",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "90",
+            "--patient",
+            pf,
+        ],
+        2,
+        "--to",
+    );
+    // A patient seated for the 5p on the 3UPS-RPU: its platform is out of reach from the
+    // start, so not even a step of the sweep runs — exit 1, with the check's own reason.
+    let high = d.join("p5.toml");
+    let hf = high.to_str().unwrap();
+    assert!(
+        pkm(&["--robot", "upv-5p", "exercise", "patient", "--height", "1.75", "--out", hf,])
+            .status
+            .success()
+    );
+    let v = pkm_json(
+        &[
+            "--geometry",
+            "cf1",
+            "exercise",
+            "reach",
+            "knee-extension",
+            "--from",
+            "90",
+            "--speed",
+            "10",
+            "--patient",
+            hf,
+            "--json",
+        ],
+        1,
+    );
+    assert!(v["reach_deg"].is_null(), "{v}");
+    assert_eq!(v["fails_at_deg"].as_f64(), Some(89.75), "{v}");
+    assert_eq!(v["trials"].as_array().unwrap().len(), 1, "{v}");
+    assert!(
+        v["reason"].as_str().unwrap().contains("leaves its stroke"),
+        "{v}"
+    );
+}

@@ -38,6 +38,7 @@ pub mod holes;
 pub mod optimize;
 pub mod pose;
 pub mod question;
+pub mod reach;
 pub mod session;
 pub mod spec;
 pub mod study;
@@ -61,6 +62,7 @@ pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MA
 pub use question::{
     from_json, listed, AnyQuestion, Listed, Progress, Question, RunContext, CORE_QUESTIONS,
 };
+pub use reach::{ReachAnswer, ReachRequest, ReachTrial, DEFAULT_REACH_STEP_DEG};
 pub use session::{SessionFile, SessionRequest};
 pub use spec::{
     catalogue_for, CatalogueSpec, CatalogueText, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec,

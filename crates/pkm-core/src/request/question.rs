@@ -246,12 +246,13 @@ fn inline_root(mut schema: serde_json::Value) -> serde_json::Value {
 
 /// The core's questions (the front ends add those answered with files or pages: `export`,
 /// `report`).
-pub static CORE_QUESTIONS: [&dyn AnyQuestion; 12] = [
+pub static CORE_QUESTIONS: [&dyn AnyQuestion; 13] = [
     &listed::<super::PoseRequest>(),
     &listed::<super::FkRequest>(),
     &listed::<super::CheckRequest>(),
     &listed::<super::TrackRequest>(),
     &listed::<super::ExerciseRequest>(),
+    &listed::<super::ReachRequest>(),
     &listed::<super::CertifyRequest>(),
     &listed::<super::OptimizeRequest>(),
     &listed::<super::HolesRequest>(),

@@ -8,7 +8,7 @@ use pkm_core::exercise::{
     inspect, Kind, Motion, Patient, PatientSource, Prescription, Side, EXAMPLE_PATIENT_TOML,
 };
 use pkm_core::feasibility::Profile;
-use pkm_core::request::{ExerciseAnswer, ExerciseRequest};
+use pkm_core::request::{ExerciseAnswer, ExerciseRequest, ReachRequest};
 use pkm_core::request::{Question, RunContext};
 use pkm_report::export::ExportOutcome;
 use serde::Serialize;
@@ -47,6 +47,11 @@ pub enum ExerciseCommand {
     /// Anterior drawer (Lachman-like): the tibia shifted anteriorly at a fixed knee angle while
     /// a force along the shift is ramped and held.
     Drawer(DrawerArgs),
+    /// How far this patient can go: the farthest end of a sweep from --from that the layout
+    /// (--geometry) runs, or with --catalogue any layout of those holes, within --step degrees;
+    /// the layout, the margins it keeps there and what stops it going further. Exit 1 when not
+    /// even a sweep of one step runs.
+    Reach(ReachArgs),
     /// Generate a prescription file (TOML with `kind = ...` and the patient).
     Run(RunArgs),
     /// The knee and hip angles and the thigh-length residual of any exercise for a patient.
@@ -235,6 +240,46 @@ pub struct InspectArgs {
     pub json: bool,
 }
 
+/// Arguments of `pkm exercise reach`.
+#[derive(Debug, Args)]
+pub struct ReachArgs {
+    /// The sweep.
+    #[arg(value_name = "KIND", value_parser = clap::builder::PossibleValuesParser::new(["knee-extension", "heel-slide", "tibial-rotation"]))]
+    pub kind: String,
+    /// The sweep's start: knee flexion, or the tibial rotation (internal positive), degrees.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub from: f64,
+    /// The farthest end to try (default full extension, 0°, for a knee extension; the knee's
+    /// flexion limit, 160°, for a heel slide; ±45° away from --from for a tibial rotation).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub to: Option<f64>,
+    /// A tibial rotation's fixed knee flexion (degrees).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub knee: Option<f64>,
+    #[command(flatten)]
+    pub pace: PaceArgs,
+    /// The patient file (`pkm exercise patient --height H` writes one).
+    #[arg(long, value_name = "FILE")]
+    pub patient: PathBuf,
+    /// Search every layout of these holes instead of the --geometry layout: `built` (the holes
+    /// the robot has) or a catalogue file.
+    #[arg(long, value_name = "built|FILE")]
+    pub catalogue: Option<String>,
+    /// The answer's resolution (degrees, default 0.25).
+    #[arg(long, value_name = "DEG")]
+    pub step: Option<f64>,
+    /// Samples per second of the exercises tried (default 100, the lab's controller).
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    pub rate: Option<f64>,
+    #[command(flatten)]
+    pub load: LoadArgs,
+    #[command(flatten)]
+    pub limits: LimitsArgs,
+    /// JSON output (`reach_deg`, `layout`, `hip_m`, `reason`, the margins and every end tried).
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// What to do with a generated exercise.
 #[derive(Debug, Args)]
 pub struct OutputArgs {
@@ -383,6 +428,7 @@ pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32
             p.hip_deg = a.hip;
             run_prescription(model, p, None, &a.output)
         }
+        ExerciseCommand::Reach(a) => reach_cmd(model, a),
         ExerciseCommand::Run(a) => {
             let text = pkm_core::files::read_text(&a.file)?;
             let source = a.file.display().to_string();
@@ -657,4 +703,82 @@ fn inspect_cmd(model: &ModelArgs, a: &InspectArgs) -> Result<i32> {
     }
     print_text(&pkm_report::text::inspection_text(&i, &patient))?;
     Ok(0)
+}
+
+fn reach_cmd(model: &ModelArgs, a: &ReachArgs) -> Result<i32> {
+    let kind: Kind = a.kind.parse()?;
+    let mut p = Prescription::new(kind);
+    p.from_deg = Some(a.from);
+    p.to_deg = a.to;
+    p.knee_deg = a.knee;
+    p.rate_hz = a.rate;
+    a.pace.apply(&mut p)?;
+    let patient = Patient::from_file(&a.patient).map_err(|e| e.context("--patient"))?;
+    p.patient = Some(PatientSource::Inline(Box::new(patient)));
+    if a.catalogue.is_some() {
+        // The holes' layouts are searched: a layout named too would be ignored.
+        super::args::refuse_layout_options(model, "exercise reach --catalogue")?;
+    }
+    let request = ReachRequest {
+        prescription: p,
+        model: model.spec()?,
+        catalogue: a.catalogue.as_deref().map(Into::into),
+        load: a.load.spec()?,
+        limits: a.limits.spec()?,
+        step_deg: a.step,
+    };
+    if super::args::print_request(&request)? {
+        return Ok(0);
+    }
+    let answer = super::progress::Progress::delayed(
+        0,
+        "ends tried",
+        a.json,
+        std::time::Duration::from_millis(500),
+    )
+    .run(&request)
+    .map_err(flag_message)?;
+    if a.json {
+        print_json(&answer)?;
+    } else {
+        let layout = answer.layout.as_deref().unwrap_or("none");
+        match answer.reach_deg {
+            Some(r) => outln!(
+                "{} from {}°: reaches {r:.2}° (layout: {layout}; tried up to {}°, within {}°)",
+                kind.as_str(),
+                answer.from_deg,
+                answer.limit_deg,
+                request
+                    .step_deg
+                    .unwrap_or(pkm_core::request::DEFAULT_REACH_STEP_DEG)
+            ),
+            None => outln!(
+                "{} from {}°: not even a sweep to {}° runs",
+                kind.as_str(),
+                answer.from_deg,
+                answer.fails_at_deg.unwrap_or(answer.from_deg)
+            ),
+        }
+        outln!(
+            "hip at x = {:.3} m, z = {:.3} m",
+            answer.hip_m[0],
+            answer.hip_m[1]
+        );
+        if let Some(m) = &answer.margins {
+            let least = |v: &[f64; 4]| v.iter().copied().fold(f64::INFINITY, f64::min);
+            outln!(
+                "margins there: stroke {:.1} mm, joint angle {:.1}°, min OTS {:.1}°, min |det Φx| \
+                 {:.4}, max |F| {:.1} N",
+                least(&m.stroke_mm),
+                least(&m.joint_angle_margin_deg),
+                m.min_ots_deg,
+                m.min_abs_det,
+                m.max_abs_force_n
+            );
+        }
+        if let (Some(at), Some(why)) = (answer.fails_at_deg, &answer.reason) {
+            outln!("at {at:.2}°: {why}");
+        }
+    }
+    Ok(if answer.reached() { 0 } else { 1 })
 }

@@ -9,6 +9,46 @@ use serde_json::Value;
 /// Request fields the command line does not take as flags, and why.
 const NOT_FLAGS: &[(&str, &str, &str)] = &[
     (
+        "reach",
+        "prescription.angles_deg",
+        "a targets field: refused for a sweep",
+    ),
+    (
+        "reach",
+        "prescription.start_deg",
+        "a targets field: refused for a sweep",
+    ),
+    (
+        "reach",
+        "prescription.return_to_start",
+        "a targets field: refused for a sweep",
+    ),
+    (
+        "reach",
+        "prescription.shift_mm",
+        "a drawer field: refused for a sweep",
+    ),
+    (
+        "reach",
+        "prescription.force_n",
+        "a drawer field: refused for a sweep",
+    ),
+    (
+        "reach",
+        "prescription.ramp_s",
+        "a drawer field: refused for a sweep",
+    ),
+    (
+        "reach",
+        "prescription.name",
+        "the exercises tried are not kept",
+    ),
+    (
+        "reach",
+        "prescription.description",
+        "the exercises tried are not kept",
+    ),
+    (
         "*",
         "model.robot",
         "--robot (a preset) or --robot-file (a robot TOML)",
@@ -99,8 +139,13 @@ fn walk(root: &Value, s: &Value, prefix: &str, out: &mut Vec<String>) {
 
 /// The commands a question is asked with: its own, or (exercise) the generators'.
 fn commands_of(root: &clap::Command, question: &str) -> Vec<clap::Command> {
+    // A question is a command, or a subcommand of one (`pkm exercise reach`).
     let c = root
         .find_subcommand(question)
+        .or_else(|| {
+            root.get_subcommands()
+                .find_map(|s| s.find_subcommand(question))
+        })
         .unwrap_or_else(|| panic!("no command for the question {question}"))
         .clone();
     if c.get_subcommands().next().is_some() {
@@ -121,6 +166,8 @@ fn names_of(cmd: &clap::Command) -> Vec<String> {
                 v.push(format!("--{l}"));
             }
             if a.is_positional() {
+                // A positional is matched by the field it fills (its id), whatever its display.
+                v.push(format!("id:{}", a.get_id()));
                 for n in a.get_value_names().unwrap_or_default() {
                     v.push(n.to_string());
                     v.push(format!("{n}..."));
@@ -157,7 +204,10 @@ fn every_request_field_is_reachable_from_the_command_line() {
             }
             checked += 1;
             let flag = super::flag_of(&f);
-            if !flag.split('/').any(|one| names.contains(&one.to_string())) {
+            let positional = format!("id:{}", f.rsplit('.').next().unwrap_or(&f));
+            if !flag.split('/').any(|one| names.contains(&one.to_string()))
+                && !names.contains(&positional)
+            {
                 missing.push(format!("{question}: {f} (looked for {flag})"));
             }
         }

@@ -993,7 +993,7 @@ mod tests {
             .iter()
             .map(|q| q.as_str().unwrap())
             .collect();
-        assert_eq!(names.len(), 14);
+        assert_eq!(names.len(), 15);
         for q in &names {
             let props = schema[q]["request"]["properties"].as_object();
             assert!(props.is_some_and(|p| !p.is_empty()), "{q}");
