@@ -183,7 +183,22 @@ async fn check(guard: &Guard, request: Request, next: Next) -> Response {
                 return locked(StatusCode::FORBIDDEN);
             }
             let cookie = format!("{COOKIE}={t}; HttpOnly; SameSite=Strict; Path=/");
-            let mut r = (StatusCode::SEE_OTHER, [(header::LOCATION, "/")]).into_response();
+            // The page's state in the link stays; the token goes.
+            let kept: Vec<&str> = request
+                .uri()
+                .query()
+                .unwrap_or("")
+                .split('&')
+                .filter(|kv| !kv.is_empty() && !kv.starts_with("token="))
+                .collect();
+            let location = if kept.is_empty() {
+                "/".to_string()
+            } else {
+                format!("/?{}", kept.join("&"))
+            };
+            let location =
+                HeaderValue::from_str(&location).unwrap_or(HeaderValue::from_static("/"));
+            let mut r = (StatusCode::SEE_OTHER, [(header::LOCATION, location)]).into_response();
             if let Ok(v) = HeaderValue::from_str(&cookie) {
                 r.headers_mut().insert(header::SET_COOKIE, v);
             }

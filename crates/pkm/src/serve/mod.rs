@@ -964,6 +964,17 @@ mod tests {
         // The launch link sets the cookie; the cookie opens the page.
         let (s, h, _) = send("GET", "/?token=t0k", &[("host", HOST)], "").await;
         assert_eq!(s, StatusCode::SEE_OTHER);
+        assert_eq!(h["location"], "/");
+        // A launch link with the page's state keeps the state and drops the token.
+        let (s, h2, _) = send(
+            "GET",
+            "/?exercise=tr5&token=t0k&geometry=cf1",
+            &[("host", HOST)],
+            "",
+        )
+        .await;
+        assert_eq!(s, StatusCode::SEE_OTHER);
+        assert_eq!(h2["location"], "/?exercise=tr5&geometry=cf1");
         assert!(h["set-cookie"]
             .to_str()
             .unwrap()

@@ -137,7 +137,59 @@ function certFailure(f) {
 function errorText(j) { return `${j.field ? j.field + ": " : ""}${j.reason}${j.value ? " (" + j.value + ")" : ""}`; }
 
 // Coalesced: one check in flight; a change during it asks for one more with the latest values.
+// The page's state in its address, for a shareable link: robot, exercise, profile, layout (a
+// preset's name, or its 11 numbers in m and rad), margins, tolerance (mm,deg) and load. The token
+// is never part of it (the launch link's is traded for a cookie and dropped).
+function writeUrl() {
+  const q = new URLSearchParams();
+  if (!inlineRobots[robotName()]) q.set("robot", robotName());
+  if ($("exercise").value && $("exercise").value !== "__file") q.set("exercise", $("exercise").value);
+  q.set("profile", $("profile").value);
+  if ($("preset").value) q.set("geometry", $("preset").value);
+  else q.set("values", values().map((v) => +v.toPrecision(7)).join(","));
+  for (const id of ["stroke", "angle"]) if (parseFloat($(id).value)) q.set(id, $(id).value);
+  if ($("tol_mm").value !== "" || $("tol_deg").value !== "") q.set("tolerance", `${$("tol_mm").value},${$("tol_deg").value}`);
+  if (!ownForce() && ($("fx").value !== "45" || $("fz").value !== "-45")) q.set("load", `${$("fx").value},${$("fz").value}`);
+  history.replaceState(null, "", `/?${q}`);
+}
+// Read a link's state; what cannot be used is named, never silently dropped.
+function readUrl(presets, exercises) {
+  const q = new URLSearchParams(location.search), bad = [];
+  const choose = (id, field) => {
+    const v = q.get(field); if (v === null) return;
+    if ([...$(id).options].some((o) => o.value === v)) $(id).value = v; else bad.push(`${field}: no ${v} here`);
+  };
+  const robot = q.get("robot");
+  if (robot !== null) { choose("robot", "robot"); presets(); exercises(); }
+  const g = q.get("geometry");
+  if (g !== null) {
+    const r = info.robots.find((x) => x.name === robotName()), p = r.layouts.find(([n]) => n === g);
+    if (p) { $("preset").value = p[0]; setValues(p[1]); } else bad.push(`geometry: ${robotName()} has no layout ${g}`);
+  }
+  const v = q.get("values");
+  if (v !== null) {
+    const xs = v.split(",").map(Number);
+    if (xs.length === 11 && xs.every(Number.isFinite)) { setValues(xs); $("preset").value = ""; } else bad.push("values: 11 numbers (m and rad)");
+  }
+  choose("exercise", "exercise");
+  choose("profile", "profile");
+  for (const id of ["stroke", "angle"]) {
+    const x = q.get(id); if (x === null) continue;
+    if (Number.isFinite(parseFloat(x)) && parseFloat(x) >= 0) $(id).value = x; else bad.push(`${id}: a margin ≥ 0`);
+  }
+  const pair = (field, ids) => {
+    const x = q.get(field); if (x === null) return;
+    const parts = x.split(",");
+    if (parts.length === 2 && parts.every((p) => p === "" || Number.isFinite(parseFloat(p)))) parts.forEach((p, k) => { $(ids[k]).value = p; });
+    else bad.push(`${field}: two numbers a,b`);
+  };
+  pair("tolerance", ["tol_mm", "tol_deg"]);
+  pair("load", ["fx", "fz"]);
+  for (const k of q.keys()) if (!["robot", "geometry", "values", "exercise", "profile", "stroke", "angle", "tolerance", "load"].includes(k)) bad.push(`${k}: not a setting of this page`);
+  if (bad.length) $("job").textContent = `link: ${bad.join("; ")}`;
+}
 function recheck() {
+  writeUrl();
   showLoad();
   if (inFlight) { pending = true; return; }
   inFlight = true; pending = false;
@@ -499,6 +551,7 @@ async function init() {
     const text = "# pkm layout: pkm --geometry-file geometry.toml …\n[anchors]\n" + g.map((v, k) => `${names[k]} = ${VARS[k][1] === "mm" ? +v.toFixed(6) : +(v * DEG).toFixed(6)}`).join("\n") + "\n";
     download("geometry.toml", text);
   });
+  readUrl(presets, exercises);
   recheck();
 }
 // The seven anchors of a hole catalogue and the numbers each sets: [radius index, angle index].

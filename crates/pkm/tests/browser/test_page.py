@@ -489,3 +489,42 @@ def test_any_question_reaches_every_request_field_and_answers_as_the_cli(server,
     # The one 400 asked for (the bad tolerance) is the browser's network log, not a script error.
     assert [e for e in errors if e["source"] != "network"] == []
     assert [e["message"].split(" - ")[0].rsplit("/", 1)[-1] for e in errors] == ["check"], errors
+
+
+def test_a_link_opens_the_state_it_names_and_the_address_follows_the_page(server, browser):
+    """`/?robot=upv-3ups-rpu&exercise=tr5&profile=lab&geometry=cf1` opens INFEASIBLE with the CLI's
+    reason; with `exercise=tr2&tolerance=8,4` NOT USABLE; the launch link keeps the state and
+    drops its token; a change on the page is in the address; what a link cannot set is named."""
+    d = browser
+    base = server.split("/?token=")[0]
+    for query, args, verdict, code in [
+        ("robot=upv-3ups-rpu&exercise=tr5&profile=lab&geometry=cf1", ["tr5"], "INFEASIBLE", 1),
+        ("robot=upv-3ups-rpu&exercise=tr2&profile=lab&geometry=cf1&tolerance=8,4",
+         ["tr2", "--tolerance", "8,4"], "NOT USABLE", 1),
+    ]:
+        # The launch link with the state: the token is traded for the cookie, the state kept.
+        d.get(f"{server}&{query}")
+        WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1 and d.execute_script("return !window.pkmBusy()"))
+        assert "token" not in d.current_url, d.current_url
+        c = cli("--geometry", "cf1", "check", *args, "--profile", "lab", "--json", code=code)
+        assert d.find_element(By.ID, "verdict").text == verdict == c["verdict"]
+        assert d.find_element(By.ID, "why").text == c["reason"]["text"]
+        for part in query.split("&"):
+            assert part.replace(",", "%2C") in d.current_url, (part, d.current_url)
+        assert script_errors(d) == [], query
+    # A change on the page is in the address; the link opens it again.
+    n = checks_done(d)
+    set_number(d, "exercise", "tr1")
+    wait_for_check(d, n)
+    assert "exercise=tr1" in d.current_url and "token" not in d.current_url
+    shown = d.find_element(By.ID, "verdict").text
+    d.get(d.current_url)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1 and d.execute_script("return !window.pkmBusy()"))
+    assert d.find_element(By.ID, "verdict").text == shown
+    assert Select(d.find_element(By.ID, "exercise")).first_selected_option.get_attribute("value") == "tr1"
+    # What a link cannot set is named, not dropped in silence.
+    d.get(f"{base}/?geometry=cf42&colour=red")
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    job = d.find_element(By.ID, "job").text
+    assert "geometry: upv-3ups-rpu has no layout cf42" in job and "colour: not a setting" in job, job
+    assert script_errors(d) == []
