@@ -528,3 +528,26 @@ def test_a_link_opens_the_state_it_names_and_the_address_follows_the_page(server
     job = d.find_element(By.ID, "job").text
     assert "geometry: upv-3ups-rpu has no layout cf42" in job and "colour: not a setting" in job, job
     assert script_errors(d) == []
+
+
+@pytest.mark.parametrize("size", [(1280, 720), (1024, 768)])
+def test_the_verdict_stays_in_view_and_nothing_scrolls_sideways(server, browser, size):
+    """At 1280×720 and 1024×768 the verdict stays in view while the search buttons and the plots
+    are scrolled to, and the page never scrolls sideways; the console stays clean."""
+    d = browser
+    d.set_window_size(*size)
+    try:
+        d.get(server)
+        WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1 and d.execute_script("return !window.pkmBusy()"))
+        script_errors(d)
+        for target in ["optimize", "ask-run", "progress"]:
+            d.execute_script("document.getElementById(arguments[0]).scrollIntoView({block: 'center'});", target)
+            top, bottom, height = d.execute_script(
+                "const r = document.getElementById('verdict').getBoundingClientRect();"
+                "return [r.top, r.bottom, window.innerHeight];")
+            assert 0 <= top and bottom <= height, (size, target, top, bottom, height)
+        wide, inner = d.execute_script("return [document.documentElement.scrollWidth, window.innerWidth];")
+        assert wide <= inner, (size, wide, inner)
+        assert script_errors(d) == []
+    finally:
+        d.set_window_size(1400, 1150)
