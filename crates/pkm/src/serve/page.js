@@ -169,7 +169,7 @@ function readUrl(presets, exercises) {
   const v = q.get("values");
   if (v !== null) {
     const xs = v.split(",").map(Number);
-    if (xs.length === 11 && xs.every(Number.isFinite)) { setValues(xs); $("preset").value = ""; } else bad.push("values: 11 numbers (m and rad)");
+    if (xs.length === 11 && xs.every(Number.isFinite)) { setValues(xs); $("preset").value = presetOf(values()); } else bad.push("values: 11 numbers (m and rad)");
   }
   choose("exercise", "exercise");
   choose("profile", "profile");
@@ -394,7 +394,14 @@ async function runJob(question, body, onAnswer) {
     $("job").textContent = ctl.signal.aborted ? `${question}: cancelled` : `${question}: ${e.message}`;
   } finally { job = null; $("cancel").disabled = true; }
 }
-function useLayout(g, label) { setValues(g); $("preset").value = ""; recheck(); $("job").textContent += ` → ${label}`; }
+// A layout equal to one of the robot's presets (to the shown precision) is named so: the
+// check, the report and the controller files then carry the configuration's name.
+function presetOf(g) {
+  const r = info.robots.find((x) => x.name === robotName());
+  const hit = r && r.layouts.find(([, p]) => p.every((x, k) => Math.abs(x - g[k]) <= (VARS[k][1] === "mm" ? 1e-6 : 1e-5)));
+  return hit ? hit[0] : "";
+}
+function useLayout(g, label) { setValues(g); $("preset").value = presetOf(values()); recheck(); $("job").textContent += ` → ${label}`; }
 
 async function init() {
   info = await (await fetch("/api/info")).json();
@@ -421,7 +428,7 @@ async function init() {
   });
   for (const el of vars.querySelectorAll("input")) el.addEventListener("input", () => {
     for (const other of vars.querySelectorAll(`input[data-k="${el.dataset.k}"]`)) if (other !== el) other.value = el.value;
-    $("preset").value = ""; recheck();
+    $("preset").value = presetOf(values()); recheck();
   });
   const presets = () => {
     const r = info.robots.find((x) => x.name === robotName()); $("preset").innerHTML = "";

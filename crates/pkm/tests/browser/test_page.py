@@ -551,3 +551,30 @@ def test_the_verdict_stays_in_view_and_nothing_scrolls_sideways(server, browser,
         assert script_errors(d) == []
     finally:
         d.set_window_size(1400, 1150)
+
+
+def test_a_layout_equal_to_a_preset_is_named_so(server, browser):
+    """The 11 numbers of CF2 given as numbers (a link's `values=`) are CF2: the menu, the address
+    and the check's layout name say so; moved off them, the layout is custom again."""
+    d = browser
+    base = server.split("/?token=")[0]
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    info = json.load(urllib.request.urlopen(api(server, "/api/info")))
+    cf2 = dict(info["robots"][0]["layouts"])["cf2"]
+    d.get(f"{base}/?values={','.join(repr(x) for x in cf2)}&exercise=tr1")
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1 and d.execute_script("return !window.pkmBusy()"))
+    assert Select(d.find_element(By.ID, "preset")).first_selected_option.get_attribute("value") == "cf2"
+    assert "geometry=cf2" in d.current_url and "values=" not in d.current_url, d.current_url
+    c = cli("--geometry", "cf2", "check", "tr1", "--json")
+    assert d.find_element(By.ID, "verdict").text == c["verdict"]
+    n = checks_done(d)
+    set_number(d, "exercise", "tr2")
+    wait_for_check(d, n)
+    box = d.find_element(By.CSS_SELECTOR, '#vars input[type=number][data-k="0"]')
+    n = checks_done(d)
+    d.execute_script("arguments[0].value = +arguments[0].value + 5; arguments[0].dispatchEvent(new Event('input'));", box)
+    wait_for_check(d, n)
+    assert Select(d.find_element(By.ID, "preset")).first_selected_option.get_attribute("value") == ""
+    assert "values=" in d.current_url and "geometry=" not in d.current_url, d.current_url
+    assert script_errors(d) == []
