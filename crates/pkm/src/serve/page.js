@@ -246,6 +246,7 @@ function marginsTable(a) {
 
 function plot(id, title, t, ys, opts) {
   const c = $(id), g = c.getContext("2d"), W = c.width, H = c.height, L = 48, R = 8, T = 18, B = 22;
+  c.setAttribute("aria-label", title);
   g.clearRect(0, 0, W, H);
   let lo = Infinity, hi = -Infinity;
   for (const y of ys) for (const v of y.v) if (v !== null && isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
@@ -275,9 +276,13 @@ function plots(a) {
   const s = a.series, L = a.limits, t = s.t;
   const limb = (arr, i) => arr.map((r) => (r === null ? null : r[i]));
   const spans = (a.near_singular || []).map((n) => [n.t_start, n.t_end]);
-  plot("p-det", "det Φx (lab floor ±0.015 dashed)", t, [{ v: s.det, color: "#0072b2" }],
-    { lines: [{ y: 0, color: "#000" }, { y: 0.015, color: "#b26a00" }, { y: -0.015, color: "#b26a00" }], spans });
-  plot("p-ots", "smallest OTS angle (°), lab floor 2°", t, [{ v: s.ots_deg }], { lines: [{ y: 2, color: "#b26a00" }], spans });
+  // The floors are the robot's own near-singular criterion (the answer's), not the paper's.
+  const lab = L.lab_criterion || { min_abs_det: 0, min_ots_deg: 0 };
+  const floor = "#b26a00";
+  plot("p-det", `det Φx${lab.min_abs_det > 0 ? ` (the robot's near-singular floor ±${lab.min_abs_det} dashed)` : ""}`, t, [{ v: s.det, color: "#0072b2" }],
+    { lines: [{ y: 0, color: "#000" }].concat(lab.min_abs_det > 0 ? [{ y: lab.min_abs_det, color: floor }, { y: -lab.min_abs_det, color: floor }] : []), spans });
+  plot("p-ots", `smallest OTS angle (°)${lab.min_ots_deg > 0 ? `, the robot's floor ${lab.min_ots_deg}°` : ", no OTS floor on this robot"}`, t, [{ v: s.ots_deg }],
+    { lines: lab.min_ots_deg > 0 ? [{ y: lab.min_ots_deg, color: floor }] : [], spans });
   plot("p-q", "actuator lengths (m) and strokes", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.lengths_m, i) })),
     { lines: L.min_length_m.map((y, i) => ({ y, color: COLORS[i] })).concat(L.max_length_m.map((y, i) => ({ y, color: COLORS[i] }))) });
   plot("p-ang", "joint angles (°) and limits", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.joint_angles_deg, i) })),

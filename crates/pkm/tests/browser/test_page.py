@@ -430,9 +430,16 @@ def test_the_lab_robot_offers_its_own_exercises_and_each_runs_on_cf1(server, bro
     d.get(server)
     WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
     script_errors(d)
+    label = lambda id_: d.find_element(By.ID, id_).get_attribute("aria-label")
+    # The plots' floors are each robot's own near-singular criterion, as its check states it.
+    floors = cli("--geometry", "cf1", "check", "tr1", "--json")["limits"]["lab_criterion"]
+    assert f"the robot's floor {floors['min_ots_deg']}°" in label("p-ots"), label("p-ots")
     n = checks_done(d)
     Select(d.find_element(By.ID, "robot")).select_by_value("upv-5p")
     wait_for_check(d, n)
+    five = cli("--robot", "upv-5p", "--geometry", "cf1", "check", "5p-knee-extension", "--json")["limits"]["lab_criterion"]
+    assert five["min_ots_deg"] == 0 and "no OTS floor on this robot" in label("p-ots"), label("p-ots")
+    assert f"±{five['min_abs_det']}" in label("p-det"), label("p-det")
     names = [o.get_attribute("value") for o in Select(d.find_element(By.ID, "exercise")).options]
     listed = [e["name"] for e in cli("--robot", "upv-5p", "traj", "list", "--json")["exercises"]]
     assert names == listed, names
