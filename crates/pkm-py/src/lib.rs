@@ -1567,23 +1567,37 @@ fn ask<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let q = question_named(question)?;
     let json = py.import("json")?;
-    let body: String = match fields {
-        Some(f) => json.call_method1("dumps", (f,))?.extract()?,
-        None => "{}".into(),
-    };
+    let body = request_body(&json, fields)?;
     let watch = Watch::new(callable(py, progress)?);
     let answer = run_released(py, &watch, || {
-        // A bad field is named by its path (`limits.tolerance`), as the server's 400 does.
         Ok(q.answer_json(
             body.as_bytes(),
             &RunContext::new().on_progress(&|_| watch.step()),
         ))
     })?
-    .map_err(|e| match e {
+    .map_err(by_path)?;
+    json.call_method1("loads", (answer.to_string(),))
+}
+
+/// The keyword arguments as the request's JSON text.
+fn request_body(
+    json: &Bound<'_, PyModule>,
+    fields: Option<&Bound<'_, pyo3::types::PyDict>>,
+) -> PyResult<String> {
+    match fields {
+        Some(f) => json.call_method1("dumps", (f,))?.extract(),
+        None => Ok("{}".into()),
+    }
+}
+
+/// A request's error with its field named by its path (`limits.tolerance`), as the server's
+/// 400 does: `ask` and `request` take the request's own field names, not the typed functions'
+/// keywords.
+fn by_path(e: Error) -> PyErr {
+    match e {
         Error::Request(r) => PyValueError::new_err(r.message_as(&r.field)),
         e => py_err(e),
-    })?;
-    json.call_method1("loads", (answer.to_string(),))
+    }
 }
 
 /// The request `ask(question, **fields)` would run, parsed, its defaults filled in (what the
@@ -1597,14 +1611,8 @@ fn request<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let q = question_named(question)?;
     let json = py.import("json")?;
-    let body: String = match fields {
-        Some(f) => json.call_method1("dumps", (f,))?.extract()?,
-        None => "{}".into(),
-    };
-    let r = q.request_json(body.as_bytes()).map_err(|e| match e {
-        Error::Request(r) => PyValueError::new_err(r.message_as(&r.field)),
-        e => py_err(e),
-    })?;
+    let body = request_body(&json, fields)?;
+    let r = q.request_json(body.as_bytes()).map_err(by_path)?;
     json.call_method1("loads", (r.to_string(),))
 }
 

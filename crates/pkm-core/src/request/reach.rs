@@ -212,6 +212,9 @@ impl Question for ReachRequest {
     const NAME: &'static str = "reach";
     const SUMMARY: &'static str =
         "How far this patient can go: the farthest end of a sweep a layout (or the bored holes) runs";
+    // On the holes each end tried is a hole search (seconds): it takes the long place, so that
+    // it never runs beside another search.
+    const LONG: bool = true;
     type Answer = ReachAnswer;
 
     fn validate(&self) -> Result<()> {

@@ -1,7 +1,7 @@
 //! Running questions: each on a thread pool of its own that watches its own cancel token, so a
 //! cancel, a client that leaves or a `DELETE /api/jobs/{id}` stops that job alone.
 //!
-//! Long questions (certify, optimize, holes, plan, study) run one at a time; quick ones (pose,
+//! Long questions (reach, certify, optimize, holes, plan, study) run one at a time; quick ones (pose,
 //! fk, check, exercise, export) up to [`QUICK_AT_ONCE`] side by side, with at most
 //! [`QUICK_WAITING`] more queued (beyond, 503 with a `Retry-After`).
 

@@ -1028,7 +1028,10 @@ mod tests {
             .iter()
             .map(|q| q.as_str().unwrap())
             .collect();
-        assert_eq!(long, ["certify", "optimize", "holes", "plan", "study"]);
+        assert_eq!(
+            long,
+            ["reach", "certify", "optimize", "holes", "plan", "study"]
+        );
         for q in info["question_list"].as_array().unwrap() {
             let name = q["name"].as_str().unwrap();
             assert_eq!(
