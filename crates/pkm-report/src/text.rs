@@ -451,13 +451,20 @@ pub fn hole_text(radius_m: f64, angle_deg: Option<f64>) -> String {
 
 /// The hole table of a layout, one row per anchor: what a technician mounts.
 pub fn hole_table(layout: &HoleLayout) -> String {
+    anchor_hole_table(&layout.holes)
+}
+
+/// The hole table of anchors' holes keyed `base.limb1` … `mobile.limb3`, one row per anchor.
+pub fn anchor_hole_table(
+    holes: &std::collections::BTreeMap<String, pkm_core::holes::UsedHole>,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
         "  anchor          hole  position           x (mm)   y (mm)  in"
     );
     for slot in SLOTS {
-        let Some(h) = layout.holes.get(&slot.key()) else {
+        let Some(h) = holes.get(&slot.key()) else {
             continue;
         };
         let _ = writeln!(
@@ -760,4 +767,39 @@ mod answer_text {
         assert_eq!(geometry_values(&cf1).split(',').count(), 11);
         assert!(layout_line(&layout).starts_with("Σ F² = "));
     }
+}
+
+/// The seat chosen by `seat = auto`, for a person.
+pub fn seat_text(seat: &pkm_core::request::SeatAnswer) -> String {
+    let p = &seat.position;
+    let moved = |a: f64, b: f64| {
+        let d = (a - b) * 1e3;
+        if d.abs() < 0.5 {
+            "as the patient file".to_string()
+        } else {
+            format!("{:+.0} mm from the patient file's", d)
+        }
+    };
+    let thigh = p
+        .hip_deg
+        .map_or(String::new(), |h| format!(", thigh held at {h:.1}°"));
+    let verdict = match seat.least_share {
+        Some(share) => format!(
+            "{} of {} seat positions run it; at this one the smallest margin is {:.1} % of its range",
+            seat.running,
+            seat.tried,
+            share * 100.0
+        ),
+        None => format!("none of the {} seat positions runs it", seat.tried),
+    };
+    format!(
+        "seat (auto, range from {}: hip height {:.3}–{:.3} m): hip at x = {:.3} m, z = {:.3} m \
+         (height {}){thigh}; {verdict}\n",
+        seat.range_from,
+        seat.range.hip_z_m[0],
+        seat.range.hip_z_m[1],
+        p.hip_m[0],
+        p.hip_m[1],
+        moved(p.hip_m[1], seat.patient_hip_m[1]),
+    )
 }

@@ -837,6 +837,224 @@ fn the_reach_on_the_bored_holes_runs_short_of_it_and_not_beyond() {
     assert_eq!(holes_exit(r - 2.0), Some(1), "{reach}");
 }
 
+/// `--seat auto --catalogue built` (issue: the seat as a design variable): for the 1.75 m
+/// patient, knee extension 90° → 60° runs on no bored layout of the 5p at the patient file's seat,
+/// and on one at the seat pkm chooses. Checked independently: the exercise file written runs by
+/// `pkm holes` (exit 0) on the layout the answer names, with the hip the answer reports; the seat
+/// lies in the patient file's `[seat]` range. The reach over seats goes farther than at the
+/// patient's own seat, and an exercise 0.5° short of it at the seat it reports runs on the holes.
+#[test]
+fn the_seat_chosen_on_the_bored_holes_runs_an_exercise_the_patients_own_seat_cannot() {
+    let d = dir("seat");
+    let patient = d.join("p175.toml");
+    let pf = patient.to_str().unwrap();
+    let out = pkm(&[
+        "--robot", "upv-5p", "exercise", "patient", "--height", "1.75", "--out", pf,
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let leg = Patient::from_file(&patient).unwrap();
+    let range = leg
+        .seat
+        .expect("a patient made from height states its seat");
+    assert!(
+        (range.hip_z_m[0] - (leg.hip_m[1] - 0.15)).abs() < 1e-9,
+        "{range:?}"
+    );
+    assert!(
+        (range.hip_z_m[1] - (leg.hip_m[1] + 0.15)).abs() < 1e-9,
+        "{range:?}"
+    );
+    let base = ["--robot", "upv-5p", "exercise", "knee-extension"];
+    let sweep = [
+        "--from",
+        "90",
+        "--to",
+        "60",
+        "--speed",
+        "10",
+        "--patient",
+        pf,
+    ];
+    let own = d.join("own.toml");
+    let out = pkm(&[&base[..], &sweep, &["--out", own.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{out:?}");
+    assert_eq!(
+        pkm(&["--robot", "upv-5p", "holes", own.to_str().unwrap()])
+            .status
+            .code(),
+        Some(1),
+        "the patient's own seat is expected to fail: the test would prove nothing"
+    );
+    let auto = d.join("auto.toml");
+    let answer = pkm_json(
+        &[
+            &base[..],
+            &sweep,
+            &["--seat", "auto", "--catalogue", "built", "--json"],
+            &["--out", auto.to_str().unwrap()],
+        ]
+        .concat(),
+        0,
+    );
+    let seat = &answer["seat"];
+    assert_eq!(seat["range_from"], "the patient file's [seat]", "{seat}");
+    let hip = numbers(&seat["hip_m"]);
+    assert!(
+        hip[1] >= range.hip_z_m[0] - 1e-9 && hip[1] <= range.hip_z_m[1] + 1e-9,
+        "{seat}"
+    );
+    assert!(seat["running"].as_u64().unwrap() >= 1, "{seat}");
+    assert!(seat["least_share"].as_f64().unwrap() > 0.0, "{seat}");
+    assert_eq!(answer["check"]["usable"], true, "{answer}");
+    // The exercise's patient carries the seat chosen.
+    let written = numbers(&answer["prescription"]["patient"]["hip_m"]);
+    assert_eq!(written, hip);
+    let text = std::fs::read_to_string(&auto).unwrap();
+    assert!(
+        text.contains(&format!("hip_m = [{}, {}]", hip[0], hip[1])),
+        "{text}"
+    );
+    let holes = pkm_json(
+        &[
+            "--robot",
+            "upv-5p",
+            "holes",
+            auto.to_str().unwrap(),
+            "--json",
+        ],
+        0,
+    );
+    let layout = &answer["on_holes"];
+    assert!(layout["holes"].is_object(), "{layout}");
+    assert_eq!(holes["best"]["geometry"], answer["check"]["geometry"]);
+
+    // How far over the seats; 0.5° short of it, at its seat, runs on the holes.
+    let sweep = ["--from", "90", "--speed", "10", "--patient", pf];
+    let reach_of = |extra: &[&str]| {
+        let r = pkm_json(
+            &[
+                &["--robot", "upv-5p", "exercise", "reach", "knee-extension"][..],
+                &sweep,
+                &["--catalogue", "built", "--json"],
+                extra,
+            ]
+            .concat(),
+            0,
+        );
+        (r["reach_deg"].as_f64().unwrap(), r)
+    };
+    let (at_own, _) = reach_of(&[]);
+    let (over_seats, reach) = reach_of(&["--seat", "auto"]);
+    assert!(
+        over_seats < at_own - 1.0,
+        "{over_seats} vs {at_own}: {reach}"
+    );
+    let seated = d.join("seated.toml");
+    let mut moved = leg.clone();
+    moved.hip_m = [numbers(&reach["hip_m"])[0], numbers(&reach["hip_m"])[1]];
+    std::fs::write(&seated, moved.to_toml_string().unwrap()).unwrap();
+    let short = d.join("short.toml");
+    let thigh = reach["seat"]["hip_deg"].as_f64().unwrap().to_string();
+    let to = (over_seats + 0.5).to_string();
+    let out = pkm(&[
+        &base[..],
+        &[
+            "--from", "90", "--to", &to, "--speed", "10", "--hip", &thigh,
+        ],
+        &[
+            "--patient",
+            seated.to_str().unwrap(),
+            "--out",
+            short.to_str().unwrap(),
+        ],
+    ]
+    .concat());
+    assert!(out.status.success(), "{out:?}");
+    assert_eq!(
+        pkm(&["--robot", "upv-5p", "holes", short.to_str().unwrap()])
+            .status
+            .code(),
+        Some(0),
+        "{reach}"
+    );
+}
+
+/// The seat's options are refused where they cannot be used, by flag.
+#[test]
+fn seat_options_are_refused_by_flag_where_unused() {
+    let d = dir("seat-bad");
+    let patient = d.join("p.toml");
+    let pf = patient.to_str().unwrap();
+    assert!(
+        pkm(&["exercise", "patient", "--height", "1.75", "--out", pf])
+            .status
+            .success()
+    );
+    let ke = [
+        "exercise",
+        "knee-extension",
+        "--from",
+        "90",
+        "--to",
+        "80",
+        "--speed",
+        "10",
+        "--patient",
+        pf,
+    ];
+    pkm_fails(&[&ke[..], &["--seat", "auto"]].concat(), 2, "--seat");
+    pkm_fails(
+        &[&ke[..], &["--seat-height", "1.2,1.4", "--check"]].concat(),
+        2,
+        "--seat auto only",
+    );
+    pkm_fails(
+        &[
+            &ke[..],
+            &["--seat", "auto", "--check", "--seat-height", "1.4,1.2"],
+        ]
+        .concat(),
+        2,
+        "--seat-height",
+    );
+    pkm_fails(
+        &[
+            &ke[..],
+            &["--seat", "auto", "--check", "--seat-thigh", "70,100"],
+        ]
+        .concat(),
+        2,
+        "--seat-height",
+    );
+    pkm_fails(
+        &[&["--geometry", "cf2"][..], &ke, &["--catalogue", "built"]].concat(),
+        2,
+        "--geometry",
+    );
+    let bad = d.join("bad-seat.toml");
+    std::fs::write(
+        &bad,
+        format!("{}\n[seat]\nhip_z_m = [1.6, 1.2]\n", EXAMPLE_PATIENT_TOML),
+    )
+    .unwrap();
+    pkm_fails(
+        &[
+            "exercise",
+            "knee-extension",
+            "--from",
+            "90",
+            "--to",
+            "80",
+            "--speed",
+            "10",
+            "--patient",
+            bad.to_str().unwrap(),
+        ],
+        2,
+        "seat.hip_z_m",
+    );
+}
+
 /// Reach refuses what it cannot search, by flag, and answers "not even a step" with exit 1.
 #[test]
 fn reach_refuses_by_flag_and_answers_nothing_reachable_with_exit_1() {

@@ -245,6 +245,35 @@ impl MarginsAchieved {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The smallest margin as a share of its range, one number to rank layouts and seats by
+    /// how far they keep from every limit: each limb's stroke margin over half its stroke (1 at
+    /// mid-stroke, 0 at an end), its joint-angle margin over its limit (1 with the limb along
+    /// the normal, 0 at the limit), the least OTS angle over 90° (the distance from a Type-II
+    /// singularity, 0 on it), and each actuator's force headroom over its capacity when the
+    /// robot states one. Negative when a limit is passed.
+    pub fn least_share(&self, strokes: &crate::robot::Strokes) -> f64 {
+        let mut least = self.min_ots_deg / 90.0;
+        for i in 0..4 {
+            least = least.min(self.stroke_mm[i] / (strokes.stroke_m[i] * 1e3 / 2.0));
+            let limit = self.max_joint_angle_deg[i] + self.joint_angle_margin_deg[i];
+            if limit > 0.0 {
+                least = least.min(self.joint_angle_margin_deg[i] / limit);
+            }
+            if let Some(h) = self.force_headroom_n {
+                // The headroom is left above the worst case when a wrench set was given.
+                let force = self
+                    .worst_case
+                    .as_ref()
+                    .map_or(self.limb_max_abs_force_n[i], |w| w.forces_n[i]);
+                let capacity = h[i] + force;
+                if capacity > 0.0 {
+                    least = least.min(h[i] / capacity);
+                }
+            }
+        }
+        least
+    }
+
     /// True when the lab controller would call some instant near singular.
     pub fn lab_flagged(&self) -> bool {
         self.lab_near_singular.ots || self.lab_near_singular.det

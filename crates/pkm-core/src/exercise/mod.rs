@@ -38,6 +38,7 @@ pub mod library;
 pub mod motion;
 pub mod patient;
 pub mod prescription;
+pub mod seat;
 
 pub use generate::{generate, Derived, Exercise, ExerciseSamples};
 pub use inspect::{inspect, Inspection, REACH_TOLERANCE_M};
@@ -45,3 +46,4 @@ pub use library::{robot_exercise, robot_exercises, RobotExercise};
 pub use motion::{Motion, Sweep};
 pub use patient::{LegState, Masses, Patient, Seating, Side, EXAMPLE_PATIENT_TOML};
 pub use prescription::{Kind, PatientSource, Prescription};
+pub use seat::{SeatPosition, SeatRange};

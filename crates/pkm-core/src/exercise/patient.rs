@@ -88,6 +88,10 @@ pub struct Patient {
     /// record; optional.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source: Option<String>,
+    /// The seat's adjustable range (`[seat]`), searched by a prescription's `seat = auto`;
+    /// default the robot file's, else the hip ± 0.15 m in height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat: Option<super::seat::SeatRange>,
 }
 
 /// Segment lengths as fractions of body height H (Winter, *Biomechanics and Motor Control of
@@ -206,6 +210,10 @@ impl Patient {
                 foot_kg: round(DEMPSTER_FOOT_OF_MASS * m),
             }),
             source: Some(source),
+            seat: Some(super::seat::SeatRange::around(
+                [round(thigh), round(knee_z)],
+                None,
+            )),
         }
         .validated()?;
         Ok((
@@ -356,6 +364,9 @@ impl Patient {
             return Err(Error::input(
                 "hip_m: the hip must lie behind the foot along X (hx differs from the ankle's x)",
             ));
+        }
+        if let Some(s) = &self.seat {
+            s.validate_in_file()?;
         }
         if let Some(m) = &self.mass {
             finite_in("mass.shank_kg", m.shank_kg, 0.0, 20.0, "kg")?;

@@ -39,6 +39,7 @@ pub mod optimize;
 pub mod pose;
 pub mod question;
 pub mod reach;
+pub mod seat;
 pub mod session;
 pub mod spec;
 pub mod study;
@@ -48,7 +49,7 @@ pub use crate::error::RequestError;
 pub use calibrate::{CalibrateAnswer, CalibrateRequest, SessionResidual, MAX_CALIBRATION_SESSIONS};
 pub use certify::{CertifyAnswer, CertifyRequest, MAX_BOXES};
 pub use check::{CheckAnswer, CheckRequest, CheckVerdict, DEFAULT_BUILDS, MAX_BUILDS};
-pub use exercise::{ExerciseAnswer, ExerciseRequest};
+pub use exercise::{ExerciseAnswer, ExerciseRequest, OnHoles};
 pub use export::{
     ExportRequest, PreparedExport, ReportRequest, DEFAULT_EXPORT_RATE_HZ, MAX_REPORT_EXERCISES,
 };
@@ -63,6 +64,7 @@ pub use question::{
     from_json, listed, AnyQuestion, Listed, Progress, Question, RunContext, CORE_QUESTIONS,
 };
 pub use reach::{ReachAnswer, ReachRequest, ReachTrial, DEFAULT_REACH_STEP_DEG};
+pub use seat::{SeatAnswer, SeatSpec};
 pub use session::{SessionFile, SessionRequest};
 pub use spec::{
     catalogue_for, CatalogueSpec, CatalogueText, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec,

@@ -2,16 +2,16 @@
 //! (knee extension, heel slide, tibial rotation) from its start that a layout runs, on one
 //! layout or on any layout of the bored holes, with what stops it going further.
 
-use super::check::{CheckAnswer, CheckRequest};
-use super::holes::HolesRequest;
 use super::question::{Question, RunContext};
-use super::spec::{CatalogueSpec, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, SamplingSpec};
+use super::seat::{Outcome, SeatAnswer, SeatSpec, Seating, Target};
+use super::spec::{CatalogueSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::check::MarginsAchieved;
-use crate::error::{RequestError, Result};
+use crate::error::{Error, RequestError, Result};
 use crate::exercise::prescription::{KNEE_RANGE_DEG, TIBIAL_ROTATION_MAX_DEG};
-use crate::exercise::{generate, Kind, Prescription};
+use crate::exercise::{generate, Kind, Prescription, SeatPosition};
 use crate::robot::Geometry;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The default resolution of the reach (degrees).
 pub const DEFAULT_REACH_STEP_DEG: f64 = 0.25;
@@ -42,6 +42,11 @@ pub struct ReachRequest {
     /// The resolution of the answer (degrees, default 0.25, 0.05..=5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_deg: Option<f64>,
+    /// The seat: the patient file's (default) or chosen (`auto`): then an end is reached when
+    /// some seat of the range runs it, and the answer's seat is the one with the largest margin
+    /// at the reach.
+    #[serde(default, skip_serializing_if = "SeatSpec::is_default")]
+    pub seat: SeatSpec,
 }
 
 /// One end angle tried.
@@ -72,8 +77,12 @@ pub struct ReachAnswer {
     /// With a catalogue: the hole of each anchor, keyed `base.limb1` … `mobile.limb3`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub holes: Option<std::collections::BTreeMap<String, crate::holes::UsedHole>>,
-    /// The hip's position of the patient (x, z in m, the robot's fixed frame).
+    /// The hip's position of the patient (x, z in m, the robot's fixed frame): the patient
+    /// file's, or with `seat.auto` the seat chosen at the reach.
     pub hip_m: [f64; 2],
+    /// With `seat.auto`: the seat chosen at the reach (none when no seat runs a step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat: Option<SeatAnswer>,
     /// The margins the layout keeps over the sweep to `reach_deg`.
     pub margins: Option<MarginsAchieved>,
     /// What stops it going further: the core's reason at the first end that fails (none when
@@ -90,16 +99,6 @@ impl ReachAnswer {
     pub fn reached(&self) -> bool {
         self.reach_deg.is_some()
     }
-}
-
-/// What one end angle gives.
-struct Trial {
-    runs: bool,
-    layout: Option<String>,
-    geometry: Option<Geometry>,
-    holes: Option<std::collections::BTreeMap<String, crate::holes::UsedHole>>,
-    margins: Option<MarginsAchieved>,
-    reason: Option<String>,
 }
 
 impl ReachRequest {
@@ -124,85 +123,92 @@ impl ReachRequest {
         }
     }
 
-    /// Why the layout of the reach cannot go on to `to`: its check's reason there.
-    fn reason_on(&self, geometry: Geometry, to: f64) -> Result<Option<String>> {
-        let one = ReachRequest {
-            model: ModelSpec {
-                robot: self.model.robot.clone(),
-                joint_limits: self.model.joint_limits.clone(),
-                geometry_values: Some(geometry),
-                ..ModelSpec::default()
-            },
-            catalogue: None,
-            ..self.clone()
-        };
-        Ok(one.trial(to)?.reason)
+    fn target(&self) -> Target<'_> {
+        Target {
+            model: &self.model,
+            catalogue: self.catalogue.as_ref(),
+            load: &self.load,
+            limits: self.limits,
+        }
     }
 
-    /// Does a layout run the sweep from `from_deg` to `to`?
-    fn trial(&self, to: f64) -> Result<Trial> {
-        let mut p = self.prescription.clone();
-        p.to_deg = Some(to);
-        let patient = p.patient_in(None)?;
-        let t = generate(&p, &patient)?.trajectory()?;
-        let exercise = ExerciseSpec {
-            inline: Some(t),
-            ..ExerciseSpec::default()
+    /// Why the layout of the reach, at the seat of the reach, cannot go on to `to`: its
+    /// check's reason there.
+    fn reason_on(
+        &self,
+        geometry: Geometry,
+        seat: Option<&SeatPosition>,
+        to: f64,
+    ) -> Result<Option<String>> {
+        let model = ModelSpec {
+            robot: self.model.robot.clone(),
+            joint_limits: self.model.joint_limits.clone(),
+            geometry_values: Some(geometry),
+            ..ModelSpec::default()
         };
-        match &self.catalogue {
-            None => {
-                let a: CheckAnswer = CheckRequest {
-                    model: self.model.clone(),
-                    exercise,
-                    sampling: SamplingSpec::default(),
-                    load: self.load.clone(),
-                    limits: self.limits,
-                    builds: None,
-                    series: None,
-                }
-                .run(&RunContext::new())?;
-                Ok(Trial {
-                    runs: a.usable,
-                    layout: Some(a.report.geometry_label.clone()),
-                    geometry: Some(a.report.geometry),
-                    holes: None,
-                    margins: Some(a.report.margins.clone()),
-                    reason: a.reason.map(|r| r.text),
-                })
+        let one = Target {
+            model: &model,
+            catalogue: None,
+            ..self.target()
+        };
+        let (mut p, mut patient) = (
+            self.prescription.clone(),
+            self.prescription.patient_in(None)?,
+        );
+        if let Some(s) = seat {
+            patient.hip_m = s.hip_m;
+            if s.hip_deg.is_some() {
+                p.hip_deg = s.hip_deg;
             }
-            Some(catalogue) => {
-                let reply = HolesRequest {
-                    robot: self.model.robot.clone(),
-                    catalogue: catalogue.clone(),
-                    exercises: vec![exercise],
-                    load: self.load.clone(),
-                    limits: self.limits,
-                    ..HolesRequest::default()
+        }
+        p.to_deg = Some(to);
+        match generate(&p, &patient) {
+            Ok(e) => Ok(one.run(e.trajectory()?)?.reason),
+            Err(Error::Input(m)) => Ok(Some(m)),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// Does a layout (at some seat, with `seat.auto`) run the sweep from `from_deg` to `to`?
+    /// `last` is the seat that ran last, tried first.
+    fn trial(
+        &self,
+        seating: Option<&Seating>,
+        last: &AtomicUsize,
+        to: f64,
+    ) -> Result<(Outcome, Option<usize>)> {
+        match seating {
+            None => {
+                let mut p = self.prescription.clone();
+                p.to_deg = Some(to);
+                let patient = p.patient_in(None)?;
+                let t = generate(&p, &patient)?.trajectory()?;
+                Ok((self.target().run(t)?, None))
+            }
+            Some(seating) => {
+                let start = last.load(Ordering::Relaxed);
+                match seating.first(&self.target(), to, start)? {
+                    Some(t) => {
+                        last.store(t.index, Ordering::Relaxed);
+                        Ok((t.outcome, Some(t.index)))
+                    }
+                    None => Ok((
+                        Outcome {
+                            runs: false,
+                            layout: None,
+                            geometry: None,
+                            holes: None,
+                            margins: None,
+                            reason: Some(format!(
+                                "no seat of the {} tried runs it ({})",
+                                seating.positions.len(),
+                                seating.range_from
+                            )),
+                            check: None,
+                        },
+                        None,
+                    )),
                 }
-                .run(&RunContext::new())?;
-                let super::holes::HolesReply::Best(b) = reply else {
-                    return Err(crate::error::Error::input(
-                        "reach: the hole search suggested",
-                    ));
-                };
-                let best = b.answer.best.as_ref();
-                Ok(Trial {
-                    runs: b.usable,
-                    layout: best.map(|l| {
-                        l.configuration
-                            .clone()
-                            .unwrap_or_else(|| "bored holes".to_string())
-                    }),
-                    geometry: best.map(|l| l.geometry),
-                    holes: best.map(|l| l.holes.clone()),
-                    margins: b.answer.margins.clone(),
-                    reason: (!b.usable).then(|| {
-                        format!(
-                            "none of the {} layouts of the holes runs it ({} pass the dense check)",
-                            b.answer.searched, b.answer.feasible
-                        )
-                    }),
-                })
             }
         }
     }
@@ -267,6 +273,7 @@ impl Question for ReachRequest {
             )
             .into());
         }
+        self.seat.validate()?;
         self.limits.margins()?;
         self.load.wrench_box()?;
         Ok(())
@@ -278,13 +285,27 @@ impl Question for ReachRequest {
         let step = self.step();
         let dir = (limit - from).signum();
         let patient = self.prescription.patient_in(None)?;
+        let seating = if self.seat.auto {
+            // The seat's default thigh angle is the start's (to_deg does not change it).
+            let mut whole = self.prescription.clone();
+            whole.to_deg = Some(limit);
+            Some(Seating::new(
+                &whole,
+                &patient,
+                self.seat.range,
+                &self.model,
+            )?)
+        } else {
+            None
+        };
+        let last_seat = AtomicUsize::new(0);
         let mut trials = Vec::new();
-        let mut ask = |to: f64| -> Result<Trial> {
+        let mut ask = |to: f64| -> Result<(Outcome, Option<usize>)> {
             crate::interrupt::check()?;
-            let t = self.trial(to)?;
+            let t = self.trial(seating.as_ref(), &last_seat, to)?;
             trials.push(ReachTrial {
                 to_deg: to,
-                runs: t.runs,
+                runs: t.0.runs,
             });
             cx.progress(trials.len(), 0);
             Ok(t)
@@ -299,20 +320,38 @@ impl Question for ReachRequest {
             geometry: None,
             holes: None,
             hip_m: patient.hip_m,
+            seat: None,
             margins: None,
             reason: None,
             fails_at_deg: None,
             trials: Vec::new(),
         };
         let at_first = ask(first)?;
-        if !at_first.runs {
-            answer.reason = at_first.reason;
+        if !at_first.0.runs {
+            answer.reason = at_first.0.reason;
+            if seating.is_some() {
+                // What stops it at the patient's own seat.
+                let own = self.trial(None, &last_seat, first)?.0;
+                if let Some(r) = own.reason {
+                    answer.reason = Some(format!(
+                        "{}; at the patient's own seat: {r}",
+                        answer.reason.unwrap_or_default()
+                    ));
+                }
+            }
             answer.fails_at_deg = Some(first);
             answer.trials = trials;
+            if let Some(seating) = &seating {
+                let own = SeatPosition {
+                    hip_m: patient.hip_m,
+                    hip_deg: None,
+                };
+                answer.seat = Some(seating.answer(own, 0, None));
+            }
             return Ok(answer);
         }
         let whole = ask(limit)?;
-        let (mut lo, mut best, mut hi, mut failing) = if whole.runs {
+        let (mut lo, mut best, mut hi, mut failing) = if whole.0.runs {
             (limit, whole, limit, None)
         } else {
             (first, at_first, limit, Some(whole))
@@ -323,7 +362,7 @@ impl Question for ReachRequest {
             while (hi - lo).abs() > step {
                 let mid = lo + (hi - lo) / 2.0;
                 let t = ask(mid)?;
-                if t.runs {
+                if t.0.runs {
                     (lo, best) = (mid, t);
                 } else {
                     (hi, failing) = (mid, Some(t));
@@ -334,7 +373,7 @@ impl Question for ReachRequest {
             while (hi + dir * (k - 1.0) - from).abs() < (limit - from).abs() && k <= 4.0 {
                 let to = (hi + dir * k).clamp(from.min(limit), from.max(limit));
                 let t = ask(to)?;
-                if t.runs {
+                if t.0.runs {
                     farther = Some((to, t));
                     break;
                 }
@@ -348,7 +387,7 @@ impl Question for ReachRequest {
                         hi = limit;
                     } else {
                         let end = ask(limit)?;
-                        if end.runs {
+                        if end.0.runs {
                             (lo, best, failing, hi) = (limit, end, None, limit);
                         } else {
                             (hi, failing) = (limit, Some(end));
@@ -360,17 +399,43 @@ impl Question for ReachRequest {
         }
         let round = |x: f64| (x * 1e6).round() / 1e6;
         answer.reach_deg = Some(round(lo));
+        let mut seat_of_reach = None;
+        if let Some(seating) = &seating {
+            // At the reach, the seat with the largest margin (the search above stopped at the
+            // first seat that ran each end).
+            let (chosen, running) = seating.best(&self.target(), Some(lo), cx)?;
+            let chosen = match chosen {
+                Some(t) => t,
+                None => super::seat::Tried {
+                    index: best.1.unwrap_or(0),
+                    outcome: best.0.clone(),
+                },
+            };
+            let position = seating.positions[chosen.index];
+            let share = seating.share(&chosen.outcome);
+            answer.hip_m = position.hip_m;
+            answer.seat = Some(seating.answer(position, running, share));
+            seat_of_reach = Some(position);
+            best.0 = chosen.outcome;
+        }
+        let best = best.0;
         answer.layout = best.layout;
         answer.geometry = best.geometry;
         answer.holes = best.holes;
         answer.margins = best.margins;
-        if let Some(f) = failing {
-            answer.reason = match (&self.catalogue, answer.geometry) {
-                // On the holes: the search's count, and what stops the reach's own layout.
-                (Some(_), Some(g)) => Some(format!(
-                    "{}; on the layout of the reach: {}",
+        if let Some((f, _)) = failing {
+            answer.reason = match (
+                self.catalogue.is_some() || seating.is_some(),
+                answer.geometry,
+            ) {
+                // On the holes or over the seats: the search's count, and what stops the
+                // reach's own layout at the reach's seat.
+                (true, Some(g)) => Some(format!(
+                    "{}; on the layout {}of the reach: {}",
                     f.reason.unwrap_or_default(),
-                    self.reason_on(g, hi)?.unwrap_or_else(|| "it runs".into())
+                    if seating.is_some() { "and seat " } else { "" },
+                    self.reason_on(g, seat_of_reach.as_ref(), hi)?
+                        .unwrap_or_else(|| "it runs".into())
                 )),
                 _ => f.reason,
             };

@@ -317,6 +317,11 @@ pub struct Robot {
     /// What a calibration from recorded sessions found (`pkm calibrate`); none for a preset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration: Option<Calibration>,
+    /// The patient's seat beside the robot (`[seat]`): where its hip may be placed, for a
+    /// prescription's `seat = auto` when the patient file states no range of its own. None in
+    /// the presets (the lab's chair is not measured): pkm then moves the hip ± 0.15 m in height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat: Option<crate::exercise::SeatRange>,
 }
 
 /// A calibration of the robot from recorded sessions: the encoders' length offsets, and where
@@ -515,6 +520,9 @@ impl Robot {
                 )));
             }
             crate::error::refuse_control_chars("calibration.note", &c.note)?;
+        }
+        if let Some(seat) = &self.seat {
+            seat.validate_in_file()?;
         }
         let l = &self.layouts;
         if l.hole_configs_deg.is_empty() {

@@ -97,6 +97,7 @@ pub fn upv_3ups_rpu() -> Robot {
             .into(),
         actuators: upv_3ups_rpu_actuators(),
         calibration: None,
+        seat: None,
     }
 }
 
@@ -239,6 +240,7 @@ pub fn upv_5p() -> Robot {
                 .into(),
         }),
         calibration: None,
+        seat: None,
     }
 }
 

@@ -4,12 +4,14 @@ use super::args::{check_options, LimitsArgs, LoadArgs, TrajArgs};
 use super::args::{outln, print_json, print_text, ModelArgs};
 use clap::{Args, Subcommand};
 use pkm_core::error::{Error, Result};
+use pkm_core::exercise::SeatRange;
 use pkm_core::exercise::{
     inspect, Kind, Motion, Patient, PatientSource, Prescription, Side, EXAMPLE_PATIENT_TOML,
 };
 use pkm_core::feasibility::Profile;
-use pkm_core::request::{ExerciseAnswer, ExerciseRequest, ReachRequest};
+use pkm_core::request::{ExerciseAnswer, ExerciseRequest, ReachRequest, SeatSpec};
 use pkm_core::request::{Question, RunContext};
+use pkm_core::robot::parse_list;
 use pkm_report::export::ExportOutcome;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -268,6 +270,8 @@ pub struct ReachArgs {
     /// The answer's resolution (degrees, default 0.25).
     #[arg(long, value_name = "DEG")]
     pub step: Option<f64>,
+    #[command(flatten)]
+    pub seat: SeatArgs,
     /// Samples per second of the exercises tried (default 100, the lab's controller).
     #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
     pub rate: Option<f64>,
@@ -278,6 +282,78 @@ pub struct ReachArgs {
     /// JSON output (`reach_deg`, `layout`, `hip_m`, `reason`, the margins and every end tried).
     #[arg(long)]
     pub json: bool,
+}
+
+/// How the patient is seated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SeatChoice {
+    /// The patient file's hip.
+    Patient,
+    /// Chosen with the layout.
+    Auto,
+}
+
+/// The seat's options.
+#[derive(Debug, Args)]
+pub struct SeatArgs {
+    /// `auto` chooses the seat — the hip's height (and fore-aft position when the seat slides)
+    /// and, unless --hip is given, the thigh's held angle — so that the layout (or, with
+    /// --catalogue, some layout of the holes) runs the exercise with the largest smallest margin
+    /// share; the chosen hip is written into the exercise's patient. Default `patient`: the
+    /// patient file's hip.
+    #[arg(long, value_enum, value_name = "patient|auto")]
+    pub seat: Option<SeatChoice>,
+    /// With --seat auto: the hip heights the seat reaches, LOWEST,HIGHEST (m, fixed frame; default
+    /// the patient file's [seat], else the robot file's, else the patient's hip ± 0.15 m).
+    #[arg(long, value_name = "LO,HI", allow_hyphen_values = true)]
+    pub seat_height: Option<String>,
+    /// With --seat-height: the hip's fore-aft positions when the seat slides, LO,HI (m, fixed
+    /// frame; default the patient's hx).
+    #[arg(
+        long,
+        value_name = "LO,HI",
+        requires = "seat_height",
+        allow_hyphen_values = true
+    )]
+    pub seat_fore_aft: Option<String>,
+    /// With --seat-height: the angles the thigh support holds the thigh at, LO,HI (hip flexion,
+    /// degrees; default the prescription's ± 20°).
+    #[arg(
+        long,
+        value_name = "LO,HI",
+        requires = "seat_height",
+        allow_hyphen_values = true
+    )]
+    pub seat_thigh: Option<String>,
+}
+
+impl SeatArgs {
+    /// The request's seat.
+    pub fn spec(&self) -> Result<SeatSpec> {
+        let auto = self.seat == Some(SeatChoice::Auto);
+        let range = match &self.seat_height {
+            None => None,
+            Some(z) => Some(SeatRange {
+                hip_z_m: parse_list::<2>(z, "--seat-height")?,
+                hip_x_m: self
+                    .seat_fore_aft
+                    .as_deref()
+                    .map(|s| parse_list::<2>(s, "--seat-fore-aft"))
+                    .transpose()?,
+                hip_deg: self
+                    .seat_thigh
+                    .as_deref()
+                    .map(|s| parse_list::<2>(s, "--seat-thigh"))
+                    .transpose()?,
+            }),
+        };
+        if range.is_some() && !auto {
+            return Err(Error::input(
+                "--seat-height and the seat's ranges are searched by --seat auto only",
+            ));
+        }
+        Ok(SeatSpec { auto, range })
+    }
 }
 
 /// What to do with a generated exercise.
@@ -307,6 +383,13 @@ pub struct OutputArgs {
     /// Write an HTML report (knee and hip angles, the check's figures) into this directory.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
+    /// Run the exercise on the best layout of these holes instead of the --geometry layout:
+    /// `built` (the holes the robot has) or a catalogue file; implies --check, and --lab and
+    /// --report use the layout found.
+    #[arg(long, value_name = "built|FILE")]
+    pub catalogue: Option<String>,
+    #[command(flatten)]
+    pub seat: SeatArgs,
     #[command(flatten)]
     pub load: LoadArgs,
     #[command(flatten)]
@@ -317,9 +400,10 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
-    /// True when the layout, load or limit options are read (a check, an export or a report).
+    /// True when the layout, load or limit options are read (a check, a search of the holes,
+    /// an export or a report).
     fn uses_layout(&self) -> bool {
-        self.check || self.lab.is_some() || self.report.is_some()
+        self.check || self.catalogue.is_some() || self.lab.is_some() || self.report.is_some()
     }
 }
 
@@ -369,7 +453,9 @@ pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32
                         "# pkm patient file made from the patient's height (metres; fixed frame Z up,\n\
                          # platform frame of the robot); see `pkm exercise patient` for the model.\n\
                          # Seated for {} on {}: home pose (0, {:.3} m, 0, 0), {:.1} mm of stroke\n\
-                         # left there; move hip_m to seat the patient elsewhere.\n{}",
+                         # left there; move hip_m to seat the patient elsewhere. [seat] bounds the hip\n\
+                         # heights `--seat auto` may choose (pkm's assumption, the hip ± 0.15 m: state\n\
+                         # your seat's travel; `hip_deg = [lo, hi]` bounds the thigh support's angle).\n{}",
                         seat.robot,
                         seat.layout,
                         seat.home_pose[1],
@@ -560,12 +646,24 @@ fn run_prescription(
             )));
         }
     }
+    if o.catalogue.is_some() {
+        // The holes' layouts are searched: a layout named too would be ignored.
+        super::args::refuse_layout_options(model, "exercise --catalogue")?;
+    }
+    let seat = o.seat.spec()?;
+    let mut limits = o.limits.spec()?;
+    if seat.auto && o.lab.is_some() && limits.profile.is_none() {
+        // The seat is chosen for the controller's files: under their profile.
+        limits.profile = Some(Profile::Lab);
+    }
     let request = ExerciseRequest {
         prescription: p,
-        check: o.check,
+        check: o.check || (seat.auto && o.uses_layout()),
         model: model.spec()?,
         load: o.load.spec()?,
-        limits: o.limits.spec()?,
+        limits,
+        catalogue: o.catalogue.as_deref().map(Into::into),
+        seat,
     };
     if super::args::print_request(&request)? {
         // Printing the request writes nothing: no directory is made.
@@ -609,31 +707,48 @@ fn run_prescription(
     let mut export = None;
     let mut report_page = None;
     if o.lab.is_some() || o.report.is_some() {
-        let m = model.model()?;
-        o.load.refuse_beside_force([&traj])?;
-        if let Some(dir) = &o.lab {
-            let opts = check_options(model, &m, &o.load, &o.limits, Profile::Lab)?;
-            let name = pkm_report::export::file_stem(&format!("{}_{}", ex.name, m.label()));
-            let tolerance = o.limits.spec()?.tolerance()?;
-            let outcome = pkm_report::export::export(
-                &m,
-                &traj,
-                ex.derived.rate_hz,
-                &opts,
-                tolerance.as_ref(),
-                dir,
-                &name,
-                false,
-            )?;
-            if outcome.reason.is_some() {
-                code = 1;
+        // The layout the answer ran on (with a catalogue, the one found on the holes).
+        let m = match (&request.catalogue, &answer.check) {
+            (Some(_), Some(c)) => Some(
+                pkm_core::request::ModelSpec {
+                    robot: request.model.robot.clone(),
+                    joint_limits: request.model.joint_limits.clone(),
+                    geometry_values: Some(c.report.geometry),
+                    label: Some(c.report.geometry_label.clone()),
+                    ..Default::default()
+                }
+                .model()?,
+            ),
+            // No layout of the holes runs it: no files, the answer says why.
+            (Some(_), None) => None,
+            _ => Some(model.model()?),
+        };
+        if let Some(m) = m {
+            o.load.refuse_beside_force([&traj])?;
+            if let Some(dir) = &o.lab {
+                let opts = check_options(model, &m, &o.load, &o.limits, Profile::Lab)?;
+                let name = pkm_report::export::file_stem(&format!("{}_{}", ex.name, m.label()));
+                let tolerance = o.limits.spec()?.tolerance()?;
+                let outcome = pkm_report::export::export(
+                    &m,
+                    &traj,
+                    ex.derived.rate_hz,
+                    &opts,
+                    tolerance.as_ref(),
+                    dir,
+                    &name,
+                    false,
+                )?;
+                if outcome.reason.is_some() {
+                    code = 1;
+                }
+                export = Some(outcome);
             }
-            export = Some(outcome);
-        }
-        if let Some(dir) = &o.report {
-            let opts = check_options(model, &m, &o.load, &o.limits, Profile::Paper)?;
-            let report = pkm_report::sections::exercise_report(&m, ex, &traj, &opts)?;
-            report_page = Some(pkm_report::html::write(dir, &report)?.display().to_string());
+            if let Some(dir) = &o.report {
+                let opts = check_options(model, &m, &o.load, &o.limits, Profile::Paper)?;
+                let report = pkm_report::sections::exercise_report(&m, ex, &traj, &opts)?;
+                report_page = Some(pkm_report::html::write(dir, &report)?.display().to_string());
+            }
         }
     }
     if o.json {
@@ -648,6 +763,21 @@ fn run_prescription(
     print_text(&pkm_report::text::exercise_text(ex))?;
     if let Some(f) = &out {
         outln!("wrote {f}");
+    }
+    if let Some(seat) = &answer.seat {
+        print_text(&pkm_report::text::seat_text(seat))?;
+    }
+    if let Some(h) = &answer.on_holes {
+        match (&h.layout, &h.holes) {
+            (Some(layout), Some(holes)) => {
+                outln!("on the holes: layout {layout}");
+                print_text(&pkm_report::text::anchor_hole_table(holes))?;
+            }
+            _ => outln!(
+                "on the holes: {}",
+                h.reason.as_deref().unwrap_or("no layout runs it")
+            ),
+        }
     }
     if let Some(check) = &answer.check {
         outln!(
@@ -726,6 +856,7 @@ fn reach_cmd(model: &ModelArgs, a: &ReachArgs) -> Result<i32> {
         load: a.load.spec()?,
         limits: a.limits.spec()?,
         step_deg: a.step,
+        seat: a.seat.spec()?,
     };
     if super::args::print_request(&request)? {
         return Ok(0);
@@ -759,11 +890,17 @@ fn reach_cmd(model: &ModelArgs, a: &ReachArgs) -> Result<i32> {
                 answer.fails_at_deg.unwrap_or(answer.from_deg)
             ),
         }
-        outln!(
-            "hip at x = {:.3} m, z = {:.3} m",
-            answer.hip_m[0],
-            answer.hip_m[1]
-        );
+        match &answer.seat {
+            Some(seat) => print_text(&pkm_report::text::seat_text(seat))?,
+            None => outln!(
+                "hip at x = {:.3} m, z = {:.3} m",
+                answer.hip_m[0],
+                answer.hip_m[1]
+            ),
+        }
+        if let Some(holes) = &answer.holes {
+            print_text(&pkm_report::text::anchor_hole_table(holes))?;
+        }
         if let Some(m) = &answer.margins {
             let least = |v: &[f64; 4]| v.iter().copied().fold(f64::INFINITY, f64::min);
             outln!(
