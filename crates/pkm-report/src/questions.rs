@@ -112,21 +112,22 @@ impl Question for ReportQuestion {
 }
 
 /// Every question the front ends offer, in the order `/api/info` lists them.
-pub static ALL_QUESTIONS: [&dyn AnyQuestion; 15] = [
+pub static ALL_QUESTIONS: [&dyn AnyQuestion; 16] = [
     CORE_QUESTIONS[0],
     CORE_QUESTIONS[1],
     CORE_QUESTIONS[2],
     CORE_QUESTIONS[3],
     CORE_QUESTIONS[4],
     CORE_QUESTIONS[5],
-    &listed::<ExportQuestion>(),
     CORE_QUESTIONS[6],
+    &listed::<ExportQuestion>(),
     CORE_QUESTIONS[7],
     CORE_QUESTIONS[8],
     CORE_QUESTIONS[9],
     CORE_QUESTIONS[10],
     CORE_QUESTIONS[11],
     CORE_QUESTIONS[12],
+    CORE_QUESTIONS[13],
     &listed::<ReportQuestion>(),
 ];
 

@@ -767,11 +767,14 @@ fn a_patient_made_from_height_fits_each_robot_at_its_home_pose() {
         "--mass and --side describe",
     );
     for (args, said) in [
-        (["--height", "3"], "height must be in [1, 2.3] m"),
-        (["--height", "NaN"], "height must be in [1, 2.3] m, got NaN"),
+        (["--height", "3"], "--height: must be in [1, 2.3] m, got 3"),
+        (
+            ["--height", "NaN"],
+            "--height: must be in [1, 2.3] m, got NaN",
+        ),
         (
             ["--height", "-1.7"],
-            "height must be in [1, 2.3] m, got -1.7",
+            "--height: must be in [1, 2.3] m, got -1.7",
         ),
     ] {
         pkm_fails(&[&["exercise", "patient"][..], &args].concat(), 2, said);
@@ -779,7 +782,7 @@ fn a_patient_made_from_height_fits_each_robot_at_its_home_pose() {
     pkm_fails(
         &["exercise", "patient", "--height", "1.75", "--mass", "-5"],
         2,
-        "mass must be in [20, 250] kg, got -5",
+        "--mass: must be in [20, 250] kg, got -5",
     );
 }
 
@@ -897,7 +900,7 @@ fn the_seat_chosen_on_the_bored_holes_runs_an_exercise_the_patients_own_seat_can
         0,
     );
     let seat = &answer["seat"];
-    assert_eq!(seat["range_from"], "the patient file's [seat]", "{seat}");
+    assert_eq!(seat["range_from"], "the patient's [seat]", "{seat}");
     let hip = numbers(&seat["hip_m"]);
     assert!(
         hip[1] >= range.hip_z_m[0] - 1e-9 && hip[1] <= range.hip_z_m[1] + 1e-9,

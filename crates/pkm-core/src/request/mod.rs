@@ -36,6 +36,7 @@ pub mod export;
 pub mod fk;
 pub mod holes;
 pub mod optimize;
+pub mod patient;
 pub mod pose;
 pub mod question;
 pub mod reach;
@@ -59,6 +60,7 @@ pub use holes::{
     MAX_RANKING,
 };
 pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
+pub use patient::{PatientAnswer, PatientRequest};
 pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MAX_RATE};
 pub use question::{
     from_json, listed, AnyQuestion, Listed, Progress, Question, RunContext, CORE_QUESTIONS,

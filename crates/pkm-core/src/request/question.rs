@@ -246,11 +246,12 @@ fn inline_root(mut schema: serde_json::Value) -> serde_json::Value {
 
 /// The core's questions (the front ends add those answered with files or pages: `export`,
 /// `report`).
-pub static CORE_QUESTIONS: [&dyn AnyQuestion; 13] = [
+pub static CORE_QUESTIONS: [&dyn AnyQuestion; 14] = [
     &listed::<super::PoseRequest>(),
     &listed::<super::FkRequest>(),
     &listed::<super::CheckRequest>(),
     &listed::<super::TrackRequest>(),
+    &listed::<super::PatientRequest>(),
     &listed::<super::ExerciseRequest>(),
     &listed::<super::ReachRequest>(),
     &listed::<super::CertifyRequest>(),

@@ -249,7 +249,7 @@ impl Seating {
         };
         let (range, range_from) = match (asked, patient.seat, robot.seat) {
             (Some(r), _, _) => (r, "the request".to_string()),
-            (None, Some(r), _) => (r, "the patient file's [seat]".to_string()),
+            (None, Some(r), _) => (r, "the patient's [seat]".to_string()),
             (None, None, Some(r)) => (r, format!("robot {}'s [seat]", robot.name)),
             (None, None, None) => (
                 SeatRange::around(patient.hip_m, searched_hip),

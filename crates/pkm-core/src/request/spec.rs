@@ -174,6 +174,10 @@ pub struct ExerciseSpec {
     /// The trajectory itself.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub inline: Option<Trajectory>,
+    /// A prescription, generated for its patient (inline, or a patient file's path): the page's
+    /// and scripts' way to run a prescription through any question.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prescription: Option<crate::exercise::Prescription>,
     /// The patient's force along the exercise (lab 4 or 6 columns, one row per pose row),
     /// replacing the constant load.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -219,6 +223,7 @@ impl ExerciseSpec {
             self.qinde.is_some(),
             self.lab_dir.is_some(),
             self.inline.is_some(),
+            self.prescription.is_some(),
         ]
         .iter()
         .filter(|g| **g)
@@ -291,6 +296,13 @@ impl ExerciseSpec {
                     Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
                 } else if let Some(q) = &self.qinde {
                     Ok(Trajectory::Recorded(Recorded::from_qinde_file(q, model)?))
+                } else if let Some(p) = &self.prescription {
+                    let generated = p
+                        .patient_in(None)
+                        .and_then(|patient| crate::exercise::generate(p, &patient))
+                        .and_then(|e| e.trajectory())
+                        .map_err(|e| RequestError::from_error("exercise.prescription", "", &e))?;
+                    Ok(generated)
                 } else {
                     self.inline
                         .clone()
@@ -301,7 +313,7 @@ impl ExerciseSpec {
                 field,
                 "",
                 "give only one of: an exercise name, a lab pose file, a lab length file, a lab \
-                 folder or a trajectory",
+                 folder, a trajectory or a prescription",
             )
             .into()),
         }?;

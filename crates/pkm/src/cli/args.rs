@@ -204,6 +204,7 @@ impl TrajArgs {
             qinde: self.qinde.clone(),
             lab_dir: self.lab_dir.clone(),
             inline: None,
+            prescription: None,
             force_file: self.force_file.clone(),
         }
     }

@@ -447,8 +447,17 @@ pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32
                         Some("left") => Side::Left,
                         _ => Side::Right,
                     };
-                    let (p, seat) = Patient::from_height(*h, *mass, side, &model.robot()?)
-                        .map_err(|e| e.context("--height/--mass"))?;
+                    let request = pkm_core::request::PatientRequest {
+                        robot: model.spec()?.robot,
+                        height_m: *h,
+                        mass_kg: *mass,
+                        side,
+                    };
+                    if super::args::print_request(&request)? {
+                        return Ok(0);
+                    }
+                    let answer = request.run(&RunContext::new())?;
+                    let (p, seat) = (answer.patient, answer.seating);
                     format!(
                         "# pkm patient file made from the patient's height (metres; fixed frame Z up,\n\
                          # platform frame of the robot); see `pkm exercise patient` for the model.\n\
@@ -548,7 +557,7 @@ fn angle_list(spec: &str) -> Result<Vec<f64>> {
 pub(super) fn states_a_request(c: &ExerciseCommand) -> bool {
     !matches!(
         c,
-        ExerciseCommand::Patient { .. }
+        ExerciseCommand::Patient { height: None, .. }
             | ExerciseCommand::Inspect(_)
             | ExerciseCommand::VarusValgus(_)
             | ExerciseCommand::AxialTranslation(_)

@@ -222,6 +222,8 @@ fn flag_of(field: &str) -> String {
         "dir" => "DIR".into(),
         "step_deg" => "--step".into(),
         "seat.auto" => "--seat".into(),
+        "height_m" => "--height".into(),
+        "mass_kg" => "--mass".into(),
         "seat.range" | "seat.range.hip_z_m" => "--seat-height".into(),
         "seat.range.hip_x_m" => "--seat-fore-aft".into(),
         "seat.range.hip_deg" => "--seat-thigh".into(),

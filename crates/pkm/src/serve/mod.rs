@@ -310,8 +310,8 @@ async fn read_body(
 #[serde(deny_unknown_fields)]
 struct FileRequest {
     /// `trajectory` (a trajectory or prescription TOML, or a lab 100 Hz pose file), `lab` (a
-    /// lab folder's pose, length and force files, in `files`), `robot` (a robot TOML) or
-    /// `catalogue` (a hole catalogue TOML).
+    /// lab folder's pose, length and force files, in `files`), `patient` (a patient file),
+    /// `robot` (a robot TOML) or `catalogue` (a hole catalogue TOML).
     kind: String,
     /// The file's name (its stem names the exercise), or the lab folder's.
     name: String,
@@ -403,6 +403,10 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
                 "summary": report.summary(),
             }))
         }
+        "patient" => {
+            let p = pkm_core::exercise::Patient::from_toml_str(&f.text, &f.name)?;
+            Ok(serde_json::json!({ "patient": p }))
+        }
         "robot" => {
             let r = pkm_core::robot::Robot::from_toml_str(&f.text, &f.name)?;
             Ok(serde_json::json!({ "robot": r, "info": robot_info(&r) }))
@@ -424,7 +428,7 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
         k => Err(Error::Request(RequestError::new(
             "kind",
             k,
-            "a file is a `trajectory`, a `lab` folder, a `robot` or a `catalogue`",
+            "a file is a `trajectory`, a `lab` folder, a `patient`, a `robot` or a `catalogue`",
         ))),
     }
 }
@@ -1004,7 +1008,7 @@ mod tests {
             .iter()
             .map(|q| q.as_str().unwrap())
             .collect();
-        assert_eq!(names.len(), 15);
+        assert_eq!(names.len(), 16);
         for q in &names {
             let props = schema[q]["request"]["properties"].as_object();
             assert!(props.is_some_and(|p| !p.is_empty()), "{q}");

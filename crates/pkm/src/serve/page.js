@@ -29,6 +29,9 @@ function setValues(g) {
   });
 }
 let inlineExercise = null;
+// The prescription made on the page: the core's generated exercise (seated, its defaults written
+// out, the patient inline), its knee and hip samples, a patient file given instead of a height.
+let rxPrescription = null, rxSamples = null, rxPatientFile = null, rxReach = null;
 const inlineRobots = {};
 function robotName() { return $("robot").value; }
 // A preset by name; a dropped robot file as the description itself.
@@ -49,6 +52,8 @@ function ownForce() {
   const r = info && info.robots.find((x) => x.name === robotName());
   const made = r && r.exercises ? r.exercises.find((e) => e[0] === $("exercise").value) : null;
   if (made) return !!made[3];
+  // A prescription's patient with masses brings the leg's weight.
+  if ($("exercise").value === "__rx") return !!(rxPrescription && rxPrescription.patient && rxPrescription.patient.mass);
   if ($("exercise").value !== "__file" || !inlineExercise) return false;
   const v = Object.values(inlineExercise)[0] || {};
   return !!(v.force || v.force_file);
@@ -59,7 +64,7 @@ function showLoad() {
   for (const id of ["fx", "fz"]) { $(id).disabled = own; $(id).title = own ? "the exercise carries the patient's force" : "N"; }
   $("own-force").hidden = !own;
 }
-function exerciseOf(v) { return v === "__file" ? { inline: inlineExercise } : { name: v }; }
+function exerciseOf(v) { return v === "__file" ? { inline: inlineExercise } : v === "__rx" ? { prescription: rxPrescription } : { name: v }; }
 function exercise() { return exerciseOf($("exercise").value); }
 // The holes: the robot's bored ones, or a catalogue file's (sent as its text).
 let fileCatalogue = null;
@@ -143,7 +148,8 @@ function errorText(j) { return `${j.field ? j.field + ": " : ""}${j.reason}${j.v
 function writeUrl() {
   const q = new URLSearchParams();
   if (!inlineRobots[robotName()]) q.set("robot", robotName());
-  if ($("exercise").value && $("exercise").value !== "__file") q.set("exercise", $("exercise").value);
+  if ($("exercise").value === "__rx") writeRx(q);
+  else if ($("exercise").value && $("exercise").value !== "__file") q.set("exercise", $("exercise").value);
   q.set("profile", $("profile").value);
   if ($("preset").value) q.set("geometry", $("preset").value);
   else q.set("values", values().map((v) => +v.toPrecision(7)).join(","));
@@ -185,8 +191,47 @@ function readUrl(presets, exercises) {
   };
   pair("tolerance", ["tol_mm", "tol_deg"]);
   pair("load", ["fx", "fz"]);
-  for (const k of q.keys()) if (!["robot", "geometry", "values", "exercise", "profile", "stroke", "angle", "tolerance", "load"].includes(k)) bad.push(`${k}: not a setting of this page`);
+  const rx = readRx(q, bad);
+  for (const k of q.keys()) if (!["robot", "geometry", "values", "exercise", "profile", "stroke", "angle", "tolerance", "load"].concat(RX_KEYS).includes(k)) bad.push(`${k}: not a setting of this page`);
   if (bad.length) $("job").textContent = `link: ${bad.join("; ")}`;
+  return rx;
+}
+// A prescription in the link: `prescription=knee-extension&from=90&to=60&speed=10&height=1.75&
+// side=right&seat=auto` (and hold, reps, knee, mass, holes=built).
+const RX_KEYS = ["prescription", "from", "to", "speed", "hold", "reps", "knee", "height", "mass", "side", "seat", "holes"];
+const RX_NUMBERS = [["from", "rx-from"], ["to", "rx-to"], ["speed", "rx-speed"], ["hold", "rx-hold"], ["reps", "rx-reps"], ["knee", "rx-knee"], ["height", "rx-height"], ["mass", "rx-mass"]];
+function writeRx(q) {
+  q.set("prescription", $("rx-kind").value);
+  for (const [key, id] of RX_NUMBERS) {
+    if ((key === "height" || key === "mass") && rxPatientFile) continue;
+    if (key === "knee" && $("rx-kind").value !== "tibial-rotation") continue;
+    if ($(id).value !== "" && !(key === "hold" && $(id).value === "1") && !(key === "reps" && $(id).value === "1")) q.set(key, $(id).value);
+  }
+  if (!rxPatientFile) q.set("side", $("rx-side").value);
+  if ($("rx-seat").value === "auto") q.set("seat", "auto");
+  if ($("rx-holes").checked && $("catalogue").value === "built") q.set("holes", "built");
+}
+function readRx(q, bad) {
+  const kind = q.get("prescription");
+  const given = RX_KEYS.filter((k) => q.get(k) !== null);
+  if (kind === null) {
+    if (given.length) bad.push(`${given.join(", ")}: only with prescription=`);
+    return false;
+  }
+  if (![...$("rx-kind").options].some((o) => o.value === kind)) { bad.push(`prescription: ${kind} is not a kind this page makes (knee-extension, heel-slide, tibial-rotation)`); return false; }
+  $("rx-kind").value = kind;
+  for (const [key, id] of RX_NUMBERS) {
+    const x = q.get(key); if (x === null) continue;
+    if (Number.isFinite(parseFloat(x))) $(id).value = x; else bad.push(`${key}: a number`);
+  }
+  const side = q.get("side");
+  if (side !== null) { if (side === "right" || side === "left") $("rx-side").value = side; else bad.push("side: right or left"); }
+  const seat = q.get("seat");
+  if (seat !== null) { if (seat === "auto" || seat === "patient") $("rx-seat").value = seat; else bad.push("seat: auto or patient"); }
+  const holes = q.get("holes");
+  if (holes !== null) { if (holes === "built") $("rx-holes").checked = true; else bad.push("holes: built (a catalogue file cannot be in a link)"); }
+  rxAngleNames();
+  return true;
 }
 function recheck() {
   writeUrl();
@@ -271,7 +316,23 @@ function plot(id, title, t, ys, opts) {
     g.stroke(); g.lineWidth = 1;
   });
   const k = +$("t").value; if (!opts.noCursor && t[k] !== undefined) { g.strokeStyle = "#000"; g.beginPath(); g.moveTo(X(t[k]), T); g.lineTo(X(t[k]), H - B); g.stroke(); }
+  // The legend, top right inside the frame, on white so that no curve hides it.
+  const legend = opts.legend || [];
+  if (legend.length) {
+    g.font = "10px sans-serif";
+    const w = legend.reduce((n, [name]) => n + g.measureText(name).width + 22, 4);
+    const x0 = W - R - w - 2, y0 = T + 2;
+    g.fillStyle = "rgba(255,255,255,.9)"; g.fillRect(x0, y0, w, 14); g.strokeStyle = "#ccc"; g.strokeRect(x0, y0, w, 14);
+    let x = x0 + 4;
+    for (const [name, color, dashed] of legend) {
+      g.strokeStyle = color; g.lineWidth = 2; if (dashed) g.setLineDash([4, 3]);
+      g.beginPath(); g.moveTo(x, y0 + 7); g.lineTo(x + 14, y0 + 7); g.stroke(); g.setLineDash([]); g.lineWidth = 1;
+      g.fillStyle = "#222"; g.fillText(name, x + 17, y0 + 11); x += g.measureText(name).width + 22;
+    }
+  }
+  c.dataset.legend = legend.map(([name]) => name).join(", ");
 }
+const LIMBS = [0, 1, 2, 3].map((i) => [`limb ${i + 1}`, COLORS[i]]);
 function plots(a) {
   const s = a.series, L = a.limits, t = s.t;
   const limb = (arr, i) => arr.map((r) => (r === null ? null : r[i]));
@@ -283,13 +344,23 @@ function plots(a) {
     { lines: [{ y: 0, color: "#000" }].concat(lab.min_abs_det > 0 ? [{ y: lab.min_abs_det, color: floor }, { y: -lab.min_abs_det, color: floor }] : []), spans });
   plot("p-ots", `smallest OTS angle (°)${lab.min_ots_deg > 0 ? `, the robot's floor ${lab.min_ots_deg}°` : ", no OTS floor on this robot"}`, t, [{ v: s.ots_deg }],
     { lines: lab.min_ots_deg > 0 ? [{ y: lab.min_ots_deg, color: floor }] : [], spans });
-  plot("p-q", "actuator lengths (m) and strokes", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.lengths_m, i) })),
-    { lines: L.min_length_m.map((y, i) => ({ y, color: COLORS[i] })).concat(L.max_length_m.map((y, i) => ({ y, color: COLORS[i] }))) });
-  plot("p-ang", "joint angles (°) and limits", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.joint_angles_deg, i) })),
-    { lines: L.max_joint_angle_deg.map((y, i) => ({ y, color: COLORS[i] })) });
+  plot("p-q", "actuator lengths (m), stroke ends dashed", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.lengths_m, i) })),
+    { lines: L.min_length_m.map((y, i) => ({ y, color: COLORS[i] })).concat(L.max_length_m.map((y, i) => ({ y, color: COLORS[i] }))), legend: LIMBS });
+  plot("p-ang", "joint angles (°), limits dashed", t, [0, 1, 2, 3].map((i) => ({ v: limb(s.joint_angles_deg, i) })),
+    { lines: L.max_joint_angle_deg.map((y, i) => ({ y, color: COLORS[i] })), legend: LIMBS });
   const cap = info.robots.find((r) => r.name === robotName()).capacity_n;
-  plot("p-f", "actuator forces (N)" + (cap ? " and capacity" : ""), t, [0, 1, 2, 3].map((i) => ({ v: limb(s.forces_n, i) })),
-    { lines: cap ? cap.slice(0, 3).map((y, i) => ({ y, color: COLORS[i] })).concat(cap.slice(0, 3).map((y, i) => ({ y: -y, color: COLORS[i] }))) : [] });
+  // A capacity far above every force of its limb (limb 4's 1233 N on the lab's robots) would
+  // squash the curves: drawn only when the limb comes within half of it, and named otherwise.
+  const peak = [0, 1, 2, 3].map((i) => Math.max(0, ...limb(s.forces_n, i).filter((v) => v !== null && isFinite(v)).map(Math.abs)));
+  const drawn = cap ? [0, 1, 2, 3].filter((i) => i < 3 || peak[i] > cap[i] / 2) : [];
+  const off = cap ? [0, 1, 2, 3].filter((i) => !drawn.includes(i)).map((i) => `limb ${i + 1}'s ${cap[i].toFixed(0)} N off the scale`) : [];
+  plot("p-f", "actuator forces (N)" + (cap ? `, capacity ± dashed${off.length ? ` (${off.join(", ")})` : ""}` : ""), t, [0, 1, 2, 3].map((i) => ({ v: limb(s.forces_n, i) })),
+    { lines: drawn.map((i) => ({ y: cap[i], color: COLORS[i] })).concat(drawn.map((i) => ({ y: -cap[i], color: COLORS[i] }))), legend: LIMBS });
+  // A prescription's knee and hip angles (the generated samples, their own time grid).
+  const leg = $("exercise").value === "__rx" && rxSamples;
+  $("p-leg").hidden = !leg;
+  if (leg) plot("p-leg", "the patient's knee and hip flexion (°)", rxSamples.t, [{ v: rxSamples.knee_deg, color: "#0072b2" }, { v: rxSamples.hip_deg, color: "#d55e00" }],
+    { noCursor: true, legend: [["knee", "#0072b2"], ["hip", "#d55e00"]] });
 }
 // A recorded session (`POST /api/session`): the core's figures as text, four plots against time.
 async function readSession(body, label) {
@@ -408,6 +479,100 @@ function presetOf(g) {
 }
 function useLayout(g, label) { setValues(g); $("preset").value = presetOf(values()); recheck(); $("job").textContent += ` → ${label}`; }
 
+// The prescription panel: the core's `patient` question (a patient from height), then its
+// `exercise` question (made, seated with seat auto, checked on the layout or on the holes); the
+// exercise then runs through every question of the page as `{prescription}`.
+const num = (id) => parseFloat($(id).value);
+function rxAngleNames() {
+  const tr = $("rx-kind").value === "tibial-rotation";
+  $("rx-angle-name").textContent = tr ? "tibial rotation" : "knee flexion";
+  $("rx-knee-row").hidden = !tr;
+}
+async function rxPatient() {
+  if (rxPatientFile) return rxPatientFile;
+  const body = { robot: robotSpec(), height_m: num("rx-height"), side: $("rx-side").value };
+  if ($("rx-mass").value !== "") body.mass_kg = num("rx-mass");
+  return (await post("patient", body)).patient;
+}
+function rxOf(patient, withEnd) {
+  const kind = $("rx-kind").value;
+  const p = { kind, from_deg: num("rx-from"), speed_deg_s: num("rx-speed"), hold_s: num("rx-hold"), reps: parseInt($("rx-reps").value, 10), patient };
+  if (withEnd) p.to_deg = num("rx-to");
+  if (kind === "tibial-rotation") p.knee_deg = num("rx-knee");
+  return p;
+}
+// On the layout of the page, or on every layout of the holes.
+function rxWhere() { return $("rx-holes").checked ? { model: { robot: robotSpec() }, catalogue: catalogueSpec() } : { model: model() }; }
+function rxLoad(patient) { return patient.mass ? undefined : { force: [num("fx") || 0, 0, num("fz") || 0] }; }
+function rxSeat() { return $("rx-seat").value === "auto" ? { auto: true } : undefined; }
+function seatText(seat, hip) {
+  if (seat.least_share == null) return `seat: none of the ${seat.tried} seat positions runs it (the patient's hip kept)`;
+  const mm = (seat.hip_m[1] - seat.patient_hip_m[1]) * 1000;
+  return `seat: hip at ${hip[1].toFixed(3)} m (${Math.abs(mm) < 0.5 ? "as the patient's" : (mm > 0 ? "+" : "") + mm.toFixed(0) + " mm"})` +
+    `${seat.hip_deg != null ? `, thigh held at ${seat.hip_deg.toFixed(1)}°` : ""}; ${seat.running} of ${seat.tried} seat positions run it`;
+}
+async function rxMake() {
+  const st = $("rx-status"); st.textContent = "making the exercise…"; $("rx-use").hidden = true;
+  try {
+    const patient = await rxPatient();
+    const a = await post("exercise", Object.assign({ prescription: rxOf(patient, true), check: true, load: rxLoad(patient), limits: limits(), seat: rxSeat() }, rxWhere()));
+    rxPrescription = a.prescription; rxSamples = a.samples;
+    let opt = [...$("exercise").options].find((o) => o.value === "__rx");
+    if (!opt) { opt = new Option("", "__rx"); $("exercise").add(opt); }
+    opt.text = `${a.name}: ${a.prescription.from_deg}° → ${a.prescription.to_deg}° (${a.derived.duration_s.toFixed(0)} s)`; opt.title = a.description;
+    $("exercise").value = "__rx";
+    const lines = [a.description];
+    if (a.seat) lines.push(seatText(a.seat, a.seat.hip_m));
+    if (a.on_holes) lines.push(a.on_holes.layout ? `on the holes: layout ${a.on_holes.layout}` : `on the holes: ${a.on_holes.reason}`);
+    st.textContent = lines.join(" · ");
+    if (a.on_holes && a.on_holes.layout && a.check) { setValues(a.check.geometry); $("preset").value = presetOf(values()); }
+    recheck();
+  } catch (e) { st.textContent = `prescription: ${e.message}`; }
+}
+async function rxReachRun() {
+  let patient;
+  try { patient = await rxPatient(); } catch (e) { $("rx-status").textContent = `prescription: ${e.message}`; return; }
+  const p = rxOf(patient, false);
+  // A tibial rotation goes either way: towards the side of "to".
+  if (p.kind === "tibial-rotation") p.to_deg = num("rx-to") >= p.from_deg ? 45 : -45;
+  $("rx-status").textContent = "how far: trying end angles…";
+  runJob("reach", Object.assign({ prescription: p, load: rxLoad(patient), limits: limits(), seat: rxSeat() }, rxWhere()), (r) => {
+    rxReach = r;
+    const what = r.reach_deg == null ? `not even one step from ${r.from_deg}° runs`
+      : `reaches ${r.reach_deg.toFixed(2)}° from ${r.from_deg}°${r.layout ? ` on layout ${r.layout}` : ""}${r.seat ? "; " + seatText(r.seat, r.hip_m) : ""}`;
+    const stop = r.reason ? `; what stops it${r.fails_at_deg != null ? ` at ${r.fails_at_deg.toFixed(2)}°` : ""}: ${r.reason}` : r.reach_deg != null ? "; the whole range runs" : "";
+    $("rx-status").textContent = `how far: ${what}${stop}`;
+    $("rx-use").hidden = r.reach_deg == null;
+    $("job").textContent = `reach: ${r.reach_deg == null ? "none" : r.reach_deg.toFixed(2) + "°"}`;
+  });
+}
+// The reach as the prescription's end, rounded towards the start (the reach itself runs).
+function rxUseReach() {
+  const r = rxReach; if (!r || r.reach_deg == null) return;
+  const towardsStart = r.limit_deg < r.from_deg ? Math.ceil(r.reach_deg * 100) / 100 : Math.floor(r.reach_deg * 100) / 100;
+  $("rx-to").value = towardsStart;
+  rxMake();
+}
+
+// Play the exercise in real time from the slider's instant: the slider follows the clock.
+let playing = null;
+function play() {
+  if (playing) { cancelAnimationFrame(playing); playing = null; $("play").textContent = "▶ play"; return; }
+  if (!answer || !answer.series) return;
+  const t = answer.series.t, n = t.length;
+  if (+$("t").value >= n - 1) $("t").value = 0;
+  const t0 = t[+$("t").value], start = performance.now();
+  $("play").textContent = "❚❚ pause";
+  const step = (now) => {
+    const target = t0 + (now - start) / 1000;
+    let k = +$("t").value; while (k < n - 1 && t[k + 1] <= target) k++;
+    $("t").value = k; scrub();
+    if (k >= n - 1) { playing = null; $("play").textContent = "▶ play"; return; }
+    playing = requestAnimationFrame(step);
+  };
+  playing = requestAnimationFrame(step);
+}
+
 async function init() {
   info = await (await fetch("/api/info")).json();
   for (const r of info.robots) $("robot").add(new Option(r.name, r.name));
@@ -416,7 +581,7 @@ async function init() {
     const r = info.robots.find((x) => x.name === robotName());
     const list = r && r.exercises && r.exercises.length ? r.exercises : info.exercises;
     const keep = $("exercise").value;
-    for (const sel of [$("exercise"), $("session")]) for (const o of [...sel.options]) if (o.value !== "__file") o.remove();
+    for (const sel of [$("exercise"), $("session")]) for (const o of [...sel.options]) if (o.value !== "__file" && o.value !== "__rx") o.remove();
     for (const [n, d, T] of list) {
       const o = new Option(`${n} (${T.toFixed(0)} s)`, n); o.title = d; $("exercise").add(o);
       $("session").add(new Option(n, n));
@@ -494,6 +659,7 @@ async function init() {
   });
   for (const id of ["exercise", "profile", "stroke", "angle", "fx", "fz", "tol_mm", "tol_deg"]) $(id).addEventListener("input", recheck);
   $("t").addEventListener("input", scrub);
+  $("play").addEventListener("click", play);
   $("cancel").addEventListener("click", () => { if (job) job.abort(); });
   $("optimize").addEventListener("click", () => runJob("optimize",
     { model: { robot: robotSpec() }, exercise: exercise(), load: load(), limits: limits(), starts: Math.max(1, parseInt($("starts").value, 10) || 40) },
@@ -563,8 +729,19 @@ async function init() {
     const text = "# pkm layout: pkm --geometry-file geometry.toml …\n[anchors]\n" + g.map((v, k) => `${names[k]} = ${VARS[k][1] === "mm" ? +v.toFixed(6) : +(v * DEG).toFixed(6)}`).join("\n") + "\n";
     download("geometry.toml", text);
   });
-  readUrl(presets, exercises);
+  $("rx-kind").addEventListener("change", rxAngleNames);
+  $("rx-make").addEventListener("click", rxMake);
+  $("rx-reach").addEventListener("click", rxReachRun);
+  $("rx-use").addEventListener("click", rxUseReach);
+  $("rx-patient-file").addEventListener("change", async () => {
+    const r = await readFile($("rx-patient-file"), "patient"); if (!r) return;
+    rxPatientFile = r.patient;
+    for (const id of ["rx-height", "rx-mass", "rx-side"]) { $(id).disabled = true; $(id).title = "the patient file's"; }
+    $("rx-status").textContent = `patient: ${$("rx-patient-file").files[0].name} (hip at ${r.patient.hip_m[1].toFixed(3)} m)`;
+  });
+  const rx = readUrl(presets, exercises);
   recheck();
+  if (rx) rxMake();
 }
 // The seven anchors of a hole catalogue and the numbers each sets: [radius index, angle index].
 const SLOTS = [["base 1", 0, null], ["base 2", 1, 4], ["base 3", 2, 5], ["base 4", 3, null],

@@ -585,3 +585,113 @@ def test_a_layout_equal_to_a_preset_is_named_so(server, browser):
     assert Select(d.find_element(By.ID, "preset")).first_selected_option.get_attribute("value") == ""
     assert "values=" in d.current_url and "geometry=" not in d.current_url, d.current_url
     assert script_errors(d) == []
+
+
+def rx_ready(d):
+    """The link's prescription is made and the page's check of it is in."""
+    return (d.execute_script("return document.getElementById('exercise').value") == "__rx"
+            and checks_done(d) >= 1 and d.execute_script("return !window.pkmBusy()")
+            and d.find_element(By.ID, "rx-status").text not in ("", "making the exercise…"))
+
+
+RX_LINK = "robot=upv-5p&prescription=knee-extension&from=90&to=60&speed=10&height=1.75&side=right&seat=auto&holes=built"
+
+
+@pytest.mark.parametrize("size", [(1400, 1000), (1280, 720), (1024, 768)])
+def test_the_clinicians_walk_from_a_patient_to_controller_files(server, tmp_path, size):
+    """The clinician's task at three screen sizes: a 1.75 m patient, knee extension 90° → 60° on
+    the 5p, seat auto on the bored holes, from a link. The page makes the patient and the exercise
+    through the core and lands on the CLI's layout, seat and verdict; "how far" answers the CLI's
+    reach; its reach made the prescription's end runs; the controller files download with one
+    row per sample. The verdict stays in view, nothing scrolls sideways, the console stays
+    clean."""
+    patient = tmp_path / "p175.toml"
+    subprocess.run([PKM, "--robot", "upv-5p", "exercise", "patient", "--height", "1.75", "--out", str(patient)], check=True)
+    sweep = ["--from", "90", "--speed", "10", "--patient", str(patient)]
+    made = cli("--robot", "upv-5p", "exercise", "knee-extension", "--to", "60", *sweep,
+               "--seat", "auto", "--catalogue", "built", "--json", code=0)
+    reach = cli("--robot", "upv-5p", "exercise", "reach", "knee-extension", *sweep,
+                "--seat", "auto", "--catalogue", "built", "--json", code=0)
+    downloads = tmp_path / "downloads"
+    downloads.mkdir()
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = "/usr/bin/chromium"
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", f"--window-size={size[0]},{size[1]}"):
+        opts.add_argument(a)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    d = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
+    try:
+        d.set_window_size(*size)
+        d.execute_cdp_cmd("Browser.setDownloadBehavior", {"behavior": "allow", "downloadPath": str(downloads)})
+        d.get(f"{server}&{RX_LINK}")
+        WebDriverWait(d, 60).until(rx_ready)
+        assert "token" not in d.current_url
+        status = d.find_element(By.ID, "rx-status").text
+        hip = made["seat"]["hip_m"]
+        assert f"hip at {hip[1]:.3f} m" in status, status
+        assert f"thigh held at {made['seat']['hip_deg']:.1f}°" in status, status
+        assert d.find_element(By.ID, "verdict").text == made["check"]["verdict"] == "FEASIBLE"
+        values = d.execute_script("return window.pkmValues()")
+        assert all(abs(a - b) < 1e-6 for a, b in zip(values, made["check"]["geometry"])), (values, made["check"]["geometry"])
+        assert not d.find_element(By.ID, "p-leg").get_attribute("hidden")
+        assert d.find_element(By.ID, "p-leg").get_attribute("data-legend") == "knee, hip"
+        # How far: the CLI's reach, what stops it, and the reach made the prescription's end.
+        d.find_element(By.ID, "rx-reach").click()
+        WebDriverWait(d, 90).until(lambda d: "how far: reaches" in d.find_element(By.ID, "rx-status").text)
+        status = d.find_element(By.ID, "rx-status").text
+        assert f"reaches {reach['reach_deg']:.2f}° from 90°" in status, status
+        assert reach["reason"].split(";")[0] in status, status
+        n = checks_done(d)
+        d.find_element(By.ID, "rx-use").click()
+        WebDriverWait(d, 60).until(lambda d: checks_done(d) > n and rx_ready(d))
+        to = float(d.find_element(By.ID, "rx-to").get_attribute("value"))
+        assert 0 <= to - reach["reach_deg"] < 0.01, (to, reach["reach_deg"])
+        assert d.find_element(By.ID, "verdict").text in ("FEASIBLE", "NEAR SINGULAR"), d.find_element(By.ID, "why").text
+        assert "to=" + str(to).rstrip("0").rstrip(".") in d.current_url, d.current_url
+        # The verdict in view beside the prescription and the downloads; no sideways scroll.
+        for target in ["rx-make", "rx-status", "dl-export"]:
+            d.execute_script("document.getElementById(arguments[0]).scrollIntoView({block: 'center'});", target)
+            top, bottom, height = d.execute_script(
+                "const r = document.getElementById('verdict').getBoundingClientRect(); return [r.top, r.bottom, window.innerHeight];")
+            assert 0 <= top and bottom <= height, (size, target, top, bottom, height)
+        wide, inner = d.execute_script("return [document.documentElement.scrollWidth, window.innerWidth];")
+        assert wide <= inner, (size, wide, inner)
+        # The controller files of this layout and this exercise.
+        d.find_element(By.ID, "dl-export").click()
+        WebDriverWait(d, 30).until(lambda d: any(p.name.startswith("ref_qinde_") for p in downloads.iterdir()))
+        WebDriverWait(d, 30).until(lambda d: not any(p.suffix == ".crdownload" for p in downloads.iterdir()))
+        cart = next(p for p in downloads.iterdir() if p.name.startswith("ref_cart_"))
+        samples = d.execute_script("return rxSamples.t.length")
+        assert len(cart.read_text().splitlines()) == samples
+        assert [e for e in d.get_log("browser") if e["level"] == "SEVERE" and "favicon" not in e["message"]] == []
+    finally:
+        d.quit()
+
+
+def test_a_prescription_no_layout_runs_says_why_and_bad_ones_are_named(server, browser):
+    """A prescription the 5p's CF1 cannot run (90° → 20° for the 1.75 m patient) opens INFEASIBLE
+    with the CLI's reason, no script error; a bad height is named by its field, and a kind the
+    page cannot make is named by the link."""
+    d = browser
+    base = server.split("/?token=")[0]
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    script_errors(d)
+    d.get(f"{base}/?robot=upv-5p&geometry=cf1&prescription=knee-extension&from=90&to=20&speed=10&height=1.75")
+    WebDriverWait(d, 60).until(rx_ready)
+    p = pathlib.Path(os.environ.get("TMPDIR", "/tmp")) / f"pkm-page-rx-{os.getpid()}.toml"
+    subprocess.run([PKM, "--robot", "upv-5p", "exercise", "patient", "--height", "1.75", "--out", str(p)], check=True)
+    c = cli("--robot", "upv-5p", "--geometry", "cf1", "exercise", "knee-extension", "--from", "90", "--to", "20",
+            "--speed", "10", "--patient", str(p), "--check", "--json", code=1)
+    assert d.find_element(By.ID, "verdict").text == c["check"]["verdict"] == "INFEASIBLE"
+    assert d.find_element(By.ID, "why").text == c["check"]["reason"]["text"]
+    assert script_errors(d) == []
+    d.get(f"{base}/?robot=upv-5p&prescription=knee-extension&from=90&to=60&speed=10&height=3")
+    WebDriverWait(d, 30).until(lambda d: "prescription:" in d.find_element(By.ID, "rx-status").text)
+    assert "height_m" in d.find_element(By.ID, "rx-status").text
+    # The browser logs the answered 400 itself; no script error beside it.
+    assert [e for e in script_errors(d) if "/api/patient" not in e["message"]] == []
+    d.get(f"{base}/?robot=upv-5p&prescription=varus&from=0&to=10")
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    assert "prescription: varus is not a kind this page makes" in d.find_element(By.ID, "job").text
+    assert script_errors(d) == []
