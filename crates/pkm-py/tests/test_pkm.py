@@ -586,8 +586,8 @@ def test_calibrate_equals_the_cli_and_its_robot_loads(robot):
         pkm.calibrate(robot, cf1, [str(a)])
 
 
-QUESTIONS = {"pose", "fk", "check", "track", "exercise", "reach", "export", "certify", "optimize",
-             "holes", "plan", "study", "session", "calibrate", "report"}
+QUESTIONS = {"pose", "fk", "check", "track", "patient", "exercise", "reach", "export", "certify",
+             "optimize", "holes", "plan", "study", "session", "calibrate", "report"}
 
 
 def test_every_request_field_of_every_question_is_a_keyword():
@@ -596,7 +596,7 @@ def test_every_request_field_of_every_question_is_a_keyword():
     # The one required field (an exercise's or a reach's prescription), as the CLI gives it.
     leg = {"hip_m": [0.45, 1.214], "thigh_m": 0.45, "tibia_m": 0.396, "ankle_m": [0, 0, 0.118]}
     sweep = {"prescription": {"kind": "knee-extension", "from_deg": 90, "to_deg": 80, "patient": leg}}
-    base = {"exercise": sweep, "reach": sweep}
+    base = {"exercise": sweep, "reach": sweep, "patient": {"height_m": 1.75}}
     given = 0
     for q, entry in doc.items():
         props = entry["request"]["properties"]
@@ -611,7 +611,7 @@ def test_every_request_field_of_every_question_is_a_keyword():
             given += 1
         with pytest.raises(ValueError, match="no_such_field"):
             pkm.request(q, **base.get(q, {}), no_such_field=1)
-    assert given >= 75  # of the 14 questions, every field with a default
+    assert given >= 75  # of the 16 questions, every field with a default
 
 
 def test_ask_answers_what_the_cli_prints_and_names_a_bad_field_by_its_path():

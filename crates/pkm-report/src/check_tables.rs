@@ -48,7 +48,8 @@ pub fn verdict_line(label: &str, r: &CheckReport) -> String {
             )
         };
         return format!(
-            "{label}: FEASIBLE: stroke margin {:.1} mm, {:.1}° of joint angle left, OTS ≥ {:.2}°, |det Φx| ≥ {:.4}{near}",
+            "{label}: FEASIBLE ({} profile): stroke margin {:.1} mm, {:.1}° of joint angle left, OTS ≥ {:.2}°, |det Φx| ≥ {:.4}{near}",
+            r.profile,
             r.margins.least_stroke_mm(),
             r.margins.least_joint_angle_deg(),
             r.margins.min_ots_deg,
@@ -75,11 +76,22 @@ pub fn verdict_line(label: &str, r: &CheckReport) -> String {
         String::new()
     };
     let kinds: Vec<&str> = r.difficulties.iter().map(|d| d.as_str()).collect();
-    format!("{label}: INFEASIBLE ({}): {first}", kinds.join(", "))
+    format!(
+        "{label}: INFEASIBLE ({}; {} profile): {first}",
+        kinds.join(", "),
+        r.profile
+    )
 }
 
-/// The margins per limb: stroke, joint angle, force and capacity headroom.
-pub fn margins_table(label: &str, m: &MarginsAchieved) -> Table {
+/// The margins per limb: stroke, joint angle, force and capacity headroom; `profile` is the one
+/// the margins were judged under, and `capacity_is_limit` whether it holds the forces to the
+/// capacity (the lab's) or the headroom is shown only (the paper's).
+pub fn margins_table(
+    label: &str,
+    m: &MarginsAchieved,
+    profile: pkm_core::feasibility::Profile,
+    capacity_is_limit: bool,
+) -> Table {
     let mut header = vec![
         plain("stroke margin (mm)"),
         plain("max joint angle (°)"),
@@ -87,7 +99,11 @@ pub fn margins_table(label: &str, m: &MarginsAchieved) -> Table {
         plain("max |F| (N)"),
     ];
     if m.force_headroom_n.is_some() {
-        header.push(plain("capacity headroom (N)"));
+        header.push(plain(if capacity_is_limit {
+            "capacity headroom (N)"
+        } else {
+            "capacity headroom (N, not a limit)"
+        }));
     }
     let rows = (0..4)
         .map(|i| {
@@ -107,14 +123,25 @@ pub fn margins_table(label: &str, m: &MarginsAchieved) -> Table {
             (format!("limb {}", i + 1), cells)
         })
         .collect();
+    let mut notes = vec![format!(
+        "{profile} profile; smallest OTS angle {:.3}°, smallest |det Φx| {:.6}",
+        m.min_ots_deg, m.min_abs_det
+    )];
+    if m.force_headroom_n
+        .is_some_and(|h| h.iter().any(|x| *x < 0.0))
+        && !capacity_is_limit
+    {
+        notes.push(format!(
+            "a negative capacity headroom is beyond the actuator's capacity: the {profile} profile \
+             does not hold the forces to it (the lab profile does), so the verdict above stands \
+             under the {profile} profile only"
+        ));
+    }
     Table {
         title: format!("margins on {label}"),
         header,
         rows,
-        notes: vec![format!(
-            "smallest OTS angle {:.3}°, smallest |det Φx| {:.6}",
-            m.min_ots_deg, m.min_abs_det
-        )],
+        notes,
     }
 }
 
@@ -276,5 +303,69 @@ pub fn alternatives_table(alternatives: &[Alternative], within_percent: f64) -> 
             })
             .collect(),
         notes: Vec::new(),
+    }
+}
+
+/// The hole of each anchor of a layout on a catalogue's holes: what a technician mounts, with the
+/// hole configurations each hole belongs to.
+pub fn hole_layout_table(layout: &pkm_core::holes::HoleLayout, catalogue: &str) -> Table {
+    let header = [
+        "hole",
+        "radius or ds (mm)",
+        "angle (°)",
+        "x (mm)",
+        "y (mm)",
+        "a hole of",
+    ]
+    .into_iter()
+    .map(plain)
+    .collect();
+    let rows = pkm_core::holes::SLOTS
+        .iter()
+        .filter_map(|slot| {
+            let h = layout.holes.get(&slot.key())?;
+            let text = |t: String| Cell::new(t, CellStatus::Plain);
+            Some((
+                slot.key(),
+                vec![
+                    text(if h.new {
+                        "new".into()
+                    } else {
+                        h.hole.to_string()
+                    }),
+                    text(format!("{:.1}", h.radius_m * 1e3)),
+                    text(h.angle_deg.map_or("-".into(), |a| format!("{a:.1}"))),
+                    text(format!("{:.1}", h.x_mm)),
+                    text(format!("{:.1}", h.y_mm)),
+                    text(if h.new {
+                        "to bore".into()
+                    } else if h.configurations.is_empty() {
+                        "the catalogue".into()
+                    } else {
+                        h.configurations
+                            .iter()
+                            .map(|c| c.to_uppercase())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    }),
+                ],
+            ))
+        })
+        .collect();
+    Table {
+        title: format!(
+            "holes of the layout on the bored holes (catalogue {catalogue}{})",
+            layout
+                .configuration
+                .as_ref()
+                .map_or(String::new(), |c| format!(": {}", c.to_uppercase()))
+        ),
+        header,
+        rows,
+        notes: vec![
+            "base.limbN / mobile.limbN: limb N's anchor on the base or the mobile platform; hole: \
+             its number among that anchor's holes"
+                .into(),
+        ],
     }
 }

@@ -236,9 +236,35 @@ fn clipped_limb_panels(
     panels
 }
 
-/// Actuator forces, one panel per limb (the figure's title states the exercise and the load).
-pub fn force_panels(runs: &[Run]) -> Vec<LinePlot> {
-    clipped_limb_panels("force", "N", runs, &|e, i| e.forces.map(|f| f[i]), 50.0)
+/// Actuator forces, one panel per limb (the figure's title states the exercise and the load),
+/// with each actuator's capacity ± dashed when the robot states one: `capacity` and whether it
+/// is a limit under the profile checked (the lab's) or shown only (the paper's). A capacity
+/// beyond the panel's scale (limb 4's 1233 N on the lab's robots) is named in its title.
+pub fn force_panels(runs: &[Run], capacity: Option<([f64; 4], bool)>) -> Vec<LinePlot> {
+    let mut panels = clipped_limb_panels("force", "N", runs, &|e, i| e.forces.map(|f| f[i]), 50.0);
+    if let Some((cap, limit)) = capacity {
+        for (i, p) in panels.iter_mut().enumerate() {
+            let label = if limit {
+                format!("capacity {:.0} N", cap[i])
+            } else {
+                format!("capacity {:.0} N (not a limit under this profile)", cap[i])
+            };
+            let within = p
+                .y_clip
+                .is_none_or(|(lo, hi)| -cap[i] >= lo && cap[i] <= hi);
+            if within {
+                for y in [cap[i], -cap[i]] {
+                    p.hlines.push(HLine {
+                        y,
+                        label: label.clone(),
+                    });
+                }
+            } else {
+                p.title.push_str(&format!(" ({label}, off the scale)"));
+            }
+        }
+    }
+    panels
 }
 
 /// Actuator power, one panel per limb (the figure's title states the exercise and the load).

@@ -122,6 +122,13 @@ pub fn start_mid_end(traj: &Trajectory) -> Result<Vec<(String, Pose)>> {
     poses_at(traj, &[0.0, 0.5 * t, t])
 }
 
+/// The actuators' capacity of the robot of `layouts`, and whether `limits` hold the forces to it.
+fn capacity_of(layouts: &[(Model, Run)], limits: &Limits) -> Option<([f64; 4], bool)> {
+    let (model, _) = layouts.first()?;
+    let cap = model.robot().actuators.as_ref()?.capacity_n;
+    Some((cap, limits.capacity_n.is_some()))
+}
+
 /// The section of one exercise on the given layouts, each with its run along `samples` (the
 /// dense grid). `stem` names the figure files (unique per section).
 pub fn exercise_section(
@@ -142,7 +149,12 @@ pub fn exercise_section(
     let mut tables = Vec::new();
     for (_, r) in layouts {
         verdict.push(check_tables::verdict_line(&r.label, &r.report));
-        tables.push(check_tables::margins_table(&r.label, &r.report.margins));
+        tables.push(check_tables::margins_table(
+            &r.label,
+            &r.report.margins,
+            r.report.profile,
+            r.report.limits.capacity_n.is_some(),
+        ));
         tables.extend(check_tables::events_table(&r.label, &r.report));
     }
     let (w, h) = (900, 560);
@@ -166,7 +178,7 @@ pub fn exercise_section(
             "quasi-static actuator forces",
             plot::render_panels(
                 &figures::panels_title(name, "actuator forces", &load),
-                &figures::force_panels(&drawn),
+                &figures::force_panels(&drawn, capacity_of(layouts, limits)),
                 2,
                 Format::Svg,
                 w,
@@ -473,7 +485,12 @@ pub fn study_report(
                             .map(|c| format!(", {c:+.1} % against the 7-variable optimum"))
                             .unwrap_or_default()
                     ));
-                    let mut t = check_tables::margins_table("the buildable layout", &b.margins);
+                    let mut t = check_tables::margins_table(
+                        "the buildable layout",
+                        &b.margins,
+                        rule.profile,
+                        rule.profile == pkm_core::feasibility::Profile::Lab,
+                    );
                     t.rows.push((
                         "--geometry-values".into(),
                         vec![crate::table::Cell::new(
@@ -488,6 +505,21 @@ pub fn study_report(
                         b.binding().unwrap_or_else(|| "no feasible layout".into())
                     ));
                 }
+            }
+            let on_holes = e.catalogue.as_ref().and_then(|c| c.best.as_ref());
+            if let (Some(best), Some(catalogue)) = (on_holes, &results.settings.catalogue) {
+                section.verdict.push(format!(
+                    "on the bored holes (catalogue {catalogue}, {} profile): Σ F² = {:.4e} N²{}",
+                    opts.limits.profile,
+                    best.objective_n2,
+                    match &best.configuration {
+                        Some(cf) => format!(", configuration {} itself", cf.to_uppercase()),
+                        None => ", the holes of each anchor below".to_string(),
+                    }
+                ));
+                section
+                    .tables
+                    .push(check_tables::hole_layout_table(best, catalogue));
             }
             on_exercise();
             Ok(section)

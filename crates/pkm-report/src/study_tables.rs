@@ -167,9 +167,11 @@ pub fn table2(results: &StudyResults) -> Table {
                                     cf.to_uppercase(),
                                     certified_mark(cert)
                                 ),
-                                None => {
-                                    format!("{:.3e}{}", b.objective_n2, certified_mark(cert))
-                                }
+                                None => format!(
+                                    "{:.3e} (holes of several CFs: see its section){}",
+                                    b.objective_n2,
+                                    certified_mark(cert)
+                                ),
                             },
                             CellStatus::Feasible,
                         ),
@@ -201,8 +203,22 @@ pub fn table2(results: &StudyResults) -> Table {
             e.buildable.as_ref()
         }));
     }
+    let profile = results
+        .settings
+        .options
+        .problem
+        .limits
+        .as_ref()
+        .map_or(pkm_core::feasibility::Profile::Paper, |l| l.profile);
     Table {
-        title: "Table 2: objective Σ F² (N²) over the via points".into(),
+        title: format!(
+            "Table 2: objective Σ F² (N²) over the via points, {profile} profile{}",
+            if results.settings.buildable.is_some() {
+                " (the buildable row: its own)"
+            } else {
+                ""
+            }
+        ),
         header: header(results),
         rows,
         notes: notes(results),
@@ -215,8 +231,9 @@ pub fn notes(results: &StudyResults) -> Vec<String> {
     if results.settings.options.verification.certify {
         notes.push(format!(
             "{CERTIFIED_MARK}: interval-certified over every instant of the \
-             exercise, the buildable row over every build within its tolerance too; a layout \
-             without its certificate is not accepted."
+             exercise under the profile its row states (the table's, or the buildable row's own), \
+             the buildable row over every build within its tolerance too; a layout without its \
+             certificate is not accepted."
         ));
     }
     for (name, e) in &results.exercises {

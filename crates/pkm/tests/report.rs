@@ -299,11 +299,11 @@ fn study_report_renders_in_headless_chromium() {
         "margins on 4v layout",
         "margins on the buildable layout",
     ] {
-        assert!(html.contains(&format!("<h3>{t}</h3>")), "no table {t}");
+        assert!(html.contains(&format!("\">{t}</h3>")), "no table {t}");
     }
     // CF0 on Tr1: the crossing at 2.4 s as a row with its time.
     let cf0 = html
-        .split("<h3>crossings and violations on cf0 (original)</h3>")
+        .split("\">crossings and violations on cf0 (original)</h3>")
         .nth(1)
         .expect("CF0's crossings table");
     let row = cf0.split("<tr><th>Type-II crossing</th>").nth(1).unwrap();
@@ -318,6 +318,72 @@ fn study_report_renders_in_headless_chromium() {
     assert!(html.contains("class=\"pkm-copy\" data-copy=\""));
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    // Every table is rectangular: each row as wide as its header (a cell's colspan counted).
+    for table in html.split("<table>").skip(1) {
+        let table = table.split("</table>").next().unwrap();
+        let widths: Vec<usize> = table
+            .split("<tr>")
+            .skip(1)
+            .map(|row| {
+                row.split("<t")
+                    .skip(1)
+                    .filter(|c| c.starts_with('h') || c.starts_with('d'))
+                    .map(|c| {
+                        c.split("colspan=\"")
+                            .nth(1)
+                            .and_then(|v| v.split('"').next())
+                            .map_or(1, |v| v.parse::<usize>().unwrap())
+                    })
+                    .sum()
+            })
+            .collect();
+        assert!(
+            widths.windows(2).all(|w| w[0] == w[1]),
+            "{widths:?} in {table}"
+        );
+    }
+    // Contents link every table and section; a glossary of the paper's terms closes the page.
+    let contents = html.split("<nav class=\"contents\">").nth(1).unwrap();
+    let contents = contents.split("</nav>").next().unwrap();
+    for id in contents.split("href=\"#").skip(1) {
+        let id = id.split('"').next().unwrap();
+        assert!(
+            html.contains(&format!("id=\"{id}\"")),
+            "contents link #{id} leads nowhere"
+        );
+    }
+    assert!(contents.contains("Table 2: objective") && contents.contains("Glossary"));
+    for term in [
+        "7v, 4v, 11v",
+        "via points",
+        "det_ref",
+        "OTS angle",
+        "βFD, βFI, βMD, βMI",
+        "CF0–CF8",
+        "profiles: paper, lab",
+    ] {
+        assert!(
+            html.contains(&format!("<dt>{term}</dt>")),
+            "glossary lacks {term}"
+        );
+    }
+    // Each exercise's layout on the bored holes names the hole of each anchor.
+    for ex in ["tr1", "tr6"] {
+        let best = &results["exercises"][ex]["catalogue"]["best"];
+        if best.is_null() {
+            continue;
+        }
+        let section = html.split(&format!("<h2>{ex}")).nth(1).unwrap();
+        let section = section.split("</section>").next().unwrap();
+        let table = section
+            .split("holes of the layout on the bored holes (catalogue built")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{ex}: no hole table"));
+        let table = table.split("</table>").next().unwrap();
+        assert_eq!(table.matches("<tr><th>base.limb").count(), 4, "{table}");
+        assert_eq!(table.matches("<tr><th>mobile.limb").count(), 3, "{table}");
+        assert!(table.contains("CF"), "{table}");
+    }
     let alts = results["exercises"]["tr1"]["7v"]["alternatives"]
         .as_array()
         .unwrap();
@@ -366,13 +432,13 @@ fn report_command_writes_a_page() {
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(
         html.contains("tr5")
-            && html.contains("<p>cf3: FEASIBLE: stroke margin")
-            && html.contains("<p>cf0: INFEASIBLE (stroke): limb"),
+            && html.contains("<p>cf3: FEASIBLE (paper profile): stroke margin")
+            && html.contains("<p>cf0: INFEASIBLE (stroke; paper profile): limb"),
         "verdict lines"
     );
     assert!(longest_text_block(&html) <= 8);
     // Per limb: stroke margin, joint angle, force (and headroom where a capacity is known).
-    let margins = html.split("<h3>margins on cf3</h3>").nth(1).unwrap();
+    let margins = html.split("\">margins on cf3</h3>").nth(1).unwrap();
     let margins = margins.split("</table>").next().unwrap();
     assert_eq!(margins.matches("<tr><th>limb ").count(), 4);
     assert!(margins.contains("stroke margin (mm)") && margins.contains("max |F| (N)"));
@@ -380,12 +446,9 @@ fn report_command_writes_a_page() {
     let m = &cf3["margins"];
     let stroke = format!("<td>{:.1}</td>", m["stroke_mm"][0].as_f64().unwrap());
     assert!(margins.contains(&stroke), "{stroke} not in {margins}");
-    assert!(html.contains("<h3>crossings and violations on cf0</h3>"));
+    assert!(html.contains("\">crossings and violations on cf0</h3>"));
     // CF3 runs it: its table, if any, lists only near-singular stretches.
-    if let Some(t) = html
-        .split("<h3>crossings and violations on cf3</h3>")
-        .nth(1)
-    {
+    if let Some(t) = html.split("\">crossings and violations on cf3</h3>").nth(1) {
         let t = t.split("</table>").next().unwrap();
         assert_eq!(
             t.matches("<tr><th>").count() - 1,

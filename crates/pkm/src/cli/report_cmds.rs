@@ -238,7 +238,13 @@ fn render_kind(
                         "actuator forces",
                         &pkm_report::sections::describe_load(opts, traj.and_then(|t| t.force())),
                     ),
-                    &figures::force_panels(&rs),
+                    &figures::force_panels(
+                        &rs,
+                        layouts
+                            .first()
+                            .and_then(|m| m.robot().actuators.as_ref())
+                            .map(|a| (a.capacity_n, opts.limits.capacity_n.is_some())),
+                    ),
                     2,
                     format,
                     w,

@@ -180,6 +180,8 @@ struct Info {
     max_body_bytes: usize,
     robots: Vec<RobotInfo>,
     exercises: Vec<(String, String, f64)>,
+    /// The paper's and pkm's terms in plain words, the reports' glossary.
+    glossary: &'static [(&'static str, &'static str)],
 }
 
 fn robot_info(r: &pkm_core::robot::Robot) -> RobotInfo {
@@ -241,6 +243,7 @@ async fn info() -> Response {
         max_body_bytes: MAX_BODY_BYTES,
         robots,
         exercises,
+        glossary: pkm_report::html::GLOSSARY,
     })
     .into_response()
 }

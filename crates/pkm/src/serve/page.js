@@ -5,10 +5,14 @@ const DEG = 180 / Math.PI;
 // cookie (set when the launch link was opened) authenticates every request.
 const JSON_HEADERS = { "Content-Type": "application/json" };
 // The 11 numbers: lengths in mm, angles in degrees on the page; m and rad in requests.
+// Each with its plain words; the paper's symbol beside them.
 const VARS = [
-  ["R1", "mm", 100, 700], ["R2", "mm", 100, 700], ["R3", "mm", 100, 700], ["R4", "mm", -200, 200],
-  ["β2", "°", 0, 180], ["β3", "°", 0, 180], ["r1", "mm", 50, 450], ["r2", "mm", 50, 450],
-  ["r3", "mm", 50, 450], ["α2", "°", 0, 180], ["α3", "°", 0, 180]];
+  ["R1", "mm", 100, 700, "limb 1's base radius"], ["R2", "mm", 100, 700, "limb 2's base radius"],
+  ["R3", "mm", 100, 700, "limb 3's base radius"], ["R4", "mm", -200, 200, "limb 4's hinge offset, ds"],
+  ["β2", "°", 0, 180, "limb 2's base angle, βFD"], ["β3", "°", 0, 180, "limb 3's base angle, βFI"],
+  ["r1", "mm", 50, 450, "limb 1's platform radius"], ["r2", "mm", 50, 450, "limb 2's platform radius"],
+  ["r3", "mm", 50, 450, "limb 3's platform radius"], ["α2", "°", 0, 180, "limb 2's platform angle, βMD"],
+  ["α3", "°", 0, 180, "limb 3's platform angle, βMI"]];
 const COLORS = ["#0072b2", "#d55e00", "#009e73", "#cc79a7"];
 let info = null, answer = null, inFlight = false, pending = false, job = null, checks = 0;
 // For scripts driving the page (the browser test): the layout in m and rad, and whether a check
@@ -289,6 +293,14 @@ function marginsTable(a) {
   lines.forEach((l, k) => { if (k) $("violations").appendChild(document.createElement("br")); $("violations").appendChild(document.createTextNode(l)); });
 }
 
+function niceTicks(lo, hi, n) {
+  const span = hi - lo; if (!(span > 0) || !isFinite(span)) return [];
+  const raw = span / n, p = Math.pow(10, Math.floor(Math.log10(raw))), f = raw / p;
+  const step = (f < 1.5 ? 1 : f < 3 ? 2 : f < 7 ? 5 : 10) * p, out = [];
+  for (let v = Math.ceil(lo / step) * step; v <= hi + step * 1e-9; v += step) out.push(Math.abs(v) < step * 1e-9 ? 0 : v);
+  return out;
+}
+function tickText(v) { return String(+v.toPrecision(6)); }
 function plot(id, title, t, ys, opts) {
   const c = $(id), g = c.getContext("2d"), W = c.width, H = c.height, L = 48, R = 8, T = 18, B = 22;
   c.setAttribute("aria-label", title);
@@ -303,9 +315,12 @@ function plot(id, title, t, ys, opts) {
   g.strokeStyle = "#999"; g.strokeRect(L, T, W - L - R, H - T - B);
   g.fillStyle = "#222"; g.font = "12px sans-serif"; g.fillText(title, L, 13);
   g.fillStyle = "#666"; g.font = "10px sans-serif";
-  const tick = (v) => (Math.abs(v) < 1e-9 * (hi - lo) ? 0 : +v.toPrecision(3));
-  for (const v of [lo + pad, (lo + hi) / 2, hi - pad]) g.fillText(tick(v), 2, Y(v) + 3);
-  g.fillText(`${t0.toFixed(0)} s`, L, H - 6); g.fillText(`${t1.toFixed(1)} s`, W - R - 30, H - 6);
+  // Round ticks (steps of 1, 2 or 5 times a power of ten), about four a side.
+  for (const v of niceTicks(lo, hi, 4)) {
+    g.fillText(tickText(v), 2, Y(v) + 3);
+    g.strokeStyle = "#eee"; g.beginPath(); g.moveTo(L + 1, Y(v)); g.lineTo(W - R - 1, Y(v)); g.stroke();
+  }
+  for (const v of niceTicks(t0, t1, 5)) { const x = X(v); g.fillStyle = "#666"; g.fillText(`${tickText(v)}${v === 0 ? " s" : ""}`, x - 6, H - 6); }
   for (const s of opts.spans || []) { g.fillStyle = "rgba(213,94,0,.15)"; g.fillRect(X(s[0]), T, Math.max(1, X(s[1]) - X(s[0])), H - T - B); }
   for (const h of opts.lines || []) {
     g.strokeStyle = h.color || "#c00"; g.setLineDash([4, 3]); g.beginPath(); g.moveTo(L, Y(h.y)); g.lineTo(W - R, Y(h.y)); g.stroke(); g.setLineDash([]);
@@ -576,6 +591,11 @@ function play() {
 async function init() {
   info = await (await fetch("/api/info")).json();
   for (const r of info.robots) $("robot").add(new Option(r.name, r.name));
+  // The glossary is the reports' (one list, served with the info).
+  for (const [term, meaning] of info.glossary || []) {
+    const dt = document.createElement("dt"), dd = document.createElement("dd");
+    dt.textContent = term; dd.textContent = meaning; $("glossary").append(dt, dd);
+  }
   // A robot with exercises of its own (the lab's upv-5p) offers those; the others the paper's.
   const exercises = () => {
     const r = info.robots.find((x) => x.name === robotName());
@@ -590,9 +610,9 @@ async function init() {
   };
   exercises();
   const vars = $("vars");
-  VARS.forEach(([name, unit, lo, hi], k) => {
+  VARS.forEach(([name, unit, lo, hi, words], k) => {
     const row = document.createElement("div"); row.className = "var";
-    row.innerHTML = `<span>${name}</span><input type="range" data-k="${k}" min="${lo}" max="${hi}" step="${unit === "mm" ? 1 : 0.5}">` +
+    row.innerHTML = `<span>${words} <b>${name}</b> (${unit})</span><input type="range" data-k="${k}" min="${lo}" max="${hi}" step="${unit === "mm" ? 1 : 0.5}" aria-label="${words} ${name}">` +
       `<input type="number" data-k="${k}" step="${unit === "mm" ? 1 : 0.5}" title="${unit}">`;
     vars.appendChild(row);
   });

@@ -695,3 +695,30 @@ def test_a_prescription_no_layout_runs_says_why_and_bad_ones_are_named(server, b
     WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
     assert "prescription: varus is not a kind this page makes" in d.find_element(By.ID, "job").text
     assert script_errors(d) == []
+
+
+def test_plain_words_a_glossary_legends_and_play(server, browser):
+    """The layout's numbers are labelled in plain words with the paper's symbol beside them; the
+    page's glossary is the reports' (served with the info); the limb plots carry a legend and sit
+    two abreast at 1024×768; ▶ play moves the instant along the exercise."""
+    d = browser
+    d.set_window_size(1024, 768)
+    try:
+        d.get(server)
+        WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1 and d.execute_script("return !window.pkmBusy()"))
+        labels = [e.get_attribute("textContent") for e in d.find_elements(By.CSS_SELECTOR, "#vars .var span")]
+        assert labels[0] == "limb 1's base radius R1 (mm)" and labels[4] == "limb 2's base angle, βFD β2 (°)", labels
+        info = json.load(urllib.request.urlopen(api(server, "/api/info")))
+        terms = [e.get_attribute("textContent") for e in d.find_elements(By.CSS_SELECTOR, "#glossary dt")]
+        assert terms == [t for t, _ in info["glossary"]] and "det_ref" in terms and "OTS angle" in terms
+        for id_ in ["p-q", "p-ang", "p-f"]:
+            assert d.find_element(By.ID, id_).get_attribute("data-legend") == "limb 1, limb 2, limb 3, limb 4"
+        tops = d.execute_script("return ['p-det', 'p-ots'].map((id) => document.getElementById(id).getBoundingClientRect().top)")
+        assert abs(tops[0] - tops[1]) < 1, tops
+        d.find_element(By.ID, "play").click()
+        WebDriverWait(d, 10).until(lambda d: int(d.find_element(By.ID, "t").get_attribute("value")) > 20)
+        d.find_element(By.ID, "play").click()
+        assert d.find_element(By.ID, "play").text == "▶ play"
+        assert script_errors(d) == []
+    finally:
+        d.set_window_size(1400, 1150)
