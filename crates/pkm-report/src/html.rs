@@ -384,7 +384,7 @@ mod tests {
             notes: vec!["tr6: note".into()],
         };
         let h = table_html(&t);
-        assert!(h.contains("<h2>Table 2: objective</h2>"));
+        assert!(h.contains("<h2 id=\"table-2-objective\">Table 2: objective</h2>"));
         assert!(h.contains("<th>tr1</th>") && h.contains("<td>1.5e5</td>"));
         assert!(h.contains("<td class=\"bad\">infeasible</td>"));
         assert!(h.contains("<th class=\"fallback\">tr6 (7v fallback)</th>"));
