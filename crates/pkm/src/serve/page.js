@@ -202,13 +202,14 @@ function readUrl(presets, exercises) {
 }
 // A prescription in the link: `prescription=knee-extension&from=90&to=60&speed=10&height=1.75&
 // side=right&seat=auto` (and hold, reps, knee, mass, holes=built).
-const RX_KEYS = ["prescription", "from", "to", "speed", "hold", "reps", "knee", "height", "mass", "side", "seat", "holes"];
-const RX_NUMBERS = [["from", "rx-from"], ["to", "rx-to"], ["speed", "rx-speed"], ["hold", "rx-hold"], ["reps", "rx-reps"], ["knee", "rx-knee"], ["height", "rx-height"], ["mass", "rx-mass"]];
+const RX_KEYS = ["prescription", "from", "to", "speed", "duration", "hold", "reps", "knee", "height", "mass", "side", "hip", "seat", "holes"];
+const RX_NUMBERS = [["from", "rx-from"], ["to", "rx-to"], ["speed", "rx-speed"], ["duration", "rx-duration"], ["hold", "rx-hold"], ["reps", "rx-reps"], ["knee", "rx-knee"], ["height", "rx-height"], ["mass", "rx-mass"], ["hip", "rx-hip"]];
 function writeRx(q) {
   q.set("prescription", $("rx-kind").value);
   for (const [key, id] of RX_NUMBERS) {
     if ((key === "height" || key === "mass") && rxPatientFile) continue;
     if (key === "knee" && $("rx-kind").value !== "tibial-rotation") continue;
+    if (key === "speed" && $("rx-duration").value !== "") continue;
     if ($(id).value !== "" && !(key === "hold" && $(id).value === "1") && !(key === "reps" && $(id).value === "1")) q.set(key, $(id).value);
   }
   if (!rxPatientFile) q.set("side", $("rx-side").value);
@@ -511,7 +512,10 @@ async function rxPatient() {
 }
 function rxOf(patient, withEnd) {
   const kind = $("rx-kind").value;
-  const p = { kind, from_deg: num("rx-from"), speed_deg_s: num("rx-speed"), hold_s: num("rx-hold"), reps: parseInt($("rx-reps").value, 10), patient };
+  // A hip height given moves the patient's hip (the seat's height as set by hand).
+  if ($("rx-hip").value !== "") patient = Object.assign({}, patient, { hip_m: [patient.hip_m[0], num("rx-hip")] });
+  const p = { kind, from_deg: num("rx-from"), hold_s: num("rx-hold"), reps: parseInt($("rx-reps").value, 10), patient };
+  if ($("rx-duration").value !== "") p.duration_s = num("rx-duration"); else p.speed_deg_s = num("rx-speed");
   if (withEnd) p.to_deg = num("rx-to");
   if (kind === "tibial-rotation") p.knee_deg = num("rx-knee");
   return p;

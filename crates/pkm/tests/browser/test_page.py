@@ -722,3 +722,32 @@ def test_plain_words_a_glossary_legends_and_play(server, browser):
         assert script_errors(d) == []
     finally:
         d.set_window_size(1400, 1150)
+
+
+def test_a_hip_height_and_a_sweep_duration_set_by_hand_are_the_clis(server, browser, tmp_path):
+    """The seat set by hand (a hip height) and a sweep given by its duration, from a link: the
+    page's exercise carries them and its verdict and reason are the CLI's for the same patient
+    file with that hip and `--duration`."""
+    d = browser
+    base = server.split("/?token=")[0]
+    d.get(server)
+    WebDriverWait(d, 30).until(lambda d: checks_done(d) >= 1)
+    script_errors(d)
+    d.get(f"{base}/?robot=upv-5p&geometry=cf1&prescription=knee-extension&from=90&to=75&duration=4&height=1.75&hip=1.40")
+    WebDriverWait(d, 60).until(rx_ready)
+    rx = d.execute_script("return rxPrescription")
+    assert rx["duration_s"] == 4 and "speed_deg_s" not in rx, rx
+    assert rx["patient"]["hip_m"][1] == 1.40
+    assert "duration=4" in d.current_url and "hip=1.4" in d.current_url and "speed=" not in d.current_url
+    p = tmp_path / "p.toml"
+    subprocess.run([PKM, "--robot", "upv-5p", "exercise", "patient", "--height", "1.75", "--out", str(p)], check=True)
+    text = p.read_text()
+    hip = next(l for l in text.splitlines() if l.startswith("hip_m"))
+    p.write_text(text.replace(hip, f"hip_m = [{rx['patient']['hip_m'][0]}, 1.4]"))
+    out = subprocess.run([PKM, "--robot", "upv-5p", "--geometry", "cf1", "exercise", "knee-extension", "--from", "90", "--to", "75",
+                          "--duration", "4", "--patient", str(p), "--check", "--json"], capture_output=True, text=True)
+    c = json.loads(out.stdout)["check"]
+    assert d.find_element(By.ID, "verdict").text == c["verdict"]
+    if c.get("reason"):
+        assert d.find_element(By.ID, "why").text == c["reason"]["text"]
+    assert script_errors(d) == []
