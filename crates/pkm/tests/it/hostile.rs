@@ -1,8 +1,7 @@
 //! Bad, huge and hostile input: every row exits 2 with a one-line message naming what is wrong,
 //! and nothing panics. Closed and full standard outputs end quietly.
 
-mod common;
-use common::pkm;
+use crate::common::pkm;
 use std::process::{Command, Stdio};
 
 fn temp(name: &str, text: &[u8]) -> String {

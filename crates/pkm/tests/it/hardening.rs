@@ -1,7 +1,6 @@
 //! Regression tests of the second hardening pass: each asserts the corrected value.
 
-mod common;
-use common::{lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{lab_file, pkm, pkm_fails, pkm_json};
 
 #[test]
 fn forward_kinematics_wraps_angles_and_compares_modes_on_wrapped_angles() {

@@ -1,8 +1,7 @@
 //! `pkm check` and `pkm track`: the paper's Table 1 difficulties, the experiment of section 7.2,
 //! Tr8-paper, the lab's recordings, and bad input.
 
-mod common;
-use common::{lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{lab_file, pkm, pkm_fails, pkm_json};
 use pkm_core::check::{check, track, CheckOptions, TrackOptions};
 use pkm_core::model::Model;
 use pkm_core::robot::GEOMETRY_PRESETS;

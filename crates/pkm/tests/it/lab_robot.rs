@@ -2,8 +2,7 @@
 //! folders with the patient's force, actuator capacity and its headroom, the import of the lab's
 //! configuration, bad files.
 
-mod common;
-use common::{lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{lab_file, pkm, pkm_fails, pkm_json};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -764,7 +763,7 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.to_str().unwrap();
     let geometry = |robot: &str, name: &str| -> Vec<f64> {
-        let v = common::pkm_json(
+        let v = crate::common::pkm_json(
             &[
                 "--robot",
                 robot,
@@ -805,7 +804,7 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
             "--controller-config",
             "--json",
         ]);
-        let v = common::pkm_json(&a, 0);
+        let v = crate::common::pkm_json(&a, 0);
         assert_eq!(v["controller_config_number"], number, "{v}");
         let file = dir.join(format!("config_params_{name}.yaml"));
         assert_eq!(v["controller_config"], file.display().to_string());
@@ -819,7 +818,7 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
             "{text}"
         );
         let robot = dir.join(format!("{name}.toml"));
-        let o = common::pkm(&[
+        let o = crate::common::pkm(&[
             "robot",
             "import",
             file.to_str().unwrap(),
@@ -834,7 +833,7 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
         );
         let mut want_args = args.clone();
         want_args.extend(["geometry", "show", "--json"]);
-        let want: Vec<f64> = common::pkm_json(&want_args, 0)["geometry"]
+        let want: Vec<f64> = crate::common::pkm_json(&want_args, 0)["geometry"]
             .as_array()
             .unwrap()
             .iter()
@@ -848,8 +847,8 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
         // same forces as on the preset.
         let mut check = args.clone();
         check.extend(["check", "tr1", "--json"]);
-        let a = common::pkm_json(&check, 0);
-        let b = common::pkm_json(
+        let a = crate::common::pkm_json(&check, 0);
+        let b = crate::common::pkm_json(
             &[
                 "--robot",
                 robot.to_str().unwrap(),
@@ -865,8 +864,8 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
         assert!((f(&a) - f(&b)).abs() < 0.01, "{} vs {}", f(&a), f(&b));
     }
     // The lab's second robot keeps its own key.
-    if let Some(mus12) = common::lab_file("bio/mus12") {
-        let v = common::pkm_json(
+    if let Some(mus12) = crate::common::lab_file("bio/mus12") {
+        let v = crate::common::pkm_json(
             &[
                 "--robot",
                 "upv-5p",
@@ -893,7 +892,7 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
         );
     }
     // An export refused writes no configuration either.
-    let o = common::pkm(&[
+    let o = crate::common::pkm(&[
         "--geometry",
         "cf0",
         "export",
@@ -908,14 +907,14 @@ fn the_controller_config_written_by_export_round_trips_through_robot_import() {
     assert!(!dir.join("config_params_bad.yaml").exists());
     // A robot the controller does not know is refused by name.
     let robot = dir.join("other.toml");
-    let shown = common::pkm(&["robot", "show"]);
+    let shown = crate::common::pkm(&["robot", "show"]);
     let text = String::from_utf8(shown.stdout).unwrap().replacen(
         "name = \"upv-3ups-rpu\"",
         "name = \"my-robot\"",
         1,
     );
     std::fs::write(&robot, text).unwrap();
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &[
             "--robot",
             robot.to_str().unwrap(),

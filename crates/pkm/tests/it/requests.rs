@@ -1,8 +1,7 @@
 //! The core's requests are what the command line runs: the same JSON, the same verdict, the same
 //! exit code, and the same refusals, with the request's field shown as its flag.
 
-mod common;
-use common::{pkm, pkm_fails, pkm_json};
+use crate::common::{pkm, pkm_fails, pkm_json};
 use pkm_core::acceptance::Stage;
 use pkm_core::feasibility::Profile;
 use pkm_core::request::{
@@ -700,7 +699,7 @@ fn the_design_and_hole_requests_round_trip_through_json_and_refuse_unknown_keys(
 #[test]
 fn fk_along_a_joint_file_through_the_library_equals_the_cli() {
     use pkm_core::request::FkFileRequest;
-    let Some(qinde) = common::lab_file("ref_qinde_TRR8_CF1_V1.txt") else {
+    let Some(qinde) = crate::common::lab_file("ref_qinde_TRR8_CF1_V1.txt") else {
         return;
     };
     let request = FkFileRequest {

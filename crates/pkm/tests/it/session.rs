@@ -2,8 +2,7 @@
 //! against a computation written here from the raw files (its own parser, alignment and
 //! sums), and hostile folders refused with file, line and column.
 
-mod common;
-use common::{lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{lab_file, pkm, pkm_fails, pkm_json};
 use pkm_core::kinematics::Pose;
 use pkm_core::linalg::det4;
 use pkm_core::model::Model;

@@ -1,7 +1,6 @@
 //! Figures, the HTML report (rendered in headless Chromium) and the controller export.
 
-mod common;
-use common::{pkm, pkm_fails, pkm_json};
+use crate::common::{pkm, pkm_fails, pkm_json};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -2,8 +2,7 @@
 //! 400/404/405/413, answers 64 requests at once, streams progress and stops on cancel; the page
 //! in headless Chromium shows the CLI's numbers.
 
-mod common;
-use common::{pkm, pkm_json};
+use crate::common::{pkm, pkm_json};
 use std::io::{BufRead, BufReader, Read};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -262,7 +261,7 @@ fn the_controller_files_and_dropped_files_come_back_in_the_answer() {
 #[test]
 fn a_lab_folders_files_and_a_catalogue_file_handed_over_as_text_answer_what_the_cli_answers() {
     let server = Server::start(&[]);
-    if let Some(mus12) = common::lab_file("bio/mus12") {
+    if let Some(mus12) = crate::common::lab_file("bio/mus12") {
         let dir = mus12.to_str().unwrap();
         let files: Vec<serde_json::Value> = ["TrayCart.txt", "TrayPatas.txt", "TrayFuerza.txt"]
             .iter()
@@ -676,17 +675,17 @@ fn serving_beyond_this_machine_is_said_and_print_request_refuses_what_is_not_a_q
         .read_to_string(&mut err)
         .unwrap();
     assert!(err.contains("reachable from other machines"), "{err}");
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &["serve", "--host", "localhost:80"],
         2,
         "is not an IP address",
     );
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &["geometry", "list", "--print-request"],
         2,
         "not a question",
     );
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &["exercise", "patient", "--print-request"],
         2,
         "not a question",
@@ -850,22 +849,22 @@ fn only_the_token_holder_on_this_server_s_own_origin_gets_in() {
     let _ = child.kill();
     let _ = child.wait();
     assert!(line.contains("/?token=from-the-environment "), "{line}");
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &["serve", "--token", "a b"],
         2,
         "--token: a token is printable ASCII",
     );
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &["serve", "--root", "/no/such/folder"],
         2,
         "--root: /no/such/folder: cannot resolve",
     );
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &["serve", "--root", "/etc/hostname"],
         2,
         "the root must be a folder",
     );
-    common::pkm_fails(
+    crate::common::pkm_fails(
         &["serve", "--timeout", "0"],
         2,
         "--timeout: 0 s is not in 1..=3600",

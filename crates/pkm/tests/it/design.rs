@@ -1,8 +1,7 @@
 //! The optimizer and the study: the problem computed two ways, gradients against finite
 //! differences, the paper's Tr5 case, reproducibility, dense verification, the study, bad input.
 
-mod common;
-use common::{geometry_values, pkm, pkm_fails, pkm_json};
+use crate::common::{geometry_values, pkm, pkm_fails, pkm_json};
 use pkm_core::design::{optimize, DesignProblem, DesignSpace, OptimizeOptions};
 use pkm_core::evaluation::PoseEvaluation;
 use pkm_core::feasibility::Limits;

@@ -1,8 +1,7 @@
 //! An optimum that agrees with itself: seeds agree, the families nest (4v ≥ 7v ≥ 11v), the
 //! alternatives are distinct and dense-feasible, and the run says how sure it is.
 
-mod common;
-use common::{geometry_values, pkm, pkm_json};
+use crate::common::{geometry_values, pkm, pkm_json};
 use pkm_core::design::{optimize, DesignSpace, OptimizeOptions};
 use pkm_core::robot::Robot;
 use pkm_core::trajectory::builtin;

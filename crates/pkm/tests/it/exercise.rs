@@ -1,8 +1,7 @@
 //! `pkm exercise`: prescriptions at the command line keep the leg model exactly, become files
 //! every command reads and the lab's controller files, and are checked; the refusals.
 
-mod common;
-use common::{lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{lab_file, pkm, pkm_fails, pkm_json};
 use pkm_core::exercise::{Patient, EXAMPLE_PATIENT_TOML};
 use pkm_core::trajectory::Pose;
 use std::path::PathBuf;

@@ -2,8 +2,7 @@
 //! capacity held for every wrench of the box — checked against brute force, dense sampling of
 //! wrenches, the certificate and the command line.
 
-mod common;
-use common::{pkm_fails, pkm_json};
+use crate::common::{pkm_fails, pkm_json};
 use pkm_core::certify::{certify, CertifyOptions};
 use pkm_core::check::{check, CheckOptions};
 use pkm_core::design::{optimize, DesignSpace, OptimizeOptions};
@@ -353,7 +352,7 @@ fn named_layouts(v: &serde_json::Value) -> Vec<[f64; 11]> {
 
 #[test]
 fn the_hole_search_under_a_box_keeps_exactly_the_layouts_the_check_passes() {
-    let Some(mus12) = common::lab_file("bio/mus12") else {
+    let Some(mus12) = crate::common::lab_file("bio/mus12") else {
         return;
     };
     let dir = mus12.to_str().unwrap();

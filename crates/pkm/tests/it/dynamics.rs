@@ -3,8 +3,7 @@
 //! using the same forces (the core's own tests check the mechanics: power balance, Newton–Euler,
 //! rest).
 
-mod common;
-use common::{pkm, pkm_fails, pkm_json};
+use crate::common::{pkm, pkm_fails, pkm_json};
 use pkm_core::dynamics::Dynamics;
 use pkm_core::model::Model;
 use pkm_core::request::{Question, RunContext};
@@ -122,7 +121,7 @@ fn bad_force_models_and_accelerations_are_refused_naming_the_option() {
 /// each check reports (its `max_abs_force_N`): 6.426 N of 68.74 N quasi-static on limb 1.
 #[test]
 fn check_says_whether_ignoring_inertia_is_safe() {
-    let Some(trr8) = common::lab_file("ref_cart_TRR8_CF1_V1.txt") else {
+    let Some(trr8) = crate::common::lab_file("ref_cart_TRR8_CF1_V1.txt") else {
         return;
     };
     let file = trr8.to_str().unwrap();
@@ -193,7 +192,7 @@ fn check_says_whether_ignoring_inertia_is_safe() {
 /// the via points' forces with inertia, as the evaluation computes them one by one.
 #[test]
 fn the_hole_search_ranks_by_the_forces_of_full_dynamics() {
-    let Some(mus12) = common::lab_file("bio/mus12") else {
+    let Some(mus12) = crate::common::lab_file("bio/mus12") else {
         return;
     };
     let dir = mus12.to_str().unwrap();

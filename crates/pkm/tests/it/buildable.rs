@@ -1,8 +1,7 @@
 //! Layouts the real robot can run: the lab profile on the lab's own files, margins against
 //! hand-computed values, robustness to build errors, export under the lab profile, bad input.
 
-mod common;
-use common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
 use serde_json::Value;
 
 fn f(v: &Value) -> f64 {

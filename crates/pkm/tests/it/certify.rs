@@ -1,7 +1,6 @@
 //! `pkm certify` and the certificates of optimize and holes, end to end.
 
-mod common;
-use common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
 
 #[test]
 fn cf0_on_tr1_is_not_certified_and_cf1_is() {

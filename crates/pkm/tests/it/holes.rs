@@ -1,8 +1,7 @@
 //! `pkm holes` and `pkm plan` end to end: answers that `pkm check` accepts, honest negatives,
 //! new holes that make an exercise pass, and catalogue errors naming file, line and key.
 
-mod common;
-use common::{geometry_values, pkm, pkm_fails, pkm_json};
+use crate::common::{geometry_values, pkm, pkm_fails, pkm_json};
 use serde_json::Value;
 
 fn passes(exercise: &str, geometry: &Value, profile: &str) {

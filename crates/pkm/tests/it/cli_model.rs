@@ -1,7 +1,6 @@
 //! `pkm pose`, `pkm fk`, `pkm ik`, `pkm robot`, `pkm geometry` end to end, with bad input.
 
-mod common;
-use common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
+use crate::common::{geometry_values, lab_file, pkm, pkm_fails, pkm_json};
 
 fn num(v: &serde_json::Value) -> f64 {
     v.as_f64().expect("a number")
