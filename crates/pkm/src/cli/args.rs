@@ -441,3 +441,13 @@ pub fn check_options(
         limits,
     })
 }
+
+/// A typed clap value read from one of a core type's names: the help lists the names, the
+/// command gets the value, parsed once by the type's own `FromStr`.
+pub fn typed<T>(names: &'static [&'static str]) -> impl clap::builder::TypedValueParser<Value = T>
+where
+    T: std::str::FromStr<Err = Error> + Clone + Send + Sync + 'static,
+{
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(names).try_map(|s: String| s.parse::<T>())
+}

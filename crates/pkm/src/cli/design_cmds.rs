@@ -40,8 +40,8 @@ pub struct OptimizeArgs {
     #[arg(long)]
     pub paper: bool,
     /// Local solver.
-    #[arg(long, default_value = "slsqp", value_parser = clap::builder::PossibleValuesParser::new(SOLVER_NAMES))]
-    pub solver: String,
+    #[arg(long, default_value = "slsqp", value_parser = super::args::typed::<SolverKind>(&SOLVER_NAMES))]
+    pub solver: SolverKind,
     /// Evaluations allowed per local solve.
     #[arg(long, default_value_t = 400)]
     pub max_evals: usize,
@@ -74,8 +74,8 @@ pub struct OptimizeArgs {
     /// What to minimize over the via points: `sum-squares` (the paper's Σ F² at the nominal
     /// wrench), `worst-case` (the largest actuator force, the worst case over --wrench-box
     /// when given) or `headroom` (the smallest capacity headroom, maximized).
-    #[arg(long, default_value = "sum-squares", value_parser = clap::builder::PossibleValuesParser::new(Objective::NAMES))]
-    pub objective: String,
+    #[arg(long, default_value = "sum-squares", value_parser = super::args::typed::<Objective>(&Objective::NAMES))]
+    pub objective: Objective,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
@@ -130,7 +130,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         seed: a.seed,
         seeds: a.seeds,
         paper: a.paper,
-        solver: a.solver.parse::<SolverKind>()?,
+        solver: a.solver,
         max_evals: a.max_evals,
         polish: a.polish,
         screen_evals: a.screen_evals,
@@ -138,7 +138,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         angle_corners: a.angle_corners,
         dense_rounds: a.dense_rounds,
         certify: a.certify,
-        objective: a.objective.parse()?,
+        objective: a.objective,
     };
     request.validate()?;
     if super::args::print_request(&request)? {
@@ -174,8 +174,8 @@ pub struct StudyArgs {
     pub file: Option<std::path::PathBuf>,
     /// Shared mobile platform of stage 2: `median` (the paper's rule) or `optimize` (also search
     /// the platform that gives every exercise a feasible 4-variable layout at least total cost).
-    #[arg(long, default_value = "median", value_parser = clap::builder::PossibleValuesParser::new(["median", "optimize"]))]
-    pub mobile: String,
+    #[arg(long, default_value = "median", value_parser = super::args::typed::<MobileRule>(&["median", "optimize"]))]
+    pub mobile: MobileRule,
     /// Starts per optimization (overrides the file).
     #[arg(long)]
     pub starts: Option<usize>,
@@ -186,8 +186,8 @@ pub struct StudyArgs {
     #[arg(long)]
     pub via: Option<usize>,
     /// Local solver.
-    #[arg(long, default_value = "slsqp", value_parser = clap::builder::PossibleValuesParser::new(SOLVER_NAMES))]
-    pub solver: String,
+    #[arg(long, default_value = "slsqp", value_parser = super::args::typed::<SolverKind>(&SOLVER_NAMES))]
+    pub solver: SolverKind,
     #[command(flatten)]
     pub limits: LimitsArgs,
     /// Skip the buildable layouts (lab profile, ±1 mm / ±0.5° builds) the default study adds.
@@ -210,8 +210,8 @@ pub struct StudyArgs {
     #[arg(long, value_name = "FILE", conflicts_with_all = ["wrench_box", "wrench_frame"])]
     pub wrench_polytope: Option<std::path::PathBuf>,
     /// What every optimization of the study minimizes (see `pkm optimize --objective`).
-    #[arg(long, default_value = "sum-squares", value_parser = clap::builder::PossibleValuesParser::new(Objective::NAMES))]
-    pub objective: String,
+    #[arg(long, default_value = "sum-squares", value_parser = super::args::typed::<Objective>(&Objective::NAMES))]
+    pub objective: Objective,
     /// The force model of every layout's forces: quasi-static (default) or full (see
     /// `pkm check --dynamics`).
     #[arg(long, default_value = "quasi-static", value_name = "quasi-static|full")]
@@ -232,11 +232,11 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     let request = StudyRequest {
         robot: model.spec()?.robot,
         file: a.file.clone(),
-        mobile: a.mobile.parse::<MobileRule>()?,
+        mobile: a.mobile,
         starts: a.starts,
         seed: a.seed,
         via: a.via,
-        solver: a.solver.parse()?,
+        solver: a.solver,
         limits,
         no_buildable: a.no_buildable,
         catalogue: a.catalogue.clone(),
@@ -254,7 +254,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
                 .transpose()?,
         },
         wrench_vertices: polytope.map(|p| p.vertices),
-        objective: a.objective.parse()?,
+        objective: a.objective,
         dynamics: a
             .dynamics
             .parse()

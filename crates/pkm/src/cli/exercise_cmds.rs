@@ -31,8 +31,11 @@ pub enum ExerciseCommand {
         #[arg(long, value_name = "KG", allow_hyphen_values = true)]
         mass: Option<f64>,
         /// The leg in the boot. Needs --height.
-        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(["right", "left"]))]
-        side: Option<String>,
+        #[arg(long, value_parser = clap::builder::TypedValueParser::map(
+            clap::builder::PossibleValuesParser::new(["right", "left"]),
+            |s: String| if s == "left" { Side::Left } else { Side::Right },
+        ))]
+        side: Option<Side>,
         /// Write the file here instead of printing it.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
@@ -246,8 +249,8 @@ pub struct InspectArgs {
 #[derive(Debug, Args)]
 pub struct ReachArgs {
     /// The sweep.
-    #[arg(value_name = "KIND", value_parser = clap::builder::PossibleValuesParser::new(["knee-extension", "heel-slide", "tibial-rotation"]))]
-    pub kind: String,
+    #[arg(value_name = "KIND", value_parser = super::args::typed::<Kind>(&["knee-extension", "heel-slide", "tibial-rotation"]))]
+    pub kind: Kind,
     /// The sweep's start: knee flexion, or the tibial rotation (internal positive), degrees.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub from: f64,
@@ -443,10 +446,7 @@ pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32
                     EXAMPLE_PATIENT_TOML.to_string()
                 }
                 Some(h) => {
-                    let side = match side.as_deref() {
-                        Some("left") => Side::Left,
-                        _ => Side::Right,
-                    };
+                    let side = side.unwrap_or_default();
                     let request = pkm_core::request::PatientRequest {
                         robot: model.spec()?.robot,
                         height_m: *h,
@@ -845,7 +845,7 @@ fn inspect_cmd(model: &ModelArgs, a: &InspectArgs) -> Result<i32> {
 }
 
 fn reach_cmd(model: &ModelArgs, a: &ReachArgs) -> Result<i32> {
-    let kind: Kind = a.kind.parse()?;
+    let kind = a.kind;
     let mut p = Prescription::new(kind);
     p.from_deg = Some(a.from);
     p.to_deg = a.to;
