@@ -16,7 +16,6 @@ use axum::extract::{Request, State};
 use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
-use axum::Json;
 use pkm_core::error::RequestError;
 use std::sync::Arc;
 
@@ -107,9 +106,9 @@ impl Guard {
     }
 }
 
-/// A JSON error answer.
+/// A JSON error answer ([`super::error::ApiError`]).
 pub fn error(status: StatusCode, field: &str, value: &str, reason: impl Into<String>) -> Response {
-    (status, Json(RequestError::new(field, value, reason.into()))).into_response()
+    super::error::ApiError::new(status, field, value, reason).into_response()
 }
 
 /// The page's answer to a browser without the token: how to get in (no script, no data).

@@ -266,21 +266,10 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// A failure as an HTTP status and its JSON: bad input 400, cancelled 409, a failure to write
-/// 500.
+/// A failure as an HTTP status and its JSON ([`super::error::ApiError`]'s).
 pub fn error_of(e: &Error) -> (StatusCode, RequestError) {
-    match e {
-        Error::Request(r) => (StatusCode::BAD_REQUEST, r.clone()),
-        Error::Interrupted => (StatusCode::CONFLICT, RequestError::new("", "", "cancelled")),
-        Error::Output(m) => (
-            StatusCode::INTERNAL_SERVER_ERROR,
-            RequestError::new("", "", m.clone()),
-        ),
-        e => (
-            StatusCode::BAD_REQUEST,
-            RequestError::new("", "", e.to_string()),
-        ),
-    }
+    let a = super::error::ApiError::from(e);
+    (a.status, a.error)
 }
 
 /// Stops a job when the client waiting for it goes away before it ends.

@@ -27,12 +27,13 @@
 //! `{field, value, reason}`, bodies over [`MAX_BODY_BYTES`] 413, unknown routes 404; every error
 //! is JSON. The server writes no file.
 
+pub mod error;
 pub mod guard;
 pub mod jobs;
 
 use axum::body::{Body, Bytes};
 use axum::extract::{Path, Query, State};
-use axum::http::{header, HeaderMap, StatusCode};
+use axum::http::{header, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
@@ -134,19 +135,33 @@ fn router(guard: guard::Guard, body_timeout: Duration, runner: Arc<Runner>) -> R
             )
         })
         .with_state(state)
+        // The guard is the outer layer: a request without the token is refused before its
+        // body is looked at.
+        .layer(axum::middleware::from_fn(body_cap))
         .layer(axum::middleware::from_fn_with_state(
             Arc::new(guard),
             guard::layer,
         ))
 }
 
-fn error_response(status: StatusCode, e: RequestError) -> Response {
-    (status, Json(e)).into_response()
+fn failure(e: &Error) -> Response {
+    error::ApiError::from(e).into_response()
 }
 
-fn failure(e: &Error) -> Response {
-    let (status, r) = error_of(e);
-    error_response(status, r)
+/// The body cap, one layer over every route: a request announcing more than
+/// [`MAX_BODY_BYTES`] is refused before its body is read (413), and a body that grows past the
+/// cap stops there (its reader gets the limit's error, answered 413 too).
+async fn body_cap(request: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    let announced = request
+        .headers()
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if announced.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
+        return too_large();
+    }
+    let request = request.map(|b| Body::new(http_body_util::Limited::new(b, MAX_BODY_BYTES)));
+    next.run(request).await
 }
 
 #[derive(Serialize)]
@@ -271,31 +286,23 @@ async fn not_posted(Path(q): Path<String>) -> Response {
 /// within the time allowed and the cap, and a JSON object (an array or a scalar would be taken
 /// as a struct's fields in order).
 async fn read_body(
-    headers: &HeaderMap,
     body: Body,
     timeout: Duration,
     empty_ok: bool,
 ) -> std::result::Result<Bytes, Response> {
-    let announced = headers
-        .get(header::CONTENT_LENGTH)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.parse::<u64>().ok());
-    if announced.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
-        return Err(too_large());
-    }
-    let bytes =
-        match tokio::time::timeout(timeout, axum::body::to_bytes(body, MAX_BODY_BYTES)).await {
-            Err(_) => {
-                return Err(error(
-                    StatusCode::REQUEST_TIMEOUT,
-                    "body",
-                    "",
-                    format!("the body did not arrive within {} s", timeout.as_secs()),
-                ))
-            }
-            Ok(Err(_)) => return Err(too_large()),
-            Ok(Ok(b)) => b,
-        };
+    // The cap is the body_cap layer's (the body arrives limited); here the time it may take.
+    let bytes = match tokio::time::timeout(timeout, axum::body::to_bytes(body, usize::MAX)).await {
+        Err(_) => {
+            return Err(error(
+                StatusCode::REQUEST_TIMEOUT,
+                "body",
+                "",
+                format!("the body did not arrive within {} s", timeout.as_secs()),
+            ))
+        }
+        Ok(Err(_)) => return Err(too_large()),
+        Ok(Ok(b)) => b,
+    };
     match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
         Some(b'{') => Ok(bytes),
         None if empty_ok => Ok(bytes),
@@ -436,8 +443,8 @@ fn read_text(body: &[u8]) -> Result<serde_json::Value> {
     }
 }
 
-async fn read_file(State(state): State<AppState>, headers: HeaderMap, body: Body) -> Response {
-    let body = match read_body(&headers, body, state.body_timeout, false).await {
+async fn read_file(State(state): State<AppState>, body: Body) -> Response {
+    let body = match read_body(body, state.body_timeout, false).await {
         Ok(b) => b,
         Err(r) => return r,
     };
@@ -449,8 +456,8 @@ async fn read_file(State(state): State<AppState>, headers: HeaderMap, body: Body
 }
 
 /// `POST /api/cancel`: stop the long computations running now (none later).
-async fn cancel(State(state): State<AppState>, headers: HeaderMap, body: Body) -> Response {
-    if let Err(r) = read_body(&headers, body, state.body_timeout, true).await {
+async fn cancel(State(state): State<AppState>, body: Body) -> Response {
+    if let Err(r) = read_body(body, state.body_timeout, true).await {
         return r;
     }
     let stopped = state.runner.cancel_long();
@@ -507,7 +514,6 @@ async fn question(
     State(state): State<AppState>,
     Path(q): Path<String>,
     Query(params): Query<StreamParam>,
-    headers: HeaderMap,
     body: Body,
 ) -> Response {
     let q = match question_named(&q) {
@@ -518,7 +524,7 @@ async fn question(
         Ok(s) => s,
         Err(r) => return r,
     };
-    let body = match read_body(&headers, body, state.body_timeout, false).await {
+    let body = match read_body(body, state.body_timeout, false).await {
         Ok(b) => b,
         Err(r) => return r,
     };
@@ -607,17 +613,12 @@ fn event_stream(
 }
 
 /// `POST /api/jobs/{question}`: start a job, answer its id.
-async fn start_job(
-    State(state): State<AppState>,
-    Path(q): Path<String>,
-    headers: HeaderMap,
-    body: Body,
-) -> Response {
+async fn start_job(State(state): State<AppState>, Path(q): Path<String>, body: Body) -> Response {
     let question = match question_named(&q) {
         Ok(q) => q,
         Err(r) => return r,
     };
-    let body = match read_body(&headers, body, state.body_timeout, false).await {
+    let body = match read_body(body, state.body_timeout, false).await {
         Ok(b) => b,
         Err(r) => return r,
     };
@@ -811,7 +812,7 @@ fn open_browser(url: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use axum::http::Request;
+    use axum::http::{HeaderMap, Request};
     use tower::ServiceExt;
 
     const HOST: &str = "127.0.0.1:8754";
@@ -847,6 +848,56 @@ mod tests {
 
     const AUTH: (&str, &str) = ("authorization", "Bearer t0k");
     const JSON: (&str, &str) = ("content-type", "application/json");
+
+    /// The body cap is a layer: a body that grows past it without announcing its length stops
+    /// there (413, one JSON error), an announced one is refused unread, and the guard still
+    /// comes first (no token: 401 whatever the body).
+    #[tokio::test]
+    async fn the_body_cap_layer_stops_every_oversized_body() {
+        let chunk = Bytes::from(vec![b' '; 1 << 20]);
+        let chunks = (MAX_BODY_BYTES >> 20) + 2;
+        let stream = futures_util::stream::iter(
+            (0..chunks).map(move |_| Ok::<_, std::io::Error>(chunk.clone())),
+        );
+        let request = Request::builder()
+            .method("POST")
+            .uri("/api/check")
+            .header("host", HOST)
+            .header(AUTH.0, AUTH.1)
+            .header(JSON.0, JSON.1)
+            .body(Body::from_stream(stream))
+            .unwrap();
+        let response = app().oneshot(request).await.unwrap();
+        assert_eq!(response.status(), StatusCode::PAYLOAD_TOO_LARGE);
+        let body = axum::body::to_bytes(response.into_body(), usize::MAX)
+            .await
+            .unwrap();
+        let e: serde_json::Value = serde_json::from_slice(&body).unwrap();
+        assert_eq!(e["field"], "body");
+        let big = (MAX_BODY_BYTES + 1).to_string();
+        let (status, _, e) = send(
+            "POST",
+            "/api/check",
+            &[("host", HOST), AUTH, JSON, ("content-length", &big)],
+            "{}",
+        )
+        .await;
+        assert_eq!(
+            (status, e["field"].as_str()),
+            (StatusCode::PAYLOAD_TOO_LARGE, Some("body"))
+        );
+        let (status, _, e) = send(
+            "POST",
+            "/api/check",
+            &[("host", HOST), JSON, ("content-length", &big)],
+            "{}",
+        )
+        .await;
+        assert_eq!(
+            (status, e["field"].as_str()),
+            (StatusCode::UNAUTHORIZED, Some("token"))
+        );
+    }
 
     #[tokio::test]
     async fn the_guard_refuses_before_any_work() {
