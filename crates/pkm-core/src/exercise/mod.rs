@@ -38,7 +38,6 @@ pub mod library;
 pub mod motion;
 pub mod patient;
 pub mod prescription;
-pub mod seat;
 
 pub use generate::{generate, Derived, Exercise, ExerciseSamples};
 pub use inspect::{inspect, Inspection, REACH_TOLERANCE_M};
@@ -46,4 +45,6 @@ pub use library::{robot_exercise, robot_exercises, RobotExercise};
 pub use motion::{Motion, Sweep};
 pub use patient::{LegState, Masses, Patient, Seating, Side, EXAMPLE_PATIENT_TOML};
 pub use prescription::{Kind, PatientSource, Prescription};
-pub use seat::{SeatPosition, SeatRange};
+// The seat stands beside the robot (a robot file states it too): its range lives there.
+pub use crate::robot::seat;
+pub use crate::robot::seat::{SeatPosition, SeatRange};

@@ -91,7 +91,7 @@ pub struct Patient {
     /// The seat's adjustable range (`[seat]`), searched by a prescription's `seat = auto`;
     /// default the robot file's, else the hip ± 0.15 m in height.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seat: Option<super::seat::SeatRange>,
+    pub seat: Option<crate::robot::SeatRange>,
 }
 
 /// Segment lengths as fractions of body height H (Winter, *Biomechanics and Motor Control of
@@ -210,7 +210,7 @@ impl Patient {
                 foot_kg: round(DEMPSTER_FOOT_OF_MASS * m),
             }),
             source: Some(source),
-            seat: Some(super::seat::SeatRange::around(
+            seat: Some(crate::robot::SeatRange::around(
                 [round(thigh), round(knee_z)],
                 None,
             )),

@@ -321,7 +321,7 @@ pub struct Robot {
     /// prescription's `seat = auto` when the patient file states no range of its own. None in
     /// the presets (the lab's chair is not measured): pkm then moves the hip ± 0.15 m in height.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seat: Option<crate::exercise::SeatRange>,
+    pub seat: Option<super::seat::SeatRange>,
 }
 
 /// A calibration of the robot from recorded sessions: the encoders' length offsets, and where

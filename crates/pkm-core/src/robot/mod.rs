@@ -5,6 +5,7 @@ pub mod description;
 pub mod geometry;
 pub mod import;
 pub mod presets;
+pub mod seat;
 
 pub use description::{
     Actuators, Body, Calibration, Friction, JointLimits, Layouts, MassModel, ProfileNotes, Robot,
@@ -15,6 +16,7 @@ pub use geometry::{
     DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS,
 };
 pub use presets::ROBOT_PRESETS;
+pub use seat::{SeatPosition, SeatRange};
 
 use crate::error::{Error, Result};
 
