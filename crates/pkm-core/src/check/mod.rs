@@ -248,11 +248,24 @@ impl MarginsAchieved {
     /// The smallest margin as a share of its range, one number to rank layouts and seats by
     /// how far they keep from every limit: each limb's stroke margin over half its stroke (1 at
     /// mid-stroke, 0 at an end), its joint-angle margin over its limit (1 with the limb along
-    /// the normal, 0 at the limit), the least OTS angle over 90° (the distance from a Type-II
-    /// singularity, 0 on it), and each actuator's force headroom over its capacity when the
-    /// robot states one. Negative when a limit is passed.
-    pub fn least_share(&self, strokes: &crate::robot::Strokes) -> f64 {
-        let mut least = self.min_ots_deg / 90.0;
+    /// the normal, 0 at the limit), each actuator's force headroom over its capacity when the
+    /// robot states one, and the distance from a Type-II singularity by the tests of the
+    /// robot's near-singular `criterion`: the least OTS angle over 90° when it tests OTS (the
+    /// upv-5p's does not: its OTS is near 0° at its level poses, where it would rank every seat
+    /// alike), and 1 − floor / least |det Φx| when it tests |det Φx| (0 at the floor). Negative
+    /// when a limit is passed.
+    pub fn least_share(
+        &self,
+        strokes: &crate::robot::Strokes,
+        criterion: &crate::singularity::LabCriterion,
+    ) -> f64 {
+        let mut least = f64::INFINITY;
+        if criterion.min_ots_deg > 0.0 {
+            least = least.min(self.min_ots_deg / 90.0);
+        }
+        if criterion.min_abs_det > 0.0 && self.min_abs_det > 0.0 {
+            least = least.min(1.0 - criterion.min_abs_det / self.min_abs_det);
+        }
         for i in 0..4 {
             least = least.min(self.stroke_mm[i] / (strokes.stroke_m[i] * 1e3 / 2.0));
             let limit = self.max_joint_angle_deg[i] + self.joint_angle_margin_deg[i];

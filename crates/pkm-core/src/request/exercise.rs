@@ -287,7 +287,7 @@ mod tests {
         let answer = r.run(&RunContext::new()).unwrap();
         let seat = answer.seat.as_ref().unwrap();
         assert_eq!(seat.tried, 4, "{seat:?}");
-        let strokes = crate::robot::Robot::preset("upv-3ups-rpu").unwrap().strokes;
+        let robot = crate::robot::Robot::preset("upv-3ups-rpu").unwrap();
         let mut best: Option<(f64, f64)> = None;
         let mut running = 0;
         for z in [1.19, 1.194, 1.214, 1.23] {
@@ -301,7 +301,10 @@ mod tests {
             let check = one.run(&RunContext::new()).unwrap().check.unwrap();
             if check.usable {
                 running += 1;
-                let share = check.report.margins.least_share(&strokes);
+                let share = check
+                    .report
+                    .margins
+                    .least_share(&robot.strokes, &robot.near_singular);
                 if best.is_none_or(|(s, _)| share > s) {
                     best = Some((share, z));
                 }

@@ -1,7 +1,8 @@
 //! `seat = auto`: the patient's seat chosen with the layout. Every seat position of the range
 //! (hip height, fore-aft position when the seat slides, the thigh's angle for exercises that hold
 //! it) is tried on one layout or on every layout of the bored holes, and the one whose smallest
-//! margin share ([`MarginsAchieved::least_share`]) is largest wins; a tie goes to the position
+//! margin share ([`MarginsAchieved::least_share`], the singularity by the robot's own
+//! near-singular tests) is largest wins; a tie goes to the position
 //! tried first (the patient's own, then the range's lower ends).
 //!
 //! Also the one place where an exercise is run on "a layout or the holes" for the questions that
@@ -222,6 +223,8 @@ pub(crate) struct Seating {
     pub range_from: String,
     pub positions: Vec<SeatPosition>,
     strokes: Strokes,
+    /// The robot's near-singular criterion (its tests count in the share).
+    criterion: crate::singularity::LabCriterion,
 }
 
 /// One seat position tried.
@@ -276,6 +279,7 @@ impl Seating {
             range_from,
             positions,
             strokes: robot.strokes,
+            criterion: robot.near_singular,
         })
     }
 
@@ -319,7 +323,11 @@ impl Seating {
     /// The smallest margin share of a running outcome.
     pub fn share(&self, o: &Outcome) -> Option<f64> {
         o.runs
-            .then(|| o.margins.as_ref().map(|m| m.least_share(&self.strokes)))
+            .then(|| {
+                o.margins
+                    .as_ref()
+                    .map(|m| m.least_share(&self.strokes, &self.criterion))
+            })
             .flatten()
     }
 

@@ -906,7 +906,10 @@ fn the_seat_chosen_on_the_bored_holes_runs_an_exercise_the_patients_own_seat_can
         "{seat}"
     );
     assert!(seat["running"].as_u64().unwrap() >= 1, "{seat}");
-    assert!(seat["least_share"].as_f64().unwrap() > 0.0, "{seat}");
+    // Ranked by the 5p's own near-singular tests (its OTS, near 0° at level poses, left out):
+    // the seat chosen keeps more than a tenth of its tightest range (13.9 %, 6.3° of joint
+    // angle), where counting OTS would tie every seat at 0 and keep the first that runs.
+    assert!(seat["least_share"].as_f64().unwrap() > 0.1, "{seat}");
     assert_eq!(answer["check"]["usable"], true, "{answer}");
     // The exercise's patient carries the seat chosen.
     let written = numbers(&answer["prescription"]["patient"]["hip_m"]);
