@@ -790,7 +790,10 @@ pub fn seat_text(seat: &pkm_core::request::SeatAnswer) -> String {
             seat.tried,
             share * 100.0
         ),
-        None => format!("none of the {} seat positions runs it", seat.tried),
+        None => format!(
+            "none of the {} seat positions runs it (the patient file's hip is kept)",
+            seat.tried
+        ),
     };
     format!(
         "seat (auto, range from {}: hip height {:.3}–{:.3} m): hip at x = {:.3} m, z = {:.3} m \

@@ -111,6 +111,11 @@ pub const DEMPSTER_FOOT_OF_MASS: f64 = 0.0145;
 /// platform than above the ground (the lab's boot: 0.118 m for a 1.75 m patient).
 pub const BOOT_SOLE_M: f64 = 0.05;
 
+/// The body heights a patient may be made from (m).
+pub const HEIGHT_RANGE_M: (f64, f64) = (1.0, 2.3);
+/// The body masses a patient may be made from (kg).
+pub const MASS_RANGE_KG: (f64, f64) = (20.0, 250.0);
+
 /// Where a patient made from height was seated: the robot's home pose and how it was chosen.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Seating {
@@ -138,9 +143,9 @@ impl Patient {
         side: Side,
         robot: &crate::robot::Robot,
     ) -> Result<(Patient, Seating)> {
-        finite_in("height", height_m, 1.0, 2.3, "m")?;
+        finite_in("height", height_m, HEIGHT_RANGE_M.0, HEIGHT_RANGE_M.1, "m")?;
         if let Some(m) = mass_kg {
-            finite_in("mass", m, 20.0, 250.0, "kg")?;
+            finite_in("mass", m, MASS_RANGE_KG.0, MASS_RANGE_KG.1, "kg")?;
         }
         let (layout, label) = robot.default_layout()?;
         let model = crate::model::Model::new(robot.clone(), layout)?;

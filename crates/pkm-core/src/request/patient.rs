@@ -42,15 +42,21 @@ impl Question for PatientRequest {
     type Answer = PatientAnswer;
 
     fn validate(&self) -> Result<()> {
-        if !(self.height_m.is_finite() && (1.0..=2.3).contains(&self.height_m)) {
-            return Err(
-                RequestError::new("height_m", self.height_m, "must be in [1, 2.3] m").into(),
-            );
-        }
-        if let Some(m) = self.mass_kg {
-            if !(m.is_finite() && (20.0..=250.0).contains(&m)) {
-                return Err(RequestError::new("mass_kg", m, "must be in [20, 250] kg").into());
+        use crate::exercise::patient::{HEIGHT_RANGE_M as H, MASS_RANGE_KG as M};
+        let within = |field: &str, v: f64, (lo, hi): (f64, f64), unit: &str| -> Result<()> {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                return Ok(());
             }
+            Err(RequestError::new(
+                field,
+                crate::text::number(v),
+                format!("must be in [{lo}, {hi}] {unit}"),
+            )
+            .into())
+        };
+        within("height_m", self.height_m, H, "m")?;
+        if let Some(m) = self.mass_kg {
+            within("mass_kg", m, M, "kg")?;
         }
         Ok(())
     }

@@ -137,35 +137,30 @@ impl ReachRequest {
     fn reason_on(
         &self,
         geometry: Geometry,
-        seat: Option<&SeatPosition>,
+        seat: Option<(&Seating, &SeatPosition)>,
         to: f64,
     ) -> Result<Option<String>> {
-        let model = ModelSpec {
-            robot: self.model.robot.clone(),
-            joint_limits: self.model.joint_limits.clone(),
-            geometry_values: Some(geometry),
-            ..ModelSpec::default()
-        };
+        let model = self.model.on_values(geometry, None);
         let one = Target {
             model: &model,
             catalogue: None,
             ..self.target()
         };
-        let (mut p, mut patient) = (
-            self.prescription.clone(),
-            self.prescription.patient_in(None)?,
-        );
-        if let Some(s) = seat {
-            patient.hip_m = s.hip_m;
-            if s.hip_deg.is_some() {
-                p.hip_deg = s.hip_deg;
+        let exercise = match seat {
+            Some((seating, position)) => seating.exercise(position, Some(to))?,
+            None => {
+                let mut p = self.prescription.clone();
+                p.to_deg = Some(to);
+                match generate(&p, &p.patient_in(None)?) {
+                    Ok(e) => Ok(e),
+                    Err(Error::Input(m)) => Err(m),
+                    Err(e) => return Err(e),
+                }
             }
-        }
-        p.to_deg = Some(to);
-        match generate(&p, &patient) {
+        };
+        match exercise {
             Ok(e) => Ok(one.run(e.trajectory()?)?.reason),
-            Err(Error::Input(m)) => Ok(Some(m)),
-            Err(e) => Err(e),
+            Err(m) => Ok(Some(m)),
         }
     }
 
@@ -193,19 +188,11 @@ impl ReachRequest {
                         Ok((t.outcome, Some(t.index)))
                     }
                     None => Ok((
-                        Outcome {
-                            runs: false,
-                            layout: None,
-                            geometry: None,
-                            holes: None,
-                            margins: None,
-                            reason: Some(format!(
-                                "no seat of the {} tried runs it ({})",
-                                seating.positions.len(),
-                                seating.range_from
-                            )),
-                            check: None,
-                        },
+                        Outcome::not_run(format!(
+                            "no seat of the {} tried runs it ({})",
+                            seating.positions.len(),
+                            seating.range_from
+                        )),
                         None,
                     )),
                 }
@@ -434,7 +421,7 @@ impl Question for ReachRequest {
                     "{}; on the layout {}of the reach: {}",
                     f.reason.unwrap_or_default(),
                     if seating.is_some() { "and seat " } else { "" },
-                    self.reason_on(g, seat_of_reach.as_ref(), hi)?
+                    self.reason_on(g, seating.as_ref().zip(seat_of_reach.as_ref()), hi)?
                         .unwrap_or_else(|| "it runs".into())
                 )),
                 _ => f.reason,

@@ -104,7 +104,8 @@ pub(crate) struct Outcome {
 }
 
 impl Outcome {
-    fn not_run(reason: String) -> Outcome {
+    /// Nothing ran: why.
+    pub fn not_run(reason: String) -> Outcome {
         Outcome {
             runs: false,
             layout: None,
@@ -190,13 +191,7 @@ impl Target<'_> {
             return Ok(None);
         };
         CheckRequest {
-            model: ModelSpec {
-                robot: self.model.robot.clone(),
-                joint_limits: self.model.joint_limits.clone(),
-                geometry_values: Some(g),
-                label: outcome.layout.clone(),
-                ..ModelSpec::default()
-            },
+            model: self.model.on_values(g, outcome.layout.clone()),
             exercise: ExerciseSpec::inline(t),
             sampling: SamplingSpec::default(),
             load: self.load.clone(),
@@ -314,7 +309,13 @@ impl Seating {
     fn try_one(&self, index: usize, target: &Target, to_deg: Option<f64>) -> Result<Tried> {
         crate::interrupt::check()?;
         let outcome = match self.exercise(&self.positions[index], to_deg)? {
-            Ok(e) => target.run(e.trajectory()?)?,
+            // A seat whose poses the robot cannot take (the platform below its base, a length
+            // no pose has) does not run it; the request itself was validated before.
+            Ok(e) => match target.run(e.trajectory()?) {
+                Ok(o) => o,
+                Err(e @ (Error::Input(_) | Error::Request(_))) => Outcome::not_run(e.to_string()),
+                Err(e) => return Err(e),
+            },
             Err(m) => Outcome::not_run(m),
         };
         Ok(Tried { index, outcome })

@@ -144,6 +144,18 @@ impl ModelSpec {
         Ok((g, self.label.clone().unwrap_or(label)))
     }
 
+    /// The same robot and joint limits on the layout of these 11 numbers, named `label` (a
+    /// layout found by a search).
+    pub fn on_values(&self, geometry: Geometry, label: Option<String>) -> ModelSpec {
+        ModelSpec {
+            robot: self.robot.clone(),
+            joint_limits: self.joint_limits.clone(),
+            geometry_values: Some(geometry),
+            label,
+            ..ModelSpec::default()
+        }
+    }
+
     /// The robot on its layout, labelled.
     pub fn model(&self) -> Result<Model> {
         let robot = self.robot()?;

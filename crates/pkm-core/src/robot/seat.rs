@@ -22,6 +22,16 @@ pub const DEFAULT_THIGH_TRAVEL_DEG: f64 = 20.0;
 pub const SEAT_STEP_M: f64 = 0.02;
 /// The grid on which the thigh's angle is searched (degrees).
 pub const THIGH_STEP_DEG: f64 = 5.0;
+/// The most seat positions one search tries (each is a check, or a search of the holes); a
+/// larger range is refused before any is made.
+pub const MAX_SEAT_POSITIONS: usize = 2000;
+/// The thigh angles a seat may hold (hip flexion, degrees): a range below is typed in radians.
+pub const THIGH_RANGE_DEG: (f64, f64) = (20.0, 160.0);
+
+/// The most points [`grid`] gives on `range` with `step` (the ends, and the grid between).
+fn grid_len(range: [f64; 2], step: f64) -> f64 {
+    ((range[1] - range[0]) / step).floor() + 2.0
+}
 
 /// Where the seat can put the hip (fixed frame, m) and the thigh (hip flexion, degrees).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -116,7 +126,36 @@ impl SeatRange {
             interval(format!("{at}.hip_x_m"), x, -3.0, 3.0, "m")?;
         }
         if let Some(h) = self.hip_deg {
-            interval(format!("{at}.hip_deg"), h, 0.0, 180.0, "degrees")?;
+            let (lo, hi) = THIGH_RANGE_DEG;
+            interval(
+                format!("{at}.hip_deg"),
+                h,
+                lo,
+                hi,
+                "degrees (90 = thigh horizontal; \
+                      a range below 20 was typed in radians?)",
+            )?;
+        }
+        // Counted from the bounds, before a position is made.
+        let x = self.hip_x_m.map_or(1.0, |r| grid_len(r, SEAT_STEP_M));
+        let h = grid_len(
+            self.hip_deg
+                .unwrap_or([0.0, 2.0 * DEFAULT_THIGH_TRAVEL_DEG]),
+            THIGH_STEP_DEG,
+        );
+        let n = grid_len(self.hip_z_m, SEAT_STEP_M) * x * h;
+        if n > MAX_SEAT_POSITIONS as f64 {
+            return Err(RequestError::new(
+                at,
+                "",
+                format!(
+                    "would try up to {} seat positions (hip heights every {} m, fore-aft every {} \
+                     m, thigh angles every {}°), more than the {MAX_SEAT_POSITIONS} allowed: \
+                     narrow the range",
+                    n as u64, SEAT_STEP_M, SEAT_STEP_M, THIGH_STEP_DEG
+                ),
+            )
+            .into());
         }
         Ok(())
     }
@@ -224,5 +263,18 @@ mod tests {
         r.hip_z_m = [1.3, 1.6];
         r.hip_deg = Some([f64::NAN, 90.0]);
         assert_eq!(field(&r), "seat.range.hip_deg");
+        // Radians typed for degrees, and a range too large to search, are refused unmade.
+        r.hip_deg = Some([1.4, 1.6]);
+        assert_eq!(field(&r), "seat.range.hip_deg");
+        r.hip_deg = None;
+        r.hip_z_m = [-3.0, 3.0];
+        r.hip_x_m = Some([-3.0, 3.0]);
+        assert_eq!(field(&r), "seat.range");
+        r.hip_x_m = None;
+        r.hip_z_m = [1.0, 1.6];
+        assert!(
+            r.validate("seat.range").is_ok(),
+            "32 heights × 10 angles is searched"
+        );
     }
 }

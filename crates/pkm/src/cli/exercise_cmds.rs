@@ -719,14 +719,10 @@ fn run_prescription(
         // The layout the answer ran on (with a catalogue, the one found on the holes).
         let m = match (&request.catalogue, &answer.check) {
             (Some(_), Some(c)) => Some(
-                pkm_core::request::ModelSpec {
-                    robot: request.model.robot.clone(),
-                    joint_limits: request.model.joint_limits.clone(),
-                    geometry_values: Some(c.report.geometry),
-                    label: Some(c.report.geometry_label.clone()),
-                    ..Default::default()
-                }
-                .model()?,
+                request
+                    .model
+                    .on_values(c.report.geometry, Some(c.report.geometry_label.clone()))
+                    .model()?,
             ),
             // No layout of the holes runs it: no files, the answer says why.
             (Some(_), None) => None,

@@ -775,6 +775,10 @@ fn a_patient_made_from_height_fits_each_robot_at_its_home_pose() {
             ["--height", "-1.7"],
             "--height: must be in [1, 2.3] m, got -1.7",
         ),
+        (
+            ["--height", "1e308"],
+            "--height: must be in [1, 2.3] m, got 1e308",
+        ),
     ] {
         pkm_fails(&[&["exercise", "patient"][..], &args].concat(), 2, said);
     }
@@ -1035,6 +1039,55 @@ fn seat_options_are_refused_by_flag_where_unused() {
         &[&["--geometry", "cf2"][..], &ke, &["--catalogue", "built"]].concat(),
         2,
         "--geometry",
+    );
+    // Radians typed for the thigh's degrees; a range too large to search, refused unmade.
+    pkm_fails(
+        &[
+            &ke[..],
+            &[
+                "--seat",
+                "auto",
+                "--check",
+                "--seat-height",
+                "1.3,1.6",
+                "--seat-thigh",
+                "1.4,1.6",
+            ],
+        ]
+        .concat(),
+        2,
+        "--seat-thigh: must be [lowest, highest] within [20, 160] degrees",
+    );
+    pkm_fails(
+        &[
+            &ke[..],
+            &[
+                "--seat",
+                "auto",
+                "--check",
+                "--seat-height",
+                "-3,3",
+                "--seat-fore-aft",
+                "-3,3",
+            ],
+        ]
+        .concat(),
+        2,
+        "more than the 2000 allowed",
+    );
+    // Seats that put the platform below its base run nothing: an answer, not a failed request
+    // — the patient file's own seat is kept, and on CF1 it runs this exercise (exit 0).
+    let out = pkm(&[
+        &ke[..],
+        &["--seat", "auto", "--check", "--seat-height", "0.2,0.6"],
+    ]
+    .concat());
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    assert!(
+        said.contains("none of the 198 seat positions runs it (the patient file's hip is kept)")
+            && said.contains("verdict: FEASIBLE"),
+        "{said}"
     );
     let bad = d.join("bad-seat.toml");
     std::fs::write(
