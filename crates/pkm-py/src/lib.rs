@@ -15,8 +15,9 @@ use pkm_core::request::{Question, RunContext};
 use pkm_core::kinematics::Pose;
 use pkm_core::request::CalibrateRequest;
 use pkm_core::request::{
-    CertifyRequest, CheckRequest, ExerciseSpec, FkRequest, HolesRequest, LimitsSpec, LoadSpec,
-    ModelSpec, OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, SessionRequest, StudyRequest,
+    CertifyRequest, CheckRequest, ExerciseSpec, FkRequest, HolesRequest, LayoutSource, LimitsSpec,
+    LoadSpec, ModelSpec, OptimizeRequest, PlanRequest, RobotSpec, SamplingSpec, SessionRequest,
+    StudyRequest,
 };
 use pkm_core::robot::{Design4, Design7, MobilePlatform};
 use pkm_core::statics::{ExternalLoad, PoseMotion, StaticsOptions};
@@ -56,7 +57,7 @@ fn keyword_of(field: &str) -> String {
 fn model_spec(robot: &Robot, geometry: &Geometry) -> ModelSpec {
     ModelSpec {
         robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-        geometry_values: Some(geometry.inner),
+        layout: Some(LayoutSource::Values(geometry.inner)),
         label: Some(geometry.label.clone()),
         ..ModelSpec::default()
     }
@@ -91,13 +92,17 @@ fn load_spec(
                 .map_err(py_err)?,
         ),
     };
+    let wrench_set = match polytope {
+        Some(p) => Some(p),
+        None => {
+            pkm_core::request::wrench_set(wrench_box, None, frame).map_err(|e| py_err(e.into()))?
+        }
+    };
     Ok(LoadSpec {
         force,
         payload,
         no_friction,
-        wrench_box,
-        wrench_frame: polytope.as_ref().map(|p| p.frame).or(frame),
-        wrench_vertices: polytope.map(|p| p.vertices),
+        wrench_set,
         dynamics: dynamics_of(dynamics)?,
         ..LoadSpec::default()
     })
@@ -948,7 +953,7 @@ fn optimize(
     let request = OptimizeRequest {
         model: ModelSpec {
             robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-            geometry_values: start.as_ref().map(|g| g.inner),
+            layout: start.as_ref().map(|g| LayoutSource::Values(g.inner)),
             label: start.as_ref().map(|g| g.label.clone()),
             ..ModelSpec::default()
         },
@@ -1069,9 +1074,13 @@ fn study(
         .spec()?,
         no_buildable,
         catalogue: catalogue.to_string(),
-        wrench_box: load.wrench_box,
-        wrench_vertices: load.wrench_vertices.clone(),
-        wrench_frame: load.wrench_frame,
+        wrench_box: (load.wrench_set.as_ref())
+            .filter(|b| !b.is_polytope())
+            .map(|b| b.half_widths),
+        wrench_vertices: (load.wrench_set.as_ref())
+            .filter(|b| b.is_polytope())
+            .map(|b| b.vertices.clone()),
+        wrench_frame: load.wrench_set.as_ref().map(|b| b.frame),
         objective: ok(objective.parse())?,
         dynamics: load.dynamics.unwrap_or_default(),
     };

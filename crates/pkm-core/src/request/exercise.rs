@@ -223,6 +223,7 @@ impl Question for ExerciseRequest {
 mod tests {
     use super::*;
     use crate::exercise::{Kind, PatientSource};
+    use crate::request::LayoutSource;
 
     fn request() -> ExerciseRequest {
         let mut p = Prescription::new(Kind::KneeExtension);
@@ -237,7 +238,7 @@ mod tests {
     fn requests_round_trip_and_check_the_exercise() {
         let mut r = request();
         r.check = true;
-        r.model.geometry = Some("cf1".into());
+        r.model.layout = Some(LayoutSource::Preset("cf1".into()));
         let json = serde_json::to_string(&r).unwrap();
         let back: ExerciseRequest = serde_json::from_str(&json).unwrap();
         assert_eq!(back, r);
@@ -274,7 +275,7 @@ mod tests {
     fn the_seat_chosen_is_the_best_of_every_position_checked_alone() {
         let mut r = request();
         r.check = true;
-        r.model.geometry = Some("cf1".into());
+        r.model.layout = Some(LayoutSource::Preset("cf1".into()));
         r.prescription.hip_deg = Some(90.0);
         r.seat = SeatSpec {
             auto: true,
@@ -293,7 +294,7 @@ mod tests {
         for z in [1.19, 1.194, 1.214, 1.23] {
             let mut one = request();
             one.check = true;
-            one.model.geometry = Some("cf1".into());
+            one.model.layout = Some(LayoutSource::Preset("cf1".into()));
             one.prescription.hip_deg = Some(90.0);
             let mut leg = Patient::example();
             leg.hip_m[1] = z;

@@ -69,8 +69,9 @@ pub use reach::{ReachAnswer, ReachRequest, ReachTrial, DEFAULT_REACH_STEP_DEG};
 pub use seat::{SeatAnswer, SeatSpec};
 pub use session::{SessionFile, SessionRequest};
 pub use spec::{
-    catalogue_for, CatalogueSpec, CatalogueText, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec,
-    ResolvedExercise, RobotSpec, SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,
+    catalogue_for, one_layout, one_source, wrench_set, CatalogueSpec, CatalogueText,
+    ExerciseSource, ExerciseSpec, LayoutSource, LimitsSpec, LoadSpec, ModelSpec, ResolvedExercise,
+    RobotSpec, SamplingSpec, DEFAULT_ROBOT, MIN_DT_S,
 };
 pub use study::{StudyAnswer, StudyRequest};
 pub use track::{TrackRequest, DEFAULT_TRACK_TOLERANCE};

@@ -121,10 +121,7 @@ impl Outcome {
 impl Target<'_> {
     /// Run `t` on the layout, or search the holes for it.
     pub fn run(&self, t: Trajectory) -> Result<Outcome> {
-        let exercise = ExerciseSpec {
-            inline: Some(t),
-            ..ExerciseSpec::default()
-        };
+        let exercise = ExerciseSpec::inline(t);
         match self.catalogue {
             None => {
                 let a: CheckAnswer = CheckRequest {

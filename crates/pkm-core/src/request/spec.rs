@@ -2,10 +2,10 @@
 //! load, which limits. Each resolves itself against the library and reports a fault as a
 //! [`RequestError`] naming its field.
 
-use crate::error::{Error, RequestError, Result};
+use crate::error::{RequestError, Result};
 use crate::feasibility::{Limits, Margins, Profile, Tolerance};
 use crate::model::Model;
-use crate::robot::{Geometry, Robot};
+use crate::robot::{Geometry, JointLimitsChoice, LayoutChanges, Robot};
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{
     dense_window, read_triplet, sample_at, ForceSeries, Recorded, Samples, Trajectory,
@@ -36,42 +36,114 @@ impl Default for RobotSpec {
 
 /// Which robot, with which joint limits, on which anchor layout.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(default, deny_unknown_fields)]
+#[serde(try_from = "ModelSpecJson", into = "ModelSpecJson")]
 pub struct ModelSpec {
     /// The robot (default `upv-3ups-rpu`).
     pub robot: RobotSpec,
-    /// Joint-angle limits: `paper`, `lab`, or four numbers in degrees.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub joint_limits: Option<String>,
-    /// One of the robot's hole configurations by name (default: the robot's default layout).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub geometry: Option<String>,
-    /// A layout file (TOML: `preset = …`, `[anchors]` or `[design]`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub geometry_file: Option<PathBuf>,
-    /// The layout's 11 numbers R1..R4, β2, β3, r1..r3, α2, α3 (m and rad).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub geometry_values: Option<Geometry>,
-    /// Changes to the layout: `R=0.3,ds=0.1,betaFD=90deg` (m, rad, or deg with the suffix).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub set: Option<String>,
+    /// Joint-angle limits (default the robot file's).
+    pub joint_limits: Option<JointLimitsChoice>,
+    /// The anchor layout (default the robot's default layout).
+    pub layout: Option<LayoutSource>,
+    /// Changes to the layout's numbers.
+    pub set: Option<LayoutChanges>,
     /// The layout's name in answers (default: the preset's or the file's name).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub label: Option<String>,
 }
 
-/// Refuse more than one of a layout preset, a layout file and the 11 numbers (`given` in that
-/// order).
-pub fn one_layout(given: [bool; 3]) -> Result<()> {
-    if given.iter().filter(|g| **g).count() > 1 {
+/// Which anchor layout: exactly one of these.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LayoutSource {
+    /// One of the robot's hole configurations by name (`cf1`, `original` …).
+    Preset(String),
+    /// A layout file (TOML: `preset = …`, `[anchors]` or `[design]`).
+    File(PathBuf),
+    /// The layout's 11 numbers.
+    Values(Geometry),
+}
+
+/// The JSON form of [`ModelSpec`]: one key per layout source, at most one given.
+#[derive(Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+struct ModelSpecJson {
+    /// The robot (default `upv-3ups-rpu`).
+    robot: RobotSpec,
+    /// Joint-angle limits: `paper`, `lab`, or four numbers in degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joint_limits: Option<JointLimitsChoice>,
+    /// One of the robot's hole configurations by name (default: the robot's default layout).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    geometry: Option<String>,
+    /// A layout file (TOML: `preset = …`, `[anchors]` or `[design]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    geometry_file: Option<PathBuf>,
+    /// The layout's 11 numbers R1..R4, β2, β3, r1..r3, α2, α3 (m and rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    geometry_values: Option<Geometry>,
+    /// Changes to the layout: `{"R": 0.3, "betaFD": 1.5708}` (m, rad) or the command line's
+    /// `"R=0.3,ds=0.1,betaFD=90deg"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    set: Option<LayoutChanges>,
+    /// The layout's name in answers (default: the preset's or the file's name).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    label: Option<String>,
+}
+
+impl TryFrom<ModelSpecJson> for ModelSpec {
+    type Error = String;
+    fn try_from(j: ModelSpecJson) -> std::result::Result<ModelSpec, String> {
+        // The parser names the field (`model`); the reason is enough after it.
+        let layout =
+            one_layout(j.geometry, j.geometry_file, j.geometry_values).map_err(|e| e.reason)?;
+        Ok(ModelSpec {
+            robot: j.robot,
+            joint_limits: j.joint_limits,
+            layout,
+            set: j.set,
+            label: j.label,
+        })
+    }
+}
+
+impl From<ModelSpec> for ModelSpecJson {
+    fn from(m: ModelSpec) -> ModelSpecJson {
+        let mut j = ModelSpecJson {
+            robot: m.robot,
+            joint_limits: m.joint_limits,
+            set: m.set,
+            label: m.label,
+            ..ModelSpecJson::default()
+        };
+        match m.layout {
+            Some(LayoutSource::Preset(p)) => j.geometry = Some(p),
+            Some(LayoutSource::File(f)) => j.geometry_file = Some(f),
+            Some(LayoutSource::Values(v)) => j.geometry_values = Some(v),
+            None => {}
+        }
+        j
+    }
+}
+
+/// The one layout of a preset, a layout file and the 11 numbers (more than one refused).
+pub fn one_layout(
+    preset: Option<String>,
+    file: Option<PathBuf>,
+    values: Option<Geometry>,
+) -> std::result::Result<Option<LayoutSource>, RequestError> {
+    let given = [
+        preset.map(LayoutSource::Preset),
+        file.map(LayoutSource::File),
+        values.map(LayoutSource::Values),
+    ];
+    let mut given = given.into_iter().flatten();
+    let first = given.next();
+    if given.next().is_some() {
         return Err(RequestError::new(
             "model.geometry",
             "",
             "give only one of: a layout preset, a layout file, the 11 numbers",
-        )
-        .into());
+        ));
     }
-    Ok(())
+    Ok(first)
 }
 
 impl ModelSpec {
@@ -88,8 +160,8 @@ impl ModelSpec {
             }
         };
         match &self.joint_limits {
-            Some(spec) => robot
-                .with_joint_limits(spec)
+            Some(choice) => robot
+                .with_joint_limits(choice)
                 .map_err(|e| RequestError::from_error("model.joint_limits", "", &e).into()),
             None => Ok(robot),
         }
@@ -97,51 +169,53 @@ impl ModelSpec {
 
     /// True when a layout is named (otherwise the robot's default layout is used).
     pub fn any_layout(&self) -> bool {
-        self.geometry.is_some()
-            || self.geometry_file.is_some()
-            || self.geometry_values.is_some()
-            || self.set.is_some()
+        self.layout.is_some() || self.set.is_some()
     }
 
     /// The layout of `robot` the request names (the robot's default when none), labelled.
     pub fn geometry_for(&self, robot: &Robot) -> Result<(Geometry, String)> {
-        one_layout([
-            self.geometry.is_some(),
-            self.geometry_file.is_some(),
-            self.geometry_values.is_some(),
-        ])?;
-        let (mut g, mut label) = if let Some(p) = &self.geometry {
-            (
+        let (mut g, mut label) = match &self.layout {
+            Some(LayoutSource::Preset(p)) => (
                 robot
                     .layout(p)
                     .map_err(|e| RequestError::from_error("model.geometry", "", &e))?,
                 p.to_ascii_lowercase(),
-            )
-        } else if let Some(f) = &self.geometry_file {
-            let text = crate::files::read_text(f)?;
-            (
-                Geometry::from_toml_str_with(&text, &f.display().to_string(), &|n| {
-                    robot.layout(n)
-                })?,
-                // The file's stem names the layout (`opt7.toml` → `opt7`).
-                f.file_stem()
-                    .and_then(|s| s.to_str())
-                    .map_or_else(|| f.display().to_string(), str::to_string),
-            )
-        } else if let Some(v) = &self.geometry_values {
-            v.validate()
-                .map_err(|e| RequestError::from_error("model.geometry_values", "", &e))?;
-            (*v, "custom".to_string())
-        } else {
-            robot.default_layout()?
+            ),
+            Some(LayoutSource::File(f)) => {
+                let text = crate::files::read_text(f)?;
+                (
+                    Geometry::from_toml_str_with(&text, &f.display().to_string(), &|n| {
+                        robot.layout(n)
+                    })?,
+                    // The file's stem names the layout (`opt7.toml` → `opt7`).
+                    f.file_stem()
+                        .and_then(|s| s.to_str())
+                        .map_or_else(|| f.display().to_string(), str::to_string),
+                )
+            }
+            Some(LayoutSource::Values(v)) => {
+                v.validate()
+                    .map_err(|e| RequestError::from_error("model.geometry_values", "", &e))?;
+                (*v, "custom".to_string())
+            }
+            None => robot.default_layout()?,
         };
         if let Some(s) = &self.set {
-            g.apply_assignments(s)
-                .and_then(|()| g.validate())
+            g.apply_changes(s);
+            g.validate()
                 .map_err(|e| RequestError::from_error("model.set", "", &e))?;
             label = format!("{label} with {s}");
         }
         Ok((g, self.label.clone().unwrap_or(label)))
+    }
+
+    /// The robot's preset layout `name`.
+    pub fn preset(robot: RobotSpec, name: impl Into<String>) -> ModelSpec {
+        ModelSpec {
+            robot,
+            layout: Some(LayoutSource::Preset(name.into())),
+            ..ModelSpec::default()
+        }
     }
 
     /// The same robot and joint limits on the layout of these 11 numbers, named `label` (a
@@ -149,8 +223,8 @@ impl ModelSpec {
     pub fn on_values(&self, geometry: Geometry, label: Option<String>) -> ModelSpec {
         ModelSpec {
             robot: self.robot.clone(),
-            joint_limits: self.joint_limits.clone(),
-            geometry_values: Some(geometry),
+            joint_limits: self.joint_limits,
+            layout: Some(LayoutSource::Values(geometry)),
             label,
             ..ModelSpec::default()
         }
@@ -164,36 +238,121 @@ impl ModelSpec {
     }
 }
 
-/// Which exercise: exactly one of a name (a built-in, a trajectory or lab pose file, or a lab
-/// folder), a lab pose or length file, a lab folder, or the trajectory itself; optionally the
+/// Which exercise (one source, or none: the question's default or a refusal), and optionally the
 /// patient's force along it.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(default, deny_unknown_fields)]
+#[serde(try_from = "ExerciseSpecJson", into = "ExerciseSpecJson")]
 pub struct ExerciseSpec {
+    /// Where the exercise comes from.
+    pub source: Option<ExerciseSource>,
+    /// The patient's force along the exercise (lab 4 or 6 columns, one row per pose row),
+    /// replacing the constant load.
+    pub force_file: Option<PathBuf>,
+}
+
+/// Where an exercise comes from: exactly one of these.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExerciseSource {
+    /// A built-in exercise, a trajectory file (`.toml`, or a lab pose file) or a lab folder.
+    Named(String),
+    /// A lab `ref_cart` file (rows x z θ ψ at 100 Hz, m and rad).
+    Cart(PathBuf),
+    /// A lab `ref_qinde` file (rows q13 q23 q33 q42 at 100 Hz, m), solved by forward
+    /// kinematics with continuation on the chosen layout.
+    Qinde(PathBuf),
+    /// A lab exercise folder: pose, length and force files of equal row counts.
+    LabDir(PathBuf),
+    /// The trajectory itself.
+    Inline(Box<Trajectory>),
+    /// A prescription, generated for its patient.
+    Prescription(Box<crate::exercise::Prescription>),
+}
+
+/// The JSON form of [`ExerciseSpec`]: one key per source, at most one given.
+#[derive(Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+struct ExerciseSpecJson {
     /// A built-in exercise, a trajectory file (`.toml`, or a lab pose file) or a lab folder.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub name: Option<String>,
+    name: Option<String>,
     /// A lab `ref_cart` file (rows x z θ ψ at 100 Hz, m and rad).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub cart: Option<PathBuf>,
+    cart: Option<PathBuf>,
     /// A lab `ref_qinde` file (rows q13 q23 q33 q42 at 100 Hz, m), turned into poses by forward
     /// kinematics with continuation on the chosen layout.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub qinde: Option<PathBuf>,
+    qinde: Option<PathBuf>,
     /// A lab exercise folder: pose, length and force files of equal row counts.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub lab_dir: Option<PathBuf>,
+    lab_dir: Option<PathBuf>,
     /// The trajectory itself.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub inline: Option<Trajectory>,
+    inline: Option<Trajectory>,
     /// A prescription, generated for its patient (inline, or a patient file's path): the page's
     /// and scripts' way to run a prescription through any question.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub prescription: Option<crate::exercise::Prescription>,
+    prescription: Option<crate::exercise::Prescription>,
     /// The patient's force along the exercise (lab 4 or 6 columns, one row per pose row),
     /// replacing the constant load.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub force_file: Option<PathBuf>,
+    force_file: Option<PathBuf>,
+}
+
+impl TryFrom<ExerciseSpecJson> for ExerciseSpec {
+    type Error = String;
+    fn try_from(j: ExerciseSpecJson) -> std::result::Result<ExerciseSpec, String> {
+        let source = [
+            j.name.map(ExerciseSource::Named),
+            j.cart.map(ExerciseSource::Cart),
+            j.qinde.map(ExerciseSource::Qinde),
+            j.lab_dir.map(ExerciseSource::LabDir),
+            j.inline.map(|t| ExerciseSource::Inline(Box::new(t))),
+            j.prescription
+                .map(|p| ExerciseSource::Prescription(Box::new(p))),
+        ];
+        // The parser names the field (`exercise`); the reason is enough after it.
+        let source = one_source(source).map_err(|e| e.reason)?;
+        Ok(ExerciseSpec {
+            source,
+            force_file: j.force_file,
+        })
+    }
+}
+
+impl From<ExerciseSpec> for ExerciseSpecJson {
+    fn from(e: ExerciseSpec) -> ExerciseSpecJson {
+        let mut j = ExerciseSpecJson {
+            force_file: e.force_file,
+            ..ExerciseSpecJson::default()
+        };
+        match e.source {
+            Some(ExerciseSource::Named(n)) => j.name = Some(n),
+            Some(ExerciseSource::Cart(f)) => j.cart = Some(f),
+            Some(ExerciseSource::Qinde(f)) => j.qinde = Some(f),
+            Some(ExerciseSource::LabDir(d)) => j.lab_dir = Some(d),
+            Some(ExerciseSource::Inline(t)) => j.inline = Some(*t),
+            Some(ExerciseSource::Prescription(p)) => j.prescription = Some(*p),
+            None => {}
+        }
+        j
+    }
+}
+
+/// The one exercise source of those given (more than one refused, as `exercise`).
+pub fn one_source<const N: usize>(
+    given: [Option<ExerciseSource>; N],
+) -> std::result::Result<Option<ExerciseSource>, RequestError> {
+    let mut given = given.into_iter().flatten();
+    let first = given.next();
+    if given.next().is_some() {
+        return Err(RequestError::new(
+            "exercise",
+            "",
+            "give only one of: an exercise name, a lab pose file, a lab length file, a lab \
+             folder, a trajectory or a prescription",
+        ));
+    }
+    Ok(first)
 }
 
 /// An exercise and what was noticed while reading it (e.g. which layout a lab folder's lengths
@@ -209,37 +368,25 @@ pub struct ResolvedExercise {
 impl ExerciseSpec {
     /// The exercise called `name` (a built-in, a file or a lab folder).
     pub fn named(name: impl Into<String>) -> ExerciseSpec {
-        ExerciseSpec {
-            name: Some(name.into()),
-            ..ExerciseSpec::default()
-        }
+        ExerciseSpec::from_source(ExerciseSource::Named(name.into()))
     }
 
     /// This trajectory.
     pub fn inline(trajectory: Trajectory) -> ExerciseSpec {
+        ExerciseSpec::from_source(ExerciseSource::Inline(Box::new(trajectory)))
+    }
+
+    /// The exercise from `source`, without a force file.
+    pub fn from_source(source: ExerciseSource) -> ExerciseSpec {
         ExerciseSpec {
-            inline: Some(trajectory),
-            ..ExerciseSpec::default()
+            source: Some(source),
+            force_file: None,
         }
     }
 
     /// True when an exercise is named.
     pub fn given(&self) -> bool {
-        self.sources() > 0
-    }
-
-    fn sources(&self) -> usize {
-        [
-            self.name.is_some(),
-            self.cart.is_some(),
-            self.qinde.is_some(),
-            self.lab_dir.is_some(),
-            self.inline.is_some(),
-            self.prescription.is_some(),
-        ]
-        .iter()
-        .filter(|g| **g)
-        .count()
+        self.source.is_some()
     }
 
     /// Read the exercise for `model` (a length file is solved on its layout; a lab folder's
@@ -251,84 +398,41 @@ impl ExerciseSpec {
 
     fn read(&self, model: &Model) -> Result<ResolvedExercise> {
         let mut notes = Vec::new();
-        let field = "exercise";
-        let traj = match self.sources() {
-            0 => Err(RequestError::new(
-                field,
+        let Some(source) = &self.source else {
+            return Err(RequestError::new(
+                "exercise",
                 "",
                 "no exercise: name a built-in exercise, a trajectory file, a lab pose or length \
                  file, or a lab folder",
             )
-            .into()),
-            1 => {
-                let folder = self.lab_dir.as_deref().or(self
-                    .name
-                    .as_deref()
-                    .map(std::path::Path::new)
-                    .filter(|p| {
-                        crate::files::is_dir(p)
-                            && !crate::trajectory::builtin_names()
-                                .contains(&p.to_string_lossy().to_ascii_lowercase().as_str())
-                    }));
-                if let Some(d) = folder {
-                    if self.force_file.is_some() {
-                        return Err(RequestError::new(
-                            "exercise.force_file",
-                            d.display(),
-                            "a lab folder brings its own force file",
-                        )
-                        .into());
-                    }
-                    let (t, report) = read_triplet(d, Some(model.robot()), Some(model))
-                        .map_err(|e| e.context(d.display()))?;
-                    notes.push(report.summary());
-                    Ok(t)
-                } else if let Some(t) = &self.name {
-                    match crate::exercise::robot_exercise(model.robot(), t)? {
-                        Some(made) => Ok(made),
-                        None => Trajectory::resolve(t).map_err(|e| {
-                            // A robot with exercises of its own names them too.
-                            let own: Vec<&str> = crate::exercise::robot_exercises(model.robot())
-                                .unwrap_or_default()
-                                .iter()
-                                .map(|x| x.name)
-                                .collect();
-                            if own.is_empty() {
-                                e
-                            } else {
-                                e.context(format!(
-                                    "{} has exercises of its own: {}",
-                                    model.robot().name,
-                                    own.join(", ")
-                                ))
-                            }
-                        }),
-                    }
-                } else if let Some(c) = &self.cart {
-                    Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?))
-                } else if let Some(q) = &self.qinde {
-                    Ok(Trajectory::Recorded(Recorded::from_qinde_file(q, model)?))
-                } else if let Some(p) = &self.prescription {
-                    let generated = p
-                        .patient_in(None)
-                        .and_then(|patient| crate::exercise::generate(p, &patient))
-                        .and_then(|e| e.trajectory())
-                        .map_err(|e| RequestError::from_error("exercise.prescription", "", &e))?;
-                    Ok(generated)
-                } else {
-                    self.inline
-                        .clone()
-                        .ok_or_else(|| Error::input("no exercise"))
-                }
+            .into());
+        };
+        // A name that is a folder (and not a built-in's name) is a lab folder.
+        let folder = match source {
+            ExerciseSource::LabDir(d) => Some(d.as_path()),
+            ExerciseSource::Named(n) => Some(std::path::Path::new(n)).filter(|p| {
+                crate::files::is_dir(p)
+                    && !crate::trajectory::builtin_names()
+                        .contains(&p.to_string_lossy().to_ascii_lowercase().as_str())
+            }),
+            _ => None,
+        };
+        let traj = if let Some(d) = folder {
+            if self.force_file.is_some() {
+                return Err(RequestError::new(
+                    "exercise.force_file",
+                    d.display(),
+                    "a lab folder brings its own force file",
+                )
+                .into());
             }
-            _ => Err(RequestError::new(
-                field,
-                "",
-                "give only one of: an exercise name, a lab pose file, a lab length file, a lab \
-                 folder, a trajectory or a prescription",
-            )
-            .into()),
-        }?;
+            let (t, report) = read_triplet(d, Some(model.robot()), Some(model))
+                .map_err(|e| e.context(d.display()))?;
+            notes.push(report.summary());
+            t
+        } else {
+            Self::read_source(source, model)?
+        };
         let trajectory = match &self.force_file {
             None => traj,
             Some(f) => {
@@ -339,6 +443,46 @@ impl ExerciseSpec {
             }
         };
         Ok(ResolvedExercise { trajectory, notes })
+    }
+
+    /// The trajectory of a source that is not a lab folder.
+    fn read_source(source: &ExerciseSource, model: &Model) -> Result<Trajectory> {
+        match source {
+            ExerciseSource::Named(t) => match crate::exercise::robot_exercise(model.robot(), t)? {
+                Some(made) => Ok(made),
+                None => Trajectory::resolve(t).map_err(|e| {
+                    // A robot with exercises of its own names them too.
+                    let own: Vec<&str> = crate::exercise::robot_exercises(model.robot())
+                        .unwrap_or_default()
+                        .iter()
+                        .map(|x| x.name)
+                        .collect();
+                    if own.is_empty() {
+                        e
+                    } else {
+                        e.context(format!(
+                            "{} has exercises of its own: {}",
+                            model.robot().name,
+                            own.join(", ")
+                        ))
+                    }
+                }),
+            },
+            ExerciseSource::Cart(c) => Ok(Trajectory::Recorded(Recorded::from_cart_file(c)?)),
+            ExerciseSource::Qinde(q) => {
+                Ok(Trajectory::Recorded(Recorded::from_qinde_file(q, model)?))
+            }
+            ExerciseSource::Prescription(p) => p
+                .patient_in(None)
+                .and_then(|patient| crate::exercise::generate(p, &patient))
+                .and_then(|e| e.trajectory())
+                .map_err(|e| RequestError::from_error("exercise.prescription", "", &e).into()),
+            ExerciseSource::Inline(t) => Ok((**t).clone()),
+            // Read with its notes by the caller; here for completeness.
+            ExerciseSource::LabDir(d) => read_triplet(d, Some(model.robot()), Some(model))
+                .map(|(t, _)| t)
+                .map_err(|e| e.context(d.display())),
+        }
     }
 }
 
@@ -441,63 +585,143 @@ impl SamplingSpec {
 /// The external wrench on the platform (platform frame) and the model switches. Without force,
 /// torque or point, a request gets its question's default load.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(default, deny_unknown_fields)]
+#[serde(try_from = "LoadSpecJson", into = "LoadSpecJson")]
 pub struct LoadSpec {
     /// Force Fx, Fy, Fz (N, platform frame).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub force: Option<[f64; 3]>,
     /// Torque (N·m, platform frame).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub torque: Option<[f64; 3]>,
     /// Point of application of the force (m, platform frame); default the platform origin.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub point: Option<[f64; 3]>,
     /// Add the patient boot to the platform.
     pub payload: bool,
     /// Leave out actuator friction.
     pub no_friction: bool,
+    /// The set of wrenches around the nominal one (a box or a polytope, in its frame) that the
+    /// force limits must hold for; the margins then report the worst case.
+    pub wrench_set: Option<WrenchBox>,
+    /// The force model: quasi-static (default, the paper's) or full inverse dynamics.
+    pub dynamics: Option<crate::dynamics::Dynamics>,
+}
+
+/// The JSON form of [`LoadSpec`]: the wrench set as a box or a polytope's vertices, with its
+/// frame.
+#[derive(Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+struct LoadSpecJson {
+    /// Force Fx, Fy, Fz (N, platform frame).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    force: Option<[f64; 3]>,
+    /// Torque (N·m, platform frame).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    torque: Option<[f64; 3]>,
+    /// Point of application of the force (m, platform frame); default the platform origin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    point: Option<[f64; 3]>,
+    /// Add the patient boot to the platform.
+    payload: bool,
+    /// Leave out actuator friction.
+    no_friction: bool,
     /// Half-widths of a box of wrenches around the nominal one (the load, or the exercise's
     /// force file): Fx, Fy, Fz (N), Tx, Ty, Tz (N·m). The force limits (a cap, the capacity)
     /// must then hold for every wrench in it, and the margins report the worst case.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrench_box: Option<[f64; 6]>,
+    wrench_box: Option<[f64; 6]>,
     /// Instead of a box, a polytope: the convex hull of these offsets from the nominal wrench
     /// (`[Fx, Fy, Fz, Tx, Ty, Tz]`, N and N·m); the force limits hold at every vertex, hence
     /// over the hull.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrench_vertices: Option<Vec<[f64; 6]>>,
+    wrench_vertices: Option<Vec<[f64; 6]>>,
     /// The frame of the box's (or the polytope's) components (default the platform's, as the
     /// load's).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrench_frame: Option<WrenchFrame>,
+    wrench_frame: Option<WrenchFrame>,
     /// The force model: quasi-static (default, the paper's) or full inverse dynamics.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub dynamics: Option<crate::dynamics::Dynamics>,
+    dynamics: Option<crate::dynamics::Dynamics>,
+}
+
+impl TryFrom<LoadSpecJson> for LoadSpec {
+    type Error = String;
+    fn try_from(j: LoadSpecJson) -> std::result::Result<LoadSpec, String> {
+        Ok(LoadSpec {
+            force: j.force,
+            torque: j.torque,
+            point: j.point,
+            payload: j.payload,
+            no_friction: j.no_friction,
+            // The parser names the field (`load`); the part is named in the reason.
+            wrench_set: wrench_set(j.wrench_box, j.wrench_vertices, j.wrench_frame)
+                .map_err(|e| e.message_as(e.field.trim_start_matches("load.")))?,
+            dynamics: j.dynamics,
+        })
+    }
+}
+
+impl From<LoadSpec> for LoadSpecJson {
+    fn from(l: LoadSpec) -> LoadSpecJson {
+        let (wrench_box, wrench_vertices, wrench_frame) = match l.wrench_set {
+            None => (None, None, None),
+            Some(b) if b.is_polytope() => (None, Some(b.vertices), Some(b.frame)),
+            Some(b) => (Some(b.half_widths), None, Some(b.frame)),
+        };
+        LoadSpecJson {
+            force: l.force,
+            torque: l.torque,
+            point: l.point,
+            payload: l.payload,
+            no_friction: l.no_friction,
+            wrench_box,
+            wrench_vertices,
+            wrench_frame,
+            dynamics: l.dynamics,
+        }
+    }
+}
+
+/// The wrench set of a box's half-widths or a polytope's vertices (not both), in `frame`
+/// (default the platform's), checked; a frame alone is refused.
+pub fn wrench_set(
+    half_widths: Option<[f64; 6]>,
+    vertices: Option<Vec<[f64; 6]>>,
+    frame: Option<WrenchFrame>,
+) -> std::result::Result<Option<WrenchBox>, RequestError> {
+    match (half_widths, vertices, frame) {
+        (None, None, None) => Ok(None),
+        (None, None, Some(_)) => Err(RequestError::new(
+            "load.wrench_frame",
+            "",
+            "is the frame of a wrench box: give the box",
+        )),
+        (Some(_), Some(_), _) => Err(RequestError::new(
+            "load.wrench_vertices",
+            "",
+            "a wrench set is a box or a polytope, not both",
+        )),
+        (Some(r), None, frame) => WrenchBox::new(r, frame.unwrap_or_default())
+            .map(Some)
+            .map_err(|e| RequestError::from_error("load.wrench_box", "", &e)),
+        (None, Some(v), frame) => WrenchBox::polytope(v, frame.unwrap_or_default())
+            .map(Some)
+            .map_err(|e| RequestError::from_error("load.wrench_vertices", "", &e)),
+    }
 }
 
 impl LoadSpec {
-    /// The wrench box asked for, checked.
+    /// The wrench set asked for, checked (a request made in code may hold any numbers).
     pub fn wrench_box(&self) -> Result<Option<WrenchBox>> {
-        match (self.wrench_box, &self.wrench_vertices, self.wrench_frame) {
-            (None, None, None) => Ok(None),
-            (None, None, Some(_)) => Err(RequestError::new(
-                "load.wrench_frame",
-                "",
-                "is the frame of a wrench box: give the box",
-            )
-            .into()),
-            (Some(_), Some(_), _) => Err(RequestError::new(
-                "load.wrench_vertices",
-                "",
-                "a wrench set is a box or a polytope, not both",
-            )
-            .into()),
-            (Some(r), None, frame) => WrenchBox::new(r, frame.unwrap_or_default())
-                .map(Some)
-                .map_err(|e| RequestError::from_error("load.wrench_box", "", &e).into()),
-            (None, Some(v), frame) => WrenchBox::polytope(v.clone(), frame.unwrap_or_default())
-                .map(Some)
-                .map_err(|e| RequestError::from_error("load.wrench_vertices", "", &e).into()),
+        match &self.wrench_set {
+            None => Ok(None),
+            Some(b) => {
+                let field = if b.is_polytope() {
+                    "load.wrench_vertices"
+                } else {
+                    "load.wrench_box"
+                };
+                b.validate()
+                    .map_err(|e| RequestError::from_error(field, "", &e))?;
+                Ok(Some(b.clone()))
+            }
         }
     }
 

@@ -146,13 +146,11 @@ impl StudyRequest {
 
     /// The wrench box asked for, checked (as a load's).
     fn wrench(&self) -> Result<Option<crate::wrench::WrenchBox>> {
-        super::spec::LoadSpec {
-            wrench_box: self.wrench_box,
-            wrench_vertices: self.wrench_vertices.clone(),
-            wrench_frame: self.wrench_frame,
-            ..super::spec::LoadSpec::default()
-        }
-        .wrench_box()
+        Ok(super::spec::wrench_set(
+            self.wrench_box,
+            self.wrench_vertices.clone(),
+            self.wrench_frame,
+        )?)
     }
 
     /// The robot the study is of.

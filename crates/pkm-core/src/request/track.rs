@@ -78,11 +78,7 @@ impl Question for TrackRequest {
         }
         let load = &self.load;
         if self.profile.is_none()
-            && (load.given()
-                || load.payload
-                || load.no_friction
-                || load.wrench_box.is_some()
-                || load.wrench_frame.is_some())
+            && (load.given() || load.payload || load.no_friction || load.wrench_set.is_some())
         {
             return Err(RequestError::new(
                 "load",

@@ -563,13 +563,13 @@ impl Robot {
         Ok(())
     }
 
-    /// Select the joint-angle limits: `paper` (45°), `lab` (38°/90°) or four numbers in degrees.
-    pub fn with_joint_limits(mut self, spec: &str) -> Result<Robot> {
-        self.joint_limits.max_angle_deg = match spec.to_ascii_lowercase().as_str() {
-            "paper" => self.joint_limits.paper_deg,
-            "lab" => self.joint_limits.lab_deg,
-            _ => {
-                let v = crate::robot::parse_list::<4>(spec, "joint limits")?;
+    /// Select the joint-angle limits: the paper's (45°), the lab's (38°/90°) or four of one's
+    /// own in degrees, checked (in (0, 180]°, and not four radians typed for degrees).
+    pub fn with_joint_limits(mut self, choice: &JointLimitsChoice) -> Result<Robot> {
+        self.joint_limits.max_angle_deg = match choice {
+            JointLimitsChoice::Paper => self.joint_limits.paper_deg,
+            JointLimitsChoice::Lab => self.joint_limits.lab_deg,
+            JointLimitsChoice::Degrees(v) => {
                 // No joint of this robot moves only a few degrees: four numbers under π are
                 // radians typed for degrees (0.785 is 45°, not 0.785°).
                 if v.iter().all(|a| a.abs() <= std::f64::consts::PI) {
@@ -588,10 +588,75 @@ impl Robot {
                         )));
                     }
                 }
-                v
+                *v
             }
         };
         Ok(self)
+    }
+}
+
+/// Which joint-angle limits a request puts on the robot. JSON: `"paper"`, `"lab"`, or four
+/// numbers in degrees (`[38, 38, 38, 90]`; the command line's text `"38,38,38,90"` is read too).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(try_from = "JointLimitsJson", into = "JointLimitsJson")]
+pub enum JointLimitsChoice {
+    /// The paper's limits (45° on every joint).
+    Paper,
+    /// The lab's (38° on limbs 1 to 3, 90° on limb 4).
+    Lab,
+    /// Four limits of one's own, limbs 1 to 4 (degrees).
+    Degrees([f64; 4]),
+}
+
+/// The JSON forms of [`JointLimitsChoice`].
+#[derive(Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(
+    untagged,
+    expecting = "`paper`, `lab` or four joint-angle limits in degrees"
+)]
+enum JointLimitsJson {
+    /// `paper`, `lab`, or the command line's `A,B,C,D` (degrees).
+    Named(String),
+    /// Four limits, limbs 1 to 4 (degrees).
+    Degrees([f64; 4]),
+}
+
+impl TryFrom<JointLimitsJson> for JointLimitsChoice {
+    type Error = Error;
+    fn try_from(j: JointLimitsJson) -> Result<JointLimitsChoice> {
+        match j {
+            JointLimitsJson::Named(s) => s.parse(),
+            JointLimitsJson::Degrees(v) => Ok(JointLimitsChoice::Degrees(v)),
+        }
+    }
+}
+
+impl From<JointLimitsChoice> for JointLimitsJson {
+    fn from(c: JointLimitsChoice) -> JointLimitsJson {
+        match c {
+            JointLimitsChoice::Paper => JointLimitsJson::Named("paper".into()),
+            JointLimitsChoice::Lab => JointLimitsJson::Named("lab".into()),
+            JointLimitsChoice::Degrees(v) => JointLimitsJson::Degrees(v),
+        }
+    }
+}
+
+impl std::str::FromStr for JointLimitsChoice {
+    type Err = Error;
+    /// `paper`, `lab` (any case) or four comma-separated numbers in degrees.
+    fn from_str(spec: &str) -> Result<JointLimitsChoice> {
+        Ok(match spec.trim().to_ascii_lowercase().as_str() {
+            "paper" => JointLimitsChoice::Paper,
+            "lab" => JointLimitsChoice::Lab,
+            _ if !spec.contains(',') => {
+                return Err(Error::input(format!(
+                    "joint limits: {} is neither `paper`, `lab` nor four numbers in degrees \
+                     (A,B,C,D)",
+                    crate::error::quoted(spec)
+                )))
+            }
+            _ => JointLimitsChoice::Degrees(crate::robot::parse_list::<4>(spec, "joint limits")?),
+        })
     }
 }
 
@@ -646,10 +711,37 @@ mod tests {
 
     #[test]
     fn joint_limit_choices() {
-        let r = Robot::upv_3ups_rpu().with_joint_limits("lab").unwrap();
+        let choice = |s: &str| s.parse::<JointLimitsChoice>();
+        let r = Robot::upv_3ups_rpu()
+            .with_joint_limits(&choice("lab").unwrap())
+            .unwrap();
         assert_eq!(r.joint_limits.max_angle_deg, [38.0, 38.0, 38.0, 90.0]);
-        let r = r.with_joint_limits("40,40,40,80").unwrap();
+        let r = r
+            .with_joint_limits(&choice("40,40,40,80").unwrap())
+            .unwrap();
         assert_eq!(r.joint_limits.max_angle_deg, [40.0, 40.0, 40.0, 80.0]);
-        assert!(Robot::upv_3ups_rpu().with_joint_limits("40,40").is_err());
+        assert!(choice("40,40").is_err());
+        // Radians typed for degrees, and a limit past 180°, are refused when applied.
+        let e = Robot::upv_3ups_rpu()
+            .with_joint_limits(&choice("0.7,0.7,0.7,1.5").unwrap())
+            .unwrap_err();
+        assert!(e.to_string().contains("look like radians"), "{e}");
+        assert!(Robot::upv_3ups_rpu()
+            .with_joint_limits(&JointLimitsChoice::Degrees([40.0, 40.0, 40.0, 200.0]))
+            .is_err());
+        // JSON: a name, four numbers, or the command line's text; written back typed.
+        let j = |s: &str| serde_json::from_str::<JointLimitsChoice>(s);
+        assert_eq!(j(r#""LAB""#).unwrap(), JointLimitsChoice::Lab);
+        assert_eq!(
+            j("[40, 40, 40, 80]").unwrap(),
+            j(r#""40,40,40,80""#).unwrap()
+        );
+        assert_eq!(
+            serde_json::to_string(&JointLimitsChoice::Degrees([40.0, 40.0, 40.0, 80.0])).unwrap(),
+            "[40.0,40.0,40.0,80.0]"
+        );
+        let e = j(r#""nope""#).unwrap_err().to_string();
+        assert!(e.contains("joint limits"), "{e}");
+        assert!(j("true").unwrap_err().to_string().contains("paper"));
     }
 }

@@ -143,26 +143,6 @@ impl<T: Scalar> Geometry<T> {
     }
 }
 
-/// The indices of the 11 numbers an assignment name sets (see
-/// [`Geometry::apply_assignments`]).
-fn touched_by(key: &str, stripped: &str) -> Vec<usize> {
-    match key {
-        "r1" if stripped == "r1" => vec![6],
-        "r2" if stripped == "r2" => vec![7],
-        "r3" if stripped == "r3" => vec![8],
-        "r1" => vec![0],
-        "r2" => vec![1],
-        "r3" => vec![2],
-        "r4" | "ds" => vec![3],
-        "beta2" | "betafd" => vec![4],
-        "beta3" | "betafi" => vec![5],
-        "alpha2" | "betamd" => vec![9],
-        "alpha3" | "betami" => vec![10],
-        "r" => vec![0, 1, 2],
-        _ => vec![6, 7, 8],
-    }
-}
-
 impl Geometry<f64> {
     /// A hole configuration by name (`cf0`..`cf8`, `original` = `cf0`), case-insensitive.
     pub fn preset(name: &str) -> Result<Geometry> {
@@ -275,88 +255,12 @@ impl Geometry<f64> {
         })
     }
 
-    /// Apply `name=value` assignments (comma-separated). Names: the 11 (`R1`..`alpha3`) or the
-    /// paper's 7 (`R`, `Rm`, `ds`, `betaFD`, `betaFI`, `betaMD`, `betaMI`; Greek `β` accepted).
-    /// Lengths in m, angles in rad, or in degrees with a `deg` suffix (`betaFD=90deg`).
+    /// Apply `name=value` assignments (comma-separated), the command line's form of
+    /// [`LayoutChanges`](crate::robot::LayoutChanges): names the 11 (`R1`..`alpha3`) or the
+    /// paper's 7 (`R`, `Rm`, `ds`, `betaFD`, `betaFI`, `betaMD`, `betaMI`; Greek `β` accepted);
+    /// lengths in m, angles in rad, or in degrees with a `deg` suffix (`betaFD=90deg`).
     pub fn apply_assignments(&mut self, spec: &str) -> Result<()> {
-        if spec.trim().is_empty() {
-            return Err(Error::input("no assignment: give NAME=VALUE,..."));
-        }
-        // Which item set each of the 11 numbers (and whether it set a group: R or Rm), so that
-        // a second setting is refused rather than silently winning; one limb's number may refine
-        // a group set before it (`Rm=0.2,r2=0.25`).
-        let mut set_by: [Option<(String, bool)>; 11] = Default::default();
-        for item in spec.split(',').map(str::trim) {
-            if item.is_empty() {
-                return Err(Error::input(format!(
-                    "an empty assignment in '{spec}' (separate NAME=VALUE pairs by single commas)"
-                )));
-            }
-            let (name, value) = item
-                .split_once('=')
-                .ok_or_else(|| Error::input(format!("'{item}' is not of the form name=value")))?;
-            let name = name.trim();
-            let value = value.trim();
-            let (number, in_degrees) = match value.strip_suffix("deg") {
-                Some(v) => (v.trim(), true),
-                None => (value, false),
-            };
-            let mut v: f64 = number
-                .parse()
-                .map_err(|_| Error::input(format!("{name}: '{value}' is not a number")))?;
-            if !v.is_finite() {
-                return Err(Error::input(format!("{name}: '{value}' is not finite")));
-            }
-            // Separators go before the case is looked at: `r_1` is r1 (platform), `R_1` is R1.
-            let stripped = name.replace('β', "beta").replace(['_', '-'], "");
-            let key = stripped.to_ascii_lowercase();
-            let angle = matches!(
-                key.as_str(),
-                "beta2" | "beta3" | "alpha2" | "alpha3" | "betafd" | "betafi" | "betamd" | "betami"
-            );
-            if in_degrees {
-                if !angle {
-                    return Err(Error::input(format!(
-                        "{name}: 'deg' applies to angles only"
-                    )));
-                }
-                v = v.to_radians();
-            }
-            match key.as_str() {
-                "r1" if stripped == "r1" => self.platform_radius[0] = v,
-                "r2" if stripped == "r2" => self.platform_radius[1] = v,
-                "r3" if stripped == "r3" => self.platform_radius[2] = v,
-                "r1" => self.base_radius[0] = v,
-                "r2" => self.base_radius[1] = v,
-                "r3" => self.base_radius[2] = v,
-                "r4" | "ds" => self.strut_offset = v,
-                "beta2" | "betafd" => self.beta2 = v,
-                "beta3" | "betafi" => self.beta3 = v,
-                "alpha2" | "betamd" => self.alpha2 = v,
-                "alpha3" | "betami" => self.alpha3 = v,
-                "r" if stripped == "R" => self.base_radius = [v; 3],
-                "rm" => self.platform_radius = [v; 3],
-                _ => {
-                    return Err(Error::input(format!(
-                        "unknown geometry variable '{name}' (known: R1, R2, R3, R4, beta2, \
-                         beta3, r1, r2, r3, alpha2, alpha3, R, Rm, ds, betaFD, betaFI, betaMD, betaMI)"
-                    )))
-                }
-            }
-            let touched = touched_by(&key, &stripped);
-            let group = touched.len() > 1;
-            for i in touched {
-                if let Some((first, first_group)) = &set_by[i] {
-                    if !*first_group || group {
-                        return Err(Error::input(format!(
-                            "'{item}' sets {} again after '{first}'",
-                            GEOMETRY_NAMES[i]
-                        )));
-                    }
-                }
-                set_by[i] = Some((item.to_string(), group));
-            }
-        }
+        self.apply_changes(&spec.parse()?);
         Ok(())
     }
 

@@ -4,17 +4,19 @@ pub mod defaults;
 pub mod description;
 pub mod geometry;
 pub mod import;
+pub mod layout_changes;
 pub mod presets;
 pub mod seat;
 
 pub use description::{
-    Actuators, Body, Calibration, Friction, JointLimits, Layouts, MassModel, ProfileNotes, Robot,
-    Strokes,
+    Actuators, Body, Calibration, Friction, JointLimits, JointLimitsChoice, Layouts, MassModel,
+    ProfileNotes, Robot, Strokes,
 };
 pub use geometry::{
     Design4, Design7, Geometry, GeometryReport, MobilePlatform, NamedDesign, PresetList,
     DESIGN4_NAMES, DESIGN7_BOUNDS, DESIGN7_NAMES, GEOMETRY_NAMES, GEOMETRY_PRESETS,
 };
+pub use layout_changes::LayoutChanges;
 pub use presets::ROBOT_PRESETS;
 pub use seat::{SeatPosition, SeatRange};
 

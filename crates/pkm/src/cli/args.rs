@@ -8,9 +8,8 @@ use pkm_core::check::CheckOptions;
 use pkm_core::error::{Error, Result};
 use pkm_core::feasibility::{Limits, Profile};
 use pkm_core::model::Model;
-use pkm_core::request::spec::one_layout;
 use pkm_core::request::*;
-use pkm_core::robot::{parse_list, Geometry, Robot};
+use pkm_core::robot::{parse_list, Geometry, JointLimitsChoice, LayoutChanges, Robot};
 use pkm_core::statics::{ExternalLoad, StaticsOptions};
 use pkm_core::trajectory::*;
 use std::path::PathBuf;
@@ -39,9 +38,10 @@ pub struct ModelArgs {
         long,
         global = true,
         value_name = "paper|lab|A,B,C,D",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = parsed::<JointLimitsChoice>
     )]
-    pub joint_limits: Option<String>,
+    pub joint_limits: Option<JointLimitsChoice>,
     /// Anchor layout preset of the robot: cf0..cf8 on the 3UPS-RPU (`original` = cf0), cf1..cf8
     /// on upv-5p. Default cf1, the lab's.
     #[arg(long, global = true, value_name = "PRESET")]
@@ -54,37 +54,32 @@ pub struct ModelArgs {
         long,
         global = true,
         allow_hyphen_values = true,
-        value_name = "11 NUMBERS"
+        value_name = "11 NUMBERS",
+        value_parser = |s: &str| Geometry::from_values(s).map_err(|e| e.to_string())
     )]
-    pub geometry_values: Option<String>,
+    pub geometry_values: Option<Geometry>,
     /// Change layout variables: e.g. `R=0.3,ds=0.1,betaFD=90deg` (m, rad, or deg with suffix).
     #[arg(
         long,
         global = true,
         allow_hyphen_values = true,
-        value_name = "NAME=VALUE,..."
+        value_name = "NAME=VALUE,...",
+        value_parser = parsed::<LayoutChanges>
     )]
-    pub set: Option<String>,
+    pub set: Option<LayoutChanges>,
 }
 
 impl ModelArgs {
     /// The robot-and-layout part of a request.
     pub fn spec(&self) -> Result<ModelSpec> {
-        one_layout([
-            self.geometry.is_some(),
-            self.geometry_file.is_some(),
-            self.geometry_values.is_some(),
-        ])?;
         Ok(ModelSpec {
             robot: RobotSpec::Named(self.robot.clone()),
-            joint_limits: self.joint_limits.clone(),
-            geometry: self.geometry.clone(),
-            geometry_file: self.geometry_file.clone(),
-            geometry_values: self
-                .geometry_values
-                .as_deref()
-                .map(|v| Geometry::from_values(v).map_err(|e| e.context("--geometry-values")))
-                .transpose()?,
+            joint_limits: self.joint_limits,
+            layout: one_layout(
+                self.geometry.clone(),
+                self.geometry_file.clone(),
+                self.geometry_values,
+            )?,
             set: self.set.clone(),
             label: None,
         })
@@ -193,25 +188,25 @@ pub struct TrajArgs {
 impl TrajArgs {
     /// True when an exercise is named (TRAJ, --cart, --qinde or --lab-dir).
     pub fn given(&self) -> bool {
-        self.spec().given()
+        self.traj.is_some() || self.cart.is_some() || self.qinde.is_some() || self.lab_dir.is_some()
     }
 
-    /// The exercise part of a request.
-    pub fn spec(&self) -> ExerciseSpec {
-        ExerciseSpec {
-            name: self.traj.clone(),
-            cart: self.cart.clone(),
-            qinde: self.qinde.clone(),
-            lab_dir: self.lab_dir.clone(),
-            inline: None,
-            prescription: None,
+    /// The exercise part of a request (more than one source refused).
+    pub fn spec(&self) -> Result<ExerciseSpec> {
+        Ok(ExerciseSpec {
+            source: one_source([
+                self.traj.clone().map(ExerciseSource::Named),
+                self.cart.clone().map(ExerciseSource::Cart),
+                self.qinde.clone().map(ExerciseSource::Qinde),
+                self.lab_dir.clone().map(ExerciseSource::LabDir),
+            ])?,
             force_file: self.force_file.clone(),
-        }
+        })
     }
 
     /// Resolve to a trajectory; the model is needed for `--qinde` and lab folders.
     pub fn load(&self, model: &Model) -> Result<Trajectory> {
-        let r = self.spec().resolve(model)?;
+        let r = self.spec()?.resolve(model)?;
         for n in &r.notes {
             eprintln!("note: {n}");
         }
@@ -319,20 +314,18 @@ impl LoadArgs {
             point: vec3(&self.force_point, "--force-point")?,
             payload: self.payload,
             no_friction: self.no_friction,
-            wrench_box: self
-                .wrench_box
-                .as_deref()
-                .map(|s| parse_list::<6>(s, "--wrench-box"))
-                .transpose()?,
-            wrench_frame: match &polytope {
-                Some(p) => Some(p.frame),
-                None => self
-                    .wrench_frame
-                    .as_deref()
-                    .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
-                    .transpose()?,
+            wrench_set: match polytope {
+                Some(p) => Some(p),
+                None => wrench_set(
+                    (self.wrench_box.as_deref())
+                        .map(|s| parse_list::<6>(s, "--wrench-box"))
+                        .transpose()?,
+                    None,
+                    (self.wrench_frame.as_deref())
+                        .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
+                        .transpose()?,
+                )?,
             },
-            wrench_vertices: polytope.map(|p| p.vertices),
             dynamics: self
                 .dynamics
                 .as_deref()
@@ -440,6 +433,14 @@ pub fn check_options(
         statics: load.statics()?,
         limits,
     })
+}
+
+/// A typed clap value parsed once by a core type's own `FromStr` (its message on a bad value).
+pub fn parsed<T>(s: &str) -> std::result::Result<T, String>
+where
+    T: std::str::FromStr<Err = Error>,
+{
+    s.parse::<T>().map_err(|e| e.to_string())
 }
 
 /// A typed clap value read from one of a core type's names: the help lists the names, the

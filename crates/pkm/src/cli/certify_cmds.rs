@@ -30,7 +30,7 @@ pub struct CertifyArgs {
 pub(super) fn certify_cmd(model: &ModelArgs, a: &CertifyArgs) -> Result<i32> {
     let request = CertifyRequest {
         model: model.spec()?,
-        exercise: a.traj.spec(),
+        exercise: a.traj.spec()?,
         load: a.load.spec()?,
         limits: a.limits.spec()?,
         boxes: Some(a.boxes),

@@ -115,7 +115,7 @@ fn parse_bounds(spec: &str) -> Result<Vec<[f64; 2]>> {
 pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
     let request = OptimizeRequest {
         model: model.spec()?,
-        exercise: a.traj.spec(),
+        exercise: a.traj.spec()?,
         load: a.load.spec()?,
         limits: a.limits.spec()?,
         vars: a.vars,

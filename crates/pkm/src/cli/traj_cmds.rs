@@ -172,7 +172,7 @@ pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
 pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
     let request = CheckRequest {
         model: model.spec()?,
-        exercise: a.traj.spec(),
+        exercise: a.traj.spec()?,
         sampling: a.sampling.spec(),
         load: a.load.spec()?,
         limits: a.limits.spec()?,
@@ -204,7 +204,7 @@ pub(super) fn check_cmd(model: &ModelArgs, a: &CheckArgs) -> Result<i32> {
 pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
     let request = TrackRequest {
         model: model.spec()?,
-        exercise: a.traj.spec(),
+        exercise: a.traj.spec()?,
         sampling: a.sampling.spec(),
         profile: match &a.profile {
             Some(p) => Some(p.parse().map_err(|e: Error| e.context("--profile"))?),
@@ -328,7 +328,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
     use pkm_report::export::{export, file_stem};
     let request = pkm_core::request::ExportRequest {
         model: model.spec()?,
-        exercise: a.traj.spec(),
+        exercise: a.traj.spec()?,
         load: a.load.spec()?,
         limits: a.limits.spec()?,
         rate_hz: Some(a.rate),

@@ -376,10 +376,16 @@ fn bad_input_is_a_clear_error_with_exit_2() {
             "--geometry",
             "cf1",
             "--geometry-values",
-            "1,2",
+            "0.4,0.4,0.4,0.15,1.5707963,0.7,0.3,0.3,0.3,0.87266,1.5707963",
         ],
         2,
         "only one of",
+    );
+    // A malformed value is refused when read, by its flag.
+    pkm_fails(
+        &["pose", "--pose", "0,0.7,0,0", "--geometry-values", "1,2"],
+        2,
+        "'--geometry-values <11 NUMBERS>': geometry values: expected 11",
     );
     pkm_fails(&["fk", "--lengths", "5,0.7,0.7,0.7"], 2, "did not converge");
     pkm_fails(&["fk", "--lengths", "0.7,0,0.7,0.7"], 2, "q2");

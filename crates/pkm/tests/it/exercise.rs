@@ -316,7 +316,7 @@ fn lab_files_and_a_report_for_the_controller() {
     assert!((row[0].hypot(row[1]) - 134.0).abs() < 1e-5, "{row:?}");
     // The joint file is the inverse kinematics of the pose file.
     let m = pkm_core::request::ModelSpec {
-        geometry: Some("cf1".into()),
+        layout: Some(pkm_core::request::LayoutSource::Preset("cf1".into())),
         ..Default::default()
     }
     .model()

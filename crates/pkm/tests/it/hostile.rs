@@ -97,9 +97,18 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
             vec!["study", "--geometry", "cf42"],
             "--geometry is not used",
         ),
-        (vec!["traj", "list", "--set", "foo=1"], "--set is not used"),
+        (vec!["traj", "list", "--set", "R=0.3"], "--set is not used"),
         (
-            vec!["geometry", "list", "--geometry-values", "1,2"],
+            vec!["check", "tr1", "--set", "foo=1"],
+            "unknown geometry variable 'foo'",
+        ),
+        (
+            vec![
+                "geometry",
+                "list",
+                "--geometry-values",
+                "0.4,0.4,0.4,0.15,1.5,0.7,0.3,0.3,0.3,0.87,1.5",
+            ],
             "--geometry-values is not used",
         ),
         (

@@ -13,7 +13,7 @@ use serde_json::Value;
 
 fn cf(name: &str) -> ModelSpec {
     ModelSpec {
-        geometry: Some(name.into()),
+        layout: Some(pkm_core::request::LayoutSource::Preset(name.into())),
         ..ModelSpec::default()
     }
 }
@@ -236,7 +236,9 @@ fn every_request_round_trips_through_json_and_refuses_unknown_keys() {
 
     let certify = CertifyRequest {
         model: ModelSpec {
-            geometry_values: Some(*pkm_core::Model::preset("cf3").unwrap().geometry()),
+            layout: Some(pkm_core::request::LayoutSource::Values(
+                *pkm_core::Model::preset("cf3").unwrap().geometry(),
+            )),
             ..ModelSpec::default()
         },
         exercise: ExerciseSpec::inline(pkm_core::trajectory::builtin("tr5").unwrap()),
@@ -262,6 +264,103 @@ fn every_request_round_trips_through_json_and_refuses_unknown_keys() {
         r#"{"exercise": {"name": "tr1"}, "limits": {"tolerance": [1]}}"#,
     ] {
         assert!(serde_json::from_str::<CheckRequest>(bad).is_err(), "{bad}");
+    }
+}
+
+/// The layout is one of three sources, the joint limits and the layout's changes typed forms;
+/// the command line's text forms are read too and give the same model.
+#[test]
+fn the_model_s_choices_are_typed_in_json_and_agree_with_the_text_forms() {
+    let parse = |s: &str| pkm_core::request::from_json::<CheckRequest>(s.as_bytes());
+    let typed = parse(
+        r#"{"model": {"geometry": "cf2", "joint_limits": [40, 40, 40, 80],
+                      "set": {"R": 0.3, "betaFD": 1.0471975511965976}},
+            "exercise": {"name": "tr1"}}"#,
+    )
+    .unwrap();
+    let text = parse(
+        r#"{"model": {"geometry": "cf2", "joint_limits": "40,40,40,80",
+                      "set": "R=0.3,betaFD=60deg"}, "exercise": {"name": "tr1"}}"#,
+    )
+    .unwrap();
+    let (a, b) = (typed.model.model().unwrap(), text.model.model().unwrap());
+    assert_eq!(a.geometry(), b.geometry());
+    assert_eq!(a.geometry().base_radius, [0.3; 3]);
+    assert_eq!(
+        a.robot().joint_limits.max_angle_deg,
+        [40.0, 40.0, 40.0, 80.0]
+    );
+    assert_eq!(a.label(), "cf2 with R=0.3,betaFD=60deg");
+    assert_eq!(
+        typed.model.layout,
+        Some(pkm_core::request::LayoutSource::Preset("cf2".into()))
+    );
+    // What --print-request prints is the typed form, read back to the same request.
+    let cli = pkm_json(
+        &[
+            "check",
+            "tr1",
+            "--geometry",
+            "cf2",
+            "--joint-limits",
+            "40,40,40,80",
+            "--set",
+            "R=0.3,betaFD=60deg",
+            "--print-request",
+        ],
+        0,
+    );
+    assert_eq!(
+        cli["model"]["joint_limits"],
+        serde_json::json!([40.0, 40.0, 40.0, 80.0])
+    );
+    assert_eq!(cli["model"]["set"]["R"], 0.3);
+    let back: CheckRequest = serde_json::from_value(cli).unwrap();
+    assert_eq!(back.model.model().unwrap().geometry(), a.geometry());
+    // Refusals name the field: two layouts, an unknown variable, a limit that is no limit.
+    for (bad, field, says) in [
+        (
+            r#"{"model": {"geometry": "cf1", "geometry_file": "x.toml"}}"#,
+            "model",
+            "give only one of",
+        ),
+        (
+            r#"{"model": {"set": {"R": 0.3, "Q": 1}}}"#,
+            "model.set",
+            "unknown geometry variable 'Q'",
+        ),
+        (
+            r#"{"model": {"set": "ds=0.1,R4=0.12"}}"#,
+            "model.set",
+            "sets R4 again",
+        ),
+        (
+            r#"{"model": {"joint_limits": "nope"}}"#,
+            "model.joint_limits",
+            "neither `paper`, `lab`",
+        ),
+        (
+            r#"{"model": {"joint_limits": [40, 40]}}"#,
+            "model.joint_limits",
+            "four joint-angle limits",
+        ),
+    ] {
+        match parse(bad).unwrap_err() {
+            pkm_core::error::Error::Request(e) => {
+                assert_eq!(e.field, field, "{bad}: {e}");
+                assert!(e.reason.contains(says), "{bad}: {e}");
+            }
+            e => panic!("{bad}: {e}"),
+        }
+    }
+    // Radians typed for degrees are refused when the robot is made, by field.
+    let rad = parse(r#"{"model": {"joint_limits": [0.7, 0.7, 0.7, 1.5]}}"#).unwrap();
+    match rad.model.robot().unwrap_err() {
+        pkm_core::error::Error::Request(e) => {
+            assert_eq!(e.field, "model.joint_limits");
+            assert!(e.reason.contains("look like radians"), "{e}");
+        }
+        e => panic!("{e}"),
     }
 }
 
@@ -468,7 +567,7 @@ fn track_through_the_library_equals_the_cli() {
     for (geometry, profile) in [("cf0", None), ("cf1", Some(Profile::Lab))] {
         let request = TrackRequest {
             model: ModelSpec {
-                geometry: Some(geometry.into()),
+                layout: Some(pkm_core::request::LayoutSource::Preset(geometry.into())),
                 ..ModelSpec::default()
             },
             exercise: ExerciseSpec::named("tr1-experiment"),
@@ -493,7 +592,7 @@ fn track_through_the_library_equals_the_cli() {
     // only when asked for.
     let request = TrackRequest {
         model: ModelSpec {
-            geometry: Some("cf0".into()),
+            layout: Some(pkm_core::request::LayoutSource::Preset("cf0".into())),
             ..ModelSpec::default()
         },
         exercise: ExerciseSpec::named("tr1-experiment"),

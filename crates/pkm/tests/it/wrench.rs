@@ -201,12 +201,12 @@ fn optimize_under_a_box_finds_a_layout_whose_worst_case_keeps_the_capacity() {
 fn the_box_through_the_request_equals_the_cli_and_bad_boxes_are_refused() {
     let request = CheckRequest {
         model: ModelSpec {
-            geometry: Some("cf1".into()),
+            layout: Some(pkm_core::request::LayoutSource::Preset("cf1".into())),
             ..ModelSpec::default()
         },
         exercise: ExerciseSpec::named("tr1"),
         load: LoadSpec {
-            wrench_box: Some(WIDE),
+            wrench_set: Some(WrenchBox::new(WIDE, WrenchFrame::Platform).unwrap()),
             ..LoadSpec::default()
         },
         limits: LimitsSpec {
@@ -389,15 +389,19 @@ fn the_hole_search_under_a_box_keeps_exactly_the_layouts_the_check_passes() {
         let request = CheckRequest {
             model: ModelSpec {
                 robot: pkm_core::request::RobotSpec::Named("upv-5p".into()),
-                geometry_values: Some(pkm_core::robot::Geometry::from_array(*g)),
+                layout: Some(pkm_core::request::LayoutSource::Values(
+                    pkm_core::robot::Geometry::from_array(*g),
+                )),
                 ..ModelSpec::default()
             },
-            exercise: ExerciseSpec {
-                lab_dir: Some(mus12.clone()),
-                ..ExerciseSpec::default()
-            },
+            exercise: ExerciseSpec::from_source(pkm_core::request::ExerciseSource::LabDir(
+                mus12.clone(),
+            )),
             load: LoadSpec {
-                wrench_box: Some([100.0, 0.0, 100.0, 3.0, 3.0, 3.0]),
+                wrench_set: Some(
+                    WrenchBox::new([100.0, 0.0, 100.0, 3.0, 3.0, 3.0], WrenchFrame::Platform)
+                        .unwrap(),
+                ),
                 ..LoadSpec::default()
             },
             limits: LimitsSpec {
@@ -683,15 +687,12 @@ fn a_polytope_file_at_the_command_line_certifies_and_bad_files_are_refused() {
     // CLI = request: the file's vertices travel inline in the request JSON.
     let request = CheckRequest {
         model: ModelSpec {
-            geometry: Some("cf1".into()),
+            layout: Some(pkm_core::request::LayoutSource::Preset("cf1".into())),
             ..ModelSpec::default()
         },
-        exercise: ExerciseSpec {
-            name: Some("tr1".into()),
-            ..ExerciseSpec::default()
-        },
+        exercise: ExerciseSpec::named("tr1"),
         load: LoadSpec {
-            wrench_vertices: Some(DRAWER.to_vec()),
+            wrench_set: Some(WrenchBox::polytope(DRAWER.to_vec(), WrenchFrame::Platform).unwrap()),
             ..LoadSpec::default()
         },
         limits: LimitsSpec {
@@ -783,16 +784,21 @@ fn a_polytope_file_at_the_command_line_certifies_and_bad_files_are_refused() {
         2,
         "--wrench-polytope",
     );
-    let both = LoadSpec {
-        wrench_box: Some([1.0; 6]),
-        wrench_vertices: Some(DRAWER.to_vec()),
-        ..LoadSpec::default()
-    };
-    assert!(both
-        .wrench_box()
-        .unwrap_err()
-        .to_string()
-        .contains("a box or a polytope, not both"));
+    // Both a box and a polytope: refused by the request's parser, by field.
+    let both = pkm_core::request::from_json::<pkm_core::request::CheckRequest>(
+        format!(
+            r#"{{"exercise": {{"name": "tr1"}}, "load": {{"wrench_box": [1, 1, 1, 1, 1, 1],
+                 "wrench_vertices": {}}}}}"#,
+            serde_json::to_string(&DRAWER.to_vec()).unwrap()
+        )
+        .as_bytes(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        both.contains("load: wrench_vertices: a wrench set is a box or a polytope, not both"),
+        "{both}"
+    );
     for d in ["good", "small", "short", "empty", "typo", "huge"] {
         let dir = std::env::temp_dir().join(format!("pkm-polytope-{}-{d}", std::process::id()));
         std::fs::remove_dir_all(dir).ok();
