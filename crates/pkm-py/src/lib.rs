@@ -1001,7 +1001,7 @@ fn optimize(
     let outcome = run_released(py, &watch, || {
         request.run(&RunContext::new().on_progress(&|_| watch.step()))
     })?;
-    let usable = outcome.usable;
+    let usable = outcome.usable();
     PkmResult::of("optimize", &outcome, usable)
 }
 

@@ -487,7 +487,7 @@ pub fn study_report(
                     ));
                     let mut t = check_tables::margins_table(
                         "the buildable layout",
-                        &b.margins,
+                        b.margins(),
                         rule.profile,
                         rule.profile == pkm_core::feasibility::Profile::Lab,
                     );

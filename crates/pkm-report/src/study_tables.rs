@@ -22,7 +22,7 @@ const MARGINS_LABEL_BUILDABLE: &str = "margins buildable";
 
 /// The margins of a usable layout in one cell; marked when the lab controller would flag it.
 fn margin_cell(o: &OptimizeOutcome) -> Cell {
-    let m = &o.margins;
+    let m = o.margins();
     let mut text = format!(
         "{:.1}, {:.1}, {:.2}, {:.4}",
         m.least_stroke_mm(),
@@ -276,10 +276,10 @@ pub fn notes(results: &StudyResults) -> Vec<String> {
             }
         }
         for (label, o) in [("7-variable", &e.seven), ("4-variable", &e.four)] {
-            if o.usable() && o.margins.lab_flagged() {
+            if o.usable() && o.margins().lab_flagged() {
                 notes.push(format!(
                     "{name}: the {label} layout is near singular by the lab controller's criterion (min OTS {:.2}°, min |det Φx| {:.4}).",
-                    o.margins.min_ots_deg, o.margins.min_abs_det
+                    o.margins().min_ots_deg, o.margins().min_abs_det
                 ));
             }
         }
@@ -368,8 +368,8 @@ pub fn table3(results: &StudyResults) -> Vec<Table> {
                 .iter()
                 .map(|c| match c {
                     Some((o, _)) => Cell::new(
-                        f(&o.margins),
-                        if o.margins.lab_flagged() {
+                        f(o.margins()),
+                        if o.margins().lab_flagged() {
                             CellStatus::Fallback
                         } else {
                             CellStatus::Plain

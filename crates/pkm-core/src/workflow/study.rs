@@ -1196,8 +1196,8 @@ mod tests {
             if b.usable() {
                 let t = b.tolerance.as_ref().unwrap();
                 assert!(t.robust && t.builds_checked > 256, "{t:?}");
-                assert!(!b.margins.lab_flagged());
-                assert!(b.margins.stroke_mm.iter().all(|m| *m >= 0.0));
+                assert!(!b.margins().lab_flagged());
+                assert!(b.margins().stroke_mm.iter().all(|m| *m >= 0.0));
             }
         }
     }

@@ -422,7 +422,7 @@ fn a_robust_search_that_fails_says_why_in_its_json_as_the_library_does() {
         ..pkm_core::request::OptimizeRequest::default()
     };
     let o = request.run(&RunContext::new()).unwrap();
-    assert!(!o.usable && o.acceptance().exit_code() == 1);
+    assert!(!o.usable() && o.acceptance().exit_code() == 1);
     let mut lib = serde_json::to_value(&o).unwrap();
     for v in [&mut lib, &mut cli] {
         v.as_object_mut().unwrap().remove("seconds");

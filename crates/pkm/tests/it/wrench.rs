@@ -176,7 +176,7 @@ fn optimize_under_a_box_finds_a_layout_whose_worst_case_keeps_the_capacity() {
     let mut opts = OptimizeOptions::default().with_starts(16);
     opts.problem.limits = Some(capacity_limits(&m, Some(b)));
     let o = optimize(m.robot(), &tr1, &DesignSpace::seven(), &opts, &|| {}).unwrap();
-    assert!(o.usable, "{:?}", o.reason);
+    assert!(o.usable(), "{:?}", o.failure());
     let w = o.check.margins.worst_case.as_ref().unwrap();
     let capacity = m.robot().actuators.as_ref().unwrap().capacity_n;
     for (i, (f, c)) in w.forces_n.iter().zip(capacity).enumerate() {

@@ -19,7 +19,6 @@ pub use settings::{
 
 use super::problem::DesignProblem;
 use super::space::DesignSpace;
-use crate::acceptance::Verdict;
 use crate::certify::{certify, CertifyOptions};
 use crate::error::{Error, Result};
 use crate::feasibility::Limits;
@@ -126,7 +125,7 @@ pub fn optimize(
         None
     };
 
-    // Phase 4: the answer, judged by the gate.
+    // Phase 4: the answer (the gate judges it when asked: usable(), failure()).
     let best = &search.results[search.best];
     Ok(OptimizeOutcome {
         exercise: traj.name().to_string(),
@@ -148,7 +147,6 @@ pub fn optimize(
         dense_rounds: rounds,
         added_times: search.added_times.clone(),
         violations: violations_of(problem, &x, tol),
-        margins: report.margins.clone(),
         check: report,
         tolerance: tolerance_report,
         certificate,
@@ -157,11 +155,7 @@ pub fn optimize(
         seeds: None,
         solver: opts.multistart.solver,
         paper: opts.paper,
-        usable: false,
-        verdict: Verdict::Infeasible,
-        reason: None,
-    }
-    .judge())
+    })
 }
 
 /// [`optimize`] with `seeds` consecutive seeds from the settings' seed: the best usable answer,
@@ -227,7 +221,7 @@ pub fn optimize_seeds(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::acceptance::Stage;
+    use crate::acceptance::{Stage, Verdict};
     use crate::robot::Geometry;
     use crate::trajectory::builtin;
 
@@ -241,11 +235,12 @@ mod tests {
         assert_eq!(o.starts, 1);
         assert!(o.alternatives.is_empty() && o.dense_rounds == 0);
         assert_eq!(
-            o.usable, o.feasible,
+            o.usable(),
+            o.feasible,
             "the paper's verdict is the via points'"
         );
-        assert_eq!(o.verdict == Verdict::Usable, o.usable);
-        assert_eq!(o.reason.is_none(), o.usable);
+        assert_eq!(o.verdict() == Verdict::Usable, o.usable());
+        assert_eq!(o.failure().is_none(), o.usable());
 
         // Actuators that can push 1 N: nothing is feasible, and the reason says when, and which
         // limb when it is about one (where the search ends, a force or the singularity binds).
@@ -254,9 +249,9 @@ mod tests {
         limits.capacity_n = Some([1.0; 4]);
         weak.problem.limits = Some(limits);
         let o = optimize(&robot, &tr1, &space, &weak, &|| {}).unwrap();
-        assert!(!o.usable);
-        assert_eq!(o.verdict, Verdict::Infeasible);
-        let reason = o.reason.expect("a negative answer carries its reason");
+        assert!(!o.usable());
+        assert_eq!(o.verdict(), Verdict::Infeasible);
+        let reason = o.failure().expect("a negative answer carries its reason");
         assert_eq!(reason.kind, Stage::Nominal);
         assert!(reason.t.is_some(), "{reason:?}");
         assert_eq!(
@@ -265,13 +260,29 @@ mod tests {
             "{reason:?}"
         );
         assert!(reason.text.contains(" at t = "), "{}", reason.text);
-        let json = serde_json::to_value(OptimizeOutcome {
-            reason: Some(reason),
-            ..o
-        })
-        .unwrap();
+        // The JSON carries the gate's fields, derived when written and again when read back.
+        let json = serde_json::to_value(&o).unwrap();
         assert_eq!(json["verdict"], "infeasible");
         assert_eq!(json["usable"], false);
+        assert_eq!(json["reason"]["text"], reason.text.as_str());
+        assert_eq!(
+            json["margins"],
+            serde_json::to_value(&o.check.margins).unwrap()
+        );
+        let back: OptimizeOutcome = serde_json::from_value(json.clone()).unwrap();
+        assert_eq!(back, o);
+        assert_eq!(serde_json::to_value(&back).unwrap(), json);
+        // The schema lists them with the outcome's own fields.
+        let schema = serde_json::to_value(schemars::schema_for!(OptimizeOutcome)).unwrap();
+        for f in [
+            "usable", "verdict", "reason", "margins", "check", "geometry",
+        ] {
+            assert!(schema["properties"].get(f).is_some(), "{f}");
+        }
+        assert!(schema["required"]
+            .as_array()
+            .unwrap()
+            .contains(&"usable".into()));
     }
 
     #[test]
@@ -291,7 +302,7 @@ mod tests {
         opts.multistart.angle_corners = 2;
         let o = optimize(&robot, &tr1, &DesignSpace::eleven(), &opts, &|| {}).unwrap();
         assert_eq!(o.starts, 33);
-        assert!(o.usable(), "{:?}", o.verdict);
+        assert!(o.usable(), "{:?}", o.verdict());
         let best_known = 106_057.7;
         assert!(
             o.objective_n2 <= best_known * 1.005,
@@ -317,7 +328,7 @@ mod tests {
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min);
-        assert!(o.usable && o.objective_n2 == best);
+        assert!(o.usable() && o.objective_n2 == best);
         assert!(optimize_seeds(&robot, &tr1, &DesignSpace::seven(), &opts, 0, &|| {}).is_err());
     }
 }

@@ -96,8 +96,12 @@ pub struct SeedSpread {
     pub spread_percent: f64,
 }
 
-/// The outcome of [`crate::design::optimize()`].
+/// The outcome of [`crate::design::optimize()`]. Its JSON adds what the gate derives from it:
+/// `usable`, `verdict`, `reason` ([`OptimizeOutcome::failure`]) and `margins` (the check's);
+/// they are read back as computed, never stored.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
+#[serde(remote = "Self")]
+#[schemars(transform = with_the_gate_s_fields)]
 pub struct OptimizeOutcome {
     /// The exercise's name.
     pub exercise: String,
@@ -145,8 +149,6 @@ pub struct OptimizeOutcome {
     pub violations: Vec<Violation>,
     /// The dense check of the returned design.
     pub check: CheckReport,
-    /// The margins the design keeps (as in `check`).
-    pub margins: MarginsAchieved,
     /// Its builds within the tolerance, when one was asked for.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<ToleranceReport>,
@@ -167,15 +169,6 @@ pub struct OptimizeOutcome {
     /// points alone.
     #[serde(default)]
     pub paper: bool,
-    /// The acceptance gate's verdict ([`OptimizeOutcome::acceptance`]): what the exit code says.
-    #[serde(default)]
-    pub usable: bool,
-    /// The gate's verdict in one word: `usable`, `infeasible`, `not_robust` or `not_certified`.
-    #[serde(default)]
-    pub verdict: Verdict,
-    /// Why the answer is not usable (none when it is).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<Reason>,
 }
 
 impl OptimizeOutcome {
@@ -195,12 +188,14 @@ impl OptimizeOutcome {
         self.acceptance().usable()
     }
 
-    /// Record the gate's verdict and its reason in the outcome (`usable`, `reason`).
-    pub(super) fn judge(mut self) -> OptimizeOutcome {
-        self.usable = self.usable();
-        self.verdict = self.acceptance().verdict();
-        self.reason = self.failure();
-        self
+    /// The gate's verdict in one word: `usable`, `infeasible`, `not_robust` or `not_certified`.
+    pub fn verdict(&self) -> Verdict {
+        self.acceptance().verdict()
+    }
+
+    /// The margins the design keeps on the dense grid (its check's).
+    pub fn margins(&self) -> &MarginsAchieved {
+        &self.check.margins
     }
 
     /// Why the answer is not usable, structured: the first failing test's binding constraint.
@@ -239,5 +234,98 @@ impl OptimizeOutcome {
     /// best attempt, or of its worst build; `None` when usable.
     pub fn binding(&self) -> Option<String> {
         self.failure().map(|r| r.text)
+    }
+}
+
+/// The JSON of an outcome: its fields and the gate's, derived when written.
+#[derive(Serialize)]
+struct Judged<'a> {
+    #[serde(flatten, with = "OptimizeOutcome")]
+    outcome: &'a OptimizeOutcome,
+    margins: &'a MarginsAchieved,
+    usable: bool,
+    verdict: Verdict,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reason: Option<Reason>,
+}
+
+impl Serialize for OptimizeOutcome {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        Judged {
+            outcome: self,
+            margins: self.margins(),
+            usable: self.usable(),
+            verdict: self.verdict(),
+            reason: self.failure(),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for OptimizeOutcome {
+    /// The gate's fields in the JSON are ignored: they are derived again.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        OptimizeOutcome::deserialize(d)
+    }
+}
+
+/// The schema of [`Judged`]: the outcome's fields and the gate's (inlined: a transform has no
+/// generator to refer to definitions with).
+fn with_the_gate_s_fields(schema: &mut schemars::Schema) {
+    fn inline<T: schemars::JsonSchema>(description: &str) -> serde_json::Value {
+        let mut v = schemars::generate::SchemaSettings::draft2020_12()
+            .with(|s| s.inline_subschemas = true)
+            .into_generator()
+            .into_root_schema_for::<T>()
+            .to_value();
+        if let Some(o) = v.as_object_mut() {
+            o.remove("$schema");
+            o.insert("description".into(), description.into());
+        }
+        v
+    }
+    let fields = [
+        (
+            "margins",
+            inline::<MarginsAchieved>("The margins the design keeps (as in `check`)."),
+            true,
+        ),
+        (
+            "usable",
+            serde_json::json!({"type": "boolean", "description":
+                "The acceptance gate's verdict: what the exit code says."}),
+            true,
+        ),
+        (
+            "verdict",
+            inline::<Verdict>(
+                "The gate's verdict in one word: `usable`, `infeasible`, `not_robust` or \
+                 `not_certified`.",
+            ),
+            true,
+        ),
+        (
+            "reason",
+            inline::<Reason>("Why the answer is not usable (absent when it is)."),
+            false,
+        ),
+    ];
+    if let Some(props) = schema
+        .get_mut("properties")
+        .and_then(serde_json::Value::as_object_mut)
+    {
+        for (name, s, _) in &fields {
+            props.insert((*name).into(), s.clone());
+        }
+    }
+    if let Some(req) = schema
+        .get_mut("required")
+        .and_then(serde_json::Value::as_array_mut)
+    {
+        for (name, _, required) in &fields {
+            if *required {
+                req.push((*name).into());
+            }
+        }
     }
 }
