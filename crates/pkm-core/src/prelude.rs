@@ -6,7 +6,7 @@
 //!
 //! # fn main() -> pkm_core::Result<()> {
 //! let request = CheckRequest {
-//!     model: ModelSpec { geometry: Some("cf1".into()), ..ModelSpec::default() },
+//!     model: ModelSpec::preset(RobotSpec::default(), "cf1"),
 //!     exercise: ExerciseSpec::named("tr1"),
 //!     ..CheckRequest::default()
 //! };

@@ -1054,7 +1054,10 @@ fn study(
         None => Robot::preset("upv-3ups-rpu")?,
     };
     let request = StudyRequest {
-        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        model: ModelSpec {
+            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+            ..ModelSpec::default()
+        },
         file,
         mobile: ok(mobile.parse())?,
         starts,
@@ -1139,7 +1142,10 @@ fn holes(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = HolesRequest {
-        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        model: ModelSpec {
+            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+            ..ModelSpec::default()
+        },
         catalogue: catalogue.into(),
         exercises: exercise
             .into_vec()
@@ -1216,7 +1222,10 @@ fn plan(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PkmResult> {
     let request = PlanRequest {
-        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        model: ModelSpec {
+            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+            ..ModelSpec::default()
+        },
         catalogue: catalogue.into(),
         exercises: exercises.into_iter().map(Exercise::spec).collect(),
         dt,

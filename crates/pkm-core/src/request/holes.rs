@@ -3,9 +3,7 @@
 //! layouts for a session.
 
 use super::question::{Question, RunContext};
-use super::spec::{
-    catalogue_for, CatalogueSpec, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, RobotSpec,
-};
+use super::spec::{catalogue_for, CatalogueSpec, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
 use crate::holes::{default_grid_for, HoleOptions};
@@ -28,8 +26,9 @@ pub const HOLES_DT_RANGE_S: [f64; 2] = [1e-4, 1.0];
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct HolesRequest {
-    /// The robot (default `upv-3ups-rpu`).
-    pub robot: RobotSpec,
+    /// The robot (default `upv-3ups-rpu`) and its joint limits; no layout: the search is over
+    /// the catalogue's.
+    pub model: ModelSpec,
     /// The catalogue: `built` (the holes bored for the robot's configurations), a file, or a
     /// file's text.
     pub catalogue: CatalogueSpec,
@@ -61,7 +60,7 @@ pub struct HolesRequest {
 impl Default for HolesRequest {
     fn default() -> Self {
         HolesRequest {
-            robot: RobotSpec::default(),
+            model: ModelSpec::default(),
             catalogue: CatalogueSpec::default(),
             exercises: Vec::new(),
             dt: 0.01,
@@ -122,8 +121,9 @@ impl HolesReply {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanRequest {
-    /// The robot (default `upv-3ups-rpu`).
-    pub robot: RobotSpec,
+    /// The robot (default `upv-3ups-rpu`) and its joint limits; no layout: the search is over
+    /// the catalogue's.
+    pub model: ModelSpec,
     /// The catalogue: `built`, a file, or a file's text.
     pub catalogue: CatalogueSpec,
     /// The session's exercises.
@@ -142,7 +142,7 @@ pub struct PlanRequest {
 impl Default for PlanRequest {
     fn default() -> Self {
         PlanRequest {
-            robot: RobotSpec::default(),
+            model: ModelSpec::default(),
             catalogue: CatalogueSpec::default(),
             exercises: Vec::new(),
             dt: 0.01,
@@ -193,10 +193,13 @@ fn check_dt(dt: f64) -> Result<()> {
     }
 }
 
+/// Why a hole search's model takes no layout.
+const SEARCHES_LAYOUTS: &str = "the search is over the catalogue's layouts";
+
 /// The robot, the exercises (read on the robot's default layout; each named once) and the
 /// search options shared by `holes` and `plan`.
 fn set_up(
-    robot: &RobotSpec,
+    spec: &ModelSpec,
     exercises: &[ExerciseSpec],
     dt: f64,
     load: &LoadSpec,
@@ -206,10 +209,7 @@ fn set_up(
     if exercises.is_empty() {
         return Err(RequestError::new("exercises", "", "no exercise given").into());
     }
-    let spec = ModelSpec {
-        robot: robot.clone(),
-        ..ModelSpec::default()
-    };
+    spec.refuse_layout(SEARCHES_LAYOUTS)?;
     let model = spec.model()?;
     let robot = Arc::new(model.robot().clone());
     let mut list: Vec<Trajectory> = Vec::new();
@@ -230,7 +230,7 @@ fn set_up(
     }
     load.refuse_beside_force(&list)?;
     let m = Model::new(robot.clone(), robot.default_layout()?.0)?;
-    let mut limits = limits.limits(&spec, &m, Profile::Paper)?;
+    let mut limits = limits.limits(spec, &m, Profile::Paper)?;
     limits.wrench_box = load.wrench_box()?;
     let opts = HoleOptions {
         limits,
@@ -249,10 +249,12 @@ impl Question for HolesRequest {
     const SUMMARY: &'static str =
         "The best layout of bored holes for exercises, or new holes to bore";
     const LONG: bool = true;
+    const OWN_LAYOUTS: bool = true;
     type Answer = HolesReply;
 
     /// Check every field that can be checked before any work.
     fn validate(&self) -> Result<()> {
+        self.model.refuse_layout(SEARCHES_LAYOUTS)?;
         check_dt(self.dt)?;
         check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
@@ -301,7 +303,7 @@ impl Question for HolesRequest {
     fn compute(&self, cx: &RunContext) -> Result<HolesReply> {
         let on_progress = &|done: usize, total: usize| cx.progress(done, total);
         let (robot, list, mut opts) = set_up(
-            &self.robot,
+            &self.model,
             &self.exercises,
             self.dt,
             &self.load,
@@ -350,10 +352,12 @@ impl Question for PlanRequest {
     const SUMMARY: &'static str =
         "A plan: the fewest layouts of bored holes that serve a list of exercises";
     const LONG: bool = true;
+    const OWN_LAYOUTS: bool = true;
     type Answer = PlanAnswer;
 
     /// Check every field that can be checked before any work.
     fn validate(&self) -> Result<()> {
+        self.model.refuse_layout(SEARCHES_LAYOUTS)?;
         check_dt(self.dt)?;
         check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
@@ -373,7 +377,7 @@ impl Question for PlanRequest {
     fn compute(&self, cx: &RunContext) -> Result<PlanAnswer> {
         let on_exercise = &|done: usize| cx.progress(done, self.exercises.len());
         let (robot, list, mut opts) = set_up(
-            &self.robot,
+            &self.model,
             &self.exercises,
             self.dt,
             &self.load,

@@ -7,7 +7,7 @@
 //! request round-trips through JSON, and its JSON Schema comes from the same type.
 //!
 //! ```
-//! use pkm_core::request::{CheckRequest, ExerciseSpec, ModelSpec, Question, RunContext};
+//! use pkm_core::request::{CheckRequest, ExerciseSpec, ModelSpec, Question, RobotSpec, RunContext};
 //!
 //! # fn main() -> pkm_core::Result<()> {
 //! let request: CheckRequest = serde_json::from_str(
@@ -19,7 +19,7 @@
 //! assert_eq!(answer.reason.unwrap().t.map(|t| (t * 100.0).round() / 100.0), Some(2.4));
 //!
 //! let again = CheckRequest {
-//!     model: ModelSpec { geometry: Some("cf1".into()), ..ModelSpec::default() },
+//!     model: ModelSpec::preset(RobotSpec::default(), "cf1"),
 //!     exercise: ExerciseSpec::named("tr1"),
 //!     ..CheckRequest::default()
 //! };

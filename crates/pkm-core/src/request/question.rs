@@ -128,6 +128,9 @@ pub trait Question: Serialize + DeserializeOwned + schemars::JsonSchema + Sync {
     /// Long questions (minutes: optimize, the study, hole searches, certificates) run one at a
     /// time on a server; quick ones side by side.
     const LONG: bool = false;
+    /// Questions that search their own layouts (holes, plan, the study): their `model` names the
+    /// robot and its joint limits, never a layout.
+    const OWN_LAYOUTS: bool = false;
     /// The answer, serialized as `pkm <command> --json` prints it.
     type Answer: Serialize + schemars::JsonSchema + Send;
 
@@ -181,6 +184,8 @@ pub trait AnyQuestion: Sync {
     fn summary(&self) -> &'static str;
     /// [`Question::LONG`].
     fn long(&self) -> bool;
+    /// [`Question::OWN_LAYOUTS`].
+    fn own_layouts(&self) -> bool;
     /// The request's JSON Schema.
     fn request_schema(&self) -> serde_json::Value;
     /// The answer's JSON Schema.
@@ -209,6 +214,9 @@ impl<Q: Question> AnyQuestion for Listed<Q> {
     }
     fn long(&self) -> bool {
         Q::LONG
+    }
+    fn own_layouts(&self) -> bool {
+        Q::OWN_LAYOUTS
     }
     fn request_schema(&self) -> serde_json::Value {
         inline_root(serde_json::to_value(schemars::schema_for!(Q)).unwrap_or_default())

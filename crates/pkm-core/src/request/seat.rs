@@ -146,7 +146,7 @@ impl Target<'_> {
             }
             Some(catalogue) => {
                 let reply = HolesRequest {
-                    robot: self.model.robot.clone(),
+                    model: self.model.robot_only(),
                     catalogue: catalogue.clone(),
                     exercises: vec![exercise],
                     load: self.load.clone(),

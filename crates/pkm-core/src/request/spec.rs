@@ -209,6 +209,29 @@ impl ModelSpec {
         Ok((g, self.label.clone().unwrap_or(label)))
     }
 
+    /// The same robot and joint limits, without a layout (for a question that searches its
+    /// own layouts).
+    pub fn robot_only(&self) -> ModelSpec {
+        ModelSpec {
+            robot: self.robot.clone(),
+            joint_limits: self.joint_limits,
+            ..ModelSpec::default()
+        }
+    }
+
+    /// Refuse a layout (or changes to one) where the question searches its own layouts.
+    pub fn refuse_layout(&self, why: &str) -> Result<()> {
+        if self.any_layout() {
+            let field = if self.layout.is_some() {
+                "model.geometry"
+            } else {
+                "model.set"
+            };
+            return Err(RequestError::new(field, "", format!("no layout here: {why}")).into());
+        }
+        Ok(())
+    }
+
     /// The robot's preset layout `name`.
     pub fn preset(robot: RobotSpec, name: impl Into<String>) -> ModelSpec {
         ModelSpec {

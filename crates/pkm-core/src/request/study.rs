@@ -2,7 +2,7 @@
 //! buildable layouts and a catalogue's best beside it.
 
 use super::question::{Question, RunContext};
-use super::spec::{catalogue_for, LimitsSpec, RobotSpec};
+use super::spec::{catalogue_for, LimitsSpec};
 use crate::design::Objective;
 use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
 use crate::error::{RequestError, Result};
@@ -12,12 +12,16 @@ use crate::wrench::WrenchFrame;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
+/// Why the study's model takes no layout.
+const OWN_LAYOUTS: &str = "the study finds its own layouts";
+
 /// The study (`pkm study`); what is not given comes from the study file, else the defaults.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct StudyRequest {
-    /// The robot (default `upv-3ups-rpu`).
-    pub robot: RobotSpec,
+    /// The robot (default `upv-3ups-rpu`) and its joint limits; no layout: the study finds its
+    /// own.
+    pub model: super::spec::ModelSpec,
     /// A study file (TOML): exercises, via, starts, seed, load_N, `[rounding]`, `[bounds]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub file: Option<PathBuf>,
@@ -60,7 +64,7 @@ pub struct StudyRequest {
 impl Default for StudyRequest {
     fn default() -> Self {
         StudyRequest {
-            robot: RobotSpec::default(),
+            model: super::spec::ModelSpec::default(),
             file: None,
             mobile: MobileRule::Median,
             starts: None,
@@ -155,11 +159,8 @@ impl StudyRequest {
 
     /// The robot the study is of.
     pub fn robot(&self) -> Result<crate::robot::Robot> {
-        super::spec::ModelSpec {
-            robot: self.robot.clone(),
-            ..super::spec::ModelSpec::default()
-        }
-        .robot()
+        self.model.refuse_layout(OWN_LAYOUTS)?;
+        self.model.robot()
     }
 
     /// Run the study on `setup` (from [`StudyRequest::setup`]); `on_step()` after each start.
@@ -181,10 +182,12 @@ impl Question for StudyRequest {
     const SUMMARY: &'static str =
         "The paper's study: optimized layouts for its exercises, their median, holes and results";
     const LONG: bool = true;
+    const OWN_LAYOUTS: bool = true;
     type Answer = StudyAnswer;
 
     /// Check every field that can be checked before any work.
     fn validate(&self) -> Result<()> {
+        self.model.refuse_layout(OWN_LAYOUTS)?;
         if let Some(s) = self.starts {
             if !(1..=MAX_STARTS).contains(&s) {
                 return Err(RequestError::new(

@@ -230,7 +230,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         .transpose()
         .map_err(|e| e.context("--wrench-polytope"))?;
     let request = StudyRequest {
-        robot: model.spec()?.robot,
+        model: model.spec()?.robot_only(),
         file: a.file.clone(),
         mobile: a.mobile,
         starts: a.starts,

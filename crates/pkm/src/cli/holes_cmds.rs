@@ -179,7 +179,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
     let robot = Arc::new(model.robot()?);
     let catalogue = a.common.catalogue(&robot)?;
     let request = HolesRequest {
-        robot: model.spec()?.robot,
+        model: model.spec()?.robot_only(),
         catalogue: a.common.catalogue.as_str().into(),
         exercises: exercise_specs(&a.traj, a.common.force_file.as_deref())?,
         dt: a.common.dt,
@@ -372,7 +372,7 @@ fn suggest_output(catalogue: &Catalogue, a: &HolesArgs, answer: &NewHoles) -> Re
 
 pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
     let request = PlanRequest {
-        robot: model.spec()?.robot,
+        model: model.spec()?.robot_only(),
         catalogue: a.common.catalogue.as_str().into(),
         exercises: exercise_specs(&a.exercises, a.common.force_file.as_deref())?,
         dt: a.common.dt,

@@ -93,15 +93,12 @@ const NOT_FLAGS: &[(&str, &str, &str)] = &[
         "name",
         "names a session given inline by its files",
     ),
-    ("holes", "robot", "--robot (a preset) or --robot-file"),
     ("patient", "robot", "--robot (a preset) or --robot-file"),
     (
         "*",
         "exercise.prescription",
         "the page's and scripts' prescription given inline; the CLI reads a prescription file as TRAJ",
     ),
-    ("plan", "robot", "--robot (a preset) or --robot-file"),
-    ("study", "robot", "--robot (a preset) or --robot-file"),
 ];
 
 fn resolve<'a>(root: &'a Value, mut s: &'a Value) -> &'a Value {

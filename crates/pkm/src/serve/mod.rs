@@ -181,6 +181,8 @@ struct QuestionInfo {
     name: &'static str,
     summary: &'static str,
     long: bool,
+    /// Its `model` takes no layout: it searches its own.
+    own_layouts: bool,
 }
 
 #[derive(Serialize)]
@@ -253,6 +255,7 @@ async fn info() -> Response {
                 name: q.name(),
                 summary: q.summary(),
                 long: q.long(),
+                own_layouts: q.own_layouts(),
             })
             .collect(),
         max_body_bytes: MAX_BODY_BYTES,

@@ -104,9 +104,11 @@ async function askFields() {
   }));
   $("ask-q").title = s.summary;
 }
-// The form's parts, by the request field they fill.
-function fromForm(props) {
-  const parts = { model: model, exercise: exercise, load: load, limits: limits, robot: robotSpec, exercises: () => [exercise()] };
+// The form's parts, by the request field they fill; a question that searches its own layouts
+// gets the robot alone.
+function fromForm(props, q) {
+  const own = (info.question_list.find((x) => x.name === q) || {}).own_layouts;
+  const parts = { model: own ? () => ({ robot: robotSpec() }) : model, exercise: exercise, load: load, limits: limits, robot: robotSpec, exercises: () => [exercise()] };
   const r = {};
   for (const name of Object.keys(props)) if (parts[name]) { const v = parts[name](); if (v !== undefined) r[name] = v; }
   return r;
@@ -689,10 +691,10 @@ async function init() {
     { model: { robot: robotSpec() }, exercise: exercise(), load: load(), limits: limits(), starts: Math.max(1, parseInt($("starts").value, 10) || 40) },
     (o) => { $("job").textContent = `optimize: ${o.verdict}, Σ F² = ${o.objective_N2.toExponential(3)} N²`; if (o.usable || o.feasible) useLayout(o.geometry, "loaded"); }));
   $("holes").addEventListener("click", () => runJob("holes",
-    { robot: robotSpec(), catalogue: catalogueSpec(), exercises: [exercise()], load: load(), limits: limits() },
+    { model: { robot: robotSpec() }, catalogue: catalogueSpec(), exercises: [exercise()], load: load(), limits: limits() },
     (h) => { if (h.best) { $("job").textContent = `holes: ${h.best.configuration || "best layout"}, Σ F² = ${h.best.objective_N2.toExponential(3)} N²`; useLayout(h.best.geometry, "loaded"); } else $("job").textContent = "holes: no layout of the catalogue runs it"; }));
   $("suggest").addEventListener("click", () => runJob("holes",
-    { robot: robotSpec(), catalogue: catalogueSpec(), exercises: [exercise()], load: load(), limits: limits(), suggest: true },
+    { model: { robot: robotSpec() }, catalogue: catalogueSpec(), exercises: [exercise()], load: load(), limits: limits(), suggest: true },
     (s) => {
       const name = exercise().name || "file", lay = s.layouts && Object.values(s.layouts)[0];
       const holes = (s.new_holes || []).map((h) => `${h.slot || ""} ${(h.radius_m * 1000).toFixed(0)} mm${h.angle_deg != null ? " " + h.angle_deg.toFixed(0) + "°" : ""}`);
@@ -703,7 +705,7 @@ async function init() {
   $("plan").addEventListener("click", () => {
     const chosen = [...$("session").selectedOptions].map((o) => o.value);
     const names = chosen.length ? chosen : [$("exercise").value];
-    runJob("plan", { robot: robotSpec(), catalogue: catalogueSpec(), exercises: names.map(exerciseOf), load: load(), limits: limits() },
+    runJob("plan", { model: { robot: robotSpec() }, catalogue: catalogueSpec(), exercises: names.map(exerciseOf), load: load(), limits: limits() },
       (p) => {
         const box = $("plan-groups"); box.innerHTML = "";
         p.groups.forEach((g, i) => {
@@ -743,8 +745,8 @@ async function init() {
   $("ask-q").value = "check";
   $("ask-q").addEventListener("change", () => askFields().catch((e) => { $("ask-verdict").textContent = e.message; }));
   $("ask-fill").addEventListener("click", async () => {
-    const s = await schemaOf($("ask-q").value);
-    $("ask-body").value = JSON.stringify(fromForm(s.request.properties || {}), null, 1);
+    const q = $("ask-q").value, s = await schemaOf(q);
+    $("ask-body").value = JSON.stringify(fromForm(s.request.properties || {}, q), null, 1);
   });
   $("ask-run").addEventListener("click", askRun);
   $("dl-request").addEventListener("click", () => download("check_request.json", JSON.stringify(checkRequest(), null, 2)));

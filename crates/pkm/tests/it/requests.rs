@@ -624,6 +624,59 @@ fn without_times(v: &mut Value) {
     }
 }
 
+/// Holes, plan and the study take the model as every question does: the joint limits reach
+/// them (they were dropped once, silently), a layout is refused.
+#[test]
+fn holes_plan_and_study_keep_the_joint_limits_given() {
+    let tight = pkm_json(
+        &[
+            "holes",
+            "tr1",
+            "--no-continuous",
+            "--joint-limits",
+            "10,10,10,10",
+            "--json",
+        ],
+        1,
+    );
+    assert_eq!(
+        tight["limits"]["max_joint_angle_deg"],
+        serde_json::json!([10.0, 10.0, 10.0, 10.0])
+    );
+    assert_eq!(tight["usable"], false);
+    let paper = pkm_json(&["holes", "tr1", "--no-continuous", "--json"], 0);
+    assert_eq!(
+        paper["limits"]["max_joint_angle_deg"],
+        serde_json::json!([45.0, 45.0, 45.0, 45.0])
+    );
+    for args in [
+        vec!["holes", "tr1", "--joint-limits", "lab", "--print-request"],
+        vec![
+            "plan",
+            "tr1,tr2",
+            "--joint-limits",
+            "lab",
+            "--print-request",
+        ],
+        vec!["study", "--joint-limits", "lab", "--print-request"],
+    ] {
+        let r = pkm_json(&args, 0);
+        assert_eq!(r["model"]["joint_limits"], "lab", "{args:?}");
+        assert!(r.get("robot").is_none(), "{args:?}");
+    }
+    let with_layout = pkm_core::request::from_json::<pkm_core::request::StudyRequest>(
+        br#"{"model": {"geometry": "cf1"}}"#,
+    )
+    .unwrap();
+    match with_layout.validate().unwrap_err() {
+        pkm_core::Error::Request(e) => {
+            assert_eq!(e.field, "model.geometry");
+            assert!(e.reason.contains("finds its own layouts"), "{e}");
+        }
+        e => panic!("{e}"),
+    }
+}
+
 #[test]
 fn holes_and_plan_through_the_library_equal_the_cli() {
     use pkm_core::request::{HolesRequest, PlanRequest};
@@ -669,6 +722,11 @@ fn holes_and_plan_through_the_library_equal_the_cli() {
     };
     assert_eq!(bad(&|r| r.ranking = 2000), "ranking");
     assert_eq!(bad(&|r| r.dt = 0.0), "dt");
+    // The search is over the catalogue's layouts: the model names none.
+    assert_eq!(
+        bad(&|r| r.model = ModelSpec::preset(Default::default(), "cf1")),
+        "model.geometry"
+    );
     assert_eq!(bad(&|r| r.grid = Some("g.toml".into())), "grid");
     assert_eq!(
         bad(&|r| r.exercises.push(ExerciseSpec::named("tr2"))),
@@ -749,7 +807,8 @@ fn the_design_and_hole_requests_round_trip_through_json_and_refuse_unknown_keys(
     round_trip(&optimize);
     round_trip(&OptimizeRequest::default());
     let study: StudyRequest = serde_json::from_str(
-        r#"{"robot": "upv-3ups-rpu", "mobile": "optimize", "starts": 8, "seed": 2, "via": 5,
+        r#"{"model": {"robot": "upv-3ups-rpu", "joint_limits": "lab"}, "mobile": "optimize",
+            "starts": 8, "seed": 2, "via": 5,
             "solver": "slsqp", "no_buildable": true, "catalogue": "none",
             "limits": {"stroke_margin_mm": 2}}"#,
     )

@@ -241,6 +241,12 @@ mod tests {
         );
         assert_eq!(o.verdict() == Verdict::Usable, o.usable());
         assert_eq!(o.failure().is_none(), o.usable());
+        // Read back, the gate's fields are derived again: the same outcome, the same JSON.
+        let json = serde_json::to_value(&o).unwrap();
+        assert_eq!(json["usable"], o.usable());
+        let back: OptimizeOutcome = serde_json::from_value(json.clone()).unwrap();
+        assert_eq!(back, o);
+        assert_eq!(serde_json::to_value(&back).unwrap(), json);
 
         // Actuators that can push 1 N: nothing is feasible, and the reason says when, and which
         // limb when it is about one (where the search ends, a force or the singularity binds).
@@ -269,9 +275,6 @@ mod tests {
             json["margins"],
             serde_json::to_value(&o.check.margins).unwrap()
         );
-        let back: OptimizeOutcome = serde_json::from_value(json.clone()).unwrap();
-        assert_eq!(back, o);
-        assert_eq!(serde_json::to_value(&back).unwrap(), json);
         // The schema lists them with the outcome's own fields.
         let schema = serde_json::to_value(schemars::schema_for!(OptimizeOutcome)).unwrap();
         for f in [
