@@ -1077,15 +1077,8 @@ fn study(
         .spec()?,
         no_buildable,
         catalogue: catalogue.to_string(),
-        wrench_box: (load.wrench_set.as_ref())
-            .filter(|b| !b.is_polytope())
-            .map(|b| b.half_widths),
-        wrench_vertices: (load.wrench_set.as_ref())
-            .filter(|b| b.is_polytope())
-            .map(|b| b.vertices.clone()),
-        wrench_frame: load.wrench_set.as_ref().map(|b| b.frame),
+        load,
         objective: ok(objective.parse())?,
-        dynamics: load.dynamics.unwrap_or_default(),
     };
     let setup = ok(request.setup(&robot.inner))?;
     let watch = Watch::new(callable(py, progress)?);

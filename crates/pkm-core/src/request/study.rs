@@ -2,13 +2,12 @@
 //! buildable layouts and a catalogue's best beside it.
 
 use super::question::{Question, RunContext};
-use super::spec::{catalogue_for, LimitsSpec};
+use super::spec::{catalogue_for, LimitsSpec, LoadSpec};
 use crate::design::Objective;
 use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Limits;
 use crate::workflow::{run_study, MobileRule, StudyProgress, StudyResults, StudySetup};
-use crate::wrench::WrenchFrame;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -44,21 +43,12 @@ pub struct StudyRequest {
     pub no_buildable: bool,
     /// The catalogue whose exact best layout each exercise gets: `built`, a file, or `none`.
     pub catalogue: String,
-    /// A wrench box around each exercise's load (half-widths, N and N·m) that every layout's
-    /// force limits must hold for (see [`crate::wrench`]).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrench_box: Option<[f64; 6]>,
-    /// Instead of a box, a polytope: its vertices, offsets from each exercise's load (see
-    /// [`super::LoadSpec::wrench_vertices`]).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrench_vertices: Option<Vec<[f64; 6]>>,
-    /// Its frame (default the platform's).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub wrench_frame: Option<WrenchFrame>,
+    /// The load every exercise is optimized under (default the study file's `load_N`, else the
+    /// paper's), the wrench set every layout's force limits must hold for, the model switches
+    /// and the force model (as every question's `load`).
+    pub load: LoadSpec,
     /// What every optimization minimizes (default the paper's Σ F²).
     pub objective: Objective,
-    /// The force model of every layout's forces (default quasi-static, the paper's).
-    pub dynamics: crate::dynamics::Dynamics,
 }
 
 impl Default for StudyRequest {
@@ -74,11 +64,8 @@ impl Default for StudyRequest {
             limits: LimitsSpec::default(),
             no_buildable: false,
             catalogue: "built".into(),
-            wrench_box: None,
-            wrench_vertices: None,
-            wrench_frame: None,
+            load: LoadSpec::default(),
             objective: Objective::SumSquares,
-            dynamics: crate::dynamics::Dynamics::QuasiStatic,
         }
     }
 }
@@ -137,24 +124,16 @@ impl StudyRequest {
         if self.no_buildable {
             setup.buildable = None;
         }
-        setup.wrench_box = self.wrench()?;
+        setup.wrench_box = self.load.wrench_box()?;
         setup.options.problem.objective = self.objective;
-        setup.options.problem.statics.dynamics = self.dynamics;
+        setup.options.problem.load = self.load.load_or(setup.options.problem.load)?;
+        setup.options.problem.statics = self.load.statics();
         setup.catalogue = if self.catalogue.eq_ignore_ascii_case("none") {
             None
         } else {
             Some(catalogue_for(&self.catalogue, robot, "catalogue")?)
         };
         Ok(setup)
-    }
-
-    /// The wrench box asked for, checked (as a load's).
-    fn wrench(&self) -> Result<Option<crate::wrench::WrenchBox>> {
-        Ok(super::spec::wrench_set(
-            self.wrench_box,
-            self.wrench_vertices.clone(),
-            self.wrench_frame,
-        )?)
     }
 
     /// The robot the study is of.
@@ -210,7 +189,10 @@ impl Question for StudyRequest {
         }
         self.limits.margins()?;
         self.limits.tolerance()?;
-        self.wrench()?;
+        self.load.wrench_box()?;
+        if self.load.given() {
+            self.load.load_or(crate::statics::ExternalLoad::paper())?;
+        }
         Ok(())
     }
 

@@ -198,24 +198,14 @@ pub struct StudyArgs {
     /// file, or `none`.
     #[arg(long, default_value = "built", value_name = "built|FILE|none")]
     pub catalogue: String,
-    /// A wrench box around each exercise's load that every layout's force limits must hold
-    /// for: half-widths Fx,Fy,Fz (N), Tx,Ty,Tz (N·m) (see `pkm check --wrench-box`).
-    #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ", allow_hyphen_values = true)]
-    pub wrench_box: Option<String>,
-    /// The box's frame: platform (default) or fixed.
-    #[arg(long, value_name = "platform|fixed")]
-    pub wrench_frame: Option<String>,
-    /// Instead of a box, a polytope of wrenches from a TOML file (see `pkm check
-    /// --wrench-polytope`).
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["wrench_box", "wrench_frame"])]
-    pub wrench_polytope: Option<std::path::PathBuf>,
+    /// The load every exercise is optimized under (default the study file's load_N, else the
+    /// paper's), the wrench set every layout's force limits must hold for, the model switches
+    /// and the force model (as `pkm check`'s).
+    #[command(flatten)]
+    pub load: LoadArgs,
     /// What every optimization of the study minimizes (see `pkm optimize --objective`).
     #[arg(long, default_value = "sum-squares", value_parser = super::args::typed::<Objective>(&Objective::NAMES))]
     pub objective: Objective,
-    /// The force model of every layout's forces: quasi-static (default) or full (see
-    /// `pkm check --dynamics`).
-    #[arg(long, default_value = "quasi-static", value_name = "quasi-static|full")]
-    pub dynamics: String,
     /// Print results.json instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -223,12 +213,6 @@ pub struct StudyArgs {
 
 pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
     let limits = a.limits.spec()?;
-    let polytope = a
-        .wrench_polytope
-        .as_deref()
-        .map(pkm_core::wrench::WrenchBox::from_toml_file)
-        .transpose()
-        .map_err(|e| e.context("--wrench-polytope"))?;
     let request = StudyRequest {
         model: model.spec()?.robot_only(),
         file: a.file.clone(),
@@ -240,25 +224,8 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         limits,
         no_buildable: a.no_buildable,
         catalogue: a.catalogue.clone(),
-        wrench_box: a
-            .wrench_box
-            .as_deref()
-            .map(|s| parse_list::<6>(s, "--wrench-box"))
-            .transpose()?,
-        wrench_frame: match &polytope {
-            Some(p) => Some(p.frame),
-            None => a
-                .wrench_frame
-                .as_deref()
-                .map(|s| s.parse().map_err(|e: Error| e.context("--wrench-frame")))
-                .transpose()?,
-        },
-        wrench_vertices: polytope.map(|p| p.vertices),
+        load: a.load.spec()?,
         objective: a.objective,
-        dynamics: a
-            .dynamics
-            .parse()
-            .map_err(|e: Error| e.context("--dynamics"))?,
     };
     if super::args::print_request(&request)? {
         // Printing the request writes nothing: the directory is not made.

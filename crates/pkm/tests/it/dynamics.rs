@@ -340,7 +340,10 @@ fn the_study_runs_under_full_dynamics_and_records_it() {
     let request = pkm_core::request::StudyRequest {
         file: Some(file.clone()),
         no_buildable: true,
-        dynamics: Dynamics::Full,
+        load: pkm_core::request::LoadSpec {
+            dynamics: Some(Dynamics::Full),
+            ..Default::default()
+        },
         ..Default::default()
     };
     let answer = request.run(&RunContext::new()).unwrap();

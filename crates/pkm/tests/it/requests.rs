@@ -664,6 +664,42 @@ fn holes_plan_and_study_keep_the_joint_limits_given() {
         assert_eq!(r["model"]["joint_limits"], "lab", "{args:?}");
         assert!(r.get("robot").is_none(), "{args:?}");
     }
+    // The study's load is a load as every question's: given, it replaces the paper's for
+    // every exercise; the wrench set and the force model come with it.
+    let r = pkm_json(
+        &[
+            "study",
+            "--load",
+            "10,0,-20",
+            "--wrench-box",
+            "20,0,20,1,1,1",
+            "--dynamics",
+            "full",
+            "--print-request",
+        ],
+        0,
+    );
+    assert_eq!(r["load"]["force"], serde_json::json!([10.0, 0.0, -20.0]));
+    assert_eq!(r["load"]["dynamics"], "full");
+    let study: pkm_core::request::StudyRequest = serde_json::from_value(r).unwrap();
+    let robot = pkm_core::robot::Robot::upv_3ups_rpu();
+    let setup = study.setup(&robot).unwrap();
+    assert_eq!(setup.options.problem.load.force_n, [10.0, 0.0, -20.0]);
+    assert_eq!(
+        setup.options.problem.statics.dynamics,
+        pkm_core::dynamics::Dynamics::Full
+    );
+    assert_eq!(
+        setup.wrench_box.map(|b| b.half_widths),
+        Some([20.0, 0.0, 20.0, 1.0, 1.0, 1.0])
+    );
+    let paper = pkm_core::request::StudyRequest::default()
+        .setup(&robot)
+        .unwrap();
+    assert_eq!(
+        paper.options.problem.load,
+        pkm_core::statics::ExternalLoad::paper()
+    );
     let with_layout = pkm_core::request::from_json::<pkm_core::request::StudyRequest>(
         br#"{"model": {"geometry": "cf1"}}"#,
     )

@@ -434,7 +434,12 @@ fn the_study_holds_every_layout_to_the_box_and_records_it() {
         },
         no_buildable: true,
         catalogue: "built".into(),
-        wrench_box: Some([20.0, 0.0, 20.0, 1.0, 1.0, 1.0]),
+        load: LoadSpec {
+            wrench_set: Some(
+                WrenchBox::new([20.0, 0.0, 20.0, 1.0, 1.0, 1.0], WrenchFrame::Platform).unwrap(),
+            ),
+            ..LoadSpec::default()
+        },
         ..Default::default()
     };
     let answer = request.run(&RunContext::new()).unwrap();
