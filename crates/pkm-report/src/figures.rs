@@ -21,6 +21,72 @@ pub const PLOT_KINDS: [&str; 10] = [
     "det", "ots", "forces", "power", "lengths", "angles", "track", "layout", "map", "holes",
 ];
 
+/// What `pkm plot` draws (named as in [`PLOT_KINDS`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlotKind {
+    /// det Φx along the exercise.
+    Det,
+    /// The OTS angle along the exercise.
+    Ots,
+    /// The actuator forces.
+    Forces,
+    /// The actuators' power.
+    Power,
+    /// The actuator lengths against their strokes.
+    Lengths,
+    /// The joint angles against their limits.
+    Angles,
+    /// The platform tracked by forward kinematics against the reference.
+    Track,
+    /// The layout's top view (and side views at poses of the exercise).
+    Layout,
+    /// A singularity map over (xm, zm) at one orientation.
+    Map,
+    /// The robot's bored holes and hole configurations.
+    Holes,
+}
+
+impl PlotKind {
+    const ALL: [PlotKind; 10] = [
+        PlotKind::Det,
+        PlotKind::Ots,
+        PlotKind::Forces,
+        PlotKind::Power,
+        PlotKind::Lengths,
+        PlotKind::Angles,
+        PlotKind::Track,
+        PlotKind::Layout,
+        PlotKind::Map,
+        PlotKind::Holes,
+    ];
+
+    /// Its name (`det`, `ots` …).
+    pub fn name(self) -> &'static str {
+        PLOT_KINDS[self as usize]
+    }
+}
+
+impl std::fmt::Display for PlotKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for PlotKind {
+    type Err = pkm_core::Error;
+    fn from_str(s: &str) -> pkm_core::Result<PlotKind> {
+        PlotKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                pkm_core::Error::input(format!(
+                    "unknown plot kind '{s}' (one of {})",
+                    PLOT_KINDS.join(", ")
+                ))
+            })
+    }
+}
+
 /// One layout's dense check of one exercise: the evaluations at the samples and the verdict.
 #[derive(Debug, Clone)]
 pub struct Run {
@@ -531,6 +597,22 @@ pub fn hole_sheet_title(robot: &pkm_core::robot::Robot) -> String {
     }
 }
 
+/// The names of [`MapIndex`]'s values.
+pub const MAP_INDEXES: [&str; 2] = ["det", "ots"];
+
+impl std::str::FromStr for MapIndex {
+    type Err = pkm_core::Error;
+    fn from_str(s: &str) -> pkm_core::Result<MapIndex> {
+        match s {
+            "det" => Ok(MapIndex::Det),
+            "ots" => Ok(MapIndex::Ots),
+            _ => Err(pkm_core::Error::input(format!(
+                "unknown map index '{s}' (det or ots)"
+            ))),
+        }
+    }
+}
+
 /// Which index a singularity map shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MapIndex {
@@ -721,6 +803,26 @@ pub fn catalogue_holes(
 mod tests {
     use super::*;
     use crate::plot::Shape;
+
+    #[test]
+    fn plot_kinds_and_map_indexes_parse_by_their_names() {
+        for name in PLOT_KINDS {
+            let k: PlotKind = name.parse().unwrap();
+            assert_eq!(k.name(), name);
+            assert_eq!(k.to_string(), name);
+        }
+        let e = "bogus".parse::<PlotKind>().unwrap_err().to_string();
+        assert!(
+            e.contains("unknown plot kind 'bogus'") && e.contains("holes"),
+            "{e}"
+        );
+        assert_eq!("ots".parse::<MapIndex>().unwrap(), MapIndex::Ots);
+        assert_eq!(
+            MAP_INDEXES.map(|n| n.parse::<MapIndex>().unwrap()),
+            [MapIndex::Det, MapIndex::Ots]
+        );
+        assert!("det2".parse::<MapIndex>().is_err());
+    }
 
     fn labels(d: &Drawing) -> Vec<String> {
         d.shapes

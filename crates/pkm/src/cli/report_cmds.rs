@@ -9,7 +9,7 @@ use pkm_core::feasibility::Profile;
 use pkm_core::model::Model;
 use pkm_core::robot::Geometry;
 use pkm_core::trajectory::{Samples, Trajectory};
-use pkm_report::figures::{self, MapIndex, Run, PLOT_KINDS};
+use pkm_report::figures::{self, MapIndex, PlotKind, Run, MAP_INDEXES, PLOT_KINDS};
 use pkm_report::html;
 use pkm_report::plot::{self, Format};
 use pkm_report::sections::{check_run, exercises_report, start_mid_end};
@@ -40,8 +40,8 @@ pub fn parse_layout(robot: &pkm_core::robot::Robot, spec: &str) -> Result<(Geome
 #[derive(Debug, Args)]
 pub struct PlotArgs {
     /// What to draw: det, ots, forces, power, lengths, angles, track, layout, map, holes.
-    #[arg(value_parser = clap::builder::PossibleValuesParser::new(PLOT_KINDS))]
-    pub kind: String,
+    #[arg(value_parser = super::args::typed::<PlotKind>(&PLOT_KINDS))]
+    pub kind: PlotKind,
     #[command(flatten)]
     pub traj: TrajArgs,
     /// A second layout drawn beside the first (preset, geometry file, or the 11 numbers).
@@ -57,8 +57,8 @@ pub struct PlotArgs {
     #[command(flatten)]
     pub limits: LimitsArgs,
     /// For `map`: the index, det or ots.
-    #[arg(long, default_value = "det", value_parser = clap::builder::PossibleValuesParser::new(["det", "ots"]))]
-    pub index: String,
+    #[arg(long, default_value = "det", value_parser = super::args::typed::<MapIndex>(&MAP_INDEXES))]
+    pub index: MapIndex,
     /// For `map`: the platform orientation θ,ψ (rad); default the exercise's at mid-time.
     #[arg(long, allow_hyphen_values = true, value_name = "THETA,PSI")]
     pub orientation: Option<String>,
@@ -112,12 +112,12 @@ fn parse_times(spec: &str) -> Result<Vec<f64>> {
 /// The figure of `kind` as image bytes.
 #[allow(clippy::too_many_arguments)]
 fn render_kind(
-    kind: &str,
+    kind: PlotKind,
     traj: Option<&Trajectory>,
     samples: Option<&Samples>,
     layouts: &[Model],
     opts: &CheckOptions,
-    map: (&str, Option<(f64, f64)>, usize),
+    map: (MapIndex, Option<(f64, f64)>, usize),
     at: Option<&[f64]>,
     format: Format,
     size: (u32, Option<u32>),
@@ -133,7 +133,7 @@ fn render_kind(
         }
     };
     match kind {
-        "holes" => plot::render_sheet(
+        PlotKind::Holes => plot::render_sheet(
             &figures::hole_sheet_title(layouts[0].robot()),
             &figures::hole_configurations_of(layouts[0].robot()),
             3,
@@ -141,7 +141,7 @@ fn render_kind(
             w.max(900),
             h.max(900),
         ),
-        "layout" => {
+        PlotKind::Layout => {
             let geometries: Vec<(String, Geometry)> = layouts
                 .iter()
                 .map(|m| (m.label().to_string(), *m.geometry()))
@@ -171,7 +171,7 @@ fn render_kind(
                 },
             )
         }
-        "map" => {
+        PlotKind::Map => {
             if layouts.len() > 1 {
                 return Err(Error::input(
                     "--compare: `plot map` draws one layout's map; run it once per layout",
@@ -193,11 +193,7 @@ fn render_kind(
                 let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
                 (lo - 0.1, hi + 0.1)
             };
-            let idx = if index == "ots" {
-                MapIndex::Ots
-            } else {
-                MapIndex::Det
-            };
+            let idx = index;
             let m = figures::singularity_map(
                 &layouts[0],
                 idx,
@@ -209,7 +205,7 @@ fn render_kind(
             );
             plot::render_heatmap(&m, format, w, h)
         }
-        "track" => {
+        PlotKind::Track => {
             let (t, s) = need()?;
             let mut panels = Vec::new();
             for m in layouts {
@@ -230,9 +226,13 @@ fn render_kind(
             let rs = runs(t, s, layouts, opts)?;
             let name = t.name();
             match kind {
-                "det" => plot::render_line_plot(&figures::det_plot(name, &rs), format, w, h),
-                "ots" => plot::render_line_plot(&figures::ots_plot(name, &rs), format, w, h),
-                "forces" => plot::render_panels(
+                PlotKind::Det => {
+                    plot::render_line_plot(&figures::det_plot(name, &rs), format, w, h)
+                }
+                PlotKind::Ots => {
+                    plot::render_line_plot(&figures::ots_plot(name, &rs), format, w, h)
+                }
+                PlotKind::Forces => plot::render_panels(
                     &figures::panels_title(
                         name,
                         "actuator forces",
@@ -250,7 +250,7 @@ fn render_kind(
                     w,
                     h,
                 ),
-                "power" => plot::render_panels(
+                PlotKind::Power => plot::render_panels(
                     &figures::panels_title(
                         name,
                         "actuator power",
@@ -262,7 +262,7 @@ fn render_kind(
                     w,
                     h,
                 ),
-                "lengths" => plot::render_panels(
+                PlotKind::Lengths => plot::render_panels(
                     &format!("{name}: actuator lengths and strokes"),
                     &figures::length_panels(&rs, &opts.limits),
                     2,
@@ -270,7 +270,7 @@ fn render_kind(
                     w,
                     h,
                 ),
-                "angles" => plot::render_panels(
+                PlotKind::Angles => plot::render_panels(
                     &format!("{name}: joint angles"),
                     &figures::angle_panels(&rs, &opts.limits),
                     2,
@@ -278,7 +278,10 @@ fn render_kind(
                     w,
                     h,
                 ),
-                other => Err(Error::input(format!("unknown plot kind '{other}'"))),
+                // Drawn above, without the runs.
+                PlotKind::Holes | PlotKind::Layout | PlotKind::Map | PlotKind::Track => {
+                    Err(Error::input(format!("plot {kind}: drawn without runs")))
+                }
             }
         }
     }
@@ -336,12 +339,12 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
     let opts = check_options(model, &ls[0], &a.load, &a.limits, Profile::Paper)?;
     let at = a.at.as_deref().map(parse_times).transpose()?;
     let bytes = render_kind(
-        &a.kind,
+        a.kind,
         traj.as_ref(),
         samples.as_ref(),
         &ls,
         &opts,
-        (&a.index, orientation, a.grid),
+        (a.index, orientation, a.grid),
         at.as_deref(),
         format,
         (a.width, a.height),
