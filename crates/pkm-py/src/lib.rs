@@ -1590,15 +1590,64 @@ fn ask<'py>(
     json.call_method1("loads", (answer.to_string(),))
 }
 
-/// The keyword arguments as the request's JSON text.
+/// The keyword arguments as the request's JSON text; a number JSON cannot hold (NaN, an
+/// infinity, an integer past a double's range) is refused by its field's path first, as the
+/// JSON text would only say where in a text the caller never wrote.
 fn request_body(
     json: &Bound<'_, PyModule>,
     fields: Option<&Bound<'_, pyo3::types::PyDict>>,
 ) -> PyResult<String> {
     match fields {
-        Some(f) => json.call_method1("dumps", (f,))?.extract(),
+        Some(f) => {
+            if let Some((path, value)) = unreadable_number(f.as_any(), "")? {
+                return Err(PyValueError::new_err(format!(
+                    "{path}: {value} is not a finite number (a request's numbers are finite \
+                     doubles)"
+                )));
+            }
+            json.call_method1("dumps", (f,))?.extract()
+        }
         None => Ok("{}".into()),
     }
+}
+
+/// The path (`model.set.R`, `pose[2]`) and text of the first number in `v` that is not a
+/// finite double.
+fn unreadable_number(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<(String, String)>> {
+    use pyo3::types::{PyFloat, PyInt, PyList, PyTuple};
+    let join = |key: String| {
+        if path.is_empty() {
+            key
+        } else {
+            format!("{path}.{key}")
+        }
+    };
+    if let Ok(d) = v.cast::<PyDict>() {
+        for (k, x) in d.iter() {
+            if let Some(found) = unreadable_number(&x, &join(k.str()?.to_string()))? {
+                return Ok(Some(found));
+            }
+        }
+    } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        for (i, x) in v.try_iter()?.enumerate() {
+            if let Some(found) = unreadable_number(&x?, &format!("{path}[{i}]"))? {
+                return Ok(Some(found));
+            }
+        }
+    } else if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() {
+        let finite = v.extract::<f64>().is_ok_and(f64::is_finite);
+        if !finite {
+            let text = v.repr()?.to_string();
+            // A 400-digit integer is named by its size, not printed whole.
+            let text = if text.len() > 40 {
+                format!("an integer of {} digits", text.len())
+            } else {
+                text
+            };
+            return Ok(Some((path.to_string(), text)));
+        }
+    }
+    Ok(None)
 }
 
 /// A request's error with its field named by its path (`limits.tolerance`), as the server's

@@ -626,6 +626,18 @@ def test_ask_answers_what_the_cli_prints_and_names_a_bad_field_by_its_path():
     # The same request, the CLI's --print-request.
     printed = cli_json("check", "tr1", "--geometry", "cf1", "--print-request")
     assert pkm.request("check", **printed) == printed
+    # A number JSON cannot hold is named by its path, not by a column of a text never written.
+    with pytest.raises(ValueError, match=r"^model\.set\.R: nan is not a finite number"):
+        pkm.ask("check", exercise={"name": "tr1"}, model={"set": {"R": float("nan")}})
+    with pytest.raises(ValueError, match=r"^load\.force\[0\]: inf is not a finite number"):
+        pkm.request("check", exercise={"name": "tr1"}, load={"force": [float("inf"), 0, 0]})
+    with pytest.raises(ValueError, match=r"^pose\[2\]: an integer of 401 digits"):
+        pkm.ask("pose", pose=[0, 0.7, 10**400, 0])
+    # The typed forms of the model: joint limits in degrees and layout changes in m and rad.
+    typed = pkm.ask("check", exercise={"name": "tr1"},
+                    model={"joint_limits": [40, 40, 40, 80], "set": {"R": 0.3}})
+    text = cli_json("check", "tr1", "--joint-limits", "40,40,40,80", "--set", "R=0.3", "--json")
+    assert without_times(typed) == without_times(text)
 
 
 def test_ctrl_c_stops_its_own_call_and_not_another_threads(robot):

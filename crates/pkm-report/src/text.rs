@@ -54,11 +54,17 @@ fn inertia_lines(s: &mut String, i: &pkm_core::check::InertiaSummary) {
 /// The check as people read it (`pkm check`).
 pub fn check_text(r: &CheckReport) -> String {
     let mut s = String::new();
-    let verdict = if r.feasible {
-        "FEASIBLE".to_string()
-    } else {
-        let names: Vec<&str> = r.difficulties.iter().map(|d| d.as_str()).collect();
-        format!("INFEASIBLE: {}", names.join(", "))
+    // The gate's verdict, as the JSON's and the page's: a usable layout the lab's criterion
+    // flags near singular is NEAR SINGULAR, not FEASIBLE.
+    use pkm_core::request::CheckVerdict;
+    let verdict = match CheckVerdict::of(r) {
+        CheckVerdict::Feasible => "FEASIBLE".to_string(),
+        CheckVerdict::NearSingular => "NEAR SINGULAR (usable; see the stretches below)".to_string(),
+        CheckVerdict::NotUsable => "NOT USABLE (a build within the tolerance fails)".to_string(),
+        CheckVerdict::Infeasible => {
+            let names: Vec<&str> = r.difficulties.iter().map(|d| d.as_str()).collect();
+            format!("INFEASIBLE: {}", names.join(", "))
+        }
     };
     let _ = writeln!(
         s,

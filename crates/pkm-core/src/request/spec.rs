@@ -2,7 +2,7 @@
 //! load, which limits. Each resolves itself against the library and reports a fault as a
 //! [`RequestError`] naming its field.
 
-use crate::error::{RequestError, Result};
+use crate::error::{Error, RequestError, Result};
 use crate::feasibility::{Limits, Margins, Profile, Tolerance};
 use crate::model::Model;
 use crate::robot::{Geometry, JointLimitsChoice, LayoutChanges, Robot};
@@ -182,11 +182,13 @@ impl ModelSpec {
                 p.to_ascii_lowercase(),
             ),
             Some(LayoutSource::File(f)) => {
-                let text = crate::files::read_text(f)?;
+                let named = |e| in_field_of("model.geometry_file", e);
+                let text = crate::files::read_text(f).map_err(named)?;
                 (
                     Geometry::from_toml_str_with(&text, &f.display().to_string(), &|n| {
                         robot.layout(n)
-                    })?,
+                    })
+                    .map_err(named)?,
                     // The file's stem names the layout (`opt7.toml` → `opt7`).
                     f.file_stem()
                         .and_then(|s| s.to_str())
@@ -291,6 +293,30 @@ pub enum ExerciseSource {
     Prescription(Box<crate::exercise::Prescription>),
 }
 
+impl ExerciseSource {
+    /// The request field that gives it (`exercise.name`, `exercise.cart` …).
+    pub fn field(&self) -> &'static str {
+        match self {
+            ExerciseSource::Named(_) => "exercise.name",
+            ExerciseSource::Cart(_) => "exercise.cart",
+            ExerciseSource::Qinde(_) => "exercise.qinde",
+            ExerciseSource::LabDir(_) => "exercise.lab_dir",
+            ExerciseSource::Inline(_) => "exercise.inline",
+            ExerciseSource::Prescription(_) => "exercise.prescription",
+        }
+    }
+}
+
+/// `error` as a fault of `field`: a file or value error named by the field that gave it, a
+/// request error (already named) kept, a path the confinement refused named `field`.
+fn in_field_of(field: &str, error: Error) -> Error {
+    match error {
+        Error::Request(_) => error.in_field(field),
+        Error::Interrupted => error,
+        other => RequestError::from_error(field, "", &other).into(),
+    }
+}
+
 /// The JSON form of [`ExerciseSpec`]: one key per source, at most one given.
 #[derive(Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -361,15 +387,15 @@ impl From<ExerciseSpec> for ExerciseSpecJson {
     }
 }
 
-/// The one exercise source of those given (more than one refused, as `exercise`).
+/// The one exercise source of those given (more than one refused, naming the second).
 pub fn one_source<const N: usize>(
     given: [Option<ExerciseSource>; N],
 ) -> std::result::Result<Option<ExerciseSource>, RequestError> {
     let mut given = given.into_iter().flatten();
     let first = given.next();
-    if given.next().is_some() {
+    if let Some(second) = given.next() {
         return Err(RequestError::new(
-            "exercise",
+            second.field(),
             "",
             "give only one of: an exercise name, a lab pose file, a lab length file, a lab \
              folder, a trajectory or a prescription",
@@ -450,11 +476,11 @@ impl ExerciseSpec {
                 .into());
             }
             let (t, report) = read_triplet(d, Some(model.robot()), Some(model))
-                .map_err(|e| e.context(d.display()))?;
+                .map_err(|e| in_field_of(source.field(), e.context(d.display())))?;
             notes.push(report.summary());
             t
         } else {
-            Self::read_source(source, model)?
+            Self::read_source(source, model).map_err(|e| in_field_of(source.field(), e))?
         };
         let trajectory = match &self.force_file {
             None => traj,

@@ -570,9 +570,9 @@ impl Robot {
             JointLimitsChoice::Paper => self.joint_limits.paper_deg,
             JointLimitsChoice::Lab => self.joint_limits.lab_deg,
             JointLimitsChoice::Degrees(v) => {
-                // No joint of this robot moves only a few degrees: four numbers under π are
-                // radians typed for degrees (0.785 is 45°, not 0.785°).
-                if v.iter().all(|a| a.abs() <= std::f64::consts::PI) {
+                // No joint of this robot moves only a few degrees: four positive numbers under
+                // π are radians typed for degrees (0.785 is 45°, not 0.785°).
+                if v.iter().all(|a| *a > 0.0 && *a <= std::f64::consts::PI) {
                     return Err(Error::input(format!(
                         "joint limits: {} look like radians ({} in degrees); the limits are in \
                          degrees",
@@ -729,6 +729,11 @@ mod tests {
         assert!(Robot::upv_3ups_rpu()
             .with_joint_limits(&JointLimitsChoice::Degrees([40.0, 40.0, 40.0, 200.0]))
             .is_err());
+        // Zeros are out of range, not radians.
+        let e = Robot::upv_3ups_rpu()
+            .with_joint_limits(&JointLimitsChoice::Degrees([0.0; 4]))
+            .unwrap_err();
+        assert!(e.to_string().contains("must be in (0, 180] deg"), "{e}");
         // JSON: a name, four numbers, or the command line's text; written back typed.
         let j = |s: &str| serde_json::from_str::<JointLimitsChoice>(s);
         assert_eq!(j(r#""LAB""#).unwrap(), JointLimitsChoice::Lab);

@@ -143,6 +143,9 @@ impl<T: Scalar> Geometry<T> {
     }
 }
 
+/// The smallest anchor radius a layout may have (m).
+pub const MIN_RADIUS_M: f64 = 1e-3;
+
 impl Geometry<f64> {
     /// A hole configuration by name (`cf0`..`cf8`, `original` = `cf0`), case-insensitive.
     pub fn preset(name: &str) -> Result<Geometry> {
@@ -216,23 +219,30 @@ impl Geometry<f64> {
             }
             if !angle && v.abs() > 10.0 {
                 return Err(Error::input(format!(
-                    "geometry {name}: {v} m is not plausible for this robot (|{name}| ≤ 10 m)"
+                    "geometry {name}: {} m is not plausible for this robot (|{name}| ≤ 10 m)",
+                    crate::text::number(*v)
                 )));
             }
         }
+        // A radius near zero puts a limb's anchor on the axis: Φx is singular everywhere and
+        // the forces undefined at every sample.
         for (i, r) in self.base_radius.iter().enumerate() {
-            if *r <= 0.0 {
+            if *r < MIN_RADIUS_M {
                 return Err(Error::input(format!(
-                    "geometry R{}: base radius must be positive, got {r} m",
-                    i + 1
+                    "geometry R{}: base radius must be at least {} mm, got {} m",
+                    i + 1,
+                    MIN_RADIUS_M * 1e3,
+                    crate::text::number(*r)
                 )));
             }
         }
         for (i, r) in self.platform_radius.iter().enumerate() {
-            if *r <= 0.0 {
+            if *r < MIN_RADIUS_M {
                 return Err(Error::input(format!(
-                    "geometry r{}: platform radius must be positive, got {r} m",
-                    i + 1
+                    "geometry r{}: platform radius must be at least {} mm, got {} m",
+                    i + 1,
+                    MIN_RADIUS_M * 1e3,
+                    crate::text::number(*r)
                 )));
             }
         }

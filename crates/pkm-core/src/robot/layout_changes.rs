@@ -8,7 +8,8 @@ use std::collections::BTreeMap;
 use std::str::FromStr;
 
 /// Named changes to a layout, in the order they apply: each a name (the 11 `R1`..`alpha3` or the
-/// paper's 7 `R`, `Rm`, `ds`, `betaFD`, `betaFI`, `betaMD`, `betaMI`; `β`, `_` and `-` accepted)
+/// paper's 7 `R`, `Rm`, `ds`, `betaFD`, `betaFI`, `betaMD`, `betaMI`; `β`, `α`, `_` and `-`
+/// accepted)
 /// and its value in m or rad. A group (`R`: R1..R3, `Rm`: r1..r3) may be refined by one of its
 /// limbs after it (`Rm=0.2,r2=0.25`); any other second setting of a number is refused, so no
 /// value wins silently.
@@ -57,7 +58,7 @@ impl From<LayoutChanges> for ChangesJson {
 /// `name` without separators, and its indices among the 11 numbers (more than one: a group).
 fn touched_by(name: &str) -> Result<Vec<usize>> {
     // Separators go before the case is looked at: `r_1` is r1 (platform), `R_1` is R1.
-    let stripped = name.trim().replace('β', "beta").replace(['_', '-'], "");
+    let stripped = (name.trim().replace('β', "beta").replace('α', "alpha")).replace(['_', '-'], "");
     let key = stripped.to_ascii_lowercase();
     Ok(match key.as_str() {
         "r1" if stripped == "r1" => vec![6],
@@ -180,8 +181,9 @@ impl std::fmt::Display for LayoutChanges {
             .iter()
             .map(|(n, v)| match touched_by(n) {
                 Ok(t) if t.iter().all(|i| is_angle(*i)) => {
-                    // Nine decimals: 60° read as radians and back prints 60, not 59.99…
-                    let deg = (v.to_degrees() * 1e9).round() / 1e9;
+                    // Four decimals of a degree: 60° read as radians and back prints 60, not
+                    // 59.99…, and 1 rad prints 57.2958.
+                    let deg = (v.to_degrees() * 1e4).round() / 1e4;
                     format!("{n}={}deg", crate::text::number(deg))
                 }
                 _ => format!("{n}={}", crate::text::number(*v)),
@@ -244,6 +246,12 @@ mod tests {
         assert!(e("r2=0.25, Rm=0.2").contains("sets r2 again"));
         assert!(e("foo=1").contains("foo"));
         assert!(e("R=1deg").contains("angles only"));
+        // α as β: the names the help gives.
+        let a: LayoutChanges = "α2=1.2,β3=0.5".parse().unwrap();
+        let mut g = Geometry::preset("cf1").unwrap();
+        g.apply_changes(&a);
+        assert_eq!((g.alpha2, g.beta3), (1.2, 0.5));
+        assert_eq!(a.to_string(), "α2=68.7549deg,β3=28.6479deg");
         assert!(e("R=,").contains("empty assignment") || e("R=,").contains("not a number"));
         let j = serde_json::from_str::<LayoutChanges>(r#"{"R": 0.3, "Rx": 1}"#)
             .unwrap_err()

@@ -56,15 +56,15 @@ pub struct PlotArgs {
     pub load: LoadArgs,
     #[command(flatten)]
     pub limits: LimitsArgs,
-    /// For `map`: the index, det or ots.
-    #[arg(long, default_value = "det", value_parser = super::args::typed::<MapIndex>(&MAP_INDEXES))]
-    pub index: MapIndex,
+    /// For `map`: the index, det (default) or ots.
+    #[arg(long, value_parser = super::args::typed::<MapIndex>(&MAP_INDEXES))]
+    pub index: Option<MapIndex>,
     /// For `map`: the platform orientation θ,ψ (rad); default the exercise's at mid-time.
     #[arg(long, allow_hyphen_values = true, value_name = "THETA,PSI")]
     pub orientation: Option<String>,
-    /// For `map`: grid points per axis.
-    #[arg(long, default_value_t = 80)]
-    pub grid: usize,
+    /// For `map`: grid points per axis (default 80).
+    #[arg(long)]
+    pub grid: Option<usize>,
     /// For `layout`: times (s) of the poses in the side view; default start, middle and end.
     #[arg(long, value_name = "T1,T2,...")]
     pub at: Option<String>,
@@ -297,11 +297,39 @@ fn layouts(model: &ModelArgs, compare: &Option<String>) -> Result<Vec<Model>> {
     Ok(v)
 }
 
-pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
-    if !(2..=400).contains(&a.grid) {
+/// Refuse the options a plot kind does not draw from (they would be silently ignored).
+fn refuse_unread(model: &ModelArgs, a: &PlotArgs) -> Result<()> {
+    let only = [
+        ("--index", a.index.is_some(), PlotKind::Map),
+        ("--orientation", a.orientation.is_some(), PlotKind::Map),
+        ("--grid", a.grid.is_some(), PlotKind::Map),
+        ("--at", a.at.is_some(), PlotKind::Layout),
+    ];
+    if let Some((flag, _, kind)) = only.iter().find(|(_, given, k)| *given && *k != a.kind) {
         return Err(Error::input(format!(
-            "--grid: between 2 and 400 points per axis, got {}",
-            a.grid
+            "{flag} is used by `pkm plot {kind}` only, not by `pkm plot {}`",
+            a.kind
+        )));
+    }
+    if a.kind == PlotKind::Holes {
+        // The sheet draws the robot's bored holes and its configurations, nothing else.
+        super::args::refuse_layout_options(model, "plot holes")?;
+        if a.traj.given() || a.compare.is_some() || model.joint_limits.is_some() {
+            return Err(Error::input(
+                "`pkm plot holes` draws the robot's bored holes and hole configurations: an \
+                 exercise, --compare and --joint-limits are not used",
+            ));
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
+    refuse_unread(model, a)?;
+    let grid = a.grid.unwrap_or(80);
+    if !(2..=400).contains(&grid) {
+        return Err(Error::input(format!(
+            "--grid: between 2 and 400 points per axis, got {grid}"
         )));
     }
     let format = Format::from_path(&a.out)?;
@@ -344,7 +372,7 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
         samples.as_ref(),
         &ls,
         &opts,
-        (a.index, orientation, a.grid),
+        (a.index.unwrap_or(MapIndex::Det), orientation, grid),
         at.as_deref(),
         format,
         (a.width, a.height),

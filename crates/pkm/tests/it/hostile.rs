@@ -166,6 +166,36 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
             vec!["plot", "map", "tr1", "--grid", "0", "--out", "/tmp/x.svg"],
             "--grid",
         ),
+        // A radius near zero would be singular everywhere, its forces undefined at every sample.
+        (
+            vec!["check", "tr1", "--set", "Rm=1e-300"],
+            "geometry r1: platform radius must be at least 1 mm, got 1e-300 m",
+        ),
+        // An option the kind does not draw from is refused, not ignored.
+        (
+            vec![
+                "plot",
+                "det",
+                "tr1",
+                "--index",
+                "ots",
+                "--out",
+                "/tmp/x.svg",
+            ],
+            "--index is used by `pkm plot map` only, not by `pkm plot det`",
+        ),
+        (
+            vec!["plot", "forces", "tr1", "--at", "1", "--out", "/tmp/x.svg"],
+            "--at is used by `pkm plot layout` only",
+        ),
+        (
+            vec!["plot", "holes", "tr1", "--out", "/tmp/x.svg"],
+            "an exercise, --compare and --joint-limits are not used",
+        ),
+        (
+            vec!["plot", "holes", "--set", "R=0.3", "--out", "/tmp/x.svg"],
+            "--set is not used by `pkm plot holes`",
+        ),
         (
             vec![
                 "plot",

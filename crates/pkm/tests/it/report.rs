@@ -67,9 +67,13 @@ fn every_plot_kind_renders_an_svg_with_title_and_axes() {
     ];
     for (kind, title, labels) in cases {
         let out = dir.join(format!("{kind}.svg"));
-        // A map is of one layout (it refuses --compare); the other kinds draw both.
-        let mut args = vec!["plot", kind, "tr1-experiment", "--geometry", "cf0"];
-        if kind != "map" {
+        // A map is of one layout (it refuses --compare); the holes' sheet draws the robot's
+        // configurations alone (it refuses an exercise and layouts); the others draw both.
+        let mut args = vec!["plot", kind];
+        if kind != "holes" {
+            args.extend(["tr1-experiment", "--geometry", "cf0"]);
+        }
+        if kind != "map" && kind != "holes" {
             args.extend(["--compare", "cf1"]);
         }
         args.extend(["--out", out.to_str().unwrap()]);

@@ -913,7 +913,8 @@ fn paths_outside_the_root_are_refused_without_a_byte_of_the_file() {
     ] {
         let ((code, e), took) = check(name);
         assert_eq!(code, 400, "{name}: {e}");
-        assert_eq!(e["field"], "exercise", "{name}: {e}");
+        // Named by the field that gave the path.
+        assert_eq!(e["field"], "exercise.name", "{name}: {e}");
         let text = e.to_string();
         assert!(text.contains(why), "{name}: {e}");
         assert!(
