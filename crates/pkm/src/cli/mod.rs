@@ -162,6 +162,14 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
+    if let Some(flag) = global_given_twice(&args) {
+        eprintln!(
+            "pkm: error: {flag} is given twice (before the command and after it, where the later \
+             would win unseen): give it once"
+        );
+        return 2;
+    }
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
@@ -177,6 +185,28 @@ where
             e.exit_code()
         }
     }
+}
+
+/// The first global option (`--robot`, `--geometry`, `--set` …) given more than once: clap
+/// takes an option given both before the command and after it silently, keeping the later.
+fn global_given_twice(args: &[std::ffi::OsString]) -> Option<String> {
+    use clap::CommandFactory;
+    let command = Cli::command();
+    let globals = command
+        .get_arguments()
+        .filter(|a| a.is_global_set())
+        .filter_map(|a| a.get_long());
+    for long in globals {
+        let (flag, with_value) = (format!("--{long}"), format!("--{long}="));
+        let given = (args.iter().skip(1))
+            .map(|a| a.to_string_lossy())
+            .filter(|a| *a == flag || a.starts_with(&with_value))
+            .count();
+        if given > 1 {
+            return Some(flag);
+        }
+    }
+    None
 }
 
 /// An error for the command line: a request's field shown as the flag that sets it.

@@ -171,6 +171,16 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
             vec!["check", "tr1", "--set", "Rm=1e-300"],
             "geometry r1: platform radius must be at least 1 mm, got 1e-300 m",
         ),
+        // A global option given before the command and again after it: refused, not the later
+        // kept unseen.
+        (
+            vec!["--set", "R=0.3", "check", "tr1", "--set", "R1=0.2"],
+            "--set is given twice",
+        ),
+        (
+            vec!["--geometry", "cf0", "check", "tr1", "--geometry=cf2"],
+            "--geometry is given twice",
+        ),
         // An option the kind does not draw from is refused, not ignored.
         (
             vec![
