@@ -456,32 +456,9 @@ impl ExerciseSpec {
             )
             .into());
         };
-        // A name that is a folder (and not a built-in's name) is a lab folder.
-        let folder = match source {
-            ExerciseSource::LabDir(d) => Some(d.as_path()),
-            ExerciseSource::Named(n) => Some(std::path::Path::new(n)).filter(|p| {
-                crate::files::is_dir(p)
-                    && !crate::trajectory::builtin_names()
-                        .contains(&p.to_string_lossy().to_ascii_lowercase().as_str())
-            }),
-            _ => None,
-        };
-        let traj = if let Some(d) = folder {
-            if self.force_file.is_some() {
-                return Err(RequestError::new(
-                    "exercise.force_file",
-                    d.display(),
-                    "a lab folder brings its own force file",
-                )
-                .into());
-            }
-            let (t, report) = read_triplet(d, Some(model.robot()), Some(model))
-                .map_err(|e| in_field_of(source.field(), e.context(d.display())))?;
-            notes.push(report.summary());
-            t
-        } else {
-            Self::read_source(source, model).map_err(|e| in_field_of(source.field(), e))?
-        };
+        let traj = self
+            .read_source(source, model, &mut notes)
+            .map_err(|e| in_field_of(source.field(), e))?;
         let trajectory = match &self.force_file {
             None => traj,
             Some(f) => {
@@ -494,9 +471,44 @@ impl ExerciseSpec {
         Ok(ResolvedExercise { trajectory, notes })
     }
 
-    /// The trajectory of a source that is not a lab folder.
-    fn read_source(source: &ExerciseSource, model: &Model) -> Result<Trajectory> {
+    /// A lab folder's exercise (its force file included), with what was noticed reading it.
+    fn read_folder(
+        &self,
+        d: &std::path::Path,
+        model: &Model,
+        notes: &mut Vec<String>,
+    ) -> Result<Trajectory> {
+        if self.force_file.is_some() {
+            return Err(RequestError::new(
+                "exercise.force_file",
+                d.display(),
+                "a lab folder brings its own force file",
+            )
+            .into());
+        }
+        let (t, report) = read_triplet(d, Some(model.robot()), Some(model))
+            .map_err(|e| e.context(d.display()))?;
+        notes.push(report.summary());
+        Ok(t)
+    }
+
+    /// The trajectory of `source`; a name that is a folder (and not a built-in's name) is a lab
+    /// folder.
+    fn read_source(
+        &self,
+        source: &ExerciseSource,
+        model: &Model,
+        notes: &mut Vec<String>,
+    ) -> Result<Trajectory> {
+        let is_folder = |n: &str| {
+            crate::files::is_dir(std::path::Path::new(n))
+                && !crate::trajectory::builtin_names().contains(&n.to_ascii_lowercase().as_str())
+        };
         match source {
+            ExerciseSource::LabDir(d) => self.read_folder(d, model, notes),
+            ExerciseSource::Named(n) if is_folder(n) => {
+                self.read_folder(std::path::Path::new(n), model, notes)
+            }
             ExerciseSource::Named(t) => match crate::exercise::robot_exercise(model.robot(), t)? {
                 Some(made) => Ok(made),
                 None => Trajectory::resolve(t).map_err(|e| {
@@ -527,10 +539,6 @@ impl ExerciseSpec {
                 .and_then(|e| e.trajectory())
                 .map_err(|e| RequestError::from_error("exercise.prescription", "", &e).into()),
             ExerciseSource::Inline(t) => Ok((**t).clone()),
-            // Read with its notes by the caller; here for completeness.
-            ExerciseSource::LabDir(d) => read_triplet(d, Some(model.robot()), Some(model))
-                .map(|(t, _)| t)
-                .map_err(|e| e.context(d.display())),
         }
     }
 }
