@@ -56,7 +56,7 @@ fn all_layouts(c: &Catalogue) -> Vec<[usize; 7]> {
 fn brute_force(c: &Catalogue, exercise: &str, opts: &HoleOptions) -> Vec<([usize; 7], f64)> {
     let robot = Arc::new(Robot::upv_3ups_rpu());
     let traj = builtin(exercise).unwrap();
-    let samples = dense(&traj, opts.dt).unwrap();
+    let samples = opts.grid.sample(&traj).unwrap();
     let via = via_points(&traj, opts.via).unwrap();
     let problem = DesignProblem::new(
         robot.clone(),

@@ -821,513 +821,297 @@ fn evaluate<'py>(
     Ok(d)
 }
 
-/// `pkm check`: can this layout run this exercise? `to_dict()` is `pkm check --json`;
-/// `progress(n)` is called after each block of 1,024 samples, then each build within the
-/// tolerance.
-#[pyfunction]
-#[pyo3(signature = (robot, geometry, exercise, *, dt = 0.01, profile = None, stroke_margin_mm = None,
-    angle_margin_deg = None, min_ots_deg = None, min_abs_det = None, max_force_n = None,
-    capacity = false, tolerance = None, builds = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None,
-    progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn check(
-    py: Python<'_>,
-    robot: &Robot,
-    geometry: &Geometry,
-    exercise: Exercise,
-    dt: f64,
-    profile: Option<String>,
-    stroke_margin_mm: Option<f64>,
-    angle_margin_deg: Option<f64>,
-    min_ots_deg: Option<f64>,
-    min_abs_det: Option<f64>,
-    max_force_n: Option<f64>,
-    capacity: bool,
-    tolerance: Option<(f64, f64)>,
-    builds: Option<usize>,
-    load: Option<[f64; 3]>,
-    payload: bool,
-    no_friction: bool,
-    wrench_box: Option<[f64; 6]>,
-    wrench_frame: Option<String>,
-    wrench_polytope: Option<std::path::PathBuf>,
-    dynamics: Option<String>,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<PkmResult> {
-    let request = CheckRequest {
-        model: model_spec(robot, geometry),
-        exercise: exercise.spec(),
-        sampling: SamplingSpec {
-            dt: Some(dt),
-            ..SamplingSpec::default()
-        },
-        load: load_spec(
-            load,
-            payload,
-            no_friction,
-            wrench_box,
-            wrench_frame,
-            wrench_polytope,
-            dynamics,
-        )?,
-        limits: LimitsKw {
-            profile,
-            stroke_margin_mm,
-            angle_margin_deg,
-            min_ots_deg,
-            min_abs_det,
-            max_force_n,
-            tolerance,
-            capacity,
-        }
-        .spec()?,
-        builds,
-        series: None,
-    };
-    ok(request.validate())?;
-    let watch = Watch::new(callable(py, progress)?);
-    let answer = run_released(py, &watch, || {
-        request.run(&RunContext::new().on_progress(&|_| watch.step()))
-    })?;
-    let usable = answer.usable;
-    PkmResult::of("check", &answer, usable)
-}
-
-/// `pkm optimize`: the layout of least Σ F² for an exercise, with every option of the command
-/// (the search's `bounds`, `polish`, `screen_evals`, `hops`, `angle_corners`, `dense_rounds`
-/// too). `to_dict()` is `pkm optimize --json`; `progress(n)` is called after each start, up to
-/// every start the search solves (angle corners included).
-#[pyfunction]
-#[pyo3(signature = (robot, exercise, *, vars = 7, fixed_mobile = None, via = 11, starts = 160,
-    seed = 1, seeds = 1, paper = false, solver = "slsqp", max_evals = 400, start = None,
-    profile = None, stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None,
-    min_abs_det = None, max_force_n = None, capacity = false, tolerance = None, certify = false,
-    load = None,
-    payload = false, no_friction = false, wrench_box = None, wrench_frame = None,
-    wrench_polytope = None, dynamics = None, objective = "sum-squares", bounds = None,
-    polish = None, screen_evals = None, hops = None, angle_corners = None, dense_rounds = 8,
-    progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn optimize(
-    py: Python<'_>,
-    robot: &Robot,
-    exercise: Exercise,
-    vars: usize,
-    fixed_mobile: Option<[f64; 3]>,
-    via: usize,
-    starts: usize,
-    seed: u32,
-    seeds: usize,
-    paper: bool,
-    solver: &str,
-    max_evals: usize,
-    start: Option<Geometry>,
-    profile: Option<String>,
-    stroke_margin_mm: Option<f64>,
-    angle_margin_deg: Option<f64>,
-    min_ots_deg: Option<f64>,
-    min_abs_det: Option<f64>,
-    max_force_n: Option<f64>,
-    capacity: bool,
-    tolerance: Option<(f64, f64)>,
-    certify: bool,
-    load: Option<[f64; 3]>,
-    payload: bool,
-    no_friction: bool,
-    wrench_box: Option<[f64; 6]>,
-    wrench_frame: Option<String>,
-    wrench_polytope: Option<std::path::PathBuf>,
-    dynamics: Option<String>,
-    objective: &str,
-    bounds: Option<Vec<[f64; 2]>>,
-    polish: Option<usize>,
-    screen_evals: Option<usize>,
-    hops: Option<usize>,
-    angle_corners: Option<usize>,
-    dense_rounds: usize,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<PkmResult> {
-    // Every field given (no `..default()`): a field added to the request does not compile until
-    // it is a keyword here.
-    let request = OptimizeRequest {
-        model: ModelSpec {
-            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-            layout: start.as_ref().map(|g| LayoutSource::Values(g.inner)),
-            label: start.as_ref().map(|g| g.label.clone()),
-            ..ModelSpec::default()
-        },
-        exercise: exercise.spec(),
-        load: load_spec(
-            load,
-            payload,
-            no_friction,
-            wrench_box,
-            wrench_frame,
-            wrench_polytope,
-            dynamics,
-        )?,
-        limits: LimitsKw {
-            profile,
-            stroke_margin_mm,
-            angle_margin_deg,
-            min_ots_deg,
-            min_abs_det,
-            max_force_n,
-            tolerance,
-            capacity,
-        }
-        .spec()?,
-        vars,
-        fixed_mobile,
-        via,
-        starts,
-        seed,
-        seeds,
-        paper,
-        solver: ok(solver.parse::<SolverKind>())?,
-        max_evals,
-        bounds,
-        polish,
-        screen_evals,
-        hops,
-        angle_corners,
-        dense_rounds,
-        certify,
-        objective: ok(objective.parse())?,
-    };
-    ok(request.validate())?;
-    let watch = Watch::new(callable(py, progress)?);
-    let outcome = run_released(py, &watch, || {
-        request.run(&RunContext::new().on_progress(&|_| watch.step()))
-    })?;
-    let usable = outcome.usable();
-    PkmResult::of("optimize", &outcome, usable)
-}
-
-/// `pkm study`: the paper's two-stage study over Tr1-Tr8 (or a study file's exercises).
-/// `to_dict()` is `results.json`; `progress(n)` is called after each start.
-#[pyfunction]
-#[pyo3(signature = (robot = None, *, file = None, mobile = "median", starts = None, seed = None,
-    via = None, solver = "slsqp", profile = None, stroke_margin_mm = None, angle_margin_deg = None,
-    min_ots_deg = None, min_abs_det = None, max_force_n = None, capacity = false,
-    tolerance = None, no_buildable = false, catalogue = "built", wrench_box = None,
-    wrench_frame = None, wrench_polytope = None, dynamics = None, objective = "sum-squares", progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn study(
-    py: Python<'_>,
-    robot: Option<Robot>,
-    file: Option<std::path::PathBuf>,
-    mobile: &str,
-    starts: Option<usize>,
-    seed: Option<u32>,
-    via: Option<usize>,
-    solver: &str,
-    profile: Option<String>,
-    stroke_margin_mm: Option<f64>,
-    angle_margin_deg: Option<f64>,
-    min_ots_deg: Option<f64>,
-    min_abs_det: Option<f64>,
-    max_force_n: Option<f64>,
-    capacity: bool,
-    tolerance: Option<(f64, f64)>,
-    no_buildable: bool,
-    catalogue: &str,
-    wrench_box: Option<[f64; 6]>,
-    wrench_frame: Option<String>,
-    wrench_polytope: Option<std::path::PathBuf>,
-    dynamics: Option<String>,
-    objective: &str,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<PkmResult> {
-    let load = load_spec(
-        None,
-        false,
-        false,
-        wrench_box,
-        wrench_frame,
-        wrench_polytope,
-        dynamics,
-    )?;
-    let robot = match robot {
-        Some(r) => r,
-        None => Robot::preset("upv-3ups-rpu")?,
-    };
-    let request = StudyRequest {
-        model: ModelSpec {
-            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-            ..ModelSpec::default()
-        },
-        file,
-        mobile: ok(mobile.parse())?,
-        starts,
-        seed,
-        via,
-        solver: ok(solver.parse())?,
-        limits: LimitsKw {
-            profile,
-            stroke_margin_mm,
-            angle_margin_deg,
-            min_ots_deg,
-            min_abs_det,
-            max_force_n,
-            tolerance,
-            capacity,
-        }
-        .spec()?,
-        no_buildable,
-        catalogue: catalogue.to_string(),
-        load,
-        objective: ok(objective.parse())?,
-    };
-    let setup = ok(request.setup(&robot.inner))?;
-    let watch = Watch::new(callable(py, progress)?);
-    let answer = run_released(py, &watch, || {
-        StudyRequest::run_setup(&robot.inner, &setup, &|p| {
-            if p.done > 0 {
-                watch.step()
+/// A question's Python function: its positional arguments and own keywords, then the keywords
+/// every question of its kind shares, written here once — the limits' (named as the CLI's
+/// options), the load's and, with `grid(...)`, the dense grid's — and the progress callback.
+/// The body gets the limits and the load as request parts, the grid as a [`SamplingSpec`].
+macro_rules! question_fn {
+    (
+        $(#[$meta:meta])*
+        fn $name:ident($($pos:ident: $pty:ty $(= $pdef:tt)?),* $(,)?)
+        keywords($($kw:ident: $kty:ty = $kdef:tt),* $(,)?)
+        $(grid($dt:ident, $samples:ident => $sampling:ident))?
+        |$py:ident, $limits:ident, $load:ident, $progress:ident| $body:block
+    ) => {
+        $(#[$meta])*
+        #[pyfunction]
+        #[pyo3(signature = ($($pos $(= $pdef)?,)* *, $($kw = $kdef,)* $($dt = None, $samples = None,)?
+            profile = None, stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None,
+            min_abs_det = None, max_force_n = None, capacity = false, tolerance = None,
+            load = None, payload = false, no_friction = false, wrench_box = None,
+            wrench_frame = None, wrench_polytope = None, dynamics = None, progress = None))]
+        #[allow(clippy::too_many_arguments)]
+        fn $name(
+            $py: Python<'_>,
+            $($pos: $pty,)*
+            $($kw: $kty,)*
+            $($dt: Option<f64>, $samples: Option<usize>,)?
+            profile: Option<String>,
+            stroke_margin_mm: Option<f64>,
+            angle_margin_deg: Option<f64>,
+            min_ots_deg: Option<f64>,
+            min_abs_det: Option<f64>,
+            max_force_n: Option<f64>,
+            capacity: bool,
+            tolerance: Option<(f64, f64)>,
+            load: Option<[f64; 3]>,
+            payload: bool,
+            no_friction: bool,
+            wrench_box: Option<[f64; 6]>,
+            wrench_frame: Option<String>,
+            wrench_polytope: Option<std::path::PathBuf>,
+            dynamics: Option<String>,
+            $progress: Option<Py<PyAny>>,
+        ) -> PyResult<PkmResult> {
+            let $limits = LimitsKw {
+                profile,
+                stroke_margin_mm,
+                angle_margin_deg,
+                min_ots_deg,
+                min_abs_det,
+                max_force_n,
+                tolerance,
+                capacity,
             }
-        })
-    })?;
-    let usable = answer.usable;
-    PkmResult::of("study", &answer, usable)
+            .spec()?;
+            let $load = load_spec(
+                load,
+                payload,
+                no_friction,
+                wrench_box,
+                wrench_frame,
+                wrench_polytope,
+                dynamics,
+            )?;
+            $(let $sampling = SamplingSpec {
+                dt: $dt,
+                samples: $samples,
+                ..SamplingSpec::default()
+            };)?
+            $body
+        }
+    };
 }
 
-/// `pkm holes`: the best layout on a hole catalogue for an exercise (exact search).
-/// `to_dict()` is `pkm holes --json`; `feasible` is False when no layout of the catalogue runs it.
-/// With `suggest=True` (`pkm holes --suggest [--grid FILE]`): the fewest new holes to bore for
-/// one exercise or a list of them; `feasible` is False when some exercise stays unserved.
-#[pyfunction]
-#[pyo3(signature = (robot, exercise, *, catalogue = "built", suggest = false, grid = None,
-    dt = 0.01, ranking = 5, no_continuous = false, certify = false, profile = None,
-    stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None,
-    dynamics = None, max_layouts = None, progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn holes(
+/// Validate and run a question with the interpreter released; `progress(n)` after each step.
+fn answer_of<Q: Question>(
     py: Python<'_>,
-    robot: &Robot,
-    exercise: Exercises,
-    catalogue: &str,
-    suggest: bool,
-    grid: Option<String>,
-    dt: f64,
-    ranking: usize,
-    no_continuous: bool,
-    certify: bool,
-    profile: Option<String>,
-    stroke_margin_mm: Option<f64>,
-    angle_margin_deg: Option<f64>,
-    min_ots_deg: Option<f64>,
-    min_abs_det: Option<f64>,
-    max_force_n: Option<f64>,
-    capacity: bool,
-    tolerance: Option<(f64, f64)>,
-    load: Option<[f64; 3]>,
-    payload: bool,
-    no_friction: bool,
-    wrench_box: Option<[f64; 6]>,
-    wrench_frame: Option<String>,
-    wrench_polytope: Option<std::path::PathBuf>,
-    dynamics: Option<String>,
-    max_layouts: Option<f64>,
+    request: &Q,
     progress: Option<Py<PyAny>>,
+    usable: impl Fn(&Q::Answer) -> bool,
 ) -> PyResult<PkmResult> {
-    let request = HolesRequest {
-        model: ModelSpec {
-            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-            ..ModelSpec::default()
-        },
-        catalogue: catalogue.into(),
-        exercises: exercise
-            .into_vec()
-            .into_iter()
-            .map(Exercise::spec)
-            .collect(),
-        dt,
-        load: load_spec(
-            load,
-            payload,
-            no_friction,
-            wrench_box,
-            wrench_frame,
-            wrench_polytope,
-            dynamics,
-        )?,
-        limits: LimitsKw {
-            profile,
-            stroke_margin_mm,
-            angle_margin_deg,
-            min_ots_deg,
-            min_abs_det,
-            max_force_n,
-            tolerance,
-            capacity,
-        }
-        .spec()?,
-        ranking,
-        suggest,
-        grid,
-        no_continuous,
-        certify,
-        max_layouts,
-    };
-    ok(request.validate())?;
-    let watch = Watch::new(callable(py, progress)?);
-    let reply = run_released(py, &watch, || {
-        request.run(&RunContext::new().on_progress(&|_| watch.step()))
-    })?;
-    let usable = reply.usable();
-    PkmResult::of("holes", &reply, usable)
-}
-
-/// `pkm plan`: the fewest catalogue layouts serving several exercises. `to_dict()` is `pkm plan
-/// --json`; `feasible` is False when some exercise is unserved.
-#[pyfunction]
-#[pyo3(signature = (robot, exercises, *, catalogue = "built", dt = 0.01, profile = None,
-    stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, capacity = false, load = None, payload = false, no_friction = false,
-    wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None,
-    max_layouts = None, progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn plan(
-    py: Python<'_>,
-    robot: &Robot,
-    exercises: Vec<Exercise>,
-    catalogue: &str,
-    dt: f64,
-    profile: Option<String>,
-    stroke_margin_mm: Option<f64>,
-    angle_margin_deg: Option<f64>,
-    min_ots_deg: Option<f64>,
-    min_abs_det: Option<f64>,
-    max_force_n: Option<f64>,
-    capacity: bool,
-    load: Option<[f64; 3]>,
-    payload: bool,
-    no_friction: bool,
-    wrench_box: Option<[f64; 6]>,
-    wrench_frame: Option<String>,
-    wrench_polytope: Option<std::path::PathBuf>,
-    dynamics: Option<String>,
-    max_layouts: Option<f64>,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<PkmResult> {
-    let request = PlanRequest {
-        model: ModelSpec {
-            robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-            ..ModelSpec::default()
-        },
-        catalogue: catalogue.into(),
-        exercises: exercises.into_iter().map(Exercise::spec).collect(),
-        dt,
-        load: load_spec(
-            load,
-            payload,
-            no_friction,
-            wrench_box,
-            wrench_frame,
-            wrench_polytope,
-            dynamics,
-        )?,
-        limits: LimitsKw {
-            profile,
-            stroke_margin_mm,
-            angle_margin_deg,
-            min_ots_deg,
-            min_abs_det,
-            max_force_n,
-            tolerance: None,
-            capacity,
-        }
-        .spec()?,
-        max_layouts,
-    };
     ok(request.validate())?;
     let watch = Watch::new(callable(py, progress)?);
     let answer = run_released(py, &watch, || {
         request.run(&RunContext::new().on_progress(&|_| watch.step()))
     })?;
-    let usable = answer.usable;
-    PkmResult::of("plan", &answer, usable)
+    PkmResult::of(Q::NAME, &answer, usable(&answer))
 }
 
-/// `pkm certify`: an interval proof that the layout runs the exercise at every instant (and
-/// every build within `tolerance`). `to_dict()` is `pkm certify --json`.
-#[pyfunction]
-#[pyo3(signature = (robot, geometry, exercise, *, boxes = DEFAULT_MAX_BOXES, profile = None,
-    stroke_margin_mm = None, angle_margin_deg = None, min_ots_deg = None, min_abs_det = None,
-    max_force_n = None, capacity = false, tolerance = None, load = None, payload = false,
-    no_friction = false, wrench_box = None, wrench_frame = None, wrench_polytope = None, dynamics = None,
-    progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn certify(
-    py: Python<'_>,
-    robot: &Robot,
-    geometry: &Geometry,
-    exercise: Exercise,
-    boxes: usize,
-    profile: Option<String>,
-    stroke_margin_mm: Option<f64>,
-    angle_margin_deg: Option<f64>,
-    min_ots_deg: Option<f64>,
-    min_abs_det: Option<f64>,
-    max_force_n: Option<f64>,
-    capacity: bool,
-    tolerance: Option<(f64, f64)>,
-    load: Option<[f64; 3]>,
-    payload: bool,
-    no_friction: bool,
-    wrench_box: Option<[f64; 6]>,
-    wrench_frame: Option<String>,
-    wrench_polytope: Option<std::path::PathBuf>,
-    dynamics: Option<String>,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<PkmResult> {
-    let request = CertifyRequest {
-        model: model_spec(robot, geometry),
-        exercise: exercise.spec(),
-        load: load_spec(
+question_fn! {
+    /// `pkm check`: can this layout run this exercise? `to_dict()` is `pkm check --json`;
+    /// `progress(n)` is called after each block of 1,024 samples, then each build within the
+    /// tolerance. The grid: every `dt` s (default 0.01) or `samples` instants.
+    fn check(robot: &Robot, geometry: &Geometry, exercise: Exercise)
+    keywords(builds: Option<usize> = None)
+    grid(dt, samples => sampling)
+    |py, limits, load, progress| {
+        let request = CheckRequest {
+            model: model_spec(robot, geometry),
+            exercise: exercise.spec(),
+            sampling,
             load,
-            payload,
-            no_friction,
-            wrench_box,
-            wrench_frame,
-            wrench_polytope,
-            dynamics,
-        )?,
-        limits: LimitsKw {
-            profile,
-            stroke_margin_mm,
-            angle_margin_deg,
-            min_ots_deg,
-            min_abs_det,
-            max_force_n,
-            tolerance,
-            capacity,
-        }
-        .spec()?,
-        boxes: Some(boxes),
-    };
-    ok(request.validate())?;
-    if let Some(note) = ok(request.budget_note())? {
-        // Said before a proof that may run for minutes, as the CLI does on stderr.
-        let text = std::ffi::CString::new(format!("certify: {note} (boxes= sets the budget)"))
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        PyErr::warn(
-            py,
-            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
-            &text,
-            1,
-        )?;
+            limits,
+            builds,
+            series: None,
+        };
+        answer_of(py, &request, progress, |a| a.usable)
     }
-    let watch = Watch::new(callable(py, progress)?);
-    let answer = run_released(py, &watch, || {
-        request.run(&RunContext::new().on_progress(&|_| watch.step()))
-    })?;
-    let usable = answer.usable;
-    PkmResult::of("certify", &answer, usable)
+}
+
+question_fn! {
+    /// `pkm optimize`: the layout of least Σ F² for an exercise, with every option of the
+    /// command (the search's `bounds`, `polish`, `screen_evals`, `hops`, `angle_corners`,
+    /// `dense_rounds` too). `to_dict()` is `pkm optimize --json`; `progress(n)` is called after
+    /// each start, up to every start the search solves (angle corners included).
+    fn optimize(robot: &Robot, exercise: Exercise)
+    keywords(vars: usize = 7, fixed_mobile: Option<[f64; 3]> = None, via: usize = 11,
+        starts: usize = 160, seed: u32 = 1, seeds: usize = 1, paper: bool = false,
+        solver: &str = "slsqp", max_evals: usize = 400, start: Option<Geometry> = None,
+        certify: bool = false, objective: &str = "sum-squares",
+        bounds: Option<Vec<[f64; 2]>> = None, polish: Option<usize> = None,
+        screen_evals: Option<usize> = None, hops: Option<usize> = None,
+        angle_corners: Option<usize> = None, dense_rounds: usize = 8)
+    grid(dt, samples => sampling)
+    |py, limits, load, progress| {
+        // Every field given (no `..default()`): a field added to the request does not compile
+        // until it is a keyword here.
+        let request = OptimizeRequest {
+            model: ModelSpec {
+                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+                layout: start.as_ref().map(|g| LayoutSource::Values(g.inner)),
+                label: start.as_ref().map(|g| g.label.clone()),
+                ..ModelSpec::default()
+            },
+            exercise: exercise.spec(),
+            load,
+            limits,
+            vars,
+            fixed_mobile,
+            via,
+            starts,
+            seed,
+            seeds,
+            paper,
+            solver: ok(solver.parse::<SolverKind>())?,
+            max_evals,
+            bounds,
+            polish,
+            screen_evals,
+            hops,
+            angle_corners,
+            dense_rounds,
+            sampling,
+            certify,
+            objective: ok(objective.parse())?,
+        };
+        answer_of(py, &request, progress, |o| o.usable())
+    }
+}
+
+question_fn! {
+    /// `pkm study`: the paper's two-stage study over Tr1-Tr8 (or a study file's exercises).
+    /// `to_dict()` is `results.json`; `progress(n)` is called after each start.
+    fn study(robot: Option<Robot> = None)
+    keywords(file: Option<std::path::PathBuf> = None, mobile: &str = "median",
+        starts: Option<usize> = None, seed: Option<u32> = None, via: Option<usize> = None,
+        solver: &str = "slsqp", no_buildable: bool = false, catalogue: &str = "built",
+        objective: &str = "sum-squares")
+    grid(dt, samples => sampling)
+    |py, limits, load, progress| {
+        let robot = match robot {
+            Some(r) => r,
+            None => Robot::preset("upv-3ups-rpu")?,
+        };
+        let request = StudyRequest {
+            model: ModelSpec {
+                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+                ..ModelSpec::default()
+            },
+            file,
+            mobile: ok(mobile.parse())?,
+            starts,
+            seed,
+            via,
+            solver: ok(solver.parse())?,
+            limits,
+            no_buildable,
+            catalogue: catalogue.to_string(),
+            load,
+            objective: ok(objective.parse())?,
+            sampling,
+        };
+        let setup = ok(request.setup(&robot.inner))?;
+        let watch = Watch::new(callable(py, progress)?);
+        let answer = run_released(py, &watch, || {
+            StudyRequest::run_setup(&robot.inner, &setup, &|p| {
+                if p.done > 0 {
+                    watch.step()
+                }
+            })
+        })?;
+        let usable = answer.usable;
+        PkmResult::of("study", &answer, usable)
+    }
+}
+
+question_fn! {
+    /// `pkm holes`: the best layout on a hole catalogue for an exercise (exact search).
+    /// `to_dict()` is `pkm holes --json`; `feasible` is False when no layout of the catalogue
+    /// runs it. With `suggest=True` (`pkm holes --suggest [--grid FILE]`): the fewest new holes
+    /// to bore for one exercise or a list of them; `feasible` is False when some exercise stays
+    /// unserved.
+    fn holes(robot: &Robot, exercise: Exercises)
+    keywords(catalogue: &str = "built", suggest: bool = false, grid: Option<String> = None,
+        ranking: usize = 5, no_continuous: bool = false, certify: bool = false,
+        max_layouts: Option<f64> = None)
+    grid(dt, samples => sampling)
+    |py, limits, load, progress| {
+        let request = HolesRequest {
+            model: ModelSpec {
+                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+                ..ModelSpec::default()
+            },
+            catalogue: catalogue.into(),
+            exercises: exercise
+                .into_vec()
+                .into_iter()
+                .map(Exercise::spec)
+                .collect(),
+            sampling,
+            load,
+            limits,
+            ranking,
+            suggest,
+            grid,
+            no_continuous,
+            certify,
+            max_layouts,
+        };
+        answer_of(py, &request, progress, |r| r.usable())
+    }
+}
+
+question_fn! {
+    /// `pkm plan`: the fewest catalogue layouts serving several exercises. `to_dict()` is `pkm
+    /// plan --json`; `feasible` is False when some exercise is unserved.
+    fn plan(robot: &Robot, exercises: Vec<Exercise>)
+    keywords(catalogue: &str = "built", max_layouts: Option<f64> = None)
+    grid(dt, samples => sampling)
+    |py, limits, load, progress| {
+        let request = PlanRequest {
+            model: ModelSpec {
+                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+                ..ModelSpec::default()
+            },
+            catalogue: catalogue.into(),
+            exercises: exercises.into_iter().map(Exercise::spec).collect(),
+            sampling,
+            load,
+            limits,
+            max_layouts,
+        };
+        answer_of(py, &request, progress, |a| a.usable)
+    }
+}
+
+question_fn! {
+    /// `pkm certify`: an interval proof that the layout runs the exercise at every instant (and
+    /// every build within `tolerance`). `to_dict()` is `pkm certify --json`.
+    fn certify(robot: &Robot, geometry: &Geometry, exercise: Exercise)
+    keywords(boxes: usize = DEFAULT_MAX_BOXES)
+    |py, limits, load, progress| {
+        let request = CertifyRequest {
+            model: model_spec(robot, geometry),
+            exercise: exercise.spec(),
+            load,
+            limits,
+            boxes: Some(boxes),
+        };
+        ok(request.validate())?;
+        if let Some(note) = ok(request.budget_note())? {
+            // Said before a proof that may run for minutes, as the CLI does on stderr.
+            let text = std::ffi::CString::new(format!("certify: {note} (boxes= sets the budget)"))
+                .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            PyErr::warn(
+                py,
+                &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+                &text,
+                1,
+            )?;
+        }
+        answer_of(py, &request, progress, |a| a.usable)
+    }
 }
 
 /// `pkm fk --all`: every forward-kinematics solution of four actuator lengths (m).

@@ -191,6 +191,15 @@ def test_holes_plan_and_fk_all_equal_the_cli(robot):
         pkm.holes(robot, ["tr1", "tr6"])
     with pytest.raises(ValueError, match="only with suggest"):
         pkm.holes(robot, "tr1", grid="grid.toml")
+    # The dense grid every question takes: a sample count, as `--samples`.
+    coarse = pkm.holes(robot, "tr1", no_continuous=True, samples=101)
+    assert coarse["samples"] == 101
+    assert without_times(coarse.to_dict()) == without_times(
+        cli_json("holes", "tr1", "--no-continuous", "--samples", "101", "--json"))
+    with pytest.raises(ValueError, match=r"^dt: the sampling step must be between"):
+        pkm.holes(robot, "tr1", dt=2.0)
+    with pytest.raises(ValueError, match=r"^tolerance: is not used by a plan"):
+        pkm.plan(robot, ["tr1", "tr2"], tolerance=(1, 0.5))
     q = pkm.evaluate(robot, pkm.Geometry.preset("cf1"), np.array([[0.0, 0.7, 0.0, 0.0]]))["q"][0]
     modes = pkm.fk_all(robot, pkm.Geometry.preset("cf1"), list(q))
     assert modes["complete"] and len(modes["solutions"]) >= 2
@@ -588,6 +597,33 @@ def test_calibrate_equals_the_cli_and_its_robot_loads(robot):
 
 QUESTIONS = {"pose", "fk", "check", "track", "patient", "exercise", "reach", "export", "certify",
              "optimize", "holes", "plan", "study", "session", "calibrate", "report"}
+
+
+def test_the_stubs_state_the_compiled_functions_keywords_and_defaults():
+    import ast
+    import inspect
+
+    stubs = ast.parse((ROOT / "crates/pkm-py/python/pkm/_pkm.pyi").read_text())
+    compared = 0
+    for node in stubs.body:
+        if not isinstance(node, ast.FunctionDef):
+            continue
+        compiled = inspect.signature(getattr(pkm._pkm, node.name))
+        args = node.args
+        positional = args.posonlyargs + args.args
+        stated = {a.arg: None for a in positional + args.kwonlyargs}
+        for a, d in zip(positional[len(positional) - len(args.defaults):], args.defaults):
+            stated[a.arg] = ast.literal_eval(d)
+        for a, d in zip(args.kwonlyargs, args.kw_defaults):
+            stated[a.arg] = ast.literal_eval(d) if d is not None else None
+        names = [n for n, p in compiled.parameters.items() if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)]
+        assert set(names) == set(stated), (node.name, set(names) ^ set(stated))
+        for n in names:
+            default = compiled.parameters[n].default
+            if default is not inspect.Parameter.empty and default is not Ellipsis:
+                assert stated[n] == default, (node.name, n, stated[n], default)
+        compared += 1
+    assert compared >= 15
 
 
 def test_every_request_field_of_every_question_is_a_keyword():

@@ -750,7 +750,7 @@ mod answer_text {
             limits: pkm_core::Limits::of(&robot),
             load: pkm_core::statics::ExternalLoad::paper(),
             statics: pkm_core::statics::StaticsOptions::default(),
-            dt: 0.05,
+            grid: pkm_core::trajectory::DenseGrid::Step(0.05),
             via: 11,
             ranking: 0,
             max_examined: pkm_core::holes::DEFAULT_MAX_EXAMINED,

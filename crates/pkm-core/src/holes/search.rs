@@ -32,7 +32,7 @@ use crate::statics::{
     external_at, forces_from_demand, limb_gravity_force, platform_gravity_forces, sum_gravity,
     ExternalLoad, StaticsOptions,
 };
-use crate::trajectory::{dense, via_points, Samples, Trajectory};
+use crate::trajectory::{via_points, DenseGrid, Samples, Trajectory};
 use crate::wrench::{sensitivities_from, unit_wrench_forces, worst_case_forces, WrenchFrame};
 use nalgebra::{Matrix4, Vector3, Vector4};
 use rayon::prelude::*;
@@ -51,8 +51,8 @@ pub struct HoleOptions {
     pub load: ExternalLoad,
     /// Payload and friction.
     pub statics: StaticsOptions,
-    /// Dense sampling step (s).
-    pub dt: f64,
+    /// The dense grid every sample of which a layout must keep.
+    pub grid: DenseGrid,
     /// Via points of the objective (the paper's 11).
     pub via: usize,
     /// How many layouts to rank after the best.
@@ -97,7 +97,7 @@ impl HoleOptions {
             limits: Limits::of(robot),
             load: ExternalLoad::paper(),
             statics: StaticsOptions::default(),
-            dt: 0.01,
+            grid: DenseGrid::default(),
             via: 11,
             ranking: 5,
             max_examined: DEFAULT_MAX_EXAMINED,
@@ -1101,7 +1101,7 @@ fn feasible_layouts_within(
             "hole search: an anchor has no candidate holes",
         ));
     }
-    let samples = dense(traj, opts.dt)?;
+    let samples = opts.grid.sample(traj)?;
     let via = via_points(traj, opts.via)?;
     let dense_s = Sampled::new(robot, &samples, opts)?;
     let via_s = Sampled::new(robot, &via, opts)?;
@@ -1362,7 +1362,7 @@ pub fn verify(
     opts: &HoleOptions,
 ) -> Result<CheckReport> {
     let model = Model::new(robot.clone(), layout.geometry)?;
-    let samples = dense(traj, opts.dt)?;
+    let samples = opts.grid.sample(traj)?;
     Ok(check(&model, traj, &samples, &opts.check_options())?.0)
 }
 

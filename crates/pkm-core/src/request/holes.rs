@@ -3,14 +3,16 @@
 //! layouts for a session.
 
 use super::question::{Question, RunContext};
-use super::spec::{catalogue_for, CatalogueSpec, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
+use super::spec::{
+    catalogue_for, CatalogueSpec, ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, SamplingSpec,
+};
 use crate::error::{RequestError, Result};
 use crate::feasibility::Profile;
 use crate::holes::{default_grid_for, HoleOptions};
 use crate::model::Model;
 use crate::robot::Robot;
 use crate::statics::ExternalLoad;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{DenseGrid, Trajectory};
 use crate::workflow::{answer, plan, suggest, AnswerOptions, HolesAnswer, Plan, Suggestion};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -18,7 +20,8 @@ use std::sync::Arc;
 /// The most runners-up a hole search may list.
 pub const MAX_RANKING: usize = 1000;
 /// The sampling steps a hole search takes (s): the search evaluates every sample of every
-/// limb's hole pairs, so its step is bounded on both sides.
+/// limb's hole pairs, so its step is bounded on both sides (the sample count by
+/// [`crate::trajectory::MAX_SAMPLES`]).
 pub const HOLES_DT_RANGE_S: [f64; 2] = [1e-4, 1.0];
 
 /// A catalogue search (`pkm holes`): the best layout for one exercise or, with `suggest`, the
@@ -34,8 +37,9 @@ pub struct HolesRequest {
     pub catalogue: CatalogueSpec,
     /// The exercise (several only with `suggest`).
     pub exercises: Vec<ExerciseSpec>,
-    /// Dense sampling step (s), in [1e-4, 1].
-    pub dt: f64,
+    /// The dense grid of the whole exercise every layout must keep: a step `dt` (s, in
+    /// [1e-4, 1]; default 0.01) or a number of `samples`; no window.
+    pub sampling: SamplingSpec,
     /// The load (default the paper's) and the model switches.
     pub load: LoadSpec,
     /// The limits (default profile `paper`), the tolerance every build must keep.
@@ -63,7 +67,7 @@ impl Default for HolesRequest {
             model: ModelSpec::default(),
             catalogue: CatalogueSpec::default(),
             exercises: Vec::new(),
-            dt: 0.01,
+            sampling: SamplingSpec::default(),
             load: LoadSpec::default(),
             limits: LimitsSpec::default(),
             ranking: 5,
@@ -118,7 +122,7 @@ impl HolesReply {
 }
 
 /// The fewest layouts of a catalogue for a session of exercises (`pkm plan`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanRequest {
     /// The robot (default `upv-3ups-rpu`) and its joint limits; no layout: the search is over
@@ -128,8 +132,9 @@ pub struct PlanRequest {
     pub catalogue: CatalogueSpec,
     /// The session's exercises.
     pub exercises: Vec<ExerciseSpec>,
-    /// Dense sampling step (s), in [1e-4, 1].
-    pub dt: f64,
+    /// The dense grid of the whole exercise every layout must keep: a step `dt` (s, in
+    /// [1e-4, 1]; default 0.01) or a number of `samples`; no window.
+    pub sampling: SamplingSpec,
     /// The load (default the paper's) and the model switches.
     pub load: LoadSpec,
     /// The limits (default profile `paper`; no tolerance).
@@ -137,20 +142,6 @@ pub struct PlanRequest {
     /// The most layouts each exercise's search examines (default 2e7, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_layouts: Option<f64>,
-}
-
-impl Default for PlanRequest {
-    fn default() -> Self {
-        PlanRequest {
-            model: ModelSpec::default(),
-            catalogue: CatalogueSpec::default(),
-            exercises: Vec::new(),
-            dt: 0.01,
-            load: LoadSpec::default(),
-            limits: LimitsSpec::default(),
-            max_layouts: None,
-        }
-    }
 }
 
 /// The plan, with the verdict (every exercise served).
@@ -179,17 +170,24 @@ fn check_max_layouts(cap: Option<f64>) -> Result<f64> {
     }
 }
 
-fn check_dt(dt: f64) -> Result<()> {
+/// Why a hole search takes no window.
+const WHOLE_EXERCISE: &str = "a hole search checks the whole exercise (its det_ref and via \
+                              points are the whole exercise's)";
+
+/// The search's grid: the whole exercise, its step within [`HOLES_DT_RANGE_S`].
+fn grid_of(sampling: &SamplingSpec) -> Result<DenseGrid> {
+    let grid = sampling.whole_exercise(WHOLE_EXERCISE)?;
     let [lo, hi] = HOLES_DT_RANGE_S;
-    if dt.is_finite() && (lo..=hi).contains(&dt) {
-        Ok(())
-    } else {
-        Err(RequestError::new(
-            "dt",
-            crate::text::number(dt),
-            format!("the sampling step must be between {lo} and {hi} s"),
-        )
-        .into())
+    match grid {
+        DenseGrid::Step(dt) if !(dt.is_finite() && (lo..=hi).contains(&dt)) => {
+            Err(RequestError::new(
+                "sampling.dt",
+                crate::text::number(dt),
+                format!("the sampling step must be between {lo} and {hi} s"),
+            )
+            .into())
+        }
+        g => Ok(g),
     }
 }
 
@@ -201,11 +199,11 @@ const SEARCHES_LAYOUTS: &str = "the search is over the catalogue's layouts";
 fn set_up(
     spec: &ModelSpec,
     exercises: &[ExerciseSpec],
-    dt: f64,
+    sampling: &SamplingSpec,
     load: &LoadSpec,
     limits: &LimitsSpec,
 ) -> Result<(Arc<Robot>, Vec<Trajectory>, HoleOptions)> {
-    check_dt(dt)?;
+    let grid = grid_of(sampling)?;
     if exercises.is_empty() {
         return Err(RequestError::new("exercises", "", "no exercise given").into());
     }
@@ -236,7 +234,7 @@ fn set_up(
         limits,
         load: load.load_or(ExternalLoad::paper())?,
         statics: load.statics(),
-        dt,
+        grid,
         ..HoleOptions::of(&robot)
     };
     Ok((robot, list, opts))
@@ -255,7 +253,7 @@ impl Question for HolesRequest {
     /// Check every field that can be checked before any work.
     fn validate(&self) -> Result<()> {
         self.model.refuse_layout(SEARCHES_LAYOUTS)?;
-        check_dt(self.dt)?;
+        grid_of(&self.sampling)?;
         check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
         if self.ranking > MAX_RANKING {
@@ -305,7 +303,7 @@ impl Question for HolesRequest {
         let (robot, list, mut opts) = set_up(
             &self.model,
             &self.exercises,
-            self.dt,
+            &self.sampling,
             &self.load,
             &self.limits,
         )?;
@@ -358,7 +356,7 @@ impl Question for PlanRequest {
     /// Check every field that can be checked before any work.
     fn validate(&self) -> Result<()> {
         self.model.refuse_layout(SEARCHES_LAYOUTS)?;
-        check_dt(self.dt)?;
+        grid_of(&self.sampling)?;
         check_max_layouts(self.max_layouts)?;
         self.load.wrench_box()?;
         if self.limits.tolerance.is_some() {
@@ -379,7 +377,7 @@ impl Question for PlanRequest {
         let (robot, list, mut opts) = set_up(
             &self.model,
             &self.exercises,
-            self.dt,
+            &self.sampling,
             &self.load,
             &self.limits,
         )?;

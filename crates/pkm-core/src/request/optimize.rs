@@ -3,7 +3,7 @@
 
 use super::check::check_options;
 use super::question::{Question, RunContext};
-use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec};
+use super::spec::{ExerciseSpec, LimitsSpec, LoadSpec, ModelSpec, SamplingSpec};
 use crate::design::{
     optimize_seeds, DesignSpace, MultistartSettings, Objective, OptimizeOptions, OptimizeOutcome,
     ProblemSettings, SolverKind, VerificationSettings, MAX_ANGLE_CORNERS, MAX_STARTS,
@@ -76,6 +76,9 @@ pub struct OptimizeRequest {
     pub angle_corners: Option<usize>,
     /// Rounds of dense verification (default 8).
     pub dense_rounds: usize,
+    /// The dense grid of the whole exercise the layout is verified on: a step `dt` (s; default
+    /// 0.01) or a number of `samples`; no window.
+    pub sampling: SamplingSpec,
     /// Accept the layout only with an interval certificate.
     pub certify: bool,
     /// What is minimized: the paper's Σ F² (default), the largest (worst-case) force, or the
@@ -106,11 +109,17 @@ impl Default for OptimizeRequest {
             hops: None,
             angle_corners: None,
             dense_rounds: o.verification.max_dense_rounds,
+            sampling: SamplingSpec::default(),
             certify: false,
             objective: Objective::SumSquares,
         }
     }
 }
+
+/// Why an optimization's grid takes no window.
+pub(crate) const VERIFIES_WHOLE: &str =
+    "a layout is verified over the whole exercise (its det_ref and via points are the whole \
+     exercise's)";
 
 fn range(field: &str, v: usize, lo: usize, hi: usize) -> Result<()> {
     if (lo..=hi).contains(&v) {
@@ -246,6 +255,7 @@ impl Question for OptimizeRequest {
             }
         }
         range("dense_rounds", self.dense_rounds, 0, MAX_DENSE_ROUNDS)?;
+        self.sampling.whole_exercise(VERIFIES_WHOLE)?;
         self.limits.margins()?;
         self.limits.tolerance()?;
         Ok(())
@@ -308,7 +318,8 @@ impl Question for OptimizeRequest {
                 max_dense_rounds: self.dense_rounds,
                 certify: self.certify,
                 ..defaults.verification
-            },
+            }
+            .on(self.sampling.whole_exercise(VERIFIES_WHOLE)?),
             paper: self.paper,
             ..defaults
         };

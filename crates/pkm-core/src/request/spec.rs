@@ -8,7 +8,7 @@ use crate::model::Model;
 use crate::robot::{Geometry, JointLimitsChoice, LayoutChanges, Robot};
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{
-    dense_window, read_triplet, sample_at, ForceSeries, Recorded, Samples, Trajectory,
+    dense_window, read_triplet, sample_at, DenseGrid, ForceSeries, Recorded, Samples, Trajectory,
     DENSE_STEP_S, MAX_SAMPLES,
 };
 use crate::wrench::{WrenchBox, WrenchFrame};
@@ -595,6 +595,25 @@ impl SamplingSpec {
             }
         }
         Ok(())
+    }
+
+    /// The grid of a question that checks the whole exercise (an optimization's verification,
+    /// a hole search): a step or a number of samples. A window is refused, naming `why`.
+    pub fn whole_exercise(&self, why: &str) -> std::result::Result<DenseGrid, RequestError> {
+        self.validate()?;
+        for (given, field) in [(self.from, "sampling.from"), (self.to, "sampling.to")] {
+            if let Some(t) = given {
+                return Err(RequestError::new(
+                    field,
+                    crate::text::number(t),
+                    format!("no window here: {why} (check a window of the exercise on its own)"),
+                ));
+            }
+        }
+        Ok(match self.samples {
+            Some(n) => DenseGrid::Count(n),
+            None => DenseGrid::Step(self.dt.unwrap_or(DENSE_STEP_S)),
+        })
     }
 
     /// Sample `traj` on this grid.

@@ -2,7 +2,7 @@
 //! buildable layouts and a catalogue's best beside it.
 
 use super::question::{Question, RunContext};
-use super::spec::{catalogue_for, LimitsSpec, LoadSpec};
+use super::spec::{catalogue_for, LimitsSpec, LoadSpec, SamplingSpec};
 use crate::design::Objective;
 use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
 use crate::error::{RequestError, Result};
@@ -49,6 +49,9 @@ pub struct StudyRequest {
     pub load: LoadSpec,
     /// What every optimization minimizes (default the paper's Σ F²).
     pub objective: Objective,
+    /// The dense grid of the whole exercise every layout is verified on: a step `dt` (s;
+    /// default 0.01) or a number of `samples`; no window.
+    pub sampling: SamplingSpec,
 }
 
 impl Default for StudyRequest {
@@ -66,6 +69,7 @@ impl Default for StudyRequest {
             catalogue: "built".into(),
             load: LoadSpec::default(),
             objective: Objective::SumSquares,
+            sampling: SamplingSpec::default(),
         }
     }
 }
@@ -126,6 +130,9 @@ impl StudyRequest {
         }
         setup.wrench_box = self.load.wrench_box()?;
         setup.options.problem.objective = self.objective;
+        setup.options.verification = setup.options.verification.clone().on(self
+            .sampling
+            .whole_exercise(super::optimize::VERIFIES_WHOLE)?);
         setup.options.problem.load = self.load.load_or(setup.options.problem.load)?;
         setup.options.problem.statics = self.load.statics();
         setup.catalogue = if self.catalogue.eq_ignore_ascii_case("none") {
@@ -167,6 +174,8 @@ impl Question for StudyRequest {
     /// Check every field that can be checked before any work.
     fn validate(&self) -> Result<()> {
         self.model.refuse_layout(OWN_LAYOUTS)?;
+        self.sampling
+            .whole_exercise(super::optimize::VERIFIES_WHOLE)?;
         if let Some(s) = self.starts {
             if !(1..=MAX_STARTS).contains(&s) {
                 return Err(RequestError::new(

@@ -23,7 +23,7 @@ pub use library::{builtin, builtin_description, builtin_names, builtin_toml};
 pub use path::{Path, PathSpec, SegmentKind, SegmentSpec, StartSpec, ELLIPSE_START_TOL_M};
 pub use recorded::Recorded;
 pub use sampling::{
-    dense, dense_window, sample_at, via_points, Samples, DENSE_STEP_S, MAX_SAMPLES,
+    dense, dense_window, sample_at, via_points, DenseGrid, Samples, DENSE_STEP_S, MAX_SAMPLES,
 };
 pub use summary::{summarize, BuiltinEntry, BuiltinList, PoseReport, Range, Summary};
 pub use triplet::{read_triplet, read_triplet_texts, TripletReport, TRIPLET_LENGTH_TOLERANCE_M};

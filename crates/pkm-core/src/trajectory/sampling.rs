@@ -69,6 +69,55 @@ impl Samples {
     }
 }
 
+/// The dense grid a whole exercise is checked on: a step, or a number of instants evenly in
+/// time (both ends included).
+#[derive(
+    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum DenseGrid {
+    /// Every `dt` seconds from 0, ending exactly at the exercise's end.
+    Step(f64),
+    /// This many instants evenly in time, both ends included (at least 2).
+    Count(usize),
+}
+
+impl Default for DenseGrid {
+    fn default() -> Self {
+        DenseGrid::Step(DENSE_STEP_S)
+    }
+}
+
+impl DenseGrid {
+    /// The samples of the whole exercise on this grid. A step longer than the exercise is
+    /// refused: it would check the two ends only.
+    pub fn sample(&self, traj: &Trajectory) -> Result<Samples> {
+        let t_end = traj.duration();
+        match *self {
+            DenseGrid::Step(dt) => {
+                if dt > t_end {
+                    return Err(Error::input(format!(
+                        "{}: a step of {dt} s is longer than the exercise's {t_end} s (it would \
+                         check the two ends only)",
+                        traj.name()
+                    )));
+                }
+                dense(traj, dt)
+            }
+            DenseGrid::Count(n) => {
+                if n < 2 {
+                    return Err(Error::input(format!(
+                        "{}: a grid needs at least 2 samples, got {n}",
+                        traj.name()
+                    )));
+                }
+                let times: Vec<f64> = (0..n).map(|k| t_end * k as f64 / (n - 1) as f64).collect();
+                sample_at(traj, &times)
+            }
+        }
+    }
+}
+
 /// States at the given times (s), each within `[0, T]`; at most [`sample_limit`].
 pub fn sample_at(traj: &Trajectory, times: &[f64]) -> Result<Samples> {
     let limit = sample_limit();
@@ -165,6 +214,24 @@ pub fn dense_window(traj: &Trajectory, dt: f64, t0: f64, t1: f64) -> Result<Samp
 mod tests {
     use super::*;
     use crate::trajectory::builtin;
+
+    #[test]
+    fn a_dense_grid_by_count_is_the_step_grid_with_as_many_instants() {
+        let t = builtin("tr1").unwrap();
+        let by_step = DenseGrid::Step(0.01).sample(&t).unwrap();
+        let by_count = DenseGrid::Count(1001).sample(&t).unwrap();
+        assert_eq!(by_step.len(), 1001);
+        assert_eq!(by_count.len(), 1001);
+        for (a, b) in by_step.times.iter().zip(&by_count.times) {
+            assert!((a - b).abs() < 1e-12, "{a} {b}");
+        }
+        assert_eq!(DenseGrid::default(), DenseGrid::Step(DENSE_STEP_S));
+        // A step past the exercise would check its two ends only; one instant is no grid.
+        let long = DenseGrid::Step(10.5).sample(&t).unwrap_err().to_string();
+        assert!(long.contains("longer than the exercise's 10 s"), "{long}");
+        let one = DenseGrid::Count(1).sample(&t).unwrap_err().to_string();
+        assert!(one.contains("at least 2 samples"), "{one}");
+    }
 
     #[test]
     fn via_points_of_a_20_s_exercise() {

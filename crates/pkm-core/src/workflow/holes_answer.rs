@@ -15,7 +15,7 @@ use crate::holes::search::{
 };
 use crate::model::Model;
 use crate::robot::{Geometry, Robot};
-use crate::trajectory::{dense, Trajectory};
+use crate::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Instant;
@@ -140,7 +140,7 @@ pub fn answer(
         on_progress,
     )?;
     let check_opts = opts.search.check_options();
-    let samples = dense(traj, opts.search.dt)?;
+    let samples = opts.search.grid.sample(traj)?;
     let mut reasons = found.reasons();
     let (mut best, mut ranking, mut tolerance, mut robust_tried) =
         (found.best.clone(), found.ranking.clone(), None, 0);
@@ -266,8 +266,7 @@ pub fn answer(
                     objective: crate::design::Objective::SumSquares,
                 },
                 verification: VerificationSettings {
-                    dense_dt: opts.search.dt,
-                    ..VerificationSettings::default()
+                    ..VerificationSettings::default().on(opts.search.grid)
                 },
                 ..OptimizeOptions::default()
             }

@@ -886,7 +886,7 @@ pub fn run_study(
                     .unwrap_or_else(|| Limits::of(&robot)),
                 load: o.problem.load,
                 statics: o.problem.statics,
-                dt: o.verification.dense_dt,
+                grid: o.verification.dense_grid(),
                 via: o.problem.via,
                 ranking: 0,
                 max_examined: crate::holes::DEFAULT_MAX_EXAMINED,
@@ -916,7 +916,7 @@ pub fn run_study(
                         (Some(model), Some(tol)) => Some(crate::check::check_builds(
                             model,
                             t,
-                            &crate::trajectory::dense(t, o.verification.dense_dt)?,
+                            &o.verification.dense_grid().sample(t)?,
                             &check,
                             &tol,
                             o.verification.robust_builds,

@@ -214,15 +214,33 @@ impl TrajArgs {
     }
 }
 
-/// The time grid.
+/// The dense grid of a whole exercise: a step or a number of samples.
 #[derive(Debug, Args, Clone)]
-pub struct SamplingArgs {
+pub struct GridArgs {
     /// Dense grid step (s); default 0.01, the controller's tick.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Instead of a step, this many samples evenly in time (both ends included).
     #[arg(long, value_name = "N", conflicts_with = "dt")]
     pub samples: Option<usize>,
+}
+
+impl GridArgs {
+    /// The time-grid part of a request (the whole exercise).
+    pub fn spec(&self) -> SamplingSpec {
+        SamplingSpec {
+            dt: self.dt,
+            samples: self.samples,
+            ..SamplingSpec::default()
+        }
+    }
+}
+
+/// The time grid, over the whole exercise or a window of it.
+#[derive(Debug, Args, Clone)]
+pub struct SamplingArgs {
+    #[command(flatten)]
+    pub grid: GridArgs,
     /// Start of the time window (s).
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub from: Option<f64>,
@@ -235,10 +253,9 @@ impl SamplingArgs {
     /// The time-grid part of a request.
     pub fn spec(&self) -> SamplingSpec {
         SamplingSpec {
-            dt: self.dt,
-            samples: self.samples,
             from: self.from,
             to: self.to,
+            ..self.grid.spec()
         }
     }
 

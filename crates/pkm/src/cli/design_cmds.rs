@@ -1,7 +1,7 @@
 //! `pkm optimize` and `pkm study`.
 
 use super::args::{outln, print_json, print_text, ModelArgs};
-use super::args::{LimitsArgs, LoadArgs, TrajArgs};
+use super::args::{GridArgs, LimitsArgs, LoadArgs, TrajArgs};
 use clap::Args;
 use pkm_core::design::{Objective, SolverKind, SOLVER_NAMES};
 use pkm_core::error::{Error, Result};
@@ -60,6 +60,9 @@ pub struct OptimizeArgs {
     /// Rounds of dense verification.
     #[arg(long, default_value_t = 8)]
     pub dense_rounds: usize,
+    /// The dense grid the layout is verified on, over the whole exercise.
+    #[command(flatten)]
+    pub sampling: GridArgs,
     /// Bounds lo:hi for each free variable, comma-separated (m, rad); default the paper's.
     #[arg(long, allow_hyphen_values = true, value_name = "LO:HI,...")]
     pub bounds: Option<String>,
@@ -137,6 +140,7 @@ pub(super) fn optimize_cmd(model: &ModelArgs, a: &OptimizeArgs) -> Result<i32> {
         hops: a.hops,
         angle_corners: a.angle_corners,
         dense_rounds: a.dense_rounds,
+        sampling: a.sampling.spec(),
         certify: a.certify,
         objective: a.objective,
     };
@@ -206,6 +210,9 @@ pub struct StudyArgs {
     /// What every optimization of the study minimizes (see `pkm optimize --objective`).
     #[arg(long, default_value = "sum-squares", value_parser = super::args::typed::<Objective>(&Objective::NAMES))]
     pub objective: Objective,
+    /// The dense grid every layout is verified on, over the whole exercise.
+    #[command(flatten)]
+    pub sampling: GridArgs,
     /// Print results.json instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -226,6 +233,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         catalogue: a.catalogue.clone(),
         load: a.load.spec()?,
         objective: a.objective,
+        sampling: a.sampling.spec(),
     };
     if super::args::print_request(&request)? {
         // Printing the request writes nothing: the directory is not made.

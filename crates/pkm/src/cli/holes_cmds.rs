@@ -1,7 +1,7 @@
 //! `pkm holes` and `pkm plan`: layouts on the holes bored in the platforms.
 
 use super::args::{outln, print_json, ModelArgs};
-use super::args::{LimitsArgs, LoadArgs};
+use super::args::{GridArgs, LimitsArgs, LoadArgs};
 use clap::Args;
 use pkm_core::error::{Error, Result};
 use pkm_core::holes::{self, Catalogue, HoleLayout};
@@ -24,9 +24,8 @@ pub struct CatalogueArgs {
     /// `pkm check --force-file`); a lab folder or a trajectory TOML's `force_file` brings its own.
     #[arg(long, value_name = "FILE")]
     pub force_file: Option<PathBuf>,
-    /// Dense sampling step (s).
-    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
-    pub dt: f64,
+    #[command(flatten)]
+    pub sampling: GridArgs,
     /// The most layouts a search examines (those whose limbs each keep their own limits;
     /// default 2e7, a few minutes for 10 s at 100 Hz on 2 cores): a larger one is refused with
     /// its estimate. Not with --suggest.
@@ -182,7 +181,7 @@ pub(super) fn holes_cmd(model: &ModelArgs, a: &HolesArgs) -> Result<i32> {
         model: model.spec()?.robot_only(),
         catalogue: a.common.catalogue.as_str().into(),
         exercises: exercise_specs(&a.traj, a.common.force_file.as_deref())?,
-        dt: a.common.dt,
+        sampling: a.common.sampling.spec(),
         load: a.common.load.spec()?,
         limits: a.common.limits.spec()?,
         ranking: a.ranking,
@@ -375,7 +374,7 @@ pub(super) fn plan_cmd(model: &ModelArgs, a: &PlanArgs) -> Result<i32> {
         model: model.spec()?.robot_only(),
         catalogue: a.common.catalogue.as_str().into(),
         exercises: exercise_specs(&a.exercises, a.common.force_file.as_deref())?,
-        dt: a.common.dt,
+        sampling: a.common.sampling.spec(),
         load: a.common.load.spec()?,
         limits: a.common.limits.spec()?,
         max_layouts: a.common.max_layouts,

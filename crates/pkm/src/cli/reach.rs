@@ -95,6 +95,46 @@ const NOT_FLAGS: &[(&str, &str, &str)] = &[
     ),
     ("patient", "robot", "--robot (a preset) or --robot-file"),
     (
+        "optimize",
+        "sampling.from",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
+        "optimize",
+        "sampling.to",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
+        "study",
+        "sampling.from",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
+        "study",
+        "sampling.to",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
+        "holes",
+        "sampling.from",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
+        "holes",
+        "sampling.to",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
+        "plan",
+        "sampling.from",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
+        "plan",
+        "sampling.to",
+        "a window is refused: the whole exercise is checked",
+    ),
+    (
         "*",
         "exercise.prescription",
         "the page's and scripts' prescription given inline; the CLI reads a prescription file as TRAJ",

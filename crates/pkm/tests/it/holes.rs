@@ -276,6 +276,55 @@ fn every_group_of_a_plan_runs_each_of_its_exercises() {
 }
 
 #[test]
+fn a_hole_search_takes_the_sampling_of_every_question() {
+    // Tr1 lasts 10 s: 1001 instants evenly in time are the 10 ms grid, so the search is the
+    // same one, layout for layout; a tenth of them searches the 101 samples only.
+    let by_step = pkm_json(&["holes", "tr1", "--no-continuous", "--json"], 0);
+    let by_count = pkm_json(
+        &[
+            "holes",
+            "tr1",
+            "--no-continuous",
+            "--samples",
+            "1001",
+            "--json",
+        ],
+        0,
+    );
+    let coarse = pkm_json(
+        &[
+            "holes",
+            "tr1",
+            "--no-continuous",
+            "--samples",
+            "101",
+            "--json",
+        ],
+        0,
+    );
+    assert_eq!(by_step["samples"], 1001);
+    assert_eq!(by_count["samples"], 1001);
+    assert_eq!(coarse["samples"], 101);
+    for key in ["best", "ranking", "feasible", "margins", "limbs", "reasons"] {
+        assert_eq!(by_step[key], by_count[key], "{key}");
+    }
+    assert_eq!(
+        by_step["best"]["objective_N2"],
+        coarse["best"]["objective_N2"]
+    );
+    // The request carries it as every question's sampling.
+    let request = pkm_json(
+        &["plan", "tr1,tr2", "--samples", "101", "--print-request"],
+        0,
+    );
+    assert_eq!(request["sampling"], serde_json::json!({"samples": 101}));
+    let request = pkm_json(&["optimize", "tr1", "--dt", "0.02", "--print-request"], 0);
+    assert_eq!(request["sampling"], serde_json::json!({"dt": 0.02}));
+    let request = pkm_json(&["study", "--samples", "401", "--print-request"], 0);
+    assert_eq!(request["sampling"], serde_json::json!({"samples": 401}));
+}
+
+#[test]
 fn bad_catalogues_and_options_exit_2_naming_the_place() {
     let dir = std::env::temp_dir().join(format!("pkm_holes_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -354,6 +403,18 @@ fn bad_catalogues_and_options_exit_2_naming_the_place() {
     );
     pkm_fails(&["plan", "tr1,tr1"], 2, "given twice");
     pkm_fails(&["holes", "tr1", "--dt", "0"], 2, "--dt");
+    pkm_fails(
+        &["holes", "tr1", "--dt", "2"],
+        2,
+        "--dt: the sampling step must be between",
+    );
+    pkm_fails(
+        &["plan", "tr1,tr2", "--samples", "1"],
+        2,
+        "--samples: must be at least 2",
+    );
+    // A search checks the whole exercise: no window (clap knows no --from here).
+    pkm_fails(&["holes", "tr1", "--from", "1"], 2, "--from");
     pkm_fails(&["holes", "tr1,,tr2", "--suggest"], 2, "an empty name");
     pkm_fails(
         &["holes", "tr6", "--suggest", "--no-continuous"],

@@ -757,7 +757,12 @@ fn holes_and_plan_through_the_library_equal_the_cli() {
         field(r.validate().unwrap_err())
     };
     assert_eq!(bad(&|r| r.ranking = 2000), "ranking");
-    assert_eq!(bad(&|r| r.dt = 0.0), "dt");
+    assert_eq!(bad(&|r| r.sampling.dt = Some(0.0)), "sampling.dt");
+    // Above the hole search's own bound on its step, and any window: the search checks the whole
+    // exercise.
+    assert_eq!(bad(&|r| r.sampling.dt = Some(2.0)), "sampling.dt");
+    assert_eq!(bad(&|r| r.sampling.from = Some(1.0)), "sampling.from");
+    assert_eq!(bad(&|r| r.sampling.samples = Some(1)), "sampling.samples");
     // The search is over the catalogue's layouts: the model names none.
     assert_eq!(
         bad(&|r| r.model = ModelSpec::preset(Default::default(), "cf1")),
@@ -851,14 +856,16 @@ fn the_design_and_hole_requests_round_trip_through_json_and_refuse_unknown_keys(
     .unwrap();
     round_trip(&study);
     let holes: HolesRequest = serde_json::from_str(
-        r#"{"catalogue": "built", "exercises": [{"name": "tr1"}, {"name": "tr6"}], "dt": 0.02,
+        r#"{"catalogue": "built", "exercises": [{"name": "tr1"}, {"name": "tr6"}],
+            "sampling": {"dt": 0.02},
             "ranking": 3, "suggest": true, "grid": "grid.toml", "load": {"force": [0, 0, -45]}}"#,
     )
     .unwrap();
     round_trip(&holes);
-    let plan: PlanRequest =
-        serde_json::from_str(r#"{"exercises": [{"name": "tr1"}, {"name": "tr2"}], "dt": 0.05}"#)
-            .unwrap();
+    let plan: PlanRequest = serde_json::from_str(
+        r#"{"exercises": [{"name": "tr1"}, {"name": "tr2"}], "sampling": {"samples": 201}}"#,
+    )
+    .unwrap();
     round_trip(&plan);
     let fk: FkRequest = serde_json::from_str(
         r#"{"model": {"geometry": "cf2"}, "lengths": [0.7, 0.74, 0.75, 0.71], "all": true,

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::feasibility::{Limits, Tolerance};
 use crate::robot::Geometry;
 use crate::statics::{ExternalLoad, StaticsOptions};
-use crate::trajectory::DENSE_STEP_S;
+use crate::trajectory::{DenseGrid, DENSE_STEP_S};
 use serde::{Deserialize, Serialize};
 
 /// Most starts an optimization may be asked for (about 15 minutes on 2 cores).
@@ -131,6 +131,9 @@ impl Default for MultistartSettings {
 pub struct VerificationSettings {
     /// Dense verification step (s).
     pub dense_dt: f64,
+    /// Instead of the step, this many instants evenly in time (both ends included).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dense_samples: Option<usize>,
     /// Rounds of dense verification (each adds violating samples and solves again).
     pub max_dense_rounds: usize,
     /// Accept the answer only with an interval certificate ([`crate::certify`]) of the
@@ -152,11 +155,35 @@ impl Default for VerificationSettings {
     fn default() -> Self {
         VerificationSettings {
             dense_dt: DENSE_STEP_S,
+            dense_samples: None,
             max_dense_rounds: 8,
             certify: false,
             robust_builds: default_robust_builds(),
             robust_kappa: default_robust_kappa(),
             max_robust_rounds: default_robust_rounds(),
+        }
+    }
+}
+
+impl VerificationSettings {
+    /// These settings verifying on `grid`.
+    pub fn on(self, grid: DenseGrid) -> Self {
+        let (dense_dt, dense_samples) = match grid {
+            DenseGrid::Step(dt) => (dt, None),
+            DenseGrid::Count(n) => (DENSE_STEP_S, Some(n)),
+        };
+        VerificationSettings {
+            dense_dt,
+            dense_samples,
+            ..self
+        }
+    }
+
+    /// The dense grid the answer is verified on.
+    pub fn dense_grid(&self) -> DenseGrid {
+        match self.dense_samples {
+            Some(n) => DenseGrid::Count(n),
+            None => DenseGrid::Step(self.dense_dt),
         }
     }
 }

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::feasibility::{Limits, Tolerance};
 use crate::model::Model;
 use crate::robot::Geometry;
-use crate::trajectory::{dense, Samples, Trajectory};
+use crate::trajectory::{Samples, Trajectory};
 
 /// What verification checks a design vector with: the exercise on its dense grid, the limits,
 /// load and statics of the problem, the builds within a tolerance.
@@ -37,7 +37,7 @@ impl<'a> Verifier<'a> {
             base,
             traj,
             space,
-            samples: dense(traj, opts.verification.dense_dt)?,
+            samples: opts.verification.dense_grid().sample(traj)?,
             options: CheckOptions {
                 load: opts.problem.load,
                 statics: opts.problem.statics,
