@@ -20,9 +20,9 @@ pub(crate) fn ask_to_print_requests() {
     PRINT_REQUEST.store(true, std::sync::atomic::Ordering::Relaxed);
 }
 
-/// Options that select the robot and its anchor layout; every command takes them.
+/// The robot and its joint limits: every command takes them, before or after its name.
 #[derive(Debug, Args, Clone)]
-pub struct ModelArgs {
+pub struct RobotArgs {
     /// Robot description: a preset (upv-3ups-rpu, the paper's; upv-5p, the lab's second
     /// prototype) or a TOML file.
     #[arg(
@@ -42,17 +42,23 @@ pub struct ModelArgs {
         value_parser = parsed::<JointLimitsChoice>
     )]
     pub joint_limits: Option<JointLimitsChoice>,
+}
+
+/// The anchor layout: only the commands that read one take these (after their name; before it
+/// too, `pkm --geometry cf0 check …`, refused by the commands that do not read a layout).
+#[derive(Debug, Args, Clone, Default)]
+#[command(next_help_heading = "Layout")]
+pub struct LayoutArgs {
     /// Anchor layout preset of the robot: cf0..cf8 on the 3UPS-RPU (`original` = cf0), cf1..cf8
     /// on upv-5p. Default cf1, the lab's.
-    #[arg(long, global = true, value_name = "PRESET")]
+    #[arg(long, value_name = "PRESET")]
     pub geometry: Option<String>,
     /// Anchor layout from a TOML file (`preset = ...`, `[anchors]` or `[design]`).
-    #[arg(long, global = true, value_name = "FILE")]
+    #[arg(long, value_name = "FILE")]
     pub geometry_file: Option<PathBuf>,
     /// Anchor layout as the 11 numbers R1,R2,R3,R4,β2,β3,r1,r2,r3,α2,α3 (m and rad).
     #[arg(
         long,
-        global = true,
         allow_hyphen_values = true,
         value_name = "11 NUMBERS",
         value_parser = |s: &str| Geometry::from_values(s).map_err(|e| e.to_string())
@@ -61,12 +67,73 @@ pub struct ModelArgs {
     /// Change layout variables: e.g. `R=0.3,ds=0.1,betaFD=90deg` (m, rad, or deg with suffix).
     #[arg(
         long,
-        global = true,
         allow_hyphen_values = true,
         value_name = "NAME=VALUE,...",
         value_parser = parsed::<LayoutChanges>
     )]
     pub set: Option<LayoutChanges>,
+}
+
+impl LayoutArgs {
+    /// The options given, by flag.
+    fn given(&self) -> [(&'static str, bool); 4] {
+        [
+            ("--geometry", self.geometry.is_some()),
+            ("--geometry-file", self.geometry_file.is_some()),
+            ("--geometry-values", self.geometry_values.is_some()),
+            ("--set", self.set.is_some()),
+        ]
+    }
+
+    /// These options, with those given before the command's name: an option given in both
+    /// places is refused (one would win unseen).
+    pub fn with_before(&self, before: &LayoutArgs) -> Result<LayoutArgs> {
+        for ((flag, here), (_, there)) in self.given().iter().zip(before.given()) {
+            if *here && there {
+                return Err(Error::input(format!(
+                    "{flag} is given twice (before the command and after it, where the later \
+                     would win unseen): give it once"
+                )));
+            }
+        }
+        Ok(LayoutArgs {
+            geometry: self.geometry.clone().or_else(|| before.geometry.clone()),
+            geometry_file: (self.geometry_file.clone()).or_else(|| before.geometry_file.clone()),
+            geometry_values: self.geometry_values.or(before.geometry_values),
+            set: self.set.clone().or_else(|| before.set.clone()),
+        })
+    }
+}
+
+/// The robot and its layout as a command reads them.
+#[derive(Debug, Clone)]
+pub struct ModelArgs {
+    /// The robot: a preset or a TOML file.
+    pub robot: String,
+    /// The joint-angle limits.
+    pub joint_limits: Option<JointLimitsChoice>,
+    /// The layout preset.
+    pub geometry: Option<String>,
+    /// The layout file.
+    pub geometry_file: Option<PathBuf>,
+    /// The layout's 11 numbers.
+    pub geometry_values: Option<Geometry>,
+    /// Changes to the layout's numbers.
+    pub set: Option<LayoutChanges>,
+}
+
+impl ModelArgs {
+    /// The robot with a layout.
+    pub fn of(robot: &RobotArgs, layout: LayoutArgs) -> ModelArgs {
+        ModelArgs {
+            robot: robot.robot.clone(),
+            joint_limits: robot.joint_limits,
+            geometry: layout.geometry,
+            geometry_file: layout.geometry_file,
+            geometry_values: layout.geometry_values,
+            set: layout.set,
+        }
+    }
 }
 
 impl ModelArgs {
@@ -108,12 +175,13 @@ impl ModelArgs {
 
 /// Refuse layout options a command does not read (they would be silently ignored).
 pub(crate) fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<()> {
-    let given = [
-        ("--geometry", model.geometry.is_some()),
-        ("--geometry-file", model.geometry_file.is_some()),
-        ("--geometry-values", model.geometry_values.is_some()),
-        ("--set", model.set.is_some()),
-    ];
+    let given = LayoutArgs {
+        geometry: model.geometry.clone(),
+        geometry_file: model.geometry_file.clone(),
+        geometry_values: model.geometry_values,
+        set: model.set.clone(),
+    }
+    .given();
     match given.iter().find(|(_, g)| *g) {
         Some((flag, _)) => Err(Error::input(format!(
             "{flag} is not used by `pkm {command}`: it works on its own layouts"

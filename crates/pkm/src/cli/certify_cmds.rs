@@ -14,6 +14,8 @@ use pkm_core::Result;
 #[derive(Debug, Args)]
 pub struct CertifyArgs {
     #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
+    #[command(flatten)]
     pub traj: TrajArgs,
     #[command(flatten)]
     pub load: LoadArgs,

@@ -14,6 +14,8 @@ use pkm_core::workflow::MobileRule;
 #[derive(Debug, Args)]
 pub struct OptimizeArgs {
     #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
+    #[command(flatten)]
     pub traj: TrajArgs,
     /// Free variables: 7 (R, Rm, ds, βFD, βFI, βMD, βMI), 4 (R, ds, βFD, βFI) or 11 (every
     /// anchor: R1..R4, β2, β3, r1..r3, α2, α3).

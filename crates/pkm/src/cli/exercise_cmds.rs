@@ -233,6 +233,8 @@ pub struct RunArgs {
 #[derive(Debug, Args)]
 pub struct InspectArgs {
     #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
+    #[command(flatten)]
     pub traj: TrajArgs,
     /// The patient file.
     #[arg(long, value_name = "FILE")]
@@ -248,6 +250,8 @@ pub struct InspectArgs {
 /// Arguments of `pkm exercise reach`.
 #[derive(Debug, Args)]
 pub struct ReachArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// The sweep.
     #[arg(value_name = "KIND", value_parser = super::args::typed::<Kind>(&["knee-extension", "heel-slide", "tibial-rotation"]))]
     pub kind: Kind,
@@ -362,6 +366,8 @@ impl SeatArgs {
 /// What to do with a generated exercise.
 #[derive(Debug, Args)]
 pub struct OutputArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// The patient file (`pkm exercise patient` prints an example).
     #[arg(long, value_name = "FILE")]
     pub patient: Option<PathBuf>,
@@ -426,6 +432,25 @@ struct Generated<'a> {
     report: Option<String>,
 }
 
+/// The layout options of an exercise command that reads a layout (the generated exercise is
+/// checked on it, the reach searched on it); the command's name on the others.
+pub(super) fn layout_of(
+    c: &ExerciseCommand,
+) -> std::result::Result<&super::args::LayoutArgs, &'static str> {
+    match c {
+        ExerciseCommand::KneeExtension(a) | ExerciseCommand::HeelSlide(a) => Ok(&a.output.layout),
+        ExerciseCommand::Targets(a) => Ok(&a.output.layout),
+        ExerciseCommand::TibialRotation(a) => Ok(&a.output.layout),
+        ExerciseCommand::Drawer(a) => Ok(&a.output.layout),
+        ExerciseCommand::Run(a) => Ok(&a.output.layout),
+        ExerciseCommand::Reach(a) => Ok(&a.layout),
+        ExerciseCommand::Inspect(a) => Ok(&a.layout),
+        ExerciseCommand::Patient { .. } => Err("exercise patient"),
+        ExerciseCommand::VarusValgus(_) => Err("exercise varus-valgus"),
+        ExerciseCommand::AxialTranslation(_) => Err("exercise axial-translation"),
+    }
+}
+
 pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32> {
     match c {
         ExerciseCommand::Patient {
@@ -434,7 +459,6 @@ pub(super) fn exercise_cmd(model: &ModelArgs, c: &ExerciseCommand) -> Result<i32
             side,
             out,
         } => {
-            super::args::refuse_layout_options(model, "exercise patient")?;
             let text = match height {
                 None => {
                     if mass.is_some() || side.is_some() {

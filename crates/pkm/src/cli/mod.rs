@@ -18,7 +18,7 @@ mod report_cmds;
 mod session_cmds;
 mod traj_cmds;
 
-use args::{print_json, refuse_layout_options, ModelArgs};
+use args::{print_json, refuse_layout_options, LayoutArgs, ModelArgs, RobotArgs};
 use clap::{Parser, Subcommand};
 use pkm_core::error::{Error, RequestError, Result};
 use std::path::PathBuf;
@@ -30,9 +30,12 @@ use std::path::PathBuf;
 #[derive(Debug, Parser)]
 #[command(name = "pkm", version, about, long_about = None)]
 pub struct Cli {
-    /// Robot and layout options, shared by every command.
+    /// The robot and its joint limits, shared by every command.
     #[command(flatten)]
-    pub model: ModelArgs,
+    pub robot: RobotArgs,
+    /// The layout given before the command's name (as after it, on the commands that read one).
+    #[command(flatten)]
+    pub layout: LayoutArgs,
     /// Print the request JSON this command line states (the body `pkm serve` answers at
     /// `POST /api/<question>`) instead of answering it.
     #[arg(long, global = true)]
@@ -144,6 +147,8 @@ pub enum RobotCommand {
 pub enum GeometryCommand {
     /// Print the active layout: the 11 numbers, the paper's 7 when they apply, TOML.
     Show {
+        #[command(flatten)]
+        layout: LayoutArgs,
         /// JSON output.
         #[arg(long)]
         json: bool,
@@ -263,8 +268,51 @@ fn flag_of(field: &str) -> String {
     }
 }
 
+impl Command {
+    /// The layout options given after the command's name, on the commands that read a layout;
+    /// the command's name on the others.
+    fn layout(&self) -> std::result::Result<&LayoutArgs, &'static str> {
+        match self {
+            Command::Geometry(GeometryCommand::Show { layout, .. })
+            | Command::Traj(traj_cmds::TrajCommand::Show { layout, .. }) => Ok(layout),
+            Command::Exercise(c) => exercise_cmds::layout_of(c),
+            Command::Pose(a) => Ok(&a.layout),
+            Command::Fk(a) => Ok(&a.layout),
+            Command::Ik(a) => Ok(&a.layout),
+            Command::Check(a) => Ok(&a.layout),
+            Command::Certify(a) => Ok(&a.layout),
+            Command::Track(a) => Ok(&a.layout),
+            Command::Optimize(a) => Ok(&a.layout),
+            Command::Export(a) => Ok(&a.layout),
+            Command::Plot(a) => Ok(&a.layout),
+            Command::Report(a) => Ok(&a.layout),
+            Command::Session(a) => Ok(&a.layout),
+            Command::Calibrate(a) => Ok(&a.layout),
+            Command::Robot(RobotCommand::Show { .. }) => Err("robot show"),
+            Command::Robot(RobotCommand::Import { .. }) => Err("robot import"),
+            Command::Geometry(GeometryCommand::List { .. }) => Err("geometry list"),
+            Command::Traj(traj_cmds::TrajCommand::List { .. }) => Err("traj list"),
+            Command::Study(_) => Err("study"),
+            Command::Holes(_) => Err("holes"),
+            Command::Plan(_) => Err("plan"),
+            Command::Serve(_) => Err("serve"),
+            Command::Schema { .. } => Err("schema"),
+        }
+    }
+}
+
 /// Run a parsed command line; `Ok(code)` is 0 (success) or 1 (an honest negative answer).
 pub fn run(cli: &Cli) -> Result<i32> {
+    // The layout given before the command's name stands beside the one given after it; a
+    // command without layout options refuses one given before.
+    let model = &match cli.command.layout() {
+        Ok(after) => ModelArgs::of(&cli.robot, after.with_before(&cli.layout)?),
+        Err(command) => {
+            let before = ModelArgs::of(&cli.robot, cli.layout.clone());
+            refuse_layout_options(&before, command)?;
+            before
+        }
+    };
     if cli.print_request {
         let asks = matches!(
             &cli.command,
@@ -293,81 +341,63 @@ pub fn run(cli: &Cli) -> Result<i32> {
         args::ask_to_print_requests();
     }
     if let Command::Serve(a) = &cli.command {
-        refuse_layout_options(&cli.model, "serve")?;
         return crate::serve::serve_cmd(a);
     }
     if let Command::Schema { question } = &cli.command {
-        refuse_layout_options(&cli.model, "schema")?;
         return schema_cmd(question.as_deref());
     }
-    match &cli.command {
-        Command::Robot(RobotCommand::Show { .. }) => {
-            refuse_layout_options(&cli.model, "robot show")?
-        }
+    // --joint-limits where nothing reads them (the layout options are refused above).
+    let unread_limits = match &cli.command {
         Command::Robot(RobotCommand::Import { .. }) => {
-            refuse_layout_options(&cli.model, "robot import")?;
-            if cli.model.joint_limits.is_some() {
-                return Err(Error::input(
-                    "--joint-limits is not used by `pkm robot import`: edit the file it writes",
-                ));
-            }
+            Some("robot import`: edit the file it writes")
         }
-        Command::Geometry(GeometryCommand::List { .. }) => {
-            refuse_layout_options(&cli.model, "geometry list")?
-        }
+        // --robot chooses the list (a robot with its own exercises lists those).
         Command::Traj(traj_cmds::TrajCommand::List { .. }) => {
-            refuse_layout_options(&cli.model, "traj list")?;
-            // --robot chooses the list (a robot with its own exercises lists those).
-            if cli.model.joint_limits.is_some() {
-                return Err(Error::input(
-                    "--joint-limits is not used by `pkm traj list`: it lists exercises, not limits",
-                ));
-            }
+            Some("traj list`: it lists exercises, not limits")
         }
-        Command::Session(_) | Command::Calibrate(_) if cli.model.joint_limits.is_some() => {
-            return Err(Error::input(
-                "--joint-limits is not used by `pkm session` or `pkm calibrate`: a recording is \
-                 read as it is",
-            ));
+        Command::Session(_) | Command::Calibrate(_) => {
+            Some("session` or `pkm calibrate`: a recording is read as it is")
         }
-        Command::Study(_) => refuse_layout_options(&cli.model, "study")?,
-        Command::Holes(_) => refuse_layout_options(&cli.model, "holes")?,
-        Command::Plan(_) => refuse_layout_options(&cli.model, "plan")?,
-        _ => {}
+        _ => None,
+    };
+    if let (Some(why), Some(_)) = (unread_limits, model.joint_limits) {
+        return Err(Error::input(format!(
+            "--joint-limits is not used by `pkm {why}"
+        )));
     }
     // Every other command reads the robot: a bad --robot or --joint-limits is refused even where
     // the command then uses little of it. (`robot import` reads --robot as the lab file's key.)
     if !matches!(&cli.command, Command::Robot(RobotCommand::Import { .. })) {
-        cli.model.robot()?;
+        model.robot()?;
     }
     match &cli.command {
-        Command::Robot(RobotCommand::Show { json }) => model_cmds::robot_show(&cli.model, *json),
+        Command::Robot(RobotCommand::Show { json }) => model_cmds::robot_show(model, *json),
         Command::Robot(RobotCommand::Import { file, out }) => {
-            model_cmds::robot_import(&cli.model, file, out.as_deref())
+            model_cmds::robot_import(model, file, out.as_deref())
         }
-        Command::Geometry(GeometryCommand::Show { json }) => {
-            model_cmds::geometry_show(&cli.model, *json)
+        Command::Geometry(GeometryCommand::Show { json, .. }) => {
+            model_cmds::geometry_show(model, *json)
         }
         Command::Geometry(GeometryCommand::List { json }) => {
-            model_cmds::geometry_list(&cli.model, *json)
+            model_cmds::geometry_list(model, *json)
         }
-        Command::Pose(a) => model_cmds::pose(&cli.model, a),
-        Command::Fk(a) => model_cmds::fk(&cli.model, a),
-        Command::Ik(a) => model_cmds::ik(&cli.model, a),
-        Command::Traj(c) => traj_cmds::traj(&cli.model, c),
-        Command::Exercise(c) => exercise_cmds::exercise_cmd(&cli.model, c),
-        Command::Check(a) => traj_cmds::check_cmd(&cli.model, a),
-        Command::Track(a) => traj_cmds::track_cmd(&cli.model, a),
-        Command::Certify(a) => certify_cmds::certify_cmd(&cli.model, a),
-        Command::Optimize(a) => design_cmds::optimize_cmd(&cli.model, a),
-        Command::Study(a) => design_cmds::study_cmd(&cli.model, a),
-        Command::Export(a) => traj_cmds::export_cmd(&cli.model, a),
-        Command::Plot(a) => report_cmds::plot_cmd(&cli.model, a),
-        Command::Report(a) => report_cmds::report_cmd(&cli.model, a),
-        Command::Session(a) => session_cmds::session_cmd(&cli.model, a),
-        Command::Calibrate(a) => session_cmds::calibrate_cmd(&cli.model, a),
-        Command::Holes(a) => holes_cmds::holes_cmd(&cli.model, a),
-        Command::Plan(a) => holes_cmds::plan_cmd(&cli.model, a),
+        Command::Pose(a) => model_cmds::pose(model, a),
+        Command::Fk(a) => model_cmds::fk(model, a),
+        Command::Ik(a) => model_cmds::ik(model, a),
+        Command::Traj(c) => traj_cmds::traj(model, c),
+        Command::Exercise(c) => exercise_cmds::exercise_cmd(model, c),
+        Command::Check(a) => traj_cmds::check_cmd(model, a),
+        Command::Track(a) => traj_cmds::track_cmd(model, a),
+        Command::Certify(a) => certify_cmds::certify_cmd(model, a),
+        Command::Optimize(a) => design_cmds::optimize_cmd(model, a),
+        Command::Study(a) => design_cmds::study_cmd(model, a),
+        Command::Export(a) => traj_cmds::export_cmd(model, a),
+        Command::Plot(a) => report_cmds::plot_cmd(model, a),
+        Command::Report(a) => report_cmds::report_cmd(model, a),
+        Command::Session(a) => session_cmds::session_cmd(model, a),
+        Command::Calibrate(a) => session_cmds::calibrate_cmd(model, a),
+        Command::Holes(a) => holes_cmds::holes_cmd(model, a),
+        Command::Plan(a) => holes_cmds::plan_cmd(model, a),
         Command::Serve(a) => crate::serve::serve_cmd(a),
         Command::Schema { question } => schema_cmd(question.as_deref()),
     }

@@ -16,6 +16,8 @@ use std::path::PathBuf;
 /// Arguments of `pkm pose`.
 #[derive(Debug, Args)]
 pub struct PoseArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// Pose xm,zm,θ,ψ (m, m, rad, rad).
     #[arg(long, allow_hyphen_values = true, value_name = "X,Z,THETA,PSI")]
     pub pose: String,
@@ -36,6 +38,8 @@ pub struct PoseArgs {
 /// Arguments of `pkm fk`.
 #[derive(Debug, Args)]
 pub struct FkArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// Actuator lengths q13,q23,q33,q42 (m).
     #[arg(
         long,
@@ -72,6 +76,8 @@ pub struct FkArgs {
 /// Arguments of `pkm ik`.
 #[derive(Debug, Args)]
 pub struct IkArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// Lab `ref_cart` file: rows `x z θ ψ` (m, rad).
     #[arg(long, value_name = "FILE")]
     pub cart: PathBuf,

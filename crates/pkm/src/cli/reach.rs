@@ -202,30 +202,116 @@ fn commands_of(root: &clap::Command, question: &str) -> Vec<clap::Command> {
 }
 
 fn names_of(cmd: &clap::Command) -> Vec<String> {
-    cmd.get_arguments()
-        .flat_map(|a| {
-            let mut v = Vec::new();
-            if let Some(l) = a.get_long() {
-                v.push(format!("--{l}"));
+    names_of_args(cmd.get_arguments())
+}
+
+fn names_of_args<'a>(args: impl Iterator<Item = &'a clap::Arg>) -> Vec<String> {
+    args.flat_map(|a| {
+        let mut v = Vec::new();
+        if let Some(l) = a.get_long() {
+            v.push(format!("--{l}"));
+        }
+        if a.is_positional() {
+            // A positional is matched by the field it fills (its id), whatever its display.
+            v.push(format!("id:{}", a.get_id()));
+            for n in a.get_value_names().unwrap_or_default() {
+                v.push(n.to_string());
+                v.push(format!("{n}..."));
             }
-            if a.is_positional() {
-                // A positional is matched by the field it fills (its id), whatever its display.
-                v.push(format!("id:{}", a.get_id()));
-                for n in a.get_value_names().unwrap_or_default() {
-                    v.push(n.to_string());
-                    v.push(format!("{n}..."));
-                }
+        }
+        v
+    })
+    .collect()
+}
+
+/// The layout flags are on the commands that read a layout and on no other.
+#[test]
+fn layout_flags_are_only_on_the_commands_that_read_a_layout() {
+    let mut root = super::Cli::command();
+    root.build();
+    let layout = [
+        "--geometry",
+        "--geometry-file",
+        "--geometry-values",
+        "--set",
+    ];
+    let has = |c: &clap::Command| {
+        let names = names_of(c);
+        let n = layout
+            .iter()
+            .filter(|f| names.contains(&f.to_string()))
+            .count();
+        assert!(
+            n == 0 || n == 4,
+            "{}: {n} of the 4 layout flags",
+            c.get_name()
+        );
+        n == 4
+    };
+    let mut reading = Vec::new();
+    let mut not = Vec::new();
+    for c in root.get_subcommands() {
+        let leaves: Vec<&clap::Command> = if c.get_subcommands().next().is_some() {
+            c.get_subcommands()
+                .filter(|s| s.get_name() != "help")
+                .collect()
+        } else {
+            vec![c]
+        };
+        for leaf in leaves {
+            let name = if std::ptr::eq(leaf, c) {
+                c.get_name().to_string()
+            } else {
+                format!("{} {}", c.get_name(), leaf.get_name())
+            };
+            if has(leaf) {
+                reading.push(name)
+            } else {
+                not.push(name)
             }
-            v
-        })
-        .collect()
+        }
+    }
+    for c in [
+        "check", "certify", "track", "optimize", "export", "pose", "fk", "ik", "plot",
+    ] {
+        assert!(
+            reading.contains(&c.to_string()),
+            "{c} lacks the layout flags"
+        );
+    }
+    for c in [
+        "holes",
+        "plan",
+        "study",
+        "serve",
+        "schema",
+        "robot show",
+        "robot import",
+        "geometry list",
+        "traj list",
+        "exercise patient",
+    ] {
+        assert!(
+            not.contains(&c.to_string()),
+            "{c} has layout flags it does not read"
+        );
+    }
+    // Before a command's name they are accepted for scripts (`pkm --geometry cf0 check …`).
+    assert!(has(&root));
 }
 
 #[test]
 fn every_request_field_is_reachable_from_the_command_line() {
     let mut root = super::Cli::command();
     root.build();
-    let global = names_of(&root);
+    // Only the options every command takes: the layout given before a command's name counts for
+    // the commands that take it after their name too, so those must.
+    let global = names_of_args(root.get_arguments().filter(|a| a.is_global_set()));
+    let own_layouts: Vec<&str> = pkm_report::questions::ALL_QUESTIONS
+        .iter()
+        .filter(|q| q.own_layouts())
+        .map(|q| q.name())
+        .collect();
     let doc = pkm_report::questions::schema_document();
     let mut missing = Vec::new();
     let mut exempt_used = vec![false; NOT_FLAGS.len()];
@@ -238,6 +324,18 @@ fn every_request_field_is_reachable_from_the_command_line() {
             names.extend(names_of(&c));
         }
         for f in fields {
+            // A search over its own layouts refuses a layout: its command has no layout flags.
+            if own_layouts.contains(&question.as_str())
+                && [
+                    "model.geometry",
+                    "model.geometry_file",
+                    "model.geometry_values",
+                    "model.set",
+                ]
+                .contains(&f.as_str())
+            {
+                continue;
+            }
             if let Some(k) = NOT_FLAGS
                 .iter()
                 .position(|(q, field, _)| (*q == "*" || q == question) && *field == f)

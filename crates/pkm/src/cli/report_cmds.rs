@@ -39,6 +39,8 @@ pub fn parse_layout(robot: &pkm_core::robot::Robot, spec: &str) -> Result<(Geome
 /// Arguments of `pkm plot`.
 #[derive(Debug, Args)]
 pub struct PlotArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// What to draw: det, ots, forces, power, lengths, angles, track, layout, map, holes.
     #[arg(value_parser = super::args::typed::<PlotKind>(&PLOT_KINDS))]
     pub kind: PlotKind,
@@ -385,6 +387,8 @@ pub(super) fn plot_cmd(model: &ModelArgs, a: &PlotArgs) -> Result<i32> {
 /// Arguments of `pkm report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// Exercises (built-in names, trajectory files or lab exercise folders with the patient's
     /// force); default tr1..tr8.
     #[arg(value_name = "TRAJ")]

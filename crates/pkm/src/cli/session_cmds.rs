@@ -13,6 +13,8 @@ use std::path::PathBuf;
 /// Arguments of `pkm session`.
 #[derive(Debug, Args)]
 pub struct SessionArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// The recorder folder: `joint_position.txt`, `x_coord.txt`, `x_mocap.txt`, `ref_pose.txt`,
     /// `ref_pose_mod.txt`, `vc_des.txt`, `control_action.txt`, `ang_ots.txt`, `jac_det.txt`, …
     /// (tab-separated, a header, the ROS clock's `time_sec time_nanosec` then the values); a
@@ -44,6 +46,8 @@ pub struct SessionArgs {
 /// Arguments of `pkm calibrate`.
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     /// Recorder folders to fit (each with `x_mocap.txt` and `joint_position.txt`).
     #[arg(required = true, value_name = "DIR")]
     pub sessions: Vec<PathBuf>,

@@ -15,6 +15,8 @@ use std::path::PathBuf;
 
 /// `pkm traj ...`
 #[derive(Debug, Subcommand)]
+// Parsed once per run: the size of a variant does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum TrajCommand {
     /// List the built-in exercises.
     List {
@@ -26,6 +28,8 @@ pub enum TrajCommand {
     Show {
         #[command(flatten)]
         traj: TrajArgs,
+        #[command(flatten)]
+        layout: super::args::LayoutArgs,
         /// JSON output.
         #[arg(long)]
         json: bool,
@@ -35,6 +39,8 @@ pub enum TrajCommand {
 /// Arguments of `pkm check`.
 #[derive(Debug, Args)]
 pub struct CheckArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     #[command(flatten)]
     pub traj: TrajArgs,
     #[command(flatten)]
@@ -59,6 +65,8 @@ pub struct CheckArgs {
 /// Arguments of `pkm track`.
 #[derive(Debug, Args)]
 pub struct TrackArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     #[command(flatten)]
     pub traj: TrajArgs,
     #[command(flatten)]
@@ -152,6 +160,7 @@ pub(super) fn traj(model: &ModelArgs, cmd: &TrajCommand) -> Result<i32> {
         TrajCommand::Show {
             traj,
             json: as_json,
+            ..
         } => {
             let m = model.model()?;
             let t = traj.load(&m)?;
@@ -298,6 +307,8 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
 /// Arguments of `pkm export`.
 #[derive(Debug, Args)]
 pub struct ExportArgs {
+    #[command(flatten)]
+    pub layout: super::args::LayoutArgs,
     #[command(flatten)]
     pub traj: TrajArgs,
     /// Rows per second (the lab's controller: 100).

@@ -391,8 +391,14 @@ fn bad_catalogues_and_options_exit_2_naming_the_place() {
         "neither `built` nor an existing file",
     );
     pkm_fails(&["holes", "tr1,tr2"], 2, "one exercise at a time");
+    // A hole search has no layout flags; given before its name, one is refused by name.
     pkm_fails(
         &["holes", "tr1", "--geometry", "cf0"],
+        2,
+        "unexpected argument '--geometry'",
+    );
+    pkm_fails(
+        &["--geometry", "cf0", "holes", "tr1"],
         2,
         "--geometry is not used by `pkm holes`",
     );

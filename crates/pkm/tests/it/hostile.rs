@@ -93,11 +93,21 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
         ),
         (vec!["check", "tr1", "--load", "1e308,0,0"], "--load"),
         (vec!["optimize", "tr1", "--load", "1e308,0,0"], "--load"),
+        // Layout flags exist only on the commands that read a layout; before a command's
+        // name they are refused by the commands that do not.
         (
             vec!["study", "--geometry", "cf42"],
+            "unexpected argument '--geometry'",
+        ),
+        (
+            vec!["--geometry", "cf42", "study"],
             "--geometry is not used",
         ),
-        (vec!["traj", "list", "--set", "R=0.3"], "--set is not used"),
+        (
+            vec!["traj", "list", "--set", "R=0.3"],
+            "unexpected argument '--set'",
+        ),
+        (vec!["--set", "R=0.3", "traj", "list"], "--set is not used"),
         (
             vec!["check", "tr1", "--set", "foo=1"],
             "unknown geometry variable 'foo'",
@@ -109,11 +119,19 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
                 "--geometry-values",
                 "0.4,0.4,0.4,0.15,1.5,0.7,0.3,0.3,0.3,0.87,1.5",
             ],
-            "--geometry-values is not used",
+            "unexpected argument '--geometry-values'",
         ),
         (
             vec!["robot", "show", "--geometry", "cf1"],
+            "unexpected argument '--geometry'",
+        ),
+        (
+            vec!["--geometry", "cf1", "robot", "show"],
             "--geometry is not used",
+        ),
+        (
+            vec!["--geometry", "cf1", "check", "tr1", "--geometry", "cf2"],
+            "--geometry is given twice",
         ),
         (vec!["check", "tr1", "--set", "betaFD=90"], "±2π"),
         (
