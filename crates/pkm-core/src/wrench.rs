@@ -54,7 +54,7 @@ pub const MAX_HALF_WIDTH: f64 = 1e5;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WrenchBox {
     /// Half-widths `[Fx, Fy, Fz, Tx, Ty, Tz]` (N, N·m).
-    #[serde(rename = "half_widths_N_Nm")]
+    #[serde(alias = "half_widths_N_Nm")]
     pub half_widths: [f64; 6],
     /// The frame of the components.
     #[serde(default)]

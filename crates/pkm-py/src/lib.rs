@@ -47,9 +47,11 @@ fn keyword_of(field: &str) -> String {
         f if f.starts_with("exercise") => "exercise".into(),
         "model.robot" => "robot".into(),
         f if f.starts_with("model.") => "geometry".into(),
-        "load" | "load.force" => "load".into(),
+        "load" | "load.force_N" => "load".into(),
+        "sampling.dt_s" => "dt".into(),
         "limits" => "margins".into(),
-        f => f.rsplit('.').next().unwrap_or(f).to_string(),
+        // Python's keywords are lower case (`max_force_n` for `limits.max_force_N`).
+        f => f.rsplit('.').next().unwrap_or(f).to_lowercase(),
     }
 }
 
@@ -1006,7 +1008,7 @@ question_fn! {
             solver: ok(solver.parse())?,
             limits,
             no_buildable,
-            catalogue: catalogue.to_string(),
+            catalogue: catalogue.into(),
             load,
             objective: ok(objective.parse())?,
             sampling,

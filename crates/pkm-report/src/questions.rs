@@ -179,6 +179,57 @@ mod tests {
         assert!(question("export").is_some() && question("nope").is_none());
     }
 
+    /// Every property name of every schema, requests and answers.
+    fn keys(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(o) => {
+                if let Some(p) = o.get("properties").and_then(|p| p.as_object()) {
+                    out.extend(p.keys().cloned());
+                }
+                o.values().for_each(|x| keys(x, out));
+            }
+            serde_json::Value::Array(a) => a.iter().for_each(|x| keys(x, out)),
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn every_key_of_a_quantity_ends_in_its_unit_as_si_writes_it() {
+        let mut all = Vec::new();
+        keys(&schema_document(), &mut all);
+        assert!(all.len() > 1000, "{} keys", all.len());
+        // The symbol's case kept: newtons are N, never n; N·m is N_m.
+        let miswritten: Vec<&String> = all
+            .iter()
+            .filter(|k| {
+                ["_n", "_nm", "_n2", "_n_m", "_n_s_per_m", "_Nm"]
+                    .iter()
+                    .any(|s| k.ends_with(s))
+                    || k.contains("_n_") && !k.starts_with("max_n")
+                    || k.contains("_Nm")
+            })
+            .collect();
+        assert!(miswritten.is_empty(), "{miswritten:?}");
+        // The request keys of one unit carry it, as the answers do.
+        let doc = schema_document();
+        let defs = |q: &str, def: &str| doc[q]["request"]["$defs"][def]["properties"].clone();
+        for (def, key) in [
+            ("LoadSpec", "force_N"),
+            ("LoadSpec", "torque_N_m"),
+            ("LoadSpec", "point_m"),
+            ("SamplingSpec", "dt_s"),
+            ("SamplingSpec", "from_s"),
+            ("SamplingSpec", "to_s"),
+            ("LimitsSpec", "max_force_N"),
+        ] {
+            assert!(defs("check", def)[key].is_object(), "{def}.{key}");
+        }
+        assert!(doc["fk"]["request"]["properties"]["lengths_m"].is_object());
+        for gone in ["force", "torque", "point"] {
+            assert!(defs("check", "LoadSpec")[gone].is_null(), "{gone}");
+        }
+    }
+
     #[test]
     fn every_questions_fields_are_its_schemas_root_properties() {
         let doc = schema_document();

@@ -74,7 +74,7 @@ impl Kind {
                 "rest_s",
             ],
             Kind::Drawer => &[
-                "knee_deg", "hip_deg", "shift_mm", "force_n", "ramp_s", "motion", "hold_s", "reps",
+                "knee_deg", "hip_deg", "shift_mm", "force_N", "ramp_s", "motion", "hold_s", "reps",
                 "rest_s",
             ],
         }
@@ -246,7 +246,12 @@ pub struct Prescription {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shift_mm: Option<f64>,
     /// Drawer: the anterior force reached with the translation (N).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        rename = "force_N",
+        alias = "force_N",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub force_n: Option<f64>,
     /// Drawer: the duration of the ramp to full translation and force, and back (s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -400,7 +405,7 @@ impl Prescription {
             ("reps", p.reps.is_some()),
             ("rest_s", p.rest_s.is_some()),
             ("shift_mm", p.shift_mm.is_some()),
-            ("force_n", p.force_n.is_some()),
+            ("force_N", p.force_n.is_some()),
             ("ramp_s", p.ramp_s.is_some()),
         ]
         .into_iter()
@@ -447,7 +452,7 @@ impl Prescription {
         range("rest_s", self.rest_s, 0.0, 3600.0, "s")?;
         positive("shift_mm", self.shift_mm, DRAWER_SHIFT_MAX_MM, "mm")?;
         positive(
-            "force_n",
+            "force_N",
             self.force_n,
             crate::trajectory::force::MAX_PATIENT_FORCE_N,
             "N",
@@ -522,7 +527,7 @@ impl Prescription {
             Kind::Drawer => {
                 need("knee_deg", self.knee_deg.is_some())?;
                 need("shift_mm", self.shift_mm.is_some())?;
-                need("force_n", self.force_n.is_some())?;
+                need("force_N", self.force_n.is_some())?;
             }
         }
         Ok(())

@@ -59,6 +59,7 @@ pub struct CheckSeries {
     /// Joint angles of the four limbs (deg).
     pub joint_angles_deg: Vec<[f64; 4]>,
     /// Actuator forces (N); null where det Φx = 0.
+    #[serde(rename = "forces_N")]
     pub forces_n: Vec<Option<[f64; 4]>>,
     /// The platform anchor points P1..P4 in the fixed frame (m).
     pub platform_points: Vec<[[f64; 3]; 4]>,

@@ -20,6 +20,7 @@ pub struct FkRequest {
     /// Robot and layout.
     pub model: ModelSpec,
     /// The actuator lengths q13, q23, q33, q42 (m).
+    #[serde(rename = "lengths_m", alias = "lengths")]
     pub lengths: [f64; 4],
     /// Newton's starting pose (m, rad; angles within ±2π); default above limb 4's base, level.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -67,7 +68,7 @@ impl Question for FkRequest {
             .position(|q| !(q.is_finite() && *q > 0.0))
         {
             return Err(RequestError::new(
-                "lengths",
+                "lengths_m",
                 crate::text::number(self.lengths[i]),
                 format!("q{} must be a positive number of metres", i + 1),
             )
@@ -98,7 +99,7 @@ impl Question for FkRequest {
                 self.profile.unwrap_or(Profile::Paper),
             );
             let modes = all_modes(&model, &q, DEFAULT_FK_BOXES)
-                .map_err(|e| RequestError::from_error("lengths", "", &e))?;
+                .map_err(|e| RequestError::from_error("lengths_m", "", &e))?;
             return Ok(FkAnswer::All(JudgedModes::of(&model, modes, &limits)));
         }
         let guess = self.guess.map(Pose::from);

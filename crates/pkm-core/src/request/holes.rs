@@ -181,7 +181,7 @@ fn grid_of(sampling: &SamplingSpec) -> Result<DenseGrid> {
     match grid {
         DenseGrid::Step(dt) if !(dt.is_finite() && (lo..=hi).contains(&dt)) => {
             Err(RequestError::new(
-                "sampling.dt",
+                "sampling.dt_s",
                 crate::text::number(dt),
                 format!("the sampling step must be between {lo} and {hi} s"),
             )

@@ -203,10 +203,26 @@ impl ModelSpec {
             None => robot.default_layout()?,
         };
         if let Some(s) = &self.set {
-            g.apply_changes(s);
-            g.validate()
+            g.apply_changes_checked(s)
                 .map_err(|e| RequestError::from_error("model.set", "", &e))?;
             label = format!("{label} with {s}");
+        }
+        if let Some(name) = &self.label {
+            // A name shown in answers, reports and file headers: one short line.
+            if name.trim().is_empty()
+                || name.chars().count() > MAX_LABEL_CHARS
+                || name.chars().any(char::is_control)
+            {
+                return Err(RequestError::new(
+                    "model.label",
+                    format!("{} characters", name.chars().count()),
+                    format!(
+                        "a layout's name is one line of 1 to {MAX_LABEL_CHARS} characters, not \
+                         blank"
+                    ),
+                )
+                .into());
+            }
         }
         Ok((g, self.label.clone().unwrap_or(label)))
     }
@@ -549,18 +565,25 @@ impl ExerciseSpec {
 #[serde(default, deny_unknown_fields)]
 pub struct SamplingSpec {
     /// Step (s); default 0.01.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "dt_s", alias = "dt", skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
     /// Instead of a step, this many samples evenly in time (both ends included).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub samples: Option<usize>,
     /// Start of the window (s).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "from_s",
+        alias = "from",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub from: Option<f64>,
     /// End of the window (s).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "to_s", alias = "to", skip_serializing_if = "Option::is_none")]
     pub to: Option<f64>,
 }
+
+/// The longest name a request may give its layout (`model.label`), in characters.
+pub const MAX_LABEL_CHARS: usize = 1000;
 
 /// The smallest time step a request may ask for (s): 10 µs, a thousandth of the controller's
 /// tick.
@@ -579,7 +602,7 @@ impl SamplingSpec {
         if let Some(dt) = self.dt {
             if !(dt.is_finite() && dt >= MIN_DT_S) {
                 return Err(RequestError::new(
-                    "sampling.dt",
+                    "sampling.dt_s",
                     crate::text::number(dt),
                     format!("must be a time step of at least {MIN_DT_S} s"),
                 ));
@@ -601,7 +624,7 @@ impl SamplingSpec {
     /// a hole search): a step or a number of samples. A window is refused, naming `why`.
     pub fn whole_exercise(&self, why: &str) -> std::result::Result<DenseGrid, RequestError> {
         self.validate()?;
-        for (given, field) in [(self.from, "sampling.from"), (self.to, "sampling.to")] {
+        for (given, field) in [(self.from, "sampling.from_s"), (self.to, "sampling.to_s")] {
             if let Some(t) = given {
                 return Err(RequestError::new(
                     field,
@@ -624,7 +647,7 @@ impl SamplingSpec {
         let t1 = self.to.unwrap_or(t_end);
         if !(t0.is_finite() && t1.is_finite() && t0 >= 0.0 && t1 <= t_end + 1e-12 && t0 < t1) {
             return Err(RequestError::new(
-                "sampling.from",
+                "sampling.from_s",
                 format!("{t0} to {t1} s"),
                 format!("the window must satisfy 0 ≤ from < to ≤ {t_end} s"),
             )
@@ -642,7 +665,7 @@ impl SamplingSpec {
                 // A step past the window would check its two ends only, and call it checked.
                 if dt > t1 - t0 {
                     return Err(RequestError::new(
-                        "sampling.dt",
+                        "sampling.dt_s",
                         crate::text::number(dt),
                         format!(
                             "must be at most the {} s checked (a longer step checks its ends \
@@ -686,13 +709,25 @@ pub struct LoadSpec {
 #[serde(default, deny_unknown_fields)]
 struct LoadSpecJson {
     /// Force Fx, Fy, Fz (N, platform frame).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "force_N",
+        alias = "force",
+        skip_serializing_if = "Option::is_none"
+    )]
     force: Option<[f64; 3]>,
     /// Torque (N·m, platform frame).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "torque_N_m",
+        alias = "torque",
+        skip_serializing_if = "Option::is_none"
+    )]
     torque: Option<[f64; 3]>,
     /// Point of application of the force (m, platform frame); default the platform origin.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "point_m",
+        alias = "point",
+        skip_serializing_if = "Option::is_none"
+    )]
     point: Option<[f64; 3]>,
     /// Add the patient boot to the platform.
     payload: bool,
@@ -877,7 +912,11 @@ pub struct LimitsSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_abs_det: Option<f64>,
     /// Largest |actuator force| allowed at any instant (N).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "max_force_N",
+        alias = "max_force_n",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub max_force_n: Option<f64>,
     /// Hold every actuator within the robot's capacity under any profile (`lab` always does).
     pub capacity: bool,
@@ -903,7 +942,7 @@ impl LimitsSpec {
                 "joint_angle_deg" => "limits.angle_margin_deg",
                 "min_ots_deg" => "limits.min_ots_deg",
                 "min_abs_det" => "limits.min_abs_det",
-                _ => "limits.max_force_n",
+                _ => "limits.max_force_N",
             }
             .to_string()
         })?;

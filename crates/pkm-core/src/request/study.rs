@@ -2,7 +2,7 @@
 //! buildable layouts and a catalogue's best beside it.
 
 use super::question::{Question, RunContext};
-use super::spec::{catalogue_for, LimitsSpec, LoadSpec, SamplingSpec};
+use super::spec::{CatalogueSpec, LimitsSpec, LoadSpec, SamplingSpec};
 use crate::design::Objective;
 use crate::design::{SolverKind, MAX_STARTS, MAX_VIA_POINTS};
 use crate::error::{RequestError, Result};
@@ -41,8 +41,9 @@ pub struct StudyRequest {
     pub limits: LimitsSpec,
     /// Skip the buildable layouts (lab profile, ±1 mm / ±0.5° builds).
     pub no_buildable: bool,
-    /// The catalogue whose exact best layout each exercise gets: `built`, a file, or `none`.
-    pub catalogue: String,
+    /// The catalogue whose exact best layout each exercise gets: `built`, a file, a file's text
+    /// (as every question's catalogue), or `none`.
+    pub catalogue: CatalogueSpec,
     /// The load every exercise is optimized under (default the study file's `load_N`, else the
     /// paper's), the wrench set every layout's force limits must hold for, the model switches
     /// and the force model (as every question's `load`).
@@ -66,7 +67,7 @@ impl Default for StudyRequest {
             solver: SolverKind::Slsqp,
             limits: LimitsSpec::default(),
             no_buildable: false,
-            catalogue: "built".into(),
+            catalogue: CatalogueSpec::default(),
             load: LoadSpec::default(),
             objective: Objective::SumSquares,
             sampling: SamplingSpec::default(),
@@ -135,10 +136,9 @@ impl StudyRequest {
             .whole_exercise(super::optimize::VERIFIES_WHOLE)?);
         setup.options.problem.load = self.load.load_or(setup.options.problem.load)?;
         setup.options.problem.statics = self.load.statics();
-        setup.catalogue = if self.catalogue.eq_ignore_ascii_case("none") {
-            None
-        } else {
-            Some(catalogue_for(&self.catalogue, robot, "catalogue")?)
+        setup.catalogue = match &self.catalogue {
+            CatalogueSpec::Named(n) if n.eq_ignore_ascii_case("none") => None,
+            c => Some(c.catalogue(robot, "catalogue")?),
         };
         Ok(setup)
     }

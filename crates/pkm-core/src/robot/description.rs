@@ -166,8 +166,10 @@ pub struct JointLimits {
 #[serde(deny_unknown_fields)]
 pub struct Friction {
     /// Coulomb term per actuator (N).
+    #[serde(rename = "coulomb_N", alias = "coulomb_n")]
     pub coulomb_n: [f64; 4],
     /// Viscous term per actuator (N·s/m).
+    #[serde(rename = "viscous_N_s_per_m", alias = "viscous_n_s_per_m")]
     pub viscous_n_s_per_m: [f64; 4],
     /// True when the coefficients are assumed rather than identified on the robot.
     pub assumed: bool,
@@ -437,9 +439,9 @@ impl Robot {
                 }
             }
             for (name, v) in [
-                ("friction.coulomb_n", self.friction.coulomb_n[i]),
+                ("friction.coulomb_N", self.friction.coulomb_n[i]),
                 (
-                    "friction.viscous_n_s_per_m",
+                    "friction.viscous_N_s_per_m",
                     self.friction.viscous_n_s_per_m[i],
                 ),
             ] {

@@ -204,6 +204,22 @@ impl Geometry<f64> {
         }
         *self = Geometry::from_array(v);
     }
+
+    /// Apply these changes and validate the layout, naming the change that makes it invalid as
+    /// it was given (`betaFD=90`, not the `beta2` it sets; `R=-0.3`, not `R1`).
+    pub fn apply_changes_checked(&mut self, changes: &LayoutChanges) -> Result<()> {
+        let base = *self;
+        for k in 0..changes.0.len() {
+            let mut g = base;
+            g.apply_changes(&LayoutChanges(changes.0[..=k].to_vec()));
+            if let Err(e) = g.validate() {
+                let (name, value) = &changes.0[k];
+                return Err(e.context(format!("{name}={}", crate::text::number(*value))));
+            }
+        }
+        self.apply_changes(changes);
+        self.validate()
+    }
 }
 
 #[cfg(test)]
@@ -237,6 +253,24 @@ mod tests {
         let mut c = Geometry::preset("cf1").unwrap();
         c.apply_changes(&back);
         assert_eq!(c, a);
+    }
+
+    #[test]
+    fn an_invalid_change_is_named_as_it_was_given() {
+        let e = |s: &str| {
+            let mut g = Geometry::preset("cf1").unwrap();
+            g.apply_changes_checked(&s.parse().unwrap())
+                .unwrap_err()
+                .to_string()
+        };
+        let angle = e("R=0.3,betaFD=90");
+        assert!(angle.starts_with("betaFD=90: "), "{angle}");
+        assert!(angle.contains("outside ±2π"), "{angle}");
+        let radius = e("R=-0.3");
+        assert!(radius.starts_with("R=-0.3: "), "{radius}");
+        let mut g = Geometry::preset("cf1").unwrap();
+        g.apply_changes_checked(&"R=0.3".parse().unwrap()).unwrap();
+        assert_eq!(g.base_radius[0], 0.3);
     }
 
     #[test]

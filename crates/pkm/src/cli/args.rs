@@ -193,13 +193,39 @@ pub(crate) fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<
 /// Set by `--print-request`: commands print their request instead of running it.
 static PRINT_REQUEST: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-/// With `--print-request`, print `request` as JSON and return true (the command then stops).
-pub(crate) fn print_request<T: serde::Serialize>(request: &T) -> Result<bool> {
-    if PRINT_REQUEST.load(std::sync::atomic::Ordering::Relaxed) {
-        print_json(request)?;
-        return Ok(true);
+/// Whether `--print-request` was given.
+pub(crate) fn printing_requests() -> bool {
+    PRINT_REQUEST.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// With `--print-request`, check `request` as a run would before any work — its fields and its
+/// model's layout (the changes applied) — then print it as JSON and return true (the command
+/// then stops): a request printed is one the server takes.
+pub(crate) fn print_request<Q: Question>(request: &Q) -> Result<bool> {
+    print_checked(request, || request.validate())
+}
+
+/// [`print_request`] for a request that is not a question of its own (export's, report's):
+/// `check` is its validation.
+pub(crate) fn print_checked<T: serde::Serialize>(
+    request: &T,
+    check: impl FnOnce() -> Result<()>,
+) -> Result<bool> {
+    if !printing_requests() {
+        return Ok(false);
     }
-    Ok(false)
+    check()?;
+    let json = serde_json::to_value(request)
+        .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
+    if let Some(model) = json.get("model") {
+        if let Ok(spec) = serde_json::from_value::<ModelSpec>(model.clone()) {
+            if spec.any_layout() {
+                spec.model()?;
+            }
+        }
+    }
+    print_json(request)?;
+    Ok(true)
 }
 
 /// Print a library result as JSON to stdout.
@@ -385,6 +411,23 @@ fn vec3(spec: &Option<String>, what: &str) -> Result<Option<[f64; 3]>> {
 }
 
 impl LoadArgs {
+    /// The first load option given, by its flag.
+    pub fn first_given(&self) -> Option<&'static str> {
+        [
+            ("--load", self.load.is_some()),
+            ("--torque", self.torque.is_some()),
+            ("--force-point", self.force_point.is_some()),
+            ("--payload", self.payload),
+            ("--no-friction", self.no_friction),
+            ("--wrench-box", self.wrench_box.is_some()),
+            ("--wrench-frame", self.wrench_frame.is_some()),
+            ("--wrench-polytope", self.wrench_polytope.is_some()),
+            ("--dynamics", self.dynamics.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(flag, given)| given.then_some(flag))
+    }
+
     /// The load part of a request.
     pub fn spec(&self) -> Result<LoadSpec> {
         let polytope = self

@@ -232,7 +232,7 @@ pub(super) fn study_cmd(model: &ModelArgs, a: &StudyArgs) -> Result<i32> {
         solver: a.solver,
         limits,
         no_buildable: a.no_buildable,
-        catalogue: a.catalogue.clone(),
+        catalogue: a.catalogue.as_str().into(),
         load: a.load.spec()?,
         objective: a.objective,
         sampling: a.sampling.spec(),

@@ -349,7 +349,7 @@ pub(super) fn fk(model: &ModelArgs, a: &FkArgs) -> Result<i32> {
         ));
     }
     if let Some(file) = &a.qinde {
-        if super::args::print_request(&())? {
+        if super::args::printing_requests() {
             return Err(Error::input(
                 "--print-request: a joint file's continuation is not a question the server \
                  answers; give --lengths",

@@ -30,7 +30,7 @@ const NOT_FLAGS: &[(&str, &str, &str)] = &[
     ),
     (
         "reach",
-        "prescription.force_n",
+        "prescription.force_N",
         "a drawer field: refused for a sweep",
     ),
     (
@@ -96,42 +96,42 @@ const NOT_FLAGS: &[(&str, &str, &str)] = &[
     ("patient", "robot", "--robot (a preset) or --robot-file"),
     (
         "optimize",
-        "sampling.from",
+        "sampling.from_s",
         "a window is refused: the whole exercise is checked",
     ),
     (
         "optimize",
-        "sampling.to",
+        "sampling.to_s",
         "a window is refused: the whole exercise is checked",
     ),
     (
         "study",
-        "sampling.from",
+        "sampling.from_s",
         "a window is refused: the whole exercise is checked",
     ),
     (
         "study",
-        "sampling.to",
+        "sampling.to_s",
         "a window is refused: the whole exercise is checked",
     ),
     (
         "holes",
-        "sampling.from",
+        "sampling.from_s",
         "a window is refused: the whole exercise is checked",
     ),
     (
         "holes",
-        "sampling.to",
+        "sampling.to_s",
         "a window is refused: the whole exercise is checked",
     ),
     (
         "plan",
-        "sampling.from",
+        "sampling.from_s",
         "a window is refused: the whole exercise is checked",
     ),
     (
         "plan",
-        "sampling.to",
+        "sampling.to_s",
         "a window is refused: the whole exercise is checked",
     ),
     (

@@ -313,6 +313,23 @@ fn refuse_unread(model: &ModelArgs, a: &PlotArgs) -> Result<()> {
             a.kind
         )));
     }
+    // A figure draws the nominal build: the builds within a tolerance are `pkm check`'s.
+    if a.limits.tolerance.is_some() {
+        return Err(Error::input(
+            "--tolerance is not used by `pkm plot`: a figure draws the nominal build (check the \
+             builds with `pkm check --tolerance`)",
+        ));
+    }
+    // Only the forces (and the power they make) follow the load.
+    if !matches!(a.kind, PlotKind::Forces | PlotKind::Power) {
+        if let Some(flag) = a.load.first_given() {
+            return Err(Error::input(format!(
+                "{flag} is used by `pkm plot forces` and `pkm plot power` only, not by `pkm plot \
+                 {}`",
+                a.kind
+            )));
+        }
+    }
     if a.kind == PlotKind::Holes {
         // The sheet draws the robot's bored holes and its configurations, nothing else.
         super::args::refuse_layout_options(model, "plot holes")?;
@@ -426,7 +443,7 @@ pub(super) fn report_cmd(model: &ModelArgs, a: &ReportArgs) -> Result<i32> {
         load: a.load.spec()?,
         limits: a.limits.spec()?,
     };
-    if super::args::print_request(&request)? {
+    if super::args::print_checked(&request, || request.validate())? {
         return Ok(0);
     }
     let (first, exercises, opts) = request.prepare()?;

@@ -346,7 +346,7 @@ pub(super) fn export_cmd(model: &ModelArgs, a: &ExportArgs) -> Result<i32> {
         name: a.name.clone(),
         controller_config: a.controller_config,
     };
-    if super::args::print_request(&request)? {
+    if super::args::print_checked(&request, || request.validate())? {
         return Ok(0);
     }
     let prepared = request.prepare()?;

@@ -62,7 +62,7 @@ function ownForce() {
   const v = Object.values(inlineExercise)[0] || {};
   return !!(v.force || v.force_file);
 }
-function load() { return ownForce() ? undefined : { force: [parseFloat($("fx").value) || 0, 0, parseFloat($("fz").value) || 0] }; }
+function load() { return ownForce() ? undefined : { force_N: [parseFloat($("fx").value) || 0, 0, parseFloat($("fz").value) || 0] }; }
 function showLoad() {
   const own = ownForce();
   for (const id of ["fx", "fz"]) { $(id).disabled = own; $(id).title = own ? "the exercise carries the patient's force" : "N"; }
@@ -369,10 +369,10 @@ function plots(a) {
   const cap = info.robots.find((r) => r.name === robotName()).capacity_n;
   // A capacity far above every force of its limb (limb 4's 1233 N on the lab's robots) would
   // squash the curves: drawn only when the limb comes within half of it, and named otherwise.
-  const peak = [0, 1, 2, 3].map((i) => Math.max(0, ...limb(s.forces_n, i).filter((v) => v !== null && isFinite(v)).map(Math.abs)));
+  const peak = [0, 1, 2, 3].map((i) => Math.max(0, ...limb(s.forces_N, i).filter((v) => v !== null && isFinite(v)).map(Math.abs)));
   const drawn = cap ? [0, 1, 2, 3].filter((i) => i < 3 || peak[i] > cap[i] / 2) : [];
   const off = cap ? [0, 1, 2, 3].filter((i) => !drawn.includes(i)).map((i) => `limb ${i + 1}'s ${cap[i].toFixed(0)} N off the scale`) : [];
-  plot("p-f", "actuator forces (N)" + (cap ? `, capacity ± dashed${off.length ? ` (${off.join(", ")})` : ""}` : ""), t, [0, 1, 2, 3].map((i) => ({ v: limb(s.forces_n, i) })),
+  plot("p-f", "actuator forces (N)" + (cap ? `, capacity ± dashed${off.length ? ` (${off.join(", ")})` : ""}` : ""), t, [0, 1, 2, 3].map((i) => ({ v: limb(s.forces_N, i) })),
     { lines: drawn.map((i) => ({ y: cap[i], color: COLORS[i] })).concat(drawn.map((i) => ({ y: -cap[i], color: COLORS[i] }))), legend: LIMBS });
   // A prescription's knee and hip angles (the generated samples, their own time grid).
   const leg = $("exercise").value === "__rx" && rxSamples;
@@ -456,7 +456,7 @@ function scrub() {
   $("det-now").textContent = s.det[k].toFixed(6);
   $("ots-now").textContent = s.ots_deg[k].toFixed(3);
   $("q-now").textContent = s.lengths_m[k].map((v) => v.toFixed(4)).join(", ");
-  $("f-now").textContent = s.forces_n[k] ? s.forces_n[k].map((v) => v.toFixed(1)).join(", ") : "none (singular)";
+  $("f-now").textContent = s.forces_N[k] ? s.forces_N[k].map((v) => v.toFixed(1)).join(", ") : "none (singular)";
   view("top", s, k, 1); view("side", s, k, 2);
   plots(a);
 }
@@ -524,7 +524,7 @@ function rxOf(patient, withEnd) {
 }
 // On the layout of the page, or on every layout of the holes.
 function rxWhere() { return $("rx-holes").checked ? { model: { robot: robotSpec() }, catalogue: catalogueSpec() } : { model: model() }; }
-function rxLoad(patient) { return patient.mass ? undefined : { force: [num("fx") || 0, 0, num("fz") || 0] }; }
+function rxLoad(patient) { return patient.mass ? undefined : { force_N: [num("fx") || 0, 0, num("fz") || 0] }; }
 function rxSeat() { return $("rx-seat").value === "auto" ? { auto: true } : undefined; }
 function seatText(seat, hip) {
   if (seat.least_share == null) return `seat: none of the ${seat.tried} seat positions runs it (the patient's hip kept)`;

@@ -319,7 +319,7 @@ fn a_hole_search_takes_the_sampling_of_every_question() {
     );
     assert_eq!(request["sampling"], serde_json::json!({"samples": 101}));
     let request = pkm_json(&["optimize", "tr1", "--dt", "0.02", "--print-request"], 0);
-    assert_eq!(request["sampling"], serde_json::json!({"dt": 0.02}));
+    assert_eq!(request["sampling"], serde_json::json!({"dt_s": 0.02}));
     let request = pkm_json(&["study", "--samples", "401", "--print-request"], 0);
     assert_eq!(request["sampling"], serde_json::json!({"samples": 401}));
 }

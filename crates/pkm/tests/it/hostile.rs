@@ -201,6 +201,36 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
         ),
         // An option the kind does not draw from is refused, not ignored.
         (
+            vec!["plot", "det", "tr1", "--tolerance", "1,0.5", "--out", "/tmp/x.svg"],
+            "--tolerance is not used by `pkm plot`: a figure draws the nominal build",
+        ),
+        (
+            vec![
+                "plot",
+                "det",
+                "tr1",
+                "--wrench-box",
+                "5,5,5,0,0,0",
+                "--out",
+                "/tmp/x.svg",
+            ],
+            "--wrench-box is used by `pkm plot forces` and `pkm plot power` only, not by `pkm plot det`",
+        ),
+        (
+            vec!["plot", "lengths", "tr1", "--payload", "--out", "/tmp/x.svg"],
+            "--payload is used by `pkm plot forces`",
+        ),
+        // A request printed is one a run would take: its layout changes are checked, and named
+        // as they were given (R, not the R1 it sets).
+        (
+            vec!["check", "tr1", "--set", "R=-0.3", "--print-request"],
+            "--set: R=-0.3: geometry R1: base radius must be at least 1 mm",
+        ),
+        (
+            vec!["check", "tr1", "--set", "R=0.3,betaFD=90"],
+            "--set: betaFD=90: geometry beta2: 90 rad is outside ±2π",
+        ),
+        (
             vec![
                 "plot",
                 "det",

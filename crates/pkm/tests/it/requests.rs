@@ -177,7 +177,7 @@ fn every_cap_is_refused_by_the_request_with_its_field_and_by_the_cli_with_its_fl
                 ..SamplingSpec::default()
             }
         }),
-        "sampling.dt",
+        "sampling.dt_s",
     );
     pkm_fails(
         &["check", "tr1", "--dt", "0"],
@@ -269,6 +269,76 @@ fn every_request_round_trips_through_json_and_refuses_unknown_keys() {
 
 /// The layout is one of three sources, the joint limits and the layout's changes typed forms;
 /// the command line's text forms are read too and give the same model.
+#[test]
+fn keys_carry_their_units_and_the_keys_of_earlier_versions_are_still_read() {
+    let new: CheckRequest = serde_json::from_str(
+        r#"{"exercise": {"name": "tr1"}, "sampling": {"dt_s": 0.02, "from_s": 1, "to_s": 3},
+            "load": {"force_N": [10, 0, -20], "torque_N_m": [0, 0, 1], "point_m": [0, 0, 0.1]},
+            "limits": {"max_force_N": 300}}"#,
+    )
+    .unwrap();
+    let old: CheckRequest = serde_json::from_str(
+        r#"{"exercise": {"name": "tr1"}, "sampling": {"dt": 0.02, "from": 1, "to": 3},
+            "load": {"force": [10, 0, -20], "torque": [0, 0, 1], "point": [0, 0, 0.1]},
+            "limits": {"max_force_n": 300}}"#,
+    )
+    .unwrap();
+    assert_eq!(old, new);
+    assert_eq!(new.load.force, Some([10.0, 0.0, -20.0]));
+    assert_eq!(new.limits.max_force_n, Some(300.0));
+    // Written with the units, as every answer writes them.
+    let v = serde_json::to_value(&old).unwrap();
+    assert_eq!(
+        v["sampling"],
+        serde_json::json!({"dt_s": 0.02, "from_s": 1.0, "to_s": 3.0})
+    );
+    assert_eq!(v["load"]["force_N"], serde_json::json!([10.0, 0.0, -20.0]));
+    assert_eq!(v["limits"]["max_force_N"], 300.0);
+    // A layout's name is one line.
+    for label in ["", "  ", "a\nb"] {
+        let r = CheckRequest {
+            model: ModelSpec {
+                label: Some(label.to_string()),
+                ..ModelSpec::default()
+            },
+            exercise: ExerciseSpec::named("tr1"),
+            ..CheckRequest::default()
+        };
+        let e = r.run(&RunContext::new()).unwrap_err();
+        assert!(
+            matches!(&e, pkm_core::Error::Request(r) if r.field == "model.label"),
+            "{e}"
+        );
+    }
+    let long = ModelSpec {
+        label: Some("x".repeat(1001)),
+        ..ModelSpec::default()
+    };
+    assert!(long.model().is_err());
+    // One quantity under both names is refused, not resolved silently.
+    let both = serde_json::from_str::<CheckRequest>(
+        r#"{"exercise": {"name": "tr1"}, "sampling": {"dt": 0.02, "dt_s": 0.01}}"#,
+    );
+    assert!(both.unwrap_err().to_string().contains("duplicate field"));
+    let printed = pkm_json(
+        &[
+            "check",
+            "tr1",
+            "--load",
+            "10,0,-20",
+            "--dt",
+            "0.02",
+            "--print-request",
+        ],
+        0,
+    );
+    assert_eq!(
+        printed["load"]["force_N"],
+        serde_json::json!([10.0, 0.0, -20.0])
+    );
+    assert_eq!(printed["sampling"]["dt_s"], 0.02);
+}
+
 #[test]
 fn the_model_s_choices_are_typed_in_json_and_agree_with_the_text_forms() {
     let parse = |s: &str| pkm_core::request::from_json::<CheckRequest>(s.as_bytes());
@@ -627,6 +697,40 @@ fn without_times(v: &mut Value) {
 /// Holes, plan and the study take the model as every question does: the joint limits reach
 /// them (they were dropped once, silently), a layout is refused.
 #[test]
+fn the_study_takes_a_catalogue_as_every_question_does() {
+    use pkm_core::request::StudyRequest;
+    let robot = pkm_core::robot::Robot::upv_3ups_rpu();
+    let setup = |json: &str| {
+        serde_json::from_str::<StudyRequest>(json)
+            .unwrap()
+            .setup(&robot)
+    };
+    let built = setup("{}").unwrap();
+    assert_eq!(
+        built.catalogue.as_ref().map(|c| c.name.as_str()),
+        Some("built")
+    );
+    assert!(setup(r#"{"catalogue": "none"}"#)
+        .unwrap()
+        .catalogue
+        .is_none());
+    // A file's text, as a page hands a chosen file over, read and checked as the file would be:
+    // CF1's holes alone.
+    let text = "[base]\nlimb1 = [0.40]\nlimb2 = [[0.40, 90]]\nlimb3 = [[0.40, 45]]\n\
+                limb4 = [0.15]\n[mobile]\nlimb1 = [0.30]\nlimb2 = [[0.30, 50]]\n\
+                limb3 = [[0.30, 90]]\n[configurations]\n\
+                cf1 = [0.40, 0.40, 0.40, 0.15, 90, 45, 0.30, 0.30, 0.30, 50, 90]\n";
+    let json = serde_json::json!({"catalogue": {"source": "mine.toml", "toml": text}});
+    let given = setup(&json.to_string()).unwrap();
+    let c = given.catalogue.expect("the text's catalogue");
+    assert_eq!(c.configurations.len(), 1);
+    assert_eq!(c.configurations[0].0, "cf1");
+    let bad = serde_json::json!({"catalogue": {"source": "mine.toml", "toml": "holes = 3"}});
+    let e = setup(&bad.to_string()).unwrap_err().to_string();
+    assert!(e.contains("mine.toml"), "{e}");
+}
+
+#[test]
 fn holes_plan_and_study_keep_the_joint_limits_given() {
     let tight = pkm_json(
         &[
@@ -679,7 +783,7 @@ fn holes_plan_and_study_keep_the_joint_limits_given() {
         ],
         0,
     );
-    assert_eq!(r["load"]["force"], serde_json::json!([10.0, 0.0, -20.0]));
+    assert_eq!(r["load"]["force_N"], serde_json::json!([10.0, 0.0, -20.0]));
     assert_eq!(r["load"]["dynamics"], "full");
     let study: pkm_core::request::StudyRequest = serde_json::from_value(r).unwrap();
     let robot = pkm_core::robot::Robot::upv_3ups_rpu();
@@ -757,11 +861,11 @@ fn holes_and_plan_through_the_library_equal_the_cli() {
         field(r.validate().unwrap_err())
     };
     assert_eq!(bad(&|r| r.ranking = 2000), "ranking");
-    assert_eq!(bad(&|r| r.sampling.dt = Some(0.0)), "sampling.dt");
+    assert_eq!(bad(&|r| r.sampling.dt = Some(0.0)), "sampling.dt_s");
     // Above the hole search's own bound on its step, and any window: the search checks the whole
     // exercise.
-    assert_eq!(bad(&|r| r.sampling.dt = Some(2.0)), "sampling.dt");
-    assert_eq!(bad(&|r| r.sampling.from = Some(1.0)), "sampling.from");
+    assert_eq!(bad(&|r| r.sampling.dt = Some(2.0)), "sampling.dt_s");
+    assert_eq!(bad(&|r| r.sampling.from = Some(1.0)), "sampling.from_s");
     assert_eq!(bad(&|r| r.sampling.samples = Some(1)), "sampling.samples");
     // The search is over the catalogue's layouts: the model names none.
     assert_eq!(
@@ -815,7 +919,7 @@ fn fk_through_the_library_equals_the_cli() {
         lengths: [0.7, -0.7, 0.7, 0.7],
         ..FkRequest::default()
     };
-    assert!(matches!(bad.validate(), Err(pkm_core::Error::Request(e)) if e.field == "lengths"));
+    assert!(matches!(bad.validate(), Err(pkm_core::Error::Request(e)) if e.field == "lengths_m"));
 }
 
 #[test]

@@ -445,7 +445,7 @@ fn the_study_holds_every_layout_to_the_box_and_records_it() {
     let answer = request.run(&RunContext::new()).unwrap();
     let v = serde_json::to_value(&answer).unwrap();
     assert_eq!(
-        v["settings"]["options"]["limits"]["wrench_box"]["half_widths_N_Nm"],
+        v["settings"]["options"]["limits"]["wrench_box"]["half_widths"],
         serde_json::json!([20.0, 0.0, 20.0, 1.0, 1.0, 1.0])
     );
     let robot = pkm_core::robot::Robot::upv_3ups_rpu();
