@@ -10,7 +10,10 @@ use numpy::{
 };
 use pkm_core::certify::DEFAULT_MAX_BOXES;
 use pkm_core::design::SolverKind;
-use pkm_core::request::{Question, RunContext};
+use pkm_core::request::{
+    Question, RunContext, DEFAULT_DENSE_ROUNDS, DEFAULT_MAX_EVALS, DEFAULT_RANKING, DEFAULT_SEED,
+    DEFAULT_STARTS, DEFAULT_VARS, DEFAULT_VIA,
+};
 
 use pkm_core::kinematics::Pose;
 use pkm_core::request::CalibrateRequest;
@@ -937,13 +940,13 @@ question_fn! {
     /// `dense_rounds` too). `to_dict()` is `pkm optimize --json`; `progress(n)` is called after
     /// each start, up to every start the search solves (angle corners included).
     fn optimize(robot: &Robot, exercise: Exercise)
-    keywords(vars: usize = 7, fixed_mobile: Option<[f64; 3]> = None, via: usize = 11,
-        starts: usize = 160, seed: u32 = 1, seeds: usize = 1, paper: bool = false,
-        solver: &str = "slsqp", max_evals: usize = 400, start: Option<Geometry> = None,
+    keywords(vars: usize = DEFAULT_VARS, fixed_mobile: Option<[f64; 3]> = None,
+        via: usize = DEFAULT_VIA, starts: usize = DEFAULT_STARTS, seed: u32 = DEFAULT_SEED, seeds: usize = 1, paper: bool = false,
+        solver: &str = "slsqp", max_evals: usize = DEFAULT_MAX_EVALS, start: Option<Geometry> = None,
         certify: bool = false, objective: &str = "sum-squares",
         bounds: Option<Vec<[f64; 2]>> = None, polish: Option<usize> = None,
         screen_evals: Option<usize> = None, hops: Option<usize> = None,
-        angle_corners: Option<usize> = None, dense_rounds: usize = 8)
+        angle_corners: Option<usize> = None, dense_rounds: usize = DEFAULT_DENSE_ROUNDS)
     grid(dt, samples => sampling)
     |py, limits, load, progress| {
         // Every field given (no `..default()`): a field added to the request does not compile
@@ -1035,7 +1038,7 @@ question_fn! {
     /// unserved.
     fn holes(robot: &Robot, exercise: Exercises)
     keywords(catalogue: &str = "built", suggest: bool = false, grid: Option<String> = None,
-        ranking: usize = 5, no_continuous: bool = false, certify: bool = false,
+        ranking: usize = DEFAULT_RANKING, no_continuous: bool = false, certify: bool = false,
         max_layouts: Option<f64> = None)
     grid(dt, samples => sampling)
     |py, limits, load, progress| {

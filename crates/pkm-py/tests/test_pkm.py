@@ -612,10 +612,12 @@ def test_the_stubs_state_the_compiled_functions_keywords_and_defaults():
         args = node.args
         positional = args.posonlyargs + args.args
         stated = {a.arg: None for a in positional + args.kwonlyargs}
+        with_default = {}
         for a, d in zip(positional[len(positional) - len(args.defaults):], args.defaults):
-            stated[a.arg] = ast.literal_eval(d)
+            stated[a.arg] = with_default[a.arg] = ast.literal_eval(d)
         for a, d in zip(args.kwonlyargs, args.kw_defaults):
-            stated[a.arg] = ast.literal_eval(d) if d is not None else None
+            if d is not None:
+                stated[a.arg] = with_default[a.arg] = ast.literal_eval(d)
         names = [n for n, p in compiled.parameters.items() if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)]
         assert set(names) == set(stated), (node.name, set(names) ^ set(stated))
         for n in names:
@@ -623,6 +625,13 @@ def test_the_stubs_state_the_compiled_functions_keywords_and_defaults():
             if default is not inspect.Parameter.empty and default is not Ellipsis:
                 assert stated[n] == default, (node.name, n, stated[n], default)
         compared += 1
+        # A question's keyword that is a field of its request has the request's default (stated
+        # once, in the core; the schema shows it), whatever the compiled signature can show.
+        if node.name in QUESTIONS:
+            props = pkm.schema(node.name)["request"]["properties"]
+            for n, default in with_default.items():
+                if n in props and "default" in props[n] and not isinstance(props[n]["default"], (dict, list)):
+                    assert default == props[n]["default"], (node.name, n, default, props[n]["default"])
     assert compared >= 15
 
 

@@ -155,6 +155,10 @@ pub struct CheckAnswer {
     /// The per-sample values, when asked for.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub series: Option<CheckSeries>,
+    /// The window checked, first and last sample (s), when the check was of a window of the
+    /// exercise: the verdict is the window's, not the exercise's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_s: Option<[f64; 2]>,
     /// Notes on reading the exercise, for the user.
     #[serde(skip)]
     pub notes: Vec<String>,
@@ -293,6 +297,22 @@ impl Question for CheckRequest {
             opts.limits.reference_det = Some(whole_exercise_det_ref(&model, t)?);
         }
         let mut notes = exercise.notes;
+        let windowed = self.sampling.from.is_some() || self.sampling.to.is_some();
+        let window_s = windowed.then(|| {
+            [
+                samples.times[0],
+                *samples.times.last().unwrap_or(&samples.times[0]),
+            ]
+        });
+        if windowed {
+            notes.push(format!(
+                "checked over the window {} to {} s of the exercise's {} s: the verdict is the \
+                 window's",
+                crate::text::number(samples.times[0]),
+                crate::text::number(*samples.times.last().unwrap_or(&0.0)),
+                crate::text::number(t.duration())
+            ));
+        }
         notes.extend(short_segments(t, &samples));
         let n = samples.len();
         let (mut report, evals) =
@@ -320,6 +340,7 @@ impl Question for CheckRequest {
             reason: check_with_builds_reason(&report),
             report,
             series,
+            window_s,
             notes,
             robot: model.robot().name.clone(),
         })

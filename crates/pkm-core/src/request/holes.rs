@@ -17,6 +17,8 @@ use crate::workflow::{answer, plan, suggest, AnswerOptions, HolesAnswer, Plan, S
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+/// The runners-up a hole search lists by default.
+pub const DEFAULT_RANKING: usize = 5;
 /// The most runners-up a hole search may list.
 pub const MAX_RANKING: usize = 1000;
 /// The sampling steps a hole search takes (s): the search evaluates every sample of every
@@ -37,7 +39,7 @@ pub struct HolesRequest {
     pub catalogue: CatalogueSpec,
     /// The exercise (several only with `suggest`).
     pub exercises: Vec<ExerciseSpec>,
-    /// The dense grid of the whole exercise every layout must keep: a step `dt` (s, in
+    /// The dense grid of the whole exercise every layout must keep: a step `dt_s` (s, in
     /// [1e-4, 1]; default 0.01) or a number of `samples`; no window.
     pub sampling: SamplingSpec,
     /// The load (default the paper's) and the model switches.
@@ -70,7 +72,7 @@ impl Default for HolesRequest {
             sampling: SamplingSpec::default(),
             load: LoadSpec::default(),
             limits: LimitsSpec::default(),
-            ranking: 5,
+            ranking: DEFAULT_RANKING,
             suggest: false,
             grid: None,
             no_continuous: false,
@@ -132,7 +134,7 @@ pub struct PlanRequest {
     pub catalogue: CatalogueSpec,
     /// The session's exercises.
     pub exercises: Vec<ExerciseSpec>,
-    /// The dense grid of the whole exercise every layout must keep: a step `dt` (s, in
+    /// The dense grid of the whole exercise every layout must keep: a step `dt_s` (s, in
     /// [1e-4, 1]; default 0.01) or a number of `samples`; no window.
     pub sampling: SamplingSpec,
     /// The load (default the paper's) and the model switches.
@@ -224,6 +226,7 @@ fn set_up(
             )
             .into());
         }
+        SamplingSpec::check_grid(grid, &t, Some(HOLES_DT_RANGE_S))?;
         list.push(t);
     }
     load.refuse_beside_force(&list)?;

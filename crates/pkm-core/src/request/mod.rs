@@ -56,10 +56,13 @@ pub use export::{
 };
 pub use fk::{FkAnswer, FkFileRequest, FkRequest};
 pub use holes::{
-    BestLayout, HolesReply, HolesRequest, NewHoles, PlanAnswer, PlanRequest, HOLES_DT_RANGE_S,
-    MAX_RANKING,
+    BestLayout, HolesReply, HolesRequest, NewHoles, PlanAnswer, PlanRequest, DEFAULT_RANKING,
+    HOLES_DT_RANGE_S, MAX_RANKING,
 };
-pub use optimize::{OptimizeRequest, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS};
+pub use optimize::{
+    OptimizeRequest, DEFAULT_DENSE_ROUNDS, DEFAULT_MAX_EVALS, DEFAULT_SEED, DEFAULT_STARTS,
+    DEFAULT_VARS, DEFAULT_VIA, MAX_DENSE_ROUNDS, MAX_EVALS, MAX_HOPS, MAX_SEEDS,
+};
 pub use patient::{PatientAnswer, PatientRequest};
 pub use pose::{check_acceleration, check_rate, PoseRequest, MAX_ACCELERATION, MAX_RATE};
 pub use question::{

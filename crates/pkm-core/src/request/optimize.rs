@@ -17,6 +17,20 @@ use serde::{Deserialize, Serialize};
 
 /// The most basin hops a request may ask for.
 pub const MAX_HOPS: usize = 10_000;
+
+/// An optimization's defaults, stated once: the request's, the CLI's help and Python's keywords
+/// show these. The paper's 7 variables and 11 via points.
+pub const DEFAULT_VARS: usize = 7;
+/// The default via points p (the paper's 11).
+pub const DEFAULT_VIA: usize = 11;
+/// The default starts of the multistart.
+pub const DEFAULT_STARTS: usize = 160;
+/// The default Sobol seed.
+pub const DEFAULT_SEED: u32 = 1;
+/// The default evaluations per local solve.
+pub const DEFAULT_MAX_EVALS: usize = 400;
+/// The default rounds of dense verification.
+pub const DEFAULT_DENSE_ROUNDS: usize = 8;
 /// The most consecutive seeds a request may ask for.
 pub const MAX_SEEDS: usize = 1000;
 /// The most evaluations a local solve may be given.
@@ -76,7 +90,7 @@ pub struct OptimizeRequest {
     pub angle_corners: Option<usize>,
     /// Rounds of dense verification (default 8).
     pub dense_rounds: usize,
-    /// The dense grid of the whole exercise the layout is verified on: a step `dt` (s; default
+    /// The dense grid of the whole exercise the layout is verified on: a step `dt_s` (s; default
     /// 0.01) or a number of `samples`; no window.
     pub sampling: SamplingSpec,
     /// Accept the layout only with an interval certificate.
@@ -88,27 +102,26 @@ pub struct OptimizeRequest {
 
 impl Default for OptimizeRequest {
     fn default() -> Self {
-        let o = OptimizeOptions::default();
         OptimizeRequest {
             model: ModelSpec::default(),
             exercise: ExerciseSpec::default(),
             load: LoadSpec::default(),
             limits: LimitsSpec::default(),
-            vars: 7,
+            vars: DEFAULT_VARS,
             fixed_mobile: None,
             bounds: None,
-            via: 11,
-            starts: 160,
-            seed: 1,
+            via: DEFAULT_VIA,
+            starts: DEFAULT_STARTS,
+            seed: DEFAULT_SEED,
             seeds: 1,
             paper: false,
             solver: SolverKind::Slsqp,
-            max_evals: 400,
+            max_evals: DEFAULT_MAX_EVALS,
             polish: None,
             screen_evals: None,
             hops: None,
             angle_corners: None,
-            dense_rounds: o.verification.max_dense_rounds,
+            dense_rounds: DEFAULT_DENSE_ROUNDS,
             sampling: SamplingSpec::default(),
             certify: false,
             objective: Objective::SumSquares,
@@ -194,6 +207,18 @@ impl Question for OptimizeRequest {
             );
         }
         if let Some(b) = &self.bounds {
+            if let Some((i, [lo, hi])) = b
+                .iter()
+                .enumerate()
+                .find(|(_, [lo, hi])| !(lo.is_finite() && hi.is_finite()))
+            {
+                return Err(RequestError::new(
+                    "bounds",
+                    format!("{}:{}", crate::text::number(*lo), crate::text::number(*hi)),
+                    format!("variable {}: a bound is two finite numbers", i + 1),
+                )
+                .into());
+            }
             if b.len() != self.vars {
                 return Err(RequestError::new(
                     "bounds",
@@ -280,6 +305,7 @@ impl Question for OptimizeRequest {
         };
         let traj = &exercise.trajectory;
         self.load.refuse_beside_force([traj])?;
+        SamplingSpec::check_grid(self.sampling.whole_exercise(VERIFIES_WHOLE)?, traj, None)?;
         let space = self.space(&robot)?;
         let check = check_options(
             &self.model,
@@ -324,5 +350,22 @@ impl Question for OptimizeRequest {
             ..defaults
         };
         optimize_seeds(&robot, traj, &space, &opts, self.seeds, on_start)
+    }
+}
+
+#[cfg(test)]
+mod defaults {
+    use super::*;
+
+    #[test]
+    fn the_request_s_defaults_are_the_optimizer_s() {
+        let o = OptimizeOptions::default();
+        assert_eq!(DEFAULT_DENSE_ROUNDS, o.verification.max_dense_rounds);
+        assert_eq!(DEFAULT_STARTS, o.multistart.starts);
+        assert_eq!(DEFAULT_VIA, o.problem.via);
+        assert_eq!(DEFAULT_MAX_EVALS, o.multistart.max_evals);
+        assert_eq!(DEFAULT_SEED, o.multistart.seed);
+        let r = OptimizeRequest::default();
+        assert_eq!((r.vars, r.starts, r.via), (7, 160, 11));
     }
 }

@@ -608,6 +608,26 @@ impl SamplingSpec {
                 ));
             }
         }
+        for (given, field) in [(self.from, "sampling.from_s"), (self.to, "sampling.to_s")] {
+            if let Some(t) = given {
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(RequestError::new(
+                        field,
+                        crate::text::number(t),
+                        "must be a time of at least 0 s into the exercise",
+                    ));
+                }
+            }
+        }
+        if let (Some(a), Some(b)) = (self.from, self.to) {
+            if a >= b {
+                return Err(RequestError::new(
+                    "sampling.from_s",
+                    format!("{} to {} s", crate::text::number(a), crate::text::number(b)),
+                    "the window must end after it starts",
+                ));
+            }
+        }
         if let Some(n) = self.samples {
             if !(2..=MAX_SAMPLES).contains(&n) {
                 return Err(RequestError::new(
@@ -653,7 +673,7 @@ impl SamplingSpec {
             )
             .into());
         }
-        match self.samples {
+        let sampled = match self.samples {
             Some(n) => {
                 let times: Vec<f64> = (0..n)
                     .map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64)
@@ -661,9 +681,10 @@ impl SamplingSpec {
                 sample_at(traj, &times)
             }
             None => {
-                let dt = self.dt.unwrap_or(DENSE_STEP_S);
-                // A step past the window would check its two ends only, and call it checked.
-                if dt > t1 - t0 {
+                // A window shorter than the default step is checked at its ends; a step given
+                // past the window would check its two ends only, and call it checked.
+                let dt = self.dt.unwrap_or(DENSE_STEP_S.min(t1 - t0));
+                if dt > t1 - t0 + 1e-9 {
                     return Err(RequestError::new(
                         "sampling.dt_s",
                         crate::text::number(dt),
@@ -675,9 +696,71 @@ impl SamplingSpec {
                     )
                     .into());
                 }
-                dense_window(traj, dt, t0, t1.min(t_end))
+                dense_window(traj, dt.min(t1 - t0), t0, t1.min(t_end))
+            }
+        };
+        // The sample limit, named by the option that reached it.
+        let field = if self.samples.is_some() {
+            "sampling.samples"
+        } else {
+            "sampling.dt_s"
+        };
+        sampled.map_err(|e| RequestError::from_error(field, "", &e).into())
+    }
+
+    /// The grid of a whole exercise checked against it before any work: a step no longer than
+    /// the exercise, no more samples than the limit, and (a hole search's) a step within
+    /// `step_range` s. Named by the option given.
+    pub fn check_grid(
+        grid: DenseGrid,
+        traj: &Trajectory,
+        step_range: Option<[f64; 2]>,
+    ) -> std::result::Result<(), RequestError> {
+        let t = traj.duration();
+        let (step, field, value) = match grid {
+            DenseGrid::Step(dt) => (dt, "sampling.dt_s", crate::text::number(dt)),
+            DenseGrid::Count(n) => (t / (n.max(2) - 1) as f64, "sampling.samples", n.to_string()),
+        };
+        if let DenseGrid::Step(dt) = grid {
+            if dt > t + 1e-9 {
+                return Err(RequestError::new(
+                    field,
+                    value,
+                    format!(
+                        "must be at most {}'s {} s (a longer step checks its ends only)",
+                        traj.name(),
+                        crate::text::number(t)
+                    ),
+                ));
             }
         }
+        let count = (t / step).round() + 1.0;
+        let limit = crate::trajectory::sampling::sample_limit();
+        if count > limit as f64 {
+            return Err(RequestError::new(
+                field,
+                value,
+                format!(
+                    "{} samples of {} is more than the limit of {limit}",
+                    count,
+                    traj.name()
+                ),
+            ));
+        }
+        if let Some([lo, hi]) = step_range {
+            if !(lo * (1.0 - 1e-9)..=hi * (1.0 + 1e-9)).contains(&step) {
+                return Err(RequestError::new(
+                    field,
+                    value,
+                    format!(
+                        "a hole search's step must be between {lo} and {hi} s ({} s on {})",
+                        crate::text::number(step),
+                        traj.name()
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -50,7 +50,7 @@ pub struct StudyRequest {
     pub load: LoadSpec,
     /// What every optimization minimizes (default the paper's Σ F²).
     pub objective: Objective,
-    /// The dense grid of the whole exercise every layout is verified on: a step `dt` (s;
+    /// The dense grid of the whole exercise every layout is verified on: a step `dt_s` (s;
     /// default 0.01) or a number of `samples`; no window.
     pub sampling: SamplingSpec,
 }
@@ -131,9 +131,13 @@ impl StudyRequest {
         }
         setup.wrench_box = self.load.wrench_box()?;
         setup.options.problem.objective = self.objective;
-        setup.options.verification = setup.options.verification.clone().on(self
+        let grid = self
             .sampling
-            .whole_exercise(super::optimize::VERIFIES_WHOLE)?);
+            .whole_exercise(super::optimize::VERIFIES_WHOLE)?;
+        for t in &setup.exercises {
+            SamplingSpec::check_grid(grid, t, None)?;
+        }
+        setup.options.verification = setup.options.verification.clone().on(grid);
         setup.options.problem.load = self.load.load_or(setup.options.problem.load)?;
         setup.options.problem.statics = self.load.statics();
         setup.catalogue = match &self.catalogue {

@@ -181,7 +181,7 @@ pub struct Friction {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Actuators {
-    /// Capacity per actuator, limbs 1-4 (N): `|f_i| ≤ capacity_n[i]` at every instant.
+    /// Capacity per actuator, limbs 1-4 (N): `|f_i| ≤ capacity_N[i]` at every instant.
     #[serde(rename = "capacity_N")]
     pub capacity_n: [f64; 4],
     /// False when the numbers are carried over from another robot or otherwise not confirmed.

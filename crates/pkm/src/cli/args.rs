@@ -47,7 +47,6 @@ pub struct RobotArgs {
 /// The anchor layout: only the commands that read one take these (after their name; before it
 /// too, `pkm --geometry cf0 check …`, refused by the commands that do not read a layout).
 #[derive(Debug, Args, Clone, Default)]
-#[command(next_help_heading = "Layout")]
 pub struct LayoutArgs {
     /// Anchor layout preset of the robot: cf0..cf8 on the 3UPS-RPU (`original` = cf0), cf1..cf8
     /// on upv-5p. Default cf1, the lab's.
@@ -183,9 +182,16 @@ pub(crate) fn refuse_layout_options(model: &ModelArgs, command: &str) -> Result<
     }
     .given();
     match given.iter().find(|(_, g)| *g) {
-        Some((flag, _)) => Err(Error::input(format!(
-            "{flag} is not used by `pkm {command}`: it works on its own layouts"
-        ))),
+        Some((flag, _)) => {
+            let why = if ["holes", "plan", "study"].contains(&command) {
+                "it searches its own layouts"
+            } else {
+                "it reads no layout"
+            };
+            Err(Error::input(format!(
+                "{flag} is not used by `pkm {command}`: {why}"
+            )))
+        }
         None => Ok(()),
     }
 }
@@ -217,10 +223,25 @@ pub(crate) fn print_checked<T: serde::Serialize>(
     check()?;
     let json = serde_json::to_value(request)
         .map_err(|e| Error::Output(format!("cannot write JSON: {e}")))?;
-    if let Some(model) = json.get("model") {
-        if let Ok(spec) = serde_json::from_value::<ModelSpec>(model.clone()) {
-            if spec.any_layout() {
-                spec.model()?;
+    // What a run reads first: the model, its exercises (a name that is no exercise, a file that
+    // is not there) and their grid (a step longer than the exercise).
+    let of = |key: &str| json.get(key).cloned();
+    if let Some(spec) = of("model").and_then(|m| serde_json::from_value::<ModelSpec>(m).ok()) {
+        let model = spec.model()?;
+        let sampling = of("sampling").and_then(|s| serde_json::from_value::<SamplingSpec>(s).ok());
+        let mut exercises: Vec<ExerciseSpec> = Vec::new();
+        if let Some(e) = of("exercise").and_then(|e| serde_json::from_value(e).ok()) {
+            exercises.push(e);
+        }
+        if let Some(list) = of("exercises").and_then(|e| serde_json::from_value(e).ok()) {
+            exercises.extend::<Vec<ExerciseSpec>>(list);
+        }
+        for e in exercises.iter().filter(|e| e.source.is_some()) {
+            let resolved = e.resolve(&model)?;
+            if let Some(s) = &sampling {
+                if s.from.is_some() || s.to.is_some() || s.dt.is_some() {
+                    s.sample(&resolved.trajectory)?;
+                }
             }
         }
     }

@@ -6,7 +6,10 @@ use clap::Args;
 use pkm_core::design::{Objective, SolverKind, SOLVER_NAMES};
 use pkm_core::error::{Error, Result};
 use pkm_core::request::Question;
-use pkm_core::request::{OptimizeRequest, StudyRequest};
+use pkm_core::request::{
+    OptimizeRequest, StudyRequest, DEFAULT_DENSE_ROUNDS, DEFAULT_MAX_EVALS, DEFAULT_SEED,
+    DEFAULT_STARTS, DEFAULT_VARS, DEFAULT_VIA,
+};
 use pkm_core::robot::parse_list;
 use pkm_core::workflow::MobileRule;
 
@@ -19,20 +22,20 @@ pub struct OptimizeArgs {
     pub traj: TrajArgs,
     /// Free variables: 7 (R, Rm, ds, βFD, βFI, βMD, βMI), 4 (R, ds, βFD, βFI) or 11 (every
     /// anchor: R1..R4, β2, β3, r1..r3, α2, α3).
-    #[arg(long, default_value_t = 7, value_parser = parse_vars)]
+    #[arg(long, default_value_t = DEFAULT_VARS, value_parser = parse_vars)]
     pub vars: usize,
     /// With --vars 4: the fixed mobile platform Rm,βMD,βMI (m, rad); default the paper's median
     /// 0.23 m, 90°, 100°.
     #[arg(long, allow_hyphen_values = true, value_name = "RM,BMD,BMI")]
     pub fixed_mobile: Option<String>,
     /// Number of via points p.
-    #[arg(long, default_value_t = 11)]
+    #[arg(long, default_value_t = DEFAULT_VIA)]
     pub via: usize,
     /// Number of starts (the start layout plus Sobol points over the bounds).
-    #[arg(long, default_value_t = 160)]
+    #[arg(long, default_value_t = DEFAULT_STARTS)]
     pub starts: usize,
     /// Seed of the quasi-random starts.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DEFAULT_SEED)]
     pub seed: u32,
     /// Run this many consecutive seeds from --seed and keep the best, reporting their spread.
     #[arg(long, default_value_t = 1, value_name = "N")]
@@ -45,7 +48,7 @@ pub struct OptimizeArgs {
     #[arg(long, default_value = "slsqp", value_parser = super::args::typed::<SolverKind>(&SOLVER_NAMES))]
     pub solver: SolverKind,
     /// Evaluations allowed per local solve.
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = DEFAULT_MAX_EVALS)]
     pub max_evals: usize,
     /// Screened starts (best of distinct basins) solved to convergence.
     #[arg(long, value_name = "N")]
@@ -60,7 +63,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "N")]
     pub angle_corners: Option<usize>,
     /// Rounds of dense verification.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = DEFAULT_DENSE_ROUNDS)]
     pub dense_rounds: usize,
     /// The dense grid the layout is verified on, over the whole exercise.
     #[command(flatten)]

@@ -49,7 +49,7 @@ pub struct HolesArgs {
     #[command(flatten)]
     pub common: CatalogueArgs,
     /// Runners-up listed after the best.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = pkm_core::request::DEFAULT_RANKING)]
     pub ranking: usize,
     /// When the catalogue cannot serve the exercise(s): the fewest new holes to bore (up to
     /// three more per exercise; holes chosen for one exercise serve the others too).

@@ -325,6 +325,7 @@ pub fn run(cli: &Cli) -> Result<i32> {
                 | Command::Fk(_)
                 | Command::Check(_)
                 | Command::Certify(_)
+                | Command::Track(_)
                 | Command::Optimize(_)
                 | Command::Study(_)
                 | Command::Holes(_)
@@ -338,10 +339,14 @@ pub fn run(cli: &Cli) -> Result<i32> {
             Command::Exercise(c) if exercise_cmds::states_a_request(c)
         );
         if !asks {
-            return Err(Error::input(
-                "--print-request: this command is not a question the server answers (pose, fk, \
-                 check, certify, optimize, study, holes, plan, export, exercise, session, calibrate, report)",
-            ));
+            let names: Vec<&str> = pkm_report::questions::ALL_QUESTIONS
+                .iter()
+                .map(|q| q.name())
+                .collect();
+            return Err(Error::input(format!(
+                "--print-request: this command is not a question the server answers ({})",
+                names.join(", ")
+            )));
         }
         args::ask_to_print_requests();
     }

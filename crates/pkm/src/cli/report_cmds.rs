@@ -320,6 +320,66 @@ fn refuse_unread(model: &ModelArgs, a: &PlotArgs) -> Result<()> {
              builds with `pkm check --tolerance`)",
         ));
     }
+    // A figure draws the exercise's values, not the margins a check holds them to.
+    let l = &a.limits;
+    let margins = [
+        ("--stroke-margin-mm", l.stroke_margin_mm.is_some()),
+        ("--angle-margin-deg", l.angle_margin_deg.is_some()),
+        ("--min-ots-deg", l.min_ots_deg.is_some()),
+        ("--min-abs-det", l.min_abs_det.is_some()),
+        ("--max-force-n", l.max_force_n.is_some()),
+    ];
+    if let Some((flag, _)) = margins.iter().find(|(_, given)| *given) {
+        return Err(Error::input(format!(
+            "{flag} is not used by `pkm plot`: a figure draws the exercise's values, not the \
+             margins a check holds them to (`pkm check {flag} …`)"
+        )));
+    }
+    // The limits a kind draws: the capacity on the forces, the joint limits on the angles.
+    let drawn = [
+        ("--capacity", l.capacity, &[PlotKind::Forces][..]),
+        (
+            "--profile",
+            l.profile.is_some(),
+            &[PlotKind::Forces, PlotKind::Angles][..],
+        ),
+        (
+            "--joint-limits",
+            model.joint_limits.is_some(),
+            &[PlotKind::Angles][..],
+        ),
+    ];
+    if let Some((flag, _, kinds)) = drawn
+        .iter()
+        .find(|(_, given, kinds)| *given && !kinds.contains(&a.kind))
+    {
+        let names: Vec<String> = kinds.iter().map(|k| format!("`pkm plot {k}`")).collect();
+        return Err(Error::input(format!(
+            "{flag} is used by {} only, not by `pkm plot {}`",
+            names.join(" and "),
+            a.kind
+        )));
+    }
+    // The layout sheet draws the robot at --at's instants, the holes sheet no exercise.
+    let sampled = [
+        ("--dt", a.sampling.grid.dt.is_some()),
+        ("--samples", a.sampling.grid.samples.is_some()),
+        ("--from", a.sampling.from.is_some()),
+        ("--to", a.sampling.to.is_some()),
+    ];
+    if matches!(a.kind, PlotKind::Layout | PlotKind::Holes) {
+        if let Some((flag, _)) = sampled.iter().find(|(_, given)| *given) {
+            return Err(Error::input(format!(
+                "{flag} is not used by `pkm plot {}`: it samples no exercise",
+                a.kind
+            )));
+        }
+    }
+    if a.at.is_some() && !a.traj.given() {
+        return Err(Error::input(
+            "--at gives instants of an exercise: give the exercise (TRAJ, --cart, --lab-dir)",
+        ));
+    }
     // Only the forces (and the power they make) follow the load.
     if !matches!(a.kind, PlotKind::Forces | PlotKind::Power) {
         if let Some(flag) = a.load.first_given() {

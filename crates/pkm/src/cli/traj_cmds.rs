@@ -224,6 +224,9 @@ pub(super) fn track_cmd(model: &ModelArgs, a: &TrackArgs) -> Result<i32> {
         extrapolate: a.extrapolate,
         series: a.series,
     };
+    if super::args::print_request(&request)? {
+        return Ok(0);
+    }
     // The series are kept for the files; the JSON shows them only when asked for.
     let report = TrackRequest {
         series: true,

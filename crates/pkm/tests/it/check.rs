@@ -263,6 +263,29 @@ fn check_options_and_window() {
         "the crossing at 2.4 s lies outside the window"
     );
     assert_eq!(v["samples"], 701);
+    // The answer says it judged a window, not the exercise: in the JSON and on stderr.
+    assert_eq!(v["window_s"], serde_json::json!([3.0, 10.0]));
+    let out = pkm(&[
+        "check",
+        "tr1",
+        "--geometry",
+        "cf0",
+        "--from",
+        "3",
+        "--to",
+        "10",
+    ]);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        said.contains("checked over the window 3 to 10 s of the exercise's 10 s"),
+        "{said}"
+    );
+    let whole = pkm_json(&["check", "tr1", "--json"], 0);
+    assert!(whole.get("window_s").is_none());
+    // A window shorter than the default step is checked at its ends, not refused for a --dt
+    // nobody gave (and a window ending at the exercise's end within roundoff is the window).
+    let short = pkm_json(&["check", "tr1", "--from", "9.99", "--json"], 0);
+    assert_eq!(short["samples"], 2);
     let a = pkm_json(&["check", "tr5", "--geometry", "cf3", "--json"], 0);
     let b = pkm_json(
         &[

@@ -220,6 +220,67 @@ fn every_bad_input_is_refused_with_exit_2_and_no_panic() {
             vec!["plot", "lengths", "tr1", "--payload", "--out", "/tmp/x.svg"],
             "--payload is used by `pkm plot forces`",
         ),
+        // Every command that is a question prints its request: track too.
+        (
+            vec!["track", "tr9", "--print-request"],
+            "TRAJ: 'tr9' is neither a built-in trajectory",
+        ),
+        (
+            vec!["plot", "det", "tr1", "--out", "/tmp/x.svg", "--print-request"],
+            "not a question the server answers (pose, fk, check",
+        ),
+        // A number that JSON cannot hold is refused, never printed as null.
+        (
+            vec!["check", "tr1", "--from", "nan", "--print-request"],
+            "--from/--to: must be a time of at least 0 s",
+        ),
+        (
+            vec![
+                "optimize",
+                "tr1",
+                "--bounds",
+                "nan:1,0:1,0:1,0:1,0:1,0:1,0:1",
+                "--print-request",
+            ],
+            "--bounds: variable 1: a bound is two finite numbers",
+        ),
+        (
+            vec!["check", "tr9", "--print-request"],
+            "TRAJ: 'tr9' is neither a built-in trajectory",
+        ),
+        (
+            vec!["check", "tr1", "--dt", "100", "--print-request"],
+            "--dt: must be at most the 10 s checked",
+        ),
+        (
+            vec!["optimize", "tr1", "--starts", "2", "--dt", "100"],
+            "--dt: must be at most tr1's 10 s",
+        ),
+        // A sample count is held to the hole search's bounds on its step, as --dt is.
+        (
+            vec!["holes", "tr1", "--no-continuous", "--samples", "2"],
+            "--samples: a hole search's step must be between 0.0001 and 1 s (10 s on tr1)",
+        ),
+        (
+            vec!["plot", "det", "tr1", "--min-ots-deg", "5", "--out", "/tmp/x.svg"],
+            "--min-ots-deg is not used by `pkm plot`",
+        ),
+        (
+            vec!["plot", "ots", "tr1", "--profile", "lab", "--out", "/tmp/x.svg"],
+            "--profile is used by `pkm plot forces` and `pkm plot angles` only",
+        ),
+        (
+            vec!["plot", "layout", "--at", "1", "--out", "/tmp/x.svg"],
+            "--at gives instants of an exercise",
+        ),
+        (
+            vec!["plot", "layout", "tr1", "--dt", "0.1", "--out", "/tmp/x.svg"],
+            "--dt is not used by `pkm plot layout`",
+        ),
+        (
+            vec!["--geometry", "cf1", "schema"],
+            "--geometry is not used by `pkm schema`: it reads no layout",
+        ),
         // A request printed is one a run would take: its layout changes are checked, and named
         // as they were given (R, not the R1 it sets).
         (

@@ -337,6 +337,11 @@ fn keys_carry_their_units_and_the_keys_of_earlier_versions_are_still_read() {
         serde_json::json!([10.0, 0.0, -20.0])
     );
     assert_eq!(printed["sampling"]["dt_s"], 0.02);
+    // track is a question like the others: its request printed, read back the same.
+    let track = pkm_json(&["track", "tr1", "--dt", "0.02", "--print-request"], 0);
+    assert_eq!(track["sampling"]["dt_s"], 0.02);
+    let back: pkm_core::request::TrackRequest = serde_json::from_value(track.clone()).unwrap();
+    assert_eq!(serde_json::to_value(&back).unwrap(), track);
 }
 
 #[test]
