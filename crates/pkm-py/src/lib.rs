@@ -58,13 +58,20 @@ fn keyword_of(field: &str) -> String {
     }
 }
 
+/// The robot part of a request, without a layout (a search's, or the default one).
+fn robot_only(robot: &Robot) -> ModelSpec {
+    ModelSpec {
+        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
+        ..ModelSpec::default()
+    }
+}
+
 /// The robot-and-layout part of a request for these objects.
 fn model_spec(robot: &Robot, geometry: &Geometry) -> ModelSpec {
     ModelSpec {
-        robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
         layout: Some(LayoutSource::Values(geometry.inner)),
         label: Some(geometry.label.clone()),
-        ..ModelSpec::default()
+        ..robot_only(robot)
     }
 }
 
@@ -953,10 +960,9 @@ question_fn! {
         // until it is a keyword here.
         let request = OptimizeRequest {
             model: ModelSpec {
-                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
                 layout: start.as_ref().map(|g| LayoutSource::Values(g.inner)),
                 label: start.as_ref().map(|g| g.label.clone()),
-                ..ModelSpec::default()
+                ..robot_only(robot)
             },
             exercise: exercise.spec(),
             load,
@@ -999,10 +1005,7 @@ question_fn! {
             None => Robot::preset("upv-3ups-rpu")?,
         };
         let request = StudyRequest {
-            model: ModelSpec {
-                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-                ..ModelSpec::default()
-            },
+            model: robot_only(&robot),
             file,
             mobile: ok(mobile.parse())?,
             starts,
@@ -1043,10 +1046,7 @@ question_fn! {
     grid(dt, samples => sampling)
     |py, limits, load, progress| {
         let request = HolesRequest {
-            model: ModelSpec {
-                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-                ..ModelSpec::default()
-            },
+            model: robot_only(robot),
             catalogue: catalogue.into(),
             exercises: exercise
                 .into_vec()
@@ -1075,10 +1075,7 @@ question_fn! {
     grid(dt, samples => sampling)
     |py, limits, load, progress| {
         let request = PlanRequest {
-            model: ModelSpec {
-                robot: RobotSpec::Inline(Box::new((*robot.inner).clone())),
-                ..ModelSpec::default()
-            },
+            model: robot_only(robot),
             catalogue: catalogue.into(),
             exercises: exercises.into_iter().map(Exercise::spec).collect(),
             sampling,

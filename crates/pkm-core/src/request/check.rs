@@ -235,8 +235,6 @@ fn whole_exercise_det_ref(model: &Model, t: &crate::trajectory::Trajectory) -> R
     Ok(best)
 }
 
-impl CheckRequest {}
-
 impl Question for CheckRequest {
     const NAME: &'static str = "check";
     const SUMMARY: &'static str =

@@ -243,8 +243,6 @@ fn set_up(
     Ok((robot, list, opts))
 }
 
-impl HolesRequest {}
-
 impl Question for HolesRequest {
     const NAME: &'static str = "holes";
     const SUMMARY: &'static str =
@@ -345,8 +343,6 @@ impl Question for HolesRequest {
         })))
     }
 }
-
-impl PlanRequest {}
 
 impl Question for PlanRequest {
     const NAME: &'static str = "plan";

@@ -8,7 +8,7 @@ use crate::model::Model;
 use crate::robot::{Geometry, JointLimitsChoice, LayoutChanges, Robot};
 use crate::statics::{ExternalLoad, StaticsOptions};
 use crate::trajectory::{
-    dense_window, read_triplet, sample_at, DenseGrid, ForceSeries, Recorded, Samples, Trajectory,
+    dense_window, read_triplet, DenseGrid, ForceSeries, Recorded, Samples, Trajectory,
     DENSE_STEP_S, MAX_SAMPLES,
 };
 use crate::wrench::{WrenchBox, WrenchFrame};
@@ -674,12 +674,7 @@ impl SamplingSpec {
             .into());
         }
         let sampled = match self.samples {
-            Some(n) => {
-                let times: Vec<f64> = (0..n)
-                    .map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64)
-                    .collect();
-                sample_at(traj, &times)
-            }
+            Some(n) => crate::trajectory::sampling::evenly(traj, t0, t1, n),
             None => {
                 // A window shorter than the default step is checked at its ends; a step given
                 // past the window would check its two ends only, and call it checked.

@@ -111,11 +111,18 @@ impl DenseGrid {
                         traj.name()
                     )));
                 }
-                let times: Vec<f64> = (0..n).map(|k| t_end * k as f64 / (n - 1) as f64).collect();
-                sample_at(traj, &times)
+                evenly(traj, 0.0, t_end, n)
             }
         }
     }
+}
+
+/// `n ≥ 2` instants evenly in time over `[t0, t1]` (s), both ends included.
+pub fn evenly(traj: &Trajectory, t0: f64, t1: f64, n: usize) -> Result<Samples> {
+    let times: Vec<f64> = (0..n)
+        .map(|k| t0 + (t1 - t0) * k as f64 / (n.max(2) - 1) as f64)
+        .collect();
+    sample_at(traj, &times)
 }
 
 /// States at the given times (s), each within `[0, T]`; at most [`sample_limit`].
